@@ -166,6 +166,47 @@ class ContinuousBeam:
         return BeamCoefficients(x, h, free, self.support_nodes, EI * S_L, EI * S_R, d, cL, cR,
                                 EI * J, EI * R, angle / EI, masses, K)
 
+    @cached_property
+    def panel_responses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(GA, GB, QA, QB): nodal moments and reactions of the held beam (EI = 1) for a unit
+        fixed-end moment at the left (A) or right (B) end of each panel, distributed
+        (:func:`bridgevib._kernels.moment_distribution.panel_end_moment_responses`)."""
+        c = self.coefficients
+        N = c.node_x_m.size - 1
+        out = tuple(np.zeros((N + 1, N + 1)) for _ in range(4))
+        _md.panel_end_moment_responses(c.panel_lengths_m, c.distribution_right, c.carry_over_left,
+                                       c.carry_over_right, *out)
+        return out
+
+    @cached_property
+    def stiffness_inverse(self) -> np.ndarray:
+        """K^-1 of the free nodes, m/N: the static deflections per unit nodal force."""
+        return np.linalg.inv(self.coefficients.K)
+
+    def _basis(self, B):
+        GA, GB, QA, QB = self.panel_responses
+        J1 = self.coefficients.J / self.EI_N_m2
+        return B, QA @ B, QB @ B, J1 @ B
+
+    @cached_property
+    def nodal_basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(B, QA B, QB B, J B) with B (N+1, n) selecting the free nodes (EI = 1 units):
+        the inputs of :func:`bridgevib._kernels.moment_distribution.crossing_axle_coefficients`
+        for nodal coordinates."""
+        c = self.coefficients
+        B = np.zeros((c.node_x_m.size, c.free.size))
+        B[c.free, np.arange(c.free.size)] = 1.0
+        return self._basis(B)
+
+    @cached_property
+    def modal_basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The same as :attr:`nodal_basis` with B = the mass-normalised modes (zero at the
+        supports)."""
+        c = self.coefficients
+        B = np.zeros((c.node_x_m.size, c.free.size))
+        B[c.free] = self.modes[1]
+        return self._basis(B)
+
     # -------------------------------------------------------------------- modes
     @cached_property
     def modes(self) -> tuple[np.ndarray, np.ndarray]:

@@ -171,56 +171,71 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     EI = beam.EI_N_m2
     Nn = co.node_x_m.size - 1
     S = N + 1
+    free, sup = co.free, co.supports
+    n = free.size
+    modal = solver.step_solution == "direct" and not _return_arrays
     Qall = np.zeros((S, Nn + 1, n_ax))
     Gall = np.zeros((S, Nn + 1, n_ax))
-    Hp1 = np.zeros((S, n_ax, n_ax))
-    Hm1 = np.zeros((S, n_ax, Nn + 1))
-    _md.crossing_load_coefficients(co.panel_lengths_m, co.distribution_right, co.carry_over_left,
-                                   co.carry_over_right, co.node_x_m, axle_x, Qall, Gall, Hp1, Hm1)
-    free, sup = co.free, co.supports
-    J1 = co.J / EI                                   # EI = 1 units
-    Lin = _linear_interpolation(co.node_x_m, axle_x)  # (S, na, N+1)
-    Hy = (Lin + Hm1 @ J1)[:, :, free]
-    if solver.emulate_report_two_span:
-        Hy = np.zeros_like(Hy)   # the report's two-span program: no nodal deflection under the axles
-    Hpp = (np.einsum("sir,srk->sik", Hm1, Gall) + Hp1) / EI
-    Qf = np.ascontiguousarray(Qall[:, free, :])
-    dprof = surface.elevation(axle_x)
+    Qf = np.zeros((S, n, n_ax))          # generalised forces (nodal or modal) per unit axle load
+    Hy = np.zeros((S, n_ax, n))          # deflection under the axles per unit coordinate
+    Hpp = np.zeros((S, n_ax, n_ax))
+    GA, GB, QA, QB = beam.panel_responses
+    B, QAB, QBB, JB = beam.modal_basis if modal else beam.nodal_basis
+    # emulate_report_two_span: the report's two-span program, no nodal deflection under the axles
+    _md.crossing_axle_coefficients(co.panel_lengths_m, co.node_x_m, GA, GB, QA, QB, QAB, QBB, JB, B,
+                                   axle_x, not solver.emulate_report_two_span, Qall, Gall, Qf, Hy, Hpp)
+    Hpp /= EI
+    dprof = np.ascontiguousarray(surface.elevation(axle_x))
 
     # ---------------------------------------------------------- integrate
-    n = free.size
     arrays = dict(dt=dt, m=co.masses_kg, c=beam.dashpots_N_s_m, K=co.K, Bv=Bv, Pst=Pst, kt=kt, ks=ks,
-                  Fp=Fp, Qf=Qf, Hy=np.ascontiguousarray(Hy), Hpp=np.ascontiguousarray(Hpp),
-                  dprof=np.ascontiguousarray(dprof), rigid_forces=rigid, y0=np.zeros(n), v0=np.zeros(n),
-                  z0=z0, zd0=zd0, ds0=ds0, P0=P0)
+                  Fp=Fp, Qf=Qf, Hy=Hy, Hpp=Hpp, dprof=dprof, rigid_forces=rigid, y0=np.zeros(n),
+                  v0=np.zeros(n), z0=z0, zd0=zd0, ds0=ds0, P0=P0)
     if _return_arrays:
         return arrays
-    Y = np.zeros((S, n)); V = np.zeros((S, n)); A = np.zeros((S, n))
     Z = np.zeros((S, n_ax)); ZD = np.zeros((S, n_ax)); ZDD = np.zeros((S, n_ax))
     P = np.zeros((S, n_ax)); DS = np.zeros((S, n_ax)); iters = np.zeros(S, dtype=np.int64)
-    t0 = _time.perf_counter()
-    status = _cs.integrate_crossing(*arrays.values(), solver.tolerance, solver.max_iterations,
-                                    Y, V, A, Z, ZD, ZDD, P, DS, iters)
-    wall = _time.perf_counter() - t0
+    if solver.step_solution == "iteration":
+        Y = np.zeros((S, n)); V = np.zeros((S, n)); A = np.zeros((S, n))
+        t0 = _time.perf_counter()
+        status = _cs.integrate_crossing(*arrays.values(), solver.tolerance, solver.max_iterations,
+                                        Y, V, A, Z, ZD, ZDD, P, DS, iters)
+        wall = _time.perf_counter() - t0
+    else:
+        # mass-normalised modes: Phi^T M Phi = I, Phi^T K Phi = diag(lam); the dashpots are
+        # mass-proportional (c_r = 2 zeta omega_1 m_r), so Phi^T C Phi = 2 zeta omega_1 I
+        # Qf and Hy are modal here: Qm = Phi^T Qf, Hm = Hy Phi
+        f_hz, Phi = beam.modes
+        lam = (2.0 * np.pi * f_hz) ** 2
+        cm = np.full(n, 4.0 * np.pi * beam.damping_ratio * f_hz[0])
+        Qm, Hm = Qf, Hy
+        Qh = np.zeros((S, n)); QD = np.zeros((S, n)); QDD = np.zeros((S, n))
+        GQ = np.empty((S, n, n_ax)); Wm = np.empty((S, n_ax, n_ax))
+        t0 = _time.perf_counter()
+        _cs.modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, Wm)
+        status = _cs.integrate_crossing_modal(dt, lam, cm, GQ, Hm, Wm, Bv, Pst, kt, ks, Fp, dprof, rigid,
+                                              np.zeros(n), np.zeros(n), z0, zd0, ds0, P0, solver.tolerance,
+                                              solver.max_iterations, Qh, QD, QDD, Z, ZD, ZDD, P, DS, iters)
+        wall = _time.perf_counter() - t0
+        Y = Qh @ Phi.T
+        A = QDD @ Phi.T
     last = S if status == 0 else status
     message = "The crossing was integrated to the end."
     if status != 0:
+        what = ("did not converge in {it} iterations to tolerance {tol:g}" if solver.step_solution == "iteration"
+                else "did not converge: no stick/slip pattern of the axles was consistent in {it} trials (tolerance {tol:g})")
         message = (f"Step {status} of {N} (t = {status * dt:.4g} s, x/L_b = "
-                   f"{x_front[status] / beam.length_m:.3f}) did not converge in "
-                   f"{solver.max_iterations} iterations to tolerance {solver.tolerance:g}.")
+                   f"{x_front[status] / beam.length_m:.3f}) "
+                   + what.format(it=solver.max_iterations, tol=solver.tolerance) + ".")
         if raise_on_failure:
             raise ConvergenceError(message)
 
     # ------------------------------------------------------------ statics
     Pst_hist = np.broadcast_to(Pst, (S, n_ax))
-    y_st = np.linalg.solve(co.K, np.einsum("srk,sk->sr", Qf, Pst_hist).T).T
-    yall = np.zeros((S, Nn + 1)); yall[:, free] = Y
-    yall_st = np.zeros((S, Nn + 1)); yall_st[:, free] = y_st
-    BM = yall @ co.J.T + np.einsum("srk,sk->sr", Gall, P)
-    BM_st = yall_st @ co.J.T + np.einsum("srk,sk->sr", Gall, Pst_hist)
-    Rs = yall @ co.R[sup].T + np.einsum("srk,sk->sr", Qall[:, sup, :], P)
-    Rs_st = yall_st @ co.R[sup].T + np.einsum("srk,sk->sr", Qall[:, sup, :], Pst_hist)
-
+    y_st = np.empty((S, n)); BM = np.empty((S, Nn + 1)); BM_st = np.empty((S, Nn + 1))
+    Rs = np.empty((S, sup.size)); Rs_st = np.empty((S, sup.size))
+    _cs.crossing_statics(Qall, Gall, free, sup, co.J, co.R, beam.stiffness_inverse, Y, P, Pst,
+                         y_st, BM, BM_st, Rs, Rs_st)
     node_lab, sup_lab = beam.node_labels, beam.support_labels
     axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
     hist = {
@@ -237,6 +252,8 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     if output.sections_x_over_Lb:
         xs = np.array(output.sections_x_over_Lb) * beam.length_m
         lab = tuple(f"section x/L_b={s:g}" for s in output.sections_x_over_Lb)
+        yall = np.zeros((S, Nn + 1)); yall[:, free] = Y
+        yall_st = np.zeros((S, Nn + 1)); yall_st[:, free] = y_st
         dsec, msec = _sections(co, EI, xs, axle_x, yall, BM, P)
         dsec_st, msec_st = _sections(co, EI, xs, axle_x, yall_st, BM_st, Pst_hist)
         for q, lab_v in (("deflection", dsec), ("static_deflection", dsec_st),
@@ -261,23 +278,6 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         "emulate_report_two_span": bool(solver.emulate_report_two_span),
     }
     return Result("continuous", t, x_front / beam.length_m, hist, info, int(status != 0), message)
-
-
-def _linear_interpolation(node_x, axle_x):
-    """(S, na, N+1) weights of the rigid-body (chord) part of the deflection under each axle."""
-    S, na = axle_x.shape
-    N = node_x.size - 1
-    W = np.zeros((S, na, N + 1))
-    L_b = node_x[-1]
-    for i in range(na):
-        x = axle_x[:, i]
-        on = (x > 0) & (x < L_b)
-        p = np.clip(np.searchsorted(node_x, x, side="left"), 1, N)
-        s = (x - node_x[p - 1]) / (node_x[p] - node_x[p - 1])
-        rows = np.nonzero(on)[0]
-        W[rows, i, p[rows] - 1] = 1.0 - s[rows]
-        W[rows, i, p[rows]] = s[rows]
-    return W
 
 
 def _sections(co, EI, xs, axle_x, yall, BM, P):

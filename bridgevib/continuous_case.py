@@ -33,7 +33,7 @@ VEHICLE_KEYS = ({"preset", "n_axles", "sprung_weight_ratios", "unsprung_weight_r
                 | set(quantity_keys("speed", "speed")) | set(quantity_keys("weight", "force"))
                 | set(quantity_keys("axle_spacings", "length")))
 INITIAL_KEYS = {"C", "theta_deg", "initial_friction_ratio"}
-SOLVER_KEYS = {"n_steps", "tolerance", "max_iterations", "auto_steps", "emulate_report_two_span"}
+SOLVER_KEYS = {"n_steps", "tolerance", "max_iterations", "auto_steps", "emulate_report_two_span", "step_solution"}
 OUTPUT_KEYS = {"sections_x_over_Lb", "units"}
 
 
@@ -218,6 +218,7 @@ class ContinuousCase:
         p["solver_max_iterations"] = self.solver.max_iterations
         p["solver_auto_steps"] = self.solver.auto_steps
         p["solver_emulate_report_two_span"] = self.solver.emulate_report_two_span
+        p["solver_step_solution"] = self.solver.step_solution
         # speed parameter of Chapter VI: alpha = v T_b / 2L, L = longest span
         p["speed_parameter_alpha"] = v.speed_m_s / b.fundamental_frequency_hz / (2 * max(b.span_lengths_m))
         return p

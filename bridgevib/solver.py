@@ -22,10 +22,13 @@ class SolverSettings:
         N, the number of integration steps for the whole crossing (front axle entering to
         last axle leaving). The report uses 2000 (Chapters IV-V) and 400 (Chapter III).
     tolerance : float
-        Tolerance on the change of every acceleration between two iterations of a step
-        (step 5), relative to max(|acceleration|, 0.01 m/s^2).
+        ``step_solution = "iteration"``: tolerance on the change of every acceleration
+        between two iterations of a step (step 5), relative to max(|acceleration|,
+        0.01 m/s^2).  ``"direct"``: tolerance on the axle forces' agreement with the
+        friction law, relative to the largest static axle load.
     max_iterations : int
-        Iterations allowed per step before the step is declared non-convergent.
+        Iterations allowed per step before the step is declared non-convergent (for
+        ``"direct"``: trials of the axles' stick/slip pattern).
     auto_steps : bool
         If the stability bound dt <= 0.389 T_min asks for more steps than ``n_steps``,
         use that many instead of raising.
@@ -35,6 +38,13 @@ class SolverSettings:
         not feel the bridge's nodal deflections (the chord and nodal-moment parts of y_P in
         eq. 2-77 are dropped; the bending of the loaded panel under the axle forces is
         kept).  Off by default: the physically complete coupling.
+    step_solution : {"direct", "iteration"}
+        Continuous engine: how each step's equations are solved.  ``"iteration"`` is the
+        report's procedure (steps 1-5: the nodes, then the axles, one at a time with the
+        latest values, until nothing changes).  ``"direct"`` (default) solves the same
+        equations in the bridge's modes, with the axles' stick/slip pattern found by trial
+        (docs/performance.md); it gives the same histories to the tolerance, about 20
+        times faster.
     """
 
     n_steps: int = 2000
@@ -42,6 +52,7 @@ class SolverSettings:
     max_iterations: int = 200
     auto_steps: bool = False
     emulate_report_two_span: bool = False
+    step_solution: str = "direct"
 
     def __post_init__(self):
         check_int("n_steps", self.n_steps, lo=10, hi=5_000_000)
@@ -51,3 +62,6 @@ class SolverSettings:
             if not isinstance(getattr(self, name), bool):
                 from .errors import InputError
                 raise InputError(name, getattr(self, name), "true or false")
+        if self.step_solution not in ("direct", "iteration"):
+            from .errors import InputError
+            raise InputError("step_solution", self.step_solution, "'direct' or 'iteration'")

@@ -231,13 +231,19 @@ def test_too_few_steps_is_a_clear_error_or_an_automatic_choice():
     assert r.info["n_steps"] == r.info["steps_required"] > 50
 
 
-def test_non_convergent_step_is_an_error():
+@pytest.mark.parametrize("method", ["iteration", "direct"])
+def test_non_convergent_step_is_an_error(method):
+    # one iteration never converges for the report's iteration; for the direct solution
+    # one trial fails at the first stick -> slip change of an axle (rough road)
+    beam, veh, surf = beam_preset("two-span 60-60"), vehicle_preset("HS20-44"), HalfSineProfile(7, 0.5 * IN)
+    solver = SolverSettings(max_iterations=1, step_solution=method)
     with pytest.raises(ConvergenceError, match="did not converge"):
-        simulate_continuous(beam_preset("two-span 60-60"), vehicle_preset("HS20-44"),
-                            solver=SolverSettings(max_iterations=1))
-    r = simulate_continuous(beam_preset("two-span 60-60"), vehicle_preset("HS20-44"),
-                            solver=SolverSettings(max_iterations=1), raise_on_failure=False)
+        simulate_continuous(beam, veh, surf, solver=solver)
+    r = simulate_continuous(beam, veh, surf, solver=solver, raise_on_failure=False)
     assert not r.success and r.status == 1 and "did not converge" in r.message
+    assert np.isnan(r.history("acceleration", "node 1")[-1])
+    assert simulate_continuous(beam, veh, surf, solver=SolverSettings(max_iterations=3, step_solution=method)
+                               if method == "direct" else SolverSettings(step_solution=method)).success
 
 
 @pytest.mark.parametrize("kw,param", [

@@ -31,6 +31,7 @@ product = {"surface.waves_per_span" = [0, 2]}
 [[study.cases]]
 "solver.max_iterations" = 1          # cannot converge: recorded as failed
 "solver.tolerance" = 1e-14
+"solver.step_solution" = "iteration"
 """
 
 

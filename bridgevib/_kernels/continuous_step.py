@@ -150,3 +150,297 @@ def integrate_crossing(dt, m, c, K, Bv, Pst, kt, ks, Fp, Qf, Hy, Hpp, dprof,
             P[t1, i] = p[i]
             DS[t1, i] = ds[i]
     return 0
+
+
+@njit(cache=True)
+def _solve_small(Amat, b, x):
+    """Solve Amat x = b (na <= a few) by Gaussian elimination with partial pivoting.
+    Amat and b are overwritten.  Returns False if the matrix is singular."""
+    na = b.shape[0]
+    for col in range(na):
+        piv = col
+        big = abs(Amat[col, col])
+        for r in range(col + 1, na):
+            if abs(Amat[r, col]) > big:
+                big = abs(Amat[r, col])
+                piv = r
+        if big == 0.0:
+            return False
+        if piv != col:
+            for k in range(na):
+                tmp = Amat[col, k]
+                Amat[col, k] = Amat[piv, k]
+                Amat[piv, k] = tmp
+            tmp = b[col]
+            b[col] = b[piv]
+            b[piv] = tmp
+        inv = 1.0 / Amat[col, col]
+        Amat[col, col] = inv
+        for r in range(col + 1, na):
+            f = Amat[r, col] * inv
+            for k in range(col + 1, na):
+                Amat[r, k] -= f * Amat[col, k]
+            b[r] -= f * b[col]
+    for r in range(na - 1, -1, -1):
+        acc = b[r]
+        for k in range(r + 1, na):
+            acc -= Amat[r, k] * x[k]
+        x[r] = acc * Amat[r, r]
+    return True
+
+
+@njit(cache=True)
+def modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, W):
+    """The parts of every step's equations that do not depend on the motion (see
+    :func:`integrate_crossing_modal`), for all steps at once; fill GQ and W in place.
+
+    GQ[s, k, i] = g_k Qm[s, k, i], g_k = 1 / (1 + cm_k dt/2 + lam_k dt^2/6): the modal
+    acceleration at t_s per unit force at axle i.  W[s, i, j] = -(dt^2/6) (Bv + Hm GQ)[i, j]
+    - Hpp[s, i, j]: the tire shortening at axle i per unit force at axle j.
+    """
+    S = Qm.shape[0]
+    n = lam.shape[0]
+    na = Bv.shape[0]
+    beta = dt * dt / 6.0
+    g = np.empty(n)
+    for k in range(n):
+        g[k] = 1.0 / (1.0 + 0.5 * dt * cm[k] + beta * lam[k])
+    for s in range(S):
+        for k in range(n):
+            for i in range(na):
+                GQ[s, k, i] = g[k] * Qm[s, k, i]
+        for i in range(na):
+            for j in range(na):
+                acc = Bv[i, j]
+                for k in range(n):
+                    acc += Hm[s, i, k] * GQ[s, k, j]
+                W[s, i, j] = -beta * acc - Hpp[s, i, j]
+
+
+@njit(cache=True)
+def integrate_crossing_modal(dt, lam, cm, GQ, Hm, W, Bv, Pst, kt, ks, Fp, dprof,
+                             rigid_forces, q0, qd0, z0, zd0, ds0, P0, tol, max_iter,
+                             Q, QD, QDD, Z, ZD, ZDD, P, DS, iters):
+    """Integrate the crossing with each step's equations solved directly; fill in place.
+
+    The same equations as :func:`integrate_crossing` (linear acceleration, eqs. 2-79 and
+    2-80; every equation of motion satisfied at t_{s+1}; the friction law of Fig. 2.14),
+    solved without the node-by-node iteration.  The bridge is linear with mass-proportional
+    dashpots, so in its mass-normalised modes q (y = Phi q) the equations decouple:
+
+        q''_k + cm_k q'_k + lam_k q_k = sum_i Qm[k, i] P_i.
+
+    Linear acceleration makes q''(t_{s+1}) = ab + GQ P (ab from the state at t_s alone),
+    and the vehicle z''(t_{s+1}) = -Bv (P - Pst); the tire shortening at every axle is
+    then affine in the axle forces, u = ub + W P (GQ, W from :func:`modal_step_matrices`).
+    Each axle's force is piecewise linear in u (stick: P = Pst + kt (u - ds_old); slip:
+    P = Pst + kt ks / (kt + ks) u +- kt F' / (kt + ks)), so the step is a small linear
+    system for P per stick/slip pattern.  Start from the pattern of the previous step,
+    solve, re-read the pattern from the exact return map at the new u, and repeat until
+    the forces agree with the return map to ``tol`` x max(Pst) (each trial counts as an
+    iteration).
+
+    Shapes: n modes, na axles, S instants.  lam, cm (n,) omega^2 and modal damping;
+    Hm (S, na, n) = Hy Phi; other inputs as in :func:`integrate_crossing`.  Outputs are
+    modal (Q, QD, QDD) and per axle.  Returns 0 on success or (s + 1) for the step
+    s -> s+1 whose stick/slip pattern did not settle.
+    """
+    S = GQ.shape[0]
+    n = lam.shape[0]
+    na = Pst.shape[0]
+    beta = dt * dt / 6.0
+    pg = np.empty(n)     # -g_k: modal acceleration per unit of the predicted forces
+    for k in range(n):
+        pg[k] = -1.0 / (1.0 + 0.5 * dt * cm[k] + beta * lam[k])
+    c_stick = np.empty(na); c_slip = np.empty(na); e_slip = np.empty(na); BvPst = np.zeros(na)
+    for i in range(na):
+        c_stick[i] = kt[i]
+        c_slip[i] = kt[i] * ks[i] / (kt[i] + ks[i])
+        e_slip[i] = kt[i] * Fp[i] / (kt[i] + ks[i]) if Fp[i] < np.inf else 0.0
+        for k in range(na):
+            BvPst[i] += Bv[i, k] * Pst[k]
+    pmax = 0.0
+    for i in range(na):
+        pmax = max(pmax, abs(Pst[i]))
+    ptol = tol * max(pmax, 1.0)
+    # initial state
+    for k in range(n):
+        Q[0, k] = q0[k]
+        QD[0, k] = qd0[k]
+    for i in range(na):
+        Z[0, i] = z0[i]
+        ZD[0, i] = zd0[i]
+        P[0, i] = P0[i]
+        DS[0, i] = ds0[i]
+    # q''(0) = Qm(0) P - cm q' - lam q, with Qm = GQ / g
+    for k in range(n):
+        f = -cm[k] * QD[0, k] - lam[k] * Q[0, k]
+        for i in range(na):
+            f -= GQ[0, k, i] / pg[k] * P[0, i]
+        QDD[0, k] = f
+    for i in range(na):
+        acc = 0.0
+        if not rigid_forces:
+            for k in range(na):
+                acc -= Bv[i, k] * (P[0, k] - Pst[k])
+        ZDD[0, i] = acc
+    qb = np.empty(n); vb = np.empty(n); ab = np.empty(n)
+    zb = np.empty(na); ub = np.empty(na); p = np.empty(na); ds = np.empty(na)
+    ce = np.empty(na); ee = np.empty(na)
+    Amat = np.empty((na, na)); rhs = np.empty(na)
+    state = np.zeros(na, dtype=np.int64)     # 0 stick, +1 / -1 slip in that sense
+    for s in range(S - 1):
+        t1 = s + 1
+        # the part of the new state that does not depend on the new forces
+        for k in range(n):
+            qb[k] = Q[s, k] + dt * QD[s, k] + 2.0 * beta * QDD[s, k]
+            vb[k] = QD[s, k] + 0.5 * dt * QDD[s, k]
+            ab[k] = (cm[k] * vb[k] + lam[k] * qb[k]) * pg[k]
+        for i in range(na):
+            zb[i] = Z[s, i] + dt * ZD[s, i] + 2.0 * beta * ZDD[s, i]
+        it = 1
+        if rigid_forces:
+            for i in range(na):
+                p[i] = P0[i]
+                ds[i] = DS[s, i]
+        else:
+            for i in range(na):
+                acc = zb[i] + beta * BvPst[i] + dprof[t1, i]
+                for k in range(n):
+                    acc -= Hm[t1, i, k] * (qb[k] + beta * ab[k])
+                ub[i] = acc
+            settled = False
+            it = 0
+            while it < max_iter:
+                it += 1
+                for i in range(na):
+                    if state[i] == 0:
+                        ce[i] = c_stick[i]
+                        ee[i] = Pst[i] - c_stick[i] * DS[s, i]
+                    else:
+                        ce[i] = c_slip[i]
+                        ee[i] = Pst[i] + state[i] * e_slip[i]
+                for i in range(na):
+                    for j in range(na):
+                        Amat[i, j] = -ce[i] * W[t1, i, j]
+                    Amat[i, i] += 1.0
+                    rhs[i] = ce[i] * ub[i] + ee[i]
+                if not _solve_small(Amat, rhs, p):
+                    break
+                settled = True
+                for i in range(na):
+                    u = ub[i]
+                    for j in range(na):
+                        u += W[t1, i, j] * p[j]
+                    # the exact return map (friction_force) at this u
+                    dso = DS[s, i]
+                    F = kt[i] * (u - dso) - ks[i] * dso
+                    if abs(F) <= Fp[i]:
+                        state[i] = 0
+                        pt = Pst[i] + kt[i] * (u - dso)
+                        ds[i] = dso
+                    else:
+                        state[i] = 1 if F > 0.0 else -1
+                        pt = Pst[i] + c_slip[i] * u + state[i] * e_slip[i]
+                        ds[i] = u - (pt - Pst[i]) / kt[i]
+                    if abs(pt - p[i]) > ptol:
+                        settled = False
+                if settled:
+                    break
+            if not settled:
+                iters[t1] = it
+                return s + 1
+        iters[t1] = it
+        # the new state
+        for k in range(n):
+            f = ab[k]
+            for i in range(na):
+                f += GQ[t1, k, i] * p[i]
+            QDD[t1, k] = f
+            Q[t1, k] = qb[k] + beta * f
+            QD[t1, k] = vb[k] + 0.5 * dt * f
+        for i in range(na):
+            a1 = 0.0
+            if not rigid_forces:
+                for j in range(na):
+                    a1 -= Bv[i, j] * (p[j] - Pst[j])
+            ZDD[t1, i] = a1
+            Z[t1, i] = zb[i] + beta * a1
+            ZD[t1, i] = ZD[s, i] + 0.5 * dt * (ZDD[s, i] + a1)
+            P[t1, i] = p[i]
+            DS[t1, i] = ds[i]
+    return 0
+
+
+@njit(cache=True)
+def crossing_statics(Qall, Gall, free, sup, J, R, Kinv, Y, P, Pst, Yst, BM, BM_st, Rs, Rs_st):
+    """Moments and reactions by statics at every instant, and the static response; in place.
+
+    Qall, Gall (S, N+1, na): reactions and moments per unit axle load with the nodes held;
+    J, R (N+1, N+1): nodal moments and reactions per unit nodal deflection; Kinv (n, n)
+    the inverse of the free nodes' stiffness; Y (S, n) deflections of the free nodes;
+    P (S, na) axle forces.  Outputs: Yst (S, n) static deflections under Pst;
+    BM, BM_st (S, N+1) nodal moments; Rs, Rs_st (S, n_sup) support reactions.
+
+    The sums run column by column (r innermost), so that the additions are independent.
+    """
+    S = Qall.shape[0]
+    N1 = Qall.shape[1]
+    na = Qall.shape[2]
+    n = free.shape[0]
+    nsup = sup.shape[0]
+    JT = np.empty((n, N1))          # JT[a, r] = J[r, free[a]]
+    KinvT = np.ascontiguousarray(Kinv.T)
+    RT = np.empty((n, nsup))
+    for a in range(n):
+        for r in range(N1):
+            JT[a, r] = J[r, free[a]]
+        for q in range(nsup):
+            RT[a, q] = R[sup[q], free[a]]
+    f = np.empty(n)
+    m = np.empty(N1)
+    mst = np.empty(N1)
+    for s in range(S):
+        for a in range(n):
+            f[a] = 0.0
+            Yst[s, a] = 0.0
+        for i in range(na):
+            for a in range(n):
+                f[a] += Qall[s, free[a], i] * Pst[i]
+        for b in range(n):
+            for a in range(n):
+                Yst[s, a] += KinvT[b, a] * f[b]
+        for r in range(N1):
+            m[r] = 0.0
+            mst[r] = 0.0
+        for i in range(na):
+            pi = P[s, i]
+            psi = Pst[i]
+            for r in range(N1):
+                g = Gall[s, r, i]
+                m[r] += g * pi
+                mst[r] += g * psi
+        for a in range(n):
+            ya = Y[s, a]
+            yst = Yst[s, a]
+            for r in range(N1):
+                m[r] += JT[a, r] * ya
+                mst[r] += JT[a, r] * yst
+        for r in range(N1):
+            BM[s, r] = m[r]
+            BM_st[s, r] = mst[r]
+        for q in range(nsup):
+            r = sup[q]
+            v = 0.0
+            vst = 0.0
+            for i in range(na):
+                v += Qall[s, r, i] * P[s, i]
+                vst += Qall[s, r, i] * Pst[i]
+            Rs[s, q] = v
+            Rs_st[s, q] = vst
+        for a in range(n):
+            ya = Y[s, a]
+            yst = Yst[s, a]
+            for q in range(nsup):
+                Rs[s, q] += RT[a, q] * ya
+                Rs_st[s, q] += RT[a, q] * yst

@@ -217,3 +217,129 @@ def crossing_load_coefficients(h, d, cof_L, cof_R, node_x, axle_x, Q, G, Hp, Hm)
                 else:
                     bi = hp - ai
                     Hp[s, i, k] = ak * bi * (hp * hp - ak * ak - bi * bi) / (6.0 * hp)
+
+
+@njit(cache=True)
+def panel_end_moment_responses(h, d, cof_L, cof_R, GA, GB, QA, QB):
+    """Responses of the held beam to a unit fixed-end moment of one panel, distributed.
+
+    GA[p, r], QA[p, r]: nodal bending moments (sagging +) and upward reactions at nodes
+    r = 0..N when the clockwise end moment of panel p at its left end is 1; GB, QB the
+    same for its right end.  Distribution is linear, so a load anywhere in panel p gives
+    G = M_A GA[p] + M_B GB[p] (and the same for Q, plus the panel's statical reactions):
+    the same numbers as :func:`unit_load_coefficients` without one distribution per load.
+    Shapes (N+1, N+1); row 0 unused.
+    """
+    N = h.shape[0] - 1
+    Ma = np.zeros(N + 2)
+    Mb = np.zeros(N + 2)
+    col = np.empty(N + 1)
+    out = np.empty(N + 1)
+    for p in range(1, N + 1):
+        for left in (True, False):
+            Ma[:] = 0.0
+            Mb[:] = 0.0
+            if left:
+                Ma[p] = 1.0
+            else:
+                Mb[p] = 1.0
+            _distribute(Ma, Mb, d, cof_L, cof_R)
+            col[0] = Ma[1]
+            for r in range(1, N + 1):
+                col[r] = -Mb[r]
+            reactions_from_moments(h, col, out)
+            for r in range(N + 1):
+                if left:
+                    GA[p, r] = col[r]
+                    QA[p, r] = out[r]
+                else:
+                    GB[p, r] = col[r]
+                    QB[p, r] = out[r]
+
+
+@njit(cache=True)
+def crossing_axle_coefficients(h, node_x, GA, GB, QA, QB, QAB, QBB, JB, B, axle_x, couple_nodes,
+                               Q, G, QfB, HyB, Hpp):
+    """Everything the step loop needs about where the axles are, for every step (EI = 1).
+
+    Q[s, r, i], G[s, r, i]: reactions and nodal moments at nodes 0..N for a unit load at
+    axle i, all nodes held (as :func:`crossing_load_coefficients`); GA, GB, QA, QB from
+    :func:`panel_end_moment_responses`.
+    Hpp[s, i, k]: deflection under axle i per unit load at axle k with the nodes held (the
+    nodal moments the load causes, G, plus the simple-beam deflection when both axles are
+    inside the same panel); divide by EI.
+
+    The deflections of the nodes are written y = B c in a basis B (N+1, nb) with zero rows
+    at the supports (the free nodes themselves, or the bridge's modes), and
+    QfB[s, b, i] = (B^T Q)[b, i] is the generalised force per unit load at axle i;
+    HyB[s, i, b] the deflection under axle i per unit c_b (the chord between the panel's
+    end nodes, eq. 2-77, plus the bending of the panel by the nodal moments J B c), zero if
+    ``couple_nodes`` is False.  QAB = QA B, QBB = QB B and JB = J B (N+1, nb) are computed
+    once by the caller.
+
+    Panels are found by walking forward from the previous step's panel (the axles move
+    forward).  Axles off the bridge (x <= 0 or x >= L_b) get zero coefficients.
+    """
+    n_s = axle_x.shape[0]
+    n_ax = axle_x.shape[1]
+    N = h.shape[0] - 1
+    nb = B.shape[1]
+    L_b = node_x[N]
+    panel = np.zeros(n_ax, dtype=np.int64)
+    walk = np.ones(n_ax, dtype=np.int64)
+    hm0 = np.zeros(n_ax)
+    hm1 = np.zeros(n_ax)
+    for s in range(n_s):
+        for i in range(n_ax):
+            x = axle_x[s, i]
+            panel[i] = 0
+            if x <= 0.0 or x >= L_b:
+                continue
+            p = walk[i]
+            while p > 1 and x <= node_x[p - 1]:
+                p -= 1
+            while p < N and x > node_x[p]:
+                p += 1
+            walk[i] = p
+            panel[i] = p
+            hp = h[p]
+            a = x - node_x[p - 1]
+            b = hp - a
+            FA = -a * b * b / (hp * hp)
+            FB = a * a * b / (hp * hp)
+            for r in range(N + 1):
+                G[s, r, i] = FA * GA[p, r] + FB * GB[p, r]
+                Q[s, r, i] = FA * QA[p, r] + FB * QB[p, r]
+            Q[s, p - 1, i] += b / hp
+            Q[s, p, i] += a / hp
+            si = a / hp
+            for k in range(nb):
+                QfB[s, k, i] = (FA * QAB[p, k] + FB * QBB[p, k]
+                                + (1.0 - si) * B[p - 1, k] + si * B[p, k])
+            # deflection at the axle of the simply supported panel under end moments
+            # (sagging +): y = h^2/6 [M_A (2s - 3s^2 + s^3) + M_B (s - s^3)]
+            hm0[i] = hp * hp / 6.0 * (2.0 * si - 3.0 * si * si + si ** 3)
+            hm1[i] = hp * hp / 6.0 * (si - si ** 3)
+            if couple_nodes:
+                for k in range(nb):
+                    HyB[s, i, k] = (hm0[i] * JB[p - 1, k] + hm1[i] * JB[p, k]
+                                    + (1.0 - si) * B[p - 1, k] + si * B[p, k])
+        for i in range(n_ax):
+            p = panel[i]
+            if p == 0:
+                continue
+            hp = h[p]
+            ai = axle_x[s, i] - node_x[p - 1]
+            for k in range(n_ax):
+                v = hm0[i] * G[s, p - 1, k] + hm1[i] * G[s, p, k]
+                xk = axle_x[s, k]
+                if panel[k] == p and xk < node_x[p]:
+                    ak = xk - node_x[p - 1]
+                    # simple beam: unit load at ak, deflection at ai
+                    if ai <= ak:
+                        bk = hp - ak
+                        v += bk * ai * (hp * hp - bk * bk - ai * ai) / (6.0 * hp)
+                    else:
+                        bi = hp - ai
+                        v += ak * bi * (hp * hp - ak * ak - bi * bi) / (6.0 * hp)
+                Hpp[s, i, k] = v

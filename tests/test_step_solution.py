@@ -1,0 +1,127 @@
+"""The direct step solution and the one-pass coefficient and statics kernels against the
+report's iteration and the slow, obvious versions of the same sums."""
+import numpy as np
+import pytest
+
+from bridgevib.beam import ContinuousBeam, beam_preset
+from bridgevib.continuous import MovingForces, simulate_continuous
+from bridgevib.initial import InitialConditions
+from bridgevib.solver import SolverSettings
+from bridgevib.surface import HalfSineProfile, LevelSurface
+from bridgevib.units import IN
+from bridgevib.vehicle import vehicle_preset
+from bridgevib._kernels import moment_distribution as md
+
+INF = float("inf")
+
+
+def _histories(r, beam, n_ax):
+    a = np.column_stack([r.history("acceleration", k) for k in beam.node_labels])
+    P = np.column_stack([r.history("interacting_force", f"axle {i + 1}") for i in range(n_ax)])
+    M = np.column_stack([r.history("moment", k) for k in beam.node_labels + beam.support_labels])
+    return a, P, M
+
+
+@pytest.mark.parametrize("bridge,vehicle,mu,surface,C", [
+    ("three-span 64-80-64", "HS20-44", 0.15, HalfSineProfile(7, 0.5 * IN), ()),
+    ("three-span 64-80-64", "HS20-44", 0.0, LevelSurface(), (0.1,)),
+    ("three-span 64-80-64", "HS20-44", INF, HalfSineProfile(3, 0.5 * IN), ()),
+    ("two-span 60-60", "typical 2-axle", 0.15, HalfSineProfile(5, 0.25 * IN), (0.2,)),
+    ("two-span 60-60", "typical 1-axle", 0.05, HalfSineProfile(2, 1.0 * IN), ()),
+    ("two-span 60-60", "HS20-44", 0.15, LevelSurface(), (0.3,)),
+])
+def test_direct_solution_equals_the_report_iteration(bridge, vehicle, mu, surface, C):
+    beam = beam_preset(bridge)
+    v0 = vehicle_preset(vehicle)
+    veh = vehicle_preset(vehicle, interleaf_friction=(mu,) * v0.n_axles)
+    init = InitialConditions(C=C, theta_deg=(0.0,) if C else ())
+    r = {m: simulate_continuous(beam, veh, surface, init, SolverSettings(step_solution=m))
+         for m in ("direct", "iteration")}
+    for x, ref in zip(_histories(r["direct"], beam, veh.n_axles), _histories(r["iteration"], beam, veh.n_axles)):
+        assert np.max(np.abs(x - ref)) < 1e-9 * np.max(np.abs(ref))
+    assert r["direct"].info["iterations_max"] <= 3
+
+
+def test_direct_solution_two_span_emulation_and_moving_forces():
+    beam = beam_preset("two-span 60-60")
+    veh = vehicle_preset("HS20-44")
+    for load, kw in ((veh, dict(emulate_report_two_span=True)), (MovingForces((1e5, 2e5), (0.0, 6.0), 20.0), {})):
+        r = {m: simulate_continuous(beam, load, HalfSineProfile(4, 0.5 * IN), solver=SolverSettings(step_solution=m, **kw))
+             for m in ("direct", "iteration")}
+        n_ax = load.n_axles
+        for x, ref in zip(_histories(r["direct"], beam, n_ax), _histories(r["iteration"], beam, n_ax)):
+            assert np.max(np.abs(x - ref)) < 1e-9 * np.max(np.abs(ref))
+
+
+def _reference_axle_coefficients(beam, axle_x, couple):
+    """The slow path: one moment distribution per load position
+    (crossing_load_coefficients), then the chord interpolation and the sums in NumPy."""
+    co = beam.coefficients
+    S, na = axle_x.shape
+    N = co.node_x_m.size - 1
+    Q = np.zeros((S, N + 1, na)); G = np.zeros((S, N + 1, na))
+    Hp = np.zeros((S, na, na)); Hm = np.zeros((S, na, N + 1))
+    md.crossing_load_coefficients(co.panel_lengths_m, co.distribution_right, co.carry_over_left,
+                                  co.carry_over_right, co.node_x_m, axle_x, Q, G, Hp, Hm)
+    Lin = np.zeros((S, na, N + 1))
+    for s in range(S):
+        for i in range(na):
+            x = axle_x[s, i]
+            if 0 < x < co.node_x_m[-1]:
+                p = int(np.clip(np.searchsorted(co.node_x_m, x), 1, N))
+                t = (x - co.node_x_m[p - 1]) / co.panel_lengths_m[p]
+                Lin[s, i, p - 1], Lin[s, i, p] = 1 - t, t
+    Hy = (Lin + Hm @ (co.J / beam.EI_N_m2))[:, :, co.free] * couple
+    Hpp = np.einsum("sir,srk->sik", Hm, G) + Hp
+    return Q, G, Hy, Hpp
+
+
+@pytest.mark.parametrize("modal", [False, True])
+def test_axle_coefficients_equal_one_distribution_per_load(modal):
+    beam = ContinuousBeam((9.0, 13.0, 7.0), (3, 5, 2), 3e9, 5000.0, 0.02)
+    co = beam.coefficients
+    rng = np.random.default_rng(3)
+    front = np.sort(rng.uniform(-2.0, 40.0, 300))
+    front = np.concatenate([front, co.node_x_m[1:-1]])     # axles exactly on panel points
+    front.sort()
+    axle_x = front[:, None] - np.array([0.0, 1.2, 4.0])[None, :]
+    Q0, G0, Hy0, Hpp0 = _reference_axle_coefficients(beam, axle_x, 1.0)
+    S, na = axle_x.shape
+    N, n = co.node_x_m.size - 1, co.free.size
+    Q = np.zeros((S, N + 1, na)); G = np.zeros((S, N + 1, na))
+    QfB = np.zeros((S, n, na)); HyB = np.zeros((S, na, n)); Hpp = np.zeros((S, na, na))
+    B, QAB, QBB, JB = beam.modal_basis if modal else beam.nodal_basis
+    md.crossing_axle_coefficients(co.panel_lengths_m, co.node_x_m, *beam.panel_responses, QAB, QBB, JB, B,
+                                  axle_x, True, Q, G, QfB, HyB, Hpp)
+    Bf = B[co.free]
+    np.testing.assert_allclose(Q, Q0, atol=1e-12)
+    np.testing.assert_allclose(G, G0, atol=1e-12 * np.abs(G0).max())
+    np.testing.assert_allclose(Hpp, Hpp0, atol=1e-12 * np.abs(Hpp0).max())
+    np.testing.assert_allclose(QfB, np.einsum("rb,sri->sbi", Bf, Q0[:, co.free, :]), atol=1e-12 * np.abs(QfB).max())
+    np.testing.assert_allclose(HyB, Hy0 @ Bf, atol=1e-12 * np.abs(HyB).max())
+
+
+def test_statics_kernel_equals_numpy():
+    from bridgevib._kernels.continuous_step import crossing_statics
+    beam = beam_preset("three-span 64-80-64")
+    co = beam.coefficients
+    rng = np.random.default_rng(1)
+    S, na, N, n = 50, 3, co.node_x_m.size - 1, co.free.size
+    Q = rng.normal(size=(S, N + 1, na)); G = rng.normal(size=(S, N + 1, na))
+    Y = rng.normal(size=(S, n)); P = rng.normal(size=(S, na)); Pst = rng.normal(size=na)
+    out = [np.empty((S, n)), np.empty((S, N + 1)), np.empty((S, N + 1)),
+           np.empty((S, co.supports.size)), np.empty((S, co.supports.size))]
+    crossing_statics(Q, G, co.free, co.supports, co.J, co.R, beam.stiffness_inverse, Y, P, Pst, *out)
+    Yst = np.linalg.solve(co.K, (Q[:, co.free, :] @ Pst).T).T
+    yall = np.zeros((S, N + 1)); yall[:, co.free] = Y
+    yst = np.zeros((S, N + 1)); yst[:, co.free] = Yst
+    ref = [Yst, yall @ co.J.T + np.einsum("srk,sk->sr", G, P), yst @ co.J.T + G @ Pst,
+           (yall @ co.R.T + np.einsum("srk,sk->sr", Q, P))[:, co.supports], (yst @ co.R.T + Q @ Pst)[:, co.supports]]
+    for x, r in zip(out, ref):
+        np.testing.assert_allclose(x, r, rtol=1e-9, atol=1e-9 * np.abs(r).max())
+
+
+def test_bad_step_solution_is_named():
+    from bridgevib.errors import InputError
+    with pytest.raises(InputError, match="'step_solution' parameter must be 'direct' or 'iteration'; got 'newton'"):
+        SolverSettings(step_solution="newton")
