@@ -8,8 +8,7 @@ linear-acceleration method.  For moving forces our kernel solves each step direc
 the two histories differ by round-off only: measured with openseespy 3.7.1.2 (Linux wheel)
 1e-13 of the peak deflection and 1.4e-12 to 3.7e-12 of the peak acceleration, growing with
 the number of steps (1.3e-12 of the peak deflection at N = 20000).  The tolerances are 1e-10
-and 1e-9, loose enough for another BLAS or CPU and still far below any modelling difference
-(a different load distribution or mass lumping shows at 1e-3 and above).
+and 1e-9: loose enough for another BLAS or CPU, and still round-off level.
 """
 import importlib.util
 from pathlib import Path
