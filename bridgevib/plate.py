@@ -29,6 +29,7 @@ wheel path.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -121,15 +122,23 @@ def y_functions(n_functions: int, eta, derivative: int = 0) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=None)
 def _y_integrals(nf: int):
+    """int_0^1 Y Y^T, Y' Y'^T, Y'' Y''^T d eta (400-point Gauss), read-only; they depend on
+    nf alone, so they are computed once per process."""
     Y = y_functions(nf, _GL_X)
     Y1 = y_functions(nf, _GL_X, 1)
     Y2 = y_functions(nf, _GL_X, 2)
     w = _GL_W[:, None]
-    return Y.T @ (w * Y), Y1.T @ (w * Y1), Y2.T @ (w * Y2)
+    return tuple(_read_only(a) for a in (Y.T @ (w * Y), Y1.T @ (w * Y1), Y2.T @ (w * Y2)))
 
 
 # --------------------------------------------------------------------------- bridge
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
 def _girder_arrays(n, interior, exterior):
     arr = np.full(n, float(interior))
     if n >= 2:
@@ -201,28 +210,27 @@ class PlateBridge:
         object.__setattr__(self, "n_girders", int(self.n_girders))
 
     # derived -------------------------------------------------------------
-    @property
+    @functools.cached_property
     def girder_eta(self) -> np.ndarray:
-        """Transverse positions eta_i = y_i / b of the girders (beam 1 first)."""
-        if self.n_girders == 1:
-            return np.array([0.5])
-        return np.linspace(0.0, 1.0, self.n_girders)
+        """Transverse positions eta_i = y_i / b of the girders (beam 1 first); read-only."""
+        eta = np.array([0.5]) if self.n_girders == 1 else np.linspace(0.0, 1.0, self.n_girders)
+        return _read_only(eta)
 
     @property
     def spacing_m(self) -> float:
         return self.width_m / max(self.n_girders - 1, 1)
 
-    @property
+    @functools.cached_property
     def EI(self) -> np.ndarray:
-        return _girder_arrays(self.n_girders, self.EI_interior_N_m2, self.EI_exterior_N_m2)
+        return _read_only(_girder_arrays(self.n_girders, self.EI_interior_N_m2, self.EI_exterior_N_m2))
 
-    @property
+    @functools.cached_property
     def GJ(self) -> np.ndarray:
-        return _girder_arrays(self.n_girders, self.GJ_interior_N_m2, self.GJ_exterior_N_m2)
+        return _read_only(_girder_arrays(self.n_girders, self.GJ_interior_N_m2, self.GJ_exterior_N_m2))
 
-    @property
+    @functools.cached_property
     def girder_mass(self) -> np.ndarray:
-        return _girder_arrays(self.n_girders, self.mass_interior_kg_m, self.mass_exterior_kg_m)
+        return _read_only(_girder_arrays(self.n_girders, self.mass_interior_kg_m, self.mass_exterior_kg_m))
 
     @property
     def mass_per_length_kg_m(self) -> float:
