@@ -14,6 +14,7 @@ a load anywhere in a panel, and angle coefficients theta_r (eq. 2-70).
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -245,6 +246,27 @@ class ContinuousBeam:
                                        c.carry_over_right, c.node_x_m,
                                        np.array([[float(x_m)]]), Q, Gm, Hp, Hm)
         return Q[0, :, 0], Gm[0, :, 0]
+
+
+_SHARED: "OrderedDict[ContinuousBeam, ContinuousBeam]" = OrderedDict()
+
+
+def shared_beam(beam: ContinuousBeam, max_kept: int = 32) -> ContinuousBeam:
+    """The equal beam built earlier in this process, if any, else ``beam`` itself.
+
+    A beam's coefficients, modes and load responses are cached on the instance; a sweep
+    builds one beam per case, mostly equal ones, so the case builders pass them through
+    here and the coefficients are computed once per distinct beam and process (the last
+    ``max_kept`` distinct beams are kept).
+    """
+    hit = _SHARED.get(beam)
+    if hit is not None:
+        _SHARED.move_to_end(beam)
+        return hit
+    _SHARED[beam] = beam
+    while len(_SHARED) > max_kept:
+        _SHARED.popitem(last=False)
+    return beam
 
 
 # ----------------------------------------------------------------------- presets

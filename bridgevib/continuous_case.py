@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .beam import ContinuousBeam, BEAM_PRESETS, beam_preset, bpr_section_properties, E_STEEL_PA
+from .beam import ContinuousBeam, BEAM_PRESETS, beam_preset, bpr_section_properties, shared_beam, E_STEEL_PA
 from .continuous import OutputRequest, simulate_continuous
 from .errors import InputError, check_choice, check_int, check_keys, check_positive, check_range
 from .initial import InitialConditions
@@ -115,7 +115,7 @@ def _build_beam(d: dict) -> ContinuousBeam:
     zeta = d.get("damping_ratio", base.damping_ratio if base else 0.02)
     name = d.get("name") or (base.name if base and "girder" not in d and spans == list(base.span_lengths_m) else
                              "-".join(f"{L / FT:g}" for L in spans) + " ft")
-    return ContinuousBeam(tuple(spans), tuple(panels), EI, mass, zeta, name)
+    return shared_beam(ContinuousBeam(tuple(spans), tuple(panels), EI, mass, zeta, name))
 
 
 def _build_vehicle(d: dict, beam: ContinuousBeam) -> Vehicle:

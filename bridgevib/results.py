@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from .units import OUTPUT_UNITS
+from ._kernels import peaks as _peaks
 
 __all__ = ["Result", "QUANTITIES", "signed_peak", "column_name"]
 
@@ -69,15 +70,11 @@ def _factor(quantity: str, units: str) -> float:
 
 def signed_peaks(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Column-wise :func:`signed_peak` of a 2-D array: values and indices (-1 where all NaN)."""
-    v = np.asarray(values, dtype=float)
-    if v.shape[0] == 0:
-        return np.full(v.shape[1], np.nan), np.full(v.shape[1], -1)
-    mag = np.where(np.isnan(v), -1.0, np.abs(v))
-    i = np.argmax(mag, axis=0)
-    cols = np.arange(v.shape[1])
-    allnan = mag[i, cols] < 0
-    peak = np.where(allnan, np.nan, v[i, cols])
-    return peak, np.where(allnan, -1, i)
+    v = np.ascontiguousarray(values, dtype=float)
+    peak = np.empty(v.shape[1])
+    index = np.empty(v.shape[1], dtype=np.int64)
+    _peaks.signed_peaks(v, peak, index)
+    return peak, index
 
 
 def signed_peak(values: np.ndarray) -> tuple[float, int]:
@@ -150,27 +147,32 @@ class Result:
         interacting force) the peak crawl value and the dynamic increment
         ``peak_dynamic / peak_static - 1`` (by magnitude) are added.
         """
+        return pd.DataFrame(self.peak_records(units))
+
+    def peak_records(self, units: str = "si") -> list[dict[str, Any]]:
+        """The rows of :meth:`peaks` as a list of dicts (one per location, in order), without
+        building a DataFrame: what a sweep writes for every case."""
         rows: dict[str, dict[str, Any]] = {}
-        order: list[str] = []
         for q, (labels, values) in self.histories.items():
             f = _factor(q, units)
             col = column_name(q, units)
+            xcol = f"{q}_x_over_Lb"
             pk, idx = signed_peaks(values)
             xo = np.where(idx >= 0, self.x_over_Lb[np.maximum(idx, 0)], np.nan)
-            for j, loc in enumerate(labels):
-                if loc not in rows:
-                    rows[loc] = {"location": loc}
-                    order.append(loc)
-                rows[loc][col] = float(pk[j]) * f
-                rows[loc][f"{q}_x_over_Lb"] = float(xo[j])
+            for loc, v, x in zip(labels, (pk * f).tolist(), xo.tolist()):
+                r = rows.get(loc)
+                if r is None:
+                    r = rows[loc] = {"location": loc}
+                r[col] = v
+                r[xcol] = x
         for q, qs in STATIC_OF.items():
             cq, cs = column_name(q, units), column_name(qs, units)
-            for loc in order:
-                r = rows[loc]
+            inc = f"{q}_dynamic_increment"
+            for r in rows.values():
                 if cq in r and cs in r:
                     s = abs(r[cs])
-                    r[f"{q}_dynamic_increment"] = (abs(r[cq]) / s - 1.0) if s > 0 else float("nan")
-        return pd.DataFrame([rows[k] for k in order])
+                    r[inc] = (abs(r[cq]) / s - 1.0) if s > 0 else float("nan")
+        return list(rows.values())
 
     def history_frame(self, units: str = "si") -> pd.DataFrame:
         """Tidy histories: one row per step and location, one column per quantity."""

@@ -29,7 +29,7 @@ studies (Art. 4.5.1.3), rather than Table 4.1's ranges.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from functools import cached_property
 
 import numpy as np
@@ -218,13 +218,30 @@ class Vehicle:
     def frequencies_hz(self, active: str = "tire") -> np.ndarray:
         """Natural frequencies of the vehicle on a rigid level road (Hz), with every
         axle on its tire spring (``active='tire'``) or springs in series ('series')."""
-        k = self.tire_stiffness_N_m if active == "tire" else self.series_stiffness_N_m
-        M = self.mass_matrix_kg
-        w2 = np.linalg.eigvals(np.linalg.solve(M, np.diag(k)))
-        return np.sort(np.sqrt(np.abs(w2.real))) / (2 * np.pi)
+        key = tuple(getattr(self, f.name) for f in fields(self) if f.name not in ("speed_m_s", "name"))
+        return _frequencies_hz(key, self, active).copy()
 
     def with_speed(self, speed_m_s: float) -> "Vehicle":
         return replace(self, speed_m_s=speed_m_s)
+
+
+_FREQ_CACHE: dict = {}
+
+
+def _frequencies_hz(key: tuple, vehicle: Vehicle, active: str) -> np.ndarray:
+    """Vehicle.frequencies_hz, once per distinct vehicle (``key``: every field but the speed
+    and the name, which do not change the frequencies)."""
+    hit = _FREQ_CACHE.get((key, active))
+    if hit is not None:
+        return hit
+    k = vehicle.tire_stiffness_N_m if active == "tire" else vehicle.series_stiffness_N_m
+    M = vehicle.mass_matrix_kg
+    w2 = np.linalg.eigvals(np.linalg.solve(M, np.diag(k)))
+    f = np.sort(np.sqrt(np.abs(w2.real))) / (2 * np.pi)
+    if len(_FREQ_CACHE) > 256:
+        _FREQ_CACHE.clear()
+    _FREQ_CACHE[(key, active)] = f
+    return f
 
 
 # ------------------------------------------------------------------ presets

@@ -386,18 +386,69 @@ def builder_name(builder: Callable | str | None) -> str:
 
 
 # ---------------------------------------------------------------------- plan
-@dataclass
-class CaseSpec:
-    """One expanded, validated case of a plan."""
+class _Shared:
+    """What the cases of one study share: the base case (set paths applied), the paths whose
+    values the dataset carries, and the builder.  Held once, referenced by every case."""
 
-    index: int
-    case_id: str
-    study: str
-    overrides: dict
-    case: dict
-    engine: str
-    parameters: dict
-    values: dict = field(default_factory=dict)   # value of every varied or set path in this case
+    __slots__ = ("base", "paths", "builder")
+
+    def __init__(self, base: dict, paths: list, builder: Callable):
+        self.base, self.paths, self.builder = base, paths, builder
+
+
+class CaseSpec:
+    """One expanded, validated case of a plan.
+
+    Only the index, id, study, engine and the axis values (``overrides``) are stored per
+    case; the full case dict, its ``values`` and its ``parameters()`` are rebuilt from the
+    study's shared base when asked for, so that a plan of 100 000 cases stays small.
+    ``case`` is kept once read (so that it can be edited before a run); the runner reads
+    :meth:`case_dict`, which does not keep it.
+    """
+
+    __slots__ = ("index", "case_id", "study", "overrides", "engine", "_shared", "_case", "_parameters")
+
+    def __init__(self, index: int, case_id: str, study: str, overrides: dict, shared: _Shared,
+                 engine: str = ""):
+        self.index, self.case_id, self.study, self.overrides = index, case_id, study, overrides
+        self.engine, self._shared, self._case, self._parameters = engine, shared, None, None
+
+    def case_dict(self) -> dict:
+        """The full case dict (a fresh copy unless :attr:`case` was read and kept)."""
+        if self._case is not None:
+            return self._case
+        d = copy.deepcopy(self._shared.base)
+        for p, v in self.overrides.items():
+            _set_path(d, p, v, "", "")
+        return d
+
+    @property
+    def case(self) -> dict:
+        if self._case is None:
+            self._case = self.case_dict()
+        return self._case
+
+    @property
+    def values(self) -> dict:
+        """The value of every path the grid varies or sets, read back from this case."""
+        d = self.case_dict()
+        out = {}
+        for p in self._shared.paths:
+            ok, v = _get_path(d, p)
+            if ok:
+                out[p] = v
+        return out
+
+    @property
+    def parameters(self) -> dict:
+        """``case.parameters()`` of the built case (built on first use)."""
+        if self._parameters is None:
+            self._parameters = dict(self._shared.builder(self.case_dict()).parameters())
+        return self._parameters
+
+    def __repr__(self) -> str:
+        return f"CaseSpec(index={self.index}, case_id={self.case_id[:12]!r}, study={self.study!r}, " \
+               f"overrides={self.overrides!r})"
 
 
 @dataclass
@@ -422,6 +473,9 @@ class Plan:
     studies: list[str] = field(default_factory=list)
     n_expanded: int = 0
     builder: str = "bridgevib.casefile:build_case"
+    param_columns: list[str] = field(default_factory=list)      # input columns, in order
+    solver_parameters: dict = field(default_factory=dict)       # distinct values of solver_*
+    solver_settings: list = field(default_factory=list)         # distinct [solver] tables
 
     def __len__(self) -> int:
         return len(self.cases)
@@ -664,16 +718,33 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
                         message=f"the grid expands to {total} cases, more than max_cases = {limit}; "
                                 f"raise 'max_cases' in the grid (or pass --max-cases) to run it.")
 
+    from .runner import _param_row   # the dataset's column naming (runner imports this module)
+
     build = resolve_builder(builder)
+    # the value of every path the grid varies or sets, read back from each case
+    paths: list[str] = []
+    for p, _ in top_set:
+        paths.append(p)
+    for _, _, sset, saxes in studies:
+        paths += [p for p, _ in sset]
+        for ax in top_axes + saxes:
+            paths += ax.keys
+    paths = list(dict.fromkeys(paths))
+
     specs: list[CaseSpec] = []
     by_id: dict[str, CaseSpec] = {}
     n_expanded = 0
+    param_columns: dict[str, None] = {}          # ordered union of the dataset's input columns
+    solver_parameters: dict[str, list] = {}      # distinct values of every solver_* parameter
+    solver_settings: dict[str, dict] = {}        # distinct [solver] tables
+    engines: dict[str, str] = {}
     for sname, sbase, sset, saxes in studies:
         base = copy.deepcopy(sbase)
         for p, v in top_set:
             _set_path(base, p, v, file, "[set]")
         for p, v in sset:
             _set_path(base, p, v, file, f"[[study]] '{sname}' set")
+        shared = _Shared(base, paths, build)
         axes = top_axes + saxes
         for combo in itertools.product(*[ax.rows for ax in axes]):
             n_expanded += 1
@@ -689,47 +760,44 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
                 if sname and sname not in prev.study.split(","):
                     prev.study = f"{prev.study},{sname}" if prev.study else sname
                 continue
-            spec = CaseSpec(len(specs), cid, sname or "", overrides, d, "", {})
+            spec = CaseSpec(len(specs), cid, sname or "", overrides, shared)
+            # validate the case with the builder before anything runs
+            ov = ", ".join(f"{k}={_show(v)}" for k, v in overrides.items()) or "base case"
+            ctx = f"case {spec.index}" + (f" of study '{sname}'" if sname else "") + f" ({ov})"
+            try:
+                case = build(copy.deepcopy(d))
+                params = case.parameters()
+                engine = getattr(case, "engine", None) or d.get("engine", "")
+            except InputError as e:
+                key = getattr(e, "parameter", "?")
+                raise GridError(file, key, getattr(e, "value", None), getattr(e, "allowed", ""), ctx,
+                                message=f"{e}") from e
+            except Exception as e:  # noqa: BLE001 - any rejection stops the sweep before computing
+                raise GridError(file, "case", None, "", ctx,
+                                message=f"the case builder rejected the case: {type(e).__name__}: {e}") from e
+            if not isinstance(params, dict):
+                raise GridError(file, "parameters", params, "a dict from case.parameters()", ctx)
+            spec.engine = engines.setdefault(str(engine), str(engine))
+            values = {}
+            for p in paths:
+                ok, v = _get_path(d, p)
+                if ok:
+                    values[p] = v
+            for k in _param_row(params, values):
+                param_columns.setdefault(k, None)
+            for k, v in params.items():
+                if k.startswith("solver"):
+                    vals = solver_parameters.setdefault(k, [])
+                    if v not in vals:
+                        vals.append(v)
+            sol = d.get("solver")
+            if isinstance(sol, dict):
+                solver_settings.setdefault(json.dumps(sol, sort_keys=True, default=str), sol)
             by_id[cid] = spec
             specs.append(spec)
-
-    # the value of every path the grid varies or sets, read back from each case
-    paths: list[str] = []
-    for p, _ in top_set:
-        paths.append(p)
-    for _, _, sset, saxes in studies:
-        paths += [p for p, _ in sset]
-        for ax in top_axes + saxes:
-            paths += ax.keys
-    paths = list(dict.fromkeys(paths))
-    for spec in specs:
-        for p in paths:
-            ok, v = _get_path(spec.case, p)
-            if ok:
-                spec.values[p] = v
-
-    # validate every case with the builder before anything runs
-    for spec in specs:
-        ov = ", ".join(f"{k}={_show(v)}" for k, v in spec.overrides.items()) or "base case"
-        st = f" of study '{spec.study}'" if spec.study else ""
-        ctx = f"case {spec.index}{st} ({ov})"
-        try:
-            case = build(copy.deepcopy(spec.case))
-            params = case.parameters()
-            engine = getattr(case, "engine", None) or spec.case.get("engine", "")
-        except InputError as e:
-            key = getattr(e, "parameter", "?")
-            raise GridError(file, key, getattr(e, "value", None), getattr(e, "allowed", ""), ctx,
-                            message=f"{e}") from e
-        except Exception as e:  # noqa: BLE001 - any rejection stops the sweep before computing
-            raise GridError(file, "case", None, "", ctx,
-                            message=f"the case builder rejected the case: {type(e).__name__}: {e}") from e
-        if not isinstance(params, dict):
-            raise GridError(file, "parameters", params, "a dict from case.parameters()", ctx)
-        spec.engine = str(engine)
-        spec.parameters = dict(params)
 
     return Plan(grid_path=path, grid_sha256=hashlib.sha256(raw).hexdigest(), name=name,
                 description=desc, cases=specs, max_cases=limit, report=report,
                 studies=[s[0] for s in studies if s[0]], n_expanded=n_expanded,
-                builder=builder_name(builder))
+                builder=builder_name(builder), param_columns=[k for k in param_columns if k],
+                solver_parameters=solver_parameters, solver_settings=list(solver_settings.values()))

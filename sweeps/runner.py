@@ -26,6 +26,7 @@ import json
 import math
 import os
 import platform
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,10 +34,11 @@ from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 from bridgevib.errors import BridgevibError
-from bridgevib.io import read_metadata, write_parquet
+from bridgevib.io import META_KEY, read_metadata, write_parquet
 from bridgevib.units import IN
 
 from .grid import CaseSpec, Plan, make_plan, resolve_builder
@@ -142,30 +144,30 @@ def _comfort(acc_m_s2: np.ndarray) -> tuple[list, list]:
 
 def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[list[dict], pd.DataFrame | None]:
     """Run one case; a failure of any kind is recorded, never raised.  Returns the rows."""
-    head = _head(spec)
     t0 = time.perf_counter()
+    head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"],
+            "engine": spec["engine"]}
     hist = None
     try:
         case = builder(copy.deepcopy(spec["case"]))
+        head.update(_param_row(case.parameters(), spec.get("values")))
         res = case.run(raise_on_failure=True)
         if not getattr(res, "success", True):
             raise _NotConverged(getattr(res, "message", "the crossing did not converge"))
-        peaks = res.peaks("si")
-        if len(peaks) == 0:
+        records = res.peak_records("si") if hasattr(res, "peak_records") else \
+            res.peaks("si").to_dict("records")
+        if len(records) == 0:
             raise RuntimeError("the result has no output location")
         if histories:
             hist = res.history_frame("si")
             hist.insert(0, "case_id", spec["case_id"])
         wall = time.perf_counter() - t0
-        acc = peaks["acceleration_m_s2"].to_numpy(dtype=float) if "acceleration_m_s2" in peaks \
-            else np.full(len(peaks), np.nan)
+        acc = np.array([r.get("acceleration_m_s2", math.nan) for r in records], dtype=float)
         bands, exceeds = _comfort(acc)
         rows = []
-        cols = list(peaks.columns)
-        values = zip(*[peaks[c].to_numpy().tolist() for c in cols])   # fast records
-        for i, vals in enumerate(values):
+        for i, rec in enumerate(records):
             row = dict(head)
-            row.update(zip(cols, vals))
+            row.update(rec)
             row["acceleration_in_s2"] = float(acc[i] / IN)
             row["comfort_band"] = bands[i]
             row["exceeds_comfort_limit"] = exceeds[i]
@@ -187,15 +189,20 @@ def _failed_row(head: dict, error_type: str, message: str, wall: float) -> dict:
     return row
 
 
-def _head(spec: dict) -> dict:
+def _head(spec: dict, builder) -> dict:
+    """Identity and input columns of a case, its parameters from the builder."""
     head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"],
             "engine": spec["engine"]}
-    head.update(_param_row(spec["parameters"], spec.get("values")))
+    try:
+        params = resolve_builder(builder)(copy.deepcopy(spec["case"])).parameters()
+    except Exception:  # noqa: BLE001 - validated at plan time; the axis values still identify it
+        params = {}
+    head.update(_param_row(params, spec.get("values")))
     return head
 
 
-def _failed_frame(spec: dict, error_type: str, message: str) -> pd.DataFrame:
-    return _batch_frame([_failed_row(_head(spec), error_type, message, math.nan)])
+def _failed_frame(spec: dict, builder, error_type: str, message: str) -> pd.DataFrame:
+    return _batch_frame([_failed_row(_head(spec, builder), error_type, message, math.nan)])
 
 
 def _batch_frame(rows: list[dict]) -> pd.DataFrame:
@@ -225,9 +232,9 @@ def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool
 
 
 # ---------------------------------------------------------------------- files
-def _part_name(specs: list[dict]) -> str:
-    h = hashlib.sha256(",".join(s["case_id"] for s in specs).encode()).hexdigest()[:10]
-    return f"part-{specs[0]['index']:06d}-{h}.parquet"
+def _part_name(specs: list[CaseSpec]) -> str:
+    h = hashlib.sha256(",".join(s.case_id for s in specs).encode()).hexdigest()[:10]
+    return f"part-{specs[0].index:06d}-{h}.parquet"
 
 
 def _clean_tmp(*dirs: Path) -> None:
@@ -268,56 +275,20 @@ def _write_json_atomic(path: Path, obj: dict) -> None:
             os.unlink(tmp)
 
 
-def _order_columns(df: pd.DataFrame, param_cols: list[str]) -> pd.DataFrame:
-    for c in ALWAYS_FLOAT:
-        if c not in df:
-            df[c] = np.nan
-    for c in ("location", "comfort_band"):
-        if c not in df:
-            df[c] = None
-    if "exceeds_comfort_limit" not in df:
-        df["exceeds_comfort_limit"] = pd.array([None] * len(df), dtype="boolean")
-    for c in STATUS_COLUMNS:
-        if c not in df:
-            df[c] = None
-    fixed = set(ID_COLUMNS) | set(param_cols) | {"location"} | set(DERIVED_COLUMNS) | set(STATUS_COLUMNS)
-    result_cols = [c for c in df.columns if c not in fixed]
-    order = ID_COLUMNS + [c for c in param_cols if c in df] + ["location"] + result_cols \
-        + DERIVED_COLUMNS + STATUS_COLUMNS
-    df = df[order]
-    df["exceeds_comfort_limit"] = df["exceeds_comfort_limit"].astype("boolean")
-    for c in ("case_id", "study", "engine", "location", "comfort_band", "status", "error_type", "error"):
-        df[c] = df[c].astype(object).where(df[c].notna(), None).astype("string")  # text, even if all null
-    return df
-
-
 def _param_columns(plan: Plan) -> list[str]:
-    cols: list[str] = []
-    seen = set()
-    for c in plan.cases:
-        for k in _param_row(c.parameters, c.values):
-            if k not in seen:
-                seen.add(k)
-                cols.append(k)
-    return cols
+    return list(plan.param_columns)
 
 
 def _provenance(plan: Plan, extra: dict | None = None) -> dict:
     import bridgevib
     from . import __version__ as sweeps_version
-    solver = {}
-    for c in plan.cases:
-        s = c.case.get("solver")
-        if isinstance(s, dict):
-            key = json.dumps(s, sort_keys=True, default=str)
-            solver.setdefault(key, s)
     meta = {
         "schema": "bridgevib.sweep", "schema_version": SCHEMA_VERSION,
         "bridgevib_version": bridgevib.__version__, "sweeps_version": sweeps_version,
         "grid_name": plan.name, "grid_path": str(plan.grid_path), "grid_sha256": plan.grid_sha256,
         "plan_sha256": plan.plan_sha256, "n_cases": len(plan), "builder": plan.builder,
-        "solver_settings": list(solver.values()),
-        "solver_parameters": _solver_params(plan),
+        "solver_settings": list(plan.solver_settings),
+        "solver_parameters": dict(plan.solver_parameters),
         "comfort_limit_in_s2": COMFORT_LIMIT_IN_S2, "comfort_column": "transient",
         "python": platform.python_version(), "numpy": np.__version__, "pandas": pd.__version__,
         "created_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -333,57 +304,154 @@ def _provenance(plan: Plan, extra: dict | None = None) -> dict:
     return meta
 
 
-def _solver_params(plan: Plan) -> dict:
-    """Distinct values of every solver parameter (``solver_*`` keys of parameters())."""
-    out: dict[str, list] = {}
-    for c in plan.cases:
-        for k, v in c.parameters.items():
-            if k.startswith("solver"):
-                vals = out.setdefault(k, [])
-                if v not in vals:
-                    vals.append(v)
+_TEXT_COLUMNS = ("case_id", "study", "engine", "location", "comfort_band", "status", "error_type", "error")
+
+
+def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]:
+    """One pandas dtype per column over all part files (read from their schemas only):
+    text -> "string", bool -> "boolean", int64 if every part has it as an integer, else
+    float64."""
+    kinds: dict[str, set] = {}
+    for f in files:
+        try:
+            schema = pq.read_schema(f)
+        except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
+            continue
+        for fld in schema:
+            t = fld.type
+            k = ("text" if pa.types.is_string(t) or pa.types.is_large_string(t) else
+                 "bool" if pa.types.is_boolean(t) else
+                 "int" if pa.types.is_integer(t) else
+                 "float" if pa.types.is_floating(t) else
+                 "null" if pa.types.is_null(t) else "other")
+            kinds.setdefault(fld.name, set()).add(k)
+    n = len(files)
+    counts: dict[str, int] = {}
+    for f in files:
+        try:
+            for name in pq.read_schema(f).names:
+                counts[name] = counts.get(name, 0) + 1
+        except Exception:  # noqa: BLE001
+            pass
+    out = {}
+    for name, ks in kinds.items():
+        ks = ks - {"null"}
+        if name in always_text or "text" in ks or "other" in ks:
+            out[name] = "string"
+        elif ks == {"bool"}:
+            out[name] = "boolean"
+        elif ks == {"int"} and counts.get(name) == n:
+            out[name] = "int64"
+        else:
+            out[name] = "float64"
     return out
 
 
-def _read_parts(folder: Path, wanted) -> tuple[list[pd.DataFrame], set]:
-    """The part files of a folder, each case of ``wanted`` taken once (the first part that
-    holds it), and the set of cases found."""
-    frames, taken = [], set()
-    for f in _part_files(folder):
-        df = pd.read_parquet(f)
-        df = df[df["case_id"].isin(wanted.keys()) & ~df["case_id"].isin(taken)]
-        if len(df):
-            taken.update(df["case_id"].unique().tolist())
-            frames.append(df)
-    return frames, taken
+def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns) -> set:
+    """Concatenate the part files of ``folder`` into ``dest`` one part at a time (memory
+    flat in the number of cases), each case of ``index_of`` taken once (from the first
+    part that holds it), rows in case order.  ``columns(dtypes)`` gives the column order.
+    Returns the cases found."""
+    files = sorted(_part_files(folder), key=lambda f: (int(f.name.split("-")[1]), f.name))
+    dtypes = _target_dtypes(files, _TEXT_COLUMNS)
+    order = columns(dtypes)
+    for c in order:
+        dtypes.setdefault(c, "string" if c in _TEXT_COLUMNS else
+                          "boolean" if c == "exceeds_comfort_limit" else "float64")
+    # the target schema, with pandas' metadata for these dtypes ("string", "boolean")
+    empty = pd.DataFrame({c: pd.Series([], dtype=dtypes[c]) for c in order})
+    schema = pa.Table.from_pandas(empty, preserve_index=False).schema
+    md = dict(schema.metadata or {})
+    md[META_KEY] = json.dumps(dict(meta), default=str).encode()
+    schema = schema.with_metadata(md)
+    import pyarrow.compute as pc
+    wanted = pa.array(list(index_of.keys()), type=pa.string())
+    taken: set = set()
+    in_order, last = True, -1
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=dest.parent)
+    os.close(fd)
+    writer = pq.ParquetWriter(tmp, schema)
+    try:
+        for f in files:
+            try:
+                t = pq.read_table(f)
+            except Exception:  # noqa: BLE001 - an unreadable part is not trusted
+                continue
+            ids = t.column("case_id").cast(pa.string())
+            keep = pc.is_in(ids, value_set=wanted)
+            if taken:
+                keep = pc.and_(keep, pc.invert(pc.is_in(ids, value_set=pa.array(list(taken), type=pa.string()))))
+            t = t.filter(keep)
+            if t.num_rows == 0:
+                continue
+            id_list = t.column("case_id").to_pylist()
+            taken.update(id_list)
+            idx = np.fromiter((index_of[i] for i in id_list), dtype=np.int64, count=len(id_list))
+            if idx[0] < last or np.any(np.diff(idx) < 0):
+                in_order = False
+            last = max(last, int(idx.max()))
+            cols = []
+            for fld in schema:
+                if fld.name == "case_index":
+                    cols.append(pa.array(idx, type=fld.type))
+                elif fld.name in t.column_names:
+                    cols.append(t.column(fld.name).cast(fld.type))
+                else:
+                    cols.append(pa.nulls(t.num_rows, type=fld.type))
+            writer.write_table(pa.Table.from_arrays(cols, schema=schema))
+        writer.close()
+        if not in_order:   # parts from runs with other batch sizes overlap: sort (rare)
+            t = pq.read_table(tmp)
+            keys = np.fromiter((index_of[i] for i in t.column("case_id").to_pylist()), dtype=np.int64)
+            pq.write_table(t.take(pa.array(np.argsort(keys, kind="stable"))), tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, dest)
+    finally:
+        writer.close()
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return taken
 
 
-def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool) -> tuple[pd.DataFrame, Path]:
+def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool) -> Path:
+    """results.parquet (and histories.parquet) from the part files, streamed."""
     index_of = {c.case_id: c.index for c in plan.cases}
-    study_of = {c.case_id: c.study for c in plan.cases}
-    frames, taken = _read_parts(out / "parts", index_of)
-    if frames:
-        frames = [f.dropna(axis=1, how="all") if len(frames) > 1 else f for f in frames]
-        df = pd.concat(frames, ignore_index=True)
-    else:
-        df = pd.DataFrame(columns=ID_COLUMNS + ["location"])
-    df["case_index"] = df["case_id"].map(index_of).astype("int64")
-    df["study"] = df["case_id"].map(study_of)
-    df = df.sort_values("case_index", kind="stable").reset_index(drop=True)
-    df = _order_columns(df, _param_columns(plan))
-    missing = [c.case_id for c in plan.cases if c.case_id not in taken]
+    param_cols = _param_columns(plan)
+
+    def peak_columns(dtypes: dict) -> list[str]:
+        present = list(dtypes)
+        fixed = set(ID_COLUMNS) | set(param_cols) | {"location"} | set(DERIVED_COLUMNS) | set(STATUS_COLUMNS)
+        result_cols = [c for c in present if c not in fixed]
+        for c in reversed(ALWAYS_FLOAT[:2]):
+            if c not in result_cols:
+                result_cols.insert(0, c)
+        return ID_COLUMNS + [c for c in param_cols if c in dtypes] + ["location"] + result_cols \
+            + DERIVED_COLUMNS + STATUS_COLUMNS
+
+    path = out / "results.parquet"
+    done = _done_ids(out / "parts")
+    missing = [c.case_id for c in plan.cases if c.case_id not in done]
     if missing:
         raise SweepError(f"{len(missing)} case(s) have no result in {out / 'parts'} "
                          f"(first: {missing[0]}); run again with --resume.")
-    path = write_parquet(df, out / "results.parquet", meta)
-    if histories:
-        hframes, _ = _read_parts(out / "histories", index_of)
-        if hframes:
-            h = pd.concat(hframes, ignore_index=True)
-            h["_order"] = h["case_id"].map(index_of)
-            h = h.sort_values("_order", kind="stable").drop(columns="_order").reset_index(drop=True)
-            write_parquet(h, out / "histories.parquet", dict(meta, dataset="histories"))
-    return df, path
+    _stream_parts(out / "parts", path, index_of, meta, peak_columns)
+    if histories and _part_files(out / "histories"):
+        _stream_parts(out / "histories", out / "histories.parquet", index_of, dict(meta, dataset="histories"),
+                      lambda dtypes: list(dtypes))
+    return path
+
+
+_SUMMARY_COLUMNS = ["case_index", "case_id", "study", "engine", "location", "status", "error_type", "error",
+                    "acceleration_in_s2", "comfort_band"]
+
+
+def _summary_frame(plan: Plan, path: Path) -> pd.DataFrame:
+    """The columns of results.parquet that the run summary needs (not the whole dataset)."""
+    names = set(pq.read_schema(path).names)
+    want = _SUMMARY_COLUMNS + [g for g in (plan.report.get("group_by") or []) if g not in _SUMMARY_COLUMNS]
+    return pd.read_parquet(path, columns=[c for c in want if c in names])
 
 
 # ---------------------------------------------------------------------- summary
@@ -480,8 +548,9 @@ def _auto_batch(n: int, jobs: int) -> int:
 
 
 def _spec_dict(c: CaseSpec) -> dict:
+    """What a worker needs of a case (made when its batch is dispatched)."""
     return {"index": c.index, "case_id": c.case_id, "study": c.study, "engine": c.engine,
-            "case": c.case, "parameters": c.parameters, "values": c.values}
+            "case": c.case_dict(), "values": c.values}
 
 
 def run_plan(plan: Plan, out: str | Path | None = None, jobs: int | None = None,
@@ -632,7 +701,7 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
                     stream=progress_stream)
     n_failed_now = 0
 
-    def write(peaks: pd.DataFrame, hist: pd.DataFrame | None, specs: list[dict]) -> None:
+    def write(peaks: pd.DataFrame, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:
         nonlocal n_failed_now
         name = _part_name(specs)
         if histories:
@@ -643,29 +712,30 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
         n_failed_now += nf
         prog.update(len(specs), failed=nf)
 
-    specs = [_spec_dict(c) for c in todo]
+    specs = todo
     try:
-        rounds: list[list[list[dict]]] = []
+        rounds: list[list[list[CaseSpec]]] = []
         if specs and warm and jobs > 1 and backend in ("loky", "dask"):
             # first round: the first case of each engine alone, so that one worker compiles
             # (or loads) the Numba kernels into their on-disk cache before the others need them
             first, seen = [], set()
             for sp in specs:
-                if sp["engine"] not in seen:
-                    seen.add(sp["engine"])
+                if sp.engine not in seen:
+                    seen.add(sp.engine)
                     first.append(sp)
             rounds.append([[sp] for sp in first])
-            firsts = {sp["case_id"] for sp in first}
-            specs = [sp for sp in specs if sp["case_id"] not in firsts]
+            firsts = {sp.case_id for sp in first}
+            specs = [sp for sp in specs if sp.case_id not in firsts]
         if specs:
-            rounds.append([specs[i:i + bs] for i in range(0, len(specs), bs)])
+            rounds.append(_batches(specs, bs))
         if rounds:
             _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write)
     finally:
         prog.close()
 
     meta = _provenance(plan, dict(meta_base, state="complete"))
-    df, path = _consolidate(plan, out, meta, histories)
+    path = _consolidate(plan, out, meta, histories)
+    df = _summary_frame(plan, path)
     failed = df[df["status"] != "ok"].drop_duplicates("case_id")
     failures = [{"case_index": int(r.case_index), "case_id": r.case_id, "error_type": r.error_type,
                  "error": r.error} for r in failed.itertuples()]
@@ -684,13 +754,29 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
     return summary
 
 
-def _dispatch(rounds: list[list[list[dict]]], builder, histories: bool, jobs: int, backend: str,
+def _batches(specs: list[CaseSpec], bs: int) -> list[list[CaseSpec]]:
+    """Batches of at most ``bs`` cases, each a run of consecutive case indices, so that
+    every part file holds one contiguous range of the plan."""
+    out: list[list[CaseSpec]] = []
+    cur: list[CaseSpec] = []
+    for sp in specs:
+        if cur and (len(cur) >= bs or sp.index != cur[-1].index + 1):
+            out.append(cur)
+            cur = []
+        cur.append(sp)
+    if cur:
+        out.append(cur)
+    return out
+
+
+def _dispatch(rounds: list[list[list[CaseSpec]]], builder, histories: bool, jobs: int, backend: str,
               scheduler: str | None, write) -> None:
-    """Run the batches of each round (one task per batch) and ``write`` each result."""
+    """Run the batches of each round (one task per batch) and ``write`` each result.  A
+    batch's case dicts are made when joblib takes its task (at most 2 x jobs ahead)."""
     from joblib import Parallel, delayed, parallel_config
 
     def tasks(batches):
-        return (delayed(run_batch)(b, builder, histories) for b in batches)
+        return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories) for b in batches)
 
     if backend == "dask":
         try:
@@ -719,7 +805,7 @@ def _dispatch(rounds: list[list[list[dict]]], builder, histories: bool, jobs: in
     if jobs == 1 or backend == "sequential":
         for batches in rounds:
             for b in batches:
-                write(*run_batch(b, builder, histories), b)
+                write(*run_batch([_spec_dict(c) for c in b], builder, histories), b)
         return
     for batches in rounds:
         _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks)
@@ -753,10 +839,10 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks) -> 
                                pre_dispatch="2*n_jobs")
                 for (peaks, hist), b in _zip_results(par, tasks(pending), pending):
                     write(peaks, hist, b)
-                    written.add(b[0]["case_id"])
+                    written.add(b[0].case_id)
             return
         except died:
-            pending = [[sp] for b in pending if b[0]["case_id"] not in written for sp in b]
+            pending = [[sp] for b in pending if b[0].case_id not in written for sp in b]
     # one case at a time in a private single-worker pool (not joblib's shared executor)
     from joblib.externals.loky import ProcessPoolExecutor
     ex = None
@@ -765,9 +851,9 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks) -> 
             if ex is None:
                 ex = ProcessPoolExecutor(max_workers=1)
             try:
-                peaks, hist = ex.submit(run_batch, b, builder, histories).result()
+                peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories).result()
             except died as e:
-                peaks, hist = _failed_frame(b[0], "WorkerCrashed",
+                peaks, hist = _failed_frame(_spec_dict(b[0]), builder, "WorkerCrashed",
                                             f"the worker process died while running this case ({e})"), None
                 ex.shutdown(wait=False)
                 ex = None
@@ -779,7 +865,7 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks) -> 
 
 def _zip_results(par, tasks, batches):
     """Pair unordered results with their batch (found by the first case id)."""
-    by_first = {b[0]["case_id"]: b for b in batches}
+    by_first = {b[0].case_id: b for b in batches}
     for peaks, hist in par(tasks):
         yield (peaks, hist), by_first[peaks["case_id"].iloc[0]]
 

@@ -18,6 +18,18 @@ def test_signed_peaks_match_the_scalar_definition():
     assert np.isnan(pk[3]) and idx[3] == -1
 
 
+def test_signed_peaks_ties_zeros_infinities_and_no_rows():
+    v = np.array([[0.0, 2.0, 1.0, np.nan],
+                  [0.0, -2.0, -np.inf, 3.0],
+                  [0.0, 1.0, 5.0, np.nan]])
+    pk, idx = signed_peaks(v)
+    ref = [signed_peak(v[:, j]) for j in range(4)]
+    assert pk.tolist() == [r[0] for r in ref] == [0.0, 2.0, -np.inf, 3.0]
+    assert idx.tolist() == [r[1] for r in ref] == [0, 0, 1, 1]
+    pk, idx = signed_peaks(np.zeros((0, 2)))
+    assert np.isnan(pk).all() and idx.tolist() == [-1, -1]
+
+
 def test_peaks_table_units_and_increments():
     t = np.linspace(0, 1, 5)
     r = Result("continuous", t, t, {
