@@ -277,9 +277,9 @@ def _set_path(d: dict, path: str, value: Any, file: str, context: str) -> None:
         if not last.isdigit() or int(last) >= len(cur):
             raise GridError(file, path, value, "a path that names an input (list index out of range)",
                             context)
-        cur[int(last)] = copy.deepcopy(value)
+        cur[int(last)] = copy_tree(value)
     else:
-        cur[last] = copy.deepcopy(value)
+        cur[last] = copy_tree(value)
 
 
 def _get_path(d: Any, path: str) -> tuple[bool, Any]:
@@ -386,6 +386,18 @@ def builder_name(builder: Callable | str | None) -> str:
 
 
 # ---------------------------------------------------------------------- plan
+def copy_tree(x: Any) -> Any:
+    """A deep copy of a TOML-like tree (dicts, lists, scalars): the same result as
+    ``copy.deepcopy`` for such data, several times faster (it runs several times per case)."""
+    if isinstance(x, dict):
+        return {k: copy_tree(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [copy_tree(v) for v in x]
+    if isinstance(x, (str, int, float, bool)) or x is None:
+        return x
+    return copy.deepcopy(x)
+
+
 class _Shared:
     """What the cases of one study share: the base case (set paths applied), the paths whose
     values the dataset carries, and the builder.  Held once, referenced by every case."""
@@ -417,7 +429,7 @@ class CaseSpec:
         """The full case dict (a fresh copy unless :attr:`case` was read and kept)."""
         if self._case is not None:
             return self._case
-        d = copy.deepcopy(self._shared.base)
+        d = copy_tree(self._shared.base)
         for p, v in self.overrides.items():
             _set_path(d, p, v, "", "")
         return d
@@ -748,7 +760,7 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
         axes = top_axes + saxes
         for combo in itertools.product(*[ax.rows for ax in axes]):
             n_expanded += 1
-            d = copy.deepcopy(base)
+            d = copy_tree(base)
             overrides: dict[str, Any] = {}
             for ax, row in zip(axes, combo):
                 for p, v in row.items():
@@ -765,7 +777,7 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
             ov = ", ".join(f"{k}={_show(v)}" for k, v in overrides.items()) or "base case"
             ctx = f"case {spec.index}" + (f" of study '{sname}'" if sname else "") + f" ({ov})"
             try:
-                case = build(copy.deepcopy(d))
+                case = build(copy_tree(d))
                 params = case.parameters()
                 engine = getattr(case, "engine", None) or d.get("engine", "")
             except InputError as e:

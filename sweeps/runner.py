@@ -19,7 +19,6 @@ part files and runs only the cases not in them.
 """
 from __future__ import annotations
 
-import copy
 import datetime as _dt
 import hashlib
 import json
@@ -41,7 +40,7 @@ from bridgevib.errors import BridgevibError
 from bridgevib.io import META_KEY, read_metadata, write_parquet
 from bridgevib.units import IN
 
-from .grid import CaseSpec, Plan, make_plan, resolve_builder
+from .grid import CaseSpec, Plan, copy_tree, make_plan, resolve_builder
 from .progress import Progress
 
 __all__ = ["run", "load", "SweepSummary", "SweepError", "run_plan", "ID_COLUMNS", "STATUS_COLUMNS",
@@ -149,7 +148,7 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[list[dic
             "engine": spec["engine"]}
     hist = None
     try:
-        case = builder(copy.deepcopy(spec["case"]))
+        case = builder(copy_tree(spec["case"]))
         head.update(_param_row(case.parameters(), spec.get("values")))
         res = case.run(raise_on_failure=True)
         if not getattr(res, "success", True):
@@ -194,7 +193,7 @@ def _head(spec: dict, builder) -> dict:
     head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"],
             "engine": spec["engine"]}
     try:
-        params = resolve_builder(builder)(copy.deepcopy(spec["case"])).parameters()
+        params = resolve_builder(builder)(copy_tree(spec["case"])).parameters()
     except Exception:  # noqa: BLE001 - validated at plan time; the axis values still identify it
         params = {}
     head.update(_param_row(params, spec.get("values")))
@@ -364,8 +363,6 @@ def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns)
     md = dict(schema.metadata or {})
     md[META_KEY] = json.dumps(dict(meta), default=str).encode()
     schema = schema.with_metadata(md)
-    import pyarrow.compute as pc
-    wanted = pa.array(list(index_of.keys()), type=pa.string())
     taken: set = set()
     in_order, last = True, -1
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=dest.parent)
@@ -377,11 +374,10 @@ def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns)
                 t = pq.read_table(f)
             except Exception:  # noqa: BLE001 - an unreadable part is not trusted
                 continue
-            ids = t.column("case_id").cast(pa.string())
-            keep = pc.is_in(ids, value_set=wanted)
-            if taken:
-                keep = pc.and_(keep, pc.invert(pc.is_in(ids, value_set=pa.array(list(taken), type=pa.string()))))
-            t = t.filter(keep)
+            ids = t.column("case_id").to_pylist()
+            keep = [i in index_of and i not in taken for i in ids]
+            if not all(keep):
+                t = t.filter(pa.array(keep, type=pa.bool_()))
             if t.num_rows == 0:
                 continue
             id_list = t.column("case_id").to_pylist()
@@ -441,17 +437,6 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool) -> Path:
         _stream_parts(out / "histories", out / "histories.parquet", index_of, dict(meta, dataset="histories"),
                       lambda dtypes: list(dtypes))
     return path
-
-
-_SUMMARY_COLUMNS = ["case_index", "case_id", "study", "engine", "location", "status", "error_type", "error",
-                    "acceleration_in_s2", "comfort_band"]
-
-
-def _summary_frame(plan: Plan, path: Path) -> pd.DataFrame:
-    """The columns of results.parquet that the run summary needs (not the whole dataset)."""
-    names = set(pq.read_schema(path).names)
-    want = _SUMMARY_COLUMNS + [g for g in (plan.report.get("group_by") or []) if g not in _SUMMARY_COLUMNS]
-    return pd.read_parquet(path, columns=[c for c in want if c in names])
 
 
 # ---------------------------------------------------------------------- summary
@@ -518,33 +503,57 @@ def _fmt_s(s: float) -> str:
     return f"{h}:{m:02d}:{s:02d}" if h else f"{m} min {s:02d} s"
 
 
-def _comfort_summary(plan: Plan, df: pd.DataFrame) -> tuple[int, int, list[dict]]:
-    ok = df[(df["status"] == "ok") & df["acceleration_in_s2"].notna()].copy()
-    if ok.empty:
-        return 0, 0, []
-    ok["_abs"] = ok["acceleration_in_s2"].abs()
-    per_case = ok.groupby("case_id")["_abs"].max()
-    n_ex = int((per_case > COMFORT_LIMIT_IN_S2 * (1 + 1e-12)).sum())
+def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]]:
+    """Failures and the comfort summary, read from results.parquet a batch of rows at a time
+    (never the whole dataset): (failures, n_exceeding, n_rated, worst per group)."""
+    limit = COMFORT_LIMIT_IN_S2 * (1 + 1e-12)
+    names = set(pq.read_schema(path).names)
     group_by = plan.report.get("group_by") or (["study"] if plan.studies else ["engine"])
-    group_by = [g for g in group_by if g in ok.columns] or ["engine"]
-    ov_of = {c.case_id: c.overrides for c in plan.cases}
+    group_by = [g for g in group_by if g in names] or ["engine"]
+    cols = [c for c in dict.fromkeys(["case_index", "case_id", "location", "status", "error_type", "error",
+                                      "acceleration_in_s2", "comfort_band"] + group_by) if c in names]
+    failures: dict[str, dict] = {}
+    per_case: dict[str, float] = {}
+    groups: dict[tuple, dict] = {}
+    for batch in pq.ParquetFile(path).iter_batches(columns=cols, batch_size=65536):
+        df = batch.to_pandas()
+        bad = df[df["status"] != "ok"]
+        for r in bad.drop_duplicates("case_id").itertuples():
+            failures.setdefault(r.case_id, {"case_index": int(r.case_index), "case_id": r.case_id,
+                                            "error_type": r.error_type, "error": r.error})
+        ok = df[(df["status"] == "ok") & df["acceleration_in_s2"].notna()].copy()
+        if ok.empty:
+            continue
+        ok["_abs"] = ok["acceleration_in_s2"].abs()
+        for cid, m in ok.groupby("case_id", sort=False)["_abs"].max().items():
+            per_case[cid] = max(m, per_case.get(cid, -1.0))
+        for key, g in ok.groupby(group_by, sort=False, dropna=False):
+            key = key if isinstance(key, tuple) else (key,)
+            st = groups.setdefault(key, {"best": None, "cases": {}})
+            r = g.loc[g["_abs"].idxmax()]
+            if st["best"] is None or r["_abs"] > st["best"]["_abs"]:
+                st["best"] = r.to_dict()
+            for cid, m in g.groupby("case_id", sort=False)["_abs"].max().items():
+                st["cases"][cid] = max(m, st["cases"].get(cid, -1.0))
+    ov_of = {c.case_id: c.overrides for c in plan.cases} if groups else {}
     worst = []
-    for key, g in ok.groupby(group_by, sort=False, dropna=False):
-        r = g.loc[g["_abs"].idxmax()]
-        key = key if isinstance(key, tuple) else (key,)
-        gc = g.groupby("case_id")["_abs"].max()
+    for key, st in groups.items():
+        r = st["best"]
         worst.append({"group": ", ".join(str(k) for k in key), "case_id": r["case_id"],
-                      "n_cases": int(gc.size), "n_exceeding": int((gc > COMFORT_LIMIT_IN_S2 * (1 + 1e-12)).sum()),
+                      "n_cases": len(st["cases"]), "n_exceeding": sum(m > limit for m in st["cases"].values()),
                       "case_index": int(r["case_index"]), "location": r["location"],
                       "acceleration_in_s2": float(r["acceleration_in_s2"]),
                       "comfort_band": r["comfort_band"], "exceeds": bool(r["_abs"] > COMFORT_LIMIT_IN_S2),
                       "overrides": ov_of.get(r["case_id"], {})})
-    return n_ex, int(per_case.size), worst
+    n_ex = sum(m > limit for m in per_case.values())
+    return list(failures.values()), int(n_ex), len(per_case), worst
 
 
 # ---------------------------------------------------------------------- run
 def _auto_batch(n: int, jobs: int) -> int:
-    return max(1, min(16, math.ceil(n / max(1, jobs * 8))))
+    """About n / (8 jobs) cases per task, between 1 and 128: enough tasks to balance the
+    workers, few enough part files (each costs a write, an fsync and two reads)."""
+    return max(1, min(128, math.ceil(n / max(1, jobs * 8))))
 
 
 def _spec_dict(c: CaseSpec) -> dict:
@@ -735,11 +744,7 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
 
     meta = _provenance(plan, dict(meta_base, state="complete"))
     path = _consolidate(plan, out, meta, histories)
-    df = _summary_frame(plan, path)
-    failed = df[df["status"] != "ok"].drop_duplicates("case_id")
-    failures = [{"case_index": int(r.case_index), "case_id": r.case_id, "error_type": r.error_type,
-                 "error": r.error} for r in failed.itertuples()]
-    n_ex, n_rated, worst = _comfort_summary(plan, df)
+    failures, n_ex, n_rated, worst = _summarise(plan, path)
     wall = time.perf_counter() - t_start
     summary = SweepSummary(
         grid=plan.name, out_dir=out, results_path=path, n_cases=len(plan), n_run=len(todo),
