@@ -182,8 +182,10 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     GA, GB, QA, QB = beam.panel_responses
     B, QAB, QBB, JB = beam.modal_basis if modal else beam.nodal_basis
     # emulate_report_two_span: the report's two-span program, no nodal deflection under the axles
+    t_k = _time.perf_counter()
     _md.crossing_axle_coefficients(co.panel_lengths_m, co.node_x_m, GA, GB, QA, QB, QAB, QBB, JB, B,
                                    axle_x, not solver.emulate_report_two_span, Qall, Gall, Qf, Hy, Hpp)
+    kernels_wall = _time.perf_counter() - t_k
     Hpp /= EI
     dprof = np.ascontiguousarray(surface.elevation(axle_x))
 
@@ -211,8 +213,10 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         Qm, Hm = Qf, Hy
         Qh = np.zeros((S, n)); QD = np.zeros((S, n)); QDD = np.zeros((S, n))
         GQ = np.empty((S, n, n_ax)); Wm = np.empty((S, n_ax, n_ax))
-        t0 = _time.perf_counter()
+        t_k = _time.perf_counter()
         _cs.modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, Wm)
+        kernels_wall += _time.perf_counter() - t_k
+        t0 = _time.perf_counter()
         status = _cs.integrate_crossing_modal(dt, lam, cm, GQ, Hm, Wm, Bv, Pst, kt, ks, Fp, dprof, rigid,
                                               np.zeros(n), np.zeros(n), z0, zd0, ds0, P0, solver.tolerance,
                                               solver.max_iterations, Qh, QD, QDD, Z, ZD, ZDD, P, DS, iters)
@@ -234,8 +238,10 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     Pst_hist = np.broadcast_to(Pst, (S, n_ax))
     y_st = np.empty((S, n)); BM = np.empty((S, Nn + 1)); BM_st = np.empty((S, Nn + 1))
     Rs = np.empty((S, sup.size)); Rs_st = np.empty((S, sup.size))
+    t_k = _time.perf_counter()
     _cs.crossing_statics(Qall, Gall, free, sup, co.J, co.R, beam.stiffness_inverse, Y, P, Pst,
                          y_st, BM, BM_st, Rs, Rs_st)
+    kernels_wall += _time.perf_counter() - t_k
     node_lab, sup_lab = beam.node_labels, beam.support_labels
     axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
     hist = {
@@ -273,7 +279,9 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         "fundamental_frequency_hz": float(freqs[0]), "shortest_period_s": float(T_min),
         "steps_required": int(need), "iterations_max": int(iters.max()),
         "iterations_mean": float(iters[1:last].mean()) if last > 1 else 0.0,
-        "kernel_wall_time_s": wall,
+        "kernel_wall_time_s": wall,                       # the step loop
+        "kernels_wall_time_s": kernels_wall + wall,       # every compiled kernel of the call
+        "n_coordinates": int(n), "n_axles": int(n_ax),
         "static_axle_loads_N": [float(p) for p in Pst],
         "emulate_report_two_span": bool(solver.emulate_report_two_span),
     }

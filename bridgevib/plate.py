@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import functools
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -962,9 +963,11 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
     # absolute floor of the step test: tolerance x the acceleration the axle load would give
     # to the whole bridge plus vehicle (a crawling vehicle has q'' ~ 0 within round-off)
     a_ref = vehicle.axle_load_N / (bridge.mass_per_length_kg_m * L + vehicle.axle_load_N / G)
+    t0 = time.perf_counter()
     status = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
                              w1, w1dd, dt, solver.tolerance, solver.tolerance * a_ref, solver.max_iterations,
                              q, qd, qdd, P, iters)
+    kernel_wall = time.perf_counter() - t0
     if status != 0:
         raise ConvergenceError(
             f"simulate_plate: the iteration of step {status} (x/L = {tau[status]:.4f}) did not converge "
@@ -975,6 +978,8 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
             "bridge_frequencies_Hz": natural_frequencies_Hz(bridge, n1).tolist(),
             "bridge_weight_N": bridge.weight_N, "n_steps": int(N), "dt_s": dt,
             "T_min_s": T_min, "max_iterations_used": int(iters.max()),
+            "iterations_mean": float(iters[1:].mean()) if N > 0 else 0.0,
+            "kernel_wall_time_s": kernel_wall, "n_bridge_coordinates": int(s.Mb.shape[0]),
             "section_x_over_L": solver.section_x_over_L, "m0": solver.m0, "n0": solver.n0,
             "n1": solver.n1, "n2": solver.n2, "w0_m": vehicle.axle_load_N * L**3
             / bridge.EI[bridge.reference_girder], "reference_girder": bridge.reference_girder + 1}

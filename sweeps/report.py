@@ -26,7 +26,7 @@ __all__ = ["write_sweep_report", "comfort_summary", "varying_inputs"]
 _RESULT_PREFIXES = ("acceleration", "deflection", "static_", "moment", "interacting_force",
                     "force_increment", "reaction", "vehicle_displacement")
 _ID = {"case_index", "case_id", "study", "engine", "location", "status", "error_type", "error",
-       "wall_time_s", "comfort_band", "exceeds_comfort_limit", "name", "input_form"}
+       "wall_time_s", "kernel_time_s", "comfort_band", "exceeds_comfort_limit", "name", "input_form"}
 _ALPHA = ("speed_parameter_alpha", "dimensionless_alpha")
 _NU = ("weight_ratio", "dimensionless_nu")
 

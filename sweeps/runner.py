@@ -48,7 +48,7 @@ __all__ = ["run", "load", "SweepSummary", "SweepError", "run_plan", "ID_COLUMNS"
 
 ID_COLUMNS = ["case_index", "case_id", "study", "engine"]
 DERIVED_COLUMNS = ["acceleration_in_s2", "comfort_band", "exceeds_comfort_limit"]
-STATUS_COLUMNS = ["status", "error_type", "error", "wall_time_s"]
+STATUS_COLUMNS = ["status", "error_type", "error", "wall_time_s", "kernel_time_s"]
 ALWAYS_FLOAT = ["acceleration_m_s2", "acceleration_x_over_Lb", "acceleration_in_s2"]
 SCHEMA_VERSION = 1
 
@@ -161,6 +161,8 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[list[dic
             hist = res.history_frame("si")
             hist.insert(0, "case_id", spec["case_id"])
         wall = time.perf_counter() - t0
+        info = getattr(res, "info", None) or {}
+        ktime = float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan)))
         acc = np.array([r.get("acceleration_m_s2", math.nan) for r in records], dtype=float)
         bands, exceeds = _comfort(acc)
         rows = []
@@ -170,7 +172,7 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[list[dic
             row["acceleration_in_s2"] = float(acc[i] / IN)
             row["comfort_band"] = bands[i]
             row["exceeds_comfort_limit"] = exceeds[i]
-            row.update(status="ok", error_type=None, error=None, wall_time_s=wall)
+            row.update(status="ok", error_type=None, error=None, wall_time_s=wall, kernel_time_s=ktime)
             rows.append(row)
     except Exception as e:  # noqa: BLE001 - a case that fails must not stop the sweep
         wall = time.perf_counter() - t0
@@ -184,7 +186,8 @@ def _failed_row(head: dict, error_type: str, message: str, wall: float) -> dict:
     row = dict(head)
     row.update({"location": None, "acceleration_m_s2": math.nan, "acceleration_x_over_Lb": math.nan,
                 "acceleration_in_s2": math.nan, "comfort_band": None, "exceeds_comfort_limit": None,
-                "status": "failed", "error_type": error_type, "error": message, "wall_time_s": wall})
+                "status": "failed", "error_type": error_type, "error": message, "wall_time_s": wall,
+                "kernel_time_s": math.nan})
     return row
 
 

@@ -38,8 +38,8 @@ def test_dask_backend_gives_the_loky_numbers(tmp_path, cluster):
     s = sweeps.run(g, out=tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address,
                    batch_size=2, builder=TOY)
     assert s.backend == "dask" and s.n_cases == 24 and s.n_failed == 12 == ref.n_failed
-    a = sweeps.load(tmp_path / "dask").drop(columns="wall_time_s")
-    b = sweeps.load(tmp_path / "loky").drop(columns="wall_time_s")
+    a = sweeps.load(tmp_path / "dask").drop(columns=["wall_time_s", "kernel_time_s"])
+    b = sweeps.load(tmp_path / "loky").drop(columns=["wall_time_s", "kernel_time_s"])
     pd.testing.assert_frame_equal(a, b)
     assert (a.loc[a["status"] == "failed", "error_type"] == "ConvergenceError").all()
     assert sweeps.load(tmp_path / "dask").attrs["provenance"]["backend"] == "dask"
@@ -63,8 +63,8 @@ surface = {type = "half_sine", amplitude_in = 0.5}
     s = sweeps.run(g, out=tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address,
                    batch_size=1)
     assert s.ok and ref.ok
-    a = sweeps.load(tmp_path / "dask").drop(columns="wall_time_s")
-    b = sweeps.load(tmp_path / "seq").drop(columns="wall_time_s")
+    a = sweeps.load(tmp_path / "dask").drop(columns=["wall_time_s", "kernel_time_s"])
+    b = sweeps.load(tmp_path / "seq").drop(columns=["wall_time_s", "kernel_time_s"])
     pd.testing.assert_frame_equal(a, b)
     assert a["acceleration_m_s2"].abs().max() > 0.1
 
@@ -83,7 +83,7 @@ def test_cli_on_an_existing_process_cluster(tmp_path):
                             "--builder", TOY, "--quiet"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 1, r.stderr          # the grid's converge cases fail on purpose
     assert "12 failed" in r.stdout and "(dask, batches of 3)" in r.stdout
-    a = sweeps.load(tmp_path / "d").drop(columns="wall_time_s")
-    b = sweeps.load(tmp_path / "ref").drop(columns="wall_time_s")
+    a = sweeps.load(tmp_path / "d").drop(columns=["wall_time_s", "kernel_time_s"])
+    b = sweeps.load(tmp_path / "ref").drop(columns=["wall_time_s", "kernel_time_s"])
     pd.testing.assert_frame_equal(a, b)
     assert ref.n_failed == 12

@@ -81,7 +81,7 @@ def test_sigkill_mid_run_then_resume_loses_nothing_and_repeats_nothing(tmp_path)
     # the same numbers as an uninterrupted run
     ref = sweeps.run(g, out=tmp_path / "ref", jobs=2, batch_size=7, builder=TOY)
     assert ref.n_failed == 30
-    a = got.drop(columns="wall_time_s")
-    b = sweeps.load(tmp_path / "ref").drop(columns="wall_time_s")
+    a = got.drop(columns=["wall_time_s", "kernel_time_s"])
+    b = sweeps.load(tmp_path / "ref").drop(columns=["wall_time_s", "kernel_time_s"])
     pd.testing.assert_frame_equal(a, b)
     assert list(a["case_id"].drop_duplicates()) == sweeps.plan(g, builder=TOY).case_ids

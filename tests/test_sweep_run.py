@@ -42,7 +42,7 @@ VALUE_COLS = ["acceleration_m_s2", "acceleration_x_over_Lb", "deflection_m", "st
 
 def numbers(df: pd.DataFrame) -> pd.DataFrame:
     """Everything but the timing column."""
-    return df.drop(columns=["wall_time_s"]).reset_index(drop=True)
+    return df.drop(columns=["wall_time_s", "kernel_time_s"]).reset_index(drop=True)
 
 
 def test_schema_values_and_metadata_round_trip(tmp_path):
@@ -54,10 +54,10 @@ def test_schema_values_and_metadata_round_trip(tmp_path):
     cols = list(df.columns)
     assert cols[:4] == ["case_index", "case_id", "study", "engine"]
     for c in ["bridge_span_ft", "vehicle_speed_mph", "surface_amplitude_in", "location", *VALUE_COLS,
-              "comfort_band", "exceeds_comfort_limit", "status", "error_type", "error", "wall_time_s"]:
+              "comfort_band", "exceeds_comfort_limit", "status", "error_type", "error", "wall_time_s", "kernel_time_s"]:
         assert c in cols, c
     assert cols.index("vehicle_speed_mph") < cols.index("location") < cols.index("acceleration_m_s2")
-    assert cols[-4:] == ["status", "error_type", "error", "wall_time_s"]
+    assert cols[-5:] == ["status", "error_type", "error", "wall_time_s", "kernel_time_s"]
     assert df["case_index"].is_monotonic_increasing
     assert list(df["location"][:3]) == ["beam 1", "beam 2", "beam 3"]
     assert df["exceeds_comfort_limit"].dtype == "boolean"
