@@ -58,6 +58,11 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _cmd_bench(args) -> int:
+    from . import bench
+    return bench.main(quick=args.quick, as_json=args.json, do_check=args.check, save=args.save_baseline)
+
+
 def main(argv=None) -> int:
     import signal
     if hasattr(signal, "SIGPIPE"):
@@ -76,6 +81,13 @@ def main(argv=None) -> int:
     q.add_argument("--jobs", type=int, default=1, help="parallel jobs (joblib)")
     q.add_argument("--report", help="write the reproduction report (Markdown + PNG) into this directory")
     q.set_defaults(func=_cmd_reproduce)
+    b = sub.add_parser("bench", help="run the benchmark suite (benchmarks/) and report its ratios")
+    b.add_argument("--quick", action="store_true", help="the quick suite (seconds; what CI checks)")
+    b.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    b.add_argument("--check", action="store_true",
+                   help="fail (exit 1) if a ratio regressed beyond its factor against benchmarks/baseline.json")
+    b.add_argument("--save-baseline", action="store_true", help="write the ratios as the new baseline")
+    b.set_defaults(func=_cmd_bench)
     args = p.parse_args(argv)
     try:
         return args.func(args)

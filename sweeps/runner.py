@@ -233,6 +233,35 @@ def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool
     return peaks, hist
 
 
+def write_batch(peaks: pd.DataFrame, hist: pd.DataFrame | None, name: str, parts_dir: Path,
+                hist_dir: Path | None, part_meta: dict) -> int:
+    """Write a batch's part file(s) atomically; returns its number of failed cases.  The peaks
+    part is written last: its presence marks the batch done."""
+    if hist_dir is not None:
+        hist = hist if hist is not None else pd.DataFrame({"case_id": pd.Series([], dtype=object)})
+        write_parquet(hist, hist_dir / name, dict(part_meta, dataset="histories"))
+    write_parquet(peaks, parts_dir / name, part_meta)
+    return int(peaks.loc[peaks["status"] != "ok", "case_id"].nunique())
+
+
+@dataclass(frozen=True)
+class _Written:
+    """What a worker that wrote its own part file sends back."""
+
+    first_case_id: str
+    n_failed: int
+
+
+def run_batch_to_files(specs: list[dict], builder, histories: bool, name: str, parts_dir: str,
+                       hist_dir: str | None, part_meta: dict) -> _Written:
+    """Run a batch in a worker on this machine and write its part file there (the parent
+    then only counts): the parent's work per batch stays small, so that it does not limit
+    the workers."""
+    peaks, hist = run_batch(specs, builder, histories)
+    nf = write_batch(peaks, hist, name, Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta)
+    return _Written(specs[0]["case_id"], nf)
+
+
 # ---------------------------------------------------------------------- files
 def _part_name(specs: list[CaseSpec]) -> str:
     h = hashlib.sha256(",".join(s.case_id for s in specs).encode()).hexdigest()[:10]
@@ -314,11 +343,14 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
     text -> "string", bool -> "boolean", int64 if every part has it as an integer, else
     float64."""
     kinds: dict[str, set] = {}
+    counts: dict[str, int] = {}
+    n = 0
     for f in files:
         try:
             schema = pq.read_schema(f)
         except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
             continue
+        n += 1
         for fld in schema:
             t = fld.type
             k = ("text" if pa.types.is_string(t) or pa.types.is_large_string(t) else
@@ -327,14 +359,7 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
                  "float" if pa.types.is_floating(t) else
                  "null" if pa.types.is_null(t) else "other")
             kinds.setdefault(fld.name, set()).add(k)
-    n = len(files)
-    counts: dict[str, int] = {}
-    for f in files:
-        try:
-            for name in pq.read_schema(f).names:
-                counts[name] = counts.get(name, 0) + 1
-        except Exception:  # noqa: BLE001
-            pass
+            counts[fld.name] = counts.get(fld.name, 0) + 1
     out = {}
     for name, ks in kinds.items():
         ks = ks - {"null"}
@@ -349,7 +374,7 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
     return out
 
 
-def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns) -> set:
+def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns, require_all: bool = False) -> set:
     """Concatenate the part files of ``folder`` into ``dest`` one part at a time (memory
     flat in the number of cases), each case of ``index_of`` taken once (from the first
     part that holds it), rows in case order.  ``columns(dtypes)`` gives the column order.
@@ -371,6 +396,8 @@ def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns)
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=dest.parent)
     os.close(fd)
     writer = pq.ParquetWriter(tmp, schema)
+    pending: list = []
+    n_pending = 0
     try:
         for f in files:
             try:
@@ -381,28 +408,39 @@ def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns)
             keep = [i in index_of and i not in taken for i in ids]
             if not all(keep):
                 t = t.filter(pa.array(keep, type=pa.bool_()))
+                ids = [i for i, k in zip(ids, keep) if k]
             if t.num_rows == 0:
                 continue
-            id_list = t.column("case_id").to_pylist()
-            taken.update(id_list)
-            idx = np.fromiter((index_of[i] for i in id_list), dtype=np.int64, count=len(id_list))
+            taken.update(ids)
+            idx = np.fromiter((index_of[i] for i in ids), dtype=np.int64, count=len(ids))
             if idx[0] < last or np.any(np.diff(idx) < 0):
                 in_order = False
             last = max(last, int(idx.max()))
             cols = []
+            names = set(t.column_names)
             for fld in schema:
                 if fld.name == "case_index":
                     cols.append(pa.array(idx, type=fld.type))
-                elif fld.name in t.column_names:
+                elif fld.name in names:
                     cols.append(t.column(fld.name).cast(fld.type))
                 else:
                     cols.append(pa.nulls(t.num_rows, type=fld.type))
-            writer.write_table(pa.Table.from_arrays(cols, schema=schema))
+            pending.append(pa.Table.from_arrays(cols, schema=schema))
+            n_pending += t.num_rows
+            if n_pending >= 65536:          # row groups of about 64k rows
+                writer.write_table(pa.concat_tables(pending))
+                pending, n_pending = [], 0
+        if pending:
+            writer.write_table(pa.concat_tables(pending))
         writer.close()
         if not in_order:   # parts from runs with other batch sizes overlap: sort (rare)
             t = pq.read_table(tmp)
             keys = np.fromiter((index_of[i] for i in t.column("case_id").to_pylist()), dtype=np.int64)
             pq.write_table(t.take(pa.array(np.argsort(keys, kind="stable"))), tmp)
+        if require_all and len(taken) < len(index_of):
+            first = next(c for c in index_of if c not in taken)
+            raise SweepError(f"{len(index_of) - len(taken)} case(s) have no result in {folder} "
+                             f"(first: {first}); run again with --resume.")
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
@@ -430,12 +468,7 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool) -> Path:
             + DERIVED_COLUMNS + STATUS_COLUMNS
 
     path = out / "results.parquet"
-    done = _done_ids(out / "parts")
-    missing = [c.case_id for c in plan.cases if c.case_id not in done]
-    if missing:
-        raise SweepError(f"{len(missing)} case(s) have no result in {out / 'parts'} "
-                         f"(first: {missing[0]}); run again with --resume.")
-    _stream_parts(out / "parts", path, index_of, meta, peak_columns)
+    _stream_parts(out / "parts", path, index_of, meta, peak_columns, require_all=True)
     if histories and _part_files(out / "histories"):
         _stream_parts(out / "histories", out / "histories.parquet", index_of, dict(meta, dataset="histories"),
                       lambda dtypes: list(dtypes))
@@ -713,16 +746,16 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
                     stream=progress_stream)
     n_failed_now = 0
 
-    def write(peaks: pd.DataFrame, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:
+    def write(peaks, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:
         nonlocal n_failed_now
-        name = _part_name(specs)
-        if histories:
-            hist = hist if hist is not None else pd.DataFrame({"case_id": pd.Series([], dtype=object)})
-            write_parquet(hist, hist_dir / name, dict(part_meta, dataset="histories"))
-        write_parquet(peaks, parts_dir / name, part_meta)  # last: its presence marks the batch done
-        nf = int(peaks.loc[peaks["status"] != "ok", "case_id"].nunique())
+        if isinstance(peaks, _Written):        # the worker wrote the part itself
+            nf = peaks.n_failed
+        else:
+            nf = write_batch(peaks, hist, _part_name(specs), parts_dir, hist_dir if histories else None, part_meta)
         n_failed_now += nf
         prog.update(len(specs), failed=nf)
+
+    files = (str(parts_dir), str(hist_dir) if histories else None, part_meta)
 
     specs = todo
     try:
@@ -741,7 +774,7 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
         if specs:
             rounds.append(_batches(specs, bs))
         if rounds:
-            _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write)
+            _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write, files)
     finally:
         prog.close()
 
@@ -778,13 +811,19 @@ def _batches(specs: list[CaseSpec], bs: int) -> list[list[CaseSpec]]:
 
 
 def _dispatch(rounds: list[list[list[CaseSpec]]], builder, histories: bool, jobs: int, backend: str,
-              scheduler: str | None, write) -> None:
+              scheduler: str | None, write, files=None) -> None:
     """Run the batches of each round (one task per batch) and ``write`` each result.  A
-    batch's case dicts are made when joblib takes its task (at most 2 x jobs ahead)."""
+    batch's case dicts are made when joblib takes its task (at most 2 x jobs ahead).  Local
+    workers (loky) write their part files themselves (``files``: parts folder, histories
+    folder, metadata); Dask workers, which may be on other machines, send the results back."""
     from joblib import Parallel, delayed, parallel_config
 
     def tasks(batches):
         return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories) for b in batches)
+
+    def local_tasks(batches):
+        return (delayed(run_batch_to_files)([_spec_dict(c) for c in b], builder, histories, _part_name(b), *files)
+                for b in batches)
 
     if backend == "dask":
         try:
@@ -816,7 +855,7 @@ def _dispatch(rounds: list[list[list[CaseSpec]]], builder, histories: bool, jobs
                 write(*run_batch([_spec_dict(c) for c in b], builder, histories), b)
         return
     for batches in rounds:
-        _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks)
+        _dispatch_loky(batches, builder, histories, jobs, backend, write, local_tasks if files else tasks)
 
 
 def _worker_died_errors() -> tuple:
@@ -874,8 +913,12 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks) -> 
 def _zip_results(par, tasks, batches):
     """Pair unordered results with their batch (found by the first case id)."""
     by_first = {b[0].case_id: b for b in batches}
-    for peaks, hist in par(tasks):
-        yield (peaks, hist), by_first[peaks["case_id"].iloc[0]]
+    for res in par(tasks):
+        if isinstance(res, _Written):
+            yield (res, None), by_first[res.first_case_id]
+        else:
+            peaks, hist = res
+            yield (peaks, hist), by_first[peaks["case_id"].iloc[0]]
 
 
 # ---------------------------------------------------------------------- API

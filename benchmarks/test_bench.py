@@ -1,0 +1,176 @@
+"""The benchmark suite (pytest-benchmark).  Run it with ``bridgevib bench [--quick]``, which
+reads the JSON that pytest-benchmark writes and reports the ratios (bridgevib/bench.py).
+
+Each benchmark times one thing with ``benchmark.pedantic`` (the minimum over the rounds is
+what the report uses) and stores what the ratios need in ``benchmark.extra_info``.
+"""
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import cases      # noqa: E402
+import flops      # noqa: E402
+
+
+# ----------------------------------------------------------------------- calibration
+def test_calibration(benchmark):
+    out = {}
+    benchmark.pedantic(lambda: out.update(flops.calibrate()), rounds=3, iterations=1)
+    benchmark.extra_info.update(out)
+
+
+# ----------------------------------------------------------------------- crossings
+@pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
+@pytest.mark.parametrize("bridge", list(cases.CONTINUOUS))
+def test_continuous_crossing(benchmark, rounds, bridge, rough):
+    d = cases.continuous_case(cases.CONTINUOUS[bridge], rough)
+    cases.run_case(d)                                   # compile or load the kernels
+    infos = []
+    benchmark.pedantic(lambda: infos.append(cases.run_case(d).info), rounds=rounds, iterations=1,
+                       warmup_rounds=1)
+    info = infos[-1]
+    trials = info["iterations_mean"]
+    n, na = info["n_coordinates"], info["n_axles"]
+    S = info["n_steps"]
+    benchmark.extra_info.update(
+        step_kernel_s=min(i["kernel_wall_time_s"] for i in infos),
+        kernels_s=min(i["kernels_wall_time_s"] for i in infos),
+        n_steps=S, n_coordinates=n, n_axles=na, trials_per_step=trials,
+        step_flops=S * flops.continuous_step_flops(n, na, trials),
+        matrices_flops=(S + 1) * flops.continuous_matrices_flops(n, na))
+
+
+@pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
+def test_plate_crossing(benchmark, rounds, rough):
+    d = cases.plate_case(rough)
+    cases.run_case(d)
+    infos = []
+    benchmark.pedantic(lambda: infos.append(cases.run_case(d).info), rounds=rounds, iterations=1,
+                       warmup_rounds=1)
+    info = infos[-1]
+    nb, S, it = info["n_bridge_coordinates"], info["n_steps"], info["iterations_mean"]
+    benchmark.extra_info.update(step_kernel_s=min(i["kernel_wall_time_s"] for i in infos), n_steps=S,
+                                n_bridge_coordinates=nb, n_wheels=2, iterations_per_step=it,
+                                step_flops=S * flops.plate_step_flops(nb, 2, it))
+
+
+@pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
+def test_numpy_baseline(benchmark, quick, rough):
+    """The plain-NumPy crossing of benchmarks/numpy_baseline.py, three-span bridge."""
+    if quick and not rough:
+        pytest.skip("quick: the rough crossing only")
+    import numpy_baseline
+    from bridgevib import simulate_continuous
+    from bridgevib.casefile import build_case
+    c = build_case(cases.continuous_case(cases.CONTINUOUS["three_span"], rough))
+    arrays = simulate_continuous(c.beam, c.vehicle, c.surface, c.initial, c.solver, _return_arrays=True)
+    benchmark.pedantic(lambda: numpy_baseline.crossing(arrays), rounds=1 if quick else 3, iterations=1)
+
+
+def test_opensees_moving_force(benchmark, quick):
+    """A moving-force time history of the three-span bridge in OpenSeesPy (optional), and
+    the same with our engine."""
+    import opensees_crossing as oc
+    if quick or not oc.available():
+        pytest.skip("openseespy is not importable" if not quick else "quick: not run")
+    from bridgevib import beam_preset, simulate_continuous
+    from bridgevib.continuous import MovingForces
+    from bridgevib.solver import SolverSettings
+    beam = beam_preset("three-span 64-80-64")
+    loads = MovingForces((35.6e3, 142.3e3, 142.3e3), (0.0, 4.267, 13.411), 26.82)
+    ours = []
+    simulate_continuous(beam, loads, solver=SolverSettings(n_steps=2000))
+    for _ in range(10):
+        r = simulate_continuous(beam, loads, solver=SolverSettings(n_steps=2000))
+        ours.append((r.info["kernel_wall_time_s"], r.info["kernels_wall_time_s"]))
+    walls = []
+
+    def run():
+        res = oc.run(beam.span_lengths_m, beam.panels_per_span, beam.EI_N_m2, beam.mass_per_length_kg_m,
+                     beam.damping_ratio, loads.forces_N, loads.offsets_m, loads.speed_m_s, 2000)
+        walls.append(res["wall_time_s"])
+    benchmark.pedantic(run, rounds=3, iterations=1)
+    benchmark.extra_info.update(opensees_analysis_s=min(walls), ours_step_kernel_s=min(o[0] for o in ours),
+                                ours_kernels_s=min(o[1] for o in ours))
+
+
+# ----------------------------------------------------------------------- coefficient builds
+@pytest.mark.parametrize("panels", [4, 8, 16, 32, 64])
+def test_moment_distribution_build(benchmark, quick, panels):
+    if quick and panels not in (4, 16):
+        pytest.skip("quick: 4 and 16 panels per span")
+    cases.moment_distribution_build(panels)
+    nodes = []
+    benchmark.pedantic(lambda: nodes.append(cases.moment_distribution_build(panels)),
+                       rounds=3 if quick else 10, iterations=1)
+    benchmark.extra_info.update(panels_per_span=panels, panel_points=nodes[-1])
+
+
+@pytest.mark.parametrize("n_girders", [3, 5, 7, 9, 11, 13])
+def test_plate_static_build(benchmark, quick, n_girders):
+    if quick and n_girders not in (3, 9):
+        pytest.skip("quick: 3 and 9 girders")
+    cases.plate_static_build(n_girders)
+    benchmark.pedantic(lambda: cases.plate_static_build(n_girders), rounds=3 if quick else 10, iterations=1)
+    benchmark.extra_info.update(n_girders=n_girders, n0=8, m0=15)
+
+
+# ----------------------------------------------------------------------- sweeps
+def test_sweep_throughput(benchmark, quick):
+    """A roughness sweep of the three-span crossing on 1 and on 2 workers."""
+    import sweeps
+    shape = (4, 6, 10) if quick else (10, 12, 20)          # 240 or 2400 cases
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        grid = cases.sweep_grid(*shape, d)
+        t = time.perf_counter()
+        plan = sweeps.plan(grid)
+        plan_s = time.perf_counter() - t
+        n = len(plan)
+        # warm: kernels loaded in this process, and a pool of 2 workers that has loaded them
+        (d / "warm").mkdir()
+        small = cases.sweep_grid(2, 2, 1, d / "warm")
+        sweeps.run(small, out=d / "warm" / "o1", jobs=1)
+        sweeps.run(small, out=d / "warm" / "o2", jobs=2)
+        res = {}
+
+        def run(jobs):
+            t = time.perf_counter()
+            s = sweeps.run_plan(plan, out=d / f"out{jobs}", jobs=jobs, overwrite=True)
+            res[jobs] = time.perf_counter() - t
+            assert s.ok
+        benchmark.pedantic(lambda: (run(1), run(2)), rounds=1, iterations=1)
+        import pandas as pd
+        df = pd.read_parquet(d / "out1" / "results.parquet", columns=["case_id", "wall_time_s", "kernel_time_s"])
+        per_case = df.drop_duplicates("case_id")
+        benchmark.extra_info.update(
+            n_cases=n, plan_s=plan_s, one_worker_s=res[1], two_workers_s=res[2],
+            case_wall_s=float(per_case["wall_time_s"].sum()), kernel_s=float(per_case["kernel_time_s"].sum()))
+
+
+@pytest.mark.parametrize("n_cases", [10_000, 100_000])
+def test_sweep_memory(benchmark, quick, n_cases):
+    """Peak resident memory of a sweep of toy-engine cases (the sweep machinery alone)."""
+    if quick:
+        pytest.skip("quick: not run")
+    out = {}
+    benchmark.pedantic(lambda: out.update(cases.sweep_memory(n_cases)), rounds=1, iterations=1)
+    benchmark.extra_info.update(out)
+
+
+def test_startup(benchmark, quick):
+    """``sweep run`` of a one-case grid in a fresh process: empty Numba cache, then warm."""
+    if quick:
+        pytest.skip("quick: not run")
+    out = {}
+    benchmark.pedantic(lambda: out.update(cases.startup(cold=False)), rounds=1, iterations=1)
+    benchmark.extra_info.update(out)

@@ -1,0 +1,220 @@
+"""``bridgevib bench``: run the benchmark suite (``benchmarks/``, pytest-benchmark) and
+report its figures as ratios measured in the same run.
+
+The suite is a developer tool of a source checkout: it lives next to the package
+(``<repo>/benchmarks``), not inside it.  The keys of ``--json`` are documented in
+docs/performance.md; the regression check compares the ratios of :data:`CHECKED` with
+``benchmarks/baseline.json``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from .errors import BridgevibError
+
+SUITE = Path(__file__).resolve().parents[1] / "benchmarks"
+BASELINE = SUITE / "baseline.json"
+
+#: ratio -> (which way is better, allowed factor before it is a regression)
+CHECKED = {
+    "continuous_step_kernel_over_bound": ("lower", 1.5),
+    "plate_step_kernel_over_bound": ("lower", 1.5),
+    "numpy_baseline_over_step_kernel": ("higher", 1.5),
+    "sweep_speedup_two_workers": ("higher", 1.5),
+}
+
+
+class BenchError(BridgevibError, RuntimeError):
+    """The benchmark suite could not run."""
+
+
+def _suite() -> Path:
+    if not (SUITE / "test_bench.py").exists():
+        raise BenchError(f"the benchmark suite is not at {SUITE}: 'bridgevib bench' runs the suite of a "
+                         "source checkout (pip install -e .)")
+    try:
+        import pytest_benchmark  # noqa: F401
+    except ImportError:
+        raise BenchError("the benchmark suite needs pytest-benchmark: pip install -e '.[test]'") from None
+    return SUITE
+
+
+def run_suite(quick: bool = False) -> dict:
+    """Run the suite in a child process; return pytest-benchmark's JSON."""
+    suite = _suite()
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "bench.json"
+        cmd = [sys.executable, "-m", "pytest", str(suite / "test_bench.py"), "-q", "-p", "no:cacheprovider",
+               "--benchmark-only", f"--benchmark-json={out}", "--benchmark-disable-gc",
+               "-o", "addopts=", "--rootdir", str(suite)]
+        if quick:
+            cmd.append("--bench-quick")
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=suite,
+                              env=dict(os.environ, PYTHONWARNINGS="ignore"))
+        if proc.returncode != 0 or not out.exists():
+            raise BenchError("the benchmark suite failed:\n" + proc.stdout[-3000:] + proc.stderr[-2000:])
+        return json.loads(out.read_text())
+
+
+def _by_name(raw: dict) -> dict:
+    return {b["name"]: b for b in raw["benchmarks"]}
+
+
+def figures(raw: dict) -> dict:
+    """The report's figures from pytest-benchmark's JSON (keys in docs/performance.md)."""
+    b = _by_name(raw)
+    cal = b["test_calibration"]["extra_info"]
+    rate = cal["dependent_flops_per_s"]
+    fig: dict = {"machine": {"cpu": raw["machine_info"].get("cpu", {}).get("brand_raw", "?"),
+                             "cores": raw["machine_info"].get("cpu", {}).get("count"),
+                             "python": raw["machine_info"].get("python_version")},
+                 "calibration_dependent_gflops": rate / 1e9,
+                 "calibration_independent_gflops": cal["independent_flops_per_s"] / 1e9}
+    crossings = {}
+    for name, x in b.items():
+        if name.startswith("test_continuous_crossing[") or name.startswith("test_plate_crossing["):
+            e = x["extra_info"]
+            key = name.split("[", 1)[1].rstrip("]").replace("-", "_")
+            key = ("plate_" + key) if name.startswith("test_plate") else key
+            c = {"call_s": x["stats"]["min"], "step_kernel_s": e["step_kernel_s"],
+                 "step_flops": e["step_flops"], "step_bound_s": e["step_flops"] / rate,
+                 "step_kernel_over_bound": e["step_kernel_s"] / (e["step_flops"] / rate),
+                 "step_kernel_over_independent_bound":
+                     e["step_kernel_s"] / (e["step_flops"] / cal["independent_flops_per_s"]),
+                 "n_steps": e["n_steps"]}
+            if "kernels_s" in e:
+                c["kernels_s"] = e["kernels_s"]
+            crossings[key] = c
+    fig["crossings"] = crossings
+    cont = crossings.get("three_span_rough")
+    plate = crossings.get("plate_rough")
+    if cont:
+        fig["continuous_step_kernel_over_bound"] = cont["step_kernel_over_bound"]
+    if plate:
+        fig["plate_step_kernel_over_bound"] = plate["step_kernel_over_bound"]
+    nb = {n.split("[")[1].rstrip("]"): x["stats"]["min"] for n, x in b.items() if n.startswith("test_numpy_baseline[")}
+    fig["numpy_baseline_s"] = nb
+    if "rough" in nb and cont:
+        fig["numpy_baseline_over_step_kernel"] = nb["rough"] / cont["step_kernel_s"]
+        fig["numpy_baseline_over_call"] = nb["rough"] / cont["call_s"]
+    os_ = b.get("test_opensees_moving_force")
+    if os_ and os_["extra_info"]:
+        e = os_["extra_info"]
+        fig["opensees"] = dict(e, opensees_over_step_kernel=e["opensees_analysis_s"] / e["ours_step_kernel_s"],
+                               opensees_over_kernels=e["opensees_analysis_s"] / e["ours_kernels_s"])
+    md = sorted((x["extra_info"]["panel_points"], x["stats"]["min"]) for n, x in b.items()
+                if n.startswith("test_moment_distribution_build["))
+    fig["moment_distribution_build"] = [{"panel_points": p, "s": t} for p, t in md]
+    if len(md) >= 2:
+        fig["moment_distribution_growth_exponent"] = math.log(md[-1][1] / md[0][1]) / math.log(md[-1][0] / md[0][0])
+    ps = sorted((x["extra_info"]["n_girders"], x["stats"]["min"]) for n, x in b.items()
+                if n.startswith("test_plate_static_build["))
+    fig["plate_static_build"] = [{"n_girders": g, "s": t} for g, t in ps]
+    if len(ps) >= 2:
+        fig["plate_static_growth_exponent"] = math.log(ps[-1][1] / ps[0][1]) / math.log(ps[-1][0] / ps[0][0])
+    sw = b.get("test_sweep_throughput")
+    if sw:
+        e = sw["extra_info"]
+        n = e["n_cases"]
+        outside = e["one_worker_s"] / n - e["kernel_s"] / n
+        fig["sweep"] = {
+            "n_cases": n, "one_worker_s": e["one_worker_s"], "two_workers_s": e["two_workers_s"],
+            "cases_per_s_one_worker": n / e["one_worker_s"], "cases_per_s_two_workers": n / e["two_workers_s"],
+            "parallel_efficiency": e["one_worker_s"] / (2 * e["two_workers_s"]),
+            "plan_per_case_s": e["plan_s"] / n, "kernel_per_case_s": e["kernel_s"] / n,
+            "outside_kernels_per_case_s": outside,
+            "outside_over_kernel": outside / (e["kernel_s"] / n)}
+        fig["sweep_speedup_two_workers"] = e["one_worker_s"] / e["two_workers_s"]
+    mem = {x["extra_info"]["n_cases"]: x["extra_info"] for n, x in b.items()
+           if n.startswith("test_sweep_memory[") and x["extra_info"]}
+    if mem:
+        fig["sweep_memory"] = {str(k): {"peak_parent_MB": v["peak_parent_rss_bytes"] / 2**20,
+                                        "peak_worker_MB": v["peak_worker_rss_bytes"] / 2**20,
+                                        "start_MB": v["start_rss_bytes"] / 2**20, "wall_s": v["wall_s"]}
+                               for k, v in sorted(mem.items())}
+        if len(mem) >= 2:
+            (n0, a), (n1, c) = sorted(mem.items())[0], sorted(mem.items())[-1]
+            fig["sweep_memory_bytes_per_case"] = (c["peak_parent_rss_bytes"] - a["peak_parent_rss_bytes"]) / (n1 - n0)
+    st = b.get("test_startup")
+    if st and st["extra_info"]:
+        fig["startup"] = dict(st["extra_info"])
+    return fig
+
+
+def check(fig: dict, baseline: dict) -> list[str]:
+    """The ratios of :data:`CHECKED` that regressed beyond their factor."""
+    bad = []
+    for k, (better, factor) in CHECKED.items():
+        if k not in fig or k not in baseline:
+            continue
+        v, ref = fig[k], baseline[k]
+        if (better == "lower" and v > ref * factor) or (better == "higher" and v < ref / factor):
+            bad.append(f"{k} = {v:.3g} (baseline {ref:.3g}, {better} is better, allowed factor {factor:g})")
+    return bad
+
+
+def table(fig: dict) -> str:
+    """The figures as a printable table."""
+    L = [f"machine: {fig['machine']['cpu']}, {fig['machine']['cores']} cores, Python {fig['machine']['python']}",
+         f"calibration: {fig['calibration_dependent_gflops']:.2f} Gflop/s dependent multiply-add, "
+         f"{fig['calibration_independent_gflops']:.2f} Gflop/s independent",
+         "", f"{'crossing':<22}{'call ms':>9}{'kernels ms':>11}{'step ms':>9}{'bound ms':>9}{'step/bound':>11}"]
+    for k, c in fig["crossings"].items():
+        L.append(f"{k:<22}{c['call_s'] * 1e3:>9.2f}{c.get('kernels_s', float('nan')) * 1e3:>11.2f}"
+                 f"{c['step_kernel_s'] * 1e3:>9.3f}{c['step_bound_s'] * 1e3:>9.3f}{c['step_kernel_over_bound']:>11.2f}")
+    if "numpy_baseline_over_step_kernel" in fig:
+        L += ["", f"NumPy baseline (three-span, rough): {fig['numpy_baseline_s']['rough'] * 1e3:.0f} ms = "
+                  f"{fig['numpy_baseline_over_step_kernel']:.0f}x the step kernel, "
+                  f"{fig['numpy_baseline_over_call']:.0f}x the whole call"]
+    if "opensees" in fig:
+        o = fig["opensees"]
+        L.append(f"OpenSeesPy moving forces: {o['opensees_analysis_s'] * 1e3:.0f} ms = "
+                 f"{o['opensees_over_step_kernel']:.0f}x our step kernel, {o['opensees_over_kernels']:.0f}x our kernels")
+    if fig.get("moment_distribution_build"):
+        L += ["", "coefficient builds:"]
+        L.append("  moment distribution (panel points: ms) " + ", ".join(
+            f"{r['panel_points']}: {r['s'] * 1e3:.2f}" for r in fig["moment_distribution_build"])
+            + f"; cost ~ N^{fig.get('moment_distribution_growth_exponent', float('nan')):.2f}")
+        L.append("  plate static (girders: ms) " + ", ".join(
+            f"{r['n_girders']}: {r['s'] * 1e3:.2f}" for r in fig["plate_static_build"])
+            + f"; cost ~ g^{fig.get('plate_static_growth_exponent', float('nan')):.2f}")
+    if "sweep" in fig:
+        s = fig["sweep"]
+        L += ["", f"sweep of {s['n_cases']} cases: 1 worker {s['one_worker_s']:.2f} s, 2 workers "
+                  f"{s['two_workers_s']:.2f} s: speedup {fig['sweep_speedup_two_workers']:.2f}, "
+                  f"efficiency {s['parallel_efficiency']:.2f}",
+              f"  per case: kernels {s['kernel_per_case_s'] * 1e3:.2f} ms, outside the kernels "
+              f"{s['outside_kernels_per_case_s'] * 1e3:.2f} ms (planning {s['plan_per_case_s'] * 1e3:.2f} ms "
+              f"before the run)"]
+    if "sweep_memory" in fig:
+        for n, m in fig["sweep_memory"].items():
+            L.append(f"  {int(n):,} toy cases: peak {m['peak_parent_MB']:.0f} MB (parent), "
+                     f"{m['peak_worker_MB']:.0f} MB (a worker), {m['wall_s']:.0f} s")
+    if "startup" in fig:
+        s = fig["startup"]
+        L.append(f"  one-case sweep run: cold {s['cold_s']:.1f} s, warm {s['warm_s']:.1f} s; two workers wrote "
+                 f"{s['cache_files_written_by_workers']} of {s['cache_files']} cache files")
+    return "\n".join(L)
+
+
+def main(quick: bool = False, as_json: bool = False, do_check: bool = False, save: bool = False) -> int:
+    fig = figures(run_suite(quick))
+    print(json.dumps(fig, indent=1) if as_json else table(fig))
+    if save:
+        BASELINE.write_text(json.dumps({k: round(fig[k], 4) for k in CHECKED if k in fig}, indent=2) + "\n")
+        print(f"baseline written: {BASELINE}", file=sys.stderr)
+    if do_check:
+        if not BASELINE.exists():
+            raise BenchError(f"no baseline at {BASELINE}; make one with 'bridgevib bench --save-baseline'")
+        bad = check(fig, json.loads(BASELINE.read_text()))
+        if bad:
+            print("regression: " + "; ".join(bad), file=sys.stderr)
+            return 1
+        print("no ratio regressed beyond its factor", file=sys.stderr)
+    return 0
