@@ -58,6 +58,11 @@ class BeamCoefficients:
     masses_kg: np.ndarray         # (n_free,)
     K: np.ndarray                 # (n_free, n_free) stiffness = -R[free, free]
 
+    @property
+    def free_then_supports(self) -> np.ndarray:
+        """Node indices in the order of the results' locations: free nodes, then supports."""
+        return np.concatenate([self.free, self.supports])
+
 
 @dataclass(frozen=True)
 class ContinuousBeam:

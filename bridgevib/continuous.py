@@ -83,6 +83,24 @@ def _highest_frequency_hz(beam: ContinuousBeam, vehicle) -> float:
     return float(max(fb, fv, fn))
 
 
+_VEHICLE_CACHE: dict = {}
+
+
+def _vehicle_arrays(vehicle: Vehicle, initial: InitialConditions):
+    """P_st, k_t, k_s, F', B_v = (g/W) A^-1 and the state at t = 0, once per distinct
+    vehicle (speed and name aside: they do not enter) and initial conditions."""
+    key = (vehicle.key_without_speed(), initial)
+    hit = _VEHICLE_CACHE.get(key)
+    if hit is None:
+        if len(_VEHICLE_CACHE) > 256:
+            _VEHICLE_CACHE.clear()
+        Bv = np.linalg.inv(vehicle.mass_coefficients) * G / vehicle.weight_N
+        hit = (vehicle.static_axle_loads_N, vehicle.tire_stiffness_N_m, vehicle.suspension_stiffness_N_m,
+               vehicle.friction_limit_N, Bv, initial.vehicle_state(vehicle))
+        _VEHICLE_CACHE[key] = hit
+    return hit
+
+
 def crossing_steps_required(beam: ContinuousBeam, vehicle) -> tuple[int, float, float]:
     """Fewest steps allowed by dt <= 0.389 T_min (eq. 2-83); also T_min and crossing time."""
     T_total = (beam.length_m + vehicle.length_m) / vehicle.speed_m_s
@@ -159,12 +177,7 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         Bv = np.zeros((n_ax, n_ax))
         z0 = np.zeros(n_ax); zd0 = np.zeros(n_ax); ds0 = np.zeros(n_ax); P0 = Pst.copy()
     else:
-        Pst = vehicle.static_axle_loads_N
-        kt = vehicle.tire_stiffness_N_m
-        ks = vehicle.suspension_stiffness_N_m
-        Fp = vehicle.friction_limit_N
-        Bv = np.linalg.inv(vehicle.mass_coefficients) * G / vehicle.weight_N
-        z0, zd0, ds0, P0 = initial.vehicle_state(vehicle)
+        Pst, kt, ks, Fp, Bv, (z0, zd0, ds0, P0) = _vehicle_arrays(vehicle, initial)
 
     # ---------------------------------------------------- load coefficients
     co = beam.coefficients
@@ -195,8 +208,9 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
                   v0=np.zeros(n), z0=z0, zd0=zd0, ds0=ds0, P0=P0)
     if _return_arrays:
         return arrays
-    Z = np.zeros((S, n_ax)); ZD = np.zeros((S, n_ax)); ZDD = np.zeros((S, n_ax))
-    P = np.zeros((S, n_ax)); DS = np.zeros((S, n_ax)); iters = np.zeros(S, dtype=np.int64)
+    # outputs of the step kernels: every entry is written
+    Z = np.empty((S, n_ax)); ZD = np.empty((S, n_ax)); ZDD = np.empty((S, n_ax))
+    P = np.empty((S, n_ax)); DS = np.empty((S, n_ax)); iters = np.zeros(S, dtype=np.int64)
     if solver.step_solution == "iteration":
         Y = np.zeros((S, n)); V = np.zeros((S, n)); A = np.zeros((S, n))
         t0 = _time.perf_counter()
@@ -211,7 +225,7 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         lam = (2.0 * np.pi * f_hz) ** 2
         cm = np.full(n, 4.0 * np.pi * beam.damping_ratio * f_hz[0])
         Qm, Hm = Qf, Hy
-        Qh = np.zeros((S, n)); QD = np.zeros((S, n)); QDD = np.zeros((S, n))
+        Qh = np.empty((S, n)); QD = np.empty((S, n)); QDD = np.empty((S, n))
         GQ = np.empty((S, n, n_ax)); Wm = np.empty((S, n_ax, n_ax))
         t_k = _time.perf_counter()
         _cs.modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, Wm)
@@ -248,8 +262,8 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         "acceleration": (node_lab, A),
         "deflection": (node_lab, Y),
         "static_deflection": (node_lab, y_st),
-        "moment": (node_lab + sup_lab, np.hstack([BM[:, free], BM[:, sup]])),
-        "static_moment": (node_lab + sup_lab, np.hstack([BM_st[:, free], BM_st[:, sup]])),
+        "moment": (node_lab + sup_lab, BM[:, co.free_then_supports]),
+        "static_moment": (node_lab + sup_lab, BM_st[:, co.free_then_supports]),
         "reaction": (sup_lab, Rs),
         "static_reaction": (sup_lab, Rs_st),
         "interacting_force": (axle_lab, P),

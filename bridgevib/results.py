@@ -174,6 +174,37 @@ class Result:
                     r[inc] = (abs(r[cq]) / s - 1.0) if s > 0 else float("nan")
         return list(rows.values())
 
+    def peak_columns(self, units: str = "si") -> tuple[list[str], dict[str, list]]:
+        """The values of :meth:`peaks` column by column: (locations, {column: one value per
+        location}), NaN where a location lacks the quantity.  What a sweep writes."""
+        locs: dict[str, int] = {}
+        for labels, _ in self.histories.values():
+            for loc in labels:
+                if loc not in locs:
+                    locs[loc] = len(locs)
+        nl = len(locs)
+        cols: dict[str, Any] = {}
+        for q, (labels, values) in self.histories.items():
+            pk, idx = signed_peaks(values)
+            xo = np.where(idx >= 0, self.x_over_Lb[np.maximum(idx, 0)], np.nan)
+            f = _factor(q, units)
+            if len(labels) == nl and all(locs[l] == j for j, l in enumerate(labels)):
+                v, x = pk * f, xo
+            else:
+                pos = [locs[l] for l in labels]
+                v = np.full(nl, np.nan); x = np.full(nl, np.nan)
+                v[pos] = pk * f
+                x[pos] = xo
+            cols[column_name(q, units)] = v
+            cols[f"{q}_x_over_Lb"] = x
+        for q, qs in STATIC_OF.items():
+            cq, cs = column_name(q, units), column_name(qs, units)
+            if cq in cols and cs in cols:
+                s = np.abs(cols[cs])
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    cols[f"{q}_dynamic_increment"] = np.where(s > 0, np.abs(cols[cq]) / s - 1.0, np.nan)
+        return list(locs), {k: v.tolist() for k, v in cols.items()}
+
     def history_frame(self, units: str = "si") -> pd.DataFrame:
         """Tidy histories: one row per step and location, one column per quantity."""
         n = self.time_s.size

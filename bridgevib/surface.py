@@ -121,6 +121,14 @@ class HalfSineProfile(SurfaceProfile):
         return s, L, on
 
     def elevation(self, x):
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 2 and self.span_lengths_m:
+            from ._kernels.surface import half_sine_elevation
+            out = np.empty(x.shape)
+            edges = np.concatenate([[0.0], np.cumsum(self.span_lengths_m)])
+            half_sine_elevation(np.ascontiguousarray(x), edges, float(self.amplitude_m),
+                                float(self.waves_per_span), out)
+            return out
         s, L, on = self._local(x)
         n = self.waves_per_span
         return np.where(on, self.amplitude_m * np.sin(n * np.pi * s), 0.0)

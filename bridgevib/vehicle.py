@@ -218,8 +218,11 @@ class Vehicle:
     def frequencies_hz(self, active: str = "tire") -> np.ndarray:
         """Natural frequencies of the vehicle on a rigid level road (Hz), with every
         axle on its tire spring (``active='tire'``) or springs in series ('series')."""
-        key = tuple(getattr(self, f.name) for f in fields(self) if f.name not in ("speed_m_s", "name"))
-        return _frequencies_hz(key, self, active).copy()
+        return _frequencies_hz(self.key_without_speed(), self, active).copy()
+
+    def key_without_speed(self) -> tuple:
+        """Every field but the speed and the name: what the vehicle's mechanics depend on."""
+        return tuple(getattr(self, f.name) for f in fields(self) if f.name not in ("speed_m_s", "name"))
 
     def with_speed(self, speed_m_s: float) -> "Vehicle":
         return replace(self, speed_m_s=speed_m_s)

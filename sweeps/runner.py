@@ -141,8 +141,9 @@ def _comfort(acc_m_s2: np.ndarray) -> tuple[list, list]:
     return bands, exceeds
 
 
-def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[list[dict], pd.DataFrame | None]:
-    """Run one case; a failure of any kind is recorded, never raised.  Returns the rows."""
+def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str, list], pd.DataFrame | None]:
+    """Run one case; a failure of any kind is recorded, never raised.  Returns its rows as
+    columns (one list per column, one entry per output location) and its histories."""
     t0 = time.perf_counter()
     head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"],
             "engine": spec["engine"]}
@@ -153,9 +154,13 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[list[dic
         res = case.run(raise_on_failure=True)
         if not getattr(res, "success", True):
             raise _NotConverged(getattr(res, "message", "the crossing did not converge"))
-        records = res.peak_records("si") if hasattr(res, "peak_records") else \
-            res.peaks("si").to_dict("records")
-        if len(records) == 0:
+        if hasattr(res, "peak_columns"):
+            locations, cols = res.peak_columns("si")
+        else:
+            pk = res.peaks("si")
+            locations, cols = pk["location"].tolist(), {c: pk[c].tolist() for c in pk if c != "location"}
+        n = len(locations)
+        if n == 0:
             raise RuntimeError("the result has no output location")
         if histories:
             hist = res.history_frame("si")
@@ -163,23 +168,23 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[list[dic
         wall = time.perf_counter() - t0
         info = getattr(res, "info", None) or {}
         ktime = float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan)))
-        acc = np.array([r.get("acceleration_m_s2", math.nan) for r in records], dtype=float)
+        acc = np.array(cols.get("acceleration_m_s2", [math.nan] * n), dtype=float)
         bands, exceeds = _comfort(acc)
-        rows = []
-        for i, rec in enumerate(records):
-            row = dict(head)
-            row.update(rec)
-            row["acceleration_in_s2"] = float(acc[i] / IN)
-            row["comfort_band"] = bands[i]
-            row["exceeds_comfort_limit"] = exceeds[i]
-            row.update(status="ok", error_type=None, error=None, wall_time_s=wall, kernel_time_s=ktime)
-            rows.append(row)
+        block = {k: [v] * n for k, v in head.items()}
+        block["location"] = locations
+        block.update(cols)
+        block["acceleration_in_s2"] = (acc / IN).tolist()
+        block["comfort_band"] = bands
+        block["exceeds_comfort_limit"] = exceeds
+        for k, v in (("status", "ok"), ("error_type", None), ("error", None), ("wall_time_s", wall),
+                     ("kernel_time_s", ktime)):
+            block[k] = [v] * n
     except Exception as e:  # noqa: BLE001 - a case that fails must not stop the sweep
         wall = time.perf_counter() - t0
         etype = "ConvergenceError" if isinstance(e, _NotConverged) else type(e).__name__
-        rows = [_failed_row(head, etype, str(e) or repr(e), wall)]
+        block = {k: [v] for k, v in _failed_row(head, etype, str(e) or repr(e), wall).items()}
         hist = None
-    return rows, hist
+    return block, hist
 
 
 def _failed_row(head: dict, error_type: str, message: str, wall: float) -> dict:
@@ -204,11 +209,25 @@ def _head(spec: dict, builder) -> dict:
 
 
 def _failed_frame(spec: dict, builder, error_type: str, message: str) -> pd.DataFrame:
-    return _batch_frame([_failed_row(_head(spec, builder), error_type, message, math.nan)])
+    row = _failed_row(_head(spec, builder), error_type, message, math.nan)
+    return _batch_frame([{k: [v] for k, v in row.items()}])
 
 
-def _batch_frame(rows: list[dict]) -> pd.DataFrame:
-    peaks = pd.DataFrame(rows)
+def _batch_frame(blocks: list[dict[str, list]]) -> pd.DataFrame:
+    """One DataFrame from the cases' column blocks (a column missing in a case is null there)."""
+    order: dict[str, None] = {}
+    for b in blocks:
+        for k in b:
+            order.setdefault(k, None)
+    sizes = [len(b["case_id"]) for b in blocks]
+    data = {}
+    for k in order:
+        col: list = []
+        for b, n in zip(blocks, sizes):
+            v = b.get(k)
+            col += v if v is not None else [None] * n
+        data[k] = col
+    peaks = pd.DataFrame(data)
     peaks["exceeds_comfort_limit"] = pd.array(peaks["exceeds_comfort_limit"].tolist(), dtype="boolean")
     for c in ("comfort_band", "error_type", "error", "location"):
         peaks[c] = peaks[c].astype(object)
@@ -222,13 +241,13 @@ class _NotConverged(Exception):
 def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False):
     """Run a batch of cases (in a worker); returns ``(peaks_df, histories_df or None)``."""
     build = resolve_builder(builder)
-    rows, hists = [], []
+    blocks, hists = [], []
     for s in specs:
-        r, h = _case_rows(s, build, histories)
-        rows += r
+        b, h = _case_rows(s, build, histories)
+        blocks.append(b)
         if h is not None:
             hists.append(h)
-    peaks = _batch_frame(rows)
+    peaks = _batch_frame(blocks)
     hist = pd.concat(hists, ignore_index=True) if hists else None
     return peaks, hist
 

@@ -46,3 +46,22 @@ def test_peaks_table_units_and_increments():
     h = r.history_frame("us")
     assert set(h.columns) == {"step", "time_s", "x_over_Lb", "location", "acceleration_in_s2", "deflection_in",
                               "static_deflection_in"}
+
+
+@pytest.mark.parametrize("engine", ["continuous", "plate"])
+def test_peak_columns_are_the_peaks_table(engine):
+    """The sweeps write peak_columns(); it must hold the numbers of peaks()."""
+    import pandas as pd
+    from bridgevib.casefile import build_case
+    d = ({"engine": "continuous", "bridge": {"preset": "two-span 60-60"}, "vehicle": {"preset": "HS20-44"},
+          "surface": {"type": "half_sine", "waves_per_span": 3, "amplitude_in": 0.5}} if engine == "continuous" else
+         {"engine": "plate", "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
+          "vehicle": {"preset": "HS20-44", "wheel_positions_ft": [0.0, 6.0], "speed_mph": 60.0},
+          "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6, "n2": 6}})
+    r = build_case(d).run()
+    for units in ("si", "us"):
+        ref = r.peaks(units).set_index("location")
+        locs, cols = r.peak_columns(units)
+        got = pd.DataFrame(cols, index=locs)
+        assert list(got.index) == list(ref.index) and set(got.columns) == set(ref.columns)
+        pd.testing.assert_frame_equal(got[ref.columns], ref, check_names=False, rtol=0, atol=0)
