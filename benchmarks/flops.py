@@ -78,6 +78,34 @@ def calibrate(seconds: float = 0.2, repeat: int = 5) -> dict:
     return out
 
 
+class RateProbe:
+    """A short calibration (about ``seconds``) to run right before each timed round, so that
+    a ratio kernel / bound compares two timings made within milliseconds of each other (the
+    machines are shared: their speed drifts by tens of percent within a minute)."""
+
+    def __init__(self, seconds: float = 0.002):
+        rng = np.random.default_rng(0)
+        self.a = rng.uniform(0.5, 1.0, 9) * 1e-3
+        self.b = rng.uniform(0.5, 1.0, 9) * 1e-3
+        _dependent(self.a, self.b, 10)
+        self.reps = 1000
+        while True:
+            t = time.perf_counter()
+            _dependent(self.a, self.b, self.reps)
+            if time.perf_counter() - t > seconds:
+                break
+            self.reps *= 2
+
+    def rate(self) -> float:
+        """Dependent multiply-add rate now, flop/s (best of three)."""
+        best = float("inf")
+        for _ in range(3):
+            t = time.perf_counter()
+            _dependent(self.a, self.b, self.reps)
+            best = min(best, time.perf_counter() - t)
+        return 2 * self.a.size * self.reps / best
+
+
 # ----------------------------------------------------------------------- counts
 def _small_solve_flops(na: int) -> int:
     """:func:`bridgevib._kernels.continuous_step._solve_small` on na unknowns."""

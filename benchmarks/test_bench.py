@@ -29,51 +29,91 @@ def test_calibration(benchmark):
 
 
 # ----------------------------------------------------------------------- crossings
+def _timed_rounds(d: dict, rounds: int, flops_of) -> tuple[list, float]:
+    """Run the case ``rounds`` times, each right after a short calibration; returns the
+    infos, the step-kernel / bound ratio of every round, and the round to time."""
+    probe = flops.RateProbe()
+    cases.run_case(d)                                   # compile or load the kernels
+    infos, ratios = [], []
+
+    def one():
+        rate = probe.rate()
+        t = time.perf_counter()
+        info = dict(cases.run_case(d).info)
+        info["call_s"] = time.perf_counter() - t
+        infos.append(info)
+        ratios.append(info["kernel_wall_time_s"] * rate / flops_of(info))
+    return infos, ratios, one
+
+
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
 @pytest.mark.parametrize("bridge", list(cases.CONTINUOUS))
 def test_continuous_crossing(benchmark, rounds, bridge, rough):
     d = cases.continuous_case(cases.CONTINUOUS[bridge], rough)
-    cases.run_case(d)                                   # compile or load the kernels
-    infos = []
-    benchmark.pedantic(lambda: infos.append(cases.run_case(d).info), rounds=rounds, iterations=1,
-                       warmup_rounds=1)
+
+    def step_flops(info):
+        return info["n_steps"] * flops.continuous_step_flops(info["n_coordinates"], info["n_axles"],
+                                                            info["iterations_mean"])
+    infos, ratios, one = _timed_rounds(d, rounds, step_flops)
+    benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
     info = infos[-1]
-    trials = info["iterations_mean"]
-    n, na = info["n_coordinates"], info["n_axles"]
-    S = info["n_steps"]
+    n, na, S = info["n_coordinates"], info["n_axles"], info["n_steps"]
     benchmark.extra_info.update(
+        call_s=min(i["call_s"] for i in infos),
         step_kernel_s=min(i["kernel_wall_time_s"] for i in infos),
         kernels_s=min(i["kernels_wall_time_s"] for i in infos),
-        n_steps=S, n_coordinates=n, n_axles=na, trials_per_step=trials,
-        step_flops=S * flops.continuous_step_flops(n, na, trials),
+        step_kernel_over_bound_interleaved=float(np.median(ratios)),
+        n_steps=S, n_coordinates=n, n_axles=na, trials_per_step=info["iterations_mean"],
+        step_flops=step_flops(info),
         matrices_flops=(S + 1) * flops.continuous_matrices_flops(n, na))
 
 
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
 def test_plate_crossing(benchmark, rounds, rough):
     d = cases.plate_case(rough)
-    cases.run_case(d)
-    infos = []
-    benchmark.pedantic(lambda: infos.append(cases.run_case(d).info), rounds=rounds, iterations=1,
-                       warmup_rounds=1)
+
+    def step_flops(info):
+        return info["n_steps"] * flops.plate_step_flops(info["n_bridge_coordinates"], 2, info["iterations_mean"])
+    infos, ratios, one = _timed_rounds(d, rounds, step_flops)
+    benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
     info = infos[-1]
-    nb, S, it = info["n_bridge_coordinates"], info["n_steps"], info["iterations_mean"]
-    benchmark.extra_info.update(step_kernel_s=min(i["kernel_wall_time_s"] for i in infos), n_steps=S,
-                                n_bridge_coordinates=nb, n_wheels=2, iterations_per_step=it,
-                                step_flops=S * flops.plate_step_flops(nb, 2, it))
+    benchmark.extra_info.update(call_s=min(i["call_s"] for i in infos),
+                                step_kernel_s=min(i["kernel_wall_time_s"] for i in infos),
+                                step_kernel_over_bound_interleaved=float(np.median(ratios)), n_steps=info["n_steps"],
+                                n_bridge_coordinates=info["n_bridge_coordinates"], n_wheels=2,
+                                iterations_per_step=info["iterations_mean"], step_flops=step_flops(info))
 
 
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
 def test_numpy_baseline(benchmark, quick, rough):
-    """The plain-NumPy crossing of benchmarks/numpy_baseline.py, three-span bridge."""
+    """The plain-NumPy crossing of benchmarks/numpy_baseline.py, three-span bridge; each
+    round is followed by five runs of the engine, for a ratio of neighbouring timings."""
     if quick and not rough:
         pytest.skip("quick: the rough crossing only")
     import numpy_baseline
     from bridgevib import simulate_continuous
     from bridgevib.casefile import build_case
-    c = build_case(cases.continuous_case(cases.CONTINUOUS["three_span"], rough))
+    d = cases.continuous_case(cases.CONTINUOUS["three_span"], rough)
+    c = build_case(d)
     arrays = simulate_continuous(c.beam, c.vehicle, c.surface, c.initial, c.solver, _return_arrays=True)
-    benchmark.pedantic(lambda: numpy_baseline.crossing(arrays), rounds=1 if quick else 3, iterations=1)
+    c.run()
+    ratios, calls = [], []
+
+    def one():
+        t = time.perf_counter()
+        numpy_baseline.crossing(arrays)
+        base = time.perf_counter() - t
+        step, call = float("inf"), float("inf")
+        for _ in range(5):
+            t = time.perf_counter()
+            r = cases.run_case(d)
+            call = min(call, time.perf_counter() - t)
+            step = min(step, r.info["kernel_wall_time_s"])
+        ratios.append(base / step)
+        calls.append(base / call)
+    benchmark.pedantic(one, rounds=1 if quick else 3, iterations=1)
+    benchmark.extra_info.update(baseline_over_step_kernel=float(np.median(ratios)),
+                                baseline_over_call=float(np.median(calls)))
 
 
 def test_opensees_moving_force(benchmark, quick):
@@ -155,6 +195,32 @@ def test_sweep_throughput(benchmark, quick):
         benchmark.extra_info.update(
             n_cases=n, plan_s=plan_s, one_worker_s=res[1], two_workers_s=res[2],
             case_wall_s=float(per_case["wall_time_s"].sum()), kernel_s=float(per_case["kernel_time_s"].sum()))
+
+
+def _engine_loop(n: int) -> float:
+    d = cases.continuous_case(cases.CONTINUOUS["three_span"], True)
+    t = time.perf_counter()
+    for _ in range(n):
+        cases.run_case(d)
+    return time.perf_counter() - t
+
+
+def test_machine_scaling(benchmark, quick):
+    """What two processes gain on this machine for the engine alone (no sweep machinery):
+    the ceiling of the sweep's speedup, measured in the same run."""
+    from joblib import Parallel, delayed
+    n = 100 if quick else 400
+    _engine_loop(3)
+    Parallel(n_jobs=2)(delayed(_engine_loop)(3) for _ in range(2))   # workers started and warm
+    res = {}
+
+    def run():
+        res["one"] = _engine_loop(n)
+        t = time.perf_counter()
+        Parallel(n_jobs=2)(delayed(_engine_loop)(n // 2) for _ in range(2))
+        res["two"] = time.perf_counter() - t
+    benchmark.pedantic(run, rounds=1, iterations=1)
+    benchmark.extra_info.update(one_process_s=res["one"], two_processes_s=res["two"], cases=n)
 
 
 @pytest.mark.parametrize("n_cases", [10_000, 100_000])

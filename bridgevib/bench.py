@@ -82,9 +82,10 @@ def figures(raw: dict) -> dict:
             e = x["extra_info"]
             key = name.split("[", 1)[1].rstrip("]").replace("-", "_")
             key = ("plate_" + key) if name.startswith("test_plate") else key
-            c = {"call_s": x["stats"]["min"], "step_kernel_s": e["step_kernel_s"],
+            c = {"call_s": e.get("call_s", x["stats"]["min"]), "step_kernel_s": e["step_kernel_s"],
                  "step_flops": e["step_flops"], "step_bound_s": e["step_flops"] / rate,
-                 "step_kernel_over_bound": e["step_kernel_s"] / (e["step_flops"] / rate),
+                 "step_kernel_over_bound": e.get("step_kernel_over_bound_interleaved",
+                                                 e["step_kernel_s"] / (e["step_flops"] / rate)),
                  "step_kernel_over_independent_bound":
                      e["step_kernel_s"] / (e["step_flops"] / cal["independent_flops_per_s"]),
                  "n_steps": e["n_steps"]}
@@ -98,11 +99,11 @@ def figures(raw: dict) -> dict:
         fig["continuous_step_kernel_over_bound"] = cont["step_kernel_over_bound"]
     if plate:
         fig["plate_step_kernel_over_bound"] = plate["step_kernel_over_bound"]
-    nb = {n.split("[")[1].rstrip("]"): x["stats"]["min"] for n, x in b.items() if n.startswith("test_numpy_baseline[")}
-    fig["numpy_baseline_s"] = nb
-    if "rough" in nb and cont:
-        fig["numpy_baseline_over_step_kernel"] = nb["rough"] / cont["step_kernel_s"]
-        fig["numpy_baseline_over_call"] = nb["rough"] / cont["call_s"]
+    nbx = {n.split("[")[1].rstrip("]"): x for n, x in b.items() if n.startswith("test_numpy_baseline[")}
+    fig["numpy_baseline_s"] = {k: x["stats"]["min"] for k, x in nbx.items()}
+    if "rough" in nbx:
+        fig["numpy_baseline_over_step_kernel"] = nbx["rough"]["extra_info"]["baseline_over_step_kernel"]
+        fig["numpy_baseline_over_call"] = nbx["rough"]["extra_info"]["baseline_over_call"]
     os_ = b.get("test_opensees_moving_force")
     if os_ and os_["extra_info"]:
         e = os_["extra_info"]
@@ -131,6 +132,10 @@ def figures(raw: dict) -> dict:
             "outside_kernels_per_case_s": outside,
             "outside_over_kernel": outside / (e["kernel_s"] / n)}
         fig["sweep_speedup_two_workers"] = e["one_worker_s"] / e["two_workers_s"]
+    ms = b.get("test_machine_scaling")
+    if ms and ms["extra_info"]:
+        e = ms["extra_info"]
+        fig["machine_speedup_two_processes"] = e["one_process_s"] / e["two_processes_s"]
     mem = {x["extra_info"]["n_cases"]: x["extra_info"] for n, x in b.items()
            if n.startswith("test_sweep_memory[") and x["extra_info"]}
     if mem:
@@ -189,6 +194,8 @@ def table(fig: dict) -> str:
         L += ["", f"sweep of {s['n_cases']} cases: 1 worker {s['one_worker_s']:.2f} s, 2 workers "
                   f"{s['two_workers_s']:.2f} s: speedup {fig['sweep_speedup_two_workers']:.2f}, "
                   f"efficiency {s['parallel_efficiency']:.2f}",
+              f"  the engine alone in 2 processes (no sweep): speedup "
+              f"{fig.get('machine_speedup_two_processes', float('nan')):.2f}",
               f"  per case: kernels {s['kernel_per_case_s'] * 1e3:.2f} ms, outside the kernels "
               f"{s['outside_kernels_per_case_s'] * 1e3:.2f} ms (planning {s['plan_per_case_s'] * 1e3:.2f} ms "
               f"before the run)"]

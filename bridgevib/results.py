@@ -15,6 +15,7 @@ A *signed peak* is the value of largest magnitude with its sign, and the
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -174,9 +175,11 @@ class Result:
                     r[inc] = (abs(r[cq]) / s - 1.0) if s > 0 else float("nan")
         return list(rows.values())
 
-    def peak_columns(self, units: str = "si") -> tuple[list[str], dict[str, list]]:
+    def peak_columns(self, units: str = "si", timings: dict | None = None) -> tuple[list[str], dict[str, list]]:
         """The values of :meth:`peaks` column by column: (locations, {column: one value per
-        location}), NaN where a location lacks the quantity.  What a sweep writes."""
+        location}), NaN where a location lacks the quantity.  What a sweep writes.  With a
+        ``timings`` dict, the time spent in the compiled peak kernel is added to its
+        ``"kernel_s"``."""
         locs: dict[str, int] = {}
         for labels, _ in self.histories.values():
             for loc in labels:
@@ -184,8 +187,11 @@ class Result:
                     locs[loc] = len(locs)
         nl = len(locs)
         cols: dict[str, Any] = {}
+        tk = 0.0
         for q, (labels, values) in self.histories.items():
+            t0 = time.perf_counter()
             pk, idx = signed_peaks(values)
+            tk += time.perf_counter() - t0
             xo = np.where(idx >= 0, self.x_over_Lb[np.maximum(idx, 0)], np.nan)
             f = _factor(q, units)
             if len(labels) == nl and all(locs[l] == j for j, l in enumerate(labels)):
@@ -203,6 +209,8 @@ class Result:
                 s = np.abs(cols[cs])
                 with np.errstate(divide="ignore", invalid="ignore"):
                     cols[f"{q}_dynamic_increment"] = np.where(s > 0, np.abs(cols[cq]) / s - 1.0, np.nan)
+        if timings is not None:
+            timings["kernel_s"] = timings.get("kernel_s", 0.0) + tk
         return list(locs), {k: v.tolist() for k, v in cols.items()}
 
     def history_frame(self, units: str = "si") -> pd.DataFrame:

@@ -154,8 +154,9 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
         res = case.run(raise_on_failure=True)
         if not getattr(res, "success", True):
             raise _NotConverged(getattr(res, "message", "the crossing did not converge"))
+        timings: dict = {}
         if hasattr(res, "peak_columns"):
-            locations, cols = res.peak_columns("si")
+            locations, cols = res.peak_columns("si", timings)
         else:
             pk = res.peaks("si")
             locations, cols = pk["location"].tolist(), {c: pk[c].tolist() for c in pk if c != "location"}
@@ -167,7 +168,8 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
             hist.insert(0, "case_id", spec["case_id"])
         wall = time.perf_counter() - t0
         info = getattr(res, "info", None) or {}
-        ktime = float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan)))
+        ktime = float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan))) \
+            + timings.get("kernel_s", 0.0)
         acc = np.array(cols.get("acceleration_m_s2", [math.nan] * n), dtype=float)
         bands, exceeds = _comfort(acc)
         block = {k: [v] * n for k, v in head.items()}

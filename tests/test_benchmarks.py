@@ -1,0 +1,129 @@
+"""The benchmark suite's pieces (benchmarks/), and the quick regression check of CI.
+
+Speed itself is measured in benchmarks/, never asserted here; what is asserted is that
+the baseline computes the same crossing, that the operation counts and the figures are
+computed as documented, and that no ratio regressed beyond its factor against the
+committed baseline (``bridgevib bench --quick --check``, ratios, not seconds).
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+sys.path.insert(0, str(BENCH))
+
+import cases          # noqa: E402
+import flops          # noqa: E402
+import numpy_baseline  # noqa: E402
+
+from bridgevib import bench, simulate_continuous  # noqa: E402
+from bridgevib.casefile import build_case  # noqa: E402
+
+
+@pytest.mark.parametrize("bridge,rough,mu", [("three_span", True, 0.15), ("two_span", False, 0.0),
+                                             ("three_span", True, float("inf"))])
+def test_numpy_baseline_is_the_same_crossing(bridge, rough, mu):
+    """An independent implementation (nodal coordinates, one coupled solve per step) of
+    the engine's equations: it must give the engine's histories, else its ratio is void."""
+    d = cases.continuous_case(cases.CONTINUOUS[bridge], rough)
+    d["vehicle"]["interleaf_friction"] = [mu] * 3
+    c = build_case(d)
+    arrays = simulate_continuous(c.beam, c.vehicle, c.surface, c.initial, c.solver, _return_arrays=True)
+    ref = c.run()
+    got = numpy_baseline.crossing(arrays)
+    a = np.column_stack([ref.history("acceleration", k) for k in c.beam.node_labels])
+    P = np.column_stack([ref.history("interacting_force", f"axle {i + 1}") for i in range(3)])
+    assert np.max(np.abs(got["a"] - a)) < 1e-8 * np.max(np.abs(a))
+    assert np.max(np.abs(got["P"] - P)) < 1e-8 * np.max(np.abs(P))
+
+
+def test_small_solve_count_by_hand():
+    # na = 1: one reciprocal, one multiply; na = 2: 1 + (1 + 2 + 2) + 1 for the elimination,
+    # 3 + 1 for the back substitution
+    assert flops._small_solve_flops(1) == 2
+    assert flops._small_solve_flops(2) == 11
+    assert flops._small_solve_flops(3) == 31
+
+
+def test_step_counts_grow_as_the_loops_do():
+    base = flops.continuous_step_flops(9, 3, 1.0)
+    # one more trial adds exactly the per-trial work; one more mode adds 10 + 4 na + 2 na + 4
+    per_trial = flops.continuous_step_flops(9, 3, 2.0) - base
+    assert per_trial == 2 * 3 + 9 + 9 + flops._small_solve_flops(3) + 3 * (6 + 12)
+    assert flops.continuous_step_flops(10, 3, 1.0) - base == 10 + 4 * 3 + 2 * 3 + 4
+    assert flops.continuous_step_flops(9, 3, 1.0, rigid=True) < base
+    assert flops.plate_step_flops(6, 2, 2.0) > flops.plate_step_flops(6, 2, 1.0)
+
+
+def test_calibration_rates_are_plausible():
+    r = flops.calibrate(seconds=0.05, repeat=2)
+    # between 0.1 and 100 Gflop/s on anything that runs this suite; independent chains faster
+    assert 1e8 < r["dependent_flops_per_s"] < 1e11
+    assert r["independent_flops_per_s"] > r["dependent_flops_per_s"]
+
+
+def _fake_run():
+    mi = {"cpu": {"brand_raw": "test cpu", "count": 2}, "python_version": "3.x"}
+
+    def bm(name, t, **e):
+        return {"name": name, "stats": {"min": t}, "extra_info": e}
+    return {"machine_info": mi, "benchmarks": [
+        bm("test_calibration", 1.0, dependent_flops_per_s=2e9, independent_flops_per_s=6e9),
+        bm("test_continuous_crossing[three_span-rough]", 3e-3, step_kernel_s=5e-4, kernels_s=2e-3,
+           step_flops=5e5, n_steps=2000, step_kernel_over_bound_interleaved=2.0),
+        bm("test_plate_crossing[rough]", 5e-3, step_kernel_s=1e-3, step_flops=1e6, n_steps=400),
+        bm("test_numpy_baseline[rough]", 0.2, baseline_over_step_kernel=400.0, baseline_over_call=66.0),
+        bm("test_moment_distribution_build[4]", 1e-3, panels_per_span=4, panel_points=13),
+        bm("test_moment_distribution_build[16]", 4e-3, panels_per_span=16, panel_points=49),
+        bm("test_sweep_throughput", 1.0, n_cases=100, plan_s=0.1, one_worker_s=1.0, two_workers_s=0.5,
+           case_wall_s=0.9, kernel_s=0.4),
+    ]}
+
+
+def test_figures_are_the_documented_ratios():
+    f = bench.figures(_fake_run())
+    assert f["calibration_dependent_gflops"] == pytest.approx(2.0)
+    assert f["continuous_step_kernel_over_bound"] == pytest.approx(2.0)          # the interleaved value
+    assert f["plate_step_kernel_over_bound"] == pytest.approx(1e-3 / (1e6 / 2e9))  # from the minima
+    assert f["crossings"]["three_span_rough"]["step_bound_s"] == pytest.approx(5e5 / 2e9)
+    assert f["numpy_baseline_over_step_kernel"] == 400.0
+    assert f["moment_distribution_growth_exponent"] == pytest.approx(np.log(4) / np.log(49 / 13))
+    s = f["sweep"]
+    assert f["sweep_speedup_two_workers"] == pytest.approx(2.0) and s["parallel_efficiency"] == pytest.approx(1.0)
+    assert s["kernel_per_case_s"] == pytest.approx(4e-3) and s["outside_kernels_per_case_s"] == pytest.approx(6e-3)
+    assert "sweep of 100 cases" in bench.table(f)
+
+
+def test_check_flags_only_regressions_beyond_the_factor():
+    base = {"continuous_step_kernel_over_bound": 2.0, "numpy_baseline_over_step_kernel": 300.0,
+            "sweep_speedup_two_workers": 1.8}
+    ok = {"continuous_step_kernel_over_bound": 2.9, "numpy_baseline_over_step_kernel": 201.0,
+          "sweep_speedup_two_workers": 1.9}
+    assert bench.check(ok, base) == []
+    bad = {"continuous_step_kernel_over_bound": 3.1, "numpy_baseline_over_step_kernel": 199.0,
+           "sweep_speedup_two_workers": 1.1}
+    msgs = bench.check(bad, base)
+    assert len(msgs) == 3 and all("baseline" in m for m in msgs)
+
+
+def test_committed_baseline_holds_every_checked_ratio():
+    base = json.loads((BENCH / "baseline.json").read_text())
+    assert set(base) == set(bench.CHECKED)
+    assert all(v > 0 for v in base.values())
+
+
+def test_quick_benchmarks_do_not_regress():
+    """CI's regression check: the quick suite (about 15 s) against benchmarks/baseline.json.
+    A ratio measured on a shared machine can be off once; a real regression is off twice,
+    so a failing check is measured again before it fails the run."""
+    cmd = [sys.executable, "-m", "bridgevib.cli", "bench", "--quick", "--check"]
+    for attempt in range(2):
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        if p.returncode == 0:
+            break
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-3000:]
+    assert "step/bound" in p.stdout
