@@ -71,7 +71,20 @@ class MovingForces:
         return float(max(self.offsets_m))
 
 
+_FREQ_CACHE: dict = {}
+
+
 def _highest_frequency_hz(beam: ContinuousBeam, vehicle) -> float:
+    key = (beam, vehicle.key_without_speed() if isinstance(vehicle, Vehicle) else None)
+    hit = _FREQ_CACHE.get(key)
+    if hit is None:
+        if len(_FREQ_CACHE) > 256:
+            _FREQ_CACHE.clear()
+        hit = _FREQ_CACHE[key] = _highest_frequency(beam, vehicle)
+    return hit
+
+
+def _highest_frequency(beam: ContinuousBeam, vehicle) -> float:
     fb = beam.frequencies_hz[-1]
     if isinstance(vehicle, MovingForces):
         return float(fb)

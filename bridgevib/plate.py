@@ -29,6 +29,7 @@ wheel path.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -493,8 +494,14 @@ class PlateSolver:
 def stiffness_matrix(bridge: PlateBridge, m: int, nf: int) -> np.ndarray:
     """K_m (N/m) of the Levy term m in nf functions: V_m = 1/2 alpha^T K_m alpha.
 
-    K_m = m^4 pi^4 D b / (2 L^3) [F_m] with [F_m] of eq. 2-17.
+    K_m = m^4 pi^4 D b / (2 L^3) [F_m] with [F_m] of eq. 2-17.  (Computed once per bridge,
+    term and size in a process; a fresh copy is returned.)
     """
+    return _stiffness_matrix(bridge, int(m), int(nf)).copy()
+
+
+@functools.lru_cache(maxsize=1024)
+def _stiffness_matrix(bridge: PlateBridge, m: int, nf: int) -> np.ndarray:
     L, b, D = bridge.span_m, bridge.width_m, bridge.slab_D_N_m
     I0, I1, I2 = _y_integrals(nf)
     Y = y_functions(nf, bridge.girder_eta)
@@ -530,7 +537,14 @@ def natural_frequencies_Hz(bridge: PlateBridge, n1: int = 6) -> np.ndarray:
 
 
 def _influence(bridge: PlateBridge, eta_load, m0: int, n0: int):
-    """G[m, i, j] = Y(eta_i)^T K_m^-1 Y(eta_j) for m = 1..m0 (m/N)."""
+    """G[m, i, j] = Y(eta_i)^T K_m^-1 Y(eta_j) for m = 1..m0 (m/N); once per bridge, load
+    positions and sizes in a process (a fresh copy is returned)."""
+    eta = tuple(float(e) for e in np.atleast_1d(np.asarray(eta_load, dtype=float)))
+    return _influence_cached(bridge, eta, int(m0), int(n0)).copy()
+
+
+@functools.lru_cache(maxsize=256)
+def _influence_cached(bridge: PlateBridge, eta_load: tuple, m0: int, n0: int):
     Yb = y_functions(n0, bridge.girder_eta)
     Yl = y_functions(n0, eta_load)
     G_ = np.empty((m0, bridge.n_girders, Yl.shape[0]))
@@ -828,7 +842,26 @@ def highest_frequency_rad_s(bridge: PlateBridge, vehicle: PlateVehicle, n1: int)
 
     Evaluated for the wheels at xi = 0, 1/2 and at 0.05 steps in between (S = sin pi xi),
     with the unsprung masses and tire springs attached; used for the time-step bound.
+    The speed does not enter: computed once per bridge, vehicle and n1 in a process.
     """
+    key = tuple(getattr(vehicle, f.name) for f in dataclasses.fields(vehicle)
+                if f.name not in ("speed_m_s", "name"))
+    return _highest_frequency(bridge, key, vehicle, int(n1))
+
+
+_HF_CACHE: dict = {}
+
+
+def _highest_frequency(bridge: PlateBridge, key: tuple, vehicle: PlateVehicle, n1: int) -> float:
+    hit = _HF_CACHE.get((bridge, key, n1))
+    if hit is None:
+        if len(_HF_CACHE) > 256:
+            _HF_CACHE.clear()
+        hit = _HF_CACHE[(bridge, key, n1)] = _highest_frequency_uncached(bridge, vehicle, n1)
+    return hit
+
+
+def _highest_frequency_uncached(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> float:
     s = _system(bridge, vehicle, n1)
     nb = s.Mb.shape[0]
     best = 0.0

@@ -291,5 +291,10 @@ def vehicle_preset(name: str, **changes) -> Vehicle:
     """A named vehicle: 'HS20-44', 'HS15-44', 'H20-44', 'H15-44', 'typical 3-axle', ..."""
     if name not in VEHICLE_PRESETS:
         raise InputError("preset", name, "one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS))
-    v = VEHICLE_PRESETS[name]()
+    v = _PRESET_CACHE.get(name)
+    if v is None:
+        v = _PRESET_CACHE[name] = VEHICLE_PRESETS[name]()
     return replace(v, **changes) if changes else v
+
+
+_PRESET_CACHE: dict = {}      # presets are frozen: each is built (and validated) once
