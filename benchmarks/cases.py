@@ -60,6 +60,10 @@ def plate_static_build(n_girders: int, n0: int = 8, m0: int = 15) -> None:
     """The plate's static coefficients: K_m for m = 1..m0 and the girder influence
     coefficients, for the 60 ft bridge with ``n_girders`` girders at 8 ft."""
     from bridgevib import plate
+    # the engine keeps these per bridge in a process: start from nothing, as a new bridge does
+    plate._stiffness_matrix.cache_clear()
+    plate._influence_cached.cache_clear()
+    plate._y_integrals.cache_clear()
     br = plate.five_girder_bridge("36WF230", width_ft=8.0 * (n_girders - 1))
     plate.static_response(br, [(1.0, 0.5, 0.5)], 0.5, m0=m0, n0=n0)
 

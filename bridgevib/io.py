@@ -25,11 +25,12 @@ def _json_default(o):
     return str(o)
 
 
-def write_parquet(df: pd.DataFrame, path: str | Path, metadata: Mapping[str, Any] | None = None) -> Path:
-    """Write ``df`` to ``path`` via a temporary file and ``os.replace`` (never a partial file)."""
+def write_parquet(df: pd.DataFrame | pa.Table, path: str | Path, metadata: Mapping[str, Any] | None = None) -> Path:
+    """Write ``df`` (a DataFrame or an Arrow table) to ``path`` via a temporary file and
+    ``os.replace`` (never a partial file)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    table = pa.Table.from_pandas(df, preserve_index=False)
+    table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
     meta = dict(table.schema.metadata or {})
     meta[META_KEY] = json.dumps(dict(metadata or {}), default=_json_default).encode()
     table = table.replace_schema_metadata(meta)

@@ -210,13 +210,12 @@ def _head(spec: dict, builder) -> dict:
     return head
 
 
-def _failed_frame(spec: dict, builder, error_type: str, message: str) -> pd.DataFrame:
+def _failed_frame(spec: dict, builder, error_type: str, message: str) -> pa.Table:
     row = _failed_row(_head(spec, builder), error_type, message, math.nan)
-    return _batch_frame([{k: [v] for k, v in row.items()}])
+    return _batch_table([{k: [v] for k, v in row.items()}])
 
 
-def _batch_frame(blocks: list[dict[str, list]]) -> pd.DataFrame:
-    """One DataFrame from the cases' column blocks (a column missing in a case is null there)."""
+def _batch_columns(blocks: list[dict[str, list]]) -> dict[str, list]:
     order: dict[str, None] = {}
     for b in blocks:
         for k in b:
@@ -229,7 +228,22 @@ def _batch_frame(blocks: list[dict[str, list]]) -> pd.DataFrame:
             v = b.get(k)
             col += v if v is not None else [None] * n
         data[k] = col
-    peaks = pd.DataFrame(data)
+    return data
+
+
+def _batch_table(blocks: list[dict[str, list]]) -> pa.Table:
+    """One Arrow table from the cases' column blocks, built straight from the lists (the
+    DataFrame route costs several times more); a column whose values Arrow cannot type
+    (mixed numbers and text) goes through pandas."""
+    try:
+        return pa.Table.from_pydict(_batch_columns(blocks))
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        return pa.Table.from_pandas(_batch_frame(blocks), preserve_index=False)
+
+
+def _batch_frame(blocks: list[dict[str, list]]) -> pd.DataFrame:
+    """One DataFrame from the cases' column blocks (a column missing in a case is null there)."""
+    peaks = pd.DataFrame(_batch_columns(blocks))
     peaks["exceeds_comfort_limit"] = pd.array(peaks["exceeds_comfort_limit"].tolist(), dtype="boolean")
     for c in ("comfort_band", "error_type", "error", "location"):
         peaks[c] = peaks[c].astype(object)
@@ -240,8 +254,10 @@ class _NotConverged(Exception):
     pass
 
 
-def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False):
-    """Run a batch of cases (in a worker); returns ``(peaks_df, histories_df or None)``."""
+def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False,
+              as_table: bool = False):
+    """Run a batch of cases (in a worker); returns ``(peaks, histories_df or None)``, the
+    peaks as a DataFrame (or an Arrow table with ``as_table``)."""
     build = resolve_builder(builder)
     blocks, hists = [], []
     for s in specs:
@@ -249,7 +265,7 @@ def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool
         blocks.append(b)
         if h is not None:
             hists.append(h)
-    peaks = _batch_frame(blocks)
+    peaks = _batch_table(blocks) if as_table else _batch_frame(blocks)
     hist = pd.concat(hists, ignore_index=True) if hists else None
     return peaks, hist
 
@@ -262,6 +278,9 @@ def write_batch(peaks: pd.DataFrame, hist: pd.DataFrame | None, name: str, parts
         hist = hist if hist is not None else pd.DataFrame({"case_id": pd.Series([], dtype=object)})
         write_parquet(hist, hist_dir / name, dict(part_meta, dataset="histories"))
     write_parquet(peaks, parts_dir / name, part_meta)
+    if isinstance(peaks, pa.Table):
+        return len({c for c, st in zip(peaks.column("case_id").to_pylist(), peaks.column("status").to_pylist())
+                    if st != "ok"})
     return int(peaks.loc[peaks["status"] != "ok", "case_id"].nunique())
 
 
@@ -278,7 +297,7 @@ def run_batch_to_files(specs: list[dict], builder, histories: bool, name: str, p
     """Run a batch in a worker on this machine and write its part file there (the parent
     then only counts): the parent's work per batch stays small, so that it does not limit
     the workers."""
-    peaks, hist = run_batch(specs, builder, histories)
+    peaks, hist = run_batch(specs, builder, histories, as_table=True)
     nf = write_batch(peaks, hist, name, Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta)
     return _Written(specs[0]["case_id"], nf)
 
@@ -767,7 +786,7 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
                     stream=progress_stream)
     n_failed_now = 0
 
-    def write(peaks, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:
+    def write(peaks, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:  # peaks: table, frame or _Written
         nonlocal n_failed_now
         if isinstance(peaks, _Written):        # the worker wrote the part itself
             nf = peaks.n_failed
@@ -840,7 +859,7 @@ def _dispatch(rounds: list[list[list[CaseSpec]]], builder, histories: bool, jobs
     from joblib import Parallel, delayed, parallel_config
 
     def tasks(batches):
-        return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories) for b in batches)
+        return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories, True) for b in batches)
 
     def local_tasks(batches):
         return (delayed(run_batch_to_files)([_spec_dict(c) for c in b], builder, histories, _part_name(b), *files)
@@ -873,7 +892,7 @@ def _dispatch(rounds: list[list[list[CaseSpec]]], builder, histories: bool, jobs
     if jobs == 1 or backend == "sequential":
         for batches in rounds:
             for b in batches:
-                write(*run_batch([_spec_dict(c) for c in b], builder, histories), b)
+                write(*run_batch([_spec_dict(c) for c in b], builder, histories, as_table=True), b)
         return
     for batches in rounds:
         _dispatch_loky(batches, builder, histories, jobs, backend, write, local_tasks if files else tasks)
@@ -919,7 +938,7 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks) -> 
             if ex is None:
                 ex = ProcessPoolExecutor(max_workers=1)
             try:
-                peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories).result()
+                peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, True).result()
             except died as e:
                 peaks, hist = _failed_frame(_spec_dict(b[0]), builder, "WorkerCrashed",
                                             f"the worker process died while running this case ({e})"), None
@@ -939,7 +958,8 @@ def _zip_results(par, tasks, batches):
             yield (res, None), by_first[res.first_case_id]
         else:
             peaks, hist = res
-            yield (peaks, hist), by_first[peaks["case_id"].iloc[0]]
+            first = peaks.column("case_id")[0].as_py() if isinstance(peaks, pa.Table) else peaks["case_id"].iloc[0]
+            yield (peaks, hist), by_first[first]
 
 
 # ---------------------------------------------------------------------- API
