@@ -57,8 +57,9 @@ def moment_distribution_build(panels: int) -> int:
 
 
 def plate_static_build(n_girders: int, n0: int = 8, m0: int = 15) -> None:
-    """The plate's static coefficients: K_m for m = 1..m0 and the girder influence
-    coefficients, for the 60 ft bridge with ``n_girders`` girders at 8 ft."""
+    """The plate's static coefficients: the Y-function integrals, K_m for m = 1..m0 and the
+    girder influence coefficients, for the 60 ft bridge with ``n_girders`` girders at 8 ft
+    and ``n0`` transverse functions."""
     from bridgevib import plate
     # the engine keeps these per bridge in a process: start from nothing, as a new bridge does
     plate._stiffness_matrix.cache_clear()

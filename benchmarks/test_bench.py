@@ -155,13 +155,15 @@ def test_moment_distribution_build(benchmark, quick, panels):
     benchmark.extra_info.update(panels_per_span=panels, panel_points=nodes[-1])
 
 
-@pytest.mark.parametrize("n_girders", [3, 5, 7, 9, 11, 13])
-def test_plate_static_build(benchmark, quick, n_girders):
-    if quick and n_girders not in (3, 9):
+@pytest.mark.parametrize("n_girders,n0", [(3, 8), (5, 8), (7, 8), (9, 8), (11, 8), (13, 8),
+                                          (5, 4), (5, 16), (5, 32)])
+def test_plate_static_build(benchmark, quick, n_girders, n0):
+    if quick and (n_girders, n0) not in ((3, 8), (9, 8)):
         pytest.skip("quick: 3 and 9 girders")
-    cases.plate_static_build(n_girders)
-    benchmark.pedantic(lambda: cases.plate_static_build(n_girders), rounds=3 if quick else 10, iterations=1)
-    benchmark.extra_info.update(n_girders=n_girders, n0=8, m0=15)
+    cases.plate_static_build(n_girders, n0)
+    benchmark.pedantic(lambda: cases.plate_static_build(n_girders, n0), rounds=3 if quick else 10,
+                       iterations=1, warmup_rounds=1)
+    benchmark.extra_info.update(n_girders=n_girders, n0=n0, m0=15)
 
 
 # ----------------------------------------------------------------------- sweeps
@@ -181,14 +183,16 @@ def test_sweep_throughput(benchmark, quick):
         small = cases.sweep_grid(2, 2, 1, d / "warm")
         sweeps.run(small, out=d / "warm" / "o1", jobs=1)
         sweeps.run(small, out=d / "warm" / "o2", jobs=2)
-        res = {}
+        res = {1: float("inf"), 2: float("inf")}
 
         def run(jobs):
             t = time.perf_counter()
             s = sweeps.run_plan(plan, out=d / f"out{jobs}", jobs=jobs, overwrite=True)
-            res[jobs] = time.perf_counter() - t
+            res[jobs] = min(res[jobs], time.perf_counter() - t)
             assert s.ok
-        benchmark.pedantic(lambda: (run(1), run(2)), rounds=1, iterations=1)
+        # 1, 2, 1, 2 workers: the best of each, so that a drift of the machine's speed
+        # between two runs does not decide the ratio
+        benchmark.pedantic(lambda: (run(1), run(2)), rounds=2, iterations=1)
         import pandas as pd
         df = pd.read_parquet(d / "out1" / "results.parquet", columns=["case_id", "wall_time_s", "kernel_time_s"])
         per_case = df.drop_duplicates("case_id")

@@ -114,11 +114,16 @@ def figures(raw: dict) -> dict:
     fig["moment_distribution_build"] = [{"panel_points": p, "s": t} for p, t in md]
     if len(md) >= 2:
         fig["moment_distribution_growth_exponent"] = math.log(md[-1][1] / md[0][1]) / math.log(md[-1][0] / md[0][0])
-    ps = sorted((x["extra_info"]["n_girders"], x["stats"]["min"]) for n, x in b.items()
-                if n.startswith("test_plate_static_build["))
-    fig["plate_static_build"] = [{"n_girders": g, "s": t} for g, t in ps]
-    if len(ps) >= 2:
-        fig["plate_static_growth_exponent"] = math.log(ps[-1][1] / ps[0][1]) / math.log(ps[-1][0] / ps[0][0])
+    ps = sorted((x["extra_info"]["n_girders"], x["extra_info"].get("n0", 8), x["stats"]["min"])
+                for n, x in b.items() if n.startswith("test_plate_static_build["))
+    fig["plate_static_build"] = [{"n_girders": g, "n0": n0, "s": t} for g, n0, t in ps]
+    by_g = [(g, t) for g, n0, t in ps if n0 == 8]
+    by_n0 = sorted((n0, t) for g, n0, t in ps if g == 5)
+    if len(by_g) >= 2:
+        fig["plate_static_growth_exponent"] = math.log(by_g[-1][1] / by_g[0][1]) / math.log(by_g[-1][0] / by_g[0][0])
+    if len(by_n0) >= 2:
+        fig["plate_static_n0_growth_exponent"] = (math.log(by_n0[-1][1] / by_n0[0][1])
+                                                  / math.log(by_n0[-1][0] / by_n0[0][0]))
     sw = b.get("test_sweep_throughput")
     if sw:
         e = sw["extra_info"]
@@ -186,9 +191,13 @@ def table(fig: dict) -> str:
         L.append("  moment distribution (panel points: ms) " + ", ".join(
             f"{r['panel_points']}: {r['s'] * 1e3:.2f}" for r in fig["moment_distribution_build"])
             + f"; cost ~ N^{fig.get('moment_distribution_growth_exponent', float('nan')):.2f}")
-        L.append("  plate static (girders: ms) " + ", ".join(
-            f"{r['n_girders']}: {r['s'] * 1e3:.2f}" for r in fig["plate_static_build"])
+        L.append("  plate static, n0 = 8 (girders: ms) " + ", ".join(
+            f"{r['n_girders']}: {r['s'] * 1e3:.2f}" for r in fig["plate_static_build"] if r["n0"] == 8)
             + f"; cost ~ g^{fig.get('plate_static_growth_exponent', float('nan')):.2f}")
+        if "plate_static_n0_growth_exponent" in fig:
+            L.append("  plate static, 5 girders (n0: ms) " + ", ".join(
+                f"{r['n0']}: {r['s'] * 1e3:.2f}" for r in fig["plate_static_build"] if r["n_girders"] == 5)
+                + f"; cost ~ n0^{fig['plate_static_n0_growth_exponent']:.2f}")
     if "sweep" in fig:
         s = fig["sweep"]
         L += ["", f"sweep of {s['n_cases']} cases: 1 worker {s['one_worker_s']:.2f} s, 2 workers "
