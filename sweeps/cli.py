@@ -50,7 +50,7 @@ def _parser() -> argparse.ArgumentParser:
     pr.add_argument("grid")
     pr.add_argument("--out", "-o", default=None, metavar="DIR",
                     help="output folder (default ./sweep-results/<grid file stem>/)")
-    pr.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: every core)")
+    pr.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: every core, or this process alone when the cases would take under 3 s)")
     pr.add_argument("--batch-size", type=int, default=None, metavar="K",
                     help="cases per task (default: about n/(8 jobs), 1 to 16)")
     g = pr.add_mutually_exclusive_group()

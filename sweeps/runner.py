@@ -626,6 +626,12 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
 
 
 # ---------------------------------------------------------------------- run
+#: with ``jobs`` not given, a sweep whose cases would take less than this in one process
+#: (timed on the second case of each engine) runs in this process: starting two workers and
+#: loading their kernels costs about 1.5-2 s here, so two workers gain only on longer sweeps.
+AUTO_IN_PROCESS_S = 3.0
+
+
 def _auto_batch(n: int, jobs: int) -> int:
     """About n / (8 jobs) cases per task, between 1 and 128: enough tasks to balance the
     workers, few enough part files (each costs a write, an fsync and two reads)."""
@@ -765,6 +771,7 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
     todo = [c for c in plan.cases if c.case_id not in done]
     n_resumed = len(plan) - len(todo)
 
+    auto_jobs = jobs is None
     if jobs is None or jobs == 0:
         jobs = os.cpu_count() or 1
     elif jobs < 0:
@@ -800,6 +807,29 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
     specs = todo
     try:
         rounds: list[list[list[CaseSpec]]] = []
+        if specs and auto_jobs and jobs > 1 and backend == "loky":
+            # --jobs not given: a short sweep costs less in this process than starting
+            # workers.  Run the first two cases of each engine here (the first compiles or
+            # loads the kernels into the disk cache, the second is timed warm), and go
+            # parallel only if the rest would take more than AUTO_IN_PROCESS_S in one process.
+            first: dict[str, list[CaseSpec]] = {}
+            for sp in specs:
+                got = first.setdefault(sp.engine, [])
+                if len(got) < 2:
+                    got.append(sp)
+            per: dict[str, float] = {}
+            for eng, sps in first.items():
+                for sp in sps:
+                    t = time.perf_counter()
+                    res = run_batch([_spec_dict(sp)], build_ref, histories, as_table=True)
+                    per[eng] = time.perf_counter() - t       # the case, not its part file
+                    write(*res, [sp])
+            firsts = {sp.case_id for sps in first.values() for sp in sps}
+            specs = [sp for sp in specs if sp.case_id not in firsts]
+            if sum(per[sp.engine] for sp in specs) < AUTO_IN_PROCESS_S:
+                jobs = 1
+                bs = int(batch_size) if batch_size else _auto_batch(len(specs), 1)
+            warm = False              # the kernels are in the disk cache now
         if specs and warm and jobs > 1 and backend in ("loky", "dask"):
             # first round: the first case of each engine alone, so that one worker compiles
             # (or loads) the Numba kernels into their on-disk cache before the others need them
@@ -978,7 +1008,9 @@ def run(grid: str | Path, out: str | Path | None = None, jobs: int | None = None
         Output folder; default ``sweep-results/<grid file stem>/`` under the
         current directory.
     jobs : int, optional
-        Worker processes (default: every core); 1 runs in this process.
+        Worker processes (default: every core, unless the second case of each engine, run
+        in this process, shows that the rest would take under ``AUTO_IN_PROCESS_S``: then
+        the sweep stays in this process); 1 runs in this process.
     batch_size : int, optional
         Cases per task (default: about n / (8 jobs), between 1 and 16).
     resume : bool
