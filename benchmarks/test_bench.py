@@ -111,7 +111,7 @@ def test_numpy_baseline(benchmark, quick, rough):
             step = min(step, r.info["kernel_wall_time_s"])
         ratios.append(base / step)
         calls.append(base / call)
-    benchmark.pedantic(one, rounds=1 if quick else 3, iterations=1)
+    benchmark.pedantic(one, rounds=3, iterations=1)
     benchmark.extra_info.update(baseline_over_step_kernel=float(np.median(ratios)),
                                 baseline_over_call=float(np.median(calls)))
 
