@@ -1012,7 +1012,7 @@ def run(grid: str | Path, out: str | Path | None = None, jobs: int | None = None
         in this process, shows that the rest would take under ``AUTO_IN_PROCESS_S``: then
         the sweep stays in this process); 1 runs in this process.
     batch_size : int, optional
-        Cases per task (default: about n / (8 jobs), between 1 and 16).
+        Cases per task (default: about n / (8 jobs), between 1 and 128).
     resume : bool
         Keep the part files already in ``out`` and run only the missing cases.
     overwrite : bool
