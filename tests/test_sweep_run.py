@@ -337,3 +337,35 @@ def test_output_folder_lock(tmp_path):
     lock.write_text(json.dumps({"pid": 2**22 + 12345, "host": platform.node()}))
     s = sweeps.run(g, out=out, jobs=1, builder=TOY)
     assert s.ok and not lock.exists()
+
+
+def _toy_grid(tmp_path: Path, n: int, delay_s: float) -> Path:
+    g = tmp_path / f"toy_{n}_{delay_s:g}.toml"
+    g.write_text(f"""
+name = "auto-jobs"
+[base]
+engine = "toy"
+bridge = {{span_ft = 60, beams = 2}}
+control = {{delay_s = {delay_s}}}
+[product]
+"vehicle.speed_mph" = {list(range(20, 20 + n))}
+""")
+    return g
+
+
+@pytest.mark.skipif((__import__("os").cpu_count() or 1) < 2, reason="needs two cores to choose between")
+def test_without_jobs_a_short_sweep_stays_in_process_and_a_long_one_goes_parallel(tmp_path):
+    from sweeps.runner import AUTO_IN_PROCESS_S
+    quick = sweeps.run(_toy_grid(tmp_path, 12, 0.0), out=tmp_path / "a", builder="sweeps.testing:build_case")
+    assert quick.ok and quick.backend == "in-process" and quick.jobs == 1
+    # 10 cases of 0.5 s: the 8 left after the two timed ones would take 4 s > 3 s in one process
+    assert 8 * 0.5 > AUTO_IN_PROCESS_S
+    slow = sweeps.run(_toy_grid(tmp_path, 10, 0.5), out=tmp_path / "b", builder="sweeps.testing:build_case")
+    assert slow.ok and slow.backend == "loky" and slow.jobs >= 2
+    # an explicit --jobs is obeyed whatever the sweep's length
+    forced = sweeps.run(_toy_grid(tmp_path, 12, 0.0), out=tmp_path / "c", jobs=2,
+                        builder="sweeps.testing:build_case")
+    assert forced.backend == "loky" and forced.jobs == 2
+    a, c = sweeps.load(tmp_path / "a"), sweeps.load(tmp_path / "c")
+    pd.testing.assert_frame_equal(a.drop(columns=["wall_time_s", "kernel_time_s"]),
+                                  c.drop(columns=["wall_time_s", "kernel_time_s"]))
