@@ -43,8 +43,8 @@ class SolverSettings:
         report's procedure (steps 1-5: the nodes, then the axles, one at a time with the
         latest values, until nothing changes).  ``"direct"`` (default) solves the same
         equations in the bridge's modes, with the axles' stick/slip pattern found by trial
-        (docs/performance.md); it gives the same histories to the tolerance, about 20
-        times faster.
+        (docs/continuous_model.md); it gives the same histories to the tolerance, about 8
+        times faster (docs/performance.md).
     """
 
     n_steps: int = 2000
