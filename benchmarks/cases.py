@@ -15,7 +15,6 @@ import textwrap
 import time
 from pathlib import Path
 
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROUGH = {"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}

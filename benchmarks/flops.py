@@ -108,13 +108,10 @@ class RateProbe:
 
 # ----------------------------------------------------------------------- counts
 def _small_solve_flops(na: int) -> int:
-    """:func:`bridgevib._kernels.continuous_step._solve_small` on na unknowns."""
-    f = 0
-    for col in range(na):
-        rest = na - col - 1
-        f += 1 + rest * (1 + 2 * rest + 2)      # 1/pivot; per row: factor, row update, rhs
-    for r in range(na):
-        f += 2 * (na - r - 1) + 1               # back substitution
+    """:func:`bridgevib._kernels.linalg.lu_factor` then ``lu_solve`` on na unknowns."""
+    f = sum((na - k - 1) * (1 + 2 * (na - k - 1)) for k in range(na))   # factor: a divide, row updates
+    f += na * (na - 1)                                                  # forward substitution
+    f += na * (na - 1) + na                                             # back substitution, divides
     return f
 
 
@@ -145,9 +142,9 @@ def plate_step_flops(nb: int, nw: int, iterations: float) -> float:
     ``iterations`` of steps 1-5 on average)."""
     nq = nb + 2
     mass = nb * nb * 5 * nw
-    lu = sum((nq - k - 1) * (1 + 2 * (nq - k - 1)) for k in range(nq))
+    lu = sum((nq - k - 1) * (1 + 2 * (nq - k - 1)) for k in range(nq))   # as _small_solve_flops
     advance = 14 * nq
     rhs = 2 * nb * nb + nw * (7 * nb + 17)
-    solve = 2 * nq * nq - nq
+    solve = 2 * nq * (nq - 1) + nq
     final = advance + rhs + nw * (2 * nb + 3)
     return mass + lu + iterations * (advance + rhs + solve) + final

@@ -42,11 +42,11 @@ def test_numpy_baseline_is_the_same_crossing(bridge, rough, mu):
 
 
 def test_small_solve_count_by_hand():
-    # na = 1: one reciprocal, one multiply; na = 2: 1 + (1 + 2 + 2) + 1 for the elimination,
-    # 3 + 1 for the back substitution
-    assert flops._small_solve_flops(1) == 2
-    assert flops._small_solve_flops(2) == 11
-    assert flops._small_solve_flops(3) == 31
+    # na = 1: one divide; na = 2: factor 1 divide + 2 (row update), forward 2, back 2 + 2 divides;
+    # na = 3: factor 2 x (1 + 4) + (1 + 2) = 13, forward 6, back 6 + 3 = 9
+    assert flops._small_solve_flops(1) == 1
+    assert flops._small_solve_flops(2) == 9
+    assert flops._small_solve_flops(3) == 28
 
 
 def test_step_counts_grow_as_the_loops_do():

@@ -11,6 +11,8 @@ Units SI; deflections y, z positive downward; forces P positive pressing on the 
 import numpy as np
 from numba import njit
 
+from .linalg import lu_factor, lu_solve
+
 
 @njit(cache=True)
 def friction_force(u, ds_old, Pst, kt, ks, Fp):
@@ -27,6 +29,23 @@ def friction_force(u, ds_old, Pst, kt, ks, Fp):
     sgn = 1.0 if F > 0.0 else -1.0
     ds = (kt * u - sgn * Fp) / (kt + ks)
     return Pst + kt * (u - ds), ds
+
+
+@njit(cache=True)
+def _initial_axle_state(z0, zd0, ds0, P0, Bv, Pst, rigid_forces, Z, ZD, ZDD, P, DS):
+    """Row 0 of the per-axle histories; z''(0) = -Bv (P(0) - Pst) (0 for rigid forces)."""
+    na = z0.shape[0]
+    for i in range(na):
+        Z[0, i] = z0[i]
+        ZD[0, i] = zd0[i]
+        P[0, i] = P0[i]
+        DS[0, i] = ds0[i]
+    for i in range(na):
+        acc = 0.0
+        if not rigid_forces:
+            for k in range(na):
+                acc -= Bv[i, k] * (P0[k] - Pst[k])
+        ZDD[0, i] = acc
 
 
 @njit(cache=True)
@@ -58,11 +77,7 @@ def integrate_crossing(dt, m, c, K, Bv, Pst, kt, ks, Fp, Qf, Hy, Hpp, dprof,
     for r in range(n):
         Y[0, r] = y0[r]
         V[0, r] = v0[r]
-    for i in range(na):
-        Z[0, i] = z0[i]
-        ZD[0, i] = zd0[i]
-        P[0, i] = P0[i]
-        DS[0, i] = ds0[i]
+    _initial_axle_state(z0, zd0, ds0, P0, Bv, Pst, rigid_forces, Z, ZD, ZDD, P, DS)
     for r in range(n):
         f = -c[r] * V[0, r]
         for j in range(n):
@@ -70,12 +85,6 @@ def integrate_crossing(dt, m, c, K, Bv, Pst, kt, ks, Fp, Qf, Hy, Hpp, dprof,
         for i in range(na):
             f += Qf[0, r, i] * P[0, i]
         A[0, r] = f / m[r]
-    for i in range(na):
-        acc = 0.0
-        if not rigid_forces:
-            for k in range(na):
-                acc -= Bv[i, k] * (P[0, k] - Pst[k])
-        ZDD[0, i] = acc
     y = np.empty(n); v = np.empty(n); a = np.empty(n)
     z = np.empty(na); zd = np.empty(na); zdd = np.empty(na); p = np.empty(na); ds = np.empty(na)
     for s in range(S - 1):
@@ -150,43 +159,6 @@ def integrate_crossing(dt, m, c, K, Bv, Pst, kt, ks, Fp, Qf, Hy, Hpp, dprof,
             P[t1, i] = p[i]
             DS[t1, i] = ds[i]
     return 0
-
-
-@njit(cache=True)
-def _solve_small(Amat, b, x):
-    """Solve Amat x = b (na <= a few) by Gaussian elimination with partial pivoting.
-    Amat and b are overwritten.  Returns False if the matrix is singular."""
-    na = b.shape[0]
-    for col in range(na):
-        piv = col
-        big = abs(Amat[col, col])
-        for r in range(col + 1, na):
-            if abs(Amat[r, col]) > big:
-                big = abs(Amat[r, col])
-                piv = r
-        if big == 0.0:
-            return False
-        if piv != col:
-            for k in range(na):
-                tmp = Amat[col, k]
-                Amat[col, k] = Amat[piv, k]
-                Amat[piv, k] = tmp
-            tmp = b[col]
-            b[col] = b[piv]
-            b[piv] = tmp
-        inv = 1.0 / Amat[col, col]
-        Amat[col, col] = inv
-        for r in range(col + 1, na):
-            f = Amat[r, col] * inv
-            for k in range(col + 1, na):
-                Amat[r, k] -= f * Amat[col, k]
-            b[r] -= f * b[col]
-    for r in range(na - 1, -1, -1):
-        acc = b[r]
-        for k in range(r + 1, na):
-            acc -= Amat[r, k] * x[k]
-        x[r] = acc * Amat[r, r]
-    return True
 
 
 @njit(cache=True)
@@ -267,27 +239,17 @@ def integrate_crossing_modal(dt, lam, cm, GQ, Hm, W, Bv, Pst, kt, ks, Fp, dprof,
     for k in range(n):
         Q[0, k] = q0[k]
         QD[0, k] = qd0[k]
-    for i in range(na):
-        Z[0, i] = z0[i]
-        ZD[0, i] = zd0[i]
-        P[0, i] = P0[i]
-        DS[0, i] = ds0[i]
+    _initial_axle_state(z0, zd0, ds0, P0, Bv, Pst, rigid_forces, Z, ZD, ZDD, P, DS)
     # q''(0) = Qm(0) P - cm q' - lam q, with Qm = GQ / g
     for k in range(n):
         f = -cm[k] * QD[0, k] - lam[k] * Q[0, k]
         for i in range(na):
             f -= GQ[0, k, i] / pg[k] * P[0, i]
         QDD[0, k] = f
-    for i in range(na):
-        acc = 0.0
-        if not rigid_forces:
-            for k in range(na):
-                acc -= Bv[i, k] * (P[0, k] - Pst[k])
-        ZDD[0, i] = acc
     qb = np.empty(n); vb = np.empty(n); ab = np.empty(n)
     zb = np.empty(na); ub = np.empty(na); p = np.empty(na); ds = np.empty(na)
     ce = np.empty(na); ee = np.empty(na)
-    Amat = np.empty((na, na)); rhs = np.empty(na)
+    Amat = np.empty((na, na)); rhs = np.empty(na); piv = np.zeros(na, dtype=np.int64)
     state = np.zeros(na, dtype=np.int64)     # 0 stick, +1 / -1 slip in that sense
     for s in range(S - 1):
         t1 = s + 1
@@ -325,8 +287,9 @@ def integrate_crossing_modal(dt, lam, cm, GQ, Hm, W, Bv, Pst, kt, ks, Fp, dprof,
                         Amat[i, j] = -ce[i] * W[t1, i, j]
                     Amat[i, i] += 1.0
                     rhs[i] = ce[i] * ub[i] + ee[i]
-                if not _solve_small(Amat, rhs, p):
+                if not lu_factor(Amat, piv):
                     break
+                lu_solve(Amat, piv, rhs, p)
                 settled = True
                 for i in range(na):
                     u = ub[i]

@@ -22,6 +22,16 @@ from numba import njit
 
 
 @njit(cache=True)
+def simple_beam_deflection(h, a, c):
+    """Deflection at ``a`` of a simple beam of span ``h`` under a unit load at ``c`` (EI = 1)."""
+    if a <= c:
+        b = h - c
+        return b * a * (h * h - b * b - a * a) / (6.0 * h)
+    b = h - a
+    return c * b * (h * h - c * c - b * b) / (6.0 * h)
+
+
+@njit(cache=True)
 def effective_coefficients(h, S_L, S_R, d, cof_L, cof_R):
     """Fill effective stiffnesses, distribution and carry-over factors (EI = 1).
 
@@ -209,14 +219,7 @@ def crossing_load_coefficients(h, d, cof_L, cof_R, node_x, axle_x, Q, G, Hp, Hm)
                 xk = axle_x[s, k]
                 if panel[k] != p or xk >= node_x[p]:
                     continue   # not strictly inside this panel: no in-panel deflection
-                ak = xk - node_x[p - 1]
-                # simple beam: unit load at ak, deflection at ai
-                if ai <= ak:
-                    bk = hp - ak
-                    Hp[s, i, k] = bk * ai * (hp * hp - bk * bk - ai * ai) / (6.0 * hp)
-                else:
-                    bi = hp - ai
-                    Hp[s, i, k] = ak * bi * (hp * hp - ak * ak - bi * bi) / (6.0 * hp)
+                Hp[s, i, k] = simple_beam_deflection(hp, ai, xk - node_x[p - 1])
 
 
 @njit(cache=True)
@@ -334,12 +337,5 @@ def crossing_axle_coefficients(h, node_x, GA, GB, QA, QB, QAB, QBB, JB, B, axle_
                 v = hm0[i] * G[s, p - 1, k] + hm1[i] * G[s, p, k]
                 xk = axle_x[s, k]
                 if panel[k] == p and xk < node_x[p]:
-                    ak = xk - node_x[p - 1]
-                    # simple beam: unit load at ak, deflection at ai
-                    if ai <= ak:
-                        bk = hp - ak
-                        v += bk * ai * (hp * hp - bk * bk - ai * ai) / (6.0 * hp)
-                    else:
-                        bi = hp - ai
-                        v += ak * bi * (hp * hp - ak * ak - bi * bi) / (6.0 * hp)
+                    v += simple_beam_deflection(hp, ai, xk - node_x[p - 1])
                 Hpp[s, i, k] = v
