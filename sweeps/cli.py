@@ -52,7 +52,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="output folder (default ./sweep-results/<grid file stem>/)")
     pr.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: every core, or this process alone when the cases would take under 3 s)")
     pr.add_argument("--batch-size", type=int, default=None, metavar="K",
-                    help="cases per task (default: about n/(8 jobs), 1 to 16)")
+                    help="cases per task (default: about n/(8 jobs), 1 to 128)")
     g = pr.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="run only the cases missing from DIR/parts")
     g.add_argument("--overwrite", action="store_true", help="delete earlier results in DIR first")
@@ -106,11 +106,17 @@ def _cmd_plan(a) -> int:
     print(f"{len(plan)} cases{st} ({eng}){dup}; every case validated; grid sha256 {plan.grid_sha256[:16]}")
     print(plan.preview(a.preview))
     if not a.no_time and len(plan):
+        from .runner import AUTO_IN_PROCESS_S
         jobs = a.jobs or os.cpu_count() or 1
         est = plan.estimate(jobs=jobs, builder=a.builder)
         per = ", ".join(f"{e} {t:.3g} s" for e, t in est["per_engine_s"].items())
-        print(f"estimated run time: ~{_fmt_s(est['total_s'])} on {jobs} job(s) "
-              f"({_fmt_s(est['serial_s'])} serial; one case measured per engine: {per})")
+        if a.jobs is None and est["serial_s"] < AUTO_IN_PROCESS_S:
+            # what `sweep run` without --jobs does with a sweep this short
+            print(f"estimated run time: ~{_fmt_s(est['serial_s'])} in this process, too short to gain from "
+                  f"workers (one case measured per engine: {per})")
+        else:
+            print(f"estimated run time: ~{_fmt_s(est['total_s'])} on {jobs} job(s) "
+                  f"({_fmt_s(est['serial_s'])} serial; one case measured per engine: {per})")
         for e, msg in est["sample_failed"].items():
             print(f"  note: the sampled {e} case failed: {msg}")
     print(f"output would go to {default_out_dir(plan)}")

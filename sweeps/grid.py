@@ -553,10 +553,11 @@ class Plan:
             times = []
             for k in range(2 if repeat else 1):
                 t0 = time.perf_counter()
-                peaks, _ = run_batch([_spec_dict(spec)], build)
+                peaks, _ = run_batch([_spec_dict(spec)], build, as_table=True)
                 times.append(time.perf_counter() - t0)
-                if (peaks["status"] != "ok").any():
-                    failed[eng] = f"{peaks['error_type'].iloc[0]}: {peaks['error'].iloc[0]}"
+                status = peaks.column("status").to_pylist()
+                if any(st != "ok" for st in status):
+                    failed[eng] = f"{peaks.column('error_type')[0].as_py()}: {peaks.column('error')[0].as_py()}"
                 if times[0] > 20.0:
                     break
             per[eng] = times[-1]
