@@ -148,3 +148,17 @@ def plate_step_flops(nb: int, nw: int, iterations: float) -> float:
     solve = 2 * nq * (nq - 1) + nq
     final = advance + rhs + nw * (2 * nb + 3)
     return mass + lu + iterations * (advance + rhs + solve) + final
+
+
+def plate_direct_step_flops(nb: int, nw: int) -> int:
+    """Operations of one step of ``integrate_plate_direct`` (nb bridge coordinates, nw
+    wheels): the step's Kt, Ct and f, the mass matrix, the step matrix and right-hand side,
+    one LU and solve, the new state and the interacting forces."""
+    nq = nb + 2
+    per_wheel = 12 + 6 * nb * nb + 16 * nb + 13
+    mass = nb * nb * 5 * nw
+    step = 8 * nq + 8 * nq * nq
+    lu = sum((nq - k - 1) * (1 + 2 * (nq - k - 1)) for k in range(nq))
+    solve = 2 * nq * (nq - 1) + nq
+    final = 14 * nq + 2 * nb * nb + nw * (7 * nb + 17) + nw * (2 * nb + 3)
+    return nw * per_wheel + mass + step + lu + solve + final

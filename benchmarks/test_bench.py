@@ -73,6 +73,8 @@ def test_plate_crossing(benchmark, rounds, rough):
     d = cases.plate_case(rough)
 
     def step_flops(info):
+        if info.get("step_solution") == "direct":
+            return info["n_steps"] * flops.plate_direct_step_flops(info["n_bridge_coordinates"], 2)
         return info["n_steps"] * flops.plate_step_flops(info["n_bridge_coordinates"], 2, info["iterations_mean"])
     infos, ratios, one = _timed_rounds(d, rounds, step_flops)
     benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)

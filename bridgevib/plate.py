@@ -460,6 +460,11 @@ class PlateSolver:
     auto_steps : bool
         Raise a too small n_steps to twice the stability bound (dt = 0.195 T_min, where
         the iteration converges by a factor of about 4 per pass) instead of rejecting it.
+    step_solution : {"direct", "iteration"}
+        How each step's equations are solved: ``"iteration"`` is the report's steps 1-5
+        (iterated to ``tolerance``); ``"direct"`` (default) solves the same linear step
+        equations at once (one LU per step, docs/plate_derivation.md), the same histories
+        to the tolerance.
     """
 
     n_steps: int = 400
@@ -471,9 +476,12 @@ class PlateSolver:
     max_iterations: int = 100
     section_x_over_L: float = 0.5
     auto_steps: bool = False
+    step_solution: str = "direct"
 
     def __post_init__(self):
         w = "PlateSolver"
+        if self.step_solution not in ("direct", "iteration"):
+            raise InputError("step_solution", self.step_solution, "'direct' or 'iteration'", w)
         for k, lo, hi in (("n_steps", 1, 10_000_000), ("m0", 1, MAX_TERMS), ("n0", 1, MAX_FUNCTIONS),
                           ("n1", 1, MAX_FUNCTIONS), ("max_iterations", 1, 100000)):
             try:
@@ -933,7 +941,7 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
     ConvergenceError
         A step whose iteration did not converge.
     """
-    from ._kernels.plate_kernels import integrate_plate
+    from ._kernels.plate_kernels import integrate_plate, integrate_plate_direct
 
     solver = PlateSolver() if solver is None else solver
     if not isinstance(solver, PlateSolver):
@@ -997,10 +1005,17 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
     # to the whole bridge plus vehicle (a crawling vehicle has q'' ~ 0 within round-off)
     a_ref = vehicle.axle_load_N / (bridge.mass_per_length_kg_m * L + vehicle.axle_load_N / G)
     t0 = time.perf_counter()
-    status = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
-                             w1, w1dd, dt, solver.tolerance, solver.tolerance * a_ref, solver.max_iterations,
-                             q, qd, qdd, P, iters)
+    if solver.step_solution == "direct":
+        status = integrate_plate_direct(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
+                                        w1, w1dd, dt, q, qd, qdd, P, iters)
+    else:
+        status = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
+                                 w1, w1dd, dt, solver.tolerance, solver.tolerance * a_ref, solver.max_iterations,
+                                 q, qd, qdd, P, iters)
     kernel_wall = time.perf_counter() - t0
+    if status != 0 and solver.step_solution == "direct":
+        raise ConvergenceError(f"simulate_plate: the step matrix of step {status} (x/L = {tau[status]:.4f}) "
+                               "is singular")
     if status != 0:
         raise ConvergenceError(
             f"simulate_plate: the iteration of step {status} (x/L = {tau[status]:.4f}) did not converge "
@@ -1013,6 +1028,7 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
             "T_min_s": T_min, "max_iterations_used": int(iters.max()),
             "iterations_mean": float(iters[1:].mean()) if N > 0 else 0.0,
             "kernel_wall_time_s": kernel_wall, "n_bridge_coordinates": int(s.Mb.shape[0]),
+            "step_solution": solver.step_solution,
             "section_x_over_L": solver.section_x_over_L, "m0": solver.m0, "n0": solver.n0,
             "n1": solver.n1, "n2": solver.n2, "w0_m": vehicle.axle_load_N * L**3
             / bridge.EI[bridge.reference_girder], "reference_girder": bridge.reference_girder + 1}

@@ -41,7 +41,7 @@ VEHICLE_KEYS = ({"preset", "name", "wheel_eta", "unsprung_ratio", "roll_inertia_
                 | set(_Q("speed", "speed")) | set(_Q("wheel_positions", "length")))
 DIMENSIONLESS_KEYS = {"n_girders", "c", "lambda", "lambda_exterior", "k", "k_exterior", "gamma",
                       "gamma_exterior", "rho", "omega", "alpha", "nu", "kappa", "eta", "e", "m1"}
-SOLVER_KEYS = {"n_steps", "m0", "n0", "n1", "n2", "tolerance", "max_iterations", "auto_steps"}
+SOLVER_KEYS = {"n_steps", "m0", "n0", "n1", "n2", "tolerance", "max_iterations", "auto_steps", "step_solution"}
 OUTPUT_KEYS = {"section_x_over_L", "units"}
 
 #: Bridge presets: name -> (description, extra keys allowed with it)
@@ -290,7 +290,7 @@ class PlateCase:
         if len(surfs) > 1:
             p["surface_per_wheel_json"] = json.dumps([x.to_dict() for x in surfs])
         for k in ("n_steps", "m0", "n0", "n1", "n2", "tolerance", "max_iterations", "auto_steps",
-                  "section_x_over_L"):
+                  "section_x_over_L", "step_solution"):
             p[f"solver_{k}"] = getattr(s, k)
         return p
 

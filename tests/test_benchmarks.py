@@ -57,6 +57,10 @@ def test_step_counts_grow_as_the_loops_do():
     assert flops.continuous_step_flops(10, 3, 1.0) - base == 10 + 4 * 3 + 2 * 3 + 4
     assert flops.continuous_step_flops(9, 3, 1.0, rigid=True) < base
     assert flops.plate_step_flops(6, 2, 2.0) > flops.plate_step_flops(6, 2, 1.0)
+    # the plate's direct step, one girder coordinate and one wheel (nq = 3), by hand: the
+    # wheel's Kt/Ct/f 12 + 6 + 16 + 13, mass 5, step matrix 8*3 + 8*9, LU 13, solve 15,
+    # new state 14*3 + 2 + 24 + 5
+    assert flops.plate_direct_step_flops(1, 1) == 47 + 5 + 96 + 13 + 15 + 73
 
 
 def test_calibration_rates_are_plausible():

@@ -109,6 +109,7 @@ def test_one_wheel_and_measured_surface():
 def test_run_without_raising_returns_failed_result():
     d = json.loads(json.dumps(EXAMPLE))
     d["solver"]["max_iterations"] = 1
+    d["solver"]["step_solution"] = "iteration"     # the report's iteration; one pass cannot converge
     d["solver"]["tolerance"] = 1e-12
     r = build(d).run(raise_on_failure=False)
     assert r.status == 1 and not r.success and "did not converge" in r.message

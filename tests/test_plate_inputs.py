@@ -1,6 +1,7 @@
 """Every bad input of the plate engine is rejected before computing, naming parameter, value, allowed."""
 import math
 
+import numpy as np
 import pytest
 
 from bridgevib.errors import InputError, StabilityError, ConvergenceError
@@ -82,16 +83,21 @@ def test_too_long_time_step_rejected_before_computing():
     r = simulate_plate(br, veh, None, PlateSolver(n_steps=50, n1=6, auto_steps=True))
     assert r.info["n_steps"] == 206
     # at the bound the step is accepted, but the iteration ratio (omega dt)^2/6 -> 0.996 there,
-    # so 100 iterations do not reach the tolerance
+    # so 100 iterations of the report's iteration do not reach the tolerance; the direct
+    # solution of the same step equations needs no convergence and integrates (linear
+    # acceleration itself is stable up to omega dt = 2 sqrt(3), dt = 0.551 T)
     with pytest.raises(ConvergenceError):
-        simulate_plate(br, veh, None, PlateSolver(n_steps=103, n1=6))
+        simulate_plate(br, veh, None, PlateSolver(n_steps=103, n1=6, step_solution="iteration"))
+    r = simulate_plate(br, veh, None, PlateSolver(n_steps=103, n1=6))
+    assert r.success and np.all(np.isfinite(r.history("acceleration", "beam 1")))
 
 
 def test_non_converging_step_raises_convergence_error():
     br = five_girder_bridge()
     veh = standard_vehicle("HS20-44", (0.0, 0.1875))
     with pytest.raises(ConvergenceError) as e:
-        simulate_plate(br, veh, None, PlateSolver(n_steps=400, max_iterations=2, tolerance=1e-12))
+        simulate_plate(br, veh, None, PlateSolver(n_steps=400, max_iterations=2, tolerance=1e-12,
+                                                  step_solution="iteration"))
     assert "step" in str(e.value) and "x/L" in str(e.value)
 
 

@@ -125,3 +125,26 @@ def test_bad_step_solution_is_named():
     from bridgevib.errors import InputError
     with pytest.raises(InputError, match="'step_solution' parameter must be 'direct' or 'iteration'; got 'newton'"):
         SolverSettings(step_solution="newton")
+
+
+@pytest.mark.parametrize("wheels,surface", [
+    ([0.0, 6.0], {"type": "level"}),
+    ([0.0, 6.0], {"type": "half_sine", "waves_per_span": 7, "amplitude_in": 0.5}),
+    ([3.0], {"type": "half_sine", "waves_per_span": 3, "amplitude_in": 1.0}),
+    ([10.0, 16.0], {"type": "iso8608", "road_class": "C", "seed": 3}),
+])
+def test_plate_direct_solution_equals_the_report_iteration(wheels, surface):
+    from bridgevib.plate_case import build
+    d = {"engine": "plate", "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
+         "vehicle": {"preset": "HS20-44", "wheel_positions_ft": wheels, "speed_mph": 50.0},
+         "surface": surface, "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6}}
+    res = {}
+    for m in ("direct", "iteration"):
+        dd = dict(d, solver=dict(d["solver"], step_solution=m))
+        res[m] = build(dd).run()
+    for q in ("acceleration", "deflection", "moment", "interacting_force"):
+        labs = res["iteration"].locations(q)
+        a = np.column_stack([res["direct"].history(q, k) for k in labs])
+        ref = np.column_stack([res["iteration"].history(q, k) for k in labs])
+        assert np.max(np.abs(a - ref)) < 1e-9 * np.max(np.abs(ref)), q
+    assert res["direct"].info["max_iterations_used"] == 1

@@ -176,3 +176,110 @@ def integrate_plate(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, 
         if not converged:
             return r + 1
     return 0
+
+
+@njit(cache=True)
+def integrate_plate_direct(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, dt,
+                           q, qd, qdd, P, iters):
+    """Integrate the crossing with each step's equations solved directly (no iteration).
+
+    The same equations and step as :func:`integrate_plate`.  The right-hand side is
+    affine in the coordinates and velocities at the end of the step,
+    rhs = f - Kt q - Ct q' (Kt, Ct and f depend on S, S', S'' and the surface there), and
+    linear acceleration gives q = qb + dt^2/6 q'', q' = vb + dt/2 q'' (qb, vb from the
+    start of the step), so q'' solves (M + dt^2/6 Kt + dt/2 Ct) q'' = f - Kt qb - Ct vb:
+    one LU per step.  Inputs and outputs as :func:`integrate_plate` (``iters`` = 1).
+    Returns 0, or the index of a step whose matrix is singular.
+    """
+    nb = Mb.shape[0]
+    nw = Yw.shape[0]
+    nq = nb + 2
+    n = S.shape[0] - 1
+    beta = dt * dt / 6.0
+    hdt = 0.5 * dt
+    qb = np.empty(nq)
+    vb = np.empty(nq)
+    A = np.empty((nq, nq))
+    Kt = np.empty((nq, nq))
+    Ct = np.empty((nq, nq))
+    f = np.empty(nq)
+    b = np.empty(nq)
+    piv = np.zeros(nq, dtype=np.int64)
+    rhs = np.empty(nq)
+    R = np.empty(nw)
+    new = np.empty(nq)
+    # initial accelerations from the equations of motion
+    mass_matrix(Mb, Yw, mw, Mv, Mr, S[0], A)
+    lu_factor(A, piv)
+    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[0], Sd[0], Sdd[0], w1[0], w1dd[0],
+                    q[0], qd[0], rhs, R)
+    lu_solve(A, piv, rhs, new)
+    for i in range(nq):
+        qdd[0, i] = new[i]
+    for j in range(nw):
+        ya = 0.0
+        for c in range(nb):
+            ya += Yw[j, c] * qdd[0, c]
+        P[0, j] = R[j] - mw[j] * S[0] * ya
+    iters[0] = 0
+    for r in range(n):
+        s1 = S[r + 1]
+        sd1 = Sd[r + 1]
+        sdd1 = Sdd[r + 1]
+        # Kt, Ct, f of rhs = f - Kt q - Ct q' at t_{r+1}
+        for i in range(nq):
+            f[i] = 0.0
+            for c in range(nq):
+                Kt[i, c] = 0.0
+                Ct[i, c] = 0.0
+        for i in range(nb):
+            for c in range(nb):
+                Kt[i, c] = Kb[i, c]
+        for j in range(nw):
+            kj = kw[j]
+            cz = s1 * (kj * s1 + mw[j] * sdd1)      # bridge-bridge stiffness weight
+            cv = s1 * 2.0 * mw[j] * sd1             # bridge-bridge damping weight
+            fj = s1 * (Pst[j] - kj * w1[r + 1, j] - mw[j] * w1dd[r + 1, j])
+            for i in range(nb):
+                yi = Yw[j, i]
+                for c in range(nb):
+                    Kt[i, c] += cz * yi * Yw[j, c]
+                    Ct[i, c] += cv * yi * Yw[j, c]
+                Kt[i, nb] -= s1 * yi * kj
+                Kt[i, nb + 1] -= s1 * yi * kj * arm[j]
+                Kt[nb, i] -= s1 * kj * yi
+                Kt[nb + 1, i] -= s1 * kj * arm[j] * yi
+                f[i] += yi * fj
+            Kt[nb, nb] += kj
+            Kt[nb, nb + 1] += kj * arm[j]
+            Kt[nb + 1, nb] += kj * arm[j]
+            Kt[nb + 1, nb + 1] += kj * arm[j] * arm[j]
+            f[nb] += kj * w1[r + 1, j]
+            f[nb + 1] += kj * arm[j] * w1[r + 1, j]
+        # the matrix and right-hand side of the step
+        mass_matrix(Mb, Yw, mw, Mv, Mr, s1, A)
+        for c in range(nq):
+            qb[c] = q[r, c] + dt * qd[r, c] + 2.0 * beta * qdd[r, c]
+            vb[c] = qd[r, c] + hdt * qdd[r, c]
+        for i in range(nq):
+            acc = f[i]
+            for c in range(nq):
+                acc -= Kt[i, c] * qb[c] + Ct[i, c] * vb[c]
+                A[i, c] += beta * Kt[i, c] + hdt * Ct[i, c]
+            b[i] = acc
+        if not lu_factor(A, piv):
+            return r + 1
+        lu_solve(A, piv, b, new)
+        for i in range(nq):
+            qdd[r + 1, i] = new[i]
+        # the state at t_{r+1} and the interacting forces
+        _advance(q, qd, qdd, r, dt)
+        right_hand_side(Kb, Yw, kw, mw, Pst, arm, s1, sd1, sdd1, w1[r + 1], w1dd[r + 1],
+                        q[r + 1], qd[r + 1], rhs, R)
+        for j in range(nw):
+            ya = 0.0
+            for c in range(nb):
+                ya += Yw[j, c] * qdd[r + 1, c]
+            P[r + 1, j] = R[j] - mw[j] * s1 * ya
+        iters[r + 1] = 1
+    return 0
