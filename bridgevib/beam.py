@@ -14,12 +14,12 @@ a load anywhere in a panel, and angle coefficients theta_r (eq. 2-70).
 """
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
+from ._memo import Memo
 from .errors import InputError, check_int, check_positive, check_range
 from .sections import section as _section
 from .units import FT, G, IN, KIP
@@ -245,33 +245,27 @@ class ContinuousBeam:
         with every panel point held against deflection (G in N m per N)."""
         c = self.coefficients
         N = c.node_x_m.size - 1
-        Q = np.zeros((1, N + 1, 1)); Gm = np.zeros((1, N + 1, 1))
-        Hp = np.zeros((1, 1, 1)); Hm = np.zeros((1, 1, N + 1))
-        _md.crossing_load_coefficients(c.panel_lengths_m, c.distribution_right, c.carry_over_left,
-                                       c.carry_over_right, c.node_x_m,
-                                       np.array([[float(x_m)]]), Q, Gm, Hp, Hm)
-        return Q[0, :, 0], Gm[0, :, 0]
+        Q = np.zeros(N + 1); Gm = np.zeros(N + 1)
+        x = float(x_m)
+        if 0.0 < x < c.node_x_m[-1]:       # off the bridge: no load on it
+            p = int(np.clip(np.searchsorted(c.node_x_m, x, side="left"), 1, N))
+            _md.unit_load_coefficients(c.panel_lengths_m, c.distribution_right, c.carry_over_left,
+                                       c.carry_over_right, p, x - c.node_x_m[p - 1], Gm, Q)
+        return Q, Gm
 
 
-_SHARED: "OrderedDict[ContinuousBeam, ContinuousBeam]" = OrderedDict()
+_SHARED = Memo(max_kept=32)
 
 
-def shared_beam(beam: ContinuousBeam, max_kept: int = 32) -> ContinuousBeam:
+def shared_beam(beam: ContinuousBeam) -> ContinuousBeam:
     """The equal beam built earlier in this process, if any, else ``beam`` itself.
 
     A beam's coefficients, modes and load responses are cached on the instance; a sweep
     builds one beam per case, mostly equal ones, so the case builders pass them through
-    here and the coefficients are computed once per distinct beam and process (the last
-    ``max_kept`` distinct beams are kept).
+    here and the coefficients are computed once per distinct beam and process (the last 32
+    distinct beams are kept).
     """
-    hit = _SHARED.get(beam)
-    if hit is not None:
-        _SHARED.move_to_end(beam)
-        return hit
-    _SHARED[beam] = beam
-    while len(_SHARED) > max_kept:
-        _SHARED.popitem(last=False)
-    return beam
+    return _SHARED.get(beam, lambda: beam)
 
 
 # ----------------------------------------------------------------------- presets

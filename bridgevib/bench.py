@@ -38,10 +38,9 @@ def _suite() -> Path:
     if not (SUITE / "test_bench.py").exists():
         raise BenchError(f"the benchmark suite is not at {SUITE}: 'bridgevib bench' runs the suite of a "
                          "source checkout (pip install -e .)")
-    try:
-        import pytest_benchmark  # noqa: F401
-    except ImportError:
-        raise BenchError("the benchmark suite needs pytest-benchmark: pip install -e '.[test]'") from None
+    import importlib.util
+    if importlib.util.find_spec("pytest_benchmark") is None:
+        raise BenchError("the benchmark suite needs pytest-benchmark: pip install -e '.[test]'")
     return SUITE
 
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._memo import Memo
 from .beam import ContinuousBeam
 from .errors import ConvergenceError, InputError, StabilityError, check_range
 from .initial import InitialConditions, SMOOTH
@@ -71,17 +72,14 @@ class MovingForces:
         return float(max(self.offsets_m))
 
 
-_FREQ_CACHE: dict = {}
+_HIGHEST_FREQUENCY = Memo()
+_VEHICLE_ARRAYS = Memo()
 
 
 def _highest_frequency_hz(beam: ContinuousBeam, vehicle) -> float:
+    """Once per beam and vehicle (its speed and name aside; moving forces add no mode)."""
     key = (beam, vehicle.key_without_speed() if isinstance(vehicle, Vehicle) else None)
-    hit = _FREQ_CACHE.get(key)
-    if hit is None:
-        if len(_FREQ_CACHE) > 256:
-            _FREQ_CACHE.clear()
-        hit = _FREQ_CACHE[key] = _highest_frequency(beam, vehicle)
-    return hit
+    return _HIGHEST_FREQUENCY.get(key, lambda: _highest_frequency(beam, vehicle))
 
 
 def _highest_frequency(beam: ContinuousBeam, vehicle) -> float:
@@ -96,22 +94,14 @@ def _highest_frequency(beam: ContinuousBeam, vehicle) -> float:
     return float(max(fb, fv, fn))
 
 
-_VEHICLE_CACHE: dict = {}
-
-
 def _vehicle_arrays(vehicle: Vehicle, initial: InitialConditions):
     """P_st, k_t, k_s, F', B_v = (g/W) A^-1 and the state at t = 0, once per distinct
     vehicle (speed and name aside: they do not enter) and initial conditions."""
-    key = (vehicle.key_without_speed(), initial)
-    hit = _VEHICLE_CACHE.get(key)
-    if hit is None:
-        if len(_VEHICLE_CACHE) > 256:
-            _VEHICLE_CACHE.clear()
+    def compute():
         Bv = np.linalg.inv(vehicle.mass_coefficients) * G / vehicle.weight_N
-        hit = (vehicle.static_axle_loads_N, vehicle.tire_stiffness_N_m, vehicle.suspension_stiffness_N_m,
-               vehicle.friction_limit_N, Bv, initial.vehicle_state(vehicle))
-        _VEHICLE_CACHE[key] = hit
-    return hit
+        return (vehicle.static_axle_loads_N, vehicle.tire_stiffness_N_m, vehicle.suspension_stiffness_N_m,
+                vehicle.friction_limit_N, Bv, initial.vehicle_state(vehicle))
+    return _VEHICLE_ARRAYS.get((vehicle.key_without_speed(), initial), compute)
 
 
 def crossing_steps_required(beam: ContinuousBeam, vehicle) -> tuple[int, float, float]:

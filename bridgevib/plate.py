@@ -29,7 +29,6 @@ wheel path.
 """
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 import time
@@ -37,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._memo import Memo, fields_except
 from .errors import (InputError, StabilityError, ConvergenceError, check_int, check_positive,
                      check_nonnegative, check_range, check_finite)
 from .results import Result
@@ -852,21 +852,11 @@ def highest_frequency_rad_s(bridge: PlateBridge, vehicle: PlateVehicle, n1: int)
     with the unsprung masses and tire springs attached; used for the time-step bound.
     The speed does not enter: computed once per bridge, vehicle and n1 in a process.
     """
-    key = tuple(getattr(vehicle, f.name) for f in dataclasses.fields(vehicle)
-                if f.name not in ("speed_m_s", "name"))
-    return _highest_frequency(bridge, key, vehicle, int(n1))
+    key = (bridge, fields_except(vehicle, "speed_m_s", "name"), int(n1))
+    return _HIGHEST_FREQUENCY.get(key, lambda: _highest_frequency_uncached(bridge, vehicle, int(n1)))
 
 
-_HF_CACHE: dict = {}
-
-
-def _highest_frequency(bridge: PlateBridge, key: tuple, vehicle: PlateVehicle, n1: int) -> float:
-    hit = _HF_CACHE.get((bridge, key, n1))
-    if hit is None:
-        if len(_HF_CACHE) > 256:
-            _HF_CACHE.clear()
-        hit = _HF_CACHE[(bridge, key, n1)] = _highest_frequency_uncached(bridge, vehicle, n1)
-    return hit
+_HIGHEST_FREQUENCY = Memo()
 
 
 def _highest_frequency_uncached(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> float:

@@ -29,11 +29,12 @@ studies (Art. 4.5.1.3), rather than Table 4.1's ranges.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
 
+from ._memo import Memo, fields_except
 from .errors import InputError, check_int, check_nonnegative, check_positive, check_range
 from .units import FT, G, KIP
 
@@ -222,29 +223,23 @@ class Vehicle:
 
     def key_without_speed(self) -> tuple:
         """Every field but the speed and the name: what the vehicle's mechanics depend on."""
-        return tuple(getattr(self, f.name) for f in fields(self) if f.name not in ("speed_m_s", "name"))
+        return fields_except(self, "speed_m_s", "name")
 
     def with_speed(self, speed_m_s: float) -> "Vehicle":
         return replace(self, speed_m_s=speed_m_s)
 
 
-_FREQ_CACHE: dict = {}
+_FREQUENCIES = Memo()
 
 
 def _frequencies_hz(key: tuple, vehicle: Vehicle, active: str) -> np.ndarray:
     """Vehicle.frequencies_hz, once per distinct vehicle (``key``: every field but the speed
     and the name, which do not change the frequencies)."""
-    hit = _FREQ_CACHE.get((key, active))
-    if hit is not None:
-        return hit
-    k = vehicle.tire_stiffness_N_m if active == "tire" else vehicle.series_stiffness_N_m
-    M = vehicle.mass_matrix_kg
-    w2 = np.linalg.eigvals(np.linalg.solve(M, np.diag(k)))
-    f = np.sort(np.sqrt(np.abs(w2.real))) / (2 * np.pi)
-    if len(_FREQ_CACHE) > 256:
-        _FREQ_CACHE.clear()
-    _FREQ_CACHE[(key, active)] = f
-    return f
+    def compute():
+        k = vehicle.tire_stiffness_N_m if active == "tire" else vehicle.series_stiffness_N_m
+        w2 = np.linalg.eigvals(np.linalg.solve(vehicle.mass_matrix_kg, np.diag(k)))
+        return np.sort(np.sqrt(np.abs(w2.real))) / (2 * np.pi)
+    return _FREQUENCIES.get((key, active), compute)
 
 
 # ------------------------------------------------------------------ presets
@@ -291,10 +286,8 @@ def vehicle_preset(name: str, **changes) -> Vehicle:
     """A named vehicle: 'HS20-44', 'HS15-44', 'H20-44', 'H15-44', 'typical 3-axle', ..."""
     if name not in VEHICLE_PRESETS:
         raise InputError("preset", name, "one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS))
-    v = _PRESET_CACHE.get(name)
-    if v is None:
-        v = _PRESET_CACHE[name] = VEHICLE_PRESETS[name]()
+    v = _PRESETS_BUILT.get(name, VEHICLE_PRESETS[name])   # frozen: built and validated once
     return replace(v, **changes) if changes else v
 
 
-_PRESET_CACHE: dict = {}      # presets are frozen: each is built (and validated) once
+_PRESETS_BUILT = Memo()

@@ -53,24 +53,42 @@ def test_direct_solution_two_span_emulation_and_moving_forces():
             assert np.max(np.abs(x - ref)) < 1e-9 * np.max(np.abs(ref))
 
 
+def _simple_beam(h, a, c):
+    """Deflection at a of a simple beam of span h under a unit load at c (EI = 1)."""
+    lo, hi = min(a, c), max(a, c)
+    return lo * (h - hi) * (h * h - (h - hi) ** 2 - lo * lo) / (6 * h)
+
+
 def _reference_axle_coefficients(beam, axle_x, couple):
-    """The slow path: one moment distribution per load position
-    (crossing_load_coefficients), then the chord interpolation and the sums in NumPy."""
+    """The slow path, in plain Python: one moment distribution per load position
+    (unit_load_coefficients), then the chord, the end-moment bending of the loaded panel
+    and the in-panel flexibility, summed with NumPy."""
     co = beam.coefficients
+    h, x_n = co.panel_lengths_m, co.node_x_m
     S, na = axle_x.shape
-    N = co.node_x_m.size - 1
+    N = x_n.size - 1
     Q = np.zeros((S, N + 1, na)); G = np.zeros((S, N + 1, na))
-    Hp = np.zeros((S, na, na)); Hm = np.zeros((S, na, N + 1))
-    md.crossing_load_coefficients(co.panel_lengths_m, co.distribution_right, co.carry_over_left,
-                                  co.carry_over_right, co.node_x_m, axle_x, Q, G, Hp, Hm)
-    Lin = np.zeros((S, na, N + 1))
+    Hp = np.zeros((S, na, na)); Hm = np.zeros((S, na, N + 1)); Lin = np.zeros((S, na, N + 1))
+    g, q = np.empty(N + 1), np.empty(N + 1)
     for s in range(S):
+        panel = [0] * na
         for i in range(na):
             x = axle_x[s, i]
-            if 0 < x < co.node_x_m[-1]:
-                p = int(np.clip(np.searchsorted(co.node_x_m, x), 1, N))
-                t = (x - co.node_x_m[p - 1]) / co.panel_lengths_m[p]
-                Lin[s, i, p - 1], Lin[s, i, p] = 1 - t, t
+            if not 0 < x < x_n[-1]:
+                continue
+            p = panel[i] = int(np.clip(np.searchsorted(x_n, x), 1, N))
+            md.unit_load_coefficients(h, co.distribution_right, co.carry_over_left, co.carry_over_right,
+                                      p, x - x_n[p - 1], g, q)
+            G[s, :, i], Q[s, :, i] = g, q
+            t = (x - x_n[p - 1]) / h[p]
+            Lin[s, i, p - 1], Lin[s, i, p] = 1 - t, t
+            Hm[s, i, p - 1] = h[p] ** 2 / 6 * (2 * t - 3 * t * t + t ** 3)
+            Hm[s, i, p] = h[p] ** 2 / 6 * (t - t ** 3)
+        for i in range(na):
+            for k in range(na):
+                p = panel[i]
+                if p and panel[k] == p and axle_x[s, k] < x_n[p]:
+                    Hp[s, i, k] = _simple_beam(h[p], axle_x[s, i] - x_n[p - 1], axle_x[s, k] - x_n[p - 1])
     Hy = (Lin + Hm @ (co.J / beam.EI_N_m2))[:, :, co.free] * couple
     Hpp = np.einsum("sir,srk->sik", Hm, G) + Hp
     return Q, G, Hy, Hpp

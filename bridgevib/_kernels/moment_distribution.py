@@ -173,56 +173,6 @@ def unit_load_coefficients(h, d, cof_L, cof_R, panel, a, G, Qr):
 
 
 @njit(cache=True)
-def crossing_load_coefficients(h, d, cof_L, cof_R, node_x, axle_x, Q, G, Hp, Hm):
-    """Per step and axle: reactions Q[s, r, i] and moments G[s, r, i] at all nodes for a
-    unit load at axle i, the in-panel flexibility Hp[s, i, k] (deflection at axle i from
-    a unit load at axle k with all nodes held, EI = 1) and Hm[s, i, r] (deflection at
-    axle i from unit sagging moments at the panel's end nodes r).
-
-    axle_x : (n_steps+1, n_axles) positions from the first abutment; axles off the
-    bridge get zero coefficients.
-    """
-    n_s = axle_x.shape[0]
-    n_ax = axle_x.shape[1]
-    N = h.shape[0] - 1
-    L_b = node_x[N]
-    g = np.empty(N + 1)
-    q = np.empty(N + 1)
-    panel = np.zeros(n_ax, dtype=np.int64)   # panel of each axle at this step, 0 = off the bridge
-    for s in range(n_s):
-        for i in range(n_ax):
-            x = axle_x[s, i]
-            panel[i] = 0
-            if x <= 0.0 or x >= L_b:
-                continue
-            p = 1
-            while p < N and x > node_x[p]:
-                p += 1
-            panel[i] = p
-            unit_load_coefficients(h, d, cof_L, cof_R, p, x - node_x[p - 1], g, q)
-            for r in range(N + 1):
-                G[s, r, i] = g[r]
-                Q[s, r, i] = q[r]
-        # in-panel flexibility and end-moment influence
-        for i in range(n_ax):
-            p = panel[i]
-            if p == 0:
-                continue
-            hp = h[p]
-            ai = axle_x[s, i] - node_x[p - 1]
-            si = ai / hp
-            # deflection at axle i of the simply supported panel under end moments
-            # (sagging +): y = h^2/6 [M_A (2s - 3s^2 + s^3) + M_B (s - s^3)]
-            Hm[s, i, p - 1] = hp * hp / 6.0 * (2.0 * si - 3.0 * si * si + si ** 3)
-            Hm[s, i, p] = hp * hp / 6.0 * (si - si ** 3)
-            for k in range(n_ax):
-                xk = axle_x[s, k]
-                if panel[k] != p or xk >= node_x[p]:
-                    continue   # not strictly inside this panel: no in-panel deflection
-                Hp[s, i, k] = simple_beam_deflection(hp, ai, xk - node_x[p - 1])
-
-
-@njit(cache=True)
 def panel_end_moment_responses(h, d, cof_L, cof_R, GA, GB, QA, QB):
     """Responses of the held beam to a unit fixed-end moment of one panel, distributed.
 
@@ -266,7 +216,7 @@ def crossing_axle_coefficients(h, node_x, GA, GB, QA, QB, QAB, QBB, JB, B, axle_
     """Everything the step loop needs about where the axles are, for every step (EI = 1).
 
     Q[s, r, i], G[s, r, i]: reactions and nodal moments at nodes 0..N for a unit load at
-    axle i, all nodes held (as :func:`crossing_load_coefficients`); GA, GB, QA, QB from
+    axle i, all nodes held (as :func:`unit_load_coefficients` gives for one load); GA, GB, QA, QB from
     :func:`panel_end_moment_responses`.
     Hpp[s, i, k]: deflection under axle i per unit load at axle k with the nodes held (the
     nodal moments the load causes, G, plus the simple-beam deflection when both axles are

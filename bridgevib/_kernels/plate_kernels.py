@@ -87,6 +87,39 @@ def _advance(q, qd, qdd, r, dt):
 
 
 @njit(cache=True)
+def _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r, P, rhs, R):
+    """P[r, j] = R_j - m_j S Y_j.a'' at instant r (rhs and R are work arrays)."""
+    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[r], Sd[r], Sdd[r], w1[r], w1dd[r],
+                    q[r], qd[r], rhs, R)
+    _forces_from_R(Yw, mw, S[r], qdd, r, R, P)
+
+
+@njit(cache=True)
+def _forces_from_R(Yw, mw, Sr, qdd, r, R, P):
+    nb = Yw.shape[1]
+    for j in range(Yw.shape[0]):
+        ya = 0.0
+        for c in range(nb):
+            ya += Yw[j, c] * qdd[r, c]
+        P[r, j] = R[j] - mw[j] * Sr * ya
+
+
+@njit(cache=True)
+def _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd,
+                   q, qd, qdd, P, A, piv, rhs, R, new):
+    """Second derivatives and interacting forces at t = 0 from the equations of motion
+    (A, piv, rhs, R, new are work arrays)."""
+    mass_matrix(Mb, Yw, mw, Mv, Mr, S[0], A)
+    lu_factor(A, piv)
+    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[0], Sd[0], Sdd[0], w1[0], w1dd[0],
+                    q[0], qd[0], rhs, R)
+    lu_solve(A, piv, rhs, new)
+    for i in range(new.shape[0]):
+        qdd[0, i] = new[i]
+    _forces_from_R(Yw, mw, S[0], qdd, 0, R, P)
+
+
+@njit(cache=True)
 def integrate_plate(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, dt,
                     tol, atol, max_iter, q, qd, qdd, P, iters):
     """Integrate the crossing step by step (report sec. 2.2.3, steps 1-5).
@@ -118,19 +151,8 @@ def integrate_plate(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, 
     rhs = np.empty(nq)
     R = np.empty(nw)
     new = np.empty(nq)
-    # initial accelerations from the equations of motion
-    mass_matrix(Mb, Yw, mw, Mv, Mr, S[0], A)
-    lu_factor(A, piv)
-    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[0], Sd[0], Sdd[0], w1[0], w1dd[0],
-                    q[0], qd[0], rhs, R)
-    lu_solve(A, piv, rhs, new)
-    for i in range(nq):
-        qdd[0, i] = new[i]
-    for j in range(nw):
-        ya = 0.0
-        for c in range(nb):
-            ya += Yw[j, c] * qdd[0, c]
-        P[0, j] = R[j] - mw[j] * S[0] * ya
+    _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd,
+                   q, qd, qdd, P, A, piv, rhs, R, new)
     iters[0] = 0
     for r in range(n):
         mass_matrix(Mb, Yw, mw, Mv, Mr, S[r + 1], A)
@@ -165,13 +187,7 @@ def integrate_plate(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, 
                 break
         # final state consistent with the accepted second derivatives
         _advance(q, qd, qdd, r, dt)
-        right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[r + 1], Sd[r + 1], Sdd[r + 1],
-                        w1[r + 1], w1dd[r + 1], q[r + 1], qd[r + 1], rhs, R)
-        for j in range(nw):
-            ya = 0.0
-            for c in range(nb):
-                ya += Yw[j, c] * qdd[r + 1, c]
-            P[r + 1, j] = R[j] - mw[j] * S[r + 1] * ya
+        _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r + 1, P, rhs, R)
         iters[r + 1] = it
         if not converged:
             return r + 1
@@ -208,19 +224,8 @@ def integrate_plate_direct(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1,
     rhs = np.empty(nq)
     R = np.empty(nw)
     new = np.empty(nq)
-    # initial accelerations from the equations of motion
-    mass_matrix(Mb, Yw, mw, Mv, Mr, S[0], A)
-    lu_factor(A, piv)
-    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[0], Sd[0], Sdd[0], w1[0], w1dd[0],
-                    q[0], qd[0], rhs, R)
-    lu_solve(A, piv, rhs, new)
-    for i in range(nq):
-        qdd[0, i] = new[i]
-    for j in range(nw):
-        ya = 0.0
-        for c in range(nb):
-            ya += Yw[j, c] * qdd[0, c]
-        P[0, j] = R[j] - mw[j] * S[0] * ya
+    _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd,
+                   q, qd, qdd, P, A, piv, rhs, R, new)
     iters[0] = 0
     for r in range(n):
         s1 = S[r + 1]
@@ -274,12 +279,6 @@ def integrate_plate_direct(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1,
             qdd[r + 1, i] = new[i]
         # the state at t_{r+1} and the interacting forces
         _advance(q, qd, qdd, r, dt)
-        right_hand_side(Kb, Yw, kw, mw, Pst, arm, s1, sd1, sdd1, w1[r + 1], w1dd[r + 1],
-                        q[r + 1], qd[r + 1], rhs, R)
-        for j in range(nw):
-            ya = 0.0
-            for c in range(nb):
-                ya += Yw[j, c] * qdd[r + 1, c]
-            P[r + 1, j] = R[j] - mw[j] * s1 * ya
+        _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r + 1, P, rhs, R)
         iters[r + 1] = 1
     return 0
