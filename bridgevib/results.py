@@ -148,36 +148,13 @@ class Result:
         interacting force) the peak crawl value and the dynamic increment
         ``peak_dynamic / peak_static - 1`` (by magnitude) are added.
         """
-        return pd.DataFrame(self.peak_records(units))
-
-    def peak_records(self, units: str = "si") -> list[dict[str, Any]]:
-        """The rows of :meth:`peaks` as a list of dicts (one per location, in order), without
-        building a DataFrame: what a sweep writes for every case."""
-        rows: dict[str, dict[str, Any]] = {}
-        for q, (labels, values) in self.histories.items():
-            f = _factor(q, units)
-            col = column_name(q, units)
-            xcol = f"{q}_x_over_Lb"
-            pk, idx = signed_peaks(values)
-            xo = np.where(idx >= 0, self.x_over_Lb[np.maximum(idx, 0)], np.nan)
-            for loc, v, x in zip(labels, (pk * f).tolist(), xo.tolist()):
-                r = rows.get(loc)
-                if r is None:
-                    r = rows[loc] = {"location": loc}
-                r[col] = v
-                r[xcol] = x
-        for q, qs in STATIC_OF.items():
-            cq, cs = column_name(q, units), column_name(qs, units)
-            inc = f"{q}_dynamic_increment"
-            for r in rows.values():
-                if cq in r and cs in r:
-                    s = abs(r[cs])
-                    r[inc] = (abs(r[cq]) / s - 1.0) if s > 0 else float("nan")
-        return list(rows.values())
+        locations, cols = self.peak_columns(units)
+        return pd.DataFrame({"location": locations, **cols})
 
     def peak_columns(self, units: str = "si", timings: dict | None = None) -> tuple[list[str], dict[str, list]]:
-        """The values of :meth:`peaks` column by column: (locations, {column: one value per
-        location}), NaN where a location lacks the quantity.  What a sweep writes.  With a
+        """The values of :meth:`peaks` column by column, without a DataFrame: (locations,
+        {column: one value per location}), NaN where a location lacks the quantity.  What a
+        sweep writes for every case.  With a
         ``timings`` dict, the time spent in the compiled peak kernel is added to its
         ``"kernel_s"``."""
         locs: dict[str, int] = {}

@@ -49,10 +49,11 @@ def test_peaks_table_units_and_increments():
 
 
 @pytest.mark.parametrize("engine", ["continuous", "plate"])
-def test_peak_columns_are_the_peaks_table(engine):
-    """The sweeps write peak_columns(); it must hold the numbers of peaks()."""
-    import pandas as pd
+def test_peaks_follow_their_definition_for_both_engines(engine):
+    """Every peak, its position and every dynamic increment against the scalar definitions,
+    location by location (the table the sweeps write and `bridgevib run` prints)."""
     from bridgevib.casefile import build_case
+    from bridgevib.results import STATIC_OF, column_name, _factor
     d = ({"engine": "continuous", "bridge": {"preset": "two-span 60-60"}, "vehicle": {"preset": "HS20-44"},
           "surface": {"type": "half_sine", "waves_per_span": 3, "amplitude_in": 0.5}} if engine == "continuous" else
          {"engine": "plate", "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
@@ -60,8 +61,23 @@ def test_peak_columns_are_the_peaks_table(engine):
           "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6, "n2": 6}})
     r = build_case(d).run()
     for units in ("si", "us"):
-        ref = r.peaks(units).set_index("location")
-        locs, cols = r.peak_columns(units)
-        got = pd.DataFrame(cols, index=locs)
-        assert list(got.index) == list(ref.index) and set(got.columns) == set(ref.columns)
-        pd.testing.assert_frame_equal(got[ref.columns], ref, check_names=False, rtol=0, atol=0)
+        got = r.peaks(units).set_index("location")
+        n_checked = 0
+        for q, (labels, values) in r.histories.items():
+            for j, loc in enumerate(labels):
+                v, i = signed_peak(values[:, j])
+                assert got.loc[loc, column_name(q, units)] == v * _factor(q, units)
+                assert got.loc[loc, f"{q}_x_over_Lb"] == r.x_over_Lb[i]
+                n_checked += 1
+        for q, qs in STATIC_OF.items():
+            if q not in r.histories or qs not in r.histories:
+                continue
+            for loc in r.histories[q][0]:
+                if loc in r.histories[qs][0]:
+                    dyn, st = got.loc[loc, column_name(q, units)], got.loc[loc, column_name(qs, units)]
+                    inc = got.loc[loc, f"{q}_dynamic_increment"]
+                    if st == 0:
+                        assert np.isnan(inc)           # no static value: no increment
+                    else:
+                        assert inc == pytest.approx(abs(dyn) / abs(st) - 1, rel=1e-12)
+        assert n_checked > 10 and len(got) == len({l for lab, _ in r.histories.values() for l in lab})
