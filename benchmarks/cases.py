@@ -42,6 +42,25 @@ def run_case(d: dict):
     return build_case(d).run()
 
 
+def prepared_arrays(d: dict) -> dict:
+    """The arrays the continuous engine prepares for its step kernel (nodal basis), for the
+    plain-NumPy baseline."""
+    from bridgevib import simulate_continuous
+    from bridgevib.casefile import build_case
+    c = build_case(d)
+    return simulate_continuous(c.beam, c.vehicle, c.surface, c.initial, c.solver, _return_arrays=True)
+
+
+def engine_loop(n: int) -> float:
+    """``n`` crossings of the three-span rough case by the engine alone (no sweep
+    machinery); returns the wall time."""
+    d = continuous_case(CONTINUOUS["three_span"], True)
+    t = time.perf_counter()
+    for _ in range(n):
+        run_case(d)
+    return time.perf_counter() - t
+
+
 # ----------------------------------------------------------------------- coefficient builds
 def moment_distribution_build(panels: int) -> int:
     """Build a fresh three-span 64-80-64 ft beam's coefficients with ``panels`` panels per

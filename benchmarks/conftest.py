@@ -14,4 +14,4 @@ def quick(request) -> bool:
 
 @pytest.fixture(scope="session")
 def rounds(quick) -> int:
-    return 5 if quick else 20
+    return 10 if quick else 20

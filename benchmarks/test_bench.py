@@ -29,21 +29,55 @@ def test_calibration(benchmark):
 
 
 # ----------------------------------------------------------------------- crossings
-def _timed_rounds(d: dict, rounds: int, flops_of) -> tuple[list, float]:
-    """Run the case ``rounds`` times, each right after a short calibration; returns the
-    infos, the step-kernel / bound ratio of every round, and the round to time."""
+#: engine calls per round, between two rate probes
+CALLS_PER_ROUND = 5
+#: pause between two rounds: the rounds spread over a second or more, since the machine's slow
+#: spells (other work on the host) last longer than a round
+ROUND_PAUSE_S = 0.1
+
+
+def _timed_rounds(d: dict, flops_of):
+    """A round of the crossing benchmarks: a short calibration probe, ``CALLS_PER_ROUND``
+    calls of the case, a second probe.  Returns the list the rounds fill and the round.
+
+    On a shared machine a timing is only ever made longer by the machine (another process
+    preempting it, a busy sibling core), never shorter.  So the robust figures of the check
+    are the *fastest* step kernel of all rounds and the *highest* rate of all probes, both
+    taken over the same few seconds: ``step_kernel_over_bound = min(kernel) x max(rate) /
+    operations`` (:func:`_crossing_figures`)."""
     probe = flops.RateProbe()
     cases.run_case(d)                                   # compile or load the kernels
-    infos, ratios = [], []
+    rounds: list = []
 
     def one():
-        rate = probe.rate()
-        t = time.perf_counter()
-        info = dict(cases.run_case(d).info)
-        info["call_s"] = time.perf_counter() - t
-        infos.append(info)
-        ratios.append(info["kernel_wall_time_s"] * rate / flops_of(info))
-    return infos, ratios, one
+        time.sleep(ROUND_PAUSE_S)
+        rates = [probe.rate()]
+        infos = []
+        for _ in range(CALLS_PER_ROUND):
+            t = time.perf_counter()
+            info = dict(cases.run_case(d).info)
+            info["call_s"] = time.perf_counter() - t
+            infos.append(info)
+        rates.append(probe.rate())
+        rounds.append((rates, infos))
+    return rounds, one
+
+
+def _crossing_figures(rounds: list, flops_of) -> dict:
+    """The figures of a crossing benchmark from its rounds (see :func:`_timed_rounds`)."""
+    infos = [i for _, inf in rounds for i in inf]
+    rates = [r for rs, _ in rounds for r in rs]
+    info = infos[-1]
+    step = min(i["kernel_wall_time_s"] for i in infos)
+    F = flops_of(info)
+    # the earlier statistic, for comparison: the median over rounds of (the round's first
+    # kernel time x the rate just before) / operations; load moves it by up to 2x
+    per_round = [inf[0]["kernel_wall_time_s"] * rs[0] / F for rs, inf in rounds]
+    return dict(call_s=min(i["call_s"] for i in infos), step_kernel_s=step, best_rate_flops_per_s=max(rates),
+                step_kernel_over_bound_robust=step * max(rates) / F,
+                step_kernel_over_bound_interleaved=float(np.median(per_round)),
+                step_kernel_repeats=int(info.get("step_kernel_repeats", 1)), n_steps=info["n_steps"],
+                step_flops=F, kernel_calls=len(infos))
 
 
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
@@ -54,17 +88,14 @@ def test_continuous_crossing(benchmark, rounds, bridge, rough):
     def step_flops(info):
         return info["n_steps"] * flops.continuous_step_flops(info["n_coordinates"], info["n_axles"],
                                                             info["iterations_mean"])
-    infos, ratios, one = _timed_rounds(d, rounds, step_flops)
+    done, one = _timed_rounds(d, step_flops)
     benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
-    info = infos[-1]
+    info = done[-1][1][-1]
     n, na, S = info["n_coordinates"], info["n_axles"], info["n_steps"]
     benchmark.extra_info.update(
-        call_s=min(i["call_s"] for i in infos),
-        step_kernel_s=min(i["kernel_wall_time_s"] for i in infos),
-        kernels_s=min(i["kernels_wall_time_s"] for i in infos),
-        step_kernel_over_bound_interleaved=float(np.median(ratios)),
-        n_steps=S, n_coordinates=n, n_axles=na, trials_per_step=info["iterations_mean"],
-        step_flops=step_flops(info),
+        _crossing_figures(done, step_flops),
+        kernels_s=min(i["kernels_wall_time_s"] for _, inf in done for i in inf),
+        n_coordinates=n, n_axles=na, trials_per_step=info["iterations_mean"],
         matrices_flops=(S + 1) * flops.continuous_matrices_flops(n, na))
 
 
@@ -76,30 +107,27 @@ def test_plate_crossing(benchmark, rounds, rough):
         if info.get("step_solution") == "direct":
             return info["n_steps"] * flops.plate_direct_step_flops(info["n_bridge_coordinates"], 2)
         return info["n_steps"] * flops.plate_step_flops(info["n_bridge_coordinates"], 2, info["iterations_mean"])
-    infos, ratios, one = _timed_rounds(d, rounds, step_flops)
+    done, one = _timed_rounds(d, step_flops)
     benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
-    info = infos[-1]
-    benchmark.extra_info.update(call_s=min(i["call_s"] for i in infos),
-                                step_kernel_s=min(i["kernel_wall_time_s"] for i in infos),
-                                step_kernel_over_bound_interleaved=float(np.median(ratios)), n_steps=info["n_steps"],
+    info = done[-1][1][-1]
+    benchmark.extra_info.update(_crossing_figures(done, step_flops),
                                 n_bridge_coordinates=info["n_bridge_coordinates"], n_wheels=2,
-                                iterations_per_step=info["iterations_mean"], step_flops=step_flops(info))
+                                iterations_per_step=info["iterations_mean"])
 
 
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
 def test_numpy_baseline(benchmark, quick, rough):
     """The plain-NumPy crossing of benchmarks/numpy_baseline.py, three-span bridge; each
-    round is followed by five runs of the engine, for a ratio of neighbouring timings."""
+    round is followed by five runs of the engine.  The ratio of the check is the fastest
+    baseline over the fastest step kernel (load only ever lengthens a timing)."""
     if quick and not rough:
         pytest.skip("quick: the rough crossing only")
     import numpy_baseline
-    from bridgevib import simulate_continuous
-    from bridgevib.casefile import build_case
     d = cases.continuous_case(cases.CONTINUOUS["three_span"], rough)
-    c = build_case(d)
-    arrays = simulate_continuous(c.beam, c.vehicle, c.surface, c.initial, c.solver, _return_arrays=True)
-    c.run()
+    arrays = cases.prepared_arrays(d)
+    cases.run_case(d)
     ratios, calls = [], []
+    best = {"base": float("inf"), "step": float("inf"), "call": float("inf")}
 
     def one():
         t = time.perf_counter()
@@ -113,9 +141,12 @@ def test_numpy_baseline(benchmark, quick, rough):
             step = min(step, r.info["kernel_wall_time_s"])
         ratios.append(base / step)
         calls.append(base / call)
+        best.update(base=min(best["base"], base), step=min(best["step"], step), call=min(best["call"], call))
     benchmark.pedantic(one, rounds=3, iterations=1)
-    benchmark.extra_info.update(baseline_over_step_kernel=float(np.median(ratios)),
-                                baseline_over_call=float(np.median(calls)))
+    benchmark.extra_info.update(baseline_over_step_kernel=best["base"] / best["step"],
+                                baseline_over_call=best["base"] / best["call"],
+                                baseline_over_step_kernel_neighbouring_median=float(np.median(ratios)),
+                                baseline_over_call_neighbouring_median=float(np.median(calls)))
 
 
 def test_opensees_moving_force(benchmark, quick):
@@ -170,8 +201,14 @@ def test_plate_static_build(benchmark, quick, n_girders, n0):
 
 # ----------------------------------------------------------------------- sweeps
 def test_sweep_throughput(benchmark, quick):
-    """A roughness sweep of the three-span crossing on 1 and on 2 workers."""
+    """A roughness sweep of the three-span crossing on 1 and on 2 workers, interleaved with
+    the engine alone (no sweep machinery) in 1 and 2 processes on as many crossings: the
+    machine's own ceiling of the sweep's speedup, measured minutes, not hours, apart.
+
+    Order per round: engine 1 process, sweep 1 worker, engine 2 processes, sweep 2 workers;
+    three rounds, the fastest of each (load only ever lengthens a timing)."""
     import sweeps
+    from joblib import Parallel, delayed
     shape = (4, 6, 10) if quick else (10, 12, 20)          # 240 or 2400 cases
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
@@ -185,48 +222,32 @@ def test_sweep_throughput(benchmark, quick):
         small = cases.sweep_grid(2, 2, 1, d / "warm")
         sweeps.run(small, out=d / "warm" / "o1", jobs=1)
         sweeps.run(small, out=d / "warm" / "o2", jobs=2)
-        res = {1: float("inf"), 2: float("inf")}
+        cases.engine_loop(3)
+        Parallel(n_jobs=2)(delayed(cases.engine_loop)(3) for _ in range(2))
+        res = {k: float("inf") for k in ("engine_1", "sweep_1", "engine_2", "sweep_2")}
 
-        def run(jobs):
+        def sweep(jobs):
             t = time.perf_counter()
             s = sweeps.run_plan(plan, out=d / f"out{jobs}", jobs=jobs, overwrite=True)
-            res[jobs] = min(res[jobs], time.perf_counter() - t)
+            res[f"sweep_{jobs}"] = min(res[f"sweep_{jobs}"], time.perf_counter() - t)
             assert s.ok
-        # 1, 2, 1, 2 workers: the best of each, so that a drift of the machine's speed
-        # between two runs does not decide the ratio
-        benchmark.pedantic(lambda: (run(1), run(2)), rounds=2, iterations=1)
+
+        def engine(jobs):
+            t = time.perf_counter()
+            if jobs == 1:
+                cases.engine_loop(n)
+            else:
+                Parallel(n_jobs=2)(delayed(cases.engine_loop)(n // 2) for _ in range(2))
+            res[f"engine_{jobs}"] = min(res[f"engine_{jobs}"], time.perf_counter() - t)
+
+        benchmark.pedantic(lambda: (engine(1), sweep(1), engine(2), sweep(2)), rounds=3, iterations=1)
         import pandas as pd
         df = pd.read_parquet(d / "out1" / "results.parquet", columns=["case_id", "wall_time_s", "kernel_time_s"])
         per_case = df.drop_duplicates("case_id")
         benchmark.extra_info.update(
-            n_cases=n, plan_s=plan_s, one_worker_s=res[1], two_workers_s=res[2],
+            n_cases=n, plan_s=plan_s, one_worker_s=res["sweep_1"], two_workers_s=res["sweep_2"],
+            engine_one_process_s=res["engine_1"], engine_two_processes_s=res["engine_2"],
             case_wall_s=float(per_case["wall_time_s"].sum()), kernel_s=float(per_case["kernel_time_s"].sum()))
-
-
-def _engine_loop(n: int) -> float:
-    d = cases.continuous_case(cases.CONTINUOUS["three_span"], True)
-    t = time.perf_counter()
-    for _ in range(n):
-        cases.run_case(d)
-    return time.perf_counter() - t
-
-
-def test_machine_scaling(benchmark, quick):
-    """What two processes gain on this machine for the engine alone (no sweep machinery):
-    the ceiling of the sweep's speedup, measured in the same run."""
-    from joblib import Parallel, delayed
-    n = 100 if quick else 400
-    _engine_loop(3)
-    Parallel(n_jobs=2)(delayed(_engine_loop)(3) for _ in range(2))   # workers started and warm
-    res = {}
-
-    def run():
-        res["one"] = _engine_loop(n)
-        t = time.perf_counter()
-        Parallel(n_jobs=2)(delayed(_engine_loop)(n // 2) for _ in range(2))
-        res["two"] = time.perf_counter() - t
-    benchmark.pedantic(run, rounds=1, iterations=1)
-    benchmark.extra_info.update(one_process_s=res["one"], two_processes_s=res["two"], cases=n)
 
 
 @pytest.mark.parametrize("n_cases", [10_000, 100_000])

@@ -14,6 +14,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from .errors import BridgevibError
@@ -21,13 +22,34 @@ from .errors import BridgevibError
 SUITE = Path(__file__).resolve().parents[1] / "benchmarks"
 BASELINE = SUITE / "baseline.json"
 
-#: ratio -> (which way is better, allowed factor before it is a regression)
+#: ratio -> (which way is better, allowed factor against benchmarks/baseline.json before it
+#: is a regression).  Each ratio compares two timings made seconds apart in the same run.
+#: The factors leave room for a correct build on a loaded machine (measured: up to 1.6x the
+#: baseline in one measurement) and catch a step kernel that does twice its work (2x, and
+#: never less: load only lengthens the kernel's timing); docs/performance.md.
 CHECKED = {
-    "continuous_step_kernel_over_bound": ("lower", 1.5),
-    "plate_step_kernel_over_bound": ("lower", 1.5),
-    "numpy_baseline_over_step_kernel": ("higher", 1.5),
-    "sweep_speedup_two_workers": ("higher", 1.5),
+    "continuous_step_kernel_over_bound": ("lower", 1.7),
+    "plate_step_kernel_over_bound": ("lower", 1.7),
+    "numpy_baseline_over_step_kernel": ("higher", 1.6),
 }
+#: ratio -> the least allowed value, whatever the baseline: the sweep's 2-worker speedup over
+#: the engine's own 2-process speedup (at most 2) measured in the same run, interleaved with
+#: it.  Correct builds read 0.5-1.4 in one measurement (load moves the four timings
+#: separately); a sweep that does not run its workers in parallel reads 1 / 2.
+CHECKED_FLOOR = {
+    "sweep_speedup_over_machine": 0.5,
+}
+#: the benchmarks (pytest -k) that measure each checked ratio: what a re-measurement reruns
+MEASURED_BY = {
+    "continuous_step_kernel_over_bound": "test_continuous_crossing and three_span and rough",
+    "plate_step_kernel_over_bound": "test_plate_crossing and rough",
+    "numpy_baseline_over_step_kernel": "test_numpy_baseline and rough",
+    "sweep_speedup_over_machine": "test_sweep_throughput",
+}
+#: measurements of a failing ratio before the check fails (the first included), and the pause
+#: before each new measurement (the machine's slow spells pass)
+ATTEMPTS = 3
+REMEASURE_PAUSE_S = 5.0
 
 
 class BenchError(BridgevibError, RuntimeError):
@@ -44,8 +66,9 @@ def _suite() -> Path:
     return SUITE
 
 
-def run_suite(quick: bool = False) -> dict:
-    """Run the suite in a child process; return pytest-benchmark's JSON."""
+def run_suite(quick: bool = False, select: str | None = None) -> dict:
+    """Run the suite (or the benchmarks that ``select``, a pytest ``-k`` expression, names)
+    in a child process; return pytest-benchmark's JSON."""
     suite = _suite()
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "bench.json"
@@ -54,6 +77,8 @@ def run_suite(quick: bool = False) -> dict:
                "-o", "addopts=", "--rootdir", str(suite)]
         if quick:
             cmd.append("--bench-quick")
+        if select:
+            cmd += ["-k", select]
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=suite,
                               env=dict(os.environ, PYTHONWARNINGS="ignore"))
         if proc.returncode != 0 or not out.exists():
@@ -68,26 +93,34 @@ def _by_name(raw: dict) -> dict:
 def figures(raw: dict) -> dict:
     """The report's figures from pytest-benchmark's JSON (keys in docs/performance.md)."""
     b = _by_name(raw)
-    cal = b["test_calibration"]["extra_info"]
-    rate = cal["dependent_flops_per_s"]
+    cal = b["test_calibration"]["extra_info"] if "test_calibration" in b else {}
     fig: dict = {"machine": {"cpu": raw["machine_info"].get("cpu", {}).get("brand_raw", "?"),
                              "cores": raw["machine_info"].get("cpu", {}).get("count"),
-                             "python": raw["machine_info"].get("python_version")},
-                 "calibration_dependent_gflops": rate / 1e9,
-                 "calibration_independent_gflops": cal["independent_flops_per_s"] / 1e9}
+                             "python": raw["machine_info"].get("python_version")}}
+    if cal:
+        fig["calibration_dependent_gflops"] = cal["dependent_flops_per_s"] / 1e9
+        fig["calibration_independent_gflops"] = cal["independent_flops_per_s"] / 1e9
+    from ._kernels import REPEAT_ENV
+    if os.environ.get(REPEAT_ENV, "1") != "1":
+        fig["step_kernel_repeats"] = int(os.environ[REPEAT_ENV])
     crossings = {}
     for name, x in b.items():
         if name.startswith("test_continuous_crossing[") or name.startswith("test_plate_crossing["):
             e = x["extra_info"]
             key = name.split("[", 1)[1].rstrip("]").replace("-", "_")
             key = ("plate_" + key) if name.startswith("test_plate") else key
+            # the bound at the best dependent rate of the probes around this crossing's rounds
+            rate = e.get("best_rate_flops_per_s", cal.get("dependent_flops_per_s"))
             c = {"call_s": e.get("call_s", x["stats"]["min"]), "step_kernel_s": e["step_kernel_s"],
                  "step_flops": e["step_flops"], "step_bound_s": e["step_flops"] / rate,
-                 "step_kernel_over_bound": e.get("step_kernel_over_bound_interleaved",
+                 "step_kernel_over_bound": e.get("step_kernel_over_bound_robust",
                                                  e["step_kernel_s"] / (e["step_flops"] / rate)),
-                 "step_kernel_over_independent_bound":
-                     e["step_kernel_s"] / (e["step_flops"] / cal["independent_flops_per_s"]),
                  "n_steps": e["n_steps"]}
+            if "step_kernel_over_bound_interleaved" in e:
+                c["step_kernel_over_bound_interleaved_median"] = e["step_kernel_over_bound_interleaved"]
+            if cal:
+                c["step_kernel_over_independent_bound"] = \
+                    e["step_kernel_s"] / (e["step_flops"] / cal["independent_flops_per_s"])
             if "kernels_s" in e:
                 c["kernels_s"] = e["kernels_s"]
             crossings[key] = c
@@ -136,10 +169,13 @@ def figures(raw: dict) -> dict:
             "outside_kernels_per_case_s": outside,
             "outside_over_kernel": outside / (e["kernel_s"] / n)}
         fig["sweep_speedup_two_workers"] = e["one_worker_s"] / e["two_workers_s"]
-    ms = b.get("test_machine_scaling")
-    if ms and ms["extra_info"]:
-        e = ms["extra_info"]
-        fig["machine_speedup_two_processes"] = e["one_process_s"] / e["two_processes_s"]
+        if "engine_two_processes_s" in e:
+            fig["sweep"]["engine_one_process_s"] = e["engine_one_process_s"]
+            fig["sweep"]["engine_two_processes_s"] = e["engine_two_processes_s"]
+            fig["machine_speedup_two_processes"] = e["engine_one_process_s"] / e["engine_two_processes_s"]
+            # two processes cannot gain more than 2: a reading above it is the machine's drift
+            fig["sweep_speedup_over_machine"] = (fig["sweep_speedup_two_workers"]
+                                                 / min(fig["machine_speedup_two_processes"], 2.0))
     mem = {x["extra_info"]["n_cases"]: x["extra_info"] for n, x in b.items()
            if n.startswith("test_sweep_memory[") and x["extra_info"]}
     if mem:
@@ -156,24 +192,68 @@ def figures(raw: dict) -> dict:
     return fig
 
 
-def check(fig: dict, baseline: dict) -> list[str]:
-    """The ratios of :data:`CHECKED` that regressed beyond their factor."""
-    bad = []
+def check(fig: dict, baseline: dict) -> dict[str, str]:
+    """The checked ratios that regressed: ``{ratio: message}`` (:data:`CHECKED` against the
+    baseline and its factor, :data:`CHECKED_FLOOR` against its floor)."""
+    bad = {}
     for k, (better, factor) in CHECKED.items():
         if k not in fig or k not in baseline:
             continue
         v, ref = fig[k], baseline[k]
         if (better == "lower" and v > ref * factor) or (better == "higher" and v < ref / factor):
-            bad.append(f"{k} = {v:.3g} (baseline {ref:.3g}, {better} is better, allowed factor {factor:g})")
+            bad[k] = f"{k} = {v:.3g} (baseline {ref:.3g}, {better} is better, allowed factor {factor:g})"
+    for k, floor in CHECKED_FLOOR.items():
+        if k in fig and fig[k] < floor:
+            bad[k] = f"{k} = {fig[k]:.3g} (at least {floor:g} allowed)"
     return bad
+
+
+def check_with_remeasurement(fig: dict, baseline: dict, quick: bool, log=None,
+                             measure=None) -> list[str]:
+    """:func:`check`, and every ratio that fails measured again (only its benchmark), up to
+    :data:`ATTEMPTS` measurements in all: a ratio fails the check only if every measurement
+    fails.  Load can make one measurement of a correct build look slow; a real regression
+    is slow every time.  ``measure(select)`` returns the figures of the benchmarks that
+    ``select`` names (default: :func:`run_suite`)."""
+    def default_measure(select):
+        time.sleep(REMEASURE_PAUSE_S)
+        return figures(run_suite(quick, select))
+    measure = measure or default_measure
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    bad = check(fig, baseline)
+    attempt = 1
+    while bad and attempt < ATTEMPTS:
+        log(f"measurement {attempt} of {ATTEMPTS}: " + "; ".join(bad.values()) + "; measuring again")
+        attempt += 1
+        again = measure(" or ".join(f"({MEASURED_BY[k]})" for k in bad))
+        still = check(again, baseline)
+        # a ratio passes once one measurement passes (one that did not come back stays failed)
+        bad = {k: still.get(k, bad[k]) for k in bad if k in still or k not in again}
+    return list(bad.values())
+
+
+def _limits(fig: dict, baseline: dict) -> list[str]:
+    """Each checked ratio as measured, with the limit it is held to."""
+    out = []
+    for k, (better, factor) in CHECKED.items():
+        if k in fig and k in baseline:
+            lim = baseline[k] * factor if better == "lower" else baseline[k] / factor
+            out.append(f"{k} {fig[k]:.3g} ({'at most' if better == 'lower' else 'at least'} {lim:.3g})")
+    for k, floor in CHECKED_FLOOR.items():
+        if k in fig:
+            out.append(f"{k} {fig[k]:.3g} (at least {floor:g})")
+    return out
 
 
 def table(fig: dict) -> str:
     """The figures as a printable table."""
-    L = [f"machine: {fig['machine']['cpu']}, {fig['machine']['cores']} cores, Python {fig['machine']['python']}",
-         f"calibration: {fig['calibration_dependent_gflops']:.2f} Gflop/s dependent multiply-add, "
-         f"{fig['calibration_independent_gflops']:.2f} Gflop/s independent",
-         "", f"{'crossing':<22}{'call ms':>9}{'kernels ms':>11}{'step ms':>9}{'bound ms':>9}{'step/bound':>11}"]
+    L = [f"machine: {fig['machine']['cpu']}, {fig['machine']['cores']} cores, Python {fig['machine']['python']}"]
+    if "calibration_dependent_gflops" in fig:
+        L.append(f"calibration: {fig['calibration_dependent_gflops']:.2f} Gflop/s dependent multiply-add, "
+                 f"{fig['calibration_independent_gflops']:.2f} Gflop/s independent")
+    if "step_kernel_repeats" in fig:
+        L.append(f"BENCHMARK SWITCH ON: every step kernel runs {fig['step_kernel_repeats']} times per crossing")
+    L += ["", f"{'crossing':<22}{'call ms':>9}{'kernels ms':>11}{'step ms':>9}{'bound ms':>9}{'step/bound':>11}"]
     for k, c in fig["crossings"].items():
         L.append(f"{k:<22}{c['call_s'] * 1e3:>9.2f}{c.get('kernels_s', float('nan')) * 1e3:>11.2f}"
                  f"{c['step_kernel_s'] * 1e3:>9.3f}{c['step_bound_s'] * 1e3:>9.3f}{c['step_kernel_over_bound']:>11.2f}")
@@ -202,8 +282,9 @@ def table(fig: dict) -> str:
         L += ["", f"sweep of {s['n_cases']} cases: 1 worker {s['one_worker_s']:.2f} s, 2 workers "
                   f"{s['two_workers_s']:.2f} s: speedup {fig['sweep_speedup_two_workers']:.2f}, "
                   f"efficiency {s['parallel_efficiency']:.2f}",
-              f"  the engine alone in 2 processes (no sweep): speedup "
-              f"{fig.get('machine_speedup_two_processes', float('nan')):.2f}",
+              f"  the engine alone in 2 processes (no sweep), interleaved: speedup "
+              f"{fig.get('machine_speedup_two_processes', float('nan')):.2f}; the sweep's speedup over it "
+              f"{fig.get('sweep_speedup_over_machine', float('nan')):.2f}",
               f"  per case: kernels {s['kernel_per_case_s'] * 1e3:.2f} ms, outside the kernels "
               f"{s['outside_kernels_per_case_s'] * 1e3:.2f} ms (planning {s['plan_per_case_s'] * 1e3:.2f} ms "
               f"before the run)"]
@@ -227,7 +308,9 @@ def main(quick: bool = False, as_json: bool = False, do_check: bool = False, sav
     if do_check:
         if not BASELINE.exists():
             raise BenchError(f"no baseline at {BASELINE}; make one with 'bridgevib bench --save-baseline'")
-        bad = check(fig, json.loads(BASELINE.read_text()))
+        baseline = json.loads(BASELINE.read_text())
+        print("checked: " + "; ".join(_limits(fig, baseline)), file=sys.stderr)
+        bad = check_with_remeasurement(fig, baseline, quick)
         if bad:
             print("regression: " + "; ".join(bad), file=sys.stderr)
             return 1

@@ -23,6 +23,7 @@ from .solver import SolverSettings, STABILITY_FACTOR
 from .surface import LevelSurface, SurfaceProfile
 from .units import G
 from .vehicle import Vehicle
+from ._kernels import STEP_KERNEL_REPEATS
 from ._kernels import continuous_step as _cs
 from ._kernels import moment_distribution as _md
 
@@ -217,8 +218,9 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     if solver.step_solution == "iteration":
         Y = np.zeros((S, n)); V = np.zeros((S, n)); A = np.zeros((S, n))
         t0 = _time.perf_counter()
-        status = _cs.integrate_crossing(*arrays.values(), solver.tolerance, solver.max_iterations,
-                                        Y, V, A, Z, ZD, ZDD, P, DS, iters)
+        for _ in range(STEP_KERNEL_REPEATS):    # 1 but under the benchmark switch
+            status = _cs.integrate_crossing(*arrays.values(), solver.tolerance, solver.max_iterations,
+                                            Y, V, A, Z, ZD, ZDD, P, DS, iters)
         wall = _time.perf_counter() - t0
     else:
         # mass-normalised modes: Phi^T M Phi = I, Phi^T K Phi = diag(lam); the dashpots are
@@ -234,9 +236,10 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         _cs.modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, Wm)
         kernels_wall += _time.perf_counter() - t_k
         t0 = _time.perf_counter()
-        status = _cs.integrate_crossing_modal(dt, lam, cm, GQ, Hm, Wm, Bv, Pst, kt, ks, Fp, dprof, rigid,
-                                              np.zeros(n), np.zeros(n), z0, zd0, ds0, P0, solver.tolerance,
-                                              solver.max_iterations, Qh, QD, QDD, Z, ZD, ZDD, P, DS, iters)
+        for _ in range(STEP_KERNEL_REPEATS):    # 1 but under the benchmark switch
+            status = _cs.integrate_crossing_modal(dt, lam, cm, GQ, Hm, Wm, Bv, Pst, kt, ks, Fp, dprof, rigid,
+                                                  np.zeros(n), np.zeros(n), z0, zd0, ds0, P0, solver.tolerance,
+                                                  solver.max_iterations, Qh, QD, QDD, Z, ZD, ZDD, P, DS, iters)
         wall = _time.perf_counter() - t0
         Y = Qh @ Phi.T
         A = QDD @ Phi.T
@@ -302,6 +305,8 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         "static_axle_loads_N": [float(p) for p in Pst],
         "emulate_report_two_span": bool(solver.emulate_report_two_span),
     }
+    if STEP_KERNEL_REPEATS != 1:
+        info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
     return Result("continuous", t, x_front / beam.length_m, hist, info, int(status != 0), message)
 
 

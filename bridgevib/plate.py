@@ -931,6 +931,7 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
     ConvergenceError
         A step whose iteration did not converge.
     """
+    from ._kernels import STEP_KERNEL_REPEATS
     from ._kernels.plate_kernels import integrate_plate, integrate_plate_direct
 
     solver = PlateSolver() if solver is None else solver
@@ -995,13 +996,14 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
     # to the whole bridge plus vehicle (a crawling vehicle has q'' ~ 0 within round-off)
     a_ref = vehicle.axle_load_N / (bridge.mass_per_length_kg_m * L + vehicle.axle_load_N / G)
     t0 = time.perf_counter()
-    if solver.step_solution == "direct":
-        status = integrate_plate_direct(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
-                                        w1, w1dd, dt, q, qd, qdd, P, iters)
-    else:
-        status = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
-                                 w1, w1dd, dt, solver.tolerance, solver.tolerance * a_ref, solver.max_iterations,
-                                 q, qd, qdd, P, iters)
+    for _ in range(STEP_KERNEL_REPEATS):    # 1 but under the benchmark switch
+        if solver.step_solution == "direct":
+            status = integrate_plate_direct(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
+                                            w1, w1dd, dt, q, qd, qdd, P, iters)
+        else:
+            status = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
+                                     w1, w1dd, dt, solver.tolerance, solver.tolerance * a_ref, solver.max_iterations,
+                                     q, qd, qdd, P, iters)
     kernel_wall = time.perf_counter() - t0
     if status != 0 and solver.step_solution == "direct":
         raise ConvergenceError(f"simulate_plate: the step matrix of step {status} (x/L = {tau[status]:.4f}) "
@@ -1026,6 +1028,8 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
     info.update({"c": dp.c, "alpha": dp.alpha, "kappa": dp.kappa, "nu": dp.nu, "omega": dp.omega,
                  "lambda_interior": dp.lam, "lambda_exterior": dp.lam_exterior,
                  "gamma_interior": dp.gamma, "gamma_exterior": dp.gamma_exterior})
+    if STEP_KERNEL_REPEATS != 1:
+        info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
     if w0 is not None:
         a = hist["acceleration"]
         hist["acceleration_dimensionless"] = (a[0], a[1] / (w0 * (v / L) ** 2))

@@ -78,40 +78,70 @@ def _fake_run():
     return {"machine_info": mi, "benchmarks": [
         bm("test_calibration", 1.0, dependent_flops_per_s=2e9, independent_flops_per_s=6e9),
         bm("test_continuous_crossing[three_span-rough]", 3e-3, step_kernel_s=5e-4, kernels_s=2e-3,
-           step_flops=5e5, n_steps=2000, step_kernel_over_bound_interleaved=2.0),
+           step_flops=5e5, n_steps=2000, step_kernel_over_bound_interleaved=2.5,
+           step_kernel_over_bound_robust=2.0, best_rate_flops_per_s=2.5e9),
         bm("test_plate_crossing[rough]", 5e-3, step_kernel_s=1e-3, step_flops=1e6, n_steps=400),
         bm("test_numpy_baseline[rough]", 0.2, baseline_over_step_kernel=400.0, baseline_over_call=66.0),
         bm("test_moment_distribution_build[4]", 1e-3, panels_per_span=4, panel_points=13),
         bm("test_moment_distribution_build[16]", 4e-3, panels_per_span=16, panel_points=49),
         bm("test_sweep_throughput", 1.0, n_cases=100, plan_s=0.1, one_worker_s=1.0, two_workers_s=0.5,
-           case_wall_s=0.9, kernel_s=0.4),
+           case_wall_s=0.9, kernel_s=0.4, engine_one_process_s=0.5, engine_two_processes_s=0.2),
     ]}
 
 
 def test_figures_are_the_documented_ratios():
     f = bench.figures(_fake_run())
     assert f["calibration_dependent_gflops"] == pytest.approx(2.0)
-    assert f["continuous_step_kernel_over_bound"] == pytest.approx(2.0)          # the interleaved value
+    assert f["continuous_step_kernel_over_bound"] == pytest.approx(2.0)          # the robust value
+    assert f["crossings"]["three_span_rough"]["step_kernel_over_bound_interleaved_median"] == 2.5
     assert f["plate_step_kernel_over_bound"] == pytest.approx(1e-3 / (1e6 / 2e9))  # from the minima
-    assert f["crossings"]["three_span_rough"]["step_bound_s"] == pytest.approx(5e5 / 2e9)
+    # the bound at the best rate of the crossing's own probes; the calibration's without them
+    assert f["crossings"]["three_span_rough"]["step_bound_s"] == pytest.approx(5e5 / 2.5e9)
+    assert f["crossings"]["plate_rough"]["step_bound_s"] == pytest.approx(1e6 / 2e9)
     assert f["numpy_baseline_over_step_kernel"] == 400.0
     assert f["moment_distribution_growth_exponent"] == pytest.approx(np.log(4) / np.log(49 / 13))
     s = f["sweep"]
     assert f["sweep_speedup_two_workers"] == pytest.approx(2.0) and s["parallel_efficiency"] == pytest.approx(1.0)
+    # the machine's ceiling read 2.5 (its speed drifted): held to 2 in the ratio
+    assert f["machine_speedup_two_processes"] == pytest.approx(2.5)
+    assert f["sweep_speedup_over_machine"] == pytest.approx(1.0)
     assert s["kernel_per_case_s"] == pytest.approx(4e-3) and s["outside_kernels_per_case_s"] == pytest.approx(6e-3)
     assert "sweep of 100 cases" in bench.table(f)
 
 
 def test_check_flags_only_regressions_beyond_the_factor():
-    base = {"continuous_step_kernel_over_bound": 2.0, "numpy_baseline_over_step_kernel": 300.0,
-            "sweep_speedup_two_workers": 1.8}
-    ok = {"continuous_step_kernel_over_bound": 2.9, "numpy_baseline_over_step_kernel": 201.0,
-          "sweep_speedup_two_workers": 1.9}
-    assert bench.check(ok, base) == []
-    bad = {"continuous_step_kernel_over_bound": 3.1, "numpy_baseline_over_step_kernel": 199.0,
-           "sweep_speedup_two_workers": 1.1}
+    base = {"continuous_step_kernel_over_bound": 2.0, "numpy_baseline_over_step_kernel": 300.0}
+    ok = {"continuous_step_kernel_over_bound": 3.3, "numpy_baseline_over_step_kernel": 190.0,
+          "sweep_speedup_over_machine": 0.55}
+    assert bench.check(ok, base) == {}
+    bad = {"continuous_step_kernel_over_bound": 3.5, "numpy_baseline_over_step_kernel": 180.0,
+           "sweep_speedup_over_machine": 0.45}
     msgs = bench.check(bad, base)
-    assert len(msgs) == 3 and all("baseline" in m for m in msgs)
+    assert set(msgs) == set(bad) and all(k in m for k, m in msgs.items())
+
+
+def test_a_failing_ratio_is_measured_again_and_fails_only_if_every_measurement_fails():
+    base = {"continuous_step_kernel_over_bound": 2.0, "plate_step_kernel_over_bound": 1.0}
+    slow = {"continuous_step_kernel_over_bound": 4.0, "plate_step_kernel_over_bound": 1.1}
+    asked = []
+
+    def measure_with(values):
+        it = iter(values)
+
+        def measure(select):
+            asked.append(select)
+            return {"continuous_step_kernel_over_bound": next(it)}
+        return measure
+    # noisy once, then fine: passes; only the failing ratio's benchmark is rerun
+    assert bench.check_with_remeasurement(slow, base, True, log=lambda m: None,
+                                          measure=measure_with([2.2])) == []
+    assert asked == ["(" + bench.MEASURED_BY["continuous_step_kernel_over_bound"] + ")"]
+    # slow every time: fails after ATTEMPTS measurements
+    asked.clear()
+    bad = bench.check_with_remeasurement(slow, base, True, log=lambda m: None,
+                                         measure=measure_with([3.9, 4.1, 9.9]))
+    assert len(bad) == 1 and "continuous_step_kernel_over_bound = 4.1" in bad[0]
+    assert len(asked) == bench.ATTEMPTS - 1
 
 
 def test_committed_baseline_holds_every_checked_ratio():
@@ -120,14 +150,45 @@ def test_committed_baseline_holds_every_checked_ratio():
     assert all(v > 0 for v in base.values())
 
 
+def test_benchmark_switch_repeats_the_step_kernel_and_changes_no_number(tmp_path):
+    """BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL = 2 (the benchmark suite's regression switch): both
+    engines run their step kernel twice and give bit-identical results; a bad value is
+    refused naming the variable."""
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import sys, numpy as np\n"
+        f"sys.path.insert(0, {str(BENCH)!r})\n"
+        "import cases\n"
+        "out = {}\n"
+        "for name, d in [('c', cases.continuous_case(cases.CONTINUOUS['two_span'], True, 400)),"
+        " ('p', cases.plate_case(True))]:\n"
+        "    r = cases.run_case(d)\n"
+        "    out[name + '_repeats'] = np.array(r.info.get('step_kernel_repeats', 1))\n"
+        "    for q, (lab, v) in r.histories.items():\n"
+        "        out[name + q] = v\n"
+        "np.savez(sys.argv[1], **out)\n")
+    import os
+    env = dict(os.environ)
+    env.pop("BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL", None)
+    for k, val in (("1", None), ("2", "2")):
+        e = dict(env, **({"BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL": val} if val else {}))
+        subprocess.run([sys.executable, str(script), str(tmp_path / f"r{k}.npz")], env=e, check=True)
+    a, b = np.load(tmp_path / "r1.npz"), np.load(tmp_path / "r2.npz")
+    assert int(a["c_repeats"]) == int(a["p_repeats"]) == 1
+    assert int(b["c_repeats"]) == int(b["p_repeats"]) == 2
+    for k in a.files:
+        if not k.endswith("_repeats"):
+            assert np.array_equal(a[k], b[k], equal_nan=True), k
+    p = subprocess.run([sys.executable, "-c", "import bridgevib"], capture_output=True, text=True,
+                       env=dict(env, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL="twice"))
+    assert p.returncode != 0 and "BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL" in p.stderr and "'twice'" in p.stderr
+
+
 def test_quick_benchmarks_do_not_regress():
-    """CI's regression check: the quick suite (about 15 s) against benchmarks/baseline.json.
-    A ratio measured on a shared machine can be off once; a real regression is off twice,
-    so a failing check is measured again before it fails the run."""
+    """CI's regression check: the quick suite (about 20 s) against benchmarks/baseline.json.
+    The check itself measures a failing ratio again (up to three measurements) before it
+    fails: load can slow one measurement of a correct build, a regression is slow every time."""
     cmd = [sys.executable, "-m", "bridgevib.cli", "bench", "--quick", "--check"]
-    for attempt in range(2):
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        if p.returncode == 0:
-            break
+    p = subprocess.run(cmd, capture_output=True, text=True)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-3000:]
     assert "step/bound" in p.stdout
