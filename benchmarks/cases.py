@@ -38,7 +38,7 @@ def plate_case(rough: bool) -> dict:
 
 
 def run_case(d: dict):
-    from bridgevib.casefile import build_case
+    from bridgevib.case import build_case
     return build_case(d).run()
 
 
@@ -46,7 +46,7 @@ def prepared_arrays(d: dict) -> dict:
     """The arrays the continuous engine prepares for its step kernel (nodal basis), for the
     plain-NumPy baseline."""
     from bridgevib import simulate_continuous
-    from bridgevib.casefile import build_case
+    from bridgevib.case import build_case
     c = build_case(d)
     return simulate_continuous(c.beam, c.vehicle, c.surface, c.initial, c.solver, _return_arrays=True)
 
@@ -66,7 +66,7 @@ def moment_distribution_build(panels: int) -> int:
     """Build a fresh three-span 64-80-64 ft beam's coefficients with ``panels`` panels per
     span: effective stiffnesses, J, R, K, the panel responses, the modes and the modal
     load basis.  Returns the number of panel points."""
-    from bridgevib.beam import beam_preset, ContinuousBeam
+    from bridgevib.continuous.beam import beam_preset, ContinuousBeam
     b = beam_preset("three-span 64-80-64")
     beam = ContinuousBeam(b.span_lengths_m, (panels,) * 3, b.EI_N_m2, b.mass_per_length_kg_m,
                           b.damping_ratio, f"bench {panels}")
@@ -79,10 +79,11 @@ def plate_static_build(n_girders: int, n0: int = 8, m0: int = 15) -> None:
     girder influence coefficients, for the 60 ft bridge with ``n_girders`` girders at 8 ft
     and ``n0`` transverse functions."""
     from bridgevib import plate
+    from bridgevib.plate import matrices
     # the engine keeps these per bridge in a process: start from nothing, as a new bridge does
-    plate._stiffness_matrix.cache_clear()
-    plate._influence_cached.cache_clear()
-    plate._y_integrals.cache_clear()
+    matrices._stiffness_matrix.cache_clear()
+    matrices._influence_cached.cache_clear()
+    matrices._y_integrals.cache_clear()
     br = plate.five_girder_bridge("36WF230", width_ft=8.0 * (n_girders - 1))
     plate.static_response(br, [(1.0, 0.5, 0.5)], 0.5, m0=m0, n0=n0)
 

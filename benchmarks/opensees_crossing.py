@@ -310,7 +310,7 @@ def main() -> None:
     64-80-64 ft bridge crossed by HS 20-44 axle forces at 26.82 m/s (N = 2000)."""
     from bridgevib import beam_preset, simulate_continuous
     from bridgevib.continuous import MovingForces
-    from bridgevib.solver import SolverSettings
+    from bridgevib.continuous.solver import SolverSettings
 
     if not available():
         print("OpenSeesPy is not available (pip install openseespy); nothing to compare.")

@@ -157,7 +157,7 @@ def test_opensees_moving_force(benchmark, quick):
         pytest.skip("openseespy is not importable" if not quick else "quick: not run")
     from bridgevib import beam_preset, simulate_continuous
     from bridgevib.continuous import MovingForces
-    from bridgevib.solver import SolverSettings
+    from bridgevib.continuous.solver import SolverSettings
     beam = beam_preset("three-span 64-80-64")
     loads = MovingForces((35.6e3, 142.3e3, 142.3e3), (0.0, 4.267, 13.411), 26.82)
     ours = []

@@ -17,14 +17,12 @@ from .results import Result, signed_peak
 from .surface import (LevelSurface, HalfSineProfile, MeasuredProfile, ISO8608Profile,
                       ISO8608_GD_N0, SurfaceProfile)
 from .sections import Section, SECTIONS, section
-from .beam import ContinuousBeam, BEAM_PRESETS, beam_preset, three_span_bpr, two_span_bpr, bpr_beam
-from .vehicle import Vehicle, VEHICLE_PRESETS, vehicle_preset
-from .initial import InitialConditions, SMOOTH
-from .solver import SolverSettings
-from .continuous import simulate_continuous, OutputRequest, MovingForces
+from .continuous import (ContinuousBeam, BEAM_PRESETS, beam_preset, three_span_bpr, two_span_bpr, bpr_beam,
+                         Vehicle, VEHICLE_PRESETS, vehicle_preset, InitialConditions, SMOOTH, SolverSettings,
+                         simulate_continuous, OutputRequest, MovingForces)
 from .plate import (PlateBridge, PlateVehicle, PlateSolver, PlateParameters, simulate_plate,
                     static_response, bpr_bridge, five_girder_bridge, standard_vehicle)
-from .casefile import load_case, build_case, run_case
+from .case import load_case, build_case, run_case
 from .comfort import (COMFORT_LIMIT_IN_S2, COMFORT_LIMIT_M_S2, wright_walker_band,
                       exceeds_comfort_limit)
 

@@ -11,7 +11,7 @@ __all__ = ["main"]
 
 
 def _cmd_run(args) -> int:
-    from .casefile import load_case, build_case
+    from .case import load_case, build_case
     d = load_case(args.case)
     case = build_case(d, where=str(args.case))
     res = case.run(raise_on_failure=False)
@@ -38,12 +38,12 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from . import reproduce as rp
+    from .reproduction import tables as rp
     tables = rp.TABLES if args.table == "all" else [args.table]
     if args.table != "all" and args.table not in rp.TABLES:
         raise InputError("table", args.table, "'all' or one of " + ", ".join(rp.TABLES))
     if args.report:
-        from .report import write_report
+        from .reproduction.report import write_report
         path = write_report(tables, args.report, jobs=args.jobs)
         print(f"report: {path}")
         return 0

@@ -15,9 +15,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .errors import InputError
-from .units import IN, KIP, FT
+from .units import FT, IN, KIP, KSI
 
-__all__ = ["Section", "SECTIONS", "section"]
+__all__ = ["Section", "SECTIONS", "section", "STEEL_MODULUS_PA"]
+
+#: Young's modulus of the girders' structural steel, 29 000 ksi.  The report gives none;
+#: with it the printed I and W_b of Tables 4.3 and 5.2 give the printed frequencies to 0.1 %
+#: (g = 386.1 in/s^2), and both engines use it.
+STEEL_MODULUS_PA = 29000.0 * KSI
 
 
 @dataclass(frozen=True)

@@ -18,15 +18,17 @@ Command line: ``sweep list``, ``sweep plan GRID``, ``sweep run GRID``.
 """
 from __future__ import annotations
 
-__version__ = "0.1.0"
+from ._version import __version__
 
-from .grid import (GridError, Plan, CaseSpec, case_id, canonical_json, expand_values,
-                   list_grids, resolve_grid, make_plan, DEFAULT_MAX_CASES)
-from .runner import SweepSummary, SweepError, run, load, run_plan, default_out_dir
+from .errors import GridError, SweepError
+from .execution import run, run_plan
+from .grid import DEFAULT_MAX_CASES, canonical_json, case_id, expand_values, list_grids, resolve_grid
+from .planning import CaseSpec, Plan, make_plan
+from .storage import SweepSummary, default_out_dir, load
 
 
 def plan(grid_path, builder=None, max_cases=None) -> Plan:
-    """Read, expand and validate a grid (nothing is computed); see :func:`sweeps.grid.make_plan`."""
+    """Read, expand and validate a grid (nothing is computed); see :func:`sweeps.planning.make_plan`."""
     return make_plan(grid_path, builder=builder, max_cases=max_cases)
 
 

@@ -23,16 +23,20 @@ import tomllib
 
 from bridgevib.errors import BridgevibError
 
-from .grid import GridError, list_grids, make_plan
-from .runner import SweepError, _fmt_s, default_out_dir, run_plan
+from .errors import GridError, SweepError
+from .execution import run_plan
+from .grid import list_grids
+from .planning import make_plan
+from .storage import _fmt_s, default_out_dir
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sweep", description="Parameter sweeps of bridgevib cases.")
-    from . import __version__
-    import bridgevib
+    from bridgevib._version import __version__ as bridgevib_version
+
+    from ._version import __version__
     p.add_argument("--version", action="version",
-                   version=f"sweep {__version__} (bridgevib {bridgevib.__version__})")
+                   version=f"sweep {__version__} (bridgevib {bridgevib_version})")
     sub = p.add_subparsers(dest="cmd", required=True)
 
     sub.add_parser("list", help="list the grids shipped with the package")
@@ -44,7 +48,7 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--no-time", action="store_true", help="do not time a sample case")
     pp.add_argument("--max-cases", type=int, default=None, help="raise the grid's max_cases limit")
     pp.add_argument("--builder", default=None, metavar="MODULE:FUNCTION",
-                    help="case builder (default bridgevib.casefile:build_case)")
+                    help="case builder (default bridgevib.case:build_case)")
 
     pr = sub.add_parser("run", help="run a grid and write its Parquet dataset")
     pr.add_argument("grid")
@@ -63,7 +67,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="Dask scheduler address (tcp://host:8786) for --backend dask")
     pr.add_argument("--max-cases", type=int, default=None, help="raise the grid's max_cases limit")
     pr.add_argument("--builder", default=None, metavar="MODULE:FUNCTION",
-                    help="case builder (default bridgevib.casefile:build_case)")
+                    help="case builder (default bridgevib.case:build_case)")
     prp = sub.add_parser("report", help="figures and a summary page for a sweep's results")
     prp.add_argument("results", help="a sweep output folder or its results.parquet")
     prp.add_argument("--out", "-o", default=None, metavar="DIR", help="default RESULTS/report/")
@@ -106,7 +110,7 @@ def _cmd_plan(a) -> int:
     print(f"{len(plan)} cases{st} ({eng}){dup}; every case validated; grid sha256 {plan.grid_sha256[:16]}")
     print(plan.preview(a.preview))
     if not a.no_time and len(plan):
-        from .runner import AUTO_IN_PROCESS_S
+        from .execution import AUTO_IN_PROCESS_S
         jobs = a.jobs or os.cpu_count() or 1
         est = plan.estimate(jobs=jobs, builder=a.builder)
         per = ", ".join(f"{e} {t:.3g} s" for e, t in est["per_engine_s"].items())

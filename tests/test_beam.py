@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from bridgevib.beam import ContinuousBeam, beam_preset, three_span_bpr
+from bridgevib.continuous.beam import ContinuousBeam, beam_preset, three_span_bpr
 from bridgevib.errors import InputError
 from fe_reference import condensed_translational_stiffness, static_solution, element_moments
 

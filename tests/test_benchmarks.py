@@ -21,7 +21,7 @@ import flops          # noqa: E402
 import numpy_baseline  # noqa: E402
 
 from bridgevib import bench, simulate_continuous  # noqa: E402
-from bridgevib.casefile import build_case  # noqa: E402
+from bridgevib.case import build_case  # noqa: E402
 
 
 @pytest.mark.parametrize("bridge,rough,mu", [("three_span", True, 0.15), ("two_span", False, 0.0),

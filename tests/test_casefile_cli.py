@@ -5,11 +5,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bridgevib.casefile import build_case, load_case, run_case
+from bridgevib.case import build_case, load_case, run_case
 from bridgevib.cli import main
 from bridgevib.errors import InputError, StabilityError
 from bridgevib.io import read_metadata
-from bridgevib import reproduce as rp
+from bridgevib.reproduction import tables as rp
+from bridgevib.reproduction.report import THREE, TWO, _with
 
 BASE = {"engine": "continuous", "bridge": {"preset": "three-span 64-80-64"},
         "vehicle": {"preset": "HS20-44", "speed_mph": 60.0}}
@@ -128,7 +129,7 @@ def test_table_4_3_frequencies():
 
 
 def test_report_page_from_a_subset(tmp_path):
-    from bridgevib.report import write_report
+    from bridgevib.reproduction.report import write_report
     page = write_report(["4.9", "5.8"], tmp_path)
     text = page.read_text()
     assert "## Table 4.9" in text and "## Table 5.8" in text and "| 5.8 | withheld |" in text
@@ -147,7 +148,7 @@ def test_two_span_emulation_is_what_the_report_computed():
     pub = ref["value"].astype(float).to_numpy()
     rms = {}
     for emulate in (False, True):
-        d = copy.deepcopy(rp.TWO)
+        d = copy.deepcopy(TWO)
         d["bridge"]["preset"] = "two-span 80-80"
         d["solver"]["emulate_report_two_span"] = emulate
         r = build_case(d).run()
@@ -173,8 +174,8 @@ def test_two_span_emulation_is_refused_on_three_spans():
 def test_table_grids_hold_the_table_conditions(table, key, overrides):
     # the reproduction runs each table from its grid, matched to the reference rows by order:
     # the matched case must be the case built here from the table's stated conditions
-    base = rp.TWO if table.startswith("5.") else rp.THREE
-    direct = build_case(rp._with(base, **overrides)).run()
+    base = TWO if table.startswith("5.") else THREE
+    direct = build_case(_with(base, **overrides)).run()
     runs = {(c, v, vv): d for c, v, vv, d in rp.table_cases(table)}
     via_grid = build_case(runs[key]).run()
     for node in direct.locations("acceleration"):

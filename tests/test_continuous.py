@@ -2,15 +2,15 @@
 import numpy as np
 import pytest
 
-from bridgevib.beam import ContinuousBeam, beam_preset
+from bridgevib.continuous.beam import ContinuousBeam, beam_preset
 from bridgevib.continuous import MovingForces, OutputRequest, simulate_continuous
 from bridgevib.errors import ConvergenceError, InputError, StabilityError
-from bridgevib.initial import InitialConditions
-from bridgevib.solver import SolverSettings
+from bridgevib.continuous.initial import InitialConditions
+from bridgevib.continuous.solver import SolverSettings
 from bridgevib.surface import HalfSineProfile
 from bridgevib.units import G, IN, KIP
-from bridgevib.vehicle import vehicle_preset
-from bridgevib._kernels.continuous_step import friction_force
+from bridgevib.continuous.vehicle import vehicle_preset
+from bridgevib.continuous._kernels.step import friction_force
 
 EI, MASS, L = 7.0e9, 9000.0, 24.0
 

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from bridgevib import beam_preset, simulate_continuous
-from bridgevib.beam import ContinuousBeam
+from bridgevib.continuous.beam import ContinuousBeam
 from bridgevib.continuous import MovingForces
-from bridgevib.solver import SolverSettings
+from bridgevib.continuous.solver import SolverSettings
 
 _PATH = Path(__file__).parents[1] / "benchmarks" / "opensees_crossing.py"
 _spec = importlib.util.spec_from_file_location("opensees_crossing", _PATH)

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from bridgevib.plate_case import build, PlateCase
+from bridgevib.plate.case import build, PlateCase
 from bridgevib.plate import five_girder_bridge, standard_vehicle, simulate_plate, PlateSolver
 from bridgevib.units import IN, FT
 
@@ -116,7 +116,7 @@ def test_run_without_raising_returns_failed_result():
 
 
 def test_casefile_dispatch_if_available():
-    casefile = pytest.importorskip("bridgevib.casefile")
+    casefile = pytest.importorskip("bridgevib.case")
     c = casefile.build_case(EXAMPLE)
     assert isinstance(c, PlateCase)
 

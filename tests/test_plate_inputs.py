@@ -7,7 +7,7 @@ import pytest
 from bridgevib.errors import InputError, StabilityError, ConvergenceError
 from bridgevib.plate import (PlateBridge, PlateVehicle, PlateSolver, PlateParameters, simulate_plate,
                              five_girder_bridge, bpr_bridge, standard_vehicle, static_response)
-from bridgevib.plate_case import build
+from bridgevib.plate.case import build
 
 BR = dict(span_m=18.0, width_m=9.0, n_girders=5, slab_D_N_m=1e7, slab_mass_kg_m2=450.0,
           EI_interior_N_m2=1.2e9, mass_interior_kg_m=340.0)

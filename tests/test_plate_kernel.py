@@ -4,8 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from bridgevib._kernels.plate_kernels import integrate_plate, lu_factor, lu_solve
-from bridgevib.plate import five_girder_bridge, standard_vehicle, _system
+from bridgevib.plate._kernels.step import integrate_plate, lu_factor, lu_solve
+from bridgevib.plate import five_girder_bridge, standard_vehicle
+from bridgevib.plate.simulate import _system
 from bridgevib.surface import HalfSineProfile
 from bridgevib.units import IN
 

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from bridgevib.plate import (PlateBridge, PlateVehicle, PlateSolver, simulate_plate, static_response,
-                             natural_frequencies_Hz, five_girder_bridge, standard_vehicle, _system)
+                             natural_frequencies_Hz, five_girder_bridge, standard_vehicle)
+from bridgevib.plate.simulate import _system
 from bridgevib.surface import HalfSineProfile
 from bridgevib.units import IN, KIP, G
 
@@ -80,7 +81,7 @@ def test_moving_force_single_mode_matches_fryba_first_term():
 
 def test_force_method_equals_generalised_coordinates_when_bases_agree():
     """m0 = 1 and n0 = n2 = n1: deflection from wheel + inertia forces == sin(pi xi) sum a_s Y_s."""
-    from bridgevib._kernels.plate_kernels import integrate_plate
+    from bridgevib.plate._kernels.step import integrate_plate
     from bridgevib.plate import y_functions
     br = five_girder_bridge()
     veh = standard_vehicle("HS20-44", (0.0, 0.1875))
@@ -243,7 +244,7 @@ def test_girders_independent_when_the_slab_vanishes():
 def test_global_moment_equilibrium():
     """Girder moments plus the slab moment -D w_xx integrated over the width equal the simple-beam
     moment of the load at sections away from it."""
-    from bridgevib.plate import stiffness_matrix, y_functions, _GL_X, _GL_W
+    from bridgevib.plate.matrices import stiffness_matrix, y_functions, _GL_X, _GL_W
     br = five_girder_bridge("36WF160")
     L, P, m0, n0 = br.span_m, 1e5, 120, 12
     Yint = (y_functions(n0, _GL_X) * _GL_W[:, None]).sum(0)
@@ -279,7 +280,7 @@ def test_rigid_bridge_with_unsprung_mass():
 def test_unsprung_inertia_is_the_second_derivative_of_the_wheel_path():
     """The kernel's unsprung-mass force equals -m d2y/dt2 of the wheel's path y = S Y.a + w1,
     differentiated numerically from the computed history (checks the moving-mass terms)."""
-    from bridgevib._kernels.plate_kernels import integrate_plate
+    from bridgevib.plate._kernels.step import integrate_plate
     br = five_girder_bridge("36WF160")
     veh = standard_vehicle("HS20-44", (0.1, 0.2875), unsprung_ratio=0.15)
     s = _system(br, veh, 6)

@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from bridgevib.plate import five_girder_bridge
-from bridgevib.reproduce_plate import compute_table, read_reference, COLUMNS, TABLES, PUBLISHED_NOTES
+from bridgevib.reproduction.plate import compute_table, read_reference, COLUMNS, TABLES, PUBLISHED_NOTES
 from bridgevib.sections import section
 from bridgevib.units import KIP
 

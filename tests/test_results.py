@@ -52,7 +52,7 @@ def test_peaks_table_units_and_increments():
 def test_peaks_follow_their_definition_for_both_engines(engine):
     """Every peak, its position and every dynamic increment against the scalar definitions,
     location by location (the table the sweeps write and `bridgevib run` prints)."""
-    from bridgevib.casefile import build_case
+    from bridgevib.case import build_case
     from bridgevib.results import STATIC_OF, column_name, _factor
     d = ({"engine": "continuous", "bridge": {"preset": "two-span 60-60"}, "vehicle": {"preset": "HS20-44"},
           "surface": {"type": "half_sine", "waves_per_span": 3, "amplitude_in": 0.5}} if engine == "continuous" else

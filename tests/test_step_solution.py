@@ -3,14 +3,14 @@ report's iteration and the slow, obvious versions of the same sums."""
 import numpy as np
 import pytest
 
-from bridgevib.beam import ContinuousBeam, beam_preset
+from bridgevib.continuous.beam import ContinuousBeam, beam_preset
 from bridgevib.continuous import MovingForces, simulate_continuous
-from bridgevib.initial import InitialConditions
-from bridgevib.solver import SolverSettings
+from bridgevib.continuous.initial import InitialConditions
+from bridgevib.continuous.solver import SolverSettings
 from bridgevib.surface import HalfSineProfile, LevelSurface
 from bridgevib.units import IN
-from bridgevib.vehicle import vehicle_preset
-from bridgevib._kernels import moment_distribution as md
+from bridgevib.continuous.vehicle import vehicle_preset
+from bridgevib.continuous._kernels import moment_distribution as md
 
 INF = float("inf")
 
@@ -120,7 +120,7 @@ def test_axle_coefficients_equal_one_distribution_per_load(modal):
 
 
 def test_statics_kernel_equals_numpy():
-    from bridgevib._kernels.continuous_step import crossing_statics
+    from bridgevib.continuous._kernels.step import crossing_statics
     beam = beam_preset("three-span 64-80-64")
     co = beam.coefficients
     rng = np.random.default_rng(1)
@@ -152,7 +152,7 @@ def test_bad_step_solution_is_named():
     ([10.0, 16.0], {"type": "iso8608", "road_class": "C", "seed": 3}),
 ])
 def test_plate_direct_solution_equals_the_report_iteration(wheels, surface):
-    from bridgevib.plate_case import build
+    from bridgevib.plate.case import build
     d = {"engine": "plate", "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
          "vehicle": {"preset": "HS20-44", "wheel_positions_ft": wheels, "speed_mph": 50.0},
          "surface": surface, "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6}}

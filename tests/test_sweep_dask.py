@@ -48,7 +48,7 @@ def test_dask_backend_gives_the_loky_numbers(tmp_path, cluster):
 
 
 def test_dask_backend_with_the_real_continuous_engine(tmp_path, cluster):
-    pytest.importorskip("bridgevib.continuous_case")
+    pytest.importorskip("bridgevib.continuous.case")
     g = tmp_path / "cont.toml"
     g.write_text("""
 [base]

@@ -1,15 +1,15 @@
-"""Sweeps with the real engines (bridgevib.casefile.build_case) and the shipped grids."""
+"""Sweeps with the real engines (bridgevib.case.build_case) and the shipped grids."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 import sweeps
-from sweeps.grid import GridError
+from sweeps import GridError
 
-casefile = pytest.importorskip("bridgevib.casefile")
-pytest.importorskip("bridgevib.plate_case")
-pytest.importorskip("bridgevib.continuous_case")
+casefile = pytest.importorskip("bridgevib.case")
+pytest.importorskip("bridgevib.plate.case")
+pytest.importorskip("bridgevib.continuous.case")
 
 MIXED = """
 name = "mixed"
@@ -132,9 +132,9 @@ def test_readme_examples_plan(tmp_path):
 def test_shipped_table_grid_gives_the_reproduction_numbers(tmp_path, table):
     """The table grids are the reproduction module's cases: same numbers, same case order."""
     if table.startswith("3."):
-        reproduce = pytest.importorskip("bridgevib.reproduce_plate")
+        reproduce = pytest.importorskip("bridgevib.reproduction.plate")
     else:
-        reproduce = pytest.importorskip("bridgevib.reproduce")
+        reproduce = pytest.importorskip("bridgevib.reproduction.tables")
     ref = reproduce.compute_table(table)
     ch, k = table.split(".")
     s = sweeps.run(f"table_{ch}_{int(k):02d}", out=tmp_path / "out", jobs=1)

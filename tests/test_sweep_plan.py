@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import sweeps
-from sweeps.grid import GridError, case_id, canonical_json, expand_values, make_plan, resolve_grid
+from sweeps import GridError, case_id, canonical_json, expand_values, make_plan, resolve_grid
 
 TOY = "sweeps.testing:build_case"
 

@@ -14,7 +14,7 @@ import pytest
 import sweeps
 from bridgevib.io import read_metadata
 from bridgevib.units import IN
-from sweeps.runner import SweepError
+from sweeps import SweepError
 from sweeps.testing import build_case
 
 TOY = "sweeps.testing:build_case"
@@ -355,7 +355,7 @@ control = {{delay_s = {delay_s}}}
 
 @pytest.mark.skipif((__import__("os").cpu_count() or 1) < 2, reason="needs two cores to choose between")
 def test_without_jobs_a_short_sweep_stays_in_process_and_a_long_one_goes_parallel(tmp_path):
-    from sweeps.runner import AUTO_IN_PROCESS_S
+    from sweeps.execution import AUTO_IN_PROCESS_S
     quick = sweeps.run(_toy_grid(tmp_path, 12, 0.0), out=tmp_path / "a", builder="sweeps.testing:build_case")
     assert quick.ok and quick.backend == "in-process" and quick.jobs == 1
     # 10 cases of 0.5 s: the 8 left after the two timed ones would take 4 s > 3 s in one process

@@ -3,7 +3,7 @@ three-axle vehicle (report section 2.3).
 
 :func:`simulate_continuous` validates and prepares arrays (coefficients of the beam, load
 coefficients for every axle at every step, the road profile under every axle), calls the
-Numba kernel :func:`bridgevib._kernels.continuous_step.integrate_crossing`, and evaluates
+Numba kernel :func:`bridgevib.continuous._kernels.step.integrate_crossing`, and evaluates
 moments, reactions and deflections by statics from the nodal deflections and the
 interacting forces (report: "by statics").
 """
@@ -14,17 +14,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._memo import Memo
+from .._memo import Memo
 from .beam import ContinuousBeam
-from .errors import ConvergenceError, InputError, StabilityError, check_range
+from ..errors import ConvergenceError, InputError, StabilityError, check_range
 from .initial import InitialConditions, SMOOTH
-from .results import Result
-from .solver import SolverSettings, STABILITY_FACTOR
-from .surface import LevelSurface, SurfaceProfile
-from .units import G
+from ..results import Result
+from .solver import SolverSettings
+from ..stepping import STABILITY_RATIO as STABILITY_FACTOR
+from ..surface import LevelSurface, SurfaceProfile
+from ..units import G
 from .vehicle import Vehicle
-from ._kernels import STEP_KERNEL_REPEATS
-from ._kernels import continuous_step as _cs
+from .._kernels import STEP_KERNEL_REPEATS
+from ._kernels import step as _cs
 from ._kernels import moment_distribution as _md
 
 __all__ = ["simulate_continuous", "OutputRequest", "MovingForces", "crossing_steps_required"]
@@ -53,7 +54,7 @@ class MovingForces:
     speed_m_s: float
 
     def __post_init__(self):
-        from .errors import check_positive, check_nonnegative
+        from ..errors import check_positive, check_nonnegative
         if len(self.forces_N) < 1 or len(self.forces_N) != len(self.offsets_m):
             raise InputError("offsets_m", self.offsets_m, f"a list of {len(self.forces_N)} offsets (one per force)")
         for o in self.offsets_m:

@@ -11,103 +11,22 @@ convergence tables 3.1-3.3, 4.2 and 5.1).
 The conditions of every table of Chapters IV and V (the report's headings and prose,
 TABLES_*.md, the withheld README) are written once, in the table's shipped grid
 (``sweeps/grids/table_4_09.toml`` ...), which holds exactly its runs in the order of the
-reference rows; Chapter III's tables live in :mod:`bridgevib.reproduce_plate`.
+reference rows; Chapter III's tables live in :mod:`bridgevib.reproduction.plate`.
 """
 from __future__ import annotations
 
-import copy
-from importlib import resources
 
 import numpy as np
 import pandas as pd
 
-from .errors import InputError
-from .units import IN
+from ..errors import InputError
+from ..units import IN
+from .common import CONTINUOUS_TABLES, PLATE_TABLES, TABLES, reference_table, table_cases
 
-__all__ = ["reference_table", "compute_table", "agreement", "TABLES", "CONTINUOUS_TABLES",
-           "table_cases", "NOTES"]
+__all__ = ["reference_table", "compute_table", "agreement", "format_table", "TABLES", "CONTINUOUS_TABLES",
+           "table_cases"]
 
 OUT_COLUMNS = ["table", "case", "varied", "varied_value", "location", "value", "x_over_Lb"]
-
-
-def _tables_dir():
-    return resources.files("bridgevib") / "data" / "tables"
-
-
-def _file_for(table: str):
-    major, minor = table.split(".")
-    name = f"table_{int(major)}_{int(minor):02d}.csv"
-    d = _tables_dir()
-    if (d / name).is_file():
-        return d / name, False
-    if (d / "withheld" / name).is_file():
-        return d / "withheld" / name, True
-    raise InputError("table", table, "one of " + ", ".join(TABLES))
-
-
-def reference_table(table: str) -> pd.DataFrame:
-    """The shipped reference CSV of a table (published values empty for withheld tables)."""
-    path, withheld = _file_for(table)
-    with path.open("r") as fh:
-        df = pd.read_csv(fh, dtype=str, keep_default_na=False)
-    df.attrs["withheld"] = withheld
-    return df
-
-
-# ----------------------------------------------------------- continuous tables
-THREE = {"engine": "continuous", "bridge": {"preset": "three-span 64-80-64", "damping_ratio": 0.02},
-         "vehicle": {"preset": "HS20-44", "speed_mph": 60.0}, "solver": {"n_steps": 2000}}
-# Chapter V is reproduced as the report's two-span program computed it: without the nodal
-# deflections under the axles (docs/continuous_model.md, "Two-span bridges").
-TWO = {"engine": "continuous", "bridge": {"preset": "two-span 60-60", "damping_ratio": 0.02},
-       "vehicle": {"preset": "HS20-44", "speed_mph": 60.0},
-       "solver": {"n_steps": 2000, "emulate_report_two_span": True}}
-def _with(base, **tables):
-    d = copy.deepcopy(base)
-    for t, kv in tables.items():
-        d.setdefault(t, {}).update(kv)
-    return d
-
-
-PLATE_TABLES = [f"3.{k}" for k in range(1, 14)]
-#: Tables of Chapters IV and V computed from their shipped grids ``sweeps/grids/table_X_YY.toml``.
-CONTINUOUS_TABLES = ["4.2"] + [f"4.{k}" for k in range(4, 18)] + [f"5.{k}" for k in range(1, 12)]
-TABLES = PLATE_TABLES + ["4.3"] + CONTINUOUS_TABLES
-TABLES = sorted(set(TABLES), key=lambda t: (int(t.split(".")[0]), int(t.split(".")[1])))
-
-#: Why a table disagrees with the report, where known (filled in as tables are chased).
-NOTES: dict[str, str] = {}
-
-
-def table_grid(table: str):
-    """The shipped grid of a table (``sweeps/grids/table_4_09.toml`` for '4.9')."""
-    from sweeps.grid import resolve_grid
-    major, minor = table.split(".")
-    return resolve_grid(f"table_{int(major)}_{int(minor):02d}")
-
-
-def table_cases(table: str) -> list[tuple[str, str, str, dict]]:
-    """(case, varied, varied_value, case dict) for every distinct run of a table, from its grid.
-
-    A table's grid holds exactly its runs in the order of the reference CSV (one study per
-    sub-case, named after it); anything else is an error, not a silent mismatch.
-    """
-    import sweeps
-    ref = reference_table(table)
-    keys = list(dict.fromkeys(zip(ref["case"], ref["varied"], ref["varied_value"])))
-    plan = sweeps.plan(table_grid(table))
-    if len(plan.cases) != len(keys) or plan.n_duplicates:
-        raise InputError("grid", str(plan.grid_path),
-                         f"{len(keys)} distinct cases in the order of table {table}'s rows "
-                         f"(it expands to {len(plan.cases)}, {plan.n_duplicates} duplicates)")
-    out = []
-    for (case, varied, value), spec in zip(keys, plan.cases):
-        if case and spec.study and spec.study != case:
-            raise InputError("grid", str(plan.grid_path),
-                             f"its studies named and ordered like table {table}'s cases "
-                             f"({spec.study!r} where {case!r} is expected)")
-        out.append((case, varied, value, spec.case))
-    return out
 
 
 def _node_label(location: str) -> str:
@@ -139,7 +58,7 @@ def _rows_from_results(table: str, ref: pd.DataFrame, results: dict) -> pd.DataF
 
 
 def _table_4_3() -> pd.DataFrame:
-    from .beam import beam_preset
+    from ..continuous import beam_preset
     ref = reference_table("4.3")
     rows = []
     for _, r in ref.iterrows():
@@ -159,9 +78,9 @@ def compute_table(table: str, jobs: int = 1) -> pd.DataFrame:
     if table == "4.3":
         return _table_4_3()
     if table in PLATE_TABLES:
-        from . import reproduce_plate
-        return reproduce_plate.compute_table(table)
-    from .casefile import build_case
+        from . import plate
+        return plate.compute_table(table)
+    from ..case import build_case
     ref = reference_table(table)
     runs = table_cases(table)
 
@@ -228,6 +147,4 @@ def format_table(table: str, computed: pd.DataFrame) -> str:
         lines.append(f"median |computed/published - 1| = {a['median_dev']:.3f}, worst {a['worst_dev']:.3f}, "
                      f"signs agree {a['sign_agreement']:.0%}, peak position within 0.05: "
                      f"{a['position_within_0.05']:.0%} ({a['cells']} cells)")
-    if table in NOTES:
-        lines.append("note: " + NOTES[table])
     return "\n".join(lines)

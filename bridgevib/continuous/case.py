@@ -9,14 +9,15 @@ from typing import Any
 
 import numpy as np
 
-from .beam import ContinuousBeam, BEAM_PRESETS, beam_preset, bpr_section_properties, shared_beam, E_STEEL_PA
-from .continuous import OutputRequest, simulate_continuous
-from .errors import InputError, check_choice, check_int, check_keys, check_positive, check_range
+from .beam import ContinuousBeam, BEAM_PRESETS, beam_preset, bpr_section_properties, shared_beam
+from ..sections import STEEL_MODULUS_PA
+from .simulate import OutputRequest, simulate_continuous
+from ..errors import InputError, check_choice, check_int, check_keys, check_positive, check_range
 from .initial import InitialConditions
-from .results import Result
+from ..results import Result
 from .solver import SolverSettings
-from .surface import SurfaceProfile, surface_from_dict
-from .units import FT, G, IN, KIP, MPH, parse_quantity, parse_quantities, quantity_keys
+from ..surface import SurfaceProfile, surface_from_dict
+from ..units import FT, G, IN, KIP, MPH, parse_quantity, parse_quantities, quantity_keys
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 
 __all__ = ["ContinuousCase", "build", "BRIDGE_KEYS", "VEHICLE_KEYS"]
@@ -96,7 +97,7 @@ def _build_beam(d: dict) -> ContinuousBeam:
         I, w = I_in4 * IN**4, w_k_ft * KIP / FT
     if EI is None:
         if I is not None:
-            EI = (E if E is not None else E_STEEL_PA) * I
+            EI = (E if E is not None else STEEL_MODULUS_PA) * I
         elif base is not None:
             EI = base.EI_N_m2
         else:
@@ -263,8 +264,8 @@ def build(d: dict, where: str = "case") -> ContinuousCase:
                          f"used only with a two-span bridge (this one has {len(beam.span_lengths_m)} spans)", "[solver]")
     case = ContinuousCase(beam, vehicle, surface, initial, solver, output, units)
     if not solver.auto_steps:
-        from .continuous import crossing_steps_required
-        from .errors import StabilityError
+        from .simulate import crossing_steps_required
+        from ..errors import StabilityError
         need, T_min, T_total = crossing_steps_required(beam, vehicle)
         if solver.n_steps < need:
             raise StabilityError("n_steps", solver.n_steps,

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .linalg import lu_factor, lu_solve
+from ..._kernels.linalg import lu_factor, lu_solve
 
 
 @njit(cache=True)

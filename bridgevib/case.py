@@ -3,8 +3,8 @@
 ``build_case(d)`` checks every key and value before any computing and raises
 :class:`bridgevib.errors.InputError` naming the key and the table; ``run_case(d)`` builds
 and runs.  The ``engine`` key chooses the physics: ``"continuous"`` (report section 2.3,
-module :mod:`bridgevib.continuous_case`) or ``"plate"`` (section 2.2,
-:mod:`bridgevib.plate_case`).
+module :mod:`bridgevib.continuous.case`) or ``"plate"`` (section 2.2,
+:mod:`bridgevib.plate.case`).
 """
 from __future__ import annotations
 
@@ -45,11 +45,11 @@ def build_case(d: dict, where: str = "case"):
         raise InputError("engine", engine, "one of " + ", ".join(repr(e) for e in ENGINES), where)
     try:
         if engine == "continuous":
-            from . import continuous_case as mod
+            from .continuous import case as mod
             if "dimensionless" in d:
                 raise InputError("dimensionless", d["dimensionless"], "used only with engine = 'plate'")
         else:
-            from . import plate_case as mod
+            from .plate import case as mod
         return mod.build(d)
     except InputError as e:
         if e.where is None or not e.where.startswith(where):

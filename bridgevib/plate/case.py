@@ -12,12 +12,15 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import InputError, ConvergenceError, check_choice, check_keys
-from .plate import (PlateBridge, PlateVehicle, PlateSolver, PlateParameters, simulate_plate,
-                    bpr_bridge, five_girder_bridge, TIRE_STIFFNESS_N_M)
-from .results import Result
-from .surface import SurfaceProfile, surface_from_dict
-from .units import FT, IN, KIP, MPH, parse_quantity, parse_quantities, quantity_keys
+from ..errors import InputError, ConvergenceError, check_choice, check_keys
+from .bridge import PlateBridge, bpr_bridge, five_girder_bridge
+from .dimensionless import PlateParameters
+from .simulate import simulate_plate
+from .solver import PlateSolver
+from .vehicle import TIRE_STIFFNESS_N_M, PlateVehicle
+from ..results import Result
+from ..surface import SurfaceProfile, surface_from_dict
+from ..units import FT, IN, KIP, MPH, parse_quantity, parse_quantities, quantity_keys
 
 __all__ = ["PlateCase", "build", "BRIDGE_KEYS", "VEHICLE_KEYS", "DIMENSIONLESS_KEYS",
            "SOLVER_KEYS", "OUTPUT_KEYS", "BRIDGE_PRESETS", "VEHICLE_PRESETS"]
@@ -342,8 +345,9 @@ def build(d: dict, where: str = "case") -> PlateCase:
 
 def _check_steps(case: PlateCase):
     """Reject a too long time step before computing (unless auto_steps)."""
-    from .plate import highest_frequency_rad_s, STABILITY_RATIO
-    from .errors import StabilityError
+    from ..stepping import STABILITY_RATIO
+    from .simulate import highest_frequency_rad_s
+    from ..errors import StabilityError
     s = case.solver
     if s.auto_steps:
         return

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .errors import check_int, check_positive
+from ..errors import check_int, check_positive
 
 __all__ = ["SolverSettings", "STABILITY_FACTOR"]
 
@@ -60,8 +60,8 @@ class SolverSettings:
         check_int("max_iterations", self.max_iterations, lo=1, hi=100000)
         for name in ("auto_steps", "emulate_report_two_span"):
             if not isinstance(getattr(self, name), bool):
-                from .errors import InputError
+                from ..errors import InputError
                 raise InputError(name, getattr(self, name), "true or false")
         if self.step_solution not in ("direct", "iteration"):
-            from .errors import InputError
+            from ..errors import InputError
             raise InputError("step_solution", self.step_solution, "'direct' or 'iteration'")

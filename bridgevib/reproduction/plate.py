@@ -23,9 +23,9 @@ from importlib import resources
 import numpy as np
 import pandas as pd
 
-from .errors import InputError
-from .plate import PlateParameters, PlateSolver, simulate_plate, bpr_bridge
-from .units import IN, KIP
+from ..errors import InputError
+from ..plate import PlateParameters, PlateSolver, simulate_plate, bpr_bridge
+from ..units import IN, KIP
 
 __all__ = ["compute_table", "compare_table", "TABLES", "TABLE_CONDITIONS", "PUBLISHED_NOTES",
            "COLUMNS", "read_reference"]
@@ -179,8 +179,8 @@ def compute_table(table_id: str) -> pd.DataFrame:
         values = [_dimensionless_value(table_id, r) for r in ref.itertuples()]
     else:
         # the runs of Tables 3.5-3.13 are their shipped grids (sweeps/grids/table_3_05.toml ...)
-        from .casefile import build_case
-        from .reproduce import table_cases
+        from ..case import build_case
+        from .common import table_cases
         results = {(c, v, vv): build_case(d).run() for c, v, vv, d in table_cases(table_id)}
         values = []
         for r in ref.itertuples():

@@ -7,7 +7,7 @@ over its tributary length (half a panel either side); masses at supports are dro
 Dashpots are absolute, mass-proportional, c_r = 2 zeta omega_1 m_r, which gives the
 damping ratio zeta (the report's c/c_r) in the lumped model's fundamental mode.
 
-Coefficients (module :mod:`bridgevib._kernels.moment_distribution`, Numba):
+Coefficients (module :mod:`bridgevib.continuous._kernels.moment_distribution`, Numba):
 effective stiffness and carry-over factors, moment-deflection coefficients J,
 reaction-deflection coefficients R (eqs. 2-62 to 2-69), reaction-load coefficients Q for
 a load anywhere in a panel, and angle coefficients theta_r (eq. 2-70).
@@ -19,18 +19,16 @@ from functools import cached_property
 
 import numpy as np
 
-from ._memo import Memo
-from .errors import InputError, check_int, check_positive, check_range
-from .sections import section as _section
-from .units import FT, G, IN, KIP
+from .._memo import Memo
+from ..errors import InputError, check_int, check_positive, check_range
+from ..sections import STEEL_MODULUS_PA
+from ..sections import section as _section
+from ..units import FT, G, IN, KIP
 from ._kernels import moment_distribution as _md
 
 __all__ = ["ContinuousBeam", "BeamCoefficients", "three_span_bpr", "two_span_bpr",
-           "BEAM_PRESETS", "beam_preset", "E_STEEL_PA", "SLAB_I_IN4", "SLAB_WEIGHT_K_PER_FT"]
+           "BEAM_PRESETS", "beam_preset", "SLAB_I_IN4", "SLAB_WEIGHT_K_PER_FT"]
 
-#: Young's modulus of steel, 29 000 ksi (the report's frequencies of Tables 4.3 and 5.2
-#: follow from the printed I and W_b with this value and g = 386.1 in/s^2 to 0.1 %).
-E_STEEL_PA = 29000.0 * KIP / IN**2
 #: Contribution of the 7.5 in deck to the total I of Tables 4.3 and 5.2: every row gives
 #: I_total - 6 I_girder = 19 800 in^4 (e.g. 82 800 - 6 x 10 500).
 SLAB_I_IN4 = 19800.0
@@ -176,7 +174,7 @@ class ContinuousBeam:
     def panel_responses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(GA, GB, QA, QB): nodal moments and reactions of the held beam (EI = 1) for a unit
         fixed-end moment at the left (A) or right (B) end of each panel, distributed
-        (:func:`bridgevib._kernels.moment_distribution.panel_end_moment_responses`)."""
+        (:func:`bridgevib.continuous._kernels.moment_distribution.panel_end_moment_responses`)."""
         c = self.coefficients
         N = c.node_x_m.size - 1
         out = tuple(np.zeros((N + 1, N + 1)) for _ in range(4))
@@ -197,7 +195,7 @@ class ContinuousBeam:
     @cached_property
     def nodal_basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(B, QA B, QB B, J B) with B (N+1, n) selecting the free nodes (EI = 1 units):
-        the inputs of :func:`bridgevib._kernels.moment_distribution.crossing_axle_coefficients`
+        the inputs of :func:`bridgevib.continuous._kernels.moment_distribution.crossing_axle_coefficients`
         for nodal coordinates."""
         c = self.coefficients
         B = np.zeros((c.node_x_m.size, c.free.size))
@@ -295,7 +293,7 @@ def bpr_beam(spans_ft, panels, girder: str, damping_ratio: float = 0.02, name: s
     7.5 in deck; I = 6 I_girder + 19 800 in^4, W_b = 6 w_girder + 4.75 k/ft, E = 29 000 ksi."""
     I_in4, W = bpr_section_properties(girder)
     return ContinuousBeam(tuple(L * FT for L in spans_ft), tuple(panels),
-                          E_STEEL_PA * I_in4 * IN**4, W * KIP / FT / G,
+                          STEEL_MODULUS_PA * I_in4 * IN**4, W * KIP / FT / G,
                           damping_ratio, name or f"{'-'.join(f'{s:g}' for s in spans_ft)} ft {girder}")
 
 

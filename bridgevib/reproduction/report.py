@@ -7,22 +7,39 @@ Figures 3.4, 3.16-3.17, 4.5, 4.18, 5.3, 5.14).
 """
 from __future__ import annotations
 
+import copy
+
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from . import reproduce as rp
+from . import tables as rp
 
 __all__ = ["write_report", "summary_table", "summary_markdown"]
 
+# the crossings of the report's history figures (4.5, 4.18, 5.3, 5.14)
+THREE = {"engine": "continuous", "bridge": {"preset": "three-span 64-80-64", "damping_ratio": 0.02},
+         "vehicle": {"preset": "HS20-44", "speed_mph": 60.0}, "solver": {"n_steps": 2000}}
+# Chapter V as the report's two-span program computed it: without the nodal deflections under
+# the axles (docs/continuous_model.md, "Two-span bridges").
+TWO = {"engine": "continuous", "bridge": {"preset": "two-span 60-60", "damping_ratio": 0.02},
+       "vehicle": {"preset": "HS20-44", "speed_mph": 60.0},
+       "solver": {"n_steps": 2000, "emulate_report_two_span": True}}
+
+
+def _with(base: dict, **tables) -> dict:
+    d = copy.deepcopy(base)
+    for t, kv in tables.items():
+        d.setdefault(t, {}).update(kv)
+    return d
+
 
 def _notes(table: str) -> str:
-    note = rp.NOTES.get(table, "")
-    if table.startswith("3."):
-        from .reproduce_plate import PUBLISHED_NOTES
-        note = PUBLISHED_NOTES.get(table, note)
-    return note
+    """Why a table disagrees with the report, where it was chased (Chapter III: the
+    misprints and open inputs of :data:`bridgevib.reproduction.plate.PUBLISHED_NOTES`)."""
+    from .plate import PUBLISHED_NOTES
+    return PUBLISHED_NOTES.get(table, "")
 
 
 def summary_table(computed: dict[str, pd.DataFrame]) -> pd.DataFrame:
@@ -62,7 +79,7 @@ def summary_markdown(summary: pd.DataFrame) -> str:
 
 
 def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
-    from .plotting import _pyplot, save_figure
+    from ..plotting import _pyplot, save_figure
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     pub = pd.to_numeric(ref["value"], errors="coerce") if "value" in ref else pd.Series(np.nan, index=ref.index)
@@ -100,20 +117,20 @@ def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
 
 def _history_figures(out: Path) -> list[tuple[str, str]]:
     """The report's history figures, from the engines."""
-    from .plotting import _pyplot, plot_history, save_figure
-    from .casefile import build_case
+    from ..plotting import _pyplot, plot_history, save_figure
+    from ..case import build_case
     plt = _pyplot()
     figs = []
     specs = [
         ("Figure 4.5: three-span 64-80-64 ft, HS 20-44, 60 mph, level: midspan nodes",
-         dict(rp.THREE), "acceleration", ["node 2", "node 5", "node 8"], "fig_4_5"),
+         dict(THREE), "acceleration", ["node 2", "node 5", "node 8"], "fig_4_5"),
         ("Figure 4.18: three-span, four half-sine waves of 0.5 in: node 5",
-         rp._with(rp.THREE, surface={"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}),
+         _with(THREE, surface={"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}),
          "acceleration", ["node 5"], "fig_4_18"),
         ("Figure 5.3: two-span 60-60 ft, HS 20-44, 60 mph, level: midspan nodes",
-         dict(rp.TWO), "acceleration", ["node 2", "node 5"], "fig_5_3"),
+         dict(TWO), "acceleration", ["node 2", "node 5"], "fig_5_3"),
         ("Figure 5.14: two-span, four half-sine waves of 0.5 in: node 5",
-         rp._with(rp.TWO, surface={"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}),
+         _with(TWO, surface={"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}),
          "acceleration", ["node 5"], "fig_5_14"),
     ]
     plate60 = {"engine": "plate", "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
@@ -130,7 +147,7 @@ def _history_figures(out: Path) -> list[tuple[str, str]]:
              "acceleration", "beam 5", "fig_3_17")]:
         fig = None
         for waves in (0, 7, 12):
-            case = rp._with(plate60, surface={"type": "half_sine", "waves_per_span": waves, "amplitude_in": 0.5})
+            case = _with(plate60, surface={"type": "half_sine", "waves_per_span": waves, "amplitude_in": 0.5})
             res = build_case(case).run()
             if fig is None:
                 fig = plot_history(res, quantity=q, locations=[loc], units="us", comfort_bands=False)

@@ -34,9 +34,9 @@ from functools import cached_property
 
 import numpy as np
 
-from ._memo import Memo, fields_except
-from .errors import InputError, check_int, check_nonnegative, check_positive, check_range
-from .units import FT, G, KIP
+from .._memo import Memo, fields_except
+from ..errors import InputError, check_int, check_nonnegative, check_positive, check_range
+from ..units import FT, G, KIP
 
 __all__ = ["Vehicle", "VEHICLE_PRESETS", "vehicle_preset", "F_T_MID_HZ"]
 

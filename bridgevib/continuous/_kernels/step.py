@@ -11,7 +11,7 @@ Units SI; deflections y, z positive downward; forces P positive pressing on the 
 import numpy as np
 from numba import njit
 
-from .linalg import lu_factor, lu_solve
+from ..._kernels.linalg import lu_factor, lu_solve
 
 
 @njit(cache=True)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, check_nonnegative, check_finite
+from ..errors import InputError, check_nonnegative, check_finite
 
 __all__ = ["InitialConditions", "SMOOTH"]
 

@@ -1,0 +1,315 @@
+"""The simple-span engine: a multi-girder bridge crossed by a single axle (report section 2.2).
+
+The deck is a slab simply supported at x = 0 and x = L and free along its two
+long edges, on p + 1 girders uniformly spaced across the width b (beam 1 on the
+left edge, eta = 0; beam p + 1 on the right edge, eta = 1).  Interior girders
+are alike; the two exterior girders lie on the slab edges and may differ.  The
+vehicle is one axle with one or two wheels: a sprung mass (bounce z, roll u) on
+linear tire springs and two equal unsprung masses that follow the deck; no
+damping anywhere.
+
+* Static problem (eqs. 2-2 to 2-19): Levy series in x (``m0`` terms) times a
+  Rayleigh-Ritz expansion across the width in ``n0`` functions Y_-1 = 1,
+  Y_0 = 0.5 - eta, Y_n = sin(n pi eta); :func:`static_response`.
+* Dynamic problem (eqs. 2-20 to 2-57): w = w0 sin(pi xi) sum f_n(t) Y_n(eta)
+  with ``n1`` functions, Lagrange's equations, the linear-acceleration step of
+  section 2.2.3 iterated to a tolerance; dynamic deflections and moments from
+  the dynamic wheel forces and the bridge inertia forces (eqs. 2-51 to 2-55);
+  :func:`simulate_plate`.
+
+The derivation is written out in ``docs/plate_derivation.md``.  Inputs are SI
+inside; :class:`PlateParameters` holds the report's dimensionless form and
+converts it to an equivalent SI system (eqs. 2-43, 2-44).
+
+Sign conventions: deflection, acceleration and the report's surface deviation
+w1 are positive downward; moments positive sagging; interacting forces positive
+pressing on the deck.  Surface profiles of :mod:`bridgevib.surface` give
+elevations positive UPWARD, so the engine uses ``w1 = -elevation`` under each
+wheel path.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._memo import Memo, fields_except
+from ..errors import ConvergenceError, InputError, StabilityError
+from ..results import Result
+from ..stepping import STABILITY_RATIO
+from ..surface import LevelSurface, SurfaceProfile
+from ..units import G
+from .bridge import PlateBridge
+from .dimensionless import PlateParameters
+from .matrices import _influence, mass_matrix, natural_frequencies_Hz, stiffness_matrix, y_functions
+from .solver import PlateSolver
+from .vehicle import PlateVehicle
+
+__all__ = ["simulate_plate", "highest_frequency_rad_s"]
+
+
+# --------------------------------------------------------------------------- simulation
+@dataclass(frozen=True)
+class _System:
+    Mb: np.ndarray
+    Kb: np.ndarray
+    Yw: np.ndarray
+    kw: np.ndarray
+    mw: np.ndarray
+    Pst: np.ndarray
+    arm: np.ndarray
+    Mv: float
+    Mr: float
+
+
+def _system(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> _System:
+    nw = vehicle.n_wheels
+    W = vehicle.axle_load_N
+    Mv = vehicle.sprung_mass_kg
+    mw = np.full(nw, vehicle.unsprung_ratio * W / G / nw)
+    kw = np.full(nw, vehicle.tire_stiffness_N_m)
+    Pst = np.full(nw, W / nw)
+    if nw == 2:
+        arm = np.array([-1.0, 1.0])          # (-1)^j: u = roll rotation x b1
+        Mr = vehicle.roll_inertia_ratio * Mv  # J / b1^2
+    else:
+        arm = np.zeros(1)
+        Mr = 1.0                              # no roll coordinate (u'' = 0)
+    return _System(mass_matrix(bridge, n1), stiffness_matrix(bridge, 1, n1),
+                   y_functions(n1, vehicle.wheel_eta), kw, mw, Pst, arm, Mv, Mr)
+
+
+def highest_frequency_rad_s(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> float:
+    """Highest circular frequency (rad/s) of the coupled system over the crossing.
+
+    Evaluated for the wheels at xi = 0, 1/2 and at 0.05 steps in between (S = sin pi xi),
+    with the unsprung masses and tire springs attached; used for the time-step bound.
+    The speed does not enter: computed once per bridge, vehicle and n1 in a process.
+    """
+    key = (bridge, fields_except(vehicle, "speed_m_s", "name"), int(n1))
+    return _HIGHEST_FREQUENCY.get(key, lambda: _highest_frequency_uncached(bridge, vehicle, int(n1)))
+
+
+_HIGHEST_FREQUENCY = Memo()
+
+
+def _highest_frequency_uncached(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> float:
+    s = _system(bridge, vehicle, n1)
+    nb = s.Mb.shape[0]
+    best = 0.0
+    for S in np.sin(np.pi * np.linspace(0.0, 0.5, 11)):
+        M = np.zeros((nb + 2, nb + 2))
+        K = np.zeros_like(M)
+        M[:nb, :nb] = s.Mb + S * S * (s.Yw.T * s.mw) @ s.Yw
+        M[nb, nb] = s.Mv
+        M[nb + 1, nb + 1] = s.Mr
+        K[:nb, :nb] = s.Kb + S * S * (s.Yw.T * s.kw) @ s.Yw
+        c = np.stack([np.ones_like(s.arm), s.arm])            # (2, nw)
+        K[nb:, nb:] = (c * s.kw) @ c.T
+        K[:nb, nb:] = -S * (s.Yw.T * s.kw) @ c.T
+        K[nb:, :nb] = K[:nb, nb:].T
+        ev = np.linalg.eigvals(np.linalg.solve(M, K)).real
+        best = max(best, float(np.sqrt(np.max(np.abs(ev)))))
+    return best
+
+
+def _surfaces(surface, vehicle: PlateVehicle, L: float):
+    if surface is None:
+        surface = LevelSurface()
+    if isinstance(surface, SurfaceProfile):
+        surfs = tuple(surface.bind([L]) for _ in range(vehicle.n_wheels))
+    else:
+        surfs = tuple(surface)
+        if len(surfs) != vehicle.n_wheels or not all(isinstance(s, SurfaceProfile) for s in surfs):
+            raise InputError("surface", surface, f"a surface profile or one per wheel "
+                             f"({vehicle.n_wheels})")
+        surfs = tuple(s.bind([L]) for s in surfs)
+    return surfs
+
+
+def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
+                   solver: PlateSolver | None = None, *, initial_state=None) -> Result:
+    """Crossing of a simple-span multi-girder bridge by a single axle (sec. 2.2.3).
+
+    Parameters
+    ----------
+    bridge : PlateBridge or PlateParameters
+        The bridge; or the report's dimensionless parameters (then ``vehicle`` and
+        ``surface`` must be None; the roughness is the report's w0 e_j sin(m1 pi xi)),
+        and the result also holds ``acceleration_dimensionless`` (acceleration over
+        w0 (v/L)^2, the unit of Tables 3.1 to 3.3, eq. 2-57).
+    vehicle : PlateVehicle
+    surface : SurfaceProfile or sequence of SurfaceProfile, optional
+        Road profile (elevation positive up) under every wheel path, or one per wheel.
+        Level when None.
+    solver : PlateSolver, optional
+    initial_state : tuple (q0, qd0), optional
+        Initial generalised coordinates [a_-1..., z, u] (m) and rates (m/s); default
+        the static equilibrium (all zero) of the report.
+
+    Returns
+    -------
+    Result
+        engine ``"plate"``; histories against x/L of acceleration, deflection,
+        static_deflection, deflection_increment, moment, static_moment,
+        moment_increment per girder at ``solver.section_x_over_L``; interacting_force,
+        static_interacting_force, force_increment and force_increment_ratio (the
+        report's Delta_j) per wheel.
+
+    Raises
+    ------
+    InputError
+        Bad inputs (before any computing).
+    StabilityError
+        Time step longer than 0.389 T_min of the highest mode retained.
+    ConvergenceError
+        A step whose iteration did not converge.
+    """
+    from .._kernels import STEP_KERNEL_REPEATS
+    from ._kernels.step import integrate_plate, integrate_plate_direct
+
+    solver = PlateSolver() if solver is None else solver
+    if not isinstance(solver, PlateSolver):
+        raise InputError("solver", solver, "a PlateSolver")
+    w0 = None
+    params = None
+    if isinstance(bridge, PlateParameters):
+        if vehicle is not None or surface is not None:
+            raise InputError("vehicle", vehicle, "None when the bridge is given as PlateParameters")
+        params = bridge
+        bridge, vehicle, surface, w0 = params.to_dimensional()
+    if not isinstance(bridge, PlateBridge):
+        raise InputError("bridge", bridge, "a PlateBridge or PlateParameters")
+    if not isinstance(vehicle, PlateVehicle):
+        raise InputError("vehicle", vehicle, "a PlateVehicle")
+    L, v = bridge.span_m, vehicle.speed_m_s
+    surfs = _surfaces(surface, vehicle, L)
+    n1, N = solver.n1, solver.n_steps
+    T = L / v
+    omega_max = highest_frequency_rad_s(bridge, vehicle, n1)
+    T_min = 2 * math.pi / omega_max
+    needed = int(math.ceil(T / (STABILITY_RATIO * T_min)))
+    if N < needed:
+        if solver.auto_steps:
+            # twice the bound: at the bound itself the iteration ratio (omega dt)^2 / 6 -> 1
+            N = 2 * needed
+        else:
+            raise StabilityError("n_steps", N,
+                                 f">= {needed} for the highest mode retained (T_min = {T_min:.4g} s; "
+                                 f"dt = {T / N:.4g} s must be <= {STABILITY_RATIO} T_min)", "simulate_plate")
+    s = _system(bridge, vehicle, n1)
+    nb = n1
+    nq = nb + 2
+    nw = vehicle.n_wheels
+    dt = T / N
+    t = np.arange(N + 1) * dt
+    tau = np.clip(t / T, 0.0, 1.0)
+    tau[-1] = 1.0
+    S = np.sin(np.pi * tau)
+    Sd = (np.pi * v / L) * np.cos(np.pi * tau)
+    Sdd = -(np.pi * v / L) ** 2 * S
+    x = tau * L
+    w1 = np.empty((N + 1, nw))
+    w1dd = np.empty((N + 1, nw))
+    for j, sf in enumerate(surfs):
+        w1[:, j] = -np.asarray(sf.elevation(x), dtype=float)
+        w1dd[:, j] = -v * v * np.asarray(sf.curvature(x), dtype=float)
+    if not (np.all(np.isfinite(w1)) and np.all(np.isfinite(w1dd))):
+        raise InputError("surface", surface, "a profile with finite elevation and curvature on the bridge")
+    q = np.zeros((N + 1, nq))
+    qd = np.zeros((N + 1, nq))
+    if initial_state is not None:
+        q0, qd0 = (np.asarray(a, dtype=float) for a in initial_state)
+        if q0.shape != (nq,) or qd0.shape != (nq,):
+            raise InputError("initial_state", initial_state, f"two arrays of length {nq}")
+        q[0], qd[0] = q0, qd0
+    qdd = np.zeros((N + 1, nq))
+    P = np.zeros((N + 1, nw))
+    iters = np.zeros(N + 1, dtype=np.int64)
+    # absolute floor of the step test: tolerance x the acceleration the axle load would give
+    # to the whole bridge plus vehicle (a crawling vehicle has q'' ~ 0 within round-off)
+    a_ref = vehicle.axle_load_N / (bridge.mass_per_length_kg_m * L + vehicle.axle_load_N / G)
+    t0 = time.perf_counter()
+    for _ in range(STEP_KERNEL_REPEATS):    # 1 but under the benchmark switch
+        if solver.step_solution == "direct":
+            status = integrate_plate_direct(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
+                                            w1, w1dd, dt, q, qd, qdd, P, iters)
+        else:
+            status = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
+                                     w1, w1dd, dt, solver.tolerance, solver.tolerance * a_ref, solver.max_iterations,
+                                     q, qd, qdd, P, iters)
+    kernel_wall = time.perf_counter() - t0
+    if status != 0 and solver.step_solution == "direct":
+        raise ConvergenceError(f"simulate_plate: the step matrix of step {status} (x/L = {tau[status]:.4f}) "
+                               "is singular")
+    if status != 0:
+        raise ConvergenceError(
+            f"simulate_plate: the iteration of step {status} (x/L = {tau[status]:.4f}) did not converge "
+            f"to tolerance {solver.tolerance:g} in {solver.max_iterations} iterations; "
+            f"increase n_steps or max_iterations")
+    hist = _responses(bridge, vehicle, solver, s, tau, qdd, P)
+    info = {"f_b_Hz": bridge.beam_frequency_Hz, "f_v_Hz": vehicle.frequency_Hz,
+            "bridge_frequencies_Hz": natural_frequencies_Hz(bridge, n1).tolist(),
+            "bridge_weight_N": bridge.weight_N, "n_steps": int(N), "dt_s": dt,
+            "T_min_s": T_min, "max_iterations_used": int(iters.max()),
+            "iterations_mean": float(iters[1:].mean()) if N > 0 else 0.0,
+            "kernel_wall_time_s": kernel_wall, "n_bridge_coordinates": int(s.Mb.shape[0]),
+            "step_solution": solver.step_solution,
+            "section_x_over_L": solver.section_x_over_L, "m0": solver.m0, "n0": solver.n0,
+            "n1": solver.n1, "n2": solver.n2, "w0_m": vehicle.axle_load_N * L**3
+            / bridge.EI[bridge.reference_girder], "reference_girder": bridge.reference_girder + 1}
+    dp = PlateParameters.from_dimensional(bridge, vehicle)
+    info.update({"c": dp.c, "alpha": dp.alpha, "kappa": dp.kappa, "nu": dp.nu, "omega": dp.omega,
+                 "lambda_interior": dp.lam, "lambda_exterior": dp.lam_exterior,
+                 "gamma_interior": dp.gamma, "gamma_exterior": dp.gamma_exterior})
+    if STEP_KERNEL_REPEATS != 1:
+        info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
+    if w0 is not None:
+        a = hist["acceleration"]
+        hist["acceleration_dimensionless"] = (a[0], a[1] / (w0 * (v / L) ** 2))
+    return Result(engine="plate", time_s=t, x_over_Lb=tau, histories=hist, info=info)
+
+
+def _responses(bridge, vehicle, solver, s: _System, tau, qdd, P) -> dict:
+    """Girder responses at the section from the wheel forces and inertia forces (eqs. 2-51..2-57)."""
+    nb = s.Mb.shape[0]
+    xo = solver.section_x_over_L
+    L = bridge.span_m
+    Yg = y_functions(nb, bridge.girder_eta)
+    acc = math.sin(math.pi * xo) * qdd[:, :nb] @ Yg.T          # (N+1, ng)
+    # wheel-load influence: infl[t, i, j] deflection of girder i from unit load at wheel j
+    m0, n0, n2 = solver.m0, solver.n0, solver.n2
+    G_ = _influence(bridge, vehicle.wheel_eta, m0, n0)           # (m0, ng, nw)
+    m = np.arange(1, m0 + 1)
+    st = np.sin(np.outer(tau, m) * math.pi) * np.sin(m * math.pi * xo)   # (N+1, m0)
+    infl_d = np.einsum("tm,mij->tij", st, G_)
+    infl_m = np.einsum("tm,mij->tij", st * (m * math.pi / L) ** 2, G_) * bridge.EI[None, :, None]
+    Pst = s.Pst
+    defl_static = infl_d @ Pst
+    mom_static = infl_m @ Pst
+    # inertia loads -mass * w'' of the shapes Y_s (s < n1), solved statically in n2 functions
+    K1 = stiffness_matrix(bridge, 1, n2)
+    M2 = mass_matrix(bridge, n2, nb)
+    alpha_in = -np.linalg.solve(K1, M2 @ qdd[:, :nb].T).T       # (N+1, n2)
+    Y2 = y_functions(n2, bridge.girder_eta)
+    d_in = math.sin(math.pi * xo) * alpha_in @ Y2.T
+    m_in = d_in * (math.pi / L) ** 2 * bridge.EI[None, :]
+    defl = np.einsum("tij,tj->ti", infl_d, P) + d_in
+    mom = np.einsum("tij,tj->ti", infl_m, P) + m_in
+    gl, wl = bridge.labels, vehicle.labels
+    Pst_h = np.broadcast_to(Pst, P.shape).copy()
+    return {
+        "acceleration": (gl, acc),
+        "deflection": (gl, defl),
+        "static_deflection": (gl, defl_static),
+        "deflection_increment": (gl, defl - defl_static),
+        "moment": (gl, mom),
+        "static_moment": (gl, mom_static),
+        "moment_increment": (gl, mom - mom_static),
+        "interacting_force": (wl, P),
+        "static_interacting_force": (wl, Pst_h),
+        "force_increment": (wl, P - Pst_h),
+        "force_increment_ratio": (wl, (P - Pst_h) / Pst_h),
+    }

@@ -1,0 +1,80 @@
+"""Solution parameters of the simple-span engine (the report's N, m0, n0, n1, n2)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import InputError, check_int, check_range
+from .bridge import _chk
+
+__all__ = ["PlateSolver", "MAX_FUNCTIONS", "MAX_TERMS"]
+
+#: Upper limits of the numbers of Y_n functions and of Levy terms (beyond them the
+#: quadrature of the Y_n integrals and the conditioning are not checked).
+MAX_FUNCTIONS = 40
+MAX_TERMS = 200
+
+
+# --------------------------------------------------------------------------- solver
+@dataclass(frozen=True)
+class PlateSolver:
+    """Solution parameters of the plate engine (the report's N, m0, n0, n1, n2).
+
+    Parameters
+    ----------
+    n_steps : int
+        N, integration steps over the crossing 0 <= tau <= 1 (report: 400).
+    m0 : int
+        Levy terms of the static solutions (report: 15).
+    n0 : int
+        Y_n functions of the static solutions for the wheel loads (report: 8).
+    n1 : int
+        Y_n functions in the equations of motion (report: 6; 4 in Table 3.1).
+    n2 : int, optional
+        Y_n functions of the static solution for the bridge inertia loads
+        (D^0_{i,s}); default n1, as the report's runs (n1 = n2 = 4 in Table 3.1, 6 later).
+        (The text does not define n2; this is the reading adopted.)
+    tolerance : float
+        Relative tolerance of the iteration of a step (steps 1-5).
+    max_iterations : int
+        Iterations allowed per step; more raise ConvergenceError.
+    section_x_over_L : float
+        Section xi at which girder responses are reported (0.5 = midspan).
+    auto_steps : bool
+        Raise a too small n_steps to twice the stability bound (dt = 0.195 T_min, where
+        the iteration converges by a factor of about 4 per pass) instead of rejecting it.
+    step_solution : {"direct", "iteration"}
+        How each step's equations are solved: ``"iteration"`` is the report's steps 1-5
+        (iterated to ``tolerance``); ``"direct"`` (default) solves the same linear step
+        equations at once (one LU per step, docs/plate_derivation.md), the same histories
+        to the tolerance.
+    """
+
+    n_steps: int = 400
+    m0: int = 15
+    n0: int = 8
+    n1: int = 6
+    n2: int | None = None
+    tolerance: float = 1e-10
+    max_iterations: int = 100
+    section_x_over_L: float = 0.5
+    auto_steps: bool = False
+    step_solution: str = "direct"
+
+    def __post_init__(self):
+        w = "PlateSolver"
+        if self.step_solution not in ("direct", "iteration"):
+            raise InputError("step_solution", self.step_solution, "'direct' or 'iteration'", w)
+        for k, lo, hi in (("n_steps", 1, 10_000_000), ("m0", 1, MAX_TERMS), ("n0", 1, MAX_FUNCTIONS),
+                          ("n1", 1, MAX_FUNCTIONS), ("max_iterations", 1, 100000)):
+            try:
+                object.__setattr__(self, k, check_int(k, getattr(self, k), lo=lo, hi=hi))
+            except InputError as e:
+                raise InputError(e.parameter, e.value, e.allowed, w) from None
+        if self.n2 is None:
+            object.__setattr__(self, "n2", self.n1)
+        try:
+            object.__setattr__(self, "n2", check_int("n2", self.n2, lo=1, hi=MAX_FUNCTIONS))
+        except InputError as e:
+            raise InputError(e.parameter, e.value, e.allowed, w) from None
+        _chk(lambda n, v: check_range(n, v, 0.0, 1e-2, lo_open=True), "tolerance", self.tolerance, w)
+        _chk(lambda n, v: check_range(n, v, 0.0, 1.0), "section_x_over_L", self.section_x_over_L, w)

@@ -1,0 +1,111 @@
+"""The single-axle vehicle of the simple-span engine (report Fig. 2.2): :class:`PlateVehicle`
+and the report's H15-44 / HS20-44 axles (:func:`standard_vehicle`)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import InputError, check_positive, check_range
+from ..units import G, IN, KIP, MPH
+from .bridge import _chk
+
+__all__ = ["PlateVehicle", "standard_vehicle", "TIRE_STIFFNESS_N_M"]
+
+#: Tire spring of each wheel of the report's vehicles, 6 kip/in (section 3.3.1).
+TIRE_STIFFNESS_N_M = 6.0 * KIP / IN
+
+
+# --------------------------------------------------------------------------- vehicle
+@dataclass(frozen=True)
+class PlateVehicle:
+    """Single-axle vehicle of Figure 2.2 (SI).
+
+    Parameters
+    ----------
+    axle_load_N : float
+        Total weight W = (M + 2 m) g, N.
+    speed_m_s : float
+        Speed v, m/s.
+    wheel_eta : tuple of float
+        Transverse wheel positions eta_j = y_j / b (one or two wheels), in [0, 1].
+    tire_stiffness_N_m : float
+        Linear tire spring k of each wheel, N/m.
+    unsprung_ratio : float
+        omega = 2 m / (2 m + M), in [0, 1); the unsprung mass is shared equally by the wheels.
+    roll_inertia_ratio : float
+        rho = J / (M b1^2), b1 half the wheel spacing (two wheels only).
+    name : str
+        Label.
+    """
+
+    axle_load_N: float
+    speed_m_s: float
+    wheel_eta: tuple
+    tire_stiffness_N_m: float = TIRE_STIFFNESS_N_M
+    unsprung_ratio: float = 0.0
+    roll_inertia_ratio: float = 0.5
+    name: str = ""
+
+    def __post_init__(self):
+        w = f"PlateVehicle {self.name!r}" if self.name else "PlateVehicle"
+        _chk(check_positive, "axle_load_N", self.axle_load_N, w)
+        _chk(check_positive, "speed_m_s", self.speed_m_s, w)
+        eta = self.wheel_eta
+        if isinstance(eta, (int, float)):
+            eta = (eta,)
+        try:
+            eta = tuple(float(e) for e in eta)
+        except (TypeError, ValueError):
+            raise InputError("wheel_eta", self.wheel_eta, "one or two numbers in [0, 1]", w) from None
+        if len(eta) not in (1, 2):
+            raise InputError("wheel_eta", self.wheel_eta, "one or two wheel positions", w)
+        for e in eta:
+            if not (math.isfinite(e) and 0.0 <= e <= 1.0):
+                raise InputError("wheel_eta", self.wheel_eta,
+                                 "positions on the deck, eta = y/b in [0, 1]", w)
+        if len(eta) == 2 and not eta[0] < eta[1]:
+            raise InputError("wheel_eta", self.wheel_eta, "two increasing positions (left wheel first)", w)
+        object.__setattr__(self, "wheel_eta", eta)
+        _chk(check_positive, "tire_stiffness_N_m", self.tire_stiffness_N_m, w)
+        _chk(lambda n, v: check_range(n, v, 0.0, 1.0, hi_open=True), "unsprung_ratio",
+             self.unsprung_ratio, w)
+        _chk(check_positive, "roll_inertia_ratio", self.roll_inertia_ratio, w)
+
+    @property
+    def n_wheels(self) -> int:
+        return len(self.wheel_eta)
+
+    @property
+    def sprung_mass_kg(self) -> float:
+        return (1.0 - self.unsprung_ratio) * self.axle_load_N / G
+
+    @property
+    def frequency_Hz(self) -> float:
+        """f_v of eq. 2-44: sqrt(sum k / M) / (2 pi)."""
+        return math.sqrt(self.n_wheels * self.tire_stiffness_N_m / self.sprung_mass_kg) / (2 * math.pi)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return tuple(f"wheel {j + 1}" for j in range(self.n_wheels))
+
+    def to_dict(self) -> dict:
+        return {"axle_load_N": self.axle_load_N, "speed_m_s": self.speed_m_s,
+                "wheel_eta": list(self.wheel_eta), "tire_stiffness_N_m": self.tire_stiffness_N_m,
+                "unsprung_ratio": self.unsprung_ratio, "roll_inertia_ratio": self.roll_inertia_ratio}
+
+
+def standard_vehicle(loading: str, wheel_eta, speed_mph: float = 60.0, n_wheels: int = 2,
+                     **kw) -> PlateVehicle:
+    """The report's single-axle vehicles: 'H15-44' (30 kip) or 'HS20-44' (72 kip).
+
+    Tire spring 6 kip/in per wheel, unsprung weight neglected (sec. 3.3.1), rho = 0.5
+    (the only value the report prints, Table 3.1).  With ``n_wheels = 1`` the single
+    wheel carries the whole axle load and both tire springs (12 kip/in), so that the
+    vehicle frequency is unchanged.
+    """
+    loads = {"H15-44": 30.0, "HS20-44": 72.0}
+    if loading not in loads:
+        raise InputError("loading", loading, "one of 'H15-44', 'HS20-44'")
+    k = kw.pop("tire_stiffness_N_m", TIRE_STIFFNESS_N_M) * (2 if n_wheels == 1 else 1)
+    return PlateVehicle(axle_load_N=loads[loading] * KIP, speed_m_s=speed_mph * MPH,
+                        wheel_eta=wheel_eta, tire_stiffness_N_m=k, name=loading, **kw)

@@ -1,0 +1,265 @@
+"""The rows of a case in a sweep's dataset: one row per output location, with the case's
+identity, its inputs, its signed peaks, its comfort rating and its status (worker side).
+A case that fails is recorded with its error and NaN values, never raised."""
+from __future__ import annotations
+
+import json
+import math
+import time
+import importlib
+from typing import Any, Callable
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+
+from bridgevib.comfort import COMFORT_LIMIT_IN_S2, wright_walker_bands
+from bridgevib.errors import InputError
+from bridgevib.units import IN
+
+from .grid import copy_tree
+
+__all__ = ["ID_COLUMNS", "DERIVED_COLUMNS", "STATUS_COLUMNS", "ALWAYS_FLOAT", "run_batch", "spec_dict",
+           "resolve_builder", "builder_name"]
+
+ID_COLUMNS = ["case_index", "case_id", "study", "engine"]
+DERIVED_COLUMNS = ["acceleration_in_s2", "comfort_band", "exceeds_comfort_limit"]
+STATUS_COLUMNS = ["status", "error_type", "error", "wall_time_s", "kernel_time_s"]
+ALWAYS_FLOAT = ["acceleration_m_s2", "acceleration_x_over_Lb", "acceleration_in_s2"]
+
+
+# ---------------------------------------------------------------------- builder
+def resolve_builder(builder: Callable | str | None) -> Callable:
+    """The case builder: a callable, a ``"module:function"`` string, or the default
+    :func:`bridgevib.case.build_case`."""
+    if builder is None:
+        builder = "bridgevib.case:build_case"
+    if callable(builder):
+        return builder
+    mod, _, fn = str(builder).partition(":")
+    if not fn:
+        raise InputError("builder", builder, "of the form 'module:function'")
+    try:
+        return getattr(importlib.import_module(mod), fn)
+    except (ImportError, AttributeError) as e:
+        raise InputError("builder", builder, f"an importable function ({e})") from None
+
+
+def builder_name(builder: Callable | str | None) -> str:
+    if builder is None:
+        return "bridgevib.case:build_case"
+    if isinstance(builder, str):
+        return builder
+    return f"{getattr(builder, '__module__', '?')}:{getattr(builder, '__qualname__', repr(builder))}"
+
+
+
+
+
+# ---------------------------------------------------------------------- one batch (worker side)
+def _param_value(v: Any) -> Any:
+    if isinstance(v, (dict, list, tuple)):
+        return json.dumps(v, sort_keys=True)
+    if hasattr(v, "item") and not isinstance(v, (str, bytes)):
+        try:
+            return v.item()
+        except Exception:  # noqa: BLE001
+            return v
+    return v
+
+
+_RESERVED = set(ID_COLUMNS) | {"location"} | set(DERIVED_COLUMNS) | set(STATUS_COLUMNS)
+
+
+def _param_key(k: str) -> str | None:
+    """Column of an input parameter: its own name, ``input_<name>`` on a clash with a
+    column of the schema; ``engine`` is dropped (it is the engine column)."""
+    if k == "engine":
+        return None
+    return f"input_{k}" if k in _RESERVED else k
+
+
+def _axis_key(path: str) -> str:
+    """Column of an axis value: the dotted path with underscores (``vehicle.speed_mph`` ->
+    ``vehicle_speed_mph``), the engines' own naming of their parameters."""
+    return _param_key(path.replace(".", "_")) or "input_engine"
+
+
+def _param_row(params: dict, overrides: dict | None = None) -> dict:
+    """Input columns: every ``case.parameters()`` entry, then every axis value that the
+    parameters do not already report under the same name."""
+    out = {}
+    for k, v in params.items():
+        c = _param_key(k)
+        if c is not None:
+            out[c] = _param_value(v)
+    for path, v in (overrides or {}).items():
+        c = _axis_key(path)
+        if path == "engine":
+            continue
+        if c not in out:
+            out[c] = _param_value(v)
+        elif _close(out[c], v):
+            out[c] = _param_value(v)   # the grid's exact value (0.75, not 0.7500000000000001)
+    return out
+
+
+def _close(a: Any, b: Any) -> bool:
+    num = (int, float)
+    if isinstance(a, bool) or isinstance(b, bool) or not isinstance(a, num) or not isinstance(b, num):
+        return False
+    return a == b or abs(a - b) <= 1e-9 * max(abs(a), abs(b))
+
+
+def _comfort(acc_m_s2: np.ndarray) -> tuple[list, list]:
+    a = np.asarray(acc_m_s2, dtype=float)
+    ok = np.isfinite(a)
+    bands: list = [None] * a.size
+    exceeds: list = [None] * a.size
+    if ok.any():
+        a_in = np.abs(a[ok]) / IN
+        if wright_walker_bands is not None:
+            b = wright_walker_bands(a_in, column="transient", units="in_s2")
+        else:  # pragma: no cover
+            b = [None] * a_in.size
+        ex = a_in > COMFORT_LIMIT_IN_S2 * (1.0 + 1e-12)
+        for i, bi, ei in zip(np.flatnonzero(ok), b, ex):
+            bands[i] = None if bi is None else str(bi)
+            exceeds[i] = bool(ei)
+    return bands, exceeds
+
+
+def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str, list], pd.DataFrame | None]:
+    """Run one case; a failure of any kind is recorded, never raised.  Returns its rows as
+    columns (one list per column, one entry per output location) and its histories."""
+    t0 = time.perf_counter()
+    head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"],
+            "engine": spec["engine"]}
+    hist = None
+    try:
+        case = builder(copy_tree(spec["case"]))
+        head.update(_param_row(case.parameters(), spec.get("values")))
+        res = case.run(raise_on_failure=True)
+        if not getattr(res, "success", True):
+            raise _NotConverged(getattr(res, "message", "the crossing did not converge"))
+        timings: dict = {}
+        if hasattr(res, "peak_columns"):
+            locations, cols = res.peak_columns("si", timings)
+        else:
+            pk = res.peaks("si")
+            locations, cols = pk["location"].tolist(), {c: pk[c].tolist() for c in pk if c != "location"}
+        n = len(locations)
+        if n == 0:
+            raise RuntimeError("the result has no output location")
+        if histories:
+            hist = res.history_frame("si")
+            hist.insert(0, "case_id", spec["case_id"])
+        wall = time.perf_counter() - t0
+        info = getattr(res, "info", None) or {}
+        ktime = float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan))) \
+            + timings.get("kernel_s", 0.0)
+        acc = np.array(cols.get("acceleration_m_s2", [math.nan] * n), dtype=float)
+        bands, exceeds = _comfort(acc)
+        block = {k: [v] * n for k, v in head.items()}
+        block["location"] = locations
+        block.update(cols)
+        block["acceleration_in_s2"] = (acc / IN).tolist()
+        block["comfort_band"] = bands
+        block["exceeds_comfort_limit"] = exceeds
+        for k, v in (("status", "ok"), ("error_type", None), ("error", None), ("wall_time_s", wall),
+                     ("kernel_time_s", ktime)):
+            block[k] = [v] * n
+    except Exception as e:  # noqa: BLE001 - a case that fails must not stop the sweep
+        wall = time.perf_counter() - t0
+        etype = "ConvergenceError" if isinstance(e, _NotConverged) else type(e).__name__
+        block = {k: [v] for k, v in _failed_row(head, etype, str(e) or repr(e), wall).items()}
+        hist = None
+    return block, hist
+
+
+def _failed_row(head: dict, error_type: str, message: str, wall: float) -> dict:
+    row = dict(head)
+    row.update({"location": None, "acceleration_m_s2": math.nan, "acceleration_x_over_Lb": math.nan,
+                "acceleration_in_s2": math.nan, "comfort_band": None, "exceeds_comfort_limit": None,
+                "status": "failed", "error_type": error_type, "error": message, "wall_time_s": wall,
+                "kernel_time_s": math.nan})
+    return row
+
+
+def _head(spec: dict, builder) -> dict:
+    """Identity and input columns of a case, its parameters from the builder."""
+    head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"],
+            "engine": spec["engine"]}
+    try:
+        params = resolve_builder(builder)(copy_tree(spec["case"])).parameters()
+    except Exception:  # noqa: BLE001 - validated at plan time; the axis values still identify it
+        params = {}
+    head.update(_param_row(params, spec.get("values")))
+    return head
+
+
+def _failed_frame(spec: dict, builder, error_type: str, message: str) -> pa.Table:
+    row = _failed_row(_head(spec, builder), error_type, message, math.nan)
+    return _batch_table([{k: [v] for k, v in row.items()}])
+
+
+def _batch_columns(blocks: list[dict[str, list]]) -> dict[str, list]:
+    order: dict[str, None] = {}
+    for b in blocks:
+        for k in b:
+            order.setdefault(k, None)
+    sizes = [len(b["case_id"]) for b in blocks]
+    data = {}
+    for k in order:
+        col: list = []
+        for b, n in zip(blocks, sizes):
+            v = b.get(k)
+            col += v if v is not None else [None] * n
+        data[k] = col
+    return data
+
+
+def _batch_table(blocks: list[dict[str, list]]) -> pa.Table:
+    """One Arrow table from the cases' column blocks, built straight from the lists (the
+    DataFrame route costs several times more); a column whose values Arrow cannot type
+    (mixed numbers and text) goes through pandas."""
+    try:
+        return pa.Table.from_pydict(_batch_columns(blocks))
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        return pa.Table.from_pandas(_batch_frame(blocks), preserve_index=False)
+
+
+def _batch_frame(blocks: list[dict[str, list]]) -> pd.DataFrame:
+    """One DataFrame from the cases' column blocks (a column missing in a case is null there)."""
+    peaks = pd.DataFrame(_batch_columns(blocks))
+    peaks["exceeds_comfort_limit"] = pd.array(peaks["exceeds_comfort_limit"].tolist(), dtype="boolean")
+    for c in ("comfort_band", "error_type", "error", "location"):
+        peaks[c] = peaks[c].astype(object)
+    return peaks
+
+
+class _NotConverged(Exception):
+    pass
+
+
+def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False,
+              as_table: bool = False):
+    """Run a batch of cases (in a worker); returns ``(peaks, histories_df or None)``, the
+    peaks as a DataFrame (or an Arrow table with ``as_table``)."""
+    build = resolve_builder(builder)
+    blocks, hists = [], []
+    for s in specs:
+        b, h = _case_rows(s, build, histories)
+        blocks.append(b)
+        if h is not None:
+            hists.append(h)
+    peaks = _batch_table(blocks) if as_table else _batch_frame(blocks)
+    hist = pd.concat(hists, ignore_index=True) if hists else None
+    return peaks, hist
+
+
+def spec_dict(c) -> dict:
+    """What a worker needs of a case (a :class:`~sweeps.planning.CaseSpec`; made when its
+    batch is dispatched)."""
+    return {"index": c.index, "case_id": c.case_id, "study": c.study, "engine": c.engine,
+            "case": c.case_dict(), "values": c.values}
