@@ -4,6 +4,7 @@ Every function returns plain numbers (seconds, counts, bytes) measured in this p
 in a child process; ``benchmarks/test_bench.py`` times them and ``bridgevib.bench`` turns
 them into the ratios of the report.
 """
+
 from __future__ import annotations
 
 import json
@@ -15,7 +16,6 @@ import textwrap
 import time
 from pathlib import Path
 
-
 HERE = Path(__file__).resolve().parent
 ROUGH = {"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}
 LEVEL = {"type": "level"}
@@ -25,20 +25,28 @@ CONTINUOUS = {"three_span": "three-span 64-80-64", "two_span": "two-span 60-60"}
 
 
 def continuous_case(bridge: str, rough: bool, n_steps: int = 2000) -> dict:
-    return {"engine": "continuous", "bridge": {"preset": bridge},
-            "vehicle": {"preset": "HS20-44", "speed_mph": 60.0},
-            "surface": dict(ROUGH if rough else LEVEL), "solver": {"n_steps": n_steps}}
+    return {
+        "engine": "continuous",
+        "bridge": {"preset": bridge},
+        "vehicle": {"preset": "HS20-44", "speed_mph": 60.0},
+        "surface": dict(ROUGH if rough else LEVEL),
+        "solver": {"n_steps": n_steps},
+    }
 
 
 def plate_case(rough: bool) -> dict:
-    return {"engine": "plate", "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
-            "vehicle": {"preset": "HS20-44", "wheel_positions_ft": [0.0, 6.0], "speed_mph": 60.0},
-            "surface": dict(ROUGH if rough else LEVEL),
-            "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6, "n2": 6}}
+    return {
+        "engine": "plate",
+        "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
+        "vehicle": {"preset": "HS20-44", "wheel_positions_ft": [0.0, 6.0], "speed_mph": 60.0},
+        "surface": dict(ROUGH if rough else LEVEL),
+        "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6, "n2": 6},
+    }
 
 
 def run_case(d: dict):
     from bridgevib.case import build_case
+
     return build_case(d).run()
 
 
@@ -47,6 +55,7 @@ def prepared_arrays(d: dict) -> dict:
     plain-NumPy baseline."""
     from bridgevib import simulate_continuous
     from bridgevib.case import build_case
+
     c = build_case(d)
     return simulate_continuous(c.beam, c.vehicle, c.surface, c.initial, c.solver, _return_arrays=True)
 
@@ -66,11 +75,13 @@ def moment_distribution_build(panels: int) -> int:
     """Build a fresh three-span 64-80-64 ft beam's coefficients with ``panels`` panels per
     span: effective stiffnesses, J, R, K, the panel responses, the modes and the modal
     load basis.  Returns the number of panel points."""
-    from bridgevib.continuous.beam import beam_preset, ContinuousBeam
+    from bridgevib.continuous.beam import ContinuousBeam, beam_preset
+
     b = beam_preset("three-span 64-80-64")
-    beam = ContinuousBeam(b.span_lengths_m, (panels,) * 3, b.EI_N_m2, b.mass_per_length_kg_m,
-                          b.damping_ratio, f"bench {panels}")
-    beam.coefficients, beam.panel_responses, beam.modal_basis
+    beam = ContinuousBeam(
+        b.span_lengths_m, (panels,) * 3, b.EI_N_m2, b.mass_per_length_kg_m, b.damping_ratio, f"bench {panels}"
+    )
+    _ = beam.coefficients, beam.panel_responses, beam.modal_basis  # computed on first use
     return beam.coefficients.node_x_m.size
 
 
@@ -80,6 +91,7 @@ def plate_static_build(n_girders: int, n0: int = 8, m0: int = 15) -> None:
     and ``n0`` transverse functions."""
     from bridgevib import plate
     from bridgevib.plate import matrices
+
     # the engine keeps these per bridge in a process: start from nothing, as a new bridge does
     matrices._stiffness_matrix.cache_clear()
     matrices._influence_cached.cache_clear()
@@ -94,7 +106,8 @@ def sweep_grid(n_speeds: int, n_waves: int, n_amplitudes: int, folder: Path) -> 
     speeds = [round(20.0 + 60.0 * i / max(n_speeds - 1, 1), 3) for i in range(n_speeds)]
     amps = [round(0.1 + 0.9 * i / max(n_amplitudes - 1, 1), 4) for i in range(n_amplitudes)]
     g = folder / "bench_sweep.toml"
-    g.write_text(textwrap.dedent(f"""
+    g.write_text(
+        textwrap.dedent(f"""
         name = "bench-sweep"
         max_cases = 1000000
         [base]
@@ -107,7 +120,8 @@ def sweep_grid(n_speeds: int, n_waves: int, n_amplitudes: int, folder: Path) -> 
         "vehicle.speed_mph" = {speeds}
         "surface.waves_per_span" = {list(range(n_waves))}
         "surface.amplitude_in" = {amps}
-        """))
+        """)
+    )
     return g
 
 
@@ -117,7 +131,8 @@ def toy_grid(n_cases: int, folder: Path) -> Path:
     n_w = 100 if n_cases >= 10000 else 10
     n_s = max(1, n_cases // (n_a * n_w))
     g = folder / f"toy_{n_cases}.toml"
-    g.write_text(textwrap.dedent(f"""
+    g.write_text(
+        textwrap.dedent(f"""
         name = "toy-{n_cases}"
         max_cases = {n_s * n_w * n_a}
         [base]
@@ -129,7 +144,8 @@ def toy_grid(n_cases: int, folder: Path) -> Path:
         "vehicle.speed_mph" = {{start = 10, stop = {10 + n_s - 1}, step = 1}}
         "surface.waves_per_span" = {{start = 0, stop = {n_w - 1}, step = 1}}
         "surface.amplitude_in" = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
-        """))
+        """)
+    )
     return g
 
 
@@ -178,15 +194,20 @@ def sweep_memory(n_cases: int, jobs: int = 2) -> dict:
     (the parent's and the largest worker's, sampled every 50 ms)."""
     with tempfile.TemporaryDirectory() as d:
         g = toy_grid(n_cases, Path(d))
-        out = subprocess.run([sys.executable, "-c", MEMORY_PROBE, str(g), str(Path(d) / "out"), str(jobs)],
-                             capture_output=True, text=True, check=True)
+        out = subprocess.run(
+            [sys.executable, "-c", MEMORY_PROBE, str(g), str(Path(d) / "out"), str(jobs)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def one_case_grid(folder: Path, waves=(4,)) -> Path:
     """The three-span crossing on a rough road, one case per entry of ``waves``."""
     g = folder / f"cases_{len(waves)}.toml"
-    g.write_text(textwrap.dedent(f"""
+    g.write_text(
+        textwrap.dedent(f"""
         name = "startup-{len(waves)}"
         [base]
         engine = "continuous"
@@ -195,13 +216,15 @@ def one_case_grid(folder: Path, waves=(4,)) -> Path:
         surface = {{type = "half_sine", waves_per_span = 4, amplitude_in = 0.5}}
         [product]
         "surface.waves_per_span" = {list(waves)}
-        """))
+        """)
+    )
     return g
 
 
 def _cache_snapshot(folder: Path) -> dict:
-    return {str(p.relative_to(folder)): (p.stat().st_mtime_ns, p.stat().st_size)
-            for p in folder.rglob("*") if p.is_file()}
+    return {
+        str(p.relative_to(folder)): (p.stat().st_mtime_ns, p.stat().st_size) for p in folder.rglob("*") if p.is_file()
+    }
 
 
 def startup(cold: bool) -> dict:
@@ -218,8 +241,12 @@ def startup(cold: bool) -> dict:
 
         def run(jobs, out, g=g1):
             t = time.perf_counter()
-            subprocess.run(cmd + ["run", str(g), "--out", str(d / out), "--jobs", str(jobs), "--quiet"],
-                           env=env, check=True, capture_output=True)
+            subprocess.run(
+                cmd + ["run", str(g), "--out", str(d / out), "--jobs", str(jobs), "--quiet"],
+                env=env,
+                check=True,
+                capture_output=True,
+            )
             return time.perf_counter() - t
 
         first = run(1, "first")

@@ -1,10 +1,14 @@
 """pytest-benchmark configuration of the benchmark suite (run it with ``bridgevib bench``)."""
+
 import pytest
 
 
 def pytest_addoption(parser):
-    parser.addoption("--bench-quick", action="store_true",
-                     help="the quick suite: fewer rounds, small sweeps, no cold start or 100k sweep")
+    parser.addoption(
+        "--bench-quick",
+        action="store_true",
+        help="the quick suite: fewer rounds, small sweeps, no cold start or 100k sweep",
+    )
 
 
 @pytest.fixture(scope="session")

@@ -9,6 +9,7 @@ Starts a process that keeps one core busy (a Python busy loop), then runs the ch
 each run's exit status and the lines the check wrote; exits 0 when every plain run passed
 and every switched run failed.  docs/performance.md, "Regression checks", shows its output.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,12 +31,20 @@ def main() -> int:
             env = dict(os.environ, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL=switch)
             for i in range(a.runs):
                 t = time.perf_counter()
-                p = subprocess.run([sys.executable, "-m", "bridgevib.cli", "bench", "--quick", "--check"],
-                                   capture_output=True, text=True, env=env)
+                p = subprocess.run(
+                    [sys.executable, "-m", "bridgevib.cli", "bench", "--quick", "--check"],
+                    capture_output=True,
+                    text=True,
+                    env=env,
+                )
                 wall = time.perf_counter() - t
                 expect = 0 if switch == "1" else 1
                 ok &= p.returncode == expect
-                print(f"switch {switch} run {i + 1}: exit {p.returncode} ({'as expected' if p.returncode == expect else 'NOT as expected'}), {wall:.0f} s", flush=True)
+                print(
+                    f"switch {switch} run {i + 1}: exit {p.returncode} "
+                    f"({'as expected' if p.returncode == expect else 'NOT as expected'}), {wall:.0f} s",
+                    flush=True,
+                )
                 for line in p.stderr.splitlines():
                     if line.startswith(("checked", "regression", "measurement", "no ratio")):
                         print("    " + line, flush=True)

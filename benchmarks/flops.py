@@ -15,6 +15,7 @@ rate of exactly that recurrence over L1-resident vectors (the bound we report ag
 and ``independent_flops_per_s`` the rate of four interleaved independent recurrences
 (what a kernel could reach with reassociated sums, for reference).
 """
+
 from __future__ import annotations
 
 import time
@@ -109,26 +110,26 @@ class RateProbe:
 # ----------------------------------------------------------------------- counts
 def _small_solve_flops(na: int) -> int:
     """:func:`bridgevib._kernels.linalg.lu_factor` then ``lu_solve`` on na unknowns."""
-    f = sum((na - k - 1) * (1 + 2 * (na - k - 1)) for k in range(na))   # factor: a divide, row updates
-    f += na * (na - 1)                                                  # forward substitution
-    f += na * (na - 1) + na                                             # back substitution, divides
+    f = sum((na - k - 1) * (1 + 2 * (na - k - 1)) for k in range(na))  # factor: a divide, row updates
+    f += na * (na - 1)  # forward substitution
+    f += na * (na - 1) + na  # back substitution, divides
     return f
 
 
 def continuous_step_flops(n: int, na: int, trials: float, rigid: bool = False) -> float:
     """Operations of one step of ``integrate_crossing_modal`` (n modes, na axles, ``trials``
     stick/slip patterns tried on average)."""
-    f = 10 * n                                   # qb, vb, ab per mode
-    f += 4 * na                                  # zb
+    f = 10 * n  # qb, vb, ab per mode
+    f += 4 * na  # zb
     if not rigid:
-        f += na * (3 + 4 * n)                    # ub
-        per_trial = 2 * na                       # the force law of each axle
-        per_trial += na * na + 3 * na            # I - diag(c) W and its right-hand side
+        f += na * (3 + 4 * n)  # ub
+        per_trial = 2 * na  # the force law of each axle
+        per_trial += na * na + 3 * na  # I - diag(c) W and its right-hand side
         per_trial += _small_solve_flops(na)
-        per_trial += na * (2 * na + 12)          # u, F, the return map, ds
+        per_trial += na * (2 * na + 12)  # u, F, the return map, ds
         f += trials * per_trial
-    f += n * (2 * na + 4)                        # q'', q, q' per mode
-    f += na * (3 * na + 5)                       # z'', z, z'
+    f += n * (2 * na + 4)  # q'', q, q' per mode
+    f += na * (3 * na + 5)  # z'', z, z'
     return f
 
 
@@ -142,7 +143,7 @@ def plate_step_flops(nb: int, nw: int, iterations: float) -> float:
     ``iterations`` of steps 1-5 on average)."""
     nq = nb + 2
     mass = nb * nb * 5 * nw
-    lu = sum((nq - k - 1) * (1 + 2 * (nq - k - 1)) for k in range(nq))   # as _small_solve_flops
+    lu = sum((nq - k - 1) * (1 + 2 * (nq - k - 1)) for k in range(nq))  # as _small_solve_flops
     advance = 14 * nq
     rhs = 2 * nb * nb + nw * (7 * nb + 17)
     solve = 2 * nq * (nq - 1) + nq

@@ -13,6 +13,7 @@ map until it holds.  No modes, no precomputed step matrices, no compiled code.
 It is also an independent check of the kernels: ``tests/test_benchmarks.py`` compares its
 histories with the engine's.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -46,17 +47,28 @@ def crossing(arrays: dict, tol: float = 1e-10, max_trials: int = 50) -> dict:
     rigid = arrays["rigid_forces"]
     S, n, na = Qf.shape
     beta = dt * dt / 6.0
-    y = np.zeros((S, n)); v = np.zeros((S, n)); a = np.zeros((S, n))
-    z = np.zeros((S, na)); zd = np.zeros((S, na)); zdd = np.zeros((S, na))
-    P = np.zeros((S, na)); ds = np.zeros((S, na))
-    y[0], v[0], z[0], zd[0], ds[0], P[0] = (arrays["y0"], arrays["v0"], arrays["z0"], arrays["zd0"],
-                                           arrays["ds0"], arrays["P0"])
+    y = np.zeros((S, n))
+    v = np.zeros((S, n))
+    a = np.zeros((S, n))
+    z = np.zeros((S, na))
+    zd = np.zeros((S, na))
+    zdd = np.zeros((S, na))
+    P = np.zeros((S, na))
+    ds = np.zeros((S, na))
+    y[0], v[0], z[0], zd[0], ds[0], P[0] = (
+        arrays["y0"],
+        arrays["v0"],
+        arrays["z0"],
+        arrays["zd0"],
+        arrays["ds0"],
+        arrays["P0"],
+    )
     a[0] = (Qf[0] @ P[0] - c * v[0] - K @ y[0]) / m
     zdd[0] = 0.0 if rigid else -Bv @ (P[0] - Pst)
-    E = np.diag(m + 0.5 * dt * c) + beta * K          # the bridge's step matrix
+    E = np.diag(m + 0.5 * dt * c) + beta * K  # the bridge's step matrix
     kts = kt * ks / (kt + ks)
     slip_offset = np.where(np.isfinite(Fp), kt * np.where(np.isfinite(Fp), Fp, 0.0) / (kt + ks), 0.0)
-    state = np.zeros(na)                              # 0 stick, +1 / -1 slip
+    state = np.zeros(na)  # 0 stick, +1 / -1 slip
     ptol = tol * max(np.abs(Pst).max(), 1.0)
     for s in range(S - 1):
         yb = y[s] + dt * v[s] + dt * dt / 3.0 * a[s]
@@ -76,8 +88,7 @@ def crossing(arrays: dict, tol: float = 1e-10, max_trials: int = 50) -> dict:
                 A[:n, n:] = -Qf[s + 1]
                 A[n:, :n] = cc[:, None] * beta * Hy[s + 1]
                 A[n:, n:] = np.eye(na) + cc[:, None] * (beta * Bv + Hpp[s + 1])
-                b = np.concatenate([rhs_bridge,
-                                    ee + cc * (zb + beta * Bv @ Pst + d[s + 1] - Hy[s + 1] @ yb)])
+                b = np.concatenate([rhs_bridge, ee + cc * (zb + beta * Bv @ Pst + d[s + 1] - Hy[s + 1] @ yb)])
                 x = np.linalg.solve(A, b)
                 anew, p = x[:n], x[n:]
                 u = zb + beta * (-Bv @ (p - Pst)) + d[s + 1] - Hy[s + 1] @ (yb + beta * anew) - Hpp[s + 1] @ p

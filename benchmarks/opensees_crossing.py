@@ -21,6 +21,7 @@ stdout.
 
 Set ``BRIDGEVIB_NO_OPENSEES=1`` to make :func:`available` report False.
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -86,10 +87,14 @@ def _child_env() -> dict:
 def _probe() -> bool:
     """Whether ``import openseespy.opensees`` succeeds in a child process."""
     try:
-        done = subprocess.run([sys.executable, "-c", "import openseespy.opensees"],
-                              env=_child_env(), stdin=subprocess.DEVNULL,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                              timeout=_PROBE_TIMEOUT_S)
+        done = subprocess.run(
+            [sys.executable, "-c", "import openseespy.opensees"],
+            env=_child_env(),
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            timeout=_PROBE_TIMEOUT_S,
+        )
     except (OSError, subprocess.SubprocessError):
         return False
     return done.returncode == 0
@@ -113,8 +118,18 @@ def available() -> bool:
         return False
 
 
-def run(spans_m, panels, EI_N_m2, mass_kg_m, damping_ratio, forces_N, offsets_m, speed_m_s,
-        n_steps, timeout_s: float = 600.0) -> dict:
+def run(
+    spans_m,
+    panels,
+    EI_N_m2,
+    mass_kg_m,
+    damping_ratio,
+    forces_N,
+    offsets_m,
+    speed_m_s,
+    n_steps,
+    timeout_s: float = 600.0,
+) -> dict:
     """Integrate a moving-force crossing of a continuous beam in OpenSeesPy.
 
     The front force enters at x = 0 at t = 0 and the crossing ends when the last force
@@ -160,20 +175,30 @@ def run(spans_m, panels, EI_N_m2, mass_kg_m, damping_ratio, forces_N, offsets_m,
     RuntimeError
         If the child process fails or times out.
     """
-    case = dict(spans_m=[float(L) for L in spans_m], panels=[int(n) for n in panels],
-                EI_N_m2=float(EI_N_m2), mass_kg_m=float(mass_kg_m),
-                damping_ratio=float(damping_ratio), forces_N=[float(p) for p in forces_N],
-                offsets_m=[float(o) for o in offsets_m], speed_m_s=float(speed_m_s),
-                n_steps=int(n_steps))
+    case = dict(
+        spans_m=[float(L) for L in spans_m],
+        panels=[int(n) for n in panels],
+        EI_N_m2=float(EI_N_m2),
+        mass_kg_m=float(mass_kg_m),
+        damping_ratio=float(damping_ratio),
+        forces_N=[float(p) for p in forces_N],
+        offsets_m=[float(o) for o in offsets_m],
+        speed_m_s=float(speed_m_s),
+        n_steps=int(n_steps),
+    )
     try:
-        done = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--child"],
-                              input=json.dumps(case), capture_output=True, text=True,
-                              env=_child_env(), timeout=timeout_s)
+        done = subprocess.run(
+            [sys.executable, str(Path(__file__).resolve()), "--child"],
+            input=json.dumps(case),
+            capture_output=True,
+            text=True,
+            env=_child_env(),
+            timeout=timeout_s,
+        )
     except subprocess.TimeoutExpired as exc:
         raise RuntimeError(f"the OpenSees child process exceeded {timeout_s:g} s") from exc
     if done.returncode != 0:
-        raise RuntimeError(f"the OpenSees child process failed (exit {done.returncode}):\n"
-                           + done.stderr[-2000:])
+        raise RuntimeError(f"the OpenSees child process failed (exit {done.returncode}):\n" + done.stderr[-2000:])
     return json.loads(done.stdout)
 
 
@@ -181,7 +206,7 @@ def run(spans_m, panels, EI_N_m2, mass_kg_m, damping_ratio, forces_N, offsets_m,
 def _node_positions(spans_m, panels) -> list:
     """Panel-point positions, m, from the first abutment (as ``ContinuousBeam.node_x_m``)."""
     xs, x0 = [0.0], 0.0
-    for L, n in zip(spans_m, panels):
+    for L, n in zip(spans_m, panels, strict=True):
         xs.extend(x0 + L * k / n for k in range(1, n + 1))
         x0 += L
     return xs
@@ -198,13 +223,13 @@ def _load_histories(node_x, forces_N, offsets_m, speed_m_s, dt, n_steps):
     x = np.asarray(node_x)
     t = np.arange(n_steps + 1) * dt
     loads = np.zeros((t.size, x.size, 2))
-    for P, off in zip(forces_N, offsets_m):
+    for P, off in zip(forces_N, offsets_m, strict=True):
         xp = speed_m_s * t - off
         on = np.nonzero((xp > 0.0) & (xp < x[-1]))[0]
         e = np.clip(np.searchsorted(x, xp[on], side="right"), 1, x.size - 1)  # element e-1..e
         h = x[e] - x[e - 1]
         s = (xp[on] - x[e - 1]) / h
-        q = -P                                   # downward force in the upward y axis
+        q = -P  # downward force in the upward y axis
         loads[on, e - 1, 0] += q * (1 - 3 * s**2 + 2 * s**3)
         loads[on, e - 1, 1] += q * h * s * (1 - s) ** 2
         loads[on, e, 0] += q * (3 * s**2 - 2 * s**3)
@@ -241,8 +266,7 @@ def _simulate(case: dict) -> dict:
     omega_1 = math.sqrt(ops.eigen(1)[0])
     ops.rayleigh(2.0 * case["damping_ratio"] * omega_1, 0.0, 0.0, 0.0)
 
-    loads = _load_histories(node_x, case["forces_N"], case["offsets_m"], case["speed_m_s"],
-                            dt, n_steps)
+    loads = _load_histories(node_x, case["forces_N"], case["offsets_m"], case["speed_m_s"], dt, n_steps)
     series = 0
     for i in range(len(node_x)):
         for c in range(2):
@@ -273,7 +297,7 @@ def _simulate(case: dict) -> dict:
             for n in tag:
                 ops.setNodeVel(n, 3, 0.0, "-commit")
                 ops.setNodeAccel(n, 3, 0.0, "-commit")
-            ops.domainChange()   # the integrator re-reads the nodes' velocities and accelerations
+            ops.domainChange()  # the integrator re-reads the nodes' velocities and accelerations
         defl.append([-ops.nodeDisp(n, 2) for n in free_tags])
         accel.append([-ops.nodeAccel(n, 2) for n in free_tags])
     wall_time = time.perf_counter() - t_run
@@ -283,10 +307,17 @@ def _simulate(case: dict) -> dict:
     except Exception:  # noqa: BLE001 - older builds have no version()
         version = None
     ops.wipe()
-    return dict(time_s=[k * dt for k in range(n_steps + 1)], dt_s=dt,
-                node_x_m=[node_x[i] for i in free], deflection_m=defl,
-                acceleration_m_s2=accel, frequency_1_hz=omega_1 / (2.0 * math.pi),
-                build_time_s=build_time, wall_time_s=wall_time, opensees_version=version)
+    return dict(
+        time_s=[k * dt for k in range(n_steps + 1)],
+        dt_s=dt,
+        node_x_m=[node_x[i] for i in free],
+        deflection_m=defl,
+        acceleration_m_s2=accel,
+        frequency_1_hz=omega_1 / (2.0 * math.pi),
+        build_time_s=build_time,
+        wall_time_s=wall_time,
+        opensees_version=version,
+    )
 
 
 def _child_main() -> None:
@@ -316,16 +347,25 @@ def main() -> None:
         print("OpenSeesPy is not available (pip install openseespy); nothing to compare.")
         return
     beam = beam_preset("three-span 64-80-64")
-    loads = MovingForces(forces_N=(35.6e3, 142.3e3, 142.3e3), offsets_m=(0.0, 4.267, 13.411),
-                         speed_m_s=26.82)
+    loads = MovingForces(forces_N=(35.6e3, 142.3e3, 142.3e3), offsets_m=(0.0, 4.267, 13.411), speed_m_s=26.82)
     solver = SolverSettings(n_steps=2000)
-    simulate_continuous(beam, loads, solver=solver)   # warm-up: Numba compiles on first use
+    simulate_continuous(beam, loads, solver=solver)  # warm-up: Numba compiles on first use
     ours = simulate_continuous(beam, loads, solver=solver)
-    theirs = run(beam.span_lengths_m, beam.panels_per_span, beam.EI_N_m2,
-                 beam.mass_per_length_kg_m, beam.damping_ratio, loads.forces_N, loads.offsets_m,
-                 loads.speed_m_s, solver.n_steps)
-    print(f"{beam.name}, {len(loads.forces_N)} moving forces at {loads.speed_m_s} m/s, "
-          f"N = {solver.n_steps}; OpenSees {theirs['opensees_version']}")
+    theirs = run(
+        beam.span_lengths_m,
+        beam.panels_per_span,
+        beam.EI_N_m2,
+        beam.mass_per_length_kg_m,
+        beam.damping_ratio,
+        loads.forces_N,
+        loads.offsets_m,
+        loads.speed_m_s,
+        solver.n_steps,
+    )
+    print(
+        f"{beam.name}, {len(loads.forces_N)} moving forces at {loads.speed_m_s} m/s, "
+        f"N = {solver.n_steps}; OpenSees {theirs['opensees_version']}"
+    )
     print(f"f1: ours {beam.fundamental_frequency_hz:.6f} Hz, OpenSees {theirs['frequency_1_hz']:.6f} Hz")
     print(f"{'quantity':<14}{'peak ours':>14}{'peak OpenSees':>16}{'max |diff| / peak':>20}")
     for q, key in (("deflection", "deflection_m"), ("acceleration", "acceleration_m_s2")):
@@ -333,8 +373,10 @@ def main() -> None:
         b = np.asarray(theirs[key])
         peak = np.abs(a).max()
         print(f"{q:<14}{peak:>14.6g}{np.abs(b).max():>16.6g}{np.abs(a - b).max() / peak:>20.3e}")
-    print(f"wall time: ours (kernel) {ours.info['kernel_wall_time_s']:.4f} s, OpenSees "
-          f"(analysis loop) {theirs['wall_time_s']:.4f} s, build {theirs['build_time_s']:.4f} s")
+    print(
+        f"wall time: ours (kernel) {ours.info['kernel_wall_time_s']:.4f} s, OpenSees "
+        f"(analysis loop) {theirs['wall_time_s']:.4f} s, build {theirs['build_time_s']:.4f} s"
+    )
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ reads the JSON that pytest-benchmark writes and reports the ratios (bridgevib/be
 Each benchmark times one thing with ``benchmark.pedantic`` (the minimum over the rounds is
 what the report uses) and stores what the ratios need in ``benchmark.extra_info``.
 """
+
 from __future__ import annotations
 
 import sys
@@ -17,8 +18,8 @@ import pytest
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-import cases      # noqa: E402
-import flops      # noqa: E402
+import cases  # noqa: E402
+import flops  # noqa: E402
 
 
 # ----------------------------------------------------------------------- calibration
@@ -46,7 +47,7 @@ def _timed_rounds(d: dict, flops_of):
     taken over the same few seconds: ``step_kernel_over_bound = min(kernel) x max(rate) /
     operations`` (:func:`_crossing_figures`)."""
     probe = flops.RateProbe()
-    cases.run_case(d)                                   # compile or load the kernels
+    cases.run_case(d)  # compile or load the kernels
     rounds: list = []
 
     def one():
@@ -60,6 +61,7 @@ def _timed_rounds(d: dict, flops_of):
             infos.append(info)
         rates.append(probe.rate())
         rounds.append((rates, infos))
+
     return rounds, one
 
 
@@ -73,11 +75,17 @@ def _crossing_figures(rounds: list, flops_of) -> dict:
     # the earlier statistic, for comparison: the median over rounds of (the round's first
     # kernel time x the rate just before) / operations; load moves it by up to 2x
     per_round = [inf[0]["kernel_wall_time_s"] * rs[0] / F for rs, inf in rounds]
-    return dict(call_s=min(i["call_s"] for i in infos), step_kernel_s=step, best_rate_flops_per_s=max(rates),
-                step_kernel_over_bound_robust=step * max(rates) / F,
-                step_kernel_over_bound_interleaved=float(np.median(per_round)),
-                step_kernel_repeats=int(info.get("step_kernel_repeats", 1)), n_steps=info["n_steps"],
-                step_flops=F, kernel_calls=len(infos))
+    return dict(
+        call_s=min(i["call_s"] for i in infos),
+        step_kernel_s=step,
+        best_rate_flops_per_s=max(rates),
+        step_kernel_over_bound_robust=step * max(rates) / F,
+        step_kernel_over_bound_interleaved=float(np.median(per_round)),
+        step_kernel_repeats=int(info.get("step_kernel_repeats", 1)),
+        n_steps=info["n_steps"],
+        step_flops=F,
+        kernel_calls=len(infos),
+    )
 
 
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
@@ -86,8 +94,10 @@ def test_continuous_crossing(benchmark, rounds, bridge, rough):
     d = cases.continuous_case(cases.CONTINUOUS[bridge], rough)
 
     def step_flops(info):
-        return info["n_steps"] * flops.continuous_step_flops(info["n_coordinates"], info["n_axles"],
-                                                            info["iterations_mean"])
+        return info["n_steps"] * flops.continuous_step_flops(
+            info["n_coordinates"], info["n_axles"], info["iterations_mean"]
+        )
+
     done, one = _timed_rounds(d, step_flops)
     benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
     info = done[-1][1][-1]
@@ -95,8 +105,11 @@ def test_continuous_crossing(benchmark, rounds, bridge, rough):
     benchmark.extra_info.update(
         _crossing_figures(done, step_flops),
         kernels_s=min(i["kernels_wall_time_s"] for _, inf in done for i in inf),
-        n_coordinates=n, n_axles=na, trials_per_step=info["iterations_mean"],
-        matrices_flops=(S + 1) * flops.continuous_matrices_flops(n, na))
+        n_coordinates=n,
+        n_axles=na,
+        trials_per_step=info["iterations_mean"],
+        matrices_flops=(S + 1) * flops.continuous_matrices_flops(n, na),
+    )
 
 
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
@@ -107,12 +120,16 @@ def test_plate_crossing(benchmark, rounds, rough):
         if info.get("step_solution") == "direct":
             return info["n_steps"] * flops.plate_direct_step_flops(info["n_bridge_coordinates"], 2)
         return info["n_steps"] * flops.plate_step_flops(info["n_bridge_coordinates"], 2, info["iterations_mean"])
+
     done, one = _timed_rounds(d, step_flops)
     benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
     info = done[-1][1][-1]
-    benchmark.extra_info.update(_crossing_figures(done, step_flops),
-                                n_bridge_coordinates=info["n_bridge_coordinates"], n_wheels=2,
-                                iterations_per_step=info["iterations_mean"])
+    benchmark.extra_info.update(
+        _crossing_figures(done, step_flops),
+        n_bridge_coordinates=info["n_bridge_coordinates"],
+        n_wheels=2,
+        iterations_per_step=info["iterations_mean"],
+    )
 
 
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
@@ -123,6 +140,7 @@ def test_numpy_baseline(benchmark, quick, rough):
     if quick and not rough:
         pytest.skip("quick: the rough crossing only")
     import numpy_baseline
+
     d = cases.continuous_case(cases.CONTINUOUS["three_span"], rough)
     arrays = cases.prepared_arrays(d)
     cases.run_case(d)
@@ -142,22 +160,27 @@ def test_numpy_baseline(benchmark, quick, rough):
         ratios.append(base / step)
         calls.append(base / call)
         best.update(base=min(best["base"], base), step=min(best["step"], step), call=min(best["call"], call))
+
     benchmark.pedantic(one, rounds=3, iterations=1)
-    benchmark.extra_info.update(baseline_over_step_kernel=best["base"] / best["step"],
-                                baseline_over_call=best["base"] / best["call"],
-                                baseline_over_step_kernel_neighbouring_median=float(np.median(ratios)),
-                                baseline_over_call_neighbouring_median=float(np.median(calls)))
+    benchmark.extra_info.update(
+        baseline_over_step_kernel=best["base"] / best["step"],
+        baseline_over_call=best["base"] / best["call"],
+        baseline_over_step_kernel_neighbouring_median=float(np.median(ratios)),
+        baseline_over_call_neighbouring_median=float(np.median(calls)),
+    )
 
 
 def test_opensees_moving_force(benchmark, quick):
     """A moving-force time history of the three-span bridge in OpenSeesPy (optional), and
     the same with our engine."""
     import opensees_crossing as oc
+
     if quick or not oc.available():
         pytest.skip("openseespy is not importable" if not quick else "quick: not run")
     from bridgevib import beam_preset, simulate_continuous
     from bridgevib.continuous import MovingForces
     from bridgevib.continuous.solver import SolverSettings
+
     beam = beam_preset("three-span 64-80-64")
     loads = MovingForces((35.6e3, 142.3e3, 142.3e3), (0.0, 4.267, 13.411), 26.82)
     ours = []
@@ -168,12 +191,25 @@ def test_opensees_moving_force(benchmark, quick):
     walls = []
 
     def run():
-        res = oc.run(beam.span_lengths_m, beam.panels_per_span, beam.EI_N_m2, beam.mass_per_length_kg_m,
-                     beam.damping_ratio, loads.forces_N, loads.offsets_m, loads.speed_m_s, 2000)
+        res = oc.run(
+            beam.span_lengths_m,
+            beam.panels_per_span,
+            beam.EI_N_m2,
+            beam.mass_per_length_kg_m,
+            beam.damping_ratio,
+            loads.forces_N,
+            loads.offsets_m,
+            loads.speed_m_s,
+            2000,
+        )
         walls.append(res["wall_time_s"])
+
     benchmark.pedantic(run, rounds=3, iterations=1)
-    benchmark.extra_info.update(opensees_analysis_s=min(walls), ours_step_kernel_s=min(o[0] for o in ours),
-                                ours_kernels_s=min(o[1] for o in ours))
+    benchmark.extra_info.update(
+        opensees_analysis_s=min(walls),
+        ours_step_kernel_s=min(o[0] for o in ours),
+        ours_kernels_s=min(o[1] for o in ours),
+    )
 
 
 # ----------------------------------------------------------------------- coefficient builds
@@ -183,19 +219,20 @@ def test_moment_distribution_build(benchmark, quick, panels):
         pytest.skip("quick: 4 and 16 panels per span")
     cases.moment_distribution_build(panels)
     nodes = []
-    benchmark.pedantic(lambda: nodes.append(cases.moment_distribution_build(panels)),
-                       rounds=3 if quick else 10, iterations=1)
+    benchmark.pedantic(
+        lambda: nodes.append(cases.moment_distribution_build(panels)), rounds=3 if quick else 10, iterations=1
+    )
     benchmark.extra_info.update(panels_per_span=panels, panel_points=nodes[-1])
 
 
-@pytest.mark.parametrize("n_girders,n0", [(3, 8), (5, 8), (7, 8), (9, 8), (11, 8), (13, 8),
-                                          (5, 4), (5, 16), (5, 32)])
+@pytest.mark.parametrize("n_girders,n0", [(3, 8), (5, 8), (7, 8), (9, 8), (11, 8), (13, 8), (5, 4), (5, 16), (5, 32)])
 def test_plate_static_build(benchmark, quick, n_girders, n0):
     if quick and (n_girders, n0) not in ((3, 8), (9, 8)):
         pytest.skip("quick: 3 and 9 girders")
     cases.plate_static_build(n_girders, n0)
-    benchmark.pedantic(lambda: cases.plate_static_build(n_girders, n0), rounds=3 if quick else 10,
-                       iterations=1, warmup_rounds=1)
+    benchmark.pedantic(
+        lambda: cases.plate_static_build(n_girders, n0), rounds=3 if quick else 10, iterations=1, warmup_rounds=1
+    )
     benchmark.extra_info.update(n_girders=n_girders, n0=n0, m0=15)
 
 
@@ -207,9 +244,11 @@ def test_sweep_throughput(benchmark, quick):
 
     Order per round: engine 1 process, sweep 1 worker, engine 2 processes, sweep 2 workers;
     three rounds, the fastest of each (load only ever lengthens a timing)."""
-    import sweeps
     from joblib import Parallel, delayed
-    shape = (4, 6, 10) if quick else (10, 12, 20)          # 240 or 2400 cases
+
+    import sweeps
+
+    shape = (4, 6, 10) if quick else (10, 12, 20)  # 240 or 2400 cases
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
         grid = cases.sweep_grid(*shape, d)
@@ -242,12 +281,19 @@ def test_sweep_throughput(benchmark, quick):
 
         benchmark.pedantic(lambda: (engine(1), sweep(1), engine(2), sweep(2)), rounds=3, iterations=1)
         import pandas as pd
+
         df = pd.read_parquet(d / "out1" / "results.parquet", columns=["case_id", "wall_time_s", "kernel_time_s"])
         per_case = df.drop_duplicates("case_id")
         benchmark.extra_info.update(
-            n_cases=n, plan_s=plan_s, one_worker_s=res["sweep_1"], two_workers_s=res["sweep_2"],
-            engine_one_process_s=res["engine_1"], engine_two_processes_s=res["engine_2"],
-            case_wall_s=float(per_case["wall_time_s"].sum()), kernel_s=float(per_case["kernel_time_s"].sum()))
+            n_cases=n,
+            plan_s=plan_s,
+            one_worker_s=res["sweep_1"],
+            two_workers_s=res["sweep_2"],
+            engine_one_process_s=res["engine_1"],
+            engine_two_processes_s=res["engine_2"],
+            case_wall_s=float(per_case["wall_time_s"].sum()),
+            kernel_s=float(per_case["kernel_time_s"].sum()),
+        )
 
 
 @pytest.mark.parametrize("n_cases", [10_000, 100_000])

@@ -11,30 +11,89 @@ Case files (TOML) go through :func:`build_case` / :func:`run_case`; comfort crit
 :mod:`bridgevib.comfort`; plotting (matplotlib) in :mod:`bridgevib.plotting`, imported lazily.
 See docs/architecture.md for the module map.
 """
+
 from ._version import __version__
-from .errors import BridgevibError, InputError, ConvergenceError, StabilityError
+from .case import build_case, load_case, run_case
+from .comfort import COMFORT_LIMIT_IN_S2, COMFORT_LIMIT_M_S2, exceeds_comfort_limit, wright_walker_band
+from .continuous import (
+    BEAM_PRESETS,
+    SMOOTH,
+    VEHICLE_PRESETS,
+    ContinuousBeam,
+    InitialConditions,
+    MovingForces,
+    OutputRequest,
+    SolverSettings,
+    Vehicle,
+    beam_preset,
+    bpr_beam,
+    simulate_continuous,
+    three_span_bpr,
+    two_span_bpr,
+    vehicle_preset,
+)
+from .errors import BridgevibError, ConvergenceError, InputError, StabilityError
+from .plate import (
+    PlateBridge,
+    PlateParameters,
+    PlateSolver,
+    PlateVehicle,
+    bpr_bridge,
+    five_girder_bridge,
+    simulate_plate,
+    standard_vehicle,
+    static_response,
+)
 from .results import Result, signed_peak
-from .surface import (LevelSurface, HalfSineProfile, MeasuredProfile, ISO8608Profile,
-                      ISO8608_GD_N0, SurfaceProfile)
-from .sections import Section, SECTIONS, section
-from .continuous import (ContinuousBeam, BEAM_PRESETS, beam_preset, three_span_bpr, two_span_bpr, bpr_beam,
-                         Vehicle, VEHICLE_PRESETS, vehicle_preset, InitialConditions, SMOOTH, SolverSettings,
-                         simulate_continuous, OutputRequest, MovingForces)
-from .plate import (PlateBridge, PlateVehicle, PlateSolver, PlateParameters, simulate_plate,
-                    static_response, bpr_bridge, five_girder_bridge, standard_vehicle)
-from .case import load_case, build_case, run_case
-from .comfort import (COMFORT_LIMIT_IN_S2, COMFORT_LIMIT_M_S2, wright_walker_band,
-                      exceeds_comfort_limit)
+from .sections import SECTIONS, Section, section
+from .surface import ISO8608_GD_N0, HalfSineProfile, ISO8608Profile, LevelSurface, MeasuredProfile, SurfaceProfile
 
 __all__ = [
-    "__version__", "BridgevibError", "InputError", "ConvergenceError", "StabilityError",
-    "Result", "signed_peak", "LevelSurface", "HalfSineProfile", "MeasuredProfile",
-    "ISO8608Profile", "ISO8608_GD_N0", "SurfaceProfile", "Section", "SECTIONS", "section",
-    "ContinuousBeam", "BEAM_PRESETS", "beam_preset", "three_span_bpr", "two_span_bpr", "bpr_beam",
-    "Vehicle", "VEHICLE_PRESETS", "vehicle_preset", "InitialConditions", "SMOOTH",
-    "SolverSettings", "simulate_continuous", "OutputRequest", "MovingForces",
-    "PlateBridge", "PlateVehicle", "PlateSolver", "PlateParameters", "simulate_plate",
-    "static_response", "bpr_bridge", "five_girder_bridge", "standard_vehicle",
-    "load_case", "build_case", "run_case",
-    "COMFORT_LIMIT_IN_S2", "COMFORT_LIMIT_M_S2", "wright_walker_band", "exceeds_comfort_limit",
+    "__version__",
+    "BridgevibError",
+    "InputError",
+    "ConvergenceError",
+    "StabilityError",
+    "Result",
+    "signed_peak",
+    "LevelSurface",
+    "HalfSineProfile",
+    "MeasuredProfile",
+    "ISO8608Profile",
+    "ISO8608_GD_N0",
+    "SurfaceProfile",
+    "Section",
+    "SECTIONS",
+    "section",
+    "ContinuousBeam",
+    "BEAM_PRESETS",
+    "beam_preset",
+    "three_span_bpr",
+    "two_span_bpr",
+    "bpr_beam",
+    "Vehicle",
+    "VEHICLE_PRESETS",
+    "vehicle_preset",
+    "InitialConditions",
+    "SMOOTH",
+    "SolverSettings",
+    "simulate_continuous",
+    "OutputRequest",
+    "MovingForces",
+    "PlateBridge",
+    "PlateVehicle",
+    "PlateSolver",
+    "PlateParameters",
+    "simulate_plate",
+    "static_response",
+    "bpr_bridge",
+    "five_girder_bridge",
+    "standard_vehicle",
+    "load_case",
+    "build_case",
+    "run_case",
+    "COMFORT_LIMIT_IN_S2",
+    "COMFORT_LIMIT_M_S2",
+    "wright_walker_band",
+    "exceeds_comfort_limit",
 ]

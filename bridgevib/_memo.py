@@ -1,10 +1,12 @@
 """Values computed once per distinct input in a process (sweeps build many equal bridges and
 vehicles): a bounded mapping from what a value depends on to the value."""
+
 from __future__ import annotations
 
 import dataclasses
 from collections import OrderedDict
-from typing import Any, Callable, Hashable
+from collections.abc import Callable, Hashable
+from typing import Any
 
 
 class Memo:

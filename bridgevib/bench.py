@@ -6,6 +6,7 @@ The suite is a developer tool of a source checkout: it lives next to the package
 docs/performance.md; the regression check compares the ratios of :data:`CHECKED` with
 ``benchmarks/baseline.json``.
 """
+
 from __future__ import annotations
 
 import json
@@ -58,9 +59,12 @@ class BenchError(BridgevibError, RuntimeError):
 
 def _suite() -> Path:
     if not (SUITE / "test_bench.py").exists():
-        raise BenchError(f"the benchmark suite is not at {SUITE}: 'bridgevib bench' runs the suite of a "
-                         "source checkout (pip install -e .)")
+        raise BenchError(
+            f"the benchmark suite is not at {SUITE}: 'bridgevib bench' runs the suite of a "
+            "source checkout (pip install -e .)"
+        )
     import importlib.util
+
     if importlib.util.find_spec("pytest_benchmark") is None:
         raise BenchError("the benchmark suite needs pytest-benchmark: pip install -e '.[test]'")
     return SUITE
@@ -72,15 +76,29 @@ def run_suite(quick: bool = False, select: str | None = None) -> dict:
     suite = _suite()
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "bench.json"
-        cmd = [sys.executable, "-m", "pytest", str(suite / "test_bench.py"), "-q", "-p", "no:cacheprovider",
-               "--benchmark-only", f"--benchmark-json={out}", "--benchmark-disable-gc",
-               "-o", "addopts=", "--rootdir", str(suite)]
+        cmd = [
+            sys.executable,
+            "-m",
+            "pytest",
+            str(suite / "test_bench.py"),
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "--benchmark-only",
+            f"--benchmark-json={out}",
+            "--benchmark-disable-gc",
+            "-o",
+            "addopts=",
+            "--rootdir",
+            str(suite),
+        ]
         if quick:
             cmd.append("--bench-quick")
         if select:
             cmd += ["-k", select]
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=suite,
-                              env=dict(os.environ, PYTHONWARNINGS="ignore"))
+        proc = subprocess.run(
+            cmd, capture_output=True, text=True, cwd=suite, env=dict(os.environ, PYTHONWARNINGS="ignore")
+        )
         if proc.returncode != 0 or not out.exists():
             raise BenchError("the benchmark suite failed:\n" + proc.stdout[-3000:] + proc.stderr[-2000:])
         return json.loads(out.read_text())
@@ -94,13 +112,18 @@ def figures(raw: dict) -> dict:
     """The report's figures from pytest-benchmark's JSON (keys in docs/performance.md)."""
     b = _by_name(raw)
     cal = b["test_calibration"]["extra_info"] if "test_calibration" in b else {}
-    fig: dict = {"machine": {"cpu": raw["machine_info"].get("cpu", {}).get("brand_raw", "?"),
-                             "cores": raw["machine_info"].get("cpu", {}).get("count"),
-                             "python": raw["machine_info"].get("python_version")}}
+    fig: dict = {
+        "machine": {
+            "cpu": raw["machine_info"].get("cpu", {}).get("brand_raw", "?"),
+            "cores": raw["machine_info"].get("cpu", {}).get("count"),
+            "python": raw["machine_info"].get("python_version"),
+        }
+    }
     if cal:
         fig["calibration_dependent_gflops"] = cal["dependent_flops_per_s"] / 1e9
         fig["calibration_independent_gflops"] = cal["independent_flops_per_s"] / 1e9
     from ._kernels import REPEAT_ENV
+
     if os.environ.get(REPEAT_ENV, "1") != "1":
         fig["step_kernel_repeats"] = int(os.environ[REPEAT_ENV])
     crossings = {}
@@ -111,16 +134,22 @@ def figures(raw: dict) -> dict:
             key = ("plate_" + key) if name.startswith("test_plate") else key
             # the bound at the best dependent rate of the probes around this crossing's rounds
             rate = e.get("best_rate_flops_per_s", cal.get("dependent_flops_per_s"))
-            c = {"call_s": e.get("call_s", x["stats"]["min"]), "step_kernel_s": e["step_kernel_s"],
-                 "step_flops": e["step_flops"], "step_bound_s": e["step_flops"] / rate,
-                 "step_kernel_over_bound": e.get("step_kernel_over_bound_robust",
-                                                 e["step_kernel_s"] / (e["step_flops"] / rate)),
-                 "n_steps": e["n_steps"]}
+            c = {
+                "call_s": e.get("call_s", x["stats"]["min"]),
+                "step_kernel_s": e["step_kernel_s"],
+                "step_flops": e["step_flops"],
+                "step_bound_s": e["step_flops"] / rate,
+                "step_kernel_over_bound": e.get(
+                    "step_kernel_over_bound_robust", e["step_kernel_s"] / (e["step_flops"] / rate)
+                ),
+                "n_steps": e["n_steps"],
+            }
             if "step_kernel_over_bound_interleaved" in e:
                 c["step_kernel_over_bound_interleaved_median"] = e["step_kernel_over_bound_interleaved"]
             if cal:
-                c["step_kernel_over_independent_bound"] = \
-                    e["step_kernel_s"] / (e["step_flops"] / cal["independent_flops_per_s"])
+                c["step_kernel_over_independent_bound"] = e["step_kernel_s"] / (
+                    e["step_flops"] / cal["independent_flops_per_s"]
+                )
             if "kernels_s" in e:
                 c["kernels_s"] = e["kernels_s"]
             crossings[key] = c
@@ -139,50 +168,74 @@ def figures(raw: dict) -> dict:
     os_ = b.get("test_opensees_moving_force")
     if os_ and os_["extra_info"]:
         e = os_["extra_info"]
-        fig["opensees"] = dict(e, opensees_over_step_kernel=e["opensees_analysis_s"] / e["ours_step_kernel_s"],
-                               opensees_over_kernels=e["opensees_analysis_s"] / e["ours_kernels_s"])
-    md = sorted((x["extra_info"]["panel_points"], x["stats"]["min"]) for n, x in b.items()
-                if n.startswith("test_moment_distribution_build["))
+        fig["opensees"] = dict(
+            e,
+            opensees_over_step_kernel=e["opensees_analysis_s"] / e["ours_step_kernel_s"],
+            opensees_over_kernels=e["opensees_analysis_s"] / e["ours_kernels_s"],
+        )
+    md = sorted(
+        (x["extra_info"]["panel_points"], x["stats"]["min"])
+        for n, x in b.items()
+        if n.startswith("test_moment_distribution_build[")
+    )
     fig["moment_distribution_build"] = [{"panel_points": p, "s": t} for p, t in md]
     if len(md) >= 2:
         fig["moment_distribution_growth_exponent"] = math.log(md[-1][1] / md[0][1]) / math.log(md[-1][0] / md[0][0])
-    ps = sorted((x["extra_info"]["n_girders"], x["extra_info"].get("n0", 8), x["stats"]["min"])
-                for n, x in b.items() if n.startswith("test_plate_static_build["))
+    ps = sorted(
+        (x["extra_info"]["n_girders"], x["extra_info"].get("n0", 8), x["stats"]["min"])
+        for n, x in b.items()
+        if n.startswith("test_plate_static_build[")
+    )
     fig["plate_static_build"] = [{"n_girders": g, "n0": n0, "s": t} for g, n0, t in ps]
     by_g = [(g, t) for g, n0, t in ps if n0 == 8]
     by_n0 = sorted((n0, t) for g, n0, t in ps if g == 5)
     if len(by_g) >= 2:
         fig["plate_static_growth_exponent"] = math.log(by_g[-1][1] / by_g[0][1]) / math.log(by_g[-1][0] / by_g[0][0])
     if len(by_n0) >= 2:
-        fig["plate_static_n0_growth_exponent"] = (math.log(by_n0[-1][1] / by_n0[0][1])
-                                                  / math.log(by_n0[-1][0] / by_n0[0][0]))
+        fig["plate_static_n0_growth_exponent"] = math.log(by_n0[-1][1] / by_n0[0][1]) / math.log(
+            by_n0[-1][0] / by_n0[0][0]
+        )
     sw = b.get("test_sweep_throughput")
     if sw:
         e = sw["extra_info"]
         n = e["n_cases"]
         outside = e["one_worker_s"] / n - e["kernel_s"] / n
         fig["sweep"] = {
-            "n_cases": n, "one_worker_s": e["one_worker_s"], "two_workers_s": e["two_workers_s"],
-            "cases_per_s_one_worker": n / e["one_worker_s"], "cases_per_s_two_workers": n / e["two_workers_s"],
+            "n_cases": n,
+            "one_worker_s": e["one_worker_s"],
+            "two_workers_s": e["two_workers_s"],
+            "cases_per_s_one_worker": n / e["one_worker_s"],
+            "cases_per_s_two_workers": n / e["two_workers_s"],
             "parallel_efficiency": e["one_worker_s"] / (2 * e["two_workers_s"]),
-            "plan_per_case_s": e["plan_s"] / n, "kernel_per_case_s": e["kernel_s"] / n,
+            "plan_per_case_s": e["plan_s"] / n,
+            "kernel_per_case_s": e["kernel_s"] / n,
             "outside_kernels_per_case_s": outside,
-            "outside_over_kernel": outside / (e["kernel_s"] / n)}
+            "outside_over_kernel": outside / (e["kernel_s"] / n),
+        }
         fig["sweep_speedup_two_workers"] = e["one_worker_s"] / e["two_workers_s"]
         if "engine_two_processes_s" in e:
             fig["sweep"]["engine_one_process_s"] = e["engine_one_process_s"]
             fig["sweep"]["engine_two_processes_s"] = e["engine_two_processes_s"]
             fig["machine_speedup_two_processes"] = e["engine_one_process_s"] / e["engine_two_processes_s"]
             # two processes cannot gain more than 2: a reading above it is the machine's drift
-            fig["sweep_speedup_over_machine"] = (fig["sweep_speedup_two_workers"]
-                                                 / min(fig["machine_speedup_two_processes"], 2.0))
-    mem = {x["extra_info"]["n_cases"]: x["extra_info"] for n, x in b.items()
-           if n.startswith("test_sweep_memory[") and x["extra_info"]}
+            fig["sweep_speedup_over_machine"] = fig["sweep_speedup_two_workers"] / min(
+                fig["machine_speedup_two_processes"], 2.0
+            )
+    mem = {
+        x["extra_info"]["n_cases"]: x["extra_info"]
+        for n, x in b.items()
+        if n.startswith("test_sweep_memory[") and x["extra_info"]
+    }
     if mem:
-        fig["sweep_memory"] = {str(k): {"peak_parent_MB": v["peak_parent_rss_bytes"] / 2**20,
-                                        "peak_worker_MB": v["peak_worker_rss_bytes"] / 2**20,
-                                        "start_MB": v["start_rss_bytes"] / 2**20, "wall_s": v["wall_s"]}
-                               for k, v in sorted(mem.items())}
+        fig["sweep_memory"] = {
+            str(k): {
+                "peak_parent_MB": v["peak_parent_rss_bytes"] / 2**20,
+                "peak_worker_MB": v["peak_worker_rss_bytes"] / 2**20,
+                "start_MB": v["start_rss_bytes"] / 2**20,
+                "wall_s": v["wall_s"],
+            }
+            for k, v in sorted(mem.items())
+        }
         if len(mem) >= 2:
             (n0, a), (n1, c) = sorted(mem.items())[0], sorted(mem.items())[-1]
             fig["sweep_memory_bytes_per_case"] = (c["peak_parent_rss_bytes"] - a["peak_parent_rss_bytes"]) / (n1 - n0)
@@ -208,16 +261,17 @@ def check(fig: dict, baseline: dict) -> dict[str, str]:
     return bad
 
 
-def check_with_remeasurement(fig: dict, baseline: dict, quick: bool, log=None,
-                             measure=None) -> list[str]:
+def check_with_remeasurement(fig: dict, baseline: dict, quick: bool, log=None, measure=None) -> list[str]:
     """:func:`check`, and every ratio that fails measured again (only its benchmark), up to
     :data:`ATTEMPTS` measurements in all: a ratio fails the check only if every measurement
     fails.  Load can make one measurement of a correct build look slow; a real regression
     is slow every time.  ``measure(select)`` returns the figures of the benchmarks that
     ``select`` names (default: :func:`run_suite`)."""
+
     def default_measure(select):
         time.sleep(REMEASURE_PAUSE_S)
         return figures(run_suite(quick, select))
+
     measure = measure or default_measure
     log = log or (lambda msg: print(msg, file=sys.stderr))
     bad = check(fig, baseline)
@@ -249,53 +303,75 @@ def table(fig: dict) -> str:
     """The figures as a printable table."""
     L = [f"machine: {fig['machine']['cpu']}, {fig['machine']['cores']} cores, Python {fig['machine']['python']}"]
     if "calibration_dependent_gflops" in fig:
-        L.append(f"calibration: {fig['calibration_dependent_gflops']:.2f} Gflop/s dependent multiply-add, "
-                 f"{fig['calibration_independent_gflops']:.2f} Gflop/s independent")
+        L.append(
+            f"calibration: {fig['calibration_dependent_gflops']:.2f} Gflop/s dependent multiply-add, "
+            f"{fig['calibration_independent_gflops']:.2f} Gflop/s independent"
+        )
     if "step_kernel_repeats" in fig:
         L.append(f"BENCHMARK SWITCH ON: every step kernel runs {fig['step_kernel_repeats']} times per crossing")
     L += ["", f"{'crossing':<22}{'call ms':>9}{'kernels ms':>11}{'step ms':>9}{'bound ms':>9}{'step/bound':>11}"]
     for k, c in fig["crossings"].items():
-        L.append(f"{k:<22}{c['call_s'] * 1e3:>9.2f}{c.get('kernels_s', float('nan')) * 1e3:>11.2f}"
-                 f"{c['step_kernel_s'] * 1e3:>9.3f}{c['step_bound_s'] * 1e3:>9.3f}{c['step_kernel_over_bound']:>11.2f}")
+        L.append(
+            f"{k:<22}{c['call_s'] * 1e3:>9.2f}{c.get('kernels_s', float('nan')) * 1e3:>11.2f}"
+            f"{c['step_kernel_s'] * 1e3:>9.3f}{c['step_bound_s'] * 1e3:>9.3f}{c['step_kernel_over_bound']:>11.2f}"
+        )
     if "numpy_baseline_over_step_kernel" in fig:
-        L += ["", f"NumPy baseline (three-span, rough): {fig['numpy_baseline_s']['rough'] * 1e3:.0f} ms = "
-                  f"{fig['numpy_baseline_over_step_kernel']:.0f}x the step kernel, "
-                  f"{fig['numpy_baseline_over_call']:.0f}x the whole call"]
+        L += [
+            "",
+            f"NumPy baseline (three-span, rough): {fig['numpy_baseline_s']['rough'] * 1e3:.0f} ms = "
+            f"{fig['numpy_baseline_over_step_kernel']:.0f}x the step kernel, "
+            f"{fig['numpy_baseline_over_call']:.0f}x the whole call",
+        ]
     if "opensees" in fig:
         o = fig["opensees"]
-        L.append(f"OpenSeesPy moving forces: {o['opensees_analysis_s'] * 1e3:.0f} ms = "
-                 f"{o['opensees_over_step_kernel']:.0f}x our step kernel, {o['opensees_over_kernels']:.0f}x our kernels")
+        L.append(
+            f"OpenSeesPy moving forces: {o['opensees_analysis_s'] * 1e3:.0f} ms = "
+            f"{o['opensees_over_step_kernel']:.0f}x our step kernel, {o['opensees_over_kernels']:.0f}x our kernels"
+        )
     if fig.get("moment_distribution_build"):
         L += ["", "coefficient builds:"]
-        L.append("  moment distribution (panel points: ms) " + ", ".join(
-            f"{r['panel_points']}: {r['s'] * 1e3:.2f}" for r in fig["moment_distribution_build"])
-            + f"; cost ~ N^{fig.get('moment_distribution_growth_exponent', float('nan')):.2f}")
-        L.append("  plate static, n0 = 8 (girders: ms) " + ", ".join(
-            f"{r['n_girders']}: {r['s'] * 1e3:.2f}" for r in fig["plate_static_build"] if r["n0"] == 8)
-            + f"; cost ~ g^{fig.get('plate_static_growth_exponent', float('nan')):.2f}")
+        L.append(
+            "  moment distribution (panel points: ms) "
+            + ", ".join(f"{r['panel_points']}: {r['s'] * 1e3:.2f}" for r in fig["moment_distribution_build"])
+            + f"; cost ~ N^{fig.get('moment_distribution_growth_exponent', float('nan')):.2f}"
+        )
+        L.append(
+            "  plate static, n0 = 8 (girders: ms) "
+            + ", ".join(f"{r['n_girders']}: {r['s'] * 1e3:.2f}" for r in fig["plate_static_build"] if r["n0"] == 8)
+            + f"; cost ~ g^{fig.get('plate_static_growth_exponent', float('nan')):.2f}"
+        )
         if "plate_static_n0_growth_exponent" in fig:
-            L.append("  plate static, 5 girders (n0: ms) " + ", ".join(
-                f"{r['n0']}: {r['s'] * 1e3:.2f}" for r in fig["plate_static_build"] if r["n_girders"] == 5)
-                + f"; cost ~ n0^{fig['plate_static_n0_growth_exponent']:.2f}")
+            L.append(
+                "  plate static, 5 girders (n0: ms) "
+                + ", ".join(f"{r['n0']}: {r['s'] * 1e3:.2f}" for r in fig["plate_static_build"] if r["n_girders"] == 5)
+                + f"; cost ~ n0^{fig['plate_static_n0_growth_exponent']:.2f}"
+            )
     if "sweep" in fig:
         s = fig["sweep"]
-        L += ["", f"sweep of {s['n_cases']} cases: 1 worker {s['one_worker_s']:.2f} s, 2 workers "
-                  f"{s['two_workers_s']:.2f} s: speedup {fig['sweep_speedup_two_workers']:.2f}, "
-                  f"efficiency {s['parallel_efficiency']:.2f}",
-              f"  the engine alone in 2 processes (no sweep), interleaved: speedup "
-              f"{fig.get('machine_speedup_two_processes', float('nan')):.2f}; the sweep's speedup over it "
-              f"{fig.get('sweep_speedup_over_machine', float('nan')):.2f}",
-              f"  per case: kernels {s['kernel_per_case_s'] * 1e3:.2f} ms, outside the kernels "
-              f"{s['outside_kernels_per_case_s'] * 1e3:.2f} ms (planning {s['plan_per_case_s'] * 1e3:.2f} ms "
-              f"before the run)"]
+        L += [
+            "",
+            f"sweep of {s['n_cases']} cases: 1 worker {s['one_worker_s']:.2f} s, 2 workers "
+            f"{s['two_workers_s']:.2f} s: speedup {fig['sweep_speedup_two_workers']:.2f}, "
+            f"efficiency {s['parallel_efficiency']:.2f}",
+            f"  the engine alone in 2 processes (no sweep), interleaved: speedup "
+            f"{fig.get('machine_speedup_two_processes', float('nan')):.2f}; the sweep's speedup over it "
+            f"{fig.get('sweep_speedup_over_machine', float('nan')):.2f}",
+            f"  per case: kernels {s['kernel_per_case_s'] * 1e3:.2f} ms, outside the kernels "
+            f"{s['outside_kernels_per_case_s'] * 1e3:.2f} ms (planning {s['plan_per_case_s'] * 1e3:.2f} ms "
+            f"before the run)",
+        ]
     if "sweep_memory" in fig:
         for n, m in fig["sweep_memory"].items():
-            L.append(f"  {int(n):,} toy cases: peak {m['peak_parent_MB']:.0f} MB (parent), "
-                     f"{m['peak_worker_MB']:.0f} MB (a worker), {m['wall_s']:.0f} s")
+            L.append(
+                f"  {int(n):,} toy cases: peak {m['peak_parent_MB']:.0f} MB (parent), "
+                f"{m['peak_worker_MB']:.0f} MB (a worker), {m['wall_s']:.0f} s"
+            )
     if "startup" in fig:
         s = fig["startup"]
-        L.append(f"  one-case sweep run: cold {s['cold_s']:.1f} s, warm {s['warm_s']:.1f} s; two workers wrote "
-                 f"{s['cache_files_written_by_workers']} of {s['cache_files']} cache files")
+        L.append(
+            f"  one-case sweep run: cold {s['cold_s']:.1f} s, warm {s['warm_s']:.1f} s; two workers wrote "
+            f"{s['cache_files_written_by_workers']} of {s['cache_files']} cache files"
+        )
     return "\n".join(L)
 
 

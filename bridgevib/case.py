@@ -6,6 +6,7 @@ and runs.  The ``engine`` key chooses the physics: ``"continuous"`` (report sect
 module :mod:`bridgevib.continuous.case`) or ``"plate"`` (section 2.2,
 :mod:`bridgevib.plate.case`).
 """
+
 from __future__ import annotations
 
 import tomllib
@@ -17,8 +18,18 @@ from .results import Result
 __all__ = ["load_case", "build_case", "run_case", "ENGINES", "TOP_KEYS"]
 
 ENGINES = ("continuous", "plate")
-TOP_KEYS = {"engine", "name", "description", "bridge", "vehicle", "surface", "initial", "solver",
-            "output", "dimensionless"}
+TOP_KEYS = {
+    "engine",
+    "name",
+    "description",
+    "bridge",
+    "vehicle",
+    "surface",
+    "initial",
+    "solver",
+    "output",
+    "dimensionless",
+}
 
 
 def load_case(path: str | Path) -> dict:
@@ -46,6 +57,7 @@ def build_case(d: dict, where: str = "case"):
     try:
         if engine == "continuous":
             from .continuous import case as mod
+
             if "dimensionless" in d:
                 raise InputError("dimensionless", d["dimensionless"], "used only with engine = 'plate'")
         else:

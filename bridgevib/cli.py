@@ -1,4 +1,5 @@
 """Command line: ``bridgevib run CASE.toml`` and ``bridgevib reproduce TABLE``."""
+
 from __future__ import annotations
 
 import argparse
@@ -11,7 +12,8 @@ __all__ = ["main"]
 
 
 def _cmd_run(args) -> int:
-    from .case import load_case, build_case
+    from .case import build_case, load_case
+
     d = load_case(args.case)
     case = build_case(d, where=str(args.case))
     res = case.run(raise_on_failure=False)
@@ -20,6 +22,7 @@ def _cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("bridgevib-output") / stem
     meta = {"case_file": str(args.case), "parameters": case.parameters()}
     from ._version import __version__
+
     meta["bridgevib_version"] = __version__
     p1, p2 = res.to_parquet(out, stem=stem, units="si", metadata=meta)
     title = d.get("name") or stem
@@ -31,6 +34,7 @@ def _cmd_run(args) -> int:
     print(f"peaks:     {p1}\nhistories: {p2}")
     if args.plot:
         from . import plotting
+
         fig = plotting.plot_history(res, quantity="acceleration", units=units)
         paths = plotting.save_figure(fig, out / f"{stem}_acceleration")
         print("figure:   ", ", ".join(str(p) for p in paths))
@@ -39,11 +43,13 @@ def _cmd_run(args) -> int:
 
 def _cmd_reproduce(args) -> int:
     from .reproduction import tables as rp
+
     tables = rp.TABLES if args.table == "all" else [args.table]
     if args.table != "all" and args.table not in rp.TABLES:
         raise InputError("table", args.table, "'all' or one of " + ", ".join(rp.TABLES))
     if args.report:
         from .reproduction.report import write_report
+
         path = write_report(tables, args.report, jobs=args.jobs)
         print(f"report: {path}")
         return 0
@@ -60,11 +66,13 @@ def _cmd_reproduce(args) -> int:
 
 def _cmd_bench(args) -> int:
     from . import bench
+
     return bench.main(quick=args.quick, as_json=args.json, do_check=args.check, save=args.save_baseline)
 
 
 def main(argv=None) -> int:
     import signal
+
     if hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     p = argparse.ArgumentParser(prog="bridgevib", description=__doc__)
@@ -84,8 +92,11 @@ def main(argv=None) -> int:
     b = sub.add_parser("bench", help="run the benchmark suite (benchmarks/) and report its ratios")
     b.add_argument("--quick", action="store_true", help="the quick suite (seconds; what CI checks)")
     b.add_argument("--json", action="store_true", help="print the figures as one JSON object")
-    b.add_argument("--check", action="store_true",
-                   help="fail (exit 1) if a ratio regressed beyond its factor against benchmarks/baseline.json")
+    b.add_argument(
+        "--check",
+        action="store_true",
+        help="fail (exit 1) if a ratio regressed beyond its factor against benchmarks/baseline.json",
+    )
     b.add_argument("--save-baseline", action="store_true", help="write the ratios as the new baseline")
     b.set_defaults(func=_cmd_bench)
     args = p.parse_args(argv)

@@ -37,13 +37,15 @@ MTVV, VDV).  See ``docs/comfort.md`` for sources and for which criterion applies
 to which users.  Every input is SI unless its name says otherwise
 (``..._in_s2``, ``..._mm``).
 """
+
 from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numba
 import numpy as np
@@ -52,17 +54,43 @@ from .errors import InputError, check_choice, check_finite, check_positive
 from .units import IN, UNITS
 
 __all__ = [
-    "COMFORT_LIMIT_IN_S2", "COMFORT_LIMIT_M_S2", "DEFAULT_CRITERION", "USERS",
-    "WRIGHT_WALKER_COLUMNS", "wright_walker_table", "wright_walker_edges",
-    "wright_walker_band", "wright_walker_bands", "exceeds_comfort_limit",
-    "PEDESTRIAN_USE", "ohbdc_deflection_limit_mm",
-    "aashto_deflection_limit", "en1990_footbridge_limit", "bs5400_limit",
-    "HIVOSS_CLASSES", "hivoss_class", "hivoss_classes",
-    "WK_PARAMETERS", "WK_TABLE", "wk_magnitude", "wk_sos", "sos_filter", "wk_filter",
-    "running_rms", "mtvv", "vdv", "iso2631_evaluate", "ISO2631_COMFORT_REACTIONS",
+    "COMFORT_LIMIT_IN_S2",
+    "COMFORT_LIMIT_M_S2",
+    "DEFAULT_CRITERION",
+    "USERS",
+    "WRIGHT_WALKER_COLUMNS",
+    "wright_walker_table",
+    "wright_walker_edges",
+    "wright_walker_band",
+    "wright_walker_bands",
+    "exceeds_comfort_limit",
+    "PEDESTRIAN_USE",
+    "ohbdc_deflection_limit_mm",
+    "aashto_deflection_limit",
+    "en1990_footbridge_limit",
+    "bs5400_limit",
+    "HIVOSS_CLASSES",
+    "hivoss_class",
+    "hivoss_classes",
+    "WK_PARAMETERS",
+    "WK_TABLE",
+    "wk_magnitude",
+    "wk_sos",
+    "sos_filter",
+    "wk_filter",
+    "running_rms",
+    "mtvv",
+    "vdv",
+    "iso2631_evaluate",
+    "ISO2631_COMFORT_REACTIONS",
     "iso2631_comfort_reactions",
-    "Assessment", "Criterion", "CRITERIA", "get_criterion", "assess",
-    "peak_comfort_table", "iso2631_from_result",
+    "Assessment",
+    "Criterion",
+    "CRITERIA",
+    "get_criterion",
+    "assess",
+    "peak_comfort_table",
+    "iso2631_from_result",
 ]
 
 #: The report's comfort limit on the amplitude of the dynamic acceleration, in/s^2.
@@ -121,7 +149,7 @@ def _bands_of(column: str) -> tuple[tuple[str, ...], np.ndarray]:
     vals = _WW_VALUES[column]
     labels = [_WW_LABELS[0]]
     edges = []
-    for lab, v in zip(_WW_LABELS[1:], vals[1:]):
+    for lab, v in zip(_WW_LABELS[1:], vals[1:], strict=True):
         if v is None:
             continue
         labels.append(lab)
@@ -144,9 +172,15 @@ def wright_walker_table() -> list[dict[str, Any]]:
         Keys ``row``, ``human_response``, ``transient_in_s2``, ``sustained_in_s2``
         (None where the table prints no number).
     """
-    return [{"row": i + 1, "human_response": lab,
-             "transient_in_s2": _WW_VALUES["transient"][i],
-             "sustained_in_s2": _WW_VALUES["sustained"][i]} for i, lab in enumerate(_WW_LABELS)]
+    return [
+        {
+            "row": i + 1,
+            "human_response": lab,
+            "transient_in_s2": _WW_VALUES["transient"][i],
+            "sustained_in_s2": _WW_VALUES["sustained"][i],
+        }
+        for i, lab in enumerate(_WW_LABELS)
+    ]
 
 
 def wright_walker_edges(column: str = "transient", units: str = "in_s2") -> list[tuple[str, float, float]]:
@@ -163,11 +197,10 @@ def wright_walker_edges(column: str = "transient", units: str = "in_s2") -> list
     labels, e = _WW_BANDS[column]
     lo = np.concatenate([[0.0], e]) * f
     hi = np.concatenate([e * f, [np.inf]])
-    return [(lab, float(a), float(b)) for lab, a, b in zip(labels, lo, hi)]
+    return [(lab, float(a), float(b)) for lab, a, b in zip(labels, lo, hi, strict=True)]
 
 
-def wright_walker_bands(acceleration: Any, column: str = "transient",
-                        units: str = "in_s2") -> np.ndarray:
+def wright_walker_bands(acceleration: Any, column: str = "transient", units: str = "in_s2") -> np.ndarray:
     """Wright-Walker response level (Table 1.1) of each acceleration, vectorised.
 
     Parameters
@@ -260,9 +293,13 @@ PEDESTRIAN_USE = ("none", "occasional", "frequent")
 
 def _check_curves(curves):
     if curves is None:
-        raise InputError("curves", None, "given: the OHBDC / CSA S6 curves are not shipped; digitise "
-                         "CSA S6 Figure 3.1 as {'none': [(f_Hz, deflection_mm), ...], 'occasional': ..., "
-                         "'frequent': ...}")
+        raise InputError(
+            "curves",
+            None,
+            "given: the OHBDC / CSA S6 curves are not shipped; digitise "
+            "CSA S6 Figure 3.1 as {'none': [(f_Hz, deflection_mm), ...], 'occasional': ..., "
+            "'frequent': ...}",
+        )
     if not isinstance(curves, dict):
         raise InputError("curves", curves, "a dict of pedestrian use -> [(f_Hz, deflection_mm), ...]")
     out = {}
@@ -273,8 +310,11 @@ def _check_curves(curves):
         except (TypeError, ValueError):
             raise InputError(f"curves[{use!r}]", pts, "a list of (frequency Hz, deflection mm) pairs") from None
         if a.ndim != 2 or a.shape[1] != 2 or a.shape[0] < 2 or np.any(a <= 0) or np.any(np.diff(a[:, 0]) <= 0):
-            raise InputError(f"curves[{use!r}]", pts, "at least two (frequency Hz, deflection mm) pairs, "
-                             "positive, with increasing frequencies")
+            raise InputError(
+                f"curves[{use!r}]",
+                pts,
+                "at least two (frequency Hz, deflection mm) pairs, positive, with increasing frequencies",
+            )
         out[use] = a
     return out
 
@@ -371,8 +411,12 @@ def bs5400_limit(frequency_hz: float) -> tuple[float, bool]:
 
 
 #: HIVOSS / Setra comfort classes: (class, description, lower edge m/s^2), lower edges inclusive.
-HIVOSS_CLASSES = (("CL1", "maximum comfort", 0.0), ("CL2", "medium comfort", 0.5),
-                  ("CL3", "minimum comfort", 1.0), ("CL4", "unacceptable discomfort", 2.5))
+HIVOSS_CLASSES = (
+    ("CL1", "maximum comfort", 0.0),
+    ("CL2", "medium comfort", 0.5),
+    ("CL3", "minimum comfort", 1.0),
+    ("CL4", "unacceptable discomfort", 2.5),
+)
 
 
 def hivoss_classes(acceleration_m_s2: Any) -> np.ndarray:
@@ -397,19 +441,60 @@ def hivoss_class(acceleration_m_s2: float) -> str:
 
 # --------------------------------------------------------------------------- ISO 2631-1 Wk
 #: Wk parameters (ISO 2631-1:1997 Table A.2 / ISO 8041): frequencies Hz, quality factors.
-WK_PARAMETERS = {"f1": 0.4, "f2": 100.0, "Q1": 1.0 / math.sqrt(2.0), "Q2": 1.0 / math.sqrt(2.0),
-                 "f3": 12.5, "f4": 12.5, "Q4": 0.63, "f5": 2.37, "Q5": 0.91,
-                 "f6": 3.35, "Q6": 0.91}
+WK_PARAMETERS = {
+    "f1": 0.4,
+    "f2": 100.0,
+    "Q1": 1.0 / math.sqrt(2.0),
+    "Q2": 1.0 / math.sqrt(2.0),
+    "f3": 12.5,
+    "f4": 12.5,
+    "Q4": 0.63,
+    "f5": 2.37,
+    "Q5": 0.91,
+    "f6": 3.35,
+    "Q6": 0.91,
+}
 
 #: ISO 2631-1:1997 Table 3, Wk (x1000) at the one-third-octave centre frequencies, Hz.
-WK_TABLE = ((0.1, 31.2), (0.125, 48.6), (0.16, 79.0), (0.2, 121.0), (0.25, 182.0),
-            (0.315, 263.0), (0.4, 352.0), (0.5, 418.0), (0.63, 459.0), (0.8, 477.0),
-            (1.0, 482.0), (1.25, 484.0), (1.6, 494.0), (2.0, 531.0), (2.5, 631.0),
-            (3.15, 804.0), (4.0, 967.0), (5.0, 1039.0), (6.3, 1054.0), (8.0, 1036.0),
-            (10.0, 988.0), (12.5, 902.0), (16.0, 768.0), (20.0, 636.0), (25.0, 513.0),
-            (31.5, 405.0), (40.0, 314.0), (50.0, 246.0), (63.0, 186.0), (80.0, 132.0),
-            (100.0, 88.7), (125.0, 54.0), (160.0, 28.5), (200.0, 15.2), (250.0, 7.90),
-            (315.0, 3.98), (400.0, 1.95))
+WK_TABLE = (
+    (0.1, 31.2),
+    (0.125, 48.6),
+    (0.16, 79.0),
+    (0.2, 121.0),
+    (0.25, 182.0),
+    (0.315, 263.0),
+    (0.4, 352.0),
+    (0.5, 418.0),
+    (0.63, 459.0),
+    (0.8, 477.0),
+    (1.0, 482.0),
+    (1.25, 484.0),
+    (1.6, 494.0),
+    (2.0, 531.0),
+    (2.5, 631.0),
+    (3.15, 804.0),
+    (4.0, 967.0),
+    (5.0, 1039.0),
+    (6.3, 1054.0),
+    (8.0, 1036.0),
+    (10.0, 988.0),
+    (12.5, 902.0),
+    (16.0, 768.0),
+    (20.0, 636.0),
+    (25.0, 513.0),
+    (31.5, 405.0),
+    (40.0, 314.0),
+    (50.0, 246.0),
+    (63.0, 186.0),
+    (80.0, 132.0),
+    (100.0, 88.7),
+    (125.0, 54.0),
+    (160.0, 28.5),
+    (200.0, 15.2),
+    (250.0, 7.90),
+    (315.0, 3.98),
+    (400.0, 1.95),
+)
 
 
 def _wk_sections() -> list[tuple[tuple[float, float, float], tuple[float, float, float], float, str]]:
@@ -423,10 +508,14 @@ def _wk_sections() -> list[tuple[tuple[float, float, float], tuple[float, float,
         # low-pass   w2^2 / (s^2 + w2/Q2 s + w2^2)
         ((w2 * w2, 0.0, 0.0), (w2 * w2, w2 / p["Q2"], 1.0), p["f2"], "low-pass"),
         # a-v transition (1 + s/w3) / (1 + s/(Q4 w4) + s^2/w4^2)
-        ((1.0, 1.0 / w3, 0.0), (1.0, 1.0 / (p["Q4"] * w4), 1.0 / w4 ** 2), p["f4"], "transition"),
+        ((1.0, 1.0 / w3, 0.0), (1.0, 1.0 / (p["Q4"] * w4), 1.0 / w4**2), p["f4"], "transition"),
         # upward step (1 + s/(Q5 w5) + s^2/w5^2) / (1 + s/(Q6 w6) + s^2/w6^2) * (w5/w6)^2
-        (tuple((w5 / w6) ** 2 * c for c in (1.0, 1.0 / (p["Q5"] * w5), 1.0 / w5 ** 2)),
-         (1.0, 1.0 / (p["Q6"] * w6), 1.0 / w6 ** 2), p["f6"], "upward step"),
+        (
+            tuple((w5 / w6) ** 2 * c for c in (1.0, 1.0 / (p["Q5"] * w5), 1.0 / w5**2)),
+            (1.0, 1.0 / (p["Q6"] * w6), 1.0 / w6**2),
+            p["f6"],
+            "upward step",
+        ),
     ]
 
 
@@ -575,8 +664,7 @@ def wk_filter(acceleration_m_s2: Any, fs_hz: float, band_limit: bool | None = No
     return sos_filter(wk_sos(fs_hz, band_limit), x)
 
 
-def running_rms(weighted_m_s2: Any, fs_hz: float, tau_s: float = 1.0,
-                method: str = "linear") -> np.ndarray:
+def running_rms(weighted_m_s2: Any, fs_hz: float, tau_s: float = 1.0, method: str = "linear") -> np.ndarray:
     """Running r.m.s. a_w(t0) of a weighted acceleration (ISO 2631-1 6.3.1), m/s^2.
 
     Parameters
@@ -628,16 +716,18 @@ def vdv(weighted_m_s2: Any, fs_hz: float) -> float:
     """Vibration dose value (ISO 2631-1 eq. 5), (integral of a_w^4 dt)^(1/4), m/s^1.75."""
     fs = check_positive("fs_hz", fs_hz)
     a = _as_history("weighted_m_s2", weighted_m_s2)
-    return float((np.sum(a ** 4) / fs) ** 0.25)
+    return float((np.sum(a**4) / fs) ** 0.25)
 
 
 #: ISO 2631-1:1997 Annex C.2.3 likely reactions in public transport: (lower, upper m/s^2, text).
-ISO2631_COMFORT_REACTIONS = ((0.0, 0.315, "not uncomfortable"),
-                             (0.315, 0.63, "a little uncomfortable"),
-                             (0.5, 1.0, "fairly uncomfortable"),
-                             (0.8, 1.6, "uncomfortable"),
-                             (1.25, 2.5, "very uncomfortable"),
-                             (2.0, math.inf, "extremely uncomfortable"))
+ISO2631_COMFORT_REACTIONS = (
+    (0.0, 0.315, "not uncomfortable"),
+    (0.315, 0.63, "a little uncomfortable"),
+    (0.5, 1.0, "fairly uncomfortable"),
+    (0.8, 1.6, "uncomfortable"),
+    (1.25, 2.5, "very uncomfortable"),
+    (2.0, math.inf, "extremely uncomfortable"),
+)
 
 
 def iso2631_comfort_reactions(a_w_m_s2: float) -> tuple[str, ...]:
@@ -651,8 +741,9 @@ def iso2631_comfort_reactions(a_w_m_s2: float) -> tuple[str, ...]:
     return tuple(t for lo, hi, t in ISO2631_COMFORT_REACTIONS if lo <= a < hi)
 
 
-def iso2631_evaluate(acceleration_m_s2: Any, fs_hz: float, tau_s: float = 1.0,
-                     band_limit: bool | None = None) -> dict[str, Any]:
+def iso2631_evaluate(
+    acceleration_m_s2: Any, fs_hz: float, tau_s: float = 1.0, band_limit: bool | None = None
+) -> dict[str, Any]:
     """ISO 2631-1 evaluation of a vertical acceleration history (Wk weighting).
 
     Parameters
@@ -687,12 +778,20 @@ def iso2631_evaluate(acceleration_m_s2: Any, fs_hz: float, tau_s: float = 1.0,
     peak = float(np.max(np.abs(aw)))
     crest = peak / a_rms if a_rms > 0 else float("nan")
     r1 = m / a_rms if a_rms > 0 else float("nan")
-    r2 = d / (a_rms * T ** 0.25) if a_rms > 0 else float("nan")
-    return {"a_w_m_s2": a_rms, "mtvv_m_s2": m, "vdv_m_s1_75": d, "peak_weighted_m_s2": peak,
-            "crest_factor": crest, "mtvv_ratio": r1, "vdv_ratio": r2,
-            "basic_method_sufficient": bool(crest <= 9.0 and r1 <= 1.5 and r2 <= 1.75),
-            "duration_s": T, "reactions": iso2631_comfort_reactions(a_rms),
-            "band_limited": bool(sos.shape[0] == 4)}
+    r2 = d / (a_rms * T**0.25) if a_rms > 0 else float("nan")
+    return {
+        "a_w_m_s2": a_rms,
+        "mtvv_m_s2": m,
+        "vdv_m_s1_75": d,
+        "peak_weighted_m_s2": peak,
+        "crest_factor": crest,
+        "mtvv_ratio": r1,
+        "vdv_ratio": r2,
+        "basic_method_sufficient": bool(crest <= 9.0 and r1 <= 1.5 and r2 <= 1.75),
+        "duration_s": T,
+        "reactions": iso2631_comfort_reactions(a_rms),
+        "band_limited": bool(sos.shape[0] == 4),
+    }
 
 
 # --------------------------------------------------------------------------- registry
@@ -760,41 +859,57 @@ class Criterion:
 
 
 def _peak_acc(peak_acceleration_m_s2: Any) -> float:
-    return float(_magnitudes("peak_acceleration_m_s2", check_finite(
-        "peak_acceleration_m_s2", peak_acceleration_m_s2)))
+    return float(_magnitudes("peak_acceleration_m_s2", check_finite("peak_acceleration_m_s2", peak_acceleration_m_s2)))
 
 
-def _assess_aramraks(peak_acceleration_m_s2: float, limit_in_s2: float = COMFORT_LIMIT_IN_S2,
-                     column: str = "transient") -> Assessment:
+def _assess_aramraks(
+    peak_acceleration_m_s2: float, limit_in_s2: float = COMFORT_LIMIT_IN_S2, column: str = "transient"
+) -> Assessment:
     """Peak acceleration (m/s^2) against the report's 100 in/s^2 and Table 1.1 band."""
     lim = _check_limit("limit_in_s2", limit_in_s2)
     check_choice("column", column, WRIGHT_WALKER_COLUMNS)
     a = _peak_acc(peak_acceleration_m_s2)
     band = wright_walker_band(a, column, "m_s2")
-    return Assessment(DEFAULT_CRITERION, a, lim * IN, "m_s2",
-                      not exceeds_comfort_limit(a, lim), True, band,
-                      {"peak_in_s2": a / IN, "limit_in_s2": lim, "column": column})
+    return Assessment(
+        DEFAULT_CRITERION,
+        a,
+        lim * IN,
+        "m_s2",
+        not exceeds_comfort_limit(a, lim),
+        True,
+        band,
+        {"peak_in_s2": a / IN, "limit_in_s2": lim, "column": column},
+    )
 
 
-def _assess_ohbdc(static_deflection_m: float, frequency_hz: float,
-                  pedestrian_use: str = "none", curves=None) -> Assessment:
+def _assess_ohbdc(
+    static_deflection_m: float, frequency_hz: float, pedestrian_use: str = "none", curves=None
+) -> Assessment:
     """Static deflection (m) under the design load against the OHBDC curve at f (Hz);
     ``curves`` digitised by the user from the standard (not shipped)."""
     check_choice("pedestrian_use", pedestrian_use, PEDESTRIAN_USE)
     d = abs(check_finite("static_deflection_m", static_deflection_m)) * 1e3
     f = check_positive("frequency_hz", frequency_hz)
     lim = ohbdc_deflection_limit_mm(f, pedestrian_use, curves)
-    return Assessment("ohbdc", d, lim, "mm", d <= lim, True,
-                      "acceptable" if d <= lim else "too flexible",
-                      {"pedestrian_use": pedestrian_use, "frequency_hz": f, "curves": "user-supplied"})
+    return Assessment(
+        "ohbdc",
+        d,
+        lim,
+        "mm",
+        d <= lim,
+        True,
+        "acceptable" if d <= lim else "too flexible",
+        {"pedestrian_use": pedestrian_use, "frequency_hz": f, "curves": "user-supplied"},
+    )
 
 
 def _assess_aashto(deflection_m: float, span_m: float, pedestrian_use: bool = False) -> Assessment:
     """Live-load deflection (m) against L/800 (or L/1000 with pedestrian use)."""
     lim = aashto_deflection_limit(span_m, pedestrian_use)
     d = abs(check_finite("deflection_m", deflection_m))
-    return Assessment("aashto_lrfd", d, lim, "m", d <= lim, True,
-                      f"L/{1000 if pedestrian_use else 800}", {"span_m": float(span_m)})
+    return Assessment(
+        "aashto_lrfd", d, lim, "m", d <= lim, True, f"L/{1000 if pedestrian_use else 800}", {"span_m": float(span_m)}
+    )
 
 
 def _assess_en1990(peak_acceleration_m_s2: float, frequency_hz: float) -> Assessment:
@@ -802,8 +917,15 @@ def _assess_en1990(peak_acceleration_m_s2: float, frequency_hz: float) -> Assess
     lim, app = en1990_footbridge_limit(frequency_hz)
     a = _peak_acc(peak_acceleration_m_s2)
     ok = (a <= lim) if app else True
-    return Assessment("en1990_a2", a, lim, "m_s2", ok, app,
-                      ("acceptable" if ok else "exceeds") if app else "not required (f1 >= 5 Hz)")
+    return Assessment(
+        "en1990_a2",
+        a,
+        lim,
+        "m_s2",
+        ok,
+        app,
+        ("acceptable" if ok else "exceeds") if app else "not required (f1 >= 5 Hz)",
+    )
 
 
 def _assess_bs5400(peak_acceleration_m_s2: float, frequency_hz: float) -> Assessment:
@@ -811,8 +933,15 @@ def _assess_bs5400(peak_acceleration_m_s2: float, frequency_hz: float) -> Assess
     lim, app = bs5400_limit(frequency_hz)
     a = _peak_acc(peak_acceleration_m_s2)
     ok = (a <= lim) if app else True
-    return Assessment("bs5400", a, lim, "m_s2", ok, app,
-                      ("acceptable" if ok else "exceeds") if app else "deemed satisfied (f0 > 5 Hz)")
+    return Assessment(
+        "bs5400",
+        a,
+        lim,
+        "m_s2",
+        ok,
+        app,
+        ("acceptable" if ok else "exceeds") if app else "deemed satisfied (f0 > 5 Hz)",
+    )
 
 
 def _assess_hivoss(peak_acceleration_m_s2: float, required_class: str = "CL2") -> Assessment:
@@ -822,46 +951,92 @@ def _assess_hivoss(peak_acceleration_m_s2: float, required_class: str = "CL2") -
     a = _peak_acc(peak_acceleration_m_s2)
     cl = hivoss_class(a)
     upper = HIVOSS_CLASSES[names.index(required_class) + 1][2]
-    return Assessment("hivoss", a, upper, "m_s2", names.index(cl) <= names.index(required_class),
-                      True, cl, {"required_class": required_class})
+    return Assessment(
+        "hivoss",
+        a,
+        upper,
+        "m_s2",
+        names.index(cl) <= names.index(required_class),
+        True,
+        cl,
+        {"required_class": required_class},
+    )
 
 
-def _assess_iso2631(acceleration_m_s2: Any, fs_hz: float, limit_m_s2: float = 0.315,
-                    tau_s: float = 1.0, band_limit: bool | None = None) -> Assessment:
+def _assess_iso2631(
+    acceleration_m_s2: Any, fs_hz: float, limit_m_s2: float = 0.315, tau_s: float = 1.0, band_limit: bool | None = None
+) -> Assessment:
     """Acceleration history (m/s^2, fs Hz): MTVV of the Wk-weighted signal against ``limit_m_s2``."""
     lim = _check_limit("limit_m_s2", limit_m_s2)
     ev = iso2631_evaluate(acceleration_m_s2, fs_hz, tau_s, band_limit)
     v = ev["mtvv_m_s2"]
-    return Assessment("iso2631", v, lim, "m_s2", v <= lim, True,
-                      ", ".join(iso2631_comfort_reactions(v)), ev)
+    return Assessment("iso2631", v, lim, "m_s2", v <= lim, True, ", ".join(iso2631_comfort_reactions(v)), ev)
 
 
-CRITERIA: dict[str, Criterion] = {c.name: c for c in [
-    Criterion(DEFAULT_CRITERION, "Peak acceleration <= 100 in/s^2; Wright-Walker band (Table 1.1)",
-              "Aramraks (1975), Highway Bridge Vibration Studies, Purdue JHRP, Ch. I and Table 1.1, "
-              "after Wright & Walker (1971), AISI Bulletin 19",
-              (USERS[0], USERS[1]), "peak vertical acceleration", _assess_aramraks),
-    Criterion("ohbdc", "Static deflection against first flexural frequency (3 curves)",
-              "Ontario Highway Bridge Design Code (1983, 1991); CSA S6-14 cl. 3.4.4 and Fig. 3.1 "
-              "(curves PROVISIONAL, not digitised from the figure)",
-              (USERS[0], USERS[1]), "static deflection under the design load", _assess_ohbdc),
-    Criterion("aashto_lrfd", "Optional live-load deflection limit L/800 (L/1000 with pedestrians)",
-              "AASHTO LRFD Bridge Design Specifications, Article 2.5.2.6.2",
-              (USERS[0], USERS[1]), "live-load deflection", _assess_aashto),
-    Criterion("en1990_a2", "Footbridge vertical deck acceleration <= 0.7 m/s^2 (f1 < 5 Hz)",
-              "EN 1990:2002/A1:2005, Annex A2, A2.4.3.2", (USERS[2],),
-              "peak vertical deck acceleration", _assess_en1990),
-    Criterion("bs5400", "Footbridge vertical acceleration <= 0.5 sqrt(f0) m/s^2 (f0 <= 5 Hz)",
-              "BS 5400-2:1978 Appendix C / BD 37/01 Appendix B", (USERS[2],),
-              "peak vertical acceleration", _assess_bs5400),
-    Criterion("hivoss", "Comfort classes CL1 < 0.5 <= CL2 < 1.0 <= CL3 < 2.5 <= CL4 m/s^2",
-              "HIVOSS (2008) Design of Footbridges Guideline, Table 4-3; Setra (2006) "
-              "Footbridges: assessment of vibrational behaviour", (USERS[2],),
-              "peak vertical deck acceleration", _assess_hivoss),
-    Criterion("iso2631", "ISO 2631-1 Wk weighting: running r.m.s. (1 s), MTVV, VDV",
-              "ISO 2631-1:1997 (6.3, Table 3, Annex A, Annex C); filters per ISO 8041",
-              (USERS[1], USERS[0]), "Wk-weighted acceleration history", _assess_iso2631),
-]}
+CRITERIA: dict[str, Criterion] = {
+    c.name: c
+    for c in [
+        Criterion(
+            DEFAULT_CRITERION,
+            "Peak acceleration <= 100 in/s^2; Wright-Walker band (Table 1.1)",
+            "Aramraks (1975), Highway Bridge Vibration Studies, Purdue JHRP, Ch. I and Table 1.1, "
+            "after Wright & Walker (1971), AISI Bulletin 19",
+            (USERS[0], USERS[1]),
+            "peak vertical acceleration",
+            _assess_aramraks,
+        ),
+        Criterion(
+            "ohbdc",
+            "Static deflection against first flexural frequency (3 curves)",
+            "Ontario Highway Bridge Design Code (1983, 1991); CSA S6-14 cl. 3.4.4 and Fig. 3.1 "
+            "(curves PROVISIONAL, not digitised from the figure)",
+            (USERS[0], USERS[1]),
+            "static deflection under the design load",
+            _assess_ohbdc,
+        ),
+        Criterion(
+            "aashto_lrfd",
+            "Optional live-load deflection limit L/800 (L/1000 with pedestrians)",
+            "AASHTO LRFD Bridge Design Specifications, Article 2.5.2.6.2",
+            (USERS[0], USERS[1]),
+            "live-load deflection",
+            _assess_aashto,
+        ),
+        Criterion(
+            "en1990_a2",
+            "Footbridge vertical deck acceleration <= 0.7 m/s^2 (f1 < 5 Hz)",
+            "EN 1990:2002/A1:2005, Annex A2, A2.4.3.2",
+            (USERS[2],),
+            "peak vertical deck acceleration",
+            _assess_en1990,
+        ),
+        Criterion(
+            "bs5400",
+            "Footbridge vertical acceleration <= 0.5 sqrt(f0) m/s^2 (f0 <= 5 Hz)",
+            "BS 5400-2:1978 Appendix C / BD 37/01 Appendix B",
+            (USERS[2],),
+            "peak vertical acceleration",
+            _assess_bs5400,
+        ),
+        Criterion(
+            "hivoss",
+            "Comfort classes CL1 < 0.5 <= CL2 < 1.0 <= CL3 < 2.5 <= CL4 m/s^2",
+            "HIVOSS (2008) Design of Footbridges Guideline, Table 4-3; Setra (2006) "
+            "Footbridges: assessment of vibrational behaviour",
+            (USERS[2],),
+            "peak vertical deck acceleration",
+            _assess_hivoss,
+        ),
+        Criterion(
+            "iso2631",
+            "ISO 2631-1 Wk weighting: running r.m.s. (1 s), MTVV, VDV",
+            "ISO 2631-1:1997 (6.3, Table 3, Annex A, Annex C); filters per ISO 8041",
+            (USERS[1], USERS[0]),
+            "Wk-weighted acceleration history",
+            _assess_iso2631,
+        ),
+    ]
+}
 
 
 def get_criterion(name: str) -> Criterion:
@@ -895,6 +1070,7 @@ def peak_comfort_table(result, column: str = "transient", limit_in_s2: float = C
         peaks), ``x_over_Lb`` (where the peak occurs), ``band``, ``exceeds_limit``.
     """
     import pandas as pd
+
     check_choice("column", column, WRIGHT_WALKER_COLUMNS)
     lim = _check_limit("limit_in_s2", limit_in_s2)
     hist = getattr(result, "histories", None)
@@ -903,8 +1079,7 @@ def peak_comfort_table(result, column: str = "transient", limit_in_s2: float = C
     rows = []
     for loc in result.locations("acceleration"):
         v, x = result.peak("acceleration", loc)
-        rows.append({"location": loc, "acceleration_m_s2": v, "acceleration_in_s2": v / IN,
-                     "x_over_Lb": x})
+        rows.append({"location": loc, "acceleration_m_s2": v, "acceleration_in_s2": v / IN, "x_over_Lb": x})
     df = pd.DataFrame(rows)
     a = df["acceleration_m_s2"].to_numpy(dtype=float)
     ok = np.isfinite(a)
@@ -917,8 +1092,7 @@ def peak_comfort_table(result, column: str = "transient", limit_in_s2: float = C
     return df
 
 
-def iso2631_from_result(result, location: str, tau_s: float = 1.0,
-                        band_limit: bool | None = None) -> dict[str, Any]:
+def iso2631_from_result(result, location: str, tau_s: float = 1.0, band_limit: bool | None = None) -> dict[str, Any]:
     """:func:`iso2631_evaluate` of the acceleration history of one location of a Result.
 
     The sampling frequency is taken from ``result.time_s``, which must be uniformly

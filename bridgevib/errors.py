@@ -5,10 +5,12 @@ the parameter, its value and what is allowed, in the style of SciPy::
 
     The 'speed' parameter must be > 0; got -3.0.
 """
+
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 __all__ = [
     "BridgevibError",
@@ -76,8 +78,7 @@ def check_nonnegative(name: str, value: Any, allow_inf: bool = False) -> float:
     return v
 
 
-def check_range(name: str, value: Any, lo: float, hi: float, lo_open: bool = False,
-                hi_open: bool = False) -> float:
+def check_range(name: str, value: Any, lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> float:
     v = check_finite(name, value)
     ok_lo = v > lo if lo_open else v >= lo
     ok_hi = v < hi if hi_open else v <= hi
@@ -89,8 +90,9 @@ def check_range(name: str, value: Any, lo: float, hi: float, lo_open: bool = Fal
 
 
 def check_int(name: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
-    if isinstance(value, bool) or not (isinstance(value, int) or (
-            isinstance(value, float) and float(value).is_integer())):
+    if isinstance(value, bool) or not (
+        isinstance(value, int) or (isinstance(value, float) and float(value).is_integer())
+    ):
         raise InputError(name, value, "an integer" + _int_bounds(lo, hi))
     v = int(value)
     if (lo is not None and v < lo) or (hi is not None and v > hi):
@@ -122,6 +124,5 @@ def check_keys(table: Any, allowed: Iterable[str], where: str) -> dict:
     allowed = set(allowed)
     for k in table:
         if k not in allowed:
-            raise InputError(k, table[k], "a known key of " + where + " (" + ", ".join(sorted(allowed)) + ")",
-                             where)
+            raise InputError(k, table[k], "a known key of " + where + " (" + ", ".join(sorted(allowed)) + ")", where)
     return dict(table)

@@ -16,13 +16,14 @@ girders (Figure 3.3) -> :func:`plot_distribution`; Chapter VI design charts,
 acceleration against alpha = v T_b / 2L per weight ratio (Figures 6.1, 6.2) ->
 :func:`plot_design_chart`.
 """
+
 from __future__ import annotations
 
 import os
 import re
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -30,21 +31,39 @@ from .errors import InputError, check_choice
 from .results import QUANTITIES
 from .units import IN, OUTPUT_UNITS
 
-__all__ = ["plot_history", "plot_parameter_effect", "plot_distribution", "plot_design_chart",
-           "save_figure", "comfort_limit_for_column"]
+__all__ = [
+    "plot_history",
+    "plot_parameter_effect",
+    "plot_distribution",
+    "plot_design_chart",
+    "save_figure",
+    "comfort_limit_for_column",
+]
 
-_UNIT_TEXT = {"m_s2": "m/s$^2$", "in_s2": "in/s$^2$", "m": "m", "in": "in", "N_m": "N m",
-              "kip_ft": "kip ft", "N": "N", "kip": "kip", "": "-"}
+_UNIT_TEXT = {
+    "m_s2": "m/s$^2$",
+    "in_s2": "in/s$^2$",
+    "m": "m",
+    "in": "in",
+    "N_m": "N m",
+    "kip_ft": "kip ft",
+    "N": "N",
+    "kip": "kip",
+    "": "-",
+}
 
 
 def _pyplot():
     import matplotlib
+
     if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
         headless = (sys.platform.startswith("linux") or "bsd" in sys.platform) and not (
-            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+        )
         if headless:
             matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     return plt
 
 
@@ -62,6 +81,7 @@ def comfort_limit_for_column(col: str) -> float | None:
     ``"acceleration_in_s2"`` -> 100.0, ``"..._m_s2"`` -> 2.54; other columns -> None.
     """
     from .comfort import COMFORT_LIMIT_IN_S2
+
     if not str(col).startswith("acceleration") or str(col).startswith("acceleration_dimensionless"):
         return None
     if str(col).endswith("in_s2"):
@@ -94,6 +114,7 @@ def _draw_limit(ax, limit, unit_text, both_signs=False):
 
 def _check_columns(df, **cols):
     import pandas as pd
+
     if not isinstance(df, pd.DataFrame):
         raise InputError("df", type(df).__name__, "a pandas DataFrame")
     if df.empty:
@@ -133,8 +154,14 @@ def _axis_label(col: str) -> str:
 
 
 # --------------------------------------------------------------------------- histories
-def plot_history(result, quantity: str = "acceleration", locations: Sequence[str] | None = None,
-                 units: str = "us", comfort_bands: bool = True, ax=None):
+def plot_history(
+    result,
+    quantity: str = "acceleration",
+    locations: Sequence[str] | None = None,
+    units: str = "us",
+    comfort_bands: bool = True,
+    ax=None,
+):
     """History of one quantity against the front-axle position x/L_b.
 
     Parameters
@@ -194,7 +221,8 @@ def plot_history(result, quantity: str = "acceleration", locations: Sequence[str
 
     if comfort_bands and quantity == "acceleration":
         from .comfort import COMFORT_LIMIT_IN_S2, wright_walker_edges
-        to_plot = (1.0 if units == "us" else IN)           # in/s^2 -> plotted unit
+
+        to_plot = 1.0 if units == "us" else IN  # in/s^2 -> plotted unit
         limit = COMFORT_LIMIT_IN_S2 * to_plot
         top = 1.1 * max(ymax, limit)
         shades = ["#f2f2f2", "#e3eef9"]
@@ -205,12 +233,29 @@ def plot_history(result, quantity: str = "acceleration", locations: Sequence[str
             hi_c = min(hi, top)
             for sgn in (1, -1):
                 a, b = sorted((sgn * lo, sgn * hi_c))
-                ax.axhspan(a, b, color=shades[i % 2], alpha=0.8, linewidth=0, zorder=0, gid="ww_band",
-                           label="Wright-Walker bands (Table 1.1, transient)" if i == 0 and sgn == 1
-                           else None)
-            if hi_c - lo >= 0.05 * top:      # label the bands tall enough to hold text
-                ax.text(0.995, (lo + hi_c) / 2, lab, transform=ax.get_yaxis_transform(), ha="right",
-                        va="center", fontsize=7, color="0.35", gid="ww_band_label", zorder=1)
+                ax.axhspan(
+                    a,
+                    b,
+                    color=shades[i % 2],
+                    alpha=0.8,
+                    linewidth=0,
+                    zorder=0,
+                    gid="ww_band",
+                    label="Wright-Walker bands (Table 1.1, transient)" if i == 0 and sgn == 1 else None,
+                )
+            if hi_c - lo >= 0.05 * top:  # label the bands tall enough to hold text
+                ax.text(
+                    0.995,
+                    (lo + hi_c) / 2,
+                    lab,
+                    transform=ax.get_yaxis_transform(),
+                    ha="right",
+                    va="center",
+                    fontsize=7,
+                    color="0.35",
+                    gid="ww_band_label",
+                    zorder=1,
+                )
         _draw_limit(ax, limit, unit_text, both_signs=True)
         ax.set_ylim(-top, top)
     if x.size:
@@ -220,8 +265,15 @@ def plot_history(result, quantity: str = "acceleration", locations: Sequence[str
 
 
 # --------------------------------------------------------------------------- parameter effects
-def plot_parameter_effect(df, varied: str, value_col: str, location_col: str = "location",
-                          magnitude: bool = True, comfort_limit: bool | float = True, ax=None):
+def plot_parameter_effect(
+    df,
+    varied: str,
+    value_col: str,
+    location_col: str = "location",
+    magnitude: bool = True,
+    comfort_limit: bool | float = True,
+    ax=None,
+):
     """Peak per location (girder / node) against a varied parameter, one curve per location.
 
     Parameters
@@ -253,8 +305,14 @@ def plot_parameter_effect(df, varied: str, value_col: str, location_col: str = "
     for loc in sorted(df[location_col].unique(), key=_natural_key):
         d = df[df[location_col] == loc].sort_values(varied)
         y = d[value_col].to_numpy(dtype=float)
-        ax.plot(d[varied].to_numpy(dtype=float), np.abs(y) if magnitude else y, marker="o",
-                markersize=4, label=str(loc), gid="curve")
+        ax.plot(
+            d[varied].to_numpy(dtype=float),
+            np.abs(y) if magnitude else y,
+            marker="o",
+            markersize=4,
+            label=str(loc),
+            gid="curve",
+        )
     ax.set_xlabel(_axis_label(varied))
     ax.set_ylabel(_peak_label(value_col, magnitude))
     if limit is not None:
@@ -263,8 +321,15 @@ def plot_parameter_effect(df, varied: str, value_col: str, location_col: str = "
     return fig
 
 
-def plot_distribution(df, value_col: str, location_col: str = "location", group_col: str | None = None,
-                      magnitude: bool = True, comfort_limit: bool | float = True, ax=None):
+def plot_distribution(
+    df,
+    value_col: str,
+    location_col: str = "location",
+    group_col: str | None = None,
+    magnitude: bool = True,
+    comfort_limit: bool | float = True,
+    ax=None,
+):
     """Distribution of peaks across the girders (the report's Figure 3.3).
 
     Locations (in natural order: "beam 2" before "beam 10") on the x axis, the peak
@@ -294,14 +359,22 @@ def plot_distribution(df, value_col: str, location_col: str = "location", group_
     order = sorted(df[location_col].unique(), key=_natural_key)
     pos = {loc: i for i, loc in enumerate(order)}
     fig, ax = _fig_ax(ax)
-    groups = [(None, df)] if group_col is None else [
-        (g, df[df[group_col] == g]) for g in sorted(df[group_col].unique(), key=_natural_key)]
+    groups = (
+        [(None, df)]
+        if group_col is None
+        else [(g, df[df[group_col] == g]) for g in sorted(df[group_col].unique(), key=_natural_key)]
+    )
     for g, d in groups:
         d = d.assign(_pos=d[location_col].map(pos)).sort_values("_pos")
         y = d[value_col].to_numpy(dtype=float)
-        ax.plot(d["_pos"].to_numpy(dtype=float), np.abs(y) if magnitude else y, marker="o",
-                markersize=4, gid="curve",
-                label=(f"{group_col} = {g}" if group_col is not None else _axis_label(value_col)))
+        ax.plot(
+            d["_pos"].to_numpy(dtype=float),
+            np.abs(y) if magnitude else y,
+            marker="o",
+            markersize=4,
+            gid="curve",
+            label=(f"{group_col} = {g}" if group_col is not None else _axis_label(value_col)),
+        )
     ax.set_xticks(range(len(order)))
     ax.set_xticklabels([str(o) for o in order], rotation=0 if len(order) < 8 else 45)
     ax.set_xlabel(location_col.replace("_", " "))
@@ -313,8 +386,15 @@ def plot_distribution(df, value_col: str, location_col: str = "location", group_
 
 
 # --------------------------------------------------------------------------- design chart
-def plot_design_chart(df, alpha_col: str, weight_ratio_col: str, value_col: str,
-                      magnitude: bool = True, comfort_limit: bool | float = True, ax=None):
+def plot_design_chart(
+    df,
+    alpha_col: str,
+    weight_ratio_col: str,
+    value_col: str,
+    magnitude: bool = True,
+    comfort_limit: bool | float = True,
+    ax=None,
+):
     """Chapter VI design chart: peak acceleration against alpha = v T_b / 2L, per weight ratio.
 
     Parameters
@@ -345,8 +425,14 @@ def plot_design_chart(df, alpha_col: str, weight_ratio_col: str, value_col: str,
     for w in sorted(df[weight_ratio_col].unique()):
         d = df[df[weight_ratio_col] == w].sort_values(alpha_col)
         y = d[value_col].to_numpy(dtype=float)
-        ax.plot(d[alpha_col].to_numpy(dtype=float), np.abs(y) if magnitude else y, marker="o",
-                markersize=4, label=f"weight ratio {w:g}", gid="curve")
+        ax.plot(
+            d[alpha_col].to_numpy(dtype=float),
+            np.abs(y) if magnitude else y,
+            marker="o",
+            markersize=4,
+            label=f"weight ratio {w:g}",
+            gid="curve",
+        )
     ax.set_xlabel(r"$\alpha = v\,T_b / 2L$")
     ax.set_ylabel(_peak_label(value_col, magnitude))
     if limit is not None:

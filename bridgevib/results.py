@@ -13,18 +13,20 @@ sagging.
 A *signed peak* is the value of largest magnitude with its sign, and the
 ``x_over_Lb`` at which it occurs (first occurrence on ties).
 """
+
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from .units import OUTPUT_UNITS
 from ._kernels import peaks as _peaks
+from .units import OUTPUT_UNITS
 
 __all__ = ["Result", "QUANTITIES", "signed_peak", "column_name"]
 
@@ -128,8 +130,7 @@ class Result:
         try:
             j = labels.index(location)
         except ValueError:
-            raise KeyError(f"{quantity!r} has no location {location!r}; "
-                           f"available: {', '.join(labels)}") from None
+            raise KeyError(f"{quantity!r} has no location {location!r}; available: {', '.join(labels)}") from None
         return values[:, j]
 
     def locations(self, quantity: str) -> tuple[str, ...]:
@@ -175,7 +176,8 @@ class Result:
                 v, x = pk * f, xo
             else:
                 pos = [locs[l] for l in labels]
-                v = np.full(nl, np.nan); x = np.full(nl, np.nan)
+                v = np.full(nl, np.nan)
+                x = np.full(nl, np.nan)
                 v[pos] = pk * f
                 x[pos] = xo
             cols[column_name(q, units)] = v
@@ -201,8 +203,12 @@ class Result:
                 frames.setdefault(loc, {})[col] = values[:, j] * f
         parts = []
         for loc, cols in frames.items():
-            d = {"step": np.arange(n), "time_s": self.time_s, "x_over_Lb": self.x_over_Lb,
-                 "location": np.full(n, loc, dtype=object)}
+            d = {
+                "step": np.arange(n),
+                "time_s": self.time_s,
+                "x_over_Lb": self.x_over_Lb,
+                "location": np.full(n, loc, dtype=object),
+            }
             d.update(cols)
             parts.append(pd.DataFrame(d))
         return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
@@ -218,14 +224,15 @@ class Result:
             lines.append(f"{loc:<16}{v * f:>22.4g}{self.x_over_Lb[i]:>8.2f}")
         return "\n".join(lines)
 
-    def to_parquet(self, directory: str | Path, stem: str = "case", units: str = "si",
-                   metadata: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
+    def to_parquet(
+        self, directory: str | Path, stem: str = "case", units: str = "si", metadata: Mapping[str, Any] | None = None
+    ) -> tuple[Path, Path]:
         """Write ``<stem>_peaks.parquet`` and ``<stem>_histories.parquet`` atomically."""
         from .io import write_parquet
+
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
-        meta = {"engine": self.engine, "status": self.status, "message": self.message,
-                "info": dict(self.info)}
+        meta = {"engine": self.engine, "status": self.status, "message": self.message, "info": dict(self.info)}
         if metadata:
             meta.update(metadata)
         p1 = write_parquet(self.peaks(units), directory / f"{stem}_peaks.parquet", meta)

@@ -6,6 +6,7 @@ the shortest natural period of the coupled system (eq. 2-82: the fixed-point ite
 linear system converges while (omega dt)^2 / 6 < 1, i.e. dt / T < sqrt(6) / (2 pi) =
 0.3898).  The engines keep that bound for their direct step solutions too, for accuracy.
 """
+
 from __future__ import annotations
 
 import math

@@ -25,14 +25,15 @@ wheel positions of every step before calling their kernels.
   abutments is removed, so that the deviation is measured from the line through
   the abutments and is zero at both ends.
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
-from .errors import InputError, check_int, check_nonnegative, check_positive, check_finite
+from .errors import InputError, check_finite, check_int, check_nonnegative, check_positive
 
 __all__ = [
     "SurfaceProfile",
@@ -57,7 +58,7 @@ class SurfaceProfile:
     def curvature(self, x) -> np.ndarray:  # pragma: no cover - interface
         raise NotImplementedError
 
-    def bind(self, span_lengths_m: Sequence[float]) -> "SurfaceProfile":
+    def bind(self, span_lengths_m: Sequence[float]) -> SurfaceProfile:
         """Return the profile fitted to a bridge of these spans (default: itself)."""
         return self
 
@@ -106,8 +107,9 @@ class HalfSineProfile(SurfaceProfile):
             check_positive("span_lengths_m", L)
 
     def bind(self, span_lengths_m):
-        return HalfSineProfile(int(self.waves_per_span), float(self.amplitude_m),
-                               tuple(float(L) for L in span_lengths_m))
+        return HalfSineProfile(
+            int(self.waves_per_span), float(self.amplitude_m), tuple(float(L) for L in span_lengths_m)
+        )
 
     def _local(self, x):
         if not self.span_lengths_m:
@@ -124,10 +126,12 @@ class HalfSineProfile(SurfaceProfile):
         x = np.asarray(x, dtype=float)
         if x.ndim == 2 and self.span_lengths_m:
             from ._kernels.surface import half_sine_elevation
+
             out = np.empty(x.shape)
             edges = np.concatenate([[0.0], np.cumsum(self.span_lengths_m)])
-            half_sine_elevation(np.ascontiguousarray(x), edges, float(self.amplitude_m),
-                                float(self.waves_per_span), out)
+            half_sine_elevation(
+                np.ascontiguousarray(x), edges, float(self.amplitude_m), float(self.waves_per_span), out
+            )
             return out
         s, L, on = self._local(x)
         n = self.waves_per_span
@@ -139,8 +143,7 @@ class HalfSineProfile(SurfaceProfile):
         return np.where(on, -self.amplitude_m * (n * np.pi / L) ** 2 * np.sin(n * np.pi * s), 0.0)
 
     def to_dict(self):
-        return {"type": "half_sine", "waves_per_span": int(self.waves_per_span),
-                "amplitude_m": float(self.amplitude_m)}
+        return {"type": "half_sine", "waves_per_span": int(self.waves_per_span), "amplitude_m": float(self.amplitude_m)}
 
 
 def _natural_spline_second_derivatives(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -189,14 +192,18 @@ class MeasuredProfile(SurfaceProfile):
         if x.ndim != 1 or x.size < 2:
             raise InputError("stations_m", list(self.stations_m), "a list of at least 2 stations")
         if y.shape != x.shape:
-            raise InputError("elevations_m", list(self.elevations_m),
-                             f"a list of {x.size} elevations (one per station)")
+            raise InputError(
+                "elevations_m", list(self.elevations_m), f"a list of {x.size} elevations (one per station)"
+            )
         if not np.all(np.isfinite(x)) or not np.all(np.isfinite(y)):
             raise InputError("stations_m", list(self.stations_m), "finite numbers")
         if np.any(np.diff(x) <= 0):
             i = int(np.argmax(np.diff(x) <= 0))
-            raise InputError("stations_m", list(self.stations_m),
-                             f"strictly increasing (station {i + 1} = {x[i + 1]} follows {x[i]})")
+            raise InputError(
+                "stations_m",
+                list(self.stations_m),
+                f"strictly increasing (station {i + 1} = {x[i + 1]} follows {x[i]})",
+            )
         object.__setattr__(self, "stations_m", tuple(x.tolist()))
         object.__setattr__(self, "elevations_m", tuple(y.tolist()))
         object.__setattr__(self, "_M", _natural_spline_second_derivatives(x, y))
@@ -224,8 +231,7 @@ class MeasuredProfile(SurfaceProfile):
         return self._eval(x, 2)
 
     def to_dict(self):
-        return {"type": "measured", "stations_m": list(self.stations_m),
-                "elevations_m": list(self.elevations_m)}
+        return {"type": "measured", "stations_m": list(self.stations_m), "elevations_m": list(self.elevations_m)}
 
 
 @dataclass(frozen=True)
@@ -281,6 +287,7 @@ class ISO8608Profile(SurfaceProfile):
 
     def bind(self, span_lengths_m):
         from dataclasses import replace
+
         return replace(self, length_m=float(np.sum(span_lengths_m)))
 
     def _components(self):
@@ -296,7 +303,7 @@ class ISO8608Profile(SurfaceProfile):
         arg = 2.0 * np.pi * np.multiply.outer(np.asarray(x, dtype=float), n) + phase
         if deriv == 0:
             return (amp * np.cos(arg)).sum(axis=-1)
-        return (-(2.0 * np.pi * n) ** 2 * amp * np.cos(arg)).sum(axis=-1)
+        return (-((2.0 * np.pi * n) ** 2) * amp * np.cos(arg)).sum(axis=-1)
 
     def elevation(self, x):
         if self.length_m <= 0:
@@ -314,9 +321,15 @@ class ISO8608Profile(SurfaceProfile):
         return np.where((x >= 0) & (x <= self.length_m), self._raw(x, 2), 0.0)
 
     def to_dict(self):
-        d = {"type": "iso8608", "road_class": self.road_class, "seed": int(self.seed),
-             "n_min_cycles_m": self.n_min_cycles_m, "n_max_cycles_m": self.n_max_cycles_m,
-             "n_harmonics": int(self.n_harmonics), "waviness": self.waviness}
+        d = {
+            "type": "iso8608",
+            "road_class": self.road_class,
+            "seed": int(self.seed),
+            "n_min_cycles_m": self.n_min_cycles_m,
+            "n_max_cycles_m": self.n_max_cycles_m,
+            "n_harmonics": int(self.n_harmonics),
+            "waviness": self.waviness,
+        }
         if self.gd_n0_m3 is not None:
             d["gd_n0_m3"] = self.gd_n0_m3
         return d
@@ -325,22 +338,25 @@ class ISO8608Profile(SurfaceProfile):
 def surface_from_dict(d: dict, where: str = "[surface]") -> SurfaceProfile:
     """Build a profile from a case-file table (see the README's schema)."""
     from .units import parse_quantity
+
     d = dict(d)
     kind = d.pop("type", "level")
     allowed = {
         "level": set(),
         "half_sine": {"waves_per_span", "amplitude_m", "amplitude_in", "amplitude_ft", "amplitude_mm"},
         "measured": {"stations_m", "stations_ft", "elevations_m", "elevations_in", "elevations_mm"},
-        "iso8608": {"road_class", "seed", "gd_n0_m3", "n_min_cycles_m", "n_max_cycles_m",
-                    "n_harmonics", "waviness"},
+        "iso8608": {"road_class", "seed", "gd_n0_m3", "n_min_cycles_m", "n_max_cycles_m", "n_harmonics", "waviness"},
     }
     if kind not in allowed:
         raise InputError("type", kind, "one of " + ", ".join(repr(k) for k in allowed), where)
     unknown = sorted(set(d) - allowed[kind])
     if unknown:
-        raise InputError(unknown[0], d[unknown[0]],
-                         f"a known key of a '{kind}' surface ({', '.join(sorted(allowed[kind])) or 'none'})",
-                         where)
+        raise InputError(
+            unknown[0],
+            d[unknown[0]],
+            f"a known key of a '{kind}' surface ({', '.join(sorted(allowed[kind])) or 'none'})",
+            where,
+        )
     if kind == "level":
         return LevelSurface()
     if kind == "half_sine":

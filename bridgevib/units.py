@@ -5,33 +5,40 @@ Case files and grids name every dimensional input with a unit suffix
 turns a mapping of such keys into SI values.  Output columns carry their unit in
 their name (``acceleration_m_s2`` or, on request, ``acceleration_in_s2``).
 """
+
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from .errors import InputError
 
-FT = 0.3048                 # m
-IN = 0.0254                 # m
-KIP = 4448.2216152605       # N
+FT = 0.3048  # m
+IN = 0.0254  # m
+KIP = 4448.2216152605  # N
 LBF = KIP / 1000.0
-MPH = 0.44704               # m/s
+MPH = 0.44704  # m/s
 KMH = 1.0 / 3.6
-KSI = KIP / IN**2           # Pa
+KSI = KIP / IN**2  # Pa
 PSI = KSI / 1000.0
-G = 9.80665                 # m/s^2 (standard gravity)
-G_IN_S2 = G / IN            # 386.09 in/s^2
+G = 9.80665  # m/s^2 (standard gravity)
+G_IN_S2 = G / IN  # 386.09 in/s^2
 
 # dimension -> {suffix: factor to SI}
 UNITS: dict[str, dict[str, float]] = {
     "length": {"m": 1.0, "ft": FT, "in": IN, "mm": 1e-3, "cm": 1e-2},
     "speed": {"m_s": 1.0, "mph": MPH, "km_h": KMH, "ft_s": FT},
     "force": {"N": 1.0, "kN": 1e3, "kip": KIP, "kips": KIP, "lbf": LBF},
-    "force_per_length": {"N_m": 1.0, "kN_m": 1e3, "kip_ft": KIP / FT, "k_per_ft": KIP / FT,
-                         "kip_in": KIP / IN, "lbf_ft": LBF / FT},
+    "force_per_length": {
+        "N_m": 1.0,
+        "kN_m": 1e3,
+        "kip_ft": KIP / FT,
+        "k_per_ft": KIP / FT,
+        "kip_in": KIP / IN,
+        "lbf_ft": LBF / FT,
+    },
     "mass_per_length": {"kg_m": 1.0},
-    "stiffness": {"N_m": 1.0, "kN_m": 1e3, "kip_in": KIP / IN, "kips_in": KIP / IN,
-                  "lbf_in": LBF / IN},
+    "stiffness": {"N_m": 1.0, "kN_m": 1e3, "kip_in": KIP / IN, "kips_in": KIP / IN, "lbf_in": LBF / IN},
     "modulus": {"Pa": 1.0, "MPa": 1e6, "GPa": 1e9, "ksi": KSI, "psi": PSI},
     "second_moment": {"m4": 1.0, "in4": IN**4, "mm4": 1e-12},
     "area": {"m2": 1.0, "in2": IN**2, "mm2": 1e-6},
@@ -67,8 +74,9 @@ def from_si(value, dimension: str, unit: str):
     return value / UNITS[dimension][unit]
 
 
-def parse_quantity(table: Mapping[str, Any], name: str, dimension: str, where: str,
-                   default: float | None = None, required: bool = True):
+def parse_quantity(
+    table: Mapping[str, Any], name: str, dimension: str, where: str, default: float | None = None, required: bool = True
+):
     """Read field ``name`` from ``table`` whatever unit suffix it carries.
 
     Exactly one of ``name_<suffix>`` may be present (suffix from :data:`UNITS`).

@@ -16,10 +16,10 @@ Python API::
 
 Command line: ``sweep list``, ``sweep plan GRID``, ``sweep run GRID``.
 """
+
 from __future__ import annotations
 
 from ._version import __version__
-
 from .errors import GridError, SweepError
 from .execution import run, run_plan
 from .grid import DEFAULT_MAX_CASES, canonical_json, case_id, expand_values, list_grids, resolve_grid
@@ -32,6 +32,22 @@ def plan(grid_path, builder=None, max_cases=None) -> Plan:
     return make_plan(grid_path, builder=builder, max_cases=max_cases)
 
 
-__all__ = ["plan", "run", "load", "Plan", "CaseSpec", "SweepSummary", "GridError", "SweepError",
-           "case_id", "canonical_json", "expand_values", "list_grids", "resolve_grid", "run_plan",
-           "default_out_dir", "DEFAULT_MAX_CASES", "__version__"]
+__all__ = [
+    "plan",
+    "run",
+    "load",
+    "Plan",
+    "CaseSpec",
+    "SweepSummary",
+    "GridError",
+    "SweepError",
+    "case_id",
+    "canonical_json",
+    "expand_values",
+    "list_grids",
+    "resolve_grid",
+    "run_plan",
+    "default_out_dir",
+    "DEFAULT_MAX_CASES",
+    "__version__",
+]

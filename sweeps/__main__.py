@@ -1,4 +1,5 @@
 """``python -m sweeps`` is the ``sweep`` command."""
+
 import sys
 
 from .cli import main

@@ -15,9 +15,11 @@ Exit status: 0 when every case ran; 1 when any case failed (the failures are
 recorded in the dataset and listed); 2 for a bad grid or bad options (nothing
 was computed).
 """
+
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import tomllib
 
@@ -35,8 +37,8 @@ def _parser() -> argparse.ArgumentParser:
     from bridgevib._version import __version__ as bridgevib_version
 
     from ._version import __version__
-    p.add_argument("--version", action="version",
-                   version=f"sweep {__version__} (bridgevib {bridgevib_version})")
+
+    p.add_argument("--version", action="version", version=f"sweep {__version__} (bridgevib {bridgevib_version})")
     sub = p.add_subparsers(dest="cmd", required=True)
 
     sub.add_parser("list", help="list the grids shipped with the package")
@@ -47,27 +49,41 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--jobs", "-j", type=int, default=None, help="jobs for the estimate (default: cores)")
     pp.add_argument("--no-time", action="store_true", help="do not time a sample case")
     pp.add_argument("--max-cases", type=int, default=None, help="raise the grid's max_cases limit")
-    pp.add_argument("--builder", default=None, metavar="MODULE:FUNCTION",
-                    help="case builder (default bridgevib.case:build_case)")
+    pp.add_argument(
+        "--builder", default=None, metavar="MODULE:FUNCTION", help="case builder (default bridgevib.case:build_case)"
+    )
 
     pr = sub.add_parser("run", help="run a grid and write its Parquet dataset")
     pr.add_argument("grid")
-    pr.add_argument("--out", "-o", default=None, metavar="DIR",
-                    help="output folder (default ./sweep-results/<grid file stem>/)")
-    pr.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: every core, or this process alone when the cases would take under 3 s)")
-    pr.add_argument("--batch-size", type=int, default=None, metavar="K",
-                    help="cases per task (default: about n/(8 jobs), 1 to 128)")
+    pr.add_argument(
+        "--out", "-o", default=None, metavar="DIR", help="output folder (default ./sweep-results/<grid file stem>/)"
+    )
+    pr.add_argument(
+        "--jobs",
+        "-j",
+        type=int,
+        default=None,
+        help="worker processes (default: every core, or this process alone when the cases would take under 3 s)",
+    )
+    pr.add_argument(
+        "--batch-size", type=int, default=None, metavar="K", help="cases per task (default: about n/(8 jobs), 1 to 128)"
+    )
     g = pr.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="run only the cases missing from DIR/parts")
     g.add_argument("--overwrite", action="store_true", help="delete earlier results in DIR first")
     pr.add_argument("--quiet", "-q", action="store_true", help="no progress bar, summary only")
     pr.add_argument("--histories", action="store_true", help="also write the full histories")
     pr.add_argument("--backend", choices=("loky", "dask"), default="loky")
-    pr.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                    help="Dask scheduler address (tcp://host:8786) for --backend dask")
+    pr.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="Dask scheduler address (tcp://host:8786) for --backend dask",
+    )
     pr.add_argument("--max-cases", type=int, default=None, help="raise the grid's max_cases limit")
-    pr.add_argument("--builder", default=None, metavar="MODULE:FUNCTION",
-                    help="case builder (default bridgevib.case:build_case)")
+    pr.add_argument(
+        "--builder", default=None, metavar="MODULE:FUNCTION", help="case builder (default bridgevib.case:build_case)"
+    )
     prp = sub.add_parser("report", help="figures and a summary page for a sweep's results")
     prp.add_argument("results", help="a sweep output folder or its results.parquet")
     prp.add_argument("--out", "-o", default=None, metavar="DIR", help="default RESULTS/report/")
@@ -76,6 +92,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _cmd_report(a) -> int:
     from .report import write_sweep_report
+
     page = write_sweep_report(a.results, a.out)
     print(f"report: {page}")
     return 0
@@ -100,6 +117,7 @@ def _cmd_list() -> int:
 
 def _cmd_plan(a) -> int:
     import os
+
     plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases)
     eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
     print(f"grid {plan.name} ({plan.grid_path})")
@@ -111,16 +129,21 @@ def _cmd_plan(a) -> int:
     print(plan.preview(a.preview))
     if not a.no_time and len(plan):
         from .execution import AUTO_IN_PROCESS_S
+
         jobs = a.jobs or os.cpu_count() or 1
         est = plan.estimate(jobs=jobs, builder=a.builder)
         per = ", ".join(f"{e} {t:.3g} s" for e, t in est["per_engine_s"].items())
         if a.jobs is None and est["serial_s"] < AUTO_IN_PROCESS_S:
             # what `sweep run` without --jobs does with a sweep this short
-            print(f"estimated run time: ~{_fmt_s(est['serial_s'])} in this process, too short to gain from "
-                  f"workers (one case measured per engine: {per})")
+            print(
+                f"estimated run time: ~{_fmt_s(est['serial_s'])} in this process, too short to gain from "
+                f"workers (one case measured per engine: {per})"
+            )
         else:
-            print(f"estimated run time: ~{_fmt_s(est['total_s'])} on {jobs} job(s) "
-                  f"({_fmt_s(est['serial_s'])} serial; one case measured per engine: {per})")
+            print(
+                f"estimated run time: ~{_fmt_s(est['total_s'])} on {jobs} job(s) "
+                f"({_fmt_s(est['serial_s'])} serial; one case measured per engine: {per})"
+            )
         for e, msg in est["sample_failed"].items():
             print(f"  note: the sampled {e} case failed: {msg}")
     print(f"output would go to {default_out_dir(plan)}")
@@ -132,9 +155,19 @@ def _cmd_run(a) -> int:
     if not a.quiet:
         eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
         print(f"{plan.name}: {len(plan)} cases ({eng}), all validated.", file=sys.stderr)
-    s = run_plan(plan, out=a.out, jobs=a.jobs, batch_size=a.batch_size, resume=a.resume,
-                 overwrite=a.overwrite, histories=a.histories, backend=a.backend,
-                 scheduler=a.scheduler, quiet=a.quiet, builder=a.builder)
+    s = run_plan(
+        plan,
+        out=a.out,
+        jobs=a.jobs,
+        batch_size=a.batch_size,
+        resume=a.resume,
+        overwrite=a.overwrite,
+        histories=a.histories,
+        backend=a.backend,
+        scheduler=a.scheduler,
+        quiet=a.quiet,
+        builder=a.builder,
+    )
     print(s.report())
     return 0 if s.ok else 1
 
@@ -153,14 +186,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sweep: error: {e}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `sweep plan GRID | head`
-        try:
+        with contextlib.suppress(Exception):
             sys.stdout = None
-        except Exception:  # noqa: BLE001
-            pass
         return 0
     except KeyboardInterrupt:
-        print("sweep: interrupted; finished batches are kept (sweep run --resume finishes the sweep)",
-              file=sys.stderr)
+        print("sweep: interrupted; finished batches are kept (sweep run --resume finishes the sweep)", file=sys.stderr)
         return 130
 
 

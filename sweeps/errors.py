@@ -1,6 +1,7 @@
 """The errors of the sweep engine: a bad grid (:class:`GridError`, before any computing) and a
 sweep that cannot start or finish (:class:`SweepError`; a case that fails is not an error of
 the sweep: it is recorded in the dataset)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -19,8 +20,15 @@ class GridError(InputError):
     ``.__cause__`` when a case was rejected by the case builder.
     """
 
-    def __init__(self, file: str | Path, parameter: str, value: Any = None, allowed: str = "",
-                 context: str | None = None, message: str | None = None):
+    def __init__(
+        self,
+        file: str | Path,
+        parameter: str,
+        value: Any = None,
+        allowed: str = "",
+        context: str | None = None,
+        message: str | None = None,
+    ):
         self.file = str(file)
         self.parameter = parameter
         self.value = value
@@ -29,7 +37,6 @@ class GridError(InputError):
         if message is None:
             message = f"The '{parameter}' parameter must be {allowed}; got {value!r}."
         BridgevibError.__init__(self, f"{self.where}: {message}")
-
 
 
 class SweepError(BridgevibError, RuntimeError):

@@ -1,15 +1,17 @@
 """Running a plan: in this process, on local workers (joblib/loky; each writes its own part
 files) or on a Dask cluster (joblib's Dask backend); a worker that dies is isolated to its case
 (``WorkerCrashed``).  :func:`run` and :func:`run_plan` are the sweep's entry points."""
+
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import math
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import pandas as pd
 import pyarrow as pa
@@ -18,9 +20,22 @@ import pyarrow.parquet as pq
 from .errors import SweepError
 from .planning import CaseSpec, Plan, make_plan
 from .progress import Progress
-from .rows import _failed_frame, run_batch, spec_dict as _spec_dict
-from .storage import (SweepSummary, _OutLock, _clean_tmp, _consolidate, _done_ids, _part_files, _part_name,
-                      _provenance, _summarise, _write_json_atomic, default_out_dir, write_batch)
+from .rows import _failed_frame, run_batch
+from .rows import spec_dict as _spec_dict
+from .storage import (
+    SweepSummary,
+    _clean_tmp,
+    _consolidate,
+    _done_ids,
+    _OutLock,
+    _part_files,
+    _part_name,
+    _provenance,
+    _summarise,
+    _write_json_atomic,
+    default_out_dir,
+    write_batch,
+)
 
 __all__ = ["run", "run_plan", "AUTO_IN_PROCESS_S"]
 
@@ -38,7 +53,6 @@ def _auto_batch(n: int, jobs: int) -> int:
     return max(1, min(128, math.ceil(n / max(1, jobs * 8))))
 
 
-
 @dataclass(frozen=True)
 class _Written:
     """What a worker that wrote its own part file sends back."""
@@ -47,8 +61,9 @@ class _Written:
     n_failed: int
 
 
-def run_batch_to_files(specs: list[dict], builder, histories: bool, name: str, parts_dir: str,
-                       hist_dir: str | None, part_meta: dict) -> _Written:
+def run_batch_to_files(
+    specs: list[dict], builder, histories: bool, name: str, parts_dir: str, hist_dir: str | None, part_meta: dict
+) -> _Written:
     """Run a batch in a worker on this machine and write its part file there (the parent
     then only counts): the parent's work per batch stays small, so that it does not limit
     the workers."""
@@ -57,11 +72,21 @@ def run_batch_to_files(specs: list[dict], builder, histories: bool, name: str, p
     return _Written(specs[0]["case_id"], nf)
 
 
-def run_plan(plan: Plan, out: str | Path | None = None, jobs: int | None = None,
-             batch_size: int | None = None, resume: bool = False, overwrite: bool = False,
-             histories: bool = False, backend: str = "loky", scheduler: str | None = None,
-             quiet: bool = True, builder: Callable | str | None = None,
-             progress_stream=None, warm: bool = True) -> SweepSummary:
+def run_plan(
+    plan: Plan,
+    out: str | Path | None = None,
+    jobs: int | None = None,
+    batch_size: int | None = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    histories: bool = False,
+    backend: str = "loky",
+    scheduler: str | None = None,
+    quiet: bool = True,
+    builder: Callable | str | None = None,
+    progress_stream=None,
+    warm: bool = True,
+) -> SweepSummary:
     """Run a validated :class:`~sweeps.planning.Plan`; see :func:`sweeps.run`.
 
     The output folder is locked (``DIR/.sweep.lock``, holding the pid and host) for the
@@ -75,21 +100,47 @@ def run_plan(plan: Plan, out: str | Path | None = None, jobs: int | None = None,
     out = Path(out) if out is not None else default_out_dir(plan)
     out.mkdir(parents=True, exist_ok=True)
     with _OutLock(out):
-        return _run_plan(plan, out, jobs=jobs, batch_size=batch_size, resume=resume,
-                         overwrite=overwrite, histories=histories, backend=backend,
-                         scheduler=scheduler, quiet=quiet, builder=builder,
-                         progress_stream=progress_stream, warm=warm)
+        return _run_plan(
+            plan,
+            out,
+            jobs=jobs,
+            batch_size=batch_size,
+            resume=resume,
+            overwrite=overwrite,
+            histories=histories,
+            backend=backend,
+            scheduler=scheduler,
+            quiet=quiet,
+            builder=builder,
+            progress_stream=progress_stream,
+            warm=warm,
+        )
 
 
-def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histories, backend,
-              scheduler, quiet, builder, progress_stream, warm) -> SweepSummary:
+def _run_plan(
+    plan: Plan,
+    out: Path,
+    jobs,
+    batch_size,
+    resume,
+    overwrite,
+    histories,
+    backend,
+    scheduler,
+    quiet,
+    builder,
+    progress_stream,
+    warm,
+) -> SweepSummary:
     t_start = time.perf_counter()
     parts_dir, hist_dir = out / "parts", out / "histories"
     existing = _part_files(parts_dir) or (out / "results.parquet").exists()
     if existing and not resume:
         if not overwrite:
-            raise SweepError(f"{out} already holds results of a sweep; pass --resume to finish it "
-                             f"(only missing cases run) or --overwrite to start again.")
+            raise SweepError(
+                f"{out} already holds results of a sweep; pass --resume to finish it "
+                f"(only missing cases run) or --overwrite to start again."
+            )
         for f in _part_files(parts_dir) + _part_files(hist_dir):
             f.unlink()
         for f in (out / "results.parquet", out / "histories.parquet"):
@@ -105,10 +156,8 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
         # a case whose histories are missing (earlier run without --histories) runs again
         hdone = set()
         for f in _part_files(hist_dir):
-            try:
+            with contextlib.suppress(Exception):  # an unreadable part is not trusted
                 hdone.update(pq.read_table(f, columns=["case_id"]).column("case_id").to_pylist())
-            except Exception:  # noqa: BLE001
-                pass
         failed_ok = set()
         for f in _part_files(parts_dir):
             try:
@@ -141,20 +190,17 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
         raise SweepError(f"batch size must be >= 1; got {bs}")
     build_ref = builder if builder is not None else plan.builder
 
-    meta_base = {"jobs": jobs, "backend": backend, "batch_size": bs, "histories": histories,
-                 "scheduler": scheduler}
-    manifest = _provenance(plan, dict(meta_base, state="running", case_ids=plan.case_ids,
-                                      out_dir=str(out)))
+    meta_base = {"jobs": jobs, "backend": backend, "batch_size": bs, "histories": histories, "scheduler": scheduler}
+    manifest = _provenance(plan, dict(meta_base, state="running", case_ids=plan.case_ids, out_dir=str(out)))
     _write_json_atomic(out / "sweep.json", manifest)
     part_meta = _provenance(plan, meta_base)
 
-    prog = Progress(total=len(plan), done=n_resumed, label=plan.stem, enabled=not quiet,
-                    stream=progress_stream)
+    prog = Progress(total=len(plan), done=n_resumed, label=plan.stem, enabled=not quiet, stream=progress_stream)
     n_failed_now = 0
 
     def write(peaks, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:  # peaks: table, frame or _Written
         nonlocal n_failed_now
-        if isinstance(peaks, _Written):        # the worker wrote the part itself
+        if isinstance(peaks, _Written):  # the worker wrote the part itself
             nf = peaks.n_failed
         else:
             nf = write_batch(peaks, hist, _part_name(specs), parts_dir, hist_dir if histories else None, part_meta)
@@ -181,14 +227,14 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
                 for sp in sps:
                     t = time.perf_counter()
                     res = run_batch([_spec_dict(sp)], build_ref, histories, as_table=True)
-                    per[eng] = time.perf_counter() - t       # the case, not its part file
+                    per[eng] = time.perf_counter() - t  # the case, not its part file
                     write(*res, [sp])
             firsts = {sp.case_id for sps in first.values() for sp in sps}
             specs = [sp for sp in specs if sp.case_id not in firsts]
             if sum(per[sp.engine] for sp in specs) < AUTO_IN_PROCESS_S:
                 jobs = 1
                 bs = int(batch_size) if batch_size else _auto_batch(len(specs), 1)
-            warm = False              # the kernels are in the disk cache now
+            warm = False  # the kernels are in the disk cache now
         if specs and warm and jobs > 1 and backend in ("loky", "dask"):
             # first round: the first case of each engine alone, so that one worker compiles
             # (or loads) the Numba kernels into their on-disk cache before the others need them
@@ -212,14 +258,29 @@ def _run_plan(plan: Plan, out: Path, jobs, batch_size, resume, overwrite, histor
     failures, n_ex, n_rated, worst = _summarise(plan, path)
     wall = time.perf_counter() - t_start
     summary = SweepSummary(
-        grid=plan.name, out_dir=out, results_path=path, n_cases=len(plan), n_run=len(todo),
-        n_resumed=n_resumed, n_failed=len(failures), wall_time_s=wall, jobs=jobs,
+        grid=plan.name,
+        out_dir=out,
+        results_path=path,
+        n_cases=len(plan),
+        n_run=len(todo),
+        n_resumed=n_resumed,
+        n_failed=len(failures),
+        wall_time_s=wall,
+        jobs=jobs,
         backend="in-process" if jobs == 1 and backend != "dask" else backend,
-        batch_size=bs, failures=failures, n_exceeding=n_ex, n_rated=n_rated, worst=worst,
-        histories_path=(out / "histories.parquet") if histories and (out / "histories.parquet").exists()
-        else None)
-    manifest.update(state="complete", n_failed=len(failures), wall_time_s=wall,
-                    finished_utc=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"))
+        batch_size=bs,
+        failures=failures,
+        n_exceeding=n_ex,
+        n_rated=n_rated,
+        worst=worst,
+        histories_path=(out / "histories.parquet") if histories and (out / "histories.parquet").exists() else None,
+    )
+    manifest.update(
+        state="complete",
+        n_failed=len(failures),
+        wall_time_s=wall,
+        finished_utc=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+    )
     _write_json_atomic(out / "sweep.json", manifest)
     return summary
 
@@ -239,8 +300,16 @@ def _batches(specs: list[CaseSpec], bs: int) -> list[list[CaseSpec]]:
     return out
 
 
-def _dispatch(rounds: list[list[list[CaseSpec]]], builder, histories: bool, jobs: int, backend: str,
-              scheduler: str | None, write, files=None) -> None:
+def _dispatch(
+    rounds: list[list[list[CaseSpec]]],
+    builder,
+    histories: bool,
+    jobs: int,
+    backend: str,
+    scheduler: str | None,
+    write,
+    files=None,
+) -> None:
     """Run the batches of each round (one task per batch) and ``write`` each result.  A
     batch's case dicts are made when joblib takes its task (at most 2 x jobs ahead).  Local
     workers (loky) write their part files themselves (``files``: parts folder, histories
@@ -251,21 +320,21 @@ def _dispatch(rounds: list[list[list[CaseSpec]]], builder, histories: bool, jobs
         return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories, True) for b in batches)
 
     def local_tasks(batches):
-        return (delayed(run_batch_to_files)([_spec_dict(c) for c in b], builder, histories, _part_name(b), *files)
-                for b in batches)
+        return (
+            delayed(run_batch_to_files)([_spec_dict(c) for c in b], builder, histories, _part_name(b), *files)
+            for b in batches
+        )
 
     if backend == "dask":
         try:
             from distributed import Client, LocalCluster
         except ImportError:
-            raise SweepError("the dask backend needs dask[distributed]: "
-                             "pip install 'bridgevib[dask]'") from None
+            raise SweepError("the dask backend needs dask[distributed]: pip install 'bridgevib[dask]'") from None
         cluster = None
         if scheduler:
             client = Client(scheduler)
         else:
-            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0")
+            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0")
             client = Client(cluster)
         try:
             with parallel_config(backend="dask"):
@@ -291,10 +360,12 @@ def _worker_died_errors() -> tuple:
     errs: list = []
     try:
         from joblib.externals.loky.process_executor import TerminatedWorkerError
+
         errs.append(TerminatedWorkerError)
     except ImportError:  # pragma: no cover
         pass
     from concurrent.futures.process import BrokenProcessPool
+
     errs.append(BrokenProcessPool)
     return tuple(errs)
 
@@ -305,14 +376,14 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks) -> 
     second death the rest run one at a time in a single worker, so that the case that
     kills its worker is found and recorded as failed (``WorkerCrashed``)."""
     from joblib import Parallel, parallel_config
+
     died = _worker_died_errors()
     pending = list(batches)
-    for attempt in range(2):
+    for _attempt in range(2):
         written: set[str] = set()
         try:
             with parallel_config(backend=backend, n_jobs=jobs):
-                par = Parallel(n_jobs=jobs, return_as="generator_unordered", batch_size=1,
-                               pre_dispatch="2*n_jobs")
+                par = Parallel(n_jobs=jobs, return_as="generator_unordered", batch_size=1, pre_dispatch="2*n_jobs")
                 for (peaks, hist), b in _zip_results(par, tasks(pending), pending):
                     write(peaks, hist, b)
                     written.add(b[0].case_id)
@@ -321,6 +392,7 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks) -> 
             pending = [[sp] for b in pending if b[0].case_id not in written for sp in b]
     # one case at a time in a private single-worker pool (not joblib's shared executor)
     from joblib.externals.loky import ProcessPoolExecutor
+
     ex = None
     try:
         for b in pending:
@@ -329,8 +401,15 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks) -> 
             try:
                 peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, True).result()
             except died as e:
-                peaks, hist = _failed_frame(_spec_dict(b[0]), builder, "WorkerCrashed",
-                                            f"the worker process died while running this case ({e})"), None
+                peaks, hist = (
+                    _failed_frame(
+                        _spec_dict(b[0]),
+                        builder,
+                        "WorkerCrashed",
+                        f"the worker process died while running this case ({e})",
+                    ),
+                    None,
+                )
                 ex.shutdown(wait=False)
                 ex = None
             write(peaks, hist, b)
@@ -352,11 +431,20 @@ def _zip_results(par, tasks, batches):
 
 
 # ---------------------------------------------------------------------- API
-def run(grid: str | Path, out: str | Path | None = None, jobs: int | None = None,
-        batch_size: int | None = None, resume: bool = False, overwrite: bool = False,
-        histories: bool = False, backend: str = "loky", scheduler: str | None = None,
-        quiet: bool = True, builder: Callable | str | None = None,
-        max_cases: int | None = None) -> SweepSummary:
+def run(
+    grid: str | Path,
+    out: str | Path | None = None,
+    jobs: int | None = None,
+    batch_size: int | None = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    histories: bool = False,
+    backend: str = "loky",
+    scheduler: str | None = None,
+    quiet: bool = True,
+    builder: Callable | str | None = None,
+    max_cases: int | None = None,
+) -> SweepSummary:
     """Plan, validate and run a grid; write and consolidate its Parquet dataset.
 
     Parameters
@@ -395,6 +483,16 @@ def run(grid: str | Path, out: str | Path | None = None, jobs: int | None = None
         with ``status == "failed"`` and NaN values.
     """
     plan = make_plan(grid, builder=builder, max_cases=max_cases)
-    return run_plan(plan, out=out, jobs=jobs, batch_size=batch_size, resume=resume,
-                    overwrite=overwrite, histories=histories, backend=backend, scheduler=scheduler,
-                    quiet=quiet, builder=builder)
+    return run_plan(
+        plan,
+        out=out,
+        jobs=jobs,
+        batch_size=batch_size,
+        resume=resume,
+        overwrite=overwrite,
+        histories=histories,
+        backend=backend,
+        scheduler=scheduler,
+        quiet=quiet,
+        builder=builder,
+    )

@@ -54,6 +54,7 @@ Columns: besides every entry of ``case.parameters()``, the dataset carries the
 value of every path the grid varies or sets (``CaseSpec.values``) as
 ``<table>_<key>`` when the engine does not report it under that name.
 """
+
 from __future__ import annotations
 
 import copy
@@ -61,18 +62,26 @@ import hashlib
 import json
 import math
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from .errors import GridError
 
-__all__ = ["case_id", "canonical_json", "expand_values", "resolve_grid", "list_grids", "load_grid", "copy_tree",
-           "DEFAULT_MAX_CASES"]
+__all__ = [
+    "case_id",
+    "canonical_json",
+    "expand_values",
+    "resolve_grid",
+    "list_grids",
+    "load_grid",
+    "copy_tree",
+    "DEFAULT_MAX_CASES",
+]
 
 DEFAULT_MAX_CASES = 10_000
 
-_TOP_KEYS = {"name", "description", "max_cases", "base", "set", "product", "zip", "cases",
-             "study", "report"}
+_TOP_KEYS = {"name", "description", "max_cases", "base", "set", "product", "zip", "cases", "study", "report"}
 _STUDY_KEYS = {"name", "description", "base", "set", "product", "zip", "cases"}
 _REPORT_KEYS = {"group_by"}
 _RANGE_KEYS = {"start", "stop", "step", "num", "scale"}
@@ -102,8 +111,7 @@ def _normalise(obj: Any) -> Any:
 
 def canonical_json(d: Mapping[str, Any]) -> str:
     """Canonical JSON of a case dict: keys sorted, no spaces, integral floats as ints."""
-    return json.dumps(_normalise(d), sort_keys=True, separators=(",", ":"), ensure_ascii=False,
-                      allow_nan=True)
+    return json.dumps(_normalise(d), sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=True)
 
 
 def case_id(d: Mapping[str, Any]) -> str:
@@ -131,13 +139,22 @@ def expand_values(spec: Any, key: str, file: str, context: str) -> list:
             raise GridError(file, key, spec, "a non-empty list of values or a range table", context)
         return list(spec)
     if not isinstance(spec, dict):
-        raise GridError(file, key, spec,
-                        "a list of values or a range table {start, stop, step} or "
-                        "{start, stop, num, scale}", context)
+        raise GridError(
+            file,
+            key,
+            spec,
+            "a list of values or a range table {start, stop, step} or {start, stop, num, scale}",
+            context,
+        )
     unknown = sorted(set(spec) - _RANGE_KEYS)
     if unknown:
-        raise GridError(file, f"{key}.{unknown[0]}", spec[unknown[0]],
-                        "absent: a range table has only start, stop, step, num and scale", context)
+        raise GridError(
+            file,
+            f"{key}.{unknown[0]}",
+            spec[unknown[0]],
+            "absent: a range table has only start, stop, step, num and scale",
+            context,
+        )
     for k in ("start", "stop"):
         if k not in spec:
             raise GridError(file, f"{key}.{k}", None, "given (a range needs start and stop)", context)
@@ -155,12 +172,15 @@ def expand_values(spec: Any, key: str, file: str, context: str) -> list:
     if has_step:
         step = spec["step"]
         if scale != "linear":
-            raise GridError(file, f"{key}.scale", scale, "'linear' with step (use num for a log range)",
-                            context)
-        if isinstance(step, bool) or not isinstance(step, (int, float)) or not math.isfinite(step) \
-                or step == 0 or (stop - start) * step < 0:
-            raise GridError(file, f"{key}.step", step,
-                            "a finite number, not 0, of the sign of stop - start", context)
+            raise GridError(file, f"{key}.scale", scale, "'linear' with step (use num for a log range)", context)
+        if (
+            isinstance(step, bool)
+            or not isinstance(step, (int, float))
+            or not math.isfinite(step)
+            or step == 0
+            or (stop - start) * step < 0
+        ):
+            raise GridError(file, f"{key}.step", step, "a finite number, not 0, of the sign of stop - start", context)
         ints = ints and isinstance(step, int)
         n = int(math.floor((stop - start) / step + 1e-9)) + 1
         if n > 10_000_000:
@@ -176,8 +196,7 @@ def expand_values(spec: Any, key: str, file: str, context: str) -> list:
             if not (start > 0 and stop > 0):
                 raise GridError(file, key, spec, "a log range with start > 0 and stop > 0", context)
             a, b = math.log(start), math.log(stop)
-            vals = [math.exp(a + (b - a) * i / (num - 1)) if num > 1 else float(start)
-                    for i in range(num)]
+            vals = [math.exp(a + (b - a) * i / (num - 1)) if num > 1 else float(start) for i in range(num)]
             vals[0] = float(start)
             if num > 1:
                 vals[-1] = float(stop)
@@ -224,11 +243,10 @@ def _flatten_set(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, 
 def _set_path(d: dict, path: str, value: Any, file: str, context: str) -> None:
     parts = path.split(".")
     if any(p == "" for p in parts):
-        raise GridError(file, path, value, "a dotted path of case keys such as 'vehicle.speed_mph'",
-                        context)
+        raise GridError(file, path, value, "a dotted path of case keys such as 'vehicle.speed_mph'", context)
     cur: Any = d
     for i, p in enumerate(parts[:-1]):
-        where = ".".join(parts[:i + 1])
+        where = ".".join(parts[: i + 1])
         if isinstance(cur, dict):
             nxt = cur.get(p)
             if nxt is None:
@@ -236,22 +254,30 @@ def _set_path(d: dict, path: str, value: Any, file: str, context: str) -> None:
             cur = nxt
         elif isinstance(cur, list):
             if not p.isdigit() or int(p) >= len(cur):
-                raise GridError(file, path, value,
-                                f"a path that names an input (the list '{'.'.join(parts[:i])}' has "
-                                f"{len(cur)} items)", context)
+                raise GridError(
+                    file,
+                    path,
+                    value,
+                    f"a path that names an input (the list '{'.'.join(parts[:i])}' has {len(cur)} items)",
+                    context,
+                )
             cur = cur[int(p)]
         else:
-            raise GridError(file, path, value,
-                            f"a path that names an input ('{'.'.join(parts[:i])}' is a value, not a table)",
-                            context)
+            raise GridError(
+                file,
+                path,
+                value,
+                f"a path that names an input ('{'.'.join(parts[:i])}' is a value, not a table)",
+                context,
+            )
         if not isinstance(cur, (dict, list)):
-            raise GridError(file, path, value,
-                            f"a path that names an input ('{where}' is a value, not a table)", context)
+            raise GridError(
+                file, path, value, f"a path that names an input ('{where}' is a value, not a table)", context
+            )
     last = parts[-1]
     if isinstance(cur, list):
         if not last.isdigit() or int(last) >= len(cur):
-            raise GridError(file, path, value, "a path that names an input (list index out of range)",
-                            context)
+            raise GridError(file, path, value, "a path that names an input (list index out of range)", context)
         cur[int(last)] = copy_tree(value)
     else:
         cur[last] = copy_tree(value)
@@ -305,27 +331,34 @@ def resolve_grid(arg: str | Path) -> Path:
         if parts and parts[0] == "grids":
             parts = parts[1:]
     cand = _grids_dir().joinpath(*parts) if parts else None
-    for c in ([cand, cand.with_name(cand.name + ".toml")] if cand is not None else []):
+    for c in [cand, cand.with_name(cand.name + ".toml")] if cand is not None else []:
         if c.is_file():
             return c.resolve()
     shipped = ", ".join(g.stem for g in list_grids()) or "none"
-    raise GridError(arg, "GRID", str(arg),
-                    f"an existing grid file or the name of a shipped grid ({shipped})",
-                    message=f"no such grid file, and no shipped grid of that name "
-                            f"(shipped grids: {shipped}).")
+    raise GridError(
+        arg,
+        "GRID",
+        str(arg),
+        f"an existing grid file or the name of a shipped grid ({shipped})",
+        message=f"no such grid file, and no shipped grid of that name (shipped grids: {shipped}).",
+    )
 
 
 def _read_toml(path: Path, what: str = "grid") -> dict:
     try:
         raw = path.read_bytes()
     except OSError as e:
-        raise GridError(path, "file", str(path), f"a readable {what} file",
-                        message=f"cannot read the {what} file: {e.strerror or e}.") from None
+        raise GridError(
+            path,
+            "file",
+            str(path),
+            f"a readable {what} file",
+            message=f"cannot read the {what} file: {e.strerror or e}.",
+        ) from None
     try:
         return tomllib.loads(raw.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise GridError(path, "file", str(path), "valid TOML",
-                        message=f"invalid TOML: {e}.") from None
+        raise GridError(path, "file", str(path), "valid TOML", message=f"invalid TOML: {e}.") from None
 
 
 def load_grid(path: str | Path) -> tuple[Path, dict, bytes]:
@@ -333,7 +366,6 @@ def load_grid(path: str | Path) -> tuple[Path, dict, bytes]:
     p = resolve_grid(path)
     data = _read_toml(p)
     return p, data, p.read_bytes()
-
 
 
 def copy_tree(x: Any) -> Any:
@@ -346,4 +378,3 @@ def copy_tree(x: Any) -> Any:
     if isinstance(x, (str, int, float, bool)) or x is None:
         return x
     return copy.deepcopy(x)
-

@@ -1,24 +1,39 @@
 """A plan: a grid expanded into its cases, each validated by the case builder before anything
 runs (:func:`make_plan`); the grid syntax is in :mod:`sweeps.grid`."""
+
 from __future__ import annotations
 
 import copy
 import hashlib
 import itertools
 import json
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 from bridgevib.errors import InputError
 
 from .errors import GridError
-from .grid import (DEFAULT_MAX_CASES, _REPORT_KEYS, _STUDY_KEYS, _TOP_KEYS, _deep_merge, _flatten_axes,
-                   _flatten_set, _get_path, _read_toml, _set_path, case_id, copy_tree, expand_values, load_grid)
+from .grid import (
+    _REPORT_KEYS,
+    _STUDY_KEYS,
+    _TOP_KEYS,
+    DEFAULT_MAX_CASES,
+    _deep_merge,
+    _flatten_axes,
+    _flatten_set,
+    _get_path,
+    _read_toml,
+    _set_path,
+    case_id,
+    copy_tree,
+    expand_values,
+    load_grid,
+)
 from .rows import _param_row, builder_name, resolve_builder, run_batch, spec_dict
 
 __all__ = ["CaseSpec", "Plan", "make_plan"]
-
 
 
 class _Shared:
@@ -43,8 +58,7 @@ class CaseSpec:
 
     __slots__ = ("index", "case_id", "study", "overrides", "engine", "_shared", "_case", "_parameters")
 
-    def __init__(self, index: int, case_id: str, study: str, overrides: dict, shared: _Shared,
-                 engine: str = ""):
+    def __init__(self, index: int, case_id: str, study: str, overrides: dict, shared: _Shared, engine: str = ""):
         self.index, self.case_id, self.study, self.overrides = index, case_id, study, overrides
         self.engine, self._shared, self._case, self._parameters = engine, shared, None, None
 
@@ -82,15 +96,17 @@ class CaseSpec:
         return self._parameters
 
     def __repr__(self) -> str:
-        return f"CaseSpec(index={self.index}, case_id={self.case_id[:12]!r}, study={self.study!r}, " \
-               f"overrides={self.overrides!r})"
+        return (
+            f"CaseSpec(index={self.index}, case_id={self.case_id[:12]!r}, study={self.study!r}, "
+            f"overrides={self.overrides!r})"
+        )
 
 
 @dataclass
 class Axis:
-    kind: str                       # "product", "zip" or "cases"
+    kind: str  # "product", "zip" or "cases"
     keys: list[str]
-    rows: list[dict]                # one dict path -> value per position
+    rows: list[dict]  # one dict path -> value per position
     context: str
 
 
@@ -108,9 +124,9 @@ class Plan:
     studies: list[str] = field(default_factory=list)
     n_expanded: int = 0
     builder: str = "bridgevib.case:build_case"
-    param_columns: list[str] = field(default_factory=list)      # input columns, in order
-    solver_parameters: dict = field(default_factory=dict)       # distinct values of solver_*
-    solver_settings: list = field(default_factory=list)         # distinct [solver] tables
+    param_columns: list[str] = field(default_factory=list)  # input columns, in order
+    solver_parameters: dict = field(default_factory=dict)  # distinct values of solver_*
+    solver_settings: list = field(default_factory=list)  # distinct [solver] tables
 
     def __len__(self) -> int:
         return len(self.cases)
@@ -141,8 +157,17 @@ class Plan:
     def frame(self):
         """The cases as a DataFrame: index, case_id, study, engine and the axis values."""
         import pandas as pd
-        rows = [{"case_index": c.index, "case_id": c.case_id, "study": c.study, "engine": c.engine,
-                 **{k: _cell(v) for k, v in c.overrides.items()}} for c in self.cases]
+
+        rows = [
+            {
+                "case_index": c.index,
+                "case_id": c.case_id,
+                "study": c.study,
+                "engine": c.engine,
+                **{k: _cell(v) for k, v in c.overrides.items()},
+            }
+            for c in self.cases
+        ]
         return pd.DataFrame(rows)
 
     def preview(self, n: int = 10) -> str:
@@ -155,8 +180,7 @@ class Plan:
             lines.append(f"  ... and {len(self.cases) - n} more")
         return "\n".join(lines)
 
-    def estimate(self, jobs: int = 1, builder: Callable | str | None = None,
-                 repeat: bool = True) -> dict:
+    def estimate(self, jobs: int = 1, builder: Callable | str | None = None, repeat: bool = True) -> dict:
         """Time one case per engine in this process and extrapolate.
 
         The first case of each engine is run through the sweep's own row builder
@@ -167,13 +191,14 @@ class Plan:
         ``jobs`` workers that really run in parallel, and about 2 s to start them.
         """
         import time
+
         build = builder if builder is not None else self.builder
         per: dict[str, float] = {}
         failed: dict[str, str] = {}
         for eng in self.engines:
             spec = next(c for c in self.cases if c.engine == eng)
             times = []
-            for k in range(2 if repeat else 1):
+            for _ in range(2 if repeat else 1):
                 t0 = time.perf_counter()
                 peaks, _ = run_batch([spec_dict(spec)], build, as_table=True)
                 times.append(time.perf_counter() - t0)
@@ -186,9 +211,13 @@ class Plan:
         serial = sum(per[e] * n for e, n in self.engines.items())
         jobs = max(1, int(jobs))
         par = min(jobs, max(1, len(self.cases)))
-        return {"per_engine_s": per, "serial_s": serial,
-                "total_s": serial / par + (2.0 if par > 1 else 0.0), "jobs": jobs,
-                "sample_failed": failed}
+        return {
+            "per_engine_s": per,
+            "serial_s": serial,
+            "total_s": serial / par + (2.0 if par > 1 else 0.0),
+            "jobs": jobs,
+            "sample_failed": failed,
+        }
 
 
 def _cell(v: Any) -> Any:
@@ -232,8 +261,7 @@ def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
             lengths = {p: len(v) for p, v in cols.items()}
             if len(set(lengths.values())) > 1:
                 desc = ", ".join(f"{p}: {n}" for p, n in lengths.items())
-                raise GridError(file, next(iter(cols)), lengths,
-                                f"lists of one length in a zip group ({desc})", c)
+                raise GridError(file, next(iter(cols)), lengths, f"lists of one length in a zip group ({desc})", c)
             n = next(iter(lengths.values()))
             axes.append(Axis("zip", list(cols), [{p: cols[p][i] for p in cols} for i in range(n)], c))
     if "cases" in tbl:
@@ -249,21 +277,18 @@ def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
     return axes
 
 
-def _resolve_base(value: Any, file: str, grid_dir: Path, ctx: str | None,
-                  inherited: dict | None) -> dict:
+def _resolve_base(value: Any, file: str, grid_dir: Path, ctx: str | None, inherited: dict | None) -> dict:
     if isinstance(value, str):
         p = (grid_dir / value).expanduser()
         if not p.is_file():
-            raise GridError(file, "base", value, "the path of an existing case file (relative to the grid)",
-                            ctx)
+            raise GridError(file, "base", value, "the path of an existing case file (relative to the grid)", ctx)
         return _read_toml(p, "case")
     if isinstance(value, dict):
         return _deep_merge(inherited or {}, value)
     raise GridError(file, "base", value, "a case file path or a table of case keys", ctx)
 
 
-def make_plan(grid: str | Path, builder: Callable | str | None = None,
-              max_cases: int | None = None) -> Plan:
+def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases: int | None = None) -> Plan:
     """Read, expand and validate a grid; nothing is computed.
 
     Parameters
@@ -282,8 +307,12 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
         k = unknown[0]
-        raise GridError(file, k, data[k], "absent: a grid's keys are " + ", ".join(sorted(_TOP_KEYS))
-                        + " (case keys go in [base], [set] or an axis)")
+        raise GridError(
+            file,
+            k,
+            data[k],
+            "absent: a grid's keys are " + ", ".join(sorted(_TOP_KEYS)) + " (case keys go in [base], [set] or an axis)",
+        )
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not name:
         raise GridError(file, "name", name, "a non-empty string")
@@ -318,8 +347,7 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
     else:
         if isinstance(studies_raw, dict):
             studies_raw = [studies_raw]
-        if not isinstance(studies_raw, list) or not studies_raw or \
-                not all(isinstance(s, dict) for s in studies_raw):
+        if not isinstance(studies_raw, list) or not studies_raw or not all(isinstance(s, dict) for s in studies_raw):
             raise GridError(file, "study", studies_raw, "a non-empty array of tables ([[study]])")
         studies = []
         seen = set()
@@ -333,8 +361,13 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
             seen.add(sname)
             bad = sorted(set(s) - _STUDY_KEYS)
             if bad:
-                raise GridError(file, f"study.{bad[0]}", s[bad[0]],
-                                "absent: a study's keys are " + ", ".join(sorted(_STUDY_KEYS)), ctx)
+                raise GridError(
+                    file,
+                    f"study.{bad[0]}",
+                    s[bad[0]],
+                    "absent: a study's keys are " + ", ".join(sorted(_STUDY_KEYS)),
+                    ctx,
+                )
             if not isinstance(s.get("description", ""), str):
                 raise GridError(file, "study.description", s["description"], "a string", ctx)
             sbase = _resolve_base(s["base"], file, grid_dir, ctx, top_base) if "base" in s else top_base
@@ -349,9 +382,14 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
             n *= len(ax.rows)
         total += n
     if total > limit:
-        raise GridError(file, "max_cases", limit, f">= {total} to run this grid",
-                        message=f"the grid expands to {total} cases, more than max_cases = {limit}; "
-                                f"raise 'max_cases' in the grid (or pass --max-cases) to run it.")
+        raise GridError(
+            file,
+            "max_cases",
+            limit,
+            f">= {total} to run this grid",
+            message=f"the grid expands to {total} cases, more than max_cases = {limit}; "
+            f"raise 'max_cases' in the grid (or pass --max-cases) to run it.",
+        )
 
     build = resolve_builder(builder)
     # the value of every path the grid varies or sets, read back from each case
@@ -367,9 +405,9 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
     specs: list[CaseSpec] = []
     by_id: dict[str, CaseSpec] = {}
     n_expanded = 0
-    param_columns: dict[str, None] = {}          # ordered union of the dataset's input columns
-    solver_parameters: dict[str, list] = {}      # distinct values of every solver_* parameter
-    solver_settings: dict[str, dict] = {}        # distinct [solver] tables
+    param_columns: dict[str, None] = {}  # ordered union of the dataset's input columns
+    solver_parameters: dict[str, list] = {}  # distinct values of every solver_* parameter
+    solver_settings: dict[str, dict] = {}  # distinct [solver] tables
     engines: dict[str, str] = {}
     for sname, sbase, sset, saxes in studies:
         base = copy.deepcopy(sbase)
@@ -383,7 +421,7 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
             n_expanded += 1
             d = copy_tree(base)
             overrides: dict[str, Any] = {}
-            for ax, row in zip(axes, combo):
+            for ax, row in zip(axes, combo, strict=True):
                 for p, v in row.items():
                     _set_path(d, p, v, file, ax.context)
                     overrides[p] = v
@@ -403,11 +441,13 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
                 engine = getattr(case, "engine", None) or d.get("engine", "")
             except InputError as e:
                 key = getattr(e, "parameter", "?")
-                raise GridError(file, key, getattr(e, "value", None), getattr(e, "allowed", ""), ctx,
-                                message=f"{e}") from e
+                raise GridError(
+                    file, key, getattr(e, "value", None), getattr(e, "allowed", ""), ctx, message=f"{e}"
+                ) from e
             except Exception as e:  # noqa: BLE001 - any rejection stops the sweep before computing
-                raise GridError(file, "case", None, "", ctx,
-                                message=f"the case builder rejected the case: {type(e).__name__}: {e}") from e
+                raise GridError(
+                    file, "case", None, "", ctx, message=f"the case builder rejected the case: {type(e).__name__}: {e}"
+                ) from e
             if not isinstance(params, dict):
                 raise GridError(file, "parameters", params, "a dict from case.parameters()", ctx)
             spec.engine = engines.setdefault(str(engine), str(engine))
@@ -429,8 +469,18 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None,
             by_id[cid] = spec
             specs.append(spec)
 
-    return Plan(grid_path=path, grid_sha256=hashlib.sha256(raw).hexdigest(), name=name,
-                description=desc, cases=specs, max_cases=limit, report=report,
-                studies=[s[0] for s in studies if s[0]], n_expanded=n_expanded,
-                builder=builder_name(builder), param_columns=[k for k in param_columns if k],
-                solver_parameters=solver_parameters, solver_settings=list(solver_settings.values()))
+    return Plan(
+        grid_path=path,
+        grid_sha256=hashlib.sha256(raw).hexdigest(),
+        name=name,
+        description=desc,
+        cases=specs,
+        max_cases=limit,
+        report=report,
+        studies=[s[0] for s in studies if s[0]],
+        n_expanded=n_expanded,
+        builder=builder_name(builder),
+        param_columns=[k for k in param_columns if k],
+        solver_parameters=solver_parameters,
+        solver_settings=list(solver_settings.values()),
+    )

@@ -3,6 +3,7 @@
 Shown only when the stream is a terminal and the run is not ``--quiet``;
 redrawn at most ten times a second.
 """
+
 from __future__ import annotations
 
 import sys
@@ -33,8 +34,16 @@ class Progress:
         False for --quiet; the bar also stays silent when ``stream`` is not a TTY.
     """
 
-    def __init__(self, total: int, done: int = 0, label: str = "", enabled: bool = True,
-                 stream=None, width: int = 28, force: bool = False):
+    def __init__(
+        self,
+        total: int,
+        done: int = 0,
+        label: str = "",
+        enabled: bool = True,
+        stream=None,
+        width: int = 28,
+        force: bool = False,
+    ):
         self.stream = stream if stream is not None else sys.stderr
         isatty = getattr(self.stream, "isatty", lambda: False)
         try:
@@ -64,8 +73,10 @@ class Progress:
         r = self.rate
         eta = (self.total - self.done) / r if r > 0 else float("nan")
         fail = f"  failed {self.failed}" if self.failed else ""
-        return (f"{self.label}  {frac * 100:3.0f}% |{bar}| {self.done}/{self.total} cases  "
-                f"{r:.2f} case/s  ETA {format_eta(eta)}{fail}")
+        return (
+            f"{self.label}  {frac * 100:3.0f}% |{bar}| {self.done}/{self.total} cases  "
+            f"{r:.2f} case/s  ETA {format_eta(eta)}{fail}"
+        )
 
     def _draw(self, force: bool = False) -> None:
         now = time.perf_counter()

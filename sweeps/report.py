@@ -13,6 +13,7 @@ For every study of the dataset (or the whole dataset when it has none):
 
 Figures are written as PNG and SVG; the page ``index.md`` links them.
 """
+
 from __future__ import annotations
 
 import re
@@ -23,10 +24,32 @@ import pandas as pd
 
 __all__ = ["write_sweep_report", "comfort_summary", "varying_inputs"]
 
-_RESULT_PREFIXES = ("acceleration", "deflection", "static_", "moment", "interacting_force",
-                    "force_increment", "reaction", "vehicle_displacement")
-_ID = {"case_index", "case_id", "study", "engine", "location", "status", "error_type", "error",
-       "wall_time_s", "kernel_time_s", "comfort_band", "exceeds_comfort_limit", "name", "input_form"}
+_RESULT_PREFIXES = (
+    "acceleration",
+    "deflection",
+    "static_",
+    "moment",
+    "interacting_force",
+    "force_increment",
+    "reaction",
+    "vehicle_displacement",
+)
+_ID = {
+    "case_index",
+    "case_id",
+    "study",
+    "engine",
+    "location",
+    "status",
+    "error_type",
+    "error",
+    "wall_time_s",
+    "kernel_time_s",
+    "comfort_band",
+    "exceeds_comfort_limit",
+    "name",
+    "input_form",
+}
 _ALPHA = ("speed_parameter_alpha", "dimensionless_alpha")
 _NU = ("weight_ratio", "dimensionless_nu")
 
@@ -37,6 +60,7 @@ def _load(results) -> pd.DataFrame:
         p = p / "results.parquet"
     if not p.exists():
         from bridgevib.errors import InputError
+
         raise InputError("RESULTS", str(results), "a sweep output directory or its results.parquet")
     return pd.read_parquet(p)
 
@@ -59,11 +83,18 @@ def comfort_summary(df: pd.DataFrame) -> pd.DataFrame:
     for cid, d in ok.groupby("case_id", sort=False):
         i = d["acceleration_in_s2"].abs().idxmax()
         r = d.loc[i]
-        rows.append({"study": r.get("study", ""), "case_id": cid, "engine": r.get("engine", ""),
-                     "worst_location": r["location"], "acceleration_in_s2": r["acceleration_in_s2"],
-                     "x_over_Lb": r.get("acceleration_x_over_Lb", np.nan),
-                     "comfort_band": r.get("comfort_band", ""),
-                     "exceeds_comfort_limit": bool(r.get("exceeds_comfort_limit", False))})
+        rows.append(
+            {
+                "study": r.get("study", ""),
+                "case_id": cid,
+                "engine": r.get("engine", ""),
+                "worst_location": r["location"],
+                "acceleration_in_s2": r["acceleration_in_s2"],
+                "x_over_Lb": r.get("acceleration_x_over_Lb", np.nan),
+                "comfort_band": r.get("comfort_band", ""),
+                "exceeds_comfort_limit": bool(r.get("exceeds_comfort_limit", False)),
+            }
+        )
     failed = df[df["status"] != "ok"]["case_id"].nunique() if "status" in df else 0
     out = pd.DataFrame(rows)
     out.attrs["failed_cases"] = int(failed)
@@ -81,6 +112,7 @@ def _numeric(s: pd.Series) -> bool:
 def write_sweep_report(results, out=None) -> Path:
     """Write the figures and summary of a sweep's results; returns the page's path."""
     from bridgevib import plotting
+
     plt = plotting._pyplot()
     df = _load(results)
     out = Path(out) if out else (Path(results) if Path(results).is_dir() else Path(results).parent) / "report"
@@ -88,8 +120,13 @@ def write_sweep_report(results, out=None) -> Path:
     summ = comfort_summary(df)
     summ.to_csv(out / "summary.csv", index=False)
     n_ex = int(summ["exceeds_comfort_limit"].sum()) if len(summ) else 0
-    lines = ["# Sweep report", "", f"{summ.shape[0]} cases computed, {summ.attrs['failed_cases']} failed; "
-             f"{n_ex} exceed the 100 in/s^2 comfort limit (Wright-Walker, transient column).", ""]
+    lines = [
+        "# Sweep report",
+        "",
+        f"{summ.shape[0]} cases computed, {summ.attrs['failed_cases']} failed; "
+        f"{n_ex} exceed the 100 in/s^2 comfort limit (Wright-Walker, transient column).",
+        "",
+    ]
     ok = df[df["status"] == "ok"] if "status" in df else df
     studies = list(dict.fromkeys(ok["study"])) if "study" in ok else [None]
     figs = []
@@ -100,9 +137,12 @@ def write_sweep_report(results, out=None) -> Path:
         s = summ if st is None else summ[summ["study"] == st]
         worst = s.loc[s["acceleration_in_s2"].abs().idxmax()] if len(s) else None
         if worst is not None:
-            lines += [f"worst: {worst['acceleration_in_s2']:.2f} in/s^2 at {worst['worst_location']} "
-                      f"({worst['comfort_band']}), case {worst['case_id']}; "
-                      f"{int(s['exceeds_comfort_limit'].sum())} of {len(s)} cases exceed 100 in/s^2", ""]
+            lines += [
+                f"worst: {worst['acceleration_in_s2']:.2f} in/s^2 at {worst['worst_location']} "
+                f"({worst['comfort_band']}), case {worst['case_id']}; "
+                f"{int(s['exceeds_comfort_limit'].sum())} of {len(s)} cases exceed 100 in/s^2",
+                "",
+            ]
         acc = d[d["acceleration_in_s2"].notna()]
         vary = [c for c in varying_inputs(acc) if _numeric(acc[c])]
         alpha = next((c for c in _ALPHA if c in vary), None)
@@ -131,16 +171,28 @@ def write_sweep_report(results, out=None) -> Path:
                 if len(beams):
                     fig = plotting.plot_distribution(beams, "acceleration_in_s2", group_col=c)
                     fig.axes[0].set_title(f"{title}: distribution across girders", fontsize=9)
-                    figs.append((title, "distribution across girders",
-                                 plotting.save_figure(fig, out / f"{_safe(title)}_{_safe(c)}_girders")))
+                    figs.append(
+                        (
+                            title,
+                            "distribution across girders",
+                            plotting.save_figure(fig, out / f"{_safe(title)}_{_safe(c)}_girders"),
+                        )
+                    )
                     plt.close(fig)
         for t, what, paths in figs:
             if t == title:
                 lines += [f"![{what}]({paths[0].name})", ""]
-    lines += ["## Cases", "", "| study | case | worst location | in/s^2 | x/L_b | band | exceeds |", "|---|---|---|---|---|---|---|"]
+    lines += [
+        "## Cases",
+        "",
+        "| study | case | worst location | in/s^2 | x/L_b | band | exceeds |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for _, r in summ.iterrows():
-        lines.append(f"| {r['study']} | {r['case_id']} | {r['worst_location']} | {r['acceleration_in_s2']:.2f} | "
-                     f"{r['x_over_Lb']:.2f} | {r['comfort_band']} | {'yes' if r['exceeds_comfort_limit'] else 'no'} |")
+        lines.append(
+            f"| {r['study']} | {r['case_id']} | {r['worst_location']} | {r['acceleration_in_s2']:.2f} | "
+            f"{r['x_over_Lb']:.2f} | {r['comfort_band']} | {'yes' if r['exceeds_comfort_limit'] else 'no'} |"
+        )
     page = out / "index.md"
     page.write_text("\n".join(lines) + "\n")
     return page

@@ -1,13 +1,15 @@
 """The rows of a case in a sweep's dataset: one row per output location, with the case's
 identity, its inputs, its signed peaks, its comfort rating and its status (worker side).
 A case that fails is recorded with its error and NaN values, never raised."""
+
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import time
-import importlib
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -19,8 +21,16 @@ from bridgevib.units import IN
 
 from .grid import copy_tree
 
-__all__ = ["ID_COLUMNS", "DERIVED_COLUMNS", "STATUS_COLUMNS", "ALWAYS_FLOAT", "run_batch", "spec_dict",
-           "resolve_builder", "builder_name"]
+__all__ = [
+    "ID_COLUMNS",
+    "DERIVED_COLUMNS",
+    "STATUS_COLUMNS",
+    "ALWAYS_FLOAT",
+    "run_batch",
+    "spec_dict",
+    "resolve_builder",
+    "builder_name",
+]
 
 ID_COLUMNS = ["case_index", "case_id", "study", "engine"]
 DERIVED_COLUMNS = ["acceleration_in_s2", "comfort_band", "exceeds_comfort_limit"]
@@ -51,9 +61,6 @@ def builder_name(builder: Callable | str | None) -> str:
     if isinstance(builder, str):
         return builder
     return f"{getattr(builder, '__module__', '?')}:{getattr(builder, '__qualname__', repr(builder))}"
-
-
-
 
 
 # ---------------------------------------------------------------------- one batch (worker side)
@@ -100,7 +107,7 @@ def _param_row(params: dict, overrides: dict | None = None) -> dict:
         if c not in out:
             out[c] = _param_value(v)
         elif _close(out[c], v):
-            out[c] = _param_value(v)   # the grid's exact value (0.75, not 0.7500000000000001)
+            out[c] = _param_value(v)  # the grid's exact value (0.75, not 0.7500000000000001)
     return out
 
 
@@ -123,7 +130,7 @@ def _comfort(acc_m_s2: np.ndarray) -> tuple[list, list]:
         else:  # pragma: no cover
             b = [None] * a_in.size
         ex = a_in > COMFORT_LIMIT_IN_S2 * (1.0 + 1e-12)
-        for i, bi, ei in zip(np.flatnonzero(ok), b, ex):
+        for i, bi, ei in zip(np.flatnonzero(ok), b, ex, strict=True):
             bands[i] = None if bi is None else str(bi)
             exceeds[i] = bool(ei)
     return bands, exceeds
@@ -133,8 +140,7 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
     """Run one case; a failure of any kind is recorded, never raised.  Returns its rows as
     columns (one list per column, one entry per output location) and its histories."""
     t0 = time.perf_counter()
-    head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"],
-            "engine": spec["engine"]}
+    head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"], "engine": spec["engine"]}
     hist = None
     try:
         case = builder(copy_tree(spec["case"]))
@@ -156,8 +162,9 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
             hist.insert(0, "case_id", spec["case_id"])
         wall = time.perf_counter() - t0
         info = getattr(res, "info", None) or {}
-        ktime = float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan))) \
-            + timings.get("kernel_s", 0.0)
+        ktime = float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan))) + timings.get(
+            "kernel_s", 0.0
+        )
         acc = np.array(cols.get("acceleration_m_s2", [math.nan] * n), dtype=float)
         bands, exceeds = _comfort(acc)
         block = {k: [v] * n for k, v in head.items()}
@@ -166,8 +173,13 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
         block["acceleration_in_s2"] = (acc / IN).tolist()
         block["comfort_band"] = bands
         block["exceeds_comfort_limit"] = exceeds
-        for k, v in (("status", "ok"), ("error_type", None), ("error", None), ("wall_time_s", wall),
-                     ("kernel_time_s", ktime)):
+        for k, v in (
+            ("status", "ok"),
+            ("error_type", None),
+            ("error", None),
+            ("wall_time_s", wall),
+            ("kernel_time_s", ktime),
+        ):
             block[k] = [v] * n
     except Exception as e:  # noqa: BLE001 - a case that fails must not stop the sweep
         wall = time.perf_counter() - t0
@@ -179,17 +191,27 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
 
 def _failed_row(head: dict, error_type: str, message: str, wall: float) -> dict:
     row = dict(head)
-    row.update({"location": None, "acceleration_m_s2": math.nan, "acceleration_x_over_Lb": math.nan,
-                "acceleration_in_s2": math.nan, "comfort_band": None, "exceeds_comfort_limit": None,
-                "status": "failed", "error_type": error_type, "error": message, "wall_time_s": wall,
-                "kernel_time_s": math.nan})
+    row.update(
+        {
+            "location": None,
+            "acceleration_m_s2": math.nan,
+            "acceleration_x_over_Lb": math.nan,
+            "acceleration_in_s2": math.nan,
+            "comfort_band": None,
+            "exceeds_comfort_limit": None,
+            "status": "failed",
+            "error_type": error_type,
+            "error": message,
+            "wall_time_s": wall,
+            "kernel_time_s": math.nan,
+        }
+    )
     return row
 
 
 def _head(spec: dict, builder) -> dict:
     """Identity and input columns of a case, its parameters from the builder."""
-    head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"],
-            "engine": spec["engine"]}
+    head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"], "engine": spec["engine"]}
     try:
         params = resolve_builder(builder)(copy_tree(spec["case"])).parameters()
     except Exception:  # noqa: BLE001 - validated at plan time; the axis values still identify it
@@ -212,7 +234,7 @@ def _batch_columns(blocks: list[dict[str, list]]) -> dict[str, list]:
     data = {}
     for k in order:
         col: list = []
-        for b, n in zip(blocks, sizes):
+        for b, n in zip(blocks, sizes, strict=True):
             v = b.get(k)
             col += v if v is not None else [None] * n
         data[k] = col
@@ -242,8 +264,7 @@ class _NotConverged(Exception):
     pass
 
 
-def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False,
-              as_table: bool = False):
+def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False, as_table: bool = False):
     """Run a batch of cases (in a worker); returns ``(peaks, histories_df or None)``, the
     peaks as a DataFrame (or an Arrow table with ``as_table``)."""
     build = resolve_builder(builder)
@@ -261,5 +282,11 @@ def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool
 def spec_dict(c) -> dict:
     """What a worker needs of a case (a :class:`~sweeps.planning.CaseSpec`; made when its
     batch is dispatched)."""
-    return {"index": c.index, "case_id": c.case_id, "study": c.study, "engine": c.engine,
-            "case": c.case_dict(), "values": c.values}
+    return {
+        "index": c.index,
+        "case_id": c.case_id,
+        "study": c.study,
+        "engine": c.engine,
+        "case": c.case_dict(),
+        "values": c.values,
+    }

@@ -19,8 +19,10 @@ ignored by every reader (pandas / pyarrow skip names starting with ``.``) and
 removed by the next run.  ``--resume`` reads the ``case_id`` column of the
 part files and runs only the cases not in them.
 """
+
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import hashlib
 import json
@@ -55,8 +57,9 @@ def default_out_dir(plan: Plan) -> Path:
     return Path.cwd() / "sweep-results" / plan.stem
 
 
-def write_batch(peaks: pd.DataFrame, hist: pd.DataFrame | None, name: str, parts_dir: Path,
-                hist_dir: Path | None, part_meta: dict) -> int:
+def write_batch(
+    peaks: pd.DataFrame, hist: pd.DataFrame | None, name: str, parts_dir: Path, hist_dir: Path | None, part_meta: dict
+) -> int:
     """Write a batch's part file(s) atomically; returns its number of failed cases.  The peaks
     part is written last: its presence marks the batch done."""
     if hist_dir is not None:
@@ -64,8 +67,8 @@ def write_batch(peaks: pd.DataFrame, hist: pd.DataFrame | None, name: str, parts
         write_parquet(hist, hist_dir / name, dict(part_meta, dataset="histories"))
     write_parquet(peaks, parts_dir / name, part_meta)
     if isinstance(peaks, pa.Table):
-        return len({c for c, st in zip(peaks.column("case_id").to_pylist(), peaks.column("status").to_pylist())
-                    if st != "ok"})
+        ids, status = peaks.column("case_id").to_pylist(), peaks.column("status").to_pylist()
+        return len({c for c, st in zip(ids, status, strict=True) if st != "ok"})
     return int(peaks.loc[peaks["status"] != "ok", "case_id"].nunique())
 
 
@@ -79,10 +82,8 @@ def _clean_tmp(*dirs: Path) -> None:
     for d in dirs:
         if d.is_dir():
             for f in d.glob(".tmp-*"):
-                try:
+                with contextlib.suppress(OSError):
                     f.unlink()
-                except OSError:
-                    pass
 
 
 def _part_files(d: Path) -> list[Path]:
@@ -101,6 +102,7 @@ def _done_ids(parts_dir: Path) -> set[str]:
 
 def _write_json_atomic(path: Path, obj: dict) -> None:
     import tempfile
+
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
     try:
         with os.fdopen(fd, "w") as fh:
@@ -121,20 +123,31 @@ def _provenance(plan: Plan, extra: dict | None = None) -> dict:
     from bridgevib._version import __version__ as bridgevib_version
 
     from ._version import __version__ as sweeps_version
+
     meta = {
-        "schema": "bridgevib.sweep", "schema_version": SCHEMA_VERSION,
-        "bridgevib_version": bridgevib_version, "sweeps_version": sweeps_version,
-        "grid_name": plan.name, "grid_path": str(plan.grid_path), "grid_sha256": plan.grid_sha256,
-        "plan_sha256": plan.plan_sha256, "n_cases": len(plan), "builder": plan.builder,
+        "schema": "bridgevib.sweep",
+        "schema_version": SCHEMA_VERSION,
+        "bridgevib_version": bridgevib_version,
+        "sweeps_version": sweeps_version,
+        "grid_name": plan.name,
+        "grid_path": str(plan.grid_path),
+        "grid_sha256": plan.grid_sha256,
+        "plan_sha256": plan.plan_sha256,
+        "n_cases": len(plan),
+        "builder": plan.builder,
         "solver_settings": list(plan.solver_settings),
         "solver_parameters": dict(plan.solver_parameters),
-        "comfort_limit_in_s2": COMFORT_LIMIT_IN_S2, "comfort_column": "transient",
-        "python": platform.python_version(), "numpy": np.__version__, "pandas": pd.__version__,
-        "created_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "comfort_limit_in_s2": COMFORT_LIMIT_IN_S2,
+        "comfort_column": "transient",
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pandas": pd.__version__,
+        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "host": platform.node(),
     }
     try:
         import numba
+
         meta["numba"] = numba.__version__
     except Exception:  # noqa: BLE001
         pass
@@ -161,11 +174,19 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
         n += 1
         for fld in schema:
             t = fld.type
-            k = ("text" if pa.types.is_string(t) or pa.types.is_large_string(t) else
-                 "bool" if pa.types.is_boolean(t) else
-                 "int" if pa.types.is_integer(t) else
-                 "float" if pa.types.is_floating(t) else
-                 "null" if pa.types.is_null(t) else "other")
+            k = (
+                "text"
+                if pa.types.is_string(t) or pa.types.is_large_string(t)
+                else "bool"
+                if pa.types.is_boolean(t)
+                else "int"
+                if pa.types.is_integer(t)
+                else "float"
+                if pa.types.is_floating(t)
+                else "null"
+                if pa.types.is_null(t)
+                else "other"
+            )
             kinds.setdefault(fld.name, set()).add(k)
             counts[fld.name] = counts.get(fld.name, 0) + 1
     out = {}
@@ -191,8 +212,9 @@ def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns,
     dtypes = _target_dtypes(files, _TEXT_COLUMNS)
     order = columns(dtypes)
     for c in order:
-        dtypes.setdefault(c, "string" if c in _TEXT_COLUMNS else
-                          "boolean" if c == "exceeds_comfort_limit" else "float64")
+        dtypes.setdefault(
+            c, "string" if c in _TEXT_COLUMNS else "boolean" if c == "exceeds_comfort_limit" else "float64"
+        )
     # the target schema, with pandas' metadata for these dtypes ("string", "boolean")
     empty = pd.DataFrame({c: pd.Series([], dtype=dtypes[c]) for c in order})
     schema = pa.Table.from_pandas(empty, preserve_index=False).schema
@@ -216,7 +238,7 @@ def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns,
             keep = [i in index_of and i not in taken for i in ids]
             if not all(keep):
                 t = t.filter(pa.array(keep, type=pa.bool_()))
-                ids = [i for i, k in zip(ids, keep) if k]
+                ids = [i for i, k in zip(ids, keep, strict=True) if k]
             if t.num_rows == 0:
                 continue
             taken.update(ids)
@@ -235,20 +257,22 @@ def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns,
                     cols.append(pa.nulls(t.num_rows, type=fld.type))
             pending.append(pa.Table.from_arrays(cols, schema=schema))
             n_pending += t.num_rows
-            if n_pending >= 65536:          # row groups of about 64k rows
+            if n_pending >= 65536:  # row groups of about 64k rows
                 writer.write_table(pa.concat_tables(pending))
                 pending, n_pending = [], 0
         if pending:
             writer.write_table(pa.concat_tables(pending))
         writer.close()
-        if not in_order:   # parts from runs with other batch sizes overlap: sort (rare)
+        if not in_order:  # parts from runs with other batch sizes overlap: sort (rare)
             t = pq.read_table(tmp)
             keys = np.fromiter((index_of[i] for i in t.column("case_id").to_pylist()), dtype=np.int64)
             pq.write_table(t.take(pa.array(np.argsort(keys, kind="stable"))), tmp)
         if require_all and len(taken) < len(index_of):
             first = next(c for c in index_of if c not in taken)
-            raise SweepError(f"{len(index_of) - len(taken)} case(s) have no result in {folder} "
-                             f"(first: {first}); run again with --resume.")
+            raise SweepError(
+                f"{len(index_of) - len(taken)} case(s) have no result in {folder} "
+                f"(first: {first}); run again with --resume."
+            )
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
@@ -272,14 +296,25 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool) -> Path:
         for c in reversed(ALWAYS_FLOAT[:2]):
             if c not in result_cols:
                 result_cols.insert(0, c)
-        return ID_COLUMNS + [c for c in param_cols if c in dtypes] + ["location"] + result_cols \
-            + DERIVED_COLUMNS + STATUS_COLUMNS
+        return (
+            ID_COLUMNS
+            + [c for c in param_cols if c in dtypes]
+            + ["location"]
+            + result_cols
+            + DERIVED_COLUMNS
+            + STATUS_COLUMNS
+        )
 
     path = out / "results.parquet"
     _stream_parts(out / "parts", path, index_of, meta, peak_columns, require_all=True)
     if histories and _part_files(out / "histories"):
-        _stream_parts(out / "histories", out / "histories.parquet", index_of, dict(meta, dataset="histories"),
-                      lambda dtypes: list(dtypes))
+        _stream_parts(
+            out / "histories",
+            out / "histories.parquet",
+            index_of,
+            dict(meta, dataset="histories"),
+            lambda dtypes: list(dtypes),
+        )
     return path
 
 
@@ -311,21 +346,27 @@ class SweepSummary:
         return self.n_failed == 0
 
     def report(self) -> str:
-        lines = [f"{self.grid}: {self.n_cases} cases ({self.n_run} run now, {self.n_resumed} from earlier "
-                 f"parts), {self.n_failed} failed, in {_fmt_s(self.wall_time_s)} on {self.jobs} job(s) "
-                 f"({self.backend}, batches of {self.batch_size})."]
+        lines = [
+            f"{self.grid}: {self.n_cases} cases ({self.n_run} run now, {self.n_resumed} from earlier "
+            f"parts), {self.n_failed} failed, in {_fmt_s(self.wall_time_s)} on {self.jobs} job(s) "
+            f"({self.backend}, batches of {self.batch_size})."
+        ]
         if self.n_rated:
-            lines.append(f"Comfort: {self.n_exceeding} of {self.n_rated} cases exceed the "
-                         f"{self.comfort_limit_in_s2:g} in/s^2 limit (peak |acceleration| at any "
-                         f"location, Wright-Walker transient column).")
+            lines.append(
+                f"Comfort: {self.n_exceeding} of {self.n_rated} cases exceed the "
+                f"{self.comfort_limit_in_s2:g} in/s^2 limit (peak |acceleration| at any "
+                f"location, Wright-Walker transient column)."
+            )
             if self.worst:
                 lines.append("Per group: cases exceeding the limit, and the worst case:")
                 for w in self.worst:
                     ov = ", ".join(f"{k}={v}" for k, v in w["overrides"].items())
-                    lines.append(f"  {w['group']}: {w['n_exceeding']} of {w['n_cases']} exceed; worst "
-                                 f"{w['acceleration_in_s2']:.1f} in/s^2 at {w['location']}"
-                                 f" ({w['comfort_band']}; {'EXCEEDS' if w['exceeds'] else 'within'}"
-                                 f" the limit), case {w['case_id']}" + (f" [{ov}]" if ov else ""))
+                    lines.append(
+                        f"  {w['group']}: {w['n_exceeding']} of {w['n_cases']} exceed; worst "
+                        f"{w['acceleration_in_s2']:.1f} in/s^2 at {w['location']}"
+                        f" ({w['comfort_band']}; {'EXCEEDS' if w['exceeds'] else 'within'}"
+                        f" the limit), case {w['case_id']}" + (f" [{ov}]" if ov else "")
+                    )
         if self.failures:
             lines.append(f"{self.n_failed} case(s) FAILED (status 'failed', NaN values):")
             for f in self.failures[:10]:
@@ -354,8 +395,14 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
     names = set(pq.read_schema(path).names)
     group_by = plan.report.get("group_by") or (["study"] if plan.studies else ["engine"])
     group_by = [g for g in group_by if g in names] or ["engine"]
-    cols = [c for c in dict.fromkeys(["case_index", "case_id", "location", "status", "error_type", "error",
-                                      "acceleration_in_s2", "comfort_band"] + group_by) if c in names]
+    cols = [
+        c
+        for c in dict.fromkeys(
+            ["case_index", "case_id", "location", "status", "error_type", "error", "acceleration_in_s2", "comfort_band"]
+            + group_by
+        )
+        if c in names
+    ]
     failures: dict[str, dict] = {}
     per_case: dict[str, float] = {}
     groups: dict[tuple, dict] = {}
@@ -363,8 +410,10 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
         df = batch.to_pandas()
         bad = df[df["status"] != "ok"]
         for r in bad.drop_duplicates("case_id").itertuples():
-            failures.setdefault(r.case_id, {"case_index": int(r.case_index), "case_id": r.case_id,
-                                            "error_type": r.error_type, "error": r.error})
+            failures.setdefault(
+                r.case_id,
+                {"case_index": int(r.case_index), "case_id": r.case_id, "error_type": r.error_type, "error": r.error},
+            )
         ok = df[(df["status"] == "ok") & df["acceleration_in_s2"].notna()].copy()
         if ok.empty:
             continue
@@ -383,12 +432,20 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
     worst = []
     for key, st in groups.items():
         r = st["best"]
-        worst.append({"group": ", ".join(str(k) for k in key), "case_id": r["case_id"],
-                      "n_cases": len(st["cases"]), "n_exceeding": sum(m > limit for m in st["cases"].values()),
-                      "case_index": int(r["case_index"]), "location": r["location"],
-                      "acceleration_in_s2": float(r["acceleration_in_s2"]),
-                      "comfort_band": r["comfort_band"], "exceeds": bool(r["_abs"] > COMFORT_LIMIT_IN_S2),
-                      "overrides": ov_of.get(r["case_id"], {})})
+        worst.append(
+            {
+                "group": ", ".join(str(k) for k in key),
+                "case_id": r["case_id"],
+                "n_cases": len(st["cases"]),
+                "n_exceeding": sum(m > limit for m in st["cases"].values()),
+                "case_index": int(r["case_index"]),
+                "location": r["location"],
+                "acceleration_in_s2": float(r["acceleration_in_s2"]),
+                "comfort_band": r["comfort_band"],
+                "exceeds": bool(r["_abs"] > COMFORT_LIMIT_IN_S2),
+                "overrides": ov_of.get(r["case_id"], {}),
+            }
+        )
     n_ex = sum(m > limit for m in per_case.values())
     return list(failures.values()), int(n_ex), len(per_case), worst
 
@@ -410,15 +467,16 @@ class _OutLock:
                     held = {}
                 pid, host = held.get("pid"), held.get("host")
                 if host not in (None, me["host"]):
-                    raise SweepError(f"{self.path.parent} is being written by a sweep on host {host} "
-                                     f"(pid {pid}); delete {self.path} if that sweep is gone") from None
+                    raise SweepError(
+                        f"{self.path.parent} is being written by a sweep on host {host} "
+                        f"(pid {pid}); delete {self.path} if that sweep is gone"
+                    ) from None
                 if isinstance(pid, int) and pid != me["pid"] and _alive(pid):
-                    raise SweepError(f"{self.path.parent} is being written by another sweep (pid {pid}); "
-                                     f"wait for it, or use another --out") from None
-                try:
-                    self.path.unlink()         # a stale lock: its sweep was killed
-                except FileNotFoundError:
-                    pass
+                    raise SweepError(
+                        f"{self.path.parent} is being written by another sweep (pid {pid}); "
+                        f"wait for it, or use another --out"
+                    ) from None
+                self.path.unlink(missing_ok=True)  # a stale lock: its sweep was killed
                 continue
             with os.fdopen(fd, "w") as fh:
                 json.dump(me, fh)
@@ -428,10 +486,7 @@ class _OutLock:
 
     def __exit__(self, *exc):
         if self.mine:
-            try:
-                self.path.unlink()
-            except FileNotFoundError:
-                pass
+            self.path.unlink(missing_ok=True)
         return False
 
 

@@ -7,9 +7,11 @@ values raise :class:`bridgevib.errors.InputError` naming the key) and returns a
 case whose ``run()`` gives a :class:`bridgevib.results.Result` computed from
 closed-form histories, so that sweeps can be tested in milliseconds.  Its
 ``[control]`` table makes a case fail on purpose (``fail = "raise"``,
-``"converge"``, or ``"crash"``: the process exits at once, as on a segfault) or take time (``delay_s``), for the failure-isolation and
-kill/resume tests.  Use it with ``sweep run GRID --builder sweeps.testing:build_case``.
+``"converge"``, or ``"crash"``: the process exits at once, as on a segfault) or take time
+(``delay_s``), for the failure-isolation and kill/resume tests.  Use it with
+``sweep run GRID --builder sweeps.testing:build_case``.
 """
+
 from __future__ import annotations
 
 import time
@@ -32,18 +34,24 @@ _ALLOWED = {
 class ToyCase:
     engine = "toy"
 
-    def __init__(self, span_ft, beams, speed_mph, weight_kips, waves, amp_in, fail, delay_s, n_steps,
-                 surface_type):
+    def __init__(self, span_ft, beams, speed_mph, weight_kips, waves, amp_in, fail, delay_s, n_steps, surface_type):
         self.span_ft, self.beams, self.speed_mph = span_ft, beams, speed_mph
         self.weight_kips, self.waves, self.amp_in = weight_kips, waves, amp_in
         self.fail, self.delay_s, self.n_steps, self.surface_type = fail, delay_s, n_steps, surface_type
 
     def parameters(self) -> dict:
-        return {"bridge_span_ft": self.span_ft, "bridge_beams": self.beams,
-                "vehicle_speed_mph": self.speed_mph, "vehicle_weight_kips": self.weight_kips,
-                "surface_type": self.surface_type, "surface_waves_per_span": self.waves,
-                "surface_amplitude_in": self.amp_in, "control_fail": self.fail,
-                "control_delay_s": self.delay_s, "solver_n_steps": self.n_steps}
+        return {
+            "bridge_span_ft": self.span_ft,
+            "bridge_beams": self.beams,
+            "vehicle_speed_mph": self.speed_mph,
+            "vehicle_weight_kips": self.weight_kips,
+            "surface_type": self.surface_type,
+            "surface_waves_per_span": self.waves,
+            "surface_amplitude_in": self.amp_in,
+            "control_fail": self.fail,
+            "control_delay_s": self.delay_s,
+            "solver_n_steps": self.n_steps,
+        }
 
     def run(self, raise_on_failure: bool = True) -> Result:
         if self.delay_s:
@@ -52,10 +60,10 @@ class ToyCase:
             raise RuntimeError("the toy engine was told to fail")
         if self.fail == "crash":
             import os
-            os._exit(70)                   # the interpreter dies, as on a segfault
-        if self.fail == "converge":
-            if raise_on_failure:
-                raise ConvergenceError("step 7 did not converge in 20 iterations")
+
+            os._exit(70)  # the interpreter dies, as on a segfault
+        if self.fail == "converge" and raise_on_failure:
+            raise ConvergenceError("step 7 did not converge in 20 iterations")
         L = self.span_ft * FT
         v = self.speed_mph * MPH
         n = self.n_steps
@@ -69,15 +77,20 @@ class ToyCase:
         for j in range(self.beams):
             share = (j + 1) / self.beams
             rough = 1.0 + self.amp_in * (1 + self.waves) * 0.3
-            acc[:, j] = (self.speed_mph / 60.0) * share * rough * 2.0 * np.sin(w * t + 0.3 * j) \
-                * np.sin(np.pi * x)
+            acc[:, j] = (self.speed_mph / 60.0) * share * rough * 2.0 * np.sin(w * t + 0.3 * j) * np.sin(np.pi * x)
             st[:, j] = self.weight_kips * 1e-4 * share * np.sin(np.pi * x)
             dfl[:, j] = st[:, j] * (1.0 + 0.05 * rough * np.abs(np.sin(w * t)))
-        histories = {"acceleration": (labels, acc), "deflection": (labels, dfl),
-                     "static_deflection": (labels, st)}
+        histories = {"acceleration": (labels, acc), "deflection": (labels, dfl), "static_deflection": (labels, st)}
         status = 1 if self.fail == "converge" else 0
-        return Result("toy", t, x, histories, {"n_steps": n}, status,
-                      "did not converge" if status else "The crossing was integrated to the end.")
+        return Result(
+            "toy",
+            t,
+            x,
+            histories,
+            {"n_steps": n},
+            status,
+            "did not converge" if status else "The crossing was integrated to the end.",
+        )
 
 
 def build_case(d: dict, where: str = "case") -> ToyCase:
@@ -92,8 +105,12 @@ def build_case(d: dict, where: str = "case") -> ToyCase:
                 raise InputError(k, v, "a table", where)
             for kk in v:
                 if kk not in _ALLOWED[k]:
-                    raise InputError(kk, v[kk], "a known key of [" + k + "] ("
-                                     + ", ".join(sorted(_ALLOWED[k])) + ")", f"{where} [{k}]")
+                    raise InputError(
+                        kk,
+                        v[kk],
+                        "a known key of [" + k + "] (" + ", ".join(sorted(_ALLOWED[k])) + ")",
+                        f"{where} [{k}]",
+                    )
     if d.get("engine", "toy") != "toy":
         raise InputError("engine", d.get("engine"), "'toy'", where)
     b, ve = d.get("bridge", {}), d.get("vehicle", {})
@@ -114,5 +131,6 @@ def build_case(d: dict, where: str = "case") -> ToyCase:
         raise InputError("fail", fail, "one of 'none', 'raise', 'converge', 'crash'", f"{where} [control]")
     delay = check_nonnegative("delay_s", c.get("delay_s", 0.0))
     n_steps = check_int("n_steps", c.get("n_steps", 200), lo=10, hi=100000)
-    return ToyCase(float(span), beams, float(speed), float(weight), waves, float(amp), fail,
-                   float(delay), n_steps, stype)
+    return ToyCase(
+        float(span), beams, float(speed), float(weight), waves, float(amp), fail, float(delay), n_steps, stype
+    )

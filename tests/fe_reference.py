@@ -3,16 +3,24 @@
 Euler-Bernoulli beam elements with (deflection, rotation) at every panel point, assembled
 and condensed by plain linear algebra; y positive down, rotation clockwise positive.
 """
+
 import numpy as np
 
 
 def element_stiffness(EI, h):
     # dofs (y_a, theta_a, y_b, theta_b) with y DOWN and theta = dy/dx (clockwise)
-    return EI / h**3 * np.array([
-        [12.0, 6 * h, -12.0, 6 * h],
-        [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-        [-12.0, -6 * h, 12.0, -6 * h],
-        [6 * h, 2 * h * h, -6 * h, 4 * h * h]])
+    return (
+        EI
+        / h**3
+        * np.array(
+            [
+                [12.0, 6 * h, -12.0, 6 * h],
+                [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                [-12.0, -6 * h, 12.0, -6 * h],
+                [6 * h, 2 * h * h, -6 * h, 4 * h * h],
+            ]
+        )
+    )
 
 
 def assemble(node_x, EI):
@@ -60,6 +68,6 @@ def element_moments(node_x, EI, u):
         idx = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3]
         f = element_stiffness(EI, h) @ u[idx]
         if e == 0:
-            M[0] = f[1]          # clockwise end moment at a left end = sagging moment
-        M[e + 1] = -f[3]         # at a right end the sign flips
+            M[0] = f[1]  # clockwise end moment at a left end = sagging moment
+        M[e + 1] = -f[3]  # at a right end the sign flips
     return M

@@ -13,6 +13,7 @@ Every ``import`` and ``from ... import`` statement counts, at module level or in
 * the command lines and the package's flat API (``bridgevib.cli``, ``bridgevib.bench``,
   ``bridgevib.__init__``, ``bridgevib.__main__``).
 """
+
 from __future__ import annotations
 
 import ast
@@ -124,7 +125,7 @@ def _cycles() -> list[list[str]]:
 def test_the_graph_sees_the_imports_it_should():
     # a check that sees nothing cannot fail: the graph has the edges we know of
     assert "bridgevib.errors" in GRAPH["bridgevib.continuous.beam"]
-    assert "bridgevib.continuous.case" in GRAPH["bridgevib.case"]          # a lazy import
+    assert "bridgevib.continuous.case" in GRAPH["bridgevib.case"]  # a lazy import
     assert "sweeps" in GRAPH["bridgevib.reproduction.common"]
     assert len(MODULES) > 40
 

@@ -1,10 +1,11 @@
 """Continuous-beam coefficients against independent references (closed forms, beam elements)."""
+
 import numpy as np
 import pytest
+from fe_reference import condensed_translational_stiffness, element_moments, static_solution
 
 from bridgevib.continuous.beam import ContinuousBeam, beam_preset, three_span_bpr
 from bridgevib.errors import InputError
-from fe_reference import condensed_translational_stiffness, static_solution, element_moments
 
 EI = 7.3e9
 MASS = 8000.0
@@ -14,18 +15,21 @@ def make(spans, panels):
     return ContinuousBeam(tuple(spans), tuple(panels), EI, MASS, 0.02)
 
 
-@pytest.mark.parametrize("spans,panels", [
-    ((20.0, 25.0), (3, 5)),
-    ((15.0, 30.0, 17.0), (4, 7, 3)),
-    ((10.0, 12.0, 14.0, 9.0, 11.0), (2, 3, 4, 5, 3)),
-])
+@pytest.mark.parametrize(
+    "spans,panels",
+    [
+        ((20.0, 25.0), (3, 5)),
+        ((15.0, 30.0, 17.0), (4, 7, 3)),
+        ((10.0, 12.0, 14.0, 9.0, 11.0), (2, 3, 4, 5, 3)),
+    ],
+)
 def test_reaction_deflection_equals_condensed_element_stiffness(spans, panels):
     b = make(spans, panels)
     c = b.coefficients
     Kfe = condensed_translational_stiffness(c.node_x_m, EI)
     # R is the upward reaction per unit downward deflection: R = -K (all panel points)
     scale = np.abs(Kfe).max()
-    inner = slice(1, c.node_x_m.size - 1)   # the model never deflects the two abutments
+    inner = slice(1, c.node_x_m.size - 1)  # the model never deflects the two abutments
     np.testing.assert_allclose(-c.R[:, inner], Kfe[:, inner], rtol=0, atol=1e-9 * scale)
     # restricted to the deflecting nodes it is the model's stiffness
     np.testing.assert_allclose(c.K, Kfe[np.ix_(c.free, c.free)], rtol=0, atol=1e-9 * scale)
@@ -38,6 +42,7 @@ def test_moment_deflection_coefficients_against_elements():
     for j in [1, 5, 9, 12]:
         # unit deflection of node j, every other panel point held: solve rotations
         from fe_reference import assemble
+
         K = assemble(x, EI)
         n = x.size
         u = np.zeros(2 * n)
@@ -56,6 +61,7 @@ def test_angle_coefficients_are_effective_flexibilities():
     x = c.node_x_m
     n = x.size
     from fe_reference import element_stiffness
+
     for r in [3, 6, 10]:
         # dofs: y_k, theta_k, plus an extra rotation for the right side of node r
         ndof = 2 * n + 1
@@ -66,7 +72,7 @@ def test_angle_coefficients_are_effective_flexibilities():
             idx = [2 * e, left_rot, 2 * e + 2, 2 * e + 3]
             K[np.ix_(idx, idx)] += element_stiffness(EI, h)
         F = np.zeros(ndof)
-        F[2 * r + 1] = -1.0   # unit moment pair opening the hinge
+        F[2 * r + 1] = -1.0  # unit moment pair opening the hinge
         F[2 * n] = 1.0
         free = [k for k in range(ndof) if not (k % 2 == 0 and k < 2 * n)]
         u = np.zeros(ndof)
@@ -86,7 +92,8 @@ def test_static_influence_lines_match_exact_beam_theory():
         # with every panel point held the nodal moments are not the beam's: solve the
         # lumped statics K y = Q_free and add J y
         y = np.linalg.solve(c.K, Q[c.free])
-        yall = np.zeros(c.node_x_m.size); yall[c.free] = y
+        yall = np.zeros(c.node_x_m.size)
+        yall[c.free] = y
         M = c.J @ yall + G
         assert M[mid_support] == pytest.approx(-a * (L**2 - a**2) / (4 * L**2), rel=1e-9)
     # three unequal spans against a fine element model (exact for nodal loads)
@@ -97,7 +104,8 @@ def test_static_influence_lines_match_exact_beam_theory():
     for xl in [3.75, 20.0, 40.0, 52.0]:
         Q, G = b.load_coefficients(xl)
         y = np.linalg.solve(c.K, Q[c.free])
-        yall = np.zeros(c.node_x_m.size); yall[c.free] = y
+        yall = np.zeros(c.node_x_m.size)
+        yall[c.free] = y
         M = c.J @ yall + G
         k = int(np.argmin(abs(xfine - xl)))
         assert abs(xfine[k] - xl) < 1e-12
@@ -110,7 +118,7 @@ def test_static_influence_lines_match_exact_beam_theory():
 
 def test_frequencies_converge_to_exact_continuous_beam():
     L = 25.0
-    f_exact1 = np.pi / (2 * L**2) * np.sqrt(EI / MASS)           # lambda_1 = pi
+    f_exact1 = np.pi / (2 * L**2) * np.sqrt(EI / MASS)  # lambda_1 = pi
     f_exact2 = 3.9266**2 / (2 * np.pi * L**2) * np.sqrt(EI / MASS)  # clamped-pinned root
     errs = []
     for n in [2, 4, 8, 16, 32]:
@@ -118,17 +126,27 @@ def test_frequencies_converge_to_exact_continuous_beam():
         errs.append(abs(f[0] / f_exact1 - 1))
         if n == 32:
             assert f[1] == pytest.approx(f_exact2, rel=2e-3)
-    assert all(e2 < e1 for e1, e2 in zip(errs, errs[1:]))
+    assert all(e2 < e1 for e1, e2 in zip(errs, errs[1:], strict=False))
     assert errs[-1] < 1e-3
     # single span
     f = make((L,), (32,)).frequencies_hz[0]
     assert f == pytest.approx(f_exact1, rel=1e-3)
 
 
-@pytest.mark.parametrize("name,f_pub", [
-    ("three-span 40-50-40", 5.81), ("three-span 48-60-48", 4.48), ("three-span 56-70-56", 3.75),
-    ("three-span 64-80-64", 3.00), ("three-span 72-90-72", 2.65), ("three-span 80-100-80", 2.20),
-    ("two-span 60-60", 3.53), ("two-span 80-80", 2.36), ("two-span 100-100", 1.73)])
+@pytest.mark.parametrize(
+    "name,f_pub",
+    [
+        ("three-span 40-50-40", 5.81),
+        ("three-span 48-60-48", 4.48),
+        ("three-span 56-70-56", 3.75),
+        ("three-span 64-80-64", 3.00),
+        ("three-span 72-90-72", 2.65),
+        ("three-span 80-100-80", 2.20),
+        ("two-span 60-60", 3.53),
+        ("two-span 80-80", 2.36),
+        ("two-span 100-100", 1.73),
+    ],
+)
 def test_report_frequencies_from_section_data(name, f_pub):
     # Tables 4.3 and 5.2: the lumped n = m = 4 model from I, W_b and E = 29000 ksi
     assert beam_preset(name).fundamental_frequency_hz == pytest.approx(f_pub, rel=0.01)
@@ -161,19 +179,27 @@ def test_lumped_masses_sum_to_beam_mass_minus_supports():
     assert b.coefficients.masses_kg.sum() == pytest.approx(total - dropped, rel=1e-12)
 
 
-@pytest.mark.parametrize("kw,param", [
-    (dict(span_lengths_m=(0.0, 10.0)), "span_lengths_m"),
-    (dict(span_lengths_m=(-5.0,), panels_per_span=(4,)), "span_lengths_m"),
-    (dict(panels_per_span=(0, 4)), "panels_per_span"),
-    (dict(panels_per_span=(4,)), "panels_per_span"),
-    (dict(EI_N_m2=0.0), "EI_N_m2"),
-    (dict(mass_per_length_kg_m=-1.0), "mass_per_length_kg_m"),
-    (dict(damping_ratio=1.0), "damping_ratio"),
-    (dict(damping_ratio=-0.1), "damping_ratio"),
-])
+@pytest.mark.parametrize(
+    "kw,param",
+    [
+        (dict(span_lengths_m=(0.0, 10.0)), "span_lengths_m"),
+        (dict(span_lengths_m=(-5.0,), panels_per_span=(4,)), "span_lengths_m"),
+        (dict(panels_per_span=(0, 4)), "panels_per_span"),
+        (dict(panels_per_span=(4,)), "panels_per_span"),
+        (dict(EI_N_m2=0.0), "EI_N_m2"),
+        (dict(mass_per_length_kg_m=-1.0), "mass_per_length_kg_m"),
+        (dict(damping_ratio=1.0), "damping_ratio"),
+        (dict(damping_ratio=-0.1), "damping_ratio"),
+    ],
+)
 def test_bad_beam_input(kw, param):
-    args = dict(span_lengths_m=(10.0, 10.0), panels_per_span=(4, 4), EI_N_m2=1e9,
-                mass_per_length_kg_m=1000.0, damping_ratio=0.02)
+    args = dict(
+        span_lengths_m=(10.0, 10.0),
+        panels_per_span=(4, 4),
+        EI_N_m2=1e9,
+        mass_per_length_kg_m=1000.0,
+        damping_ratio=0.02,
+    )
     args.update(kw)
     with pytest.raises(InputError, match=f"'{param}' parameter must be"):
         ContinuousBeam(**args)

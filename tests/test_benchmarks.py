@@ -5,6 +5,7 @@ the baseline computes the same crossing, that the operation counts and the figur
 computed as documented, and that no ratio regressed beyond its factor against the
 committed baseline (``bridgevib bench --quick --check``, ratios, not seconds).
 """
+
 import json
 import subprocess
 import sys
@@ -16,16 +17,17 @@ import pytest
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 sys.path.insert(0, str(BENCH))
 
-import cases          # noqa: E402
-import flops          # noqa: E402
+import cases  # noqa: E402
+import flops  # noqa: E402
 import numpy_baseline  # noqa: E402
 
 from bridgevib import bench, simulate_continuous  # noqa: E402
 from bridgevib.case import build_case  # noqa: E402
 
 
-@pytest.mark.parametrize("bridge,rough,mu", [("three_span", True, 0.15), ("two_span", False, 0.0),
-                                             ("three_span", True, float("inf"))])
+@pytest.mark.parametrize(
+    "bridge,rough,mu", [("three_span", True, 0.15), ("two_span", False, 0.0), ("three_span", True, float("inf"))]
+)
 def test_numpy_baseline_is_the_same_crossing(bridge, rough, mu):
     """An independent implementation (nodal coordinates, one coupled solve per step) of
     the engine's equations: it must give the engine's histories, else its ratio is void."""
@@ -75,24 +77,46 @@ def _fake_run():
 
     def bm(name, t, **e):
         return {"name": name, "stats": {"min": t}, "extra_info": e}
-    return {"machine_info": mi, "benchmarks": [
-        bm("test_calibration", 1.0, dependent_flops_per_s=2e9, independent_flops_per_s=6e9),
-        bm("test_continuous_crossing[three_span-rough]", 3e-3, step_kernel_s=5e-4, kernels_s=2e-3,
-           step_flops=5e5, n_steps=2000, step_kernel_over_bound_interleaved=2.5,
-           step_kernel_over_bound_robust=2.0, best_rate_flops_per_s=2.5e9),
-        bm("test_plate_crossing[rough]", 5e-3, step_kernel_s=1e-3, step_flops=1e6, n_steps=400),
-        bm("test_numpy_baseline[rough]", 0.2, baseline_over_step_kernel=400.0, baseline_over_call=66.0),
-        bm("test_moment_distribution_build[4]", 1e-3, panels_per_span=4, panel_points=13),
-        bm("test_moment_distribution_build[16]", 4e-3, panels_per_span=16, panel_points=49),
-        bm("test_sweep_throughput", 1.0, n_cases=100, plan_s=0.1, one_worker_s=1.0, two_workers_s=0.5,
-           case_wall_s=0.9, kernel_s=0.4, engine_one_process_s=0.5, engine_two_processes_s=0.2),
-    ]}
+
+    return {
+        "machine_info": mi,
+        "benchmarks": [
+            bm("test_calibration", 1.0, dependent_flops_per_s=2e9, independent_flops_per_s=6e9),
+            bm(
+                "test_continuous_crossing[three_span-rough]",
+                3e-3,
+                step_kernel_s=5e-4,
+                kernels_s=2e-3,
+                step_flops=5e5,
+                n_steps=2000,
+                step_kernel_over_bound_interleaved=2.5,
+                step_kernel_over_bound_robust=2.0,
+                best_rate_flops_per_s=2.5e9,
+            ),
+            bm("test_plate_crossing[rough]", 5e-3, step_kernel_s=1e-3, step_flops=1e6, n_steps=400),
+            bm("test_numpy_baseline[rough]", 0.2, baseline_over_step_kernel=400.0, baseline_over_call=66.0),
+            bm("test_moment_distribution_build[4]", 1e-3, panels_per_span=4, panel_points=13),
+            bm("test_moment_distribution_build[16]", 4e-3, panels_per_span=16, panel_points=49),
+            bm(
+                "test_sweep_throughput",
+                1.0,
+                n_cases=100,
+                plan_s=0.1,
+                one_worker_s=1.0,
+                two_workers_s=0.5,
+                case_wall_s=0.9,
+                kernel_s=0.4,
+                engine_one_process_s=0.5,
+                engine_two_processes_s=0.2,
+            ),
+        ],
+    }
 
 
 def test_figures_are_the_documented_ratios():
     f = bench.figures(_fake_run())
     assert f["calibration_dependent_gflops"] == pytest.approx(2.0)
-    assert f["continuous_step_kernel_over_bound"] == pytest.approx(2.0)          # the robust value
+    assert f["continuous_step_kernel_over_bound"] == pytest.approx(2.0)  # the robust value
     assert f["crossings"]["three_span_rough"]["step_kernel_over_bound_interleaved_median"] == 2.5
     assert f["plate_step_kernel_over_bound"] == pytest.approx(1e-3 / (1e6 / 2e9))  # from the minima
     # the bound at the best rate of the crossing's own probes; the calibration's without them
@@ -111,11 +135,17 @@ def test_figures_are_the_documented_ratios():
 
 def test_check_flags_only_regressions_beyond_the_factor():
     base = {"continuous_step_kernel_over_bound": 2.0, "numpy_baseline_over_step_kernel": 300.0}
-    ok = {"continuous_step_kernel_over_bound": 3.3, "numpy_baseline_over_step_kernel": 190.0,
-          "sweep_speedup_over_machine": 0.55}
+    ok = {
+        "continuous_step_kernel_over_bound": 3.3,
+        "numpy_baseline_over_step_kernel": 190.0,
+        "sweep_speedup_over_machine": 0.55,
+    }
     assert bench.check(ok, base) == {}
-    bad = {"continuous_step_kernel_over_bound": 3.5, "numpy_baseline_over_step_kernel": 180.0,
-           "sweep_speedup_over_machine": 0.45}
+    bad = {
+        "continuous_step_kernel_over_bound": 3.5,
+        "numpy_baseline_over_step_kernel": 180.0,
+        "sweep_speedup_over_machine": 0.45,
+    }
     msgs = bench.check(bad, base)
     assert set(msgs) == set(bad) and all(k in m for k, m in msgs.items())
 
@@ -131,15 +161,15 @@ def test_a_failing_ratio_is_measured_again_and_fails_only_if_every_measurement_f
         def measure(select):
             asked.append(select)
             return {"continuous_step_kernel_over_bound": next(it)}
+
         return measure
+
     # noisy once, then fine: passes; only the failing ratio's benchmark is rerun
-    assert bench.check_with_remeasurement(slow, base, True, log=lambda m: None,
-                                          measure=measure_with([2.2])) == []
+    assert bench.check_with_remeasurement(slow, base, True, log=lambda m: None, measure=measure_with([2.2])) == []
     assert asked == ["(" + bench.MEASURED_BY["continuous_step_kernel_over_bound"] + ")"]
     # slow every time: fails after ATTEMPTS measurements
     asked.clear()
-    bad = bench.check_with_remeasurement(slow, base, True, log=lambda m: None,
-                                         measure=measure_with([3.9, 4.1, 9.9]))
+    bad = bench.check_with_remeasurement(slow, base, True, log=lambda m: None, measure=measure_with([3.9, 4.1, 9.9]))
     assert len(bad) == 1 and "continuous_step_kernel_over_bound = 4.1" in bad[0]
     assert len(asked) == bench.ATTEMPTS - 1
 
@@ -166,8 +196,10 @@ def test_benchmark_switch_repeats_the_step_kernel_and_changes_no_number(tmp_path
         "    out[name + '_repeats'] = np.array(r.info.get('step_kernel_repeats', 1))\n"
         "    for q, (lab, v) in r.histories.items():\n"
         "        out[name + q] = v\n"
-        "np.savez(sys.argv[1], **out)\n")
+        "np.savez(sys.argv[1], **out)\n"
+    )
     import os
+
     env = dict(os.environ)
     env.pop("BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL", None)
     for k, val in (("1", None), ("2", "2")):
@@ -179,8 +211,12 @@ def test_benchmark_switch_repeats_the_step_kernel_and_changes_no_number(tmp_path
     for k in a.files:
         if not k.endswith("_repeats"):
             assert np.array_equal(a[k], b[k], equal_nan=True), k
-    p = subprocess.run([sys.executable, "-c", "import bridgevib"], capture_output=True, text=True,
-                       env=dict(env, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL="twice"))
+    p = subprocess.run(
+        [sys.executable, "-c", "import bridgevib"],
+        capture_output=True,
+        text=True,
+        env=dict(env, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL="twice"),
+    )
     assert p.returncode != 0 and "BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL" in p.stderr and "'twice'" in p.stderr
 
 

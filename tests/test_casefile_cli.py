@@ -1,4 +1,5 @@
 """Case files, the CLI and the reproduction of the continuous tables."""
+
 import copy
 
 import numpy as np
@@ -12,8 +13,11 @@ from bridgevib.io import read_metadata
 from bridgevib.reproduction import tables as rp
 from bridgevib.reproduction.report import THREE, TWO, _with
 
-BASE = {"engine": "continuous", "bridge": {"preset": "three-span 64-80-64"},
-        "vehicle": {"preset": "HS20-44", "speed_mph": 60.0}}
+BASE = {
+    "engine": "continuous",
+    "bridge": {"preset": "three-span 64-80-64"},
+    "vehicle": {"preset": "HS20-44", "speed_mph": 60.0},
+}
 
 
 def case(**tables):
@@ -26,24 +30,31 @@ def case(**tables):
     return d
 
 
-@pytest.mark.parametrize("d,param,where", [
-    (case(bridge={"spans_ft": [64, -80, 64], "panels": 4, "girder": "36WF170"}), "span_lengths_m", "[bridge]"),
-    (case(bridge={"preset": "three-span 64-80-64", "panels": [4, 0, 4]}), "panels", "[bridge]"),
-    (case(bridge={"preset": "three-span 64-80-64", "EI_N_m2": -1.0}), "EI_N_m2", "[bridge]"),
-    (case(bridge={"preset": "three-span 64-80-64", "mass_kg_m": 0.0}), "mass_per_length_kg_m", "[bridge]"),
-    (case(bridge={"preset": "three-span 64-80-64", "damping_ratio": 1.2}), "damping_ratio", "[bridge]"),
-    (case(vehicle={"speed_mph": 0.0}), "speed_m_s", "[vehicle]"),
-    (case(vehicle={"interleaf_friction": [-0.1, 0.15, 0.15]}), "interleaf_friction", "[vehicle]"),
-    (case(vehicle={"preset": "HS25"}), "preset", "[vehicle]"),
-    (case(bridge={"preset": "three-span 64-80-64", "spanz_ft": [1]}), "spanz_ft", "[bridge]"),
-    (case(vehicle={"sped_mph": 60}), "sped_mph", "[vehicle]"),
-    (case(surface={"type": "measured", "stations_m": [0, 5, 4], "elevations_m": [0, 0, 0]}), "stations_m", "[surface]"),
-    (case(surface={"type": "half_sine", "waves": 3, "amplitude_in": 0.5}), "waves", "[surface]"),
-    (case(solver={"n_steps": 100}), "n_steps", "[solver]"),
-    (case(initial={"C": [-0.1]}), "C", "[initial]"),
-    ({**BASE, "engine": "truss"}, "engine", ""),
-    ({**BASE, "bridges": {}}, "bridges", ""),
-])
+@pytest.mark.parametrize(
+    "d,param,where",
+    [
+        (case(bridge={"spans_ft": [64, -80, 64], "panels": 4, "girder": "36WF170"}), "span_lengths_m", "[bridge]"),
+        (case(bridge={"preset": "three-span 64-80-64", "panels": [4, 0, 4]}), "panels", "[bridge]"),
+        (case(bridge={"preset": "three-span 64-80-64", "EI_N_m2": -1.0}), "EI_N_m2", "[bridge]"),
+        (case(bridge={"preset": "three-span 64-80-64", "mass_kg_m": 0.0}), "mass_per_length_kg_m", "[bridge]"),
+        (case(bridge={"preset": "three-span 64-80-64", "damping_ratio": 1.2}), "damping_ratio", "[bridge]"),
+        (case(vehicle={"speed_mph": 0.0}), "speed_m_s", "[vehicle]"),
+        (case(vehicle={"interleaf_friction": [-0.1, 0.15, 0.15]}), "interleaf_friction", "[vehicle]"),
+        (case(vehicle={"preset": "HS25"}), "preset", "[vehicle]"),
+        (case(bridge={"preset": "three-span 64-80-64", "spanz_ft": [1]}), "spanz_ft", "[bridge]"),
+        (case(vehicle={"sped_mph": 60}), "sped_mph", "[vehicle]"),
+        (
+            case(surface={"type": "measured", "stations_m": [0, 5, 4], "elevations_m": [0, 0, 0]}),
+            "stations_m",
+            "[surface]",
+        ),
+        (case(surface={"type": "half_sine", "waves": 3, "amplitude_in": 0.5}), "waves", "[surface]"),
+        (case(solver={"n_steps": 100}), "n_steps", "[solver]"),
+        (case(initial={"C": [-0.1]}), "C", "[initial]"),
+        ({**BASE, "engine": "truss"}, "engine", ""),
+        ({**BASE, "bridges": {}}, "bridges", ""),
+    ],
+)
 def test_bad_case_input_is_rejected_before_computing(d, param, where):
     with pytest.raises(InputError) as e:
         build_case(d)
@@ -59,7 +70,9 @@ def test_too_few_steps_names_the_needed_count():
 
 
 def test_us_and_si_inputs_give_the_same_case():
-    a = build_case(case(vehicle={"speed_mph": 60.0}, surface={"type": "half_sine", "waves_per_span": 2, "amplitude_in": 0.5}))
+    a = build_case(
+        case(vehicle={"speed_mph": 60.0}, surface={"type": "half_sine", "waves_per_span": 2, "amplitude_in": 0.5})
+    )
     d = copy.deepcopy(BASE)
     d["vehicle"] = {"preset": "HS20-44", "speed_m_s": 26.8224}
     d["surface"] = {"type": "half_sine", "waves_per_span": 2, "amplitude_m": 0.0127}
@@ -72,8 +85,14 @@ def test_us_and_si_inputs_give_the_same_case():
 def test_explicit_bridge_equals_preset():
     a = build_case(BASE).parameters()
     d = copy.deepcopy(BASE)
-    d["bridge"] = {"spans_ft": [64, 80, 64], "panels": 4, "I_in4": 82800, "E_ksi": 29000,
-                   "weight_k_per_ft": 5.77, "damping_ratio": 0.02}
+    d["bridge"] = {
+        "spans_ft": [64, 80, 64],
+        "panels": 4,
+        "I_in4": 82800,
+        "E_ksi": 29000,
+        "weight_k_per_ft": 5.77,
+        "damping_ratio": 0.02,
+    }
     b = build_case(d).parameters()
     for k in ("bridge_length_m", "bridge_EI_N_m2", "bridge_mass_per_length_kg_m", "bridge_fundamental_frequency_hz"):
         assert a[k] == pytest.approx(b[k], rel=1e-9)
@@ -81,7 +100,9 @@ def test_explicit_bridge_equals_preset():
 
 def test_cli_run_writes_parquet_and_prints_peaks(tmp_path, capsys):
     f = tmp_path / "c.toml"
-    f.write_text('engine = "continuous"\n[bridge]\npreset = "two-span 60-60"\n[vehicle]\npreset = "HS20-44"\nspeed_mph = 60\n')
+    f.write_text(
+        'engine = "continuous"\n[bridge]\npreset = "two-span 60-60"\n[vehicle]\npreset = "HS20-44"\nspeed_mph = 60\n'
+    )
     assert main(["run", str(f), "--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out
     assert "acceleration_in_s2" in out and "node 5" in out
@@ -115,8 +136,19 @@ def test_reproduce_csv_has_the_reference_rows(capsys):
     assert pd.to_numeric(df["value"]).notna().all()
 
 
-@pytest.mark.parametrize("table,median", [("4.4", 0.05), ("4.9", 0.05), ("4.10", 0.05), ("4.12", 0.09),
-                                          ("5.2", 0.08), ("5.3", 0.11), ("5.4", 0.10), ("5.6", 0.11)])
+@pytest.mark.parametrize(
+    "table,median",
+    [
+        ("4.4", 0.05),
+        ("4.9", 0.05),
+        ("4.10", 0.05),
+        ("4.12", 0.09),
+        ("5.2", 0.08),
+        ("5.3", 0.11),
+        ("5.4", 0.10),
+        ("5.6", 0.11),
+    ],
+)
 def test_reproduced_tables_agree_with_published(table, median):
     a = rp.agreement(rp.compute_table(table), table)
     assert a["median_dev"] < median
@@ -130,6 +162,7 @@ def test_table_4_3_frequencies():
 
 def test_report_page_from_a_subset(tmp_path):
     from bridgevib.reproduction.report import write_report
+
     page = write_report(["4.9", "5.8"], tmp_path)
     text = page.read_text()
     assert "## Table 4.9" in text and "## Table 5.8" in text and "| 5.8 | withheld |" in text
@@ -162,15 +195,24 @@ def test_two_span_emulation_is_refused_on_three_spans():
         build_case(case(solver={"emulate_report_two_span": True}))
 
 
-@pytest.mark.parametrize("table,key,overrides", [
-    ("4.9", ("", "trailer_axle_spacing_ft", "20"), {"vehicle": {"axle_spacings_ft": [12.0, 20.0]}}),
-    ("4.7", ("", "vehicle", "H 20-44"), {"vehicle": {"preset": "H20-44"}}),
-    ("4.17", ("B: 4 half sine waves", "roughness_amplitude_in", "0.75"),
-     {"surface": {"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.75}}),
-    ("4.13", ("", "phase_diff_deg", "90"),
-     {"initial": {"C": [0.15], "theta_deg": [0.0, 0.0, 90.0], "initial_friction_ratio": [0.0]}}),
-    ("5.8", ("", "C_i", "0.30"), {"initial": {"C": [0.3], "theta_deg": [0.0], "initial_friction_ratio": [0.0]}}),
-])
+@pytest.mark.parametrize(
+    "table,key,overrides",
+    [
+        ("4.9", ("", "trailer_axle_spacing_ft", "20"), {"vehicle": {"axle_spacings_ft": [12.0, 20.0]}}),
+        ("4.7", ("", "vehicle", "H 20-44"), {"vehicle": {"preset": "H20-44"}}),
+        (
+            "4.17",
+            ("B: 4 half sine waves", "roughness_amplitude_in", "0.75"),
+            {"surface": {"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.75}},
+        ),
+        (
+            "4.13",
+            ("", "phase_diff_deg", "90"),
+            {"initial": {"C": [0.15], "theta_deg": [0.0, 0.0, 90.0], "initial_friction_ratio": [0.0]}},
+        ),
+        ("5.8", ("", "C_i", "0.30"), {"initial": {"C": [0.3], "theta_deg": [0.0], "initial_friction_ratio": [0.0]}}),
+    ],
+)
 def test_table_grids_hold_the_table_conditions(table, key, overrides):
     # the reproduction runs each table from its grid, matched to the reference rows by order:
     # the matched case must be the case built here from the table's stated conditions

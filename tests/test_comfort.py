@@ -1,9 +1,11 @@
 """Tests of bridgevib.comfort: Table 1.1 bands, limits, criteria, ISO 2631-1 Wk."""
+
 try:  # the package may not be installed in the venv: fall back to the source tree
     import bridgevib  # noqa: F401
 except ModuleNotFoundError:  # pragma: no cover
     import sys as _sys
     from pathlib import Path as _Path
+
     _sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
 
 import math
@@ -15,8 +17,10 @@ from bridgevib import comfort as cf
 from bridgevib.errors import InputError
 from bridgevib.units import IN
 
-TEST_CURVES = {u: [(fr, k * fr ** -1.3) for fr in (1.0, 2.0, 4.0, 10.0)]
-               for u, k in (("none", 150.0), ("occasional", 75.0), ("frequent", 37.5))}
+TEST_CURVES = {
+    u: [(fr, k * fr**-1.3) for fr in (1.0, 2.0, 4.0, 10.0)]
+    for u, k in (("none", 150.0), ("occasional", 75.0), ("frequent", 37.5))
+}
 
 
 # ----------------------------------------------------------------- Table 1.1
@@ -31,37 +35,47 @@ def test_table_read_from_package_csv():
 
 def test_limit_constants():
     assert cf.COMFORT_LIMIT_IN_S2 == 100.0
-    assert cf.COMFORT_LIMIT_M_S2 == pytest.approx(2.54, rel=1e-12)
+    assert pytest.approx(2.54, rel=1e-12) == cf.COMFORT_LIMIT_M_S2
 
 
-@pytest.mark.parametrize("value, band", [
-    (0.0, "Imperceptible"),
-    (4.999, "Imperceptible"),
-    (5.0, "Perceptible to few"),          # edge -> higher band
-    (9.999, "Perceptible to few"),
-    (10.0, "Perceptible to some"),
-    (20.0, "Perceptible"),
-    (49.99, "Perceptible"),
-    (50.0, "Unpleasant to few"),
-    (99.99, "Unpleasant to few"),
-    (100.0, "Unpleasant to some"),
-    (199.9, "Unpleasant to some"),
-    (200.0, "Unpleasant"),
-    (500.0, "Intolerable to few"),
-    (1000.0, "Intolerable to rew"),
-    (1999.0, "Intolerable to rew"),
-    (2000.0, "Intolerable to some"),
-    (1e6, "Intolerable to some"),
-])
+@pytest.mark.parametrize(
+    "value, band",
+    [
+        (0.0, "Imperceptible"),
+        (4.999, "Imperceptible"),
+        (5.0, "Perceptible to few"),  # edge -> higher band
+        (9.999, "Perceptible to few"),
+        (10.0, "Perceptible to some"),
+        (20.0, "Perceptible"),
+        (49.99, "Perceptible"),
+        (50.0, "Unpleasant to few"),
+        (99.99, "Unpleasant to few"),
+        (100.0, "Unpleasant to some"),
+        (199.9, "Unpleasant to some"),
+        (200.0, "Unpleasant"),
+        (500.0, "Intolerable to few"),
+        (1000.0, "Intolerable to rew"),
+        (1999.0, "Intolerable to rew"),
+        (2000.0, "Intolerable to some"),
+        (1e6, "Intolerable to some"),
+    ],
+)
 def test_transient_bands_and_edges(value, band):
     assert cf.wright_walker_band(value) == band
-    assert cf.wright_walker_band(-value) == band    # signed peak: magnitude
+    assert cf.wright_walker_band(-value) == band  # signed peak: magnitude
 
 
-@pytest.mark.parametrize("value, band", [
-    (0.4999, "Imperceptible"), (0.5, "Perceptible to few"), (1.0, "Perceptible to some"),
-    (9.99, "Unpleasant to few"), (10.0, "Unpleasant to some"), (200.0, "Intolerable to some"),
-])
+@pytest.mark.parametrize(
+    "value, band",
+    [
+        (0.4999, "Imperceptible"),
+        (0.5, "Perceptible to few"),
+        (1.0, "Perceptible to some"),
+        (9.99, "Unpleasant to few"),
+        (10.0, "Unpleasant to some"),
+        (200.0, "Intolerable to some"),
+    ],
+)
 def test_sustained_bands_and_edges(value, band):
     assert cf.wright_walker_band(value, column="sustained") == band
 
@@ -79,46 +93,47 @@ def test_bands_in_si_units_keep_edges():
 def test_vectorised_bands():
     out = cf.wright_walker_bands(np.array([[-4.0, 5.0], [150.0, -2500.0]]))
     assert out.shape == (2, 2)
-    assert out.tolist() == [["Imperceptible", "Perceptible to few"],
-                            ["Unpleasant to some", "Intolerable to some"]]
+    assert out.tolist() == [["Imperceptible", "Perceptible to few"], ["Unpleasant to some", "Intolerable to some"]]
     edges = cf.wright_walker_edges("transient", "m_s2")
     assert edges[1] == ("Perceptible to few", pytest.approx(0.127), pytest.approx(0.254))
 
 
 def test_exceeds_comfort_limit():
-    assert cf.exceeds_comfort_limit(cf.COMFORT_LIMIT_M_S2) is False      # equal: not exceeding
+    assert cf.exceeds_comfort_limit(cf.COMFORT_LIMIT_M_S2) is False  # equal: not exceeding
     assert cf.exceeds_comfort_limit(2.5401) is True
     assert cf.exceeds_comfort_limit(-2.5401) is True
     assert cf.exceeds_comfort_limit(2.539) is False
-    np.testing.assert_array_equal(cf.exceeds_comfort_limit([1.0, 1.28, -1.3], limit_in_s2=50.0),
-                                  [False, True, True])
+    np.testing.assert_array_equal(cf.exceeds_comfort_limit([1.0, 1.28, -1.3], limit_in_s2=50.0), [False, True, True])
 
 
-@pytest.mark.parametrize("call", [
-    lambda: cf.exceeds_comfort_limit(1.0, limit_in_s2=-100.0),
-    lambda: cf.exceeds_comfort_limit(1.0, limit_in_s2=0.0),
-    lambda: cf.wright_walker_band(1.0, column="peak"),
-    lambda: cf.wright_walker_band(1.0, units="furlong_s2"),
-    lambda: cf.wright_walker_band(float("nan")),
-    lambda: cf.wright_walker_band([1.0, 2.0]),
-    lambda: cf.get_criterion("comfy"),
-    lambda: cf.assess("aramraks_1975", peak_acceleration_m_s2=1.0, limit_in_s2=-1.0),
-    lambda: cf.wk_filter(np.ones(10), fs_hz=0.0),
-    lambda: cf.wk_filter(np.ones(10), fs_hz=-100.0),
-    lambda: cf.wk_filter(np.array([]), fs_hz=500.0),
-    lambda: cf.iso2631_evaluate([], fs_hz=500.0),
-    lambda: cf.running_rms(np.ones(5), fs_hz=0.0),
-    lambda: cf.vdv([], fs_hz=100.0),
-    lambda: cf.wk_sos(150.0, band_limit=True),
-    lambda: cf.wk_sos(20.0),
-    lambda: cf.ohbdc_deflection_limit_mm(0.5, curves=TEST_CURVES),
-    lambda: cf.ohbdc_deflection_limit_mm(2.0, "sometimes", curves=TEST_CURVES),
-    lambda: cf.ohbdc_deflection_limit_mm(2.0),                       # the curves are not shipped
-    lambda: cf.ohbdc_deflection_limit_mm(2.0, curves={"none": [(2.0, 10.0), (1.0, 20.0)]}),
-    lambda: cf.aashto_deflection_limit(-30.0),
-    lambda: cf.en1990_footbridge_limit(0.0),
-    lambda: cf.wk_magnitude(-1.0),
-])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: cf.exceeds_comfort_limit(1.0, limit_in_s2=-100.0),
+        lambda: cf.exceeds_comfort_limit(1.0, limit_in_s2=0.0),
+        lambda: cf.wright_walker_band(1.0, column="peak"),
+        lambda: cf.wright_walker_band(1.0, units="furlong_s2"),
+        lambda: cf.wright_walker_band(float("nan")),
+        lambda: cf.wright_walker_band([1.0, 2.0]),
+        lambda: cf.get_criterion("comfy"),
+        lambda: cf.assess("aramraks_1975", peak_acceleration_m_s2=1.0, limit_in_s2=-1.0),
+        lambda: cf.wk_filter(np.ones(10), fs_hz=0.0),
+        lambda: cf.wk_filter(np.ones(10), fs_hz=-100.0),
+        lambda: cf.wk_filter(np.array([]), fs_hz=500.0),
+        lambda: cf.iso2631_evaluate([], fs_hz=500.0),
+        lambda: cf.running_rms(np.ones(5), fs_hz=0.0),
+        lambda: cf.vdv([], fs_hz=100.0),
+        lambda: cf.wk_sos(150.0, band_limit=True),
+        lambda: cf.wk_sos(20.0),
+        lambda: cf.ohbdc_deflection_limit_mm(0.5, curves=TEST_CURVES),
+        lambda: cf.ohbdc_deflection_limit_mm(2.0, "sometimes", curves=TEST_CURVES),
+        lambda: cf.ohbdc_deflection_limit_mm(2.0),  # the curves are not shipped
+        lambda: cf.ohbdc_deflection_limit_mm(2.0, curves={"none": [(2.0, 10.0), (1.0, 20.0)]}),
+        lambda: cf.aashto_deflection_limit(-30.0),
+        lambda: cf.en1990_footbridge_limit(0.0),
+        lambda: cf.wk_magnitude(-1.0),
+    ],
+)
 def test_bad_input_raises_input_error(call):
     with pytest.raises(InputError):
         call()
@@ -147,7 +162,7 @@ def test_default_assessment():
     assert a.limit == pytest.approx(2.54) and a.label == "Unpleasant to some"
     assert a.details["peak_in_s2"] == pytest.approx(102.362, rel=1e-4)
     b = cf.assess("aramraks_1975", peak_acceleration_m_s2=1.0, column="sustained")
-    assert b.passed is True and b.label == "Unpleasant"       # 39.4 in/s^2: sustained [20, 50)
+    assert b.passed is True and b.label == "Unpleasant"  # 39.4 in/s^2: sustained [20, 50)
 
 
 def test_simple_limits():
@@ -167,8 +182,16 @@ def test_simple_limits():
 
 
 def test_hivoss_classes_edges():
-    assert cf.hivoss_classes([0.0, 0.4999, 0.5, 0.999, 1.0, 2.4999, 2.5, 9.0]).tolist() == \
-        ["CL1", "CL1", "CL2", "CL2", "CL3", "CL3", "CL4", "CL4"]
+    assert cf.hivoss_classes([0.0, 0.4999, 0.5, 0.999, 1.0, 2.4999, 2.5, 9.0]).tolist() == [
+        "CL1",
+        "CL1",
+        "CL2",
+        "CL2",
+        "CL3",
+        "CL3",
+        "CL4",
+        "CL4",
+    ]
     assert cf.assess("hivoss", peak_acceleration_m_s2=0.9).passed is True
     assert cf.assess("hivoss", peak_acceleration_m_s2=1.0).passed is False
     assert cf.assess("hivoss", peak_acceleration_m_s2=1.0, required_class="CL3").passed is True
@@ -178,12 +201,12 @@ def test_ohbdc_interpolates_user_curves_loglog():
     # TEST_CURVES are test data (power laws), not the standard's curves, which are not shipped
     f = np.array([1.0, 2.0, 3.0, 5.0, 10.0])
     none = cf.ohbdc_deflection_limit_mm(f, "none", TEST_CURVES)
-    np.testing.assert_allclose(none, 150.0 * f ** -1.3, rtol=1e-12)       # exact for a power law
+    np.testing.assert_allclose(none, 150.0 * f**-1.3, rtol=1e-12)  # exact for a power law
     (f1, d1), (f2, d2) = TEST_CURVES["none"][1:3]
     fm = math.sqrt(f1 * f2)
     assert cf.ohbdc_deflection_limit_mm(fm, "none", TEST_CURVES) == pytest.approx(math.sqrt(d1 * d2), rel=1e-12)
     a = cf.assess("ohbdc", static_deflection_m=0.040, frequency_hz=2.0, pedestrian_use="frequent", curves=TEST_CURVES)
-    assert a.passed is False and a.unit == "mm" and a.limit == pytest.approx(37.5 * 2.0 ** -1.3)
+    assert a.passed is False and a.unit == "mm" and a.limit == pytest.approx(37.5 * 2.0**-1.3)
 
 
 # ----------------------------------------------------------------- ISO 2631-1 Wk
@@ -207,7 +230,7 @@ def _measured_gain(f, fs, seconds):
     n = int(seconds * fs)
     t = np.arange(n) / fs
     y = cf.wk_filter(np.sin(2 * np.pi * f * t), fs)
-    sl = slice(n // 2, n)           # steady state
+    sl = slice(n // 2, n)  # steady state
     M = np.column_stack([np.sin(2 * np.pi * f * t[sl]), np.cos(2 * np.pi * f * t[sl])])
     c = np.linalg.lstsq(M, y[sl], rcond=None)[0]
     return math.hypot(*c)
@@ -233,11 +256,16 @@ def test_sos_filter_matches_slow_reference():
     x = rng.standard_normal(300)
     sos = cf.wk_sos(400.0)
     y = x.copy()
-    for b0, b1, b2, _, a1, a2 in sos:     # direct form I, obvious
+    for b0, b1, b2, _, a1, a2 in sos:  # direct form I, obvious
         out = np.zeros_like(y)
         for i in range(y.size):
-            out[i] = (b0 * y[i] + (b1 * y[i - 1] if i >= 1 else 0) + (b2 * y[i - 2] if i >= 2 else 0)
-                      - (a1 * out[i - 1] if i >= 1 else 0) - (a2 * out[i - 2] if i >= 2 else 0))
+            out[i] = (
+                b0 * y[i]
+                + (b1 * y[i - 1] if i >= 1 else 0)
+                + (b2 * y[i - 2] if i >= 2 else 0)
+                - (a1 * out[i - 1] if i >= 1 else 0)
+                - (a2 * out[i - 2] if i >= 2 else 0)
+            )
         y = out
     np.testing.assert_allclose(cf.sos_filter(sos, x), y, rtol=1e-10, atol=1e-12)
 
@@ -251,7 +279,7 @@ def test_running_rms_mtvv_vdv_on_sine():
     assert r[int(0.5 * fs) - 1] == pytest.approx(A / math.sqrt(2) * math.sqrt(0.5), rel=1e-2)
     assert cf.mtvv(a, fs) == pytest.approx(A / math.sqrt(2), rel=1e-3)
     # VDV of a sine: (3 A^4 T / 8)^(1/4)
-    assert cf.vdv(a, fs) == pytest.approx((3 * A ** 4 * T / 8) ** 0.25, rel=1e-3)
+    assert cf.vdv(a, fs) == pytest.approx((3 * A**4 * T / 8) ** 0.25, rel=1e-3)
     # exponential averaging settles to the same mean square
     assert cf.running_rms(a, fs, 1.0, "exponential")[-1] == pytest.approx(A / math.sqrt(2), rel=0.02)
 
@@ -259,9 +287,9 @@ def test_running_rms_mtvv_vdv_on_sine():
 def test_mtvv_of_short_burst():
     fs = 100.0
     a = np.zeros(1000)
-    a[500:550] = 1.0                 # 0.5 s of 1 m/s^2 within a 1 s window
+    a[500:550] = 1.0  # 0.5 s of 1 m/s^2 within a 1 s window
     assert cf.mtvv(a, fs) == pytest.approx(math.sqrt(0.5), rel=1e-12)
-    assert cf.vdv(a, fs) == pytest.approx(0.5 ** 0.25, rel=1e-12)
+    assert cf.vdv(a, fs) == pytest.approx(0.5**0.25, rel=1e-12)
 
 
 def test_iso2631_evaluate_and_assess():
@@ -282,18 +310,18 @@ def test_iso2631_evaluate_and_assess():
 # ----------------------------------------------------------------- Result helpers
 def _result():
     from bridgevib.results import Result
+
     fs = 400.0
     t = np.arange(int(3 * fs)) / fs
     a = np.column_stack([2.0 * np.sin(2 * np.pi * 4.0 * t), -3.0 * np.sin(np.pi * t / 3.0)])
-    return Result(engine="plate", time_s=t, x_over_Lb=t / 3.0,
-                  histories={"acceleration": (("beam 1", "beam 2"), a)})
+    return Result(engine="plate", time_s=t, x_over_Lb=t / 3.0, histories={"acceleration": (("beam 1", "beam 2"), a)})
 
 
 def test_peak_comfort_table():
     df = cf.peak_comfort_table(_result())
     assert df["location"].tolist() == ["beam 1", "beam 2"]
     assert df["acceleration_in_s2"].iloc[1] == pytest.approx(-3.0 / IN, rel=1e-4)
-    assert df["band"].tolist() == ["Unpleasant to few", "Unpleasant to some"]   # 78.7, 118.1 in/s^2
+    assert df["band"].tolist() == ["Unpleasant to few", "Unpleasant to some"]  # 78.7, 118.1 in/s^2
     assert df["exceeds_limit"].tolist() == [False, True]
     assert df["x_over_Lb"].iloc[1] == pytest.approx(0.5, abs=1e-3)
     with pytest.raises(InputError, match="'limit_in_s2'"):
@@ -302,7 +330,7 @@ def test_peak_comfort_table():
 
 def test_iso2631_from_result():
     ev = cf.iso2631_from_result(_result(), "beam 1")
-    assert ev["band_limited"] is True                       # fs = 400 Hz
+    assert ev["band_limited"] is True  # fs = 400 Hz
     assert ev["a_w_m_s2"] == pytest.approx(2.0 * cf.wk_magnitude(4.0) / math.sqrt(2), rel=0.03)
     with pytest.raises(InputError, match="'location'"):
         cf.iso2631_from_result(_result(), "beam 7")

@@ -1,16 +1,17 @@
 """The continuous engine against closed forms, energy balance and a slow reference solver."""
+
 import numpy as np
 import pytest
 
-from bridgevib.continuous.beam import ContinuousBeam, beam_preset
 from bridgevib.continuous import MovingForces, OutputRequest, simulate_continuous
-from bridgevib.errors import ConvergenceError, InputError, StabilityError
+from bridgevib.continuous._kernels.step import friction_force
+from bridgevib.continuous.beam import ContinuousBeam, beam_preset
 from bridgevib.continuous.initial import InitialConditions
 from bridgevib.continuous.solver import SolverSettings
-from bridgevib.surface import HalfSineProfile
-from bridgevib.units import G, IN, KIP
 from bridgevib.continuous.vehicle import vehicle_preset
-from bridgevib.continuous._kernels.step import friction_force
+from bridgevib.errors import ConvergenceError, InputError, StabilityError
+from bridgevib.surface import HalfSineProfile
+from bridgevib.units import IN, KIP, G
 
 EI, MASS, L = 7.0e9, 9000.0, 24.0
 
@@ -34,8 +35,12 @@ def test_moving_force_converges_to_closed_form(v):
     errs = []
     for n in (4, 16):
         beam = ContinuousBeam((L,), (n,), EI, MASS, 0.0)
-        r = simulate_continuous(beam, MovingForces((P,), (0.0,), v), solver=SolverSettings(n_steps=4000, auto_steps=True),
-                                output=OutputRequest((0.5,)))
+        r = simulate_continuous(
+            beam,
+            MovingForces((P,), (0.0,), v),
+            solver=SolverSettings(n_steps=4000, auto_steps=True),
+            output=OutputRequest((0.5,)),
+        )
         w = r.history("deflection", "section x/L_b=0.5")
         on = r.x_over_Lb < 1.0
         exact = fryba_midspan(P, v, r.time_s[on])
@@ -72,11 +77,17 @@ def _reference_newmark(arr, S):
     dt = arr["dt"]
     n, na = m.size, Pst.size
     Minv_v = np.linalg.inv(Bv)  # (W/g) A
-    y = np.zeros((S, n)); v = np.zeros((S, n)); a = np.zeros((S, n))
-    z = np.zeros((S, na)); zd = np.zeros((S, na)); zdd = np.zeros((S, na)); P = np.zeros((S, na))
+    y = np.zeros((S, n))
+    v = np.zeros((S, n))
+    a = np.zeros((S, n))
+    z = np.zeros((S, na))
+    zd = np.zeros((S, na))
+    zdd = np.zeros((S, na))
+    P = np.zeros((S, na))
     P[0] = Pst
     a[0] = (arr["Qf"][0] @ P[0]) / m
     for s in range(S - 1):
+
         def state(x):
             aa, zz = x[:n], x[n:]
             yy = y[s] + dt * v[s] + dt * dt * (a[s] / 3 + aa / 6)
@@ -120,7 +131,9 @@ def test_kernel_matches_direct_coupled_solution(mu):
 def test_friction_law_hysteresis():
     kt, ks, Pst, Fp = 5e6, 3e6, 1e5, 1.5e4
     kts = kt * ks / (kt + ks)
-    us = np.concatenate([np.linspace(0, 0.02, 201), np.linspace(0.02, -0.02, 401)[1:], np.linspace(-0.02, 0.0, 201)[1:]])
+    us = np.concatenate(
+        [np.linspace(0, 0.02, 201), np.linspace(0.02, -0.02, 401)[1:], np.linspace(-0.02, 0.0, 201)[1:]]
+    )
     ds = 0.0
     P = []
     Fs = []
@@ -128,15 +141,17 @@ def test_friction_law_hysteresis():
         p, ds = friction_force(u, ds, Pst, kt, ks, Fp)
         P.append(p)
         Fs.append((p - Pst) - ks * ds)
-    P = np.array(P); Fs = np.array(Fs)
+    P = np.array(P)
+    Fs = np.array(Fs)
     assert np.all(np.abs(Fs) <= Fp * (1 + 1e-12))
     slopes = np.diff(P) / np.diff(us)
     # every step is either on the tire spring alone or on the springs in series
-    assert np.all(np.isclose(slopes, kt, rtol=1e-6) | np.isclose(slopes, kts, rtol=1e-6)
-                  | ((slopes < kt) & (slopes > kts)))
+    assert np.all(
+        np.isclose(slopes, kt, rtol=1e-6) | np.isclose(slopes, kts, rtol=1e-6) | ((slopes < kt) & (slopes > kts))
+    )
     # first loading path: stick until F' then slip
     u_slip = Fp / kt
-    assert P[10] == pytest.approx(Pst + kt * us[10])           # u = 0.001 < u_slip = 0.003
+    assert P[10] == pytest.approx(Pst + kt * us[10])  # u = 0.001 < u_slip = 0.003
     assert P[100] == pytest.approx(Pst + Fp + kts * (us[100] - u_slip))
     # unloading from the top reverses on the tire spring, by 2F' before slipping again
     top = 200
@@ -167,12 +182,12 @@ def test_vehicle_mass_matrix_from_rigid_body_kinetic_energy():
         s_p = l1 - a5 * l1
         zp = tr(s_p)
         D = l2 + a5 * l1
-        s_cg2 = D - a3 * D   # measured from the pivot toward axle 3
+        s_cg2 = D - a3 * D  # measured from the pivot toward axle 3
         om2 = (zd[2] - zp) / D
         vcg2 = zp + om2 * s_cg2
         I2 = r2 * W / G * i2 * (a3 * D) * ((1 - a3) * D)
         T = 0.5 * r1 * W / G * tr(s_cg1) ** 2 + 0.5 * I1 * om1**2 + 0.5 * r2 * W / G * vcg2**2 + 0.5 * I2 * om2**2
-        T += 0.5 * W / G * sum(w * z * z for w, z in zip(v.unsprung_weight_ratios, zd))
+        T += 0.5 * W / G * sum(w * z * z for w, z in zip(v.unsprung_weight_ratios, zd, strict=True))
         assert 0.5 * zd @ v.mass_matrix_kg @ zd == pytest.approx(T, rel=1e-12)
 
 
@@ -181,7 +196,7 @@ def test_static_axle_loads_balance_the_vehicle():
         v = vehicle_preset(name)
         assert v.static_axle_loads_N.sum() == pytest.approx(v.weight_N, rel=1e-12)
     v = vehicle_preset("HS20-44")
-    np.testing.assert_allclose(v.static_axle_loads_N / KIP, [8, 32, 32], atol=0.03)   # Table 4.1's P_st
+    np.testing.assert_allclose(v.static_axle_loads_N / KIP, [8, 32, 32], atol=0.03)  # Table 4.1's P_st
 
 
 def test_oscillating_vehicle_initial_force_follows_eq_4_2():
@@ -197,7 +212,9 @@ def test_oscillating_vehicle_initial_force_follows_eq_4_2():
 def test_smooth_vehicle_on_level_surface_starts_in_equilibrium():
     r = simulate_continuous(beam_preset("two-span 60-60"), vehicle_preset("HS20-44"))
     assert r.history("acceleration", "node 1")[0] == 0.0
-    np.testing.assert_allclose(r.history("interacting_force", "axle 3")[:5], vehicle_preset("HS20-44").static_axle_loads_N[2])
+    np.testing.assert_allclose(
+        r.history("interacting_force", "axle 3")[:5], vehicle_preset("HS20-44").static_axle_loads_N[2]
+    )
 
 
 def test_crawl_speed_dynamic_response_tends_to_static():
@@ -242,18 +259,28 @@ def test_non_convergent_step_is_an_error(method):
     r = simulate_continuous(beam, veh, surf, solver=solver, raise_on_failure=False)
     assert not r.success and r.status == 1 and "did not converge" in r.message
     assert np.isnan(r.history("acceleration", "node 1")[-1])
-    assert simulate_continuous(beam, veh, surf, solver=SolverSettings(max_iterations=3, step_solution=method)
-                               if method == "direct" else SolverSettings(step_solution=method)).success
+    assert simulate_continuous(
+        beam,
+        veh,
+        surf,
+        solver=SolverSettings(max_iterations=3, step_solution=method)
+        if method == "direct"
+        else SolverSettings(step_solution=method),
+    ).success
 
 
-@pytest.mark.parametrize("kw,param", [
-    (dict(speed_m_s=0.0), "speed_m_s"), (dict(speed_m_s=-3.0), "speed_m_s"),
-    (dict(interleaf_friction=(-0.1, 0.15, 0.15)), "interleaf_friction"),
-    (dict(tire_frequencies_hz=(3.0, 0.0, 3.0)), "tire_frequencies_hz"),
-    (dict(series_frequencies_hz=(4.0, 2.0, 2.0)), "series_frequencies_hz[0]"),
-    (dict(weight_N=-1.0), "weight_N"),
-    (dict(axle_spacings_m=(3.0,)), "axle_spacings_m"),
-])
+@pytest.mark.parametrize(
+    "kw,param",
+    [
+        (dict(speed_m_s=0.0), "speed_m_s"),
+        (dict(speed_m_s=-3.0), "speed_m_s"),
+        (dict(interleaf_friction=(-0.1, 0.15, 0.15)), "interleaf_friction"),
+        (dict(tire_frequencies_hz=(3.0, 0.0, 3.0)), "tire_frequencies_hz"),
+        (dict(series_frequencies_hz=(4.0, 2.0, 2.0)), "series_frequencies_hz[0]"),
+        (dict(weight_N=-1.0), "weight_N"),
+        (dict(axle_spacings_m=(3.0,)), "axle_spacings_m"),
+    ],
+)
 def test_bad_vehicle_input(kw, param):
     with pytest.raises(InputError, match=f"'{param.replace('[', '.').replace(']', '.')}' parameter must be"):
         vehicle_preset("HS20-44", **kw)

@@ -1,4 +1,5 @@
 """The notebooks run top to bottom (on the small sweep they ship with)."""
+
 from pathlib import Path
 
 import pytest
@@ -17,7 +18,9 @@ def test_notebook_runs(name, tmp_path, monkeypatch):
     monkeypatch.delenv("BRIDGEVIB_SWEEP_RESULTS", raising=False)
     # results go to a temporary copy location: run from tmp_path
     monkeypatch.chdir(tmp_path)
-    client = nbclient.NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
+    client = nbclient.NotebookClient(
+        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    )
     client.execute()
     outputs = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
     assert "cases exceed 100 in/s^2" in outputs

@@ -1,15 +1,17 @@
 """Case files of the plate engine."""
+
 import json
 
 import numpy as np
 import pytest
 
-from bridgevib.plate.case import build, PlateCase
-from bridgevib.plate import five_girder_bridge, standard_vehicle, simulate_plate, PlateSolver
-from bridgevib.units import IN, FT
+from bridgevib.plate import PlateSolver, five_girder_bridge, simulate_plate, standard_vehicle
+from bridgevib.plate.case import PlateCase, build
+from bridgevib.units import FT, IN
 
 EXAMPLE = {
-    "engine": "plate", "name": "Table 3.12, seven half-sine waves",
+    "engine": "plate",
+    "name": "Table 3.12, seven half-sine waves",
     "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
     "vehicle": {"preset": "HS20-44", "speed_mph": 60, "wheel_positions_ft": [0.0, 6.0]},
     "surface": {"type": "half_sine", "waves_per_span": 7, "amplitude_in": 0.5},
@@ -23,6 +25,7 @@ def test_example_case_runs_and_matches_direct_call():
     assert isinstance(c, PlateCase)
     r = c.run()
     from bridgevib.surface import HalfSineProfile
+
     br = five_girder_bridge()
     veh = standard_vehicle("HS20-44", (0.0, 6.0 / 32.0))
     r2 = simulate_plate(br, veh, HalfSineProfile(7, 0.5 * IN), PlateSolver())
@@ -34,11 +37,21 @@ def test_example_case_runs_and_matches_direct_call():
 
 
 def test_dimensional_keys_equal_preset():
-    d = {"engine": "plate",
-         "bridge": {"span_ft": 60, "girder_spacing_ft": 8, "n_girders": 5, "slab_thickness_in": 7.5,
-                    "girder": "36WF230", "concrete_modulus_ksi": 4350, "concrete_poisson": 0.15,
-                    "concrete_unit_weight_pcf": 150, "steel_modulus_ksi": 29000},
-         "vehicle": {"axle_load_kip": 72, "tire_stiffness_kip_in": 6, "speed_mph": 60, "wheel_eta": [0, 0.1875]}}
+    d = {
+        "engine": "plate",
+        "bridge": {
+            "span_ft": 60,
+            "girder_spacing_ft": 8,
+            "n_girders": 5,
+            "slab_thickness_in": 7.5,
+            "girder": "36WF230",
+            "concrete_modulus_ksi": 4350,
+            "concrete_poisson": 0.15,
+            "concrete_unit_weight_pcf": 150,
+            "steel_modulus_ksi": 29000,
+        },
+        "vehicle": {"axle_load_kip": 72, "tire_stiffness_kip_in": 6, "speed_mph": 60, "wheel_eta": [0, 0.1875]},
+    }
     a = build(d).run()
     b = build({**EXAMPLE, "surface": {"type": "level"}}).run()
     np.testing.assert_allclose(a.histories["acceleration"][1], b.histories["acceleration"][1], rtol=1e-9)
@@ -62,9 +75,22 @@ def test_parameters_flat_json_with_units():
     assert p["surface_amplitude_m"] == pytest.approx(0.5 * IN)
     assert p["bridge_beam_frequency_Hz"] == pytest.approx(4.79, abs=0.006)
     units = ("_m", "_m_s", "_N", "_N_m", "_N_m2", "_kg_m", "_kg_m2", "_Hz", "_m3", "_mph", "_in")
-    dimless = {"engine", "name", "bridge_name", "input_form", "bridge_n_girders", "vehicle_name",
-               "vehicle_n_wheels", "vehicle_wheel_eta", "vehicle_unsprung_ratio", "vehicle_roll_inertia_ratio",
-               "surface_type", "surface_waves_per_span", "speed_parameter_alpha", "weight_ratio"}
+    dimless = {
+        "engine",
+        "name",
+        "bridge_name",
+        "input_form",
+        "bridge_n_girders",
+        "vehicle_name",
+        "vehicle_n_wheels",
+        "vehicle_wheel_eta",
+        "vehicle_unsprung_ratio",
+        "vehicle_roll_inertia_ratio",
+        "surface_type",
+        "surface_waves_per_span",
+        "speed_parameter_alpha",
+        "weight_ratio",
+    }
     assert p["vehicle_speed_mph"] == pytest.approx(60.0) and p["surface_amplitude_in"] == 0.5
     assert p["speed_parameter_alpha"] == p["dimensionless_alpha"] and p["weight_ratio"] == p["dimensionless_nu"]
     for k in p:
@@ -74,10 +100,23 @@ def test_parameters_flat_json_with_units():
 
 
 def test_dimensionless_case_reproduces_table_3_1_cell():
-    d = {"engine": "plate", "dimensionless": {"n_girders": 5, "c": 0.4, "lambda": 12.5, "k": 0, "gamma": 0.05,
-                                              "rho": 0.5, "omega": 0, "alpha": 0.15, "nu": 0.2, "kappa": 0.25,
-                                              "eta": [0.35, 0.65]},
-         "solver": {"n1": 4, "n_steps": 400}}
+    d = {
+        "engine": "plate",
+        "dimensionless": {
+            "n_girders": 5,
+            "c": 0.4,
+            "lambda": 12.5,
+            "k": 0,
+            "gamma": 0.05,
+            "rho": 0.5,
+            "omega": 0,
+            "alpha": 0.15,
+            "nu": 0.2,
+            "kappa": 0.25,
+            "eta": [0.35, 0.65],
+        },
+        "solver": {"n1": 4, "n_steps": 400},
+    }
     c = build(d)
     r = c.run()
     assert r.history("acceleration_dimensionless", "beam 3")[200] == pytest.approx(-0.515064, abs=5e-6)
@@ -94,10 +133,16 @@ def test_dimensionless_case_reproduces_table_3_1_cell():
 
 def test_one_wheel_and_measured_surface():
     x = np.linspace(0, 60 * FT, 31)
-    d = {"engine": "plate", "bridge": {"preset": "five-girder-60ft"},
-         "vehicle": {"axle_load_kip": 72, "tire_stiffness_kip_in": 12, "speed_mph": 60, "wheel_positions_ft": [16]},
-         "surface": {"type": "measured", "stations_m": x.tolist(),
-                     "elevations_m": (0.005 * np.sin(3 * np.pi * x / x[-1])).tolist()}}
+    d = {
+        "engine": "plate",
+        "bridge": {"preset": "five-girder-60ft"},
+        "vehicle": {"axle_load_kip": 72, "tire_stiffness_kip_in": 12, "speed_mph": 60, "wheel_positions_ft": [16]},
+        "surface": {
+            "type": "measured",
+            "stations_m": x.tolist(),
+            "elevations_m": (0.005 * np.sin(3 * np.pi * x / x[-1])).tolist(),
+        },
+    }
     r = build(d).run()
     assert r.locations("interacting_force") == ("wheel 1",)
     a = r.histories["acceleration"][1]
@@ -109,7 +154,7 @@ def test_one_wheel_and_measured_surface():
 def test_run_without_raising_returns_failed_result():
     d = json.loads(json.dumps(EXAMPLE))
     d["solver"]["max_iterations"] = 1
-    d["solver"]["step_solution"] = "iteration"     # the report's iteration; one pass cannot converge
+    d["solver"]["step_solution"] = "iteration"  # the report's iteration; one pass cannot converge
     d["solver"]["tolerance"] = 1e-12
     r = build(d).run(raise_on_failure=False)
     assert r.status == 1 and not r.success and "did not converge" in r.message
@@ -125,6 +170,7 @@ def test_documented_examples_build_and_run():
     import re
     import tomllib
     from pathlib import Path
+
     doc = Path(__file__).resolve().parents[1] / "docs" / "plate_case.md"
     if not doc.exists():
         pytest.skip("docs not present")
@@ -142,5 +188,6 @@ def test_result_info_json_and_parquet(tmp_path):
     json.dumps(dict(r.info))
     p1, p2 = r.to_parquet(tmp_path, "plate")
     import pandas as pd
+
     peaks = pd.read_parquet(p1)
-    assert "acceleration_m_s2" in peaks.columns and len(peaks) == 7   # 5 beams + 2 wheels
+    assert "acceleration_m_s2" in peaks.columns and len(peaks) == 7  # 5 beams + 2 wheels

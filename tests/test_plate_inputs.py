@@ -1,16 +1,33 @@
 """Every bad input of the plate engine is rejected before computing, naming parameter, value, allowed."""
+
 import math
 
 import numpy as np
 import pytest
 
-from bridgevib.errors import InputError, StabilityError, ConvergenceError
-from bridgevib.plate import (PlateBridge, PlateVehicle, PlateSolver, PlateParameters, simulate_plate,
-                             five_girder_bridge, bpr_bridge, standard_vehicle, static_response)
+from bridgevib.errors import ConvergenceError, InputError, StabilityError
+from bridgevib.plate import (
+    PlateBridge,
+    PlateParameters,
+    PlateSolver,
+    PlateVehicle,
+    bpr_bridge,
+    five_girder_bridge,
+    simulate_plate,
+    standard_vehicle,
+    static_response,
+)
 from bridgevib.plate.case import build
 
-BR = dict(span_m=18.0, width_m=9.0, n_girders=5, slab_D_N_m=1e7, slab_mass_kg_m2=450.0,
-          EI_interior_N_m2=1.2e9, mass_interior_kg_m=340.0)
+BR = dict(
+    span_m=18.0,
+    width_m=9.0,
+    n_girders=5,
+    slab_D_N_m=1e7,
+    slab_mass_kg_m2=450.0,
+    EI_interior_N_m2=1.2e9,
+    mass_interior_kg_m=340.0,
+)
 VE = dict(axle_load_N=3.2e5, speed_m_s=26.8, wheel_eta=(0.0, 0.2))
 
 
@@ -20,14 +37,24 @@ def _msg(exc, *parts):
         assert p in m, (p, m)
 
 
-@pytest.mark.parametrize("key,val,allowed", [
-    ("span_m", 0.0, "> 0"), ("width_m", -1.0, "> 0"), ("n_girders", 16, "[1, 15]"),
-    ("n_girders", 0, "[1, 15]"), ("n_girders", 2.5, "an integer"), ("slab_D_N_m", 0.0, "> 0"),
-    ("slab_mass_kg_m2", -1.0, ">= 0"), ("EI_interior_N_m2", -5.0, "> 0"),
-    ("EI_exterior_N_m2", 0.0, "> 0"), ("mass_interior_kg_m", 0.0, "> 0"),
-    ("mass_exterior_kg_m", -2.0, "> 0"), ("GJ_interior_N_m2", -1.0, ">= 0"),
-    ("span_m", float("nan"), "finite"),
-])
+@pytest.mark.parametrize(
+    "key,val,allowed",
+    [
+        ("span_m", 0.0, "> 0"),
+        ("width_m", -1.0, "> 0"),
+        ("n_girders", 16, "[1, 15]"),
+        ("n_girders", 0, "[1, 15]"),
+        ("n_girders", 2.5, "an integer"),
+        ("slab_D_N_m", 0.0, "> 0"),
+        ("slab_mass_kg_m2", -1.0, ">= 0"),
+        ("EI_interior_N_m2", -5.0, "> 0"),
+        ("EI_exterior_N_m2", 0.0, "> 0"),
+        ("mass_interior_kg_m", 0.0, "> 0"),
+        ("mass_exterior_kg_m", -2.0, "> 0"),
+        ("GJ_interior_N_m2", -1.0, ">= 0"),
+        ("span_m", float("nan"), "finite"),
+    ],
+)
 def test_bad_bridge(key, val, allowed):
     with pytest.raises(InputError) as e:
         PlateBridge(**{**BR, key: val})
@@ -35,12 +62,20 @@ def test_bad_bridge(key, val, allowed):
     _msg(e, f"'{key}'", repr(val) if not (isinstance(val, float) and math.isnan(val)) else "nan", allowed)
 
 
-@pytest.mark.parametrize("key,val,allowed", [
-    ("wheel_eta", (-0.1, 0.2), "[0, 1]"), ("wheel_eta", (0.5, 1.2), "[0, 1]"),
-    ("wheel_eta", (0.4, 0.2), "increasing"), ("wheel_eta", (0.1, 0.2, 0.3), "one or two"),
-    ("axle_load_N", 0.0, "> 0"), ("speed_m_s", -3.0, "> 0"), ("tire_stiffness_N_m", 0.0, "> 0"),
-    ("unsprung_ratio", 1.0, "[0.0, 1.0)"), ("roll_inertia_ratio", 0.0, "> 0"),
-])
+@pytest.mark.parametrize(
+    "key,val,allowed",
+    [
+        ("wheel_eta", (-0.1, 0.2), "[0, 1]"),
+        ("wheel_eta", (0.5, 1.2), "[0, 1]"),
+        ("wheel_eta", (0.4, 0.2), "increasing"),
+        ("wheel_eta", (0.1, 0.2, 0.3), "one or two"),
+        ("axle_load_N", 0.0, "> 0"),
+        ("speed_m_s", -3.0, "> 0"),
+        ("tire_stiffness_N_m", 0.0, "> 0"),
+        ("unsprung_ratio", 1.0, "[0.0, 1.0)"),
+        ("roll_inertia_ratio", 0.0, "> 0"),
+    ],
+)
 def test_bad_vehicle(key, val, allowed):
     with pytest.raises(InputError) as e:
         PlateVehicle(**{**VE, key: val})
@@ -48,11 +83,22 @@ def test_bad_vehicle(key, val, allowed):
     _msg(e, f"'{key}'", repr(val), allowed)
 
 
-@pytest.mark.parametrize("key,val,allowed", [
-    ("m0", 0, ">= 1"), ("m0", 100000, "[1, 200]"), ("n0", 0, "[1, 40]"), ("n1", 0, "[1, 40]"),
-    ("n1", 500, "[1, 40]"), ("n2", 0, "[1, 40]"), ("n_steps", 0, "[1,"), ("tolerance", 0.0, "(0.0"),
-    ("max_iterations", 0, "[1,"), ("section_x_over_L", 1.5, "[0.0, 1.0]"), ("n1", 3.5, "an integer"),
-])
+@pytest.mark.parametrize(
+    "key,val,allowed",
+    [
+        ("m0", 0, ">= 1"),
+        ("m0", 100000, "[1, 200]"),
+        ("n0", 0, "[1, 40]"),
+        ("n1", 0, "[1, 40]"),
+        ("n1", 500, "[1, 40]"),
+        ("n2", 0, "[1, 40]"),
+        ("n_steps", 0, "[1,"),
+        ("tolerance", 0.0, "(0.0"),
+        ("max_iterations", 0, "[1,"),
+        ("section_x_over_L", 1.5, "[0.0, 1.0]"),
+        ("n1", 3.5, "an integer"),
+    ],
+)
 def test_bad_solver(key, val, allowed):
     with pytest.raises(InputError) as e:
         PlateSolver(**{key: val})
@@ -61,10 +107,30 @@ def test_bad_solver(key, val, allowed):
 
 
 def test_bad_dimensionless():
-    base = dict(n_girders=5, c=0.4, lam=12.5, k=0.0, gamma=0.05, rho=0.5, omega=0.0, alpha=0.15,
-                nu=0.2, kappa=0.25, eta=(0.35, 0.65))
-    for key, val in (("c", 0.0), ("lam", -1.0), ("alpha", 0.0), ("kappa", -0.1), ("omega", 1.0),
-                     ("gamma", 0.25), ("eta", (0.35, 1.65)), ("e", (0.1,)), ("m1", -1)):
+    base = dict(
+        n_girders=5,
+        c=0.4,
+        lam=12.5,
+        k=0.0,
+        gamma=0.05,
+        rho=0.5,
+        omega=0.0,
+        alpha=0.15,
+        nu=0.2,
+        kappa=0.25,
+        eta=(0.35, 0.65),
+    )
+    for key, val in (
+        ("c", 0.0),
+        ("lam", -1.0),
+        ("alpha", 0.0),
+        ("kappa", -0.1),
+        ("omega", 1.0),
+        ("gamma", 0.25),
+        ("eta", (0.35, 1.65)),
+        ("e", (0.1,)),
+        ("m1", -1),
+    ):
         with pytest.raises(InputError) as e:
             PlateParameters(**{**base, key: val})
         assert e.value.parameter == key, (key, e.value.parameter)
@@ -96,8 +162,9 @@ def test_non_converging_step_raises_convergence_error():
     br = five_girder_bridge()
     veh = standard_vehicle("HS20-44", (0.0, 0.1875))
     with pytest.raises(ConvergenceError) as e:
-        simulate_plate(br, veh, None, PlateSolver(n_steps=400, max_iterations=2, tolerance=1e-12,
-                                                  step_solution="iteration"))
+        simulate_plate(
+            br, veh, None, PlateSolver(n_steps=400, max_iterations=2, tolerance=1e-12, step_solution="iteration")
+        )
     assert "step" in str(e.value) and "x/L" in str(e.value)
 
 
@@ -130,10 +197,11 @@ def test_static_response_rejects_bad_load():
 
 
 def _case(**over):
-    d = {"engine": "plate",
-         "bridge": {"span_ft": 60, "width_ft": 32, "n_girders": 5, "slab_thickness_in": 7.5, "girder": "36WF230"},
-         "vehicle": {"axle_load_kip": 72, "tire_stiffness_kip_in": 6, "speed_mph": 60,
-                     "wheel_positions_ft": [0, 6]}}
+    d = {
+        "engine": "plate",
+        "bridge": {"span_ft": 60, "width_ft": 32, "n_girders": 5, "slab_thickness_in": 7.5, "girder": "36WF230"},
+        "vehicle": {"axle_load_kip": 72, "tire_stiffness_kip_in": 6, "speed_mph": 60, "wheel_positions_ft": [0, 6]},
+    }
     for k, v in over.items():
         t, key = k.split("__")
         if v is None:
@@ -143,26 +211,29 @@ def _case(**over):
     return d
 
 
-@pytest.mark.parametrize("over,param,table,allowed", [
-    ({"vehicle__sped_mph": 60}, "sped_mph", "[vehicle]", "a known key"),
-    ({"bridge__spann_ft": 60}, "spann_ft", "[bridge]", "a known key"),
-    ({"solver__steps": 400}, "steps", "[solver]", "a known key"),
-    ({"output__sections": [0.5]}, "sections", "[output]", "a known key"),
-    ({"vehicle__wheel_positions_ft": [30, 36]}, "wheel_positions_ft", "[vehicle]", "on the deck"),
-    ({"vehicle__wheel_positions_ft": [-1, 5]}, "wheel_positions_ft", "[vehicle]", "on the deck"),
-    ({"bridge__n_girders": 16}, "n_girders", "[bridge]", "[1, 15]"),
-    ({"bridge__girder_spacing_ft": 7.0}, "girder_spacing_ft", "[bridge]", "width / (n_girders - 1) = 8"),
-    ({"bridge__girder": "36WF231"}, "girder", "[bridge]", "one of"),
-    ({"bridge__concrete_modulus_ksi": -3}, "concrete_modulus_Pa", "[bridge]", "> 0"),
-    ({"vehicle__tire_stiffness_kip_in": 0}, "tire_stiffness_N_m", "[vehicle]", "> 0"),
-    ({"vehicle__axle_load_kip": None}, "axle_load", "[vehicle]", "given as one of"),
-    ({"solver__n1": 0}, "n1", "[solver]", "[1, 40]"),
-    ({"solver__m0": 1000}, "m0", "[solver]", "[1, 200]"),
-    ({"solver__n_steps": 20}, "n_steps", "[solver]", ">= 103"),
-    ({"output__section_x_over_L": 2.0}, "section_x_over_L", "[output]", "[0.0, 1.0]"),
-    ({"surface__type": "bumpy"}, "type", "[surface]", "one of"),
-    ({"surface__type": "half_sine", "surface__waves": 3}, "waves", "[surface]", "a known key"),
-])
+@pytest.mark.parametrize(
+    "over,param,table,allowed",
+    [
+        ({"vehicle__sped_mph": 60}, "sped_mph", "[vehicle]", "a known key"),
+        ({"bridge__spann_ft": 60}, "spann_ft", "[bridge]", "a known key"),
+        ({"solver__steps": 400}, "steps", "[solver]", "a known key"),
+        ({"output__sections": [0.5]}, "sections", "[output]", "a known key"),
+        ({"vehicle__wheel_positions_ft": [30, 36]}, "wheel_positions_ft", "[vehicle]", "on the deck"),
+        ({"vehicle__wheel_positions_ft": [-1, 5]}, "wheel_positions_ft", "[vehicle]", "on the deck"),
+        ({"bridge__n_girders": 16}, "n_girders", "[bridge]", "[1, 15]"),
+        ({"bridge__girder_spacing_ft": 7.0}, "girder_spacing_ft", "[bridge]", "width / (n_girders - 1) = 8"),
+        ({"bridge__girder": "36WF231"}, "girder", "[bridge]", "one of"),
+        ({"bridge__concrete_modulus_ksi": -3}, "concrete_modulus_Pa", "[bridge]", "> 0"),
+        ({"vehicle__tire_stiffness_kip_in": 0}, "tire_stiffness_N_m", "[vehicle]", "> 0"),
+        ({"vehicle__axle_load_kip": None}, "axle_load", "[vehicle]", "given as one of"),
+        ({"solver__n1": 0}, "n1", "[solver]", "[1, 40]"),
+        ({"solver__m0": 1000}, "m0", "[solver]", "[1, 200]"),
+        ({"solver__n_steps": 20}, "n_steps", "[solver]", ">= 103"),
+        ({"output__section_x_over_L": 2.0}, "section_x_over_L", "[output]", "[0.0, 1.0]"),
+        ({"surface__type": "bumpy"}, "type", "[surface]", "one of"),
+        ({"surface__type": "half_sine", "surface__waves": 3}, "waves", "[surface]", "a known key"),
+    ],
+)
 def test_bad_case_keys(over, param, table, allowed):
     d = _case(**over)
     with pytest.raises(InputError) as e:
@@ -172,8 +243,11 @@ def test_bad_case_keys(over, param, table, allowed):
 
 
 def test_case_preset_rejects_geometry_keys():
-    d = {"engine": "plate", "bridge": {"preset": "BPR-28", "span_ft": 40, "n_girders": 5},
-         "vehicle": {"preset": "H15-44", "speed_mph": 60, "wheel_eta": [0.1, 0.3]}}
+    d = {
+        "engine": "plate",
+        "bridge": {"preset": "BPR-28", "span_ft": 40, "n_girders": 5},
+        "vehicle": {"preset": "H15-44", "speed_mph": 60, "wheel_eta": [0.1, 0.3]},
+    }
     with pytest.raises(InputError) as e:
         build(d)
     _msg(e, "'n_girders'", "preset 'BPR-28'", "[bridge]")

@@ -1,11 +1,12 @@
 """The Numba kernel against a slow NumPy reference of the same step, and energy conservation."""
+
 import math
 
 import numpy as np
 import pytest
 
-from bridgevib.plate._kernels.step import integrate_plate, lu_factor, lu_solve
 from bridgevib.plate import five_girder_bridge, standard_vehicle
+from bridgevib.plate._kernels.step import integrate_plate, lu_factor, lu_solve
 from bridgevib.plate.simulate import _system
 from bridgevib.surface import HalfSineProfile
 from bridgevib.units import IN
@@ -37,7 +38,9 @@ def reference_integrate(s, S, Sd, Sdd, w1, w1dd, dt, tol, q0, qd0, max_iter=100)
             f[nb + 1] -= s.arm[j] * spring
         return f, R
 
-    q = np.zeros((N + 1, nq)); qd = np.zeros_like(q); qdd = np.zeros_like(q)
+    q = np.zeros((N + 1, nq))
+    qd = np.zeros_like(q)
+    qdd = np.zeros_like(q)
     q[0], qd[0] = q0, qd0
     qdd[0] = np.linalg.solve(mass(0), forces(0, q[0], qd[0])[0])
     for r in range(N):
@@ -67,8 +70,8 @@ def _setup(N=300, m1=7, nw=2):
     prof = HalfSineProfile(m1, 0.4 * IN).bind([br.span_m])
     x = tau * br.span_m
     w1 = np.stack([-prof.elevation(x) * (1 + 0.3 * j) for j in range(nw)], axis=1)
-    w1dd = np.stack([-veh.speed_m_s**2 * prof.curvature(x) * (1 + 0.3 * j) for j in range(nw)], axis=1)
-    return s, S, np.pi / T * np.cos(np.pi * tau), -(np.pi / T) ** 2 * S, w1, w1dd, T / N
+    w1dd = np.stack([-(veh.speed_m_s**2) * prof.curvature(x) * (1 + 0.3 * j) for j in range(nw)], axis=1)
+    return s, S, np.pi / T * np.cos(np.pi * tau), -((np.pi / T) ** 2) * S, w1, w1dd, T / N
 
 
 @pytest.mark.parametrize("nw", [1, 2])
@@ -76,12 +79,41 @@ def test_kernel_matches_numpy_reference(nw):
     s, S, Sd, Sdd, w1, w1dd, dt = _setup(nw=nw)
     N = S.size - 1
     nq = s.Mb.shape[0] + 2
-    q0 = np.zeros(nq); q0[0] = 1e-3; qd0 = np.zeros(nq); qd0[nq - 2] = 0.01
-    q = np.zeros((N + 1, nq)); qd = np.zeros_like(q); qdd = np.zeros_like(q)
+    q0 = np.zeros(nq)
+    q0[0] = 1e-3
+    qd0 = np.zeros(nq)
+    qd0[nq - 2] = 0.01
+    q = np.zeros((N + 1, nq))
+    qd = np.zeros_like(q)
+    qdd = np.zeros_like(q)
     q[0], qd[0] = q0, qd0
-    P = np.zeros((N + 1, nw)); it = np.zeros(N + 1, dtype=np.int64)
-    st = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd, w1, w1dd, dt,
-                         1e-12, 0.0, 100, q, qd, qdd, P, it)
+    P = np.zeros((N + 1, nw))
+    it = np.zeros(N + 1, dtype=np.int64)
+    st = integrate_plate(
+        s.Mb,
+        s.Kb,
+        s.Yw,
+        s.kw,
+        s.mw,
+        s.Pst,
+        s.arm,
+        s.Mv,
+        s.Mr,
+        S,
+        Sd,
+        Sdd,
+        w1,
+        w1dd,
+        dt,
+        1e-12,
+        0.0,
+        100,
+        q,
+        qd,
+        qdd,
+        P,
+        it,
+    )
     assert st == 0
     qr, qdr, qddr = reference_integrate(s, S, Sd, Sdd, w1, w1dd, dt, 1e-12, q0, qd0)
     for a, b in ((q, qr), (qd, qdr), (qdd, qddr)):
@@ -90,8 +122,11 @@ def test_kernel_matches_numpy_reference(nw):
     nb = s.Mb.shape[0]
     for j in range(nw):
         y = S * (q[:, :nb] @ s.Yw[j]) + w1[:, j]
-        R = (s.Pst[j] + s.kw[j] * (q[:, nb] + s.arm[j] * q[:, nb + 1] - y)
-             - s.mw[j] * (2 * Sd * (qd[:, :nb] @ s.Yw[j]) + Sdd * (q[:, :nb] @ s.Yw[j]) + w1dd[:, j]))
+        R = (
+            s.Pst[j]
+            + s.kw[j] * (q[:, nb] + s.arm[j] * q[:, nb + 1] - y)
+            - s.mw[j] * (2 * Sd * (qd[:, :nb] @ s.Yw[j]) + Sdd * (q[:, :nb] @ s.Yw[j]) + w1dd[:, j])
+        )
         np.testing.assert_allclose(P[:, j], R - s.mw[j] * S * (qdd[:, :nb] @ s.Yw[j]), rtol=1e-9)
     assert it[1:].max() > 1
 
@@ -100,7 +135,8 @@ def test_lu_solve():
     rng = np.random.default_rng(3)
     A = rng.normal(size=(9, 9)) + 4 * np.eye(9)
     b = rng.normal(size=9)
-    LU = A.copy(); piv = np.zeros(9, dtype=np.int64)
+    LU = A.copy()
+    piv = np.zeros(9, dtype=np.int64)
     assert lu_factor(LU, piv)
     x = np.zeros(9)
     lu_solve(LU, piv, b, x)
@@ -129,23 +165,32 @@ def test_energy_conserved_for_a_stationary_vehicle():
     s, _, _, _, _, _, _ = _setup()
     N = 6000
     Sv = math.sin(math.pi * 0.37)
-    S = np.full(N + 1, Sv); Z = np.zeros(N + 1)
+    S = np.full(N + 1, Sv)
+    Z = np.zeros(N + 1)
     w1 = np.zeros((N + 1, 2))
     nq = s.Mb.shape[0] + 2
     wmax = math.sqrt(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(s.Mb, s.Kb)))))
-    dt = 0.02 * 2 * math.pi / wmax            # 50 steps per period of the highest mode
-    q = np.zeros((N + 1, nq)); qd = np.zeros_like(q); qdd = np.zeros_like(q)
-    q[0, 0] = 0.01; q[0, 2] = 0.003; q[0, nq - 2] = -0.02; q[0, nq - 1] = 0.01
-    P = np.zeros((N + 1, 2)); it = np.zeros(N + 1, dtype=np.int64)
-    st = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Z, Z, w1, w1, dt,
-                         1e-13, 0.0, 200, q, qd, qdd, P, it)
+    dt = 0.02 * 2 * math.pi / wmax  # 50 steps per period of the highest mode
+    q = np.zeros((N + 1, nq))
+    qd = np.zeros_like(q)
+    qdd = np.zeros_like(q)
+    q[0, 0] = 0.01
+    q[0, 2] = 0.003
+    q[0, nq - 2] = -0.02
+    q[0, nq - 1] = 0.01
+    P = np.zeros((N + 1, 2))
+    it = np.zeros(N + 1, dtype=np.int64)
+    st = integrate_plate(
+        s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Z, Z, w1, w1, dt, 1e-13, 0.0, 200, q, qd, qdd, P, it
+    )
     assert st == 0
     E = _energy(s, Sv, q, qd)
     swing = np.max(np.abs(E - E[0]))
     scale = np.max(np.abs(0.5 * np.einsum("ri,ij,rj->r", q[:, :-2], s.Kb, q[:, :-2])))
-    assert swing < 5e-5 * scale          # measured 6.4e-6 (it scales as dt^2)
+    assert swing < 5e-5 * scale  # measured 6.4e-6 (it scales as dt^2)
     # no drift: the last tenth stays in the band of the first tenth
-    assert abs(E[-N // 10:].mean() - E[: N // 10].mean()) < 5e-5 * scale
+    assert abs(E[-N // 10 :].mean() - E[: N // 10].mean()) < 5e-5 * scale
     # and the check can fail: a wrong spring sign breaks it
-    q2 = q.copy(); q2[:, nq - 2] *= -1
+    q2 = q.copy()
+    q2[:, nq - 2] *= -1
     assert np.max(np.abs(_energy(s, Sv, q2, qd) - E[0])) > 10 * swing

@@ -1,23 +1,39 @@
 """Closed-form limits and structural properties of the plate engine."""
+
 import math
 
 import numpy as np
 import pytest
 
-from bridgevib.plate import (PlateBridge, PlateVehicle, PlateSolver, simulate_plate, static_response,
-                             natural_frequencies_Hz, five_girder_bridge, standard_vehicle)
+from bridgevib.plate import (
+    PlateBridge,
+    PlateSolver,
+    PlateVehicle,
+    five_girder_bridge,
+    natural_frequencies_Hz,
+    simulate_plate,
+    standard_vehicle,
+    static_response,
+)
 from bridgevib.plate.simulate import _system
 from bridgevib.surface import HalfSineProfile
 from bridgevib.units import IN, KIP, G
 
-L, EI, M = 20.0, 4.0e9, 3000.0      # m, N m^2, kg/m
+L, EI, M = 20.0, 4.0e9, 3000.0  # m, N m^2, kg/m
 
 
 def single_girder(D_ratio=1e-9, mu_ratio=1e-9):
     """One girder on the centre line, slab with vanishing stiffness and mass."""
     b = 2.0
-    return PlateBridge(span_m=L, width_m=b, n_girders=1, slab_D_N_m=D_ratio * EI / b,
-                       slab_mass_kg_m2=mu_ratio * M / b, EI_interior_N_m2=EI, mass_interior_kg_m=M)
+    return PlateBridge(
+        span_m=L,
+        width_m=b,
+        n_girders=1,
+        slab_D_N_m=D_ratio * EI / b,
+        slab_mass_kg_m2=mu_ratio * M / b,
+        EI_interior_N_m2=EI,
+        mass_interior_kg_m=M,
+    )
 
 
 def test_single_girder_static_deflection_PL3_48EI():
@@ -42,7 +58,7 @@ def test_single_girder_static_moment():
     m = static_response(br, [(P, 0.5, 0.5)], 0.25, m0=15, n0=4)["moment_N_m"][0, 0]
     assert m == pytest.approx(P * L / 8, rel=5e-3)
     m = static_response(br, [(P, 0.5, 0.5)], 0.5, m0=199, n0=4)["moment_N_m"][0, 0]
-    assert m == pytest.approx(P * L / 4, rel=4e-3)     # 1/m^2 series under the load
+    assert m == pytest.approx(P * L / 4, rel=4e-3)  # 1/m^2 series under the load
 
 
 def test_single_girder_first_frequency():
@@ -60,8 +76,7 @@ def test_moving_force_single_mode_matches_fryba_first_term():
     br = single_girder()
     v = 30.0
     W = 1.0e4
-    veh = PlateVehicle(axle_load_N=W, speed_m_s=v, wheel_eta=(0.5,), tire_stiffness_N_m=1e-7 * W,
-                       unsprung_ratio=0.0)
+    veh = PlateVehicle(axle_load_N=W, speed_m_s=v, wheel_eta=(0.5,), tire_stiffness_N_m=1e-7 * W, unsprung_ratio=0.0)
     N = 2000
     r = simulate_plate(br, veh, None, PlateSolver(n_steps=N, n1=1, n0=1, n2=1, m0=1))
     t = r.time_s
@@ -71,7 +86,7 @@ def test_moving_force_single_mode_matches_fryba_first_term():
     w1 = math.sqrt(K / Mg)
     al = Om / w1
     a_exact = (W / K) * (np.sin(Om * t) - al * np.sin(w1 * t)) / (1 - al**2)
-    acc_exact = (W / K) * (-Om**2 * np.sin(Om * t) + al * w1**2 * np.sin(w1 * t)) / (1 - al**2)
+    acc_exact = (W / K) * (-(Om**2) * np.sin(Om * t) + al * w1**2 * np.sin(w1 * t)) / (1 - al**2)
     acc = r.history("acceleration", "beam 1")
     assert np.max(np.abs(acc - acc_exact)) < 2e-3 * np.max(np.abs(acc_exact))
     # with m0 = n0 = 1 the force-method deflection is the generalised coordinate itself
@@ -81,8 +96,9 @@ def test_moving_force_single_mode_matches_fryba_first_term():
 
 def test_force_method_equals_generalised_coordinates_when_bases_agree():
     """m0 = 1 and n0 = n2 = n1: deflection from wheel + inertia forces == sin(pi xi) sum a_s Y_s."""
-    from bridgevib.plate._kernels.step import integrate_plate
     from bridgevib.plate import y_functions
+    from bridgevib.plate._kernels.step import integrate_plate
+
     br = five_girder_bridge()
     veh = standard_vehicle("HS20-44", (0.0, 0.1875))
     sol = PlateSolver(n_steps=400, m0=1, n0=6, n1=6, n2=6)
@@ -94,13 +110,38 @@ def test_force_method_equals_generalised_coordinates_when_bases_agree():
     x = tau * br.span_m
     prof = HalfSineProfile(5, 0.5 * IN).bind([br.span_m])
     w1 = np.repeat(-prof.elevation(x)[:, None], 2, axis=1)
-    w1dd = np.repeat(-veh.speed_m_s**2 * prof.curvature(x)[:, None], 2, axis=1)
-    q = np.zeros((N + 1, 8)); qd = np.zeros_like(q); qdd = np.zeros_like(q)
-    P = np.zeros((N + 1, 2)); it = np.zeros(N + 1, dtype=np.int64)
+    w1dd = np.repeat(-(veh.speed_m_s**2) * prof.curvature(x)[:, None], 2, axis=1)
+    q = np.zeros((N + 1, 8))
+    qd = np.zeros_like(q)
+    qdd = np.zeros_like(q)
+    P = np.zeros((N + 1, 2))
+    it = np.zeros(N + 1, dtype=np.int64)
     S = np.sin(np.pi * tau)
-    st = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S,
-                         np.pi / T * np.cos(np.pi * tau), -(np.pi / T) ** 2 * S, w1, w1dd, T / N,
-                         1e-10, 1e-300, 100, q, qd, qdd, P, it)
+    st = integrate_plate(
+        s.Mb,
+        s.Kb,
+        s.Yw,
+        s.kw,
+        s.mw,
+        s.Pst,
+        s.arm,
+        s.Mv,
+        s.Mr,
+        S,
+        np.pi / T * np.cos(np.pi * tau),
+        -((np.pi / T) ** 2) * S,
+        w1,
+        w1dd,
+        T / N,
+        1e-10,
+        1e-300,
+        100,
+        q,
+        qd,
+        qdd,
+        P,
+        it,
+    )
     assert st == 0
     gen = q[:, :6] @ y_functions(6, br.girder_eta).T
     for i in range(5):
@@ -119,9 +160,11 @@ def test_centreline_load_gives_symmetric_girders():
             a, b = r.history(q, f"beam {i}"), r.history(q, f"beam {j}")
             assert np.max(np.abs(a - b)) <= 1e-8 * np.max(np.abs(a))
         assert np.max(np.abs(r.history(q, "beam 1") - r.history(q, "beam 3"))) > 1e-3 * np.max(
-            np.abs(r.history(q, "beam 3")))
-    np.testing.assert_allclose(r.history("interacting_force", "wheel 1"),
-                               r.history("interacting_force", "wheel 2"), rtol=1e-9)
+            np.abs(r.history(q, "beam 3"))
+        )
+    np.testing.assert_allclose(
+        r.history("interacting_force", "wheel 1"), r.history("interacting_force", "wheel 2"), rtol=1e-9
+    )
     # single-girder-like check: static edge load is not symmetric
     d = static_response(br, [(1e5, 0.5, 0.0)], 0.5)["deflection_m"][0]
     assert d[0] > 2 * d[4]
@@ -142,7 +185,8 @@ def test_static_series_converge_with_m0_and_n0():
         assert np.delete(e, loaded).max() < 0.01
         coarse = static_response(br, [(P, 0.5, eta)], 0.5, m0=3, n0=3)
         assert np.max(np.abs(coarse["deflection_m"] / ref["deflection_m"] - 1)) > np.max(
-            np.abs(base["deflection_m"] / ref["deflection_m"] - 1))
+            np.abs(base["deflection_m"] / ref["deflection_m"] - 1)
+        )
 
 
 def test_static_reciprocity():
@@ -159,7 +203,7 @@ def test_crawl_speed_dynamic_equals_static():
     br = five_girder_bridge()
     veh = standard_vehicle("HS20-44", (0.0, 0.1875), speed_mph=1.0)
     r = simulate_plate(br, veh, None, PlateSolver(auto_steps=True))
-    assert r.info["n_steps"] > 400                      # auto_steps raised N
+    assert r.info["n_steps"] > 400  # auto_steps raised N
     # residual free vibration ~ alpha x static (alpha = 0.0026 at 1 mph): 0.5 % of the largest
     for q in ("deflection", "moment"):
         smax = max(np.max(np.abs(r.history("static_" + q, f"beam {i}"))) for i in range(1, 6))
@@ -178,8 +222,15 @@ def test_rigid_bridge_roughness_drives_the_sprung_mass():
     k A beta (sin(w_v t) - beta sin(Omega t)) / (1 - beta^2), positive at first (first wave upward).
     """
     b = 2.0
-    br = PlateBridge(span_m=L, width_m=b, n_girders=1, slab_D_N_m=1e-9 * 1e13 / b,
-                     slab_mass_kg_m2=1e-9, EI_interior_N_m2=1e13, mass_interior_kg_m=M)
+    br = PlateBridge(
+        span_m=L,
+        width_m=b,
+        n_girders=1,
+        slab_D_N_m=1e-9 * 1e13 / b,
+        slab_mass_kg_m2=1e-9,
+        EI_interior_N_m2=1e13,
+        mass_interior_kg_m=M,
+    )
     W, k, v, A, m1 = 1.0e4, 2.0e5, 20.0, 0.0127, 3
     veh = PlateVehicle(axle_load_N=W, speed_m_s=v, wheel_eta=(0.5,), tire_stiffness_N_m=k)
     r = simulate_plate(br, veh, HalfSineProfile(m1, A), PlateSolver(n_steps=4000, n1=1, n0=1, n2=1))
@@ -197,20 +248,37 @@ def test_rigid_bridge_roughness_drives_the_sprung_mass():
 def test_surface_sign_report_form_equals_profile_form():
     """w1 = w0 e sin(m1 pi xi) (report, down) == HalfSineProfile(m1, -w0 e) (elevation up)."""
     from bridgevib.plate import PlateParameters
-    p = PlateParameters(n_girders=5, c=0.4, lam=12.5, k=0.0, gamma=0.05, rho=0.5, omega=0.1, alpha=0.15,
-                        nu=0.2, kappa=0.25, eta=(0.1, 0.4), e=(0.3, 0.3), m1=4)
+
+    p = PlateParameters(
+        n_girders=5,
+        c=0.4,
+        lam=12.5,
+        k=0.0,
+        gamma=0.05,
+        rho=0.5,
+        omega=0.1,
+        alpha=0.15,
+        nu=0.2,
+        kappa=0.25,
+        eta=(0.1, 0.4),
+        e=(0.3, 0.3),
+        m1=4,
+    )
     br, veh, surfs, w0 = p.to_dimensional()
     r1 = simulate_plate(p, solver=PlateSolver(n1=4))
     r2 = simulate_plate(br, veh, HalfSineProfile(4, -0.3 * w0), PlateSolver(n1=4))
-    np.testing.assert_allclose(r1.history("acceleration", "beam 1"), r2.history("acceleration", "beam 1"),
-                               rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(
+        r1.history("acceleration", "beam 1"), r2.history("acceleration", "beam 1"), rtol=1e-10, atol=1e-14
+    )
     flat = simulate_plate(br, veh, None, PlateSolver(n1=4))
-    assert np.max(np.abs(r1.history("acceleration", "beam 1") - flat.history("acceleration", "beam 1"))) > 0.1 * \
-        np.max(np.abs(flat.history("acceleration", "beam 1")))
+    assert np.max(np.abs(r1.history("acceleration", "beam 1") - flat.history("acceleration", "beam 1"))) > 0.1 * np.max(
+        np.abs(flat.history("acceleration", "beam 1"))
+    )
 
 
 def test_dimensional_roundtrip_of_parameters():
     from bridgevib.plate import PlateParameters
+
     br = five_girder_bridge()
     veh = standard_vehicle("HS20-44", (0.0, 0.1875))
     p = PlateParameters.from_dimensional(br, veh)
@@ -227,9 +295,15 @@ def test_girders_independent_when_the_slab_vanishes():
     """D -> 0: a load over girder i deflects girder i alone, by P L^3 / 48 EI (5 functions span
     the 5 girder positions, so the limit is exact)."""
     br0 = five_girder_bridge()
-    br = PlateBridge(span_m=br0.span_m, width_m=br0.width_m, n_girders=5, slab_D_N_m=1e-10 * br0.slab_D_N_m,
-                     slab_mass_kg_m2=br0.slab_mass_kg_m2, EI_interior_N_m2=br0.EI_interior_N_m2,
-                     mass_interior_kg_m=br0.mass_interior_kg_m)
+    br = PlateBridge(
+        span_m=br0.span_m,
+        width_m=br0.width_m,
+        n_girders=5,
+        slab_D_N_m=1e-10 * br0.slab_D_N_m,
+        slab_mass_kg_m2=br0.slab_mass_kg_m2,
+        EI_interior_N_m2=br0.EI_interior_N_m2,
+        mass_interior_kg_m=br0.mass_interior_kg_m,
+    )
     P = 1e5
     exact = P * br.span_m**3 / (48 * br.EI_interior_N_m2)
     for i, eta in enumerate(br.girder_eta):
@@ -244,7 +318,8 @@ def test_girders_independent_when_the_slab_vanishes():
 def test_global_moment_equilibrium():
     """Girder moments plus the slab moment -D w_xx integrated over the width equal the simple-beam
     moment of the load at sections away from it."""
-    from bridgevib.plate.matrices import stiffness_matrix, y_functions, _GL_X, _GL_W
+    from bridgevib.plate.matrices import _GL_W, _GL_X, stiffness_matrix, y_functions
+
     br = five_girder_bridge("36WF160")
     L, P, m0, n0 = br.span_m, 1e5, 120, 12
     Yint = (y_functions(n0, _GL_X) * _GL_W[:, None]).sum(0)
@@ -262,8 +337,15 @@ def test_global_moment_equilibrium():
 def test_rigid_bridge_with_unsprung_mass():
     """Unsprung mass on a rigid deck: the wheel force gains -m w1'' (w1 = -A sin(Omega t))."""
     b = 2.0
-    br = PlateBridge(span_m=L, width_m=b, n_girders=1, slab_D_N_m=1e-9 * 1e13 / b,
-                     slab_mass_kg_m2=1e-9, EI_interior_N_m2=1e13, mass_interior_kg_m=M)
+    br = PlateBridge(
+        span_m=L,
+        width_m=b,
+        n_girders=1,
+        slab_D_N_m=1e-9 * 1e13 / b,
+        slab_mass_kg_m2=1e-9,
+        EI_interior_N_m2=1e13,
+        mass_interior_kg_m=M,
+    )
     W, k, v, A, m1, om = 1.0e4, 2.0e5, 20.0, 0.0127, 3, 0.2
     veh = PlateVehicle(axle_load_N=W, speed_m_s=v, wheel_eta=(0.5,), tire_stiffness_N_m=k, unsprung_ratio=om)
     r = simulate_plate(br, veh, HalfSineProfile(m1, A), PlateSolver(n_steps=4000, n1=1, n0=1, n2=1))
@@ -271,8 +353,9 @@ def test_rigid_bridge_with_unsprung_mass():
     wv = math.sqrt(k * G / ((1 - om) * W))
     Om = m1 * math.pi * v / L
     beta = Om / wv
-    dP = k * A * beta * (np.sin(wv * t) - beta * np.sin(Om * t)) / (1 - beta**2) \
-        - om * W / G * A * Om**2 * np.sin(Om * t)
+    dP = k * A * beta * (np.sin(wv * t) - beta * np.sin(Om * t)) / (1 - beta**2) - om * W / G * A * Om**2 * np.sin(
+        Om * t
+    )
     got = r.history("force_increment", "wheel 1")
     assert np.max(np.abs(got - dP)) < 3e-3 * np.max(np.abs(dP))
 
@@ -281,6 +364,7 @@ def test_unsprung_inertia_is_the_second_derivative_of_the_wheel_path():
     """The kernel's unsprung-mass force equals -m d2y/dt2 of the wheel's path y = S Y.a + w1,
     differentiated numerically from the computed history (checks the moving-mass terms)."""
     from bridgevib.plate._kernels.step import integrate_plate
+
     br = five_girder_bridge("36WF160")
     veh = standard_vehicle("HS20-44", (0.1, 0.2875), unsprung_ratio=0.15)
     s = _system(br, veh, 6)
@@ -292,12 +376,37 @@ def test_unsprung_inertia_is_the_second_derivative_of_the_wheel_path():
     prof = HalfSineProfile(6, 0.5 * IN).bind([br.span_m])
     x = tau * br.span_m
     w1 = np.repeat(-prof.elevation(x)[:, None], 2, axis=1)
-    w1dd = np.repeat(-veh.speed_m_s**2 * prof.curvature(x)[:, None], 2, axis=1)
-    q = np.zeros((N + 1, 8)); qd = np.zeros_like(q); qdd = np.zeros_like(q)
-    P = np.zeros((N + 1, 2)); it = np.zeros(N + 1, dtype=np.int64)
-    st = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S,
-                         np.pi / T * np.cos(np.pi * tau), -(np.pi / T) ** 2 * S, w1, w1dd, dt,
-                         1e-12, 0.0, 100, q, qd, qdd, P, it)
+    w1dd = np.repeat(-(veh.speed_m_s**2) * prof.curvature(x)[:, None], 2, axis=1)
+    q = np.zeros((N + 1, 8))
+    qd = np.zeros_like(q)
+    qdd = np.zeros_like(q)
+    P = np.zeros((N + 1, 2))
+    it = np.zeros(N + 1, dtype=np.int64)
+    st = integrate_plate(
+        s.Mb,
+        s.Kb,
+        s.Yw,
+        s.kw,
+        s.mw,
+        s.Pst,
+        s.arm,
+        s.Mv,
+        s.Mr,
+        S,
+        np.pi / T * np.cos(np.pi * tau),
+        -((np.pi / T) ** 2) * S,
+        w1,
+        w1dd,
+        dt,
+        1e-12,
+        0.0,
+        100,
+        q,
+        qd,
+        qdd,
+        P,
+        it,
+    )
     assert st == 0
     for j in range(2):
         y = S * (q[:, :6] @ s.Yw[j]) + w1[:, j]
@@ -324,20 +433,30 @@ def test_single_girder_torsion_under_a_midspan_torque():
     """Two opposite loads beside a lone girder twist it: dw/dy at L/2 = T L / (4 GJ), the right side
     (the downward load) going down (fork supports; a 1/m^2 series, 400 terms)."""
     from bridgevib.plate import stiffness_matrix, y_functions
+
     b, GJ, P, d = 2.0, 3.0e7, 1.0e4, 0.25
-    br = PlateBridge(span_m=L, width_m=b, n_girders=1, slab_D_N_m=1e-9 * EI / b, slab_mass_kg_m2=1e-9,
-                     EI_interior_N_m2=EI, mass_interior_kg_m=M, GJ_interior_N_m2=GJ)
+    br = PlateBridge(
+        span_m=L,
+        width_m=b,
+        n_girders=1,
+        slab_D_N_m=1e-9 * EI / b,
+        slab_mass_kg_m2=1e-9,
+        EI_interior_N_m2=EI,
+        mass_interior_kg_m=M,
+        GJ_interior_N_m2=GJ,
+    )
     load = P * (y_functions(2, [0.5 + d])[0] - y_functions(2, [0.5 - d])[0])
     theta = 0.0
     for m in range(1, 400):
         a = np.linalg.solve(stiffness_matrix(br, m, 2), math.sin(m * math.pi / 2) * load)
-        theta -= math.sin(m * math.pi / 2) * a[1] / b          # dw/dy = alpha_0 dY_0/deta / b
+        theta -= math.sin(m * math.pi / 2) * a[1] / b  # dw/dy = alpha_0 dY_0/deta / b
     T = P * 2 * d * b
     assert theta == pytest.approx(T * L / (4 * GJ), rel=2e-3)
 
 
 def test_torsion_constant_input():
     from bridgevib.plate import STEEL_SHEAR_MODULUS_PA
+
     br = five_girder_bridge()
     b2 = PlateBridge.from_dimensions(br.span_m, br.width_m, 5, 7.5 * IN, "36WF230", interior_J_m4=20 * IN**4)
     assert b2.GJ_interior_N_m2 == pytest.approx(STEEL_SHEAR_MODULUS_PA * 20 * IN**4)
@@ -346,4 +465,4 @@ def test_torsion_constant_input():
     d0 = static_response(br, [(P, 0.5, 0.0)], 0.5)["deflection_m"][0]
     b3 = PlateBridge.from_dimensions(br.span_m, br.width_m, 5, 7.5 * IN, "36WF230", interior_GJ_N_m2=1e10)
     d3 = static_response(b3, [(P, 0.5, 0.0)], 0.5)["deflection_m"][0]
-    assert d3[0] < 0.97 * d0[0]          # stiff girders in torsion spread an edge load
+    assert d3[0] < 0.97 * d0[0]  # stiff girders in torsion spread an edge load

@@ -1,10 +1,11 @@
 """Chapter III tables against the plate engine (published numbers from the shipped CSVs)."""
+
 import numpy as np
 import pandas as pd
 import pytest
 
 from bridgevib.plate import five_girder_bridge
-from bridgevib.reproduction.plate import compute_table, read_reference, COLUMNS, TABLES, PUBLISHED_NOTES
+from bridgevib.reproduction.plate import COLUMNS, PUBLISHED_NOTES, TABLES, compute_table, read_reference
 from bridgevib.sections import section
 from bridgevib.units import KIP
 
@@ -26,7 +27,7 @@ def test_dimensionless_tables_every_cell(tid):
     comp = compute_table(tid)
     assert list(comp.columns) == COLUMNS and len(comp) == len(ref)
     n_checked = 0
-    for (_, r), v in zip(ref.iterrows(), comp["value"]):
+    for (_, r), v in zip(ref.iterrows(), comp["value"], strict=True):
         key = (tid, str(r.varied_value), r.location, round(float(r.x_over_Lb), 2))
         if key in DOUBTFUL:
             assert v == pytest.approx(DOUBTFUL[key], abs=1.5e-4), key
@@ -42,9 +43,11 @@ def test_table_3_1_converges_with_N():
     c = compute_table("3.1")
     for loc in ("edge beam", "beam 2", "center beam"):
         for x in (0.2, 0.5, 0.8, 1.0):
-            s = c[(c.location == loc) & (np.isclose(c.x_over_Lb, x))].sort_values("varied_value", key=lambda s: s.astype(int))
+            s = c[(c.location == loc) & (np.isclose(c.x_over_Lb, x))].sort_values(
+                "varied_value", key=lambda s: s.astype(int)
+            )
             d = np.abs(np.diff(s.value.to_numpy()))
-            assert d[-1] <= d[0] + 1e-7          # the N steps converge
+            assert d[-1] <= d[0] + 1e-7  # the N steps converge
 
 
 def test_table_3_2_n1_2_is_uniform():
@@ -57,11 +60,13 @@ def test_table_3_2_n1_2_is_uniform():
 def test_table_3_4_weights_and_frequencies_within_2_percent():
     ref = read_reference("3.4")
     comp = compute_table("3.4")
-    assert list(comp.columns) == ["table", "case", "span_ft", "beam_section", "weight_kips", "freq_cps",
-                                  "period_sec"] and (comp.table == "3.4").all()
+    assert (
+        list(comp.columns) == ["table", "case", "span_ft", "beam_section", "weight_kips", "freq_cps", "period_sec"]
+        and (comp.table == "3.4").all()
+    )
     np.testing.assert_allclose(comp.weight_kips, ref.weight_kips, rtol=2e-3)
     np.testing.assert_allclose(comp.freq_cps, ref.freq_cps, rtol=2e-2)
-    np.testing.assert_allclose(comp.freq_cps, ref.freq_cps, rtol=4e-3)   # in fact to 0.4 %
+    np.testing.assert_allclose(comp.freq_cps, ref.freq_cps, rtol=4e-3)  # in fact to 0.4 %
     np.testing.assert_allclose(comp.period_sec, ref.period_sec, atol=0.0051)
 
 
@@ -71,7 +76,7 @@ def test_table_3_7_frequencies_and_weights_fix_the_concrete_modulus():
         br = five_girder_bridge(r.beam_section)
         assert section(r.beam_section).I_in4 == r.I_in4
         assert br.weight_N / KIP == pytest.approx(r.bridge_weight_kips, abs=0.05)
-        assert abs(br.beam_frequency_Hz - r.freq_cps) <= 0.0051   # the printed digits
+        assert abs(br.beam_frequency_Hz - r.freq_cps) <= 0.0051  # the printed digits
 
 
 def test_table_3_8_case_A_within_2_percent_same_position():
@@ -88,8 +93,10 @@ def test_peak_tables_median_deviation(tid):
     ref = read_reference(tid)
     comp = compute_table(tid)
     assert list(comp.columns) == COLUMNS and len(comp) == len(ref)
-    assert (comp[["table", "case", "varied", "varied_value", "location"]].astype(str).to_numpy()
-            == ref[["table", "case", "varied", "varied_value", "location"]].astype(str).to_numpy()).all()
+    assert (
+        comp[["table", "case", "varied", "varied_value", "location"]].astype(str).to_numpy()
+        == ref[["table", "case", "varied", "varied_value", "location"]].astype(str).to_numpy()
+    ).all()
     pub = pd.to_numeric(ref.value, errors="coerce").to_numpy()
     ok = np.isfinite(pub)
     e = np.abs(np.abs(comp.value.to_numpy()[ok]) / np.abs(pub[ok]) - 1)
@@ -116,10 +123,10 @@ def test_withheld_tables_computed(tid):
         assert np.all(np.diff(b) > 0) and b[-1] > 4 * b[0]
     if tid == "3.12":
         b1 = comp[comp.location == "beam 1"].set_index("varied_value").value.abs()
-        assert b1["12"] > 3 * b1["0"]        # the report: peak near twelve waves, ~5x level
+        assert b1["12"] > 3 * b1["0"]  # the report: peak near twelve waves, ~5x level
     if tid == "3.10":
         e = comp[comp.case.str.startswith("E") & (comp.varied_value == "15000")].set_index("location").value
-        assert e["beam 1"] == pytest.approx(e["beam 5"], rel=1e-9)     # centred load: symmetric
+        assert e["beam 1"] == pytest.approx(e["beam 5"], rel=1e-9)  # centred load: symmetric
         assert e["beam 2"] == pytest.approx(e["beam 4"], rel=1e-9)
 
 

@@ -1,9 +1,11 @@
 """Tests of bridgevib.plotting: figure content, not only that it ran."""
+
 try:  # the package may not be installed in the venv: fall back to the source tree
     import bridgevib  # noqa: F401
 except ModuleNotFoundError:  # pragma: no cover
     import sys as _sys
     from pathlib import Path as _Path
+
     _sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
 
 import subprocess
@@ -35,12 +37,18 @@ def _result():
     n = 51
     x = np.linspace(0.0, 1.25, n)
     t = np.linspace(0.0, 1.0, n)
-    a1 = 1.5 * np.sin(2 * np.pi * 3 * t)             # m/s^2: peak 59 in/s^2
-    a2 = -3.0 * np.sin(np.pi * t)                    # peak -118 in/s^2 (beyond the limit)
+    a1 = 1.5 * np.sin(2 * np.pi * 3 * t)  # m/s^2: peak 59 in/s^2
+    a2 = -3.0 * np.sin(np.pi * t)  # peak -118 in/s^2 (beyond the limit)
     d = 0.01 * np.sin(np.pi * t)
-    return Result(engine="plate", time_s=t, x_over_Lb=x,
-                  histories={"acceleration": (("beam 1", "beam 2"), np.column_stack([a1, a2])),
-                             "deflection": (("beam 1",), d[:, None])})
+    return Result(
+        engine="plate",
+        time_s=t,
+        x_over_Lb=x,
+        histories={
+            "acceleration": (("beam 1", "beam 2"), np.column_stack([a1, a2])),
+            "deflection": (("beam 1",), d[:, None]),
+        },
+    )
 
 
 def _curves(ax):
@@ -52,13 +60,16 @@ def _limits(ax):
 
 
 def test_modules_do_not_import_matplotlib():
-    code = ("import sys, bridgevib, bridgevib.plotting, bridgevib.comfort; "
-            "assert 'matplotlib' not in sys.modules, 'matplotlib imported'; "
-            "assert 'bridgevib.plotting' in sys.modules; "
-            "import importlib; sys.modules.pop('bridgevib.plotting'); "
-            "importlib.reload(bridgevib); assert 'bridgevib.plotting' not in sys.modules")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       cwd=str(Path(__file__).resolve().parents[1]))
+    code = (
+        "import sys, bridgevib, bridgevib.plotting, bridgevib.comfort; "
+        "assert 'matplotlib' not in sys.modules, 'matplotlib imported'; "
+        "assert 'bridgevib.plotting' in sys.modules; "
+        "import importlib; sys.modules.pop('bridgevib.plotting'); "
+        "importlib.reload(bridgevib); assert 'bridgevib.plotting' not in sys.modules"
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=str(Path(__file__).resolve().parents[1])
+    )
     assert r.returncode == 0, r.stderr
 
 
@@ -112,11 +123,14 @@ def test_plot_history_on_given_axes():
     assert out is fig and len(_curves(b)) == 2 and not _curves(a)
 
 
-@pytest.mark.parametrize("kw, param", [
-    ({"quantity": "jerk"}, "quantity"),
-    ({"locations": ["beam 9"]}, "locations"),
-    ({"units": "imperial"}, "units"),
-])
+@pytest.mark.parametrize(
+    "kw, param",
+    [
+        ({"quantity": "jerk"}, "quantity"),
+        ({"locations": ["beam 9"]}, "locations"),
+        ({"units": "imperial"}, "units"),
+    ],
+)
 def test_plot_history_bad_input(kw, param):
     with pytest.raises(InputError, match=f"'{param}'"):
         plotting.plot_history(_result(), **kw)
@@ -124,7 +138,7 @@ def test_plot_history_bad_input(kw, param):
 
 def _sweep_df():
     rows = []
-    for v in (50.0, 30.0, 40.0):                    # unsorted on purpose
+    for v in (50.0, 30.0, 40.0):  # unsorted on purpose
         for i, loc in enumerate(["beam 10", "beam 2", "beam 1"]):
             rows.append({"speed_mph": v, "location": loc, "acceleration_in_s2": -(v + 10 * i)})
     return pd.DataFrame(rows)
@@ -134,15 +148,16 @@ def test_plot_parameter_effect():
     df = _sweep_df()
     ax = plotting.plot_parameter_effect(df, "speed_mph", "acceleration_in_s2").axes[0]
     curves = _curves(ax)
-    assert [c.get_label() for c in curves] == ["beam 1", "beam 2", "beam 10"]   # natural order
+    assert [c.get_label() for c in curves] == ["beam 1", "beam 2", "beam 10"]  # natural order
     np.testing.assert_allclose(curves[0].get_xdata(), [30, 40, 50])
-    np.testing.assert_allclose(curves[0].get_ydata(), [50, 60, 70])              # |-(v + 20)|
+    np.testing.assert_allclose(curves[0].get_ydata(), [50, 60, 70])  # |-(v + 20)|
     np.testing.assert_allclose(curves[2].get_ydata(), [30, 40, 50])
     assert ax.get_xlabel() == "speed (mph)" or "speed" in ax.get_xlabel()
     assert ax.get_ylabel() == "peak |acceleration| (in/s$^2$)"
     assert [l.get_ydata()[0] for l in _limits(ax)] == [100.0]
-    ax2 = plotting.plot_parameter_effect(df, "speed_mph", "acceleration_in_s2", magnitude=False,
-                                         comfort_limit=False).axes[0]
+    ax2 = plotting.plot_parameter_effect(
+        df, "speed_mph", "acceleration_in_s2", magnitude=False, comfort_limit=False
+    ).axes[0]
     assert not _limits(ax2)
     np.testing.assert_allclose(_curves(ax2)[0].get_ydata(), [-50, -60, -70])
 
@@ -153,8 +168,7 @@ def test_plot_parameter_effect_bad_columns():
     with pytest.raises(InputError, match="'df'"):
         plotting.plot_parameter_effect(pd.DataFrame(), "a", "b")
     with pytest.raises(InputError, match="'comfort_limit'"):
-        plotting.plot_parameter_effect(_sweep_df(), "speed_mph", "acceleration_in_s2",
-                                       comfort_limit=-1.0)
+        plotting.plot_parameter_effect(_sweep_df(), "speed_mph", "acceleration_in_s2", comfort_limit=-1.0)
 
 
 def test_plot_distribution():
@@ -174,8 +188,7 @@ def test_plot_distribution():
 
 def test_plot_design_chart():
     alpha = np.array([0.05, 0.1, 0.15, 0.2])
-    rows = [{"alpha": a, "weight_ratio": w, "acceleration_m_s2": w * 10 * a}
-            for w in (0.2, 0.1) for a in alpha[::-1]]
+    rows = [{"alpha": a, "weight_ratio": w, "acceleration_m_s2": w * 10 * a} for w in (0.2, 0.1) for a in alpha[::-1]]
     df = pd.DataFrame(rows)
     ax = plotting.plot_design_chart(df, "alpha", "weight_ratio", "acceleration_m_s2").axes[0]
     curves = _curves(ax)

@@ -1,4 +1,5 @@
 """The shared result model."""
+
 import numpy as np
 import pytest
 
@@ -19,9 +20,7 @@ def test_signed_peaks_match_the_scalar_definition():
 
 
 def test_signed_peaks_ties_zeros_infinities_and_no_rows():
-    v = np.array([[0.0, 2.0, 1.0, np.nan],
-                  [0.0, -2.0, -np.inf, 3.0],
-                  [0.0, 1.0, 5.0, np.nan]])
+    v = np.array([[0.0, 2.0, 1.0, np.nan], [0.0, -2.0, -np.inf, 3.0], [0.0, 1.0, 5.0, np.nan]])
     pk, idx = signed_peaks(v)
     ref = [signed_peak(v[:, j]) for j in range(4)]
     assert pk.tolist() == [r[0] for r in ref] == [0.0, 2.0, -np.inf, 3.0]
@@ -32,11 +31,16 @@ def test_signed_peaks_ties_zeros_infinities_and_no_rows():
 
 def test_peaks_table_units_and_increments():
     t = np.linspace(0, 1, 5)
-    r = Result("continuous", t, t, {
-        "acceleration": (("node 1",), np.array([[0.0], [0.3], [-0.5], [0.1], [0.0]])),
-        "deflection": (("node 1",), np.array([[0.0], [0.01], [0.02], [0.01], [0.0]])),
-        "static_deflection": (("node 1",), np.array([[0.0], [0.01], [0.016], [0.01], [0.0]])),
-    })
+    r = Result(
+        "continuous",
+        t,
+        t,
+        {
+            "acceleration": (("node 1",), np.array([[0.0], [0.3], [-0.5], [0.1], [0.0]])),
+            "deflection": (("node 1",), np.array([[0.0], [0.01], [0.02], [0.01], [0.0]])),
+            "static_deflection": (("node 1",), np.array([[0.0], [0.01], [0.016], [0.01], [0.0]])),
+        },
+    )
     p = r.peaks("si").set_index("location").loc["node 1"]
     assert p["acceleration_m_s2"] == -0.5 and p["acceleration_x_over_Lb"] == 0.5
     assert p["deflection_dynamic_increment"] == pytest.approx(0.02 / 0.016 - 1)
@@ -44,8 +48,15 @@ def test_peaks_table_units_and_increments():
     assert us["acceleration_in_s2"] == pytest.approx(-0.5 / 0.0254)
     assert us["deflection_in"] == pytest.approx(0.02 / 0.0254)
     h = r.history_frame("us")
-    assert set(h.columns) == {"step", "time_s", "x_over_Lb", "location", "acceleration_in_s2", "deflection_in",
-                              "static_deflection_in"}
+    assert set(h.columns) == {
+        "step",
+        "time_s",
+        "x_over_Lb",
+        "location",
+        "acceleration_in_s2",
+        "deflection_in",
+        "static_deflection_in",
+    }
 
 
 @pytest.mark.parametrize("engine", ["continuous", "plate"])
@@ -53,12 +64,23 @@ def test_peaks_follow_their_definition_for_both_engines(engine):
     """Every peak, its position and every dynamic increment against the scalar definitions,
     location by location (the table the sweeps write and `bridgevib run` prints)."""
     from bridgevib.case import build_case
-    from bridgevib.results import STATIC_OF, column_name, _factor
-    d = ({"engine": "continuous", "bridge": {"preset": "two-span 60-60"}, "vehicle": {"preset": "HS20-44"},
-          "surface": {"type": "half_sine", "waves_per_span": 3, "amplitude_in": 0.5}} if engine == "continuous" else
-         {"engine": "plate", "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
-          "vehicle": {"preset": "HS20-44", "wheel_positions_ft": [0.0, 6.0], "speed_mph": 60.0},
-          "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6, "n2": 6}})
+    from bridgevib.results import STATIC_OF, _factor, column_name
+
+    d = (
+        {
+            "engine": "continuous",
+            "bridge": {"preset": "two-span 60-60"},
+            "vehicle": {"preset": "HS20-44"},
+            "surface": {"type": "half_sine", "waves_per_span": 3, "amplitude_in": 0.5},
+        }
+        if engine == "continuous"
+        else {
+            "engine": "plate",
+            "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
+            "vehicle": {"preset": "HS20-44", "wheel_positions_ft": [0.0, 6.0], "speed_mph": 60.0},
+            "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6, "n2": 6},
+        }
+    )
     r = build_case(d).run()
     for units in ("si", "us"):
         got = r.peaks(units).set_index("location")
@@ -77,7 +99,7 @@ def test_peaks_follow_their_definition_for_both_engines(engine):
                     dyn, st = got.loc[loc, column_name(q, units)], got.loc[loc, column_name(qs, units)]
                     inc = got.loc[loc, f"{q}_dynamic_increment"]
                     if st == 0:
-                        assert np.isnan(inc)           # no static value: no increment
+                        assert np.isnan(inc)  # no static value: no increment
                     else:
                         assert inc == pytest.approx(abs(dyn) / abs(st) - 1, rel=1e-12)
         assert n_checked > 10 and len(got) == len({l for lab, _ in r.histories.values() for l in lab})

@@ -1,16 +1,17 @@
 """The direct step solution and the one-pass coefficient and statics kernels against the
 report's iteration and the slow, obvious versions of the same sums."""
+
 import numpy as np
 import pytest
 
-from bridgevib.continuous.beam import ContinuousBeam, beam_preset
 from bridgevib.continuous import MovingForces, simulate_continuous
+from bridgevib.continuous._kernels import moment_distribution as md
+from bridgevib.continuous.beam import ContinuousBeam, beam_preset
 from bridgevib.continuous.initial import InitialConditions
 from bridgevib.continuous.solver import SolverSettings
+from bridgevib.continuous.vehicle import vehicle_preset
 from bridgevib.surface import HalfSineProfile, LevelSurface
 from bridgevib.units import IN
-from bridgevib.continuous.vehicle import vehicle_preset
-from bridgevib.continuous._kernels import moment_distribution as md
 
 INF = float("inf")
 
@@ -22,22 +23,29 @@ def _histories(r, beam, n_ax):
     return a, P, M
 
 
-@pytest.mark.parametrize("bridge,vehicle,mu,surface,C", [
-    ("three-span 64-80-64", "HS20-44", 0.15, HalfSineProfile(7, 0.5 * IN), ()),
-    ("three-span 64-80-64", "HS20-44", 0.0, LevelSurface(), (0.1,)),
-    ("three-span 64-80-64", "HS20-44", INF, HalfSineProfile(3, 0.5 * IN), ()),
-    ("two-span 60-60", "typical 2-axle", 0.15, HalfSineProfile(5, 0.25 * IN), (0.2,)),
-    ("two-span 60-60", "typical 1-axle", 0.05, HalfSineProfile(2, 1.0 * IN), ()),
-    ("two-span 60-60", "HS20-44", 0.15, LevelSurface(), (0.3,)),
-])
+@pytest.mark.parametrize(
+    "bridge,vehicle,mu,surface,C",
+    [
+        ("three-span 64-80-64", "HS20-44", 0.15, HalfSineProfile(7, 0.5 * IN), ()),
+        ("three-span 64-80-64", "HS20-44", 0.0, LevelSurface(), (0.1,)),
+        ("three-span 64-80-64", "HS20-44", INF, HalfSineProfile(3, 0.5 * IN), ()),
+        ("two-span 60-60", "typical 2-axle", 0.15, HalfSineProfile(5, 0.25 * IN), (0.2,)),
+        ("two-span 60-60", "typical 1-axle", 0.05, HalfSineProfile(2, 1.0 * IN), ()),
+        ("two-span 60-60", "HS20-44", 0.15, LevelSurface(), (0.3,)),
+    ],
+)
 def test_direct_solution_equals_the_report_iteration(bridge, vehicle, mu, surface, C):
     beam = beam_preset(bridge)
     v0 = vehicle_preset(vehicle)
     veh = vehicle_preset(vehicle, interleaf_friction=(mu,) * v0.n_axles)
     init = InitialConditions(C=C, theta_deg=(0.0,) if C else ())
-    r = {m: simulate_continuous(beam, veh, surface, init, SolverSettings(step_solution=m))
-         for m in ("direct", "iteration")}
-    for x, ref in zip(_histories(r["direct"], beam, veh.n_axles), _histories(r["iteration"], beam, veh.n_axles)):
+    r = {
+        m: simulate_continuous(beam, veh, surface, init, SolverSettings(step_solution=m))
+        for m in ("direct", "iteration")
+    }
+    for x, ref in zip(
+        _histories(r["direct"], beam, veh.n_axles), _histories(r["iteration"], beam, veh.n_axles), strict=True
+    ):
         assert np.max(np.abs(x - ref)) < 1e-9 * np.max(np.abs(ref))
     assert r["direct"].info["iterations_max"] <= 3
 
@@ -46,10 +54,14 @@ def test_direct_solution_two_span_emulation_and_moving_forces():
     beam = beam_preset("two-span 60-60")
     veh = vehicle_preset("HS20-44")
     for load, kw in ((veh, dict(emulate_report_two_span=True)), (MovingForces((1e5, 2e5), (0.0, 6.0), 20.0), {})):
-        r = {m: simulate_continuous(beam, load, HalfSineProfile(4, 0.5 * IN), solver=SolverSettings(step_solution=m, **kw))
-             for m in ("direct", "iteration")}
+        r = {
+            m: simulate_continuous(
+                beam, load, HalfSineProfile(4, 0.5 * IN), solver=SolverSettings(step_solution=m, **kw)
+            )
+            for m in ("direct", "iteration")
+        }
         n_ax = load.n_axles
-        for x, ref in zip(_histories(r["direct"], beam, n_ax), _histories(r["iteration"], beam, n_ax)):
+        for x, ref in zip(_histories(r["direct"], beam, n_ax), _histories(r["iteration"], beam, n_ax), strict=True):
             assert np.max(np.abs(x - ref)) < 1e-9 * np.max(np.abs(ref))
 
 
@@ -67,8 +79,11 @@ def _reference_axle_coefficients(beam, axle_x, couple):
     h, x_n = co.panel_lengths_m, co.node_x_m
     S, na = axle_x.shape
     N = x_n.size - 1
-    Q = np.zeros((S, N + 1, na)); G = np.zeros((S, N + 1, na))
-    Hp = np.zeros((S, na, na)); Hm = np.zeros((S, na, N + 1)); Lin = np.zeros((S, na, N + 1))
+    Q = np.zeros((S, N + 1, na))
+    G = np.zeros((S, N + 1, na))
+    Hp = np.zeros((S, na, na))
+    Hm = np.zeros((S, na, N + 1))
+    Lin = np.zeros((S, na, N + 1))
     g, q = np.empty(N + 1), np.empty(N + 1)
     for s in range(S):
         panel = [0] * na
@@ -77,13 +92,14 @@ def _reference_axle_coefficients(beam, axle_x, couple):
             if not 0 < x < x_n[-1]:
                 continue
             p = panel[i] = int(np.clip(np.searchsorted(x_n, x), 1, N))
-            md.unit_load_coefficients(h, co.distribution_right, co.carry_over_left, co.carry_over_right,
-                                      p, x - x_n[p - 1], g, q)
+            md.unit_load_coefficients(
+                h, co.distribution_right, co.carry_over_left, co.carry_over_right, p, x - x_n[p - 1], g, q
+            )
             G[s, :, i], Q[s, :, i] = g, q
             t = (x - x_n[p - 1]) / h[p]
             Lin[s, i, p - 1], Lin[s, i, p] = 1 - t, t
-            Hm[s, i, p - 1] = h[p] ** 2 / 6 * (2 * t - 3 * t * t + t ** 3)
-            Hm[s, i, p] = h[p] ** 2 / 6 * (t - t ** 3)
+            Hm[s, i, p - 1] = h[p] ** 2 / 6 * (2 * t - 3 * t * t + t**3)
+            Hm[s, i, p] = h[p] ** 2 / 6 * (t - t**3)
         for i in range(na):
             for k in range(na):
                 p = panel[i]
@@ -100,17 +116,21 @@ def test_axle_coefficients_equal_one_distribution_per_load(modal):
     co = beam.coefficients
     rng = np.random.default_rng(3)
     front = np.sort(rng.uniform(-2.0, 40.0, 300))
-    front = np.concatenate([front, co.node_x_m[1:-1]])     # axles exactly on panel points
+    front = np.concatenate([front, co.node_x_m[1:-1]])  # axles exactly on panel points
     front.sort()
     axle_x = front[:, None] - np.array([0.0, 1.2, 4.0])[None, :]
     Q0, G0, Hy0, Hpp0 = _reference_axle_coefficients(beam, axle_x, 1.0)
     S, na = axle_x.shape
     N, n = co.node_x_m.size - 1, co.free.size
-    Q = np.zeros((S, N + 1, na)); G = np.zeros((S, N + 1, na))
-    QfB = np.zeros((S, n, na)); HyB = np.zeros((S, na, n)); Hpp = np.zeros((S, na, na))
+    Q = np.zeros((S, N + 1, na))
+    G = np.zeros((S, N + 1, na))
+    QfB = np.zeros((S, n, na))
+    HyB = np.zeros((S, na, n))
+    Hpp = np.zeros((S, na, na))
     B, QAB, QBB, JB = beam.modal_basis if modal else beam.nodal_basis
-    md.crossing_axle_coefficients(co.panel_lengths_m, co.node_x_m, *beam.panel_responses, QAB, QBB, JB, B,
-                                  axle_x, True, Q, G, QfB, HyB, Hpp)
+    md.crossing_axle_coefficients(
+        co.panel_lengths_m, co.node_x_m, *beam.panel_responses, QAB, QBB, JB, B, axle_x, True, Q, G, QfB, HyB, Hpp
+    )
     Bf = B[co.free]
     np.testing.assert_allclose(Q, Q0, atol=1e-12)
     np.testing.assert_allclose(G, G0, atol=1e-12 * np.abs(G0).max())
@@ -121,41 +141,66 @@ def test_axle_coefficients_equal_one_distribution_per_load(modal):
 
 def test_statics_kernel_equals_numpy():
     from bridgevib.continuous._kernels.step import crossing_statics
+
     beam = beam_preset("three-span 64-80-64")
     co = beam.coefficients
     rng = np.random.default_rng(1)
     S, na, N, n = 50, 3, co.node_x_m.size - 1, co.free.size
-    Q = rng.normal(size=(S, N + 1, na)); G = rng.normal(size=(S, N + 1, na))
-    Y = rng.normal(size=(S, n)); P = rng.normal(size=(S, na)); Pst = rng.normal(size=na)
-    out = [np.empty((S, n)), np.empty((S, N + 1)), np.empty((S, N + 1)),
-           np.empty((S, co.supports.size)), np.empty((S, co.supports.size))]
+    Q = rng.normal(size=(S, N + 1, na))
+    G = rng.normal(size=(S, N + 1, na))
+    Y = rng.normal(size=(S, n))
+    P = rng.normal(size=(S, na))
+    Pst = rng.normal(size=na)
+    out = [
+        np.empty((S, n)),
+        np.empty((S, N + 1)),
+        np.empty((S, N + 1)),
+        np.empty((S, co.supports.size)),
+        np.empty((S, co.supports.size)),
+    ]
     crossing_statics(Q, G, co.free, co.supports, co.J, co.R, beam.stiffness_inverse, Y, P, Pst, *out)
     Yst = np.linalg.solve(co.K, (Q[:, co.free, :] @ Pst).T).T
-    yall = np.zeros((S, N + 1)); yall[:, co.free] = Y
-    yst = np.zeros((S, N + 1)); yst[:, co.free] = Yst
-    ref = [Yst, yall @ co.J.T + np.einsum("srk,sk->sr", G, P), yst @ co.J.T + G @ Pst,
-           (yall @ co.R.T + np.einsum("srk,sk->sr", Q, P))[:, co.supports], (yst @ co.R.T + Q @ Pst)[:, co.supports]]
-    for x, r in zip(out, ref):
+    yall = np.zeros((S, N + 1))
+    yall[:, co.free] = Y
+    yst = np.zeros((S, N + 1))
+    yst[:, co.free] = Yst
+    ref = [
+        Yst,
+        yall @ co.J.T + np.einsum("srk,sk->sr", G, P),
+        yst @ co.J.T + G @ Pst,
+        (yall @ co.R.T + np.einsum("srk,sk->sr", Q, P))[:, co.supports],
+        (yst @ co.R.T + Q @ Pst)[:, co.supports],
+    ]
+    for x, r in zip(out, ref, strict=True):
         np.testing.assert_allclose(x, r, rtol=1e-9, atol=1e-9 * np.abs(r).max())
 
 
 def test_bad_step_solution_is_named():
     from bridgevib.errors import InputError
+
     with pytest.raises(InputError, match="'step_solution' parameter must be 'direct' or 'iteration'; got 'newton'"):
         SolverSettings(step_solution="newton")
 
 
-@pytest.mark.parametrize("wheels,surface", [
-    ([0.0, 6.0], {"type": "level"}),
-    ([0.0, 6.0], {"type": "half_sine", "waves_per_span": 7, "amplitude_in": 0.5}),
-    ([3.0], {"type": "half_sine", "waves_per_span": 3, "amplitude_in": 1.0}),
-    ([10.0, 16.0], {"type": "iso8608", "road_class": "C", "seed": 3}),
-])
+@pytest.mark.parametrize(
+    "wheels,surface",
+    [
+        ([0.0, 6.0], {"type": "level"}),
+        ([0.0, 6.0], {"type": "half_sine", "waves_per_span": 7, "amplitude_in": 0.5}),
+        ([3.0], {"type": "half_sine", "waves_per_span": 3, "amplitude_in": 1.0}),
+        ([10.0, 16.0], {"type": "iso8608", "road_class": "C", "seed": 3}),
+    ],
+)
 def test_plate_direct_solution_equals_the_report_iteration(wheels, surface):
     from bridgevib.plate.case import build
-    d = {"engine": "plate", "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
-         "vehicle": {"preset": "HS20-44", "wheel_positions_ft": wheels, "speed_mph": 50.0},
-         "surface": surface, "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6}}
+
+    d = {
+        "engine": "plate",
+        "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
+        "vehicle": {"preset": "HS20-44", "wheel_positions_ft": wheels, "speed_mph": 50.0},
+        "surface": surface,
+        "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6},
+    }
     res = {}
     for m in ("direct", "iteration"):
         dd = dict(d, solver=dict(d["solver"], step_solution=m))

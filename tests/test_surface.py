@@ -1,20 +1,27 @@
 """Road profiles shared by both engines."""
+
 import numpy as np
 import pytest
 
 from bridgevib.errors import InputError
-from bridgevib.surface import (HalfSineProfile, ISO8608Profile, ISO8608_GD_N0, LevelSurface,
-                               MeasuredProfile, surface_from_dict)
+from bridgevib.surface import (
+    ISO8608_GD_N0,
+    HalfSineProfile,
+    ISO8608Profile,
+    LevelSurface,
+    MeasuredProfile,
+    surface_from_dict,
+)
 
 
 def test_half_sine_waves_per_span_first_wave_up_zero_at_supports():
     p = HalfSineProfile(3, 0.0127).bind([19.5, 24.4, 19.5])
     edges = np.array([0.0, 19.5, 43.9, 63.4])
     np.testing.assert_allclose(p.elevation(edges), 0.0, atol=1e-15)
-    for a, L in zip(edges[:-1], [19.5, 24.4, 19.5]):
-        assert p.elevation(a + L / 6) == pytest.approx(0.0127)      # crest of the first wave, upward
-        assert p.elevation(a + L / 2) == pytest.approx(-0.0127)     # the second wave is downward
-    assert p.elevation(-1.0) == 0.0 and p.elevation(70.0) == 0.0    # level approach
+    for a, L in zip(edges[:-1], [19.5, 24.4, 19.5], strict=True):
+        assert p.elevation(a + L / 6) == pytest.approx(0.0127)  # crest of the first wave, upward
+        assert p.elevation(a + L / 2) == pytest.approx(-0.0127)  # the second wave is downward
+    assert p.elevation(-1.0) == 0.0 and p.elevation(70.0) == 0.0  # level approach
     # curvature = second derivative of the elevation
     x = np.linspace(1.0, 60.0, 50)
     h = 1e-4
@@ -33,11 +40,14 @@ def test_measured_profile_spline_interpolates_and_reproduces_a_line():
     assert p.elevation(12.0) == 0.0
 
 
-@pytest.mark.parametrize("st,el,param", [
-    ((0.0, 2.0, 2.0), (0.0, 0.0, 0.0), "stations_m"),
-    ((0.0, 3.0, 1.0), (0.0, 0.0, 0.0), "stations_m"),
-    ((0.0, 1.0), (0.0,), "elevations_m"),
-])
+@pytest.mark.parametrize(
+    "st,el,param",
+    [
+        ((0.0, 2.0, 2.0), (0.0, 0.0, 0.0), "stations_m"),
+        ((0.0, 3.0, 1.0), (0.0, 0.0, 0.0), "stations_m"),
+        ((0.0, 1.0), (0.0,), "elevations_m"),
+    ],
+)
 def test_measured_profile_bad_tables(st, el, param):
     with pytest.raises(InputError, match=f"'{param}' parameter must be"):
         MeasuredProfile(st, el)

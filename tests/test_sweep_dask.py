@@ -1,4 +1,5 @@
 """The Dask path: joblib's Dask backend on a distributed.LocalCluster started here."""
+
 from __future__ import annotations
 
 import pandas as pd
@@ -26,8 +27,7 @@ bridge = {span_ft = 60, beams = 3}
 
 @pytest.fixture(scope="module")
 def cluster():
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=":0") as c:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0") as c:
         yield c
 
 
@@ -35,8 +35,9 @@ def test_dask_backend_gives_the_loky_numbers(tmp_path, cluster):
     g = tmp_path / "toy.toml"
     g.write_text(GRID)
     ref = sweeps.run(g, out=tmp_path / "loky", jobs=2, batch_size=3, builder=TOY)
-    s = sweeps.run(g, out=tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address,
-                   batch_size=2, builder=TOY)
+    s = sweeps.run(
+        g, out=tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address, batch_size=2, builder=TOY
+    )
     assert s.backend == "dask" and s.n_cases == 24 and s.n_failed == 12 == ref.n_failed
     a = sweeps.load(tmp_path / "dask").drop(columns=["wall_time_s", "kernel_time_s"])
     b = sweeps.load(tmp_path / "loky").drop(columns=["wall_time_s", "kernel_time_s"])
@@ -60,8 +61,7 @@ surface = {type = "half_sine", amplitude_in = 0.5}
 "surface.waves_per_span" = [0, 2, 4]
 """)
     ref = sweeps.run(g, out=tmp_path / "seq", jobs=1)
-    s = sweeps.run(g, out=tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address,
-                   batch_size=1)
+    s = sweeps.run(g, out=tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address, batch_size=1)
     assert s.ok and ref.ok
     a = sweeps.load(tmp_path / "dask").drop(columns=["wall_time_s", "kernel_time_s"])
     b = sweeps.load(tmp_path / "seq").drop(columns=["wall_time_s", "kernel_time_s"])
@@ -73,15 +73,35 @@ def test_cli_on_an_existing_process_cluster(tmp_path):
     """`sweep run --backend dask --scheduler ADDRESS` from another process, worker processes."""
     import subprocess
     import sys
+
     g = tmp_path / "toy.toml"
     g.write_text(GRID)
     ref = sweeps.run(g, out=tmp_path / "ref", jobs=1, builder=TOY)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=":0") as cl:
-        r = subprocess.run([sys.executable, "-m", "sweeps", "run", str(g), "--out", str(tmp_path / "d"),
-                            "--backend", "dask", "--scheduler", cl.scheduler_address, "--batch-size", "3",
-                            "--builder", TOY, "--quiet"], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 1, r.stderr          # the grid's converge cases fail on purpose
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cl:
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "sweeps",
+                "run",
+                str(g),
+                "--out",
+                str(tmp_path / "d"),
+                "--backend",
+                "dask",
+                "--scheduler",
+                cl.scheduler_address,
+                "--batch-size",
+                "3",
+                "--builder",
+                TOY,
+                "--quiet",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+    assert r.returncode == 1, r.stderr  # the grid's converge cases fail on purpose
     assert "12 failed" in r.stdout and "(dask, batches of 3)" in r.stdout
     a = sweeps.load(tmp_path / "d").drop(columns=["wall_time_s", "kernel_time_s"])
     b = sweeps.load(tmp_path / "ref").drop(columns=["wall_time_s", "kernel_time_s"])

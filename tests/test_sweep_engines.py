@@ -1,4 +1,5 @@
 """Sweeps with the real engines (bridgevib.case.build_case) and the shipped grids."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,7 +20,10 @@ surface = {type = "half_sine", amplitude_in = 0.5}
 
 [[study]]
 name = "plate"
-base = {engine = "plate", bridge = {preset = "five-girder-60ft", girder = "36WF230"}, vehicle = {wheel_positions_ft = [0.0, 6.0]}, solver = {n_steps = 400, m0 = 15, n0 = 8, n1 = 6, n2 = 6}}
+base.engine = "plate"
+base.bridge = {preset = "five-girder-60ft", girder = "36WF230"}
+base.vehicle = {wheel_positions_ft = [0.0, 6.0]}
+base.solver = {n_steps = 400, m0 = 15, n0 = 8, n1 = 6, n2 = 6}
 product = {"surface.waves_per_span" = [0, 3]}
 
 [[study]]
@@ -52,10 +56,16 @@ def test_mixed_engines_numbers_are_the_engines_and_failures_recorded(tmp_path):
             continue
         ref = casefile.build_case(c.case).run().peaks("si")
         assert list(rows["location"]) == list(ref["location"])
-        for col in ("acceleration_m_s2", "acceleration_x_over_Lb", "deflection_m", "moment_N_m",
-                    "deflection_dynamic_increment"):
-            np.testing.assert_allclose(rows[col].to_numpy(float), ref[col].to_numpy(float), rtol=1e-12,
-                                       equal_nan=True, err_msg=col)
+        for col in (
+            "acceleration_m_s2",
+            "acceleration_x_over_Lb",
+            "deflection_m",
+            "moment_N_m",
+            "deflection_dynamic_increment",
+        ):
+            np.testing.assert_allclose(
+                rows[col].to_numpy(float), ref[col].to_numpy(float), rtol=1e-12, equal_nan=True, err_msg=col
+            )
     # plate rows: beams and wheels; continuous rows: nodes, supports, axles
     plate = df[(df["engine"] == "plate") & (df["status"] == "ok")]
     assert {"beam 1", "beam 5", "wheel 1"} <= set(plate["location"])
@@ -67,7 +77,7 @@ def test_mixed_engines_numbers_are_the_engines_and_failures_recorded(tmp_path):
     ok = df[df["status"] == "ok"]
     exceeds = ok["acceleration_in_s2"].abs() > 100.0
     assert (ok["exceeds_comfort_limit"].fillna(False).astype(bool) == exceeds).all()
-    assert ok.loc[ok["acceleration_in_s2"].isna(), "exceeds_comfort_limit"].isna().all()   # axles/wheels
+    assert ok.loc[ok["acceleration_in_s2"].isna(), "exceeds_comfort_limit"].isna().all()  # axles/wheels
 
 
 def test_real_engine_rejections_before_computing(tmp_path):
@@ -76,7 +86,7 @@ def test_real_engine_rejections_before_computing(tmp_path):
     with pytest.raises(GridError) as e:
         sweeps.plan(g)
     assert str(g) in str(e.value) and "'n_stesp'" in str(e.value) and "[solver]" in str(e.value)
-    g.write_text(MIXED.replace('n_steps = 400', 'n_steps = 20'))    # violates the stability bound
+    g.write_text(MIXED.replace("n_steps = 400", "n_steps = 20"))  # violates the stability bound
     with pytest.raises(GridError) as e:
         sweeps.plan(g)
     assert "'n_steps'" in str(e.value) and str(g) in str(e.value)
@@ -94,14 +104,21 @@ def test_shipped_roughness_grid_plans_and_covers_the_report_tables():
     names = {c.parameters["bridge_name"] for c in p.cases}
     assert len(names) == 3
     # every case of Tables 3.12, 3.13, 4.16, 4.17, 5.10, 5.11 is there
-    need = {"3.12": ([0, 1, 3, 5, 7, 9, 11, 12, 13, 15, 17, 19], [0.5]),
-            "3.13": ([3, 12], [0.0, 0.25, 0.5, 0.75, 1.0]),
-            "4.16": ([0, 2, 4, 6, 8, 10, 12, 16], [0.5]), "4.17": ([2, 4], [0.0, 0.25, 0.5, 0.75, 1.0]),
-            "5.10": ([0, 1, 2, 4, 6, 8, 10], [0.5]), "5.11": ([2, 4], [0.0, 0.25, 0.5, 0.75, 1.0])}
+    need = {
+        "3.12": ([0, 1, 3, 5, 7, 9, 11, 12, 13, 15, 17, 19], [0.5]),
+        "3.13": ([3, 12], [0.0, 0.25, 0.5, 0.75, 1.0]),
+        "4.16": ([0, 2, 4, 6, 8, 10, 12, 16], [0.5]),
+        "4.17": ([2, 4], [0.0, 0.25, 0.5, 0.75, 1.0]),
+        "5.10": ([0, 1, 2, 4, 6, 8, 10], [0.5]),
+        "5.11": ([2, 4], [0.0, 0.25, 0.5, 0.75, 1.0]),
+    }
     for table, (waves, amps) in need.items():
         sub = f[f["study"].str.contains(table, regex=False)]
-        got = {(c.case["surface"]["waves_per_span"], c.case["surface"]["amplitude_in"])
-               for c in p.cases if table in c.study}
+        got = {
+            (c.case["surface"]["waves_per_span"], c.case["surface"]["amplitude_in"])
+            for c in p.cases
+            if table in c.study
+        }
         assert {(w, a) for w in waves for a in amps} <= got, table
         assert len(sub) == len(got)
 
@@ -114,13 +131,14 @@ def test_every_shipped_grid_validates():
 def test_readme_examples_plan(tmp_path):
     import re
     from pathlib import Path
+
     text = (Path(sweeps.__file__).parent / "README.md").read_text()
     blocks = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
     assert len(blocks) >= 3
     n = 0
     for i, b in enumerate(blocks):
-        if "base = \"../" in b:
-            continue                      # refers to a case file of the user's
+        if 'base = "../' in b:
+            continue  # refers to a case file of the user's
         g = tmp_path / f"example{i}.toml"
         g.write_text(b)
         assert len(sweeps.plan(g)) > 0
@@ -144,9 +162,9 @@ def test_shipped_table_grid_gives_the_reproduction_numbers(tmp_path, table):
     cases = [g for _, g in df.groupby("case_index", sort=True)]
     assert len(cases) == len(ref_cases)
     n = 0
-    for rg, cg in zip(ref_cases, cases):
+    for rg, cg in zip(ref_cases, cases, strict=True):
         got = cg.set_index("location")["acceleration_in_s2"]
-        for loc, want in zip(rg["location"], rg["value"].astype(float)):
+        for loc, want in zip(rg["location"], rg["value"].astype(float), strict=True):
             assert got[loc] == pytest.approx(want, rel=1e-5, abs=1e-4), (table, loc)
             n += 1
     assert n == len(ref)
@@ -171,7 +189,7 @@ def test_roughness_grid_runs_and_makes_physical_sense(tmp_path, monkeypatch):
             assert p[(w, 0.0)] == pytest.approx(level, rel=1e-9), (bridge, w)
         # at 12 waves per span the peak grows with the amplitude
         series = [p[(12, a)] for a in (0.0, 0.25, 0.5, 0.75, 1.0)]
-        assert all(b > a for a, b in zip(series, series[1:])), (bridge, series)
+        assert all(b > a for a, b in zip(series, series[1:], strict=False)), (bridge, series)
     # the summary: one worst case per bridge, and the count above 100 in/s^2
     assert len(s.worst) == 3
     per_case = acc.groupby("case_id")["abs"].max()

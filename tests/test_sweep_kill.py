@@ -1,4 +1,5 @@
 """A real ``sweep run`` subprocess killed with SIGKILL mid-run, then ``--resume``."""
+
 from __future__ import annotations
 
 import os
@@ -36,8 +37,22 @@ def test_sigkill_mid_run_then_resume_loses_nothing_and_repeats_nothing(tmp_path)
     g.write_text(GRID)
     out = tmp_path / "out"
     n_cases = 60
-    cmd = [sys.executable, "-m", "sweeps", "run", str(g), "--out", str(out), "--jobs", "2",
-           "--batch-size", "2", "--builder", TOY, "--quiet"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "sweeps",
+        "run",
+        str(g),
+        "--out",
+        str(out),
+        "--jobs",
+        "2",
+        "--batch-size",
+        "2",
+        "--builder",
+        TOY,
+        "--quiet",
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     parts = out / "parts"
     deadline = time.monotonic() + 90
@@ -47,25 +62,25 @@ def test_sigkill_mid_run_then_resume_loses_nothing_and_repeats_nothing(tmp_path)
                 break
             time.sleep(0.02)
         assert proc.poll() is None, "the sweep ended before it could be killed: " + proc.stderr.read().decode()
-        os.killpg(proc.pid, signal.SIGKILL)          # the runner and its loky workers, at once
+        os.killpg(proc.pid, signal.SIGKILL)  # the runner and its loky workers, at once
         proc.wait(timeout=30)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == -signal.SIGKILL
     assert not (out / "results.parquet").exists()
-    assert (out / ".sweep.lock").exists()            # left by the killed sweep; --resume takes it over
+    assert (out / ".sweep.lock").exists()  # left by the killed sweep; --resume takes it over
     done_files = sorted(parts.glob("part-*.parquet"))
-    assert 4 <= len(done_files)
+    assert len(done_files) >= 4
     seen = []
-    for f in done_files:                              # every file left is whole and readable
+    for f in done_files:  # every file left is whole and readable
         t = pq.read_table(f)
         seen += t.column("case_id").to_pylist()
     n_done = len(set(seen))
     assert 0 < n_done < n_cases
 
     r = subprocess.run(cmd[:-1] + ["--resume", "--quiet"], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 1, r.stderr                # the grid has failing cases on purpose
+    assert r.returncode == 1, r.stderr  # the grid has failing cases on purpose
     assert f"{n_cases} cases ({n_cases - n_done} run now, {n_done} from earlier parts)" in r.stdout
     assert "30 failed" in r.stdout
     assert not list(parts.glob(".tmp-*"))
@@ -75,7 +90,7 @@ def test_sigkill_mid_run_then_resume_loses_nothing_and_repeats_nothing(tmp_path)
     assert got["case_id"].nunique() == n_cases
     per_case = got.groupby("case_id").size()
     ok_ids = set(got.loc[got["status"] == "ok", "case_id"])
-    assert all(per_case[c] == (2 if c in ok_ids else 1) for c in per_case.index)   # nothing twice
+    assert all(per_case[c] == (2 if c in ok_ids else 1) for c in per_case.index)  # nothing twice
     assert len(ok_ids) == 30
 
     # the same numbers as an uninterrupted run

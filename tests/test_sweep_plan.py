@@ -1,4 +1,5 @@
 """Grid planner: expansion, ranges, identity, shipped-grid resolution, every bad-grid error."""
+
 from __future__ import annotations
 
 import math
@@ -7,7 +8,7 @@ from pathlib import Path
 import pytest
 
 import sweeps
-from sweeps import GridError, case_id, canonical_json, expand_values, make_plan, resolve_grid
+from sweeps import GridError, canonical_json, case_id, expand_values, make_plan, resolve_grid
 
 TOY = "sweeps.testing:build_case"
 
@@ -27,11 +28,15 @@ bridge = {span_ft = 60, beams = 2}
 
 # ---------------------------------------------------------------- expansion
 def test_product_is_cartesian_first_axis_slowest(tmp_path):
-    g = write(tmp_path, BASE + """
+    g = write(
+        tmp_path,
+        BASE
+        + """
 [product]
 "vehicle.speed_mph" = [40, 50, 60]
 surface.amplitude_in = [0.0, 0.5]
-""")
+""",
+    )
     p = sweeps.plan(g, builder=TOY)
     assert len(p) == 6
     got = [(c.overrides["vehicle.speed_mph"], c.overrides["surface.amplitude_in"]) for c in p.cases]
@@ -44,7 +49,10 @@ surface.amplitude_in = [0.0, 0.5]
 
 
 def test_zip_varies_together_and_cases_list_is_one_axis(tmp_path):
-    g = write(tmp_path, BASE + """
+    g = write(
+        tmp_path,
+        BASE
+        + """
 [[zip]]
 "surface.waves_per_span" = [3, 12]
 "surface.amplitude_in" = {start = 0.25, stop = 0.5, num = 2}
@@ -53,20 +61,27 @@ vehicle = {speed_mph = 40}
 [[cases]]
 "vehicle.speed_mph" = 70
 "vehicle.weight_kips" = 30
-""")
+""",
+    )
     p = sweeps.plan(g, builder=TOY)
     assert len(p) == 4
-    rows = [(c.case["surface"]["waves_per_span"], c.case["surface"]["amplitude_in"],
-             c.case["vehicle"].get("speed_mph"), c.case["vehicle"].get("weight_kips")) for c in p.cases]
+    rows = [
+        (
+            c.case["surface"]["waves_per_span"],
+            c.case["surface"]["amplitude_in"],
+            c.case["vehicle"].get("speed_mph"),
+            c.case["vehicle"].get("weight_kips"),
+        )
+        for c in p.cases
+    ]
     assert rows == [(3, 0.25, 40, None), (3, 0.25, 70, 30), (12, 0.5, 40, None), (12, 0.5, 70, 30)]
 
 
 def test_ranges_step_inclusive_linear_and_log():
     assert expand_values({"start": 0, "stop": 12, "step": 1}, "k", "f", "c") == list(range(13))
-    assert expand_values({"start": 0.0, "stop": 1.0, "step": 0.25}, "k", "f", "c") == \
-        [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert expand_values({"start": 0.0, "stop": 1.0, "step": 0.25}, "k", "f", "c") == [0.0, 0.25, 0.5, 0.75, 1.0]
     v = expand_values({"start": 0, "stop": 0.3, "step": 0.1}, "k", "f", "c")
-    assert v == [0.0, 0.1, 0.2, 0.3]          # rounded: 0.3, not 0.30000000000000004
+    assert v == [0.0, 0.1, 0.2, 0.3]  # rounded: 0.3, not 0.30000000000000004
     assert expand_values({"start": 60, "stop": 20, "step": -20}, "k", "f", "c") == [60, 40, 20]
     lin = expand_values({"start": 0, "stop": 1, "num": 5}, "k", "f", "c")
     assert lin == [0.0, 0.25, 0.5, 0.75, 1.0]
@@ -79,10 +94,14 @@ def test_ranges_step_inclusive_linear_and_log():
 
 
 def test_log_range_in_a_grid(tmp_path):
-    g = write(tmp_path, BASE + """
+    g = write(
+        tmp_path,
+        BASE
+        + """
 [product]
 "vehicle.speed_mph" = {start = 10, stop = 1000, num = 3, scale = "log"}
-""")
+""",
+    )
     p = sweeps.plan(g, builder=TOY)
     assert [c.overrides["vehicle.speed_mph"] for c in p.cases] == pytest.approx([10, 100, 1000])
 
@@ -96,28 +115,41 @@ def test_case_id_stable_under_key_order_and_int_float():
     c = {"engine": "toy", "bridge": {"span_ft": 60, "beams": 2}, "vehicle": {"speed_mph": 60.5}}
     assert case_id(c) != case_id(a)
     import hashlib
+
     assert case_id(a) == hashlib.sha256(canonical_json(a).encode()).hexdigest()[:16]
 
 
 def test_ids_same_whatever_the_order_of_keys_in_the_grid(tmp_path):
-    g1 = write(tmp_path, BASE + """
+    g1 = write(
+        tmp_path,
+        BASE
+        + """
 [product]
 "vehicle.speed_mph" = [40, 60]
-""", "g1.toml")
-    g2 = write(tmp_path, """
+""",
+        "g1.toml",
+    )
+    g2 = write(
+        tmp_path,
+        """
 [base]
 bridge = {beams = 2, span_ft = 60.0}
 engine = "toy"
 [product]
 vehicle = {speed_mph = [40.0, 60.0]}
-""", "g2.toml")
+""",
+        "g2.toml",
+    )
     p1, p2 = sweeps.plan(g1, builder=TOY), sweeps.plan(g2, builder=TOY)
     assert p1.case_ids == p2.case_ids
     assert p1.grid_sha256 != p2.grid_sha256
 
 
 def test_studies_union_dedup_and_base_merge(tmp_path):
-    g = write(tmp_path, BASE + """
+    g = write(
+        tmp_path,
+        BASE
+        + """
 [set]
 "vehicle.weight_kips" = 50
 [[study]]
@@ -128,13 +160,14 @@ product = {"surface.waves_per_span" = [1, 3]}
 name = "amplitude"
 set = {"surface.type" = "half_sine", "surface.waves_per_span" = 3}
 product = {"surface.amplitude_in" = [0.0, 0.5]}
-""")
+""",
+    )
     p = sweeps.plan(g, builder=TOY)
     # (3 waves, 0.5 in) is in both studies: run once, listed in both
     assert p.n_expanded == 4 and len(p) == 3 and p.n_duplicates == 1
     assert [c.study for c in p.cases] == ["waves", "waves,amplitude", "amplitude"]
     assert all(c.case["vehicle"]["weight_kips"] == 50 for c in p.cases)
-    assert p.cases[0].case["bridge"] == {"span_ft": 60, "beams": 2}   # top base inherited
+    assert p.cases[0].case["bridge"] == {"span_ft": 60, "beams": 2}  # top base inherited
     assert p.studies == ["waves", "amplitude"]
     f = p.frame()
     assert list(f["case_index"]) == [0, 1, 2] and "surface.waves_per_span" in f
@@ -147,8 +180,11 @@ def test_base_from_a_case_file_relative_to_the_grid(tmp_path):
     p = sweeps.plan(g, builder=TOY)
     assert [c.case["bridge"]["span_ft"] for c in p.cases] == [80, 80]
     # a case from a file and the same case inline have the same id
-    g2 = write(tmp_path, BASE.replace("span_ft = 60, beams = 2", "span_ft = 80") +
-               '[product]\n"vehicle.speed_mph" = [30, 40]\n', "inline.toml")
+    g2 = write(
+        tmp_path,
+        BASE.replace("span_ft = 60, beams = 2", "span_ft = 80") + '[product]\n"vehicle.speed_mph" = [30, 40]\n',
+        "inline.toml",
+    )
     assert sweeps.plan(g2, builder=TOY).case_ids == p.case_ids
 
 
@@ -170,7 +206,7 @@ def test_resolve_shipped_grid_by_name_from_anywhere(tmp_path, monkeypatch):
     for arg in ("roughness", "roughness.toml", "grids/roughness.toml", "sweeps/grids/roughness.toml"):
         assert resolve_grid(arg) == want
     assert want in sweeps.list_grids()
-    local = write(tmp_path, BASE, "roughness.toml")     # an existing path wins
+    local = write(tmp_path, BASE, "roughness.toml")  # an existing path wins
     assert resolve_grid("roughness.toml") == local.resolve()
     with pytest.raises(GridError, match="no shipped grid") as e:
         resolve_grid("no-such-grid")
@@ -183,40 +219,66 @@ BAD = [
     ('nme = "x"\n' + BASE, "nme", "grid's keys are"),
     (BASE + '[product]\n"vehicle.speed_mph" = 60\n', "vehicle.speed_mph", "a list of values or a range"),
     (BASE + '[product]\n"vehicle.speed_mph" = []\n', "vehicle.speed_mph", "non-empty list"),
-    (BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5, stpe = 1}\n', "vehicle.speed_mph.stpe",
-     "range table has only"),
-    (BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5}\n', "vehicle.speed_mph",
-     "exactly one of step or num"),
-    (BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5, step = -1}\n', "vehicle.speed_mph.step",
-     "sign of stop - start"),
-    (BASE + '[product]\n"vehicle.speed_mph" = {start = "a", stop = 5, step = 1}\n', "vehicle.speed_mph.start",
-     "a finite number"),
-    (BASE + '[product]\n"vehicle.speed_mph" = {start = 0, stop = 5, num = 3, scale = "log"}\n',
-     "vehicle.speed_mph", "start > 0"),
-    (BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5, num = 0}\n', "vehicle.speed_mph.num",
-     "an integer >= 1"),
-    (BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5, num = 3, scale = "cubic"}\n',
-     "vehicle.speed_mph.scale", "'linear', 'log'"),
-    (BASE + '[[zip]]\n"vehicle.speed_mph" = [1, 2]\n"surface.amplitude_in" = [0.1]\n', "vehicle.speed_mph",
-     "one length"),
-    ('max_cases = 0\n' + BASE, "max_cases", "an integer >= 1"),
+    (
+        BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5, stpe = 1}\n',
+        "vehicle.speed_mph.stpe",
+        "range table has only",
+    ),
+    (
+        BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5}\n',
+        "vehicle.speed_mph",
+        "exactly one of step or num",
+    ),
+    (
+        BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5, step = -1}\n',
+        "vehicle.speed_mph.step",
+        "sign of stop - start",
+    ),
+    (
+        BASE + '[product]\n"vehicle.speed_mph" = {start = "a", stop = 5, step = 1}\n',
+        "vehicle.speed_mph.start",
+        "a finite number",
+    ),
+    (
+        BASE + '[product]\n"vehicle.speed_mph" = {start = 0, stop = 5, num = 3, scale = "log"}\n',
+        "vehicle.speed_mph",
+        "start > 0",
+    ),
+    (
+        BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5, num = 0}\n',
+        "vehicle.speed_mph.num",
+        "an integer >= 1",
+    ),
+    (
+        BASE + '[product]\n"vehicle.speed_mph" = {start = 1, stop = 5, num = 3, scale = "cubic"}\n',
+        "vehicle.speed_mph.scale",
+        "'linear', 'log'",
+    ),
+    (
+        BASE + '[[zip]]\n"vehicle.speed_mph" = [1, 2]\n"surface.amplitude_in" = [0.1]\n',
+        "vehicle.speed_mph",
+        "one length",
+    ),
+    ("max_cases = 0\n" + BASE, "max_cases", "an integer >= 1"),
     ('max_cases = "many"\n' + BASE, "max_cases", "an integer >= 1"),
-    ('name = 3\n' + BASE, "name", "a non-empty string"),
+    ("name = 3\n" + BASE, "name", "a non-empty string"),
     (BASE + '[report]\ngroup = "study"\n', "report.group", "only group_by"),
-    (BASE + '[[study]]\nname = "a"\nproduct = {"vehicle.speed_mph" = [1]}\nseed = 3\n', "study.seed",
-     "a study's keys"),
+    (BASE + '[[study]]\nname = "a"\nproduct = {"vehicle.speed_mph" = [1]}\nseed = 3\n', "study.seed", "a study's keys"),
     (BASE + '[[study]]\nname = "a"\n[[study]]\nname = "a"\n', "study.name", "unique"),
-    (BASE + '[report]\ngroup_by = 5\n', "report.group_by", "a column name or a list"),
-    ('description = 5\n' + BASE, "description", "a string"),
-    ('product = 3\n' + BASE, "product", "a table"),
-    ('set = [1]\n' + BASE, "set", "a table"),
-    ('zip = 3\n' + BASE, "zip", "an array of tables"),
-    ('cases = [1, 2]\n' + BASE, "cases", "a non-empty array of tables"),
-    ('study = 3\n' + BASE, "study", "a non-empty array of tables"),
-    (BASE + '[[study]]\nname = "a"\nproduct = {"vehicle.speed_mph" = 60}\n', "vehicle.speed_mph",
-     "a list of values or a range"),
+    (BASE + "[report]\ngroup_by = 5\n", "report.group_by", "a column name or a list"),
+    ("description = 5\n" + BASE, "description", "a string"),
+    ("product = 3\n" + BASE, "product", "a table"),
+    ("set = [1]\n" + BASE, "set", "a table"),
+    ("zip = 3\n" + BASE, "zip", "an array of tables"),
+    ("cases = [1, 2]\n" + BASE, "cases", "a non-empty array of tables"),
+    ("study = 3\n" + BASE, "study", "a non-empty array of tables"),
+    (
+        BASE + '[[study]]\nname = "a"\nproduct = {"vehicle.speed_mph" = 60}\n',
+        "vehicle.speed_mph",
+        "a list of values or a range",
+    ),
     ('base = "missing.toml"\n', "base", "existing case file"),
-    ('base = 3\n', "base", "a case file path or a table"),
+    ("base = 3\n", "base", "a case file path or a table"),
     (BASE + '[product]\n"engine.speed" = ["a"]\n', "engine.speed", "is a value, not a table"),
     (BASE + '[product]\n"vehicle..speed" = [1]\n', "vehicle..speed", "dotted path"),
     # the case builder rejects expanded cases: the error names the key, the case and the file
@@ -256,23 +318,28 @@ def test_max_cases_limit_checked_before_expanding(tmp_path):
     def counting_builder(d, where="case"):
         calls.append(1)
         from sweeps.testing import build_case
+
         return build_case(d)
 
-    g = write(tmp_path, BASE + """
+    g = write(
+        tmp_path,
+        BASE
+        + """
 [product]
 "vehicle.speed_mph" = {start = 1, stop = 200, step = 1}
 "vehicle.weight_kips" = {start = 1, stop = 100, step = 1}
-""", "big.toml")
+""",
+        "big.toml",
+    )
     with pytest.raises(GridError) as e:
         make_plan(g, builder=counting_builder)
     assert "20000 cases" in str(e.value) and "max_cases = 10000" in str(e.value)
     assert "'max_cases'" in str(e.value) and str(g) in str(e.value)
-    assert calls == []                       # nothing built, nothing computed
-    g2 = write(tmp_path, "max_cases = 5\n" + BASE + '[product]\n"vehicle.speed_mph" = [1, 2, 3, 4, 5, 6]\n',
-               "six.toml")
+    assert calls == []  # nothing built, nothing computed
+    g2 = write(tmp_path, "max_cases = 5\n" + BASE + '[product]\n"vehicle.speed_mph" = [1, 2, 3, 4, 5, 6]\n', "six.toml")
     with pytest.raises(GridError, match="6 cases, more than max_cases = 5"):
         make_plan(g2, builder=TOY)
-    assert len(make_plan(g2, builder=TOY, max_cases=6)) == 6   # raised by the user
+    assert len(make_plan(g2, builder=TOY, max_cases=6)) == 6  # raised by the user
 
 
 def test_invalid_toml_names_the_file(tmp_path):

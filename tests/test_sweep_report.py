@@ -1,4 +1,5 @@
 """`sweep report`: the comfort summary and figures of a sweep's results."""
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -51,10 +52,16 @@ def test_report_writes_the_design_chart_and_the_page(results, tmp_path):
     page = write_sweep_report(results, tmp_path)
     text = page.read_text()
     assert "6 cases computed, 0 failed" in text
-    assert (tmp_path / "all_cases_design_chart.png").exists() or any(p.name.endswith("design_chart.png") for p in tmp_path.iterdir())
+    assert (tmp_path / "all_cases_design_chart.png").exists() or any(
+        p.name.endswith("design_chart.png") for p in tmp_path.iterdir()
+    )
     summ = pd.read_csv(tmp_path / "summary.csv")
     assert len(summ) == 6
     # heavier vehicle, larger acceleration at the same speed parameter (Figure 6.1's ordering)
     df = pd.read_parquet(results / "results.parquet")
-    per = df.groupby(["dimensionless_alpha", "dimensionless_nu"])["acceleration_in_s2"].apply(lambda v: v.abs().max()).unstack()
+    per = (
+        df.groupby(["dimensionless_alpha", "dimensionless_nu"])["acceleration_in_s2"]
+        .apply(lambda v: v.abs().max())
+        .unstack()
+    )
     assert (per[0.2] > per[0.1]).all()

@@ -1,4 +1,5 @@
 """Runner: schema, metadata, failure isolation, equality across jobs / batches, resume, CLI."""
+
 from __future__ import annotations
 
 import json
@@ -36,8 +37,14 @@ def grid(tmp_path: Path, text: str = GRID, name: str = "toy.toml") -> Path:
     return p
 
 
-VALUE_COLS = ["acceleration_m_s2", "acceleration_x_over_Lb", "deflection_m", "static_deflection_m",
-              "deflection_dynamic_increment", "acceleration_in_s2"]
+VALUE_COLS = [
+    "acceleration_m_s2",
+    "acceleration_x_over_Lb",
+    "deflection_m",
+    "static_deflection_m",
+    "deflection_dynamic_increment",
+    "acceleration_in_s2",
+]
 
 
 def numbers(df: pd.DataFrame) -> pd.DataFrame:
@@ -50,11 +57,23 @@ def test_schema_values_and_metadata_round_trip(tmp_path):
     s = sweeps.run(g, out=tmp_path / "out", jobs=1, builder=TOY)
     assert s.ok and s.n_cases == 12 and s.n_failed == 0 and s.n_run == 12
     df = sweeps.load(tmp_path / "out")
-    assert len(df) == 12 * 3                          # one row per case and location
+    assert len(df) == 12 * 3  # one row per case and location
     cols = list(df.columns)
     assert cols[:4] == ["case_index", "case_id", "study", "engine"]
-    for c in ["bridge_span_ft", "vehicle_speed_mph", "surface_amplitude_in", "location", *VALUE_COLS,
-              "comfort_band", "exceeds_comfort_limit", "status", "error_type", "error", "wall_time_s", "kernel_time_s"]:
+    for c in [
+        "bridge_span_ft",
+        "vehicle_speed_mph",
+        "surface_amplitude_in",
+        "location",
+        *VALUE_COLS,
+        "comfort_band",
+        "exceeds_comfort_limit",
+        "status",
+        "error_type",
+        "error",
+        "wall_time_s",
+        "kernel_time_s",
+    ]:
         assert c in cols, c
     assert cols.index("vehicle_speed_mph") < cols.index("location") < cols.index("acceleration_m_s2")
     assert cols[-5:] == ["status", "error_type", "error", "wall_time_s", "kernel_time_s"]
@@ -68,18 +87,20 @@ def test_schema_values_and_metadata_round_trip(tmp_path):
     ref = build_case(c.case).run().peaks("si")
     got = df[df["case_id"] == c.case_id].reset_index(drop=True)
     np.testing.assert_allclose(got["acceleration_m_s2"], ref["acceleration_m_s2"], rtol=1e-12)
-    np.testing.assert_allclose(got["deflection_dynamic_increment"], ref["deflection_dynamic_increment"],
-                               rtol=1e-12)
+    np.testing.assert_allclose(got["deflection_dynamic_increment"], ref["deflection_dynamic_increment"], rtol=1e-12)
     np.testing.assert_allclose(got["acceleration_in_s2"], ref["acceleration_m_s2"] / IN, rtol=1e-12)
     assert got["vehicle_speed_mph"].iloc[0] == c.parameters["vehicle_speed_mph"]
     exceeds = (got["acceleration_in_s2"].abs() > 100.0).tolist()
     assert got["exceeds_comfort_limit"].tolist() == exceeds
     from bridgevib.comfort import wright_walker_band
+
     assert got["comfort_band"].tolist() == [wright_walker_band(a) for a in got["acceleration_in_s2"]]
     # provenance in the Parquet metadata
     meta = read_metadata(tmp_path / "out" / "results.parquet")
     import hashlib
+
     import bridgevib
+
     assert meta["grid_sha256"] == hashlib.sha256(g.read_bytes()).hexdigest()
     assert meta["grid_path"] == str(g.resolve())
     assert meta["bridgevib_version"] == bridgevib.__version__
@@ -95,26 +116,30 @@ def test_schema_values_and_metadata_round_trip(tmp_path):
 
 
 def test_failures_are_recorded_not_raised(tmp_path):
-    g = grid(tmp_path, GRID + """
+    g = grid(
+        tmp_path,
+        GRID
+        + """
 [[cases]]
 "control.fail" = "none"
 [[cases]]
 "control.fail" = "raise"
 [[cases]]
 "control.fail" = "converge"
-""")
+""",
+    )
     s = sweeps.run(g, out=tmp_path / "out", jobs=2, batch_size=5, builder=TOY)
     assert not s.ok and s.n_cases == 36 and s.n_failed == 24
     df = sweeps.load(tmp_path / "out")
     failed = df[df["status"] == "failed"]
-    assert failed["case_id"].nunique() == 24 and len(failed) == 24    # one row per failed case
+    assert failed["case_id"].nunique() == 24 and len(failed) == 24  # one row per failed case
     assert set(failed["error_type"]) == {"RuntimeError", "ConvergenceError"}
     assert failed.loc[failed["error_type"] == "RuntimeError", "error"].str.contains("told to fail").all()
     for c in VALUE_COLS:
-        assert failed[c].isna().all(), c                            # never reported as a number
+        assert failed[c].isna().all(), c  # never reported as a number
     assert failed["location"].isna().all() and failed["comfort_band"].isna().all()
     assert failed["exceeds_comfort_limit"].isna().all()
-    assert failed["vehicle_speed_mph"].notna().all()                # inputs are still there
+    assert failed["vehicle_speed_mph"].notna().all()  # inputs are still there
     ok = df[df["status"] == "ok"]
     assert ok["case_id"].nunique() == 12 and np.isfinite(ok["acceleration_m_s2"]).all()
     assert len(s.failures) == 24 and "failed" in s.report().lower()
@@ -143,8 +168,8 @@ def test_refuses_to_mix_runs_and_resumes_only_missing(tmp_path):
     for f in parts[2:]:
         f.unlink()
     (out / "results.parquet").unlink()
-    (out / "parts" / ".tmp-abc.parquet").write_bytes(b"PAR1 half a file")   # a killed write
-    partial = sweeps.load(out)                                             # partial results load
+    (out / "parts" / ".tmp-abc.parquet").write_bytes(b"PAR1 half a file")  # a killed write
+    partial = sweeps.load(out)  # partial results load
     assert partial["case_id"].nunique() == 6
     s = sweeps.run(g, out=out, jobs=2, batch_size=2, resume=True, builder=TOY)
     assert s.n_resumed == 6 and s.n_run == 6
@@ -194,13 +219,13 @@ def test_histories_dataset_keyed_by_case_id(tmp_path):
 def test_resume_with_histories_reruns_cases_whose_histories_are_missing(tmp_path):
     g = grid(tmp_path)
     out = tmp_path / "out"
-    sweeps.run(g, out=out, jobs=1, batch_size=4, builder=TOY)             # no histories
+    sweeps.run(g, out=out, jobs=1, batch_size=4, builder=TOY)  # no histories
     s = sweeps.run(g, out=out, jobs=1, resume=True, histories=True, builder=TOY)
-    assert s.n_run == 12                                                  # all rerun for their histories
+    assert s.n_run == 12  # all rerun for their histories
     h = sweeps.load(out, histories=True)
     assert h["case_id"].nunique() == 12
     df = sweeps.load(out)
-    assert df.groupby("case_id").size().eq(3).all()                       # still each case once
+    assert df.groupby("case_id").size().eq(3).all()  # still each case once
     parts = pd.read_parquet(out / "parts")
     assert len(parts) == 36 and parts.groupby("case_id").size().eq(3).all()
 
@@ -212,16 +237,19 @@ def test_comfort_summary_counts_and_worst(tmp_path):
     per_case = df.groupby("case_id")["acceleration_in_s2"].apply(lambda a: a.abs().max())
     assert s.n_rated == 12
     assert s.n_exceeding == int((per_case > 100).sum())
-    assert 0 < s.n_exceeding < 12                          # the toy grid straddles the limit
+    assert 0 < s.n_exceeding < 12  # the toy grid straddles the limit
     (w,) = s.worst
-    assert w["acceleration_in_s2"] == pytest.approx(df["acceleration_in_s2"].abs().max() * np.sign(
-        df.loc[df["acceleration_in_s2"].abs().idxmax(), "acceleration_in_s2"]))
+    assert w["acceleration_in_s2"] == pytest.approx(
+        df["acceleration_in_s2"].abs().max()
+        * np.sign(df.loc[df["acceleration_in_s2"].abs().idxmax(), "acceleration_in_s2"])
+    )
     assert "exceed the 100 in/s^2 limit" in s.report()
 
 
 def run_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "sweeps", *map(str, args)], capture_output=True,
-                          text=True, cwd=cwd, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "sweeps", *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
 
 
 def test_cli_exit_codes_and_output(tmp_path):
@@ -233,14 +261,14 @@ def test_cli_exit_codes_and_output(tmp_path):
     good = grid(tmp_path, GRID, "good.toml")
     r = run_cli("run", good, "--builder", TOY, "--quiet", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert (tmp_path / "sweep-results" / "good" / "results.parquet").exists()   # the default out dir
+    assert (tmp_path / "sweep-results" / "good" / "results.parquet").exists()  # the default out dir
     r = run_cli("plan", good, "--builder", TOY)
     assert r.returncode == 0 and "12 cases" in r.stdout and "estimated run time" in r.stdout
     bad = grid(tmp_path, GRID.replace("surface.amplitude_in", "surface.amplitude_inch"), "bad.toml")
     r = run_cli("run", bad, "--builder", TOY, "--out", tmp_path / "bad")
     assert r.returncode == 2
     assert str(bad) in r.stderr and "'amplitude_inch'" in r.stderr
-    assert not (tmp_path / "bad").exists()                       # nothing computed, nothing written
+    assert not (tmp_path / "bad").exists()  # nothing computed, nothing written
     r = run_cli("list")
     assert r.returncode == 0 and "roughness" in r.stdout and "table_4_10" in r.stdout
     r = run_cli("report", tmp_path / "sweep-results" / "good")
@@ -252,14 +280,20 @@ def test_console_script_resolves_shipped_grid_from_anywhere(tmp_path):
     exe = Path(sys.executable).parent / "sweep"
     if not exe.exists():
         pytest.skip("the package is not installed (no 'sweep' console script)")
-    r = subprocess.run([str(exe), "plan", "grids/roughness.toml", "--no-time", "--preview", "2"],
-                       capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    r = subprocess.run(
+        [str(exe), "plan", "grids/roughness.toml", "--no-time", "--preview", "2"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     assert "roughness" in r.stdout and "cases" in r.stdout
 
 
 def test_progress_bar_only_on_a_tty():
     import io
+
     from sweeps.progress import Progress
 
     class TTY(io.StringIO):
@@ -279,24 +313,27 @@ def test_progress_bar_only_on_a_tty():
     p.close()
     assert q.getvalue() == ""
     s2 = TTY()
-    p = Progress(10, stream=s2, enabled=False)       # --quiet
+    p = Progress(10, stream=s2, enabled=False)  # --quiet
     p.update(10)
     p.close()
     assert s2.getvalue() == ""
 
 
 def test_a_case_that_kills_its_worker_is_recorded_and_the_rest_run(tmp_path):
-    g = grid(tmp_path, """
+    g = grid(
+        tmp_path,
+        """
 [base]
 engine = "toy"
 bridge = {span_ft = 60, beams = 2}
 [product]
 "vehicle.speed_mph" = {start = 10, stop = 100, step = 10}
 "vehicle.weight_kips" = [40, 50, 60]
-""")
+""",
+    )
     plan = sweeps.plan(g, builder=TOY)
     assert len(plan) == 30
-    crash_ix = 14     # this case makes the interpreter that runs it exit at once (as on a segfault)
+    crash_ix = 14  # this case makes the interpreter that runs it exit at once (as on a segfault)
     plan.cases[crash_ix].case["control"] = {"fail": "crash"}
     s = sweeps.run_plan(plan, out=tmp_path / "out", jobs=2, batch_size=4, builder=TOY)
     assert s.n_failed == 1
@@ -312,7 +349,7 @@ bridge = {span_ft = 60, beams = 2}
 
 
 def test_a_sweep_where_every_case_fails_still_writes_its_dataset(tmp_path):
-    g = grid(tmp_path, GRID.replace('[product]', '[set]\n"control.fail" = "raise"\n[product]'))
+    g = grid(tmp_path, GRID.replace("[product]", '[set]\n"control.fail" = "raise"\n[product]'))
     s = sweeps.run(g, out=tmp_path / "out", jobs=2, batch_size=3, builder=TOY)
     assert s.n_failed == 12 == s.n_cases and s.n_rated == 0
     df = sweeps.load(tmp_path / "out")
@@ -323,12 +360,14 @@ def test_a_sweep_where_every_case_fails_still_writes_its_dataset(tmp_path):
 
 def test_output_folder_lock(tmp_path):
     import os
+
     g = grid(tmp_path)
     out = tmp_path / "out"
     out.mkdir()
     lock = out / ".sweep.lock"
     # held by a live process (this one's parent, on this host): refused, nothing written
     import platform
+
     lock.write_text(json.dumps({"pid": os.getppid(), "host": platform.node()}))
     with pytest.raises(SweepError, match="another sweep"):
         sweeps.run(g, out=out, jobs=1, builder=TOY)
@@ -356,16 +395,17 @@ control = {{delay_s = {delay_s}}}
 @pytest.mark.skipif((__import__("os").cpu_count() or 1) < 2, reason="needs two cores to choose between")
 def test_without_jobs_a_short_sweep_stays_in_process_and_a_long_one_goes_parallel(tmp_path):
     from sweeps.execution import AUTO_IN_PROCESS_S
+
     quick = sweeps.run(_toy_grid(tmp_path, 12, 0.0), out=tmp_path / "a", builder="sweeps.testing:build_case")
     assert quick.ok and quick.backend == "in-process" and quick.jobs == 1
     # 10 cases of 0.5 s: the 8 left after the two timed ones would take 4 s > 3 s in one process
-    assert 8 * 0.5 > AUTO_IN_PROCESS_S
+    assert AUTO_IN_PROCESS_S < 8 * 0.5
     slow = sweeps.run(_toy_grid(tmp_path, 10, 0.5), out=tmp_path / "b", builder="sweeps.testing:build_case")
     assert slow.ok and slow.backend == "loky" and slow.jobs >= 2
     # an explicit --jobs is obeyed whatever the sweep's length
-    forced = sweeps.run(_toy_grid(tmp_path, 12, 0.0), out=tmp_path / "c", jobs=2,
-                        builder="sweeps.testing:build_case")
+    forced = sweeps.run(_toy_grid(tmp_path, 12, 0.0), out=tmp_path / "c", jobs=2, builder="sweeps.testing:build_case")
     assert forced.backend == "loky" and forced.jobs == 2
     a, c = sweeps.load(tmp_path / "a"), sweeps.load(tmp_path / "c")
-    pd.testing.assert_frame_equal(a.drop(columns=["wall_time_s", "kernel_time_s"]),
-                                  c.drop(columns=["wall_time_s", "kernel_time_s"]))
+    pd.testing.assert_frame_equal(
+        a.drop(columns=["wall_time_s", "kernel_time_s"]), c.drop(columns=["wall_time_s", "kernel_time_s"])
+    )

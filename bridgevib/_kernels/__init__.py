@@ -5,6 +5,7 @@
 makes every engine call its step kernel ``k`` times on the same inputs (the same results,
 ``k`` times the work), so that the regression check can be shown to catch a slower kernel.
 """
+
 import os
 
 #: The benchmark switch's environment variable.
@@ -19,6 +20,7 @@ def _step_kernel_repeats() -> int:
         k = 0
     if not 1 <= k <= 100:
         from ..errors import InputError
+
         raise InputError(REPEAT_ENV, raw, "an integer in [1, 100] (a switch of the benchmark suite; unset it)")
     return k
 

@@ -1,5 +1,6 @@
 """Small dense linear algebra shared by the kernels (no allocation, no BLAS: the systems
 are a few unknowns, solved once or more per step)."""
+
 from numba import njit
 
 

@@ -1,5 +1,6 @@
 """Column-wise signed peaks of a history array (the value of largest magnitude, with its
 sign, and its row), NaN-safe, in one pass over the rows."""
+
 import numpy as np
 from numba import njit
 
@@ -17,7 +18,7 @@ def signed_peaks(values, peak, index):
         for j in range(k):
             v = values[s, j]
             a = abs(v)
-            if a > best[j]:          # False for NaN
+            if a > best[j]:  # False for NaN
                 best[j] = a
                 index[j] = s
                 peak[j] = v

@@ -1,4 +1,5 @@
 """Road profiles evaluated under every axle at every step."""
+
 import numpy as np
 from numba import njit
 

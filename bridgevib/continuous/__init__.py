@@ -6,14 +6,29 @@ springs, suspension springs and interleaf friction (:mod:`.vehicle`), from smoot
 oscillating initial conditions (:mod:`.initial`); :func:`simulate_continuous`
 (:mod:`.simulate`); the case-file tables (:mod:`.case`); Numba kernels in :mod:`._kernels`.
 """
-from .beam import (BEAM_PRESETS, BeamCoefficients, ContinuousBeam, beam_preset, bpr_beam, three_span_bpr,
-                   two_span_bpr)
+
+from .beam import BEAM_PRESETS, BeamCoefficients, ContinuousBeam, beam_preset, bpr_beam, three_span_bpr, two_span_bpr
 from .initial import SMOOTH, InitialConditions
 from .simulate import MovingForces, OutputRequest, crossing_steps_required, simulate_continuous
 from .solver import SolverSettings
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 
-__all__ = ["BEAM_PRESETS", "BeamCoefficients", "ContinuousBeam", "beam_preset", "bpr_beam", "three_span_bpr",
-           "two_span_bpr", "SMOOTH", "InitialConditions", "MovingForces", "OutputRequest",
-           "crossing_steps_required", "simulate_continuous", "SolverSettings", "VEHICLE_PRESETS", "Vehicle",
-           "vehicle_preset"]
+__all__ = [
+    "BEAM_PRESETS",
+    "BeamCoefficients",
+    "ContinuousBeam",
+    "beam_preset",
+    "bpr_beam",
+    "three_span_bpr",
+    "two_span_bpr",
+    "SMOOTH",
+    "InitialConditions",
+    "MovingForces",
+    "OutputRequest",
+    "crossing_steps_required",
+    "simulate_continuous",
+    "SolverSettings",
+    "VEHICLE_PRESETS",
+    "Vehicle",
+    "vehicle_preset",
+]

@@ -12,6 +12,7 @@ effective stiffness and carry-over factors, moment-deflection coefficients J,
 reaction-deflection coefficients R (eqs. 2-62 to 2-69), reaction-load coefficients Q for
 a load anywhere in a panel, and angle coefficients theta_r (eq. 2-70).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,11 +24,19 @@ from .._memo import Memo
 from ..errors import InputError, check_int, check_positive, check_range
 from ..sections import STEEL_MODULUS_PA
 from ..sections import section as _section
-from ..units import FT, G, IN, KIP
+from ..units import FT, IN, KIP, G
 from ._kernels import moment_distribution as _md
 
-__all__ = ["ContinuousBeam", "BeamCoefficients", "three_span_bpr", "two_span_bpr",
-           "BEAM_PRESETS", "beam_preset", "SLAB_I_IN4", "SLAB_WEIGHT_K_PER_FT"]
+__all__ = [
+    "ContinuousBeam",
+    "BeamCoefficients",
+    "three_span_bpr",
+    "two_span_bpr",
+    "BEAM_PRESETS",
+    "beam_preset",
+    "SLAB_I_IN4",
+    "SLAB_WEIGHT_K_PER_FT",
+]
 
 #: Contribution of the 7.5 in deck to the total I of Tables 4.3 and 5.2: every row gives
 #: I_total - 6 I_girder = 19 800 in^4 (e.g. 82 800 - 6 x 10 500).
@@ -41,20 +50,20 @@ SLAB_WEIGHT_K_PER_FT = 4.75
 class BeamCoefficients:
     """Coefficients of the lumped beam model (SI). Node indices are panel points 0..N."""
 
-    node_x_m: np.ndarray          # (N+1,) panel-point positions from the first abutment
-    panel_lengths_m: np.ndarray   # (N+1,) h[r] = length of panel r (h[0] unused)
-    free: np.ndarray              # indices of the deflecting nodes (not supports)
-    supports: np.ndarray          # indices of the supports (abutments and piers)
-    effective_stiffness_left: np.ndarray   # S_L[r], N m / rad
+    node_x_m: np.ndarray  # (N+1,) panel-point positions from the first abutment
+    panel_lengths_m: np.ndarray  # (N+1,) h[r] = length of panel r (h[0] unused)
+    free: np.ndarray  # indices of the deflecting nodes (not supports)
+    supports: np.ndarray  # indices of the supports (abutments and piers)
+    effective_stiffness_left: np.ndarray  # S_L[r], N m / rad
     effective_stiffness_right: np.ndarray  # S_R[r], N m / rad
-    distribution_right: np.ndarray         # d_r
-    carry_over_left: np.ndarray            # k'_{r,r-1} (clockwise convention, >= 0)
-    carry_over_right: np.ndarray           # k'_{r-1,r}
-    J: np.ndarray                 # (N+1, N+1) bending moment at r per unit deflection at j, N m / m
-    R: np.ndarray                 # (N+1, N+1) upward reaction at r per unit deflection at j, N / m
-    angle: np.ndarray             # theta_r, rad per N m (eq. 2-70)
-    masses_kg: np.ndarray         # (n_free,)
-    K: np.ndarray                 # (n_free, n_free) stiffness = -R[free, free]
+    distribution_right: np.ndarray  # d_r
+    carry_over_left: np.ndarray  # k'_{r,r-1} (clockwise convention, >= 0)
+    carry_over_right: np.ndarray  # k'_{r-1,r}
+    J: np.ndarray  # (N+1, N+1) bending moment at r per unit deflection at j, N m / m
+    R: np.ndarray  # (N+1, N+1) upward reaction at r per unit deflection at j, N / m
+    angle: np.ndarray  # theta_r, rad per N m (eq. 2-70)
+    masses_kg: np.ndarray  # (n_free,)
+    K: np.ndarray  # (n_free, n_free) stiffness = -R[free, free]
 
     @property
     def free_then_supports(self) -> np.ndarray:
@@ -119,7 +128,7 @@ class ContinuousBeam:
     def node_x_m(self) -> np.ndarray:
         xs = [0.0]
         x0 = 0.0
-        for L, n in zip(self.span_lengths_m, self.panels_per_span):
+        for L, n in zip(self.span_lengths_m, self.panels_per_span, strict=True):
             xs.extend(x0 + L * np.arange(1, n + 1) / n)
             x0 += L
         return np.array(xs)
@@ -150,8 +159,11 @@ class ContinuousBeam:
         h = np.empty(N + 1)
         h[0] = 0.0
         h[1:] = np.diff(x)
-        S_L = np.empty(N + 1); S_R = np.empty(N + 1); d = np.empty(N + 1)
-        cL = np.empty(N + 1); cR = np.empty(N + 1)
+        S_L = np.empty(N + 1)
+        S_R = np.empty(N + 1)
+        d = np.empty(N + 1)
+        cL = np.empty(N + 1)
+        cR = np.empty(N + 1)
         _md.effective_coefficients(h, S_L, S_R, d, cL, cR)
         J = np.zeros((N + 1, N + 1))
         _md.moment_deflection_coefficients(h, d, cL, cR, J)
@@ -159,16 +171,18 @@ class ContinuousBeam:
         _md.reaction_deflection_coefficients(h, J, R)
         EI = self.EI_N_m2
         with np.errstate(divide="ignore"):
-            angle = np.where(S_L > 0, 1.0 / np.where(S_L > 0, S_L, 1), 0.0) + \
-                np.where(S_R > 0, 1.0 / np.where(S_R > 0, S_R, 1), 0.0)
+            angle = np.where(S_L > 0, 1.0 / np.where(S_L > 0, S_L, 1), 0.0) + np.where(
+                S_R > 0, 1.0 / np.where(S_R > 0, S_R, 1), 0.0
+            )
         free = self.free_nodes
         trib = np.zeros(N + 1)
         trib[1:] += h[1:] / 2.0
         trib[:-1] += h[1:] / 2.0
         masses = self.mass_per_length_kg_m * trib[free]
         K = -EI * R[np.ix_(free, free)]
-        return BeamCoefficients(x, h, free, self.support_nodes, EI * S_L, EI * S_R, d, cL, cR,
-                                EI * J, EI * R, angle / EI, masses, K)
+        return BeamCoefficients(
+            x, h, free, self.support_nodes, EI * S_L, EI * S_R, d, cL, cR, EI * J, EI * R, angle / EI, masses, K
+        )
 
     @cached_property
     def panel_responses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -178,8 +192,9 @@ class ContinuousBeam:
         c = self.coefficients
         N = c.node_x_m.size - 1
         out = tuple(np.zeros((N + 1, N + 1)) for _ in range(4))
-        _md.panel_end_moment_responses(c.panel_lengths_m, c.distribution_right, c.carry_over_left,
-                                       c.carry_over_right, *out)
+        _md.panel_end_moment_responses(
+            c.panel_lengths_m, c.distribution_right, c.carry_over_left, c.carry_over_right, *out
+        )
         return out
 
     @cached_property
@@ -243,12 +258,21 @@ class ContinuousBeam:
         with every panel point held against deflection (G in N m per N)."""
         c = self.coefficients
         N = c.node_x_m.size - 1
-        Q = np.zeros(N + 1); Gm = np.zeros(N + 1)
+        Q = np.zeros(N + 1)
+        Gm = np.zeros(N + 1)
         x = float(x_m)
-        if 0.0 < x < c.node_x_m[-1]:       # off the bridge: no load on it
+        if 0.0 < x < c.node_x_m[-1]:  # off the bridge: no load on it
             p = int(np.clip(np.searchsorted(c.node_x_m, x, side="left"), 1, N))
-            _md.unit_load_coefficients(c.panel_lengths_m, c.distribution_right, c.carry_over_left,
-                                       c.carry_over_right, p, x - c.node_x_m[p - 1], Gm, Q)
+            _md.unit_load_coefficients(
+                c.panel_lengths_m,
+                c.distribution_right,
+                c.carry_over_left,
+                c.carry_over_right,
+                p,
+                x - c.node_x_m[p - 1],
+                Gm,
+                Q,
+            )
         return Q, Gm
 
 
@@ -292,13 +316,24 @@ def bpr_beam(spans_ft, panels, girder: str, damping_ratio: float = 0.02, name: s
     """A 44 ft-roadway B.P.R. bridge idealised as one beam: six ``girder`` sections and the
     7.5 in deck; I = 6 I_girder + 19 800 in^4, W_b = 6 w_girder + 4.75 k/ft, E = 29 000 ksi."""
     I_in4, W = bpr_section_properties(girder)
-    return ContinuousBeam(tuple(L * FT for L in spans_ft), tuple(panels),
-                          STEEL_MODULUS_PA * I_in4 * IN**4, W * KIP / FT / G,
-                          damping_ratio, name or f"{'-'.join(f'{s:g}' for s in spans_ft)} ft {girder}")
+    return ContinuousBeam(
+        tuple(L * FT for L in spans_ft),
+        tuple(panels),
+        STEEL_MODULUS_PA * I_in4 * IN**4,
+        W * KIP / FT / G,
+        damping_ratio,
+        name or f"{'-'.join(f'{s:g}' for s in spans_ft)} ft {girder}",
+    )
 
 
-def three_span_bpr(center_span_ft: float = 80.0, span_ratio: float = 0.8, girder: str | None = None,
-                   n: int = 4, m: int = 4, damping_ratio: float = 0.02) -> ContinuousBeam:
+def three_span_bpr(
+    center_span_ft: float = 80.0,
+    span_ratio: float = 0.8,
+    girder: str | None = None,
+    n: int = 4,
+    m: int = 4,
+    damping_ratio: float = 0.02,
+) -> ContinuousBeam:
     """The report's three-span bridge: side spans a L, centre span L (Chapter IV).
 
     With the default 4:5:4 ratio the girder defaults to Table 4.3's section for that span.
@@ -309,14 +344,18 @@ def three_span_bpr(center_span_ft: float = 80.0, span_ratio: float = 0.8, girder
     if girder is None:
         key = (round(side), round(center_span_ft), round(side))
         if key not in _TABLE_43:
-            raise InputError("girder", None, "given for spans other than Table 4.3's "
-                             + ", ".join("-".join(map(str, k)) for k in _TABLE_43))
+            raise InputError(
+                "girder",
+                None,
+                "given for spans other than Table 4.3's " + ", ".join("-".join(map(str, k)) for k in _TABLE_43),
+            )
         girder = _TABLE_43[key]
     return bpr_beam((side, center_span_ft, side), (n, m, n), girder, damping_ratio)
 
 
-def two_span_bpr(span_ft: float = 60.0, girder: str | None = None, n: int = 4,
-                 damping_ratio: float = 0.02) -> ContinuousBeam:
+def two_span_bpr(
+    span_ft: float = 60.0, girder: str | None = None, n: int = 4, damping_ratio: float = 0.02
+) -> ContinuousBeam:
     """The report's two-span bridge of equal spans (Chapter V)."""
     check_positive("span_ft", span_ft)
     if girder is None:
@@ -326,8 +365,7 @@ def two_span_bpr(span_ft: float = 60.0, girder: str | None = None, n: int = 4,
     return bpr_beam((span_ft, span_ft), (n, n), girder, damping_ratio)
 
 
-BEAM_PRESETS = {f"three-span {k[0]}-{k[1]}-{k[2]}": (lambda k=k: three_span_bpr(k[1], k[0] / k[1]))
-                for k in _TABLE_43}
+BEAM_PRESETS = {f"three-span {k[0]}-{k[1]}-{k[2]}": (lambda k=k: three_span_bpr(k[1], k[0] / k[1])) for k in _TABLE_43}
 BEAM_PRESETS.update({f"two-span {L}-{L}": (lambda L=L: two_span_bpr(L)) for L in _TABLE_52})
 
 

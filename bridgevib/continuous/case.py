@@ -2,6 +2,7 @@
 
 See the README's "Case files" section for the schema and a complete example.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -9,30 +10,49 @@ from typing import Any
 
 import numpy as np
 
-from .beam import ContinuousBeam, BEAM_PRESETS, beam_preset, bpr_section_properties, shared_beam
-from ..sections import STEEL_MODULUS_PA
-from .simulate import OutputRequest, simulate_continuous
 from ..errors import InputError, check_choice, check_int, check_keys, check_positive, check_range
-from .initial import InitialConditions
 from ..results import Result
-from .solver import SolverSettings
+from ..sections import STEEL_MODULUS_PA
 from ..surface import SurfaceProfile, surface_from_dict
-from ..units import FT, G, IN, KIP, MPH, parse_quantity, parse_quantities, quantity_keys
+from ..units import FT, IN, KIP, MPH, G, parse_quantities, parse_quantity, quantity_keys
+from .beam import BEAM_PRESETS, ContinuousBeam, beam_preset, bpr_section_properties, shared_beam
+from .initial import InitialConditions
+from .simulate import OutputRequest, simulate_continuous
+from .solver import SolverSettings
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 
 __all__ = ["ContinuousCase", "build", "BRIDGE_KEYS", "VEHICLE_KEYS"]
 
-BRIDGE_KEYS = ({"preset", "panels", "girder", "n_girders", "span_ratio", "damping_ratio", "name"}
-               | set(quantity_keys("spans", "length")) | set(quantity_keys("center_span", "length"))
-               | set(quantity_keys("I", "second_moment")) | set(quantity_keys("E", "modulus"))
-               | set(quantity_keys("EI", "flexural_rigidity"))
-               | set(quantity_keys("weight", "force_per_length"))
-               | set(quantity_keys("mass", "mass_per_length")))
-VEHICLE_KEYS = ({"preset", "n_axles", "sprung_weight_ratios", "unsprung_weight_ratios",
-                 "dynamic_indices", "a1", "a3", "a5", "tire_frequencies_hz", "series_frequencies_hz",
-                 "interleaf_friction", "frequency_ratio", "name"}
-                | set(quantity_keys("speed", "speed")) | set(quantity_keys("weight", "force"))
-                | set(quantity_keys("axle_spacings", "length")))
+BRIDGE_KEYS = (
+    {"preset", "panels", "girder", "n_girders", "span_ratio", "damping_ratio", "name"}
+    | set(quantity_keys("spans", "length"))
+    | set(quantity_keys("center_span", "length"))
+    | set(quantity_keys("I", "second_moment"))
+    | set(quantity_keys("E", "modulus"))
+    | set(quantity_keys("EI", "flexural_rigidity"))
+    | set(quantity_keys("weight", "force_per_length"))
+    | set(quantity_keys("mass", "mass_per_length"))
+)
+VEHICLE_KEYS = (
+    {
+        "preset",
+        "n_axles",
+        "sprung_weight_ratios",
+        "unsprung_weight_ratios",
+        "dynamic_indices",
+        "a1",
+        "a3",
+        "a5",
+        "tire_frequencies_hz",
+        "series_frequencies_hz",
+        "interleaf_friction",
+        "frequency_ratio",
+        "name",
+    }
+    | set(quantity_keys("speed", "speed"))
+    | set(quantity_keys("weight", "force"))
+    | set(quantity_keys("axle_spacings", "length"))
+)
 INITIAL_KEYS = {"C", "theta_deg", "initial_friction_ratio"}
 SOLVER_KEYS = {"n_steps", "tolerance", "max_iterations", "auto_steps", "emulate_report_two_span", "step_solution"}
 OUTPUT_KEYS = {"sections_x_over_Lb", "units"}
@@ -114,8 +134,11 @@ def _build_beam(d: dict) -> ContinuousBeam:
     elif w is not None:
         raise InputError("mass", mass, "not combined with weight", where)
     zeta = d.get("damping_ratio", base.damping_ratio if base else 0.02)
-    name = d.get("name") or (base.name if base and "girder" not in d and spans == list(base.span_lengths_m) else
-                             "-".join(f"{L / FT:g}" for L in spans) + " ft")
+    name = d.get("name") or (
+        base.name
+        if base and "girder" not in d and spans == list(base.span_lengths_m)
+        else "-".join(f"{L / FT:g}" for L in spans) + " ft"
+    )
     return shared_beam(ContinuousBeam(tuple(spans), tuple(panels), EI, mass, zeta, name))
 
 
@@ -123,19 +146,36 @@ def _build_vehicle(d: dict, beam: ContinuousBeam) -> Vehicle:
     where = "[vehicle]"
     check_keys(d, VEHICLE_KEYS, where)
     if "preset" not in d:
-        raise InputError("preset", None, "given (one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS) +
-                         "); other keys override it", where)
+        raise InputError(
+            "preset",
+            None,
+            "given (one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS) + "); other keys override it",
+            where,
+        )
     if d["preset"] not in VEHICLE_PRESETS:
         raise InputError("preset", d["preset"], "one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS), where)
     v = vehicle_preset(d["preset"])
-    ch: dict[str, Any] = parse_quantities(d, {"speed": ("speed", "speed_m_s"), "weight": ("force", "weight_N"),
-                                              "axle_spacings": ("length", "axle_spacings_m")}, where)
+    ch: dict[str, Any] = parse_quantities(
+        d,
+        {
+            "speed": ("speed", "speed_m_s"),
+            "weight": ("force", "weight_N"),
+            "axle_spacings": ("length", "axle_spacings_m"),
+        },
+        where,
+    )
     if "axle_spacings_m" in ch:
         ax = ch["axle_spacings_m"]
         ch["axle_spacings_m"] = tuple(ax if isinstance(ax, list) else [ax])
     n = v.n_axles
-    for k in ("sprung_weight_ratios", "unsprung_weight_ratios", "dynamic_indices",
-              "tire_frequencies_hz", "series_frequencies_hz", "interleaf_friction"):
+    for k in (
+        "sprung_weight_ratios",
+        "unsprung_weight_ratios",
+        "dynamic_indices",
+        "tire_frequencies_hz",
+        "series_frequencies_hz",
+        "interleaf_friction",
+    ):
         if k in d:
             vals = d[k]
             size = n if k not in ("sprung_weight_ratios", "dynamic_indices") else len(getattr(v, k))
@@ -146,7 +186,7 @@ def _build_vehicle(d: dict, beam: ContinuousBeam) -> Vehicle:
     try:
         v = replace(v, **ch)
     except TypeError as e:  # pragma: no cover
-        raise InputError("vehicle", ch, str(e), where)
+        raise InputError("vehicle", ch, str(e), where) from None
     if "frequency_ratio" in d:
         # Tables 4.11 / 5.7: the tire frequency of the rear axles set to f_v = ratio x f_b,
         # the suspension locked (mu = inf); the front axle keeps its own data.
@@ -158,10 +198,15 @@ def _build_vehicle(d: dict, beam: ContinuousBeam) -> Vehicle:
             ft[i] = fv
             fts[i] = min(fts[i], 0.5 * fv)
         if "interleaf_friction" in d:
-            raise InputError("interleaf_friction", d["interleaf_friction"],
-                             "omitted with frequency_ratio (the suspension is locked, mu = inf)", where)
-        v = replace(v, tire_frequencies_hz=tuple(ft), series_frequencies_hz=tuple(fts),
-                    interleaf_friction=(float("inf"),) * n)
+            raise InputError(
+                "interleaf_friction",
+                d["interleaf_friction"],
+                "omitted with frequency_ratio (the suspension is locked, mu = inf)",
+                where,
+            )
+        v = replace(
+            v, tire_frequencies_hz=tuple(ft), series_frequencies_hz=tuple(fts), interleaf_friction=(float("inf"),) * n
+        )
     return v
 
 
@@ -179,25 +224,37 @@ class ContinuousCase:
     engine: str = "continuous"
 
     def run(self, raise_on_failure: bool = True) -> Result:
-        return simulate_continuous(self.beam, self.vehicle, self.surface, self.initial, self.solver,
-                                   self.output, raise_on_failure=raise_on_failure)
+        return simulate_continuous(
+            self.beam,
+            self.vehicle,
+            self.surface,
+            self.initial,
+            self.solver,
+            self.output,
+            raise_on_failure=raise_on_failure,
+        )
 
     def parameters(self) -> dict:
         """Flat canonical inputs; every key carries its unit."""
         b, v = self.beam, self.vehicle
         p: dict[str, Any] = {
             "engine": "continuous",
-            "bridge_name": b.name, "bridge_n_spans": len(b.span_lengths_m),
+            "bridge_name": b.name,
+            "bridge_n_spans": len(b.span_lengths_m),
             "bridge_length_m": b.length_m,
             "bridge_spans_m": ",".join(f"{L:.6g}" for L in b.span_lengths_m),
             "bridge_spans_ft": ",".join(f"{L / FT:.6g}" for L in b.span_lengths_m),
             "bridge_panels": ",".join(str(n) for n in b.panels_per_span),
-            "bridge_EI_N_m2": b.EI_N_m2, "bridge_mass_per_length_kg_m": b.mass_per_length_kg_m,
+            "bridge_EI_N_m2": b.EI_N_m2,
+            "bridge_mass_per_length_kg_m": b.mass_per_length_kg_m,
             "bridge_weight_N": b.mass_per_length_kg_m * G * b.length_m,
             "bridge_damping_ratio": b.damping_ratio,
             "bridge_fundamental_frequency_hz": b.fundamental_frequency_hz,
-            "vehicle_name": v.name, "vehicle_n_axles": v.n_axles, "vehicle_weight_N": v.weight_N,
-            "vehicle_speed_m_s": v.speed_m_s, "vehicle_speed_mph": v.speed_m_s / MPH,
+            "vehicle_name": v.name,
+            "vehicle_n_axles": v.n_axles,
+            "vehicle_weight_N": v.weight_N,
+            "vehicle_speed_m_s": v.speed_m_s,
+            "vehicle_speed_mph": v.speed_m_s / MPH,
             "vehicle_axle_spacings_m": ",".join(f"{s:.6g}" for s in v.axle_spacings_m),
             "vehicle_tire_frequencies_hz": ",".join(f"{f:.6g}" for f in v.tire_frequencies_hz),
             "vehicle_series_frequencies_hz": ",".join(f"{f:.6g}" for f in v.series_frequencies_hz),
@@ -239,7 +296,7 @@ def _build_initial(ini: dict, vehicle) -> InitialConditions:
     check_keys(ini, INITIAL_KEYS, "[initial]")
     initial = InitialConditions(**{k: tuple(_list(v)) for k, v in ini.items()})
     initial.per_axle(vehicle.n_axles)  # checks the lengths
-    initial.vehicle_state(vehicle)     # checks the friction bounds
+    initial.vehicle_state(vehicle)  # checks the friction bounds
     return initial
 
 
@@ -260,15 +317,23 @@ def build(d: dict, where: str = "case") -> ContinuousCase:
     units = check_choice("units", out.pop("units", "us"), ["us", "si"])
     output = OutputRequest(tuple(out.get("sections_x_over_Lb", ())))
     if solver.emulate_report_two_span and len(beam.span_lengths_m) != 2:
-        raise InputError("emulate_report_two_span", True,
-                         f"used only with a two-span bridge (this one has {len(beam.span_lengths_m)} spans)", "[solver]")
+        raise InputError(
+            "emulate_report_two_span",
+            True,
+            f"used only with a two-span bridge (this one has {len(beam.span_lengths_m)} spans)",
+            "[solver]",
+        )
     case = ContinuousCase(beam, vehicle, surface, initial, solver, output, units)
     if not solver.auto_steps:
-        from .simulate import crossing_steps_required
         from ..errors import StabilityError
+        from .simulate import crossing_steps_required
+
         need, T_min, T_total = crossing_steps_required(beam, vehicle)
         if solver.n_steps < need:
-            raise StabilityError("n_steps", solver.n_steps,
-                                 f">= {need} for dt <= 0.389 T_min = {0.389 * T_min:.4g} s; or set auto_steps = true",
-                                 "[solver]")
+            raise StabilityError(
+                "n_steps",
+                solver.n_steps,
+                f">= {need} for dt <= 0.389 T_min = {0.389 * T_min:.4g} s; or set auto_steps = true",
+                "[solver]",
+            )
     return case

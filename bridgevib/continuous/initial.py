@@ -18,6 +18,7 @@ How the vehicle state follows (level approach, bridge undeflected, so u_i = z_i)
   friction holds, k_ts when F' = 0), and omega_i = 2 pi f_i the axle's pseudo-frequency on
   that stiffness, so ``dz_i/dt(0) = -C_i sin(theta_i) omega_i P_st,i / k_i``.
 """
+
 from __future__ import annotations
 
 import math
@@ -25,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError, check_nonnegative, check_finite
+from ..errors import InputError, check_finite, check_nonnegative
 
 __all__ = ["InitialConditions", "SMOOTH"]
 
@@ -76,8 +77,12 @@ class InitialConditions:
             if len(v) != n_axles:
                 raise InputError(name, v, f"one value or a list of {n_axles} (one per axle)")
             return np.array(v, dtype=float)
-        return (expand("C", self.C, 0.0), np.deg2rad(expand("theta_deg", self.theta_deg, 0.0)),
-                expand("initial_friction_ratio", self.initial_friction_ratio, 0.0))
+
+        return (
+            expand("C", self.C, 0.0),
+            np.deg2rad(expand("theta_deg", self.theta_deg, 0.0)),
+            expand("initial_friction_ratio", self.initial_friction_ratio, 0.0),
+        )
 
     def vehicle_state(self, vehicle):
         """z, dz/dt, suspension deformation ds, force P at t = 0 (SI arrays per axle)."""
@@ -89,17 +94,19 @@ class InitialConditions:
         ks = vehicle.suspension_stiffness_N_m
         Fp = vehicle.friction_limit_N
         dP = C * np.cos(th) * Pst
-        z = np.zeros(n); zd = np.zeros(n); ds = np.zeros(n)
+        z = np.zeros(n)
+        zd = np.zeros(n)
+        ds = np.zeros(n)
         for i in range(n):
-            if np.isinf(mu0[i]):
-                F0 = dP[i]
-            else:
-                F0 = mu0[i] * Pst[i]
+            F0 = dP[i] if np.isinf(mu0[i]) else mu0[i] * Pst[i]
             if Fp[i] == 0.0:
                 F0 = 0.0
             if abs(F0) > Fp[i] * (1 + 1e-12):
-                raise InputError(f"initial_friction_ratio[{i}]", float(mu0[i]),
-                                 f"such that |F_i(0)| <= F' = mu P_st (|mu_i| <= {vehicle.interleaf_friction[i]})")
+                raise InputError(
+                    f"initial_friction_ratio[{i}]",
+                    float(mu0[i]),
+                    f"such that |F_i(0)| <= F' = mu P_st (|mu_i| <= {vehicle.interleaf_friction[i]})",
+                )
             ds[i] = (dP[i] - F0) / ks[i]
             z[i] = dP[i] / kt[i] + ds[i]
             k_active = kts[i] if Fp[i] == 0.0 else kt[i]

@@ -7,6 +7,7 @@ Numba kernel :func:`bridgevib.continuous._kernels.step.integrate_crossing`, and 
 moments, reactions and deflections by statics from the nodal deflections and the
 interacting forces (report: "by statics").
 """
+
 from __future__ import annotations
 
 import time as _time
@@ -14,19 +15,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._kernels import STEP_KERNEL_REPEATS
 from .._memo import Memo
-from .beam import ContinuousBeam
 from ..errors import ConvergenceError, InputError, StabilityError, check_range
-from .initial import InitialConditions, SMOOTH
 from ..results import Result
-from .solver import SolverSettings
 from ..stepping import STABILITY_RATIO as STABILITY_FACTOR
 from ..surface import LevelSurface, SurfaceProfile
 from ..units import G
-from .vehicle import Vehicle
-from .._kernels import STEP_KERNEL_REPEATS
-from ._kernels import step as _cs
 from ._kernels import moment_distribution as _md
+from ._kernels import step as _cs
+from .beam import ContinuousBeam
+from .initial import SMOOTH, InitialConditions
+from .solver import SolverSettings
+from .vehicle import Vehicle
 
 __all__ = ["simulate_continuous", "OutputRequest", "MovingForces", "crossing_steps_required"]
 
@@ -54,7 +55,8 @@ class MovingForces:
     speed_m_s: float
 
     def __post_init__(self):
-        from ..errors import check_positive, check_nonnegative
+        from ..errors import check_nonnegative, check_positive
+
         if len(self.forces_N) < 1 or len(self.forces_N) != len(self.offsets_m):
             raise InputError("offsets_m", self.offsets_m, f"a list of {len(self.forces_N)} offsets (one per force)")
         for o in self.offsets_m:
@@ -99,10 +101,18 @@ def _highest_frequency(beam: ContinuousBeam, vehicle) -> float:
 def _vehicle_arrays(vehicle: Vehicle, initial: InitialConditions):
     """P_st, k_t, k_s, F', B_v = (g/W) A^-1 and the state at t = 0, once per distinct
     vehicle (speed and name aside: they do not enter) and initial conditions."""
+
     def compute():
         Bv = np.linalg.inv(vehicle.mass_coefficients) * G / vehicle.weight_N
-        return (vehicle.static_axle_loads_N, vehicle.tire_stiffness_N_m, vehicle.suspension_stiffness_N_m,
-                vehicle.friction_limit_N, Bv, initial.vehicle_state(vehicle))
+        return (
+            vehicle.static_axle_loads_N,
+            vehicle.tire_stiffness_N_m,
+            vehicle.suspension_stiffness_N_m,
+            vehicle.friction_limit_N,
+            Bv,
+            initial.vehicle_state(vehicle),
+        )
+
     return _VEHICLE_ARRAYS.get((vehicle.key_without_speed(), initial), compute)
 
 
@@ -113,12 +123,16 @@ def crossing_steps_required(beam: ContinuousBeam, vehicle) -> tuple[int, float, 
     return int(np.ceil(T_total / (STABILITY_FACTOR * T_min))), T_min, T_total
 
 
-def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
-                        surface: SurfaceProfile | None = None,
-                        initial: InitialConditions = SMOOTH,
-                        solver: SolverSettings = SolverSettings(),
-                        output: OutputRequest = OutputRequest(),
-                        raise_on_failure: bool = True, _return_arrays: bool = False) -> Result:
+def simulate_continuous(
+    beam: ContinuousBeam,
+    vehicle: Vehicle | MovingForces,
+    surface: SurfaceProfile | None = None,
+    initial: InitialConditions = SMOOTH,
+    solver: SolverSettings | None = None,
+    output: OutputRequest | None = None,
+    raise_on_failure: bool = True,
+    _return_arrays: bool = False,
+) -> Result:
     """Simulate one crossing of a continuous bridge.
 
     Parameters
@@ -148,13 +162,18 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         static_interacting_force; at the requested sections: deflection, static_deflection,
         moment, static_moment.  ``x_over_Lb`` is the front-axle position over L_b.
     """
+    solver = SolverSettings() if solver is None else solver
+    output = OutputRequest() if output is None else output
     if not isinstance(beam, ContinuousBeam):
         raise InputError("beam", type(beam).__name__, "a ContinuousBeam")
     if not isinstance(vehicle, (Vehicle, MovingForces)):
         raise InputError("vehicle", type(vehicle).__name__, "a Vehicle or MovingForces")
     if solver.emulate_report_two_span and len(beam.span_lengths_m) != 2:
-        raise InputError("emulate_report_two_span", True,
-                         f"used only with a two-span bridge (this one has {len(beam.span_lengths_m)} spans)")
+        raise InputError(
+            "emulate_report_two_span",
+            True,
+            f"used only with a two-span bridge (this one has {len(beam.span_lengths_m)} spans)",
+        )
     surface = (surface or LevelSurface()).bind(beam.span_lengths_m)
     rigid = isinstance(vehicle, MovingForces)
     n_ax = vehicle.n_axles
@@ -162,14 +181,17 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     # ------------------------------------------------------------- time axis
     need, T_min, T_total = crossing_steps_required(beam, vehicle)
     N = solver.n_steps
-    if N < need:
+    if need > N:
         if solver.auto_steps:
             N = need
         else:
-            raise StabilityError("n_steps", N,
-                                 f">= {need} for dt <= 0.389 T_min = {STABILITY_FACTOR * T_min:.4g} s "
-                                 f"(crossing {T_total:.4g} s, shortest period {T_min:.4g} s); "
-                                 "or set auto_steps = true")
+            raise StabilityError(
+                "n_steps",
+                N,
+                f">= {need} for dt <= 0.389 T_min = {STABILITY_FACTOR * T_min:.4g} s "
+                f"(crossing {T_total:.4g} s, shortest period {T_min:.4g} s); "
+                "or set auto_steps = true",
+            )
     dt = T_total / N
     t = np.arange(N + 1) * dt
     x_front = vehicle.speed_m_s * t
@@ -178,9 +200,14 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     # ---------------------------------------------------- vehicle state at t=0
     if rigid:
         Pst = np.array(vehicle.forces_N, dtype=float)
-        kt = np.ones(n_ax); ks = np.ones(n_ax); Fp = np.full(n_ax, np.inf)
+        kt = np.ones(n_ax)
+        ks = np.ones(n_ax)
+        Fp = np.full(n_ax, np.inf)
         Bv = np.zeros((n_ax, n_ax))
-        z0 = np.zeros(n_ax); zd0 = np.zeros(n_ax); ds0 = np.zeros(n_ax); P0 = Pst.copy()
+        z0 = np.zeros(n_ax)
+        zd0 = np.zeros(n_ax)
+        ds0 = np.zeros(n_ax)
+        P0 = Pst.copy()
     else:
         Pst, kt, ks, Fp, Bv, (z0, zd0, ds0, P0) = _vehicle_arrays(vehicle, initial)
 
@@ -194,34 +221,77 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     modal = solver.step_solution == "direct" and not _return_arrays
     Qall = np.zeros((S, Nn + 1, n_ax))
     Gall = np.zeros((S, Nn + 1, n_ax))
-    Qf = np.zeros((S, n, n_ax))          # generalised forces (nodal or modal) per unit axle load
-    Hy = np.zeros((S, n_ax, n))          # deflection under the axles per unit coordinate
+    Qf = np.zeros((S, n, n_ax))  # generalised forces (nodal or modal) per unit axle load
+    Hy = np.zeros((S, n_ax, n))  # deflection under the axles per unit coordinate
     Hpp = np.zeros((S, n_ax, n_ax))
     GA, GB, QA, QB = beam.panel_responses
     B, QAB, QBB, JB = beam.modal_basis if modal else beam.nodal_basis
     # emulate_report_two_span: the report's two-span program, no nodal deflection under the axles
     t_k = _time.perf_counter()
-    _md.crossing_axle_coefficients(co.panel_lengths_m, co.node_x_m, GA, GB, QA, QB, QAB, QBB, JB, B,
-                                   axle_x, not solver.emulate_report_two_span, Qall, Gall, Qf, Hy, Hpp)
+    _md.crossing_axle_coefficients(
+        co.panel_lengths_m,
+        co.node_x_m,
+        GA,
+        GB,
+        QA,
+        QB,
+        QAB,
+        QBB,
+        JB,
+        B,
+        axle_x,
+        not solver.emulate_report_two_span,
+        Qall,
+        Gall,
+        Qf,
+        Hy,
+        Hpp,
+    )
     kernels_wall = _time.perf_counter() - t_k
     Hpp /= EI
     dprof = np.ascontiguousarray(surface.elevation(axle_x))
 
     # ---------------------------------------------------------- integrate
-    arrays = dict(dt=dt, m=co.masses_kg, c=beam.dashpots_N_s_m, K=co.K, Bv=Bv, Pst=Pst, kt=kt, ks=ks,
-                  Fp=Fp, Qf=Qf, Hy=Hy, Hpp=Hpp, dprof=dprof, rigid_forces=rigid, y0=np.zeros(n),
-                  v0=np.zeros(n), z0=z0, zd0=zd0, ds0=ds0, P0=P0)
+    arrays = dict(
+        dt=dt,
+        m=co.masses_kg,
+        c=beam.dashpots_N_s_m,
+        K=co.K,
+        Bv=Bv,
+        Pst=Pst,
+        kt=kt,
+        ks=ks,
+        Fp=Fp,
+        Qf=Qf,
+        Hy=Hy,
+        Hpp=Hpp,
+        dprof=dprof,
+        rigid_forces=rigid,
+        y0=np.zeros(n),
+        v0=np.zeros(n),
+        z0=z0,
+        zd0=zd0,
+        ds0=ds0,
+        P0=P0,
+    )
     if _return_arrays:
         return arrays
     # outputs of the step kernels: every entry is written
-    Z = np.empty((S, n_ax)); ZD = np.empty((S, n_ax)); ZDD = np.empty((S, n_ax))
-    P = np.empty((S, n_ax)); DS = np.empty((S, n_ax)); iters = np.zeros(S, dtype=np.int64)
+    Z = np.empty((S, n_ax))
+    ZD = np.empty((S, n_ax))
+    ZDD = np.empty((S, n_ax))
+    P = np.empty((S, n_ax))
+    DS = np.empty((S, n_ax))
+    iters = np.zeros(S, dtype=np.int64)
     if solver.step_solution == "iteration":
-        Y = np.zeros((S, n)); V = np.zeros((S, n)); A = np.zeros((S, n))
+        Y = np.zeros((S, n))
+        V = np.zeros((S, n))
+        A = np.zeros((S, n))
         t0 = _time.perf_counter()
-        for _ in range(STEP_KERNEL_REPEATS):    # 1 but under the benchmark switch
-            status = _cs.integrate_crossing(*arrays.values(), solver.tolerance, solver.max_iterations,
-                                            Y, V, A, Z, ZD, ZDD, P, DS, iters)
+        for _ in range(STEP_KERNEL_REPEATS):  # 1 but under the benchmark switch
+            status = _cs.integrate_crossing(
+                *arrays.values(), solver.tolerance, solver.max_iterations, Y, V, A, Z, ZD, ZDD, P, DS, iters
+            )
         wall = _time.perf_counter() - t0
     else:
         # mass-normalised modes: Phi^T M Phi = I, Phi^T K Phi = diag(lam); the dashpots are
@@ -231,37 +301,80 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
         lam = (2.0 * np.pi * f_hz) ** 2
         cm = np.full(n, 4.0 * np.pi * beam.damping_ratio * f_hz[0])
         Qm, Hm = Qf, Hy
-        Qh = np.empty((S, n)); QD = np.empty((S, n)); QDD = np.empty((S, n))
-        GQ = np.empty((S, n, n_ax)); Wm = np.empty((S, n_ax, n_ax))
+        Qh = np.empty((S, n))
+        QD = np.empty((S, n))
+        QDD = np.empty((S, n))
+        GQ = np.empty((S, n, n_ax))
+        Wm = np.empty((S, n_ax, n_ax))
         t_k = _time.perf_counter()
         _cs.modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, Wm)
         kernels_wall += _time.perf_counter() - t_k
         t0 = _time.perf_counter()
-        for _ in range(STEP_KERNEL_REPEATS):    # 1 but under the benchmark switch
-            status = _cs.integrate_crossing_modal(dt, lam, cm, GQ, Hm, Wm, Bv, Pst, kt, ks, Fp, dprof, rigid,
-                                                  np.zeros(n), np.zeros(n), z0, zd0, ds0, P0, solver.tolerance,
-                                                  solver.max_iterations, Qh, QD, QDD, Z, ZD, ZDD, P, DS, iters)
+        for _ in range(STEP_KERNEL_REPEATS):  # 1 but under the benchmark switch
+            status = _cs.integrate_crossing_modal(
+                dt,
+                lam,
+                cm,
+                GQ,
+                Hm,
+                Wm,
+                Bv,
+                Pst,
+                kt,
+                ks,
+                Fp,
+                dprof,
+                rigid,
+                np.zeros(n),
+                np.zeros(n),
+                z0,
+                zd0,
+                ds0,
+                P0,
+                solver.tolerance,
+                solver.max_iterations,
+                Qh,
+                QD,
+                QDD,
+                Z,
+                ZD,
+                ZDD,
+                P,
+                DS,
+                iters,
+            )
         wall = _time.perf_counter() - t0
         Y = Qh @ Phi.T
         A = QDD @ Phi.T
     last = S if status == 0 else status
     message = "The crossing was integrated to the end."
     if status != 0:
-        what = ("did not converge in {it} iterations to tolerance {tol:g}" if solver.step_solution == "iteration"
-                else "did not converge: no stick/slip pattern of the axles was consistent in {it} trials (tolerance {tol:g})")
-        message = (f"Step {status} of {N} (t = {status * dt:.4g} s, x/L_b = "
-                   f"{x_front[status] / beam.length_m:.3f}) "
-                   + what.format(it=solver.max_iterations, tol=solver.tolerance) + ".")
+        what = (
+            "did not converge in {it} iterations to tolerance {tol:g}"
+            if solver.step_solution == "iteration"
+            else "did not converge: no stick/slip pattern of the axles was consistent in {it} trials "
+            "(tolerance {tol:g})"
+        )
+        message = (
+            f"Step {status} of {N} (t = {status * dt:.4g} s, x/L_b = "
+            f"{x_front[status] / beam.length_m:.3f}) "
+            + what.format(it=solver.max_iterations, tol=solver.tolerance)
+            + "."
+        )
         if raise_on_failure:
             raise ConvergenceError(message)
 
     # ------------------------------------------------------------ statics
     Pst_hist = np.broadcast_to(Pst, (S, n_ax))
-    y_st = np.empty((S, n)); BM = np.empty((S, Nn + 1)); BM_st = np.empty((S, Nn + 1))
-    Rs = np.empty((S, sup.size)); Rs_st = np.empty((S, sup.size))
+    y_st = np.empty((S, n))
+    BM = np.empty((S, Nn + 1))
+    BM_st = np.empty((S, Nn + 1))
+    Rs = np.empty((S, sup.size))
+    Rs_st = np.empty((S, sup.size))
     t_k = _time.perf_counter()
-    _cs.crossing_statics(Qall, Gall, free, sup, co.J, co.R, beam.stiffness_inverse, Y, P, Pst,
-                         y_st, BM, BM_st, Rs, Rs_st)
+    _cs.crossing_statics(
+        Qall, Gall, free, sup, co.J, co.R, beam.stiffness_inverse, Y, P, Pst, y_st, BM, BM_st, Rs, Rs_st
+    )
     kernels_wall += _time.perf_counter() - t_k
     node_lab, sup_lab = beam.node_labels, beam.support_labels
     axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
@@ -279,12 +392,18 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     if output.sections_x_over_Lb:
         xs = np.array(output.sections_x_over_Lb) * beam.length_m
         lab = tuple(f"section x/L_b={s:g}" for s in output.sections_x_over_Lb)
-        yall = np.zeros((S, Nn + 1)); yall[:, free] = Y
-        yall_st = np.zeros((S, Nn + 1)); yall_st[:, free] = y_st
+        yall = np.zeros((S, Nn + 1))
+        yall[:, free] = Y
+        yall_st = np.zeros((S, Nn + 1))
+        yall_st[:, free] = y_st
         dsec, msec = _sections(co, EI, xs, axle_x, yall, BM, P)
         dsec_st, msec_st = _sections(co, EI, xs, axle_x, yall_st, BM_st, Pst_hist)
-        for q, lab_v in (("deflection", dsec), ("static_deflection", dsec_st),
-                         ("moment", msec), ("static_moment", msec_st)):
+        for q, lab_v in (
+            ("deflection", dsec),
+            ("static_deflection", dsec_st),
+            ("moment", msec),
+            ("static_moment", msec_st),
+        ):
             labels, vals = hist[q]
             hist[q] = (labels + lab, np.hstack([vals, lab_v]))
     if status != 0:
@@ -295,14 +414,20 @@ def simulate_continuous(beam: ContinuousBeam, vehicle: Vehicle | MovingForces,
     freqs = beam.frequencies_hz
     hist["vehicle_displacement"] = (axle_lab, Z)
     info = {
-        "n_steps": int(N), "dt_s": float(dt), "crossing_time_s": float(T_total),
-        "bridge_length_m": beam.length_m, "frequencies_hz": freqs[: min(6, freqs.size)].tolist(),
-        "fundamental_frequency_hz": float(freqs[0]), "shortest_period_s": float(T_min),
-        "steps_required": int(need), "iterations_max": int(iters.max()),
+        "n_steps": int(N),
+        "dt_s": float(dt),
+        "crossing_time_s": float(T_total),
+        "bridge_length_m": beam.length_m,
+        "frequencies_hz": freqs[: min(6, freqs.size)].tolist(),
+        "fundamental_frequency_hz": float(freqs[0]),
+        "shortest_period_s": float(T_min),
+        "steps_required": int(need),
+        "iterations_max": int(iters.max()),
         "iterations_mean": float(iters[1:last].mean()) if last > 1 else 0.0,
-        "kernel_wall_time_s": wall,                       # the step loop
-        "kernels_wall_time_s": kernels_wall + wall,       # every compiled kernel of the call
-        "n_coordinates": int(n), "n_axles": int(n_ax),
+        "kernel_wall_time_s": wall,  # the step loop
+        "kernels_wall_time_s": kernels_wall + wall,  # every compiled kernel of the call
+        "n_coordinates": int(n),
+        "n_axles": int(n_ax),
         "static_axle_loads_N": [float(p) for p in Pst],
         "emulate_report_two_span": bool(solver.emulate_report_two_span),
     }
@@ -322,8 +447,11 @@ def _sections(co, EI, xs, axle_x, yall, BM, P):
         p = int(np.clip(np.searchsorted(node_x, x, side="left"), 1, N))
         h = node_x[p] - node_x[p - 1]
         s = (x - node_x[p - 1]) / h
-        defl[:, k] = (1 - s) * yall[:, p - 1] + s * yall[:, p] + h * h / (6 * EI) * (
-            BM[:, p - 1] * (2 * s - 3 * s * s + s**3) + BM[:, p] * (s - s**3))
+        defl[:, k] = (
+            (1 - s) * yall[:, p - 1]
+            + s * yall[:, p]
+            + h * h / (6 * EI) * (BM[:, p - 1] * (2 * s - 3 * s * s + s**3) + BM[:, p] * (s - s**3))
+        )
         mom[:, k] = (1 - s) * BM[:, p - 1] + s * BM[:, p]
         a = x - node_x[p - 1]
         for i in range(axle_x.shape[1]):
@@ -331,7 +459,8 @@ def _sections(co, EI, xs, axle_x, yall, BM, P):
             inside = (xi > node_x[p - 1]) & (xi < node_x[p])
             c = xi - node_x[p - 1]
             # simple-beam deflection at a due to a unit load at c, and bending moment
-            lo = np.minimum(a, c); hi = np.maximum(a, c)
+            lo = np.minimum(a, c)
+            hi = np.maximum(a, c)
             dfl = lo * (h - hi) * (h * h - (h - hi) ** 2 - lo**2) / (6 * h * EI)
             mm = lo * (h - hi) / h
             defl[:, k] += np.where(inside, dfl * P[:, i], 0.0)

@@ -1,4 +1,5 @@
 """Solver settings of the step-by-step integration (report eqs. 2-49/2-50, 2-79/2-80)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -61,7 +62,9 @@ class SolverSettings:
         for name in ("auto_steps", "emulate_report_two_span"):
             if not isinstance(getattr(self, name), bool):
                 from ..errors import InputError
+
                 raise InputError(name, getattr(self, name), "true or false")
         if self.step_solution not in ("direct", "iteration"):
             from ..errors import InputError
+
             raise InputError("step_solution", self.step_solution, "'direct' or 'iteration'")

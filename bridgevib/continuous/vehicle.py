@@ -27,6 +27,7 @@ axles, i1 = 1.3 for two; f_t = 3.425 Hz; f_ts = 1.61, 2.065, 2.05 Hz); the coeff
 interleaf friction is 0.15 on every axle, the value the report uses for all its smooth-vehicle
 studies (Art. 4.5.1.3), rather than Table 4.1's ranges.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -36,7 +37,7 @@ import numpy as np
 
 from .._memo import Memo, fields_except
 from ..errors import InputError, check_int, check_nonnegative, check_positive, check_range
-from ..units import FT, G, KIP
+from ..units import FT, KIP, G
 
 __all__ = ["Vehicle", "VEHICLE_PRESETS", "vehicle_preset", "F_T_MID_HZ"]
 
@@ -104,34 +105,62 @@ class Vehicle:
             return tuple(float(x) for x in v)
 
         object.__setattr__(self, "axle_spacings_m", vec("axle_spacings_m", self.axle_spacings_m, n - 1, check_positive))
-        object.__setattr__(self, "sprung_weight_ratios",
-                           vec("sprung_weight_ratios", self.sprung_weight_ratios, {1: 0, 2: 1, 3: 2}[n],
-                               lambda nm, x: check_range(nm, x, 0.0, 1.0)))
-        object.__setattr__(self, "unsprung_weight_ratios",
-                           vec("unsprung_weight_ratios", self.unsprung_weight_ratios, n,
-                               lambda nm, x: check_range(nm, x, 0.0, 1.0)))
-        object.__setattr__(self, "dynamic_indices",
-                           vec("dynamic_indices", self.dynamic_indices, {1: 0, 2: 1, 3: 2}[n], check_positive))
-        object.__setattr__(self, "tire_frequencies_hz", vec("tire_frequencies_hz", self.tire_frequencies_hz, n, check_positive))
-        object.__setattr__(self, "series_frequencies_hz", vec("series_frequencies_hz", self.series_frequencies_hz, n, check_positive))
-        object.__setattr__(self, "interleaf_friction",
-                           vec("interleaf_friction", self.interleaf_friction, n,
-                               lambda nm, x: check_nonnegative(nm, x, allow_inf=True)))
-        for k, (ft, fts) in enumerate(zip(self.tire_frequencies_hz, self.series_frequencies_hz)):
+        object.__setattr__(
+            self,
+            "sprung_weight_ratios",
+            vec(
+                "sprung_weight_ratios",
+                self.sprung_weight_ratios,
+                {1: 0, 2: 1, 3: 2}[n],
+                lambda nm, x: check_range(nm, x, 0.0, 1.0),
+            ),
+        )
+        object.__setattr__(
+            self,
+            "unsprung_weight_ratios",
+            vec("unsprung_weight_ratios", self.unsprung_weight_ratios, n, lambda nm, x: check_range(nm, x, 0.0, 1.0)),
+        )
+        object.__setattr__(
+            self, "dynamic_indices", vec("dynamic_indices", self.dynamic_indices, {1: 0, 2: 1, 3: 2}[n], check_positive)
+        )
+        object.__setattr__(
+            self, "tire_frequencies_hz", vec("tire_frequencies_hz", self.tire_frequencies_hz, n, check_positive)
+        )
+        object.__setattr__(
+            self, "series_frequencies_hz", vec("series_frequencies_hz", self.series_frequencies_hz, n, check_positive)
+        )
+        object.__setattr__(
+            self,
+            "interleaf_friction",
+            vec(
+                "interleaf_friction", self.interleaf_friction, n, lambda nm, x: check_nonnegative(nm, x, allow_inf=True)
+            ),
+        )
+        for k, (ft, fts) in enumerate(zip(self.tire_frequencies_hz, self.series_frequencies_hz, strict=True)):
             if not fts < ft:
-                raise InputError(f"series_frequencies_hz[{k}]", fts,
-                                 f"< tire_frequencies_hz[{k}] = {ft} (springs in series are softer than the tire alone)")
+                raise InputError(
+                    f"series_frequencies_hz[{k}]",
+                    fts,
+                    f"< tire_frequencies_hz[{k}] = {ft} (springs in series are softer than the tire alone)",
+                )
         for nm in ("a1", "a3", "a5"):
             check_range(nm, getattr(self, nm), 0.0, 1.0)
         total = sum(self.sprung_weight_ratios) + sum(self.unsprung_weight_ratios)
         if n == 1:
             total = 1.0
         if abs(total - 1.0) > 1e-6:
-            raise InputError("sprung_weight_ratios", self.sprung_weight_ratios,
-                             f"such that sprung and unsprung weight ratios sum to 1 (they sum to {total:.6g})")
+            raise InputError(
+                "sprung_weight_ratios",
+                self.sprung_weight_ratios,
+                f"such that sprung and unsprung weight ratios sum to 1 (they sum to {total:.6g})",
+            )
         if np.any(self.static_axle_loads_N <= 0):
-            raise InputError("a1", self.a1, "such that every static axle load is > 0 "
-                             f"(got {np.round(self.static_axle_loads_N / KIP, 3).tolist()} kip)")
+            raise InputError(
+                "a1",
+                self.a1,
+                "such that every static axle load is > 0 "
+                f"(got {np.round(self.static_axle_loads_N / KIP, 3).tolist()} kip)",
+            )
 
     # ----------------------------------------------------------------- derived
     @property
@@ -159,9 +188,9 @@ class Vehicle:
         W2 = self.sprung_weight_ratios[1] * W
         pivot = self.a3 * W2
         a5 = self.a5
-        return np.array([a1 * W1 + a5 * pivot + w[0],
-                         (1 - a1) * W1 + (1 - a5) * pivot + w[1],
-                         (1 - self.a3) * W2 + w[2]])
+        return np.array(
+            [a1 * W1 + a5 * pivot + w[0], (1 - a1) * W1 + (1 - a5) * pivot + w[1], (1 - self.a3) * W2 + w[2]]
+        )
 
     @cached_property
     def mass_coefficients(self) -> np.ndarray:
@@ -225,7 +254,7 @@ class Vehicle:
         """Every field but the speed and the name: what the vehicle's mechanics depend on."""
         return fields_except(self, "speed_m_s", "name")
 
-    def with_speed(self, speed_m_s: float) -> "Vehicle":
+    def with_speed(self, speed_m_s: float) -> Vehicle:
         return replace(self, speed_m_s=speed_m_s)
 
 
@@ -235,31 +264,60 @@ _FREQUENCIES = Memo()
 def _frequencies_hz(key: tuple, vehicle: Vehicle, active: str) -> np.ndarray:
     """Vehicle.frequencies_hz, once per distinct vehicle (``key``: every field but the speed
     and the name, which do not change the frequencies)."""
+
     def compute():
         k = vehicle.tire_stiffness_N_m if active == "tire" else vehicle.series_stiffness_N_m
         w2 = np.linalg.eigvals(np.linalg.solve(vehicle.mass_matrix_kg, np.diag(k)))
         return np.sort(np.sqrt(np.abs(w2.real))) / (2 * np.pi)
+
     return _FREQUENCIES.get((key, active), compute)
 
 
 # ------------------------------------------------------------------ presets
-_FTS3 = (1.61, 2.065, 2.05)   # middles of Table 4.1's f_ts ranges, three-axle
-_FTS2 = (2.065, 2.05)         # two-axle
-_FTS1 = (2.05,)               # single-axle
+_FTS3 = (1.61, 2.065, 2.05)  # middles of Table 4.1's f_ts ranges, three-axle
+_FTS2 = (2.065, 2.05)  # two-axle
+_FTS1 = (2.05,)  # single-axle
 _MU = 0.15
 
 
 def _three_axle(W_kip, l1_ft, l2_ft, name, speed_m_s=60 * 0.44704):
-    return Vehicle(3, W_kip * KIP, (l1_ft * FT, l2_ft * FT), (0.08, 0.80), (0.03, 0.05, 0.04),
-                   (0.75, 1.3), 0.602, 0.494, 0.083, (F_T_MID_HZ,) * 3, _FTS3, (_MU,) * 3,
-                   speed_m_s, name)
+    return Vehicle(
+        3,
+        W_kip * KIP,
+        (l1_ft * FT, l2_ft * FT),
+        (0.08, 0.80),
+        (0.03, 0.05, 0.04),
+        (0.75, 1.3),
+        0.602,
+        0.494,
+        0.083,
+        (F_T_MID_HZ,) * 3,
+        _FTS3,
+        (_MU,) * 3,
+        speed_m_s,
+        name,
+    )
 
 
 def _two_axle(W_kip, l1_ft, front_kip, name, speed_m_s=60 * 0.44704):
     W1 = 0.90 * W_kip
     a1 = (front_kip - 0.05 * W_kip) / W1
-    return Vehicle(2, W_kip * KIP, (l1_ft * FT,), (0.90,), (0.05, 0.05), (1.3,), a1, 0.5, 0.0,
-                   (F_T_MID_HZ,) * 2, _FTS2, (_MU,) * 2, speed_m_s, name)
+    return Vehicle(
+        2,
+        W_kip * KIP,
+        (l1_ft * FT,),
+        (0.90,),
+        (0.05, 0.05),
+        (1.3,),
+        a1,
+        0.5,
+        0.0,
+        (F_T_MID_HZ,) * 2,
+        _FTS2,
+        (_MU,) * 2,
+        speed_m_s,
+        name,
+    )
 
 
 VEHICLE_PRESETS = {
@@ -277,8 +335,9 @@ VEHICLE_PRESETS = {
     "typical 3-axle": lambda: _three_axle(72.0, 12.0, 20.0, "typical 3-axle"),
     # two-axle 64 kip, 32/32: spacing 14-35 ft in Table 4.1; the middle, 24.5 ft, is taken.
     "typical 2-axle": lambda: _two_axle(64.0, 24.5, 32.0, "typical 2-axle"),
-    "typical 1-axle": lambda: Vehicle(1, 64.0 * KIP, (), (), (0.0,), (), 0.5, 0.5, 0.0,
-                                      (F_T_MID_HZ,), _FTS1, (_MU,), 60 * 0.44704, "typical 1-axle"),
+    "typical 1-axle": lambda: Vehicle(
+        1, 64.0 * KIP, (), (), (0.0,), (), 0.5, 0.5, 0.0, (F_T_MID_HZ,), _FTS1, (_MU,), 60 * 0.44704, "typical 1-axle"
+    ),
 }
 
 
@@ -286,7 +345,7 @@ def vehicle_preset(name: str, **changes) -> Vehicle:
     """A named vehicle: 'HS20-44', 'HS15-44', 'H20-44', 'H15-44', 'typical 3-axle', ..."""
     if name not in VEHICLE_PRESETS:
         raise InputError("preset", name, "one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS))
-    v = _PRESETS_BUILT.get(name, VEHICLE_PRESETS[name])   # frozen: built and validated once
+    v = _PRESETS_BUILT.get(name, VEHICLE_PRESETS[name])  # frozen: built and validated once
     return replace(v, **changes) if changes else v
 
 

@@ -2,6 +2,7 @@
 values the report leaves open (materials, B.P.R. slab widths) with their reasons, and the
 report's bridges (:func:`bpr_bridge`, :func:`five_girder_bridge`).
 """
+
 from __future__ import annotations
 
 import functools
@@ -13,10 +14,19 @@ import numpy as np
 from ..errors import InputError, check_int, check_nonnegative, check_positive, check_range
 from ..sections import STEEL_MODULUS_PA
 from ..sections import section as _section
-from ..units import FT, G, IN, KSI, LBF
+from ..units import FT, IN, KSI, LBF, G
 
-__all__ = ["PlateBridge", "bpr_bridge", "five_girder_bridge", "STEEL_MODULUS_PA", "STEEL_SHEAR_MODULUS_PA",
-           "CONCRETE_MODULUS_PA", "CONCRETE_POISSON", "CONCRETE_UNIT_WEIGHT_N_M3", "BPR_SLAB_WIDTH_FT"]
+__all__ = [
+    "PlateBridge",
+    "bpr_bridge",
+    "five_girder_bridge",
+    "STEEL_MODULUS_PA",
+    "STEEL_SHEAR_MODULUS_PA",
+    "CONCRETE_MODULUS_PA",
+    "CONCRETE_POISSON",
+    "CONCRETE_UNIT_WEIGHT_N_M3",
+    "BPR_SLAB_WIDTH_FT",
+]
 
 # --------------------------------------------------------------------------- assumed values
 #: Shear modulus of steel for girder torsion constants, 11200 ksi (AISC).
@@ -156,34 +166,56 @@ class PlateBridge:
     def beam_frequency_Hz(self) -> float:
         """f_b of eq. 2-44: the bridge as one beam, f^2 = pi^2/(4 L^4) (Db + sum EI)/(mu b + sum m)."""
         L = self.span_m
-        return math.pi / (2.0 * L * L) * math.sqrt(
-            (self.slab_D_N_m * self.width_m + float(self.EI.sum())) / self.mass_per_length_kg_m)
+        return (
+            math.pi
+            / (2.0 * L * L)
+            * math.sqrt((self.slab_D_N_m * self.width_m + float(self.EI.sum())) / self.mass_per_length_kg_m)
+        )
 
     @property
     def labels(self) -> tuple[str, ...]:
         return tuple(f"beam {i + 1}" for i in range(self.n_girders))
 
     def to_dict(self) -> dict:
-        return {"span_m": self.span_m, "width_m": self.width_m, "n_girders": self.n_girders,
-                "slab_D_N_m": self.slab_D_N_m, "slab_mass_kg_m2": self.slab_mass_kg_m2,
-                "EI_interior_N_m2": self.EI_interior_N_m2, "EI_exterior_N_m2": self.EI_exterior_N_m2,
-                "mass_interior_kg_m": self.mass_interior_kg_m,
-                "mass_exterior_kg_m": self.mass_exterior_kg_m,
-                "GJ_interior_N_m2": self.GJ_interior_N_m2, "GJ_exterior_N_m2": self.GJ_exterior_N_m2}
+        return {
+            "span_m": self.span_m,
+            "width_m": self.width_m,
+            "n_girders": self.n_girders,
+            "slab_D_N_m": self.slab_D_N_m,
+            "slab_mass_kg_m2": self.slab_mass_kg_m2,
+            "EI_interior_N_m2": self.EI_interior_N_m2,
+            "EI_exterior_N_m2": self.EI_exterior_N_m2,
+            "mass_interior_kg_m": self.mass_interior_kg_m,
+            "mass_exterior_kg_m": self.mass_exterior_kg_m,
+            "GJ_interior_N_m2": self.GJ_interior_N_m2,
+            "GJ_exterior_N_m2": self.GJ_exterior_N_m2,
+        }
 
     @classmethod
-    def from_dimensions(cls, span_m: float, width_m: float, n_girders: int, slab_thickness_m: float,
-                        interior_section: str | None = None, exterior_section: str | None = None,
-                        *, interior_I_m4: float | None = None, interior_weight_N_m: float | None = None,
-                        exterior_I_m4: float | None = None, exterior_weight_N_m: float | None = None,
-                        concrete_modulus_Pa: float = CONCRETE_MODULUS_PA,
-                        concrete_poisson: float = CONCRETE_POISSON,
-                        concrete_unit_weight_N_m3: float = CONCRETE_UNIT_WEIGHT_N_M3,
-                        steel_modulus_Pa: float = STEEL_MODULUS_PA,
-                        interior_GJ_N_m2: float | None = None, exterior_GJ_N_m2: float | None = None,
-                        interior_J_m4: float | None = None, exterior_J_m4: float | None = None,
-                        steel_shear_modulus_Pa: float = STEEL_SHEAR_MODULUS_PA,
-                        name: str = "") -> "PlateBridge":
+    def from_dimensions(
+        cls,
+        span_m: float,
+        width_m: float,
+        n_girders: int,
+        slab_thickness_m: float,
+        interior_section: str | None = None,
+        exterior_section: str | None = None,
+        *,
+        interior_I_m4: float | None = None,
+        interior_weight_N_m: float | None = None,
+        exterior_I_m4: float | None = None,
+        exterior_weight_N_m: float | None = None,
+        concrete_modulus_Pa: float = CONCRETE_MODULUS_PA,
+        concrete_poisson: float = CONCRETE_POISSON,
+        concrete_unit_weight_N_m3: float = CONCRETE_UNIT_WEIGHT_N_M3,
+        steel_modulus_Pa: float = STEEL_MODULUS_PA,
+        interior_GJ_N_m2: float | None = None,
+        exterior_GJ_N_m2: float | None = None,
+        interior_J_m4: float | None = None,
+        exterior_J_m4: float | None = None,
+        steel_shear_modulus_Pa: float = STEEL_SHEAR_MODULUS_PA,
+        name: str = "",
+    ) -> PlateBridge:
         """Bridge from dimensions, as the report's program reads them (sec. 2.2.4).
 
         Parameters
@@ -211,8 +243,7 @@ class PlateBridge:
         w = "PlateBridge.from_dimensions"
         _chk(check_positive, "slab_thickness_m", slab_thickness_m, w)
         _chk(check_positive, "concrete_modulus_Pa", concrete_modulus_Pa, w)
-        _chk(lambda n, v: check_range(n, v, 0.0, 0.5, hi_open=True), "concrete_poisson",
-             concrete_poisson, w)
+        _chk(lambda n, v: check_range(n, v, 0.0, 0.5, hi_open=True), "concrete_poisson", concrete_poisson, w)
         _chk(check_positive, "concrete_unit_weight_N_m3", concrete_unit_weight_N_m3, w)
         _chk(check_positive, "steel_modulus_Pa", steel_modulus_Pa, w)
 
@@ -221,8 +252,9 @@ class PlateBridge:
                 s = _section(sec)
                 return s.I_m4, s.weight_N_m
             if I is None or wt is None:
-                raise InputError(f"{which}_section", sec,
-                                 f"a WF section name or both {which}_I_m4 and {which}_weight_N_m", w)
+                raise InputError(
+                    f"{which}_section", sec, f"a WF section name or both {which}_I_m4 and {which}_weight_N_m", w
+                )
             return _chk(check_positive, f"{which}_I_m4", I, w), _chk(check_positive, f"{which}_weight_N_m", wt, w)
 
         def torsion(GJ, J, which):
@@ -242,11 +274,20 @@ class PlateBridge:
             Ie, we = girder(exterior_section, exterior_I_m4, exterior_weight_N_m, "exterior")
         h = slab_thickness_m
         D = concrete_modulus_Pa * h**3 / (12.0 * (1.0 - concrete_poisson**2))
-        return cls(span_m=span_m, width_m=width_m, n_girders=n_girders, slab_D_N_m=D,
-                   slab_mass_kg_m2=concrete_unit_weight_N_m3 * h / G,
-                   EI_interior_N_m2=steel_modulus_Pa * Ii, mass_interior_kg_m=wi / G,
-                   EI_exterior_N_m2=steel_modulus_Pa * Ie, mass_exterior_kg_m=we / G,
-                   GJ_interior_N_m2=0.0 if GJi is None else GJi, GJ_exterior_N_m2=GJe, name=name)
+        return cls(
+            span_m=span_m,
+            width_m=width_m,
+            n_girders=n_girders,
+            slab_D_N_m=D,
+            slab_mass_kg_m2=concrete_unit_weight_N_m3 * h / G,
+            EI_interior_N_m2=steel_modulus_Pa * Ii,
+            mass_interior_kg_m=wi / G,
+            EI_exterior_N_m2=steel_modulus_Pa * Ie,
+            mass_exterior_kg_m=we / G,
+            GJ_interior_N_m2=0.0 if GJi is None else GJi,
+            GJ_exterior_N_m2=GJe,
+            name=name,
+        )
 
 
 def _chk(fn, name, value, where):
@@ -272,25 +313,51 @@ def bpr_bridge(roadway_ft: int, span_ft: float, girder: str | None = None, **kw)
     kw :
         Passed to :meth:`PlateBridge.from_dimensions` (concrete modulus, ...).
     """
-    table = {28: {20: "21WF55", 25: "24WF68", 30: "24WF76", 35: "27WF94", 40: "30WF108",
-                  45: "33WF118", 50: "33WF130", 60: "36WF160", 70: "36WF230"},
-             44: {20: "21WF62", 25: "24WF76", 30: "27WF94", 35: "30WF116", 40: "33WF130",
-                  45: "36WF150", 50: "36WF170", 60: "36WF230", 70: "36WF300"}}
+    table = {
+        28: {
+            20: "21WF55",
+            25: "24WF68",
+            30: "24WF76",
+            35: "27WF94",
+            40: "30WF108",
+            45: "33WF118",
+            50: "33WF130",
+            60: "36WF160",
+            70: "36WF230",
+        },
+        44: {
+            20: "21WF62",
+            25: "24WF76",
+            30: "27WF94",
+            35: "30WF116",
+            40: "33WF130",
+            45: "36WF150",
+            50: "36WF170",
+            60: "36WF230",
+            70: "36WF300",
+        },
+    }
     if roadway_ft not in table:
         raise InputError("roadway_ft", roadway_ft, "28 or 44 (the B.P.R. bridges of Table 3.4)")
     if girder is None:
         if span_ft not in table[roadway_ft]:
-            raise InputError("span_ft", span_ft, "one of " + ", ".join(map(str, table[roadway_ft]))
-                             + " (or give the girder)")
+            raise InputError(
+                "span_ft", span_ft, "one of " + ", ".join(map(str, table[roadway_ft])) + " (or give the girder)"
+            )
         girder = table[roadway_ft][span_ft]
     ng, h = (4, 7.0) if roadway_ft == 28 else (6, 7.5)
-    return PlateBridge.from_dimensions(span_ft * FT, BPR_SLAB_WIDTH_FT[roadway_ft] * FT, ng, h * IN,
-                                       girder, name=f"BPR {roadway_ft} ft roadway {span_ft} ft {girder}",
-                                       **kw)
+    return PlateBridge.from_dimensions(
+        span_ft * FT,
+        BPR_SLAB_WIDTH_FT[roadway_ft] * FT,
+        ng,
+        h * IN,
+        girder,
+        name=f"BPR {roadway_ft} ft roadway {span_ft} ft {girder}",
+        **kw,
+    )
 
 
-def five_girder_bridge(girder: str = "36WF230", width_ft: float = 32.0, span_ft: float = 60.0,
-                       **kw) -> PlateBridge:
+def five_girder_bridge(girder: str = "36WF230", width_ft: float = 32.0, span_ft: float = 60.0, **kw) -> PlateBridge:
     """The bridge of Tables 3.6 to 3.13: 8 ft girder spacing, 7.5 in slab, 60 ft span.
 
     ``width_ft`` 24, 32 or 40 gives 4, 5 or 6 girders (Table 3.6); 32 ft is the
@@ -299,5 +366,6 @@ def five_girder_bridge(girder: str = "36WF230", width_ft: float = 32.0, span_ft:
     ng = width_ft / 8.0 + 1
     if not float(ng).is_integer():
         raise InputError("width_ft", width_ft, "a multiple of the 8 ft girder spacing")
-    return PlateBridge.from_dimensions(span_ft * FT, width_ft * FT, int(ng), 7.5 * IN, girder,
-                                       name=f"{int(ng)}-girder {span_ft:g} ft {girder}", **kw)
+    return PlateBridge.from_dimensions(
+        span_ft * FT, width_ft * FT, int(ng), 7.5 * IN, girder, name=f"{int(ng)}-girder {span_ft:g} ft {girder}", **kw
+    )

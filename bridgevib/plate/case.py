@@ -5,6 +5,7 @@ Schema and a complete example: ``docs/plate_case.md``.  Tables: ``[bridge]`` and
 ``[dimensionless]`` table of the report's parameters; ``[surface]``
 (:func:`bridgevib.surface.surface_from_dict`), ``[solver]``, ``[output]``.
 """
+
 from __future__ import annotations
 
 import json
@@ -12,50 +13,96 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import InputError, ConvergenceError, check_choice, check_keys
+from ..errors import ConvergenceError, InputError, check_choice, check_keys
+from ..results import Result
+from ..surface import SurfaceProfile, surface_from_dict
+from ..units import FT, IN, KIP, MPH, parse_quantities, parse_quantity, quantity_keys
 from .bridge import PlateBridge, bpr_bridge, five_girder_bridge
 from .dimensionless import PlateParameters
 from .simulate import simulate_plate
 from .solver import PlateSolver
 from .vehicle import TIRE_STIFFNESS_N_M, PlateVehicle
-from ..results import Result
-from ..surface import SurfaceProfile, surface_from_dict
-from ..units import FT, IN, KIP, MPH, parse_quantity, parse_quantities, quantity_keys
 
-__all__ = ["PlateCase", "build", "BRIDGE_KEYS", "VEHICLE_KEYS", "DIMENSIONLESS_KEYS",
-           "SOLVER_KEYS", "OUTPUT_KEYS", "BRIDGE_PRESETS", "VEHICLE_PRESETS"]
+__all__ = [
+    "PlateCase",
+    "build",
+    "BRIDGE_KEYS",
+    "VEHICLE_KEYS",
+    "DIMENSIONLESS_KEYS",
+    "SOLVER_KEYS",
+    "OUTPUT_KEYS",
+    "BRIDGE_PRESETS",
+    "VEHICLE_PRESETS",
+]
 
 _Q = quantity_keys
-_MATERIAL_KEYS = (set(_Q("concrete_modulus", "modulus")) | set(_Q("steel_modulus", "modulus"))
-                  | set(_Q("steel_shear_modulus", "modulus"))
-                  | set(_Q("concrete_unit_weight", "weight_density")) | {"concrete_poisson"})
-BRIDGE_KEYS = ({"preset", "name", "n_girders", "girder", "exterior_girder"}
-               | set(_Q("span", "length")) | set(_Q("width", "length"))
-               | set(_Q("girder_spacing", "length"))
-               | set(_Q("slab_thickness", "length"))
-               | set(_Q("interior_I", "second_moment")) | set(_Q("exterior_I", "second_moment"))
-               | set(_Q("interior_weight", "force_per_length"))
-               | set(_Q("exterior_weight", "force_per_length"))
-               | set(_Q("interior_GJ", "flexural_rigidity")) | set(_Q("exterior_GJ", "flexural_rigidity"))
-               | set(_Q("interior_J", "second_moment")) | set(_Q("exterior_J", "second_moment"))
-               | _MATERIAL_KEYS)
-VEHICLE_KEYS = ({"preset", "name", "wheel_eta", "unsprung_ratio", "roll_inertia_ratio", "n_wheels"}
-                | set(_Q("axle_load", "force")) | set(_Q("tire_stiffness", "stiffness"))
-                | set(_Q("speed", "speed")) | set(_Q("wheel_positions", "length")))
-DIMENSIONLESS_KEYS = {"n_girders", "c", "lambda", "lambda_exterior", "k", "k_exterior", "gamma",
-                      "gamma_exterior", "rho", "omega", "alpha", "nu", "kappa", "eta", "e", "m1"}
+_MATERIAL_KEYS = (
+    set(_Q("concrete_modulus", "modulus"))
+    | set(_Q("steel_modulus", "modulus"))
+    | set(_Q("steel_shear_modulus", "modulus"))
+    | set(_Q("concrete_unit_weight", "weight_density"))
+    | {"concrete_poisson"}
+)
+BRIDGE_KEYS = (
+    {"preset", "name", "n_girders", "girder", "exterior_girder"}
+    | set(_Q("span", "length"))
+    | set(_Q("width", "length"))
+    | set(_Q("girder_spacing", "length"))
+    | set(_Q("slab_thickness", "length"))
+    | set(_Q("interior_I", "second_moment"))
+    | set(_Q("exterior_I", "second_moment"))
+    | set(_Q("interior_weight", "force_per_length"))
+    | set(_Q("exterior_weight", "force_per_length"))
+    | set(_Q("interior_GJ", "flexural_rigidity"))
+    | set(_Q("exterior_GJ", "flexural_rigidity"))
+    | set(_Q("interior_J", "second_moment"))
+    | set(_Q("exterior_J", "second_moment"))
+    | _MATERIAL_KEYS
+)
+VEHICLE_KEYS = (
+    {"preset", "name", "wheel_eta", "unsprung_ratio", "roll_inertia_ratio", "n_wheels"}
+    | set(_Q("axle_load", "force"))
+    | set(_Q("tire_stiffness", "stiffness"))
+    | set(_Q("speed", "speed"))
+    | set(_Q("wheel_positions", "length"))
+)
+DIMENSIONLESS_KEYS = {
+    "n_girders",
+    "c",
+    "lambda",
+    "lambda_exterior",
+    "k",
+    "k_exterior",
+    "gamma",
+    "gamma_exterior",
+    "rho",
+    "omega",
+    "alpha",
+    "nu",
+    "kappa",
+    "eta",
+    "e",
+    "m1",
+}
 SOLVER_KEYS = {"n_steps", "m0", "n0", "n1", "n2", "tolerance", "max_iterations", "auto_steps", "step_solution"}
 OUTPUT_KEYS = {"section_x_over_L", "units"}
 
 #: Bridge presets: name -> (description, extra keys allowed with it)
 BRIDGE_PRESETS = {
-    "BPR-28": ("B.P.R. 28 ft roadway, 4 girders, 7 in slab (Table 3.4); needs span_*; girder "
-               "optional (Table 3.4's for the span)", {"span", "girder"}),
-    "BPR-44": ("B.P.R. 44 ft roadway, 6 girders, 7.5 in slab (Table 3.4); needs span_*; girder "
-               "optional", {"span", "girder"}),
-    "five-girder-60ft": ("60 ft span, 8 ft spacing, 7.5 in slab (Tables 3.6-3.13); girder "
-                         "(default 36WF230) and width_* (24, 32 or 40 ft; default 32) optional",
-                         {"girder", "width"}),
+    "BPR-28": (
+        "B.P.R. 28 ft roadway, 4 girders, 7 in slab (Table 3.4); needs span_*; girder "
+        "optional (Table 3.4's for the span)",
+        {"span", "girder"},
+    ),
+    "BPR-44": (
+        "B.P.R. 44 ft roadway, 6 girders, 7.5 in slab (Table 3.4); needs span_*; girder optional",
+        {"span", "girder"},
+    ),
+    "five-girder-60ft": (
+        "60 ft span, 8 ft spacing, 7.5 in slab (Tables 3.6-3.13); girder "
+        "(default 36WF230) and width_* (24, 32 or 40 ft; default 32) optional",
+        {"girder", "width"},
+    ),
 }
 #: Vehicle presets: name -> axle load (kip); tire 6 kip/in per wheel, no unsprung weight.
 VEHICLE_PRESETS = {"H15-44": 30.0, "HS20-44": 72.0}
@@ -75,10 +122,16 @@ def _num(d, key, where, default=None):
 
 
 def _materials(d: dict, where: str) -> dict:
-    kw = parse_quantities(d, {"concrete_modulus": ("modulus", "concrete_modulus_Pa"),
-                              "steel_modulus": ("modulus", "steel_modulus_Pa"),
-                              "steel_shear_modulus": ("modulus", "steel_shear_modulus_Pa"),
-                              "concrete_unit_weight": ("weight_density", "concrete_unit_weight_N_m3")}, where)
+    kw = parse_quantities(
+        d,
+        {
+            "concrete_modulus": ("modulus", "concrete_modulus_Pa"),
+            "steel_modulus": ("modulus", "steel_modulus_Pa"),
+            "steel_shear_modulus": ("modulus", "steel_shear_modulus_Pa"),
+            "concrete_unit_weight": ("weight_density", "concrete_unit_weight_N_m3"),
+        },
+        where,
+    )
     nu = _num(d, "concrete_poisson", where)
     if nu is not None:
         kw["concrete_poisson"] = nu
@@ -102,8 +155,9 @@ def _build_bridge(d: dict, where: str = "[bridge]") -> PlateBridge:
                 ok |= set(_Q(e, "length"))
         for k in d:
             if k not in ok:
-                raise InputError(k, d[k], f"not given with preset {preset!r} (allowed: "
-                                 + ", ".join(sorted(ok)) + ")", where)
+                raise InputError(
+                    k, d[k], f"not given with preset {preset!r} (allowed: " + ", ".join(sorted(ok)) + ")", where
+                )
         girder = d.get("girder")
         if preset.startswith("BPR"):
             span, _ = parse_quantity(d, "span", "length", where)
@@ -136,23 +190,31 @@ def _build_bridge(d: dict, where: str = "[bridge]") -> PlateBridge:
         if width is None:
             width = sp * (ng - 1)
         elif abs(width - sp * (ng - 1)) > 1e-9 * width:
-            raise InputError(sp_key, d[sp_key], f"width / (n_girders - 1) = {width / (ng - 1) / FT:.6g} ft "
-                             f"({w_key} = {d[w_key]!r}, n_girders = {ng}): the exterior girders lie on the "
-                             f"slab edges", where)
+            raise InputError(
+                sp_key,
+                d[sp_key],
+                f"width / (n_girders - 1) = {width / (ng - 1) / FT:.6g} ft "
+                f"({w_key} = {d[w_key]!r}, n_girders = {ng}): the exterior girders lie on the "
+                f"slab edges",
+                where,
+            )
     gi = {}
     for which in ("interior", "exterior"):
         sec_key = "girder" if which == "interior" else "exterior_girder"
         if sec_key in d:
             if _has(d, f"{which}_I", "second_moment") or _has(d, f"{which}_weight", "force_per_length"):
-                raise InputError(sec_key, d[sec_key], f"given either as a section or as {which}_I_* "
-                                 f"and {which}_weight_*, not both", where)
+                raise InputError(
+                    sec_key,
+                    d[sec_key],
+                    f"given either as a section or as {which}_I_* and {which}_weight_*, not both",
+                    where,
+                )
             gi[f"{which}_section"] = d[sec_key]
         else:
             I, _ = parse_quantity(d, f"{which}_I", "second_moment", where, required=False)
             wt, _ = parse_quantity(d, f"{which}_weight", "force_per_length", where, required=False)
             if which == "interior" and (I is None or wt is None):
-                raise InputError("girder", None, "a WF section name, or interior_I_* and interior_weight_*",
-                                 where)
+                raise InputError("girder", None, "a WF section name, or interior_I_* and interior_weight_*", where)
             if (I is None) != (wt is None):
                 raise InputError(f"{which}_I", I, f"given together with {which}_weight_*", where)
             if I is not None:
@@ -175,35 +237,47 @@ def _build_vehicle(d: dict, bridge: PlateBridge, where: str = "[vehicle]") -> Pl
     preset = d.get("preset")
     if preset is not None and preset not in VEHICLE_PRESETS:
         raise InputError("preset", preset, "one of " + ", ".join(repr(p) for p in VEHICLE_PRESETS), where)
-    W, _ = parse_quantity(d, "axle_load", "force", where, required=preset is None,
-                          default=VEHICLE_PRESETS[preset] * KIP if preset else None)
+    W, _ = parse_quantity(
+        d,
+        "axle_load",
+        "force",
+        where,
+        required=preset is None,
+        default=VEHICLE_PRESETS[preset] * KIP if preset else None,
+    )
     v, _ = parse_quantity(d, "speed", "speed", where)
-    k, _ = parse_quantity(d, "tire_stiffness", "stiffness", where, required=False,
-                          default=TIRE_STIFFNESS_N_M)
+    k, _ = parse_quantity(d, "tire_stiffness", "stiffness", where, required=False, default=TIRE_STIFFNESS_N_M)
     has_pos = _has(d, "wheel_positions", "length")
     if has_pos == ("wheel_eta" in d):
-        raise InputError("wheel_positions", None, "given once: wheel_positions_<unit> (from beam 1, "
-                         "the left slab edge) or wheel_eta (y/b)", where)
+        raise InputError(
+            "wheel_positions",
+            None,
+            "given once: wheel_positions_<unit> (from beam 1, the left slab edge) or wheel_eta (y/b)",
+            where,
+        )
     if has_pos:
         pos, key = parse_quantity(d, "wheel_positions", "length", where)
         pos = pos if isinstance(pos, list) else [pos]
         b = bridge.width_m
         for p in pos:
             if not 0.0 <= p <= b * (1 + 1e-12):
-                raise InputError(key, d[key], f"positions on the deck, from 0 to the slab width "
-                                 f"{b:.6g} m", where)
+                raise InputError(key, d[key], f"positions on the deck, from 0 to the slab width {b:.6g} m", where)
         eta = tuple(min(p / b, 1.0) for p in pos)
     else:
         e = d["wheel_eta"]
         eta = tuple(e) if isinstance(e, (list, tuple)) else (e,)
     if "n_wheels" in d and d["n_wheels"] != len(eta):
-        raise InputError("n_wheels", d["n_wheels"], f"equal to the number of wheel positions ({len(eta)})",
-                         where)
+        raise InputError("n_wheels", d["n_wheels"], f"equal to the number of wheel positions ({len(eta)})", where)
     try:
-        return PlateVehicle(axle_load_N=W, speed_m_s=v, wheel_eta=eta, tire_stiffness_N_m=k,
-                            unsprung_ratio=d.get("unsprung_ratio", 0.0),
-                            roll_inertia_ratio=d.get("roll_inertia_ratio", 0.5),
-                            name=str(d.get("name", preset or "")))
+        return PlateVehicle(
+            axle_load_N=W,
+            speed_m_s=v,
+            wheel_eta=eta,
+            tire_stiffness_N_m=k,
+            unsprung_ratio=d.get("unsprung_ratio", 0.0),
+            roll_inertia_ratio=d.get("roll_inertia_ratio", 0.5),
+            name=str(d.get("name", preset or "")),
+        )
     except InputError as e:
         raise InputError(e.parameter, e.value, e.allowed, where) from None
 
@@ -214,8 +288,7 @@ def _build_dimensionless(d: dict, where: str = "[dimensionless]") -> PlateParame
     for k in required:
         if k not in d:
             raise InputError(k, None, "given", where)
-    kw = {("lam" if k == "lambda" else "lam_exterior" if k == "lambda_exterior" else k): v
-          for k, v in d.items()}
+    kw = {("lam" if k == "lambda" else "lam_exterior" if k == "lambda_exterior" else k): v for k, v in d.items()}
     for k in ("eta", "e"):
         if k in kw and not isinstance(kw[k], (list, tuple)):
             kw[k] = (kw[k],)
@@ -251,14 +324,26 @@ class PlateCase:
             if raise_on_failure:
                 raise
             import numpy as np
-            return Result(engine="plate", time_s=np.zeros(0), x_over_Lb=np.zeros(0), histories={},
-                          info={}, status=1, message=str(e))
+
+            return Result(
+                engine="plate",
+                time_s=np.zeros(0),
+                x_over_Lb=np.zeros(0),
+                histories={},
+                info={},
+                status=1,
+                message=str(e),
+            )
 
     def parameters(self) -> dict:
         """Flat canonical inputs (SI; the unit in every key), JSON-serialisable scalars."""
         b, v, s = self.bridge, self.vehicle, self.solver
-        p: dict[str, Any] = {"engine": "plate", "name": self.name, "bridge_name": b.name,
-                             "input_form": "dimensionless" if self.dimensionless is not None else "dimensional"}
+        p: dict[str, Any] = {
+            "engine": "plate",
+            "name": self.name,
+            "bridge_name": b.name,
+            "input_form": "dimensionless" if self.dimensionless is not None else "dimensional",
+        }
         for k, val in b.to_dict().items():
             p[f"bridge_{k}"] = val
         p["bridge_girder_spacing_m"] = b.spacing_m
@@ -275,8 +360,21 @@ class PlateCase:
         p["vehicle_roll_inertia_ratio"] = v.roll_inertia_ratio
         p["vehicle_frequency_Hz"] = v.frequency_Hz
         dp = self.dimensionless or PlateParameters.from_dimensional(b, v)
-        for k in ("c", "lam", "lam_exterior", "k", "k_exterior", "gamma", "gamma_exterior", "rho",
-                  "omega", "alpha", "nu", "kappa", "m1"):
+        for k in (
+            "c",
+            "lam",
+            "lam_exterior",
+            "k",
+            "k_exterior",
+            "gamma",
+            "gamma_exterior",
+            "rho",
+            "omega",
+            "alpha",
+            "nu",
+            "kappa",
+            "m1",
+        ):
             p[f"dimensionless_{k.replace('lam', 'lambda')}"] = getattr(dp, k)
         p["dimensionless_e"] = ",".join(f"{e:.9g}" for e in dp.e)
         # the same names as the continuous engine, for analyses across both engines
@@ -292,8 +390,18 @@ class PlateCase:
             p["surface_amplitude_in"] = round(sd["amplitude_m"] / IN, 12)
         if len(surfs) > 1:
             p["surface_per_wheel_json"] = json.dumps([x.to_dict() for x in surfs])
-        for k in ("n_steps", "m0", "n0", "n1", "n2", "tolerance", "max_iterations", "auto_steps",
-                  "section_x_over_L", "step_solution"):
+        for k in (
+            "n_steps",
+            "m0",
+            "n0",
+            "n1",
+            "n2",
+            "tolerance",
+            "max_iterations",
+            "auto_steps",
+            "section_x_over_L",
+            "step_solution",
+        ):
             p[f"solver_{k}"] = getattr(s, k)
         return p
 
@@ -309,8 +417,7 @@ def build(d: dict, where: str = "case") -> PlateCase:
     if not isinstance(d, dict):
         raise InputError("case", type(d).__name__, "a table (dict)", where)
     if "initial" in d:
-        raise InputError("initial", d["initial"], "absent: the plate engine starts from static equilibrium",
-                         where)
+        raise InputError("initial", d["initial"], "absent: the plate engine starts from static equilibrium", where)
     sol = check_keys(d.get("solver", {}), SOLVER_KEYS, "[solver]")
     out = check_keys(d.get("output", {}), OUTPUT_KEYS, "[output]")
     units = check_choice("units", out.get("units", "us"), ["us", "si"])
@@ -318,16 +425,18 @@ def build(d: dict, where: str = "case") -> PlateCase:
     try:
         solver = PlateSolver(section_x_over_L=sx, **sol)
     except InputError as e:
-        raise InputError(e.parameter, e.value, e.allowed,
-                         "[output]" if e.parameter == "section_x_over_L" else "[solver]") from None
+        raise InputError(
+            e.parameter, e.value, e.allowed, "[output]" if e.parameter == "section_x_over_L" else "[solver]"
+        ) from None
     except TypeError as e:
         raise InputError("solver", sol, f"valid solver keys ({e})", "[solver]") from None
     name = str(d.get("name", ""))
     if "dimensionless" in d:
         for t in ("bridge", "vehicle", "surface"):
             if t in d:
-                raise InputError(t, d[t], "absent when a [dimensionless] table is given "
-                                 "(its roughness is e and m1)", where)
+                raise InputError(
+                    t, d[t], "absent when a [dimensionless] table is given (its roughness is e and m1)", where
+                )
         dp = _build_dimensionless(d["dimensionless"])
         bridge, vehicle, surfs, _ = dp.to_dimensional()
         case = PlateCase(bridge, vehicle, surfs, solver, dp, units, name)
@@ -345,9 +454,10 @@ def build(d: dict, where: str = "case") -> PlateCase:
 
 def _check_steps(case: PlateCase):
     """Reject a too long time step before computing (unless auto_steps)."""
+    from ..errors import StabilityError
     from ..stepping import STABILITY_RATIO
     from .simulate import highest_frequency_rad_s
-    from ..errors import StabilityError
+
     s = case.solver
     if s.auto_steps:
         return
@@ -355,5 +465,9 @@ def _check_steps(case: PlateCase):
     Tmin = 2 * math.pi / highest_frequency_rad_s(case.bridge, case.vehicle, s.n1)
     need = int(math.ceil(T / (STABILITY_RATIO * Tmin)))
     if s.n_steps < need:
-        raise StabilityError("n_steps", s.n_steps, f">= {need} for dt <= {STABILITY_RATIO} T_min = "
-                             f"{STABILITY_RATIO * Tmin:.4g} s; or set auto_steps = true", "[solver]")
+        raise StabilityError(
+            "n_steps",
+            s.n_steps,
+            f">= {need} for dt <= {STABILITY_RATIO} T_min = {STABILITY_RATIO * Tmin:.4g} s; or set auto_steps = true",
+            "[solver]",
+        )

@@ -1,5 +1,6 @@
 """The report's dimensionless inputs of the simple-span engine (eqs. 2-1, 2-17, 2-24, 2-43,
 2-44) and their equivalent SI system."""
+
 from __future__ import annotations
 
 import math
@@ -85,13 +86,21 @@ class PlateParameters:
         _chk(check_nonnegative, "gamma_exterior", self.gamma_exterior, w)
         g = _girder_arrays(self.n_girders, self.gamma, self.gamma_exterior)
         if not g.sum() < 1.0:
-            raise InputError("gamma", self.gamma, f"such that the girders weigh less than the bridge "
-                             f"(sum gamma_i = {g.sum():g} must be < 1)", w)
+            raise InputError(
+                "gamma",
+                self.gamma,
+                f"such that the girders weigh less than the bridge (sum gamma_i = {g.sum():g} must be < 1)",
+                w,
+            )
         eta = tuple(float(x) for x in (self.eta if not isinstance(self.eta, (int, float)) else (self.eta,)))
-        if len(eta) not in (1, 2) or not all(math.isfinite(x) and 0.0 <= x <= 1.0 for x in eta) or (
-                len(eta) == 2 and not eta[0] < eta[1]):
-            raise InputError("eta", self.eta, "one or two increasing wheel positions on the deck, "
-                             "eta = y/b in [0, 1]", w)
+        if (
+            len(eta) not in (1, 2)
+            or not all(math.isfinite(x) and 0.0 <= x <= 1.0 for x in eta)
+            or (len(eta) == 2 and not eta[0] < eta[1])
+        ):
+            raise InputError(
+                "eta", self.eta, "one or two increasing wheel positions on the deck, eta = y/b in [0, 1]", w
+            )
         object.__setattr__(self, "eta", eta)
         e = tuple(float(x) for x in self.e) if self.e else tuple(0.0 for _ in eta)
         if len(e) != len(eta):
@@ -118,32 +127,45 @@ class PlateParameters:
         mb = gam * mpl
         Tb = 2.0 * self.alpha * L / v
         fb = 1.0 / Tb
-        total = fb**2 * 4.0 * L**4 * mpl / math.pi**2         # D b + sum EI
+        total = fb**2 * 4.0 * L**4 * mpl / math.pi**2  # D b + sum EI
         Db = total / (1.0 + lam.sum())
         D = Db / b
         EI = lam * Db
         GJ = kk * Db
         ext = 0 if n == 1 else -1
-        bridge = PlateBridge(span_m=L, width_m=b, n_girders=n, slab_D_N_m=D, slab_mass_kg_m2=mu,
-                             EI_interior_N_m2=float(EI[1] if n >= 3 else EI[0]),
-                             EI_exterior_N_m2=float(EI[ext]),
-                             mass_interior_kg_m=float(mb[1] if n >= 3 else mb[0]),
-                             mass_exterior_kg_m=float(mb[ext]),
-                             GJ_interior_N_m2=float(GJ[1] if n >= 3 else GJ[0]),
-                             GJ_exterior_N_m2=float(GJ[ext]), name="dimensionless")
+        bridge = PlateBridge(
+            span_m=L,
+            width_m=b,
+            n_girders=n,
+            slab_D_N_m=D,
+            slab_mass_kg_m2=mu,
+            EI_interior_N_m2=float(EI[1] if n >= 3 else EI[0]),
+            EI_exterior_N_m2=float(EI[ext]),
+            mass_interior_kg_m=float(mb[1] if n >= 3 else mb[0]),
+            mass_exterior_kg_m=float(mb[ext]),
+            GJ_interior_N_m2=float(GJ[1] if n >= 3 else GJ[0]),
+            GJ_exterior_N_m2=float(GJ[ext]),
+            name="dimensionless",
+        )
         W = self.nu * Mb * G
         M = (1.0 - self.omega) * W / G
         nw = len(self.eta)
         ktot = 4.0 * math.pi**2 * self.kappa * fb**2 * M
-        vehicle = PlateVehicle(axle_load_N=W, speed_m_s=v, wheel_eta=self.eta,
-                               tire_stiffness_N_m=ktot / nw, unsprung_ratio=self.omega,
-                               roll_inertia_ratio=self.rho, name="dimensionless")
+        vehicle = PlateVehicle(
+            axle_load_N=W,
+            speed_m_s=v,
+            wheel_eta=self.eta,
+            tire_stiffness_N_m=ktot / nw,
+            unsprung_ratio=self.omega,
+            roll_inertia_ratio=self.rho,
+            name="dimensionless",
+        )
         w0 = W * L**3 / bridge.EI[bridge.reference_girder]
         surfaces = tuple(HalfSineProfile(int(self.m1), -w0 * ej).bind([L]) for ej in self.e)
         return bridge, vehicle, surfaces, w0
 
     @classmethod
-    def from_dimensional(cls, bridge: PlateBridge, vehicle: PlateVehicle) -> "PlateParameters":
+    def from_dimensional(cls, bridge: PlateBridge, vehicle: PlateVehicle) -> PlateParameters:
         """The dimensionless parameters of a dimensional system (eqs. 2-43, 2-44)."""
         Db = bridge.slab_D_N_m * bridge.width_m
         Wb = bridge.weight_N
@@ -152,11 +174,19 @@ class PlateParameters:
         ext = 0 if n == 1 else -1
         ii = 1 if n >= 3 else 0
         fb = bridge.beam_frequency_Hz
-        return cls(n_girders=n, c=bridge.width_m / bridge.span_m,
-                   lam=bridge.EI[ii] / Db, lam_exterior=bridge.EI[ext] / Db,
-                   k=bridge.GJ[ii] / Db, k_exterior=bridge.GJ[ext] / Db,
-                   gamma=float(ms[ii]), gamma_exterior=float(ms[ext]),
-                   rho=vehicle.roll_inertia_ratio, omega=vehicle.unsprung_ratio,
-                   alpha=vehicle.speed_m_s / (fb * 2.0 * bridge.span_m),
-                   nu=vehicle.axle_load_N / Wb, kappa=(vehicle.frequency_Hz / fb) ** 2,
-                   eta=vehicle.wheel_eta)
+        return cls(
+            n_girders=n,
+            c=bridge.width_m / bridge.span_m,
+            lam=bridge.EI[ii] / Db,
+            lam_exterior=bridge.EI[ext] / Db,
+            k=bridge.GJ[ii] / Db,
+            k_exterior=bridge.GJ[ext] / Db,
+            gamma=float(ms[ii]),
+            gamma_exterior=float(ms[ext]),
+            rho=vehicle.roll_inertia_ratio,
+            omega=vehicle.unsprung_ratio,
+            alpha=vehicle.speed_m_s / (fb * 2.0 * bridge.span_m),
+            nu=vehicle.axle_load_N / Wb,
+            kappa=(vehicle.frequency_Hz / fb) ** 2,
+            eta=vehicle.wheel_eta,
+        )

@@ -1,6 +1,7 @@
 """Levy series x Rayleigh-Ritz (report eqs. 2-2 to 2-19): the transverse functions Y_n,
 the stiffness and mass matrices of the slab and girders, the girders' influence
 coefficients and the static response (:func:`static_response`)."""
+
 from __future__ import annotations
 
 import functools
@@ -55,7 +56,7 @@ def y_functions(n_functions: int, eta, derivative: int = 0) -> np.ndarray:
     return out
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _y_integrals(nf: int):
     """int_0^1 Y Y^T, Y' Y'^T, Y'' Y''^T d eta (400-point Gauss), read-only; they depend on
     nf alone, so they are computed once per process."""
@@ -99,8 +100,7 @@ def mass_matrix(bridge: PlateBridge, nf: int, nf2: int | None = None) -> np.ndar
     n = max(nf, nf2)
     I0, _, _ = _y_integrals(n)
     Y = y_functions(n, bridge.girder_eta)
-    M = 0.5 * bridge.span_m * (bridge.slab_mass_kg_m2 * bridge.width_m * I0
-                               + (Y.T * bridge.girder_mass) @ Y)
+    M = 0.5 * bridge.span_m * (bridge.slab_mass_kg_m2 * bridge.width_m * I0 + (Y.T * bridge.girder_mass) @ Y)
     return M[:nf, :nf2]
 
 
@@ -130,8 +130,7 @@ def _influence_cached(bridge: PlateBridge, eta_load: tuple, m0: int, n0: int):
     return G_
 
 
-def static_response(bridge: PlateBridge, loads, section_x_over_L: float = 0.5, m0: int = 15,
-                    n0: int = 8) -> dict:
+def static_response(bridge: PlateBridge, loads, section_x_over_L: float = 0.5, m0: int = 15, n0: int = 8) -> dict:
     """Static deflections and moments of every girder (eqs. 2-16 to 2-19).
 
     Parameters
@@ -159,11 +158,11 @@ def static_response(bridge: PlateBridge, loads, section_x_over_L: float = 0.5, m
     xs = np.atleast_1d(np.asarray(section_x_over_L, dtype=float))
     G_ = _influence(bridge, [e for _, _, e in loads], m0, n0)
     m = np.arange(1, m0 + 1)
-    sx = np.sin(np.outer(xs, m) * math.pi)                     # (ns, m0)
+    sx = np.sin(np.outer(xs, m) * math.pi)  # (ns, m0)
     defl = np.zeros((xs.size, bridge.n_girders))
     mom = np.zeros_like(defl)
     for j, (P, xi, _) in enumerate(loads):
-        c = P * np.sin(m * math.pi * xi)                       # (m0,)
+        c = P * np.sin(m * math.pi * xi)  # (m0,)
         defl += (sx * c) @ G_[:, :, j]
         mom += (sx * c * (m * math.pi / bridge.span_m) ** 2) @ G_[:, :, j]
     return {"deflection_m": defl, "moment_N_m": mom * bridge.EI}

@@ -27,6 +27,7 @@ pressing on the deck.  Surface profiles of :mod:`bridgevib.surface` give
 elevations positive UPWARD, so the engine uses ``w1 = -elevation`` under each
 wheel path.
 """
+
 from __future__ import annotations
 
 import math
@@ -72,13 +73,22 @@ def _system(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> _System:
     kw = np.full(nw, vehicle.tire_stiffness_N_m)
     Pst = np.full(nw, W / nw)
     if nw == 2:
-        arm = np.array([-1.0, 1.0])          # (-1)^j: u = roll rotation x b1
+        arm = np.array([-1.0, 1.0])  # (-1)^j: u = roll rotation x b1
         Mr = vehicle.roll_inertia_ratio * Mv  # J / b1^2
     else:
         arm = np.zeros(1)
-        Mr = 1.0                              # no roll coordinate (u'' = 0)
-    return _System(mass_matrix(bridge, n1), stiffness_matrix(bridge, 1, n1),
-                   y_functions(n1, vehicle.wheel_eta), kw, mw, Pst, arm, Mv, Mr)
+        Mr = 1.0  # no roll coordinate (u'' = 0)
+    return _System(
+        mass_matrix(bridge, n1),
+        stiffness_matrix(bridge, 1, n1),
+        y_functions(n1, vehicle.wheel_eta),
+        kw,
+        mw,
+        Pst,
+        arm,
+        Mv,
+        Mr,
+    )
 
 
 def highest_frequency_rad_s(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> float:
@@ -106,7 +116,7 @@ def _highest_frequency_uncached(bridge: PlateBridge, vehicle: PlateVehicle, n1: 
         M[nb, nb] = s.Mv
         M[nb + 1, nb + 1] = s.Mr
         K[:nb, :nb] = s.Kb + S * S * (s.Yw.T * s.kw) @ s.Yw
-        c = np.stack([np.ones_like(s.arm), s.arm])            # (2, nw)
+        c = np.stack([np.ones_like(s.arm), s.arm])  # (2, nw)
         K[nb:, nb:] = (c * s.kw) @ c.T
         K[:nb, nb:] = -S * (s.Yw.T * s.kw) @ c.T
         K[nb:, :nb] = K[:nb, nb:].T
@@ -123,14 +133,14 @@ def _surfaces(surface, vehicle: PlateVehicle, L: float):
     else:
         surfs = tuple(surface)
         if len(surfs) != vehicle.n_wheels or not all(isinstance(s, SurfaceProfile) for s in surfs):
-            raise InputError("surface", surface, f"a surface profile or one per wheel "
-                             f"({vehicle.n_wheels})")
+            raise InputError("surface", surface, f"a surface profile or one per wheel ({vehicle.n_wheels})")
         surfs = tuple(s.bind([L]) for s in surfs)
     return surfs
 
 
-def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
-                   solver: PlateSolver | None = None, *, initial_state=None) -> Result:
+def simulate_plate(
+    bridge, vehicle: PlateVehicle | None = None, surface=None, solver: PlateSolver | None = None, *, initial_state=None
+) -> Result:
     """Crossing of a simple-span multi-girder bridge by a single axle (sec. 2.2.3).
 
     Parameters
@@ -191,14 +201,18 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
     omega_max = highest_frequency_rad_s(bridge, vehicle, n1)
     T_min = 2 * math.pi / omega_max
     needed = int(math.ceil(T / (STABILITY_RATIO * T_min)))
-    if N < needed:
+    if needed > N:
         if solver.auto_steps:
             # twice the bound: at the bound itself the iteration ratio (omega dt)^2 / 6 -> 1
             N = 2 * needed
         else:
-            raise StabilityError("n_steps", N,
-                                 f">= {needed} for the highest mode retained (T_min = {T_min:.4g} s; "
-                                 f"dt = {T / N:.4g} s must be <= {STABILITY_RATIO} T_min)", "simulate_plate")
+            raise StabilityError(
+                "n_steps",
+                N,
+                f">= {needed} for the highest mode retained (T_min = {T_min:.4g} s; "
+                f"dt = {T / N:.4g} s must be <= {STABILITY_RATIO} T_min)",
+                "simulate_plate",
+            )
     s = _system(bridge, vehicle, n1)
     nb = n1
     nq = nb + 2
@@ -209,7 +223,7 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
     tau[-1] = 1.0
     S = np.sin(np.pi * tau)
     Sd = (np.pi * v / L) * np.cos(np.pi * tau)
-    Sdd = -(np.pi * v / L) ** 2 * S
+    Sdd = -((np.pi * v / L) ** 2) * S
     x = tau * L
     w1 = np.empty((N + 1, nw))
     w1dd = np.empty((N + 1, nw))
@@ -232,38 +246,84 @@ def simulate_plate(bridge, vehicle: PlateVehicle | None = None, surface=None,
     # to the whole bridge plus vehicle (a crawling vehicle has q'' ~ 0 within round-off)
     a_ref = vehicle.axle_load_N / (bridge.mass_per_length_kg_m * L + vehicle.axle_load_N / G)
     t0 = time.perf_counter()
-    for _ in range(STEP_KERNEL_REPEATS):    # 1 but under the benchmark switch
+    for _ in range(STEP_KERNEL_REPEATS):  # 1 but under the benchmark switch
         if solver.step_solution == "direct":
-            status = integrate_plate_direct(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
-                                            w1, w1dd, dt, q, qd, qdd, P, iters)
+            status = integrate_plate_direct(
+                s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd, w1, w1dd, dt, q, qd, qdd, P, iters
+            )
         else:
-            status = integrate_plate(s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd,
-                                     w1, w1dd, dt, solver.tolerance, solver.tolerance * a_ref, solver.max_iterations,
-                                     q, qd, qdd, P, iters)
+            status = integrate_plate(
+                s.Mb,
+                s.Kb,
+                s.Yw,
+                s.kw,
+                s.mw,
+                s.Pst,
+                s.arm,
+                s.Mv,
+                s.Mr,
+                S,
+                Sd,
+                Sdd,
+                w1,
+                w1dd,
+                dt,
+                solver.tolerance,
+                solver.tolerance * a_ref,
+                solver.max_iterations,
+                q,
+                qd,
+                qdd,
+                P,
+                iters,
+            )
     kernel_wall = time.perf_counter() - t0
     if status != 0 and solver.step_solution == "direct":
-        raise ConvergenceError(f"simulate_plate: the step matrix of step {status} (x/L = {tau[status]:.4f}) "
-                               "is singular")
+        raise ConvergenceError(
+            f"simulate_plate: the step matrix of step {status} (x/L = {tau[status]:.4f}) is singular"
+        )
     if status != 0:
         raise ConvergenceError(
             f"simulate_plate: the iteration of step {status} (x/L = {tau[status]:.4f}) did not converge "
             f"to tolerance {solver.tolerance:g} in {solver.max_iterations} iterations; "
-            f"increase n_steps or max_iterations")
+            f"increase n_steps or max_iterations"
+        )
     hist = _responses(bridge, vehicle, solver, s, tau, qdd, P)
-    info = {"f_b_Hz": bridge.beam_frequency_Hz, "f_v_Hz": vehicle.frequency_Hz,
-            "bridge_frequencies_Hz": natural_frequencies_Hz(bridge, n1).tolist(),
-            "bridge_weight_N": bridge.weight_N, "n_steps": int(N), "dt_s": dt,
-            "T_min_s": T_min, "max_iterations_used": int(iters.max()),
-            "iterations_mean": float(iters[1:].mean()) if N > 0 else 0.0,
-            "kernel_wall_time_s": kernel_wall, "n_bridge_coordinates": int(s.Mb.shape[0]),
-            "step_solution": solver.step_solution,
-            "section_x_over_L": solver.section_x_over_L, "m0": solver.m0, "n0": solver.n0,
-            "n1": solver.n1, "n2": solver.n2, "w0_m": vehicle.axle_load_N * L**3
-            / bridge.EI[bridge.reference_girder], "reference_girder": bridge.reference_girder + 1}
+    info = {
+        "f_b_Hz": bridge.beam_frequency_Hz,
+        "f_v_Hz": vehicle.frequency_Hz,
+        "bridge_frequencies_Hz": natural_frequencies_Hz(bridge, n1).tolist(),
+        "bridge_weight_N": bridge.weight_N,
+        "n_steps": int(N),
+        "dt_s": dt,
+        "T_min_s": T_min,
+        "max_iterations_used": int(iters.max()),
+        "iterations_mean": float(iters[1:].mean()) if N > 0 else 0.0,
+        "kernel_wall_time_s": kernel_wall,
+        "n_bridge_coordinates": int(s.Mb.shape[0]),
+        "step_solution": solver.step_solution,
+        "section_x_over_L": solver.section_x_over_L,
+        "m0": solver.m0,
+        "n0": solver.n0,
+        "n1": solver.n1,
+        "n2": solver.n2,
+        "w0_m": vehicle.axle_load_N * L**3 / bridge.EI[bridge.reference_girder],
+        "reference_girder": bridge.reference_girder + 1,
+    }
     dp = PlateParameters.from_dimensional(bridge, vehicle)
-    info.update({"c": dp.c, "alpha": dp.alpha, "kappa": dp.kappa, "nu": dp.nu, "omega": dp.omega,
-                 "lambda_interior": dp.lam, "lambda_exterior": dp.lam_exterior,
-                 "gamma_interior": dp.gamma, "gamma_exterior": dp.gamma_exterior})
+    info.update(
+        {
+            "c": dp.c,
+            "alpha": dp.alpha,
+            "kappa": dp.kappa,
+            "nu": dp.nu,
+            "omega": dp.omega,
+            "lambda_interior": dp.lam,
+            "lambda_exterior": dp.lam_exterior,
+            "gamma_interior": dp.gamma,
+            "gamma_exterior": dp.gamma_exterior,
+        }
+    )
     if STEP_KERNEL_REPEATS != 1:
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
     if w0 is not None:
@@ -278,12 +338,12 @@ def _responses(bridge, vehicle, solver, s: _System, tau, qdd, P) -> dict:
     xo = solver.section_x_over_L
     L = bridge.span_m
     Yg = y_functions(nb, bridge.girder_eta)
-    acc = math.sin(math.pi * xo) * qdd[:, :nb] @ Yg.T          # (N+1, ng)
+    acc = math.sin(math.pi * xo) * qdd[:, :nb] @ Yg.T  # (N+1, ng)
     # wheel-load influence: infl[t, i, j] deflection of girder i from unit load at wheel j
     m0, n0, n2 = solver.m0, solver.n0, solver.n2
-    G_ = _influence(bridge, vehicle.wheel_eta, m0, n0)           # (m0, ng, nw)
+    G_ = _influence(bridge, vehicle.wheel_eta, m0, n0)  # (m0, ng, nw)
     m = np.arange(1, m0 + 1)
-    st = np.sin(np.outer(tau, m) * math.pi) * np.sin(m * math.pi * xo)   # (N+1, m0)
+    st = np.sin(np.outer(tau, m) * math.pi) * np.sin(m * math.pi * xo)  # (N+1, m0)
     infl_d = np.einsum("tm,mij->tij", st, G_)
     infl_m = np.einsum("tm,mij->tij", st * (m * math.pi / L) ** 2, G_) * bridge.EI[None, :, None]
     Pst = s.Pst
@@ -292,7 +352,7 @@ def _responses(bridge, vehicle, solver, s: _System, tau, qdd, P) -> dict:
     # inertia loads -mass * w'' of the shapes Y_s (s < n1), solved statically in n2 functions
     K1 = stiffness_matrix(bridge, 1, n2)
     M2 = mass_matrix(bridge, n2, nb)
-    alpha_in = -np.linalg.solve(K1, M2 @ qdd[:, :nb].T).T       # (N+1, n2)
+    alpha_in = -np.linalg.solve(K1, M2 @ qdd[:, :nb].T).T  # (N+1, n2)
     Y2 = y_functions(n2, bridge.girder_eta)
     d_in = math.sin(math.pi * xo) * alpha_in @ Y2.T
     m_in = d_in * (math.pi / L) ** 2 * bridge.EI[None, :]

@@ -1,4 +1,5 @@
 """Solution parameters of the simple-span engine (the report's N, m0, n0, n1, n2)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -64,8 +65,13 @@ class PlateSolver:
         w = "PlateSolver"
         if self.step_solution not in ("direct", "iteration"):
             raise InputError("step_solution", self.step_solution, "'direct' or 'iteration'", w)
-        for k, lo, hi in (("n_steps", 1, 10_000_000), ("m0", 1, MAX_TERMS), ("n0", 1, MAX_FUNCTIONS),
-                          ("n1", 1, MAX_FUNCTIONS), ("max_iterations", 1, 100000)):
+        for k, lo, hi in (
+            ("n_steps", 1, 10_000_000),
+            ("m0", 1, MAX_TERMS),
+            ("n0", 1, MAX_FUNCTIONS),
+            ("n1", 1, MAX_FUNCTIONS),
+            ("max_iterations", 1, 100000),
+        ):
             try:
                 object.__setattr__(self, k, check_int(k, getattr(self, k), lo=lo, hi=hi))
             except InputError as e:

@@ -1,12 +1,13 @@
 """The single-axle vehicle of the simple-span engine (report Fig. 2.2): :class:`PlateVehicle`
 and the report's H15-44 / HS20-44 axles (:func:`standard_vehicle`)."""
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
 from ..errors import InputError, check_positive, check_range
-from ..units import G, IN, KIP, MPH
+from ..units import IN, KIP, MPH, G
 from .bridge import _chk
 
 __all__ = ["PlateVehicle", "standard_vehicle", "TIRE_STIFFNESS_N_M"]
@@ -61,14 +62,12 @@ class PlateVehicle:
             raise InputError("wheel_eta", self.wheel_eta, "one or two wheel positions", w)
         for e in eta:
             if not (math.isfinite(e) and 0.0 <= e <= 1.0):
-                raise InputError("wheel_eta", self.wheel_eta,
-                                 "positions on the deck, eta = y/b in [0, 1]", w)
+                raise InputError("wheel_eta", self.wheel_eta, "positions on the deck, eta = y/b in [0, 1]", w)
         if len(eta) == 2 and not eta[0] < eta[1]:
             raise InputError("wheel_eta", self.wheel_eta, "two increasing positions (left wheel first)", w)
         object.__setattr__(self, "wheel_eta", eta)
         _chk(check_positive, "tire_stiffness_N_m", self.tire_stiffness_N_m, w)
-        _chk(lambda n, v: check_range(n, v, 0.0, 1.0, hi_open=True), "unsprung_ratio",
-             self.unsprung_ratio, w)
+        _chk(lambda n, v: check_range(n, v, 0.0, 1.0, hi_open=True), "unsprung_ratio", self.unsprung_ratio, w)
         _chk(check_positive, "roll_inertia_ratio", self.roll_inertia_ratio, w)
 
     @property
@@ -89,13 +88,17 @@ class PlateVehicle:
         return tuple(f"wheel {j + 1}" for j in range(self.n_wheels))
 
     def to_dict(self) -> dict:
-        return {"axle_load_N": self.axle_load_N, "speed_m_s": self.speed_m_s,
-                "wheel_eta": list(self.wheel_eta), "tire_stiffness_N_m": self.tire_stiffness_N_m,
-                "unsprung_ratio": self.unsprung_ratio, "roll_inertia_ratio": self.roll_inertia_ratio}
+        return {
+            "axle_load_N": self.axle_load_N,
+            "speed_m_s": self.speed_m_s,
+            "wheel_eta": list(self.wheel_eta),
+            "tire_stiffness_N_m": self.tire_stiffness_N_m,
+            "unsprung_ratio": self.unsprung_ratio,
+            "roll_inertia_ratio": self.roll_inertia_ratio,
+        }
 
 
-def standard_vehicle(loading: str, wheel_eta, speed_mph: float = 60.0, n_wheels: int = 2,
-                     **kw) -> PlateVehicle:
+def standard_vehicle(loading: str, wheel_eta, speed_mph: float = 60.0, n_wheels: int = 2, **kw) -> PlateVehicle:
     """The report's single-axle vehicles: 'H15-44' (30 kip) or 'HS20-44' (72 kip).
 
     Tire spring 6 kip/in per wheel, unsprung weight neglected (sec. 3.3.1), rho = 0.5
@@ -107,5 +110,11 @@ def standard_vehicle(loading: str, wheel_eta, speed_mph: float = 60.0, n_wheels:
     if loading not in loads:
         raise InputError("loading", loading, "one of 'H15-44', 'HS20-44'")
     k = kw.pop("tire_stiffness_N_m", TIRE_STIFFNESS_N_M) * (2 if n_wheels == 1 else 1)
-    return PlateVehicle(axle_load_N=loads[loading] * KIP, speed_m_s=speed_mph * MPH,
-                        wheel_eta=wheel_eta, tire_stiffness_N_m=k, name=loading, **kw)
+    return PlateVehicle(
+        axle_load_N=loads[loading] * KIP,
+        speed_m_s=speed_mph * MPH,
+        wheel_eta=wheel_eta,
+        tire_stiffness_N_m=k,
+        name=loading,
+        **kw,
+    )

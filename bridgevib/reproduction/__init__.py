@@ -6,8 +6,17 @@ format and its agreement with the published numbers, :mod:`.plate` the Chapter I
 :mod:`.report` the reproduction page (``bridgevib reproduce all --report DIR``).  Nothing in
 the engines imports this package.
 """
+
 from .common import CONTINUOUS_TABLES, PLATE_TABLES, TABLES, reference_table, table_cases
 from .tables import agreement, compute_table, format_table
 
-__all__ = ["TABLES", "PLATE_TABLES", "CONTINUOUS_TABLES", "reference_table", "table_cases", "compute_table",
-           "agreement", "format_table"]
+__all__ = [
+    "TABLES",
+    "PLATE_TABLES",
+    "CONTINUOUS_TABLES",
+    "reference_table",
+    "table_cases",
+    "compute_table",
+    "agreement",
+    "format_table",
+]

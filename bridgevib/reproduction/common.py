@@ -2,6 +2,7 @@
 ``bridgevib/data/tables``, the withheld ones' row lists in ``tables/withheld``) and the
 shipped grids that hold each table's runs (``sweeps/grids/table_4_09.toml`` ...), read
 through the public sweep API."""
+
 from __future__ import annotations
 
 from importlib import resources
@@ -46,6 +47,7 @@ def reference_table(table: str) -> pd.DataFrame:
 def table_grid(table: str):
     """The shipped grid of a table (``sweeps/grids/table_4_09.toml`` for '4.9')."""
     from sweeps import resolve_grid
+
     major, minor = table.split(".")
     return resolve_grid(f"table_{int(major)}_{int(minor):02d}")
 
@@ -57,20 +59,24 @@ def table_cases(table: str) -> list[tuple[str, str, str, dict]]:
     sub-case, named after it); anything else is an error, not a silent mismatch.
     """
     import sweeps
+
     ref = reference_table(table)
-    keys = list(dict.fromkeys(zip(ref["case"], ref["varied"], ref["varied_value"])))
+    keys = list(dict.fromkeys(zip(ref["case"], ref["varied"], ref["varied_value"], strict=True)))
     plan = sweeps.plan(table_grid(table))
     if len(plan.cases) != len(keys) or plan.n_duplicates:
-        raise InputError("grid", str(plan.grid_path),
-                         f"{len(keys)} distinct cases in the order of table {table}'s rows "
-                         f"(it expands to {len(plan.cases)}, {plan.n_duplicates} duplicates)")
+        raise InputError(
+            "grid",
+            str(plan.grid_path),
+            f"{len(keys)} distinct cases in the order of table {table}'s rows "
+            f"(it expands to {len(plan.cases)}, {plan.n_duplicates} duplicates)",
+        )
     out = []
-    for (case, varied, value), spec in zip(keys, plan.cases):
+    for (case, varied, value), spec in zip(keys, plan.cases, strict=True):
         if case and spec.study and spec.study != case:
-            raise InputError("grid", str(plan.grid_path),
-                             f"its studies named and ordered like table {table}'s cases "
-                             f"({spec.study!r} where {case!r} is expected)")
+            raise InputError(
+                "grid",
+                str(plan.grid_path),
+                f"its studies named and ordered like table {table}'s cases ({spec.study!r} where {case!r} is expected)",
+            )
         out.append((case, varied, value, spec.case))
     return out
-
-

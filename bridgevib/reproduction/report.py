@@ -5,10 +5,10 @@ Figures 3.4, 3.16-3.17, 4.5, 4.18, 5.3, 5.14).
 
 ``bridgevib reproduce all --report DIR`` writes ``DIR/index.md`` and ``DIR/*.png``.
 """
+
 from __future__ import annotations
 
 import copy
-
 from pathlib import Path
 
 import numpy as np
@@ -19,13 +19,20 @@ from . import tables as rp
 __all__ = ["write_report", "summary_table", "summary_markdown"]
 
 # the crossings of the report's history figures (4.5, 4.18, 5.3, 5.14)
-THREE = {"engine": "continuous", "bridge": {"preset": "three-span 64-80-64", "damping_ratio": 0.02},
-         "vehicle": {"preset": "HS20-44", "speed_mph": 60.0}, "solver": {"n_steps": 2000}}
+THREE = {
+    "engine": "continuous",
+    "bridge": {"preset": "three-span 64-80-64", "damping_ratio": 0.02},
+    "vehicle": {"preset": "HS20-44", "speed_mph": 60.0},
+    "solver": {"n_steps": 2000},
+}
 # Chapter V as the report's two-span program computed it: without the nodal deflections under
 # the axles (docs/continuous_model.md, "Two-span bridges").
-TWO = {"engine": "continuous", "bridge": {"preset": "two-span 60-60", "damping_ratio": 0.02},
-       "vehicle": {"preset": "HS20-44", "speed_mph": 60.0},
-       "solver": {"n_steps": 2000, "emulate_report_two_span": True}}
+TWO = {
+    "engine": "continuous",
+    "bridge": {"preset": "two-span 60-60", "damping_ratio": 0.02},
+    "vehicle": {"preset": "HS20-44", "speed_mph": 60.0},
+    "solver": {"n_steps": 2000, "emulate_report_two_span": True},
+}
 
 
 def _with(base: dict, **tables) -> dict:
@@ -39,6 +46,7 @@ def _notes(table: str) -> str:
     """Why a table disagrees with the report, where it was chased (Chapter III: the
     misprints and open inputs of :data:`bridgevib.reproduction.plate.PUBLISHED_NOTES`)."""
     from .plate import PUBLISHED_NOTES
+
     return PUBLISHED_NOTES.get(table, "")
 
 
@@ -50,11 +58,18 @@ def summary_table(computed: dict[str, pd.DataFrame]) -> pd.DataFrame:
         if "value" not in df:
             continue
         a = rp.agreement(df, t)
-        rows.append({"table": t, "cells": a["cells"], "withheld": a["withheld"],
-                     "median_dev": a.get("median_dev", np.nan), "worst_dev": a.get("worst_dev", np.nan),
-                     "sign_agreement": a.get("sign_agreement", np.nan),
-                     "position_within_0.05": a.get("position_within_0.05", np.nan),
-                     "note": _notes(t)})
+        rows.append(
+            {
+                "table": t,
+                "cells": a["cells"],
+                "withheld": a["withheld"],
+                "median_dev": a.get("median_dev", np.nan),
+                "worst_dev": a.get("worst_dev", np.nan),
+                "sign_agreement": a.get("sign_agreement", np.nan),
+                "position_within_0.05": a.get("position_within_0.05", np.nan),
+                "note": _notes(t),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -67,24 +82,29 @@ def _fmt(v, pct=False):
 
 
 def summary_markdown(summary: pd.DataFrame) -> str:
-    lines = ["| table | cells | median \\|c/p-1\\| | worst | signs agree | peak x/L_b within 0.05 |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| table | cells | median \\|c/p-1\\| | worst | signs agree | peak x/L_b within 0.05 |",
+        "|---|---|---|---|---|---|",
+    ]
     for _, r in summary.iterrows():
         if r["withheld"]:
             lines.append(f"| {r['table']} | withheld | computed | | | |")
             continue
-        lines.append(f"| {r['table']} | {r['cells']} | {_fmt(r['median_dev'])} | {_fmt(r['worst_dev'])} | "
-                     f"{_fmt(r['sign_agreement'], True)} | {_fmt(r['position_within_0.05'], True)} |")
+        lines.append(
+            f"| {r['table']} | {r['cells']} | {_fmt(r['median_dev'])} | {_fmt(r['worst_dev'])} | "
+            f"{_fmt(r['sign_agreement'], True)} | {_fmt(r['position_within_0.05'], True)} |"
+        )
     return "\n".join(lines)
 
 
 def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
     from ..plotting import _pyplot, save_figure
+
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     pub = pd.to_numeric(ref["value"], errors="coerce") if "value" in ref else pd.Series(np.nan, index=ref.index)
     cases = list(dict.fromkeys(df["case"]))
-    for ci, case in enumerate(cases):
+    for case in cases:
         sub = df[df["case"] == case]
         vv = list(dict.fromkeys(sub["varied_value"]))
         try:
@@ -97,8 +117,7 @@ def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
             m = (sub["location"] == loc).to_numpy()
             order = [vv.index(v) for v in sub["varied_value"][m]]
             y = np.abs(sub["value"].to_numpy()[m])
-            line, = ax.plot(xs[order], y, "-", lw=1.2,
-                            label=f"{case + ': ' if len(cases) > 1 else ''}{loc}")
+            (line,) = ax.plot(xs[order], y, "-", lw=1.2, label=f"{case + ': ' if len(cases) > 1 else ''}{loc}")
             py = np.abs(pub[sub.index[m]].to_numpy())
             if np.any(np.isfinite(py)):
                 ax.plot(xs[order], py, "o", ms=3.5, color=line.get_color(), mfc="none")
@@ -117,34 +136,75 @@ def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
 
 def _history_figures(out: Path) -> list[tuple[str, str]]:
     """The report's history figures, from the engines."""
-    from ..plotting import _pyplot, plot_history, save_figure
     from ..case import build_case
+    from ..plotting import _pyplot, plot_history, save_figure
+
     plt = _pyplot()
     figs = []
     specs = [
-        ("Figure 4.5: three-span 64-80-64 ft, HS 20-44, 60 mph, level: midspan nodes",
-         dict(THREE), "acceleration", ["node 2", "node 5", "node 8"], "fig_4_5"),
-        ("Figure 4.18: three-span, four half-sine waves of 0.5 in: node 5",
-         _with(THREE, surface={"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}),
-         "acceleration", ["node 5"], "fig_4_18"),
-        ("Figure 5.3: two-span 60-60 ft, HS 20-44, 60 mph, level: midspan nodes",
-         dict(TWO), "acceleration", ["node 2", "node 5"], "fig_5_3"),
-        ("Figure 5.14: two-span, four half-sine waves of 0.5 in: node 5",
-         _with(TWO, surface={"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}),
-         "acceleration", ["node 5"], "fig_5_14"),
+        (
+            "Figure 4.5: three-span 64-80-64 ft, HS 20-44, 60 mph, level: midspan nodes",
+            dict(THREE),
+            "acceleration",
+            ["node 2", "node 5", "node 8"],
+            "fig_4_5",
+        ),
+        (
+            "Figure 4.18: three-span, four half-sine waves of 0.5 in: node 5",
+            _with(THREE, surface={"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}),
+            "acceleration",
+            ["node 5"],
+            "fig_4_18",
+        ),
+        (
+            "Figure 5.3: two-span 60-60 ft, HS 20-44, 60 mph, level: midspan nodes",
+            dict(TWO),
+            "acceleration",
+            ["node 2", "node 5"],
+            "fig_5_3",
+        ),
+        (
+            "Figure 5.14: two-span, four half-sine waves of 0.5 in: node 5",
+            _with(TWO, surface={"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5}),
+            "acceleration",
+            ["node 5"],
+            "fig_5_14",
+        ),
     ]
-    plate60 = {"engine": "plate", "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
-               "vehicle": {"preset": "HS20-44", "speed_mph": 60.0, "wheel_positions_ft": [0.0, 6.0]},
-               "solver": {"n_steps": 400, "n1": 6}}
-    specs = [("Figure 3.4: 60 ft B.P.R. bridge, 44 ft roadway, HS 20-44 right wheel over beam 2",
-              {"engine": "plate", "bridge": {"preset": "BPR-44", "span_ft": 60.0},
-               "vehicle": {"preset": "HS20-44", "speed_mph": 60.0, "wheel_positions_ft": [1.8, 7.8]},
-               "solver": {"n_steps": 400, "n1": 6}}, "acceleration", None, "fig_3_4")] + specs
+    plate60 = {
+        "engine": "plate",
+        "bridge": {"preset": "five-girder-60ft", "girder": "36WF230"},
+        "vehicle": {"preset": "HS20-44", "speed_mph": 60.0, "wheel_positions_ft": [0.0, 6.0]},
+        "solver": {"n_steps": 400, "n1": 6},
+    }
+    specs = [
+        (
+            "Figure 3.4: 60 ft B.P.R. bridge, 44 ft roadway, HS 20-44 right wheel over beam 2",
+            {
+                "engine": "plate",
+                "bridge": {"preset": "BPR-44", "span_ft": 60.0},
+                "vehicle": {"preset": "HS20-44", "speed_mph": 60.0, "wheel_positions_ft": [1.8, 7.8]},
+                "solver": {"n_steps": 400, "n1": 6},
+            },
+            "acceleration",
+            None,
+            "fig_3_4",
+        )
+    ] + specs
     for title, q, loc, stem in [
-            ("Figure 3.16: interacting force of wheel 1; level, 7 and 12 half-sine waves of 0.5 in",
-             "interacting_force", "wheel 1", "fig_3_16"),
-            ("Figure 3.17: acceleration of beam 5; level, 7 and 12 half-sine waves of 0.5 in",
-             "acceleration", "beam 5", "fig_3_17")]:
+        (
+            "Figure 3.16: interacting force of wheel 1; level, 7 and 12 half-sine waves of 0.5 in",
+            "interacting_force",
+            "wheel 1",
+            "fig_3_16",
+        ),
+        (
+            "Figure 3.17: acceleration of beam 5; level, 7 and 12 half-sine waves of 0.5 in",
+            "acceleration",
+            "beam 5",
+            "fig_3_17",
+        ),
+    ]:
         fig = None
         for waves in (0, 7, 12):
             case = _with(plate60, surface={"type": "half_sine", "waves_per_span": waves, "amplitude_in": 0.5})
@@ -153,8 +213,7 @@ def _history_figures(out: Path) -> list[tuple[str, str]]:
                 fig = plot_history(res, quantity=q, locations=[loc], units="us", comfort_bands=False)
             else:
                 plot_history(res, quantity=q, locations=[loc], units="us", comfort_bands=False, ax=fig.axes[0])
-            [ln for ln in fig.axes[0].get_lines() if ln.get_gid() == "curve"][-1].set_label(
-                f"{waves} half-sine waves")
+            [ln for ln in fig.axes[0].get_lines() if ln.get_gid() == "curve"][-1].set_label(f"{waves} half-sine waves")
         fig.axes[0].legend(fontsize=8)
         fig.axes[0].set_title(title, fontsize=8)
         p = save_figure(fig, out / stem)
@@ -177,11 +236,18 @@ def write_report(tables, directory, jobs: int = 1) -> Path:
     computed = {t: rp.compute_table(t, jobs=jobs) for t in tables}
     summary = summary_table(computed)
     summary.to_csv(out / "summary.csv", index=False)
-    lines = ["# Reproduction of Aramraks (1975), Chapters III to V", "",
-             "Computed by `bridgevib reproduce all --report DIR`. Deviations are "
-             "|computed/published - 1| with the peaks compared by magnitude; positions are the "
-             "front-axle x/L_b of the signed peak. Withheld tables have no published numbers here.",
-             "", "## Summary", "", summary_markdown(summary), ""]
+    lines = [
+        "# Reproduction of Aramraks (1975), Chapters III to V",
+        "",
+        "Computed by `bridgevib reproduce all --report DIR`. Deviations are "
+        "|computed/published - 1| with the peaks compared by magnitude; positions are the "
+        "front-axle x/L_b of the signed peak. Withheld tables have no published numbers here.",
+        "",
+        "## Summary",
+        "",
+        summary_markdown(summary),
+        "",
+    ]
     for t, df in computed.items():
         ref = rp.reference_table(t)
         lines += [f"## Table {t}", ""]
@@ -196,9 +262,12 @@ def write_report(tables, directory, jobs: int = 1) -> Path:
             continue
         a = rp.agreement(df, t)
         if not a["withheld"]:
-            lines += [f"median {_fmt(a['median_dev'])}, worst {_fmt(a['worst_dev'])}, signs "
-                      f"{_fmt(a['sign_agreement'], True)}, positions within 0.05: "
-                      f"{_fmt(a['position_within_0.05'], True)} ({a['cells']} cells)", ""]
+            lines += [
+                f"median {_fmt(a['median_dev'])}, worst {_fmt(a['worst_dev'])}, signs "
+                f"{_fmt(a['sign_agreement'], True)}, positions within 0.05: "
+                f"{_fmt(a['position_within_0.05'], True)} ({a['cells']} cells)",
+                "",
+            ]
         try:
             png = _effect_figure(t, df, ref, out)
             lines += [f"![Table {t}]({png})", ""]
@@ -206,10 +275,15 @@ def write_report(tables, directory, jobs: int = 1) -> Path:
             lines += [f"(figure not drawn: {e})", ""]
         pub = ref["value"] if "value" in ref else pd.Series([""] * len(df))
         pubx = ref["x_over_Lb"] if "x_over_Lb" in ref else pd.Series([""] * len(df))
-        lines += ["| case | varied | location | computed | x/L_b | published | x/L_b |", "|---|---|---|---|---|---|---|"]
-        for (_, c), p, px in zip(df.iterrows(), pub, pubx):
-            lines.append(f"| {c['case']} | {c['varied']}={c['varied_value']} | {c['location']} | "
-                         f"{c['value']:.6g} | {c['x_over_Lb']:.2f} | {p} | {px} |")
+        lines += [
+            "| case | varied | location | computed | x/L_b | published | x/L_b |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for (_, c), p, px in zip(df.iterrows(), pub, pubx, strict=True):
+            lines.append(
+                f"| {c['case']} | {c['varied']}={c['varied_value']} | {c['location']} | "
+                f"{c['value']:.6g} | {c['x_over_Lb']:.2f} | {p} | {px} |"
+            )
         lines.append("")
     lines += ["## History curves", ""]
     for title, png in _history_figures(out):

@@ -13,8 +13,8 @@ TABLES_*.md, the withheld README) are written once, in the table's shipped grid
 (``sweeps/grids/table_4_09.toml`` ...), which holds exactly its runs in the order of the
 reference rows; Chapter III's tables live in :mod:`bridgevib.reproduction.plate`.
 """
-from __future__ import annotations
 
+from __future__ import annotations
 
 import numpy as np
 import pandas as pd
@@ -23,8 +23,15 @@ from ..errors import InputError
 from ..units import IN
 from .common import CONTINUOUS_TABLES, PLATE_TABLES, TABLES, reference_table, table_cases
 
-__all__ = ["reference_table", "compute_table", "agreement", "format_table", "TABLES", "CONTINUOUS_TABLES",
-           "table_cases"]
+__all__ = [
+    "reference_table",
+    "compute_table",
+    "agreement",
+    "format_table",
+    "TABLES",
+    "CONTINUOUS_TABLES",
+    "table_cases",
+]
 
 OUT_COLUMNS = ["table", "case", "varied", "varied_value", "location", "value", "x_over_Lb"]
 
@@ -32,7 +39,7 @@ OUT_COLUMNS = ["table", "case", "varied", "varied_value", "location", "value", "
 def _node_label(location: str) -> str:
     # "mid-center span (node 5)" -> "node 5"
     if "(" in location:
-        return location[location.index("(") + 1: location.index(")")]
+        return location[location.index("(") + 1 : location.index(")")]
     return location
 
 
@@ -51,23 +58,39 @@ def _rows_from_results(table: str, ref: pd.DataFrame, results: dict) -> pd.DataF
             else:
                 i = int(np.nanargmax(np.abs(a)))
                 value, xo = float(a[i]), float(res.x_over_Lb[i])
-        out.append({"table": r["table"], "case": r["case"], "varied": r["varied"],
-                    "varied_value": r["varied_value"], "location": r["location"],
-                    "value": round(value, 4), "x_over_Lb": round(xo, 4)})
+        out.append(
+            {
+                "table": r["table"],
+                "case": r["case"],
+                "varied": r["varied"],
+                "varied_value": r["varied_value"],
+                "location": r["location"],
+                "value": round(value, 4),
+                "x_over_Lb": round(xo, 4),
+            }
+        )
     return pd.DataFrame(out, columns=OUT_COLUMNS)
 
 
 def _table_4_3() -> pd.DataFrame:
     from ..continuous import beam_preset
+
     ref = reference_table("4.3")
     rows = []
     for _, r in ref.iterrows():
         b = beam_preset(f"three-span {r['span_ft']}")
         f = b.fundamental_frequency_hz
-        rows.append({"table": "4.3", "span_ft": r["span_ft"], "girder": r["girder"],
-                     "I_in4": round(b.EI_N_m2 / (29000.0 * 4448.2216152605 / IN**2) / IN**4, 1),
-                     "Wb_k_per_ft": round(b.mass_per_length_kg_m * 9.80665 / 4448.2216152605 * 0.3048, 4),
-                     "freq_cps": round(f, 4), "period_sec": round(1.0 / f, 4)})
+        rows.append(
+            {
+                "table": "4.3",
+                "span_ft": r["span_ft"],
+                "girder": r["girder"],
+                "I_in4": round(b.EI_N_m2 / (29000.0 * 4448.2216152605 / IN**2) / IN**4, 1),
+                "Wb_k_per_ft": round(b.mass_per_length_kg_m * 9.80665 / 4448.2216152605 * 0.3048, 4),
+                "freq_cps": round(f, 4),
+                "period_sec": round(1.0 / f, 4),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -79,8 +102,10 @@ def compute_table(table: str, jobs: int = 1) -> pd.DataFrame:
         return _table_4_3()
     if table in PLATE_TABLES:
         from . import plate
+
         return plate.compute_table(table)
     from ..case import build_case
+
     ref = reference_table(table)
     runs = table_cases(table)
 
@@ -94,8 +119,9 @@ def compute_table(table: str, jobs: int = 1) -> pd.DataFrame:
         res = [one(d) for *_, d in runs]
     else:
         from joblib import Parallel, delayed
+
         res = Parallel(n_jobs=jobs)(delayed(one)(d) for *_, d in runs)
-    results = {(c, v, vv): r for (c, v, vv, _), r in zip(runs, res)}
+    results = {(c, v, vv): r for (c, v, vv, _), r in zip(runs, res, strict=True)}
     return _rows_from_results(table, ref, results)
 
 
@@ -117,10 +143,15 @@ def agreement(computed: pd.DataFrame, table: str) -> dict:
         cx = computed["x_over_Lb"].to_numpy(dtype=float)
         okp = np.isfinite(px) & np.isfinite(cx)
         pos = float(np.mean(np.abs(px[okp] - cx[okp]) <= 0.05)) if okp.any() else float("nan")
-    return {"table": table, "cells": int(ok.sum()),
-            "median_dev": float(np.median(dev)) if dev.size else float("nan"),
-            "worst_dev": float(np.max(dev)) if dev.size else float("nan"),
-            "sign_agreement": float(sign), "position_within_0.05": pos, "withheld": False}
+    return {
+        "table": table,
+        "cells": int(ok.sum()),
+        "median_dev": float(np.median(dev)) if dev.size else float("nan"),
+        "worst_dev": float(np.max(dev)) if dev.size else float("nan"),
+        "sign_agreement": float(sign),
+        "position_within_0.05": pos,
+        "withheld": False,
+    }
 
 
 def format_table(table: str, computed: pd.DataFrame) -> str:
@@ -135,16 +166,21 @@ def format_table(table: str, computed: pd.DataFrame) -> str:
     pub = ref["value"] if "value" in ref else pd.Series([""] * len(ref))
     pubx = ref["x_over_Lb"] if "x_over_Lb" in ref else pd.Series([""] * len(ref))
     w = max(12, computed["location"].str.len().max() + 1)
-    lines.append(f"{'case':<24}{'varied':<26}{'location':<{w}}{'computed':>10}{'x/L_b':>7}"
-                 f"{'published':>11}{'x/L_b':>7}")
-    for (_, c), p, px in zip(computed.iterrows(), pub, pubx):
-        lines.append(f"{str(c['case'])[:23]:<24}{(c['varied'] + '=' + c['varied_value'])[:25]:<26}"
-                     f"{c['location']:<{w}}{c['value']:>10.4g}{c['x_over_Lb']:>7.2f}{p:>11}{px:>7}")
+    lines.append(
+        f"{'case':<24}{'varied':<26}{'location':<{w}}{'computed':>10}{'x/L_b':>7}{'published':>11}{'x/L_b':>7}"
+    )
+    for (_, c), p, px in zip(computed.iterrows(), pub, pubx, strict=True):
+        lines.append(
+            f"{str(c['case'])[:23]:<24}{(c['varied'] + '=' + c['varied_value'])[:25]:<26}"
+            f"{c['location']:<{w}}{c['value']:>10.4g}{c['x_over_Lb']:>7.2f}{p:>11}{px:>7}"
+        )
     a = agreement(computed, table)
     if a.get("withheld"):
         lines.append("published values withheld: computed only")
     else:
-        lines.append(f"median |computed/published - 1| = {a['median_dev']:.3f}, worst {a['worst_dev']:.3f}, "
-                     f"signs agree {a['sign_agreement']:.0%}, peak position within 0.05: "
-                     f"{a['position_within_0.05']:.0%} ({a['cells']} cells)")
+        lines.append(
+            f"median |computed/published - 1| = {a['median_dev']:.3f}, worst {a['worst_dev']:.3f}, "
+            f"signs agree {a['sign_agreement']:.0%}, peak position within 0.05: "
+            f"{a['position_within_0.05']:.0%} ({a['cells']} cells)"
+        )
     return "\n".join(lines)

@@ -1,1 +1,2 @@
-"""Numba kernels of the continuous engine: moment distribution (:mod:`.moment_distribution`) and the step-by-step integration (:mod:`.step`)."""
+"""Numba kernels of the continuous engine: moment distribution (:mod:`.moment_distribution`) and
+the step-by-step integration (:mod:`.step`)."""

@@ -17,6 +17,7 @@ and from node r-1 to node r: cof_R[r] = S_R[r] / (6/h_r + 2 S_R[r]).
 Because the effective stiffnesses already contain the rest of the beam, one pass of
 distribution and carry-over per unbalanced joint is exact (no iteration).
 """
+
 import numpy as np
 from numba import njit
 
@@ -211,8 +212,7 @@ def panel_end_moment_responses(h, d, cof_L, cof_R, GA, GB, QA, QB):
 
 
 @njit(cache=True)
-def crossing_axle_coefficients(h, node_x, GA, GB, QA, QB, QAB, QBB, JB, B, axle_x, couple_nodes,
-                               Q, G, QfB, HyB, Hpp):
+def crossing_axle_coefficients(h, node_x, GA, GB, QA, QB, QAB, QBB, JB, B, axle_x, couple_nodes, Q, G, QfB, HyB, Hpp):
     """Everything the step loop needs about where the axles are, for every step (EI = 1).
 
     Q[s, r, i], G[s, r, i]: reactions and nodal moments at nodes 0..N for a unit load at
@@ -267,16 +267,14 @@ def crossing_axle_coefficients(h, node_x, GA, GB, QA, QB, QAB, QBB, JB, B, axle_
             Q[s, p, i] += a / hp
             si = a / hp
             for k in range(nb):
-                QfB[s, k, i] = (FA * QAB[p, k] + FB * QBB[p, k]
-                                + (1.0 - si) * B[p - 1, k] + si * B[p, k])
+                QfB[s, k, i] = FA * QAB[p, k] + FB * QBB[p, k] + (1.0 - si) * B[p - 1, k] + si * B[p, k]
             # deflection at the axle of the simply supported panel under end moments
             # (sagging +): y = h^2/6 [M_A (2s - 3s^2 + s^3) + M_B (s - s^3)]
-            hm0[i] = hp * hp / 6.0 * (2.0 * si - 3.0 * si * si + si ** 3)
-            hm1[i] = hp * hp / 6.0 * (si - si ** 3)
+            hm0[i] = hp * hp / 6.0 * (2.0 * si - 3.0 * si * si + si**3)
+            hm1[i] = hp * hp / 6.0 * (si - si**3)
             if couple_nodes:
                 for k in range(nb):
-                    HyB[s, i, k] = (hm0[i] * JB[p - 1, k] + hm1[i] * JB[p, k]
-                                    + (1.0 - si) * B[p - 1, k] + si * B[p, k])
+                    HyB[s, i, k] = hm0[i] * JB[p - 1, k] + hm1[i] * JB[p, k] + (1.0 - si) * B[p - 1, k] + si * B[p, k]
         for i in range(n_ax):
             p = panel[i]
             if p == 0:

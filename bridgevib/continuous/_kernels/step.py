@@ -8,6 +8,7 @@ than the tolerance.
 
 Units SI; deflections y, z positive downward; forces P positive pressing on the bridge.
 """
+
 import numpy as np
 from numba import njit
 
@@ -52,14 +53,43 @@ def _initial_axle_state(z0, zd0, ds0, P0, Bv, Pst, rigid_forces, Z, ZD, ZDD, P, 
 def linear_acceleration(q0, qd0, qdd0, qdd1, dt):
     """Velocity and displacement at the end of a step whose acceleration varies linearly
     from qdd0 to qdd1 (eqs. 2-79, 2-80)."""
-    return (qd0 + 0.5 * dt * (qdd0 + qdd1),
-            q0 + dt * qd0 + dt * dt * (qdd0 / 3.0 + qdd1 / 6.0))
+    return (qd0 + 0.5 * dt * (qdd0 + qdd1), q0 + dt * qd0 + dt * dt * (qdd0 / 3.0 + qdd1 / 6.0))
 
 
 @njit(cache=True)
-def integrate_crossing(dt, m, c, K, Bv, Pst, kt, ks, Fp, Qf, Hy, Hpp, dprof,
-                       rigid_forces, y0, v0, z0, zd0, ds0, P0, tol, max_iter,
-                       Y, V, A, Z, ZD, ZDD, P, DS, iters):
+def integrate_crossing(
+    dt,
+    m,
+    c,
+    K,
+    Bv,
+    Pst,
+    kt,
+    ks,
+    Fp,
+    Qf,
+    Hy,
+    Hpp,
+    dprof,
+    rigid_forces,
+    y0,
+    v0,
+    z0,
+    zd0,
+    ds0,
+    P0,
+    tol,
+    max_iter,
+    Y,
+    V,
+    A,
+    Z,
+    ZD,
+    ZDD,
+    P,
+    DS,
+    iters,
+):
     """Integrate the crossing; fill the histories in place.
 
     Shapes: n free nodes, na axles, S = n_steps + 1 instants.
@@ -85,8 +115,14 @@ def integrate_crossing(dt, m, c, K, Bv, Pst, kt, ks, Fp, Qf, Hy, Hpp, dprof,
         for i in range(na):
             f += Qf[0, r, i] * P[0, i]
         A[0, r] = f / m[r]
-    y = np.empty(n); v = np.empty(n); a = np.empty(n)
-    z = np.empty(na); zd = np.empty(na); zdd = np.empty(na); p = np.empty(na); ds = np.empty(na)
+    y = np.empty(n)
+    v = np.empty(n)
+    a = np.empty(n)
+    z = np.empty(na)
+    zd = np.empty(na)
+    zdd = np.empty(na)
+    p = np.empty(na)
+    ds = np.empty(na)
     for s in range(S - 1):
         t1 = s + 1
         # step 2: predictor with the accelerations of t_s
@@ -190,9 +226,38 @@ def modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, W):
 
 
 @njit(cache=True)
-def integrate_crossing_modal(dt, lam, cm, GQ, Hm, W, Bv, Pst, kt, ks, Fp, dprof,
-                             rigid_forces, q0, qd0, z0, zd0, ds0, P0, tol, max_iter,
-                             Q, QD, QDD, Z, ZD, ZDD, P, DS, iters):
+def integrate_crossing_modal(
+    dt,
+    lam,
+    cm,
+    GQ,
+    Hm,
+    W,
+    Bv,
+    Pst,
+    kt,
+    ks,
+    Fp,
+    dprof,
+    rigid_forces,
+    q0,
+    qd0,
+    z0,
+    zd0,
+    ds0,
+    P0,
+    tol,
+    max_iter,
+    Q,
+    QD,
+    QDD,
+    Z,
+    ZD,
+    ZDD,
+    P,
+    DS,
+    iters,
+):
     """Integrate the crossing with each step's equations solved directly; fill in place.
 
     The same equations as :func:`integrate_crossing` (linear acceleration, eqs. 2-79 and
@@ -221,10 +286,13 @@ def integrate_crossing_modal(dt, lam, cm, GQ, Hm, W, Bv, Pst, kt, ks, Fp, dprof,
     n = lam.shape[0]
     na = Pst.shape[0]
     beta = dt * dt / 6.0
-    pg = np.empty(n)     # -g_k: modal acceleration per unit of the predicted forces
+    pg = np.empty(n)  # -g_k: modal acceleration per unit of the predicted forces
     for k in range(n):
         pg[k] = -1.0 / (1.0 + 0.5 * dt * cm[k] + beta * lam[k])
-    c_stick = np.empty(na); c_slip = np.empty(na); e_slip = np.empty(na); BvPst = np.zeros(na)
+    c_stick = np.empty(na)
+    c_slip = np.empty(na)
+    e_slip = np.empty(na)
+    BvPst = np.zeros(na)
     for i in range(na):
         c_stick[i] = kt[i]
         c_slip[i] = kt[i] * ks[i] / (kt[i] + ks[i])
@@ -246,11 +314,19 @@ def integrate_crossing_modal(dt, lam, cm, GQ, Hm, W, Bv, Pst, kt, ks, Fp, dprof,
         for i in range(na):
             f -= GQ[0, k, i] / pg[k] * P[0, i]
         QDD[0, k] = f
-    qb = np.empty(n); vb = np.empty(n); ab = np.empty(n)
-    zb = np.empty(na); ub = np.empty(na); p = np.empty(na); ds = np.empty(na)
-    ce = np.empty(na); ee = np.empty(na)
-    Amat = np.empty((na, na)); rhs = np.empty(na); piv = np.zeros(na, dtype=np.int64)
-    state = np.zeros(na, dtype=np.int64)     # 0 stick, +1 / -1 slip in that sense
+    qb = np.empty(n)
+    vb = np.empty(n)
+    ab = np.empty(n)
+    zb = np.empty(na)
+    ub = np.empty(na)
+    p = np.empty(na)
+    ds = np.empty(na)
+    ce = np.empty(na)
+    ee = np.empty(na)
+    Amat = np.empty((na, na))
+    rhs = np.empty(na)
+    piv = np.zeros(na, dtype=np.int64)
+    state = np.zeros(na, dtype=np.int64)  # 0 stick, +1 / -1 slip in that sense
     for s in range(S - 1):
         t1 = s + 1
         # the part of the new state that does not depend on the new forces
@@ -352,7 +428,7 @@ def crossing_statics(Qall, Gall, free, sup, J, R, Kinv, Y, P, Pst, Yst, BM, BM_s
     na = Qall.shape[2]
     n = free.shape[0]
     nsup = sup.shape[0]
-    JT = np.empty((n, N1))          # JT[a, r] = J[r, free[a]]
+    JT = np.empty((n, N1))  # JT[a, r] = J[r, free[a]]
     KinvT = np.ascontiguousarray(Kinv.T)
     RT = np.empty((n, nsup))
     for a in range(n):

@@ -17,6 +17,7 @@ report's linear-acceleration scheme (eqs. 2-49, 2-50) iterated per steps 1-5 of
 section 2.2.3 until the change of every second derivative is below ``tol``
 times the largest second derivative (or an absolute floor ``atol``).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -82,15 +83,13 @@ def _advance(q, qd, qdd, r, dt):
     (linear variation within the step, eqs. 2-49 and 2-50)."""
     for i in range(q.shape[1]):
         qd[r + 1, i] = qd[r, i] + 0.5 * dt * (qdd[r, i] + qdd[r + 1, i])
-        q[r + 1, i] = (q[r, i] + dt * qd[r, i] + dt * dt / 3.0 * qdd[r, i]
-                       + dt * dt / 6.0 * qdd[r + 1, i])
+        q[r + 1, i] = q[r, i] + dt * qd[r, i] + dt * dt / 3.0 * qdd[r, i] + dt * dt / 6.0 * qdd[r + 1, i]
 
 
 @njit(cache=True)
 def _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r, P, rhs, R):
     """P[r, j] = R_j - m_j S Y_j.a'' at instant r (rhs and R are work arrays)."""
-    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[r], Sd[r], Sdd[r], w1[r], w1dd[r],
-                    q[r], qd[r], rhs, R)
+    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[r], Sd[r], Sdd[r], w1[r], w1dd[r], q[r], qd[r], rhs, R)
     _forces_from_R(Yw, mw, S[r], qdd, r, R, P)
 
 
@@ -105,14 +104,12 @@ def _forces_from_R(Yw, mw, Sr, qdd, r, R, P):
 
 
 @njit(cache=True)
-def _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd,
-                   q, qd, qdd, P, A, piv, rhs, R, new):
+def _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new):
     """Second derivatives and interacting forces at t = 0 from the equations of motion
     (A, piv, rhs, R, new are work arrays)."""
     mass_matrix(Mb, Yw, mw, Mv, Mr, S[0], A)
     lu_factor(A, piv)
-    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[0], Sd[0], Sdd[0], w1[0], w1dd[0],
-                    q[0], qd[0], rhs, R)
+    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[0], Sd[0], Sdd[0], w1[0], w1dd[0], q[0], qd[0], rhs, R)
     lu_solve(A, piv, rhs, new)
     for i in range(new.shape[0]):
         qdd[0, i] = new[i]
@@ -120,8 +117,9 @@ def _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd,
 
 
 @njit(cache=True)
-def integrate_plate(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, dt,
-                    tol, atol, max_iter, q, qd, qdd, P, iters):
+def integrate_plate(
+    Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, dt, tol, atol, max_iter, q, qd, qdd, P, iters
+):
     """Integrate the crossing step by step (report sec. 2.2.3, steps 1-5).
 
     Parameters
@@ -151,8 +149,7 @@ def integrate_plate(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, 
     rhs = np.empty(nq)
     R = np.empty(nw)
     new = np.empty(nq)
-    _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd,
-                   q, qd, qdd, P, A, piv, rhs, R, new)
+    _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new)
     iters[0] = 0
     for r in range(n):
         mass_matrix(Mb, Yw, mw, Mv, Mr, S[r + 1], A)
@@ -167,8 +164,23 @@ def integrate_plate(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, 
             # steps 1/3: velocities and displacements from eqs. 2-49, 2-50
             _advance(q, qd, qdd, r, dt)
             # steps 2/4: improved second derivatives
-            right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[r + 1], Sd[r + 1], Sdd[r + 1],
-                            w1[r + 1], w1dd[r + 1], q[r + 1], qd[r + 1], rhs, R)
+            right_hand_side(
+                Kb,
+                Yw,
+                kw,
+                mw,
+                Pst,
+                arm,
+                S[r + 1],
+                Sd[r + 1],
+                Sdd[r + 1],
+                w1[r + 1],
+                w1dd[r + 1],
+                q[r + 1],
+                qd[r + 1],
+                rhs,
+                R,
+            )
             lu_solve(A, piv, rhs, new)
             # step 5: compare
             dmax = 0.0
@@ -195,8 +207,7 @@ def integrate_plate(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, 
 
 
 @njit(cache=True)
-def integrate_plate_direct(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, dt,
-                           q, qd, qdd, P, iters):
+def integrate_plate_direct(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, dt, q, qd, qdd, P, iters):
     """Integrate the crossing with each step's equations solved directly (no iteration).
 
     The same equations and step as :func:`integrate_plate`.  The right-hand side is
@@ -224,8 +235,7 @@ def integrate_plate_direct(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1,
     rhs = np.empty(nq)
     R = np.empty(nw)
     new = np.empty(nq)
-    _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd,
-                   q, qd, qdd, P, A, piv, rhs, R, new)
+    _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new)
     iters[0] = 0
     for r in range(n):
         s1 = S[r + 1]
@@ -242,8 +252,8 @@ def integrate_plate_direct(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1,
                 Kt[i, c] = Kb[i, c]
         for j in range(nw):
             kj = kw[j]
-            cz = s1 * (kj * s1 + mw[j] * sdd1)      # bridge-bridge stiffness weight
-            cv = s1 * 2.0 * mw[j] * sd1             # bridge-bridge damping weight
+            cz = s1 * (kj * s1 + mw[j] * sdd1)  # bridge-bridge stiffness weight
+            cv = s1 * 2.0 * mw[j] * sd1  # bridge-bridge damping weight
             fj = s1 * (Pst[j] - kj * w1[r + 1, j] - mw[j] * w1dd[r + 1, j])
             for i in range(nb):
                 yi = Yw[j, i]
