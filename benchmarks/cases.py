@@ -53,11 +53,40 @@ def run_case(d: dict):
 def prepared_arrays(d: dict) -> dict:
     """The arrays the continuous engine prepares for its step kernel (nodal basis), for the
     plain-NumPy baseline."""
-    from bridgevib import simulate_continuous
     from bridgevib.case import build_case
+    from bridgevib.continuous import prepare_crossing
 
     c = build_case(d)
-    return simulate_continuous(c.beam, c.vehicle, c.surface, c.initial, c.solver, _return_arrays=True)
+    cr = prepare_crossing(c.beam, c.vehicle, c.surface, c.initial, c.solver, c.model, c.steps, basis="nodal")
+    return nodal_arrays(cr)
+
+
+def nodal_arrays(cr) -> dict:
+    """The nodal arrays of a :class:`bridgevib.continuous.Crossing` (``basis="nodal"``) under
+    the names of the report's equations, for the plain reference implementations."""
+    b, c, a, s = cr.bridge, cr.coupling, cr.axles, cr.start
+    return dict(
+        dt=cr.stepping.dt,
+        m=b.m,
+        c=b.c,
+        K=b.K,
+        Bv=a.Bv,
+        Pst=a.Pst,
+        kt=a.kt,
+        ks=a.ks,
+        Fp=a.Fp,
+        Qf=c.Q,
+        Hy=c.H,
+        Hpp=c.Hpp,
+        dprof=c.dprof,
+        rigid_forces=a.rigid,
+        y0=s.q,
+        v0=s.qd,
+        z0=s.z,
+        zd0=s.zd,
+        ds0=s.ds,
+        P0=s.P,
+    )
 
 
 def engine_loop(n: int) -> float:

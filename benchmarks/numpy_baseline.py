@@ -4,7 +4,7 @@
 The same model and method as the Numba kernels (report section 2.3; linear acceleration,
 eqs. 2-79 and 2-80; every equation of motion satisfied at the end of each step; the
 stick/slip friction law of Fig. 2.14), from the same prepared arrays
-(``simulate_continuous(..., _return_arrays=True)``), but in nodal coordinates and with a
+(:func:`bridgevib.continuous.prepare_crossing` with ``basis="nodal"``), but in nodal coordinates and with a
 Python loop over the steps: at each step the bridge's accelerations and the axle forces
 are solved together as one (n + n_a) linear system with ``numpy.linalg.solve``, for the
 axles' stick/slip pattern of the previous step, and the pattern is re-read from the return
@@ -25,7 +25,7 @@ def crossing(arrays: dict, tol: float = 1e-10, max_trials: int = 50) -> dict:
     Parameters
     ----------
     arrays : dict
-        From ``simulate_continuous(beam, vehicle, ..., _return_arrays=True)`` (SI units):
+        From ``cases.prepared_arrays(d)`` (``prepare_crossing(..., basis="nodal")``, SI units):
         dt (s), m (kg), c (N s/m), K (N/m), Bv (1/kg), Pst, kt, ks, Fp (N, N/m),
         Qf (S, n, na), Hy (S, na, n), Hpp (S, na, na) (m/N), dprof (S, na) (m), the
         initial state and ``rigid_forces``.

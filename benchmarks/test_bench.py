@@ -118,15 +118,15 @@ def test_plate_crossing(benchmark, rounds, rough):
 
     def step_flops(info):
         if info.get("step_solution") == "direct":
-            return info["n_steps"] * flops.plate_direct_step_flops(info["n_bridge_coordinates"], 2)
-        return info["n_steps"] * flops.plate_step_flops(info["n_bridge_coordinates"], 2, info["iterations_mean"])
+            return info["n_steps"] * flops.plate_direct_step_flops(info["n_coordinates"], 2)
+        return info["n_steps"] * flops.plate_step_flops(info["n_coordinates"], 2, info["iterations_mean"])
 
     done, one = _timed_rounds(d, step_flops)
     benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
     info = done[-1][1][-1]
     benchmark.extra_info.update(
         _crossing_figures(done, step_flops),
-        n_bridge_coordinates=info["n_bridge_coordinates"],
+        n_bridge_coordinates=info["n_coordinates"],
         n_wheels=2,
         iterations_per_step=info["iterations_mean"],
     )

@@ -20,6 +20,7 @@ __all__ = ["load_case", "build_case", "run_case", "ENGINES", "TOP_KEYS"]
 ENGINES = ("continuous", "plate")
 TOP_KEYS = {
     "engine",
+    "model",
     "name",
     "description",
     "bridge",

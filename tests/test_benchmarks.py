@@ -21,7 +21,7 @@ import cases  # noqa: E402
 import flops  # noqa: E402
 import numpy_baseline  # noqa: E402
 
-from bridgevib import bench, simulate_continuous  # noqa: E402
+from bridgevib import bench  # noqa: E402
 from bridgevib.case import build_case  # noqa: E402
 
 
@@ -34,7 +34,7 @@ def test_numpy_baseline_is_the_same_crossing(bridge, rough, mu):
     d = cases.continuous_case(cases.CONTINUOUS[bridge], rough)
     d["vehicle"]["interleaf_friction"] = [mu] * 3
     c = build_case(d)
-    arrays = simulate_continuous(c.beam, c.vehicle, c.surface, c.initial, c.solver, _return_arrays=True)
+    arrays = cases.prepared_arrays(d)
     ref = c.run()
     got = numpy_baseline.crossing(arrays)
     a = np.column_stack([ref.history("acceleration", k) for k in c.beam.node_labels])

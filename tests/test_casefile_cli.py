@@ -183,7 +183,7 @@ def test_two_span_emulation_is_what_the_report_computed():
     for emulate in (False, True):
         d = copy.deepcopy(TWO)
         d["bridge"]["preset"] = "two-span 80-80"
-        d["solver"]["emulate_report_two_span"] = emulate
+        d["model"]["axles_feel_nodal_deflections"] = not emulate
         r = build_case(d).run()
         a = np.interp(xs, r.x_over_Lb, r.history("acceleration", "node 5") / 0.0254)
         rms[emulate] = np.sqrt(np.mean((a - pub) ** 2))
@@ -191,8 +191,10 @@ def test_two_span_emulation_is_what_the_report_computed():
 
 
 def test_two_span_emulation_is_refused_on_three_spans():
-    with pytest.raises(InputError, match="'emulate_report_two_span' parameter must be used only with a two-span"):
-        build_case(case(solver={"emulate_report_two_span": True}))
+    with pytest.raises(
+        InputError, match="'axles_feel_nodal_deflections' parameter must be true on a bridge of 3 spans"
+    ):
+        build_case(case(model={"axles_feel_nodal_deflections": False}))
 
 
 @pytest.mark.parametrize(

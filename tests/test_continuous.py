@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from bridgevib.continuous import MovingForces, OutputRequest, simulate_continuous
+from bridgevib.continuous import MovingForces, OutputRequest, prepare_crossing, simulate_continuous
 from bridgevib.continuous._kernels.step import friction_force
 from bridgevib.continuous.beam import ContinuousBeam, beam_preset
 from bridgevib.continuous.initial import InitialConditions
@@ -14,6 +14,34 @@ from bridgevib.surface import HalfSineProfile
 from bridgevib.units import IN, KIP, G
 
 EI, MASS, L = 7.0e9, 9000.0, 24.0
+
+
+def nodal_arrays(cr) -> dict:
+    """The nodal arrays of a :class:`bridgevib.continuous.Crossing` (``basis="nodal"``) under
+    the names of the report's equations, for the plain reference implementations."""
+    b, c, a, s = cr.bridge, cr.coupling, cr.axles, cr.start
+    return dict(
+        dt=cr.stepping.dt,
+        m=b.m,
+        c=b.c,
+        K=b.K,
+        Bv=a.Bv,
+        Pst=a.Pst,
+        kt=a.kt,
+        ks=a.ks,
+        Fp=a.Fp,
+        Qf=c.Q,
+        Hy=c.H,
+        Hpp=c.Hpp,
+        dprof=c.dprof,
+        rigid_forces=a.rigid,
+        y0=s.q,
+        v0=s.qd,
+        z0=s.z,
+        zd0=s.zd,
+        ds0=s.ds,
+        P0=s.P,
+    )
 
 
 def fryba_midspan(P, v, t, n_terms=60):
@@ -52,7 +80,7 @@ def test_moving_force_converges_to_closed_form(v):
 def test_energy_balance_undamped_moving_forces():
     beam = ContinuousBeam((20.0, 26.0), (6, 8), EI, MASS, 0.0)
     loads = MovingForces((100e3, 200e3), (0.0, 5.0), 25.0)
-    arr = simulate_continuous(beam, loads, solver=SolverSettings(n_steps=6000), _return_arrays=True)
+    arr = nodal_arrays(prepare_crossing(beam, loads, solver=SolverSettings(n_steps=6000), basis="nodal"))
     r = simulate_continuous(beam, loads, solver=SolverSettings(n_steps=6000))
     y = np.column_stack([r.history("deflection", k) for k in beam.node_labels])
     c = beam.coefficients
@@ -119,7 +147,7 @@ def test_kernel_matches_direct_coupled_solution(mu):
     veh = vehicle_preset("HS20-44", interleaf_friction=(mu, mu, mu))
     surf = HalfSineProfile(3, 0.5 * IN)
     solver = SolverSettings(n_steps=600, tolerance=1e-13)
-    arr = simulate_continuous(beam, veh, surf, solver=solver, _return_arrays=True)
+    arr = nodal_arrays(prepare_crossing(beam, veh, surf, solver=solver, basis="nodal"))
     r = simulate_continuous(beam, veh, surf, solver=solver)
     a_ref, P_ref = _reference_newmark(arr, arr["Qf"].shape[0])
     a = np.column_stack([r.history("acceleration", k) for k in beam.node_labels])

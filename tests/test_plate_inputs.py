@@ -147,7 +147,9 @@ def test_too_long_time_step_rejected_before_computing():
     assert "'n_steps'" in m and ">= 103" in m and "0.389 T_min" in m
     assert isinstance(e.value, InputError)
     r = simulate_plate(br, veh, None, PlateSolver(n_steps=50, n1=6, auto_steps=True))
-    assert r.info["n_steps"] == 206
+    # auto_steps takes the fewest steps the bound allows, in both engines (it took twice that in
+    # the plate engine before the two engines' solver keys were given one meaning)
+    assert r.info["n_steps"] == r.info["steps_required"] == 103
     # at the bound the step is accepted, but the iteration ratio (omega dt)^2/6 -> 0.996 there,
     # so 100 iterations of the report's iteration do not reach the tolerance; the direct
     # solution of the same step equations needs no convergence and integrates (linear

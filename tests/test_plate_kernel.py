@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from bridgevib.plate import five_girder_bridge, standard_vehicle
-from bridgevib.plate._kernels.step import integrate_plate, lu_factor, lu_solve
-from bridgevib.plate.simulate import _system
+from bridgevib.plate._kernels.step import Histories, Path, Stepping, integrate_plate, lu_factor, lu_solve
+from bridgevib.plate.simulate import coupled_system as _system
 from bridgevib.surface import HalfSineProfile
 from bridgevib.units import IN
 
@@ -89,31 +89,7 @@ def test_kernel_matches_numpy_reference(nw):
     q[0], qd[0] = q0, qd0
     P = np.zeros((N + 1, nw))
     it = np.zeros(N + 1, dtype=np.int64)
-    st = integrate_plate(
-        s.Mb,
-        s.Kb,
-        s.Yw,
-        s.kw,
-        s.mw,
-        s.Pst,
-        s.arm,
-        s.Mv,
-        s.Mr,
-        S,
-        Sd,
-        Sdd,
-        w1,
-        w1dd,
-        dt,
-        1e-12,
-        0.0,
-        100,
-        q,
-        qd,
-        qdd,
-        P,
-        it,
-    )
+    st = integrate_plate(s, Path(S, Sd, Sdd, w1, w1dd), Stepping(dt, 1e-12, 0.0, 100), Histories(q, qd, qdd, P, it))
     assert st == 0
     qr, qdr, qddr = reference_integrate(s, S, Sd, Sdd, w1, w1dd, dt, 1e-12, q0, qd0)
     for a, b in ((q, qr), (qd, qdr), (qdd, qddr)):
@@ -180,9 +156,7 @@ def test_energy_conserved_for_a_stationary_vehicle():
     q[0, nq - 1] = 0.01
     P = np.zeros((N + 1, 2))
     it = np.zeros(N + 1, dtype=np.int64)
-    st = integrate_plate(
-        s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Z, Z, w1, w1, dt, 1e-13, 0.0, 200, q, qd, qdd, P, it
-    )
+    st = integrate_plate(s, Path(S, Z, Z, w1, w1), Stepping(dt, 1e-13, 0.0, 200), Histories(q, qd, qdd, P, it))
     assert st == 0
     E = _energy(s, Sv, q, qd)
     swing = np.max(np.abs(E - E[0]))

@@ -15,7 +15,7 @@ from bridgevib.plate import (
     standard_vehicle,
     static_response,
 )
-from bridgevib.plate.simulate import _system
+from bridgevib.plate.simulate import coupled_system as _system
 from bridgevib.surface import HalfSineProfile
 from bridgevib.units import IN, KIP, G
 
@@ -97,7 +97,7 @@ def test_moving_force_single_mode_matches_fryba_first_term():
 def test_force_method_equals_generalised_coordinates_when_bases_agree():
     """m0 = 1 and n0 = n2 = n1: deflection from wheel + inertia forces == sin(pi xi) sum a_s Y_s."""
     from bridgevib.plate import y_functions
-    from bridgevib.plate._kernels.step import integrate_plate
+    from bridgevib.plate._kernels.step import Histories, Path, Stepping, integrate_plate
 
     br = five_girder_bridge()
     veh = standard_vehicle("HS20-44", (0.0, 0.1875))
@@ -118,29 +118,10 @@ def test_force_method_equals_generalised_coordinates_when_bases_agree():
     it = np.zeros(N + 1, dtype=np.int64)
     S = np.sin(np.pi * tau)
     st = integrate_plate(
-        s.Mb,
-        s.Kb,
-        s.Yw,
-        s.kw,
-        s.mw,
-        s.Pst,
-        s.arm,
-        s.Mv,
-        s.Mr,
-        S,
-        np.pi / T * np.cos(np.pi * tau),
-        -((np.pi / T) ** 2) * S,
-        w1,
-        w1dd,
-        T / N,
-        1e-10,
-        1e-300,
-        100,
-        q,
-        qd,
-        qdd,
-        P,
-        it,
+        s,
+        Path(S, np.pi / T * np.cos(np.pi * tau), -((np.pi / T) ** 2) * S, w1, w1dd),
+        Stepping(T / N, 1e-10, 1e-300, 100),
+        Histories(q, qd, qdd, P, it),
     )
     assert st == 0
     gen = q[:, :6] @ y_functions(6, br.girder_eta).T
@@ -363,7 +344,7 @@ def test_rigid_bridge_with_unsprung_mass():
 def test_unsprung_inertia_is_the_second_derivative_of_the_wheel_path():
     """The kernel's unsprung-mass force equals -m d2y/dt2 of the wheel's path y = S Y.a + w1,
     differentiated numerically from the computed history (checks the moving-mass terms)."""
-    from bridgevib.plate._kernels.step import integrate_plate
+    from bridgevib.plate._kernels.step import Histories, Path, Stepping, integrate_plate
 
     br = five_girder_bridge("36WF160")
     veh = standard_vehicle("HS20-44", (0.1, 0.2875), unsprung_ratio=0.15)
@@ -383,29 +364,10 @@ def test_unsprung_inertia_is_the_second_derivative_of_the_wheel_path():
     P = np.zeros((N + 1, 2))
     it = np.zeros(N + 1, dtype=np.int64)
     st = integrate_plate(
-        s.Mb,
-        s.Kb,
-        s.Yw,
-        s.kw,
-        s.mw,
-        s.Pst,
-        s.arm,
-        s.Mv,
-        s.Mr,
-        S,
-        np.pi / T * np.cos(np.pi * tau),
-        -((np.pi / T) ** 2) * S,
-        w1,
-        w1dd,
-        dt,
-        1e-12,
-        0.0,
-        100,
-        q,
-        qd,
-        qdd,
-        P,
-        it,
+        s,
+        Path(S, np.pi / T * np.cos(np.pi * tau), -((np.pi / T) ** 2) * S, w1, w1dd),
+        Stepping(dt, 1e-12, 0.0, 100),
+        Histories(q, qd, qdd, P, it),
     )
     assert st == 0
     for j in range(2):

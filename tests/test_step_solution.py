@@ -8,6 +8,7 @@ from bridgevib.continuous import MovingForces, simulate_continuous
 from bridgevib.continuous._kernels import moment_distribution as md
 from bridgevib.continuous.beam import ContinuousBeam, beam_preset
 from bridgevib.continuous.initial import InitialConditions
+from bridgevib.continuous.model import ModelOptions
 from bridgevib.continuous.solver import SolverSettings
 from bridgevib.continuous.vehicle import vehicle_preset
 from bridgevib.surface import HalfSineProfile, LevelSurface
@@ -53,10 +54,11 @@ def test_direct_solution_equals_the_report_iteration(bridge, vehicle, mu, surfac
 def test_direct_solution_two_span_emulation_and_moving_forces():
     beam = beam_preset("two-span 60-60")
     veh = vehicle_preset("HS20-44")
-    for load, kw in ((veh, dict(emulate_report_two_span=True)), (MovingForces((1e5, 2e5), (0.0, 6.0), 20.0), {})):
+    report_two_span = ModelOptions(axles_feel_nodal_deflections=False)
+    for load, model in ((veh, report_two_span), (MovingForces((1e5, 2e5), (0.0, 6.0), 20.0), None)):
         r = {
             m: simulate_continuous(
-                beam, load, HalfSineProfile(4, 0.5 * IN), solver=SolverSettings(step_solution=m, **kw)
+                beam, load, HalfSineProfile(4, 0.5 * IN), solver=SolverSettings(step_solution=m), model=model
             )
             for m in ("direct", "iteration")
         }
@@ -127,9 +129,15 @@ def test_axle_coefficients_equal_one_distribution_per_load(modal):
     QfB = np.zeros((S, n, na))
     HyB = np.zeros((S, na, n))
     Hpp = np.zeros((S, na, na))
-    B, QAB, QBB, JB = beam.modal_basis if modal else beam.nodal_basis
+    basis = beam.modal_basis if modal else beam.nodal_basis
+    B = basis.B
     md.crossing_axle_coefficients(
-        co.panel_lengths_m, co.node_x_m, *beam.panel_responses, QAB, QBB, JB, B, axle_x, True, Q, G, QfB, HyB, Hpp
+        md.Panels(co.panel_lengths_m, co.node_x_m),
+        beam.panel_responses,
+        basis,
+        axle_x,
+        True,
+        md.AxleCoefficients(Q, G, QfB, HyB, Hpp),
     )
     Bf = B[co.free]
     np.testing.assert_allclose(Q, Q0, atol=1e-12)
@@ -140,7 +148,7 @@ def test_axle_coefficients_equal_one_distribution_per_load(modal):
 
 
 def test_statics_kernel_equals_numpy():
-    from bridgevib.continuous._kernels.step import crossing_statics
+    from bridgevib.continuous._kernels.step import StaticCoefficients, Statics, crossing_statics
 
     beam = beam_preset("three-span 64-80-64")
     co = beam.coefficients
@@ -158,7 +166,8 @@ def test_statics_kernel_equals_numpy():
         np.empty((S, co.supports.size)),
         np.empty((S, co.supports.size)),
     ]
-    crossing_statics(Q, G, co.free, co.supports, co.J, co.R, beam.stiffness_inverse, Y, P, Pst, *out)
+    coeffs = StaticCoefficients(Q, G, co.free, co.supports, co.J, co.R, beam.stiffness_inverse)
+    crossing_statics(coeffs, Y, P, Pst, Statics(*out))
     Yst = np.linalg.solve(co.K, (Q[:, co.free, :] @ Pst).T).T
     yall = np.zeros((S, N + 1))
     yall[:, co.free] = Y
@@ -210,4 +219,4 @@ def test_plate_direct_solution_equals_the_report_iteration(wheels, surface):
         a = np.column_stack([res["direct"].history(q, k) for k in labs])
         ref = np.column_stack([res["iteration"].history(q, k) for k in labs])
         assert np.max(np.abs(a - ref)) < 1e-9 * np.max(np.abs(ref)), q
-    assert res["direct"].info["max_iterations_used"] == 1
+    assert res["direct"].info["iterations_max"] == 1

@@ -9,7 +9,8 @@ oscillating initial conditions (:mod:`.initial`); :func:`simulate_continuous`
 
 from .beam import BEAM_PRESETS, BeamCoefficients, ContinuousBeam, beam_preset, bpr_beam, three_span_bpr, two_span_bpr
 from .initial import SMOOTH, InitialConditions
-from .simulate import MovingForces, OutputRequest, crossing_steps_required, simulate_continuous
+from .model import ModelOptions
+from .simulate import Crossing, MovingForces, OutputRequest, check_crossing, prepare_crossing, simulate_continuous
 from .solver import SolverSettings
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 
@@ -25,7 +26,10 @@ __all__ = [
     "InitialConditions",
     "MovingForces",
     "OutputRequest",
-    "crossing_steps_required",
+    "check_crossing",
+    "prepare_crossing",
+    "Crossing",
+    "ModelOptions",
     "simulate_continuous",
     "SolverSettings",
     "VEHICLE_PRESETS",

@@ -191,7 +191,7 @@ class ContinuousBeam:
         (:func:`bridgevib.continuous._kernels.moment_distribution.panel_end_moment_responses`)."""
         c = self.coefficients
         N = c.node_x_m.size - 1
-        out = tuple(np.zeros((N + 1, N + 1)) for _ in range(4))
+        out = _md.PanelResponses(*(np.zeros((N + 1, N + 1)) for _ in range(4)))
         _md.panel_end_moment_responses(
             c.panel_lengths_m, c.distribution_right, c.carry_over_left, c.carry_over_right, *out
         )
@@ -205,7 +205,7 @@ class ContinuousBeam:
     def _basis(self, B):
         GA, GB, QA, QB = self.panel_responses
         J1 = self.coefficients.J / self.EI_N_m2
-        return B, QA @ B, QB @ B, J1 @ B
+        return _md.Basis(B, QA @ B, QB @ B, J1 @ B)
 
     @cached_property
     def nodal_basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

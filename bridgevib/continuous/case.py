@@ -13,11 +13,13 @@ import numpy as np
 from ..errors import InputError, check_choice, check_int, check_keys, check_positive, check_range
 from ..results import Result
 from ..sections import STEEL_MODULUS_PA
+from ..stepping import TimeSteps
 from ..surface import SurfaceProfile, surface_from_dict
 from ..units import FT, IN, KIP, MPH, G, parse_quantities, parse_quantity, quantity_keys
 from .beam import BEAM_PRESETS, ContinuousBeam, beam_preset, bpr_section_properties, shared_beam
 from .initial import InitialConditions
-from .simulate import OutputRequest, simulate_continuous
+from .model import ModelOptions
+from .simulate import OutputRequest, check_crossing, simulate_continuous
 from .solver import SolverSettings
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 
@@ -54,7 +56,8 @@ VEHICLE_KEYS = (
     | set(quantity_keys("axle_spacings", "length"))
 )
 INITIAL_KEYS = {"C", "theta_deg", "initial_friction_ratio"}
-SOLVER_KEYS = {"n_steps", "tolerance", "max_iterations", "auto_steps", "emulate_report_two_span", "step_solution"}
+SOLVER_KEYS = {"n_steps", "tolerance", "max_iterations", "auto_steps", "step_solution"}
+MODEL_KEYS = {"axles_feel_nodal_deflections"}
 OUTPUT_KEYS = {"sections_x_over_Lb", "units"}
 
 
@@ -220,6 +223,8 @@ class ContinuousCase:
     initial: InitialConditions
     solver: SolverSettings
     output: OutputRequest
+    model: ModelOptions
+    steps: TimeSteps  # decided once, by check_crossing, when the case is built
     units: str = "us"
     engine: str = "continuous"
 
@@ -231,6 +236,8 @@ class ContinuousCase:
             self.initial,
             self.solver,
             self.output,
+            self.model,
+            self.steps,
             raise_on_failure=raise_on_failure,
         )
 
@@ -275,7 +282,7 @@ class ContinuousCase:
         p["solver_tolerance"] = self.solver.tolerance
         p["solver_max_iterations"] = self.solver.max_iterations
         p["solver_auto_steps"] = self.solver.auto_steps
-        p["solver_emulate_report_two_span"] = self.solver.emulate_report_two_span
+        p["model_axles_feel_nodal_deflections"] = self.model.axles_feel_nodal_deflections
         p["solver_step_solution"] = self.solver.step_solution
         # speed parameter of Chapter VI: alpha = v T_b / 2L, L = longest span
         p["speed_parameter_alpha"] = v.speed_m_s / b.fundamental_frequency_hz / (2 * max(b.span_lengths_m))
@@ -300,6 +307,11 @@ def _build_initial(ini: dict, vehicle) -> InitialConditions:
     return initial
 
 
+def _build_model(m: dict) -> ModelOptions:
+    check_keys(m, MODEL_KEYS, "[model]")
+    return ModelOptions(**m)
+
+
 def _build_solver(sol: dict) -> SolverSettings:
     check_keys(sol, SOLVER_KEYS, "[solver]")
     return SolverSettings(**sol)
@@ -316,24 +328,10 @@ def build(d: dict, where: str = "case") -> ContinuousCase:
     check_keys(out, OUTPUT_KEYS, "[output]")
     units = check_choice("units", out.pop("units", "us"), ["us", "si"])
     output = OutputRequest(tuple(out.get("sections_x_over_Lb", ())))
-    if solver.emulate_report_two_span and len(beam.span_lengths_m) != 2:
-        raise InputError(
-            "emulate_report_two_span",
-            True,
-            f"used only with a two-span bridge (this one has {len(beam.span_lengths_m)} spans)",
-            "[solver]",
-        )
-    case = ContinuousCase(beam, vehicle, surface, initial, solver, output, units)
-    if not solver.auto_steps:
-        from ..errors import StabilityError
-        from .simulate import crossing_steps_required
-
-        need, T_min, T_total = crossing_steps_required(beam, vehicle)
-        if solver.n_steps < need:
-            raise StabilityError(
-                "n_steps",
-                solver.n_steps,
-                f">= {need} for dt <= 0.389 T_min = {0.389 * T_min:.4g} s; or set auto_steps = true",
-                "[solver]",
-            )
-    return case
+    model = _in_table("[model]", _build_model, dict(d.get("model", {})))
+    try:
+        steps = check_crossing(beam, vehicle, solver, model)
+    except InputError as e:
+        where = "[model]" if e.parameter in MODEL_KEYS else "[solver]"
+        raise type(e)(e.parameter, e.value, e.allowed, where) from None
+    return ContinuousCase(beam, vehicle, surface, initial, solver, output, model, steps, units)

@@ -1,11 +1,18 @@
 """The continuous-bridge engine: a lumped-mass continuous beam crossed by a one-, two- or
 three-axle vehicle (report section 2.3).
 
-:func:`simulate_continuous` validates and prepares arrays (coefficients of the beam, load
-coefficients for every axle at every step, the road profile under every axle), calls the
-Numba kernel :func:`bridgevib.continuous._kernels.step.integrate_crossing`, and evaluates
-moments, reactions and deflections by statics from the nodal deflections and the
-interacting forces (report: "by statics").
+A crossing runs in three parts, each a public function:
+
+* :func:`check_crossing` validates the combination of inputs and decides the time steps
+  (the stability bound dt <= 0.389 T_min, eq. 2-82) once;
+* :func:`prepare_crossing` builds what the step kernels see, grouped by concept (the
+  bridge, the axles' coupling to it at every step, the axles, the state at t = 0): the
+  coefficients of the beam, the load coefficients of every axle at every step and the road
+  profile under every axle;
+* :func:`simulate_continuous` integrates it (the Numba kernels of
+  :mod:`bridgevib.continuous._kernels.step`) and evaluates moments, reactions and
+  deflections by statics from the nodal deflections and the interacting forces (report:
+  "by statics").
 """
 
 from __future__ import annotations
@@ -17,19 +24,20 @@ import numpy as np
 
 from .._kernels import STEP_KERNEL_REPEATS
 from .._memo import Memo
-from ..errors import ConvergenceError, InputError, StabilityError, check_range
+from ..errors import ConvergenceError, InputError, check_range
 from ..results import Result
-from ..stepping import STABILITY_RATIO as STABILITY_FACTOR
+from ..stepping import TimeSteps, decide_steps
 from ..surface import LevelSurface, SurfaceProfile
 from ..units import G
 from ._kernels import moment_distribution as _md
 from ._kernels import step as _cs
 from .beam import ContinuousBeam
 from .initial import SMOOTH, InitialConditions
+from .model import COMPLETE, ModelOptions
 from .solver import SolverSettings
 from .vehicle import Vehicle
 
-__all__ = ["simulate_continuous", "OutputRequest", "MovingForces", "crossing_steps_required"]
+__all__ = ["simulate_continuous", "prepare_crossing", "check_crossing", "Crossing", "OutputRequest", "MovingForces"]
 
 
 @dataclass(frozen=True)
@@ -116,83 +124,126 @@ def _vehicle_arrays(vehicle: Vehicle, initial: InitialConditions):
     return _VEHICLE_ARRAYS.get((vehicle.key_without_speed(), initial), compute)
 
 
-def crossing_steps_required(beam: ContinuousBeam, vehicle) -> tuple[int, float, float]:
-    """Fewest steps allowed by dt <= 0.389 T_min (eq. 2-83); also T_min and crossing time."""
+def check_crossing(
+    beam: ContinuousBeam,
+    vehicle: Vehicle | MovingForces,
+    solver: SolverSettings | None = None,
+    model: ModelOptions | None = None,
+) -> TimeSteps:
+    """Validate a crossing's inputs together and decide its time steps, before any computing.
+
+    The one place of the continuous engine's checks that involve several inputs: the model
+    options against the bridge, and the stability bound dt <= 0.389 T_min (eq. 2-83) over the
+    crossing (front axle entering to last axle leaving), T_min the shortest natural period of
+    the bridge, the vehicle on its stiffest springs, and a tire spring on the lightest node.
+
+    Returns
+    -------
+    TimeSteps
+        N (``solver.n_steps``, or with ``auto_steps`` the fewest the bound allows), dt, the
+        crossing's duration, T_min and the steps the bound requires.
+
+    Raises
+    ------
+    InputError, StabilityError
+    """
+    solver = SolverSettings() if solver is None else solver
+    model = COMPLETE if model is None else model
+    if not isinstance(beam, ContinuousBeam):
+        raise InputError("beam", type(beam).__name__, "a ContinuousBeam")
+    if not isinstance(vehicle, (Vehicle, MovingForces)):
+        raise InputError("vehicle", type(vehicle).__name__, "a Vehicle or MovingForces")
+    model.check(len(beam.span_lengths_m))
     T_total = (beam.length_m + vehicle.length_m) / vehicle.speed_m_s
     T_min = 1.0 / _highest_frequency_hz(beam, vehicle)
-    return int(np.ceil(T_total / (STABILITY_FACTOR * T_min))), T_min, T_total
+    return decide_steps(solver.n_steps, solver.auto_steps, T_total, T_min)
 
 
-def simulate_continuous(
+@dataclass(frozen=True)
+class Crossing:
+    """What the step kernels of one crossing see (:func:`prepare_crossing`), SI.
+
+    Attributes
+    ----------
+    steps : TimeSteps
+        The time axis.
+    time_s, x_front_m : ndarray (S,)
+        Time and front-axle position at every instant (S = N + 1).
+    axle_x_m : ndarray (S, na)
+        Every axle's position.
+    basis : {"modal", "nodal"}
+        The bridge's coordinates: its mass-normalised modes (the direct solution) or its
+        free nodes (the report's iteration; the plain-NumPy baseline of the benchmarks).
+    stepping, bridge, coupling, axles, start
+        The kernels' inputs (:mod:`bridgevib.continuous._kernels.step`): the step settings;
+        the bridge (:class:`~bridgevib.continuous._kernels.step.NodalBridge` or
+        :class:`~bridgevib.continuous._kernels.step.ModalBridge`); the axles' coupling to
+        it at every step in ``basis`` coordinates; the axles; the state at t = 0.
+    statics : StaticCoefficients
+        The coefficients of the moments, reactions and static response at every instant.
+    modes : ndarray (n, n) or None
+        The mass-normalised mode shapes (columns) when ``basis`` is modal.
+    kernels_s : float
+        The time spent in the compiled kernels that built it, s.
+    """
+
+    steps: TimeSteps
+    time_s: np.ndarray
+    x_front_m: np.ndarray
+    axle_x_m: np.ndarray
+    basis: str
+    stepping: _cs.Stepping
+    bridge: _cs.NodalBridge | _cs.ModalBridge
+    coupling: _cs.Coupling
+    axles: _cs.Axles
+    start: _cs.Start
+    statics: _cs.StaticCoefficients
+    modes: np.ndarray | None
+    kernels_s: float
+
+
+def prepare_crossing(
     beam: ContinuousBeam,
     vehicle: Vehicle | MovingForces,
     surface: SurfaceProfile | None = None,
     initial: InitialConditions = SMOOTH,
     solver: SolverSettings | None = None,
-    output: OutputRequest | None = None,
-    raise_on_failure: bool = True,
-    _return_arrays: bool = False,
-) -> Result:
-    """Simulate one crossing of a continuous bridge.
+    model: ModelOptions | None = None,
+    steps: TimeSteps | None = None,
+    basis: str | None = None,
+) -> Crossing:
+    """The arrays of one crossing, as the step kernels see them (no integration).
 
     Parameters
     ----------
-    beam : ContinuousBeam
-        The bridge model (spans, panels, EI, mass, damping ratio c/c_r).
-    vehicle : Vehicle or MovingForces
-        The load unit; it moves left to right at ``vehicle.speed_m_s``.
-    surface : SurfaceProfile, optional
-        Road profile d_P (positive up); level if omitted.
-    initial : InitialConditions
-        Smooth or initially oscillating vehicle (eq. 4-2).
-    solver : SolverSettings
-        N, tolerance, iterations; the stability bound dt <= 0.389 T_min is checked.
-    output : OutputRequest
-        Extra sections (x/L_b) for deflection and moment.
-    raise_on_failure : bool
-        Raise :class:`ConvergenceError` when a step does not converge (default); otherwise
-        return a Result with ``success = False`` and the histories up to the failure.
+    beam, vehicle, surface, initial, solver, model
+        As in :func:`simulate_continuous`.
+    steps : TimeSteps, optional
+        The time steps decided by :func:`check_crossing` (a case carries them); decided here
+        when omitted.
+    basis : {"modal", "nodal"}, optional
+        The bridge's coordinates; default modal for ``step_solution = "direct"`` and nodal
+        for ``"iteration"``.  The nodal arrays are what the tests' slow reference solutions
+        and the benchmarks' plain-NumPy loop integrate.
 
     Returns
     -------
-    Result
-        Histories at the nodes ("node 1"...): acceleration, deflection, static_deflection,
-        moment, static_moment; at the supports ("support 1"...): moment, static_moment,
-        reaction, static_reaction; at each axle ("axle 1"...): interacting_force,
-        static_interacting_force; at the requested sections: deflection, static_deflection,
-        moment, static_moment.  ``x_over_Lb`` is the front-axle position over L_b.
+    Crossing
     """
     solver = SolverSettings() if solver is None else solver
-    output = OutputRequest() if output is None else output
-    if not isinstance(beam, ContinuousBeam):
-        raise InputError("beam", type(beam).__name__, "a ContinuousBeam")
-    if not isinstance(vehicle, (Vehicle, MovingForces)):
-        raise InputError("vehicle", type(vehicle).__name__, "a Vehicle or MovingForces")
-    if solver.emulate_report_two_span and len(beam.span_lengths_m) != 2:
-        raise InputError(
-            "emulate_report_two_span",
-            True,
-            f"used only with a two-span bridge (this one has {len(beam.span_lengths_m)} spans)",
-        )
+    model = COMPLETE if model is None else model
+    if steps is None:
+        steps = check_crossing(beam, vehicle, solver, model)
+    if basis is None:
+        basis = "modal" if solver.step_solution == "direct" else "nodal"
+    if basis not in ("modal", "nodal"):
+        raise InputError("basis", basis, "'modal' or 'nodal'")
     surface = (surface or LevelSurface()).bind(beam.span_lengths_m)
     rigid = isinstance(vehicle, MovingForces)
     n_ax = vehicle.n_axles
 
     # ------------------------------------------------------------- time axis
-    need, T_min, T_total = crossing_steps_required(beam, vehicle)
-    N = solver.n_steps
-    if need > N:
-        if solver.auto_steps:
-            N = need
-        else:
-            raise StabilityError(
-                "n_steps",
-                N,
-                f">= {need} for dt <= 0.389 T_min = {STABILITY_FACTOR * T_min:.4g} s "
-                f"(crossing {T_total:.4g} s, shortest period {T_min:.4g} s); "
-                "or set auto_steps = true",
-            )
-    dt = T_total / N
+    N, dt = steps.n_steps, steps.dt_s
     t = np.arange(N + 1) * dt
     x_front = vehicle.speed_m_s * t
     axle_x = x_front[:, None] - vehicle.axle_offsets_m[None, :]
@@ -216,136 +267,154 @@ def simulate_continuous(
     EI = beam.EI_N_m2
     Nn = co.node_x_m.size - 1
     S = N + 1
-    free, sup = co.free, co.supports
-    n = free.size
-    modal = solver.step_solution == "direct" and not _return_arrays
-    Qall = np.zeros((S, Nn + 1, n_ax))
-    Gall = np.zeros((S, Nn + 1, n_ax))
-    Qf = np.zeros((S, n, n_ax))  # generalised forces (nodal or modal) per unit axle load
-    Hy = np.zeros((S, n_ax, n))  # deflection under the axles per unit coordinate
-    Hpp = np.zeros((S, n_ax, n_ax))
-    GA, GB, QA, QB = beam.panel_responses
-    B, QAB, QBB, JB = beam.modal_basis if modal else beam.nodal_basis
-    # emulate_report_two_span: the report's two-span program, no nodal deflection under the axles
+    n = co.free.size
+    modal = basis == "modal"
+    out = _md.AxleCoefficients(
+        Q=np.zeros((S, Nn + 1, n_ax)),
+        G=np.zeros((S, Nn + 1, n_ax)),
+        QfB=np.zeros((S, n, n_ax)),  # generalised forces (nodal or modal) per unit axle load
+        HyB=np.zeros((S, n_ax, n)),  # deflection under the axles per unit coordinate
+        Hpp=np.zeros((S, n_ax, n_ax)),
+    )
     t_k = _time.perf_counter()
     _md.crossing_axle_coefficients(
-        co.panel_lengths_m,
-        co.node_x_m,
-        GA,
-        GB,
-        QA,
-        QB,
-        QAB,
-        QBB,
-        JB,
-        B,
+        _md.Panels(co.panel_lengths_m, co.node_x_m),
+        beam.panel_responses,
+        beam.modal_basis if modal else beam.nodal_basis,
         axle_x,
-        not solver.emulate_report_two_span,
-        Qall,
-        Gall,
-        Qf,
-        Hy,
-        Hpp,
+        model.axles_feel_nodal_deflections,
+        out,
     )
     kernels_wall = _time.perf_counter() - t_k
+    Hpp = out.Hpp
     Hpp /= EI
     dprof = np.ascontiguousarray(surface.elevation(axle_x))
-
-    # ---------------------------------------------------------- integrate
-    arrays = dict(
-        dt=dt,
-        m=co.masses_kg,
-        c=beam.dashpots_N_s_m,
-        K=co.K,
-        Bv=Bv,
-        Pst=Pst,
-        kt=kt,
-        ks=ks,
-        Fp=Fp,
-        Qf=Qf,
-        Hy=Hy,
-        Hpp=Hpp,
-        dprof=dprof,
-        rigid_forces=rigid,
-        y0=np.zeros(n),
-        v0=np.zeros(n),
-        z0=z0,
-        zd0=zd0,
-        ds0=ds0,
-        P0=P0,
-    )
-    if _return_arrays:
-        return arrays
-    # outputs of the step kernels: every entry is written
-    Z = np.empty((S, n_ax))
-    ZD = np.empty((S, n_ax))
-    ZDD = np.empty((S, n_ax))
-    P = np.empty((S, n_ax))
-    DS = np.empty((S, n_ax))
-    iters = np.zeros(S, dtype=np.int64)
-    if solver.step_solution == "iteration":
-        Y = np.zeros((S, n))
-        V = np.zeros((S, n))
-        A = np.zeros((S, n))
-        t0 = _time.perf_counter()
-        for _ in range(STEP_KERNEL_REPEATS):  # 1 but under the benchmark switch
-            status = _cs.integrate_crossing(
-                *arrays.values(), solver.tolerance, solver.max_iterations, Y, V, A, Z, ZD, ZDD, P, DS, iters
-            )
-        wall = _time.perf_counter() - t0
-    else:
+    coupling = _cs.Coupling(out.QfB, out.HyB, Hpp, dprof)
+    if modal:
         # mass-normalised modes: Phi^T M Phi = I, Phi^T K Phi = diag(lam); the dashpots are
         # mass-proportional (c_r = 2 zeta omega_1 m_r), so Phi^T C Phi = 2 zeta omega_1 I
         # Qf and Hy are modal here: Qm = Phi^T Qf, Hm = Hy Phi
         f_hz, Phi = beam.modes
-        lam = (2.0 * np.pi * f_hz) ** 2
-        cm = np.full(n, 4.0 * np.pi * beam.damping_ratio * f_hz[0])
-        Qm, Hm = Qf, Hy
-        Qh = np.empty((S, n))
-        QD = np.empty((S, n))
-        QDD = np.empty((S, n))
+        bridge = _cs.ModalBridge(
+            lam=(2.0 * np.pi * f_hz) ** 2, cm=np.full(n, 4.0 * np.pi * beam.damping_ratio * f_hz[0])
+        )
+    else:
+        Phi = None
+        bridge = _cs.NodalBridge(m=co.masses_kg, c=beam.dashpots_N_s_m, K=co.K)
+    statics = _cs.StaticCoefficients(out.Q, out.G, co.free, co.supports, co.J, co.R, beam.stiffness_inverse)
+    return Crossing(
+        steps=steps,
+        time_s=t,
+        x_front_m=x_front,
+        axle_x_m=axle_x,
+        basis=basis,
+        stepping=_cs.Stepping(float(dt), float(solver.tolerance), int(solver.max_iterations)),
+        bridge=bridge,
+        coupling=coupling,
+        axles=_cs.Axles(Bv, Pst, kt, ks, Fp, bool(rigid)),
+        start=_cs.Start(np.zeros(n), np.zeros(n), z0, zd0, ds0, P0),
+        statics=statics,
+        modes=Phi,
+        kernels_s=kernels_wall,
+    )
+
+
+def simulate_continuous(
+    beam: ContinuousBeam,
+    vehicle: Vehicle | MovingForces,
+    surface: SurfaceProfile | None = None,
+    initial: InitialConditions = SMOOTH,
+    solver: SolverSettings | None = None,
+    output: OutputRequest | None = None,
+    model: ModelOptions | None = None,
+    steps: TimeSteps | None = None,
+    raise_on_failure: bool = True,
+) -> Result:
+    """Simulate one crossing of a continuous bridge.
+
+    Parameters
+    ----------
+    beam : ContinuousBeam
+        The bridge model (spans, panels, EI, mass, damping ratio c/c_r).
+    vehicle : Vehicle or MovingForces
+        The load unit; it moves left to right at ``vehicle.speed_m_s``.
+    surface : SurfaceProfile, optional
+        Road profile d_P (positive up); level if omitted.
+    initial : InitialConditions
+        Smooth or initially oscillating vehicle (eq. 4-2).
+    solver : SolverSettings
+        N, tolerance, iterations, the step solution.
+    output : OutputRequest
+        Extra sections (x/L_b) for deflection and moment.
+    model : ModelOptions, optional
+        The coupling of the axles to the bridge (default: complete).
+    steps : TimeSteps, optional
+        The time steps decided by :func:`check_crossing` (a case carries them, so that the
+        checks run once); decided here when omitted, with the stability bound
+        dt <= 0.389 T_min.
+    raise_on_failure : bool
+        Raise :class:`ConvergenceError` when a step does not converge (default); otherwise
+        return a Result with ``success = False`` and the histories up to the failure.
+
+    Returns
+    -------
+    Result
+        Histories at the nodes ("node 1"...): acceleration, deflection, static_deflection,
+        moment, static_moment; at the supports ("support 1"...): moment, static_moment,
+        reaction, static_reaction; at each axle ("axle 1"...): interacting_force,
+        static_interacting_force; at the requested sections: deflection, static_deflection,
+        moment, static_moment.  ``x_over_Lb`` is the front-axle position over L_b.
+    """
+    solver = SolverSettings() if solver is None else solver
+    output = OutputRequest() if output is None else output
+    cr = prepare_crossing(beam, vehicle, surface, initial, solver, model, steps)
+    N, dt = cr.steps.n_steps, cr.steps.dt_s
+    t, x_front, axle_x = cr.time_s, cr.x_front_m, cr.axle_x_m
+    Pst = cr.axles.Pst
+    n_ax = vehicle.n_axles
+    co = beam.coefficients
+    EI = beam.EI_N_m2
+    Nn = co.node_x_m.size - 1
+    S = N + 1
+    free, sup = co.free, co.supports
+    n = free.size
+    kernels_wall = cr.kernels_s
+
+    # ---------------------------------------------------------- integrate
+    # outputs of the step kernels: every entry is written
+    axle_out = _cs.AxleHistories(
+        Z=np.empty((S, n_ax)),
+        ZD=np.empty((S, n_ax)),
+        ZDD=np.empty((S, n_ax)),
+        P=np.empty((S, n_ax)),
+        DS=np.empty((S, n_ax)),
+        iters=np.zeros(S, dtype=np.int64),
+    )
+    if cr.basis == "nodal":
+        hist_out = _cs.BridgeHistories(np.zeros((S, n)), np.zeros((S, n)), np.zeros((S, n)))
+        t0 = _time.perf_counter()
+        for _ in range(STEP_KERNEL_REPEATS):  # 1 but under the benchmark switch
+            status = _cs.integrate_crossing(cr.stepping, cr.bridge, cr.coupling, cr.axles, cr.start, hist_out, axle_out)
+        wall = _time.perf_counter() - t0
+        Y, A = hist_out.q, hist_out.qdd
+    else:
+        hist_out = _cs.BridgeHistories(np.empty((S, n)), np.empty((S, n)), np.empty((S, n)))
         GQ = np.empty((S, n, n_ax))
         Wm = np.empty((S, n_ax, n_ax))
         t_k = _time.perf_counter()
-        _cs.modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, Wm)
+        _cs.modal_step_matrices(dt, cr.bridge, cr.coupling, cr.axles.Bv, GQ, Wm)
         kernels_wall += _time.perf_counter() - t_k
+        steps_m = _cs.ModalSteps(GQ, cr.coupling.H, Wm, cr.coupling.dprof)
         t0 = _time.perf_counter()
         for _ in range(STEP_KERNEL_REPEATS):  # 1 but under the benchmark switch
             status = _cs.integrate_crossing_modal(
-                dt,
-                lam,
-                cm,
-                GQ,
-                Hm,
-                Wm,
-                Bv,
-                Pst,
-                kt,
-                ks,
-                Fp,
-                dprof,
-                rigid,
-                np.zeros(n),
-                np.zeros(n),
-                z0,
-                zd0,
-                ds0,
-                P0,
-                solver.tolerance,
-                solver.max_iterations,
-                Qh,
-                QD,
-                QDD,
-                Z,
-                ZD,
-                ZDD,
-                P,
-                DS,
-                iters,
+                cr.stepping, cr.bridge, steps_m, cr.axles, cr.start, hist_out, axle_out
             )
         wall = _time.perf_counter() - t0
-        Y = Qh @ Phi.T
-        A = QDD @ Phi.T
+        Phi = cr.modes
+        Y = hist_out.q @ Phi.T
+        A = hist_out.qdd @ Phi.T
+    P, Z, iters = axle_out.P, axle_out.Z, axle_out.iters
     last = S if status == 0 else status
     message = "The crossing was integrated to the end."
     if status != 0:
@@ -366,16 +435,17 @@ def simulate_continuous(
 
     # ------------------------------------------------------------ statics
     Pst_hist = np.broadcast_to(Pst, (S, n_ax))
-    y_st = np.empty((S, n))
-    BM = np.empty((S, Nn + 1))
-    BM_st = np.empty((S, Nn + 1))
-    Rs = np.empty((S, sup.size))
-    Rs_st = np.empty((S, sup.size))
-    t_k = _time.perf_counter()
-    _cs.crossing_statics(
-        Qall, Gall, free, sup, co.J, co.R, beam.stiffness_inverse, Y, P, Pst, y_st, BM, BM_st, Rs, Rs_st
+    st = _cs.Statics(
+        Yst=np.empty((S, n)),
+        BM=np.empty((S, Nn + 1)),
+        BM_st=np.empty((S, Nn + 1)),
+        Rs=np.empty((S, sup.size)),
+        Rs_st=np.empty((S, sup.size)),
     )
+    t_k = _time.perf_counter()
+    _cs.crossing_statics(cr.statics, Y, P, Pst, st)
     kernels_wall += _time.perf_counter() - t_k
+    y_st, BM, BM_st, Rs, Rs_st = st
     node_lab, sup_lab = beam.node_labels, beam.support_labels
     axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
     hist = {
@@ -416,12 +486,12 @@ def simulate_continuous(
     info = {
         "n_steps": int(N),
         "dt_s": float(dt),
-        "crossing_time_s": float(T_total),
+        "crossing_time_s": float(cr.steps.duration_s),
         "bridge_length_m": beam.length_m,
         "frequencies_hz": freqs[: min(6, freqs.size)].tolist(),
         "fundamental_frequency_hz": float(freqs[0]),
-        "shortest_period_s": float(T_min),
-        "steps_required": int(need),
+        "shortest_period_s": float(cr.steps.shortest_period_s),
+        "steps_required": int(cr.steps.steps_required),
         "iterations_max": int(iters.max()),
         "iterations_mean": float(iters[1:last].mean()) if last > 1 else 0.0,
         "kernel_wall_time_s": wall,  # the step loop
@@ -429,7 +499,7 @@ def simulate_continuous(
         "n_coordinates": int(n),
         "n_axles": int(n_ax),
         "static_axle_loads_N": [float(p) for p in Pst],
-        "emulate_report_two_span": bool(solver.emulate_report_two_span),
+        "axles_feel_nodal_deflections": bool(model is None or model.axles_feel_nodal_deflections),
     }
     if STEP_KERNEL_REPEATS != 1:
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS

@@ -4,13 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import check_int, check_positive
+from ..errors import InputError, check_int, check_positive
 
-__all__ = ["SolverSettings", "STABILITY_FACTOR"]
-
-#: The linear-acceleration iteration converges for dt <= 0.389 T_min (eq. 2-82;
-#: exactly sqrt(6)/(2 pi) = 0.3898 for the fixed-point iteration of a linear system).
-STABILITY_FACTOR = 0.389
+__all__ = ["SolverSettings"]
 
 
 @dataclass(frozen=True)
@@ -31,14 +27,8 @@ class SolverSettings:
         Iterations allowed per step before the step is declared non-convergent (for
         ``"direct"``: trials of the axles' stick/slip pattern).
     auto_steps : bool
-        If the stability bound dt <= 0.389 T_min asks for more steps than ``n_steps``,
-        use that many instead of raising.
-    emulate_report_two_span : bool
-        Continuous engine, two-span bridges only: reproduce what the report's two-span
-        program evidently did (docs/continuous_model.md, "Two-span bridges"): the axles do
-        not feel the bridge's nodal deflections (the chord and nodal-moment parts of y_P in
-        eq. 2-77 are dropped; the bending of the loaded panel under the axle forces is
-        kept).  Off by default: the physically complete coupling.
+        If the stability bound dt <= 0.389 T_min (:mod:`bridgevib.stepping`) asks for more
+        steps than ``n_steps``, use the fewest it allows instead of raising.
     step_solution : {"direct", "iteration"}
         Continuous engine: how each step's equations are solved.  ``"iteration"`` is the
         report's procedure (steps 1-5: the nodes, then the axles, one at a time with the
@@ -52,19 +42,13 @@ class SolverSettings:
     tolerance: float = 1e-10
     max_iterations: int = 200
     auto_steps: bool = False
-    emulate_report_two_span: bool = False
     step_solution: str = "direct"
 
     def __post_init__(self):
         check_int("n_steps", self.n_steps, lo=10, hi=5_000_000)
         check_positive("tolerance", self.tolerance)
         check_int("max_iterations", self.max_iterations, lo=1, hi=100000)
-        for name in ("auto_steps", "emulate_report_two_span"):
-            if not isinstance(getattr(self, name), bool):
-                from ..errors import InputError
-
-                raise InputError(name, getattr(self, name), "true or false")
+        if not isinstance(self.auto_steps, bool):
+            raise InputError("auto_steps", self.auto_steps, "true or false")
         if self.step_solution not in ("direct", "iteration"):
-            from ..errors import InputError
-
             raise InputError("step_solution", self.step_solution, "'direct' or 'iteration'")

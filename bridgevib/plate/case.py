@@ -9,17 +9,17 @@ Schema and a complete example: ``docs/plate_case.md``.  Tables: ``[bridge]`` and
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ConvergenceError, InputError, check_choice, check_keys
+from ..errors import InputError, check_choice, check_keys
 from ..results import Result
+from ..stepping import TimeSteps
 from ..surface import SurfaceProfile, surface_from_dict
 from ..units import FT, IN, KIP, MPH, parse_quantities, parse_quantity, quantity_keys
 from .bridge import PlateBridge, bpr_bridge, five_girder_bridge
 from .dimensionless import PlateParameters
-from .simulate import simulate_plate
+from .simulate import check_crossing, simulate_plate
 from .solver import PlateSolver
 from .vehicle import TIRE_STIFFNESS_N_M, PlateVehicle
 
@@ -308,6 +308,7 @@ class PlateCase:
     vehicle: PlateVehicle
     surface: SurfaceProfile | tuple
     solver: PlateSolver
+    steps: TimeSteps  # decided once, by check_crossing, when the case is built
     dimensionless: PlateParameters | None = None
     units: str = "us"
     name: str = ""
@@ -316,24 +317,13 @@ class PlateCase:
     def run(self, raise_on_failure: bool = True) -> Result:
         """Simulate the crossing; with ``raise_on_failure=False`` a failed step gives a Result
         with status 1 and the message instead of a ConvergenceError."""
-        try:
-            if self.dimensionless is not None:
-                return simulate_plate(self.dimensionless, solver=self.solver)
-            return simulate_plate(self.bridge, self.vehicle, self.surface, self.solver)
-        except ConvergenceError as e:
-            if raise_on_failure:
-                raise
-            import numpy as np
-
-            return Result(
-                engine="plate",
-                time_s=np.zeros(0),
-                x_over_Lb=np.zeros(0),
-                histories={},
-                info={},
-                status=1,
-                message=str(e),
+        if self.dimensionless is not None:
+            return simulate_plate(
+                self.dimensionless, solver=self.solver, steps=self.steps, raise_on_failure=raise_on_failure
             )
+        return simulate_plate(
+            self.bridge, self.vehicle, self.surface, self.solver, steps=self.steps, raise_on_failure=raise_on_failure
+        )
 
     def parameters(self) -> dict:
         """Flat canonical inputs (SI; the unit in every key), JSON-serialisable scalars."""
@@ -438,8 +428,7 @@ def build(d: dict, where: str = "case") -> PlateCase:
                     t, d[t], "absent when a [dimensionless] table is given (its roughness is e and m1)", where
                 )
         dp = _build_dimensionless(d["dimensionless"])
-        bridge, vehicle, surfs, _ = dp.to_dimensional()
-        case = PlateCase(bridge, vehicle, surfs, solver, dp, units, name)
+        bridge, vehicle, surface, _ = dp.to_dimensional()
     else:
         for t in ("bridge", "vehicle"):
             if t not in d:
@@ -447,27 +436,9 @@ def build(d: dict, where: str = "case") -> PlateCase:
         bridge = _build_bridge(d["bridge"])
         vehicle = _build_vehicle(d["vehicle"], bridge)
         surface = surface_from_dict(dict(d.get("surface", {"type": "level"})))
-        case = PlateCase(bridge, vehicle, surface, solver, None, units, name)
-    _check_steps(case)
-    return case
-
-
-def _check_steps(case: PlateCase):
-    """Reject a too long time step before computing (unless auto_steps)."""
-    from ..errors import StabilityError
-    from ..stepping import STABILITY_RATIO
-    from .simulate import highest_frequency_rad_s
-
-    s = case.solver
-    if s.auto_steps:
-        return
-    T = case.bridge.span_m / case.vehicle.speed_m_s
-    Tmin = 2 * math.pi / highest_frequency_rad_s(case.bridge, case.vehicle, s.n1)
-    need = int(math.ceil(T / (STABILITY_RATIO * Tmin)))
-    if s.n_steps < need:
-        raise StabilityError(
-            "n_steps",
-            s.n_steps,
-            f">= {need} for dt <= {STABILITY_RATIO} T_min = {STABILITY_RATIO * Tmin:.4g} s; or set auto_steps = true",
-            "[solver]",
-        )
+        dp = None
+    try:
+        steps = check_crossing(bridge, vehicle, solver)
+    except InputError as e:
+        raise type(e)(e.parameter, e.value, e.allowed, "[solver]") from None
+    return PlateCase(bridge, vehicle, surface, solver, steps, dp, units, name)

@@ -32,40 +32,31 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
+from .._kernels import STEP_KERNEL_REPEATS
 from .._memo import Memo, fields_except
-from ..errors import ConvergenceError, InputError, StabilityError
+from ..errors import ConvergenceError, InputError
 from ..results import Result
-from ..stepping import STABILITY_RATIO
+from ..stepping import TimeSteps, decide_steps
 from ..surface import LevelSurface, SurfaceProfile
 from ..units import G
+from ._kernels.step import Histories, Path, Stepping, System, integrate_plate, integrate_plate_direct
 from .bridge import PlateBridge
 from .dimensionless import PlateParameters
 from .matrices import _influence, mass_matrix, natural_frequencies_Hz, stiffness_matrix, y_functions
 from .solver import PlateSolver
 from .vehicle import PlateVehicle
 
-__all__ = ["simulate_plate", "highest_frequency_rad_s"]
+__all__ = ["simulate_plate", "check_crossing", "coupled_system", "highest_frequency_rad_s"]
 
 
 # --------------------------------------------------------------------------- simulation
-@dataclass(frozen=True)
-class _System:
-    Mb: np.ndarray
-    Kb: np.ndarray
-    Yw: np.ndarray
-    kw: np.ndarray
-    mw: np.ndarray
-    Pst: np.ndarray
-    arm: np.ndarray
-    Mv: float
-    Mr: float
-
-
-def _system(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> _System:
+def coupled_system(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> System:
+    """The coupled system the step kernels integrate (:class:`~bridgevib.plate._kernels.step.System`):
+    the bridge's generalised mass and stiffness in ``n1`` functions Y_s, the wheels (Y_s at
+    their paths, tire springs, unsprung masses, static loads, roll arms) and the sprung mass."""
     nw = vehicle.n_wheels
     W = vehicle.axle_load_N
     Mv = vehicle.sprung_mass_kg
@@ -78,7 +69,7 @@ def _system(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> _System:
     else:
         arm = np.zeros(1)
         Mr = 1.0  # no roll coordinate (u'' = 0)
-    return _System(
+    return System(
         mass_matrix(bridge, n1),
         stiffness_matrix(bridge, 1, n1),
         y_functions(n1, vehicle.wheel_eta),
@@ -86,8 +77,8 @@ def _system(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> _System:
         mw,
         Pst,
         arm,
-        Mv,
-        Mr,
+        float(Mv),
+        float(Mr),
     )
 
 
@@ -106,7 +97,7 @@ _HIGHEST_FREQUENCY = Memo()
 
 
 def _highest_frequency_uncached(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> float:
-    s = _system(bridge, vehicle, n1)
+    s = coupled_system(bridge, vehicle, n1)
     nb = s.Mb.shape[0]
     best = 0.0
     for S in np.sin(np.pi * np.linspace(0.0, 0.5, 11)):
@@ -138,8 +129,45 @@ def _surfaces(surface, vehicle: PlateVehicle, L: float):
     return surfs
 
 
+def check_crossing(bridge: PlateBridge, vehicle: PlateVehicle, solver: PlateSolver | None = None) -> TimeSteps:
+    """Validate a crossing's inputs together and decide its time steps, before any computing.
+
+    The one place of the plate engine's checks that involve several inputs: the stability
+    bound dt <= 0.389 T_min over the crossing (the axle from x = 0 to x = L), T_min the
+    shortest period of the coupled system in ``solver.n1`` functions
+    (:func:`highest_frequency_rad_s`).
+
+    Returns
+    -------
+    TimeSteps
+        N (``solver.n_steps``, or with ``auto_steps`` the fewest the bound allows), dt, the
+        crossing's duration, T_min and the steps the bound requires.
+
+    Raises
+    ------
+    InputError, StabilityError
+    """
+    solver = PlateSolver() if solver is None else solver
+    if not isinstance(solver, PlateSolver):
+        raise InputError("solver", solver, "a PlateSolver")
+    if not isinstance(bridge, PlateBridge):
+        raise InputError("bridge", bridge, "a PlateBridge or PlateParameters")
+    if not isinstance(vehicle, PlateVehicle):
+        raise InputError("vehicle", vehicle, "a PlateVehicle")
+    T = bridge.span_m / vehicle.speed_m_s
+    T_min = 2 * math.pi / highest_frequency_rad_s(bridge, vehicle, solver.n1)
+    return decide_steps(solver.n_steps, solver.auto_steps, T, T_min)
+
+
 def simulate_plate(
-    bridge, vehicle: PlateVehicle | None = None, surface=None, solver: PlateSolver | None = None, *, initial_state=None
+    bridge,
+    vehicle: PlateVehicle | None = None,
+    surface=None,
+    solver: PlateSolver | None = None,
+    *,
+    initial_state=None,
+    steps: TimeSteps | None = None,
+    raise_on_failure: bool = True,
 ) -> Result:
     """Crossing of a simple-span multi-girder bridge by a single axle (sec. 2.2.3).
 
@@ -158,6 +186,13 @@ def simulate_plate(
     initial_state : tuple (q0, qd0), optional
         Initial generalised coordinates [a_-1..., z, u] (m) and rates (m/s); default
         the static equilibrium (all zero) of the report.
+    steps : TimeSteps, optional
+        The time steps decided by :func:`check_crossing` (a case carries them, so that the
+        checks run once); decided here when omitted.
+    raise_on_failure : bool
+        Raise :class:`ConvergenceError` when a step fails (default); otherwise return a
+        Result with ``success = False``, the message, and the histories up to the failure
+        (NaN after it).
 
     Returns
     -------
@@ -175,11 +210,8 @@ def simulate_plate(
     StabilityError
         Time step longer than 0.389 T_min of the highest mode retained.
     ConvergenceError
-        A step whose iteration did not converge.
+        A step whose iteration did not converge (with ``raise_on_failure``).
     """
-    from .._kernels import STEP_KERNEL_REPEATS
-    from ._kernels.step import integrate_plate, integrate_plate_direct
-
     solver = PlateSolver() if solver is None else solver
     if not isinstance(solver, PlateSolver):
         raise InputError("solver", solver, "a PlateSolver")
@@ -194,30 +226,17 @@ def simulate_plate(
         raise InputError("bridge", bridge, "a PlateBridge or PlateParameters")
     if not isinstance(vehicle, PlateVehicle):
         raise InputError("vehicle", vehicle, "a PlateVehicle")
+    if steps is None:
+        steps = check_crossing(bridge, vehicle, solver)
     L, v = bridge.span_m, vehicle.speed_m_s
     surfs = _surfaces(surface, vehicle, L)
-    n1, N = solver.n1, solver.n_steps
-    T = L / v
-    omega_max = highest_frequency_rad_s(bridge, vehicle, n1)
-    T_min = 2 * math.pi / omega_max
-    needed = int(math.ceil(T / (STABILITY_RATIO * T_min)))
-    if needed > N:
-        if solver.auto_steps:
-            # twice the bound: at the bound itself the iteration ratio (omega dt)^2 / 6 -> 1
-            N = 2 * needed
-        else:
-            raise StabilityError(
-                "n_steps",
-                N,
-                f">= {needed} for the highest mode retained (T_min = {T_min:.4g} s; "
-                f"dt = {T / N:.4g} s must be <= {STABILITY_RATIO} T_min)",
-                "simulate_plate",
-            )
-    s = _system(bridge, vehicle, n1)
+    n1, N = solver.n1, steps.n_steps
+    T = steps.duration_s
+    s = coupled_system(bridge, vehicle, n1)
     nb = n1
     nq = nb + 2
     nw = vehicle.n_wheels
-    dt = T / N
+    dt = steps.dt_s
     t = np.arange(N + 1) * dt
     tau = np.clip(t / T, 0.0, 1.0)
     tau[-1] = 1.0
@@ -232,76 +251,68 @@ def simulate_plate(
         w1dd[:, j] = -v * v * np.asarray(sf.curvature(x), dtype=float)
     if not (np.all(np.isfinite(w1)) and np.all(np.isfinite(w1dd))):
         raise InputError("surface", surface, "a profile with finite elevation and curvature on the bridge")
-    q = np.zeros((N + 1, nq))
-    qd = np.zeros((N + 1, nq))
+    out = Histories(
+        q=np.zeros((N + 1, nq)),
+        qd=np.zeros((N + 1, nq)),
+        qdd=np.zeros((N + 1, nq)),
+        P=np.zeros((N + 1, nw)),
+        iters=np.zeros(N + 1, dtype=np.int64),
+    )
     if initial_state is not None:
         q0, qd0 = (np.asarray(a, dtype=float) for a in initial_state)
         if q0.shape != (nq,) or qd0.shape != (nq,):
             raise InputError("initial_state", initial_state, f"two arrays of length {nq}")
-        q[0], qd[0] = q0, qd0
-    qdd = np.zeros((N + 1, nq))
-    P = np.zeros((N + 1, nw))
-    iters = np.zeros(N + 1, dtype=np.int64)
+        out.q[0], out.qd[0] = q0, qd0
     # absolute floor of the step test: tolerance x the acceleration the axle load would give
     # to the whole bridge plus vehicle (a crawling vehicle has q'' ~ 0 within round-off)
     a_ref = vehicle.axle_load_N / (bridge.mass_per_length_kg_m * L + vehicle.axle_load_N / G)
+    stepping = Stepping(float(dt), float(solver.tolerance), float(solver.tolerance * a_ref), int(solver.max_iterations))
+    path = Path(S, Sd, Sdd, w1, w1dd)
+    kernel = integrate_plate_direct if solver.step_solution == "direct" else integrate_plate
     t0 = time.perf_counter()
     for _ in range(STEP_KERNEL_REPEATS):  # 1 but under the benchmark switch
-        if solver.step_solution == "direct":
-            status = integrate_plate_direct(
-                s.Mb, s.Kb, s.Yw, s.kw, s.mw, s.Pst, s.arm, s.Mv, s.Mr, S, Sd, Sdd, w1, w1dd, dt, q, qd, qdd, P, iters
-            )
-        else:
-            status = integrate_plate(
-                s.Mb,
-                s.Kb,
-                s.Yw,
-                s.kw,
-                s.mw,
-                s.Pst,
-                s.arm,
-                s.Mv,
-                s.Mr,
-                S,
-                Sd,
-                Sdd,
-                w1,
-                w1dd,
-                dt,
-                solver.tolerance,
-                solver.tolerance * a_ref,
-                solver.max_iterations,
-                q,
-                qd,
-                qdd,
-                P,
-                iters,
-            )
+        status = kernel(s, path, stepping, out)
     kernel_wall = time.perf_counter() - t0
-    if status != 0 and solver.step_solution == "direct":
-        raise ConvergenceError(
-            f"simulate_plate: the step matrix of step {status} (x/L = {tau[status]:.4f}) is singular"
-        )
+    qdd, P, iters = out.qdd, out.P, out.iters
+    message = "The crossing was integrated to the end."
     if status != 0:
-        raise ConvergenceError(
-            f"simulate_plate: the iteration of step {status} (x/L = {tau[status]:.4f}) did not converge "
-            f"to tolerance {solver.tolerance:g} in {solver.max_iterations} iterations; "
-            f"increase n_steps or max_iterations"
-        )
+        if solver.step_solution == "direct":
+            message = f"simulate_plate: the step matrix of step {status} (x/L = {tau[status]:.4f}) is singular"
+        else:
+            message = (
+                f"simulate_plate: the iteration of step {status} (x/L = {tau[status]:.4f}) did not converge "
+                f"to tolerance {solver.tolerance:g} in {solver.max_iterations} iterations; "
+                f"increase n_steps or max_iterations"
+            )
+        if raise_on_failure:
+            raise ConvergenceError(message)
+    last = N + 1 if status == 0 else status
     hist = _responses(bridge, vehicle, solver, s, tau, qdd, P)
+    if status != 0:
+        for _, vals in hist.values():
+            vals[last:] = np.nan
     info = {
-        "f_b_Hz": bridge.beam_frequency_Hz,
-        "f_v_Hz": vehicle.frequency_Hz,
-        "bridge_frequencies_Hz": natural_frequencies_Hz(bridge, n1).tolist(),
-        "bridge_weight_N": bridge.weight_N,
+        # the keys both engines give
         "n_steps": int(N),
         "dt_s": dt,
-        "T_min_s": T_min,
-        "max_iterations_used": int(iters.max()),
-        "iterations_mean": float(iters[1:].mean()) if N > 0 else 0.0,
-        "kernel_wall_time_s": kernel_wall,
-        "n_bridge_coordinates": int(s.Mb.shape[0]),
+        "crossing_time_s": float(T),
+        "shortest_period_s": float(steps.shortest_period_s),
+        "steps_required": int(steps.steps_required),
         "step_solution": solver.step_solution,
+        "iterations_max": int(iters[:last].max()),
+        "iterations_mean": float(iters[1:last].mean()) if last > 1 else 0.0,
+        "kernel_wall_time_s": kernel_wall,  # the step loop
+        "kernels_wall_time_s": kernel_wall,  # every compiled kernel of the call
+        "fundamental_frequency_hz": bridge.beam_frequency_Hz,  # f_b of eq. 2-44
+        "frequencies_hz": natural_frequencies_Hz(bridge, n1).tolist(),  # the bridge alone, n1 functions
+        "bridge_length_m": float(L),
+        "n_coordinates": int(s.Mb.shape[0]),
+        "n_axles": 1,
+        # the plate engine's own
+        "vehicle_frequency_hz": vehicle.frequency_Hz,
+        "bridge_weight_N": bridge.weight_N,
+        "n_wheels": int(nw),
+        "static_wheel_loads_N": [float(p) for p in s.Pst],
         "section_x_over_L": solver.section_x_over_L,
         "m0": solver.m0,
         "n0": solver.n0,
@@ -329,10 +340,12 @@ def simulate_plate(
     if w0 is not None:
         a = hist["acceleration"]
         hist["acceleration_dimensionless"] = (a[0], a[1] / (w0 * (v / L) ** 2))
-    return Result(engine="plate", time_s=t, x_over_Lb=tau, histories=hist, info=info)
+    return Result(
+        engine="plate", time_s=t, x_over_Lb=tau, histories=hist, info=info, status=int(status != 0), message=message
+    )
 
 
-def _responses(bridge, vehicle, solver, s: _System, tau, qdd, P) -> dict:
+def _responses(bridge, vehicle, solver, s: System, tau, qdd, P) -> dict:
     """Girder responses at the section from the wheel forces and inertia forces (eqs. 2-51..2-57)."""
     nb = s.Mb.shape[0]
     xo = solver.section_x_over_L

@@ -31,7 +31,8 @@ TWO = {
     "engine": "continuous",
     "bridge": {"preset": "two-span 60-60", "damping_ratio": 0.02},
     "vehicle": {"preset": "HS20-44", "speed_mph": 60.0},
-    "solver": {"n_steps": 2000, "emulate_report_two_span": True},
+    "solver": {"n_steps": 2000},
+    "model": {"axles_feel_nodal_deflections": False},
 }
 
 

@@ -18,8 +18,51 @@ Because the effective stiffnesses already contain the rest of the beam, one pass
 distribution and carry-over per unbalanced joint is exact (no iteration).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
+
+
+class Panels(NamedTuple):
+    """The beam's panels: h (N+1,) the length of panel r (h[0] unused), node_x (N+1,) the
+    panel points' positions from the first abutment."""
+
+    h: np.ndarray
+    node_x: np.ndarray
+
+
+class PanelResponses(NamedTuple):
+    """Nodal moments GA, GB and reactions QA, QB (N+1, N+1) of the held beam for a unit
+    fixed-end moment at the left (A) or right (B) end of each panel, distributed
+    (:func:`panel_end_moment_responses`)."""
+
+    GA: np.ndarray
+    GB: np.ndarray
+    QA: np.ndarray
+    QB: np.ndarray
+
+
+class Basis(NamedTuple):
+    """The coordinates of the nodal deflections y = B c: B (N+1, nb) with zero rows at the
+    supports (the free nodes, or the modes), and QA B, QB B, J B (N+1, nb)."""
+
+    B: np.ndarray
+    QAB: np.ndarray
+    QBB: np.ndarray
+    JB: np.ndarray
+
+
+class AxleCoefficients(NamedTuple):
+    """Filled by :func:`crossing_axle_coefficients` for every step: Q, G (S, N+1, na)
+    reactions and nodal moments per unit axle load with the nodes held; QfB (S, nb, na)
+    generalised forces; HyB (S, na, nb) and Hpp (S, na, na) deflections under the axles."""
+
+    Q: np.ndarray
+    G: np.ndarray
+    QfB: np.ndarray
+    HyB: np.ndarray
+    Hpp: np.ndarray
 
 
 @njit(cache=True)
@@ -212,8 +255,12 @@ def panel_end_moment_responses(h, d, cof_L, cof_R, GA, GB, QA, QB):
 
 
 @njit(cache=True)
-def crossing_axle_coefficients(h, node_x, GA, GB, QA, QB, QAB, QBB, JB, B, axle_x, couple_nodes, Q, G, QfB, HyB, Hpp):
+def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, out):
     """Everything the step loop needs about where the axles are, for every step (EI = 1).
+
+    ``panels`` (:class:`Panels`), ``responses`` (:class:`PanelResponses`), ``basis``
+    (:class:`Basis`), ``axle_x`` (S, na) the axles' positions, ``out``
+    (:class:`AxleCoefficients`).
 
     Q[s, r, i], G[s, r, i]: reactions and nodal moments at nodes 0..N for a unit load at
     axle i, all nodes held (as :func:`unit_load_coefficients` gives for one load); GA, GB, QA, QB from
@@ -233,6 +280,10 @@ def crossing_axle_coefficients(h, node_x, GA, GB, QA, QB, QAB, QBB, JB, B, axle_
     Panels are found by walking forward from the previous step's panel (the axles move
     forward).  Axles off the bridge (x <= 0 or x >= L_b) get zero coefficients.
     """
+    h, node_x = panels.h, panels.node_x
+    GA, GB, QA, QB = responses.GA, responses.GB, responses.QA, responses.QB
+    B, QAB, QBB, JB = basis.B, basis.QAB, basis.QBB, basis.JB
+    Q, G, QfB, HyB, Hpp = out.Q, out.G, out.QfB, out.HyB, out.Hpp
     n_s = axle_x.shape[0]
     n_ax = axle_x.shape[1]
     N = h.shape[0] - 1

@@ -7,12 +7,136 @@ t_s, sweep the nodes one at a time (eq. 2-61, latest values), then the axles one
 than the tolerance.
 
 Units SI; deflections y, z positive downward; forces P positive pressing on the bridge.
+
+The entry kernels take their arrays grouped by concept, as the typed named tuples below
+(Numba compiles them as records): the step settings, the bridge (nodal or modal), the
+coupling of the axles to the bridge at every step, the axles, the state at t = 0, and the
+histories the kernel fills.  Shapes: n bridge coordinates (free nodes or modes), na axles,
+S = n_steps + 1 instants.
 """
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from ..._kernels.linalg import lu_factor, lu_solve
+
+
+class Stepping(NamedTuple):
+    """The time step dt (s), the tolerance of a step and the most iterations (``"iteration"``)
+    or stick/slip trials (``"direct"``) allowed per step."""
+
+    dt: float
+    tolerance: float
+    max_iterations: int
+
+
+class NodalBridge(NamedTuple):
+    """The lumped beam in nodal coordinates: masses m (n,), dashpots c (n,), stiffness K (n, n)."""
+
+    m: np.ndarray
+    c: np.ndarray
+    K: np.ndarray
+
+
+class ModalBridge(NamedTuple):
+    """The lumped beam in its mass-normalised modes: omega^2 lam (n,) and the modal damping
+    cm (n,) (mass-proportional dashpots: cm_k = 2 zeta omega_1)."""
+
+    lam: np.ndarray
+    cm: np.ndarray
+
+
+class Coupling(NamedTuple):
+    """The axles on the bridge at every instant, in the bridge's coordinates (nodal or modal):
+    Q (S, n, na) generalised force per unit axle load; H (S, na, n) deflection under each axle
+    per unit coordinate; Hpp (S, na, na) per unit axle force (the loaded panel's bending);
+    dprof (S, na) road profile under each axle, positive up."""
+
+    Q: np.ndarray
+    H: np.ndarray
+    Hpp: np.ndarray
+    dprof: np.ndarray
+
+
+class ModalSteps(NamedTuple):
+    """What every step of the modal solution needs that the motion does not change
+    (:func:`modal_step_matrices`): GQ (S, n, na), Hm (S, na, n), W (S, na, na), dprof (S, na)."""
+
+    GQ: np.ndarray
+    Hm: np.ndarray
+    W: np.ndarray
+    dprof: np.ndarray
+
+
+class Axles(NamedTuple):
+    """The vehicle at its axles: Bv (na, na) = (g/W) A^-1, static loads Pst, tire springs kt,
+    suspension springs ks, friction limits Fp (na,); ``rigid``: constant forces, no vehicle."""
+
+    Bv: np.ndarray
+    Pst: np.ndarray
+    kt: np.ndarray
+    ks: np.ndarray
+    Fp: np.ndarray
+    rigid: bool
+
+
+class Start(NamedTuple):
+    """The state at t = 0: bridge coordinates q and rates qd (n,); per axle the displacement z,
+    rate zd, suspension deformation ds and force P (na,)."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    z: np.ndarray
+    zd: np.ndarray
+    ds: np.ndarray
+    P: np.ndarray
+
+
+class BridgeHistories(NamedTuple):
+    """Bridge coordinates, rates and accelerations (S, n), filled by the step kernels."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+class AxleHistories(NamedTuple):
+    """Per axle (S, na): displacement Z, rate ZD, acceleration ZDD, force P, suspension
+    deformation DS; and the iterations (or trials) of every step, iters (S,)."""
+
+    Z: np.ndarray
+    ZD: np.ndarray
+    ZDD: np.ndarray
+    P: np.ndarray
+    DS: np.ndarray
+    iters: np.ndarray
+
+
+class StaticCoefficients(NamedTuple):
+    """The statics of the crossing: Qall, Gall (S, N+1, na) reactions and moments per unit axle
+    load with the nodes held; the free nodes and the supports; J, R (N+1, N+1) nodal moments
+    and reactions per unit nodal deflection; Kinv (n, n) the free nodes' flexibility."""
+
+    Qall: np.ndarray
+    Gall: np.ndarray
+    free: np.ndarray
+    supports: np.ndarray
+    J: np.ndarray
+    R: np.ndarray
+    Kinv: np.ndarray
+
+
+class Statics(NamedTuple):
+    """Filled by :func:`crossing_statics`: Yst (S, n) static deflections under Pst; BM, BM_st
+    (S, N+1) nodal moments; Rs, Rs_st (S, n_sup) support reactions."""
+
+    Yst: np.ndarray
+    BM: np.ndarray
+    BM_st: np.ndarray
+    Rs: np.ndarray
+    Rs_st: np.ndarray
 
 
 @njit(cache=True)
@@ -33,8 +157,11 @@ def friction_force(u, ds_old, Pst, kt, ks, Fp):
 
 
 @njit(cache=True)
-def _initial_axle_state(z0, zd0, ds0, P0, Bv, Pst, rigid_forces, Z, ZD, ZDD, P, DS):
+def _initial_axle_state(start, axles, out):
     """Row 0 of the per-axle histories; z''(0) = -Bv (P(0) - Pst) (0 for rigid forces)."""
+    z0, zd0, ds0, P0 = start.z, start.zd, start.ds, start.P
+    Bv, Pst, rigid_forces = axles.Bv, axles.Pst, axles.rigid
+    Z, ZD, ZDD, P, DS = out.Z, out.ZD, out.ZDD, out.P, out.DS
     na = z0.shape[0]
     for i in range(na):
         Z[0, i] = z0[i]
@@ -57,49 +184,24 @@ def linear_acceleration(q0, qd0, qdd0, qdd1, dt):
 
 
 @njit(cache=True)
-def integrate_crossing(
-    dt,
-    m,
-    c,
-    K,
-    Bv,
-    Pst,
-    kt,
-    ks,
-    Fp,
-    Qf,
-    Hy,
-    Hpp,
-    dprof,
-    rigid_forces,
-    y0,
-    v0,
-    z0,
-    zd0,
-    ds0,
-    P0,
-    tol,
-    max_iter,
-    Y,
-    V,
-    A,
-    Z,
-    ZD,
-    ZDD,
-    P,
-    DS,
-    iters,
-):
+def integrate_crossing(stepping, bridge, coupling, axles, start, out, axle_out):
     """Integrate the crossing; fill the histories in place.
 
-    Shapes: n free nodes, na axles, S = n_steps + 1 instants.
-    m, c (n,); K (n, n); Bv (na, na) = (g/W) A^-1; Pst, kt, ks, Fp (na,);
-    Qf (S, n, na) nodal reactions per unit axle load; Hy (S, na, n) and Hpp (S, na, na)
-    deflection under each axle per unit nodal deflection / axle load; dprof (S, na)
-    road profile (positive up) under each axle.  ``rigid_forces``: the axles are constant
-    forces P0 (no vehicle dynamics).  Returns 0 on success or (s + 1) for the step s -> s+1
-    that failed to converge.
+    ``stepping`` (:class:`Stepping`), ``bridge`` (:class:`NodalBridge`), ``coupling``
+    (:class:`Coupling`, nodal: Q the nodal reactions per unit axle load, H the deflection
+    under each axle per unit nodal deflection), ``axles`` (:class:`Axles`; ``rigid``: the
+    axles are constant forces P(0), no vehicle dynamics), ``start`` (:class:`Start`), and the
+    outputs ``out`` (:class:`BridgeHistories`: Y, V, A) and ``axle_out``
+    (:class:`AxleHistories`).  Returns 0 on success or (s + 1) for the step s -> s+1 that
+    failed to converge.
     """
+    dt, tol, max_iter = stepping.dt, stepping.tolerance, stepping.max_iterations
+    m, c, K = bridge.m, bridge.c, bridge.K
+    Qf, Hy, Hpp, dprof = coupling.Q, coupling.H, coupling.Hpp, coupling.dprof
+    Bv, Pst, kt, ks, Fp, rigid_forces = axles.Bv, axles.Pst, axles.kt, axles.ks, axles.Fp, axles.rigid
+    y0, v0 = start.q, start.qd
+    Y, V, A = out.q, out.qd, out.qdd
+    Z, ZD, ZDD, P, DS, iters = axle_out.Z, axle_out.ZD, axle_out.ZDD, axle_out.P, axle_out.DS, axle_out.iters
     S = Qf.shape[0]
     n = m.shape[0]
     na = Pst.shape[0]
@@ -107,7 +209,7 @@ def integrate_crossing(
     for r in range(n):
         Y[0, r] = y0[r]
         V[0, r] = v0[r]
-    _initial_axle_state(z0, zd0, ds0, P0, Bv, Pst, rigid_forces, Z, ZD, ZDD, P, DS)
+    _initial_axle_state(start, axles, axle_out)
     for r in range(n):
         f = -c[r] * V[0, r]
         for j in range(n):
@@ -198,14 +300,18 @@ def integrate_crossing(
 
 
 @njit(cache=True)
-def modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, W):
+def modal_step_matrices(dt, bridge, coupling, Bv, GQ, W):
     """The parts of every step's equations that do not depend on the motion (see
     :func:`integrate_crossing_modal`), for all steps at once; fill GQ and W in place.
+    ``bridge``: :class:`ModalBridge`; ``coupling``: :class:`Coupling` in modal coordinates
+    (Qm = Phi^T Qf, Hm = Hy Phi).
 
     GQ[s, k, i] = g_k Qm[s, k, i], g_k = 1 / (1 + cm_k dt/2 + lam_k dt^2/6): the modal
     acceleration at t_s per unit force at axle i.  W[s, i, j] = -(dt^2/6) (Bv + Hm GQ)[i, j]
     - Hpp[s, i, j]: the tire shortening at axle i per unit force at axle j.
     """
+    lam, cm = bridge.lam, bridge.cm
+    Qm, Hm, Hpp = coupling.Q, coupling.H, coupling.Hpp
     S = Qm.shape[0]
     n = lam.shape[0]
     na = Bv.shape[0]
@@ -226,38 +332,7 @@ def modal_step_matrices(dt, lam, cm, Qm, Hm, Hpp, Bv, GQ, W):
 
 
 @njit(cache=True)
-def integrate_crossing_modal(
-    dt,
-    lam,
-    cm,
-    GQ,
-    Hm,
-    W,
-    Bv,
-    Pst,
-    kt,
-    ks,
-    Fp,
-    dprof,
-    rigid_forces,
-    q0,
-    qd0,
-    z0,
-    zd0,
-    ds0,
-    P0,
-    tol,
-    max_iter,
-    Q,
-    QD,
-    QDD,
-    Z,
-    ZD,
-    ZDD,
-    P,
-    DS,
-    iters,
-):
+def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_out):
     """Integrate the crossing with each step's equations solved directly; fill in place.
 
     The same equations as :func:`integrate_crossing` (linear acceleration, eqs. 2-79 and
@@ -277,11 +352,19 @@ def integrate_crossing_modal(
     the forces agree with the return map to ``tol`` x max(Pst) (each trial counts as an
     iteration).
 
-    Shapes: n modes, na axles, S instants.  lam, cm (n,) omega^2 and modal damping;
-    Hm (S, na, n) = Hy Phi; other inputs as in :func:`integrate_crossing`.  Outputs are
-    modal (Q, QD, QDD) and per axle.  Returns 0 on success or (s + 1) for the step
-    s -> s+1 whose stick/slip pattern did not settle.
+    ``stepping`` (:class:`Stepping`), ``bridge`` (:class:`ModalBridge`), ``steps``
+    (:class:`ModalSteps`), ``axles``, ``start`` (modal q, qd) as in
+    :func:`integrate_crossing`.  Outputs are modal, ``out`` (:class:`BridgeHistories`: Q, QD,
+    QDD), and per axle, ``axle_out``.  Returns 0 on success or (s + 1) for the step s -> s+1
+    whose stick/slip pattern did not settle.
     """
+    dt, tol, max_iter = stepping.dt, stepping.tolerance, stepping.max_iterations
+    lam, cm = bridge.lam, bridge.cm
+    GQ, Hm, W, dprof = steps.GQ, steps.Hm, steps.W, steps.dprof
+    Bv, Pst, kt, ks, Fp, rigid_forces = axles.Bv, axles.Pst, axles.kt, axles.ks, axles.Fp, axles.rigid
+    q0, qd0, P0 = start.q, start.qd, start.P
+    Q, QD, QDD = out.q, out.qd, out.qdd
+    Z, ZD, ZDD, P, DS, iters = axle_out.Z, axle_out.ZD, axle_out.ZDD, axle_out.P, axle_out.DS, axle_out.iters
     S = GQ.shape[0]
     n = lam.shape[0]
     na = Pst.shape[0]
@@ -307,7 +390,7 @@ def integrate_crossing_modal(
     for k in range(n):
         Q[0, k] = q0[k]
         QD[0, k] = qd0[k]
-    _initial_axle_state(z0, zd0, ds0, P0, Bv, Pst, rigid_forces, Z, ZD, ZDD, P, DS)
+    _initial_axle_state(start, axles, axle_out)
     # q''(0) = Qm(0) P - cm q' - lam q, with Qm = GQ / g
     for k in range(n):
         f = -cm[k] * QD[0, k] - lam[k] * Q[0, k]
@@ -412,7 +495,7 @@ def integrate_crossing_modal(
 
 
 @njit(cache=True)
-def crossing_statics(Qall, Gall, free, sup, J, R, Kinv, Y, P, Pst, Yst, BM, BM_st, Rs, Rs_st):
+def crossing_statics(coeffs, Y, P, Pst, out):
     """Moments and reactions by statics at every instant, and the static response; in place.
 
     Qall, Gall (S, N+1, na): reactions and moments per unit axle load with the nodes held;
@@ -421,8 +504,12 @@ def crossing_statics(Qall, Gall, free, sup, J, R, Kinv, Y, P, Pst, Yst, BM, BM_s
     P (S, na) axle forces.  Outputs: Yst (S, n) static deflections under Pst;
     BM, BM_st (S, N+1) nodal moments; Rs, Rs_st (S, n_sup) support reactions.
 
-    The sums run column by column (r innermost), so that the additions are independent.
+    ``coeffs``: :class:`StaticCoefficients`; ``out``: :class:`Statics`.  The sums run column
+    by column (r innermost), so that the additions are independent.
     """
+    Qall, Gall, free, sup = coeffs.Qall, coeffs.Gall, coeffs.free, coeffs.supports
+    J, R, Kinv = coeffs.J, coeffs.R, coeffs.Kinv
+    Yst, BM, BM_st, Rs, Rs_st = out.Yst, out.BM, out.BM_st, out.Rs, out.Rs_st
     S = Qall.shape[0]
     N1 = Qall.shape[1]
     na = Qall.shape[2]

@@ -16,14 +16,71 @@ interacting force of wheel j is P_j = R_j - m_j S Y_j.a''.  The step is the
 report's linear-acceleration scheme (eqs. 2-49, 2-50) iterated per steps 1-5 of
 section 2.2.3 until the change of every second derivative is below ``tol``
 times the largest second derivative (or an absolute floor ``atol``).
+
+The entry kernels take their arrays grouped by concept, as the typed named tuples below:
+the coupled system, the axle's path over the bridge at every step, the step settings, and
+the histories the kernel fills.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from ..._kernels.linalg import lu_factor, lu_solve
+
+
+class System(NamedTuple):
+    """The coupled bridge-vehicle system: the bridge's generalised mass Mb (kg) and stiffness
+    Kb (N/m) (nb, nb); Yw (nw, nb) Y_s at the wheel paths; per wheel the tire stiffness kw
+    (N/m), unsprung mass mw (kg), static load Pst (N) and roll arm ratio arm (nw,); the
+    sprung mass Mv (kg) and roll mass Mr = J / r_ref^2 (kg)."""
+
+    Mb: np.ndarray
+    Kb: np.ndarray
+    Yw: np.ndarray
+    kw: np.ndarray
+    mw: np.ndarray
+    Pst: np.ndarray
+    arm: np.ndarray
+    Mv: float
+    Mr: float
+
+
+class Path(NamedTuple):
+    """The axle's path at every instant (N+1,): the shape value S = sin(pi v t / L) and its
+    first and second time derivatives Sd, Sdd; (N+1, nw) the surface deviation w1 (m, down)
+    under each wheel and its second time derivative w1dd (m/s^2)."""
+
+    S: np.ndarray
+    Sd: np.ndarray
+    Sdd: np.ndarray
+    w1: np.ndarray
+    w1dd: np.ndarray
+
+
+class Stepping(NamedTuple):
+    """The time step dt (s); for the iteration its relative tolerance, absolute floor atol
+    (m/s^2) and the most iterations per step (the direct solution uses dt only)."""
+
+    dt: float
+    tolerance: float
+    atol: float
+    max_iterations: int
+
+
+class Histories(NamedTuple):
+    """Filled by the step kernels: q, qd, qdd (N+1, nb+2) the coordinates [a..., z, u], their
+    rates and accelerations (row 0 of q and qd holds the initial state); P (N+1, nw) the
+    interacting forces (N); iters (N+1,) the iterations of every step."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    P: np.ndarray
+    iters: np.ndarray
 
 
 @njit(cache=True)
@@ -117,29 +174,27 @@ def _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q
 
 
 @njit(cache=True)
-def integrate_plate(
-    Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, dt, tol, atol, max_iter, q, qd, qdd, P, iters
-):
+def integrate_plate(system, path, stepping, out):
     """Integrate the crossing step by step (report sec. 2.2.3, steps 1-5).
 
     Parameters
     ----------
-    Mb, Kb : (nb, nb) bridge generalised mass (kg) and stiffness (N/m).
-    Yw : (nw, nb) Y_s at the wheel paths.  kw, mw, Pst, arm : (nw,) tire
-        stiffness (N/m), unsprung mass (kg), static wheel load (N), roll arm ratio.
-    Mv, Mr : sprung mass (kg) and roll mass J / r_ref^2 (kg).
-    S, Sd, Sdd : (N+1,) shape value sin(pi v t/L) and its 1st/2nd time derivatives.
-    w1, w1dd : (N+1, nw) surface deviation (m, down) under each wheel and its
-        second time derivative (m/s^2).
-    dt : time step (s).  tol, atol, max_iter : iteration control.
-    q, qd : (N+1, nb+2) with the initial state in row 0; filled.  qdd : filled.
-    P : (N+1, nw) interacting forces (N), filled.  iters : (N+1,) iterations used.
+    system : System
+    path : Path
+    stepping : Stepping
+        dt, and the iteration's control: relative tolerance, absolute floor, most iterations.
+    out : Histories
+        q, qd with the initial state in row 0; filled.
 
     Returns
     -------
     int
         0 when every step converged, else the index (>= 1) of the failing step.
     """
+    Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr = system
+    S, Sd, Sdd, w1, w1dd = path
+    dt, tol, atol, max_iter = stepping
+    q, qd, qdd, P, iters = out
     nb = Mb.shape[0]
     nw = Yw.shape[0]
     nq = nb + 2
@@ -207,7 +262,7 @@ def integrate_plate(
 
 
 @njit(cache=True)
-def integrate_plate_direct(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, dt, q, qd, qdd, P, iters):
+def integrate_plate_direct(system, path, stepping, out):
     """Integrate the crossing with each step's equations solved directly (no iteration).
 
     The same equations and step as :func:`integrate_plate`.  The right-hand side is
@@ -215,9 +270,13 @@ def integrate_plate_direct(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1,
     rhs = f - Kt q - Ct q' (Kt, Ct and f depend on S, S', S'' and the surface there), and
     linear acceleration gives q = qb + dt^2/6 q'', q' = vb + dt/2 q'' (qb, vb from the
     start of the step), so q'' solves (M + dt^2/6 Kt + dt/2 Ct) q'' = f - Kt qb - Ct vb:
-    one LU per step.  Inputs and outputs as :func:`integrate_plate` (``iters`` = 1).
-    Returns 0, or the index of a step whose matrix is singular.
+    one LU per step.  Inputs and outputs as :func:`integrate_plate` (``iters`` = 1; of
+    ``stepping`` only dt is used).  Returns 0, or the index of a step whose matrix is singular.
     """
+    Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr = system
+    S, Sd, Sdd, w1, w1dd = path
+    dt = stepping.dt
+    q, qd, qdd, P, iters = out
     nb = Mb.shape[0]
     nw = Yw.shape[0]
     nq = nb + 2
