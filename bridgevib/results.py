@@ -10,8 +10,13 @@ Sign convention (the report's): deflection and acceleration positive downward;
 interacting forces positive when they press on the bridge; moments positive
 sagging.
 
-A *signed peak* is the value of largest magnitude with its sign, and the
-``x_over_Lb`` at which it occurs (first occurrence on ties).
+A *signed peak* is the value of largest magnitude with its sign (first occurrence on ties);
+the peak tables give, beside each quantity's peak, the time at which it occurs
+(``<quantity>_time_s_at_peak``) and where the front axle was then
+(``<quantity>_front_axle_x_over_Lb_at_peak``: the front axle's position over L_b, not the
+location's; with several vehicles, vehicle 1's, and
+``<quantity>_vehicle_<k>_front_axle_x_over_Lb_at_peak`` for the others).  Where a location
+is, its coordinates, are the columns of :attr:`Result.location_info`.
 """
 
 from __future__ import annotations
@@ -109,6 +114,12 @@ class Result:
         0 = converged over the whole crossing; 1 = a step did not converge.
     message : str
         Human-readable outcome.
+    front_axle_x_over_Lb : ndarray, shape (n, n_vehicles), optional
+        With several vehicles: each vehicle's front-axle position over L_b (column 0 is
+        ``x_over_Lb``).  None for one vehicle.
+    location_info : dict
+        ``location -> {column: value}``: where each location is (its coordinates, with the
+        unit in every column name), given by the engine; the peak tables carry these columns.
     """
 
     engine: str
@@ -118,6 +129,8 @@ class Result:
     info: Mapping[str, Any] = field(default_factory=dict)
     status: int = 0
     message: str = "The crossing was integrated to the end."
+    front_axle_x_over_Lb: np.ndarray | None = None
+    location_info: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -143,7 +156,8 @@ class Result:
 
     # ------------------------------------------------------------------ tables
     def peaks(self, units: str = "si") -> pd.DataFrame:
-        """One row per output location: signed peaks of every quantity, with x/L_b.
+        """One row per output location: signed peaks of every quantity, each with the time at
+        which it occurs and where the front axle was then (x/L_b).
 
         For quantities that have a crawl companion (deflection, moment, reaction,
         interacting force) the peak crawl value and the dynamic increment
@@ -155,9 +169,8 @@ class Result:
     def peak_columns(self, units: str = "si", timings: dict | None = None) -> tuple[list[str], dict[str, list]]:
         """The values of :meth:`peaks` column by column, without a DataFrame: (locations,
         {column: one value per location}), NaN where a location lacks the quantity.  What a
-        sweep writes for every case.  With a
-        ``timings`` dict, the time spent in the compiled peak kernel is added to its
-        ``"kernel_s"``."""
+        sweep writes for every case.  With a ``timings`` dict, the time spent in the compiled
+        peak kernel is added to its ``"kernel_s"``."""
         locs: dict[str, int] = {}
         for labels, _ in self.histories.values():
             for loc in labels:
@@ -165,23 +178,35 @@ class Result:
                     locs[loc] = len(locs)
         nl = len(locs)
         cols: dict[str, Any] = {}
+        if self.location_info:
+            keys = list(dict.fromkeys(k for info in self.location_info.values() for k in info))
+            for k in keys:
+                cols[k] = np.array([self.location_info.get(loc, {}).get(k) for loc in locs], dtype=object)
+        fronts = self.front_axle_x_over_Lb
+        n_veh = 1 if fronts is None else fronts.shape[1]
         tk = 0.0
         for q, (labels, values) in self.histories.items():
             t0 = time.perf_counter()
             pk, idx = signed_peaks(values)
             tk += time.perf_counter() - t0
-            xo = np.where(idx >= 0, self.x_over_Lb[np.maximum(idx, 0)], np.nan)
+            at = np.maximum(idx, 0)
+            found = idx >= 0
             f = _factor(q, units)
-            if len(labels) == nl and all(locs[l] == j for j, l in enumerate(labels)):
-                v, x = pk * f, xo
-            else:
-                pos = [locs[l] for l in labels]
-                v = np.full(nl, np.nan)
-                x = np.full(nl, np.nan)
-                v[pos] = pk * f
-                x[pos] = xo
-            cols[column_name(q, units)] = v
-            cols[f"{q}_x_over_Lb"] = x
+            positions = [(f"{q}_time_s_at_peak", self.time_s), (f"{q}_front_axle_x_over_Lb_at_peak", self.x_over_Lb)]
+            positions += [(f"{q}_vehicle_{k + 1}_front_axle_x_over_Lb_at_peak", fronts[:, k]) for k in range(1, n_veh)]
+            same = len(labels) == nl and all(locs[lab] == j for j, lab in enumerate(labels))
+            pos = None if same else [locs[lab] for lab in labels]
+
+            def place(v, pos=pos):
+                if pos is None:
+                    return v
+                out = np.full(nl, np.nan)
+                out[pos] = v
+                return out
+
+            cols[column_name(q, units)] = place(pk * f)
+            for name, series in positions:
+                cols[name] = place(np.where(found, series[at], np.nan))
         for q, qs in STATIC_OF.items():
             cq, cs = column_name(q, units), column_name(qs, units)
             if cq in cols and cs in cols:
@@ -218,10 +243,10 @@ class Result:
         labels, values = self.histories[quantity]
         f = _factor(quantity, units)
         col = column_name(quantity, units)
-        lines = [f"{'location':<16}{col:>22}{'x/L_b':>8}"]
+        lines = [f"{'location':<16}{col:>22}{'front axle x/L_b at peak':>26}"]
         for j, loc in enumerate(labels):
             v, i = signed_peak(values[:, j])
-            lines.append(f"{loc:<16}{v * f:>22.4g}{self.x_over_Lb[i]:>8.2f}")
+            lines.append(f"{loc:<16}{v * f:>22.4g}{self.x_over_Lb[i]:>26.2f}")
         return "\n".join(lines)
 
     def to_parquet(

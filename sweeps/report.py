@@ -69,7 +69,7 @@ def varying_inputs(df: pd.DataFrame) -> list[str]:
     """Input columns (not results, not ids) that take more than one value."""
     cols = []
     for c in df.columns:
-        if c in _ID or c.startswith(_RESULT_PREFIXES) or c.endswith("_x_over_Lb"):
+        if c in _ID or c.startswith(_RESULT_PREFIXES) or c.endswith(("_x_over_Lb_at_peak", "_time_s_at_peak")):
             continue
         if df[c].nunique(dropna=True) > 1:
             cols.append(c)
@@ -90,7 +90,7 @@ def comfort_summary(df: pd.DataFrame) -> pd.DataFrame:
                 "engine": r.get("engine", ""),
                 "worst_location": r["location"],
                 "acceleration_in_s2": r["acceleration_in_s2"],
-                "x_over_Lb": r.get("acceleration_x_over_Lb", np.nan),
+                "x_over_Lb": r.get("acceleration_front_axle_x_over_Lb_at_peak", np.nan),
                 "comfort_band": r.get("comfort_band", ""),
                 "exceeds_comfort_limit": bool(r.get("exceeds_comfort_limit", False)),
             }

@@ -35,7 +35,7 @@ __all__ = [
 ID_COLUMNS = ["case_index", "case_id", "study", "engine"]
 DERIVED_COLUMNS = ["acceleration_in_s2", "comfort_band", "exceeds_comfort_limit"]
 STATUS_COLUMNS = ["status", "error_type", "error", "wall_time_s", "kernel_time_s"]
-ALWAYS_FLOAT = ["acceleration_m_s2", "acceleration_x_over_Lb", "acceleration_in_s2"]
+ALWAYS_FLOAT = ["acceleration_m_s2", "acceleration_front_axle_x_over_Lb_at_peak", "acceleration_in_s2"]
 
 
 # ---------------------------------------------------------------------- builder
@@ -195,7 +195,7 @@ def _failed_row(head: dict, error_type: str, message: str, wall: float) -> dict:
         {
             "location": None,
             "acceleration_m_s2": math.nan,
-            "acceleration_x_over_Lb": math.nan,
+            "acceleration_front_axle_x_over_Lb_at_peak": math.nan,
             "acceleration_in_s2": math.nan,
             "comfort_band": None,
             "exceeds_comfort_limit": None,

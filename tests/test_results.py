@@ -42,7 +42,7 @@ def test_peaks_table_units_and_increments():
         },
     )
     p = r.peaks("si").set_index("location").loc["node 1"]
-    assert p["acceleration_m_s2"] == -0.5 and p["acceleration_x_over_Lb"] == 0.5
+    assert p["acceleration_m_s2"] == -0.5 and p["acceleration_front_axle_x_over_Lb_at_peak"] == 0.5
     assert p["deflection_dynamic_increment"] == pytest.approx(0.02 / 0.016 - 1)
     us = r.peaks("us").set_index("location").loc["node 1"]
     assert us["acceleration_in_s2"] == pytest.approx(-0.5 / 0.0254)
@@ -89,7 +89,7 @@ def test_peaks_follow_their_definition_for_both_engines(engine):
             for j, loc in enumerate(labels):
                 v, i = signed_peak(values[:, j])
                 assert got.loc[loc, column_name(q, units)] == v * _factor(q, units)
-                assert got.loc[loc, f"{q}_x_over_Lb"] == r.x_over_Lb[i]
+                assert got.loc[loc, f"{q}_front_axle_x_over_Lb_at_peak"] == r.x_over_Lb[i]
                 n_checked += 1
         for q, qs in STATIC_OF.items():
             if q not in r.histories or qs not in r.histories:

@@ -58,7 +58,7 @@ def test_mixed_engines_numbers_are_the_engines_and_failures_recorded(tmp_path):
         assert list(rows["location"]) == list(ref["location"])
         for col in (
             "acceleration_m_s2",
-            "acceleration_x_over_Lb",
+            "acceleration_front_axle_x_over_Lb_at_peak",
             "deflection_m",
             "moment_N_m",
             "deflection_dynamic_increment",

@@ -39,7 +39,7 @@ def grid(tmp_path: Path, text: str = GRID, name: str = "toy.toml") -> Path:
 
 VALUE_COLS = [
     "acceleration_m_s2",
-    "acceleration_x_over_Lb",
+    "acceleration_front_axle_x_over_Lb_at_peak",
     "deflection_m",
     "static_deflection_m",
     "deflection_dynamic_increment",
