@@ -15,7 +15,7 @@ def _cmd_run(args) -> int:
     from .case import build_case, load_case
 
     d = load_case(args.case)
-    case = build_case(d, where=str(args.case))
+    case = build_case(d, str(args.case))
     res = case.run(raise_on_failure=False)
     units = args.units or getattr(case, "units", "us")
     stem = Path(args.case).stem

@@ -33,7 +33,7 @@ import pandas as pd
 from ._kernels import peaks as _peaks
 from .units import OUTPUT_UNITS
 
-__all__ = ["Result", "QUANTITIES", "signed_peak", "column_name"]
+__all__ = ["OutputRequest", "Result", "QUANTITIES", "signed_peak", "column_name"]
 
 # quantity -> physical dimension used for its unit (see units.OUTPUT_UNITS)
 QUANTITIES: dict[str, str] = {
@@ -92,6 +92,23 @@ def signed_peak(values: np.ndarray) -> tuple[float, int]:
         return float("nan"), -1
     i = int(np.nanargmax(np.abs(v)))
     return float(v[i]), i
+
+
+@dataclass(frozen=True)
+class OutputRequest:
+    """What is reported beyond each engine's own locations: sections, as fractions of the
+    bridge length (x / L_b; for a simple span, x / L).  The continuous engine adds them to its
+    nodes and supports; the plate engine reports its girders at each of them (default the
+    midspan, 0.5)."""
+
+    sections_x_over_Lb: tuple = ()
+
+    def __post_init__(self):
+        from .errors import check_range
+
+        for s in self.sections_x_over_Lb:
+            check_range("sections_x_over_Lb", s, 0.0, 1.0)
+        object.__setattr__(self, "sections_x_over_Lb", tuple(float(s) for s in self.sections_x_over_Lb))
 
 
 @dataclass(frozen=True)

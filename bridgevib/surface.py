@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import schema as _schema
 from .errors import InputError, check_finite, check_int, check_nonnegative, check_positive
 
 __all__ = [
@@ -43,6 +44,8 @@ __all__ = [
     "ISO8608Profile",
     "ISO8608_GD_N0",
     "surface_from_dict",
+    "surface_from_values",
+    "SURFACE_TABLE",
 ]
 
 #: ISO 8608 classes: geometric mean of Gd(n0) in m^3 (n0 = 0.1 cycle/m)
@@ -335,35 +338,130 @@ class ISO8608Profile(SurfaceProfile):
         return d
 
 
-def surface_from_dict(d: dict, where: str = "[surface]") -> SurfaceProfile:
-    """Build a profile from a case-file table (see the README's schema)."""
-    from .units import parse_quantity
+#: The ``[surface]`` table of a case file (both engines): ``type`` chooses the profile.
+SURFACE_TABLE = _schema.Table(
+    "surface",
+    (
+        _schema.Key(
+            "type",
+            "the road profile: level, the report's half-sine waves, a measured profile, or an ISO 8608 class",
+            type="text",
+            choices=("level", "half_sine", "measured", "iso8608"),
+            default="level",
+        ),
+    ),
+    doc="The riding surface's deviation from the line through the abutments, positive upward "
+    "(the report's d_P), zero off the bridge.",
+    by="type",
+    variants={
+        "level": (),
+        "half_sine": (
+            _schema.Key(
+                "waves_per_span",
+                "half-sine waves in each span (the report's NS; m1 for a simple span); 0 is a level surface",
+                type="integer",
+                check=_schema.within(0, 1000),
+                default="0",
+                field="HalfSineProfile.waves_per_span",
+                symbol="NS, m1",
+            ),
+            _schema.Key(
+                "amplitude",
+                "peak amplitude of every wave; the first wave of each span upward",
+                dimension="length",
+                check=_schema.finite(),
+                field="HalfSineProfile.amplitude_m",
+            ),
+        ),
+        "measured": (
+            _schema.Key(
+                "stations",
+                "stations from the first abutment, strictly increasing",
+                dimension="length",
+                many=True,
+                field="MeasuredProfile.stations_m",
+            ),
+            _schema.Key(
+                "elevations",
+                "elevation at each station, positive up (natural cubic spline between them)",
+                dimension="length",
+                many=True,
+                field="MeasuredProfile.elevations_m",
+            ),
+        ),
+        "iso8608": (
+            _schema.Key(
+                "road_class",
+                "ISO 8608 class A to H; Gd(n0) is the class's geometric mean (16e-6 m^3 for A, x4 per class)",
+                type="text",
+                choices=tuple(ISO8608_GD_N0),
+                default="A",
+                field="ISO8608Profile.road_class",
+            ),
+            _schema.Key(
+                "seed",
+                "seed of the random phases: the same seed gives the same profile",
+                type="integer",
+                check=_schema.at_least(0),
+                default="0",
+                field="ISO8608Profile.seed",
+            ),
+            _schema.Key(
+                "gd_n0_m3",
+                "Gd(n0) in m^3, overriding the class's",
+                check=_schema.positive(),
+                field="ISO8608Profile.gd_n0_m3",
+            ),
+            _schema.Key(
+                "n_min_cycles_m",
+                "lowest spatial frequency, cycles/m",
+                check=_schema.positive(),
+                default="0.011",
+                field="ISO8608Profile.n_min_cycles_m",
+            ),
+            _schema.Key(
+                "n_max_cycles_m",
+                "highest spatial frequency, cycles/m",
+                check=_schema.positive(),
+                default="2.83",
+                field="ISO8608Profile.n_max_cycles_m",
+            ),
+            _schema.Key(
+                "n_harmonics",
+                "cosines in the band (log-spaced)",
+                type="integer",
+                check=_schema.within(1, 100000),
+                default="400",
+                field="ISO8608Profile.n_harmonics",
+            ),
+            _schema.Key(
+                "waviness",
+                "exponent w of Gd(n) = Gd(n0) (n/n0)^-w",
+                check=_schema.positive(),
+                default="2",
+                field="ISO8608Profile.waviness",
+            ),
+        ),
+    },
+)
 
-    d = dict(d)
-    kind = d.pop("type", "level")
-    allowed = {
-        "level": set(),
-        "half_sine": {"waves_per_span", "amplitude_m", "amplitude_in", "amplitude_ft", "amplitude_mm"},
-        "measured": {"stations_m", "stations_ft", "elevations_m", "elevations_in", "elevations_mm"},
-        "iso8608": {"road_class", "seed", "gd_n0_m3", "n_min_cycles_m", "n_max_cycles_m", "n_harmonics", "waviness"},
-    }
-    if kind not in allowed:
-        raise InputError("type", kind, "one of " + ", ".join(repr(k) for k in allowed), where)
-    unknown = sorted(set(d) - allowed[kind])
-    if unknown:
-        raise InputError(
-            unknown[0],
-            d[unknown[0]],
-            f"a known key of a '{kind}' surface ({', '.join(sorted(allowed[kind])) or 'none'})",
-            where,
-        )
+
+def surface_from_values(v: _schema.Values) -> SurfaceProfile:
+    """The profile of a parsed ``[surface]`` table (:data:`SURFACE_TABLE`)."""
+    kind = v.variant
     if kind == "level":
         return LevelSurface()
     if kind == "half_sine":
-        amp, _ = parse_quantity(d, "amplitude", "length", where)
-        return HalfSineProfile(d.get("waves_per_span", 0), amp)
+        amp = v.require("amplitude")
+        return _schema.translated(v, HalfSineProfile, v.typed("waves_per_span", 0), amp)
     if kind == "measured":
-        st, _ = parse_quantity(d, "stations", "length", where)
-        el, _ = parse_quantity(d, "elevations", "length", where)
-        return MeasuredProfile(tuple(st), tuple(el))
-    return ISO8608Profile(**d)
+        st, el = v.require("stations"), v.require("elevations")
+        return _schema.translated(v, MeasuredProfile, tuple(st), tuple(el))
+    kw = {name: v.typed(name) for name in v if name != "type"}
+    return _schema.translated(v, ISO8608Profile, **kw)
+
+
+def surface_from_dict(d: dict | None, where: _schema.Where | None = None) -> SurfaceProfile:
+    """Build a profile from a case-file ``[surface]`` table (see :data:`SURFACE_TABLE`)."""
+    where = (where or _schema.Where()).at("surface")
+    return surface_from_values(SURFACE_TABLE.parse(d if d is not None else {}, where))

@@ -31,37 +31,55 @@ def case(**tables):
 
 
 @pytest.mark.parametrize(
-    "d,param,where",
+    "d,said",
     [
-        (case(bridge={"spans_ft": [64, -80, 64], "panels": 4, "girder": "36WF170"}), "span_lengths_m", "[bridge]"),
-        (case(bridge={"preset": "three-span 64-80-64", "panels": [4, 0, 4]}), "panels", "[bridge]"),
-        (case(bridge={"preset": "three-span 64-80-64", "EI_N_m2": -1.0}), "EI_N_m2", "[bridge]"),
-        (case(bridge={"preset": "three-span 64-80-64", "mass_kg_m": 0.0}), "mass_per_length_kg_m", "[bridge]"),
-        (case(bridge={"preset": "three-span 64-80-64", "damping_ratio": 1.2}), "damping_ratio", "[bridge]"),
-        (case(vehicle={"speed_mph": 0.0}), "speed_m_s", "[vehicle]"),
-        (case(vehicle={"interleaf_friction": [-0.1, 0.15, 0.15]}), "interleaf_friction", "[vehicle]"),
-        (case(vehicle={"preset": "HS25"}), "preset", "[vehicle]"),
-        (case(bridge={"preset": "three-span 64-80-64", "spanz_ft": [1]}), "spanz_ft", "[bridge]"),
-        (case(vehicle={"sped_mph": 60}), "sped_mph", "[vehicle]"),
+        # every error names the table, the key as typed (with its list index) and the value as typed
+        (
+            case(bridge={"spans_ft": [64, -80, 64], "panels": 4, "girder": "36WF170"}),
+            "[bridge] spans_ft[1] must be > 0; got -80.",
+        ),
+        (
+            case(bridge={"preset": "three-span 64-80-64", "panels": [4, 0, 4]}),
+            "[bridge] panels[1] must be in [1, 500]; got 0.",
+        ),
+        (case(bridge={"preset": "three-span 64-80-64", "EI_N_m2": -1.0}), "[bridge] EI_N_m2 must be > 0; got -1.0."),
+        (case(bridge={"preset": "three-span 64-80-64", "mass_kg_m": 0.0}), "[bridge] mass_kg_m must be > 0; got 0.0."),
+        (
+            case(bridge={"preset": "three-span 64-80-64", "damping_ratio": 1.2}),
+            "[bridge] damping_ratio must be in [0, 1); got 1.2.",
+        ),
+        (case(vehicle={"speed_mph": 0.0}), "[vehicle] speed_mph must be > 0; got 0.0."),
+        (case(vehicle={"speed_mph": -30}), "[vehicle] speed_mph must be > 0; got -30."),
+        (
+            case(vehicle={"interleaf_friction": [-0.1, 0.15, 0.15]}),
+            '[vehicle] interleaf_friction[0] must be >= 0 or "inf"; got -0.1.',
+        ),
+        (case(vehicle={"preset": "HS25"}), "[vehicle] preset must be one of 'HS20-44', "),
+        (
+            case(bridge={"preset": "three-span 64-80-64", "spanz_ft": [1]}),
+            "[bridge] spanz_ft is not a key of [bridge]; did you mean 'spans_ft'?",
+        ),
+        (case(vehicle={"sped_mph": 60}), "[vehicle] sped_mph is not a key of [vehicle]; did you mean 'speed_mph'?"),
+        (case(vehicle={"speed_kmh": 60}), "[vehicle] speed_kmh is not a key of [vehicle]; did you mean 'speed_km_h'?"),
         (
             case(surface={"type": "measured", "stations_m": [0, 5, 4], "elevations_m": [0, 0, 0]}),
-            "stations_m",
-            "[surface]",
+            "[surface] stations_m must be strictly increasing (station 2 = 4.0 follows 5.0); got [0, 5, 4].",
         ),
-        (case(surface={"type": "half_sine", "waves": 3, "amplitude_in": 0.5}), "waves", "[surface]"),
-        (case(solver={"n_steps": 100}), "n_steps", "[solver]"),
-        (case(initial={"C": [-0.1]}), "C", "[initial]"),
-        ({**BASE, "engine": "truss"}, "engine", ""),
-        ({**BASE, "bridges": {}}, "bridges", ""),
+        (
+            case(surface={"type": "half_sine", "waves": 3, "amplitude_in": 0.5}),
+            "[surface] waves is not a key of a 'half_sine' [surface]; did you mean 'waves_per_span'?",
+        ),
+        (case(solver={"n_steps": 100}), "[solver] n_steps must be >= 239 for dt <= 0.389 T_min"),
+        (case(initial={"C": [-0.1]}), "[initial] C[0] must be >= 0; got -0.1."),
+        ({**BASE, "engine": "truss"}, "x.toml: engine must be one of 'continuous', 'plate'; got 'truss'."),
+        ({**BASE, "bridges": {}}, "x.toml: bridges is not a key of a case file; did you mean 'bridge'?"),
     ],
 )
-def test_bad_case_input_is_rejected_before_computing(d, param, where):
+def test_bad_case_input_is_rejected_before_computing(d, said):
     with pytest.raises(InputError) as e:
-        build_case(d)
+        build_case(d, "x.toml")
     msg = str(e.value)
-    assert any(f"'{p}' parameter must be" in msg for p in param.split("|")), msg
-    assert where in msg
-    assert "got" in msg
+    assert msg.startswith("x.toml: ") and said in msg, msg
 
 
 def test_too_few_steps_names_the_needed_count():
@@ -124,7 +142,17 @@ def test_cli_error_is_one_line(tmp_path, capsys):
     f.write_text('[bridge]\npreset = "two-span 60-60"\ndamping = 0.02\n[vehicle]\npreset = "HS20-44"\n')
     assert main(["run", str(f)]) == 2
     err = capsys.readouterr().err
-    assert "'damping' parameter must be a known key" in err
+    assert f"{f}: [bridge] damping is not a key of [bridge]; did you mean 'damping_ratio'?" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_toml_syntax_error_gives_line_and_column(tmp_path, capsys):
+    f = tmp_path / "bad.toml"
+    f.write_text('[bridge]\npreset = "two-span 60-60"\ndamping_ratio 0.02\n')
+    assert main(["run", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert str(f) in err and "valid TOML" in err and "line 3, column" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
 def test_reproduce_csv_has_the_reference_rows(capsys):
@@ -193,9 +221,7 @@ def test_two_span_emulation_is_what_the_report_computed():
 
 
 def test_two_span_emulation_is_refused_on_three_spans():
-    with pytest.raises(
-        InputError, match="'axles_feel_nodal_deflections' parameter must be true on a bridge of 3 spans"
-    ):
+    with pytest.raises(InputError, match=r"\[model\] axles_feel_nodal_deflections must be true on a bridge of 3 spans"):
         build_case(case(model={"axles_feel_nodal_deflections": False}))
 
 

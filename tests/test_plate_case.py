@@ -16,7 +16,7 @@ EXAMPLE = {
     "vehicle": {"preset": "HS20-44", "speed_mph": 60, "wheel_positions_ft": [0.0, 6.0]},
     "surface": {"type": "half_sine", "waves_per_span": 7, "amplitude_in": 0.5},
     "solver": {"n_steps": 400, "m0": 15, "n0": 8, "n1": 6},
-    "output": {"section_x_over_L": 0.5, "units": "us"},
+    "output": {"sections_x_over_Lb": [0.5], "units": "us"},
 }
 
 
@@ -74,7 +74,23 @@ def test_parameters_flat_json_with_units():
     assert p["vehicle_speed_m_s"] == pytest.approx(26.8224)
     assert p["surface_amplitude_m"] == pytest.approx(0.5 * IN)
     assert p["bridge_beam_frequency_Hz"] == pytest.approx(4.79, abs=0.006)
-    units = ("_m", "_m_s", "_N", "_N_m", "_N_m2", "_kg_m", "_kg_m2", "_Hz", "_m3", "_mph", "_in")
+    # the keys as typed keep the unit they were typed in (wheel_positions_ft, axle_load_kip, ...)
+    units = (
+        "_m",
+        "_m_s",
+        "_N",
+        "_N_m",
+        "_N_m2",
+        "_kg_m",
+        "_kg_m2",
+        "_Hz",
+        "_m3",
+        "_mph",
+        "_in",
+        "_ft",
+        "_kip",
+        "_kip_in",
+    )
     dimless = {
         "engine",
         "name",
@@ -88,13 +104,17 @@ def test_parameters_flat_json_with_units():
         "vehicle_roll_inertia_ratio",
         "surface_type",
         "surface_waves_per_span",
+        "bridge_preset",  # text keys, as typed
+        "bridge_girder",
+        "vehicle_preset",
+        "output_units",
         "speed_parameter_alpha",
         "weight_ratio",
     }
     assert p["vehicle_speed_mph"] == pytest.approx(60.0) and p["surface_amplitude_in"] == 0.5
     assert p["speed_parameter_alpha"] == p["dimensionless_alpha"] and p["weight_ratio"] == p["dimensionless_nu"]
     for k in p:
-        if k in dimless or k.startswith("dimensionless_") or k.startswith("solver_"):
+        if k in dimless or k.startswith(("dimensionless_", "solver_", "output_sections_x_over_Lb")):
             continue
         assert k.endswith(units), k
 
@@ -123,12 +143,12 @@ def test_dimensionless_case_reproduces_table_3_1_cell():
     assert c.parameters()["input_form"] == "dimensionless"
     with pytest.raises(Exception) as e:
         build({**d, "surface": {"type": "level"}})
-    assert "'surface'" in str(e.value)
+    assert "surface must be absent when a [dimensionless] table is given" in str(e.value)
     bad = json.loads(json.dumps(d))
     bad["dimensionless"]["lamda"] = 3
     with pytest.raises(Exception) as e:
         build(bad)
-    assert "'lamda'" in str(e.value) and "[dimensionless]" in str(e.value)
+    assert "[dimensionless] lamda is not a key of [dimensionless]; did you mean 'lambda'?" in str(e.value)
 
 
 def test_one_wheel_and_measured_surface():

@@ -95,7 +95,6 @@ def test_bad_vehicle(key, val, allowed):
         ("n_steps", 0, "[1,"),
         ("tolerance", 0.0, "(0.0"),
         ("max_iterations", 0, "[1,"),
-        ("section_x_over_L", 1.5, "[0.0, 1.0]"),
         ("n1", 3.5, "an integer"),
     ],
 )
@@ -216,24 +215,30 @@ def _case(**over):
 @pytest.mark.parametrize(
     "over,param,table,allowed",
     [
-        ({"vehicle__sped_mph": 60}, "sped_mph", "[vehicle]", "a known key"),
-        ({"bridge__spann_ft": 60}, "spann_ft", "[bridge]", "a known key"),
-        ({"solver__steps": 400}, "steps", "[solver]", "a known key"),
-        ({"output__sections": [0.5]}, "sections", "[output]", "a known key"),
-        ({"vehicle__wheel_positions_ft": [30, 36]}, "wheel_positions_ft", "[vehicle]", "on the deck"),
-        ({"vehicle__wheel_positions_ft": [-1, 5]}, "wheel_positions_ft", "[vehicle]", "on the deck"),
-        ({"bridge__n_girders": 16}, "n_girders", "[bridge]", "[1, 15]"),
+        # the key as typed (with its list index), its table, and what is allowed
+        ({"vehicle__sped_mph": 60}, "sped_mph", "[vehicle]", "is not a key of [vehicle]; did you mean 'speed_mph'?"),
+        ({"bridge__spann_ft": 60}, "spann_ft", "[bridge]", "is not a key of [bridge]; did you mean 'span_ft'?"),
+        ({"solver__steps": 400}, "steps", "[solver]", "is not a key of [solver]; did you mean 'n_steps'?"),
+        ({"output__sections": [0.5]}, "sections", "[output]", "did you mean 'sections_x_over_Lb'?"),
+        (
+            {"vehicle__wheel_positions_ft": [30, 36]},
+            "wheel_positions_ft",
+            "[vehicle]",
+            "[1] must be a position on the deck",
+        ),
+        ({"vehicle__wheel_positions_ft": [-1, 5]}, "wheel_positions_ft", "[vehicle]", "[0] must be >= 0; got -1."),
+        ({"bridge__n_girders": 16}, "n_girders", "[bridge]", "must be in [1, 15]; got 16."),
         ({"bridge__girder_spacing_ft": 7.0}, "girder_spacing_ft", "[bridge]", "width / (n_girders - 1) = 8"),
         ({"bridge__girder": "36WF231"}, "girder", "[bridge]", "one of"),
-        ({"bridge__concrete_modulus_ksi": -3}, "concrete_modulus_Pa", "[bridge]", "> 0"),
-        ({"vehicle__tire_stiffness_kip_in": 0}, "tire_stiffness_N_m", "[vehicle]", "> 0"),
-        ({"vehicle__axle_load_kip": None}, "axle_load", "[vehicle]", "given as one of"),
-        ({"solver__n1": 0}, "n1", "[solver]", "[1, 40]"),
-        ({"solver__m0": 1000}, "m0", "[solver]", "[1, 200]"),
-        ({"solver__n_steps": 20}, "n_steps", "[solver]", ">= 103"),
-        ({"output__section_x_over_L": 2.0}, "section_x_over_L", "[output]", "[0.0, 1.0]"),
-        ({"surface__type": "bumpy"}, "type", "[surface]", "one of"),
-        ({"surface__type": "half_sine", "surface__waves": 3}, "waves", "[surface]", "a known key"),
+        ({"bridge__concrete_modulus_ksi": -3}, "concrete_modulus_ksi", "[bridge]", "must be > 0; got -3."),
+        ({"vehicle__tire_stiffness_kip_in": 0}, "tire_stiffness_kip_in", "[vehicle]", "must be > 0; got 0."),
+        ({"vehicle__axle_load_kip": None}, "axle_load_<unit>", "[vehicle]", "must be given, as axle_load_N, "),
+        ({"solver__n1": 0}, "n1", "[solver]", "must be in [1, 40]; got 0."),
+        ({"solver__m0": 1000}, "m0", "[solver]", "must be in [1, 200]; got 1000."),
+        ({"solver__n_steps": 20}, "n_steps", "[solver]", "must be >= 103"),
+        ({"output__sections_x_over_Lb": [2.0]}, "sections_x_over_Lb", "[output]", "[0] must be in [0, 1]; got 2.0."),
+        ({"surface__type": "bumpy"}, "type", "[surface]", "must be one of"),
+        ({"surface__type": "half_sine", "surface__waves": 3}, "waves", "[surface]", "did you mean 'waves_per_span'?"),
     ],
 )
 def test_bad_case_keys(over, param, table, allowed):
@@ -241,7 +246,7 @@ def test_bad_case_keys(over, param, table, allowed):
     with pytest.raises(InputError) as e:
         build(d)
     assert e.value.parameter == param, str(e.value)
-    _msg(e, table, f"'{param}'", allowed)
+    _msg(e, f"{table} {param}", allowed)
 
 
 def test_case_preset_rejects_geometry_keys():
@@ -252,9 +257,9 @@ def test_case_preset_rejects_geometry_keys():
     }
     with pytest.raises(InputError) as e:
         build(d)
-    _msg(e, "'n_girders'", "preset 'BPR-28'", "[bridge]")
+    _msg(e, "[bridge] n_girders must be absent with preset 'BPR-28'")
     d["bridge"].pop("n_girders")
     d["vehicle"]["preset"] = "HS99"
     with pytest.raises(InputError) as e:
         build(d)
-    _msg(e, "'preset'", "HS99", "[vehicle]")
+    _msg(e, "[vehicle] preset must be one of", "'HS99'")

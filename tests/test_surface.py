@@ -89,9 +89,9 @@ def test_surface_from_dict_units_and_errors():
     p = surface_from_dict({"type": "half_sine", "waves_per_span": 4, "amplitude_in": 0.5})
     assert p.amplitude_m == pytest.approx(0.0127)
     assert isinstance(surface_from_dict({}), LevelSurface)
-    with pytest.raises(InputError, match="'type' parameter must be one of"):
+    with pytest.raises(InputError, match=r"\[surface\] type must be one of 'level', .*; got 'bumpy'"):
         surface_from_dict({"type": "bumpy"})
-    with pytest.raises(InputError, match="'road_class' parameter must be one of"):
+    with pytest.raises(InputError, match=r"\[surface\] road_class must be one of 'A', .*; got 'Z'"):
         surface_from_dict({"type": "iso8608", "road_class": "Z"})
-    with pytest.raises(InputError, match="'waves' parameter must be a known key"):
+    with pytest.raises(InputError, match=r"\[surface\] waves is not a key of a 'half_sine' \[surface\]; did you mean"):
         surface_from_dict({"type": "half_sine", "waves": 4, "amplitude_in": 0.5})

@@ -85,13 +85,13 @@ def test_real_engine_rejections_before_computing(tmp_path):
     g.write_text(MIXED.replace('"solver.max_iterations" = 30', '"solver.n_stesp" = 30'))
     with pytest.raises(GridError) as e:
         sweeps.plan(g)
-    assert str(g) in str(e.value) and "'n_stesp'" in str(e.value) and "[solver]" in str(e.value)
+    assert str(g) in str(e.value) and "[solver] n_stesp is not a key of [solver]" in str(e.value)
     g.write_text(MIXED.replace("n_steps = 400", "n_steps = 20"))  # violates the stability bound
     with pytest.raises(GridError) as e:
         sweeps.plan(g)
-    assert "'n_steps'" in str(e.value) and str(g) in str(e.value)
+    assert "[solver] n_steps must be >= " in str(e.value) and str(g) in str(e.value)
     g.write_text(MIXED.replace('"two-span 60-60"', '"two-span 61-61"'))
-    with pytest.raises(GridError, match="'preset'"):
+    with pytest.raises(GridError, match=r"\[bridge\] preset must be one of"):
         sweeps.plan(g)
 
 

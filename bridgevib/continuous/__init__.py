@@ -7,10 +7,11 @@ oscillating initial conditions (:mod:`.initial`); :func:`simulate_continuous`
 (:mod:`.simulate`); the case-file tables (:mod:`.case`); Numba kernels in :mod:`._kernels`.
 """
 
+from ..results import OutputRequest
 from .beam import BEAM_PRESETS, BeamCoefficients, ContinuousBeam, beam_preset, bpr_beam, three_span_bpr, two_span_bpr
 from .initial import SMOOTH, InitialConditions
 from .model import ModelOptions
-from .simulate import Crossing, MovingForces, OutputRequest, check_crossing, prepare_crossing, simulate_continuous
+from .simulate import Crossing, MovingForces, check_crossing, prepare_crossing, simulate_continuous
 from .solver import SolverSettings
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 

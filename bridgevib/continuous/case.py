@@ -1,21 +1,27 @@
 """Case-file tables of the continuous engine (``engine = "continuous"``).
 
-See the README's "Case files" section for the schema and a complete example.
+The tables are described once, declaratively (:data:`TABLES`, :mod:`bridgevib.schema`): the
+parser, the unit conversion, the errors (file, table, key and value as typed) and the
+documentation (docs/case_files.md) all come from that description.  :func:`build` turns a
+case dict into a :class:`ContinuousCase`, validated once, with its time steps decided.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from ..errors import InputError, check_choice, check_int, check_keys, check_positive, check_range
+from .._memo import Memo
+from ..errors import InputError
 from ..results import Result
+from ..schema import Key, Table, Values, Where, finite, nonnegative, positive, translated, typed_parameters, within
 from ..sections import STEEL_MODULUS_PA
 from ..stepping import TimeSteps
-from ..surface import SurfaceProfile, surface_from_dict
-from ..units import FT, IN, KIP, MPH, G, parse_quantities, parse_quantity, quantity_keys
+from ..surface import SURFACE_TABLE, SurfaceProfile, surface_from_values
+from ..units import FT, IN, KIP, MPH, G
 from .beam import BEAM_PRESETS, ContinuousBeam, beam_preset, bpr_section_properties, shared_beam
 from .initial import InitialConditions
 from .model import ModelOptions
@@ -23,199 +29,326 @@ from .simulate import OutputRequest, check_crossing, simulate_continuous
 from .solver import SolverSettings
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 
-__all__ = ["ContinuousCase", "build", "BRIDGE_KEYS", "VEHICLE_KEYS"]
+__all__ = ["ContinuousCase", "build", "TABLES"]
 
-BRIDGE_KEYS = (
-    {"preset", "panels", "girder", "n_girders", "span_ratio", "damping_ratio", "name"}
-    | set(quantity_keys("spans", "length"))
-    | set(quantity_keys("center_span", "length"))
-    | set(quantity_keys("I", "second_moment"))
-    | set(quantity_keys("E", "modulus"))
-    | set(quantity_keys("EI", "flexural_rigidity"))
-    | set(quantity_keys("weight", "force_per_length"))
-    | set(quantity_keys("mass", "mass_per_length"))
-)
-VEHICLE_KEYS = (
-    {
-        "preset",
-        "n_axles",
-        "sprung_weight_ratios",
-        "unsprung_weight_ratios",
-        "dynamic_indices",
-        "a1",
-        "a3",
-        "a5",
-        "tire_frequencies_hz",
-        "series_frequencies_hz",
-        "interleaf_friction",
-        "frequency_ratio",
-        "name",
-    }
-    | set(quantity_keys("speed", "speed"))
-    | set(quantity_keys("weight", "force"))
-    | set(quantity_keys("axle_spacings", "length"))
-)
-INITIAL_KEYS = {"C", "theta_deg", "initial_friction_ratio"}
-SOLVER_KEYS = {"n_steps", "tolerance", "max_iterations", "auto_steps", "step_solution"}
-MODEL_KEYS = {"axles_feel_nodal_deflections"}
-OUTPUT_KEYS = {"sections_x_over_Lb", "units"}
-
-
-def _inf(v):
-    if isinstance(v, str) and v.lower() in ("inf", "infinity"):
-        return float("inf")
-    return v
-
-
-def _list(v, n=None):
-    if isinstance(v, (list, tuple)):
-        return [_inf(x) for x in v]
-    return [_inf(v)] * (n or 1)
-
-
-def _build_beam(d: dict) -> ContinuousBeam:
-    where = "[bridge]"
-    check_keys(d, BRIDGE_KEYS, where)
-    base = None
-    if "preset" in d:
-        if d["preset"] not in BEAM_PRESETS:
-            raise InputError("preset", d["preset"], "one of " + ", ".join(repr(k) for k in BEAM_PRESETS), where)
-        base = beam_preset(d["preset"])
-    spans, _ = parse_quantity(d, "spans", "length", where, required=False)
-    center, _ = parse_quantity(d, "center_span", "length", where, required=False)
-    if spans is not None and center is not None:
-        raise InputError("center_span", center, "omitted when spans are given", where)
-    if center is not None:
-        a = check_range("span_ratio", d.get("span_ratio", 0.8), 0.0, 10.0, lo_open=True)
-        spans = [a * center, center, a * center]
-    elif "span_ratio" in d:
-        if base is None or len(base.span_lengths_m) != 3:
-            raise InputError("span_ratio", d["span_ratio"], "used with center_span or a three-span preset", where)
-        a = check_range("span_ratio", d["span_ratio"], 0.0, 10.0, lo_open=True)
-        Lc = base.span_lengths_m[1]
-        spans = [a * Lc, Lc, a * Lc]
-    if spans is None:
-        if base is None:
-            raise InputError("spans", None, "given (spans_ft or spans_m, or a preset)", where)
-        spans = list(base.span_lengths_m)
-    if not isinstance(spans, list):
-        spans = [spans]
-    panels = d.get("panels", list(base.panels_per_span) if base and len(base.panels_per_span) == len(spans) else 4)
-    panels = _list(panels, len(spans))
-    if len(panels) != len(spans):
-        raise InputError("panels", panels, f"one integer or a list of {len(spans)} (one per span)", where)
-    for p in panels:
-        check_int("panels", p, lo=1, hi=500)
-    # section properties
-    EI, _ = parse_quantity(d, "EI", "flexural_rigidity", where, required=False)
-    I, _ = parse_quantity(d, "I", "second_moment", where, required=False)
-    E, _ = parse_quantity(d, "E", "modulus", where, required=False)
-    w, _ = parse_quantity(d, "weight", "force_per_length", where, required=False)
-    mass, _ = parse_quantity(d, "mass", "mass_per_length", where, required=False)
-    if "girder" in d:
-        if EI is not None or I is not None or w is not None or mass is not None:
-            raise InputError("girder", d["girder"], "not combined with EI, I, weight or mass", where)
-        ng = check_int("n_girders", d.get("n_girders", 6), lo=1, hi=30)
-        I_in4, w_k_ft = bpr_section_properties(d["girder"], ng)
-        I, w = I_in4 * IN**4, w_k_ft * KIP / FT
-    if EI is None:
-        if I is not None:
-            EI = (E if E is not None else STEEL_MODULUS_PA) * I
-        elif base is not None:
-            EI = base.EI_N_m2
-        else:
-            raise InputError("EI", None, "given (EI_*, or I_* with E_*, or girder, or a preset)", where)
-    elif I is not None or E is not None:
-        raise InputError("EI", EI, "not combined with I or E", where)
-    if mass is None:
-        if w is not None:
-            mass = w / G
-        elif base is not None:
-            mass = base.mass_per_length_kg_m
-        else:
-            raise InputError("weight", None, "given (weight_k_per_ft, mass_kg_m, girder or a preset)", where)
-    elif w is not None:
-        raise InputError("mass", mass, "not combined with weight", where)
-    zeta = d.get("damping_ratio", base.damping_ratio if base else 0.02)
-    name = d.get("name") or (
-        base.name
-        if base and "girder" not in d and spans == list(base.span_lengths_m)
-        else "-".join(f"{L / FT:g}" for L in spans) + " ft"
-    )
-    return shared_beam(ContinuousBeam(tuple(spans), tuple(panels), EI, mass, zeta, name))
-
-
-def _build_vehicle(d: dict, beam: ContinuousBeam) -> Vehicle:
-    where = "[vehicle]"
-    check_keys(d, VEHICLE_KEYS, where)
-    if "preset" not in d:
-        raise InputError(
+# ----------------------------------------------------------------------- the tables
+BRIDGE = Table(
+    "bridge",
+    (
+        Key(
             "preset",
-            None,
-            "given (one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS) + "); other keys override it",
-            where,
-        )
-    if d["preset"] not in VEHICLE_PRESETS:
-        raise InputError("preset", d["preset"], "one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS), where)
-    v = vehicle_preset(d["preset"])
-    ch: dict[str, Any] = parse_quantities(
-        d,
-        {
-            "speed": ("speed", "speed_m_s"),
-            "weight": ("force", "weight_N"),
-            "axle_spacings": ("length", "axle_spacings_m"),
-        },
-        where,
-    )
-    if "axle_spacings_m" in ch:
-        ax = ch["axle_spacings_m"]
-        ch["axle_spacings_m"] = tuple(ax if isinstance(ax, list) else [ax])
-    n = v.n_axles
-    for k in (
-        "sprung_weight_ratios",
-        "unsprung_weight_ratios",
-        "dynamic_indices",
-        "tire_frequencies_hz",
-        "series_frequencies_hz",
-        "interleaf_friction",
-    ):
-        if k in d:
-            vals = d[k]
-            size = n if k not in ("sprung_weight_ratios", "dynamic_indices") else len(getattr(v, k))
-            ch[k] = tuple(_list(vals, size))
-    for k in ("a1", "a3", "a5", "name"):
-        if k in d:
-            ch[k] = d[k]
-    try:
-        v = replace(v, **ch)
-    except TypeError as e:  # pragma: no cover
-        raise InputError("vehicle", ch, str(e), where) from None
-    if "frequency_ratio" in d:
-        # Tables 4.11 / 5.7: the tire frequency of the rear axles set to f_v = ratio x f_b,
-        # the suspension locked (mu = inf); the front axle keeps its own data.
-        r = check_positive("frequency_ratio", d["frequency_ratio"])
-        fv = r * beam.fundamental_frequency_hz
-        ft = list(v.tire_frequencies_hz)
-        fts = list(v.series_frequencies_hz)
-        for i in range(1 if n > 1 else 0, n):
-            ft[i] = fv
-            fts[i] = min(fts[i], 0.5 * fv)
-        if "interleaf_friction" in d:
-            raise InputError(
-                "interleaf_friction",
-                d["interleaf_friction"],
-                "omitted with frequency_ratio (the suspension is locked, mu = inf)",
-                where,
-            )
-        v = replace(
-            v, tire_frequencies_hz=tuple(ft), series_frequencies_hz=tuple(fts), interleaf_friction=(float("inf"),) * n
-        )
-    return v
+            "a bridge of the report (Tables 4.3, 5.2); other keys override it",
+            type="text",
+            choices=tuple(BEAM_PRESETS),
+        ),
+        Key("name", "a label", type="text"),
+        Key(
+            "spans",
+            "span lengths from the first abutment, any number of spans",
+            dimension="length",
+            many=None,
+            check=positive(),
+            field="ContinuousBeam.span_lengths_m",
+            symbol="aL, L, aL",
+        ),
+        Key(
+            "center_span",
+            "the centre span of a three-span bridge a L, L, a L",
+            dimension="length",
+            check=positive(),
+            symbol="L",
+        ),
+        Key(
+            "span_ratio",
+            "side span over centre span (three spans)",
+            check=within(0.0, 10.0, lo_open=True),
+            default="0.8 with center_span",
+            symbol="a",
+        ),
+        Key(
+            "panels",
+            "equal panels per span: one integer for every span, or one per span",
+            type="integer",
+            many=None,
+            check=within(1, 500),
+            default="the preset's, else 4",
+            field="ContinuousBeam.panels_per_span",
+            symbol="n, m",
+        ),
+        Key(
+            "girder",
+            "a WF section: six girders plus the 7.5 in deck, I = 6 I_g + 19 800 in^4, "
+            "W_b = 6 w_g + 4.75 k/ft (every row of Tables 4.3 and 5.2)",
+            type="text",
+        ),
+        Key(
+            "n_girders",
+            "girders of the section with `girder` (the deck's share scaled by n / 6)",
+            type="integer",
+            check=within(1, 30),
+            default="6",
+        ),
+        Key("I", "moment of inertia of the whole section", dimension="second_moment", check=positive(), symbol="I"),
+        Key("E", "Young's modulus (with I)", dimension="modulus", check=positive(), default="29 000 ksi", symbol="E"),
+        Key(
+            "EI",
+            "flexural rigidity of the whole section",
+            dimension="flexural_rigidity",
+            check=positive(),
+            field="ContinuousBeam.EI_N_m2",
+            symbol="EI",
+        ),
+        Key(
+            "weight",
+            "weight per length of the whole section",
+            dimension="force_per_length",
+            check=positive(),
+            symbol="W_b",
+        ),
+        Key(
+            "mass",
+            "mass per length of the whole section",
+            dimension="mass_per_length",
+            check=positive(),
+            field="ContinuousBeam.mass_per_length_kg_m",
+            symbol="W_b / g",
+        ),
+        Key(
+            "damping_ratio",
+            "viscous damping, a fraction of critical in the fundamental mode",
+            check=within(0.0, 1.0, hi_open=True),
+            default="the preset's, else 0.02",
+            field="ContinuousBeam.damping_ratio",
+            symbol="c/c_r",
+        ),
+    ),
+    doc="The continuous beam (report section 2.3): spans, panels, section, damping.",
+)
+
+VEHICLE = Table(
+    "vehicle",
+    (
+        Key(
+            "preset",
+            "a vehicle of Table 4.1 (required; the other keys override it)",
+            type="text",
+            choices=tuple(VEHICLE_PRESETS),
+        ),
+        Key("name", "a label", type="text", field="Vehicle.name"),
+        Key(
+            "speed",
+            "constant speed",
+            dimension="speed",
+            check=positive(),
+            default="60 mph",
+            field="Vehicle.speed_m_s",
+            symbol="v",
+        ),
+        Key("weight", "total weight", dimension="force", check=positive(), field="Vehicle.weight_N", symbol="W"),
+        Key(
+            "axle_spacings",
+            "spacing of axles 1-2 (and 2-3)",
+            dimension="length",
+            many=None,
+            check=positive(),
+            field="Vehicle.axle_spacings_m",
+            symbol="l1, l2",
+        ),
+        Key(
+            "sprung_weight_ratios",
+            "W1/W (and W2/W)",
+            many=None,
+            check=within(0.0, 1.0),
+            field="Vehicle.sprung_weight_ratios",
+            symbol="W1/W, W2/W",
+        ),
+        Key(
+            "unsprung_weight_ratios",
+            "unsprung weight of each axle over W",
+            many=None,
+            check=within(0.0, 1.0),
+            field="Vehicle.unsprung_weight_ratios",
+            symbol="w_i/W",
+        ),
+        Key(
+            "dynamic_indices",
+            "dynamic index of the tractor (and trailer)",
+            many=None,
+            check=positive(),
+            field="Vehicle.dynamic_indices",
+            symbol="i1, i2",
+        ),
+        Key(
+            "a1",
+            "tractor centre of gravity a1 l1 ahead of axle 2",
+            check=within(0.0, 1.0),
+            field="Vehicle.a1",
+            symbol="a1",
+        ),
+        Key("a3", "trailer centre of gravity ratio", check=within(0.0, 1.0), field="Vehicle.a3", symbol="a3"),
+        Key("a5", "fifth-wheel pivot a5 l1 ahead of axle 2", check=within(0.0, 1.0), field="Vehicle.a5", symbol="a5"),
+        Key(
+            "tire_frequencies_hz",
+            "axle pseudo-frequency on the tire spring, Hz (one, or one per axle)",
+            many=None,
+            check=positive(),
+            field="Vehicle.tire_frequencies_hz",
+            symbol="f_t,i",
+        ),
+        Key(
+            "series_frequencies_hz",
+            "axle pseudo-frequency on tire and suspension springs in series, Hz",
+            many=None,
+            check=positive(),
+            field="Vehicle.series_frequencies_hz",
+            symbol="f_ts,i",
+        ),
+        Key(
+            "interleaf_friction",
+            "coefficient of interleaf friction, F' = mu P_st (one, or one per axle)",
+            many=None,
+            check=nonnegative(),
+            inf=True,
+            default="0.15",
+            field="Vehicle.interleaf_friction",
+            symbol="mu_i",
+        ),
+        Key(
+            "frequency_ratio",
+            "the rear axles' tire frequency over the bridge's fundamental frequency, the "
+            "suspension locked (Tables 4.11, 5.7)",
+            check=positive(),
+            symbol="f_v/f_b",
+        ),
+    ),
+    doc="The tractor-trailer unit of Fig. 2.11 and Table 4.1.",
+)
+
+INITIAL = Table(
+    "initial",
+    (
+        Key(
+            "C",
+            "amplitude of the initial force variation (eq. 4-2): one value, or one per axle",
+            many=None,
+            check=nonnegative(),
+            default="0 (smooth)",
+            field="InitialConditions.C",
+            symbol="C_i",
+        ),
+        Key(
+            "theta_deg",
+            "phase angle of the initial force variation, degrees",
+            many=None,
+            check=finite(),
+            default="0",
+            field="InitialConditions.theta_deg",
+            symbol="theta_i",
+        ),
+        Key(
+            "initial_friction_ratio",
+            "F_i(0) / P_st,i within [-mu, mu], or inf: suspension locked",
+            many=None,
+            check=finite(),
+            inf=True,
+            default="0",
+            field="InitialConditions.initial_friction_ratio",
+            symbol="mu_i(0)",
+        ),
+    ),
+    doc="The vehicle's state as its front axle enters the bridge (report Art. 4.5.1).",
+)
+
+SOLVER = Table(
+    "solver",
+    (
+        Key(
+            "n_steps",
+            "integration steps over the crossing (front axle entering to last axle leaving)",
+            type="integer",
+            check=within(10, 5_000_000),
+            default="2000",
+            field="SolverSettings.n_steps",
+            symbol="N",
+        ),
+        Key(
+            "tolerance",
+            "agreement of a step's equations (see SolverSettings)",
+            check=positive(),
+            default="1e-10",
+            field="SolverSettings.tolerance",
+        ),
+        Key(
+            "max_iterations",
+            "iterations (or stick/slip trials) allowed per step",
+            type="integer",
+            check=within(1, 100000),
+            default="200",
+            field="SolverSettings.max_iterations",
+        ),
+        Key(
+            "auto_steps",
+            "take the fewest steps the bound dt <= 0.389 T_min allows when n_steps is fewer",
+            type="bool",
+            default="false",
+            field="SolverSettings.auto_steps",
+        ),
+        Key(
+            "step_solution",
+            "how each step is solved: directly in the modes, or the report's iteration",
+            type="text",
+            choices=("direct", "iteration"),
+            default="direct",
+            field="SolverSettings.step_solution",
+        ),
+    ),
+    doc="The step-by-step integration (report eqs. 2-79, 2-80).",
+)
+
+MODEL = Table(
+    "model",
+    (
+        Key(
+            "axles_feel_nodal_deflections",
+            "false: the axles feel only the bending of the loaded panel under "
+            "their own forces, not the nodal deflections (the report's two-span program; two spans only)",
+            type="bool",
+            default="true",
+            field="ModelOptions.axles_feel_nodal_deflections",
+        ),
+    ),
+    doc="Options of the model itself (docs/continuous_model.md).",
+)
+
+OUTPUT = Table(
+    "output",
+    (
+        Key(
+            "sections_x_over_Lb",
+            "extra sections, as fractions of the bridge length",
+            many=True,
+            check=within(0.0, 1.0),
+            field="OutputRequest.sections_x_over_Lb",
+            symbol="x/L_b",
+        ),
+        Key("units", "units of the printed tables", type="text", choices=("us", "si"), default="us"),
+    ),
+    doc="What is reported beyond the nodes, supports and axles.",
+)
+
+#: The continuous engine's case tables, in their order in a case file.
+TABLES = (BRIDGE, VEHICLE, SURFACE_TABLE, INITIAL, SOLVER, MODEL, OUTPUT)
+TABLE_NAMES = tuple(t.name for t in TABLES)
 
 
+# ----------------------------------------------------------------------- the case
 @dataclass(frozen=True)
 class ContinuousCase:
-    """A validated continuous-bridge case, ready to run."""
+    """A validated continuous-bridge case, ready to run; built once by :func:`build`.
+
+    ``steps`` holds the time steps that :func:`~bridgevib.continuous.check_crossing` decided
+    (the stability bound), so that :meth:`run` does not check again; ``given`` holds every
+    key as the user typed it (:meth:`parameters` reports them exactly)."""
 
     beam: ContinuousBeam
     vehicle: Vehicle
@@ -224,8 +357,9 @@ class ContinuousCase:
     solver: SolverSettings
     output: OutputRequest
     model: ModelOptions
-    steps: TimeSteps  # decided once, by check_crossing, when the case is built
+    steps: TimeSteps
     units: str = "us"
+    given: tuple = ()
     engine: str = "continuous"
 
     def run(self, raise_on_failure: bool = True) -> Result:
@@ -242,7 +376,8 @@ class ContinuousCase:
         )
 
     def parameters(self) -> dict:
-        """Flat canonical inputs; every key carries its unit."""
+        """Flat canonical inputs, every key with its unit: the model's values in SI, and every
+        key of the case file exactly as typed (``<table>_<key>``: ``vehicle_speed_mph = 60``)."""
         b, v = self.beam, self.vehicle
         p: dict[str, Any] = {
             "engine": "continuous",
@@ -282,56 +417,181 @@ class ContinuousCase:
         p["solver_tolerance"] = self.solver.tolerance
         p["solver_max_iterations"] = self.solver.max_iterations
         p["solver_auto_steps"] = self.solver.auto_steps
-        p["model_axles_feel_nodal_deflections"] = self.model.axles_feel_nodal_deflections
         p["solver_step_solution"] = self.solver.step_solution
+        p["model_axles_feel_nodal_deflections"] = self.model.axles_feel_nodal_deflections
         # speed parameter of Chapter VI: alpha = v T_b / 2L, L = longest span
         p["speed_parameter_alpha"] = v.speed_m_s / b.fundamental_frequency_hz / (2 * max(b.span_lengths_m))
+        p.update(typed_parameters(self.given))
         return p
 
 
-def _in_table(where: str, fn, *args):
-    """Run a builder; an InputError that does not say where it arose gets the table's name."""
-    try:
-        return fn(*args)
-    except InputError as e:
-        if e.where is None:
-            raise type(e)(e.parameter, e.value, e.allowed, where) from None
-        raise
+# ----------------------------------------------------------------------- building
+_BUILT = Memo(max_kept=4096)
 
 
-def _build_initial(ini: dict, vehicle) -> InitialConditions:
-    check_keys(ini, INITIAL_KEYS, "[initial]")
-    initial = InitialConditions(**{k: tuple(_list(v)) for k, v in ini.items()})
-    initial.per_axle(vehicle.n_axles)  # checks the lengths
-    initial.vehicle_state(vehicle)  # checks the friction bounds
+def _memo(what: str, raw: Any, *deps, compute):
+    """A model object built once per distinct table content (and what it depends on)."""
+    key = (what, json.dumps(raw, sort_keys=True, default=repr), *deps)
+    return _BUILT.get(key, compute)
+
+
+def _scalar_or_list(v, n):
+    return list(v) if isinstance(v, list) else [v] * n
+
+
+def _beam(v: Values) -> ContinuousBeam:
+    base = beam_preset(v.typed("preset")) if "preset" in v else None
+    spans = v.si("spans")
+    center = v.si("center_span")
+    if spans is not None and center is not None:
+        v.fail("center_span", "omitted when spans are given")
+    if center is not None:
+        a = v.si("span_ratio", 0.8)
+        spans = [a * center, center, a * center]
+    elif "span_ratio" in v:
+        if base is None or len(base.span_lengths_m) != 3:
+            v.fail("span_ratio", "used with center_span or a three-span preset")
+        a = v.si("span_ratio")
+        Lc = base.span_lengths_m[1]
+        spans = [a * Lc, Lc, a * Lc]
+    if spans is None:
+        if base is None:
+            v.require("spans", "or a preset")
+        spans = list(base.span_lengths_m)
+    if not isinstance(spans, list):
+        spans = [spans]
+    if "panels" in v:
+        panels = _scalar_or_list(v.typed("panels"), len(spans))
+        if len(panels) != len(spans):
+            v.fail("panels", f"one integer or a list of {len(spans)} (one per span)")
+    else:
+        panels = list(base.panels_per_span) if base and len(base.panels_per_span) == len(spans) else [4] * len(spans)
+    EI, I, E, w, mass = (v.si(k) for k in ("EI", "I", "E", "weight", "mass"))
+    if "girder" in v:
+        for k in ("EI", "I", "weight", "mass"):
+            if k in v:
+                v.fail("girder", f"not combined with {v.spelled(k)} (a girder gives I and the weight)")
+        I_in4, w_k_ft = translated(v, bpr_section_properties, v.typed("girder"), v.typed("n_girders", 6))
+        I, w = I_in4 * IN**4, w_k_ft * KIP / FT
+    elif "n_girders" in v:
+        v.fail("n_girders", "used with girder")
+    if EI is None:
+        if I is not None:
+            EI = (E if E is not None else STEEL_MODULUS_PA) * I
+        elif base is not None:
+            EI = base.EI_N_m2
+        else:
+            v.require("EI", "or I_<unit> with E_<unit>, or girder, or a preset")
+    elif I is not None or E is not None:
+        v.fail("EI", f"not combined with {v.spelled('I' if I is not None else 'E')}")
+    if mass is None:
+        if w is not None:
+            mass = w / G
+        elif base is not None:
+            mass = base.mass_per_length_kg_m
+        else:
+            v.require("weight", "or mass_kg_m, girder or a preset")
+    elif w is not None:
+        v.fail("mass", f"not combined with {v.spelled('weight')}")
+    zeta = v.typed("damping_ratio", base.damping_ratio if base else 0.02)
+    name = v.typed("name") or (
+        base.name
+        if base and "girder" not in v and spans == list(base.span_lengths_m)
+        else "-".join(f"{L / FT:g}" for L in spans) + " ft"
+    )
+    beam = translated(v, ContinuousBeam, tuple(spans), tuple(panels), EI, mass, zeta, name)
+    return shared_beam(beam)
+
+
+def _vehicle(v: Values, beam: ContinuousBeam) -> Vehicle:
+    if "preset" not in v:
+        v.require("preset", "one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS) + "; the other keys override it")
+    veh = vehicle_preset(v.typed("preset"))
+    n = veh.n_axles
+    ch: dict[str, Any] = {}
+    for name, field in (("speed", "speed_m_s"), ("weight", "weight_N")):
+        if name in v:
+            ch[field] = v.si(name)
+    if "axle_spacings" in v:
+        ax = v.si("axle_spacings")
+        ch["axle_spacings_m"] = tuple(ax if isinstance(ax, list) else [ax])
+    for k in (
+        "sprung_weight_ratios",
+        "unsprung_weight_ratios",
+        "dynamic_indices",
+        "tire_frequencies_hz",
+        "series_frequencies_hz",
+        "interleaf_friction",
+    ):
+        if k in v:
+            size = n if k not in ("sprung_weight_ratios", "dynamic_indices") else len(getattr(veh, k))
+            ch[k] = tuple(_scalar_or_list(v.si(k), size))
+    for k in ("a1", "a3", "a5", "name"):
+        if k in v:
+            ch[k] = v.typed(k)
+    veh = translated(v, replace, veh, **ch)
+    if "frequency_ratio" in v:
+        # Tables 4.11 / 5.7: the tire frequency of the rear axles set to f_v = ratio x f_b,
+        # the suspension locked (mu = inf); the front axle keeps its own data.
+        if "interleaf_friction" in v:
+            v.fail("interleaf_friction", "omitted with frequency_ratio (the suspension is locked, mu = inf)")
+        fv = v.typed("frequency_ratio") * beam.fundamental_frequency_hz
+        ft = list(veh.tire_frequencies_hz)
+        fts = list(veh.series_frequencies_hz)
+        for i in range(1 if n > 1 else 0, n):
+            ft[i] = fv
+            fts[i] = min(fts[i], 0.5 * fv)
+        veh = translated(
+            v,
+            replace,
+            veh,
+            tire_frequencies_hz=tuple(ft),
+            series_frequencies_hz=tuple(fts),
+            interleaf_friction=(float("inf"),) * n,
+        )
+    return veh
+
+
+def _initial(v: Values, vehicle: Vehicle) -> InitialConditions:
+    initial = translated(v, InitialConditions, **{k: tuple(_scalar_or_list(v.si(k), 1)) for k in v})
+    translated(v, initial.per_axle, vehicle.n_axles)  # checks the lengths
+    translated(v, initial.vehicle_state, vehicle, fields={"initial_friction_ratio": "initial_friction_ratio"})
     return initial
 
 
-def _build_model(m: dict) -> ModelOptions:
-    check_keys(m, MODEL_KEYS, "[model]")
-    return ModelOptions(**m)
+def _dict_of(d: dict, name: str, where: Where) -> dict:
+    t = d.get(name, {})
+    if not isinstance(t, dict):
+        where.at(name).fail(None, t, "a table")
+    return t
 
 
-def _build_solver(sol: dict) -> SolverSettings:
-    check_keys(sol, SOLVER_KEYS, "[solver]")
-    return SolverSettings(**sol)
+def build(d: dict, where: Where | None = None) -> ContinuousCase:
+    """Validate the tables of a continuous case dict and build the case (no computing).
 
-
-def build(d: dict, where: str = "case") -> ContinuousCase:
-    """Validate the tables of a continuous case dict and build the case (no computing)."""
-    beam = _in_table("[bridge]", _build_beam, dict(d.get("bridge", {})))
-    vehicle = _in_table("[vehicle]", _build_vehicle, dict(d.get("vehicle", {})), beam)
-    surface = _in_table("[surface]", surface_from_dict, dict(d.get("surface", {"type": "level"})))
-    initial = _in_table("[initial]", _build_initial, dict(d.get("initial", {})), vehicle)
-    solver = _in_table("[solver]", _build_solver, dict(d.get("solver", {})))
-    out = dict(d.get("output", {}))
-    check_keys(out, OUTPUT_KEYS, "[output]")
-    units = check_choice("units", out.pop("units", "us"), ["us", "si"])
-    output = OutputRequest(tuple(out.get("sections_x_over_Lb", ())))
-    model = _in_table("[model]", _build_model, dict(d.get("model", {})))
+    Raises
+    ------
+    CaseError
+        A bad key or value, named as typed: file, table, key, list index and value.
+    """
+    where = where or Where()
+    raws = {t.name: _dict_of(d, t.name, where) for t in TABLES}
+    vals = {t.name: t.parse(raws[t.name], where.at(t.name)) for t in TABLES}
+    beam = _memo("beam", raws["bridge"], compute=lambda: _beam(vals["bridge"]))
+    vehicle = _memo("vehicle", raws["vehicle"], beam, compute=lambda: _vehicle(vals["vehicle"], beam))
+    surface = _memo("surface", raws["surface"], compute=lambda: surface_from_values(vals["surface"]))
+    initial = _memo("initial", raws["initial"], vehicle, compute=lambda: _initial(vals["initial"], vehicle))
+    sv = vals["solver"]
+    solver = translated(sv, SolverSettings, **{k: sv.typed(k) for k in sv})
+    model = translated(vals["model"], ModelOptions, **{k: vals["model"].typed(k) for k in vals["model"]})
+    ov = vals["output"]
+    output = translated(ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", ())))
+    units = ov.typed("units", "us")
     try:
         steps = check_crossing(beam, vehicle, solver, model)
     except InputError as e:
-        where = "[model]" if e.parameter in MODEL_KEYS else "[solver]"
-        raise type(e)(e.parameter, e.value, e.allowed, where) from None
-    return ContinuousCase(beam, vehicle, surface, initial, solver, output, model, steps, units)
+        if e.parameter == "axles_feel_nodal_deflections":
+            raise vals["model"].translate(e) from None
+        raise vals["solver"].translate(e) from None
+    given = tuple((name, dict(v)) for name, v in vals.items() if len(v))
+    return ContinuousCase(beam, vehicle, surface, initial, solver, output, model, steps, units, given)

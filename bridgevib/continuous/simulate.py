@@ -24,8 +24,8 @@ import numpy as np
 
 from .._kernels import STEP_KERNEL_REPEATS
 from .._memo import Memo
-from ..errors import ConvergenceError, InputError, check_range
-from ..results import Result
+from ..errors import ConvergenceError, InputError
+from ..results import OutputRequest, Result
 from ..stepping import TimeSteps, decide_steps
 from ..surface import LevelSurface, SurfaceProfile
 from ..units import G
@@ -38,18 +38,6 @@ from .solver import SolverSettings
 from .vehicle import Vehicle
 
 __all__ = ["simulate_continuous", "prepare_crossing", "check_crossing", "Crossing", "OutputRequest", "MovingForces"]
-
-
-@dataclass(frozen=True)
-class OutputRequest:
-    """Extra output sections, as fractions of the bridge length (x / L_b)."""
-
-    sections_x_over_Lb: tuple = ()
-
-    def __post_init__(self):
-        for s in self.sections_x_over_Lb:
-            check_range("sections_x_over_Lb", s, 0.0, 1.0)
-        object.__setattr__(self, "sections_x_over_Lb", tuple(float(s) for s in self.sections_x_over_Lb))
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,11 @@
 """Case-file tables of the plate engine (``engine = "plate"``).
 
-Schema and a complete example: ``docs/plate_case.md``.  Tables: ``[bridge]`` and
-``[vehicle]`` (dimensional, unit-suffixed keys, or ``preset``), or instead a
-``[dimensionless]`` table of the report's parameters; ``[surface]``
-(:func:`bridgevib.surface.surface_from_dict`), ``[solver]``, ``[output]``.
+The tables are described once, declaratively (:data:`TABLES`, :mod:`bridgevib.schema`):
+``[bridge]`` and ``[vehicle]`` (dimensional, unit-suffixed keys, or a ``preset``), or instead a
+``[dimensionless]`` table of the report's parameters; ``[surface]``, ``[solver]``,
+``[output]``.  The parser, the unit conversion, the errors (file, table, key and value as
+typed) and the documentation (docs/case_files.md) come from that description; a complete
+example is in docs/plate_case.md.
 """
 
 from __future__ import annotations
@@ -12,82 +14,23 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import InputError, check_choice, check_keys
-from ..results import Result
+from .._memo import Memo
+from ..errors import InputError
+from ..results import OutputRequest, Result
+from ..schema import Key, Table, Values, Where, finite, nonnegative, positive, translated, typed_parameters, within
+from ..sections import section
 from ..stepping import TimeSteps
-from ..surface import SurfaceProfile, surface_from_dict
-from ..units import FT, IN, KIP, MPH, parse_quantities, parse_quantity, quantity_keys
+from ..surface import SURFACE_TABLE, SurfaceProfile, surface_from_values
+from ..units import FT, IN, KIP, MPH
 from .bridge import PlateBridge, bpr_bridge, five_girder_bridge
 from .dimensionless import PlateParameters
 from .simulate import check_crossing, simulate_plate
-from .solver import PlateSolver
+from .solver import MAX_FUNCTIONS, MAX_TERMS, PlateSolver
 from .vehicle import TIRE_STIFFNESS_N_M, PlateVehicle
 
-__all__ = [
-    "PlateCase",
-    "build",
-    "BRIDGE_KEYS",
-    "VEHICLE_KEYS",
-    "DIMENSIONLESS_KEYS",
-    "SOLVER_KEYS",
-    "OUTPUT_KEYS",
-    "BRIDGE_PRESETS",
-    "VEHICLE_PRESETS",
-]
+__all__ = ["PlateCase", "build", "TABLES", "BRIDGE_PRESETS", "VEHICLE_PRESETS"]
 
-_Q = quantity_keys
-_MATERIAL_KEYS = (
-    set(_Q("concrete_modulus", "modulus"))
-    | set(_Q("steel_modulus", "modulus"))
-    | set(_Q("steel_shear_modulus", "modulus"))
-    | set(_Q("concrete_unit_weight", "weight_density"))
-    | {"concrete_poisson"}
-)
-BRIDGE_KEYS = (
-    {"preset", "name", "n_girders", "girder", "exterior_girder"}
-    | set(_Q("span", "length"))
-    | set(_Q("width", "length"))
-    | set(_Q("girder_spacing", "length"))
-    | set(_Q("slab_thickness", "length"))
-    | set(_Q("interior_I", "second_moment"))
-    | set(_Q("exterior_I", "second_moment"))
-    | set(_Q("interior_weight", "force_per_length"))
-    | set(_Q("exterior_weight", "force_per_length"))
-    | set(_Q("interior_GJ", "flexural_rigidity"))
-    | set(_Q("exterior_GJ", "flexural_rigidity"))
-    | set(_Q("interior_J", "second_moment"))
-    | set(_Q("exterior_J", "second_moment"))
-    | _MATERIAL_KEYS
-)
-VEHICLE_KEYS = (
-    {"preset", "name", "wheel_eta", "unsprung_ratio", "roll_inertia_ratio", "n_wheels"}
-    | set(_Q("axle_load", "force"))
-    | set(_Q("tire_stiffness", "stiffness"))
-    | set(_Q("speed", "speed"))
-    | set(_Q("wheel_positions", "length"))
-)
-DIMENSIONLESS_KEYS = {
-    "n_girders",
-    "c",
-    "lambda",
-    "lambda_exterior",
-    "k",
-    "k_exterior",
-    "gamma",
-    "gamma_exterior",
-    "rho",
-    "omega",
-    "alpha",
-    "nu",
-    "kappa",
-    "eta",
-    "e",
-    "m1",
-}
-SOLVER_KEYS = {"n_steps", "m0", "n0", "n1", "n2", "tolerance", "max_iterations", "auto_steps", "step_solution"}
-OUTPUT_KEYS = {"section_x_over_L", "units"}
-
-#: Bridge presets: name -> (description, extra keys allowed with it)
+#: Bridge presets: name -> (description, the keys allowed with it besides preset, name and materials)
 BRIDGE_PRESETS = {
     "BPR-28": (
         "B.P.R. 28 ft roadway, 4 girders, 7 in slab (Table 3.4); needs span_*; girder "
@@ -107,211 +50,367 @@ BRIDGE_PRESETS = {
 #: Vehicle presets: name -> axle load (kip); tire 6 kip/in per wheel, no unsprung weight.
 VEHICLE_PRESETS = {"H15-44": 30.0, "HS20-44": 72.0}
 
+_MATERIALS = ("concrete_modulus", "steel_modulus", "steel_shear_modulus", "concrete_unit_weight", "concrete_poisson")
 
-def _has(d: dict, name: str, dim: str) -> bool:
-    return any(k in d for k in _Q(name, dim))
+# ----------------------------------------------------------------------- the tables
+BRIDGE = Table(
+    "bridge",
+    (
+        Key(
+            "preset",
+            "a bridge of the report: " + "; ".join(f"{k}: {v[0]}" for k, v in BRIDGE_PRESETS.items()),
+            type="text",
+            choices=tuple(BRIDGE_PRESETS),
+        ),
+        Key("name", "a label", type="text"),
+        Key("span", "span", dimension="length", check=positive(), field="PlateBridge.span_m", symbol="L"),
+        Key(
+            "width",
+            "slab width between the exterior girders",
+            dimension="length",
+            check=positive(),
+            field="PlateBridge.width_m",
+            symbol="b",
+        ),
+        Key(
+            "n_girders",
+            "girders, uniformly spaced b / p",
+            type="integer",
+            check=within(1, 15),
+            field="PlateBridge.n_girders",
+            symbol="p + 1",
+        ),
+        Key(
+            "girder_spacing",
+            "girder spacing (instead of, or agreeing with, the width)",
+            dimension="length",
+            check=positive(),
+            symbol="b / p",
+        ),
+        Key("slab_thickness", "slab thickness", dimension="length", check=positive(), symbol="h"),
+        Key("girder", "WF section of the (interior) girders", type="text"),
+        Key(
+            "exterior_girder",
+            "WF section of the exterior girders (default: as the interior)",
+            type="text",
+        ),
+        Key(
+            "interior_I",
+            "moment of inertia of an interior girder (instead of girder)",
+            dimension="second_moment",
+            check=positive(),
+            field="interior_I_m4",
+            symbol="I_b",
+        ),
+        Key(
+            "exterior_I",
+            "moment of inertia of an exterior girder",
+            dimension="second_moment",
+            check=positive(),
+            field="exterior_I_m4",
+        ),
+        Key(
+            "interior_weight",
+            "weight per length of an interior girder",
+            dimension="force_per_length",
+            check=positive(),
+            field="interior_weight_N_m",
+        ),
+        Key(
+            "exterior_weight",
+            "weight per length of an exterior girder",
+            dimension="force_per_length",
+            check=positive(),
+            field="exterior_weight_N_m",
+        ),
+        Key(
+            "interior_GJ",
+            "torsional rigidity of an interior girder",
+            dimension="flexural_rigidity",
+            check=nonnegative(),
+            default="0",
+            field="interior_GJ_N_m2",
+            symbol="(G_b J_b)_i",
+        ),
+        Key(
+            "exterior_GJ",
+            "torsional rigidity of an exterior girder",
+            dimension="flexural_rigidity",
+            check=nonnegative(),
+            field="exterior_GJ_N_m2",
+        ),
+        Key(
+            "interior_J",
+            "St-Venant torsion constant of an interior girder (GJ = G_b J)",
+            dimension="second_moment",
+            check=nonnegative(),
+            field="interior_J_m4",
+        ),
+        Key(
+            "exterior_J",
+            "St-Venant torsion constant of an exterior girder",
+            dimension="second_moment",
+            check=nonnegative(),
+            field="exterior_J_m4",
+        ),
+        Key(
+            "concrete_modulus",
+            "slab's Young's modulus",
+            dimension="modulus",
+            check=positive(),
+            default="4350 ksi",
+            field="concrete_modulus_Pa",
+            symbol="E_c",
+        ),
+        Key(
+            "steel_modulus",
+            "girders' Young's modulus",
+            dimension="modulus",
+            check=positive(),
+            default="29 000 ksi",
+            field="steel_modulus_Pa",
+            symbol="E_b",
+        ),
+        Key(
+            "steel_shear_modulus",
+            "girders' shear modulus (with J)",
+            dimension="modulus",
+            check=positive(),
+            default="11 200 ksi",
+            field="steel_shear_modulus_Pa",
+            symbol="G_b",
+        ),
+        Key(
+            "concrete_unit_weight",
+            "slab's unit weight",
+            dimension="weight_density",
+            check=positive(),
+            default="150 pcf",
+            field="concrete_unit_weight_N_m3",
+        ),
+        Key(
+            "concrete_poisson",
+            "slab's Poisson ratio",
+            check=within(0.0, 0.5, hi_open=True),
+            default="0.15",
+            field="concrete_poisson",
+            symbol="nu",
+        ),
+    ),
+    doc="The simple-span slab on girders (report section 2.2); or give a [dimensionless] table instead.",
+)
 
-
-def _num(d, key, where, default=None):
-    if key not in d:
-        return default
-    v = d[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(key, v, "a number", where)
-    return float(v)
-
-
-def _materials(d: dict, where: str) -> dict:
-    kw = parse_quantities(
-        d,
-        {
-            "concrete_modulus": ("modulus", "concrete_modulus_Pa"),
-            "steel_modulus": ("modulus", "steel_modulus_Pa"),
-            "steel_shear_modulus": ("modulus", "steel_shear_modulus_Pa"),
-            "concrete_unit_weight": ("weight_density", "concrete_unit_weight_N_m3"),
-        },
-        where,
-    )
-    nu = _num(d, "concrete_poisson", where)
-    if nu is not None:
-        kw["concrete_poisson"] = nu
-    return kw
-
-
-def _build_bridge(d: dict, where: str = "[bridge]") -> PlateBridge:
-    d = check_keys(d, BRIDGE_KEYS, where)
-    name = str(d.get("name", ""))
-    kw = _materials(d, where)
-    preset = d.get("preset")
-    if preset is not None:
-        if preset not in BRIDGE_PRESETS:
-            raise InputError("preset", preset, "one of " + ", ".join(repr(p) for p in BRIDGE_PRESETS), where)
-        extra = BRIDGE_PRESETS[preset][1]
-        ok = {"preset", "name"} | _MATERIAL_KEYS
-        if "girder" in extra:
-            ok.add("girder")
-        for e in ("span", "width"):
-            if e in extra:
-                ok |= set(_Q(e, "length"))
-        for k in d:
-            if k not in ok:
-                raise InputError(
-                    k, d[k], f"not given with preset {preset!r} (allowed: " + ", ".join(sorted(ok)) + ")", where
-                )
-        girder = d.get("girder")
-        if preset.startswith("BPR"):
-            span, _ = parse_quantity(d, "span", "length", where)
-            span_ft = span / FT
-            if abs(span_ft - round(span_ft)) < 1e-9:
-                span_ft = float(round(span_ft))
-            try:
-                return bpr_bridge(28 if preset == "BPR-28" else 44, span_ft, girder, **kw)
-            except InputError as e:
-                raise InputError(e.parameter, e.value, e.allowed, where) from None
-        width, _ = parse_quantity(d, "width", "length", where, default=32.0 * FT, required=False)
-        try:
-            return five_girder_bridge(girder or "36WF230", width_ft=round(width / FT, 9), **kw)
-        except InputError as e:
-            raise InputError(e.parameter, e.value, e.allowed, where) from None
-    span, _ = parse_quantity(d, "span", "length", where)
-    h, _ = parse_quantity(d, "slab_thickness", "length", where)
-    if "n_girders" not in d:
-        raise InputError("n_girders", None, "given (1 to 15)", where)
-    ng = d["n_girders"]
-    if isinstance(ng, bool) or not isinstance(ng, int) or not 1 <= ng <= 15:
-        raise InputError("n_girders", ng, "an integer in [1, 15]", where)
-    sp, sp_key = parse_quantity(d, "girder_spacing", "length", where, required=False)
-    width, w_key = parse_quantity(d, "width", "length", where, required=sp is None)
-    if sp is not None:
-        if ng < 2:
-            raise InputError(sp_key, d[sp_key], "absent for a single girder", where)
-        if not sp > 0:
-            raise InputError(sp_key, d[sp_key], "> 0", where)
-        if width is None:
-            width = sp * (ng - 1)
-        elif abs(width - sp * (ng - 1)) > 1e-9 * width:
-            raise InputError(
-                sp_key,
-                d[sp_key],
-                f"width / (n_girders - 1) = {width / (ng - 1) / FT:.6g} ft "
-                f"({w_key} = {d[w_key]!r}, n_girders = {ng}): the exterior girders lie on the "
-                f"slab edges",
-                where,
-            )
-    gi = {}
-    for which in ("interior", "exterior"):
-        sec_key = "girder" if which == "interior" else "exterior_girder"
-        if sec_key in d:
-            if _has(d, f"{which}_I", "second_moment") or _has(d, f"{which}_weight", "force_per_length"):
-                raise InputError(
-                    sec_key,
-                    d[sec_key],
-                    f"given either as a section or as {which}_I_* and {which}_weight_*, not both",
-                    where,
-                )
-            gi[f"{which}_section"] = d[sec_key]
-        else:
-            I, _ = parse_quantity(d, f"{which}_I", "second_moment", where, required=False)
-            wt, _ = parse_quantity(d, f"{which}_weight", "force_per_length", where, required=False)
-            if which == "interior" and (I is None or wt is None):
-                raise InputError("girder", None, "a WF section name, or interior_I_* and interior_weight_*", where)
-            if (I is None) != (wt is None):
-                raise InputError(f"{which}_I", I, f"given together with {which}_weight_*", where)
-            if I is not None:
-                gi[f"{which}_I_m4"] = I
-                gi[f"{which}_weight_N_m"] = wt
-        GJ, _ = parse_quantity(d, f"{which}_GJ", "flexural_rigidity", where, required=False)
-        if GJ is not None:
-            gi[f"{which}_GJ_N_m2"] = GJ
-        J, _ = parse_quantity(d, f"{which}_J", "second_moment", where, required=False)
-        if J is not None:
-            gi[f"{which}_J_m4"] = J
-    try:
-        return PlateBridge.from_dimensions(span, width, ng, h, name=name, **gi, **kw)
-    except InputError as e:
-        raise InputError(e.parameter, e.value, e.allowed, where) from None
-
-
-def _build_vehicle(d: dict, bridge: PlateBridge, where: str = "[vehicle]") -> PlateVehicle:
-    d = check_keys(d, VEHICLE_KEYS, where)
-    preset = d.get("preset")
-    if preset is not None and preset not in VEHICLE_PRESETS:
-        raise InputError("preset", preset, "one of " + ", ".join(repr(p) for p in VEHICLE_PRESETS), where)
-    W, _ = parse_quantity(
-        d,
-        "axle_load",
-        "force",
-        where,
-        required=preset is None,
-        default=VEHICLE_PRESETS[preset] * KIP if preset else None,
-    )
-    v, _ = parse_quantity(d, "speed", "speed", where)
-    k, _ = parse_quantity(d, "tire_stiffness", "stiffness", where, required=False, default=TIRE_STIFFNESS_N_M)
-    has_pos = _has(d, "wheel_positions", "length")
-    if has_pos == ("wheel_eta" in d):
-        raise InputError(
+VEHICLE = Table(
+    "vehicle",
+    (
+        Key(
+            "preset",
+            "a single axle of the report: H15-44 (30 kip) or HS20-44 (72 kip)",
+            type="text",
+            choices=tuple(VEHICLE_PRESETS),
+        ),
+        Key("name", "a label", type="text"),
+        Key(
+            "axle_load",
+            "total weight W = (M + 2 m) g",
+            dimension="force",
+            check=positive(),
+            default="the preset's",
+            field="PlateVehicle.axle_load_N",
+            symbol="W",
+        ),
+        Key("speed", "constant speed", dimension="speed", check=positive(), field="PlateVehicle.speed_m_s", symbol="v"),
+        Key(
+            "tire_stiffness",
+            "tire spring of each wheel",
+            dimension="stiffness",
+            check=positive(),
+            default="6 kip/in",
+            field="PlateVehicle.tire_stiffness_N_m",
+            symbol="k",
+        ),
+        Key(
             "wheel_positions",
-            None,
-            "given once: wheel_positions_<unit> (from beam 1, the left slab edge) or wheel_eta (y/b)",
-            where,
-        )
-    if has_pos:
-        pos, key = parse_quantity(d, "wheel_positions", "length", where)
-        pos = pos if isinstance(pos, list) else [pos]
-        b = bridge.width_m
-        for p in pos:
-            if not 0.0 <= p <= b * (1 + 1e-12):
-                raise InputError(key, d[key], f"positions on the deck, from 0 to the slab width {b:.6g} m", where)
-        eta = tuple(min(p / b, 1.0) for p in pos)
-    else:
-        e = d["wheel_eta"]
-        eta = tuple(e) if isinstance(e, (list, tuple)) else (e,)
-    if "n_wheels" in d and d["n_wheels"] != len(eta):
-        raise InputError("n_wheels", d["n_wheels"], f"equal to the number of wheel positions ({len(eta)})", where)
-    try:
-        return PlateVehicle(
-            axle_load_N=W,
-            speed_m_s=v,
-            wheel_eta=eta,
-            tire_stiffness_N_m=k,
-            unsprung_ratio=d.get("unsprung_ratio", 0.0),
-            roll_inertia_ratio=d.get("roll_inertia_ratio", 0.5),
-            name=str(d.get("name", preset or "")),
-        )
-    except InputError as e:
-        raise InputError(e.parameter, e.value, e.allowed, where) from None
+            "wheel positions across the deck from beam 1 (the left slab edge)",
+            dimension="length",
+            many=None,
+            check=nonnegative(),
+            symbol="y_j",
+        ),
+        Key(
+            "wheel_eta",
+            "wheel positions as y / b (instead of wheel_positions)",
+            many=None,
+            check=within(0.0, 1.0),
+            field="PlateVehicle.wheel_eta",
+            symbol="eta_j",
+        ),
+        Key("n_wheels", "1 or 2 (equal to the number of positions)", type="integer", check=within(1, 2)),
+        Key(
+            "unsprung_ratio",
+            "unsprung over total weight",
+            check=within(0.0, 1.0, hi_open=True),
+            default="0",
+            field="PlateVehicle.unsprung_ratio",
+            symbol="omega",
+        ),
+        Key(
+            "roll_inertia_ratio",
+            "J / (M b1^2)",
+            check=positive(),
+            default="0.5",
+            field="PlateVehicle.roll_inertia_ratio",
+            symbol="rho",
+        ),
+    ),
+    doc="The single axle of Fig. 2.2: a sprung mass with bounce and roll on one or two wheels.",
+)
+
+DIMENSIONLESS = Table(
+    "dimensionless",
+    (
+        Key("n_girders", "girders", type="integer", check=within(1, 15), symbol="p + 1"),
+        Key("c", "b / L", check=positive(), symbol="c"),
+        Key("lambda", "girder over slab rigidity, (E_b I_b)_i / (D b)", check=positive(), field="lam", symbol="lambda"),
+        Key("lambda_exterior", "the same for the exterior girders", check=positive(), field="lam_exterior"),
+        Key("k", "(G_b J_b)_i / (D b)", check=nonnegative(), symbol="k"),
+        Key("k_exterior", "the same for the exterior girders", check=nonnegative()),
+        Key("gamma", "weight of a girder over the bridge's", check=nonnegative(), symbol="gamma"),
+        Key("gamma_exterior", "the same for the exterior girders", check=nonnegative()),
+        Key("rho", "J / (M b1^2)", check=positive(), symbol="rho"),
+        Key("omega", "unsprung over total vehicle weight", check=within(0.0, 1.0, hi_open=True), symbol="omega"),
+        Key("alpha", "speed parameter v T_b / (2 L)", check=positive(), symbol="alpha"),
+        Key("nu", "vehicle over bridge weight (printed mu in Table 3.1)", check=positive(), symbol="nu"),
+        Key("kappa", "(f_v / f_b)^2", check=positive(), symbol="kappa"),
+        Key("eta", "wheel positions y / b", many=None, check=within(0.0, 1.0), symbol="eta_j"),
+        Key(
+            "e", "roughness amplitudes of w0 e_j sin(m1 pi xi), positive down", many=None, check=finite(), symbol="e_j"
+        ),
+        Key("m1", "half-sine waves of the roughness", type="integer", check=within(0, 1000), default="0", symbol="m1"),
+    ),
+    doc="The report's dimensionless inputs (eqs. 2-1, 2-17, 2-24, 2-43, 2-44), instead of [bridge], [vehicle] "
+    "and [surface].",
+)
+
+SOLVER = Table(
+    "solver",
+    (
+        Key(
+            "n_steps",
+            "integration steps over the crossing",
+            type="integer",
+            check=within(1, 10_000_000),
+            default="400",
+            field="PlateSolver.n_steps",
+            symbol="N",
+        ),
+        Key(
+            "m0",
+            "Levy terms of the static solutions",
+            type="integer",
+            check=within(1, MAX_TERMS),
+            default="15",
+            field="PlateSolver.m0",
+            symbol="m0",
+        ),
+        Key(
+            "n0",
+            "Y_n functions of the static solutions for the wheel loads",
+            type="integer",
+            check=within(1, MAX_FUNCTIONS),
+            default="8",
+            field="PlateSolver.n0",
+            symbol="n0",
+        ),
+        Key(
+            "n1",
+            "Y_n functions in the equations of motion",
+            type="integer",
+            check=within(1, MAX_FUNCTIONS),
+            default="6",
+            field="PlateSolver.n1",
+            symbol="n1",
+        ),
+        Key(
+            "n2",
+            "Y_n functions of the static solution for the inertia loads",
+            type="integer",
+            check=within(1, MAX_FUNCTIONS),
+            default="n1",
+            field="PlateSolver.n2",
+            symbol="n2",
+        ),
+        Key(
+            "tolerance",
+            "relative tolerance of a step's iteration",
+            check=within(0.0, 1e-2, lo_open=True),
+            default="1e-10",
+            field="PlateSolver.tolerance",
+        ),
+        Key(
+            "max_iterations",
+            "iterations allowed per step",
+            type="integer",
+            check=within(1, 100000),
+            default="100",
+            field="PlateSolver.max_iterations",
+        ),
+        Key(
+            "auto_steps",
+            "take the fewest steps the bound dt <= 0.389 T_min allows when n_steps is fewer",
+            type="bool",
+            default="false",
+            field="PlateSolver.auto_steps",
+        ),
+        Key(
+            "step_solution",
+            "how each step is solved: one LU, or the report's iteration",
+            type="text",
+            choices=("direct", "iteration"),
+            default="direct",
+            field="PlateSolver.step_solution",
+        ),
+    ),
+    doc="The step-by-step integration (report sec. 2.2.3) and the series' sizes.",
+)
+
+OUTPUT = Table(
+    "output",
+    (
+        Key(
+            "sections_x_over_Lb",
+            "sections at which the girders are reported, as x / L",
+            many=True,
+            check=within(0.0, 1.0),
+            default="[0.5]",
+            field="OutputRequest.sections_x_over_Lb",
+            symbol="xi",
+        ),
+        Key("units", "units of the printed tables", type="text", choices=("us", "si"), default="us"),
+    ),
+    doc="Where the girders are reported.",
+)
+
+#: The plate engine's case tables, in their order in a case file.
+TABLES = (BRIDGE, VEHICLE, DIMENSIONLESS, SURFACE_TABLE, SOLVER, OUTPUT)
 
 
-def _build_dimensionless(d: dict, where: str = "[dimensionless]") -> PlateParameters:
-    d = check_keys(d, DIMENSIONLESS_KEYS, where)
-    required = ["n_girders", "c", "lambda", "k", "gamma", "rho", "omega", "alpha", "nu", "kappa", "eta"]
-    for k in required:
-        if k not in d:
-            raise InputError(k, None, "given", where)
-    kw = {("lam" if k == "lambda" else "lam_exterior" if k == "lambda_exterior" else k): v for k, v in d.items()}
-    for k in ("eta", "e"):
-        if k in kw and not isinstance(kw[k], (list, tuple)):
-            kw[k] = (kw[k],)
-    try:
-        return PlateParameters(**kw)
-    except InputError as e:
-        raise InputError("lambda" if e.parameter == "lam" else e.parameter, e.value, e.allowed, where) from None
-    except TypeError as e:
-        raise InputError("dimensionless", d, f"valid parameters ({e})", where) from None
-
-
+# ----------------------------------------------------------------------- the case
 @dataclass(frozen=True)
 class PlateCase:
-    """A validated plate case, ready to run (:meth:`run`, :meth:`parameters`)."""
+    """A validated plate case, ready to run (:meth:`run`, :meth:`parameters`); built once by
+    :func:`build`, its time steps decided (``steps``) and its keys as typed kept (``given``)."""
 
     bridge: PlateBridge
     vehicle: PlateVehicle
     surface: SurfaceProfile | tuple
     solver: PlateSolver
-    steps: TimeSteps  # decided once, by check_crossing, when the case is built
+    steps: TimeSteps
+    output: OutputRequest = OutputRequest((0.5,))
     dimensionless: PlateParameters | None = None
     units: str = "us"
     name: str = ""
+    given: tuple = ()
     engine: str = "plate"
 
     def run(self, raise_on_failure: bool = True) -> Result:
@@ -319,14 +418,25 @@ class PlateCase:
         with status 1 and the message instead of a ConvergenceError."""
         if self.dimensionless is not None:
             return simulate_plate(
-                self.dimensionless, solver=self.solver, steps=self.steps, raise_on_failure=raise_on_failure
+                self.dimensionless,
+                solver=self.solver,
+                output=self.output,
+                steps=self.steps,
+                raise_on_failure=raise_on_failure,
             )
         return simulate_plate(
-            self.bridge, self.vehicle, self.surface, self.solver, steps=self.steps, raise_on_failure=raise_on_failure
+            self.bridge,
+            self.vehicle,
+            self.surface,
+            self.solver,
+            output=self.output,
+            steps=self.steps,
+            raise_on_failure=raise_on_failure,
         )
 
     def parameters(self) -> dict:
-        """Flat canonical inputs (SI; the unit in every key), JSON-serialisable scalars."""
+        """Flat canonical inputs (SI; the unit in every key), JSON-serialisable scalars, and every
+        key of the case file exactly as typed (``<table>_<key>``)."""
         b, v, s = self.bridge, self.vehicle, self.solver
         p: dict[str, Any] = {
             "engine": "plate",
@@ -349,7 +459,7 @@ class PlateCase:
         p["vehicle_unsprung_ratio"] = v.unsprung_ratio
         p["vehicle_roll_inertia_ratio"] = v.roll_inertia_ratio
         p["vehicle_frequency_Hz"] = v.frequency_Hz
-        dp = self.dimensionless or PlateParameters.from_dimensional(b, v)
+        dp = self.dimensionless or _from_dimensional(b, v)
         for k in (
             "c",
             "lam",
@@ -380,65 +490,217 @@ class PlateCase:
             p["surface_amplitude_in"] = round(sd["amplitude_m"] / IN, 12)
         if len(surfs) > 1:
             p["surface_per_wheel_json"] = json.dumps([x.to_dict() for x in surfs])
-        for k in (
-            "n_steps",
-            "m0",
-            "n0",
-            "n1",
-            "n2",
-            "tolerance",
-            "max_iterations",
-            "auto_steps",
-            "section_x_over_L",
-            "step_solution",
-        ):
+        for k in ("n_steps", "m0", "n0", "n1", "n2", "tolerance", "max_iterations", "auto_steps", "step_solution"):
             p[f"solver_{k}"] = getattr(s, k)
+        p["output_sections_x_over_Lb"] = ",".join(f"{x:g}" for x in self.output.sections_x_over_Lb)
+        p.update(typed_parameters(self.given))
         return p
 
 
-def build(d: dict, where: str = "case") -> PlateCase:
+_CONVERSIONS = Memo(max_kept=1024)
+
+
+def _from_dimensional(bridge: PlateBridge, vehicle: PlateVehicle) -> PlateParameters:
+    """The dimensionless parameters of a dimensional system, once per distinct system."""
+    return _CONVERSIONS.get(("from", bridge, vehicle), lambda: PlateParameters.from_dimensional(bridge, vehicle))
+
+
+# ----------------------------------------------------------------------- building
+_BUILT = Memo(max_kept=4096)
+
+
+def _memo(what: str, raw: Any, *deps, compute):
+    key = (what, json.dumps(raw, sort_keys=True, default=repr), *deps)
+    return _BUILT.get(key, compute)
+
+
+def _materials(v: Values) -> dict:
+    kw = {}
+    for name in _MATERIALS:
+        if name in v:
+            kw[v.table.key(name).field] = v.si(name)
+    return kw
+
+
+def _span_ft(v: Values, name: str) -> float:
+    """A length in feet, exactly as typed when typed in feet (no round trip through SI)."""
+    g = v[name]
+    if g.unit == "ft":
+        return float(g.typed)
+    x = g.si / FT
+    return float(round(x)) if abs(x - round(x)) < 1e-9 else x
+
+
+def _bridge(v: Values) -> PlateBridge:
+    name = str(v.typed("name", ""))
+    kw = _materials(v)
+    for key in ("girder", "exterior_girder"):
+        if key in v:
+            translated(v, section, v.typed(key), fields={"girder": key})
+    if "preset" in v:
+        preset = v.typed("preset")
+        extra = BRIDGE_PRESETS[preset][1]
+        for k in v:
+            if k not in {"preset", "name", *_MATERIALS, *extra}:
+                v.fail(k, f"absent with preset {preset!r} (with it: preset, name, materials, " + ", ".join(extra) + ")")
+        girder = v.typed("girder")
+        if preset.startswith("BPR"):
+            v.require("span")
+            return translated(v, bpr_bridge, 28 if preset == "BPR-28" else 44, _span_ft(v, "span"), girder, **kw)
+        width_ft = round(_span_ft(v, "width"), 9) if "width" in v else 32.0
+        return translated(v, five_girder_bridge, girder or "36WF230", width_ft=width_ft, **kw)
+    span = v.require("span")
+    h = v.require("slab_thickness")
+    ng = v.typed("n_girders")
+    if ng is None:
+        v.require("n_girders", "1 to 15")
+    sp = v.si("girder_spacing")
+    width = v.si("width")
+    if sp is None and width is None:
+        v.require("width", "or girder_spacing_<unit>")
+    if sp is not None:
+        if ng < 2:
+            v.fail("girder_spacing", "absent for a single girder")
+        if width is None:
+            width = sp * (ng - 1)
+        elif abs(width - sp * (ng - 1)) > 1e-9 * width:
+            v.fail(
+                "girder_spacing",
+                f"width / (n_girders - 1) = {width / (ng - 1) / FT:.6g} ft "
+                f"({v.spelled('width')} = {v.typed('width')!r}, n_girders = {ng}): the exterior girders lie on the "
+                "slab edges",
+            )
+    gi = {}
+    for which in ("interior", "exterior"):
+        sec_key = "girder" if which == "interior" else "exterior_girder"
+        if sec_key in v:
+            if f"{which}_I" in v or f"{which}_weight" in v:
+                v.fail(sec_key, f"given either as a section or as {which}_I_<unit> and {which}_weight_<unit>, not both")
+            gi[f"{which}_section"] = v.typed(sec_key)
+        else:
+            I, wt = v.si(f"{which}_I"), v.si(f"{which}_weight")
+            if which == "interior" and (I is None or wt is None):
+                v.require("girder", "a WF section name, or interior_I_<unit> and interior_weight_<unit>")
+            if (I is None) != (wt is None):
+                v.fail(
+                    f"{which}_I" if I is not None else f"{which}_weight",
+                    f"given together with the other of {which}_I_<unit> and {which}_weight_<unit>",
+                )
+            if I is not None:
+                gi[f"{which}_I_m4"] = I
+                gi[f"{which}_weight_N_m"] = wt
+        for t in ("GJ", "J"):
+            if f"{which}_{t}" in v:
+                gi[v.table.key(f"{which}_{t}").field] = v.si(f"{which}_{t}")
+    return translated(v, PlateBridge.from_dimensions, span, width, ng, h, name=name, **gi, **kw)
+
+
+def _vehicle(v: Values, bridge: PlateBridge) -> PlateVehicle:
+    preset = v.typed("preset")
+    if "axle_load" in v:
+        W = v.si("axle_load")
+    elif preset is not None:
+        W = VEHICLE_PRESETS[preset] * KIP
+    else:
+        W = v.require("axle_load", "or a preset")
+    speed = v.require("speed")
+    k = v.si("tire_stiffness", TIRE_STIFFNESS_N_M)
+    has_pos = "wheel_positions" in v
+    if has_pos == ("wheel_eta" in v):
+        v.fail(
+            "wheel_positions" if has_pos else "wheel_eta",
+            "given once: wheel_positions_<unit> (from beam 1, the left slab edge) or wheel_eta (y/b)",
+            value=None if not has_pos else v.typed("wheel_positions"),
+        )
+    if has_pos:
+        pos = v.si("wheel_positions")
+        pos = pos if isinstance(pos, list) else [pos]
+        b = bridge.width_m
+        for i, p in enumerate(pos):
+            if not 0.0 <= p <= b * (1 + 1e-12):
+                v.fail(
+                    "wheel_positions",
+                    f"a position on the deck, from 0 to the slab width {b:.6g} m",
+                    index=i if len(pos) > 1 else None,
+                )
+        eta = tuple(min(p / b, 1.0) for p in pos)
+    else:
+        e = v.typed("wheel_eta")
+        eta = tuple(e) if isinstance(e, list) else (e,)
+    if "n_wheels" in v and v.typed("n_wheels") != len(eta):
+        v.fail("n_wheels", f"equal to the number of wheel positions ({len(eta)})")
+    return translated(
+        v,
+        PlateVehicle,
+        axle_load_N=W,
+        speed_m_s=speed,
+        wheel_eta=eta,
+        tire_stiffness_N_m=k,
+        unsprung_ratio=v.typed("unsprung_ratio", 0.0),
+        roll_inertia_ratio=v.typed("roll_inertia_ratio", 0.5),
+        name=str(v.typed("name", preset or "")),
+    )
+
+
+def _dimensionless(v: Values) -> PlateParameters:
+    for k in ("n_girders", "c", "lambda", "k", "gamma", "rho", "omega", "alpha", "nu", "kappa", "eta"):
+        if k not in v:
+            v.require(k)
+    kw = {(v.table.key(k).field or k): v.typed(k) for k in v}
+    for k in ("eta", "e"):
+        if k in kw and not isinstance(kw[k], (list, tuple)):
+            kw[k] = (kw[k],)
+        elif k in kw:
+            kw[k] = tuple(kw[k])
+    return translated(v, PlateParameters, **kw)
+
+
+def _table(d: dict, name: str, where: Where) -> dict:
+    t = d.get(name, {})
+    if not isinstance(t, dict):
+        where.at(name).fail(None, t, "a table")
+    return t
+
+
+def build(d: dict, where: Where | None = None) -> PlateCase:
     """Validate the tables of a plate case dict and build the case (no computing).
 
     Raises
     ------
-    InputError
-        An unknown or misspelled key (naming it and its table), a missing key, or a bad value.
+    CaseError
+        A bad key or value, named as typed: file, table, key, list index and value.
     """
-    if not isinstance(d, dict):
-        raise InputError("case", type(d).__name__, "a table (dict)", where)
+    where = where or Where()
     if "initial" in d:
-        raise InputError("initial", d["initial"], "absent: the plate engine starts from static equilibrium", where)
-    sol = check_keys(d.get("solver", {}), SOLVER_KEYS, "[solver]")
-    out = check_keys(d.get("output", {}), OUTPUT_KEYS, "[output]")
-    units = check_choice("units", out.get("units", "us"), ["us", "si"])
-    sx = _num(out, "section_x_over_L", "[output]", 0.5)
-    try:
-        solver = PlateSolver(section_x_over_L=sx, **sol)
-    except InputError as e:
-        raise InputError(
-            e.parameter, e.value, e.allowed, "[output]" if e.parameter == "section_x_over_L" else "[solver]"
-        ) from None
-    except TypeError as e:
-        raise InputError("solver", sol, f"valid solver keys ({e})", "[solver]") from None
+        where.fail("initial", d["initial"], "absent: the plate engine starts from static equilibrium")
+    if "model" in d:
+        where.fail("model", d["model"], "absent: the plate engine has no model options")
+    raws = {t.name: _table(d, t.name, where) for t in TABLES}
+    vals = {t.name: t.parse(raws[t.name], where.at(t.name)) for t in TABLES if t.name in d or t.name != "dimensionless"}
+    sv = vals["solver"]
+    solver = translated(sv, PlateSolver, **{k: sv.typed(k) for k in sv})
+    ov = vals["output"]
+    output = translated(ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", (0.5,))))
+    units = ov.typed("units", "us")
     name = str(d.get("name", ""))
     if "dimensionless" in d:
         for t in ("bridge", "vehicle", "surface"):
             if t in d:
-                raise InputError(
-                    t, d[t], "absent when a [dimensionless] table is given (its roughness is e and m1)", where
-                )
-        dp = _build_dimensionless(d["dimensionless"])
-        bridge, vehicle, surface, _ = dp.to_dimensional()
+                where.fail(t, d[t], "absent when a [dimensionless] table is given (its roughness is e and m1)")
+        dv = vals["dimensionless"]
+        dp = _memo("dimensionless", raws["dimensionless"], compute=lambda: _dimensionless(dv))
+        bridge, vehicle, surface, _ = _memo("to_dimensional", raws["dimensionless"], compute=dp.to_dimensional)
     else:
         for t in ("bridge", "vehicle"):
             if t not in d:
-                raise InputError(t, None, f"a [{t}] table (or a [dimensionless] table)", where)
-        bridge = _build_bridge(d["bridge"])
-        vehicle = _build_vehicle(d["vehicle"], bridge)
-        surface = surface_from_dict(dict(d.get("surface", {"type": "level"})))
+                where.fail(t, None, f"a [{t}] table (or a [dimensionless] table)")
+        bridge = _memo("bridge", raws["bridge"], compute=lambda: _bridge(vals["bridge"]))
+        vehicle = _memo("vehicle", raws["vehicle"], bridge, compute=lambda: _vehicle(vals["vehicle"], bridge))
+        surface = _memo("surface", raws["surface"], compute=lambda: surface_from_values(vals["surface"]))
         dp = None
     try:
         steps = check_crossing(bridge, vehicle, solver)
     except InputError as e:
-        raise type(e)(e.parameter, e.value, e.allowed, "[solver]") from None
-    return PlateCase(bridge, vehicle, surface, solver, steps, dp, units, name)
+        raise sv.translate(e) from None
+    given = tuple((n, dict(v)) for n, v in vals.items() if len(v))
+    return PlateCase(bridge, vehicle, surface, solver, steps, output, dp, units, name, given)

@@ -38,7 +38,7 @@ import numpy as np
 from .._kernels import STEP_KERNEL_REPEATS
 from .._memo import Memo, fields_except
 from ..errors import ConvergenceError, InputError
-from ..results import Result
+from ..results import OutputRequest, Result
 from ..stepping import TimeSteps, decide_steps
 from ..surface import LevelSurface, SurfaceProfile
 from ..units import G
@@ -166,6 +166,7 @@ def simulate_plate(
     solver: PlateSolver | None = None,
     *,
     initial_state=None,
+    output: OutputRequest | None = None,
     steps: TimeSteps | None = None,
     raise_on_failure: bool = True,
 ) -> Result:
@@ -186,6 +187,8 @@ def simulate_plate(
     initial_state : tuple (q0, qd0), optional
         Initial generalised coordinates [a_-1..., z, u] (m) and rates (m/s); default
         the static equilibrium (all zero) of the report.
+    output : OutputRequest, optional
+        The sections (x/L) at which the girders are reported (default the midspan).
     steps : TimeSteps, optional
         The time steps decided by :func:`check_crossing` (a case carries them, so that the
         checks run once); decided here when omitted.
@@ -199,7 +202,8 @@ def simulate_plate(
     Result
         engine ``"plate"``; histories against x/L of acceleration, deflection,
         static_deflection, deflection_increment, moment, static_moment,
-        moment_increment per girder at ``solver.section_x_over_L``; interacting_force,
+        moment_increment per girder at each section of ``output`` ("beam 1" ... for one
+        section, "beam 1 at x/L_b=0.25" ... for several); interacting_force,
         static_interacting_force, force_increment and force_increment_ratio (the
         report's Delta_j) per wheel.
 
@@ -287,7 +291,8 @@ def simulate_plate(
         if raise_on_failure:
             raise ConvergenceError(message)
     last = N + 1 if status == 0 else status
-    hist = _responses(bridge, vehicle, solver, s, tau, qdd, P)
+    sections = (output or OutputRequest()).sections_x_over_Lb or (0.5,)
+    hist = _responses(bridge, vehicle, solver, sections, s, tau, qdd, P)
     if status != 0:
         for _, vals in hist.values():
             vals[last:] = np.nan
@@ -313,7 +318,7 @@ def simulate_plate(
         "bridge_weight_N": bridge.weight_N,
         "n_wheels": int(nw),
         "static_wheel_loads_N": [float(p) for p in s.Pst],
-        "section_x_over_L": solver.section_x_over_L,
+        "sections_x_over_Lb": list(sections),
         "m0": solver.m0,
         "n0": solver.n0,
         "n1": solver.n1,
@@ -345,10 +350,24 @@ def simulate_plate(
     )
 
 
-def _responses(bridge, vehicle, solver, s: System, tau, qdd, P) -> dict:
-    """Girder responses at the section from the wheel forces and inertia forces (eqs. 2-51..2-57)."""
+def _responses(bridge, vehicle, solver, sections, s: System, tau, qdd, P) -> dict:
+    """Girder responses at the sections from the wheel forces and inertia forces (eqs. 2-51..2-57)."""
+    parts = [_section_responses(bridge, vehicle, solver, xo, s, tau, qdd, P) for xo in sections]
+    if len(parts) == 1:
+        return parts[0]
+    out = {}
+    for q, (labels, _) in parts[0].items():
+        if labels == bridge.labels:
+            labs = tuple(f"{lab} at x/L_b={xo:g}" for xo in sections for lab in labels)
+            out[q] = (labs, np.hstack([p[q][1] for p in parts]))
+        else:  # per wheel: the same at every section
+            out[q] = parts[0][q]
+    return out
+
+
+def _section_responses(bridge, vehicle, solver, xo, s: System, tau, qdd, P) -> dict:
+    """Girder responses at one section x/L = ``xo``."""
     nb = s.Mb.shape[0]
-    xo = solver.section_x_over_L
     L = bridge.span_m
     Yg = y_functions(nb, bridge.girder_eta)
     acc = math.sin(math.pi * xo) * qdd[:, :nb] @ Yg.T  # (N+1, ng)

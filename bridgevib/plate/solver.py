@@ -38,8 +38,6 @@ class PlateSolver:
         Relative tolerance of the iteration of a step (steps 1-5).
     max_iterations : int
         Iterations allowed per step; more raise ConvergenceError.
-    section_x_over_L : float
-        Section xi at which girder responses are reported (0.5 = midspan).
     auto_steps : bool
         Raise a too small n_steps to twice the stability bound (dt = 0.195 T_min, where
         the iteration converges by a factor of about 4 per pass) instead of rejecting it.
@@ -57,7 +55,6 @@ class PlateSolver:
     n2: int | None = None
     tolerance: float = 1e-10
     max_iterations: int = 100
-    section_x_over_L: float = 0.5
     auto_steps: bool = False
     step_solution: str = "direct"
 
@@ -83,4 +80,3 @@ class PlateSolver:
         except InputError as e:
             raise InputError(e.parameter, e.value, e.allowed, w) from None
         _chk(lambda n, v: check_range(n, v, 0.0, 1e-2, lo_open=True), "tolerance", self.tolerance, w)
-        _chk(lambda n, v: check_range(n, v, 0.0, 1.0), "section_x_over_L", self.section_x_over_L, w)
