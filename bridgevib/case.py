@@ -18,7 +18,7 @@ from .errors import InputError
 from .results import Result
 from .schema import Key, Table, Where
 
-__all__ = ["load_case", "build_case", "run_case", "ENGINES", "engine_tables", "top_keys"]
+__all__ = ["load_case", "build_case", "validate_case", "run_case", "ENGINES", "engine_tables", "top_keys"]
 
 #: engine -> the module of its case tables (``TABLES``, ``build``)
 ENGINES = {"continuous": "bridgevib.continuous.case", "plate": "bridgevib.plate.case"}
@@ -104,6 +104,19 @@ def build_case(d: dict, source: str | None = None):
             where.fail_unknown(k, d[k], known)
     TOP.parse({k: d[k] for k in ("engine", "name", "description") if k in d}, where)
     return _module(engine).build(d, where)
+
+
+def validate_case(d: dict, source: str | None = None) -> None:
+    """Check a case dict as :func:`build_case` does, keeping nothing (the parts of a case are
+    built once per distinct table in a process, so that checking many cases that share
+    their tables is cheap)."""
+    build_case(d, source)
+
+
+# The protocol of a case builder that the sweep planner reads (sweeps.planning): how to check
+# a case without keeping it, and the tables whose validity depends on no other table.
+build_case.validate = validate_case
+build_case.independent_tables = ("surface", "output")
 
 
 def run_case(d: dict, raise_on_failure: bool = True) -> Result:

@@ -191,7 +191,7 @@ def _run_plan(
     build_ref = builder if builder is not None else plan.builder
 
     meta_base = {"jobs": jobs, "backend": backend, "batch_size": bs, "histories": histories, "scheduler": scheduler}
-    manifest = _provenance(plan, dict(meta_base, state="running", case_ids=plan.case_ids, out_dir=str(out)))
+    manifest = _provenance(plan, dict(meta_base, state="running", out_dir=str(out)))
     _write_json_atomic(out / "sweep.json", manifest)
     part_meta = _provenance(plan, meta_base)
 

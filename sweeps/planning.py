@@ -1,13 +1,32 @@
-"""A plan: a grid expanded into its cases, each validated by the case builder before anything
-runs (:func:`make_plan`); the grid syntax is in :mod:`sweeps.grid`."""
+"""A plan: a grid expanded into its cases, validated before anything runs (:func:`make_plan`);
+the grid syntax is in :mod:`sweeps.grid`.
+
+A plan is lazy.  It keeps each study's base case and its axes, and makes a case
+(:class:`CaseSpec`: index, id, study, axis values) only when asked for it: case ``i`` of a
+study is a mixed-radix number over its axes, the first axis slowest.  When a case can occur
+twice (several studies, or axes that repeat a value or overlap), the plan computes every
+case's id once and keeps each case once, its studies merged.
+
+Validation does not build every case.  The planner validates each *distinct sub-case* once:
+a case's tables fall into groups that are checked together (for the engines of bridgevib, the
+bridge, the vehicle, the initial conditions, the solver and the model options belong together,
+while the surface and the output request stand alone); the planner checks every distinct
+combination of the values that the grid gives each group, the other groups at their first
+value.  A case builder may say how (``builder.validate(case_dict)``, and
+``builder.independent_tables``); :func:`bridgevib.case.build_case` does, and so does the
+toy engine of :mod:`sweeps.testing`.  A builder that says nothing has its cases checked by
+the engines' own checks when they are bridgevib cases, and only when it builds them otherwise.
+The builder itself runs once per case, in the worker.
+"""
 
 from __future__ import annotations
 
 import copy
+import difflib
 import hashlib
 import itertools
 import json
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,80 +45,15 @@ from .grid import (
     _get_path,
     _read_toml,
     _set_path,
+    canonical_json,
     case_id,
     copy_tree,
     expand_values,
     load_grid,
 )
-from .rows import _param_row, builder_name, resolve_builder, run_batch, spec_dict
+from .rows import DEFAULT_BUILDER, builder_name, resolve_builder, run_batch, spec_dict
 
 __all__ = ["CaseSpec", "Plan", "make_plan"]
-
-
-class _Shared:
-    """What the cases of one study share: the base case (set paths applied), the paths whose
-    values the dataset carries, and the builder.  Held once, referenced by every case."""
-
-    __slots__ = ("base", "paths", "builder")
-
-    def __init__(self, base: dict, paths: list, builder: Callable):
-        self.base, self.paths, self.builder = base, paths, builder
-
-
-class CaseSpec:
-    """One expanded, validated case of a plan.
-
-    Only the index, id, study, engine and the axis values (``overrides``) are stored per
-    case; the full case dict, its ``values`` and its ``parameters()`` are rebuilt from the
-    study's shared base when asked for, so that a plan of 100 000 cases stays small.
-    ``case`` is kept once read (so that it can be edited before a run); the runner reads
-    :meth:`case_dict`, which does not keep it.
-    """
-
-    __slots__ = ("index", "case_id", "study", "overrides", "engine", "_shared", "_case", "_parameters")
-
-    def __init__(self, index: int, case_id: str, study: str, overrides: dict, shared: _Shared, engine: str = ""):
-        self.index, self.case_id, self.study, self.overrides = index, case_id, study, overrides
-        self.engine, self._shared, self._case, self._parameters = engine, shared, None, None
-
-    def case_dict(self) -> dict:
-        """The full case dict (a fresh copy unless :attr:`case` was read and kept)."""
-        if self._case is not None:
-            return self._case
-        d = copy_tree(self._shared.base)
-        for p, v in self.overrides.items():
-            _set_path(d, p, v, "", "")
-        return d
-
-    @property
-    def case(self) -> dict:
-        if self._case is None:
-            self._case = self.case_dict()
-        return self._case
-
-    @property
-    def values(self) -> dict:
-        """The value of every path the grid varies or sets, read back from this case."""
-        d = self.case_dict()
-        out = {}
-        for p in self._shared.paths:
-            ok, v = _get_path(d, p)
-            if ok:
-                out[p] = v
-        return out
-
-    @property
-    def parameters(self) -> dict:
-        """``case.parameters()`` of the built case (built on first use)."""
-        if self._parameters is None:
-            self._parameters = dict(self._shared.builder(self.case_dict()).parameters())
-        return self._parameters
-
-    def __repr__(self) -> str:
-        return (
-            f"CaseSpec(index={self.index}, case_id={self.case_id[:12]!r}, study={self.study!r}, "
-            f"overrides={self.overrides!r})"
-        )
 
 
 @dataclass
@@ -109,24 +63,195 @@ class Axis:
     rows: list[dict]  # one dict path -> value per position
     context: str
 
+    @property
+    def tables(self) -> set[str]:
+        """The top-level keys of the case that this axis sets."""
+        return {k.split(".", 1)[0] for k in self.keys}
+
+
+class _Study:
+    """One study of a plan: its base case (the grid's and the study's [set] applied), its axes,
+    and the paths whose values the dataset carries."""
+
+    __slots__ = ("name", "base", "axes", "sizes", "n", "paths", "builder")
+
+    def __init__(self, name: str, base: dict, axes: list[Axis], paths: list[str], builder: Callable):
+        self.name, self.base, self.axes, self.paths, self.builder = name, base, axes, paths, builder
+        self.sizes = [len(ax.rows) for ax in axes]
+        n = 1
+        for k in self.sizes:
+            n *= k
+        self.n = n
+
+    def digits(self, k: int) -> list[int]:
+        """The row of every axis of this study's ``k``-th combination (first axis slowest)."""
+        out = [0] * len(self.sizes)
+        for j in range(len(self.sizes) - 1, -1, -1):
+            k, out[j] = divmod(k, self.sizes[j])
+        return out
+
+    def overrides(self, k: int) -> dict:
+        out: dict[str, Any] = {}
+        for ax, r in zip(self.axes, self.digits(k), strict=True):
+            out.update(ax.rows[r])
+        return out
+
+    def case_dict(self, overrides: Mapping[str, Any]) -> dict:
+        d = copy_tree(self.base)
+        for p, v in overrides.items():
+            _set_path(d, p, v, "", "")
+        return d
+
+    def duplicate_free(self) -> bool:
+        """True when no two combinations can make the same case: every axis's rows are distinct
+        and no two axes set the same path (or a path inside another's)."""
+        paths = [k for ax in self.axes for k in ax.keys]
+        for a, b in itertools.combinations(paths, 2):
+            if a == b or a.startswith(b + ".") or b.startswith(a + "."):
+                return False
+        return all(len({canonical_json(r) for r in ax.rows}) == len(ax.rows) for ax in self.axes)
+
+
+class CaseSpec:
+    """One case of a plan, made when asked for.
+
+    The index, id, study, engine and the axis values (``overrides``); the full case dict,
+    its ``values`` and its ``parameters()`` are made from the study's base when asked for.
+    ``case`` is kept once read (so that it can be edited before a run); the runner reads
+    :meth:`case_dict`, which does not keep it.
+    """
+
+    __slots__ = ("index", "study", "overrides", "engine", "_study", "_case", "_parameters", "_id", "_kept")
+
+    def __init__(
+        self,
+        index: int,
+        study: str,
+        overrides: dict,
+        owner: _Study,
+        engine: str,
+        cid: str | None = None,
+        kept: dict | None = None,
+    ):
+        self.index, self.study, self.overrides, self.engine = index, study, overrides, engine
+        self._study, self._case, self._parameters, self._id, self._kept = owner, None, None, cid, kept
+
+    @property
+    def case_id(self) -> str:
+        """The case's identity: the hash of its canonical JSON (:func:`sweeps.grid.case_id`)."""
+        if self._id is None:
+            self._id = case_id(self.case_dict())
+        return self._id
+
+    def case_dict(self) -> dict:
+        """The full case dict (a fresh copy unless :attr:`case` was read and kept)."""
+        if self._case is not None:
+            return self._case
+        return self._study.case_dict(self.overrides)
+
+    @property
+    def case(self) -> dict:
+        """The case dict, kept with this case (edits to it are what the run uses)."""
+        if self._case is None:
+            self._case = self.case_dict()
+            if self._kept is not None:  # the plan hands out this object from now on
+                self._kept[self.index] = self
+        return self._case
+
+    @property
+    def values(self) -> dict:
+        """The value of every path the grid varies or sets, read back from this case."""
+        d = self.case_dict()
+        out = {}
+        for p in self._study.paths:
+            ok, v = _get_path(d, p)
+            if ok:
+                out[p] = v
+        return out
+
+    @property
+    def parameters(self) -> dict:
+        """``case.parameters()`` of the built case (built on first use; not part of a run)."""
+        if self._parameters is None:
+            self._parameters = dict(self._study.builder(self.case_dict()).parameters())
+        return self._parameters
+
+    def __repr__(self) -> str:
+        return (
+            f"CaseSpec(index={self.index}, case_id={self.case_id[:12]!r}, study={self.study!r}, "
+            f"overrides={self.overrides!r})"
+        )
+
+
+def _engine_of(d: Mapping[str, Any]) -> str:
+    e = d.get("engine", "continuous")
+    return e if isinstance(e, str) else str(e)
+
+
+class _Cases(Sequence):
+    """The cases of a plan, made on demand (a sequence of :class:`CaseSpec`)."""
+
+    def __init__(self, studies: list[_Study], unique: tuple | None):
+        self._studies = studies
+        self._offsets = list(itertools.accumulate([0] + [s.n for s in studies]))
+        # unique: None (every combination is a case) or (study index, combination, id, studies) per case
+        self._unique = unique
+        self._kept: dict[int, CaseSpec] = {}  # the cases whose dict was read (and may be edited)
+
+    def __len__(self) -> int:
+        return len(self._unique[0]) if self._unique is not None else self._offsets[-1]
+
+    def _make(self, i: int) -> CaseSpec:
+        kept = self._kept.get(i)
+        if kept is not None:
+            return kept
+        if self._unique is not None:
+            si, k, cid, names = (col[i] for col in self._unique)
+            st = self._studies[si]
+            ov = st.overrides(k)
+            engine = _engine_of(st.case_dict(ov)) if "engine" in ov else _engine_of(st.base)
+            return CaseSpec(i, names, ov, st, engine, cid, self._kept)
+        si = 0
+        while i >= self._offsets[si + 1]:
+            si += 1
+        st = self._studies[si]
+        ov = st.overrides(i - self._offsets[si])
+        engine = _engine_of(st.case_dict(ov)) if any(p.split(".")[0] == "engine" for p in ov) else _engine_of(st.base)
+        return CaseSpec(i, st.name, ov, st, engine, kept=self._kept)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self._make(j) for j in range(*i.indices(len(self)))]
+        n = len(self)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError(i)
+        return self._make(i)
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self._make(i)
+
 
 @dataclass
 class Plan:
-    """A validated, expanded grid: the cases to run, in order."""
+    """A validated, expanded grid: the cases to run, in order (made on demand)."""
 
     grid_path: Path
     grid_sha256: str
     name: str
     description: str
-    cases: list[CaseSpec]
+    cases: Sequence[CaseSpec]
     max_cases: int
     report: dict = field(default_factory=dict)
     studies: list[str] = field(default_factory=list)
     n_expanded: int = 0
-    builder: str = "bridgevib.case:build_case"
-    param_columns: list[str] = field(default_factory=list)  # input columns, in order
-    solver_parameters: dict = field(default_factory=dict)  # distinct values of solver_*
+    builder: str = DEFAULT_BUILDER
     solver_settings: list = field(default_factory=list)  # distinct [solver] tables
+    structure_sha256: str = ""  # the plan's identity: its studies' bases and axes
+    engine_counts: dict = field(default_factory=dict)
+    n_validated: int = 0  # sub-cases validated before any run
 
     def __len__(self) -> int:
         return len(self.cases)
@@ -141,18 +266,18 @@ class Plan:
 
     @property
     def case_ids(self) -> list[str]:
+        """Every case's id, in order (computed on demand: one hash per case)."""
         return [c.case_id for c in self.cases]
 
     @property
     def plan_sha256(self) -> str:
-        return hashlib.sha256("\n".join(self.case_ids).encode()).hexdigest()
+        """The plan's identity, from its structure (the studies' bases and axes, how duplicates
+        were merged), not from its cases one by one: the same grid gives the same plan."""
+        return self.structure_sha256
 
     @property
     def engines(self) -> dict[str, int]:
-        out: dict[str, int] = {}
-        for c in self.cases:
-            out[c.engine] = out.get(c.engine, 0) + 1
-        return out
+        return dict(self.engine_counts)
 
     def frame(self):
         """The cases as a DataFrame: index, case_id, study, engine and the axis values."""
@@ -288,6 +413,56 @@ def _resolve_base(value: Any, file: str, grid_dir: Path, ctx: str | None, inheri
     raise GridError(file, "base", value, "a case file path or a table of case keys", ctx)
 
 
+def _component_combos(st: _Study, groups: list[set[str]]):
+    """For each group of tables that is validated together, every distinct combination of the
+    rows of the axes that touch it (the other axes at their first row): ``(rows, combination
+    number k)`` pairs, the first combination of the study that has those rows."""
+    for group in groups:
+        idx = [j for j, ax in enumerate(st.axes) if ax.tables & group]
+        if not idx and group is not groups[0]:
+            continue
+        for rows in itertools.product(*[range(st.sizes[j]) for j in idx]):
+            digits = [0] * len(st.axes)
+            for j, r in zip(idx, rows, strict=True):
+                digits[j] = r
+            k = 0
+            for j, size in enumerate(st.sizes):
+                k = k * size + digits[j]
+            yield k
+
+
+def _groups(st: _Study, independent: tuple) -> list[set[str]]:
+    """The tables validated together: the independent tables alone, everything else together;
+    an axis that sets several tables joins them."""
+    tables = set(st.base) | {t for ax in st.axes for t in ax.tables}
+    groups = [{t} for t in sorted(tables) if t in independent]
+    rest = {t for t in tables if t not in independent}
+    groups = [rest] + groups
+    changed = True
+    while changed:  # an axis across groups merges them
+        changed = False
+        for ax in st.axes:
+            hit = [g for g in groups if g & ax.tables]
+            if len(hit) > 1:
+                merged = set().union(*hit)
+                groups = [g for g in groups if g not in hit]
+                groups.insert(0, merged)
+                changed = True
+    return groups
+
+
+def _validator(build: Callable, builder: Callable | str | None, studies: list[_Study]):
+    """How the planner validates a case: (function, independent tables) or None."""
+    fn = getattr(build, "validate", None)
+    if fn is not None:
+        return fn, tuple(getattr(build, "independent_tables", ()))
+    from bridgevib.case import ENGINES, build_case
+
+    if all(_engine_of(st.base) in ENGINES for st in studies):  # bridgevib cases: the engines' own checks
+        return build_case.validate, tuple(build_case.independent_tables)
+    return None
+
+
 def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases: int | None = None) -> Plan:
     """Read, expand and validate a grid; nothing is computed.
 
@@ -297,8 +472,8 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
         A grid file, or the name of a shipped grid (see :func:`resolve_grid`).
     builder : callable or "module:function", optional
         Case builder ``builder(case_dict) -> case`` (default
-        :func:`bridgevib.case.build_case`); every expanded case is built once
-        here to validate it and read its ``parameters()``.
+        :func:`bridgevib.case.build_case`).  The plan validates every distinct sub-case
+        once (see the module's docstring); the builder runs once per case, in the worker.
     max_cases : int, optional
         Raise the grid's ``max_cases`` limit (default 10000) without editing it.
     """
@@ -307,11 +482,17 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
         k = unknown[0]
+        near = difflib.get_close_matches(k, sorted(_TOP_KEYS), n=1, cutoff=0.6)
         raise GridError(
             file,
             k,
             data[k],
             "absent: a grid's keys are " + ", ".join(sorted(_TOP_KEYS)) + " (case keys go in [base], [set] or an axis)",
+            message=f"{k!r} is not a key of a grid"
+            + (f"; did you mean {near[0]!r}?" if near else ".")
+            + " A grid's keys are "
+            + ", ".join(sorted(_TOP_KEYS))
+            + " (case keys go in [base], [set] or an axis).",
         )
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not name:
@@ -393,94 +574,132 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
 
     build = resolve_builder(builder)
     # the value of every path the grid varies or sets, read back from each case
-    paths: list[str] = []
-    for p, _ in top_set:
-        paths.append(p)
+    paths: list[str] = [p for p, _ in top_set]
     for _, _, sset, saxes in studies:
         paths += [p for p, _ in sset]
         for ax in top_axes + saxes:
             paths += ax.keys
     paths = list(dict.fromkeys(paths))
-
-    specs: list[CaseSpec] = []
-    by_id: dict[str, CaseSpec] = {}
-    n_expanded = 0
-    param_columns: dict[str, None] = {}  # ordered union of the dataset's input columns
-    solver_parameters: dict[str, list] = {}  # distinct values of every solver_* parameter
-    solver_settings: dict[str, dict] = {}  # distinct [solver] tables
-    engines: dict[str, str] = {}
+    objs: list[_Study] = []
     for sname, sbase, sset, saxes in studies:
         base = copy.deepcopy(sbase)
         for p, v in top_set:
             _set_path(base, p, v, file, "[set]")
         for p, v in sset:
             _set_path(base, p, v, file, f"[[study]] '{sname}' set")
-        shared = _Shared(base, paths, build)
         axes = top_axes + saxes
-        for combo in itertools.product(*[ax.rows for ax in axes]):
-            n_expanded += 1
-            d = copy_tree(base)
-            overrides: dict[str, Any] = {}
-            for ax, row in zip(axes, combo, strict=True):
-                for p, v in row.items():
-                    _set_path(d, p, v, file, ax.context)
-                    overrides[p] = v
-            cid = case_id(d)
-            if cid in by_id:
-                prev = by_id[cid]
-                if sname and sname not in prev.study.split(","):
-                    prev.study = f"{prev.study},{sname}" if prev.study else sname
+        # every axis path must name an input of the base (checked on the first row of each axis)
+        probe = copy_tree(base)
+        for ax in axes:
+            for p, v in ax.rows[0].items():
+                _set_path(probe, p, v, file, ax.context)
+        objs.append(_Study(sname or "", base, axes, paths, build))
+    if not any(st.base for st in objs) and not any(st.axes for st in objs):
+        raise GridError(
+            file,
+            "base",
+            {},
+            "a table of case keys ([base]) or axes",
+            message="the grid has no [base] and no axes: it describes no case; put the case's keys in "
+            '[base] (or base = "case.toml").',
+        )
+
+    # the cases, each once
+    unique = None
+    if len(objs) > 1 or not all(st.duplicate_free() for st in objs):
+        si_col, k_col, id_col, names_col = [], [], [], []
+        first: dict[str, int] = {}
+        for si, st in enumerate(objs):
+            for k in range(st.n):
+                cid = case_id(st.case_dict(st.overrides(k)))
+                j = first.get(cid)
+                if j is not None:
+                    if st.name and st.name not in names_col[j].split(","):
+                        names_col[j] = f"{names_col[j]},{st.name}" if names_col[j] else st.name
+                    continue
+                first[cid] = len(id_col)
+                si_col.append(si)
+                k_col.append(k)
+                id_col.append(cid)
+                names_col.append(st.name)
+        unique = (si_col, k_col, id_col, names_col)
+    cases = _Cases(objs, unique)
+    n_expanded = sum(st.n for st in objs)
+
+    # validation: each distinct sub-case once
+    index_of: dict[tuple[int, int], int] = {}
+    if unique is not None:
+        index_of = {(si, k): i for i, (si, k) in enumerate(zip(unique[0], unique[1], strict=True))}
+    offsets = cases._offsets
+    how = _validator(build, builder, objs)
+    solver_settings: dict[str, dict] = {}
+    n_validated = 0
+    engine_counts: dict[str, int] = {}
+    for si, st in enumerate(objs):
+        seen: set[int] = set()
+        groups = _groups(st, how[1] if how else ())
+        for k in _component_combos(st, groups) if how else ():
+            if k in seen:
                 continue
-            spec = CaseSpec(len(specs), cid, sname or "", overrides, shared)
-            # validate the case with the builder before anything runs
-            ov = ", ".join(f"{k}={_show(v)}" for k, v in overrides.items()) or "base case"
-            ctx = f"case {spec.index}" + (f" of study '{sname}'" if sname else "") + f" ({ov})"
+            seen.add(k)
+            ov = st.overrides(k)
+            d = st.case_dict(ov)
+            idx = index_of.get((si, k), offsets[si] + k) if unique is not None else offsets[si] + k
+            desc = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
+            ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({desc})"
             try:
-                case = build(copy_tree(d))
-                params = case.parameters()
-                engine = getattr(case, "engine", None) or d.get("engine", "")
+                how[0](d, f"{file}: {ctx}")
+            except GridError:
+                raise
             except InputError as e:
-                key = getattr(e, "parameter", "?")
+                msg = str(e)
+                if msg.startswith(f"{file}: "):
+                    msg = msg[len(file) + 2 :]
+                if msg.startswith(f"{ctx}: "):
+                    msg = msg[len(ctx) + 2 :]
                 raise GridError(
-                    file, key, getattr(e, "value", None), getattr(e, "allowed", ""), ctx, message=f"{e}"
+                    file,
+                    getattr(e, "parameter", "?"),
+                    getattr(e, "value", None),
+                    getattr(e, "allowed", ""),
+                    ctx,
+                    message=msg,
                 ) from e
             except Exception as e:  # noqa: BLE001 - any rejection stops the sweep before computing
                 raise GridError(
                     file, "case", None, "", ctx, message=f"the case builder rejected the case: {type(e).__name__}: {e}"
                 ) from e
-            if not isinstance(params, dict):
-                raise GridError(file, "parameters", params, "a dict from case.parameters()", ctx)
-            spec.engine = engines.setdefault(str(engine), str(engine))
-            values = {}
-            for p in paths:
-                ok, v = _get_path(d, p)
-                if ok:
-                    values[p] = v
-            for k in _param_row(params, values):
-                param_columns.setdefault(k, None)
-            for k, v in params.items():
-                if k.startswith("solver"):
-                    vals = solver_parameters.setdefault(k, [])
-                    if v not in vals:
-                        vals.append(v)
+            n_validated += 1
             sol = d.get("solver")
             if isinstance(sol, dict):
                 solver_settings.setdefault(json.dumps(sol, sort_keys=True, default=str), sol)
-            by_id[cid] = spec
-            specs.append(spec)
-
+        # cases per engine (the engine is the base's unless an axis sets it)
+        eng_axes = [j for j, ax in enumerate(st.axes) if "engine" in ax.tables]
+        if not eng_axes:
+            n_st = st.n if unique is None else sum(1 for x in unique[0] if x == si)
+            engine_counts[_engine_of(st.base)] = engine_counts.get(_engine_of(st.base), 0) + n_st
+        else:
+            for c in cases:
+                if c._study is st:
+                    engine_counts[c.engine] = engine_counts.get(c.engine, 0) + 1
+    structure = json.dumps(
+        [[st.name, st.base, [[ax.kind, ax.keys, ax.rows] for ax in st.axes]] for st in objs] + [unique is not None],
+        sort_keys=True,
+        default=str,
+    )
     return Plan(
         grid_path=path,
         grid_sha256=hashlib.sha256(raw).hexdigest(),
         name=name,
         description=desc,
-        cases=specs,
+        cases=cases,
         max_cases=limit,
         report=report,
         studies=[s[0] for s in studies if s[0]],
         n_expanded=n_expanded,
         builder=builder_name(builder),
-        param_columns=[k for k in param_columns if k],
-        solver_parameters=solver_parameters,
         solver_settings=list(solver_settings.values()),
+        structure_sha256=hashlib.sha256(structure.encode()).hexdigest(),
+        engine_counts=engine_counts,
+        n_validated=n_validated,
     )

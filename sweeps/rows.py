@@ -39,11 +39,15 @@ ALWAYS_FLOAT = ["acceleration_m_s2", "acceleration_front_axle_x_over_Lb_at_peak"
 
 
 # ---------------------------------------------------------------------- builder
+#: The default case builder.
+DEFAULT_BUILDER = "bridgevib.case:build_case"
+
+
 def resolve_builder(builder: Callable | str | None) -> Callable:
     """The case builder: a callable, a ``"module:function"`` string, or the default
     :func:`bridgevib.case.build_case`."""
     if builder is None:
-        builder = "bridgevib.case:build_case"
+        builder = DEFAULT_BUILDER
     if callable(builder):
         return builder
     mod, _, fn = str(builder).partition(":")
@@ -57,7 +61,7 @@ def resolve_builder(builder: Callable | str | None) -> Callable:
 
 def builder_name(builder: Callable | str | None) -> str:
     if builder is None:
-        return "bridgevib.case:build_case"
+        return DEFAULT_BUILDER
     if isinstance(builder, str):
         return builder
     return f"{getattr(builder, '__module__', '?')}:{getattr(builder, '__qualname__', repr(builder))}"
@@ -93,8 +97,9 @@ def _axis_key(path: str) -> str:
 
 
 def _param_row(params: dict, overrides: dict | None = None) -> dict:
-    """Input columns: every ``case.parameters()`` entry, then every axis value that the
-    parameters do not already report under the same name."""
+    """Input columns: every ``case.parameters()`` entry (the engines report every key as it was
+    typed, ``vehicle_speed_mph = 60``), then every axis value that the parameters do not
+    report under the same name (a builder of other names)."""
     out = {}
     for k, v in params.items():
         c = _param_key(k)
@@ -102,20 +107,9 @@ def _param_row(params: dict, overrides: dict | None = None) -> dict:
             out[c] = _param_value(v)
     for path, v in (overrides or {}).items():
         c = _axis_key(path)
-        if path == "engine":
-            continue
-        if c not in out:
+        if path != "engine" and c not in out:
             out[c] = _param_value(v)
-        elif _close(out[c], v):
-            out[c] = _param_value(v)  # the grid's exact value (0.75, not 0.7500000000000001)
     return out
-
-
-def _close(a: Any, b: Any) -> bool:
-    num = (int, float)
-    if isinstance(a, bool) or isinstance(b, bool) or not isinstance(a, num) or not isinstance(b, num):
-        return False
-    return a == b or abs(a - b) <= 1e-9 * max(abs(a), abs(b))
 
 
 def _comfort(acc_m_s2: np.ndarray) -> tuple[list, list]:
@@ -140,11 +134,11 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
     """Run one case; a failure of any kind is recorded, never raised.  Returns its rows as
     columns (one list per column, one entry per output location) and its histories."""
     t0 = time.perf_counter()
-    head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"], "engine": spec["engine"]}
+    head = _head(spec)
     hist = None
     try:
-        case = builder(copy_tree(spec["case"]))
-        head.update(_param_row(case.parameters(), spec.get("values")))
+        case = builder(copy_tree(spec["case"]))  # the one build of this case
+        head = _head(spec, case.parameters())
         res = case.run(raise_on_failure=True)
         if not getattr(res, "success", True):
             raise _NotConverged(getattr(res, "message", "the crossing did not converge"))
@@ -209,19 +203,16 @@ def _failed_row(head: dict, error_type: str, message: str, wall: float) -> dict:
     return row
 
 
-def _head(spec: dict, builder) -> dict:
-    """Identity and input columns of a case, its parameters from the builder."""
+def _head(spec: dict, params: dict | None = None) -> dict:
+    """Identity and input columns of a case: its parameters when it was built, else the axis
+    values of the plan (a case whose worker died is not built again for its row)."""
     head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"], "engine": spec["engine"]}
-    try:
-        params = resolve_builder(builder)(copy_tree(spec["case"])).parameters()
-    except Exception:  # noqa: BLE001 - validated at plan time; the axis values still identify it
-        params = {}
-    head.update(_param_row(params, spec.get("values")))
+    head.update(_param_row(params or {}, spec.get("values")))
     return head
 
 
 def _failed_frame(spec: dict, builder, error_type: str, message: str) -> pa.Table:
-    row = _failed_row(_head(spec, builder), error_type, message, math.nan)
+    row = _failed_row(_head(spec), error_type, message, math.nan)
     return _batch_table([{k: [v] for k, v in row.items()}])
 
 

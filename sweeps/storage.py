@@ -115,8 +115,36 @@ def _write_json_atomic(path: Path, obj: dict) -> None:
             os.unlink(tmp)
 
 
-def _param_columns(plan: Plan) -> list[str]:
-    return list(plan.param_columns)
+def _param_columns(files: list[Path]) -> list[str]:
+    """The input columns of the parts, in the order they first appear (in every part the
+    input columns come before ``location``): the plan builds no case, so the cases' own
+    parameters name the columns."""
+    out: dict[str, None] = {}
+    for f in files:
+        try:
+            names = pq.read_schema(f).names
+        except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
+            continue
+        for n in names[: names.index("location")] if "location" in names else []:
+            if n not in ID_COLUMNS:
+                out.setdefault(n, None)
+    return list(out)
+
+
+def _solver_parameters(files: list[Path]) -> dict:
+    """The distinct values of every ``solver_*`` input column of the parts."""
+    out: dict[str, list] = {}
+    for f in files:
+        try:
+            names = [n for n in pq.read_schema(f).names if n.startswith("solver_")]
+            t = pq.read_table(f, columns=names)
+        except Exception:  # noqa: BLE001
+            continue
+        for n in names:
+            for v in t.column(n).unique().to_pylist():
+                if v is not None and v not in out.setdefault(n, []):
+                    out[n].append(v)
+    return out
 
 
 def _provenance(plan: Plan, extra: dict | None = None) -> dict:
@@ -136,7 +164,6 @@ def _provenance(plan: Plan, extra: dict | None = None) -> dict:
         "n_cases": len(plan),
         "builder": plan.builder,
         "solver_settings": list(plan.solver_settings),
-        "solver_parameters": dict(plan.solver_parameters),
         "comfort_limit_in_s2": COMFORT_LIMIT_IN_S2,
         "comfort_column": "transient",
         "python": platform.python_version(),
@@ -287,7 +314,9 @@ def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns,
 def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool) -> Path:
     """results.parquet (and histories.parquet) from the part files, streamed."""
     index_of = {c.case_id: c.index for c in plan.cases}
-    param_cols = _param_columns(plan)
+    files = _part_files(out / "parts")
+    param_cols = _param_columns(files)
+    meta = dict(meta, solver_parameters=_solver_parameters(files))
 
     def peak_columns(dtypes: dict) -> list[str]:
         present = list(dtypes)

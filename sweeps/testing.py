@@ -134,3 +134,8 @@ def build_case(d: dict, where: str = "case") -> ToyCase:
     return ToyCase(
         float(span), beams, float(speed), float(weight), waves, float(amp), fail, float(delay), n_steps, stype
     )
+
+
+# the protocol the sweep planner reads: the toy engine's tables are checked one by one
+build_case.validate = build_case
+build_case.independent_tables = ("bridge", "vehicle", "surface", "control")

@@ -354,3 +354,101 @@ def test_nan_never_silently_accepted(tmp_path):
     with pytest.raises(GridError, match="speed_mph"):
         make_plan(g, builder=TOY)
     assert math.isnan(float("nan"))
+
+
+# ---------------------------------------------------------------- each case built once
+class _Counting:
+    """A case builder that counts its calls (bridgevib's own builder underneath)."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, d):
+        from bridgevib.case import build_case
+
+        self.calls += 1
+        return build_case(d)
+
+
+FORTY = """
+name = "forty"
+[base]
+engine = "continuous"
+bridge = {preset = "two-span 60-60"}
+vehicle = {preset = "HS20-44", speed_mph = 60}
+surface = {type = "half_sine", waves_per_span = 2, amplitude_in = 0.5}
+solver = {n_steps = 400}
+[product]
+"vehicle.speed_mph" = [30, 40, 50, 60]
+"surface.waves_per_span" = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+"""
+
+
+def test_a_40_case_sweep_builds_each_case_once(tmp_path):
+    g = write(tmp_path, FORTY)
+    count = _Counting()
+    p = sweeps.plan(g, builder=count)
+    assert len(p) == 40 and count.calls == 0  # planning validated without the builder
+    # each distinct sub-case once: 4 speeds with the first surface, 10 surfaces with the first speed
+    assert p.n_validated == 4 + 10 - 1
+    s = sweeps.run_plan(p, out=tmp_path / "out", jobs=1, builder=count)
+    assert s.ok and s.n_cases == 40
+    assert count.calls == 40  # one build per case, in the worker
+
+
+def test_a_bad_sub_case_is_found_before_any_run(tmp_path):
+    g = write(tmp_path, FORTY.replace("[30, 40, 50, 60]", "[30, 40, -50, 60]"))
+    count = _Counting()
+    with pytest.raises(GridError) as e:
+        sweeps.plan(g, builder=count)
+    assert count.calls == 0
+    msg = str(e.value)
+    assert "case 20 (vehicle.speed_mph=-50, surface.waves_per_span=0)" in msg
+    assert "[vehicle] speed_mph must be > 0; got -50." in msg and str(g) in msg
+
+
+def test_a_plan_of_ten_million_cases_is_made_and_validated_at_once(tmp_path):
+    import time
+
+    g = write(
+        tmp_path,
+        "max_cases = 10000000\n"
+        + BASE
+        + """
+[product]
+"vehicle.speed_mph" = {start = 1, stop = 1000, step = 1}
+"bridge.span_ft" = {start = 1, stop = 100, step = 1}
+"surface.amplitude_in" = {start = 0.01, stop = 1.0, num = 100}
+""",
+    )
+    t = time.perf_counter()
+    p = sweeps.plan(g, builder=TOY)
+    took = time.perf_counter() - t
+    assert len(p) == 10_000_000 and p.n_duplicates == 0
+    assert p.n_validated == 1000 + 100 + 100 - 2  # the distinct tables, not ten million cases
+    last = p.cases[-1]
+    assert last.index == 9_999_999 and last.overrides == {
+        "vehicle.speed_mph": 1000,
+        "bridge.span_ft": 100,
+        "surface.amplitude_in": 1.0,
+    }
+    assert took < 30.0, took  # a generous bound for a busy machine; it takes well under a second
+
+
+def test_an_empty_grid_says_it_has_no_base(tmp_path):
+    g = write(tmp_path, 'name = "nothing"\n')
+    with pytest.raises(GridError, match=r"no \[base\] and no axes"):
+        sweeps.plan(g, builder=TOY)
+
+
+def test_a_grid_toml_syntax_error_gives_line_and_column(tmp_path):
+    g = write(tmp_path, '[base]\nengine = "toy"\nbridge = {span_ft = 60\n')
+    with pytest.raises(GridError) as e:
+        sweeps.plan(g, builder=TOY)
+    assert "line 3, column" in str(e.value) and str(g) in str(e.value)
+
+
+def test_a_misspelled_grid_key_gets_the_nearest(tmp_path):
+    g = write(tmp_path, BASE + '[prodcut]\n"vehicle.speed_mph" = [1, 2]\n')
+    with pytest.raises(GridError, match="did you mean 'product'"):
+        sweeps.plan(g, builder=TOY)

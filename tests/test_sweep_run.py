@@ -109,7 +109,8 @@ def test_schema_values_and_metadata_round_trip(tmp_path):
     assert "created_utc" in meta and meta["comfort_limit_in_s2"] == 100.0
     assert df.attrs["provenance"]["plan_sha256"] == p.plan_sha256
     manifest = json.loads((tmp_path / "out" / "sweep.json").read_text())
-    assert manifest["case_ids"] == p.case_ids and manifest["state"] == "complete"
+    # the manifest names the plan by its structure, not by listing its cases (a plan of 10^6 cases)
+    assert manifest["plan_sha256"] == p.plan_sha256 and manifest["n_cases"] == 12 and manifest["state"] == "complete"
     # the parts are a readable dataset too, and hold every case once
     parts = pd.read_parquet(tmp_path / "out" / "parts")
     assert sorted(parts["case_id"].unique()) == sorted(p.case_ids)
@@ -345,7 +346,11 @@ bridge = {span_ft = 60, beams = 2}
     assert df.loc[df["case_index"] == crash_ix, "acceleration_m_s2"].isna().all()
     ref = sweeps.load(sweeps.run(g, out=tmp_path / "ref", jobs=1, builder=TOY).out_dir)
     keep = df["case_index"] != crash_ix
-    pd.testing.assert_frame_equal(numbers(df[keep]), numbers(ref[ref["case_index"] != crash_ix]))
+    # the crashed case is not built again for its row, so its input columns that are not axes
+    # are null, which makes an integer column read as float: compare the values
+    pd.testing.assert_frame_equal(numbers(df[keep]), numbers(ref[ref["case_index"] != crash_ix]), check_dtype=False)
+    crashed = df[df["case_index"] == crash_ix].iloc[0]
+    assert crashed["vehicle_speed_mph"] == 50 and crashed["vehicle_weight_kips"] == 60  # its axis values
 
 
 def test_a_sweep_where_every_case_fails_still_writes_its_dataset(tmp_path):
