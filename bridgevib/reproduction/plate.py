@@ -26,7 +26,7 @@ import pandas as pd
 
 from ..errors import InputError
 from ..plate import PlateParameters, PlateSolver, bpr_bridge, simulate_plate
-from ..units import IN, KIP
+from ..units import KIP
 
 __all__ = [
     "compute_table",
@@ -118,9 +118,15 @@ def read_reference(table_id: str) -> pd.DataFrame:
 # --------------------------------------------------------------------------- runs
 
 
-def _peak_in_s2(res, beam: str):
-    v, x = res.peak("acceleration", beam)
-    return v / IN, x
+def _peaks_in_s2(peaks: pd.DataFrame) -> dict:
+    """``location -> (signed peak acceleration in in/s^2, where the axle was then, x/L)`` from a
+    case's rows of its sweep; NaN for a failed case."""
+    import collections
+
+    if (peaks["status"] != "ok").any():
+        return collections.defaultdict(lambda: (float("nan"), float("nan")))
+    a, x = peaks["acceleration_in_s2"], peaks["acceleration_front_axle_x_over_Lb_at_peak"]
+    return {loc: (float(v), float(xo)) for loc, v, xo in zip(peaks["location"], a, x, strict=True)}
 
 
 @cache
@@ -158,13 +164,15 @@ def _beam_label(table_id: str, row) -> str:
     return row.location
 
 
-def compute_table(table_id: str) -> pd.DataFrame:
+def compute_table(table_id: str, jobs: int = 1) -> pd.DataFrame:
     """Recompute one Chapter III table.
 
     Parameters
     ----------
     table_id : str
         '3.1' ... '3.13'.
+    jobs : int
+        Worker processes of the sweep of Tables 3.5-3.13.
 
     Returns
     -------
@@ -197,15 +205,13 @@ def compute_table(table_id: str) -> pd.DataFrame:
     if table_id in ("3.1", "3.2", "3.3"):
         values = [_dimensionless_value(table_id, r) for r in ref.itertuples()]
     else:
-        # the runs of Tables 3.5-3.13 are their shipped grids (sweeps/grids/table_3_05.toml ...)
-        from ..case import build_case
-        from .common import table_cases
+        # the runs of Tables 3.5-3.13 are their shipped grids (sweeps/grids/table_3_05.toml ...),
+        # run through the public sweep API
+        from .common import run_table
 
-        results = {(c, v, vv): build_case(d).run() for c, v, vv, d in table_cases(table_id)}
-        values = []
-        for r in ref.itertuples():
-            res = results[(r.case, r.varied, r.varied_value)]
-            values.append(_peak_in_s2(res, _beam_label(table_id, r)))
+        results = run_table(table_id, jobs=jobs)
+        peaks_of = {key: _peaks_in_s2(peaks) for key, (peaks, _) in results.items()}
+        values = [peaks_of[(r.case, r.varied, r.varied_value)][_beam_label(table_id, r)] for r in ref.itertuples()]
     out = []
     for (_, r), (v, x) in zip(ref.iterrows(), values, strict=True):
         out.append(

@@ -21,7 +21,7 @@ import pandas as pd
 
 from ..errors import InputError
 from ..units import IN
-from .common import CONTINUOUS_TABLES, PLATE_TABLES, TABLES, reference_table, table_cases
+from .common import CONTINUOUS_TABLES, PLATE_TABLES, TABLES, reference_table, run_table, table_cases
 
 __all__ = [
     "reference_table",
@@ -44,20 +44,30 @@ def _node_label(location: str) -> str:
 
 
 def _rows_from_results(table: str, ref: pd.DataFrame, results: dict) -> pd.DataFrame:
+    """The table's rows from its sweep (:func:`~bridgevib.reproduction.common.run_table`): the
+    signed peak of the acceleration at the row's location and where the front axle was then, or
+    (Tables 4.2 and 5.1) the acceleration history at the row's x/L_b; NaN for a failed case."""
     out = []
+    cols = ("acceleration_in_s2", "acceleration_front_axle_x_over_Lb_at_peak")
+    lookup = {  # (case key, location) -> (signed peak in/s^2, front axle x/L_b then); None: failed
+        (key, loc): (None if st != "ok" else (a, x))
+        for key, (peaks, _) in results.items()
+        for loc, st, a, x in zip(peaks["location"], peaks["status"], peaks[cols[0]], peaks[cols[1]], strict=True)
+    }
+    failed = {key for key, (peaks, _) in results.items() if (peaks["status"] != "ok").any()}
     for _, r in ref.iterrows():
-        res = results[(r["case"], r["varied"], r["varied_value"])]
+        key = (r["case"], r["varied"], r["varied_value"])
         loc = _node_label(r["location"])
-        if isinstance(res, Exception):
+        if key in failed:
             value, xo = float("nan"), float("nan")
+        elif r.get("x_over_Lb", "") != "" and table in ("4.2", "5.1"):
+            hist = results[key][1]
+            h = hist[hist["location"] == loc].sort_values("step")
+            a = h["acceleration_m_s2"].to_numpy() / IN
+            xo = float(r["x_over_Lb"])
+            value = float(np.interp(xo, h["x_over_Lb"].to_numpy(), a))
         else:
-            a = res.history("acceleration", loc) / IN
-            if r.get("x_over_Lb", "") != "" and table in ("4.2", "5.1"):
-                xo = float(r["x_over_Lb"])
-                value = float(np.interp(xo, res.x_over_Lb, a))
-            else:
-                i = int(np.nanargmax(np.abs(a)))
-                value, xo = float(a[i]), float(res.x_over_Lb[i])
+            value, xo = (float(v) for v in lookup[(key, loc)])
         out.append(
             {
                 "table": r["table"],
@@ -95,7 +105,8 @@ def _table_4_3() -> pd.DataFrame:
 
 
 def compute_table(table: str, jobs: int = 1) -> pd.DataFrame:
-    """Compute one table of Chapters III to V in the reference CSV's long format."""
+    """Compute one table of Chapters III to V in the reference CSV's long format; the runs
+    of Tables 3.5 to 5.11 are their shipped grids, run through the public sweep API."""
     if table not in TABLES:
         raise InputError("table", table, "one of " + ", ".join(TABLES))
     if table == "4.3":
@@ -103,25 +114,9 @@ def compute_table(table: str, jobs: int = 1) -> pd.DataFrame:
     if table in PLATE_TABLES:
         from . import plate
 
-        return plate.compute_table(table)
-    from ..case import build_case
-
+        return plate.compute_table(table, jobs=jobs)
     ref = reference_table(table)
-    runs = table_cases(table)
-
-    def one(d):
-        try:
-            return build_case(d).run()
-        except Exception as e:  # recorded, never reported as a number
-            return e
-
-    if jobs == 1:
-        res = [one(d) for *_, d in runs]
-    else:
-        from joblib import Parallel, delayed
-
-        res = Parallel(n_jobs=jobs)(delayed(one)(d) for *_, d in runs)
-    results = {(c, v, vv): r for (c, v, vv, _), r in zip(runs, res, strict=True)}
+    results = run_table(table, jobs=jobs, histories=table in ("4.2", "5.1"))
     return _rows_from_results(table, ref, results)
 
 
