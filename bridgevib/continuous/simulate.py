@@ -35,6 +35,7 @@ from .beam import ContinuousBeam
 from .initial import SMOOTH, InitialConditions
 from .model import COMPLETE, ModelOptions
 from .solver import SolverSettings
+from .traffic import MovingForces, Traffic, as_traffic
 from .vehicle import Vehicle
 
 __all__ = ["simulate_continuous", "prepare_crossing", "check_crossing", "Crossing", "OutputRequest", "MovingForces"]
@@ -52,55 +53,25 @@ class OutputRequest:
         object.__setattr__(self, "sections_x_over_Lb", tuple(float(s) for s in self.sections_x_over_Lb))
 
 
-@dataclass(frozen=True)
-class MovingForces:
-    """Constant forces crossing at constant speed (no vehicle dynamics): a verification
-    load (Fryba's moving-force problem).  ``forces_N`` front to back, ``offsets_m`` behind
-    the front force."""
-
-    forces_N: tuple
-    offsets_m: tuple
-    speed_m_s: float
-
-    def __post_init__(self):
-        from ..errors import check_nonnegative, check_positive
-
-        if len(self.forces_N) < 1 or len(self.forces_N) != len(self.offsets_m):
-            raise InputError("offsets_m", self.offsets_m, f"a list of {len(self.forces_N)} offsets (one per force)")
-        for o in self.offsets_m:
-            check_nonnegative("offsets_m", o)
-        check_positive("speed_m_s", self.speed_m_s)
-
-    @property
-    def n_axles(self):
-        return len(self.forces_N)
-
-    @property
-    def axle_offsets_m(self):
-        return np.array(self.offsets_m, dtype=float)
-
-    @property
-    def length_m(self):
-        return float(max(self.offsets_m))
-
-
 _HIGHEST_FREQUENCY = Memo()
 _VEHICLE_ARRAYS = Memo()
 
 
-def _highest_frequency_hz(beam: ContinuousBeam, vehicle) -> float:
-    """Once per beam and vehicle (its speed and name aside; moving forces add no mode)."""
-    key = (beam, vehicle.key_without_speed() if isinstance(vehicle, Vehicle) else None)
-    return _HIGHEST_FREQUENCY.get(key, lambda: _highest_frequency(beam, vehicle))
+def _highest_frequency_hz(beam: ContinuousBeam, traffic: Traffic) -> float:
+    """Once per beam and set of vehicles (speeds and names aside; moving forces add no mode)."""
+    vehicles = tuple(v for v in traffic.vehicles if isinstance(v, Vehicle))
+    key = (beam, tuple(v.key_without_speed() for v in vehicles))
+    return _HIGHEST_FREQUENCY.get(key, lambda: _highest_frequency(beam, vehicles))
 
 
-def _highest_frequency(beam: ContinuousBeam, vehicle) -> float:
+def _highest_frequency(beam: ContinuousBeam, vehicles: tuple) -> float:
     fb = beam.frequencies_hz[-1]
-    if isinstance(vehicle, MovingForces):
+    if not vehicles:
         return float(fb)
-    # the vehicle on its stiffest springs; and the tire spring acting on the lightest node
-    fv = vehicle.frequencies_hz("tire")[-1]
-    kt = vehicle.tire_stiffness_N_m.max()
+    # the vehicles on their stiffest springs; and tire springs acting on the lightest node:
+    # one axle of each vehicle at most can stand on one node at a time
+    fv = max(v.frequencies_hz("tire")[-1] for v in vehicles)
+    kt = sum(v.tire_stiffness_N_m.max() for v in vehicles)
     c = beam.coefficients
     fn = np.sqrt((np.diag(c.K) + kt) / c.masses_kg).max() / (2 * np.pi)
     return float(max(fb, fv, fn))
@@ -126,16 +97,19 @@ def _vehicle_arrays(vehicle: Vehicle, initial: InitialConditions):
 
 def check_crossing(
     beam: ContinuousBeam,
-    vehicle: Vehicle | MovingForces,
+    vehicle: Vehicle | MovingForces | Traffic,
     solver: SolverSettings | None = None,
     model: ModelOptions | None = None,
 ) -> TimeSteps:
     """Validate a crossing's inputs together and decide its time steps, before any computing.
 
     The one place of the continuous engine's checks that involve several inputs: the model
-    options against the bridge, and the stability bound dt <= 0.389 T_min (eq. 2-83) over the
-    crossing (front axle entering to last axle leaving), T_min the shortest natural period of
-    the bridge, the vehicle on its stiffest springs, and a tire spring on the lightest node.
+    options against the bridge; vehicles in the same direction that would overlap
+    (:meth:`~bridgevib.continuous.traffic.Traffic.check`); and the stability bound
+    dt <= 0.389 T_min (eq. 2-83) over the crossing (from the first front axle entering until
+    the last axle of the last vehicle has left), T_min the shortest natural period of the
+    bridge, the vehicles on their stiffest springs, and a tire spring of each vehicle on the
+    lightest node.
 
     Returns
     -------
@@ -151,11 +125,11 @@ def check_crossing(
     model = COMPLETE if model is None else model
     if not isinstance(beam, ContinuousBeam):
         raise InputError("beam", type(beam).__name__, "a ContinuousBeam")
-    if not isinstance(vehicle, (Vehicle, MovingForces)):
-        raise InputError("vehicle", type(vehicle).__name__, "a Vehicle or MovingForces")
+    traffic = as_traffic(vehicle)
     model.check(len(beam.span_lengths_m))
-    T_total = (beam.length_m + vehicle.length_m) / vehicle.speed_m_s
-    T_min = 1.0 / _highest_frequency_hz(beam, vehicle)
+    traffic.check(beam.length_m)
+    T_total = traffic.duration_s(beam.length_m)
+    T_min = 1.0 / _highest_frequency_hz(beam, traffic)
     return decide_steps(solver.n_steps, solver.auto_steps, T_total, T_min)
 
 
@@ -168,9 +142,10 @@ class Crossing:
     steps : TimeSteps
         The time axis.
     time_s, x_front_m : ndarray (S,)
-        Time and front-axle position at every instant (S = N + 1).
+        Time (from the first entry's time) and vehicle 1's front-axle position at every
+        instant (S = N + 1).
     axle_x_m : ndarray (S, na)
-        Every axle's position.
+        Every axle's position (vehicle 1's axles first, then vehicle 2's...).
     basis : {"modal", "nodal"}
         The bridge's coordinates: its mass-normalised modes (the direct solution) or its
         free nodes (the report's iteration; the plain-NumPy baseline of the benchmarks).
@@ -185,6 +160,10 @@ class Crossing:
         The mass-normalised mode shapes (columns) when ``basis`` is modal.
     kernels_s : float
         The time spent in the compiled kernels that built it, s.
+    traffic : Traffic
+        The vehicles (one for a single Vehicle or MovingForces).
+    front_x_m : ndarray (S, n_vehicles)
+        Every vehicle's front-axle position (column 0 is ``x_front_m``).
     """
 
     steps: TimeSteps
@@ -200,11 +179,13 @@ class Crossing:
     statics: _cs.StaticCoefficients
     modes: np.ndarray | None
     kernels_s: float
+    traffic: Traffic
+    front_x_m: np.ndarray
 
 
 def prepare_crossing(
     beam: ContinuousBeam,
-    vehicle: Vehicle | MovingForces,
+    vehicle: Vehicle | MovingForces | Traffic,
     surface: SurfaceProfile | None = None,
     initial: InitialConditions = SMOOTH,
     solver: SolverSettings | None = None,
@@ -232,25 +213,28 @@ def prepare_crossing(
     """
     solver = SolverSettings() if solver is None else solver
     model = COMPLETE if model is None else model
+    traffic = as_traffic(vehicle, initial)
     if steps is None:
-        steps = check_crossing(beam, vehicle, solver, model)
+        steps = check_crossing(beam, traffic, solver, model)
     if basis is None:
         basis = "modal" if solver.step_solution == "direct" else "nodal"
     if basis not in ("modal", "nodal"):
         raise InputError("basis", basis, "'modal' or 'nodal'")
     surface = (surface or LevelSurface()).bind(beam.span_lengths_m)
-    rigid = isinstance(vehicle, MovingForces)
-    n_ax = vehicle.n_axles
+    rigid = traffic.rigid
+    n_ax = traffic.n_axles
 
     # ------------------------------------------------------------- time axis
+    # from the first entry; each vehicle's axles from its speed, direction and entry time
     N, dt = steps.n_steps, steps.dt_s
-    t = np.arange(N + 1) * dt
-    x_front = vehicle.speed_m_s * t
-    axle_x = x_front[:, None] - vehicle.axle_offsets_m[None, :]
+    elapsed = np.arange(N + 1) * dt
+    t = traffic.first_entry_s + elapsed
+    fronts = traffic.front_positions_m(elapsed, beam.length_m)
+    axle_x = traffic.axle_positions_m(fronts)
 
     # ---------------------------------------------------- vehicle state at t=0
     if rigid:
-        Pst = np.array(vehicle.forces_N, dtype=float)
+        Pst = np.concatenate([np.array(v.forces_N, dtype=float) for v in traffic.vehicles])
         kt = np.ones(n_ax)
         ks = np.ones(n_ax)
         Fp = np.full(n_ax, np.inf)
@@ -260,7 +244,14 @@ def prepare_crossing(
         ds0 = np.zeros(n_ax)
         P0 = Pst.copy()
     else:
-        Pst, kt, ks, Fp, Bv, (z0, zd0, ds0, P0) = _vehicle_arrays(vehicle, initial)
+        # the vehicles' equations stacked: each keeps its own mass matrix (a diagonal block
+        # of B_v), springs, friction law and start state
+        parts = [_vehicle_arrays(e.vehicle, e.initial) for e in traffic.entries]
+        Pst, kt, ks, Fp = (np.concatenate([p[j] for p in parts]) for j in range(4))
+        Bv = np.zeros((n_ax, n_ax))
+        for sl, p in zip(traffic.axle_slices, parts, strict=True):
+            Bv[sl, sl] = p[4]
+        z0, zd0, ds0, P0 = (np.concatenate([p[5][j] for p in parts]) for j in range(4))
 
     # ---------------------------------------------------- load coefficients
     co = beam.coefficients
@@ -305,7 +296,7 @@ def prepare_crossing(
     return Crossing(
         steps=steps,
         time_s=t,
-        x_front_m=x_front,
+        x_front_m=fronts[:, 0],
         axle_x_m=axle_x,
         basis=basis,
         stepping=_cs.Stepping(float(dt), float(solver.tolerance), int(solver.max_iterations)),
@@ -316,12 +307,14 @@ def prepare_crossing(
         statics=statics,
         modes=Phi,
         kernels_s=kernels_wall,
+        traffic=traffic,
+        front_x_m=fronts,
     )
 
 
 def simulate_continuous(
     beam: ContinuousBeam,
-    vehicle: Vehicle | MovingForces,
+    vehicle: Vehicle | MovingForces | Traffic,
     surface: SurfaceProfile | None = None,
     initial: InitialConditions = SMOOTH,
     solver: SolverSettings | None = None,
@@ -336,12 +329,16 @@ def simulate_continuous(
     ----------
     beam : ContinuousBeam
         The bridge model (spans, panels, EI, mass, damping ratio c/c_r).
-    vehicle : Vehicle or MovingForces
-        The load unit; it moves left to right at ``vehicle.speed_m_s``.
+    vehicle : Vehicle, MovingForces or Traffic
+        The load unit, entering at x = 0 at t = 0 and moving left to right at
+        ``vehicle.speed_m_s``; or several (:class:`~bridgevib.continuous.traffic.Traffic`),
+        each with its entry time, direction and initial conditions.  One Vehicle and a
+        Traffic of that one vehicle give the same result, bit for bit.
     surface : SurfaceProfile, optional
         Road profile d_P (positive up); level if omitted.
     initial : InitialConditions
-        Smooth or initially oscillating vehicle (eq. 4-2).
+        Smooth or initially oscillating vehicle (eq. 4-2); with a Traffic, omitted (each
+        entry carries its own).
     solver : SolverSettings
         N, tolerance, iterations, the step solution.
     output : OutputRequest
@@ -361,17 +358,23 @@ def simulate_continuous(
     Result
         Histories at the nodes ("node 1"...): acceleration, deflection, static_deflection,
         moment, static_moment; at the supports ("support 1"...): moment, static_moment,
-        reaction, static_reaction; at each axle ("axle 1"...): interacting_force,
-        static_interacting_force; at the requested sections: deflection, static_deflection,
-        moment, static_moment.  ``x_over_Lb`` is the front-axle position over L_b.
+        reaction, static_reaction; at each axle ("axle 1"..., or "vehicle 1 axle 1"... when
+        several vehicles cross): interacting_force, static_interacting_force,
+        vehicle_displacement; at the requested sections: deflection, static_deflection,
+        moment, static_moment.  ``time_s`` runs from the first entry's time; ``x_over_Lb`` is
+        vehicle 1's front-axle position over L_b (its distance from the left end: it falls
+        from 1 for a backward vehicle); with several vehicles ``front_axle_x_over_Lb``
+        (S, n_vehicles) holds every vehicle's, and ``info`` their number, entry times and
+        directions.
     """
     solver = SolverSettings() if solver is None else solver
     output = OutputRequest() if output is None else output
     cr = prepare_crossing(beam, vehicle, surface, initial, solver, model, steps)
     N, dt = cr.steps.n_steps, cr.steps.dt_s
     t, x_front, axle_x = cr.time_s, cr.x_front_m, cr.axle_x_m
+    traffic = cr.traffic
     Pst = cr.axles.Pst
-    n_ax = vehicle.n_axles
+    n_ax = traffic.n_axles
     co = beam.coefficients
     EI = beam.EI_N_m2
     Nn = co.node_x_m.size - 1
@@ -425,7 +428,7 @@ def simulate_continuous(
             "(tolerance {tol:g})"
         )
         message = (
-            f"Step {status} of {N} (t = {status * dt:.4g} s, x/L_b = "
+            f"Step {status} of {N} (t = {t[status]:.4g} s, x/L_b = "
             f"{x_front[status] / beam.length_m:.3f}) "
             + what.format(it=solver.max_iterations, tol=solver.tolerance)
             + "."
@@ -447,7 +450,12 @@ def simulate_continuous(
     kernels_wall += _time.perf_counter() - t_k
     y_st, BM, BM_st, Rs, Rs_st = st
     node_lab, sup_lab = beam.node_labels, beam.support_labels
-    axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
+    if traffic.n_vehicles == 1:
+        axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
+    else:
+        axle_lab = tuple(
+            f"vehicle {k + 1} axle {i + 1}" for k, e in enumerate(traffic.entries) for i in range(e.n_axles)
+        )
     hist = {
         "acceleration": (node_lab, A),
         "deflection": (node_lab, Y),
@@ -501,9 +509,26 @@ def simulate_continuous(
         "static_axle_loads_N": [float(p) for p in Pst],
         "axles_feel_nodal_deflections": bool(model is None or model.axles_feel_nodal_deflections),
     }
+    fronts = None
+    if traffic.n_vehicles > 1:
+        fronts = cr.front_x_m / beam.length_m
+        info["n_vehicles"] = traffic.n_vehicles
+        info["vehicle_n_axles"] = [e.n_axles for e in traffic.entries]
+        info["vehicle_entry_times_s"] = [e.entry_time_s for e in traffic.entries]
+        info["vehicle_directions"] = [e.direction for e in traffic.entries]
+        info["vehicle_speeds_m_s"] = [e.speed_m_s for e in traffic.entries]
     if STEP_KERNEL_REPEATS != 1:
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
-    return Result("continuous", t, x_front / beam.length_m, hist, info, int(status != 0), message)
+    return Result(
+        "continuous",
+        t,
+        x_front / beam.length_m,
+        hist,
+        info,
+        int(status != 0),
+        message,
+        front_axle_x_over_Lb=fronts,
+    )
 
 
 def _sections(co, EI, xs, axle_x, yall, BM, P):
