@@ -3,7 +3,8 @@
 A lumped-mass continuous beam with viscous dashpots (:mod:`.beam`, coefficients by modified
 moment distribution), crossed by a one-, two- or three-axle tractor-trailer unit with tire
 springs, suspension springs and interleaf friction (:mod:`.vehicle`), from smooth or
-oscillating initial conditions (:mod:`.initial`); :func:`simulate_continuous`
+oscillating initial conditions (:mod:`.initial`), one at a time or several at once
+(:mod:`.traffic`: trucks meeting, platoons); :func:`simulate_continuous`
 (:mod:`.simulate`); the case-file tables (:mod:`.case`); Numba kernels in :mod:`._kernels`.
 """
 
@@ -12,6 +13,7 @@ from .initial import SMOOTH, InitialConditions
 from .model import ModelOptions
 from .simulate import Crossing, MovingForces, OutputRequest, check_crossing, prepare_crossing, simulate_continuous
 from .solver import SolverSettings
+from .traffic import Traffic, VehicleEntry, platoon
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 
 __all__ = [
@@ -32,6 +34,9 @@ __all__ = [
     "ModelOptions",
     "simulate_continuous",
     "SolverSettings",
+    "Traffic",
+    "VehicleEntry",
+    "platoon",
     "VEHICLE_PRESETS",
     "Vehicle",
     "vehicle_preset",
