@@ -112,6 +112,77 @@ def test_continuous_crossing(benchmark, rounds, bridge, rough):
     )
 
 
+def traffic_of(n_trucks: int):
+    """One, two or three HS 20-44 trucks at 60 mph on the three-span bridge: one forward; a
+    second meeting it from the other end; a third following the first at a 1 s headway."""
+    from bridgevib.continuous import Traffic, VehicleEntry, vehicle_preset
+
+    truck = vehicle_preset("HS20-44")
+    entries = (VehicleEntry(truck), VehicleEntry(truck, 0.0, "backward"), VehicleEntry(truck, 1.0))
+    return Traffic(entries[:n_trucks])
+
+
+def test_continuous_traffic(benchmark, quick):
+    """The cost per step of the step kernel with one, two and three HS 20-44 trucks (3, 6 and
+    9 axles) on the three-span bridge, rough road, N = 2000: the three crossings interleaved
+    in every round, the fastest of each over the rounds (load only ever lengthens a timing),
+    and their ratios to one truck, beside the ratios of the operations the step performs
+    (benchmarks/flops.py).  Not in the quick suite: it checks no baseline."""
+    if quick:
+        pytest.skip("quick: not run")
+    from bridgevib.continuous import beam_preset, simulate_continuous
+    from bridgevib.continuous.solver import SolverSettings
+    from bridgevib.surface import HalfSineProfile
+    from bridgevib.units import IN
+
+    beam = beam_preset("three-span 64-80-64")
+    surface = HalfSineProfile(4, 0.5 * IN)
+    solver = SolverSettings(n_steps=2000)
+    traffics = {k: traffic_of(k) for k in (1, 2, 3)}
+    best = {k: {"step": float("inf"), "kernels": float("inf"), "call": float("inf")} for k in traffics}
+    infos = {}
+    for tr in traffics.values():
+        simulate_continuous(beam, tr, surface, solver=solver)  # compile or load the kernels
+
+    def one():
+        time.sleep(ROUND_PAUSE_S)
+        for k, tr in traffics.items():
+            for _ in range(3):
+                t = time.perf_counter()
+                r = simulate_continuous(beam, tr, surface, solver=solver)
+                call = time.perf_counter() - t
+                b = best[k]
+                b["step"] = min(b["step"], r.info["kernel_wall_time_s"])
+                b["kernels"] = min(b["kernels"], r.info["kernels_wall_time_s"])
+                b["call"] = min(b["call"], call)
+                infos[k] = r.info
+
+    benchmark.pedantic(one, rounds=10, iterations=1, warmup_rounds=1)
+    out = {}
+    for k, b in best.items():
+        info = infos[k]
+        S = info["n_steps"]
+        ops = flops.continuous_step_flops(info["n_coordinates"], info["n_axles"], info["iterations_mean"])
+        out[f"trucks_{k}"] = dict(
+            n_axles=info["n_axles"],
+            n_steps=S,
+            trials_per_step=info["iterations_mean"],
+            step_kernel_per_step_s=b["step"] / S,
+            kernels_per_step_s=b["kernels"] / S,
+            call_per_step_s=b["call"] / S,
+            step_operations=ops,
+        )
+    one_truck = out["trucks_1"]
+    for k in (2, 3):
+        o = out[f"trucks_{k}"]
+        o["step_kernel_per_step_over_one_truck"] = o["step_kernel_per_step_s"] / one_truck["step_kernel_per_step_s"]
+        o["kernels_per_step_over_one_truck"] = o["kernels_per_step_s"] / one_truck["kernels_per_step_s"]
+        o["call_per_step_over_one_truck"] = o["call_per_step_s"] / one_truck["call_per_step_s"]
+        o["operations_over_one_truck"] = o["step_operations"] / one_truck["step_operations"]
+        o["axles_over_one_truck"] = o["n_axles"] / one_truck["n_axles"]
+    benchmark.extra_info.update(out)
+
+
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
 def test_plate_crossing(benchmark, rounds, rough):
     d = cases.plate_case(rough)
