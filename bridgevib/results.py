@@ -16,7 +16,18 @@ the peak tables give, beside each quantity's peak, the time at which it occurs
 (``<quantity>_front_axle_x_over_Lb_at_peak``: the front axle's position over L_b, not the
 location's; with several vehicles, vehicle 1's, and
 ``<quantity>_vehicle_<k>_front_axle_x_over_Lb_at_peak`` for the others).  Where a location
-is, its coordinates, are the columns of :attr:`Result.location_info`.
+is, its coordinates, are the columns of :attr:`Result.location_info` (``location_x_m``,
+``location_x_over_Lb``, ``location_span``, ``location_label``, ...), in every table.
+
+Units: every table gives every quantity in SI with its unit in the column name; with
+``units="us"`` each dimensional quantity and coordinate also gets its US-unit column beside it
+(``acceleration_m_s2`` and ``acceleration_in_s2``, ``deflection_m`` and ``deflection_in``,
+``moment_N_m`` and ``moment_kip_ft``, ``location_x_m`` and ``location_x_ft``).
+
+A failed crossing (``status != 0``) is never shown as numbers: its peak tables hold NaN for
+every peak with ``status = "failed"`` and the reason in ``error``; its history frame holds NaN
+(the steps integrated before the failure only with ``partial=True``, for diagnosis);
+:meth:`Result.peak_table` gives the status and the reason instead of a table.
 """
 
 from __future__ import annotations
@@ -31,9 +42,12 @@ import numpy as np
 import pandas as pd
 
 from ._kernels import peaks as _peaks
-from .units import OUTPUT_UNITS
+from .units import OUTPUT_UNITS, US_COORDINATE, US_UNIT_SIZE
 
-__all__ = ["Result", "QUANTITIES", "signed_peak", "column_name"]
+__all__ = ["Result", "QUANTITIES", "signed_peak", "column_name", "us_columns", "STATUS_OK", "STATUS_FAILED"]
+
+STATUS_OK = "ok"
+STATUS_FAILED = "failed"
 
 # quantity -> physical dimension used for its unit (see units.OUTPUT_UNITS)
 QUANTITIES: dict[str, str] = {
@@ -74,6 +88,54 @@ def column_name(quantity: str, units: str = "si") -> str:
 
 def _factor(quantity: str, units: str) -> float:
     return 1.0 if units == "si" else OUTPUT_UNITS[QUANTITIES[quantity]][2]
+
+
+def _check_units(units: str) -> str:
+    if units not in ("si", "us"):
+        from .errors import InputError
+
+        raise InputError("units", units, "'si' or 'us'")
+    return units
+
+
+def _us_of(column: str) -> tuple[str, float] | None:
+    """The US-unit column of an SI column and the size of its unit in SI, or None (no US unit)."""
+    for q, dim in QUANTITIES.items():
+        si, us, _ = OUTPUT_UNITS[dim]
+        if si and column == f"{q}_{si}":
+            return f"{q}_{us}", US_UNIT_SIZE[dim]
+    if column.startswith("location_"):
+        for suffix, (us_suffix, size) in US_COORDINATE.items():
+            if column.endswith(suffix):
+                return column[: -len(suffix)] + us_suffix, size
+    return None
+
+
+def us_columns(columns: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """The US-unit companions of SI columns: ``{"acceleration_m_s2": a}`` ->
+    ``{"acceleration_in_s2": a / 0.0254}``; every quantity of :data:`QUANTITIES` with a
+    dimension (deflection in in, moment in kip ft, force in kip) and every ``location_*_m``
+    coordinate (in ft).  Columns without a US unit (times, x/L_b, increments) give nothing."""
+    out = {}
+    for c, v in columns.items():
+        us = _us_of(c)
+        if us is not None and us[0] not in columns:
+            out[us[0]] = np.asarray(v, dtype=float) / us[1]
+    return out
+
+
+def _with_us(cols: dict, units: str) -> dict:
+    """``cols`` with each US-unit column inserted right after its SI column (``units="us"``)."""
+    if units == "si":
+        return cols
+    us = us_columns(cols)
+    out = {}
+    for c, v in cols.items():
+        out[c] = v
+        u = _us_of(c)
+        if u is not None and u[0] in us:
+            out[u[0]] = us[u[0]]
+    return out
 
 
 def signed_peaks(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -151,37 +213,64 @@ class Result:
 
     def peak(self, quantity: str, location: str) -> tuple[float, float]:
         """Signed peak of ``quantity`` at ``location`` (SI) and the x/L_b where it occurs."""
-        v, i = signed_peak(self.history(quantity, location))
+        h = self.history(quantity, location)
+        if not self.success:  # a failed crossing has no peak
+            return float("nan"), float("nan")
+        v, i = signed_peak(h)
         return v, (float(self.x_over_Lb[i]) if i >= 0 else float("nan"))
 
     # ------------------------------------------------------------------ tables
-    def peaks(self, units: str = "si") -> pd.DataFrame:
-        """One row per output location: signed peaks of every quantity, each with the time at
-        which it occurs and where the front axle was then (x/L_b).
+    @property
+    def status_text(self) -> str:
+        """``"ok"`` or ``"failed"``: the ``status`` column of the tables (as in a sweep's dataset)."""
+        return STATUS_OK if self.success else STATUS_FAILED
 
+    def peaks(self, units: str = "si") -> pd.DataFrame:
+        """One row per output location: where it is (the ``location_*`` columns), the signed
+        peaks of every quantity, each with the time at which it occurs and where the front
+        axle was then (x/L_b), the status and, for a failed crossing, the reason.
+
+        Every quantity in SI; with ``units="us"`` also in US units (the column beside it).
         For quantities that have a crawl companion (deflection, moment, reaction,
         interacting force) the peak crawl value and the dynamic increment
-        ``peak_dynamic / peak_static - 1`` (by magnitude) are added.
+        ``peak_dynamic / peak_static - 1`` (by magnitude) are added.  A failed crossing
+        gives NaN for every peak, ``status = "failed"`` and its message in ``error``.
         """
         locations, cols = self.peak_columns(units)
-        return pd.DataFrame({"location": locations, **cols})
+        n = len(locations)
+        df = pd.DataFrame({"location": locations, **cols})
+        df["status"] = [self.status_text] * n
+        df["error"] = pd.Series([None if self.success else self.message] * n, dtype=object)
+        return df
+
+    def _location_columns(self, locations: list[str]) -> dict[str, np.ndarray]:
+        """The ``location_info`` columns over ``locations``: float (NaN where a location lacks
+        the coordinate) for real numbers; object for text and counts (None where lacking)."""
+        cols: dict[str, np.ndarray] = {}
+        keys = list(dict.fromkeys(k for info in self.location_info.values() for k in info))
+        for k in keys:
+            vals = [self.location_info.get(loc, {}).get(k) for loc in locations]
+            numeric = all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in vals)
+            if numeric and any(isinstance(v, float) for v in vals):
+                cols[k] = np.array([np.nan if v is None else v for v in vals], dtype=float)
+            else:
+                cols[k] = np.array(vals, dtype=object)
+        return cols
 
     def peak_columns(self, units: str = "si", timings: dict | None = None) -> tuple[list[str], dict[str, list]]:
-        """The values of :meth:`peaks` column by column, without a DataFrame: (locations,
-        {column: one value per location}), NaN where a location lacks the quantity.  What a
-        sweep writes for every case.  With a ``timings`` dict, the time spent in the compiled
-        peak kernel is added to its ``"kernel_s"``."""
+        """The values of :meth:`peaks` column by column, without a DataFrame (and without its
+        status columns): (locations, {column: one value per location}), NaN where a location
+        lacks the quantity, and for every peak of a failed crossing.  What a sweep writes for
+        every case.  With a ``timings`` dict, the time spent in the compiled peak kernel is
+        added to its ``"kernel_s"``."""
+        _check_units(units)
         locs: dict[str, int] = {}
         for labels, _ in self.histories.values():
             for loc in labels:
                 if loc not in locs:
                     locs[loc] = len(locs)
         nl = len(locs)
-        cols: dict[str, Any] = {}
-        if self.location_info:
-            keys = list(dict.fromkeys(k for info in self.location_info.values() for k in info))
-            for k in keys:
-                cols[k] = np.array([self.location_info.get(loc, {}).get(k) for loc in locs], dtype=object)
+        cols: dict[str, Any] = self._location_columns(list(locs))
         fronts = self.front_axle_x_over_Lb
         n_veh = 1 if fronts is None else fronts.shape[1]
         tk = 0.0
@@ -189,9 +278,11 @@ class Result:
             t0 = time.perf_counter()
             pk, idx = signed_peaks(values)
             tk += time.perf_counter() - t0
+            if not self.success:
+                pk = np.full_like(pk, np.nan)
+                idx = np.full_like(idx, -1)
             at = np.maximum(idx, 0)
             found = idx >= 0
-            f = _factor(q, units)
             positions = [(f"{q}_time_s_at_peak", self.time_s), (f"{q}_front_axle_x_over_Lb_at_peak", self.x_over_Lb)]
             positions += [(f"{q}_vehicle_{k + 1}_front_axle_x_over_Lb_at_peak", fronts[:, k]) for k in range(1, n_veh)]
             same = len(labels) == nl and all(locs[lab] == j for j, lab in enumerate(labels))
@@ -204,50 +295,94 @@ class Result:
                 out[pos] = v
                 return out
 
-            cols[column_name(q, units)] = place(pk * f)
+            cols[column_name(q)] = place(pk)
             for name, series in positions:
                 cols[name] = place(np.where(found, series[at], np.nan))
         for q, qs in STATIC_OF.items():
-            cq, cs = column_name(q, units), column_name(qs, units)
+            cq, cs = column_name(q), column_name(qs)
             if cq in cols and cs in cols:
                 s = np.abs(cols[cs])
                 with np.errstate(divide="ignore", invalid="ignore"):
                     cols[f"{q}_dynamic_increment"] = np.where(s > 0, np.abs(cols[cq]) / s - 1.0, np.nan)
         if timings is not None:
             timings["kernel_s"] = timings.get("kernel_s", 0.0) + tk
+        cols = _with_us(cols, units)
         return list(locs), {k: v.tolist() for k, v in cols.items()}
 
-    def history_frame(self, units: str = "si") -> pd.DataFrame:
-        """Tidy histories: one row per step and location, one column per quantity."""
+    def history_frame(self, units: str = "si", partial: bool = False) -> pd.DataFrame:
+        """Tidy histories: one row per step and location, one column per quantity (SI, and
+        with ``units="us"`` also in US units), with the location's coordinates (the
+        ``location_*`` columns), the front axle's position ``front_axle_x_over_Lb`` and the
+        ``status``.
+
+        A failed crossing gives NaN for every quantity; with ``partial=True`` the steps
+        integrated before the failure keep their values (NaN after it), for diagnosis.
+        """
+        _check_units(units)
         n = self.time_s.size
+        hide = not self.success and not partial
         frames = {}
         for q, (labels, values) in self.histories.items():
-            f = _factor(q, units)
-            col = column_name(q, units)
+            col = column_name(q)
             for j, loc in enumerate(labels):
-                frames.setdefault(loc, {})[col] = values[:, j] * f
+                frames.setdefault(loc, {})[col] = np.full(n, np.nan) if hide else values[:, j]
+        where = self._location_columns(list(frames))
         parts = []
-        for loc, cols in frames.items():
+        for i, (loc, cols) in enumerate(frames.items()):
             d = {
                 "step": np.arange(n),
                 "time_s": self.time_s,
-                "x_over_Lb": self.x_over_Lb,
+                "front_axle_x_over_Lb": self.x_over_Lb,
                 "location": np.full(n, loc, dtype=object),
             }
+            for k, v in where.items():
+                d[k] = np.full(n, v[i], dtype=v.dtype)
             d.update(cols)
-            parts.append(pd.DataFrame(d))
+            d["status"] = np.full(n, self.status_text, dtype=object)
+            parts.append(pd.DataFrame(_with_us(d, units)))
         return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
 
     def peak_table(self, quantity: str = "acceleration", units: str = "us") -> str:
-        """Short printable table of the signed peaks of one quantity."""
-        labels, values = self.histories[quantity]
-        f = _factor(quantity, units)
+        """Printable table of the signed peaks of one quantity, location by location with
+        where each location is (its label and its position), the front axle's position and the
+        time at the peak.  A failed crossing gives its status and reason, and no numbers."""
+        _check_units(units)
+        if not self.success:
+            return f"status: failed ({self.status}); no peaks are shown.\nreason: {self.message}"
+        pk = self.peaks(units)
         col = column_name(quantity, units)
-        lines = [f"{'location':<16}{col:>22}{'front axle x/L_b at peak':>26}"]
-        for j, loc in enumerate(labels):
-            v, i = signed_peak(values[:, j])
-            lines.append(f"{loc:<16}{v * f:>22.4g}{self.x_over_Lb[i]:>26.2f}")
-        return "\n".join(lines)
+        labels = self.histories[quantity][0]
+        pk = pk[pk["location"].isin(labels)]
+        show = ["location"]
+        for c in ("location_label", "location_x_ft" if units == "us" else "location_x_m", "location_x_over_Lb"):
+            if c in pk and pk[c].notna().any():
+                show.append(c)
+        for c in ("location_eta", "location_y_ft" if units == "us" else "location_y_m"):
+            if c in pk and pk[c].notna().any():
+                show.append(c)
+        show += [col, f"{quantity}_front_axle_x_over_Lb_at_peak", f"{quantity}_time_s_at_peak"]
+        t = pk[show].rename(
+            columns={
+                "location_label": "where",
+                "location_x_ft": "x (ft)",
+                "location_x_m": "x (m)",
+                "location_x_over_Lb": "x/L_b",
+                "location_eta": "eta = y/b",
+                "location_y_ft": "y (ft)",
+                "location_y_m": "y (m)",
+                f"{quantity}_front_axle_x_over_Lb_at_peak": "front axle x/L_b at peak",
+                f"{quantity}_time_s_at_peak": "time at peak (s)",
+            }
+        )
+        fmt = {c: (lambda v: "" if pd.isna(v) else f"{v:.4g}") for c in t.columns if t[c].dtype.kind == "f"}
+        fmt[col] = lambda v: "" if pd.isna(v) else f"{v:.4g}"
+        for c in ("x/L_b", "front axle x/L_b at peak"):
+            if c in t:
+                fmt[c] = lambda v: "" if pd.isna(v) else f"{v:.3f}"
+        for c in t.columns:
+            if t[c].dtype == object:
+                t[c] = t[c].fillna("")
+        return t.to_string(index=False, formatters=fmt)
 
     def to_parquet(
         self, directory: str | Path, stem: str = "case", units: str = "si", metadata: Mapping[str, Any] | None = None
@@ -260,6 +395,7 @@ class Result:
         meta = {"engine": self.engine, "status": self.status, "message": self.message, "info": dict(self.info)}
         if metadata:
             meta.update(metadata)
+        meta["status_text"] = self.status_text
         p1 = write_parquet(self.peaks(units), directory / f"{stem}_peaks.parquet", meta)
         p2 = write_parquet(self.history_frame(units), directory / f"{stem}_histories.parquet", meta)
         return p1, p2

@@ -60,6 +60,13 @@ OUTPUT_UNITS: dict[str, tuple[str, str, float]] = {
     "dimensionless": ("", "", 1.0),
 }
 
+#: Size of each output dimension's US unit in SI (in = 0.0254 m, kip ft = 1355.8 N m, ...):
+#: a US-unit column is the SI value divided by it (``acceleration_in_s2 = acceleration_m_s2 / IN``).
+US_UNIT_SIZE: dict[str, float] = {"acceleration": IN, "deflection": IN, "moment": KIP * FT, "force": KIP}
+
+#: Location coordinates in SI (column suffix) and their US column: suffix and size in SI.
+US_COORDINATE: dict[str, tuple[str, float]] = {"_m": ("_ft", FT)}
+
 
 def to_si(value: float, dimension: str, unit: str) -> float:
     """Convert ``value`` given in ``unit`` of ``dimension`` to SI."""

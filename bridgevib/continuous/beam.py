@@ -151,6 +151,41 @@ class ContinuousBeam:
     def support_labels(self) -> tuple:
         return tuple(f"support {k + 1}" for k in range(self.support_nodes.size))
 
+    def describe_position(self, x_m: float) -> tuple[int | None, str]:
+        """Span number (1 = leftmost; None at a support) and a readable label of a position
+        ``x_m`` from the left end: "span 2 midspan", "span 1 at 0.25 of the span", "pier 1",
+        "left abutment"."""
+        ends = np.concatenate([[0.0], np.cumsum(self.span_lengths_m)])
+        tol = 1e-9 * self.length_m
+        for k, e in enumerate(ends):
+            if abs(x_m - e) <= tol:
+                if k == 0:
+                    return None, "left abutment"
+                if k == ends.size - 1:
+                    return None, "right abutment"
+                return None, f"pier {k}"
+        span = int(np.clip(np.searchsorted(ends, x_m, side="right"), 1, ends.size - 1))
+        f = (x_m - ends[span - 1]) / self.span_lengths_m[span - 1]
+        if abs(f - 0.5) <= 1e-9:
+            return span, f"span {span} midspan"
+        return span, f"span {span} at {f:.3g} of the span"
+
+    def location_info(self, sections_x_over_Lb=()) -> dict[str, dict]:
+        """Where every output location is: ``label -> {location_x_m, location_x_over_Lb,
+        location_span, location_label}`` for the nodes ("node 1"...), the supports
+        ("support 1"...) and the sections ``"section x/L_b=<s>"`` of ``sections_x_over_Lb``;
+        x from the left end, m; span numbered from 1 (None at a support)."""
+        Lb = self.length_m
+        out: dict[str, dict] = {}
+        x = self.node_x_m
+        places = [(lab, float(x[i])) for lab, i in zip(self.node_labels, self.free_nodes, strict=True)]
+        places += [(lab, float(x[i])) for lab, i in zip(self.support_labels, self.support_nodes, strict=True)]
+        places += [(f"section x/L_b={s:g}", float(s) * Lb) for s in sections_x_over_Lb]
+        for lab, xm in places:
+            span, text = self.describe_position(xm)
+            out[lab] = {"location_x_m": xm, "location_x_over_Lb": xm / Lb, "location_span": span, "location_label": text}
+        return out
+
     # ------------------------------------------------------------- coefficients
     @cached_property
     def coefficients(self) -> BeamCoefficients:

@@ -345,7 +345,7 @@ def simulate_continuous(
     solver : SolverSettings
         N, tolerance, iterations, the step solution.
     output : OutputRequest
-        Extra sections (x/L_b) for deflection and moment.
+        Extra sections (x/L_b) for acceleration, deflection and moment.
     model : ModelOptions, optional
         The coupling of the axles to the bridge (default: complete).
     steps : TimeSteps, optional
@@ -362,8 +362,9 @@ def simulate_continuous(
         Histories at the nodes ("node 1"...): acceleration, deflection, static_deflection,
         moment, static_moment; at the supports ("support 1"...): moment, static_moment,
         reaction, static_reaction; at each axle ("axle 1"...): interacting_force,
-        static_interacting_force; at the requested sections: deflection, static_deflection,
-        moment, static_moment.  ``x_over_Lb`` is the front-axle position over L_b.
+        static_interacting_force; at the requested sections: acceleration, deflection,
+        static_deflection, moment, static_moment.  ``location_info`` says where each location
+        is (:meth:`ContinuousBeam.location_info`).  ``x_over_Lb`` is the front-axle position over L_b.
     """
     solver = SolverSettings() if solver is None else solver
     output = OutputRequest() if output is None else output
@@ -469,6 +470,7 @@ def simulate_continuous(
         dsec, msec = _sections(co, EI, xs, axle_x, yall, BM, P)
         dsec_st, msec_st = _sections(co, EI, xs, axle_x, yall_st, BM_st, Pst_hist)
         for q, lab_v in (
+            ("acceleration", _section_acceleration(co, xs, A)),
             ("deflection", dsec),
             ("static_deflection", dsec_st),
             ("moment", msec),
@@ -503,7 +505,26 @@ def simulate_continuous(
     }
     if STEP_KERNEL_REPEATS != 1:
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
-    return Result("continuous", t, x_front / beam.length_m, hist, info, int(status != 0), message)
+    where = beam.location_info(output.sections_x_over_Lb)
+    where.update({lab: {"location_label": f"{lab} of the vehicle (moves with it)"} for lab in axle_lab})
+    return Result(
+        "continuous", t, x_front / beam.length_m, hist, info, int(status != 0), message, location_info=where
+    )
+
+
+def _section_acceleration(co, xs, A):
+    """Acceleration at fixed sections: linear between the two panel points that bound each
+    section (exact at a panel point; docs/continuous_model.md, "Output sections")."""
+    node_x = co.node_x_m
+    N = node_x.size - 1
+    aall = np.zeros((A.shape[0], N + 1))  # the supports do not move
+    aall[:, co.free] = A
+    out = np.empty((A.shape[0], xs.size))
+    for k, x in enumerate(xs):
+        p = int(np.clip(np.searchsorted(node_x, x, side="left"), 1, N))
+        s = (x - node_x[p - 1]) / (node_x[p] - node_x[p - 1])
+        out[:, k] = (1 - s) * aall[:, p - 1] + s * aall[:, p]
+    return out
 
 
 def _sections(co, EI, xs, axle_x, yall, BM, P):

@@ -176,6 +176,38 @@ class PlateBridge:
     def labels(self) -> tuple[str, ...]:
         return tuple(f"beam {i + 1}" for i in range(self.n_girders))
 
+    def location_info(self, section_x_over_L: float = 0.5, wheels=None) -> dict[str, dict]:
+        """Where each girder's output point is: ``"beam i" -> {location_y_m, location_eta,
+        location_y_from_centerline_m, location_x_m, location_x_over_Lb,
+        location_x_from_midspan_m, location_span, location_label}``.  y across the deck from
+        beam 1 (the left edge, eta = y/b = 0), m; x along the span from the left support at the
+        output section ``section_x_over_L``, m.  ``wheels`` (``label -> eta``) adds each wheel's
+        path across the deck (its x moves with the axle)."""
+        b, L = self.width_m, self.span_m
+        xo = float(section_x_over_L)
+        at = "midspan" if abs(xo - 0.5) <= 1e-12 else f"x/L = {xo:g}"
+        out = {}
+        for i, (lab, eta) in enumerate(zip(self.labels, self.girder_eta, strict=True)):
+            edge = " (left edge girder)" if i == 0 else " (right edge girder)" if i == self.n_girders - 1 else ""
+            out[lab] = {
+                "location_y_m": float(eta) * b,
+                "location_eta": float(eta),
+                "location_y_from_centerline_m": (float(eta) - 0.5) * b,
+                "location_x_m": xo * L,
+                "location_x_over_Lb": xo,
+                "location_x_from_midspan_m": (xo - 0.5) * L,
+                "location_span": 1,
+                "location_label": f"{lab}{edge} at {at}",
+            }
+        for lab, eta in (wheels or {}).items():
+            out[lab] = {
+                "location_y_m": float(eta) * b,
+                "location_eta": float(eta),
+                "location_y_from_centerline_m": (float(eta) - 0.5) * b,
+                "location_label": f"{lab} path (moves with the axle)",
+            }
+        return out
+
     def to_dict(self) -> dict:
         return {
             "span_m": self.span_m,

@@ -340,8 +340,16 @@ def simulate_plate(
     if w0 is not None:
         a = hist["acceleration"]
         hist["acceleration_dimensionless"] = (a[0], a[1] / (w0 * (v / L) ** 2))
+    where = bridge.location_info(solver.section_x_over_L, dict(zip(vehicle.labels, vehicle.wheel_eta, strict=True)))
     return Result(
-        engine="plate", time_s=t, x_over_Lb=tau, histories=hist, info=info, status=int(status != 0), message=message
+        engine="plate",
+        time_s=t,
+        x_over_Lb=tau,
+        histories=hist,
+        info=info,
+        status=int(status != 0),
+        message=message,
+        location_info=where,
     )
 
 
