@@ -1,4 +1,4 @@
-"""Command line: ``bridgevib run CASE.toml`` and ``bridgevib reproduce TABLE``."""
+"""The ``bridgevib`` command: ``run``, ``examples``, ``reproduce`` and ``bench``."""
 
 from __future__ import annotations
 
@@ -10,57 +10,125 @@ from .errors import BridgevibError, InputError
 
 __all__ = ["main"]
 
+_DESCRIPTION = "Simulate highway bridges crossed by vehicles (after Aramraks, Purdue 1975)."
+_EPILOG = """examples:
+  bridgevib run three_span_rough            a shipped example case, by name
+  bridgevib run my_case.toml --plot         a case file of yours, with its figure
+  bridgevib examples                        the shipped example cases
+  bridgevib reproduce 4.9                   a table of the report, computed beside published
+  bridgevib reproduce 4.9 --format csv --with-published
+  bridgevib reproduce all --report report/  every table and figure, Markdown + PNG
+
+Exit status: 0 on success; 1 when a crossing failed (no numbers are shown for it); 2 for bad
+input (nothing was computed).  Parameter sweeps: the sweep command (sweep --help)."""
+
+
+def _notice(engines_solutions) -> None:
+    """The one-line notice of a first run, while the kernels compile (stderr)."""
+    from ._kernels import compile_notice
+
+    for engine, solution in engines_solutions:
+        msg = compile_notice(engine, solution)
+        if msg:
+            print(msg, file=sys.stderr, flush=True)
+            return
+
 
 def _cmd_run(args) -> int:
+    from ._version import __version__
     from .case import build_case, load_case
+    from .examples import resolve_case_file
 
-    d = load_case(args.case)
-    case = build_case(d, where=str(args.case))
+    path = resolve_case_file(args.case)
+    d = load_case(path)
+    case = build_case(d, where=str(path))
+    _notice([(case.engine, getattr(case.solver, "step_solution", "direct"))])
     res = case.run(raise_on_failure=False)
     units = args.units or getattr(case, "units", "us")
-    stem = Path(args.case).stem
+    stem = path.stem
     out = Path(args.out) if args.out else Path("bridgevib-output") / stem
-    meta = {"case_file": str(args.case), "parameters": case.parameters()}
-    from ._version import __version__
-
-    meta["bridgevib_version"] = __version__
-    p1, p2 = res.to_parquet(out, stem=stem, units="si", metadata=meta)
+    meta = {"case_file": str(path), "parameters": case.parameters(), "bridgevib_version": __version__}
+    p1, p2 = res.to_parquet(out, stem=stem, units=units, metadata=meta)
     title = d.get("name") or stem
-    print(f"{title}: {res.message}")
+    if not res.success:
+        print(f"{title}\nstatus: failed; the crossing did not finish, and no peaks are shown.")
+        print(f"reason: {res.message}")
+        print(f"peaks:     {p1} (NaN, status 'failed')\nhistories: {p2} (NaN)")
+        if args.plot:
+            print("figure:    none (a failed crossing is not plotted)")
+        return 1
+    print(f"{title}\nstatus: ok; {res.message}")
     qty = "acceleration" if "acceleration" in res.histories else next(iter(res.histories))
+    print()
     print(res.peak_table(qty, units=units))
     if "interacting_force" in res.histories:
+        print()
         print(res.peak_table("interacting_force", units=units))
-    print(f"peaks:     {p1}\nhistories: {p2}")
+    print(f"\npeaks:     {p1}\nhistories: {p2}")
     if args.plot:
         from . import plotting
 
         fig = plotting.plot_history(res, quantity="acceleration", units=units)
         paths = plotting.save_figure(fig, out / f"{stem}_acceleration")
         print("figure:   ", ", ".join(str(p) for p in paths))
-    return 0 if res.success else 1
+    return 0
+
+
+def _cmd_examples(args) -> int:
+    import tomllib
+
+    from .examples import list_examples
+
+    ex = list_examples()
+    w = max((len(e.stem) for e in ex), default=0)
+    for e in ex:
+        name = tomllib.loads(e.read_text()).get("name", "")
+        print(f"{e.stem:<{w}}  {name}")
+    if ex:
+        print(f"\n(in {ex[0].parent}; run one with: bridgevib run NAME)")
+    return 0
 
 
 def _cmd_reproduce(args) -> int:
+    from .progress import progress_bar
     from .reproduction import tables as rp
 
     tables = rp.TABLES if args.table == "all" else [args.table]
     if args.table != "all" and args.table not in rp.TABLES:
         raise InputError("table", args.table, "'all' or one of " + ", ".join(rp.TABLES))
+    plate = any(t in rp.PLATE_TABLES for t in tables) or args.report
+    cont = any(t in rp.CONTINUOUS_TABLES for t in tables) or args.report
+    _notice(([("plate", "direct")] if plate else []) + ([("continuous", "direct")] if cont else []))
     if args.report:
         from .reproduction.report import write_report
 
-        path = write_report(tables, args.report, jobs=args.jobs)
+        path = write_report(tables, args.report, jobs=args.jobs, progress=not args.quiet)
         print(f"report: {path}")
         return 0
     first = True
-    for t in tables:
-        df = rp.compute_table(t, jobs=args.jobs)
-        if args.format == "csv":
-            df.to_csv(sys.stdout, index=False, header=first, float_format="%.6g")
-            first = False
-        else:
-            print(rp.format_table(t, df))
+    by_case = len(tables) == 1 and tables[0] in rp.CONTINUOUS_TABLES  # one table: its runs counted
+    bar = progress_bar(
+        0 if by_case else len(tables),
+        desc=f"table {tables[0]}",
+        unit="run" if by_case else "table",
+        enabled=not args.quiet,
+    )
+    try:
+        for t in tables:
+            bar.set_description_str(f"table {t}")
+            df = rp.compute_table(t, jobs=args.jobs, progress=bar if by_case else None)
+            if not by_case:
+                bar.update(1)
+            if args.format == "csv":
+                if args.with_published:
+                    df = rp.with_published(t, df)
+                df.to_csv(sys.stdout, index=False, header=first, float_format="%.6g")
+                first = False
+            else:
+                bar.clear()
+                print(rp.format_table(t, df), flush=True)
+    finally:
+        bar.close()
     return 0
 
 
@@ -70,24 +138,52 @@ def _cmd_bench(args) -> int:
     return bench.main(quick=args.quick, as_json=args.json, do_check=args.check, save=args.save_baseline)
 
 
-def main(argv=None) -> int:
-    import signal
+def _parser() -> argparse.ArgumentParser:
+    from ._version import __version__
 
-    if hasattr(signal, "SIGPIPE"):
-        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-    p = argparse.ArgumentParser(prog="bridgevib", description=__doc__)
-    sub = p.add_subparsers(dest="cmd", required=True)
-    r = sub.add_parser("run", help="run one case file and write its histories and peaks (Parquet)")
-    r.add_argument("case", help="case TOML file (schema in the README)")
-    r.add_argument("--out", help="output directory (default bridgevib-output/<case stem>)")
-    r.add_argument("--units", choices=["us", "si"], help="units of the printed table (default: the case's)")
+    p = argparse.ArgumentParser(
+        prog="bridgevib",
+        description=_DESCRIPTION,
+        epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--version", action="version", version=f"bridgevib {__version__}")
+    sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
+    r = sub.add_parser(
+        "run",
+        help="run one case and write its histories and peaks (Parquet)",
+        description="Run one case file (or a shipped example, by name) and print its peaks, "
+        "location by location with where each location is.",
+    )
+    r.add_argument("case", help="a case TOML file, or the name of a shipped example (bridgevib examples)")
+    r.add_argument("--out", help="output directory (default bridgevib-output/<case name>)")
+    r.add_argument(
+        "--units",
+        choices=["us", "si"],
+        help="us: every quantity in SI and in the report's US units; si: SI only (default: the case's)",
+    )
     r.add_argument("--plot", action="store_true", help="also plot the acceleration histories (PNG, SVG)")
     r.set_defaults(func=_cmd_run)
-    q = sub.add_parser("reproduce", help="compute a table of the report (or 'all')")
+    e = sub.add_parser("examples", help="list the example cases shipped with the package")
+    e.set_defaults(func=_cmd_examples)
+    q = sub.add_parser(
+        "reproduce",
+        help="compute a table of the report (or 'all')",
+        description="Compute a table of the report's Chapters III to V beside the published numbers. "
+        "In the CSV, x_over_Lb is the front axle's position over the bridge length when the peak "
+        "occurs (not the location's position), or the given position in the convergence tables "
+        "3.1-3.3, 4.2 and 5.1.",
+    )
     q.add_argument("table", help="table number, e.g. 4.9, or 'all'")
     q.add_argument("--format", choices=["text", "csv"], default="text")
+    q.add_argument(
+        "--with-published",
+        action="store_true",
+        help="CSV: add the columns published and deviation (|computed|/|published| - 1) after the others",
+    )
     q.add_argument("--jobs", type=int, default=1, help="parallel jobs (joblib)")
     q.add_argument("--report", help="write the reproduction report (Markdown + PNG) into this directory")
+    q.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     q.set_defaults(func=_cmd_reproduce)
     b = sub.add_parser("bench", help="run the benchmark suite (benchmarks/) and report its ratios")
     b.add_argument("--quick", action="store_true", help="the quick suite (seconds; what CI checks)")
@@ -99,7 +195,15 @@ def main(argv=None) -> int:
     )
     b.add_argument("--save-baseline", action="store_true", help="write the ratios as the new baseline")
     b.set_defaults(func=_cmd_bench)
-    args = p.parse_args(argv)
+    return p
+
+
+def main(argv=None) -> int:
+    import signal
+
+    if hasattr(signal, "SIGPIPE"):
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    args = _parser().parse_args(argv)
     try:
         return args.func(args)
     except BridgevibError as e:

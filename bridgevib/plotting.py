@@ -49,6 +49,8 @@ _UNIT_TEXT = {
     "kip_ft": "kip ft",
     "N": "N",
     "kip": "kip",
+    "mph": "mph",
+    "ft": "ft",
     "": "-",
 }
 
@@ -188,6 +190,13 @@ def plot_history(
     hist = getattr(result, "histories", None)
     if hist is None:
         raise InputError("result", type(result).__name__, "a bridgevib Result")
+    if not getattr(result, "success", True):
+        raise InputError(
+            "result",
+            f"a failed crossing ({getattr(result, 'message', '')})",
+            "a crossing that finished: a failed one is not shown as numbers (its raw histories, "
+            "NaN after the failed step, are in result.histories)",
+        )
     check_choice("quantity", quantity, list(hist))
     labels, values = hist[quantity]
     labels = list(labels)
@@ -244,24 +253,73 @@ def plot_history(
                     label="Wright-Walker bands (Table 1.1, transient)" if i == 0 and sgn == 1 else None,
                 )
             if hi_c - lo >= 0.05 * top:  # label the bands tall enough to hold text
+                # outside the data, right of the axes: a label never covers a curve
                 ax.text(
-                    0.995,
+                    1.01,
                     (lo + hi_c) / 2,
                     lab,
                     transform=ax.get_yaxis_transform(),
-                    ha="right",
+                    ha="left",
                     va="center",
                     fontsize=7,
                     color="0.35",
                     gid="ww_band_label",
-                    zorder=1,
+                    clip_on=False,
                 )
         _draw_limit(ax, limit, unit_text, both_signs=True)
         ax.set_ylim(-top, top)
     if x.size:
         ax.set_xlim(float(np.nanmin(x)), float(np.nanmax(x)))
-    ax.legend(loc="upper left", fontsize=8)
+    legend_below(ax)
     return fig
+
+
+def legend_below(ax, fontsize: int = 8):
+    """The legend of ``ax`` under its x axis, outside the data (in as many columns as fit)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    ncol = min(len(handles), 4 if max(len(t) for t in labels) < 30 else 2)
+    return ax.legend(
+        handles,
+        labels,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.14),
+        ncol=ncol,
+        fontsize=fontsize,
+        frameon=False,
+    )
+
+
+def legend_outside(ax, fontsize: int = 8):
+    """The legend of ``ax`` right of the axes, outside the data."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    return ax.legend(
+        handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=fontsize, borderaxespad=0.0
+    )
+
+
+def _ok_rows(df, ax=None):
+    """The rows of cases that finished (``status == "ok"`` where the column exists); a note on
+    ``ax`` says how many failed cases are not shown."""
+    if "status" not in df.columns:
+        return df
+    ok = df[df["status"] == "ok"]
+    if len(ok) < len(df) and ax is not None:
+        n = df.loc[df["status"] != "ok", "case_id"].nunique() if "case_id" in df else len(df) - len(ok)
+        ax.text(
+            0.0,
+            1.01,
+            f"{n} failed case(s) not shown",
+            transform=ax.transAxes,
+            fontsize=7,
+            color="crimson",
+            va="bottom",
+            gid="failed_note",
+        )
+    return ok
 
 
 # --------------------------------------------------------------------------- parameter effects
@@ -302,6 +360,7 @@ def plot_parameter_effect(
         raise InputError("magnitude", magnitude, "True or False")
     limit = _resolve_limit(comfort_limit, value_col)
     fig, ax = _fig_ax(ax)
+    df = _ok_rows(df, ax)
     for loc in sorted(df[location_col].unique(), key=_natural_key):
         d = df[df[location_col] == loc].sort_values(varied)
         y = d[value_col].to_numpy(dtype=float)
@@ -317,7 +376,7 @@ def plot_parameter_effect(
     ax.set_ylabel(_peak_label(value_col, magnitude))
     if limit is not None:
         _draw_limit(ax, limit, _limit_unit(value_col))
-    ax.legend(fontsize=8)
+    legend_outside(ax)
     return fig
 
 
@@ -356,9 +415,10 @@ def plot_distribution(
     """
     _check_columns(df, value_col=value_col, location_col=location_col, group_col=group_col)
     limit = _resolve_limit(comfort_limit, value_col)
+    fig, ax = _fig_ax(ax)
+    df = _ok_rows(df, ax)
     order = sorted(df[location_col].unique(), key=_natural_key)
     pos = {loc: i for i, loc in enumerate(order)}
-    fig, ax = _fig_ax(ax)
     groups = (
         [(None, df)]
         if group_col is None
@@ -381,7 +441,7 @@ def plot_distribution(
     ax.set_ylabel(_peak_label(value_col, magnitude))
     if limit is not None:
         _draw_limit(ax, limit, _limit_unit(value_col))
-    ax.legend(fontsize=8)
+    legend_outside(ax)
     return fig
 
 
@@ -394,6 +454,7 @@ def plot_design_chart(
     magnitude: bool = True,
     comfort_limit: bool | float = True,
     ax=None,
+    bridge_col: str | None = None,
 ):
     """Chapter VI design chart: peak acceleration against alpha = v T_b / 2L, per weight ratio.
 
@@ -414,25 +475,29 @@ def plot_design_chart(
     comfort_limit : bool or float
         True: the 100 in/s^2 line in the unit of ``value_col``; a number; False.
     ax : matplotlib Axes, optional
+    bridge_col : str, optional
+        Column naming the bridge of each row: every curve's label names its bridge(s).
+        Several rows at one (alpha, weight ratio) point (other inputs varied) are drawn as
+        their worst (largest magnitude).
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    _check_columns(df, alpha_col=alpha_col, weight_ratio_col=weight_ratio_col, value_col=value_col)
+    _check_columns(
+        df, alpha_col=alpha_col, weight_ratio_col=weight_ratio_col, value_col=value_col, bridge_col=bridge_col
+    )
     limit = _resolve_limit(comfort_limit, value_col)
     fig, ax = _fig_ax(ax)
+    df = _ok_rows(df, ax)
     for w in sorted(df[weight_ratio_col].unique()):
-        d = df[df[weight_ratio_col] == w].sort_values(alpha_col)
-        y = d[value_col].to_numpy(dtype=float)
-        ax.plot(
-            d[alpha_col].to_numpy(dtype=float),
-            np.abs(y) if magnitude else y,
-            marker="o",
-            markersize=4,
-            label=f"weight ratio {w:g}",
-            gid="curve",
-        )
+        d = df[df[weight_ratio_col] == w]
+        y = np.abs(d[value_col].to_numpy(dtype=float)) if magnitude else d[value_col].to_numpy(dtype=float)
+        pts = d.assign(_y=y, _a=np.abs(y)).sort_values("_a").groupby(alpha_col, sort=True)["_y"].last()
+        label = f"weight ratio {w:g}"
+        if bridge_col is not None:
+            label += ": " + ", ".join(str(b) for b in dict.fromkeys(d[bridge_col]))
+        ax.plot(pts.index.to_numpy(dtype=float), pts.to_numpy(), marker="o", markersize=4, label=label, gid="curve")
     ax.set_xlabel(r"$\alpha = v\,T_b / 2L$")
     ax.set_ylabel(_peak_label(value_col, magnitude))
     if limit is not None:
@@ -440,7 +505,7 @@ def plot_design_chart(
     ax.set_xlim(left=0.0)
     if magnitude:
         ax.set_ylim(bottom=0.0)
-    ax.legend(fontsize=8)
+    legend_outside(ax)
     return fig
 
 

@@ -183,7 +183,12 @@ class ContinuousBeam:
         places += [(f"section x/L_b={s:g}", float(s) * Lb) for s in sections_x_over_Lb]
         for lab, xm in places:
             span, text = self.describe_position(xm)
-            out[lab] = {"location_x_m": xm, "location_x_over_Lb": xm / Lb, "location_span": span, "location_label": text}
+            out[lab] = {
+                "location_x_m": xm,
+                "location_x_over_Lb": xm / Lb,
+                "location_span": span,
+                "location_label": text,
+            }
         return out
 
     # ------------------------------------------------------------- coefficients

@@ -507,9 +507,7 @@ def simulate_continuous(
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
     where = beam.location_info(output.sections_x_over_Lb)
     where.update({lab: {"location_label": f"{lab} of the vehicle (moves with it)"} for lab in axle_lab})
-    return Result(
-        "continuous", t, x_front / beam.length_m, hist, info, int(status != 0), message, location_info=where
-    )
+    return Result("continuous", t, x_front / beam.length_m, hist, info, int(status != 0), message, location_info=where)
 
 
 def _section_acceleration(co, xs, A):

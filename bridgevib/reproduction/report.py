@@ -135,8 +135,12 @@ def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
     return paths[0].name
 
 
-def _history_figures(out: Path) -> list[tuple[str, str]]:
-    """The report's history figures, from the engines."""
+#: The history figures of the report page (Figures 3.4, 3.16, 3.17, 4.5, 4.18, 5.3, 5.14).
+N_HISTORY_FIGURES = 7
+
+
+def _history_figures(out: Path, bar=None) -> list[tuple[str, str]]:
+    """The report's history figures, from the engines (each counted on ``bar``)."""
     from ..case import build_case
     from ..plotting import _pyplot, plot_history, save_figure
 
@@ -220,6 +224,8 @@ def _history_figures(out: Path) -> list[tuple[str, str]]:
         p = save_figure(fig, out / stem)
         plt.close(fig)
         figs.append((title, p[0].name))
+        if bar is not None:
+            bar.update(1)
     for title, case, q, locs, stem in specs:
         res = build_case(case).run()
         fig = plot_history(res, quantity=q, locations=locs, units="us")
@@ -227,14 +233,24 @@ def _history_figures(out: Path) -> list[tuple[str, str]]:
         p = save_figure(fig, out / stem)
         plt.close(fig)
         figs.append((title, p[0].name))
+        if bar is not None:
+            bar.update(1)
     return figs
 
 
-def write_report(tables, directory, jobs: int = 1) -> Path:
-    """Compute ``tables`` and write the Markdown page with its PNGs into ``directory``."""
+def write_report(tables, directory, jobs: int = 1, progress: bool = False) -> Path:
+    """Compute ``tables`` and write the Markdown page with its PNGs into ``directory``
+    (``progress``: a bar on stderr, when it is a terminal)."""
+    from ..progress import progress_bar
+
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
-    computed = {t: rp.compute_table(t, jobs=jobs) for t in tables}
+    bar = progress_bar(len(tables) + N_HISTORY_FIGURES, desc="report", unit="step", enabled=progress)
+    computed = {}
+    for t in tables:
+        bar.set_description_str(f"table {t}")
+        computed[t] = rp.compute_table(t, jobs=jobs)
+        bar.update(1)
     summary = summary_table(computed)
     summary.to_csv(out / "summary.csv", index=False)
     lines = [
@@ -287,8 +303,10 @@ def write_report(tables, directory, jobs: int = 1) -> Path:
             )
         lines.append("")
     lines += ["## History curves", ""]
-    for title, png in _history_figures(out):
+    bar.set_description_str("history figures")
+    for title, png in _history_figures(out, bar):
         lines += [f"### {title}", "", f"![{title}]({png})", ""]
+    bar.close()
     page = out / "index.md"
     page.write_text("\n".join(lines))
     return page

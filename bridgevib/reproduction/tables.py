@@ -5,8 +5,11 @@
 columns ``table, case, varied, varied_value, location, value, x_over_Lb``: the key columns
 copied from the reference, ``value`` in the report's unit (in/s^2, or dimensionless for
 Tables 3.1-3.3) with the report's sign convention (deflection and acceleration positive
-downward), ``x_over_Lb`` where the signed peak occurs (or the given position in the
-convergence tables 3.1-3.3, 4.2 and 5.1).
+downward), ``x_over_Lb`` the front axle's position over the bridge length L_b when the signed peak
+occurs (the vehicle's position, not the location's; it runs past 1 while the last axles are
+on the bridge), or, in the convergence tables 3.1-3.3, 4.2 and 5.1, the given front-axle
+position at which the value is read.  :func:`with_published` adds the published value and
+the deviation beside them (``bridgevib reproduce T --format csv --with-published``).
 
 The conditions of every table of Chapters IV and V (the report's headings and prose,
 TABLES_*.md, the withheld README) are written once, in the table's shipped grid
@@ -28,6 +31,7 @@ __all__ = [
     "compute_table",
     "agreement",
     "format_table",
+    "with_published",
     "TABLES",
     "CONTINUOUS_TABLES",
     "table_cases",
@@ -94,8 +98,11 @@ def _table_4_3() -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def compute_table(table: str, jobs: int = 1) -> pd.DataFrame:
-    """Compute one table of Chapters III to V in the reference CSV's long format."""
+def compute_table(table: str, jobs: int = 1, progress=None) -> pd.DataFrame:
+    """Compute one table of Chapters III to V in the reference CSV's long format.
+
+    ``progress``: a progress bar (:func:`bridgevib.progress.progress_bar`) that the table's
+    runs are counted on (its total raised by their number), or None."""
     if table not in TABLES:
         raise InputError("table", table, "one of " + ", ".join(TABLES))
     if table == "4.3":
@@ -115,12 +122,21 @@ def compute_table(table: str, jobs: int = 1) -> pd.DataFrame:
         except Exception as e:  # recorded, never reported as a number
             return e
 
+    if progress is not None:
+        progress.total = (progress.total or 0) + len(runs)
+        progress.refresh()
     if jobs == 1:
-        res = [one(d) for *_, d in runs]
+        res = []
+        for *_, d in runs:
+            res.append(one(d))
+            if progress is not None:
+                progress.update(1)
     else:
         from joblib import Parallel, delayed
 
         res = Parallel(n_jobs=jobs)(delayed(one)(d) for *_, d in runs)
+        if progress is not None:
+            progress.update(len(runs))
     results = {(c, v, vv): r for (c, v, vv, _), r in zip(runs, res, strict=True)}
     return _rows_from_results(table, ref, results)
 
@@ -154,8 +170,55 @@ def agreement(computed: pd.DataFrame, table: str) -> dict:
     }
 
 
+def with_published(table: str, computed: pd.DataFrame) -> pd.DataFrame:
+    """``computed`` with the published value and the deviation added after its columns.
+
+    ``published`` is the report's number for the row (empty for a withheld table);
+    ``deviation`` is |computed| / |published| - 1 (by magnitude, as in :func:`agreement`),
+    NaN where either is missing.  Table 4.3 compares its frequency (``freq_cps``)."""
+    ref = reference_table(table)
+    out = computed.copy()
+    vcol = "value" if "value" in computed else "freq_cps" if "freq_cps" in computed else None
+    if vcol is None or vcol not in ref or len(ref) != len(out):
+        out["published"] = ""
+        out["deviation"] = np.nan
+        return out
+    pub = ref[vcol].reset_index(drop=True)
+    out["published"] = pub.to_numpy()
+    p = pd.to_numeric(pub, errors="coerce").to_numpy(dtype=float)
+    c = pd.to_numeric(out[vcol], errors="coerce").to_numpy(dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dev = np.where(np.isfinite(p) & np.isfinite(c) & (p != 0), np.abs(c) / np.abs(p) - 1.0, np.nan)
+    out["deviation"] = dev
+    return out
+
+
+def _number(v, fmt: str) -> str:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    return "" if not np.isfinite(x) else format(x, fmt)
+
+
+def _aligned(t: pd.DataFrame, left=()) -> str:
+    """``t`` as text, every column as wide as its widest value (nothing cut): the ``left``
+    columns flush left, the others flush right."""
+    cols = [[str(c)] + [str(v) for v in t[c]] for c in t.columns]
+    widths = [max(len(x) for x in col) for col in cols]
+    rows = []
+    for i in range(len(t) + 1):
+        cells = [
+            col[i].ljust(w) if name in left else col[i].rjust(w)
+            for name, col, w in zip(t.columns, cols, widths, strict=True)
+        ]
+        rows.append("  ".join(cells).rstrip())
+    return "\n".join(rows)
+
+
 def format_table(table: str, computed: pd.DataFrame) -> str:
-    """Readable table: computed / published per cell and the agreement summary."""
+    """Readable table: computed / published per cell and the agreement summary, every value
+    whole (no column is cut to a width)."""
     ref = reference_table(table)
     lines = [f"Table {table}"]
     if table == "4.3" or "value" not in computed:
@@ -163,17 +226,26 @@ def format_table(table: str, computed: pd.DataFrame) -> str:
         if table == "4.3":
             lines.append("published freq_cps: " + ", ".join(ref["freq_cps"]))
         return "\n".join(lines)
-    pub = ref["value"] if "value" in ref else pd.Series([""] * len(ref))
-    pubx = ref["x_over_Lb"] if "x_over_Lb" in ref else pd.Series([""] * len(ref))
-    w = max(12, computed["location"].str.len().max() + 1)
-    lines.append(
-        f"{'case':<24}{'varied':<26}{'location':<{w}}{'computed':>10}{'x/L_b':>7}{'published':>11}{'x/L_b':>7}"
+    conv = table in ("3.1", "3.2", "3.3", "4.2", "5.1")
+    pub = ref["value"].to_numpy() if "value" in ref else np.full(len(ref), "")
+    pubx = ref["x_over_Lb"].to_numpy() if "x_over_Lb" in ref else np.full(len(ref), "")
+    t = pd.DataFrame(
+        {
+            "case": computed["case"].to_numpy(),
+            "varied": (computed["varied"] + " = " + computed["varied_value"]).to_numpy(),
+            "location": computed["location"].to_numpy(),
+            "computed": [_number(v, ".4g") for v in computed["value"]],
+            "front axle x/L_b" + (" (given)" if conv else " at peak"): [
+                _number(v, ".2f") for v in computed["x_over_Lb"]
+            ],
+            "published": pub,
+        }
     )
-    for (_, c), p, px in zip(computed.iterrows(), pub, pubx, strict=True):
-        lines.append(
-            f"{str(c['case'])[:23]:<24}{(c['varied'] + '=' + c['varied_value'])[:25]:<26}"
-            f"{c['location']:<{w}}{c['value']:>10.4g}{c['x_over_Lb']:>7.2f}{p:>11}{px:>7}"
-        )
+    if not conv:
+        t["published x/L_b"] = pubx
+    if (t["case"].astype(str) == "").all():
+        t = t.drop(columns="case")
+    lines.append(_aligned(t, left=("case", "varied", "location")))
     a = agreement(computed, table)
     if a.get("withheld"):
         lines.append("published values withheld: computed only")
