@@ -23,10 +23,34 @@ Exit status: 0 on success; 1 when a crossing failed (no numbers are shown for it
 input (nothing was computed).  Parameter sweeps: the sweep command (sweep --help)."""
 
 
-def _notice(engines_solutions) -> None:
-    """The one-line notice of a first run, while the kernels compile (stderr)."""
-    from ._kernels import compile_notice
+def _engine_kernels(engine: str, step_solution: str = "direct") -> tuple:
+    """The compiled kernels that every crossing of ``engine`` calls with that step solution."""
+    from ._kernels import peaks
 
+    if engine == "plate":
+        from .plate._kernels import step
+
+        k = step.integrate_plate_direct if step_solution == "direct" else step.integrate_plate
+        return (k, peaks.signed_peaks)
+    from .continuous._kernels import moment_distribution as md
+    from .continuous._kernels import step as cs
+
+    k = (cs.modal_step_matrices, cs.integrate_crossing_modal) if step_solution == "direct" else (cs.integrate_crossing,)
+    return (md.crossing_axle_coefficients, *k, cs.crossing_statics, peaks.signed_peaks)
+
+
+def compile_notice(engine: str, step_solution: str = "direct") -> str | None:
+    """The one-line notice of a first run when a crossing of ``engine`` would compile its
+    kernels (none in Numba's cache for the current source), else None."""
+    from ._kernels import COMPILE_NOTICE, compiled
+
+    if engine not in ("plate", "continuous"):
+        return None
+    return None if compiled(*_engine_kernels(engine, step_solution)) else COMPILE_NOTICE
+
+
+def _notice(engines_solutions) -> None:
+    """Print the notice of a first run on stderr, once, while the kernels compile."""
     for engine, solution in engines_solutions:
         msg = compile_notice(engine, solution)
         if msg:

@@ -284,7 +284,7 @@ def legend_below(ax, fontsize: int = 8):
         handles,
         labels,
         loc="upper center",
-        bbox_to_anchor=(0.5, -0.14),
+        bbox_to_anchor=(0.5, -0.17),
         ncol=ncol,
         fontsize=fontsize,
         frameon=False,

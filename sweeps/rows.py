@@ -17,6 +17,7 @@ import pyarrow as pa
 
 from bridgevib.comfort import COMFORT_LIMIT_IN_S2, wright_walker_bands
 from bridgevib.errors import InputError
+from bridgevib.results import us_columns
 from bridgevib.units import IN
 
 from .grid import copy_tree
@@ -136,6 +137,15 @@ def _comfort(acc_m_s2: np.ndarray) -> tuple[list, list]:
     return bands, exceeds
 
 
+def _us_columns(cols: dict[str, list], units: str) -> dict[str, list]:
+    """With the case's ``units = "us"``: the US-unit column of every SI quantity and coordinate
+    (``deflection_in``, ``moment_kip_ft``, ``interacting_force_kip``, ``location_x_ft`` ...;
+    :func:`bridgevib.results.us_columns`) that the row does not have yet."""
+    if units != "us":
+        return {}
+    return {k: v.tolist() for k, v in us_columns(cols).items() if k not in DERIVED_COLUMNS}
+
+
 def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str, list], pd.DataFrame | None]:
     """Run one case; a failure of any kind is recorded, never raised.  Returns its rows as
     columns (one list per column, one entry per output location) and its histories."""
@@ -173,6 +183,7 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
         block["acceleration_in_s2"] = (acc / IN).tolist()
         block["comfort_band"] = bands
         block["exceeds_comfort_limit"] = exceeds
+        block.update(_us_columns(cols, getattr(case, "units", "us")))
         for k, v in (
             ("status", "ok"),
             ("error_type", None),

@@ -39,26 +39,5 @@ def compiled(*dispatchers) -> bool:
         return True
 
 
-def engine_kernels(engine: str, step_solution: str = "direct") -> tuple:
-    """The compiled kernels every crossing of ``engine`` calls with that step solution."""
-    from . import peaks
-
-    if engine == "plate":
-        from ..plate._kernels import step
-
-        k = step.integrate_plate_direct if step_solution == "direct" else step.integrate_plate
-        return (k, peaks.signed_peaks)
-    from ..continuous._kernels import moment_distribution as md
-    from ..continuous._kernels import step as cs
-
-    k = (cs.modal_step_matrices, cs.integrate_crossing_modal) if step_solution == "direct" else (cs.integrate_crossing,)
-    return (md.crossing_axle_coefficients, *k, cs.crossing_statics, peaks.signed_peaks)
-
-
 #: The one-line notice of a first run (printed on stderr by the command line).
 COMPILE_NOTICE = "compiling the numerical kernels (first run only; they are cached for the next runs) ..."
-
-
-def compile_notice(engine: str, step_solution: str = "direct") -> str | None:
-    """:data:`COMPILE_NOTICE` when a crossing of ``engine`` would compile kernels, else None."""
-    return None if compiled(*engine_kernels(engine, step_solution)) else COMPILE_NOTICE

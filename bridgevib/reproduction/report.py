@@ -99,17 +99,32 @@ def summary_markdown(summary: pd.DataFrame) -> str:
 
 
 def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
-    from ..plotting import _pyplot, save_figure
+    from ..plotting import _pyplot, legend_outside, save_figure
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     pub = pd.to_numeric(ref["value"], errors="coerce") if "value" in ref else pd.Series(np.nan, index=ref.index)
     cases = list(dict.fromkeys(df["case"]))
+    if len(cases) > 1 and all(df.loc[df["case"] == c, "varied_value"].nunique() == 1 for c in cases):
+        # one run per case (Table 3.8's wheel positions A-F): peaks across the locations, one curve per case
+        locs = list(dict.fromkeys(df["location"]))
+        for case in cases:
+            sub = df[df["case"] == case]
+            xs = np.array([locs.index(v) for v in sub["location"]], dtype=float)
+            (line,) = ax.plot(xs, np.abs(sub["value"].to_numpy()), "-", lw=1.2, label=str(case))
+            py = np.abs(pub[sub.index].to_numpy())
+            if np.any(np.isfinite(py)):
+                ax.plot(xs, py, "o", ms=3.5, color=line.get_color(), mfc="none")
+        ax.set_xticks(np.arange(len(locs)), locs, rotation=20 if len(locs) > 6 else 0)
+        ax.set_xlabel(f"location (one curve per case: {df['varied'].iloc[0]})")
+        cases = []
     for case in cases:
         sub = df[df["case"] == case]
         vv = list(dict.fromkeys(sub["varied_value"]))
         try:
             xs = np.array([float(v.split("-")[0]) if "-" in v[1:] else float(v) for v in vv])
+            if not np.all(np.isfinite(xs)):  # e.g. mu = inf (Table 4.15): the values as categories
+                raise ValueError(vv)
             ticks = None
         except ValueError:
             xs = np.arange(len(vv), dtype=float)
@@ -124,11 +139,12 @@ def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
                 ax.plot(xs[order], py, "o", ms=3.5, color=line.get_color(), mfc="none")
         if ticks:
             ax.set_xticks(xs, ticks, rotation=20)
-    ax.set_xlabel(df["varied"].iloc[0])
+    if not ax.get_xlabel():
+        ax.set_xlabel(df["varied"].iloc[0])
     unit = "dimensionless" if table in ("3.1", "3.2", "3.3") else "in/s$^2$"
     ax.set_ylabel(f"|acceleration| ({unit})")
     ax.set_title(f"Table {table}: computed (lines), published (circles)", fontsize=9)
-    ax.legend(fontsize=6, ncol=2)
+    legend_outside(ax, fontsize=6)
     fig.tight_layout()
     paths = save_figure(fig, out / f"table_{table.replace('.', '_')}")
     plt.close(fig)
@@ -139,10 +155,86 @@ def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
 N_HISTORY_FIGURES = 7
 
 
+CONVERGENCE_TABLES = ("3.1", "3.2", "3.3", "4.2", "5.1")
+
+
+def _peak_against_steps(table: str):
+    """The computed peak |acceleration| (in/s^2) over the whole crossing at the table's location
+    for each of its runs: ``(N values, peaks, location)`` (Tables 4.2 and 5.1)."""
+    from ..case import build_case
+    from ..units import IN
+
+    ref = rp.reference_table(table)
+    loc = rp._node_label(ref["location"].iloc[0])
+    ns, peaks = [], []
+    for _, _, value, d in rp.table_cases(table):
+        res = build_case(d).run()
+        v, _ = res.peak("acceleration", loc)
+        ns.append(float(value))
+        peaks.append(abs(v) / IN)
+    return np.array(ns), np.array(peaks), ref["location"].iloc[0]
+
+
+def _convergence_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
+    """A convergence table (values at given front-axle positions against N or n1): per location
+    a panel, one curve per position (computed lines, published circles); for Tables 4.2 and 5.1
+    also the peak over the whole crossing against N, which is what converges."""
+    from ..plotting import _pyplot, legend_outside, save_figure
+
+    plt = _pyplot()
+    pub = pd.to_numeric(ref["value"], errors="coerce") if "value" in ref else pd.Series(np.nan, index=ref.index)
+    locs = list(dict.fromkeys(df["location"]))
+    peak_panel = table in ("4.2", "5.1")
+    n = len(locs) + int(peak_panel)
+    fig, axes = plt.subplots(1, n, figsize=(4.6 * n + 1.6, 4.0), squeeze=False)
+    axes = axes[0]
+    xs_all = pd.to_numeric(df["x_over_Lb"], errors="coerce")
+    positions = sorted(xs_all.dropna().unique())
+    cmap = plt.get_cmap("viridis")
+    colors = {p: cmap(i / max(len(positions) - 1, 1)) for i, p in enumerate(positions)}
+    varied = df["varied"].iloc[0]
+    for ax, loc in zip(axes, locs, strict=False):
+        m = df["location"] == loc
+        for p in positions:
+            mm = (m & (xs_all == p)).to_numpy()
+            x = pd.to_numeric(df["varied_value"][mm], errors="coerce").to_numpy(dtype=float)
+            o = np.argsort(x)
+            y = np.abs(df["value"].to_numpy(dtype=float)[mm])[o]
+            ax.plot(x[o], y, "-", color=colors[p], lw=1.2, label=f"x/L_b = {p:g}")
+            py = np.abs(pub[df.index[mm]].to_numpy(dtype=float))[o]
+            if np.any(np.isfinite(py)):
+                ax.plot(x[o], py, "o", ms=3.5, color=colors[p], mfc="none")
+        ax.set_xlabel(varied)
+        ax.set_title(str(loc), fontsize=8)
+    unit = "dimensionless" if table in ("3.1", "3.2", "3.3") else "in/s$^2$"
+    axes[0].set_ylabel(f"|acceleration| at the given position ({unit})")
+    if peak_panel:
+        ax = axes[-1]
+        ns, peaks, loc = _peak_against_steps(table)
+        o = np.argsort(ns)
+        ax.plot(ns[o], peaks[o], "o-", color="crimson", lw=1.5, label="peak over the crossing")
+        last = peaks[o][-1]
+        for nv, pv in zip(ns[o], peaks[o], strict=True):
+            ax.annotate(f"{pv / last - 1:+.1%}", (nv, pv), textcoords="offset points", xytext=(0, 6), fontsize=7)
+        ax.set_xlabel(varied)
+        ax.set_ylabel("peak |acceleration| over the crossing (in/s$^2$)")
+        ax.set_title(f"{loc}: peak against N (change relative to the finest N)", fontsize=8)
+        ax.set_ylim(bottom=0.0, top=1.2 * float(np.max(peaks)))
+    legend_outside(axes[len(locs) - 1], fontsize=7)
+    fig.suptitle(
+        f"Table {table}: convergence; computed (lines), published (circles), one colour per front-axle position",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    paths = save_figure(fig, out / f"table_{table.replace('.', '_')}")
+    plt.close(fig)
+    return paths[0].name
+
+
 def _history_figures(out: Path, bar=None) -> list[tuple[str, str]]:
     """The report's history figures, from the engines (each counted on ``bar``)."""
     from ..case import build_case
-    from ..plotting import _pyplot, plot_history, save_figure
+    from ..plotting import _pyplot, legend_below, plot_history, save_figure
 
     plt = _pyplot()
     figs = []
@@ -219,7 +311,7 @@ def _history_figures(out: Path, bar=None) -> list[tuple[str, str]]:
             else:
                 plot_history(res, quantity=q, locations=[loc], units="us", comfort_bands=False, ax=fig.axes[0])
             [ln for ln in fig.axes[0].get_lines() if ln.get_gid() == "curve"][-1].set_label(f"{waves} half-sine waves")
-        fig.axes[0].legend(fontsize=8)
+        legend_below(fig.axes[0])
         fig.axes[0].set_title(title, fontsize=8)
         p = save_figure(fig, out / stem)
         plt.close(fig)
@@ -286,7 +378,7 @@ def write_report(tables, directory, jobs: int = 1, progress: bool = False) -> Pa
                 "",
             ]
         try:
-            png = _effect_figure(t, df, ref, out)
+            png = (_convergence_figure if t in CONVERGENCE_TABLES else _effect_figure)(t, df, ref, out)
             lines += [f"![Table {t}]({png})", ""]
         except Exception as e:  # a figure must not hide the numbers
             lines += [f"(figure not drawn: {e})", ""]
