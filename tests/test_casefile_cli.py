@@ -114,7 +114,9 @@ def test_cli_run_writes_parquet_and_prints_peaks(tmp_path, capsys):
     assert row["acceleration_m_s2"] == pytest.approx(v) and row[
         "acceleration_front_axle_x_over_Lb_at_peak"
     ] == pytest.approx(x)
-    assert {"time_s", "x_over_Lb", "location", "acceleration_m_s2", "interacting_force_N"} <= set(hist.columns)
+    assert {"time_s", "front_axle_x_over_Lb", "location", "acceleration_m_s2", "interacting_force_N"} <= set(
+        hist.columns
+    )
     meta = read_metadata(tmp_path / "o" / "c_peaks.parquet")
     assert meta["parameters"]["vehicle_speed_mph"] == pytest.approx(60.0)
 

@@ -51,11 +51,15 @@ def test_peaks_table_units_and_increments():
     assert set(h.columns) == {
         "step",
         "time_s",
-        "x_over_Lb",
+        "front_axle_x_over_Lb",
         "location",
+        "acceleration_m_s2",
         "acceleration_in_s2",
+        "deflection_m",
         "deflection_in",
+        "static_deflection_m",
         "static_deflection_in",
+        "status",
     }
 
 
@@ -88,7 +92,8 @@ def test_peaks_follow_their_definition_for_both_engines(engine):
         for q, (labels, values) in r.histories.items():
             for j, loc in enumerate(labels):
                 v, i = signed_peak(values[:, j])
-                assert got.loc[loc, column_name(q, units)] == v * _factor(q, units)
+                assert got.loc[loc, column_name(q)] == v  # SI, exactly the signed peak
+                assert got.loc[loc, column_name(q, units)] == pytest.approx(v * _factor(q, units), rel=1e-15)
                 assert got.loc[loc, f"{q}_front_axle_x_over_Lb_at_peak"] == r.x_over_Lb[i]
                 n_checked += 1
         for q, qs in STATIC_OF.items():
