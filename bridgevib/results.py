@@ -239,6 +239,10 @@ class Result:
         locations, cols = self.peak_columns(units)
         n = len(locations)
         df = pd.DataFrame({"location": locations, **cols})
+        for c, v in cols.items():  # counts (the span number) as integers, missing where absent
+            ints = all(x is None or (isinstance(x, int) and not isinstance(x, bool)) for x in v)
+            if c.startswith("location_") and ints and any(isinstance(x, int) for x in v):
+                df[c] = pd.array(v, dtype="Int64")
         df["status"] = [self.status_text] * n
         df["error"] = pd.Series([None if self.success else self.message] * n, dtype=object)
         return df
@@ -374,15 +378,23 @@ class Result:
                 f"{quantity}_time_s_at_peak": "time at peak (s)",
             }
         )
-        fmt = {c: (lambda v: "" if pd.isna(v) else f"{v:.4g}") for c in t.columns if t[c].dtype.kind == "f"}
-        fmt[col] = lambda v: "" if pd.isna(v) else f"{v:.4g}"
-        for c in ("x/L_b", "front axle x/L_b at peak"):
-            if c in t:
-                fmt[c] = lambda v: "" if pd.isna(v) else f"{v:.3f}"
+        cells, left = {}, set()
         for c in t.columns:
-            if t[c].dtype == object:
-                t[c] = t[c].fillna("")
-        return t.to_string(index=False, formatters=fmt)
+            if t[c].dtype.kind == "f":
+                spec = ".3f" if c in ("x/L_b", "front axle x/L_b at peak") else ".4g"
+                cells[c] = ["" if pd.isna(v) else format(v, spec) for v in t[c]]
+            else:
+                cells[c] = ["" if v is None or (isinstance(v, float) and np.isnan(v)) else str(v) for v in t[c]]
+                left.add(c)
+        widths = {c: max([len(c)] + [len(v) for v in cells[c]]) for c in t.columns}
+
+        def line(values):
+            return "  ".join(
+                v.ljust(widths[c]) if c in left else v.rjust(widths[c]) for c, v in zip(t.columns, values, strict=True)
+            ).rstrip()
+
+        rows = [line(list(t.columns))] + [line([cells[c][k] for c in t.columns]) for k in range(len(t))]
+        return "\n".join(rows)
 
     def to_parquet(
         self, directory: str | Path, stem: str = "case", units: str = "si", metadata: Mapping[str, Any] | None = None
