@@ -366,9 +366,7 @@ def test_help_texts_have_no_markup():
     from sweeps.cli import _parser as sweep_parser
 
     for p in (_parser(), sweep_parser()):
-        parsers = [p] + [
-            s for a in p._actions if isinstance(a, argparse._SubParsersAction) for s in a.choices.values()
-        ]
+        parsers = [p] + [s for a in p._actions if isinstance(a, argparse._SubParsersAction) for s in a.choices.values()]
         for q in parsers:
             text = q.format_help()
             assert "``" not in text and ":func:" not in text and ":class:" not in text, q.prog
@@ -430,7 +428,9 @@ def _history_result():
     n = 201
     t = np.linspace(0.0, 1.0, n)
     curves = [3.0 * np.sin(2 * np.pi * k * t) * np.sin(np.pi * t) for k in range(1, 7)]
-    return Result("continuous", t, 1.2 * t, {"acceleration": (tuple(f"node {k}" for k in range(1, 7)), np.column_stack(curves))})
+    return Result(
+        "continuous", t, 1.2 * t, {"acceleration": (tuple(f"node {k}" for k in range(1, 7)), np.column_stack(curves))}
+    )
 
 
 def test_history_legend_and_band_labels_stay_off_the_data():
@@ -448,7 +448,8 @@ def test_history_legend_and_band_labels_stay_off_the_data():
 
 
 def test_table_4_2_figure_shows_the_peak_converging_with_n(tmp_path):
-    from bridgevib.reproduction import report, tables as rp
+    from bridgevib.reproduction import report
+    from bridgevib.reproduction import tables as rp
 
     df = rp.compute_table("4.2")
     report._convergence_figure("4.2", df, rp.reference_table("4.2"), tmp_path)
@@ -462,7 +463,8 @@ def test_table_4_2_figure_shows_the_peak_converging_with_n(tmp_path):
 
 def test_one_run_per_case_is_drawn_across_the_locations(tmp_path, monkeypatch):
     """Table 3.8: one wheel position per case; main drew every point at one x tick."""
-    from bridgevib.reproduction import report, tables as rp
+    from bridgevib.reproduction import report
+    from bridgevib.reproduction import tables as rp
 
     ref = rp.reference_table("3.8")
     computed = ref[rp.OUT_COLUMNS[:-2]].copy()
