@@ -484,7 +484,14 @@ def test_one_run_per_case_is_drawn_across_the_locations(tmp_path, monkeypatch):
     assert captured["n_lines"] == 12  # six cases, computed and published
 
 
-def test_readme_worked_example_is_the_one_that_was_run():
+def test_readme_worked_example_is_the_one_that_was_run(tmp_path, capsys):
+    """The README's peak table is what `bridgevib run three_span_rough` prints, line for line."""
     text = (ROOT / "README.md").read_text()
-    assert "bridgevib run three_span_rough" in text and "span 2 midspan" in text
-    assert 'location_label == "span 2 midspan"' in text and "80-100-80" in text
+    assert main(["run", "three_span_rough", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    table = [ln for ln in out if ln.startswith(("location", "node", "section", "axle"))]
+    assert len(table) == 15
+    for ln in table:
+        assert ln in text, ln
+    assert "bridgevib run three_span_rough" in text
+    assert 'df["location_label"] == "span 2 midspan"' in text and "80-100-80" in text
