@@ -251,12 +251,15 @@ class Table:
 
 @dataclass(frozen=True)
 class Given:
-    """A key as given: its spelling and unit suffix, the value as typed and in SI."""
+    """A key as given: its spelling and unit suffix, the value as typed and in SI, and the
+    value as checked (a number key's value as a float, whether typed ``60`` or ``60.0``, so that
+    a parameter column's type does not depend on how a literal was written)."""
 
     key: str
     unit: str
     typed: Any
     si: Any
+    checked: Any = None
 
 
 def _given(k: Key, typed: str, unit: str, value: Any, where: Where) -> Given:
@@ -287,7 +290,7 @@ def _given(k: Key, typed: str, unit: str, value: Any, where: Where) -> Given:
         if not math.isfinite(x) or (k.check is not None and not k.check.ok(x)):
             rng = k.check.text if k.check is not None and math.isfinite(x) else "a finite number"
             where.fail(typed, v, rng + (' or "inf"' if k.inf else ""), index)
-        return v
+        return x if k.type == "number" else v
 
     if isinstance(value, list):
         if k.many is False:
@@ -305,7 +308,7 @@ def _given(k: Key, typed: str, unit: str, value: Any, where: Where) -> Given:
         si = [float(v) * factor for v in checked]
     else:
         si = float(checked) * factor
-    return Given(typed, unit, value, si)
+    return Given(typed, unit, value, si, checked)
 
 
 # ----------------------------------------------------------------------- errors and locations
@@ -497,7 +500,7 @@ def typed_parameters(given: tuple) -> dict:
     out = {}
     for table, values in given:
         for g in values.values():
-            v = g.typed
+            v = g.checked if g.checked is not None else g.typed
             if isinstance(v, list):
                 v = ",".join(
                     f"{x:.6g}" if isinstance(x, (int, float)) and not isinstance(x, bool) else str(x) for x in v

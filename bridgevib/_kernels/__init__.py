@@ -27,3 +27,17 @@ def _step_kernel_repeats() -> int:
 
 #: Times each engine runs its step kernel per crossing (1 unless the benchmark switch is set).
 STEP_KERNEL_REPEATS = _step_kernel_repeats()
+
+
+def compiled(*dispatchers) -> bool:
+    """Whether every ``@njit(cache=True)`` kernel given has a compiled version in Numba's cache
+    for the current source (so that a call loads it instead of compiling); True when Numba's
+    cache cannot be read (no notice then)."""
+    try:
+        return all(bool(d._cache._cache_file._load_index()) for d in dispatchers)
+    except Exception:  # noqa: BLE001 - a private Numba interface: assume compiled
+        return True
+
+
+#: The one-line notice of a first run (printed on stderr by the command line).
+COMPILE_NOTICE = "compiling the numerical kernels (first run only; they are cached for the next runs) ..."

@@ -345,8 +345,26 @@ def simulate_plate(
     if w0 is not None:
         a = hist["acceleration"]
         hist["acceleration_dimensionless"] = (a[0], a[1] / (w0 * (v / L) ** 2))
+    wheels = dict(zip(vehicle.labels, vehicle.wheel_eta, strict=True))
+    if len(sections) == 1:
+        where = bridge.location_info(sections[0], wheels)
+    else:  # the girders at each section, labelled as in _responses
+        where = {}
+        for xo in sections:
+            for lab, info in bridge.location_info(xo).items():
+                where[f"{lab} at x/L_b={xo:g}"] = info
+        where.update(bridge.location_info(sections[0], wheels))
+        for lab in bridge.labels:
+            where.pop(lab, None)
     return Result(
-        engine="plate", time_s=t, x_over_Lb=tau, histories=hist, info=info, status=int(status != 0), message=message
+        engine="plate",
+        time_s=t,
+        x_over_Lb=tau,
+        histories=hist,
+        info=info,
+        status=int(status != 0),
+        message=message,
+        location_info=where,
     )
 
 
