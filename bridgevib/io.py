@@ -1,11 +1,36 @@
-"""Parquet with JSON provenance metadata, written atomically."""
+"""Parquet with JSON provenance metadata, written atomically and checksummed, read verified.
+
+Every file written here carries two checks, and every read here verifies both, so that a
+damaged byte is an error (:class:`DamagedFileError`, naming the file), never a number:
+
+* Parquet page checksums (CRC32 of every data page; pyarrow ``write_page_checksum=True``,
+  verified with ``page_checksum_verification=True``);
+* a SHA-256 digest of every column's values and of the schema with its metadata, in the
+  footer key ``bridgevib.sha256``.  The page checksums do not cover the footer (the schema,
+  the column names and types, the metadata: most of a small file's bytes); the digests do.
+  Measured on a 27 kB sweep dataset flipped one bit at a time at every byte: with page
+  checksums alone 1194 of the footer's 20031 byte positions changed the values read
+  without an error and 2153 the metadata; with both checks, none (tests/test_sweep_faults.py
+  repeats this on a sample of positions).  A file without the digests (a bit flipped in the
+  footer's key-value list drops them all, or a file written elsewhere) cannot be verified
+  and is refused the same way.
+
+A file is written to a hidden temporary file in its folder (``.tmp-*``), flushed to disk
+(fsync), and moved into place with ``os.replace``, so that a reader never sees a partial
+file.  An ``OSError`` (disk full, read-only folder, ...) names the path and removes the
+temporary file.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno as _errno
+import hashlib
 import json
 import os
+import re
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -14,7 +39,41 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from .errors import BridgevibError
+
+__all__ = [
+    "META_KEY",
+    "DIGEST_KEY",
+    "DamagedFileError",
+    "write_parquet",
+    "ParquetStream",
+    "read_table",
+    "read_parquet",
+    "read_schema",
+    "iter_tables",
+    "read_metadata",
+    "verify_parquet",
+]
+
 META_KEY = b"bridgevib"
+#: footer key of the per-column digests (JSON: schema digest, rows, one digest per column)
+DIGEST_KEY = b"bridgevib.sha256"
+#: what the provenance of a checksummed file says
+CHECKSUMS = "parquet page CRC32 + per-column SHA-256 (footer key bridgevib.sha256)"
+_DIGEST_HEX = 32  # 128 bits of each SHA-256
+
+
+class DamagedFileError(BridgevibError, ValueError):
+    """A Parquet file fails its checksums (or cannot be parsed): it is damaged.
+
+    ``.path`` is the file, ``.reason`` what failed.
+    """
+
+    def __init__(self, path: str | Path, reason: str, hint: str | None = None):
+        self.path = str(path)
+        self.reason = reason
+        self.hint = hint
+        super().__init__(f"{path} is damaged ({reason})" + (f"; {hint}" if hint else ""))
 
 
 def _json_default(o):
@@ -27,31 +86,365 @@ def _json_default(o):
     return str(o)
 
 
-def write_parquet(df: pd.DataFrame | pa.Table, path: str | Path, metadata: Mapping[str, Any] | None = None) -> Path:
+# ---------------------------------------------------------------------- digests
+def _fields(schema: pa.Schema) -> list:
+    return [[f.name, str(f.type), bool(f.nullable)] for f in schema]
+
+
+def _metadata_digest(metadata: Mapping | None) -> str:
+    """The schema's metadata (provenance, pandas' own), but the digests and pyarrow's copy of
+    the schema."""
+    h = hashlib.sha256()
+    md = metadata or {}
+    for k in sorted(md):
+        if k not in (DIGEST_KEY, b"ARROW:schema"):
+            h.update(k + b"\x1f" + md[k] + b"\x1e")
+    return h.hexdigest()[:_DIGEST_HEX]
+
+
+def _array_parts(a: pa.Array) -> Iterable[tuple[int, Any]]:
+    """The bytes of an array's values as (stream, bytes) pairs, so that a column's digest does
+    not depend on how it is chunked: stream 0 its validity, 1 its values (nulls as zero or
+    empty), 2 the bytes of its strings, 3 any other type's values one by one."""
+    t = a.type
+    yield 0, np.ascontiguousarray(a.is_valid().to_numpy(zero_copy_only=False), dtype=np.uint8)
+    if pa.types.is_null(t):
+        return
+    if pa.types.is_integer(t) or pa.types.is_floating(t):
+        v = a.fill_null(pa.scalar(0, t)) if a.null_count else a
+        yield 1, np.ascontiguousarray(v.to_numpy(zero_copy_only=False))
+    elif pa.types.is_boolean(t):
+        v = a.fill_null(False) if a.null_count else a
+        yield 1, np.ascontiguousarray(v.to_numpy(zero_copy_only=False), dtype=np.uint8)
+    elif pa.types.is_string(t) or pa.types.is_large_string(t) or pa.types.is_binary(t) or pa.types.is_large_binary(t):
+        text = pa.types.is_string(t) or pa.types.is_large_string(t)
+        v = a.fill_null(pa.scalar("" if text else b"", t)) if a.null_count else a
+        large = pa.types.is_large_string(t) or pa.types.is_large_binary(t)
+        bufs = v.buffers()
+        off = np.frombuffer(bufs[1], dtype=np.int64 if large else np.int32)[v.offset : v.offset + len(v) + 1]
+        yield 1, np.diff(off).astype(np.int64)
+        if len(v) and bufs[2] is not None and off[-1] > off[0]:
+            yield 2, memoryview(bufs[2])[int(off[0]) : int(off[-1])]
+    else:  # any other type: its values one by one
+        for x in a.to_pylist():
+            yield 3, repr(x).encode() + b"\x1f"
+
+
+class _Digests:
+    """Per-column SHA-256 of a table written (or read) in pieces."""
+
+    def __init__(self, schema: pa.Schema):
+        self.schema = schema
+        self.rows = 0
+        self.cols = {f.name: [hashlib.sha256() for _ in range(4)] for f in schema}
+
+    def update(self, table: pa.Table) -> None:
+        self.rows += table.num_rows
+        for name, hs in self.cols.items():
+            for chunk in table.column(name).chunks:
+                for k, b in _array_parts(chunk):
+                    hs[k].update(b)
+
+    def column(self, name: str) -> str:
+        return hashlib.sha256("".join(h.hexdigest() for h in self.cols[name]).encode()).hexdigest()[:_DIGEST_HEX]
+
+    def record(self) -> bytes:
+        return json.dumps(
+            {
+                "fields": _fields(self.schema),
+                "metadata": _metadata_digest(self.schema.metadata),
+                "rows": self.rows,
+                "columns": {k: self.column(k) for k in self.cols},
+            },
+            separators=(",", ":"),
+        ).encode()
+
+
+# ---------------------------------------------------------------------- writing
+def _io_error(e: OSError, path: Path) -> OSError:
+    """An OSError that names ``path`` and its cause (pyarrow's own name neither)."""
+    if isinstance(e, DamagedFileError):
+        return e
+    no = e.errno
+    if no is None:  # pyarrow: "... Detail: [errno 28] No space left on device"
+        m = re.search(r"errno (\d+)", str(e))
+        no = int(m.group(1)) if m else None
+    cause = os.strerror(no) if no else (e.strerror or _short(e))
+    return OSError(no or _errno.EIO, cause, str(path))
+
+
+def _with_checksum_marker(schema: pa.Schema, metadata: Mapping[str, Any] | None) -> pa.Schema:
+    meta = dict(schema.metadata or {})
+    prov = dict(metadata or {})
+    prov["checksums"] = CHECKSUMS
+    meta[META_KEY] = json.dumps(prov, default=_json_default).encode()
+    meta.pop(DIGEST_KEY, None)
+    return schema.with_metadata(meta)
+
+
+def _commit(tmp: str, path: Path, check: Callable[[], None] | None) -> None:
+    with open(tmp, "rb") as fh:
+        os.fsync(fh.fileno())
+    os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are for everyone to read
+    if check is not None:
+        check()  # e.g. a worker whose sweep has gone writes nothing
+    os.replace(tmp, path)
+    with contextlib.suppress(OSError):  # the rename itself to disk
+        fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def write_parquet(
+    df: pd.DataFrame | pa.Table,
+    path: str | Path,
+    metadata: Mapping[str, Any] | None = None,
+    check: Callable[[], None] | None = None,
+) -> Path:
     """Write ``df`` (a DataFrame or an Arrow table) to ``path`` via a temporary file and
-    ``os.replace`` (never a partial file)."""
+    ``os.replace`` (never a partial file), with page checksums and column digests.
+
+    ``metadata`` is stored as JSON under the footer key ``bridgevib`` (:func:`read_metadata`).
+    ``check()``, if given, is called just before the file is moved into place; if it raises,
+    nothing is written.  An ``OSError`` names ``path``.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
-    meta = dict(table.schema.metadata or {})
-    meta[META_KEY] = json.dumps(dict(metadata or {}), default=_json_default).encode()
-    table = table.replace_schema_metadata(meta)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=path.parent)
-    os.close(fd)
     try:
-        pq.write_table(table, tmp)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are for everyone to read
-        os.replace(tmp, path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _io_error(e, path.parent) from e
+    table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
+    table = table.replace_schema_metadata(_with_checksum_marker(table.schema, metadata).metadata)
+    d = _Digests(table.schema)
+    d.update(table)
+    meta = dict(table.schema.metadata)
+    meta[DIGEST_KEY] = d.record()
+    table = table.replace_schema_metadata(meta)
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=path.parent)
+        os.close(fd)
+        pq.write_table(table, tmp, write_page_checksum=True)
+        _commit(tmp, path, check)
+    except OSError as e:
+        raise _io_error(e, path) from e
     finally:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
     return path
 
 
+class ParquetStream:
+    """A Parquet file written in pieces (row groups), atomically, with page checksums and
+    column digests: ``with ParquetStream(path, schema, metadata) as w: w.write_table(t)``.
+    The file appears at ``path`` when the block ends without an error; otherwise nothing
+    is written (the temporary file is removed).  ``check`` as in :func:`write_parquet`."""
+
+    def __init__(
+        self,
+        path: str | Path,
+        schema: pa.Schema,
+        metadata: Mapping[str, Any] | None = None,
+        check: Callable[[], None] | None = None,
+    ):
+        self.path = Path(path)
+        self.schema = _with_checksum_marker(schema, metadata)
+        self.check = check
+        self._digests = _Digests(self.schema)
+        self._tmp: str | None = None
+        self._writer = None
+
+    def __enter__(self) -> ParquetStream:
+        try:
+            fd, self._tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=self.path.parent)
+            os.close(fd)
+            self._writer = pq.ParquetWriter(self._tmp, self.schema, write_page_checksum=True)
+        except OSError as e:
+            self._cleanup()
+            raise _io_error(e, self.path) from e
+        return self
+
+    def write_table(self, table: pa.Table) -> None:
+        try:
+            self._writer.write_table(table)
+        except OSError as e:
+            raise _io_error(e, self.path) from e
+        self._digests.update(table)
+
+    def _cleanup(self) -> None:
+        if self._writer is not None:
+            with contextlib.suppress(Exception):
+                self._writer.close()
+            self._writer = None
+        if self._tmp is not None and os.path.exists(self._tmp):
+            with contextlib.suppress(OSError):
+                os.unlink(self._tmp)
+
+    def __exit__(self, etype, exc, tb) -> bool:
+        try:
+            if etype is None:
+                try:
+                    self._writer.add_key_value_metadata({DIGEST_KEY: self._digests.record()})
+                    self._writer.close()
+                    self._writer = None
+                    _commit(self._tmp, self.path, self.check)
+                except OSError as e:
+                    raise _io_error(e, self.path) from e
+        finally:
+            self._cleanup()
+        return False
+
+
+# ---------------------------------------------------------------------- reading
+@contextlib.contextmanager
+def _damage_is_an_error(path: Path):
+    """pyarrow's errors while parsing or verifying a file -> DamagedFileError naming it."""
+    try:
+        yield
+    except DamagedFileError:
+        raise
+    except (OSError, pa.ArrowException, ValueError, KeyError, IndexError) as e:
+        raise DamagedFileError(path, _short(e)) from None
+
+
+def _open(path: Path) -> pq.ParquetFile:
+    with open(path, "rb"):  # a missing, unreadable or misplaced file is an OSError, not damage
+        pass
+    with _damage_is_an_error(path):
+        return pq.ParquetFile(path, page_checksum_verification=True)
+
+
+def _short(e: BaseException) -> str:
+    s = " ".join(str(e).split())
+    return s if len(s) <= 160 else s[:157] + "..."
+
+
+def _digest_record(path: Path, pf: pq.ParquetFile) -> dict:
+    """The file's digests, its schema checked against them."""
+    with _damage_is_an_error(path):
+        kv = pf.metadata.metadata or {}
+        schema = pf.schema_arrow
+        raw = kv.get(DIGEST_KEY)
+        n_rows = pf.metadata.num_rows
+    if raw is None:
+        # no digests: damaged (a bit flipped in the footer's key-value list drops them all,
+        # with pyarrow's copy of the schema), or not written here; either way unverifiable
+        raise DamagedFileError(
+            path,
+            f"it carries no checksum record ({DIGEST_KEY.decode()!r}): damaged, or written without "
+            "checksums (before they were added, or by another program), so it cannot be verified",
+        )
+    try:
+        rec = json.loads(raw)
+        if not isinstance(rec["columns"], dict) or not isinstance(rec["fields"], list):
+            raise ValueError
+    except (ValueError, KeyError, TypeError):
+        raise DamagedFileError(path, "its checksum record is not readable") from None
+    _check_schema(path, schema, rec)
+    if rec.get("rows") != n_rows:
+        raise DamagedFileError(path, "its row count does not match its checksum record")
+    return rec
+
+
+def _check_schema(path: Path, schema: pa.Schema, rec: dict, subset: bool = False) -> None:
+    """Names, types and metadata as written (``subset``: some of the columns)."""
+    fields = _fields(schema)
+    if subset:
+        known = {f[0]: f for f in rec["fields"]}
+        ok = all(known.get(f[0]) == f for f in fields)
+    else:
+        ok = fields == rec["fields"]
+    if not ok:
+        raise DamagedFileError(path, "its column names or types do not match their checksum")
+    if _metadata_digest(schema.metadata) != rec.get("metadata"):
+        raise DamagedFileError(path, "its metadata do not match their checksum")
+
+
+def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:
+    """Read a Parquet file (or some of its columns) as an Arrow table, verified: every page
+    read against its checksum, every column read and the schema against their digests.
+
+    Raises
+    ------
+    DamagedFileError
+        The file fails a check (the message names it and what failed).
+    OSError
+        The file is missing or cannot be opened (FileNotFoundError, PermissionError, ...).
+    """
+    path = Path(path)
+    pf = _open(path)
+    rec = _digest_record(path, pf)
+    with _damage_is_an_error(path):
+        t = pf.read(columns=columns)
+    if t.num_rows != rec["rows"]:
+        raise DamagedFileError(path, "it holds fewer rows than written")
+    _check_schema(path, t.schema, rec, subset=columns is not None)
+    d = _Digests(t.schema)
+    with _damage_is_an_error(path):
+        d.update(t)
+    for name in d.cols:
+        if rec["columns"].get(name) != d.column(name):
+            raise DamagedFileError(path, f"column {name!r} does not match its checksum")
+    return t
+
+
+def iter_tables(path: str | Path, columns: list[str] | None = None):
+    """The file's row groups one at a time (Arrow tables), verified as :func:`read_table`
+    does; the column digests are compared after the last row group, so that a caller that
+    reads the file to its end learns of any damage (the pages are verified as they are
+    read)."""
+    path = Path(path)
+    pf = _open(path)
+    rec = _digest_record(path, pf)
+    d = None
+    n = 0
+    for i in range(pf.metadata.num_row_groups):
+        with _damage_is_an_error(path):
+            t = pf.read_row_group(i, columns=columns)
+        if d is None:
+            _check_schema(path, t.schema, rec, subset=columns is not None)
+            d = _Digests(t.schema)
+        with _damage_is_an_error(path):
+            d.update(t)
+        n += t.num_rows
+        yield t
+    if n != rec["rows"]:
+        raise DamagedFileError(path, "it holds fewer rows than written")
+    for name in d.cols if d is not None else ():
+        if rec["columns"].get(name) != d.column(name):
+            raise DamagedFileError(path, f"column {name!r} does not match its checksum")
+
+
+def read_schema(path: str | Path) -> pa.Schema:
+    """The file's Arrow schema, verified against its digest."""
+    path = Path(path)
+    pf = _open(path)
+    _digest_record(path, pf)
+    with _damage_is_an_error(path):
+        return pf.schema_arrow
+
+
+def read_parquet(path: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
+    """:func:`read_table` as a DataFrame."""
+    return read_table(path, columns).to_pandas()
+
+
+def verify_parquet(path: str | Path) -> pa.Table:
+    """Read the whole file, every column, verified (see :func:`read_table`); returns it."""
+    return read_table(path)
+
+
 def read_metadata(path: str | Path) -> dict:
-    """The JSON provenance stored by :func:`write_parquet`."""
-    schema = pq.read_schema(path)
-    raw = (schema.metadata or {}).get(META_KEY)
-    return json.loads(raw) if raw else {}
+    """The JSON provenance stored by :func:`write_parquet` (the schema and the metadata
+    verified against their digest)."""
+    path = Path(path)
+    pf = _open(path)
+    _digest_record(path, pf)
+    with _damage_is_an_error(path):
+        raw = (pf.schema_arrow.metadata or {}).get(META_KEY)
+    try:
+        return json.loads(raw) if raw else {}
+    except ValueError:
+        raise DamagedFileError(path, "its provenance metadata is not valid JSON") from None

@@ -4,16 +4,23 @@
 
     sweep list                         the grids shipped in sweeps/grids/
     sweep plan GRID [--preview N] [--jobs N] [--no-time]
-    sweep run GRID [--out DIR] [--jobs N] [--batch-size K] [--resume | --overwrite]
+    sweep run GRID [--out DIR] [--jobs N] [--batch-size K] [--resume [--retry-failed] | --overwrite]
                    [--quiet] [--histories] [--backend loky|dask] [--scheduler ADDRESS]
     sweep report RESULTS [--out DIR]   figures and a summary page (sweeps.report)
 
 GRID is a grid file, or the name of a shipped grid (``roughness``,
 ``roughness.toml`` or ``grids/roughness.toml`` all work from anywhere).
 
-Exit status: 0 when every case ran; 1 when any case failed (the failures are
-recorded in the dataset and listed); 2 for a bad grid or bad options (nothing
-was computed).
+Exit status (sweeps/README.md, "Faults"):
+
+* 0 every case ran;
+* 1 one or more cases failed (recorded in the dataset and listed);
+* 2 a bad grid or bad options: nothing was computed;
+* 3 the machine stopped the sweep: a full disk, a folder that cannot be written, an
+  ``--out`` that is a file, a scheduler that cannot be reached, a lock held or
+  unreadable, a damaged file (one line ``sweep: error: PATH: cause; how to recover``);
+* 128 + the signal number when interrupted: 130 SIGINT, 143 SIGTERM, 129 SIGHUP (the
+  workers are stopped, finished batches kept, the lock released; ``--resume`` finishes).
 """
 
 from __future__ import annotations
@@ -22,31 +29,45 @@ import argparse
 import contextlib
 import sys
 import tomllib
+from pathlib import Path
 
-from bridgevib.errors import BridgevibError
+from bridgevib.errors import BridgevibError, InputError
+from bridgevib.io import DamagedFileError
 
-from .errors import GridError, SweepError
-from .execution import run_plan
+from .errors import EnvironmentFault, GridError, SweepError, SweepInterrupted
+from .execution import check_run_options, run_plan
 from .grid import list_grids
 from .planning import make_plan
-from .storage import _fmt_s, default_out_dir
+from .storage import _fmt_s, _rebuild_hint, default_out_dir
+
+#: exit statuses
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_ENVIRONMENT = 0, 1, 2, 3
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors on one line (``sweep run: error: ...``) and exit status 2."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="sweep", description="Parameter sweeps of bridgevib cases.")
+    p = _Parser(prog="sweep", description="Parameter sweeps of bridgevib cases.")
     from bridgevib._version import __version__ as bridgevib_version
 
     from ._version import __version__
 
     p.add_argument("--version", action="version", version=f"sweep {__version__} (bridgevib {bridgevib_version})")
-    sub = p.add_subparsers(dest="cmd", required=True)
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
 
     sub.add_parser("list", help="list the grids shipped with the package")
 
     pp = sub.add_parser("plan", help="expand and validate a grid, preview it, estimate its run time")
     pp.add_argument("grid")
     pp.add_argument("--preview", type=int, default=10, metavar="N", help="cases to show (default 10)")
-    pp.add_argument("--jobs", "-j", type=int, default=None, help="jobs for the estimate (default: cores)")
+    pp.add_argument(
+        "--jobs", "-j", type=int, default=None, help="jobs for the estimate (default: cores; negative: cores + 1 + N)"
+    )
     pp.add_argument("--no-time", action="store_true", help="do not time a sample case")
     pp.add_argument("--max-cases", type=int, default=None, help="raise the grid's max_cases limit")
     pp.add_argument(
@@ -63,7 +84,8 @@ def _parser() -> argparse.ArgumentParser:
         "-j",
         type=int,
         default=None,
-        help="worker processes (default: every core, or this process alone when the cases would take under 3 s)",
+        help="worker processes, >= 1 or negative (-1 = every core) (default: every core, or this process alone "
+        "when the cases would take under 3 s)",
     )
     pr.add_argument(
         "--batch-size", type=int, default=None, metavar="K", help="cases per task (default: about n/(8 jobs), 1 to 128)"
@@ -71,6 +93,11 @@ def _parser() -> argparse.ArgumentParser:
     g = pr.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="run only the cases missing from DIR/parts")
     g.add_argument("--overwrite", action="store_true", help="delete earlier results in DIR first")
+    pr.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="with --resume (implied): also run again the cases that failed before (WorkerCrashed included)",
+    )
     pr.add_argument("--quiet", "-q", action="store_true", help="no progress bar, summary only")
     pr.add_argument("--histories", action="store_true", help="also write the full histories")
     pr.add_argument("--backend", choices=("loky", "dask"), default="loky")
@@ -93,7 +120,11 @@ def _parser() -> argparse.ArgumentParser:
 def _cmd_report(a) -> int:
     from .report import write_sweep_report
 
-    page = write_sweep_report(a.results, a.out)
+    try:
+        page = write_sweep_report(a.results, a.out)
+    except DamagedFileError as e:
+        p = Path(a.results)
+        raise DamagedFileError(e.path, e.reason, _rebuild_hint(p if p.is_dir() else p.parent)) from None
     print(f"report: {page}")
     return 0
 
@@ -118,6 +149,9 @@ def _cmd_list() -> int:
 def _cmd_plan(a) -> int:
     import os
 
+    check_run_options(jobs=a.jobs, max_cases=a.max_cases, cli=True)
+    if a.preview < 0:
+        raise InputError("--preview", a.preview, "an integer >= 0")
     plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases)
     eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
     print(f"grid {plan.name} ({plan.grid_path})")
@@ -151,6 +185,9 @@ def _cmd_plan(a) -> int:
 
 
 def _cmd_run(a) -> int:
+    check_run_options(
+        a.jobs, a.batch_size, a.max_cases, a.backend, a.scheduler, a.resume, a.overwrite, a.retry_failed, cli=True
+    )
     plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases)
     if not a.quiet:
         eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
@@ -167,9 +204,14 @@ def _cmd_run(a) -> int:
         scheduler=a.scheduler,
         quiet=a.quiet,
         builder=a.builder,
+        retry_failed=a.retry_failed,
     )
     print(s.report())
-    return 0 if s.ok else 1
+    return EXIT_OK if s.ok else EXIT_FAILED
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -182,16 +224,32 @@ def main(argv: list[str] | None = None) -> int:
         if a.cmd == "report":
             return _cmd_report(a)
         return _cmd_run(a)
+    except (EnvironmentFault, DamagedFileError) as e:
+        print(f"sweep: error: {_one_line(e)}", file=sys.stderr)
+        return EXIT_ENVIRONMENT
     except (GridError, SweepError, BridgevibError) as e:
-        print(f"sweep: error: {e}", file=sys.stderr)
-        return 2
+        print(f"sweep: error: {_one_line(e)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except BrokenPipeError:  # e.g. `sweep plan GRID | head`
         with contextlib.suppress(Exception):
             sys.stdout = None
         return 0
-    except KeyboardInterrupt:
-        print("sweep: interrupted; finished batches are kept (sweep run --resume finishes the sweep)", file=sys.stderr)
-        return 130
+    except OSError as e:  # the machine: a file that cannot be read or written
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"sweep: error: {where}{e.strerror or _one_line(e)}", file=sys.stderr)
+        return EXIT_ENVIRONMENT
+    except KeyboardInterrupt as e:
+        sig = e.signum if isinstance(e, SweepInterrupted) else 2
+        name = e.name if isinstance(e, SweepInterrupted) else "SIGINT"
+        again = "sweep run GRID --resume"
+        if a.cmd == "run":
+            again = f"sweep run {a.grid}" + (f" --out {a.out}" if a.out else "") + " --resume"
+        print(
+            f"sweep: interrupted by {name}; the workers are stopped and the finished batches kept "
+            f"({again} finishes the sweep)",
+            file=sys.stderr,
+        )
+        return 128 + sig
 
 
 if __name__ == "__main__":  # pragma: no cover

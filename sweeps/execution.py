@@ -1,6 +1,13 @@
-"""Running a plan: in this process, on local workers (joblib/loky; each writes its own part
-files) or on a Dask cluster (joblib's Dask backend); a worker that dies is isolated to its case
-(``WorkerCrashed``).  :func:`run` and :func:`run_plan` are the sweep's entry points."""
+"""Running a plan: in a forked copy of this process, on local workers (joblib/loky; each writes
+its own part files) or on a Dask cluster; a case that kills the process running it is isolated
+to its case (``WorkerCrashed``) in every mode.  :func:`run` and :func:`run_plan` are the sweep's
+entry points.
+
+Faults (sweeps/README.md, "Faults"): SIGINT, SIGTERM and SIGHUP stop the sweep alike
+(:class:`~sweeps.errors.SweepInterrupted`: the workers are stopped, the lock released); a
+worker never outlives its sweep and never writes once the sweep has gone; the machine's faults
+(disk full, a folder that cannot be written, a scheduler that cannot be reached) are an
+:class:`~sweeps.errors.EnvironmentFault` naming the path and the cause."""
 
 from __future__ import annotations
 
@@ -8,16 +15,24 @@ import contextlib
 import datetime as _dt
 import math
 import os
+import pickle
+import re
+import signal
+import struct
+import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 import pyarrow as pa
-import pyarrow.parquet as pq
 
-from .errors import SweepError
+from bridgevib.errors import InputError
+from bridgevib.io import read_metadata, read_table, write_parquet
+
+from .errors import EnvironmentFault, SweepError, SweepInterrupted
 from .planning import CaseSpec, Plan, make_plan
 from .progress import Progress
 from .rows import _failed_frame, run_batch
@@ -26,7 +41,6 @@ from .storage import (
     SweepSummary,
     _clean_tmp,
     _consolidate,
-    _done_ids,
     _OutLock,
     _part_files,
     _part_name,
@@ -34,10 +48,12 @@ from .storage import (
     _summarise,
     _write_json_atomic,
     default_out_dir,
+    fault,
+    scan_parts,
     write_batch,
 )
 
-__all__ = ["run", "run_plan", "AUTO_IN_PROCESS_S"]
+__all__ = ["run", "run_plan", "AUTO_IN_PROCESS_S", "check_run_options"]
 
 
 # ---------------------------------------------------------------------- run
@@ -46,11 +62,57 @@ __all__ = ["run", "run_plan", "AUTO_IN_PROCESS_S"]
 #: loading their kernels costs about 1.5-2 s here, so two workers gain only on longer sweeps.
 AUTO_IN_PROCESS_S = 3.0
 
+_BACKENDS = ("loky", "dask", "threading", "sequential")  # the last two: tests and debugging only
+_SCHEDULER = re.compile(r"^((tcp|tls|ucx|inproc|ws|wss)://\S+|[A-Za-z0-9_.\-\[\]:]+:\d+)$")
+
 
 def _auto_batch(n: int, jobs: int) -> int:
     """About n / (8 jobs) cases per task, between 1 and 128: enough tasks to balance the
     workers, few enough part files (each costs a write, an fsync and two reads)."""
     return max(1, min(128, math.ceil(n / max(1, jobs * 8))))
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def check_run_options(
+    jobs=None,
+    batch_size=None,
+    max_cases=None,
+    backend="loky",
+    scheduler=None,
+    resume=False,
+    overwrite=False,
+    retry_failed=False,
+    cli: bool = False,
+) -> None:
+    """Validate a sweep's options as case keys are validated, before anything is read or
+    computed: :class:`~bridgevib.errors.InputError` names the option (``--batch-size`` with
+    ``cli``, else ``batch_size``), its value and what is allowed."""
+
+    def name(n: str) -> str:
+        return "--" + n.replace("_", "-") if cli else n
+
+    if jobs is not None and (not _is_int(jobs) or jobs == 0):
+        raise InputError(name("jobs"), jobs, "an integer >= 1, or negative to count back from the cores (-1 = all)")
+    if batch_size is not None and (not _is_int(batch_size) or batch_size < 1):
+        raise InputError(name("batch_size"), batch_size, "an integer >= 1")
+    if max_cases is not None and (not _is_int(max_cases) or max_cases < 1):
+        raise InputError(name("max_cases"), max_cases, "an integer >= 1")
+    if backend not in (("loky", "dask") if cli else _BACKENDS):
+        raise InputError(name("backend"), backend, "'loky' or 'dask'")
+    if scheduler is not None:
+        if not isinstance(scheduler, str) or not _SCHEDULER.match(scheduler):
+            raise InputError(
+                name("scheduler"), scheduler, "a Dask scheduler address (tcp://host:8786, tls://..., host:port)"
+            )
+        if backend != "dask":
+            raise InputError(name("scheduler"), scheduler, "given with the dask backend only (--backend dask)")
+    if resume and overwrite:
+        raise InputError(name("overwrite"), overwrite, "false with --resume (one or the other)")
+    if retry_failed and overwrite:
+        raise InputError(name("retry_failed"), retry_failed, "false with --overwrite (it retries a sweep's failures)")
 
 
 @dataclass(frozen=True)
@@ -61,17 +123,323 @@ class _Written:
     n_failed: int
 
 
+# ---------------------------------------------------------------------- workers' side
+class _SweepGone(Exception):
+    """The sweep that started this worker has gone: write nothing."""
+
+
+_WATCHED: dict = {}
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """In a worker: end this process as soon as the sweep (its parent) has gone, so that no
+    worker outlives its sweep (a SIGKILL of the sweep included).  Started once per process."""
+    if parent_pid is None or parent_pid == os.getpid() or _WATCHED.get("pid") == parent_pid:
+        return  # not in a worker (the threading backend), or watched already
+    _WATCHED["pid"] = parent_pid
+
+    def watch():
+        while True:
+            if os.getppid() != parent_pid:
+                os._exit(1)
+            time.sleep(0.2)
+
+    threading.Thread(target=watch, name="sweep-parent-watch", daemon=True).start()
+
+
+def _parent_check(parent_pid: int | None):
+    """Called before a worker moves a file into place: nothing is written once the sweep has
+    gone."""
+    if parent_pid is None or parent_pid == os.getpid():
+        return None
+
+    def check():
+        if os.getppid() != parent_pid:
+            raise _SweepGone(f"the sweep (pid {parent_pid}) has gone")
+
+    return check
+
+
 def run_batch_to_files(
-    specs: list[dict], builder, histories: bool, name: str, parts_dir: str, hist_dir: str | None, part_meta: dict
+    specs: list[dict],
+    builder,
+    histories: bool,
+    name: str,
+    parts_dir: str,
+    hist_dir: str | None,
+    part_meta: dict,
+    parent_pid: int | None = None,
 ) -> _Written:
     """Run a batch in a worker on this machine and write its part file there (the parent
     then only counts): the parent's work per batch stays small, so that it does not limit
-    the workers."""
+    the workers.  The worker ends itself if the sweep (``parent_pid``) goes."""
+    _watch_parent(parent_pid)
     peaks, hist = run_batch(specs, builder, histories, as_table=True)
-    nf = write_batch(peaks, hist, name, Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta)
+    check = _parent_check(parent_pid)
+    try:
+        nf = write_batch(
+            peaks, hist, name, Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta, check=check
+        )
+    except _SweepGone:
+        os._exit(1)
     return _Written(specs[0]["case_id"], nf)
 
 
+# ---------------------------------------------------------------------- signals
+@contextlib.contextmanager
+def _signals_stop_the_sweep():
+    """SIGINT, SIGTERM and SIGHUP raise :class:`SweepInterrupted` in the main thread (the first
+    one; later ones are ignored so that the clean-up runs to its end).  A signal whose
+    handling the program has changed (nohup's ignored SIGHUP, a handler of its own) is left
+    alone; outside the main thread nothing is installed."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    fired: list[int] = []
+
+    def handler(signum, frame):
+        if fired:
+            return
+        fired.append(signum)
+        raise SweepInterrupted(signum)
+
+    prev = {}
+    for nm in ("SIGINT", "SIGTERM", "SIGHUP"):
+        sig = getattr(signal, nm, None)
+        if sig is None:
+            continue
+        cur = signal.getsignal(sig)
+        if cur is (signal.default_int_handler if nm == "SIGINT" else signal.SIG_DFL):
+            prev[sig] = cur
+            signal.signal(sig, handler)
+    try:
+        yield
+    finally:
+        for sig, cur in prev.items():
+            signal.signal(sig, cur)
+
+
+# ---------------------------------------------------------------------- in this process, forked
+class _ChildDied(Exception):
+    def __init__(self, how: str, signum: int | None):
+        self.how, self.signum = how, signum
+        super().__init__(how)
+
+
+def _describe_status(status: int) -> tuple[str, int | None]:
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        try:
+            nm = signal.Signals(sig).name
+        except ValueError:
+            nm = f"signal {sig}"
+        extra = "; out of memory?" if sig == signal.SIGKILL else ""
+        return f"killed by {nm}{extra}", sig
+    if os.WIFEXITED(status):
+        return f"exit status {os.WEXITSTATUS(status)}", None
+    return f"wait status {status}", None
+
+
+def _send(fd: int, obj) -> None:
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    view = memoryview(struct.pack("<Q", len(data)) + data)
+    while view:
+        view = view[os.write(fd, view) :]
+
+
+def _recv(fd: int):
+    """One message, or None at the end of the pipe (the other side has gone)."""
+    head = _read_exact(fd, 8)
+    if head is None:
+        return None
+    body = _read_exact(fd, struct.unpack("<Q", head)[0])
+    return None if body is None else pickle.loads(body)
+
+
+def _read_exact(fd: int, n: int) -> bytes | None:
+    buf = bytearray()
+    while len(buf) < n:
+        chunk = os.read(fd, n - len(buf))
+        if not chunk:
+            return None
+        buf += chunk
+    return bytes(buf)
+
+
+def _die_with_parent() -> None:
+    """Linux: the kernel kills this process when its parent dies (PR_SET_PDEATHSIG)."""
+    with contextlib.suppress(Exception):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+
+
+class _Forked:
+    """Runs batches one at a time in a forked copy of this process, so that a case that kills
+    its interpreter (a segfault, ``os._exit``) kills that copy, not the sweep.  The copy is
+    made when first needed and keeps the kernels it has loaded from batch to batch; it writes
+    its batches' part files itself.  A fork costs milliseconds, not the seconds of starting a
+    worker and loading its kernels."""
+
+    def __init__(self, builder, histories: bool, files: tuple):
+        self.builder, self.histories, self.files = builder, histories, files
+        self.pid: int | None = None
+        self.to_child = self.from_child = None
+
+    def _start(self) -> None:
+        r1, w1 = os.pipe()  # parent -> child
+        r2, w2 = os.pipe()  # child -> parent
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:  # the copy: never returns
+            code = 0
+            try:
+                os.close(w1)
+                os.close(r2)
+                for nm in ("SIGTERM", "SIGHUP"):
+                    if hasattr(signal, nm):
+                        signal.signal(getattr(signal, nm), signal.SIG_DFL)
+                signal.signal(signal.SIGINT, signal.SIG_IGN)  # the sweep stops it
+                _die_with_parent()
+                if os.getppid() != parent:
+                    os._exit(1)
+                self._serve(r1, w2, parent)
+            except BaseException:  # noqa: BLE001
+                code = 1
+            finally:
+                os._exit(code)
+        os.close(r1)
+        os.close(w2)
+        self.pid, self.to_child, self.from_child = pid, w1, r2
+
+    def _serve(self, rfd: int, wfd: int, parent: int) -> None:
+        parts_dir, hist_dir, part_meta = self.files[:3]
+        check = _parent_check(parent)
+        while True:
+            msg = _recv(rfd)
+            if msg is None or msg[0] == "exit":
+                return
+            _, specs, name = msg
+            try:
+                t0 = time.perf_counter()
+                peaks, hist = run_batch(specs, self.builder, self.histories, as_table=True)
+                dt = time.perf_counter() - t0
+                nf = write_batch(
+                    peaks, hist, name, Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta, check=check
+                )
+                _send(wfd, ("done", specs[0]["case_id"], nf, dt))
+            except _SweepGone:
+                os._exit(1)
+            except OSError as e:
+                _send(wfd, ("oserror", e.errno, e.strerror or str(e), e.filename))
+            except Exception as e:  # noqa: BLE001
+                _send(wfd, ("error", f"{type(e).__name__}: {e}"))
+
+    def run(self, batch: list[CaseSpec]) -> tuple[_Written, float]:
+        """Run one batch in the copy; raises _ChildDied if the copy died on it."""
+        if self.pid is None:
+            self._start()
+        try:
+            _send(self.to_child, ("run", [_spec_dict(c) for c in batch], _part_name(batch)))
+            reply = _recv(self.from_child)
+        except BrokenPipeError:
+            reply = None
+        if reply is None:
+            how, sig = self._reap()
+            raise _ChildDied(how, sig)
+        if reply[0] == "done":
+            return _Written(reply[1], reply[2]), reply[3]
+        if reply[0] == "oserror":
+            raise OSError(reply[1], reply[2], reply[3])
+        raise SweepError(f"the process running the cases failed: {reply[1]}")
+
+    def _reap(self) -> tuple[str, int | None]:
+        _, status = os.waitpid(self.pid, 0)
+        self._forget()
+        return _describe_status(status)
+
+    def _forget(self) -> None:
+        for fd in (self.to_child, self.from_child):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        self.pid = self.to_child = self.from_child = None
+
+    def close(self, kill: bool = False) -> None:
+        """End the copy: asked to exit (after its last batch), or killed (an interruption)."""
+        if self.pid is None:
+            return
+        pid = self.pid
+        if kill:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+        else:
+            with contextlib.suppress(OSError):
+                _send(self.to_child, ("exit",))
+        with contextlib.suppress(ChildProcessError, OSError):
+            os.waitpid(pid, 0)
+        self._forget()
+
+
+def _can_fork() -> bool:
+    return hasattr(os, "fork") and hasattr(os, "waitpid")
+
+
+class _InProcess:
+    """The cases run here when there is no fork (the process is not isolated from them)."""
+
+    def __init__(self, builder, histories: bool, files: tuple):
+        self.builder, self.histories, self.files = builder, histories, files
+
+    def run(self, batch: list[CaseSpec]) -> tuple[_Written, float]:
+        parts_dir, hist_dir, part_meta = self.files[:3]
+        t0 = time.perf_counter()
+        peaks, hist = run_batch([_spec_dict(c) for c in batch], self.builder, self.histories, as_table=True)
+        dt = time.perf_counter() - t0
+        nf = write_batch(
+            peaks, hist, _part_name(batch), Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta
+        )
+        return _Written(batch[0].case_id, nf), dt
+
+    def close(self, kill: bool = False) -> None:
+        pass
+
+
+def _run_local(batch: list[CaseSpec], local, builder, write) -> float | None:
+    """One batch on the local runner; a case that kills the runner's process is found (the
+    batch split into single cases) and recorded as failed (``WorkerCrashed``).  Returns the
+    time of the cases (None if a crash was recorded)."""
+    queue = deque([batch])
+    t = 0.0
+    crashed = False
+    while queue:
+        b = queue.popleft()
+        try:
+            w, dt = local.run(b)
+        except _ChildDied as e:
+            if e.signum in _STOP_SIGNALS:
+                raise SweepInterrupted(e.signum) from None  # the sweep's processes were signalled
+            if len(b) > 1:
+                queue.extendleft(reversed([[sp] for sp in b]))
+                continue
+            write(
+                _failed_frame(
+                    _spec_dict(b[0]), builder, "WorkerCrashed", f"the process running this case died ({e.how})"
+                ),
+                None,
+                b,
+            )
+            crashed = True
+            continue
+        write(w, None, b)
+        t += dt
+    return None if crashed else t
+
+
+_STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
+
+
+# ---------------------------------------------------------------------- run_plan
 def run_plan(
     plan: Plan,
     out: str | Path | None = None,
@@ -86,20 +454,19 @@ def run_plan(
     builder: Callable | str | None = None,
     progress_stream=None,
     warm: bool = True,
+    retry_failed: bool = False,
 ) -> SweepSummary:
     """Run a validated :class:`~sweeps.planning.Plan`; see :func:`sweeps.run`.
 
-    The output folder is locked (``DIR/.sweep.lock``, holding the pid and host) for the
-    duration of the run: a second sweep writing into the same folder is refused, and a
-    lock left by a sweep that was killed is taken over.
+    The output folder is locked (``DIR/.sweep.lock``: the pid, host and start time of the
+    process) for the duration of the run: a second sweep writing into the same folder is
+    refused, and a lock left by a sweep that has ended is taken over.
     """
-    if backend not in ("loky", "dask", "threading", "sequential"):
-        raise SweepError(f"unknown backend {backend!r}; use 'loky' or 'dask'")
-    if scheduler and backend != "dask":
-        raise SweepError("--scheduler needs --backend dask")
+    check_run_options(jobs, batch_size, None, backend, scheduler, resume, overwrite, retry_failed)
+    resume = resume or retry_failed
     out = Path(out) if out is not None else default_out_dir(plan)
-    out.mkdir(parents=True, exist_ok=True)
-    with _OutLock(out):
+    _make_out(out)
+    with _signals_stop_the_sweep(), _OutLock(out):
         return _run_plan(
             plan,
             out,
@@ -114,7 +481,42 @@ def run_plan(
             builder=builder,
             progress_stream=progress_stream,
             warm=warm,
+            retry_failed=retry_failed,
         )
+
+
+def _make_out(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise EnvironmentFault(
+            out, "exists and is not a folder", "--out must name a folder, or a path where one can be made"
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise fault(e, out, "cannot make the output folder") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise EnvironmentFault(out, "the folder is not writable", "make it writable, or use another --out")
+
+
+def _drop_failed(scan, retry: set[str], parts_dir: Path) -> None:
+    """Rewrite the parts holding the failed cases that run again, without them, so that the
+    parts hold each case once (a part with no other case is removed)."""
+    for f, ids in scan.ids.items():
+        if not retry.intersection(ids):
+            continue
+        t = read_table(f)
+        keep = [c not in retry for c in t.column("case_id").to_pylist()]
+        if any(keep):
+            t = t.filter(pa.array(keep, type=pa.bool_()))
+            rest = list(dict.fromkeys(t.column("case_id").to_pylist()))
+            first = int(t.column("case_index")[0].as_py())
+            import hashlib
+
+            h = hashlib.sha256(",".join(rest).encode()).hexdigest()[:10]
+            meta = read_metadata(f)
+            meta.pop("checksums", None)
+            write_parquet(t, parts_dir / f"part-{first:06d}-{h}.parquet", meta)
+        f.unlink()
 
 
 def _run_plan(
@@ -131,6 +533,7 @@ def _run_plan(
     builder,
     progress_stream,
     warm,
+    retry_failed=False,
 ) -> SweepSummary:
     t_start = time.perf_counter()
     parts_dir, hist_dir = out / "parts", out / "histories"
@@ -141,53 +544,58 @@ def _run_plan(
                 f"{out} already holds results of a sweep; pass --resume to finish it "
                 f"(only missing cases run) or --overwrite to start again."
             )
-        for f in _part_files(parts_dir) + _part_files(hist_dir):
-            f.unlink()
-        for f in (out / "results.parquet", out / "histories.parquet"):
-            if f.exists():
+        try:
+            for f in _part_files(parts_dir) + _part_files(hist_dir):
                 f.unlink()
-    parts_dir.mkdir(parents=True, exist_ok=True)
-    if histories:
-        hist_dir.mkdir(parents=True, exist_ok=True)
+            for f in (out / "results.parquet", out / "histories.parquet"):
+                if f.exists():
+                    f.unlink()
+        except OSError as e:
+            raise fault(e, out, "cannot remove the earlier results") from None
+    try:
+        parts_dir.mkdir(parents=True, exist_ok=True)
+        if histories:
+            hist_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise fault(e, out, "cannot make the parts folder") from None
     _clean_tmp(out, parts_dir, hist_dir)
 
-    done = _done_ids(parts_dir) if resume else set()
-    if histories and resume:
-        # a case whose histories are missing (earlier run without --histories) runs again
-        hdone = set()
-        for f in _part_files(hist_dir):
-            with contextlib.suppress(Exception):  # an unreadable part is not trusted
-                hdone.update(pq.read_table(f, columns=["case_id"]).column("case_id").to_pylist())
-        failed_ok = set()
-        for f in _part_files(parts_dir):
-            try:
-                t = pq.read_table(f, columns=["case_id", "status"]).to_pandas()
-                failed_ok.update(t.loc[t["status"] != "ok", "case_id"])
-            except Exception:  # noqa: BLE001
-                pass
-        keep = {c for c in done if c in hdone or c in failed_ok}
-        rerun = done - keep
-        if rerun:  # drop the parts whose cases all run again, so that parts hold each case once
-            for f in _part_files(parts_dir):
-                try:
-                    ids = set(pq.read_table(f, columns=["case_id"]).column("case_id").to_pylist())
-                except Exception:  # noqa: BLE001
-                    continue
-                if ids <= rerun:
-                    f.unlink()
-        done = keep
+    damaged: list[tuple] = []
+    n_retried = 0
+    ids_in_plan = set(plan.case_ids) if resume else set()
+    if resume:
+        scan = scan_parts(parts_dir, out)
+        damaged += scan.moved
+        done = scan.done
+        if retry_failed:
+            retry = {c for c in scan.failed if c in ids_in_plan}
+            n_retried = len(retry)
+            _drop_failed(scan, retry, parts_dir)
+            scan = scan_parts(parts_dir, out)
+            done = scan.done
+        if histories:
+            # a case whose histories are missing (earlier run without --histories) runs again
+            hscan = scan_parts(hist_dir, out)
+            damaged += hscan.moved
+            keep = {c for c in done if c in hscan.done or c in scan.failed}
+            rerun = done - keep
+            if rerun:  # drop the parts whose cases all run again, so that parts hold each case once
+                for f, ids in scan.ids.items():
+                    if set(ids) <= rerun:
+                        f.unlink()
+            done = keep
+    else:
+        done = set()
     todo = [c for c in plan.cases if c.case_id not in done]
     n_resumed = len(plan) - len(todo)
 
     auto_jobs = jobs is None
-    if jobs is None or jobs == 0:
+    if jobs is None:
         jobs = os.cpu_count() or 1
     elif jobs < 0:
         jobs = max(1, (os.cpu_count() or 1) + 1 + jobs)
     jobs = int(jobs)
     bs = int(batch_size) if batch_size else _auto_batch(len(todo), jobs)
-    if bs < 1:
-        raise SweepError(f"batch size must be >= 1; got {bs}")
     build_ref = builder if builder is not None else plan.builder
 
     meta_base = {"jobs": jobs, "backend": backend, "batch_size": bs, "histories": histories, "scheduler": scheduler}
@@ -207,9 +615,11 @@ def _run_plan(
         n_failed_now += nf
         prog.update(len(specs), failed=nf)
 
-    files = (str(parts_dir), str(hist_dir) if histories else None, part_meta)
+    files = (str(parts_dir), str(hist_dir) if histories else None, part_meta, os.getpid())
+    local = (_Forked if _can_fork() and backend != "sequential" else _InProcess)(build_ref, histories, files)
 
     specs = todo
+    interrupted = False
     try:
         rounds: list[list[list[CaseSpec]]] = []
         if specs and auto_jobs and jobs > 1 and backend == "loky":
@@ -225,37 +635,45 @@ def _run_plan(
             per: dict[str, float] = {}
             for eng, sps in first.items():
                 for sp in sps:
-                    t = time.perf_counter()
-                    res = run_batch([_spec_dict(sp)], build_ref, histories, as_table=True)
-                    per[eng] = time.perf_counter() - t  # the case, not its part file
-                    write(*res, [sp])
+                    t = _run_local([sp], local, build_ref, write)
+                    per[eng] = t if t is not None else per.get(eng, 0.0)  # the case, not its part file
             firsts = {sp.case_id for sps in first.values() for sp in sps}
             specs = [sp for sp in specs if sp.case_id not in firsts]
             if sum(per[sp.engine] for sp in specs) < AUTO_IN_PROCESS_S:
                 jobs = 1
                 bs = int(batch_size) if batch_size else _auto_batch(len(specs), 1)
+            else:
+                local.close()  # the workers take over
             warm = False  # the kernels are in the disk cache now
         if specs and warm and jobs > 1 and backend in ("loky", "dask"):
             # first round: the first case of each engine alone, so that one worker compiles
             # (or loads) the Numba kernels into their on-disk cache before the others need them
-            first, seen = [], set()
+            first_l, seen = [], set()
             for sp in specs:
                 if sp.engine not in seen:
                     seen.add(sp.engine)
-                    first.append(sp)
-            rounds.append([[sp] for sp in first])
-            firsts = {sp.case_id for sp in first}
+                    first_l.append(sp)
+            rounds.append([[sp] for sp in first_l])
+            firsts = {sp.case_id for sp in first_l}
             specs = [sp for sp in specs if sp.case_id not in firsts]
         if specs:
             rounds.append(_batches(specs, bs))
         if rounds:
-            _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write, files)
+            _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write, files, local)
+        local.close()
+        meta = _provenance(plan, dict(meta_base, state="complete"))
+        path = _consolidate(plan, out, meta, histories)
+        failures, n_ex, n_rated, worst = _summarise(plan, path)
+    except OSError as e:
+        raise fault(e) from None
+    except BaseException:
+        interrupted = True
+        raise
     finally:
+        local.close(kill=True)
         prog.close()
-
-    meta = _provenance(plan, dict(meta_base, state="complete"))
-    path = _consolidate(plan, out, meta, histories)
-    failures, n_ex, n_rated, worst = _summarise(plan, path)
+        if interrupted:  # the workers are stopped: their temporary files can go
+            _clean_tmp(out, parts_dir, hist_dir)
     wall = time.perf_counter() - t_start
     summary = SweepSummary(
         grid=plan.name,
@@ -274,6 +692,8 @@ def _run_plan(
         n_rated=n_rated,
         worst=worst,
         histories_path=(out / "histories.parquet") if histories and (out / "histories.parquet").exists() else None,
+        damaged=damaged,
+        n_retried=n_retried,
     )
     manifest.update(
         state="complete",
@@ -309,12 +729,23 @@ def _dispatch(
     scheduler: str | None,
     write,
     files=None,
+    local=None,
 ) -> None:
-    """Run the batches of each round (one task per batch) and ``write`` each result.  A
-    batch's case dicts are made when joblib takes its task (at most 2 x jobs ahead).  Local
+    """Run the batches of each round (one task per batch) and ``write`` each result.  With
+    one job the batches run one at a time on ``local`` (a forked copy of this process).  Local
     workers (loky) write their part files themselves (``files``: parts folder, histories
-    folder, metadata); Dask workers, which may be on other machines, send the results back."""
-    from joblib import Parallel, delayed, parallel_config
+    folder, metadata, the sweep's pid); Dask workers, which may be on other machines, send the
+    results back."""
+    if backend == "dask":
+        _dispatch_dask(rounds, builder, histories, jobs, scheduler, write)
+        return
+    if jobs == 1 or backend == "sequential":
+        local = local if local is not None else _InProcess(builder, histories, files)
+        for batches in rounds:
+            for b in batches:
+                _run_local(b, local, builder, write)
+        return
+    from joblib import delayed
 
     def tasks(batches):
         return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories, True) for b in batches)
@@ -325,35 +756,8 @@ def _dispatch(
             for b in batches
         )
 
-    if backend == "dask":
-        try:
-            from distributed import Client, LocalCluster
-        except ImportError:
-            raise SweepError("the dask backend needs dask[distributed]: pip install 'bridgevib[dask]'") from None
-        cluster = None
-        if scheduler:
-            client = Client(scheduler)
-        else:
-            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0")
-            client = Client(cluster)
-        try:
-            with parallel_config(backend="dask"):
-                for batches in rounds:
-                    par = Parallel(n_jobs=-1, return_as="generator_unordered", batch_size=1)
-                    for (peaks, hist), b in _zip_results(par, tasks(batches), batches):
-                        write(peaks, hist, b)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-        return
-    if jobs == 1 or backend == "sequential":
-        for batches in rounds:
-            for b in batches:
-                write(*run_batch([_spec_dict(c) for c in b], builder, histories, as_table=True), b)
-        return
     for batches in rounds:
-        _dispatch_loky(batches, builder, histories, jobs, backend, write, local_tasks if files else tasks)
+        _dispatch_loky(batches, builder, histories, jobs, backend, write, local_tasks if files else tasks, files)
 
 
 def _worker_died_errors() -> tuple:
@@ -370,52 +774,90 @@ def _worker_died_errors() -> tuple:
     return tuple(errs)
 
 
-def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks) -> None:
+def _stop_signal_of(e: BaseException) -> int | None:
+    """The stop signal (SIGINT, SIGTERM, SIGHUP) that ended a worker, read from loky's message
+    ("The exit codes of the workers are {SIGTERM(-15)}"): then the sweep was signalled."""
+    text = str(e)
+    for sig in _STOP_SIGNALS:
+        if f"{signal.Signals(sig).name}(" in text:
+            return sig
+    return None
+
+
+def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, files=None) -> None:
     """Parallel batches; a worker that dies (a case that crashes the interpreter) does not
     stop the sweep: the unfinished batches are retried one case per task, and after a
     second death the rest run one at a time in a single worker, so that the case that
-    kills its worker is found and recorded as failed (``WorkerCrashed``)."""
+    kills its worker is found and recorded as failed (``WorkerCrashed``).  On an interruption
+    (or any error) the workers are killed before this returns."""
     from joblib import Parallel, parallel_config
 
     died = _worker_died_errors()
     pending = list(batches)
     for _attempt in range(2):
         written: set[str] = set()
+        gen = None
         try:
             with parallel_config(backend=backend, n_jobs=jobs):
                 par = Parallel(n_jobs=jobs, return_as="generator_unordered", batch_size=1, pre_dispatch="2*n_jobs")
-                for (peaks, hist), b in _zip_results(par, tasks(pending), pending):
+                gen = _zip_results(par, tasks(pending), pending)
+                for (peaks, hist), b in gen:
                     write(peaks, hist, b)
                     written.add(b[0].case_id)
             return
-        except died:
+        except died as e:
+            sig = _stop_signal_of(e)
+            if sig is not None:
+                raise SweepInterrupted(sig) from None
             pending = [[sp] for b in pending if b[0].case_id not in written for sp in b]
+        finally:
+            if gen is not None:
+                gen.close()  # joblib kills the workers of an unfinished generator
     # one case at a time in a private single-worker pool (not joblib's shared executor)
     from joblib.externals.loky import ProcessPoolExecutor
 
+    parent_pid = files[3] if files and len(files) > 3 else None
     ex = None
     try:
         for b in pending:
             if ex is None:
                 ex = ProcessPoolExecutor(max_workers=1)
             try:
-                peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, True).result()
+                if files:
+                    res = ex.submit(
+                        run_batch_to_files,
+                        [_spec_dict(c) for c in b],
+                        builder,
+                        histories,
+                        _part_name(b),
+                        *files[:3],
+                        parent_pid,
+                    ).result()
+                    peaks, hist = res, None
+                else:
+                    peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, True).result()
             except died as e:
+                sig = _stop_signal_of(e)
+                if sig is not None:
+                    raise SweepInterrupted(sig) from None
                 peaks, hist = (
                     _failed_frame(
                         _spec_dict(b[0]),
                         builder,
                         "WorkerCrashed",
-                        f"the worker process died while running this case ({e})",
+                        f"the worker process died while running this case ({' '.join(str(e).split())[-60:]})",
                     ),
                     None,
                 )
-                ex.shutdown(wait=False)
+                ex.shutdown(wait=False, kill_workers=True)
                 ex = None
             write(peaks, hist, b)
-    finally:
         if ex is not None:
             ex.shutdown(wait=True)
+            ex = None
+    finally:
+        if ex is not None:
+            ex.shutdown(wait=False, kill_workers=True)
 
 
 def _zip_results(par, tasks, batches):
@@ -428,6 +870,96 @@ def _zip_results(par, tasks, batches):
             peaks, hist = res
             first = peaks.column("case_id")[0].as_py() if isinstance(peaks, pa.Table) else peaks["case_id"].iloc[0]
             yield (peaks, hist), by_first[first]
+
+
+# ---------------------------------------------------------------------- Dask
+def _probe_scheduler(address: str, timeout_s: float = 5.0) -> None:
+    """Fail fast, with the address and the cause, when nothing listens there (a TCP
+    connection; Client() would retry for 30 s and end in a traceback)."""
+    import socket
+
+    m = re.match(r"^(?:(tcp|tls)://)?(\[[^\]]+\]|[^:/]+):(\d+)", address)
+    if not m:
+        return  # another transport: Client() tells
+    host, port = m.group(2).strip("[]"), int(m.group(3))
+    try:
+        socket.create_connection((host, port), timeout=timeout_s).close()
+    except OSError as e:
+        cause = e.strerror or str(e) or type(e).__name__
+        raise EnvironmentFault(
+            address,
+            f"cannot reach the Dask scheduler ({cause})",
+            "start it (dask scheduler) or check the address, then run again with --resume",
+        ) from None
+
+
+def _dispatch_dask(rounds, builder, histories: bool, jobs: int, scheduler: str | None, write) -> None:
+    """Batches as Dask futures, at most a few per worker in flight; results come back and the
+    parent writes them.  A batch that kills its worker (``KilledWorker``) is split into single
+    cases, and a single case that does is recorded as failed (``WorkerCrashed``).  On an
+    interruption the futures are cancelled and a local cluster is closed (its workers end)."""
+    try:
+        import dask
+        from distributed import Client, LocalCluster, as_completed
+        from distributed.scheduler import KilledWorker
+    except ImportError:
+        raise EnvironmentFault(
+            "dask", "the dask backend needs dask[distributed]", "pip install 'bridgevib[dask]'"
+        ) from None
+    cluster = None
+    if scheduler:
+        _probe_scheduler(scheduler)
+        try:
+            client = Client(scheduler, timeout="30s")
+        except (OSError, TimeoutError) as e:
+            raise EnvironmentFault(
+                scheduler, f"cannot connect to the Dask scheduler ({' '.join(str(e).split())[:120]})", "check it"
+            ) from None
+    else:
+        with dask.config.set({"distributed.scheduler.allowed-failures": 0}):  # a crash is final at once
+            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0")
+        client = Client(cluster)
+    futures: list = []
+    try:
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})) or jobs)
+        for batches in rounds:
+            queue = deque(batches)
+            ac = as_completed()
+            of = {}
+
+            def submit(b, of=of, ac=ac):
+                f = client.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, True, pure=False)
+                of[f.key] = b
+                futures.append(f)
+                ac.add(f)
+
+            for _ in range(min(len(queue), 2 * n_workers)):
+                submit(queue.popleft())
+            for f in ac:
+                b = of.pop(f.key)
+                try:
+                    peaks, hist = f.result()
+                except KilledWorker:
+                    if len(b) > 1:
+                        queue.extendleft(reversed([[sp] for sp in b]))
+                    else:
+                        peaks = _failed_frame(
+                            _spec_dict(b[0]), builder, "WorkerCrashed", "the Dask worker died while running this case"
+                        )
+                        write(peaks, None, b)
+                else:
+                    write(peaks, hist, b)
+                f.release()
+                if queue:
+                    submit(queue.popleft())
+    finally:
+        with contextlib.suppress(Exception):
+            client.cancel([f for f in futures if not f.done()], force=True)
+        with contextlib.suppress(Exception):
+            client.close()
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                cluster.close()
 
 
 # ---------------------------------------------------------------------- API
@@ -444,6 +976,7 @@ def run(
     quiet: bool = True,
     builder: Callable | str | None = None,
     max_cases: int | None = None,
+    retry_failed: bool = False,
 ) -> SweepSummary:
     """Plan, validate and run a grid; write and consolidate its Parquet dataset.
 
@@ -457,31 +990,47 @@ def run(
     jobs : int, optional
         Worker processes (default: every core, unless the second case of each engine, run
         in this process, shows that the rest would take under ``AUTO_IN_PROCESS_S``: then
-        the sweep stays in this process); 1 runs in this process.
+        the sweep stays in this process); 1 runs in this process (in a forked copy of it,
+        so that a case that kills its interpreter is recorded, not fatal); negative counts
+        back from the cores (-1 = all).
     batch_size : int, optional
-        Cases per task (default: about n / (8 jobs), between 1 and 128).
+        Cases per task, >= 1 (default: about n / (8 jobs), between 1 and 128).
     resume : bool
-        Keep the part files already in ``out`` and run only the missing cases.
+        Keep the part files already in ``out`` (each verified whole; a damaged one is
+        moved to ``out/damaged/`` and its cases run again) and run only the missing cases.
     overwrite : bool
         Delete an earlier sweep's results in ``out`` and start again.
     histories : bool
         Also write the full histories (second dataset keyed by ``case_id``).
     backend : {"loky", "dask"}
-        joblib backend; ``"dask"`` runs on the Dask cluster at ``scheduler``
-        (a ``distributed.LocalCluster`` of ``jobs`` workers when not given).
+        ``"dask"`` runs on the Dask cluster at ``scheduler`` (a
+        ``distributed.LocalCluster`` of ``jobs`` workers when not given).
     quiet : bool
         No progress bar (it is shown on a terminal only anyway).
     builder : callable or "module:function", optional
         Case builder (default :func:`bridgevib.case.build_case`).
     max_cases : int, optional
-        Raise the grid's ``max_cases`` limit.
+        Raise the grid's ``max_cases`` limit (>= 1).
+    retry_failed : bool
+        With resume: run again the cases that failed in earlier runs (``WorkerCrashed``
+        included); without it they are kept as recorded.
 
     Returns
     -------
     SweepSummary
         ``.ok`` is False when any case failed; failed cases are in the dataset
         with ``status == "failed"`` and NaN values.
+
+    Raises
+    ------
+    InputError, GridError
+        Bad options or grid (nothing computed).
+    EnvironmentFault
+        The machine stopped the sweep (disk full, folder not writable, lock held, ...).
+    SweepInterrupted
+        SIGINT, SIGTERM or SIGHUP (a KeyboardInterrupt): finished batches are kept.
     """
+    check_run_options(jobs, batch_size, max_cases, backend, scheduler, resume, overwrite, retry_failed)
     plan = make_plan(grid, builder=builder, max_cases=max_cases)
     return run_plan(
         plan,
@@ -495,4 +1044,5 @@ def run(
         scheduler=scheduler,
         quiet=quiet,
         builder=builder,
+        retry_failed=retry_failed,
     )

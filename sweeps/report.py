@@ -62,7 +62,9 @@ def _load(results) -> pd.DataFrame:
         from bridgevib.errors import InputError
 
         raise InputError("RESULTS", str(results), "a sweep output directory or its results.parquet")
-    return pd.read_parquet(p)
+    from bridgevib.io import read_parquet
+
+    return read_parquet(p)  # verified: a damaged file is an error, never a number
 
 
 def varying_inputs(df: pd.DataFrame) -> list[str]:

@@ -12,12 +12,16 @@ current directory)::
     histories/part-....parquet   with --histories: one file per batch
     histories.parquet            with --histories: consolidated, keyed by case_id
 
+    damaged/parts/part-....parquet  a part found damaged by --resume, kept for inspection
+
 Every file is written to a hidden temporary file in its folder and moved into
 place with ``os.replace``, so a sweep killed at any moment (SIGKILL included)
 leaves only whole ``part-*.parquet`` files; hidden ``.tmp-*`` leftovers are
 ignored by every reader (pandas / pyarrow skip names starting with ``.``) and
-removed by the next run.  ``--resume`` reads the ``case_id`` column of the
-part files and runs only the cases not in them.
+removed by the next run.  Every Parquet file carries page checksums and column
+digests (:mod:`bridgevib.io`) and every read here verifies them.  ``--resume``
+reads every part file whole, every column: a damaged one is moved to
+``damaged/`` and its cases run again; the others' cases are not run again.
 """
 
 from __future__ import annotations
@@ -36,12 +40,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from bridgevib.comfort import COMFORT_LIMIT_IN_S2
-from bridgevib.io import META_KEY, read_metadata, write_parquet
+from bridgevib.io import (
+    DamagedFileError,
+    ParquetStream,
+    iter_tables,
+    read_metadata,
+    read_schema,
+    read_table,
+    write_parquet,
+)
 
-from .errors import SweepError
+from .errors import EnvironmentFault, SweepError
 from .rows import ALWAYS_FLOAT, DERIVED_COLUMNS, ID_COLUMNS, STATUS_COLUMNS
 
 if TYPE_CHECKING:
@@ -58,14 +69,21 @@ def default_out_dir(plan: Plan) -> Path:
 
 
 def write_batch(
-    peaks: pd.DataFrame, hist: pd.DataFrame | None, name: str, parts_dir: Path, hist_dir: Path | None, part_meta: dict
+    peaks: pd.DataFrame,
+    hist: pd.DataFrame | None,
+    name: str,
+    parts_dir: Path,
+    hist_dir: Path | None,
+    part_meta: dict,
+    check=None,
 ) -> int:
     """Write a batch's part file(s) atomically; returns its number of failed cases.  The peaks
-    part is written last: its presence marks the batch done."""
+    part is written last: its presence marks the batch done.  ``check()`` is called before
+    each file is moved into place (a worker whose sweep has gone writes nothing)."""
     if hist_dir is not None:
         hist = hist if hist is not None else pd.DataFrame({"case_id": pd.Series([], dtype=object)})
-        write_parquet(hist, hist_dir / name, dict(part_meta, dataset="histories"))
-    write_parquet(peaks, parts_dir / name, part_meta)
+        write_parquet(hist, hist_dir / name, dict(part_meta, dataset="histories"), check=check)
+    write_parquet(peaks, parts_dir / name, part_meta, check=check)
     if isinstance(peaks, pa.Table):
         ids, status = peaks.column("case_id").to_pylist(), peaks.column("status").to_pylist()
         return len({c for c, st in zip(ids, status, strict=True) if st != "ok"})
@@ -90,28 +108,96 @@ def _part_files(d: Path) -> list[Path]:
     return sorted(d.glob("part-*.parquet")) if d.is_dir() else []
 
 
-def _done_ids(parts_dir: Path) -> set[str]:
-    done: set[str] = set()
-    for f in _part_files(parts_dir):
+@dataclass
+class PartScan:
+    """What the part files of a folder hold, every file read whole and verified."""
+
+    ids: dict[Path, list[str]] = field(default_factory=dict)  # case ids of each sound part
+    failed: dict[str, str] = field(default_factory=dict)  # failed case id -> error_type
+    moved: list[tuple[Path, Path, str]] = field(default_factory=list)  # damaged: from, to, why
+
+    @property
+    def done(self) -> set[str]:
+        return {c for ids in self.ids.values() for c in ids}
+
+
+def scan_parts(folder: Path, out: Path) -> PartScan:
+    """Read every part file of ``folder`` whole (every column, checksums verified); a damaged
+    one is moved to ``out/damaged/<folder name>/`` (kept for inspection) and its cases count
+    as not done."""
+    scan = PartScan()
+    for f in _part_files(folder):
         try:
-            done.update(pq.read_table(f, columns=["case_id"]).column("case_id").to_pylist())
-        except Exception:  # noqa: BLE001 - an unreadable file is not trusted; its cases rerun
+            t = read_table(f)
+            ids = t.column("case_id").to_pylist()
+            if "status" in t.column_names:
+                et = t.column("error_type").to_pylist() if "error_type" in t.column_names else [None] * len(ids)
+                for c, st, e in zip(ids, t.column("status").to_pylist(), et, strict=True):
+                    if st != "ok":
+                        scan.failed[c] = e or "failed"
+        except (DamagedFileError, KeyError) as e:
+            why = e.reason if isinstance(e, DamagedFileError) else f"no column {e}"
+            scan.moved.append((f, quarantine(f, out), why))
             continue
-    return done
+        except OSError as e:
+            raise fault(e, f, "the part file cannot be read") from None
+        scan.ids[f] = ids
+    return scan
+
+
+def quarantine(f: Path, out: Path) -> Path:
+    """Move a damaged file to ``out/damaged/<its folder>/`` (never over an earlier one)."""
+    dest_dir = out / "damaged" / f.parent.name
+    try:
+        dest_dir.mkdir(parents=True, exist_ok=True)
+        dest = dest_dir / f.name
+        k = 1
+        while dest.exists():
+            dest = dest_dir / f"{f.name}.{k}"
+            k += 1
+        os.replace(f, dest)
+    except OSError as e:
+        raise fault(e, f, "the damaged file cannot be moved aside") from None
+    return dest
+
+
+def fault(e: OSError, path: Path | str | None = None, what: str | None = None) -> EnvironmentFault:
+    """An :class:`~sweeps.errors.EnvironmentFault` from an OSError: the path, the cause and
+    how to recover."""
+    import errno
+
+    p = e.filename or path or "?"
+    cause = e.strerror or str(e)
+    if what:
+        cause = f"{what}: {cause}"
+    no = e.errno
+    if no == errno.ENOSPC or no == getattr(errno, "EDQUOT", -1):
+        rec = "free some space (or choose another --out), then run again with --resume: finished batches are kept"
+    elif no in (errno.EROFS, errno.EACCES, errno.EPERM):
+        rec = "make it writable (or choose another --out), then run again with --resume"
+    elif no in (errno.ENOTDIR, errno.EEXIST, errno.EISDIR):
+        rec = "--out must name a folder, or a path where one can be made"
+    else:
+        rec = "fix the cause, then run again with --resume: finished batches are kept"
+    return EnvironmentFault(p, cause, rec)
 
 
 def _write_json_atomic(path: Path, obj: dict) -> None:
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
+    """Write JSON via a temporary file, fsync and ``os.replace``; an OSError is an
+    EnvironmentFault naming the path."""
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
         with os.fdopen(fd, "w") as fh:
             json.dump(obj, fh, indent=1, default=str)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except OSError as e:
+        raise fault(e, path, "cannot write the manifest") from None
     finally:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
 
 
@@ -167,10 +253,7 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
     counts: dict[str, int] = {}
     n = 0
     for f in files:
-        try:
-            schema = pq.read_schema(f)
-        except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
-            continue
+        schema = read_schema(f)  # a damaged part raises DamagedFileError (see _consolidate)
         n += 1
         for fld in schema:
             t = fld.type
@@ -203,10 +286,13 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
     return out
 
 
-def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns, require_all: bool = False) -> set:
+def _stream_parts(
+    folder: Path, dest: Path, index_of: dict, meta: dict, columns, require_all: bool = False, check=None
+) -> set:
     """Concatenate the part files of ``folder`` into ``dest`` one part at a time (memory
     flat in the number of cases), each case of ``index_of`` taken once (from the first
     part that holds it), rows in case order.  ``columns(dtypes)`` gives the column order.
+    Every part is read whole and verified (a damaged one raises DamagedFileError).
     Returns the cases found."""
     files = sorted(_part_files(folder), key=lambda f: (int(f.name.split("-")[1]), f.name))
     dtypes = _target_dtypes(files, _TEXT_COLUMNS)
@@ -218,74 +304,69 @@ def _stream_parts(folder: Path, dest: Path, index_of: dict, meta: dict, columns,
     # the target schema, with pandas' metadata for these dtypes ("string", "boolean")
     empty = pd.DataFrame({c: pd.Series([], dtype=dtypes[c]) for c in order})
     schema = pa.Table.from_pandas(empty, preserve_index=False).schema
-    md = dict(schema.metadata or {})
-    md[META_KEY] = json.dumps(dict(meta), default=str).encode()
-    schema = schema.with_metadata(md)
     taken: set = set()
     in_order, last = True, -1
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=dest.parent)
-    os.close(fd)
-    writer = pq.ParquetWriter(tmp, schema)
+    staged = dest.parent / f".tmp-{dest.stem}-unsorted.parquet"  # whole, then renamed or sorted
     pending: list = []
     n_pending = 0
     try:
-        for f in files:
-            try:
-                t = pq.read_table(f)
-            except Exception:  # noqa: BLE001 - an unreadable part is not trusted
-                continue
-            ids = t.column("case_id").to_pylist()
-            keep = [i in index_of and i not in taken for i in ids]
-            if not all(keep):
-                t = t.filter(pa.array(keep, type=pa.bool_()))
-                ids = [i for i, k in zip(ids, keep, strict=True) if k]
-            if t.num_rows == 0:
-                continue
-            taken.update(ids)
-            idx = np.fromiter((index_of[i] for i in ids), dtype=np.int64, count=len(ids))
-            if idx[0] < last or np.any(np.diff(idx) < 0):
-                in_order = False
-            last = max(last, int(idx.max()))
-            cols = []
-            names = set(t.column_names)
-            for fld in schema:
-                if fld.name == "case_index":
-                    cols.append(pa.array(idx, type=fld.type))
-                elif fld.name in names:
-                    cols.append(t.column(fld.name).cast(fld.type))
-                else:
-                    cols.append(pa.nulls(t.num_rows, type=fld.type))
-            pending.append(pa.Table.from_arrays(cols, schema=schema))
-            n_pending += t.num_rows
-            if n_pending >= 65536:  # row groups of about 64k rows
+        with ParquetStream(staged, schema, meta) as writer:
+            for f in files:
+                t = read_table(f)
+                ids = t.column("case_id").to_pylist()
+                keep = [i in index_of and i not in taken for i in ids]
+                if not all(keep):
+                    t = t.filter(pa.array(keep, type=pa.bool_()))
+                    ids = [i for i, k in zip(ids, keep, strict=True) if k]
+                if t.num_rows == 0:
+                    continue
+                taken.update(ids)
+                idx = np.fromiter((index_of[i] for i in ids), dtype=np.int64, count=len(ids))
+                if idx[0] < last or np.any(np.diff(idx) < 0):
+                    in_order = False
+                last = max(last, int(idx.max()))
+                cols = []
+                names = set(t.column_names)
+                for fld in schema:
+                    if fld.name == "case_index":
+                        cols.append(pa.array(idx, type=fld.type))
+                    elif fld.name in names:
+                        cols.append(t.column(fld.name).cast(fld.type))
+                    else:
+                        cols.append(pa.nulls(t.num_rows, type=fld.type))
+                pending.append(pa.Table.from_arrays(cols, schema=schema))
+                n_pending += t.num_rows
+                if n_pending >= 65536:  # row groups of about 64k rows
+                    writer.write_table(pa.concat_tables(pending))
+                    pending, n_pending = [], 0
+            if pending:
                 writer.write_table(pa.concat_tables(pending))
-                pending, n_pending = [], 0
-        if pending:
-            writer.write_table(pa.concat_tables(pending))
-        writer.close()
-        if not in_order:  # parts from runs with other batch sizes overlap: sort (rare)
-            t = pq.read_table(tmp)
+            if require_all and len(taken) < len(index_of):
+                first = next(c for c in index_of if c not in taken)
+                raise SweepError(
+                    f"{len(index_of) - len(taken)} case(s) have no result in {folder} "
+                    f"(first: {first}); run again with --resume."
+                )
+        if in_order:
+            if check is not None:
+                check()
+            os.replace(staged, dest)
+        else:  # parts from runs with other batch sizes overlap: sort (rare)
+            t = read_table(staged)
             keys = np.fromiter((index_of[i] for i in t.column("case_id").to_pylist()), dtype=np.int64)
-            pq.write_table(t.take(pa.array(np.argsort(keys, kind="stable"))), tmp)
-        if require_all and len(taken) < len(index_of):
-            first = next(c for c in index_of if c not in taken)
-            raise SweepError(
-                f"{len(index_of) - len(taken)} case(s) have no result in {folder} "
-                f"(first: {first}); run again with --resume."
-            )
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, dest)
+            write_parquet(t.take(pa.array(np.argsort(keys, kind="stable"))), dest, meta, check=check)
+    except OSError as e:
+        raise fault(e, dest, "cannot write the dataset") from None
     finally:
-        writer.close()
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        with contextlib.suppress(OSError):
+            staged.unlink()
     return taken
 
 
-def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool) -> Path:
-    """results.parquet (and histories.parquet) from the part files, streamed."""
+def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None) -> Path:
+    """results.parquet (and histories.parquet) from the part files, streamed.  A part found
+    damaged here is moved aside and the sweep stops (EnvironmentFault): ``--resume`` runs its
+    cases again."""
     index_of = {c.case_id: c.index for c in plan.cases}
     param_cols = _param_columns(plan)
 
@@ -306,15 +387,25 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool) -> Path:
         )
 
     path = out / "results.parquet"
-    _stream_parts(out / "parts", path, index_of, meta, peak_columns, require_all=True)
-    if histories and _part_files(out / "histories"):
-        _stream_parts(
-            out / "histories",
-            out / "histories.parquet",
-            index_of,
-            dict(meta, dataset="histories"),
-            lambda dtypes: list(dtypes),
-        )
+    try:
+        _stream_parts(out / "parts", path, index_of, meta, peak_columns, require_all=True, check=check)
+        if histories and _part_files(out / "histories"):
+            _stream_parts(
+                out / "histories",
+                out / "histories.parquet",
+                index_of,
+                dict(meta, dataset="histories"),
+                lambda dtypes: list(dtypes),
+                check=check,
+            )
+    except DamagedFileError as e:
+        f = Path(e.path)
+        moved = quarantine(f, out) if f.exists() and f.parent.name in ("parts", "histories") else f
+        raise EnvironmentFault(
+            f,
+            f"damaged ({e.reason}); moved to {moved}",
+            "run again with --resume: its cases run again",
+        ) from None
     return path
 
 
@@ -340,6 +431,8 @@ class SweepSummary:
     n_rated: int = 0
     worst: list[dict] = field(default_factory=list)
     histories_path: Path | None = None
+    damaged: list[tuple] = field(default_factory=list)  # (part file, moved to, why): run again
+    n_retried: int = 0  # failed cases of earlier runs run again (--retry-failed)
 
     @property
     def ok(self) -> bool:
@@ -351,6 +444,10 @@ class SweepSummary:
             f"parts), {self.n_failed} failed, in {_fmt_s(self.wall_time_s)} on {self.jobs} job(s) "
             f"({self.backend}, batches of {self.batch_size})."
         ]
+        for f, to, why in self.damaged:
+            lines.append(f"Damaged part file {f} ({why}): moved to {to}; its cases were run again.")
+        if self.n_retried:
+            lines.append(f"{self.n_retried} case(s) that had failed were run again (--retry-failed).")
         if self.n_rated:
             lines.append(
                 f"Comfort: {self.n_exceeding} of {self.n_rated} cases exceed the "
@@ -392,7 +489,7 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
     """Failures and the comfort summary, read from results.parquet a batch of rows at a time
     (never the whole dataset): (failures, n_exceeding, n_rated, worst per group)."""
     limit = COMFORT_LIMIT_IN_S2 * (1 + 1e-12)
-    names = set(pq.read_schema(path).names)
+    names = set(read_schema(path).names)
     group_by = plan.report.get("group_by") or (["study"] if plan.studies else ["engine"])
     group_by = [g for g in group_by if g in names] or ["engine"]
     cols = [
@@ -406,7 +503,7 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
     failures: dict[str, dict] = {}
     per_case: dict[str, float] = {}
     groups: dict[tuple, dict] = {}
-    for batch in pq.ParquetFile(path).iter_batches(columns=cols, batch_size=65536):
+    for batch in iter_tables(path, columns=cols):  # row groups of 64k rows, verified
         df = batch.to_pandas()
         bad = df[df["status"] != "ok"]
         for r in bad.drop_duplicates("case_id").itertuples():
@@ -450,47 +547,213 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
     return list(failures.values()), int(n_ex), len(per_case), worst
 
 
+# ---------------------------------------------------------------------- lock
+LOCK_NAME = ".sweep.lock"
+
+
+def _proc_start(pid: int) -> tuple[str, str] | None:
+    """(start time in clock ticks since boot, state) of a process, from /proc (Linux)."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            rest = fh.read().rsplit(b")", 1)[1].split()
+        return rest[19].decode(), rest[0].decode()
+    except (OSError, IndexError):
+        return None
+
+
+def _boot_id() -> str | None:
+    try:
+        with open("/proc/sys/kernel/random/boot_id") as fh:
+            return fh.read().strip()
+    except OSError:
+        return None
+
+
+def _identity() -> dict:
+    import sys
+
+    me = {"pid": os.getpid(), "host": platform.node(), "program": "sweep", "argv": sys.argv[:8]}
+    st = _proc_start(os.getpid())
+    if st:
+        me["start_ticks"] = st[0]
+    b = _boot_id()
+    if b:
+        me["boot_id"] = b
+    me["created_utc"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    return me
+
+
+def _holder(held: dict) -> str:
+    """'alive' when the lock's process runs and is the sweep that wrote it; 'gone' when it
+    has ended; 'reused' when its pid now belongs to another process (not a sweep); 'host'
+    when it runs on another machine."""
+    pid, host = held.get("pid"), held.get("host")
+    if host != platform.node():
+        return "host"
+    b = held.get("boot_id")
+    if b and _boot_id() not in (None, b):
+        return "gone"  # the machine restarted since
+    if not _alive(pid):
+        return "gone"
+    st = _proc_start(pid)
+    if st is not None and st[1] in ("Z", "X"):
+        return "gone"  # ended, not yet reaped
+    if "start_ticks" in held:
+        if st is not None and st[0] != held["start_ticks"]:
+            return "reused"
+        return "alive"
+    # a lock from before start times were recorded: its pid must at least run Python
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as fh:
+            cmd = fh.read()
+    except OSError:
+        return "alive"
+    return "alive" if (b"python" in cmd or b"sweep" in cmd) else "reused"
+
+
 class _OutLock:
+    """``DIR/.sweep.lock``: the identity of the sweep writing into DIR (pid, host, the
+    process's start time, boot id).  It is written complete under a temporary name and
+    linked into place (``os.link`` fails if a lock exists: atomic, never a partial lock);
+    the check and the take-over of a stale lock are serialised by ``flock`` on DIR.  A lock
+    is stale only if its process has ended (or the machine restarted) or its pid now belongs
+    to another process; a lock held by a running sweep, by another host, or that cannot be
+    read is refused with how to recover (EnvironmentFault)."""
+
     def __init__(self, out: Path):
-        self.path = out / ".sweep.lock"
-        self.mine = False
+        self.out = out
+        self.path = out / LOCK_NAME
+        self.mine: bytes | None = None
+        self.took_over: dict | None = None
+
+    def _refuse(self, cause: str, recovery: str):
+        raise EnvironmentFault(self.path, cause, recovery) from None
 
     def __enter__(self):
-        me = {"pid": os.getpid(), "host": platform.node()}
-        for _ in range(3):
-            try:
-                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
+        data = json.dumps(_identity()).encode()
+        with _dir_flock(self.out):
+            for _ in range(3):
                 try:
-                    held = json.loads(self.path.read_text() or "{}")
-                except (OSError, ValueError):
-                    held = {}
-                pid, host = held.get("pid"), held.get("host")
-                if host not in (None, me["host"]):
-                    raise SweepError(
-                        f"{self.path.parent} is being written by a sweep on host {host} "
-                        f"(pid {pid}); delete {self.path} if that sweep is gone"
-                    ) from None
-                if isinstance(pid, int) and pid != me["pid"] and _alive(pid):
-                    raise SweepError(
-                        f"{self.path.parent} is being written by another sweep (pid {pid}); "
-                        f"wait for it, or use another --out"
-                    ) from None
-                self.path.unlink(missing_ok=True)  # a stale lock: its sweep was killed
-                continue
-            with os.fdopen(fd, "w") as fh:
-                json.dump(me, fh)
-            self.mine = True
-            return self
-        raise SweepError(f"cannot lock {self.path}")
+                    _link_new(self.path, data)
+                except FileExistsError:
+                    held = self._read()
+                    state = _holder(held)
+                    pid, host = held.get("pid"), held.get("host")
+                    since = f", since {held['created_utc']}" if held.get("created_utc") else ""
+                    if state == "alive":
+                        mine = pid == os.getpid()
+                        self._refuse(
+                            f"held by {'this process' if mine else 'a running sweep'} (pid {pid} on {host}{since})",
+                            f"wait for it to finish, stop it (kill {pid}), or use another --out",
+                        )
+                    if state == "host":
+                        self._refuse(
+                            f"held by a sweep on host {host} (pid {pid}{since})",
+                            f"if that sweep is no longer running, delete {self.path} and run again",
+                        )
+                    # stale: its sweep ended (killed) or its pid is another process's now
+                    self.took_over = dict(held, state=state)
+                    try:
+                        self.path.unlink(missing_ok=True)
+                    except OSError as e:
+                        raise fault(e, self.path, "cannot remove the stale lock") from None
+                    continue
+                except OSError as e:
+                    raise fault(e, self.path, "cannot write the lock") from None
+                self.mine = data
+                return self
+        self._refuse("cannot be taken (it keeps coming back)", "check which process writes it")
+
+    def _read(self) -> dict:
+        try:
+            raw = self.path.read_bytes()
+        except FileNotFoundError:
+            return {"pid": None, "host": platform.node()}  # gone meanwhile: stale
+        except OSError as e:
+            raise fault(e, self.path, "cannot read the lock") from None
+        try:
+            held = json.loads(raw)
+            if not isinstance(held, dict) or not isinstance(held.get("pid"), int) or "host" not in held:
+                raise ValueError
+        except ValueError:
+            what = "empty" if not raw.strip() else "not a sweep lock"
+            self._refuse(
+                f"unreadable ({what}, {len(raw)} bytes): cannot tell which sweep holds it",
+                f"if no sweep is writing into {self.out}, delete {self.path} and run again",
+            )
+        return held
 
     def __exit__(self, *exc):
-        if self.mine:
-            self.path.unlink(missing_ok=True)
+        if self.mine is not None:
+            with contextlib.suppress(OSError):
+                if self.path.read_bytes() == self.mine:  # never someone else's lock
+                    self.path.unlink()
+            self.mine = None
         return False
 
 
-def _alive(pid: int) -> bool:
+def _link_new(path: Path, data: bytes) -> None:
+    """Create ``path`` holding ``data``, complete or not at all; FileExistsError if it exists."""
+    tmp = path.parent / f"{path.name}.{os.getpid()}.{os.urandom(4).hex()}.tmp"
+    try:
+        fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view) :]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            raise
+        except OSError as e:  # no hard links here: rename (the flock on the folder serialises)
+            import errno
+
+            if e.errno not in (errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EMLINK, errno.ENOSYS):
+                raise
+            if path.exists():
+                raise FileExistsError(str(path)) from None
+            os.rename(tmp, path)
+    finally:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+
+
+@contextlib.contextmanager
+def _dir_flock(folder: Path, timeout_s: float = 30.0):
+    """An exclusive ``flock`` on the folder while a lock is checked and taken (released by
+    the kernel if the process dies); a no-op where flock is not supported."""
+    import time
+
+    try:
+        import fcntl
+
+        fd = os.open(folder, os.O_RDONLY)
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        t0 = time.monotonic()
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() - t0 > timeout_s:
+                    raise EnvironmentFault(folder, "another process keeps it locked", "try again") from None
+                time.sleep(0.01)
+            except OSError:  # not supported on this file system
+                break
+        yield
+    finally:
+        os.close(fd)
+
+
+def _alive(pid) -> bool:
+    if not isinstance(pid, int) or pid <= 0:
+        return False
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -502,26 +765,44 @@ def _alive(pid: int) -> bool:
     return True
 
 
+# ---------------------------------------------------------------------- load
+def _rebuild_hint(out: Path) -> str:
+    grid = "GRID"
+    with contextlib.suppress(Exception):
+        grid = json.loads((out / "sweep.json").read_text()).get("grid_path") or grid
+    return f"`sweep run {grid} --out {out} --resume` rebuilds it from the part files"
+
+
 def load(out_dir: str | Path, histories: bool = False, include_partial: bool = True) -> pd.DataFrame:
     """The dataset of a sweep as a DataFrame.
 
     Reads ``results.parquet`` when the sweep finished; otherwise (a sweep that was
     stopped) the part files written so far, in case order, each case once.
     ``histories=True`` reads the histories dataset instead.  Provenance is in
-    ``df.attrs["provenance"]``.
+    ``df.attrs["provenance"]``.  Every file is verified (page checksums, column digests):
+    a damaged one raises :class:`bridgevib.io.DamagedFileError` naming it and saying that
+    ``sweep run ... --resume`` rebuilds it.
     """
     out = Path(out_dir)
     final = out / ("histories.parquet" if histories else "results.parquet")
     if final.exists():
-        df = pd.read_parquet(final)
-        df.attrs["provenance"] = read_metadata(final)
+        try:
+            df = read_table(final).to_pandas()
+            df.attrs["provenance"] = read_metadata(final)
+        except DamagedFileError as e:
+            raise DamagedFileError(final, e.reason, _rebuild_hint(out)) from None
         return df
     parts = _part_files(out / ("histories" if histories else "parts"))
     if not parts or not include_partial:
         raise SweepError(f"no sweep results in {out}")
     frames, taken = [], set()
     for f in parts:
-        d = pd.read_parquet(f)
+        try:
+            d = read_table(f).to_pandas()
+        except DamagedFileError as e:
+            raise DamagedFileError(
+                f, e.reason, "`sweep run ... --resume` moves it aside and runs its cases again"
+            ) from None
         d = d[~d["case_id"].isin(taken)]
         taken.update(d["case_id"].unique().tolist())
         frames.append(d)

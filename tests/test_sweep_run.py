@@ -369,7 +369,7 @@ def test_output_folder_lock(tmp_path):
     import platform
 
     lock.write_text(json.dumps({"pid": os.getppid(), "host": platform.node()}))
-    with pytest.raises(SweepError, match="another sweep"):
+    with pytest.raises(SweepError, match="held by a running sweep"):
         sweeps.run(g, out=out, jobs=1, builder=TOY)
     assert not (out / "parts").exists()
     # left by a killed sweep (no such process): taken over, and released at the end
