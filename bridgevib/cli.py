@@ -1,4 +1,10 @@
-"""Command line: ``bridgevib run CASE.toml`` and ``bridgevib reproduce TABLE``."""
+"""Command line: ``bridgevib run CASE.toml`` and ``bridgevib reproduce TABLE``.
+
+Exit status: 0 done; 1 the crossing did not converge (``bridgevib run``; the histories up
+to the failure are written); 2 bad input (a case file that does not exist, is a folder or is
+invalid: nothing computed); 3 the machine refused (an output folder that cannot be made or
+written, a full disk: one line ``bridgevib: error: PATH: cause``).
+"""
 
 from __future__ import annotations
 
@@ -14,12 +20,15 @@ __all__ = ["main"]
 def _cmd_run(args) -> int:
     from .case import build_case, load_case
 
+    if Path(args.case).is_dir():
+        raise InputError("CASE", str(args.case), "a case file (TOML), not a folder")
     d = load_case(args.case)
     case = build_case(d, where=str(args.case))
-    res = case.run(raise_on_failure=False)
-    units = args.units or getattr(case, "units", "us")
     stem = Path(args.case).stem
     out = Path(args.out) if args.out else Path("bridgevib-output") / stem
+    _output_folder(out)  # before computing: a misplaced --out is found at once
+    res = case.run(raise_on_failure=False)
+    units = args.units or getattr(case, "units", "us")
     meta = {"case_file": str(args.case), "parameters": case.parameters()}
     from ._version import __version__
 
@@ -39,6 +48,20 @@ def _cmd_run(args) -> int:
         paths = plotting.save_figure(fig, out / f"{stem}_acceleration")
         print("figure:   ", ", ".join(str(p) for p in paths))
     return 0 if res.success else 1
+
+
+def _output_folder(out: Path) -> None:
+    """Make the output folder; an OSError names it and says what is wrong."""
+    import os
+
+    if out.exists() and not out.is_dir():
+        raise FileExistsError(17, "exists and is not a folder (--out must name a folder)", str(out))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OSError(e.errno, f"cannot make the output folder ({e.strerror})", str(out)) from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise PermissionError(13, "the output folder is not writable", str(out))
 
 
 def _cmd_reproduce(args) -> int:
@@ -103,8 +126,12 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except BridgevibError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"bridgevib: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
+    except OSError as e:  # the machine: a file or folder that cannot be read or written, a full disk
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"bridgevib: error: {where}{e.strerror or ' '.join(str(e).split())}", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -173,6 +173,15 @@ def _io_error(e: OSError, path: Path) -> OSError:
     return OSError(no or _errno.EIO, cause, str(path))
 
 
+def _make_folder(folder: Path) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        err = _io_error(e, folder)
+        what = "exists and is not a folder" if folder.exists() else f"cannot make the folder ({err.strerror})"
+        raise OSError(err.errno, what, str(folder)) from e
+
+
 def _with_checksum_marker(schema: pa.Schema, metadata: Mapping[str, Any] | None) -> pa.Schema:
     meta = dict(schema.metadata or {})
     prov = dict(metadata or {})
@@ -211,10 +220,7 @@ def write_parquet(
     nothing is written.  An ``OSError`` names ``path``.
     """
     path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise _io_error(e, path.parent) from e
+    _make_folder(path.parent)
     table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
     table = table.replace_schema_metadata(_with_checksum_marker(table.schema, metadata).metadata)
     d = _Digests(table.schema)

@@ -464,6 +464,8 @@ def run_plan(
     """
     check_run_options(jobs, batch_size, None, backend, scheduler, resume, overwrite, retry_failed)
     resume = resume or retry_failed
+    if scheduler:
+        _probe_scheduler(scheduler)  # before anything is written
     out = Path(out) if out is not None else default_out_dir(plan)
     _make_out(out)
     with _signals_stop_the_sweep(), _OutLock(out):
@@ -627,16 +629,22 @@ def _run_plan(
             # workers.  Run the first two cases of each engine here (the first compiles or
             # loads the kernels into the disk cache, the second is timed warm), and go
             # parallel only if the rest would take more than AUTO_IN_PROCESS_S in one process.
+            # (a case that crashes is recorded and does not count: up to 4 are tried)
+            per: dict[str, float] = {}
+            tried: dict[str, int] = {}
+            timed: dict[str, int] = {}
             first: dict[str, list[CaseSpec]] = {}
             for sp in specs:
-                got = first.setdefault(sp.engine, [])
-                if len(got) < 2:
-                    got.append(sp)
-            per: dict[str, float] = {}
-            for eng, sps in first.items():
-                for sp in sps:
-                    t = _run_local([sp], local, build_ref, write)
-                    per[eng] = t if t is not None else per.get(eng, 0.0)  # the case, not its part file
+                e = sp.engine
+                if timed.get(e, 0) >= 2 or tried.get(e, 0) >= 4:
+                    continue
+                first.setdefault(e, []).append(sp)
+                tried[e] = tried.get(e, 0) + 1
+                t = _run_local([sp], local, build_ref, write)
+                if t is not None:
+                    timed[e] = timed.get(e, 0) + 1
+                    per[e] = t  # the case, not its part file; the last one timed is warm
+                per.setdefault(e, 0.0)
             firsts = {sp.case_id for sps in first.values() for sp in sps}
             specs = [sp for sp in specs if sp.case_id not in firsts]
             if sum(per[sp.engine] for sp in specs) < AUTO_IN_PROCESS_S:
@@ -889,7 +897,7 @@ def _probe_scheduler(address: str, timeout_s: float = 5.0) -> None:
         raise EnvironmentFault(
             address,
             f"cannot reach the Dask scheduler ({cause})",
-            "start it (dask scheduler) or check the address, then run again with --resume",
+            "start it (dask scheduler) or check the address",
         ) from None
 
 
@@ -908,7 +916,6 @@ def _dispatch_dask(rounds, builder, histories: bool, jobs: int, scheduler: str |
         ) from None
     cluster = None
     if scheduler:
-        _probe_scheduler(scheduler)
         try:
             client = Client(scheduler, timeout="30s")
         except (OSError, TimeoutError) as e:
