@@ -156,7 +156,21 @@ def check_crossing(
     model.check(len(beam.span_lengths_m))
     T_total = (beam.length_m + vehicle.length_m) / vehicle.speed_m_s
     T_min = 1.0 / _highest_frequency_hz(beam, vehicle)
-    return decide_steps(solver.n_steps, solver.auto_steps, T_total, T_min)
+    return decide_steps(solver.n_steps, solver.auto_steps, T_total, T_min, _values_per_step(beam, vehicle))
+
+
+def _values_per_step(beam: ContinuousBeam, vehicle) -> int:
+    """The 8-byte values the arrays of a crossing hold per step, counted from
+    :func:`prepare_crossing` and :func:`simulate_continuous` (one output section; a failed
+    crossing's copies included), for the memory bound of :func:`~bridgevib.stepping.decide_steps`."""
+    co = beam.coefficients
+    nodes, n, sup, na = co.node_x_m.size, co.free.size, co.supports.size, vehicle.n_axles
+    prepare = 2 + 2 * na + 2 * nodes * na + 2 * n * na + na * na  # t, x, axle x, Q, G, QfB, HyB, Hpp, dprof
+    integrate = 5 * na + 1 + 3 * n + n * na + na * na + 2 * n  # axle and bridge histories, GQ, Wm, Y, A
+    statics = n + 2 * nodes + 2 * sup + 2 * (n + sup) + na  # Yst, BM, Rs, moments at nodes+supports, P_st
+    section = 2 * nodes + 4 + 2 * (2 * n + sup + 2) + 10 * na  # all-node deflections, sections, temporaries
+    failed = 4 * n + 4 * sup + 2 * na + 4  # the NaN-padded copies of a crossing that did not converge
+    return prepare + integrate + statics + section + failed
 
 
 @dataclass(frozen=True)

@@ -156,7 +156,18 @@ def check_crossing(bridge: PlateBridge, vehicle: PlateVehicle, solver: PlateSolv
         raise InputError("vehicle", vehicle, "a PlateVehicle")
     T = bridge.span_m / vehicle.speed_m_s
     T_min = 2 * math.pi / highest_frequency_rad_s(bridge, vehicle, solver.n1)
-    return decide_steps(solver.n_steps, solver.auto_steps, T, T_min)
+    return decide_steps(solver.n_steps, solver.auto_steps, T, T_min, _values_per_step(bridge, vehicle, solver))
+
+
+def _values_per_step(bridge: PlateBridge, vehicle: PlateVehicle, solver: PlateSolver) -> int:
+    """The 8-byte values the arrays of a crossing hold per step, counted from
+    :func:`simulate_plate` and its responses (temporaries included), for the memory bound of
+    :func:`~bridgevib.stepping.decide_steps`."""
+    ng, nw, nq = len(bridge.EI), vehicle.n_wheels, solver.n1 + 2
+    path = 7 + 2 * nw + 2  # t, tau, S, Sd, Sdd, x, a temporary; surface under each wheel
+    integrate = 3 * nq + nw + 1  # q, q', q'', P, iterations
+    responses = 13 * ng + 4 * solver.m0 + 2 * ng * nw + 3 * solver.n2 + 6 * nw
+    return path + integrate + responses
 
 
 def simulate_plate(
