@@ -355,8 +355,8 @@ def _stream_parts(
             t = read_table(staged)
             keys = np.fromiter((index_of[i] for i in t.column("case_id").to_pylist()), dtype=np.int64)
             write_parquet(t.take(pa.array(np.argsort(keys, kind="stable"))), dest, meta, check=check)
-    except OSError as e:
-        raise fault(e, dest, "cannot write the dataset") from None
+    except OSError as e:  # named after the dataset, not its temporary file
+        raise fault(OSError(e.errno, e.strerror or str(e), str(dest)), dest, "cannot write the dataset") from None
     finally:
         with contextlib.suppress(OSError):
             staged.unlink()
