@@ -1,4 +1,10 @@
-"""The ``bridgevib`` command: ``run``, ``examples``, ``reproduce`` and ``bench``."""
+"""The ``bridgevib`` command: ``run``, ``examples``, ``reproduce`` and ``bench``.
+
+Exit status: 0 done; 1 the crossing did not converge (``bridgevib run``; no numbers are shown
+for it, its rows are NaN with status 'failed'); 2 bad input (a case file that does not exist, is
+a folder or is invalid: nothing computed); 3 the machine refused (an output folder that cannot
+be made or written, a full disk: one line ``bridgevib: error: PATH: cause``).
+"""
 
 from __future__ import annotations
 
@@ -20,7 +26,8 @@ _EPILOG = """examples:
   bridgevib reproduce all --report report/  every table and figure, Markdown + PNG
 
 Exit status: 0 on success; 1 when a crossing failed (no numbers are shown for it); 2 for bad
-input (nothing was computed).  Parameter sweeps: the sweep command (sweep --help)."""
+input (nothing was computed); 3 when the machine refused (an output folder that cannot be made
+or written, a full disk).  Parameter sweeps: the sweep command (sweep --help)."""
 
 
 def _engine_kernels(engine: str, step_solution: str = "direct") -> tuple:
@@ -63,14 +70,17 @@ def _cmd_run(args) -> int:
     from .case import build_case, load_case
     from .examples import resolve_case_file
 
+    if Path(args.case).is_dir():
+        raise InputError("CASE", str(args.case), "a case file (TOML), not a folder")
     path = resolve_case_file(args.case)
     d = load_case(path)
     case = build_case(d, str(path))
+    stem = path.stem
+    out = Path(args.out) if args.out else Path("bridgevib-output") / stem
+    _output_folder(out)  # before computing: a misplaced --out is found at once
     _notice([(case.engine, getattr(case.solver, "step_solution", "direct"))])
     res = case.run(raise_on_failure=False)
     units = args.units or getattr(case, "units", "us")
-    stem = path.stem
-    out = Path(args.out) if args.out else Path("bridgevib-output") / stem
     meta = {"case_file": str(path), "parameters": case.parameters(), "bridgevib_version": __version__}
     p1, p2 = res.to_parquet(out, stem=stem, units=units, metadata=meta)
     title = d.get("name") or stem
@@ -111,6 +121,20 @@ def _cmd_examples(args) -> int:
     if ex:
         print(f"\n(in {ex[0].parent}; run one with: bridgevib run NAME)")
     return 0
+
+
+def _output_folder(out: Path) -> None:
+    """Make the output folder; an OSError names it and says what is wrong."""
+    import os
+
+    if out.exists() and not out.is_dir():
+        raise FileExistsError(17, "exists and is not a folder (--out must name a folder)", str(out))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OSError(e.errno, f"cannot make the output folder ({e.strerror})", str(out)) from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise PermissionError(13, "the output folder is not writable", str(out))
 
 
 def _cmd_reproduce(args) -> int:
@@ -231,8 +255,12 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except BridgevibError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"bridgevib: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
+    except OSError as e:  # the machine: a file or folder that cannot be read or written, a full disk
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"bridgevib: error: {where}{e.strerror or ' '.join(str(e).split())}", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":  # pragma: no cover

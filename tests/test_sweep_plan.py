@@ -358,15 +358,28 @@ def test_nan_never_silently_accepted(tmp_path):
 
 # ---------------------------------------------------------------- each case built once
 class _Counting:
-    """A case builder that counts its calls (bridgevib's own builder underneath)."""
+    """A case builder that counts its calls (bridgevib's own builder underneath), in a file,
+    so that calls in the worker processes (in-process cases run in a forked copy) count too.
+    Without a file it counts in memory (the plan's calls, in this process)."""
 
-    def __init__(self):
-        self.calls = 0
+    def __init__(self, path=None):
+        self.path = path
+        self._calls = 0
+
+    @property
+    def calls(self):
+        if self.path is None:
+            return self._calls
+        return len(self.path.read_text()) if self.path.exists() else 0
 
     def __call__(self, d):
         from bridgevib.case import build_case
 
-        self.calls += 1
+        if self.path is None:
+            self._calls += 1
+        else:
+            with open(self.path, "a") as f:
+                f.write("x")
         return build_case(d)
 
 
@@ -386,7 +399,7 @@ solver = {n_steps = 400}
 
 def test_a_40_case_sweep_builds_each_case_once(tmp_path):
     g = write(tmp_path, FORTY)
-    count = _Counting()
+    count = _Counting(tmp_path / "builds.txt")
     p = sweeps.plan(g, builder=count)
     assert len(p) == 40 and count.calls == 0  # planning validated without the builder
     # each distinct sub-case once: 4 speeds with the first surface, 10 surfaces with the first speed

@@ -269,7 +269,9 @@ def _synthetic_sweep(tmp_path):
     df["study"] = None
     d = tmp_path / "sweep"
     d.mkdir()
-    df.to_parquet(d / "results.parquet")
+    from bridgevib.io import write_parquet  # with checksums, as a sweep writes it
+
+    write_parquet(df, d / "results.parquet")
     return d, df
 
 
