@@ -82,6 +82,8 @@ __all__ = [
     "mtvv",
     "vdv",
     "iso2631_evaluate",
+    "COMFORT_METRICS",
+    "comfort_metrics",
     "ISO2631_COMFORT_REACTIONS",
     "iso2631_comfort_reactions",
     "Assessment",
@@ -792,6 +794,92 @@ def iso2631_evaluate(
         "reactions": iso2631_comfort_reactions(a_rms),
         "band_limited": bool(sos.shape[0] == 4),
     }
+
+
+#: Keys of :func:`comfort_metrics`, each with its unit: the per-location comfort metrics a
+#: sweep writes for every case.
+COMFORT_METRICS = (
+    "acceleration_m_s2",
+    "acceleration_rms_m_s2",
+    "acceleration_wk_rms_m_s2",
+    "acceleration_mtvv_m_s2",
+    "acceleration_vdv_m_s1_75",
+)
+
+
+def comfort_metrics(
+    acceleration_m_s2: Any, dt_s: float, tau_s: float = 1.0, band_limit: bool | None = None
+) -> dict[str, Any]:
+    """Per-location comfort metrics of acceleration histories (what a sweep worker records).
+
+    Parameters
+    ----------
+    acceleration_m_s2 : array_like, shape (n,) or (n, n_locations)
+        Vertical acceleration histories, m/s^2, sampled every ``dt_s`` (one column per
+        location), finite.
+    dt_s : float
+        Time step, s (> 0); the sampling frequency ``1/dt_s`` must exceed 25 Hz for the
+        Wk weighting (:func:`wk_sos`).
+    tau_s : float, default 1.0
+        Integration time of the running r.m.s. for the MTVV, s (ISO 2631-1 6.3.1
+        recommends 1 s).
+    band_limit : bool, optional
+        Whether the Wk weighting includes the 100 Hz band-limiting low-pass; see
+        :func:`wk_sos` (default: where 1/dt_s > 200 Hz).
+
+    Returns
+    -------
+    dict
+        Keys :data:`COMFORT_METRICS`, each a float (1-D input) or an array of one value
+        per location:
+
+        ``acceleration_m_s2``
+            Signed peak: the value of largest magnitude with its sign, first occurrence on
+            ties (as :meth:`bridgevib.results.Result.peaks`).
+        ``acceleration_rms_m_s2``
+            r.m.s. of the unweighted history over the record, (1/T int a^2 dt)^(1/2).
+        ``acceleration_wk_rms_m_s2``
+            ISO 2631-1 eq. (1): the r.m.s. a_w of the Wk-weighted history over the record.
+        ``acceleration_mtvv_m_s2``
+            ISO 2631-1 eq. (4): the maximum of the running r.m.s. (eq. 2, linear
+            integration over ``tau_s``, the record taken as zero before its start) of the
+            weighted history.
+        ``acceleration_vdv_m_s1_75``
+            ISO 2631-1 eq. (5): the vibration dose value (int a_w^4 dt)^(1/4), m/s^1.75.
+
+    Notes
+    -----
+    The metrics are of the record as given, a crossing: T = n dt.  The Wk filter starts
+    at rest at the first sample.  Each sample stands for one step dt in the integrals
+    (rectangle rule), as in :func:`running_rms` and :func:`vdv`.
+    """
+    from .results import signed_peaks
+
+    try:
+        a = np.asarray(acceleration_m_s2, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("acceleration_m_s2", acceleration_m_s2, "an array of numbers") from None
+    if a.ndim not in (1, 2) or a.shape[0] == 0 or (a.ndim == 2 and a.shape[1] == 0):
+        raise InputError("acceleration_m_s2", f"array of shape {a.shape}", "shape (n,) or (n, n_locations), n >= 1")
+    if not np.all(np.isfinite(a)):
+        raise InputError("acceleration_m_s2", "array with NaN/inf", "finite")
+    dt = check_positive("dt_s", dt_s)
+    tau = check_positive("tau_s", tau_s)
+    fs = 1.0 / dt
+    sos = wk_sos(fs, band_limit)
+    cols = a.reshape(a.shape[0], -1)
+    peak, _ = signed_peaks(cols)
+    out = {k: np.empty(cols.shape[1]) for k in COMFORT_METRICS}
+    out["acceleration_m_s2"] = peak
+    out["acceleration_rms_m_s2"] = np.sqrt(np.mean(cols * cols, axis=0))
+    for j in range(cols.shape[1]):
+        aw = sos_filter(sos, cols[:, j])
+        out["acceleration_wk_rms_m_s2"][j] = math.sqrt(float(np.mean(aw * aw)))
+        out["acceleration_mtvv_m_s2"][j] = mtvv(aw, fs, tau)
+        out["acceleration_vdv_m_s1_75"][j] = vdv(aw, fs)
+    if a.ndim == 1:
+        return {k: float(v[0]) for k, v in out.items()}
+    return out
 
 
 # --------------------------------------------------------------------------- registry

@@ -7,6 +7,8 @@
     sweep run GRID [--out DIR] [--jobs N] [--batch-size K] [--resume | --overwrite]
                    [--quiet] [--histories] [--backend loky|dask] [--scheduler ADDRESS]
     sweep report RESULTS [--out DIR]   figures and a summary page (sweeps.report)
+    sweep assess RESULTS [--json] [--out DIR] [--by COLUMN ...] [--criterion NAME ...]
+                                       probabilities of exceeding the comfort criteria (sweeps.assess)
 
 GRID is a grid file, or the name of a shipped grid (``roughness``,
 ``roughness.toml`` or ``grids/roughness.toml`` all work from anywhere).
@@ -87,7 +89,52 @@ def _parser() -> argparse.ArgumentParser:
     prp = sub.add_parser("report", help="figures and a summary page for a sweep's results")
     prp.add_argument("results", help="a sweep output folder or its results.parquet")
     prp.add_argument("--out", "-o", default=None, metavar="DIR", help="default RESULTS/report/")
+    pa = sub.add_parser(
+        "assess", help="probabilities of exceeding the comfort criteria, quantiles and sensitivity (Monte Carlo)"
+    )
+    pa.add_argument("results", help="a sweep output folder or a Parquet file (per-location rows or compact rows)")
+    pa.add_argument("--json", action="store_true", help="print the probability records as JSON")
+    pa.add_argument("--out", "-o", default=None, metavar="DIR", help="write the figures, CSV tables and index.md")
+    pa.add_argument(
+        "--by", nargs="+", action="extend", default=None, metavar="COLUMN", help="group by (default bridge_name)"
+    )
+    pa.add_argument(
+        "--criterion",
+        nargs="+",
+        action="extend",
+        default=None,
+        metavar="NAME",
+        help="criteria by name, family or part of a name (default: all the dataset allows)",
+    )
     return p
+
+
+def _cmd_assess(a) -> int:
+    import json
+
+    from .assess import ANYWHERE, assess_sweep, write_assessment
+
+    res = assess_sweep(a.results, by=a.by, criteria=a.criterion)
+    if a.json:
+        print(json.dumps(res.records(), indent=1))
+    else:
+        d = res.probabilities
+        d = d[(d["location"] == ANYWHERE)]
+        w = max([len(str(g)) for g in d["group"]] + [5])
+        wc = max([len(str(c)) for c in d["criterion"]] + [9])
+        print(f"{'group':<{w}}  {'criterion':<{wc}}  {'n':>7}  {'exceed':>7}  {'p':>8}  95 % interval (Wilson)")
+        for _, r in d.iterrows():
+            print(
+                f"{r['group']:<{w}}  {r['criterion']:<{wc}}  {r['n']:>7}  {r['exceedances']:>7}  {r['p']:>8.4f}  "
+                f"[{r['ci_low']:.4f}, {r['ci_high']:.4f}]"
+            )
+        print(f"(anywhere on the bridge; per location: --json or --out; {len(res.probabilities)} records)")
+        for nt in res.notes:
+            print(f"note: {nt}")
+    if a.out:
+        page = write_assessment(res, a.out)
+        print(f"assessment: {page}", file=sys.stderr if a.json else sys.stdout)
+    return 0
 
 
 def _cmd_report(a) -> int:
@@ -181,6 +228,8 @@ def main(argv: list[str] | None = None) -> int:
             return _cmd_plan(a)
         if a.cmd == "report":
             return _cmd_report(a)
+        if a.cmd == "assess":
+            return _cmd_assess(a)
         return _cmd_run(a)
     except (GridError, SweepError, BridgevibError) as e:
         print(f"sweep: error: {e}", file=sys.stderr)
