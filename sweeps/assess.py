@@ -319,15 +319,19 @@ CRITERIA: tuple[Criterion, ...] = _default_criteria()
 
 
 def select_criteria(names: Iterable[str] | None = None) -> tuple[Criterion, ...]:
-    """Criteria named (exactly, or by family, or else by a case-insensitive part of the
-    name, so ``100`` selects the report's limit); all of :data:`CRITERIA` for None."""
+    """Criteria named exactly, or by family, or else by a word of the name (``100`` selects
+    the report's limit, ``en1990`` the EN 1990 one), or else by a case-insensitive part of the
+    name; all of :data:`CRITERIA` for None."""
     if names is None:
         return CRITERIA
     out: list[Criterion] = []
     for nm in names:
+        low = str(nm).lower()
         hit = [c for c in CRITERIA if nm in (c.name, c.family)]
+        if not hit:  # a word of the name: "100" is the report's limit, not L/1000
+            hit = [c for c in CRITERIA if low in re.split(r"[_:\s]+", c.name.lower())]
         if not hit:
-            hit = [c for c in CRITERIA if str(nm).lower() in c.name.lower()]
+            hit = [c for c in CRITERIA if low in c.name.lower()]
         if not hit:
             fams = ", ".join(dict.fromkeys(c.family for c in CRITERIA))
             raise InputError("criterion", nm, f"a criterion name, family or part of a name ({fams})")
@@ -1015,7 +1019,7 @@ def _safe(s: str) -> str:
 def _fig_peaks(plt, a: SweepAssessment, label: str, idx: np.ndarray):
     peak = _worst(np.abs(a.table.values[_PEAK][idx])) / IN
     peak = peak[np.isfinite(peak) & (peak > 0)]
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    fig, ax = plt.subplots(figsize=(7.5, 4.2), layout="constrained")
     edges = wright_walker_edges("transient", "in_s2")
     lo = max(min(peak.min() if peak.size else 1.0, 100.0) / 1.5, 0.5)
     hi = max(peak.max() if peak.size else 100.0, 100.0) * 1.5
@@ -1061,7 +1065,9 @@ def _fig_convergence(plt, a: SweepAssessment, label: str):
     names = list(dict.fromkeys(d["criterion"])) if len(d) else []
     if not names:
         return None
-    fig, axes = plt.subplots(len(names), 1, figsize=(7, 1.9 * len(names) + 0.6), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(
+        len(names), 1, figsize=(7, 1.9 * len(names) + 0.6), sharex=True, squeeze=False, layout="constrained"
+    )
     for ax, nm in zip(axes[:, 0], names, strict=True):
         e = d[d["criterion"] == nm]
         ax.fill_between(e["n"], e["ci_low"], e["ci_high"], color="C0", alpha=0.25, lw=0, label="95 % interval")
@@ -1073,7 +1079,6 @@ def _fig_convergence(plt, a: SweepAssessment, label: str):
     axes[0, 0].legend(fontsize=7)
     axes[-1, 0].set_xlabel("cases n (in sample order)")
     fig.suptitle(f"{label}: convergence of the exceedance probabilities, anywhere on the bridge", fontsize=9)
-    fig.tight_layout()
     return fig
 
 
@@ -1082,7 +1087,7 @@ def _fig_sensitivity(plt, a: SweepAssessment, label: str):
     qt = a.quartiles[a.quartiles["group"] == label] if len(a.quartiles) else a.quartiles
     if not len(cor) and not len(qt):
         return None
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 0.45 * max(len(cor), 3) + 1.8))
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 0.45 * max(len(cor), 3) + 1.8), layout="constrained")
     if len(cor):
         c = cor.sort_values("spearman_rho", key=lambda s: s.abs())
         ax1.barh(c["input"], c["spearman_rho"], color=["C3" if r > 0 else "C0" for r in c["spearman_rho"]])
@@ -1103,7 +1108,6 @@ def _fig_sensitivity(plt, a: SweepAssessment, label: str):
         ax2.legend(fontsize=6)
         ax2.tick_params(labelsize=7)
     fig.suptitle(f"{label}: what drives the peak", fontsize=9)
-    fig.tight_layout()
     return fig
 
 
@@ -1111,13 +1115,13 @@ def _fmt_p(x: float) -> str:
     return "" if x is None or not np.isfinite(x) else f"{x:.4g}"
 
 
-def write_assessment(assessment, out) -> Path:
-    """Write the figures (PNG and SVG), CSV tables and the Markdown page ``index.md`` of an
-    assessment (a :class:`SweepAssessment`, or results to assess) into ``out``; returns the page."""
+def write_assessment(assessment, out, figures: bool = True) -> Path:
+    """Write the figures (PNG), CSV tables and the Markdown page ``index.md`` of an assessment
+    (a :class:`SweepAssessment`, or results to assess) into ``out``; returns the page."""
     from bridgevib import plotting
 
     a = assessment if isinstance(assessment, SweepAssessment) else assess_sweep(assessment)
-    plt = plotting._pyplot()
+    plt = plotting._pyplot() if figures else None
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     a.probabilities.to_csv(out / "probabilities.csv", index=False)
@@ -1214,6 +1218,8 @@ def write_assessment(assessment, out) -> Path:
                 )
             L.append("")
         figs = []
+        if not figures:
+            continue
         if _PEAK in t.values:
             figs.append(("distribution of peaks", _fig_peaks(plt, a, label, idx), "peaks"))
         figs.append(("convergence", _fig_convergence(plt, a, label), "convergence"))
@@ -1221,7 +1227,8 @@ def write_assessment(assessment, out) -> Path:
         for what, fig, stem in figs:
             if fig is None:
                 continue
-            png, _ = plotting.save_figure(fig, out / f"{stem}_{_safe(label)}")
+            png = out / f"{stem}_{_safe(label)}.png"
+            fig.savefig(png, dpi=120)
             plt.close(fig)
             L += [f"![{label}: {what}]({png.name})", ""]
     L += [
