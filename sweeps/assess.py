@@ -185,12 +185,16 @@ def quantile_interval(values: Any, q: float, confidence: float = 0.95) -> tuple[
         r, s from binomial(n, q) so that P(X_(r) <= x_q <= X_(s)) >= confidence; an end
         beyond the sample is NaN.  NaN values are ignored; an empty sample gives NaNs.
     """
-    from scipy import stats
 
     if not 0 < q < 1:
         raise InputError("q", q, "in (0, 1)")
     x = np.sort(np.asarray(values, dtype=float))
-    x = x[np.isfinite(x)]
+    return _quantile_sorted(x[np.isfinite(x)], q, confidence)
+
+
+def _quantile_sorted(x: np.ndarray, q: float, confidence: float) -> tuple[float, float, float]:
+    from scipy import stats
+
     n = x.size
     if n == 0:
         return math.nan, math.nan, math.nan
@@ -199,7 +203,11 @@ def quantile_interval(values: Any, q: float, confidence: float = 0.95) -> tuple[
     s = int(stats.binom.ppf(1 - a, n, q)) + 1  # P(B <= s - 1) >= 1 - a
     lo = float(x[r - 1]) if r >= 1 else math.nan
     hi = float(x[s - 1]) if s <= n else math.nan
-    return float(np.quantile(x, q)), lo, hi
+    # linear interpolation between order statistics, as np.quantile's default
+    h = (n - 1) * q
+    i = int(math.floor(h))
+    est = float(x[i] + (h - i) * (x[min(i + 1, n - 1)] - x[i]))
+    return est, lo, hi
 
 
 # --------------------------------------------------------------------------- criteria
@@ -808,17 +816,34 @@ def assess_sweep(
     util = {c.name: _utilisation(table, c) for c in crit if c.kind == "exceedance"}
     for label, idx, keys in groups:
         n_failed = int((~ok[idx]).sum())
+        band_cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for c in crit:
             note = table.span_note if c.span_divisor is not None else ""
-            mat = util[c.name][idx] if c.kind == "exceedance" else np.abs(table.values[c.metric][idx])
-            worst = _worst(mat)
+            if c.kind == "exceedance":
+                mat = util[c.name][idx]
+                x_all = np.column_stack([mat, _worst(mat)])
+            else:
+                if c.metric not in band_cache:
+                    mat = np.abs(table.values[c.metric][idx])
+                    x_all = np.column_stack([mat, _worst(mat)])
+                    lab = np.full(x_all.shape, None, dtype=object)
+                    fin_all = np.isfinite(x_all)
+                    if c.family == "wright_walker_transient":
+                        lab[fin_all] = wright_walker_bands(x_all[fin_all], "transient", "m_s2")
+                    band_cache[c.metric] = (x_all, lab)
+                x_all, lab = band_cache[c.metric]
             for j, loc in enumerate([*locs, ANYWHERE]):
-                x = worst if loc == ANYWHERE else mat[:, j]
+                x = x_all[:, j]
                 fin = np.isfinite(x)
                 n = int(fin.sum())
                 if n == 0:
                     continue
-                hit = _exceeds(x[fin]) if c.kind == "exceedance" else _in_band(x[fin], c)
+                if c.kind == "exceedance":
+                    hit = _exceeds(x[fin])
+                elif c.family == "wright_walker_transient":
+                    hit = lab[fin, j] == c.name.split(": ", 1)[1]
+                else:
+                    hit = _in_band(x[fin], c)
                 k = int(hit.sum())
                 lo, hi = binomial_interval(k, n, confidence, interval)
                 prob_rows.append(
@@ -875,8 +900,9 @@ def assess_sweep(
                 x = x[np.isfinite(x)]
                 if not x.size:
                     continue
+                x = np.sort(x)
                 for q in quantiles:
-                    est, lo, hi = quantile_interval(x, q, confidence)
+                    est, lo, hi = _quantile_sorted(x, q, confidence)
                     q_rows.append(
                         {
                             "group": label,
