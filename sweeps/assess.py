@@ -147,6 +147,7 @@ def binomial_interval(k: Any, n: Any, confidence: float = 0.95, method: str = "w
         Floats, or arrays of the broadcast shape.
     """
     from scipy import stats
+    from scipy.special import ndtri
 
     if method not in ("wilson", "clopper-pearson"):
         raise InputError("method", method, "one of 'wilson', 'clopper-pearson'")
@@ -158,7 +159,7 @@ def binomial_interval(k: Any, n: Any, confidence: float = 0.95, method: str = "w
         raise InputError("k, n", (k, n), "0 <= k <= n and n >= 1")
     alpha = 1.0 - confidence
     if method == "wilson":
-        z = stats.norm.ppf(1.0 - alpha / 2)
+        z = float(ndtri(1.0 - alpha / 2))
         p = kk / nn
         den = 1.0 + z * z / nn
         centre = (p + z * z / (2 * nn)) / den
