@@ -1155,7 +1155,10 @@ def peak_comfort_table(result, column: str = "transient", limit_in_s2: float = C
     -------
     pandas.DataFrame
         Columns ``location``, ``acceleration_m_s2``, ``acceleration_in_s2`` (signed
-        peaks), ``x_over_Lb`` (where the peak occurs), ``band``, ``exceeds_limit``.
+        peaks), ``front_axle_x_over_Lb_at_peak`` (the front axle's position over the bridge
+        length when the peak occurs, not the location's position), ``band``, ``exceeds_limit``.
+        A crossing that failed has NaN peaks, no band (None) and ``exceeds_limit`` missing
+        (``pd.NA`` in a nullable boolean column): "not known", never "does not exceed".
     """
     import pandas as pd
 
@@ -1167,13 +1170,20 @@ def peak_comfort_table(result, column: str = "transient", limit_in_s2: float = C
     rows = []
     for loc in result.locations("acceleration"):
         v, x = result.peak("acceleration", loc)
-        rows.append({"location": loc, "acceleration_m_s2": v, "acceleration_in_s2": v / IN, "x_over_Lb": x})
+        rows.append(
+            {
+                "location": loc,
+                "acceleration_m_s2": v,
+                "acceleration_in_s2": v / IN,
+                "front_axle_x_over_Lb_at_peak": x,
+            }
+        )
     df = pd.DataFrame(rows)
     a = df["acceleration_m_s2"].to_numpy(dtype=float)
-    ok = np.isfinite(a)
-    band = np.full(a.shape, "", dtype=object)
+    ok = np.isfinite(a) & bool(getattr(result, "success", True))
+    band = np.full(a.shape, None, dtype=object)
     band[ok] = wright_walker_bands(a[ok], column, "m_s2")
-    exc = np.zeros(a.shape, dtype=bool)
+    exc = pd.array([pd.NA] * a.size, dtype="boolean")
     exc[ok] = exceeds_comfort_limit(a[ok], lim)
     df["band"] = band
     df["exceeds_limit"] = exc

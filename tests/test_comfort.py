@@ -323,9 +323,38 @@ def test_peak_comfort_table():
     assert df["acceleration_in_s2"].iloc[1] == pytest.approx(-3.0 / IN, rel=1e-4)
     assert df["band"].tolist() == ["Unpleasant to few", "Unpleasant to some"]  # 78.7, 118.1 in/s^2
     assert df["exceeds_limit"].tolist() == [False, True]
-    assert df["x_over_Lb"].iloc[1] == pytest.approx(0.5, abs=1e-3)
+    assert df["front_axle_x_over_Lb_at_peak"].iloc[1] == pytest.approx(0.5, abs=1e-3)
     with pytest.raises(InputError, match="'limit_in_s2'"):
         cf.peak_comfort_table(_result(), limit_in_s2=0)
+
+
+def test_peak_comfort_table_of_a_failed_crossing_says_not_known():
+    from bridgevib.results import Result
+
+    r = _result()
+    nan = np.full_like(r.histories["acceleration"][1], np.nan)
+    failed = Result(
+        engine="plate",
+        time_s=r.time_s,
+        x_over_Lb=r.time_s / 3.0,
+        histories={"acceleration": (("beam 1", "beam 2"), nan)},
+        status=1,
+        message="did not converge",
+    )
+    df = cf.peak_comfort_table(failed)
+    assert df["acceleration_in_s2"].isna().all()
+    assert df["exceeds_limit"].isna().all() and df["band"].isna().all()  # not "False": not known
+    # a failed result whose values are finite (up to the failure) gets no verdict either
+    half = r.histories["acceleration"][1].copy()
+    part = Result(
+        engine="plate",
+        time_s=r.time_s,
+        x_over_Lb=r.time_s / 3.0,
+        histories={"acceleration": (("beam 1", "beam 2"), half)},
+        status=1,
+        message="did not converge",
+    )
+    assert cf.peak_comfort_table(part)["exceeds_limit"].isna().all()
 
 
 def test_iso2631_from_result():
