@@ -93,7 +93,14 @@ def _param_key(k: str) -> str | None:
 
 def _axis_key(path: str) -> str:
     """Column of an axis value: the dotted path with underscores (``vehicle.speed_mph`` ->
-    ``vehicle_speed_mph``), the engines' own naming of their parameters."""
+    ``vehicle_speed_mph``), the engines' own naming of their parameters; an entry of
+    ``[[vehicles]]`` by its vehicle's number, from 1 (``vehicles.1.entry_time_s`` ->
+    ``vehicle_2_entry_time_s``), as the continuous engine names its parameters."""
+    head, _, rest = path.partition(".")
+    if head == "vehicles":
+        i, _, tail = rest.partition(".")
+        if i.isdigit() and tail:
+            path = f"vehicle_{int(i) + 1}.{tail}"
     return _param_key(path.replace(".", "_")) or "input_engine"
 
 

@@ -17,16 +17,29 @@ import numpy as np
 from .._memo import Memo
 from ..errors import InputError
 from ..results import Result
-from ..schema import Key, Table, Values, Where, finite, nonnegative, positive, translated, typed_parameters, within
+from ..schema import (
+    CaseError,
+    Key,
+    Table,
+    Values,
+    Where,
+    finite,
+    nonnegative,
+    positive,
+    translated,
+    typed_parameters,
+    within,
+)
 from ..sections import STEEL_MODULUS_PA
 from ..stepping import TimeSteps
 from ..surface import SURFACE_TABLE, SurfaceProfile, surface_from_values
 from ..units import FT, IN, KIP, MPH, G
 from .beam import BEAM_PRESETS, ContinuousBeam, beam_preset, bpr_section_properties, shared_beam
-from .initial import InitialConditions
+from .initial import SMOOTH, InitialConditions
 from .model import ModelOptions
 from .simulate import OutputRequest, check_crossing, simulate_continuous
 from .solver import SolverSettings
+from .traffic import DIRECTIONS, Traffic, check_vehicle_tables, traffic_from_entries
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 
 __all__ = ["ContinuousCase", "build", "TABLES"]
@@ -336,8 +349,42 @@ OUTPUT = Table(
     doc="What is reported beyond the nodes, supports and axles.",
 )
 
+ENTRY_KEYS = (
+    Key(
+        "entry_time",
+        "when the vehicle's front axle reaches its entry end (the crossing starts at the first entry)",
+        dimension="time",
+        check=nonnegative(),
+        default="0",
+        field="VehicleEntry.entry_time_s",
+        symbol="t_entry",
+    ),
+    Key(
+        "direction",
+        "'forward' enters at the left end (x = 0) and moves right; 'backward' enters at the right end",
+        type="text",
+        choices=DIRECTIONS,
+        default="forward",
+        field="VehicleEntry.direction",
+    ),
+)
+
+#: ``[[vehicles]]``: several vehicles at once, in place of ``[vehicle]`` (the documented keys:
+#: an entry takes every key of [vehicle] too, and ``initial = {...}`` with the keys of [initial]).
+VEHICLES = Table(
+    "vehicles",
+    ENTRY_KEYS,
+    doc="Several vehicles at once, in place of [vehicle] (an array of tables, `[[vehicles]]`): each entry "
+    "takes every key of [vehicle], the keys below, and an optional `initial = {...}` with the keys of "
+    "[initial] (that vehicle's state at the start of the crossing).  Vehicles in one direction must never "
+    "overlap.  Labels count vehicles from 1 (`vehicle 2 axle 1`); the array, and grid paths such as "
+    "`vehicles.1.entry_time_s`, count from 0.",
+)
+_ENTRY = Table("vehicles", VEHICLE.keys + ENTRY_KEYS, doc=VEHICLES.doc)
+_VEHICLE_KEY_NAMES = frozenset(k.name for k in VEHICLE.keys)
+
 #: The continuous engine's case tables, in their order in a case file.
-TABLES = (BRIDGE, VEHICLE, SURFACE_TABLE, INITIAL, SOLVER, MODEL, OUTPUT)
+TABLES = (BRIDGE, VEHICLE, VEHICLES, SURFACE_TABLE, INITIAL, SOLVER, MODEL, OUTPUT)
 TABLE_NAMES = tuple(t.name for t in TABLES)
 
 
@@ -348,7 +395,8 @@ class ContinuousCase:
 
     ``steps`` holds the time steps that :func:`~bridgevib.continuous.check_crossing` decided
     (the stability bound), so that :meth:`run` does not check again; ``given`` holds every
-    key as the user typed it (:meth:`parameters` reports them exactly)."""
+    key as the user typed it (:meth:`parameters` reports them exactly).  A case of
+    ``[[vehicles]]`` holds them in ``traffic``; ``vehicle`` and ``initial`` are then vehicle 1's."""
 
     beam: ContinuousBeam
     vehicle: Vehicle
@@ -361,13 +409,18 @@ class ContinuousCase:
     units: str = "us"
     given: tuple = ()
     engine: str = "continuous"
+    traffic: Traffic | None = None
 
     def run(self, raise_on_failure: bool = True) -> Result:
+        if self.traffic is not None:
+            load, initial = self.traffic, SMOOTH
+        else:
+            load, initial = self.vehicle, self.initial
         return simulate_continuous(
             self.beam,
-            self.vehicle,
+            load,
             self.surface,
-            self.initial,
+            initial,
             self.solver,
             self.output,
             self.model,
@@ -377,8 +430,12 @@ class ContinuousCase:
 
     def parameters(self) -> dict:
         """Flat canonical inputs, every key with its unit: the model's values in SI, and every
-        key of the case file exactly as typed (``<table>_<key>``: ``vehicle_speed_mph = 60``)."""
-        b, v = self.beam, self.vehicle
+        key of the case file exactly as typed (``<table>_<key>``: ``vehicle_speed_mph = 60``).
+
+        With ``[[vehicles]]``: ``n_vehicles``, and each vehicle's under ``vehicle_<k>_`` (k from 1,
+        as in the labels: ``vehicle_2_speed_mph``, ``vehicle_2_entry_time_s``, ``vehicle_2_initial_C``)."""
+        b = self.beam
+        bridge_weight = b.mass_per_length_kg_m * G * b.length_m
         p: dict[str, Any] = {
             "engine": "continuous",
             "bridge_name": b.name,
@@ -389,40 +446,71 @@ class ContinuousCase:
             "bridge_panels": ",".join(str(n) for n in b.panels_per_span),
             "bridge_EI_N_m2": b.EI_N_m2,
             "bridge_mass_per_length_kg_m": b.mass_per_length_kg_m,
-            "bridge_weight_N": b.mass_per_length_kg_m * G * b.length_m,
+            "bridge_weight_N": bridge_weight,
             "bridge_damping_ratio": b.damping_ratio,
             "bridge_fundamental_frequency_hz": b.fundamental_frequency_hz,
-            "vehicle_name": v.name,
-            "vehicle_n_axles": v.n_axles,
-            "vehicle_weight_N": v.weight_N,
-            "vehicle_speed_m_s": v.speed_m_s,
-            "vehicle_speed_mph": v.speed_m_s / MPH,
-            "vehicle_axle_spacings_m": ",".join(f"{s:.6g}" for s in v.axle_spacings_m),
-            "vehicle_tire_frequencies_hz": ",".join(f"{f:.6g}" for f in v.tire_frequencies_hz),
-            "vehicle_series_frequencies_hz": ",".join(f"{f:.6g}" for f in v.series_frequencies_hz),
-            "vehicle_interleaf_friction": ",".join(f"{f:.6g}" for f in v.interleaf_friction),
-            "weight_ratio": v.weight_N / (b.mass_per_length_kg_m * G * b.length_m),
         }
+        if self.traffic is None:
+            p.update(_vehicle_parameters("vehicle_", self.vehicle))
+            p["weight_ratio"] = self.vehicle.weight_N / bridge_weight
+        else:
+            p["n_vehicles"] = self.traffic.n_vehicles
+            for k, e in enumerate(self.traffic.entries):
+                pre = f"vehicle_{k + 1}_"
+                p.update(_vehicle_parameters(pre, e.vehicle))
+                p[pre + "entry_time_s"] = e.entry_time_s
+                p[pre + "direction"] = e.direction
+                p[pre + "weight_ratio"] = e.vehicle.weight_N / bridge_weight
+                p.update(_initial_parameters(pre + "initial_", e.initial, e.vehicle))
+                p[pre + "speed_parameter_alpha"] = _alpha(e.vehicle, b)
         sd = self.surface.to_dict()
         p["surface_type"] = sd.pop("type")
         for k, val in sd.items():
             p[f"surface_{k}"] = val if not isinstance(val, list) else ",".join(f"{x:.6g}" for x in val)
         if p["surface_type"] == "half_sine":
             p["surface_amplitude_in"] = round(sd["amplitude_m"] / IN, 12)
-        C, th, mu0 = self.initial.per_axle(v.n_axles)
-        p["initial_C"] = ",".join(f"{c:g}" for c in C)
-        p["initial_theta_deg"] = ",".join(f"{np.rad2deg(t):g}" for t in th)
-        p["initial_friction_ratio"] = ",".join(f"{m:g}" for m in mu0)
+        if self.traffic is None:
+            p.update(_initial_parameters("initial_", self.initial, self.vehicle))
         p["solver_n_steps"] = self.solver.n_steps
         p["solver_tolerance"] = self.solver.tolerance
         p["solver_max_iterations"] = self.solver.max_iterations
         p["solver_auto_steps"] = self.solver.auto_steps
         p["solver_step_solution"] = self.solver.step_solution
         p["model_axles_feel_nodal_deflections"] = self.model.axles_feel_nodal_deflections
-        # speed parameter of Chapter VI: alpha = v T_b / 2L, L = longest span
-        p["speed_parameter_alpha"] = v.speed_m_s / b.fundamental_frequency_hz / (2 * max(b.span_lengths_m))
+        if self.traffic is None:
+            # speed parameter of Chapter VI: alpha = v T_b / 2L, L = longest span
+            p["speed_parameter_alpha"] = _alpha(self.vehicle, b)
         p.update(typed_parameters(self.given))
         return p
+
+
+def _vehicle_parameters(pre: str, v: Vehicle) -> dict:
+    return {
+        pre + "name": v.name,
+        pre + "n_axles": v.n_axles,
+        pre + "weight_N": v.weight_N,
+        pre + "speed_m_s": v.speed_m_s,
+        pre + "speed_mph": v.speed_m_s / MPH,
+        pre + "axle_spacings_m": ",".join(f"{s:.6g}" for s in v.axle_spacings_m),
+        pre + "tire_frequencies_hz": ",".join(f"{f:.6g}" for f in v.tire_frequencies_hz),
+        pre + "series_frequencies_hz": ",".join(f"{f:.6g}" for f in v.series_frequencies_hz),
+        pre + "interleaf_friction": ",".join(f"{f:.6g}" for f in v.interleaf_friction),
+    }
+
+
+def _initial_parameters(pre: str, initial: InitialConditions, v: Vehicle) -> dict:
+    C, th, mu0 = initial.per_axle(v.n_axles)
+    return {
+        pre + "C": ",".join(f"{c:g}" for c in C),
+        pre + "theta_deg": ",".join(f"{np.rad2deg(t):g}" for t in th),
+        # the single vehicle's column is "initial_friction_ratio" (not initial_initial_...)
+        pre.removesuffix("initial_") + "initial_friction_ratio": ",".join(f"{m:g}" for m in mu0),
+    }
+
+
+def _alpha(v: Vehicle, b: ContinuousBeam) -> float:
+    """The speed parameter of Chapter VI: alpha = v T_b / 2L, L the longest span."""
+    return v.speed_m_s / b.fundamental_frequency_hz / (2 * max(b.span_lengths_m))
 
 
 # ----------------------------------------------------------------------- building
@@ -572,15 +660,32 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
     Raises
     ------
     CaseError
-        A bad key or value, named as typed: file, table, key, list index and value.
+        A bad key or value, named as typed: file, table, key, list index and value (for an
+        entry of ``[[vehicles]]`` the table is ``vehicles.<i>``, its position from 0).
     """
     where = where or Where()
-    raws = {t.name: _dict_of(d, t.name, where) for t in TABLES}
-    vals = {t.name: t.parse(raws[t.name], where.at(t.name)) for t in TABLES}
+    try:
+        several = check_vehicle_tables(d) == "vehicles"
+    except InputError as e:
+        raise CaseError(where.file, None, e.parameter, e.value, e.allowed) from None
+    if several and "initial" in d:
+        where.fail(
+            "initial",
+            d["initial"],
+            "omitted with [[vehicles]] (each entry takes its own initial = {...})",
+        )
+    tables = [t for t in TABLES if t is not VEHICLES and not (several and t.name in ("vehicle", "initial"))]
+    raws = {t.name: _dict_of(d, t.name, where) for t in tables}
+    vals = {t.name: t.parse(raws[t.name], where.at(t.name)) for t in tables}
     beam = _memo("beam", raws["bridge"], compute=lambda: _beam(vals["bridge"]))
-    vehicle = _memo("vehicle", raws["vehicle"], beam, compute=lambda: _vehicle(vals["vehicle"], beam))
+    traffic = None
+    if several:
+        traffic, given_vehicles = _traffic(d["vehicles"], beam, where)
+        vehicle, initial = traffic.entries[0].vehicle, traffic.entries[0].initial
+    else:
+        vehicle = _memo("vehicle", raws["vehicle"], beam, compute=lambda: _vehicle(vals["vehicle"], beam))
+        initial = _memo("initial", raws["initial"], vehicle, compute=lambda: _initial(vals["initial"], vehicle))
     surface = _memo("surface", raws["surface"], compute=lambda: surface_from_values(vals["surface"]))
-    initial = _memo("initial", raws["initial"], vehicle, compute=lambda: _initial(vals["initial"], vehicle))
     sv = vals["solver"]
     solver = translated(sv, SolverSettings, **{k: sv.typed(k) for k in sv})
     model = translated(vals["model"], ModelOptions, **{k: vals["model"].typed(k) for k in vals["model"]})
@@ -588,10 +693,71 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
     output = translated(ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", ())))
     units = ov.typed("units", "us")
     try:
-        steps = check_crossing(beam, vehicle, solver, model)
+        steps = check_crossing(beam, traffic if several else vehicle, solver, model)
     except InputError as e:
+        if several and e.where is not None and _entry_index(e.where) is not None:
+            raise given_vehicles[_entry_index(e.where)].translate(e) from None
         if e.parameter == "axles_feel_nodal_deflections":
             raise vals["model"].translate(e) from None
         raise vals["solver"].translate(e) from None
-    given = tuple((name, dict(v)) for name, v in vals.items() if len(v))
-    return ContinuousCase(beam, vehicle, surface, initial, solver, output, model, steps, units, given)
+    given = []
+    for name, v in vals.items():
+        if several and name == "surface":  # the vehicles' keys where [vehicle]'s would be
+            for k, gv in enumerate(given_vehicles):
+                given.append((f"vehicle_{k + 1}", {n: g for n, g in gv.items()}))
+                if len(gv.initial):
+                    given.append((f"vehicle_{k + 1}_initial", dict(gv.initial)))
+        if len(v):
+            given.append((name, dict(v)))
+    return ContinuousCase(
+        beam, vehicle, surface, initial, solver, output, model, steps, units, tuple(given), traffic=traffic
+    )
+
+
+class _EntryValues(Values):
+    """The parsed keys of one entry of ``[[vehicles]]`` (table ``vehicles.<i>``), with its
+    ``initial`` table's."""
+
+    initial: Values
+
+
+def _entry_index(where: str) -> int | None:
+    """The position in [[vehicles]] of an error's ``where`` ("vehicle 2 (vehicles.1)")."""
+    head, _, tail = str(where).partition("(vehicles.")
+    idx = tail.rstrip(")")
+    return int(idx) if head.startswith("vehicle ") and idx.isdigit() else None
+
+
+def _traffic(entries: list, beam: ContinuousBeam, where: Where) -> tuple[Traffic, list]:
+    """The Traffic of ``[[vehicles]]``: each entry's vehicle built by the [vehicle] builder, its
+    initial conditions by the [initial] builder, then :func:`traffic_from_entries` (directions,
+    entry times, initial lists against the axle counts; overlaps are checked with the crossing)."""
+    vehicles, keys, parsed = [], [], []
+    for i, raw in enumerate(entries):
+        at = where.at(f"vehicles.{i}")
+        if not isinstance(raw, dict):
+            at.fail(None, raw, "a table of [vehicle] keys, entry_time_s, direction and initial = {...}")
+        raw = dict(raw)
+        ini_raw = raw.pop("initial", {})
+        if not isinstance(ini_raw, dict):
+            at.fail("initial", ini_raw, "a table of " + ", ".join(k.name for k in INITIAL.keys))
+        v = _ENTRY.parse(raw, at)
+        vv = Values(VEHICLE, at, {n: g for n, g in v.items() if n in _VEHICLE_KEY_NAMES})
+        veh_raw = {k: x for k, x in raw.items() if not any(e.match(str(k)) is not None for e in ENTRY_KEYS)}
+        vehicle = _memo("vehicle", veh_raw, beam, compute=lambda vv=vv: _vehicle(vv, beam))
+        iv = INITIAL.parse(ini_raw, where.at(f"vehicles.{i}.initial"))
+        initial = _memo("initial", ini_raw, vehicle, compute=lambda iv=iv, vehicle=vehicle: _initial(iv, vehicle))
+        ev = _EntryValues(_ENTRY, at, dict(v.items()))
+        ev.initial = iv
+        vehicles.append(vehicle)
+        keys.append({"entry_time_s": v.si("entry_time", 0.0), "direction": v.typed("direction", "forward")})
+        keys[-1]["initial"] = initial
+        parsed.append(ev)
+    try:
+        traffic = traffic_from_entries(vehicles, keys)
+    except InputError as e:
+        k = _entry_index(e.where) if e.where is not None else None
+        if k is None:
+            raise CaseError(where.file, "vehicles", e.parameter, e.value, e.allowed) from None
+        raise parsed[k].translate(e) from None
+    return traffic, parsed
