@@ -9,6 +9,10 @@ largest |acceleration| at the midspans of the three spans (nodes 2, 5 and 8) ove
 crossing; the centre span's (node 5) is given too.
 
 Run: ``python benchmarks/meeting_and_platoons_study.py [--csv out.csv]``.
+
+The same study ships as a grid, ``sweeps/grids/meeting_and_platoons.toml``; ``--sweep DIR``
+summarises its dataset (``sweep run grids/meeting_and_platoons.toml --out DIR``) the same way,
+from the sweep's rows (the midspans by ``location_label``).
 """
 
 from __future__ import annotations
@@ -116,7 +120,55 @@ def main(csv: str | None = None) -> pd.DataFrame:
     return df
 
 
+MIDSPAN_LABELS = ("span 1 midspan", "span 2 midspan", "span 3 midspan")
+
+
+def summarise_sweep(out_dir: str) -> pd.DataFrame:
+    """Per case of the shipped grid's dataset: the worst midspan |acceleration| (in/s^2), over
+    one truck's on the same surface, with the meeting point or the headway; prints the worst and
+    the least of each study and surface."""
+    from bridgevib.io import read_parquet
+
+    df = read_parquet(f"{out_dir}/results.parquet")
+    if (df.status != "ok").any():
+        raise SystemExit(f"{(df.status != 'ok').sum()} rows of failed cases in {out_dir}")
+    mid = df[df.location_label.isin(MIDSPAN_LABELS)].copy()
+    mid["abs_in_s2"] = mid.acceleration_in_s2.abs()
+    worst = mid.loc[mid.groupby("case_id").abs_in_s2.idxmax()].set_index("case_id")
+    L = worst.bridge_length_m
+    v = worst.vehicle_1_speed_m_s
+    # front axles meet at x_m = L/2 + v (t_backward - t_forward) / 2 (vehicle 1 forward, 2 backward)
+    worst["meeting_x_over_Lb"] = np.where(
+        worst.study == "meeting",
+        0.5 + v * (worst.vehicle_2_entry_time_s - worst.vehicle_1_entry_time_s) / (2 * L),
+        np.nan,
+    )
+    worst["headway_s"] = np.where(worst.study.str.startswith("platoon"), worst.vehicle_2_entry_time_s, np.nan)
+    one = worst[worst.study == "one truck"].set_index("surface_type").abs_in_s2
+    worst["over_one_truck"] = worst.abs_in_s2 / worst.surface_type.map(one)
+    for surface in ("level", "half_sine"):
+        print(f"\n== {surface}: one truck, worst midspan acceleration {one[surface]:.2f} in/s^2")
+        for study, key in (
+            ("meeting", "meeting_x_over_Lb"),
+            ("platoon of 2", "headway_s"),
+            ("platoon of 3", "headway_s"),
+        ):
+            s = worst[(worst.study == study) & (worst.surface_type == surface)]
+            w, lo = s.loc[s.over_one_truck.idxmax()], s.loc[s.over_one_truck.idxmin()]
+            print(
+                f"{study:>13}: worst {w.abs_in_s2:.2f} in/s^2 = {w.over_one_truck:.2f} x one truck at {key} = "
+                f"{w[key]:.3f} ({w.location_label}); least {lo.over_one_truck:.2f} x at {key} = {lo[key]:.3f}; "
+                f"{len(s)} cases"
+            )
+    return worst
+
+
 if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--csv", help="write every case's peaks to this CSV file")
-    main(p.parse_args().csv)
+    p.add_argument("--sweep", help="summarise the dataset of sweeps/grids/meeting_and_platoons.toml in this folder")
+    a = p.parse_args()
+    if a.sweep:
+        summarise_sweep(a.sweep)
+    else:
+        main(a.csv)

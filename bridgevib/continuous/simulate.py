@@ -524,7 +524,10 @@ def simulate_continuous(
     if STEP_KERNEL_REPEATS != 1:
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
     where = beam.location_info(output.sections_x_over_Lb)
-    where.update({lab: {"location_label": f"{lab} of the vehicle (moves with it)"} for lab in axle_lab})
+    if traffic.n_vehicles == 1:
+        where.update({lab: {"location_label": f"{lab} of the vehicle (moves with it)"} for lab in axle_lab})
+    else:
+        where.update({lab: {"location_label": f"{lab} (moves with vehicle {lab.split()[1]})"} for lab in axle_lab})
     return Result(
         "continuous",
         t,
