@@ -390,9 +390,22 @@ class Result:
         for c in ("location_eta", "location_y_ft" if units == "us" else "location_y_m"):
             if c in pk and pk[c].notna().any():
                 show.append(c)
-        show += [col, f"{quantity}_front_axle_x_over_Lb_at_peak", f"{quantity}_time_s_at_peak"]
+        front = f"{quantity}_front_axle_x_over_Lb_at_peak"
+        others = [
+            c
+            for c in pk.columns
+            if c.startswith(f"{quantity}_vehicle_") and c.endswith("_front_axle_x_over_Lb_at_peak")
+        ]
+        show += [col, front, *others, f"{quantity}_time_s_at_peak"]
+        fronts = {front: "front axle x/L_b at peak"}
+        if others:  # several vehicles: each one's front axle at the peak
+            fronts = {front: "vehicle 1 front axle x/L_b at peak"}
+            for c in others:  # <quantity>_vehicle_<k>_front_axle_x_over_Lb_at_peak
+                k = c[len(quantity) + len("_vehicle_") :].split("_", 1)[0]
+                fronts[c] = f"vehicle {k} front axle x/L_b at peak"
         t = pk[show].rename(
             columns={
+                **fronts,
                 "location_label": "where",
                 "location_x_ft": "x (ft)",
                 "location_x_m": "x (m)",
@@ -400,14 +413,13 @@ class Result:
                 "location_eta": "eta = y/b",
                 "location_y_ft": "y (ft)",
                 "location_y_m": "y (m)",
-                f"{quantity}_front_axle_x_over_Lb_at_peak": "front axle x/L_b at peak",
                 f"{quantity}_time_s_at_peak": "time at peak (s)",
             }
         )
         cells, left = {}, set()
         for c in t.columns:
             if t[c].dtype.kind == "f":
-                spec = ".3f" if c in ("x/L_b", "front axle x/L_b at peak") else ".4g"
+                spec = ".3f" if c == "x/L_b" or c.endswith("front axle x/L_b at peak") else ".4g"
                 cells[c] = ["" if pd.isna(v) else format(v, spec) for v in t[c]]
             else:
                 cells[c] = ["" if v is None or (isinstance(v, float) and np.isnan(v)) else str(v) for v in t[c]]

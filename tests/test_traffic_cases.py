@@ -80,6 +80,9 @@ def test_two_vehicle_case_file_is_the_python_api_bit_for_bit(tmp_path):
     assert pk.loc["node 5", "acceleration_front_axle_x_over_Lb_at_peak"] == pytest.approx(t1.speed_m_s * t / L)
     x2 = (L - t2.speed_m_s * (t - 0.4)) / L
     assert pk.loc["node 5", "acceleration_vehicle_2_front_axle_x_over_Lb_at_peak"] == pytest.approx(x2, abs=1e-12)
+    table = r.peak_table("acceleration")
+    assert "vehicle 1 front axle x/L_b at peak  vehicle 2 front axle x/L_b at peak" in table
+    assert f"{pk.loc['node 5', 'acceleration_vehicle_2_front_axle_x_over_Lb_at_peak']:.3f}" in table
     a5 = r.history("acceleration", "node 5")
     assert abs(pk.loc["node 5", "acceleration_m_s2"]) == np.abs(a5).max()
     # parameters: per vehicle, numbered from 1, as typed
