@@ -223,3 +223,14 @@ def test_shipped_meeting_and_platoons_grid_plans():
     for n in (2, 3):
         assert sorted(set(heads[n])) == pytest.approx(np.round(np.arange(0.5, 4.0001, 0.05), 2))
         assert len(heads[n]) == 2 * 71  # level and rough
+
+
+def test_installed_two_trucks_example_builds():
+    from bridgevib.examples import resolve_case_file
+
+    case = build_case(load_case(resolve_case_file("two_trucks_meeting")))
+    entries = case.traffic.entries
+    assert [e.direction for e in entries] == ["forward", "backward"]
+    L, v = case.beam.length_m, entries[0].speed_m_s
+    # the front axles meet at x/L_b = 0.265, the worst meeting point of the shipped grid on this road
+    assert 0.5 + v * (entries[1].entry_time_s - entries[0].entry_time_s) / (2 * L) == pytest.approx(0.265, abs=1e-9)
