@@ -3,7 +3,17 @@
 A profile gives the deviation of the riding surface from the horizontal line
 through the first abutment, **positive upward** (the report's d_P, Fig. 2.12),
 as a function of the distance x (m) from the first abutment.  Off the bridge
-(x < 0 or x > L_b) the approach is level: every profile is zero there.
+(x < 0 or x > L_b) the approach is level: every profile is zero there, except a
+measured profile whose table extends off the bridge.
+
+An **approach** (:class:`WithApproach`, ``[surface] approach_m``) is a stretch of the
+same road before the bridge, -a <= x < 0, that the vehicle crosses on rigid ground
+before it enters (docs/continuous_model.md, "The approach").  What the road is there
+(:meth:`SurfaceProfile.approach_elevation`): level for the level and half-sine
+profiles (the report's waves lie on the spans only); the table for a measured profile
+(which must cover the approach); the same random process continued for an ISO 8608
+profile (the same sum of cosines minus the same line through the abutments), held level
+at its value at x = -a behind the approach's start.
 
 Profiles are frozen dataclasses; :meth:`elevation` and :meth:`curvature`
 (d^2 d / dx^2, 1/m) are vectorised.  The engines sample them at the axle or
@@ -46,6 +56,8 @@ __all__ = [
     "surface_from_dict",
     "surface_from_values",
     "SURFACE_TABLE",
+    "WithApproach",
+    "approach_of",
 ]
 
 #: ISO 8608 classes: geometric mean of Gd(n0) in m^3 (n0 = 0.1 cycle/m)
@@ -64,6 +76,17 @@ class SurfaceProfile:
     def bind(self, span_lengths_m: Sequence[float]) -> SurfaceProfile:
         """Return the profile fitted to a bridge of these spans (default: itself)."""
         return self
+
+    def approach_elevation(self, x) -> np.ndarray:
+        """The road before the bridge (x < 0) when an approach is given, m, up (default level)."""
+        return np.zeros_like(np.asarray(x, dtype=float))
+
+    def approach_slope(self, x) -> np.ndarray:
+        """d/dx of :meth:`approach_elevation` (x < 0)."""
+        return np.zeros_like(np.asarray(x, dtype=float))
+
+    def check_approach(self, approach_m: float) -> None:
+        """Raise :class:`InputError` when this profile cannot have an approach this long."""
 
     def to_dict(self) -> dict:  # pragma: no cover - interface
         raise NotImplementedError
@@ -222,6 +245,8 @@ class MeasuredProfile(SurfaceProfile):
         B = (xq - x[k]) / h
         if deriv == 0:
             v = A * y[k] + B * y[k + 1] + ((A**3 - A) * M[k] + (B**3 - B) * M[k + 1]) * h**2 / 6.0
+        elif deriv == 1:
+            v = (y[k + 1] - y[k]) / h - ((3.0 * A**2 - 1.0) * M[k] - (3.0 * B**2 - 1.0) * M[k + 1]) * h / 6.0
         else:
             v = A * M[k] + B * M[k + 1]
         inside = (xq >= x[0]) & (xq <= x[-1])
@@ -232,6 +257,21 @@ class MeasuredProfile(SurfaceProfile):
 
     def curvature(self, x):
         return self._eval(x, 2)
+
+    def approach_elevation(self, x):
+        return self._eval(x, 0)
+
+    def approach_slope(self, x):
+        return self._eval(x, 1)
+
+    def check_approach(self, approach_m):
+        if approach_m > 0 and self.stations_m[0] > -approach_m:
+            raise InputError(
+                "approach_m",
+                approach_m,
+                f"<= {-self.stations_m[0]:g} m: a measured profile must cover its approach (its first station "
+                f"is at {self.stations_m[0]:g} m; give stations before the bridge, at negative x)",
+            )
 
     def to_dict(self):
         return {"type": "measured", "stations_m": list(self.stations_m), "elevations_m": list(self.elevations_m)}
@@ -306,6 +346,8 @@ class ISO8608Profile(SurfaceProfile):
         arg = 2.0 * np.pi * np.multiply.outer(np.asarray(x, dtype=float), n) + phase
         if deriv == 0:
             return (amp * np.cos(arg)).sum(axis=-1)
+        if deriv == 1:
+            return (-(2.0 * np.pi * n) * amp * np.sin(arg)).sum(axis=-1)
         return (-((2.0 * np.pi * n) ** 2) * amp * np.cos(arg)).sum(axis=-1)
 
     def elevation(self, x):
@@ -323,6 +365,22 @@ class ISO8608Profile(SurfaceProfile):
         x = np.asarray(x, dtype=float)
         return np.where((x >= 0) & (x <= self.length_m), self._raw(x, 2), 0.0)
 
+    def approach_elevation(self, x):
+        """The same sum of cosines minus the same line through the abutments, continued to x < 0."""
+        if self.length_m <= 0:
+            raise InputError("length_m", self.length_m, "> 0 (call bind() with the bridge's spans)")
+        x = np.asarray(x, dtype=float)
+        L = self.length_m
+        r0, r1 = self._raw(np.array([0.0, L]))
+        return self._raw(x) - (r0 + (r1 - r0) * x / L)
+
+    def approach_slope(self, x):
+        if self.length_m <= 0:
+            raise InputError("length_m", self.length_m, "> 0 (call bind() with the bridge's spans)")
+        L = self.length_m
+        r0, r1 = self._raw(np.array([0.0, L]))
+        return self._raw(np.asarray(x, dtype=float), 1) - (r1 - r0) / L
+
     def to_dict(self):
         d = {
             "type": "iso8608",
@@ -338,6 +396,64 @@ class ISO8608Profile(SurfaceProfile):
         return d
 
 
+@dataclass(frozen=True)
+class WithApproach(SurfaceProfile):
+    """A profile with an approach: ``approach_m`` of the same road before the bridge.
+
+    On and after the bridge (x >= 0) it is ``profile``, value for value.  Before it
+    (-a <= x < 0) it is ``profile.approach_elevation`` (see the module docstring), and behind
+    the approach's start (x < -a, where the rear axles of a long vehicle stand at the start)
+    it is held level at its value at x = -a.  The vehicle starts with its front axle at
+    x = -a (:func:`bridgevib.plate.simulate_plate`, :func:`bridgevib.continuous.simulate_continuous`).
+    ``approach_m = 0`` is the profile itself: the same results as no approach.
+
+    :meth:`curvature` is the profile's (the plate engine's unsprung masses use it on the
+    bridge only).
+    """
+
+    profile: SurfaceProfile
+    approach_m: float = 0.0
+
+    def __post_init__(self):
+        if not isinstance(self.profile, SurfaceProfile) or isinstance(self.profile, WithApproach):
+            raise InputError("profile", self.profile, "a surface profile (without an approach)")
+        check_nonnegative("approach_m", self.approach_m)
+        object.__setattr__(self, "approach_m", float(self.approach_m))
+        self.profile.check_approach(self.approach_m)
+
+    def bind(self, span_lengths_m):
+        return WithApproach(self.profile.bind(span_lengths_m), self.approach_m)
+
+    def elevation(self, x):
+        x = np.asarray(x, dtype=float)
+        out = np.array(self.profile.elevation(x), dtype=float)
+        if self.approach_m > 0:
+            m = x < 0.0
+            if np.any(m):
+                out[m] = self.profile.approach_elevation(np.maximum(x[m], -self.approach_m))
+        return out
+
+    def approach_road(self, x):
+        """Elevation (m) and slope d/dx of the road at points before the bridge (x < 0)."""
+        x = np.asarray(x, dtype=float)
+        xa = np.maximum(x, -self.approach_m)
+        slope = np.where(x >= -self.approach_m, self.profile.approach_slope(xa), 0.0)
+        return self.profile.approach_elevation(xa), slope
+
+    def curvature(self, x):
+        return self.profile.curvature(x)
+
+    def to_dict(self):
+        d = self.profile.to_dict()
+        d["approach_m"] = self.approach_m
+        return d
+
+
+def approach_of(surface) -> float:
+    """The approach length (m) of a profile: ``approach_m`` of a :class:`WithApproach`, else 0."""
+    return surface.approach_m if isinstance(surface, WithApproach) else 0.0
+
+
 #: The ``[surface]`` table of a case file (both engines): ``type`` chooses the profile.
 SURFACE_TABLE = _schema.Table(
     "surface",
@@ -349,9 +465,20 @@ SURFACE_TABLE = _schema.Table(
             choices=("level", "half_sine", "measured", "iso8608"),
             default="level",
         ),
+        _schema.Key(
+            "approach",
+            "a stretch of the same road before the bridge, crossed on rigid ground so that the vehicle enters "
+            "oscillating (level for level and half-sine; a measured profile's stations must cover it; an ISO 8608 "
+            "profile continues); not with [initial] C",
+            dimension="length",
+            check=_schema.nonnegative(),
+            default="0",
+            field="WithApproach.approach_m",
+            symbol="a",
+        ),
     ),
     doc="The riding surface's deviation from the line through the abutments, positive upward "
-    "(the report's d_P), zero off the bridge.",
+    "(the report's d_P), zero off the bridge; with approach_<unit>, also on the approach before it.",
     by="type",
     variants={
         "level": (),
@@ -447,7 +574,15 @@ SURFACE_TABLE = _schema.Table(
 
 
 def surface_from_values(v: _schema.Values) -> SurfaceProfile:
-    """The profile of a parsed ``[surface]`` table (:data:`SURFACE_TABLE`)."""
+    """The profile of a parsed ``[surface]`` table (:data:`SURFACE_TABLE`); with
+    ``approach_<unit>``, a :class:`WithApproach`."""
+    profile = _profile_from_values(v)
+    if "approach" in v:
+        return _schema.translated(v, WithApproach, profile, v.si("approach"))
+    return profile
+
+
+def _profile_from_values(v: _schema.Values) -> SurfaceProfile:
     kind = v.variant
     if kind == "level":
         return LevelSurface()
@@ -457,7 +592,7 @@ def surface_from_values(v: _schema.Values) -> SurfaceProfile:
     if kind == "measured":
         st, el = v.require("stations"), v.require("elevations")
         return _schema.translated(v, MeasuredProfile, tuple(st), tuple(el))
-    kw = {name: v.typed(name) for name in v if name != "type"}
+    kw = {name: v.typed(name) for name in v if name not in ("type", "approach")}
     return _schema.translated(v, ISO8608Profile, **kw)
 
 

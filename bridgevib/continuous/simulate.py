@@ -27,7 +27,7 @@ from .._memo import Memo
 from ..errors import ConvergenceError, InputError
 from ..results import OutputRequest, Result
 from ..stepping import TimeSteps, decide_steps
-from ..surface import LevelSurface, SurfaceProfile
+from ..surface import LevelSurface, SurfaceProfile, approach_of
 from ..units import G
 from ._kernels import moment_distribution as _md
 from ._kernels import step as _cs
@@ -38,7 +38,16 @@ from .solver import SolverSettings
 from .traffic import MovingForces, Traffic, as_traffic
 from .vehicle import Vehicle
 
-__all__ = ["simulate_continuous", "prepare_crossing", "check_crossing", "Crossing", "OutputRequest", "MovingForces"]
+__all__ = [
+    "simulate_continuous",
+    "prepare_crossing",
+    "check_crossing",
+    "check_approach",
+    "approach_crossing",
+    "Crossing",
+    "OutputRequest",
+    "MovingForces",
+]
 
 
 _HIGHEST_FREQUENCY = Memo()
@@ -121,6 +130,133 @@ def check_crossing(
     return decide_steps(solver.n_steps, solver.auto_steps, T_total, T_min, _values_per_step(beam, traffic))
 
 
+def check_approach(surface: SurfaceProfile | None, vehicle, initial: InitialConditions = SMOOTH) -> float:
+    """The approach length of ``surface`` (m, 0 without one), checked against the vehicles and
+    the initial conditions, before any computing.
+
+    An approach (:class:`~bridgevib.surface.WithApproach`) is modelled for one vehicle entering
+    forward at x = 0 (a Vehicle, or a Traffic of one forward entry); eq. 4-2's initial
+    oscillation (C_i) is its alternative, so C_i must be 0 with it (the initial friction ratio
+    mu_i then applies at the approach's start).  Moving forces have no vehicle state: the
+    approach changes nothing for them.
+
+    Raises
+    ------
+    InputError
+        Named ``approach_m``, its value and what is allowed.
+    """
+    a = approach_of(surface) if surface is not None else 0.0
+    if a == 0:
+        return 0.0
+    traffic = as_traffic(vehicle, initial)
+    if traffic.n_vehicles != 1 or traffic.entries[0].direction != "forward":
+        raise InputError(
+            "approach_m", a, "0 with several vehicles or a backward one (the approach is modelled for one vehicle)"
+        )
+    e = traffic.entries[0]
+    if not traffic.rigid and any(c != 0 for c in e.initial.C):
+        raise InputError(
+            "approach_m",
+            a,
+            f"0 with [initial] C = {list(e.initial.C)} (eq. 4-2's initial oscillation is the alternative to an "
+            "approach: give one or the other)",
+        )
+    return a
+
+
+def approach_crossing(
+    vehicle: Vehicle,
+    surface: SurfaceProfile,
+    initial: InitialConditions = SMOOTH,
+    dt_s: float = 1e-3,
+    solver: SolverSettings | None = None,
+) -> dict:
+    """The vehicle alone on the rigid approach (docs/continuous_model.md, "The approach").
+
+    The front axle starts at x = -a (a the approach of ``surface``, a
+    :class:`~bridgevib.surface.WithApproach`), every axle in static equilibrium on the road
+    under it and moving with it (u_i = 0 and du_i/dt = 0: z_i = ds_i - d_P(x_i),
+    dz_i/dt = -v d_P'(x_i), with ds_i, and the friction force, from ``initial``'s mu_i; C_i
+    must be 0), and the vehicle rolls until its front axle is at x = 0.  The vehicle's
+    equations with the bridge held (no bridge coordinate) are integrated by the crossing's
+    scheme (the same kernel: ``solver.step_solution``'s) in the fewest equal steps no
+    longer than ``dt_s`` that end at x = 0.
+
+    Returns
+    -------
+    dict
+        ``z``, ``zd``, ``ds``, ``P`` (na,) the state at the front axle's entry; ``n_steps``,
+        ``dt_s``; ``time_s`` (S,) from the approach's start, ``axle_x_m`` (S, na), and the
+        histories ``Z``, ``ZD``, ``P``, ``DS`` (S, na).
+    """
+    solver = SolverSettings() if solver is None else solver
+    a = approach_of(surface)
+    if not a > 0:
+        raise InputError("approach_m", a, "> 0 for an approach crossing")
+    if any(c != 0 for c in initial.C):
+        raise InputError("C", list(initial.C), "0 with an approach")
+    v = vehicle.speed_m_s
+    T = a / v
+    n = max(1, int(np.ceil(T / dt_s * (1.0 - 1e-12))))
+    dt = T / n
+    front = np.minimum(-a + v * dt * np.arange(n + 1), 0.0)
+    front[0], front[-1] = -a, 0.0
+    axle_x = front[:, None] - vehicle.axle_offsets_m[None, :]
+    na = axle_x.shape[1]
+    S = n + 1
+    elev0, slope0 = surface.approach_road(axle_x[0])
+    z0, _, ds0, P0 = initial.vehicle_state(vehicle)
+    start = _cs.Start(np.zeros(0), np.zeros(0), z0 - elev0, -v * slope0, ds0, P0)
+    Bv = np.linalg.inv(vehicle.mass_coefficients) * G / vehicle.weight_N
+    axles = _cs.Axles(
+        Bv,
+        vehicle.static_axle_loads_N,
+        vehicle.tire_stiffness_N_m,
+        vehicle.suspension_stiffness_N_m,
+        vehicle.friction_limit_N,
+        False,
+    )
+    dprof = np.ascontiguousarray(surface.elevation(axle_x))
+    coupling = _cs.Coupling(np.zeros((S, 0, na)), np.zeros((S, na, 0)), np.zeros((S, na, na)), dprof)
+    stepping = _cs.Stepping(float(dt), float(solver.tolerance), int(solver.max_iterations))
+    out = _cs.AxleHistories(
+        Z=np.empty((S, na)),
+        ZD=np.empty((S, na)),
+        ZDD=np.empty((S, na)),
+        P=np.empty((S, na)),
+        DS=np.empty((S, na)),
+        iters=np.zeros(S, dtype=np.int64),
+    )
+    if solver.step_solution == "iteration":
+        bridge = _cs.NodalBridge(np.zeros(0), np.zeros(0), np.zeros((0, 0)))
+        hist = _cs.BridgeHistories(np.zeros((S, 0)), np.zeros((S, 0)), np.zeros((S, 0)))
+        status = _cs.integrate_crossing(stepping, bridge, coupling, axles, start, hist, out)
+    else:
+        bridge = _cs.ModalBridge(np.zeros(0), np.zeros(0))
+        GQ = np.empty((S, 0, na))
+        W = np.empty((S, na, na))
+        _cs.modal_step_matrices(float(dt), bridge, coupling, Bv, GQ, W)
+        hist = _cs.BridgeHistories(np.empty((S, 0)), np.empty((S, 0)), np.empty((S, 0)))
+        steps_m = _cs.ModalSteps(GQ, coupling.H, W, dprof)
+        status = _cs.integrate_crossing_modal(stepping, bridge, steps_m, axles, start, hist, out)
+    if status != 0:
+        raise ConvergenceError(f"approach_crossing: step {status} of {n} of the approach did not converge")
+    return {
+        "z": out.Z[-1].copy(),
+        "zd": out.ZD[-1].copy(),
+        "ds": out.DS[-1].copy(),
+        "P": out.P[-1].copy(),
+        "n_steps": int(n),
+        "dt_s": float(dt),
+        "time_s": dt * np.arange(S),
+        "axle_x_m": axle_x,
+        "Z": out.Z,
+        "ZD": out.ZD,
+        "P_N": out.P,
+        "DS": out.DS,
+    }
+
+
 def _values_per_step(beam: ContinuousBeam, traffic) -> int:
     """The 8-byte values the arrays of a crossing hold per step, counted from
     :func:`prepare_crossing` and :func:`simulate_continuous` (one output section; a failed
@@ -166,6 +302,9 @@ class Crossing:
         The vehicles (one for a single Vehicle or MovingForces).
     front_x_m : ndarray (S, n_vehicles)
         Every vehicle's front-axle position (column 0 is ``x_front_m``).
+    approach : dict or None
+        The vehicle's crossing of the approach (:func:`approach_crossing`), whose end state
+        is ``start``'s vehicle state; None without an approach.
     """
 
     steps: TimeSteps
@@ -183,6 +322,7 @@ class Crossing:
     kernels_s: float
     traffic: Traffic
     front_x_m: np.ndarray
+    approach: dict | None = None
 
 
 def prepare_crossing(
@@ -223,6 +363,7 @@ def prepare_crossing(
     if basis not in ("modal", "nodal"):
         raise InputError("basis", basis, "'modal' or 'nodal'")
     surface = (surface or LevelSurface()).bind(beam.span_lengths_m)
+    approach_m = check_approach(surface, traffic)
     rigid = traffic.rigid
     n_ax = traffic.n_axles
 
@@ -254,6 +395,11 @@ def prepare_crossing(
         for sl, p in zip(traffic.axle_slices, parts, strict=True):
             Bv[sl, sl] = p[4]
         z0, zd0, ds0, P0 = (np.concatenate([p[5][j] for p in parts]) for j in range(4))
+    approach = None
+    if approach_m > 0 and not rigid:
+        e = traffic.entries[0]
+        approach = approach_crossing(e.vehicle, surface, e.initial, dt, solver)
+        z0, zd0, ds0, P0 = approach["z"], approach["zd"], approach["ds"], approach["P"]
 
     # ---------------------------------------------------- load coefficients
     co = beam.coefficients
@@ -311,6 +457,7 @@ def prepare_crossing(
         kernels_s=kernels_wall,
         traffic=traffic,
         front_x_m=fronts,
+        approach=approach,
     )
 
 
@@ -337,7 +484,12 @@ def simulate_continuous(
         each with its entry time, direction and initial conditions.  One Vehicle and a
         Traffic of that one vehicle give the same result, bit for bit.
     surface : SurfaceProfile, optional
-        Road profile d_P (positive up); level if omitted.
+        Road profile d_P (positive up); level if omitted.  A
+        :class:`~bridgevib.surface.WithApproach` adds an approach (one vehicle, C_i = 0,
+        :func:`check_approach`): the vehicle crosses it on rigid ground first
+        (:func:`approach_crossing`) and enters in the state it reached; axles still before
+        the bridge roll on the approach road; ``info`` holds ``approach_m``,
+        ``approach_n_steps``, ``approach_dt_s`` and ``entry_state``.
     initial : InitialConditions
         Smooth or initially oscillating vehicle (eq. 4-2); with a Traffic, omitted (each
         entry carries its own).
@@ -523,6 +675,17 @@ def simulate_continuous(
         info["vehicle_speeds_m_s"] = [e.speed_m_s for e in traffic.entries]
     if STEP_KERNEL_REPEATS != 1:
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
+    if cr.approach is not None:
+        ap = cr.approach
+        info["approach_m"] = float(-ap["axle_x_m"][0, 0])
+        info["approach_n_steps"] = ap["n_steps"]
+        info["approach_dt_s"] = ap["dt_s"]
+        info["entry_state"] = {
+            "z_m": ap["z"].tolist(),
+            "z_rate_m_s": ap["zd"].tolist(),
+            "suspension_deformation_m": ap["ds"].tolist(),
+            "interacting_force_N": ap["P"].tolist(),
+        }
     where = beam.location_info(output.sections_x_over_Lb)
     where.update({lab: {"location_label": f"{lab} of the vehicle (moves with it)"} for lab in axle_lab})
     return Result(

@@ -40,7 +40,7 @@ from .._memo import Memo, fields_except
 from ..errors import ConvergenceError, InputError
 from ..results import OutputRequest, Result
 from ..stepping import TimeSteps, decide_steps
-from ..surface import LevelSurface, SurfaceProfile
+from ..surface import LevelSurface, SurfaceProfile, WithApproach, approach_of
 from ..units import G
 from ._kernels.step import Histories, Path, Stepping, System, integrate_plate, integrate_plate_direct
 from .bridge import PlateBridge
@@ -49,7 +49,7 @@ from .matrices import _influence, mass_matrix, natural_frequencies_Hz, stiffness
 from .solver import PlateSolver
 from .vehicle import PlateVehicle
 
-__all__ = ["simulate_plate", "check_crossing", "coupled_system", "highest_frequency_rad_s"]
+__all__ = ["simulate_plate", "check_crossing", "coupled_system", "highest_frequency_rad_s", "approach_crossing"]
 
 
 # --------------------------------------------------------------------------- simulation
@@ -126,7 +126,106 @@ def _surfaces(surface, vehicle: PlateVehicle, L: float):
         if len(surfs) != vehicle.n_wheels or not all(isinstance(s, SurfaceProfile) for s in surfs):
             raise InputError("surface", surface, f"a surface profile or one per wheel ({vehicle.n_wheels})")
         surfs = tuple(s.bind([L]) for s in surfs)
+    a = {approach_of(sf) for sf in surfs}
+    if len(a) > 1:
+        raise InputError("surface", surface, "profiles with the same approach_m under every wheel")
     return surfs
+
+
+def approach_crossing(vehicle: PlateVehicle, surfs, dt_s: float, solver: PlateSolver | None = None) -> dict:
+    """The vehicle alone on the rigid approach (docs/plate_derivation.md, "The approach").
+
+    The axle starts at x = -a (a the approach length of the profiles ``surfs``, one per wheel,
+    :class:`~bridgevib.surface.WithApproach`) in static equilibrium on the road and moving with
+    it (every tire spring at its static load and not deforming: z + (-1)^j u = w1_j and the
+    same for the rates, w1 = -elevation), and rolls to x = 0 at its speed.  The vehicle
+    equations with the bridge held (no bridge coordinate) are integrated by the crossing's
+    scheme (the same kernel and step solution) in the fewest equal steps no longer than
+    ``dt_s`` that end at x = 0.
+
+    Returns
+    -------
+    dict
+        ``q``, ``qd`` (2,): [z, u] and their rates at the entry (m, m/s; z down); ``n_steps``,
+        ``dt_s``; ``time_s`` (n_steps + 1,) from the approach's start; ``z_m``, ``u_m`` their
+        histories; ``x_m`` the axle's position.
+    """
+    solver = PlateSolver() if solver is None else solver
+    a = approach_of(surfs[0])
+    if not a > 0:
+        raise InputError("approach_m", a, "> 0 for an approach crossing")
+    v = vehicle.speed_m_s
+    T = a / v
+    n = max(1, math.ceil(T / dt_s * (1.0 - 1e-12)))
+    dt = T / n
+    x = -a + v * dt * np.arange(n + 1)
+    x[-1] = 0.0
+    x = np.minimum(x, 0.0)
+    s = coupled_system_alone(vehicle)
+    nw = vehicle.n_wheels
+    w1 = np.empty((n + 1, nw))
+    w1d0 = np.empty(nw)
+    for j, sf in enumerate(surfs):
+        w1[:, j] = -sf.elevation(x)  # the approach road before x = 0, the bridge's profile at x = 0
+        w1d0[j] = -v * sf.approach_road(np.array([-a]))[1][0]
+    # the start: every spring at its static load and not deforming
+    q0 = np.zeros(2)
+    qd0 = np.zeros(2)
+    if nw == 2:
+        q0[:] = 0.5 * (w1[0, 0] + w1[0, 1]), 0.5 * (w1[0, 1] - w1[0, 0])
+        qd0[:] = 0.5 * (w1d0[0] + w1d0[1]), 0.5 * (w1d0[1] - w1d0[0])
+    else:
+        q0[0], qd0[0] = w1[0, 0], w1d0[0]
+    out = Histories(
+        q=np.zeros((n + 1, 2)),
+        qd=np.zeros((n + 1, 2)),
+        qdd=np.zeros((n + 1, 2)),
+        P=np.zeros((n + 1, nw)),
+        iters=np.zeros(n + 1, dtype=np.int64),
+    )
+    out.q[0], out.qd[0] = q0, qd0
+    stepping = Stepping(float(dt), float(solver.tolerance), float(solver.tolerance * G), int(solver.max_iterations))
+    zero = np.zeros(n + 1)
+    path = Path(zero, zero, zero, np.ascontiguousarray(w1), np.zeros((n + 1, nw)))
+    kernel = integrate_plate_direct if solver.step_solution == "direct" else integrate_plate
+    status = kernel(s, path, stepping, out)
+    if status != 0:
+        raise ConvergenceError(f"approach_crossing: step {status} of the approach did not converge")
+    return {
+        "q": out.q[-1].copy(),
+        "qd": out.qd[-1].copy(),
+        "n_steps": int(n),
+        "dt_s": float(dt),
+        "time_s": dt * np.arange(n + 1),
+        "x_m": x,
+        "z_m": out.q[:, 0].copy(),
+        "u_m": out.q[:, 1].copy(),
+    }
+
+
+def coupled_system_alone(vehicle: PlateVehicle) -> System:
+    """The vehicle's equations with the bridge held: :func:`coupled_system` without bridge
+    coordinates (the step kernels then integrate the sprung mass on rigid ground)."""
+    nw = vehicle.n_wheels
+    W = vehicle.axle_load_N
+    Mv = vehicle.sprung_mass_kg
+    if nw == 2:
+        arm = np.array([-1.0, 1.0])
+        Mr = vehicle.roll_inertia_ratio * Mv
+    else:
+        arm = np.zeros(1)
+        Mr = 1.0
+    return System(
+        np.zeros((0, 0)),
+        np.zeros((0, 0)),
+        np.zeros((nw, 0)),
+        np.full(nw, vehicle.tire_stiffness_N_m),
+        np.full(nw, vehicle.unsprung_ratio * W / G / nw),
+        np.full(nw, W / nw),
+        arm,
+        float(Mv),
+        float(Mr),
+    )
 
 
 def check_crossing(bridge: PlateBridge, vehicle: PlateVehicle, solver: PlateSolver | None = None) -> TimeSteps:
@@ -193,11 +292,15 @@ def simulate_plate(
     vehicle : PlateVehicle
     surface : SurfaceProfile or sequence of SurfaceProfile, optional
         Road profile (elevation positive up) under every wheel path, or one per wheel.
-        Level when None.
+        Level when None.  A :class:`~bridgevib.surface.WithApproach` (the same approach
+        under every wheel) adds an approach: the axle starts at x = -a in static equilibrium
+        on the road and crosses it on rigid ground (:func:`approach_crossing`); its state
+        there is the initial state on the bridge, and ``info`` holds ``approach_m``,
+        ``approach_n_steps``, ``approach_dt_s`` and ``entry_state``.
     solver : PlateSolver, optional
     initial_state : tuple (q0, qd0), optional
         Initial generalised coordinates [a_-1..., z, u] (m) and rates (m/s); default
-        the static equilibrium (all zero) of the report.
+        the static equilibrium (all zero) of the report.  Not with an approach.
     output : OutputRequest, optional
         The sections (x/L) at which the girders are reported (default the midspan).
     steps : TimeSteps, optional
@@ -273,11 +376,20 @@ def simulate_plate(
         P=np.zeros((N + 1, nw)),
         iters=np.zeros(N + 1, dtype=np.int64),
     )
+    approach_m = approach_of(surfs[0])
     if initial_state is not None:
+        if approach_m > 0:
+            raise InputError(
+                "initial_state", initial_state, "None with an approach (the approach gives the state at entry)"
+            )
         q0, qd0 = (np.asarray(a, dtype=float) for a in initial_state)
         if q0.shape != (nq,) or qd0.shape != (nq,):
             raise InputError("initial_state", initial_state, f"two arrays of length {nq}")
         out.q[0], out.qd[0] = q0, qd0
+    approach = None
+    if approach_m > 0:
+        approach = approach_crossing(vehicle, surfs, dt, solver)
+        out.q[0, nb:], out.qd[0, nb:] = approach["q"], approach["qd"]
     # absolute floor of the step test: tolerance x the acceleration the axle load would give
     # to the whole bridge plus vehicle (a crawling vehicle has q'' ~ 0 within round-off)
     a_ref = vehicle.axle_load_N / (bridge.mass_per_length_kg_m * L + vehicle.axle_load_N / G)
@@ -353,6 +465,16 @@ def simulate_plate(
     )
     if STEP_KERNEL_REPEATS != 1:
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
+    if approach is not None:
+        info["approach_m"] = approach_m
+        info["approach_n_steps"] = approach["n_steps"]
+        info["approach_dt_s"] = approach["dt_s"]
+        info["entry_state"] = {
+            "z_m": float(approach["q"][0]),
+            "u_m": float(approach["q"][1]),
+            "z_rate_m_s": float(approach["qd"][0]),
+            "u_rate_m_s": float(approach["qd"][1]),
+        }
     if w0 is not None:
         a = hist["acceleration"]
         hist["acceleration_dimensionless"] = (a[0], a[1] / (w0 * (v / L) ** 2))
