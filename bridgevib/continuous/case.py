@@ -25,7 +25,7 @@ from ..units import FT, IN, KIP, MPH, G
 from .beam import BEAM_PRESETS, ContinuousBeam, beam_preset, bpr_section_properties, shared_beam
 from .initial import InitialConditions
 from .model import ModelOptions
-from .simulate import OutputRequest, check_crossing, simulate_continuous
+from .simulate import OutputRequest, check_approach, check_crossing, simulate_continuous
 from .solver import SolverSettings
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
 
@@ -581,6 +581,7 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
     vehicle = _memo("vehicle", raws["vehicle"], beam, compute=lambda: _vehicle(vals["vehicle"], beam))
     surface = _memo("surface", raws["surface"], compute=lambda: surface_from_values(vals["surface"]))
     initial = _memo("initial", raws["initial"], vehicle, compute=lambda: _initial(vals["initial"], vehicle))
+    translated(vals["surface"], check_approach, surface, vehicle, initial)  # approach_<unit> with C, several vehicles
     sv = vals["solver"]
     solver = translated(sv, SolverSettings, **{k: sv.typed(k) for k in sv})
     model = translated(vals["model"], ModelOptions, **{k: vals["model"].typed(k) for k in vals["model"]})

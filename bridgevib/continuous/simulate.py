@@ -227,7 +227,15 @@ def approach_crossing(
         DS=np.empty((S, na)),
         iters=np.zeros(S, dtype=np.int64),
     )
-    if solver.step_solution == "iteration":
+    if not np.any(dprof) and not np.any(start.zd):
+        # a level approach: the start is the static state, which the scheme keeps exactly; not
+        # integrated, so that the round-off of the direct solution's small LU (not 0 when the
+        # start's friction force is not) leaves the crossing bit for bit as without an approach
+        status = 0
+        _cs._initial_axle_state(start, axles, out)
+        for arr in (out.Z, out.ZD, out.ZDD, out.P, out.DS):
+            arr[1:] = arr[0]
+    elif solver.step_solution == "iteration":
         bridge = _cs.NodalBridge(np.zeros(0), np.zeros(0), np.zeros((0, 0)))
         hist = _cs.BridgeHistories(np.zeros((S, 0)), np.zeros((S, 0)), np.zeros((S, 0)))
         status = _cs.integrate_crossing(stepping, bridge, coupling, axles, start, hist, out)
