@@ -269,8 +269,8 @@ class MeasuredProfile(SurfaceProfile):
             raise InputError(
                 "approach_m",
                 approach_m,
-                f"<= {max(0.0, -self.stations_m[0]):g} m: a measured profile must cover its approach (its first station "
-                f"is at {self.stations_m[0]:g} m; give stations before the bridge, at negative x)",
+                f"<= {max(0.0, -self.stations_m[0]):g} m: a measured profile must cover its approach (its first "
+                f"station is at {self.stations_m[0]:g} m; give stations before the bridge, at negative x)",
             )
 
     def to_dict(self):

@@ -40,7 +40,7 @@ from .._memo import Memo, fields_except
 from ..errors import ConvergenceError, InputError
 from ..results import OutputRequest, Result
 from ..stepping import TimeSteps, decide_steps
-from ..surface import LevelSurface, SurfaceProfile, WithApproach, approach_of
+from ..surface import LevelSurface, SurfaceProfile, approach_of
 from ..units import G
 from ._kernels.step import Histories, Path, Stepping, System, integrate_plate, integrate_plate_direct
 from .bridge import PlateBridge
