@@ -285,3 +285,39 @@ def test_parameters_carry_the_approach():
     d["surface"] = {"type": "level", "approach_m": 12.5}
     assert pbuild(d).parameters()["surface_approach_m"] == 12.5
     assert pbuild(d).vehicle.speed_m_s == pytest.approx(60 * MPH)
+
+
+def test_continuous_entry_state_with_coulomb_friction():
+    """The report's interleaf friction (mu = 0.15) on a rough road, where the suspensions slip:
+    against solve_ivp of the vehicle alone with the friction regularised (the suspension
+    deforms at rate (|F| - F')_+ sign(F) / eta), whose solution tends to the rigid-plastic law
+    linearly in eta: two etas, extrapolated to eta = 0."""
+    beam = beam_preset("three-span 64-80-64")
+    veh = vehicle_preset("HS20-44")
+    a = 40.0
+    iso = ISO8608Profile("D", 21, **ROAD).bind(beam.span_lengths_m)
+    r = simulate_continuous(beam, veh, WithApproach(iso, a), solver=SolverSettings(n_steps=4000))
+    e = r.info["entry_state"]
+    got = np.array(e["z_m"])
+    assert np.abs(e["suspension_deformation_m"]).min() > 1e-3  # every suspension has slipped
+    road = _iso_road(iso, a)
+    Bv = np.linalg.inv(veh.mass_coefficients) * G / veh.weight_N
+    off, v, n = veh.axle_offsets_m, veh.speed_m_s, veh.n_axles
+    kt, ks, Fp = veh.tire_stiffness_N_m, veh.suspension_stiffness_N_m, veh.friction_limit_N
+    e0, s0 = road(-a - off)
+    err = {}
+    for eta_rel in (4e-3, 2e-3):  # relaxation time eta / k_s, s
+
+        def rhs(t, y, eta=eta_rel * ks):
+            z, zd, ds = y[:n], y[n : 2 * n], y[2 * n :]
+            u = z + road(-a + v * t - off)[0]
+            F = kt * (u - ds) - ks * ds
+            return np.concatenate([zd, -Bv @ (kt * (u - ds)), np.sign(F) * np.maximum(np.abs(F) - Fp, 0) / eta])
+
+        y0 = np.concatenate([-e0, -v * s0, np.zeros(n)])
+        sol = solve_ivp(rhs, (0.0, a / v), y0, method="LSODA", rtol=1e-8, atol=1e-11, max_step=5e-3)
+        err[eta_rel] = sol.y[:n, -1] - got
+    amp = np.abs(got).max()
+    assert np.abs(err[2e-3]).max() < 0.6 * np.abs(err[4e-3]).max()  # converging to the kernel's
+    extrapolated = 2 * err[2e-3] - err[4e-3]
+    assert np.abs(extrapolated).max() < 1.5e-2 * amp  # measured 0.7 %; each eta alone 10 %, 5 %
