@@ -23,7 +23,6 @@ __all__ = [
     "check_int",
     "check_choice",
     "check_finite",
-    "check_keys",
 ]
 
 
@@ -115,14 +114,3 @@ def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:
     if value not in choices:
         raise InputError(name, value, "one of " + ", ".join(repr(c) for c in choices))
     return value
-
-
-def check_keys(table: Any, allowed: Iterable[str], where: str) -> dict:
-    """A case-file table: must be a table whose every key is allowed; returns a copy."""
-    if not isinstance(table, dict):
-        raise InputError(where.strip("[]"), table, "a table", where)
-    allowed = set(allowed)
-    for k in table:
-        if k not in allowed:
-            raise InputError(k, table[k], "a known key of " + where + " (" + ", ".join(sorted(allowed)) + ")", where)
-    return dict(table)

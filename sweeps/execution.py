@@ -174,7 +174,7 @@ def run_batch_to_files(
     then only counts): the parent's work per batch stays small, so that it does not limit
     the workers.  The worker ends itself if the sweep (``parent_pid``) goes."""
     _watch_parent(parent_pid)
-    peaks, hist = run_batch(specs, builder, histories, as_table=True)
+    peaks, hist = run_batch(specs, builder, histories)
     check = _parent_check(parent_pid)
     try:
         nf = write_batch(
@@ -323,7 +323,7 @@ class _Forked:
             _, specs, name = msg
             try:
                 t0 = time.perf_counter()
-                peaks, hist = run_batch(specs, self.builder, self.histories, as_table=True)
+                peaks, hist = run_batch(specs, self.builder, self.histories)
                 dt = time.perf_counter() - t0
                 nf = write_batch(
                     peaks, hist, name, Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta, check=check
@@ -394,7 +394,7 @@ class _InProcess:
     def run(self, batch: list[CaseSpec]) -> tuple[_Written, float]:
         parts_dir, hist_dir, part_meta = self.files[:3]
         t0 = time.perf_counter()
-        peaks, hist = run_batch([_spec_dict(c) for c in batch], self.builder, self.histories, as_table=True)
+        peaks, hist = run_batch([_spec_dict(c) for c in batch], self.builder, self.histories)
         dt = time.perf_counter() - t0
         nf = write_batch(
             peaks, hist, _part_name(batch), Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta
@@ -756,7 +756,7 @@ def _dispatch(
     from joblib import delayed
 
     def tasks(batches):
-        return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories, True) for b in batches)
+        return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories) for b in batches)
 
     def local_tasks(batches):
         return (
@@ -843,7 +843,7 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
                     ).result()
                     peaks, hist = res, None
                 else:
-                    peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, True).result()
+                    peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories).result()
             except died as e:
                 sig = _stop_signal_of(e)
                 if sig is not None:
@@ -935,7 +935,7 @@ def _dispatch_dask(rounds, builder, histories: bool, jobs: int, scheduler: str |
             of = {}
 
             def submit(b, of=of, ac=ac):
-                f = client.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, True, pure=False)
+                f = client.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, pure=False)
                 of[f.key] = b
                 futures.append(f)
                 ac.add(f)

@@ -325,7 +325,7 @@ class Plan:
             times = []
             for _ in range(2 if repeat else 1):
                 t0 = time.perf_counter()
-                peaks, _ = run_batch([spec_dict(spec)], build, as_table=True)
+                peaks, _ = run_batch([spec_dict(spec)], build)
                 times.append(time.perf_counter() - t0)
                 status = peaks.column("status").to_pylist()
                 if any(st != "ok" for st in status):

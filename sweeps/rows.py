@@ -266,9 +266,9 @@ class _NotConverged(Exception):
     pass
 
 
-def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False, as_table: bool = False):
+def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False):
     """Run a batch of cases (in a worker); returns ``(peaks, histories_df or None)``, the
-    peaks as a DataFrame (or an Arrow table with ``as_table``)."""
+    peaks as an Arrow table."""
     build = resolve_builder(builder)
     blocks, hists = [], []
     for s in specs:
@@ -276,7 +276,7 @@ def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool
         blocks.append(b)
         if h is not None:
             hists.append(h)
-    peaks = _batch_table(blocks) if as_table else _batch_frame(blocks)
+    peaks = _batch_table(blocks)
     hist = pd.concat(hists, ignore_index=True) if hists else None
     return peaks, hist
 

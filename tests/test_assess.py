@@ -134,7 +134,8 @@ def mc():
             "vehicle": {"speed_mph": vals["vehicle.speed_mph"], "weight_kips": vals["vehicle.weight_kips"]},
         }
         specs.append({"index": i, "case_id": case_id(case), "study": "", "engine": "toy", "case": case, "values": vals})
-    df, _ = run_batch(specs, "sweeps.testing:build_case")
+    table, _ = run_batch(specs, "sweeps.testing:build_case")
+    df = table.to_pandas()
     df["sample"] = df["case_index"]
     df.attrs["provenance"] = {"random": spec.describe()}
     return df

@@ -338,7 +338,6 @@ OUTPUT = Table(
 
 #: The continuous engine's case tables, in their order in a case file.
 TABLES = (BRIDGE, VEHICLE, SURFACE_TABLE, INITIAL, SOLVER, MODEL, OUTPUT)
-TABLE_NAMES = tuple(t.name for t in TABLES)
 
 
 # ----------------------------------------------------------------------- the case

@@ -254,9 +254,6 @@ class Vehicle:
         """Every field but the speed and the name: what the vehicle's mechanics depend on."""
         return fields_except(self, "speed_m_s", "name")
 
-    def with_speed(self, speed_m_s: float) -> Vehicle:
-        return replace(self, speed_m_s=speed_m_s)
-
 
 _FREQUENCIES = Memo()
 
