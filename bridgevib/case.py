@@ -16,9 +16,18 @@ from pathlib import Path
 
 from .errors import InputError
 from .results import Result
-from .schema import Key, Table, Where
+from .schema import Key, Table, Where, markdown
 
-__all__ = ["load_case", "build_case", "validate_case", "run_case", "ENGINES", "engine_tables", "top_keys"]
+__all__ = [
+    "load_case",
+    "build_case",
+    "validate_case",
+    "run_case",
+    "ENGINES",
+    "engine_tables",
+    "top_keys",
+    "case_files_markdown",
+]
 
 #: engine -> the module of its case tables (``TABLES``, ``build``)
 ENGINES = {"continuous": "bridgevib.continuous.case", "plate": "bridgevib.plate.case"}
@@ -122,3 +131,48 @@ build_case.independent_tables = ("surface", "output")
 def run_case(d: dict, raise_on_failure: bool = True) -> Result:
     """Build and run a case dict."""
     return build_case(d).run(raise_on_failure=raise_on_failure)
+
+
+#: The command that writes docs/case_files.md (tests/test_case_files_doc.py checks it is current).
+CASE_FILES_COMMAND = (
+    "python -c \"import bridgevib.case as c; print(c.case_files_markdown(), end='')\" > docs/case_files.md"
+)
+
+
+def case_files_markdown() -> str:
+    """docs/case_files.md: every key of a case file, for both engines, from their schemas
+    (:data:`TOP` and each engine's ``TABLES``, through :func:`bridgevib.schema.markdown`)."""
+    intro = f"""# Case files: every key
+
+<!-- Generated from the schema (bridgevib/case.py, bridgevib/continuous/case.py,
+bridgevib/plate/case.py); do not edit by hand. Regenerate with
+{CASE_FILES_COMMAND}
+tests/test_case_files_doc.py fails when this file is out of date. -->
+
+A case file is a TOML file of tables.  Its top-level `engine` key chooses the physics:
+`"continuous"` (the continuous beam of report section 2.3, tractor-trailer vehicles) or
+`"plate"` (the simple-span slab on girders of section 2.2, one axle).  Each engine's tables
+are listed below, in their order in a case file.
+
+- **Units.** A key with a physical dimension carries its unit as a suffix, and any of the
+  listed units may be used: `spans_ft = [64, 80, 64]` and `spans_m = [19.5072, 24.384, 19.5072]`
+  are the same bridge.  A quantity is given in one unit only.  Ranges (the *allowed* column)
+  hold in any unit.
+- **Presets.** `preset` picks a bridge or vehicle of the report; any other key of the table
+  overrides the preset's value.
+- **Defaults.** An empty *default* means the key has no value of its own: a preset or
+  another key of the table gives it, or it is optional; a missing key that the case needs is
+  named in the error.
+- **Lists.** "(or a list of them)": one value for all (spans, axles, wheels), or one each.
+- **symbol** is the report's symbol; **sets** is the model field (`Class.field`) or the
+  builder's argument that the key sets; a model's error about it is reported under the key
+  as typed.
+- **Errors** name the file, the table, the key and the value as typed, and what is allowed,
+  for example `case.toml: [bridge] spans_ft[1] must be > 0; got -80.`; a misspelled key gets
+  the nearest known key.
+
+"""
+    parts = [intro.rstrip("\n"), "", markdown([TOP], "Both engines")]
+    for engine in ENGINES:
+        parts.append(markdown(engine_tables(engine), f"`engine = {engine!r}`"))
+    return "\n".join(parts).rstrip("\n") + "\n"

@@ -510,11 +510,15 @@ def typed_parameters(given: tuple) -> dict:
 
 
 # ----------------------------------------------------------------------- documentation
-def markdown(tables: Iterable[Table], title: str = "") -> str:
-    """The documentation tables of an engine's case file (docs/case_files.md)."""
-    lines = [f"## {title}", ""] if title else []
+def markdown(tables: Iterable[Table], title: str = "", level: int = 2) -> str:
+    """The documentation of a case file's tables (docs/case_files.md), a Markdown table of
+    keys per case table: the key as typed (with its unit suffixes), what it is, the values it
+    allows, its default, the report's symbol and the model field it sets.  ``title`` heads
+    the tables at heading ``level``; each table is a heading one level below."""
+    head = "#" * level
+    lines = [f"{head} {title}", ""] if title else []
     for t in tables:
-        lines += [f"### `[{t.name}]`", ""]
+        lines += [f"{head}# `[{t.name}]`" if t.name else f"{head}# Top level", ""]
         if t.doc:
             lines += [t.doc, ""]
         groups = [(None, t.keys)] + [(v, ks) for v, ks in t.variants.items()]
@@ -524,13 +528,10 @@ def markdown(tables: Iterable[Table], title: str = "") -> str:
             if not keys:
                 lines += ["(no other keys)", ""]
                 continue
-            lines += ["| key | allowed | default | sets | meaning |", "|---|---|---|---|---|"]
+            lines += ["| key | meaning | allowed | default | symbol | sets |", "|---|---|---|---|---|---|"]
             for k in keys:
-                spell = f"`{k.name}_<unit>`: " + ", ".join(UNITS[k.dimension]) if k.dimension else f"`{k.name}`"
-                sym = f" ({k.symbol})" if k.symbol else ""
-                lines.append(
-                    f"| {spell} | {k.allowed} | {k.default} | {('`' + k.field + '`') if k.field else ''} "
-                    f"| {k.doc}{sym} |"
-                )
+                spell = f"`{k.name}_<unit>`, unit " + ", ".join(UNITS[k.dimension]) if k.dimension else f"`{k.name}`"
+                cells = (spell, k.doc, k.allowed, k.default, k.symbol, f"`{k.field}`" if k.field else "")
+                lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
             lines.append("")
     return "\n".join(lines)

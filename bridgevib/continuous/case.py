@@ -273,7 +273,8 @@ SOLVER = Table(
         ),
         Key(
             "tolerance",
-            "agreement of a step's equations (see SolverSettings)",
+            "relative tolerance of a step: on the accelerations' change between iterations (iteration), "
+            "on the axle forces' agreement with the friction law (direct)",
             check=positive(),
             default="1e-10",
             field="SolverSettings.tolerance",

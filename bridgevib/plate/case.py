@@ -342,14 +342,14 @@ SOLVER = Table(
         ),
         Key(
             "tolerance",
-            "relative tolerance of a step's iteration",
+            "relative tolerance of a step's iteration (step_solution = 'iteration'; the direct solution has none)",
             check=within(0.0, 1e-2, lo_open=True),
             default="1e-10",
             field="PlateSolver.tolerance",
         ),
         Key(
             "max_iterations",
-            "iterations allowed per step",
+            "iterations allowed per step (step_solution = 'iteration')",
             type="integer",
             check=within(1, 100000),
             default="100",

@@ -39,8 +39,8 @@ class PlateSolver:
     max_iterations : int
         Iterations allowed per step; more raise ConvergenceError.
     auto_steps : bool
-        Raise a too small n_steps to twice the stability bound (dt = 0.195 T_min, where
-        the iteration converges by a factor of about 4 per pass) instead of rejecting it.
+        Raise a too small n_steps to the fewest steps the stability bound dt <= 0.389 T_min
+        allows (:func:`bridgevib.stepping.decide_steps`) instead of rejecting it.
     step_solution : {"direct", "iteration"}
         How each step's equations are solved: ``"iteration"`` is the report's steps 1-5
         (iterated to ``tolerance``); ``"direct"`` (default) solves the same linear step
