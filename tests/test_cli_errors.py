@@ -1,0 +1,90 @@
+"""Bad input at the two command lines: exit status 2, one line on stderr that names the file,
+the key as typed and its value, no traceback, nothing on stdout and nothing computed.
+
+The commands' ``main`` in-process (the console scripts call it); tests/test_sweep_run.py runs
+``python -m sweeps`` on a bad grid as a subprocess."""
+
+from __future__ import annotations
+
+import pytest
+
+from bridgevib.cli import main as bridgevib_main
+from sweeps.cli import main as sweep_main
+
+CASE = '[bridge]\npreset = "three-span 64-80-64"\n[vehicle]\npreset = "HS20-44"\n'
+
+BAD_CASES = {
+    "negative list item": (
+        'engine = "continuous"\n[bridge]\nspans_ft = [64, -80, 64]\ngirder = "36WF170"\n'
+        '[vehicle]\npreset = "HS20-44"\n',
+        "[bridge] spans_ft[1] must be > 0; got -80.",
+    ),
+    "negative speed": (CASE + "speed_mph = -30\n", "[vehicle] speed_mph must be > 0; got -30."),
+    "misspelled key": (
+        CASE + "sped_mph = 50\n",
+        "[vehicle] sped_mph is not a key of [vehicle]; did you mean 'speed_mph'?",
+    ),
+    "too few steps": (CASE + "[solver]\nn_steps = 100\n", "[solver] n_steps must be >= "),
+    "unknown engine": ('engine = "beam"\n' + CASE, "engine must be one of 'continuous', 'plate'; got 'beam'."),
+    "toml syntax": ('[bridge]\npreset = "two-span 60-60"\n[vehicle\n', "(at line 3, column 9)"),
+    "plate misspelled key": (
+        'engine = "plate"\n[bridge]\npreset = "five-girder-60ft"\n[vehicle]\npreset = "HS20-44"\nspeed_mph = 60\n'
+        "[solver]\nm_0 = 15\n",
+        "[solver] m_0 is not a key of [solver]; did you mean 'm0'?",
+    ),
+}
+
+BASE = '[base]\nengine = "continuous"\nbridge = {preset = "two-span 60-60"}\nvehicle = {preset = "HS20-44"}\n'
+
+BAD_GRIDS = {
+    "misspelled case key": (
+        BASE + '[product]\n"vehicle.sped_mph" = [40, 50]\n',
+        "case 0 (vehicle.sped_mph=40): [vehicle] sped_mph is not a key of [vehicle]; did you mean 'speed_mph'?",
+    ),
+    "value out of range": (
+        BASE + '[product]\n"vehicle.speed_mph" = [40, -50]\n',
+        "case 1 (vehicle.speed_mph=-50): [vehicle] speed_mph must be > 0; got -50.",
+    ),
+    "too few steps": (
+        BASE.replace('"HS20-44"}', '"HS20-44"}\nsolver = {n_steps = 100}') + '[product]\n"vehicle.speed_mph" = [40]\n',
+        "case 0 (vehicle.speed_mph=40): [solver] n_steps must be >= ",
+    ),
+    "misspelled grid key": (BASE + '[prodcut]\n"vehicle.speed_mph" = [40]\n', "did you mean 'product'?"),
+    "empty grid": ('name = "x"\n', "the grid has no [base]"),
+    "toml syntax": (BASE + "[product\n", "line 5"),
+}
+
+
+def _one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize("name", list(BAD_CASES))
+def test_bridgevib_run_bad_case_is_one_line_exit_2(name, tmp_path, capsys):
+    text, said = BAD_CASES[name]
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    out = tmp_path / "out"
+    assert bridgevib_main(["run", str(f), "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    line = _one_line(captured.err)
+    assert line.startswith(f"bridgevib: error: {f}: ") and said in line, line
+    assert captured.out == "" and not out.exists()
+
+
+@pytest.mark.parametrize("command", ["plan", "run"])
+@pytest.mark.parametrize("name", list(BAD_GRIDS))
+def test_sweep_bad_grid_is_one_line_exit_2(name, command, tmp_path, capsys):
+    text, said = BAD_GRIDS[name]
+    g = tmp_path / "bad.toml"
+    g.write_text(text)
+    out = tmp_path / "out"
+    args = [command, str(g), "--no-time"] if command == "plan" else [command, str(g), "--out", str(out), "--quiet"]
+    assert sweep_main(args) == 2
+    captured = capsys.readouterr()
+    line = _one_line(captured.err)
+    assert line.startswith(f"sweep: error: {g}: ") and said in line, line
+    assert captured.out == "" and not out.exists()
