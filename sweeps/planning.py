@@ -645,8 +645,8 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
             ov = st.overrides(k)
             d = st.case_dict(ov)
             idx = index_of.get((si, k), offsets[si] + k) if unique is not None else offsets[si] + k
-            desc = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
-            ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({desc})"
+            values = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
+            ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({values})"
             try:
                 how[0](d, f"{file}: {ctx}")
             except GridError:

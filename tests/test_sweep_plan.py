@@ -409,6 +409,15 @@ def test_a_40_case_sweep_builds_each_case_once(tmp_path):
     assert count.calls == 40  # one build per case, in the worker
 
 
+def test_the_plan_keeps_the_grids_description(tmp_path):
+    """Validating the sub-cases leaves the grid's description as written (it once became the
+    last validated case's axis values)."""
+    p = sweeps.plan(write(tmp_path, BASE + '[product]\n"vehicle.speed_mph" = [1, 2]\n'), builder=TOY)
+    assert p.n_validated == 2 and p.description == ""
+    text = 'description = "two speeds"\n' + BASE + '[product]\n"vehicle.speed_mph" = [1, 2]\n'
+    assert sweeps.plan(write(tmp_path, text, "d.toml"), builder=TOY).description == "two speeds"
+
+
 def test_a_bad_sub_case_is_found_before_any_run(tmp_path):
     g = write(tmp_path, FORTY.replace("[30, 40, 50, 60]", "[30, 40, -50, 60]"))
     count = _Counting()
