@@ -325,7 +325,7 @@ class Plan:
             times = []
             for _ in range(2 if repeat else 1):
                 t0 = time.perf_counter()
-                peaks, _ = run_batch([spec_dict(spec)], build, as_table=True)
+                peaks, _ = run_batch([spec_dict(spec)], build)
                 times.append(time.perf_counter() - t0)
                 status = peaks.column("status").to_pylist()
                 if any(st != "ok" for st in status):
@@ -645,8 +645,8 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
             ov = st.overrides(k)
             d = st.case_dict(ov)
             idx = index_of.get((si, k), offsets[si] + k) if unique is not None else offsets[si] + k
-            desc = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
-            ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({desc})"
+            values = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
+            ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({values})"
             try:
                 how[0](d, f"{file}: {ctx}")
             except GridError:

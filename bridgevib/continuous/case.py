@@ -286,7 +286,8 @@ SOLVER = Table(
         ),
         Key(
             "tolerance",
-            "agreement of a step's equations (see SolverSettings)",
+            "relative tolerance of a step: on the accelerations' change between iterations (iteration), "
+            "on the axle forces' agreement with the friction law (direct)",
             check=positive(),
             default="1e-10",
             field="SolverSettings.tolerance",
@@ -385,7 +386,6 @@ _VEHICLE_KEY_NAMES = frozenset(k.name for k in VEHICLE.keys)
 
 #: The continuous engine's case tables, in their order in a case file.
 TABLES = (BRIDGE, VEHICLE, VEHICLES, SURFACE_TABLE, INITIAL, SOLVER, MODEL, OUTPUT)
-TABLE_NAMES = tuple(t.name for t in TABLES)
 
 
 # ----------------------------------------------------------------------- the case
