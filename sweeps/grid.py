@@ -32,6 +32,13 @@ See ``sweeps/README.md`` for the full syntax; in short::
     [[cases]]
     "vehicle.preset" = "H15-44"
 
+    [random]                        # Monte Carlo: random axes (sweeps.sampling), `samples` draws
+    samples = 1000                  # per point of the other axes; each draw is a case
+    seed = 2027
+    "vehicle.speed_mph" = {distribution = "normal", mean = 60, std = 5, low = 40, high = 75}
+
+    rows = "compact"                # one row per case (default with [random]) or "full"
+
     [[study]]                       # several sub-grids in one file (union of studies)
     name = "table 3.12"
     base = {surface = {type = "half_sine", amplitude_in = 0.5}}   # merged over the top base
@@ -81,8 +88,21 @@ __all__ = [
 
 DEFAULT_MAX_CASES = 10_000
 
-_TOP_KEYS = {"name", "description", "max_cases", "base", "set", "product", "zip", "cases", "study", "report"}
-_STUDY_KEYS = {"name", "description", "base", "set", "product", "zip", "cases"}
+_TOP_KEYS = {
+    "name",
+    "description",
+    "max_cases",
+    "base",
+    "set",
+    "product",
+    "zip",
+    "cases",
+    "random",
+    "rows",
+    "study",
+    "report",
+}
+_STUDY_KEYS = {"name", "description", "base", "set", "product", "zip", "cases", "random"}
 _REPORT_KEYS = {"group_by"}
 _RANGE_KEYS = {"start", "stop", "step", "num", "scale"}
 

@@ -51,7 +51,9 @@ from .grid import (
     expand_values,
     load_grid,
 )
-from .rows import DEFAULT_BUILDER, builder_name, resolve_builder, run_batch, spec_dict
+from .rows import DEFAULT_BUILDER, ROWS_MODES, builder_name, resolve_builder, run_batch, spec_dict
+from .sampling import SETTINGS as _RANDOM_SETTINGS
+from .sampling import Range, RandomSpec, draw, parse_random
 
 __all__ = ["CaseSpec", "Plan", "make_plan"]
 
@@ -71,29 +73,95 @@ class Axis:
 
 class _Study:
     """One study of a plan: its base case (the grid's and the study's [set] applied), its axes,
-    and the paths whose values the dataset carries."""
+    and the paths whose values the dataset carries.
 
-    __slots__ = ("name", "base", "axes", "sizes", "n", "paths", "builder")
+    With random axes (``random``, a :class:`~sweeps.sampling.RandomSpec`) the study's
+    combination ``k`` is sample ``k // n_points`` at point ``k % n_points`` of the other axes
+    (the sample slowest): the cases of a shorter run are the first cases of a longer one."""
 
-    def __init__(self, name: str, base: dict, axes: list[Axis], paths: list[str], builder: Callable):
+    __slots__ = (
+        "name",
+        "base",
+        "axes",
+        "sizes",
+        "n",
+        "paths",
+        "builder",
+        "random",
+        "n_samples",
+        "n_points",
+        "rows",
+        "_blocks",
+    )
+
+    def __init__(
+        self,
+        name: str,
+        base: dict,
+        axes: list[Axis],
+        paths: list[str],
+        builder: Callable,
+        random: RandomSpec | None = None,
+        n_samples: int = 0,
+    ):
         self.name, self.base, self.axes, self.paths, self.builder = name, base, axes, paths, builder
         self.sizes = [len(ax.rows) for ax in axes]
         n = 1
         for k in self.sizes:
             n *= k
-        self.n = n
+        self.n_points = n
+        self.random = random
+        self.n_samples = int(n_samples) if random is not None else 1
+        self.n = n * self.n_samples
+        self.rows = "full"
+        self._blocks: dict = {}
 
     def digits(self, k: int) -> list[int]:
         """The row of every axis of this study's ``k``-th combination (first axis slowest)."""
+        k = k % self.n_points
         out = [0] * len(self.sizes)
         for j in range(len(self.sizes) - 1, -1, -1):
             k, out[j] = divmod(k, self.sizes[j])
         return out
 
+    def sample_of(self, k: int) -> int | None:
+        """The draw index of combination ``k`` (None without random axes)."""
+        return None if self.random is None else k // self.n_points
+
+    def point_key(self, k: int) -> str | None:
+        """The stable key of the point of the other axes (its study and axis values): the draws
+        of a point do not change when points are added (ignored with common random numbers)."""
+        if self.random is None or self.random.common_random_numbers:
+            return None
+        fixed: dict[str, Any] = {}
+        for ax, r in zip(self.axes, self.digits(k), strict=True):
+            fixed.update(ax.rows[r])
+        return canonical_json({"study": self.name, "point": fixed})
+
+    def drawn(self, k: int) -> dict:
+        """The random axes' values of combination ``k`` (path -> value), from its block of
+        draws (a block is drawn once and kept; a few blocks are kept)."""
+        spec = self.random
+        s = k // self.n_points
+        pk = self.point_key(k)
+        b = s // spec.block_size
+        key = (pk, b)
+        block = self._blocks.get(key)
+        if block is None:
+            if len(self._blocks) >= 16:
+                self._blocks.clear()
+            start = b * spec.block_size
+            block = {p: v.tolist() for p, v in draw(spec, start, start + spec.block_size, pk).items()}
+            self._blocks[key] = block
+        j = s - b * spec.block_size
+        return {p: copy_tree(v[j]) for p, v in block.items()}
+
     def overrides(self, k: int) -> dict:
         out: dict[str, Any] = {}
         for ax, r in zip(self.axes, self.digits(k), strict=True):
             out.update(ax.rows[r])
+        if self.random is not None:
+            out.update(self.drawn(k))
         return out
 
     def case_dict(self, overrides: Mapping[str, Any]) -> dict:
@@ -101,6 +169,14 @@ class _Study:
         for p, v in overrides.items():
             _set_path(d, p, v, "", "")
         return d
+
+    def ident(self, k: int, d: Mapping[str, Any]) -> str:
+        """The id of combination ``k`` whose case dict is ``d``: its hash; a draw's id also
+        holds its sample index, so that two draws that happen to give the same case (discrete
+        axes) stay two cases of the Monte Carlo estimate."""
+        if self.random is None:
+            return case_id(d)
+        return case_id({"case": d, "sample": k // self.n_points})
 
     def duplicate_free(self) -> bool:
         """True when no two combinations can make the same case: every axis's rows are distinct
@@ -121,7 +197,7 @@ class CaseSpec:
     :meth:`case_dict`, which does not keep it.
     """
 
-    __slots__ = ("index", "study", "overrides", "engine", "_study", "_case", "_parameters", "_id", "_kept")
+    __slots__ = ("index", "study", "overrides", "engine", "_study", "_case", "_parameters", "_id", "_kept", "_sample")
 
     def __init__(
         self,
@@ -132,16 +208,26 @@ class CaseSpec:
         engine: str,
         cid: str | None = None,
         kept: dict | None = None,
+        sample: int | None = None,
     ):
         self.index, self.study, self.overrides, self.engine = index, study, overrides, engine
         self._study, self._case, self._parameters, self._id, self._kept = owner, None, None, cid, kept
+        self._sample = sample
 
     @property
     def case_id(self) -> str:
-        """The case's identity: the hash of its canonical JSON (:func:`sweeps.grid.case_id`)."""
+        """The case's identity: the hash of its canonical JSON (:func:`sweeps.grid.case_id`;
+        with the draw index for a random draw)."""
         if self._id is None:
-            self._id = case_id(self.case_dict())
+            d = self.case_dict()
+            s = self.sample
+            self._id = case_id(d) if s is None else case_id({"case": d, "sample": s})
         return self._id
+
+    @property
+    def sample(self) -> int | None:
+        """The draw index of a Monte Carlo case (its ``sample`` column), None otherwise."""
+        return self._sample
 
     def case_dict(self) -> dict:
         """The full case dict (a fresh copy unless :attr:`case` was read and kept)."""
@@ -210,14 +296,15 @@ class _Cases(Sequence):
             st = self._studies[si]
             ov = st.overrides(k)
             engine = _engine_of(st.case_dict(ov)) if "engine" in ov else _engine_of(st.base)
-            return CaseSpec(i, names, ov, st, engine, cid, self._kept)
+            return CaseSpec(i, names, ov, st, engine, cid, self._kept, st.sample_of(k))
         si = 0
         while i >= self._offsets[si + 1]:
             si += 1
         st = self._studies[si]
-        ov = st.overrides(i - self._offsets[si])
+        k = i - self._offsets[si]
+        ov = st.overrides(k)
         engine = _engine_of(st.case_dict(ov)) if any(p.split(".")[0] == "engine" for p in ov) else _engine_of(st.base)
-        return CaseSpec(i, st.name, ov, st, engine, kept=self._kept)
+        return CaseSpec(i, st.name, ov, st, engine, kept=self._kept, sample=st.sample_of(k))
 
     def __getitem__(self, i):
         if isinstance(i, slice):
@@ -252,6 +339,22 @@ class Plan:
     structure_sha256: str = ""  # the plan's identity: its studies' bases and axes
     engine_counts: dict = field(default_factory=dict)
     n_validated: int = 0  # sub-cases validated before any run
+    random: RandomSpec | None = None  # the [random] settings (the axes of every study)
+    n_samples: int = 0  # draws per point of the other axes (Monte Carlo plans)
+    rows: str = "full"  # "full": one row per case and location; "compact": one row per case
+    remake: Callable | None = field(default=None, repr=False)  # n_samples -> the plan with that many draws
+
+    @property
+    def monte_carlo(self) -> bool:
+        """Whether the plan has random axes."""
+        return self.random is not None
+
+    def with_samples(self, n: int) -> Plan:
+        """The same grid with ``n`` draws per point: its first cases are this plan's (the draws
+        are fixed by the seed); only the new draws are validated."""
+        if self.remake is None:
+            raise InputError("plan", self.name, "a Monte Carlo plan (a grid with [random])")
+        return self.remake(int(n))
 
     def __len__(self) -> int:
         return len(self.cases)
@@ -289,6 +392,7 @@ class Plan:
                 "case_id": c.case_id,
                 "study": c.study,
                 "engine": c.engine,
+                **({"sample": c.sample} if c.sample is not None else {}),
                 **{k: _cell(v) for k, v in c.overrides.items()},
             }
             for c in self.cases
@@ -300,6 +404,8 @@ class Plan:
         for c in self.cases[:n]:
             ov = ", ".join(f"{k}={_show(v)}" for k, v in c.overrides.items()) or "(base case)"
             st = f"[{c.study}] " if c.study else ""
+            if c.sample is not None:
+                st += f"sample {c.sample}: "
             lines.append(f"  {c.index:>5}  {c.case_id}  {c.engine:<10} {st}{ov}")
         if len(self.cases) > n:
             lines.append(f"  ... and {len(self.cases) - n} more")
@@ -402,6 +508,99 @@ def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
     return axes
 
 
+# ---------------------------------------------------------------------- random axes
+def _key_range(key) -> Range | frozenset | None:
+    """What a schema :class:`~bridgevib.schema.Key` allows, as a sampling range (None: text
+    without choices, not checked)."""
+    if key.type == "bool":
+        return frozenset({True, False})
+    if key.choices is not None:
+        return frozenset(key.choices)
+    if key.type == "text":
+        return None
+    import math
+
+    c = key.check
+    lo = -math.inf if c is None or c.lo is None else float(c.lo)
+    hi = math.inf if c is None or c.hi is None else float(c.hi)
+    if key.inf:
+        hi = math.inf
+    return Range(lo, hi, bool(c and c.lo_open), bool(c and c.hi_open), key.type == "integer")
+
+
+def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str) -> dict:
+    """The allowed range of every random path, from the engine's case schema
+    (:mod:`bridgevib.schema`); a path that names no key is refused."""
+    from bridgevib.case import ENGINES, TOP, engine_tables
+
+    engine = _engine_of(base)
+    tables = {t.name: t for t in engine_tables(engine)} if engine in ENGINES else {}
+    out: dict = {}
+    for path in paths:
+        parts = path.split(".")
+        if len(parts) == 1:
+            keys, tname = TOP.keys, None
+        else:
+            t = tables.get(parts[0])
+            if t is None:
+                raise GridError(
+                    file,
+                    path,
+                    None,
+                    f"a path that names an input: {parts[0]!r} is not a table of a {engine!r} case "
+                    f"({', '.join(tables)})",
+                    ctx,
+                )
+            tname = t.name
+            variant = None
+            if t.by is not None:
+                sub = base.get(t.name) if isinstance(base.get(t.name), dict) else {}
+                variant = sub.get(t.by, t.key(t.by).default or None)
+            keys = t.all_keys(variant if variant in t.variants else None)
+        typed = parts[0] if tname is None else parts[1]
+        index = parts[2] if tname is not None and len(parts) > 2 else None
+        hit = next((k for k in keys if k.match(typed) is not None), None)
+        if hit is None or (index is not None and (not index.isdigit() or len(parts) > 3 or hit.many is False)):
+            shown = ", ".join(f"{k.name}_<unit>" if k.dimension else k.name for k in keys)
+            where = f"[{tname}]" if tname else "the top level"
+            raise GridError(file, path, None, f"a path that names an input: a key of {where} ({shown})", ctx)
+        r = _key_range(hit)
+        if r is not None:
+            out[path] = r
+    return out
+
+
+def _random_table(tbl: Any, file: str, ctx: str, settings: bool) -> dict:
+    """A [random] table checked for its place: a study's holds random axes only."""
+    tbl = _check_table(file, "random", tbl, ctx or None)
+    if not settings:
+        bad = [k for k in tbl if k in _RANDOM_SETTINGS]
+        if bad:
+            raise GridError(
+                file,
+                f"random.{bad[0]}",
+                tbl[bad[0]],
+                "given in the top-level [random] table: a study's [random] holds random axes only "
+                "(the draws' settings are the grid's)",
+                ctx,
+            )
+    return tbl
+
+
+def _merge_random(top: dict | None, study: dict | None) -> dict | None:
+    """The [random] table of a study: the grid's settings and axes, the study's axes added (a
+    path the study gives again replaces the grid's)."""
+    if top is None and study is None:
+        return None
+    from .sampling import _flatten as _random_axes
+
+    out = {k: v for k, v in (top or {}).items() if k in _RANDOM_SETTINGS}
+    for p, v in _random_axes(top or {}) + _random_axes(study or {}):
+        out.pop(p, None)
+        out[p] = v
+    return out
+
+
 def _resolve_base(value: Any, file: str, grid_dir: Path, ctx: str | None, inherited: dict | None) -> dict:
     if isinstance(value, str):
         p = (grid_dir / value).expanduser()
@@ -463,7 +662,13 @@ def _validator(build: Callable, builder: Callable | str | None, studies: list[_S
     return None
 
 
-def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases: int | None = None) -> Plan:
+def make_plan(
+    grid: str | Path,
+    builder: Callable | str | None = None,
+    max_cases: int | None = None,
+    samples: int | None = None,
+    validate_from: int = 0,
+) -> Plan:
     """Read, expand and validate a grid; nothing is computed.
 
     Parameters
@@ -476,6 +681,12 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
         once (see the module's docstring); the builder runs once per case, in the worker.
     max_cases : int, optional
         Raise the grid's ``max_cases`` limit (default 10000) without editing it.
+    samples : int, optional
+        Draws per point of a Monte Carlo grid (default its ``[random] samples``): the rounds
+        of an adaptive run.
+    validate_from : int
+        Validate the draws from this index on only (the earlier ones were validated by the
+        plan this one extends).
     """
     path, data, raw = load_grid(grid)
     file = str(path)
@@ -517,6 +728,11 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
             raise GridError(file, "report.group_by", report["group_by"], "a column name or a list of them")
         report = {"group_by": gb}
 
+    top_random = _random_table(data["random"], file, "", True) if "random" in data else None
+    rows = data.get("rows", "compact" if top_random is not None or _any_study_random(data) else "full")
+    if rows not in ROWS_MODES:
+        raise GridError(file, "rows", rows, "one of " + ", ".join(repr(m) for m in ROWS_MODES))
+
     grid_dir = path.parent
     top_base = _resolve_base(data.get("base", {}), file, grid_dir, None, None)
     top_set = _flatten_set(_check_table(file, "set", data.get("set", {})))
@@ -524,7 +740,7 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
 
     studies_raw = data.get("study", None)
     if studies_raw is None:
-        studies = [(None, top_base, [], [])]
+        studies = [(None, top_base, [], [], top_random)]
     else:
         if isinstance(studies_raw, dict):
             studies_raw = [studies_raw]
@@ -553,12 +769,52 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
                 raise GridError(file, "study.description", s["description"], "a string", ctx)
             sbase = _resolve_base(s["base"], file, grid_dir, ctx, top_base) if "base" in s else top_base
             sset = _flatten_set(_check_table(file, "set", s.get("set", {}), ctx))
-            studies.append((sname, sbase, sset, _parse_axes(s, file, ctx)))
+            srandom = _random_table(s["random"], file, ctx, False) if "random" in s else None
+            studies.append((sname, sbase, sset, _parse_axes(s, file, ctx), _merge_random(top_random, srandom)))
+
+    # the random axes of each study, checked against what the inputs allow (the case schema)
+    build = resolve_builder(builder)
+    specs: list[RandomSpec | None] = []
+    for sname, sbase, sset, saxes, srand in studies:
+        ctx = f"[[study]] '{sname}' [random]" if sname else "[random]"
+        if srand is None:
+            if any(st[4] is not None for st in studies):
+                raise GridError(
+                    file, "random", None, "random axes in every study of a Monte Carlo grid", f"[[study]] '{sname}'"
+                )
+            specs.append(None)
+            continue
+        from .sampling import _flatten as _random_axes
+
+        rpaths = [p for p, _ in _random_axes(srand)]
+        probe_base = copy.deepcopy(sbase)
+        for p, v in top_set + list(sset):
+            _set_path(probe_base, p, v, file, "[set]")
+        ranges_of = getattr(build, "random_ranges", None)
+        if ranges_of is not None:
+            ranges = ranges_of(probe_base, rpaths)
+        elif _engine_of(probe_base) in _bridgevib_engines() and builder_name(builder) == DEFAULT_BUILDER:
+            ranges = _schema_ranges(probe_base, rpaths, file, ctx)
+        else:
+            ranges = {}
+        spec = parse_random(srand, ranges, file=file, grid_dir=grid_dir)
+        for ax in top_axes + saxes:
+            for k in ax.keys:
+                for p in rpaths:
+                    if k == p or k.startswith(p + ".") or p.startswith(k + "."):
+                        raise GridError(
+                            file, p, k, f"a path that no other axis sets (also set by {ax.context})", ctx
+                        )
+        specs.append(spec)
+    if samples is not None and any(sp is not None for sp in specs):
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+            raise InputError("samples", samples, "an integer >= 1")
+    n_samples = samples if samples is not None else next((sp.samples for sp in specs if sp is not None), 0)
 
     # count before expanding
     total = 0
-    for _, _, _, saxes in studies:
-        n = 1
+    for (_, _, _, saxes, _), sp in zip(studies, specs, strict=True):
+        n = 1 if sp is None else n_samples
         for ax in top_axes + saxes:
             n *= len(ax.rows)
         total += n
@@ -572,16 +828,16 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
             f"raise 'max_cases' in the grid (or pass --max-cases) to run it.",
         )
 
-    build = resolve_builder(builder)
     # the value of every path the grid varies or sets, read back from each case
     paths: list[str] = [p for p, _ in top_set]
-    for _, _, sset, saxes in studies:
+    for (_, _, sset, saxes, _), sp in zip(studies, specs, strict=True):
         paths += [p for p, _ in sset]
         for ax in top_axes + saxes:
             paths += ax.keys
+        paths += list(sp.paths) if sp is not None else []
     paths = list(dict.fromkeys(paths))
     objs: list[_Study] = []
-    for sname, sbase, sset, saxes in studies:
+    for (sname, sbase, sset, saxes, _), sp in zip(studies, specs, strict=True):
         base = copy.deepcopy(sbase)
         for p, v in top_set:
             _set_path(base, p, v, file, "[set]")
@@ -593,7 +849,12 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
         for ax in axes:
             for p, v in ax.rows[0].items():
                 _set_path(probe, p, v, file, ax.context)
-        objs.append(_Study(sname or "", base, axes, paths, build))
+        st = _Study(sname or "", base, axes, paths, build, sp, n_samples)
+        st.rows = rows
+        if sp is not None:
+            for p, v in st.drawn(0).items():
+                _set_path(probe, p, v, file, "[random]")
+        objs.append(st)
     if not any(st.base for st in objs) and not any(st.axes for st in objs):
         raise GridError(
             file,
@@ -611,7 +872,7 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
         first: dict[str, int] = {}
         for si, st in enumerate(objs):
             for k in range(st.n):
-                cid = case_id(st.case_dict(st.overrides(k)))
+                cid = st.ident(k, st.case_dict(st.overrides(k)))
                 j = first.get(cid)
                 if j is not None:
                     if st.name and st.name not in names_col[j].split(","):
@@ -638,7 +899,11 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
     for si, st in enumerate(objs):
         seen: set[int] = set()
         groups = _groups(st, how[1] if how else ())
-        for k in _component_combos(st, groups) if how else ():
+        if st.random is not None:  # every draw is a distinct sub-case: each is checked (once)
+            combos = range(validate_from * st.n_points, st.n) if how else ()
+        else:
+            combos = _component_combos(st, groups) if how else ()
+        for k in combos:
             if k in seen:
                 continue
             seen.add(k)
@@ -646,6 +911,8 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
             d = st.case_dict(ov)
             idx = index_of.get((si, k), offsets[si] + k) if unique is not None else offsets[si] + k
             desc = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
+            if st.random is not None:
+                desc = f"sample {st.sample_of(k)}: {desc}"
             ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({desc})"
             try:
                 how[0](d, f"{file}: {ctx}")
@@ -683,10 +950,27 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
                 if c._study is st:
                     engine_counts[c.engine] = engine_counts.get(c.engine, 0) + 1
     structure = json.dumps(
-        [[st.name, st.base, [[ax.kind, ax.keys, ax.rows] for ax in st.axes]] for st in objs] + [unique is not None],
+        [[st.name, st.base, [[ax.kind, ax.keys, ax.rows] for ax in st.axes]] for st in objs]
+        + [unique is not None]
+        + [[_random_identity(st.random), st.n_samples] for st in objs if st.random is not None],
         sort_keys=True,
         default=str,
     )
+    random_all = None
+    if any(sp is not None for sp in specs):
+        import dataclasses
+
+        axes_all: dict = {}
+        for sp in specs:
+            for a in sp.axes:
+                axes_all.setdefault(a.path, a)
+        first_spec = next(sp for sp in specs if sp is not None)
+        random_all = dataclasses.replace(first_spec, axes=tuple(axes_all.values()))
+
+        def remake(n: int, _grid=path, _builder=builder, _max=max_cases, _from=n_samples) -> Plan:
+            return make_plan(_grid, builder=_builder, max_cases=_max, samples=n, validate_from=min(_from, n))
+    else:
+        remake = None
     return Plan(
         grid_path=path,
         grid_sha256=hashlib.sha256(raw).hexdigest(),
@@ -702,4 +986,28 @@ def make_plan(grid: str | Path, builder: Callable | str | None = None, max_cases
         structure_sha256=hashlib.sha256(structure.encode()).hexdigest(),
         engine_counts=engine_counts,
         n_validated=n_validated,
+        random=random_all,
+        n_samples=n_samples if random_all is not None else 0,
+        rows=rows,
+        remake=remake,
     )
+
+
+def _any_study_random(data: Mapping[str, Any]) -> bool:
+    st = data.get("study")
+    st = [st] if isinstance(st, dict) else st
+    return isinstance(st, list) and any(isinstance(s, dict) and "random" in s for s in st)
+
+
+def _bridgevib_engines() -> tuple:
+    from bridgevib.case import ENGINES
+
+    return tuple(ENGINES)
+
+
+def _random_identity(spec: RandomSpec) -> dict:
+    """What fixes a study's draws (the settings and axes, not the library versions)."""
+    d = spec.describe()
+    for k in ("numpy", "scipy", "samples", "target_ci_halfwidth", "max_samples"):
+        d.pop(k, None)
+    return d

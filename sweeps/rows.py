@@ -27,6 +27,8 @@ __all__ = [
     "DERIVED_COLUMNS",
     "STATUS_COLUMNS",
     "ALWAYS_FLOAT",
+    "ROWS_MODES",
+    "COMPACT_CASE_COLUMNS",
     "run_batch",
     "spec_dict",
     "resolve_builder",
@@ -37,6 +39,11 @@ ID_COLUMNS = ["case_index", "case_id", "study", "engine"]
 DERIVED_COLUMNS = ["acceleration_in_s2", "comfort_band", "exceeds_comfort_limit"]
 STATUS_COLUMNS = ["status", "error_type", "error", "wall_time_s", "kernel_time_s"]
 ALWAYS_FLOAT = ["acceleration_m_s2", "acceleration_front_axle_x_over_Lb_at_peak", "acceleration_in_s2"]
+#: The grid's ``rows``: "full" (one row per case and location) or "compact" (one per case).
+ROWS_MODES = ("full", "compact")
+#: Per-case result columns of a compact row: the worst location's signed peak acceleration,
+#: where it is, its comfort band and whether it exceeds the report's limit.
+COMPACT_CASE_COLUMNS = ["acceleration_in_s2", "acceleration_location", "comfort_band", "exceeds_comfort_limit"]
 
 
 # ---------------------------------------------------------------------- builder
@@ -80,7 +87,7 @@ def _param_value(v: Any) -> Any:
     return v
 
 
-_RESERVED = set(ID_COLUMNS) | {"location"} | set(DERIVED_COLUMNS) | set(STATUS_COLUMNS)
+_RESERVED = set(ID_COLUMNS) | {"location", "sample"} | set(DERIVED_COLUMNS) | set(STATUS_COLUMNS)
 
 
 def _param_key(k: str) -> str | None:
@@ -169,6 +176,13 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
         ktime = float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan))) + timings.get(
             "kernel_s", 0.0
         )
+        if spec.get("metrics"):
+            cols.update(_comfort_columns(res, locations))
+        if spec.get("rows") == "compact":
+            block = _compact_block(head, locations, cols)
+            block.update({"status": ["ok"], "error_type": [None], "error": [None]})
+            block.update({"wall_time_s": [time.perf_counter() - t0], "kernel_time_s": [_kernel_s(res, timings)]})
+            return block, hist
         acc = np.array(cols.get("acceleration_m_s2", [math.nan] * n), dtype=float)
         bands, exceeds = _comfort(acc)
         block = {k: [v] * n for k, v in head.items()}
@@ -189,13 +203,92 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
     except Exception as e:  # noqa: BLE001 - a case that fails must not stop the sweep
         wall = time.perf_counter() - t0
         etype = "ConvergenceError" if isinstance(e, _NotConverged) else type(e).__name__
-        block = {k: [v] for k, v in _failed_row(head, etype, str(e) or repr(e), wall).items()}
+        block = {k: [v] for k, v in _failed_row(head, etype, str(e) or repr(e), wall, spec.get("rows")).items()}
         hist = None
     return block, hist
 
 
-def _failed_row(head: dict, error_type: str, message: str, wall: float) -> dict:
+def _kernel_s(res, timings: dict) -> float:
+    info = getattr(res, "info", None) or {}
+    return float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan))) + timings.get(
+        "kernel_s", 0.0
+    )
+
+
+def _comfort_columns(res, locations: list[str]) -> dict[str, list]:
+    """The comfort metrics of every location's acceleration history (peak, r.m.s., ISO 2631-1
+    Wk-weighted r.m.s., MTVV, VDV; :func:`bridgevib.comfort.comfort_metrics`), computed here in
+    the worker from the histories, so that an assessment needs no ``--histories``.  NaN where a
+    location has no acceleration, or the record is sampled too slowly for the Wk weighting."""
+    from bridgevib.comfort import COMFORT_METRICS, comfort_metrics
+
+    names = [m for m in COMFORT_METRICS if m != "acceleration_m_s2"]
+    out = {m: [math.nan] * len(locations) for m in names}
+    hist = getattr(res, "histories", {}).get("acceleration")
+    t = np.asarray(getattr(res, "time_s", ()), dtype=float)
+    if hist is None or t.size < 2:
+        return out
+    labels, values = hist
+    dt = float(np.median(np.diff(t)))
+    if not dt > 0 or 1.0 / dt <= 25.0:
+        return out
+    m = comfort_metrics(np.asarray(values, dtype=float), dt)
+    where = {loc: j for j, loc in enumerate(locations)}
+    for j, lab in enumerate(labels):
+        i = where.get(lab)
+        if i is not None:
+            for name in names:
+                out[name][i] = float(np.atleast_1d(m[name])[j])
+    return out
+
+
+def _compact_block(head: dict, locations: list[str], cols: dict[str, list]) -> dict[str, list]:
+    """One row for a case: its identity and inputs; the worst location's signed peak
+    acceleration (in/s^2), where it is, its comfort band and rating; and for every location
+    and per-location metric of :data:`sweeps.assess.COMPACT_METRICS` (peak, r.m.s., Wk r.m.s.,
+    MTVV, VDV, peak deflection) a column ``<metric>@<location>``, the form ``sweep assess``
+    reads."""
+    from .assess import COMPACT_METRICS, compact_column
+
+    block = {k: [v] for k, v in head.items()}
+    acc = np.array(cols.get("acceleration_m_s2", [math.nan] * len(locations)), dtype=float)
+    ok = np.isfinite(acc)
+    if ok.any():
+        j = int(np.flatnonzero(ok)[np.argmax(np.abs(acc[ok]))])
+        worst, where = float(acc[j]), locations[j]
+    else:
+        worst, where = math.nan, None
+    bands, exceeds = _comfort(np.array([worst]))
+    block["acceleration_in_s2"] = [worst / IN]
+    block["acceleration_location"] = [where]
+    block["comfort_band"] = bands
+    block["exceeds_comfort_limit"] = exceeds
+    for m in COMPACT_METRICS:
+        v = cols.get(m)
+        if v is None:
+            continue
+        for loc, x in zip(locations, v, strict=True):
+            block[compact_column(m, loc)] = [math.nan if x is None else float(x)]
+    return block
+
+
+def _failed_row(head: dict, error_type: str, message: str, wall: float, rows: str | None = None) -> dict:
     row = dict(head)
+    if rows == "compact":
+        row.update(
+            {
+                "acceleration_in_s2": math.nan,
+                "acceleration_location": None,
+                "comfort_band": None,
+                "exceeds_comfort_limit": None,
+                "status": "failed",
+                "error_type": error_type,
+                "error": message,
+                "wall_time_s": wall,
+                "kernel_time_s": math.nan,
+            }
+        )
+        return row
     row.update(
         {
             "location": None,
@@ -218,12 +311,14 @@ def _head(spec: dict, params: dict | None = None) -> dict:
     """Identity and input columns of a case: its parameters when it was built, else the axis
     values of the plan (a case whose worker died is not built again for its row)."""
     head = {"case_index": spec["index"], "case_id": spec["case_id"], "study": spec["study"], "engine": spec["engine"]}
+    if spec.get("sample") is not None:
+        head["sample"] = spec["sample"]
     head.update(_param_row(params or {}, spec.get("values")))
     return head
 
 
 def _failed_frame(spec: dict, builder, error_type: str, message: str) -> pa.Table:
-    row = _failed_row(_head(spec), error_type, message, math.nan)
+    row = _failed_row(_head(spec), error_type, message, math.nan, spec.get("rows"))
     return _batch_table([{k: [v] for k, v in row.items()}])
 
 
@@ -257,8 +352,9 @@ def _batch_frame(blocks: list[dict[str, list]]) -> pd.DataFrame:
     """One DataFrame from the cases' column blocks (a column missing in a case is null there)."""
     peaks = pd.DataFrame(_batch_columns(blocks))
     peaks["exceeds_comfort_limit"] = pd.array(peaks["exceeds_comfort_limit"].tolist(), dtype="boolean")
-    for c in ("comfort_band", "error_type", "error", "location"):
-        peaks[c] = peaks[c].astype(object)
+    for c in ("comfort_band", "error_type", "error", "location", "acceleration_location"):
+        if c in peaks:
+            peaks[c] = peaks[c].astype(object)
     return peaks
 
 
@@ -283,8 +379,9 @@ def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool
 
 def spec_dict(c) -> dict:
     """What a worker needs of a case (a :class:`~sweeps.planning.CaseSpec`; made when its
-    batch is dispatched)."""
-    return {
+    batch is dispatched).  A Monte Carlo case also carries its draw index (``sample``) and
+    asks for the comfort metrics (``metrics``); a compact plan's cases say so (``rows``)."""
+    d = {
         "index": c.index,
         "case_id": c.case_id,
         "study": c.study,
@@ -292,3 +389,11 @@ def spec_dict(c) -> dict:
         "case": c.case_dict(),
         "values": c.values,
     }
+    sample = getattr(c, "sample", None)
+    if sample is not None:
+        d["sample"] = sample
+        d["metrics"] = True
+    rows = getattr(getattr(c, "_study", None), "rows", "full")
+    if rows != "full":
+        d["rows"] = rows
+    return d

@@ -211,7 +211,8 @@ def _param_columns(files: list[Path]) -> list[str]:
             names = read_schema(f).names
         except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
             continue
-        for n in names[: names.index("location")] if "location" in names else []:
+        stop = "location" if "location" in names else "acceleration_in_s2"  # compact rows: no location
+        for n in names[: names.index(stop)] if stop in names else []:
             if n not in ID_COLUMNS:
                 out.setdefault(n, None)
     return list(out)
@@ -264,6 +265,9 @@ def _provenance(plan: Plan, extra: dict | None = None) -> dict:
         meta["numba"] = numba.__version__
     except Exception:  # noqa: BLE001
         pass
+    if getattr(plan, "random", None) is not None:
+        meta["random"] = dict(plan.random.describe(), samples=plan.n_samples)
+        meta["rows"] = plan.rows
     if extra:
         meta.update(extra)
     return meta
@@ -401,6 +405,10 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
 
     def peak_columns(dtypes: dict) -> list[str]:
         present = list(dtypes)
+        if plan.rows == "compact":  # one row per case: no location column, nothing added
+            head = ID_COLUMNS + (["sample"] if "sample" in dtypes else []) + [c for c in param_cols if c in dtypes]
+            tail = [c for c in STATUS_COLUMNS if c in dtypes]
+            return head + [c for c in present if c not in set(head) | set(tail)] + tail
         fixed = set(ID_COLUMNS) | set(param_cols) | {"location"} | set(DERIVED_COLUMNS) | set(STATUS_COLUMNS)
         result_cols = [c for c in present if c not in fixed]
         for c in reversed(ALWAYS_FLOAT[:2]):
@@ -519,12 +527,13 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
     (never the whole dataset): (failures, n_exceeding, n_rated, worst per group)."""
     limit = COMFORT_LIMIT_IN_S2 * (1 + 1e-12)
     names = set(read_schema(path).names)
+    loc_col = "location" if "location" in names else "acceleration_location"  # compact rows: the worst's
     group_by = plan.report.get("group_by") or (["study"] if plan.studies else ["engine"])
     group_by = [g for g in group_by if g in names] or ["engine"]
     cols = [
         c
         for c in dict.fromkeys(
-            ["case_index", "case_id", "location", "status", "error_type", "error", "acceleration_in_s2", "comfort_band"]
+            ["case_index", "case_id", loc_col, "status", "error_type", "error", "acceleration_in_s2", "comfort_band"]
             + group_by
         )
         if c in names
@@ -565,7 +574,7 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
                 "n_cases": len(st["cases"]),
                 "n_exceeding": sum(m > limit for m in st["cases"].values()),
                 "case_index": int(r["case_index"]),
-                "location": r["location"],
+                "location": r[loc_col],
                 "acceleration_in_s2": float(r["acceleration_in_s2"]),
                 "comfort_band": r["comfort_band"],
                 "exceeds": bool(r["_abs"] > COMFORT_LIMIT_IN_S2),
