@@ -469,22 +469,50 @@ def run_plan(
     out = Path(out) if out is not None else default_out_dir(plan)
     _make_out(out)
     with _signals_stop_the_sweep(), _OutLock(out):
-        return _run_plan(
-            plan,
-            out,
-            jobs=jobs,
-            batch_size=batch_size,
-            resume=resume,
-            overwrite=overwrite,
-            histories=histories,
-            backend=backend,
-            scheduler=scheduler,
-            quiet=quiet,
-            builder=builder,
-            progress_stream=progress_stream,
-            warm=warm,
-            retry_failed=retry_failed,
-        )
+        rounds: list[dict] = []
+        while True:
+            summary = _run_plan(
+                plan,
+                out,
+                jobs=jobs,
+                batch_size=batch_size,
+                resume=resume,
+                overwrite=overwrite,
+                histories=histories,
+                backend=backend,
+                scheduler=scheduler,
+                quiet=quiet,
+                builder=builder,
+                progress_stream=progress_stream,
+                warm=warm,
+                retry_failed=retry_failed,
+            )
+            if plan.random is None or not plan.random.adaptive:
+                return summary
+            # adaptive Monte Carlo: extend the draws (fixed by the seed) until every exceedance
+            # probability's 95 % interval is narrow enough; the next round resumes this one
+            from .assess import exceedance_counts
+            from .sampling import next_total
+
+            counts = exceedance_counts(summary.results_path, by=plan.report.get("group_by"))
+            step = next_total(plan.random, plan.n_samples, counts)
+            rounds.append(
+                {
+                    "samples": plan.n_samples,
+                    "worst_halfwidth": step.worst_halfwidth,
+                    "reason": step.reason,
+                    "next_samples": step.next_total,
+                }
+            )
+            rounds[-1].update(n_run=summary.n_run, wall_time_s=summary.wall_time_s)
+            summary.rounds = list(rounds)
+            if step.next_total is None:  # the counts and times of every round
+                summary.n_run = sum(r["n_run"] for r in rounds)
+                summary.n_resumed = summary.n_cases - summary.n_run
+                summary.wall_time_s = sum(r["wall_time_s"] for r in rounds)
+                return summary
+            plan = plan.with_samples(step.next_total)
+            resume, overwrite, retry_failed, warm = True, False, False, False
 
 
 def _make_out(out: Path) -> None:

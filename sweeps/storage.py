@@ -470,6 +470,7 @@ class SweepSummary:
     histories_path: Path | None = None
     damaged: list[tuple] = field(default_factory=list)  # (part file, moved to, why): run again
     n_retried: int = 0  # failed cases of earlier runs run again (--retry-failed)
+    rounds: list[dict] = field(default_factory=list)  # adaptive Monte Carlo rounds: samples, half-width, why
 
     @property
     def ok(self) -> bool:
@@ -485,6 +486,12 @@ class SweepSummary:
             lines.append(f"Damaged part file {f} ({why}): moved to {to}; its cases were run again.")
         if self.n_retried:
             lines.append(f"{self.n_retried} case(s) that had failed were run again (--retry-failed).")
+        for r in self.rounds:
+            nxt = f"; next {r['next_samples']}" if r["next_samples"] else "; stop"
+            lines.append(
+                f"Adaptive round: {r['samples']} draws per point, widest 95 % half-width "
+                f"{r['worst_halfwidth']:.4g} ({r['reason']}{nxt})."
+            )
         if self.n_rated:
             lines.append(
                 f"Comfort: {self.n_exceeding} of {self.n_rated} cases exceed the "
