@@ -53,7 +53,7 @@ from .grid import (
 )
 from .rows import DEFAULT_BUILDER, ROWS_MODES, builder_name, resolve_builder, run_batch, spec_dict
 from .sampling import SETTINGS as _RANDOM_SETTINGS
-from .sampling import Range, RandomSpec, draw, parse_random
+from .sampling import RandomSpec, Range, draw, parse_random
 
 __all__ = ["CaseSpec", "Plan", "make_plan"]
 
@@ -802,13 +802,11 @@ def make_plan(
             for k in ax.keys:
                 for p in rpaths:
                     if k == p or k.startswith(p + ".") or p.startswith(k + "."):
-                        raise GridError(
-                            file, p, k, f"a path that no other axis sets (also set by {ax.context})", ctx
-                        )
+                        raise GridError(file, p, k, f"a path that no other axis sets (also set by {ax.context})", ctx)
         specs.append(spec)
-    if samples is not None and any(sp is not None for sp in specs):
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise InputError("samples", samples, "an integer >= 1")
+    bad_samples = isinstance(samples, bool) or not isinstance(samples, int) or samples < 1
+    if samples is not None and any(sp is not None for sp in specs) and bad_samples:
+        raise InputError("samples", samples, "an integer >= 1")
     n_samples = samples if samples is not None else next((sp.samples for sp in specs if sp is not None), 0)
 
     # count before expanding

@@ -8,6 +8,11 @@ nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
 
 NB_DIR = Path(__file__).resolve().parent.parent / "notebooks"
+#: What each notebook must print (its analysis ran to the end).
+EXPECTED = {
+    "roughness_analysis.ipynb": ["cases exceed 100 in/s^2", "curves;"],
+    "serviceability.ipynb": ["P(peak > 100 in/s^2) per bridge", "the by-hand probabilities agree with sweep assess"],
+}
 
 
 @pytest.mark.parametrize("name", sorted(p.name for p in NB_DIR.glob("*.ipynb")))
@@ -23,5 +28,5 @@ def test_notebook_runs(name, tmp_path, monkeypatch):
     )
     client.execute()
     outputs = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
-    assert "cases exceed 100 in/s^2" in outputs
-    assert "curves;" in outputs
+    for text in EXPECTED[name]:
+        assert text in outputs
