@@ -528,7 +528,7 @@ def _key_range(key) -> Range | frozenset | None:
     return Range(lo, hi, bool(c and c.lo_open), bool(c and c.hi_open), key.type == "integer")
 
 
-def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str) -> dict:
+def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str, specs: Mapping | None = None) -> dict:
     """The allowed range of every random path, from the engine's case schema
     (:mod:`bridgevib.schema`); a path that names no key is refused."""
     from bridgevib.case import ENGINES, TOP, engine_tables
@@ -546,7 +546,7 @@ def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str) -> dic
                 raise GridError(
                     file,
                     path,
-                    None,
+                    (specs or {}).get(path),
                     f"a path that names an input: {parts[0]!r} is not a table of a {engine!r} case "
                     f"({', '.join(tables)})",
                     ctx,
@@ -563,7 +563,9 @@ def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str) -> dic
         if hit is None or (index is not None and (not index.isdigit() or len(parts) > 3 or hit.many is False)):
             shown = ", ".join(f"{k.name}_<unit>" if k.dimension else k.name for k in keys)
             where = f"[{tname}]" if tname else "the top level"
-            raise GridError(file, path, None, f"a path that names an input: a key of {where} ({shown})", ctx)
+            raise GridError(
+                file, path, (specs or {}).get(path), f"a path that names an input: a key of {where} ({shown})", ctx
+            )
         r = _key_range(hit)
         if r is not None:
             out[path] = r
@@ -786,7 +788,8 @@ def make_plan(
             continue
         from .sampling import _flatten as _random_axes
 
-        rpaths = [p for p, _ in _random_axes(srand)]
+        rentries = dict(_random_axes(srand))
+        rpaths = list(rentries)
         probe_base = copy.deepcopy(sbase)
         for p, v in top_set + list(sset):
             _set_path(probe_base, p, v, file, "[set]")
@@ -794,7 +797,7 @@ def make_plan(
         if ranges_of is not None:
             ranges = ranges_of(probe_base, rpaths)
         elif _engine_of(probe_base) in _bridgevib_engines() and builder_name(builder) == DEFAULT_BUILDER:
-            ranges = _schema_ranges(probe_base, rpaths, file, ctx)
+            ranges = _schema_ranges(probe_base, rpaths, file, ctx, rentries)
         else:
             ranges = {}
         spec = parse_random(srand, ranges, file=file, grid_dir=grid_dir)
