@@ -911,10 +911,10 @@ def make_plan(
             ov = st.overrides(k)
             d = st.case_dict(ov)
             idx = index_of.get((si, k), offsets[si] + k) if unique is not None else offsets[si] + k
-            desc = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
+            what = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
             if st.random is not None:
-                desc = f"sample {st.sample_of(k)}: {desc}"
-            ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({desc})"
+                what = f"sample {st.sample_of(k)}: {what}"
+            ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({what})"
             try:
                 how[0](d, f"{file}: {ctx}")
             except GridError:

@@ -238,6 +238,7 @@ def test_the_shipped_serviceability_grid_plans_and_validates():
     plan = make_plan("serviceability", samples=3)
     assert len(plan) == 9 and plan.engines == {"plate": 3, "continuous": 6} and plan.n_validated == 9
     assert plan.rows == "compact" and plan.random.common_random_numbers
+    assert plan.description.startswith("Monte Carlo serviceability")  # not the last validated case
     # the grid's own sample count gives each bridge's probability a 95 % half-width <= 0.02
     from sweeps.assess import binomial_interval
     from sweeps.grid import load_grid
