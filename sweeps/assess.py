@@ -87,6 +87,8 @@ from bridgevib.comfort import (
 from bridgevib.errors import InputError
 from bridgevib.units import FT, IN
 
+from .sampling import binomial_interval  # defined there: the adaptive rounds need it without this module
+
 __all__ = [
     "SEPARATOR",
     "ANYWHERE",
@@ -130,52 +132,6 @@ _PEAK = "acceleration_m_s2"
 
 
 # --------------------------------------------------------------------------- intervals
-def binomial_interval(k: Any, n: Any, confidence: float = 0.95, method: str = "wilson"):
-    """Confidence interval of a binomial proportion k/n.
-
-    Parameters
-    ----------
-    k, n : int or array_like
-        Exceedances and trials (0 <= k <= n, n >= 1).
-    confidence : float, default 0.95
-    method : {"wilson", "clopper-pearson"}
-        Wilson score interval (default), or the exact Clopper-Pearson interval.
-
-    Returns
-    -------
-    (low, high)
-        Floats, or arrays of the broadcast shape.
-    """
-    from scipy import stats
-    from scipy.special import ndtri
-
-    if method not in ("wilson", "clopper-pearson"):
-        raise InputError("method", method, "one of 'wilson', 'clopper-pearson'")
-    if not 0 < confidence < 1:
-        raise InputError("confidence", confidence, "in (0, 1)")
-    kk = np.asarray(k, dtype=float)
-    nn = np.asarray(n, dtype=float)
-    if np.any(nn < 1) or np.any(kk < 0) or np.any(kk > nn):
-        raise InputError("k, n", (k, n), "0 <= k <= n and n >= 1")
-    alpha = 1.0 - confidence
-    if method == "wilson":
-        z = float(ndtri(1.0 - alpha / 2))
-        p = kk / nn
-        den = 1.0 + z * z / nn
-        centre = (p + z * z / (2 * nn)) / den
-        half = z * np.sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn)) / den
-        lo, hi = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
-        lo = np.where(kk == 0, 0.0, lo)
-        hi = np.where(kk == nn, 1.0, hi)
-    else:
-        with np.errstate(invalid="ignore"):
-            lo = np.where(kk == 0, 0.0, stats.beta.ppf(alpha / 2, kk, nn - kk + 1))
-            hi = np.where(kk == nn, 1.0, stats.beta.ppf(1 - alpha / 2, kk + 1, nn - kk))
-    if np.ndim(lo) == 0:
-        return float(lo), float(hi)
-    return lo, hi
-
-
 def quantile_interval(values: Any, q: float, confidence: float = 0.95) -> tuple[float, float, float]:
     """Quantile ``q`` of a sample with its distribution-free (order-statistic) interval.
 

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from bridgevib.comfort import COMFORT_LIMIT_IN_S2, wright_walker_bands
+from bridgevib.comfort import COMFORT_LIMIT_IN_S2, COMFORT_METRICS, wright_walker_bands
 from bridgevib.errors import InputError
 from bridgevib.results import us_columns
 from bridgevib.units import IN
@@ -44,6 +44,9 @@ ROWS_MODES = ("full", "compact")
 #: Per-case result columns of a compact row: the worst location's signed peak acceleration,
 #: where it is, its comfort band and whether it exceeds the report's limit.
 COMPACT_CASE_COLUMNS = ["acceleration_in_s2", "acceleration_location", "comfort_band", "exceeds_comfort_limit"]
+#: The per-location metrics of a compact row, ``<metric>@<location>`` (the form of
+#: :mod:`sweeps.assess`, whose ``COMPACT_METRICS`` and ``compact_column`` these are).
+COMPACT_METRICS = tuple(COMFORT_METRICS) + ("deflection_m",)
 
 
 # ---------------------------------------------------------------------- builder
@@ -248,8 +251,6 @@ def _compact_block(head: dict, locations: list[str], cols: dict[str, list]) -> d
     and per-location metric of :data:`sweeps.assess.COMPACT_METRICS` (peak, r.m.s., Wk r.m.s.,
     MTVV, VDV, peak deflection) a column ``<metric>@<location>``, the form ``sweep assess``
     reads."""
-    from .assess import COMPACT_METRICS, compact_column
-
     block = {k: [v] for k, v in head.items()}
     acc = np.array(cols.get("acceleration_m_s2", [math.nan] * len(locations)), dtype=float)
     ok = np.isfinite(acc)
@@ -268,7 +269,7 @@ def _compact_block(head: dict, locations: list[str], cols: dict[str, list]) -> d
         if v is None:
             continue
         for loc, x in zip(locations, v, strict=True):
-            block[compact_column(m, loc)] = [math.nan if x is None else float(x)]
+            block[f"{m}@{loc}"] = [math.nan if x is None else float(x)]
     return block
 
 

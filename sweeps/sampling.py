@@ -150,6 +150,7 @@ __all__ = [
     "sample",
     "AdaptiveStep",
     "next_total",
+    "binomial_interval",
 ]
 
 METHODS = ("random", "lhs", "sobol")
@@ -1156,6 +1157,54 @@ def sample(spec: RandomSpec, i: int, point: int | str | None = None) -> dict[str
 
 
 # --------------------------------------------------------------------------- adaptive rounds
+def binomial_interval(k: Any, n: Any, confidence: float = 0.95, method: str = "wilson"):
+    """Confidence interval of a binomial proportion k/n.
+
+    Parameters
+    ----------
+    k, n : int or array_like
+        Exceedances and trials (0 <= k <= n, n >= 1).
+    confidence : float, default 0.95
+    method : {"wilson", "clopper-pearson"}
+        Wilson score interval (default), or the exact Clopper-Pearson interval.
+
+    Returns
+    -------
+    (low, high)
+        Floats, or arrays of the broadcast shape.
+    """
+    from scipy import stats
+    from scipy.special import ndtri
+
+    from bridgevib.errors import InputError
+
+    if method not in ("wilson", "clopper-pearson"):
+        raise InputError("method", method, "one of 'wilson', 'clopper-pearson'")
+    if not 0 < confidence < 1:
+        raise InputError("confidence", confidence, "in (0, 1)")
+    kk = np.asarray(k, dtype=float)
+    nn = np.asarray(n, dtype=float)
+    if np.any(nn < 1) or np.any(kk < 0) or np.any(kk > nn):
+        raise InputError("k, n", (k, n), "0 <= k <= n and n >= 1")
+    alpha = 1.0 - confidence
+    if method == "wilson":
+        z = float(ndtri(1.0 - alpha / 2))
+        p = kk / nn
+        den = 1.0 + z * z / nn
+        centre = (p + z * z / (2 * nn)) / den
+        half = z * np.sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn)) / den
+        lo, hi = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+        lo = np.where(kk == 0, 0.0, lo)
+        hi = np.where(kk == nn, 1.0, hi)
+    else:
+        with np.errstate(invalid="ignore"):
+            lo = np.where(kk == 0, 0.0, stats.beta.ppf(alpha / 2, kk, nn - kk + 1))
+            hi = np.where(kk == nn, 1.0, stats.beta.ppf(1 - alpha / 2, kk + 1, nn - kk))
+    if np.ndim(lo) == 0:
+        return float(lo), float(hi)
+    return lo, hi
+
+
 class AdaptiveStep(NamedTuple):
     """Outcome of :func:`next_total`: the total number of samples to reach next (None: stop),
     the widest 95 % half-width now and why."""
@@ -1166,8 +1215,6 @@ class AdaptiveStep(NamedTuple):
 
 
 def _needed_n(k: int, n: int, target: float) -> int:
-    from .assess import binomial_interval
-
     p = k / n if n else 0.5
     lo_n, hi_n = n, max(2 * n, 16)
     while True:
@@ -1208,8 +1255,6 @@ def next_total(spec: RandomSpec, n_done: int, counts: Iterable[tuple[int, int]])
         ``n_done .. next_total``.
     """
     from bridgevib.errors import InputError
-
-    from .assess import binomial_interval
 
     if not spec.adaptive:
         raise InputError("spec", "target_ci_halfwidth = None", "an adaptive [random] table (target_ci_halfwidth)")

@@ -176,7 +176,11 @@ def test_compact_rows_are_the_full_rows_compacted_and_metrics_come_from_the_hist
     for k in metrics:
         assert row[f"acceleration_{k}@beam 2"] == pytest.approx(float(m[f"acceleration_{k}"]), rel=1e-9)
         assert row[f"acceleration_{k}@beam 2"] > 0
-    # sweep assess reads the compact form as it is
+    # the worker's compact form is the one sweep assess defines, and assess reads it as it is
+    from sweeps.assess import COMPACT_METRICS, compact_column
+    from sweeps.rows import COMPACT_METRICS as ROW_METRICS
+
+    assert ROW_METRICS == COMPACT_METRICS and compact_column("deflection_m", "beam 1") in c
     t = load_cases(tmp / "j1")
     assert t.form == "compact" and t.locations == ("beam 1", "beam 2", "beam 3")
 
