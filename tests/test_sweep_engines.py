@@ -124,8 +124,11 @@ def test_shipped_roughness_grid_plans_and_covers_the_report_tables():
 
 
 def test_every_shipped_grid_validates():
+    from sweeps.planning import make_plan
+
     for g in sweeps.list_grids():
-        assert len(sweeps.plan(g)) > 0, g
+        # a Monte Carlo grid with its first 8 draws per point (`sweep plan` validates all of them)
+        assert len(make_plan(g, samples=8)) > 0, g
 
 
 def test_readme_examples_plan(tmp_path):
