@@ -138,6 +138,18 @@ def test_adaptive_run_extends_and_never_redraws(tmp_path):
 
     plan = make_plan(g, builder=TOY, samples=totals[-1])
     assert next_total(plan.random, totals[-1], exceedance_counts(tmp_path / "ad")).next_total is None
+    # killed in a later round and resumed: the rounds replay from the parts, nothing is redrawn
+    import shutil
+
+    cut = tmp_path / "cut"
+    shutil.copytree(tmp_path / "ad", cut)
+    parts = sorted((cut / "parts").glob("part-*.parquet"), key=lambda f: int(f.name.split("-")[1]))
+    for f in parts[-2:]:
+        f.unlink()
+    (cut / "results.parquet").unlink()
+    s3 = sweeps.run(g, out=cut, builder=TOY, jobs=1, resume=True)
+    assert 0 < s3.n_run < len(ad) and [r["samples"] for r in s3.rounds] == totals
+    pd.testing.assert_frame_equal(_results(cut), ad)
     # the first round's cases are those of a fixed run of 10 draws: same ids, same values
     fixed = _grid(tmp_path, "fixed.toml", samples=10, extra=extra.replace("0.15", "0.49"))
     sweeps.run(fixed, out=tmp_path / "fx", builder=TOY, jobs=1)
