@@ -364,19 +364,29 @@ def test_a_sweep_where_every_case_fails_still_writes_its_dataset(tmp_path):
 
 
 def test_output_folder_lock(tmp_path):
-    import os
 
     g = grid(tmp_path)
     out = tmp_path / "out"
     out.mkdir()
     lock = out / ".sweep.lock"
-    # held by a live process (this one's parent, on this host): refused, nothing written
+    # held by a live process on this host (a child that sleeps, with its start time as a
+    # sweep's lock records it; whatever started pytest): refused, nothing written
     import platform
+    import subprocess
+    import sys
 
-    lock.write_text(json.dumps({"pid": os.getppid(), "host": platform.node()}))
-    with pytest.raises(SweepError, match="held by a running sweep"):
-        sweeps.run(g, out=out, jobs=1, builder=TOY)
-    assert not (out / "parts").exists()
+    from sweeps.storage import _proc_start
+
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    try:
+        held = {"pid": holder.pid, "host": platform.node(), "start_ticks": _proc_start(holder.pid)[0]}
+        lock.write_text(json.dumps(held))
+        with pytest.raises(SweepError, match="held by a running sweep"):
+            sweeps.run(g, out=out, jobs=1, builder=TOY)
+        assert not (out / "parts").exists()
+    finally:
+        holder.kill()
+        holder.wait()
     # left by a killed sweep (no such process): taken over, and released at the end
     lock.write_text(json.dumps({"pid": 2**22 + 12345, "host": platform.node()}))
     s = sweeps.run(g, out=out, jobs=1, builder=TOY)
