@@ -1,0 +1,623 @@
+"""What machines and schedulers do to a sweep (issue 12), with real processes and real files.
+
+One test (or a few) per point of the issue: (1) SIGTERM / SIGHUP, (2) a damaged part file,
+(3) a damaged results.parquet, (4) the machine's faults (a full disk on a small tmpfs, an
+``--out`` that is a file, a read-only folder, a scheduler that cannot be reached), (5) a case
+that crashes its interpreter, (6) an ``n_steps`` that would exhaust memory, (7) the lock's
+gaps, (8) options and plans.  Each fault is followed by ``--resume``, and the dataset must
+hold every case exactly once, with numbers bit-identical to an uninterrupted run (every
+column but the wall and kernel times).  The toy engine (sweeps/testing.py) keeps it fast.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import platform
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+import sweeps
+from bridgevib.io import DamagedFileError, read_table
+from sweeps.errors import EnvironmentFault
+
+TOY = "sweeps.testing:build_case"
+TIMING = ["wall_time_s", "kernel_time_s"]
+LINUX = sys.platform.startswith("linux")
+
+GRID = """
+[base]
+engine = "toy"
+bridge = {span_ft = 60, beams = 2}
+control = {delay_s = DELAY}
+[product]
+"vehicle.speed_mph" = {start = 10, stop = 120, step = 10}
+"surface.amplitude_in" = [0.0, 1.0]
+[[cases]]
+"control.fail" = "none"
+[[cases]]
+"control.fail" = "raise"
+"""
+N_CASES, N_FAILED = 48, 24
+
+
+def grid(tmp_path: Path, delay: float = 0.0, name: str = "g") -> Path:
+    g = tmp_path / f"{name}.toml"
+    g.write_text(GRID.replace("DELAY", repr(float(delay))))
+    return g
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _kernels_loaded_here():
+    """Load the kernels (Numba's cache) in this process once, so that the forked copies that
+    run the in-process sweeps inherit them instead of each loading them again (about 1.3 s)."""
+    from sweeps.planning import make_plan
+    from sweeps.rows import run_batch, spec_dict
+
+    with contextlib.suppress(Exception):
+        d = Path(os.environ.get("TMPDIR", "/tmp"))
+        run_batch([spec_dict(make_plan(grid_text_file(d), builder=TOY).cases[0])], TOY, False, as_table=True)
+
+
+def grid_text_file(d: Path) -> Path:
+    import tempfile
+
+    fd, name = tempfile.mkstemp(suffix=".toml", dir=d)
+    os.close(fd)
+    Path(name).write_text(GRID.replace("DELAY", "0.0"))
+    return Path(name)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """An uninterrupted run of each grid (by delay; the delay is an input column), in this process."""
+    cache: dict[float, pd.DataFrame] = {}
+
+    def get(delay: float = 0.0) -> pd.DataFrame:
+        if delay not in cache:
+            d = tmp_path_factory.mktemp("ref")
+            s = sweeps.run(grid(d, delay), out=d / "out", jobs=1, batch_size=5, builder=TOY)
+            assert s.n_cases == N_CASES and s.n_failed == N_FAILED
+            cache[delay] = sweeps.load(d / "out")
+        return cache[delay]
+
+    return get
+
+
+def numbers(df: pd.DataFrame) -> pd.DataFrame:
+    return df.drop(columns=TIMING).reset_index(drop=True)
+
+
+def assert_complete_and_identical(out: Path, ref: pd.DataFrame) -> None:
+    """Every case exactly once (one row per location: 2 for an ok case, 1 for a failed one), in
+    plan order, bit-identical to the uninterrupted run; no temporary file and no lock left."""
+    got = sweeps.load(out)
+    per_case = got.groupby("case_id").size()
+    ok = set(got.loc[got["status"] == "ok", "case_id"])
+    assert got["case_id"].nunique() == N_CASES
+    assert all(per_case[c] == (2 if c in ok else 1) for c in per_case.index)
+    pd.testing.assert_frame_equal(numbers(got), numbers(ref))
+    # the parts, too, hold each case once
+    ids = [c for f in sorted((out / "parts").glob("part-*.parquet")) for c in pq.read_table(f)["case_id"].to_pylist()]
+    assert sorted(set(ids)) == sorted(per_case.index) and len(ids) == len(got)
+    assert not list(out.rglob(".tmp-*"))
+    assert not (out / ".sweep.lock").exists()
+
+
+def sweep_cmd(g: Path, out: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "sweeps", "run", str(g), "--out", str(out), "--builder", TOY, "--quiet", *extra]
+
+
+def run_cli(args: list[str], timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(args, capture_output=True, text=True, timeout=timeout)
+
+
+def cli(args: list[str], prog: str = "sweep") -> subprocess.CompletedProcess:
+    """``sweep ARGS`` (or ``bridgevib ARGS``) run by its ``main()`` in this process (its cases still
+    run in other processes: a forked copy, loky workers), as a CompletedProcess."""
+    import io
+    from contextlib import redirect_stderr, redirect_stdout
+
+    if prog == "sweep":
+        from sweeps.cli import main
+    else:
+        from bridgevib.cli import main
+    if args[:3] == [sys.executable, "-m", "sweeps"]:
+        args = args[3:]
+    o, e = io.StringIO(), io.StringIO()
+    with redirect_stdout(o), redirect_stderr(e):
+        try:
+            rc = main(args)
+        except SystemExit as x:
+            rc = x.code
+    return subprocess.CompletedProcess(args, rc, o.getvalue(), e.getvalue())
+
+
+def one_line_error(r: subprocess.CompletedProcess, prog: str = "sweep") -> str:
+    """The stderr of a refused command: one line ``prog: error: ...``, no traceback."""
+    err = r.stderr.strip()
+    assert "Traceback" not in err, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"{prog}: error: "), err
+    return lines[0]
+
+
+# ---------------------------------------------------------------------- processes
+def _ppid_and_state(pid: int) -> tuple[int, str] | None:
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            rest = fh.read().rsplit(b")", 1)[1].split()
+        return int(rest[1]), rest[0].decode()
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def descendants(root: int) -> set[int]:
+    """The processes below ``root`` now (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for p in os.listdir("/proc"):
+        if p.isdigit():
+            st = _ppid_and_state(int(p))
+            if st is not None:
+                children.setdefault(st[0], []).append(int(p))
+    out, todo = set(), [root]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            if c not in out:
+                out.add(c)
+                todo.append(c)
+    return out
+
+
+def running(pids: set[int]) -> set[int]:
+    """Those of ``pids`` that still run (a zombie has ended)."""
+    out = set()
+    for p in pids:
+        st = _ppid_and_state(p)
+        if st is not None and st[1] not in ("Z", "X"):
+            out.add(p)
+    return out
+
+
+def parts_of(out: Path) -> set[str]:
+    return {f.name for f in (out / "parts").glob("part-*.parquet")} if (out / "parts").is_dir() else set()
+
+
+def signal_mid_run(cmd: list[str], out: Path, sig: int, min_parts: int, min_children: int) -> tuple[int, set, set]:
+    """Start ``cmd``, wait for ``min_parts`` part files and ``min_children`` processes below it,
+    send ``sig`` to the sweep's process alone (as timeout, systemd and Slurm's first signal
+    do), and wait for it.  Returns (exit status, the processes seen below it, parts at its end)."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    seen: set[int] = set()
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and proc.poll() is None:
+            seen |= descendants(proc.pid)
+            if len(parts_of(out)) >= min_parts and len(running(seen)) >= min_children:
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, "the sweep ended before it was signalled: " + proc.stderr.read().decode()
+        seen |= descendants(proc.pid)
+        os.kill(proc.pid, sig)
+        _, err = proc.communicate(timeout=30)
+        at_end = parts_of(out)
+    finally:
+        if proc.poll() is None:  # pragma: no cover - a sweep that did not stop: clean up
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    proc.stderr_text = err.decode()
+    return proc, seen, at_end
+
+
+def assert_no_survivor(seen: set[int], out: Path, at_end: set[str], wait_s: float = 10.0) -> None:
+    """Every process of the sweep has gone soon after it, and none wrote a part file after it."""
+    deadline = time.monotonic() + wait_s
+    while running(seen) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = running(seen)
+    assert not left, {p: Path(f"/proc/{p}/cmdline").read_bytes()[:120] for p in left}
+    time.sleep(0.3)
+    assert parts_of(out) == at_end  # nothing written after the sweep had gone
+
+
+# ---------------------------------------------------------------------- 1. signals
+@pytest.mark.skipif(not LINUX, reason="reads /proc")
+@pytest.mark.parametrize(
+    ("sig", "mode"),
+    [(signal.SIGTERM, ["--jobs", "2", "--batch-size", "2"]), (signal.SIGHUP, ["--jobs", "1", "--batch-size", "2"])],
+    ids=["SIGTERM-jobs2", "SIGHUP-in-process"],
+)
+def test_a_signalled_sweep_stops_its_workers_releases_its_lock_and_resumes(tmp_path, reference, sig, mode):
+    g = grid(tmp_path, delay=0.05)
+    out = tmp_path / "out"
+    cmd = sweep_cmd(g, out, *mode)
+    n_children = 2 if "2" in mode[:2] else 1
+    proc, seen, at_end = signal_mid_run(cmd, out, sig, min_parts=2, min_children=n_children)
+    assert proc.returncode == 128 + sig, proc.stderr_text  # 143 SIGTERM, 129 SIGHUP
+    assert f"interrupted by {signal.Signals(sig).name}" in proc.stderr_text
+    assert "--resume" in proc.stderr_text and "Traceback" not in proc.stderr_text
+    assert not (out / ".sweep.lock").exists()
+    assert not (out / "results.parquet").exists()
+    assert len(seen) >= n_children
+    assert_no_survivor(seen, out, at_end)
+    n_done = len({c for f in at_end for c in pq.read_table(out / "parts" / f)["case_id"].to_pylist()})
+    assert 0 < n_done < N_CASES
+
+    r = cli(cmd + ["--resume"])
+    assert r.returncode == 1, r.stderr  # the grid fails half its cases on purpose
+    assert f"{N_CASES} cases ({N_CASES - n_done} run now, {n_done} from earlier parts)" in r.stdout
+    assert_complete_and_identical(out, reference(0.05))
+
+
+@pytest.mark.skipif(not LINUX, reason="reads /proc")
+def test_sigterm_to_a_sweep_on_its_own_dask_cluster_ends_the_cluster(tmp_path, reference):
+    pytest.importorskip("distributed")
+    g = grid(tmp_path, delay=0.05)
+    out = tmp_path / "out"
+    cmd = sweep_cmd(g, out, "--backend", "dask", "--jobs", "2", "--batch-size", "2")
+    proc, seen, at_end = signal_mid_run(cmd, out, signal.SIGTERM, min_parts=2, min_children=2)
+    assert proc.returncode == 143, proc.stderr_text
+    assert not (out / ".sweep.lock").exists()
+    assert_no_survivor(seen, out, at_end)
+    r = cli(sweep_cmd(g, out, "--jobs", "1", "--resume"))
+    assert r.returncode == 1, r.stderr
+    assert_complete_and_identical(out, reference(0.05))
+
+
+# ---------------------------------------------------------------------- 2./3. damaged files
+def flip(f: Path, offset: int, n: int = 64) -> None:
+    b = bytearray(f.read_bytes())
+    for i in range(offset, min(offset + n, len(b))):
+        b[i] ^= 0xFF
+    f.write_bytes(bytes(b))
+
+
+def finished_sweep(tmp_path: Path) -> tuple[Path, Path]:
+    g = grid(tmp_path)
+    out = tmp_path / "out"
+    s = sweeps.run(g, out=out, jobs=1, batch_size=5, builder=TOY)
+    assert s.n_cases == N_CASES
+    return g, out
+
+
+@pytest.mark.parametrize("where", [0.02, 0.3, 0.6, 0.95])
+def test_a_damaged_part_is_moved_aside_and_its_cases_run_again(tmp_path, reference, where):
+    g, out = finished_sweep(tmp_path)
+    parts = sorted((out / "parts").glob("part-*.parquet"))
+    victim = parts[3]
+    its_cases = pq.read_table(victim)["case_id"].to_pylist() if where > 0.05 else None
+    flip(victim, int(where * victim.stat().st_size))
+    with pytest.raises(DamagedFileError, match=victim.name):
+        read_table(victim)
+    (out / "results.parquet").unlink()  # as after a stop before consolidation
+    r = cli(sweep_cmd(g, out, "--resume", "--jobs", "1"))
+    assert r.returncode == 1, r.stderr
+    moved = out / "damaged" / "parts" / victim.name
+    assert moved.exists() and not victim.exists()
+    assert moved.read_bytes() != b""  # kept for inspection, as it was
+    assert victim.name in r.stdout + r.stderr  # the output names it
+    n_again = len(set(its_cases)) if its_cases else None
+    if n_again:
+        assert f"({n_again} run now, {N_CASES - n_again} from earlier parts)" in r.stdout
+    assert_complete_and_identical(out, reference())
+
+
+def test_resume_of_a_finished_sweep_with_a_damaged_part_rebuilds_it(tmp_path, reference):
+    g, out = finished_sweep(tmp_path)
+    victim = sorted((out / "parts").glob("part-*.parquet"))[1]
+    flip(victim, victim.stat().st_size // 2)
+    s = sweeps.run(g, out=out, jobs=1, resume=True, builder=TOY)
+    assert [d[0].name for d in s.damaged] == [victim.name]
+    assert_complete_and_identical(out, reference())
+
+
+@pytest.mark.parametrize("where", [0.05, 0.25, 0.5, 0.75, 0.97])
+def test_a_damaged_results_file_is_an_error_never_numbers_and_resume_rebuilds_it(tmp_path, reference, where):
+    g, out = finished_sweep(tmp_path)
+    res = out / "results.parquet"
+    flip(res, int(where * res.stat().st_size))
+    with pytest.raises(DamagedFileError) as e:
+        sweeps.load(out)
+    msg = str(e.value)
+    assert str(res) in msg and "--resume" in msg and "rebuilds" in msg
+    s = sweeps.run(g, out=out, jobs=1, resume=True, builder=TOY)
+    assert s.n_run == 0 and s.n_resumed == N_CASES
+    assert_complete_and_identical(out, reference())
+
+
+def test_sweep_report_on_a_damaged_results_file_exits_3_naming_it(tmp_path):
+    _, out = finished_sweep(tmp_path)
+    res = out / "results.parquet"
+    flip(res, res.stat().st_size // 2)
+    r = cli([sys.executable, "-m", "sweeps", "report", str(out)])
+    assert r.returncode == 3
+    line = one_line_error(r)
+    assert str(res) in line and "--resume" in line
+    assert not (out / "report").exists() or not list((out / "report").glob("*.png"))
+
+
+# ---------------------------------------------------------------------- 4. the machine
+def _can_mount() -> bool:
+    return LINUX and os.geteuid() == 0 and shutil.which("mount") is not None
+
+
+@contextlib.contextmanager
+def tmpfs(path: Path, size: str, options: str = ""):
+    path.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}{options}", "tmpfs", str(path)], capture_output=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {r.stderr.decode().strip()}")
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", "-l", str(path)], check=False)
+
+
+@pytest.mark.skipif(not _can_mount(), reason="mounts a small tmpfs (root on Linux)")
+def test_a_full_disk_stops_the_sweep_with_one_line_and_resume_finishes_it(tmp_path, reference):
+    g = grid(tmp_path)
+    with tmpfs(tmp_path / "disk", "1m") as disk:
+        out = disk / "out"
+        filler = disk / "filler"
+        # leave room for the folder, the manifest, the lock and a few part files (about 25 kB each)
+        st = os.statvfs(disk)
+        filler.write_bytes(b"\0" * (st.f_bavail * st.f_frsize - 110 * 1024))
+        r = cli(sweep_cmd(g, out, "--jobs", "1", "--batch-size", "4"))
+        assert r.returncode == 3, r.stdout + r.stderr
+        line = one_line_error(r)
+        assert "No space left on device" in line and str(out) in line and "--resume" in line
+        # consistent: every part left is whole and verified, no temporary file, no lock
+        left = sorted((out / "parts").glob("part-*.parquet"))
+        assert 0 < len(left) < 12, left
+        for f in left:
+            read_table(f)
+        assert not list(out.rglob(".tmp-*")) and not (out / ".sweep.lock").exists()
+        assert not (out / "results.parquet").exists()
+        # a full disk from the start: even the lock cannot be written, and none is left
+        out2 = disk / "out2"
+        out2.mkdir()
+        r2 = cli(sweep_cmd(g, out2, "--jobs", "1"))
+        assert r2.returncode == 3 and "No space left on device" in one_line_error(r2)
+        assert not [p for p in out2.iterdir() if p.name.startswith(".sweep.lock")]
+        filler.unlink()  # the user frees some space
+        r = cli(sweep_cmd(g, out, "--jobs", "1", "--resume"))
+        assert r.returncode == 1, r.stderr
+        assert_complete_and_identical(out, reference())
+
+
+@pytest.mark.skipif(not _can_mount(), reason="mounts a read-only tmpfs (root on Linux)")
+def test_a_read_only_folder_is_one_line_exit_3(tmp_path):
+    with tmpfs(tmp_path / "ro", "1m", ",ro") as ro:
+        r = cli(sweep_cmd(grid(tmp_path), ro / "out", "--jobs", "1"))
+        assert r.returncode == 3
+        line = one_line_error(r)
+        assert str(ro / "out") in line and "Read-only file system" in line
+
+
+def test_an_out_that_is_a_file_or_under_one_and_an_unreachable_scheduler_are_exit_3(tmp_path):
+    g = grid(tmp_path)
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    for out, cause in ((f, "not a folder"), (f / "sub", "Not a directory")):
+        with pytest.raises(EnvironmentFault, match=cause):
+            sweeps.run(g, out=out, jobs=1, builder=TOY)
+    t = time.perf_counter()
+    r = cli(sweep_cmd(g, tmp_path / "out", "--backend", "dask", "--scheduler", "tcp://127.0.0.1:1"))
+    assert r.returncode == 3
+    assert "tcp://127.0.0.1:1" in one_line_error(r) and "cannot reach the Dask scheduler" in r.stderr
+    assert time.perf_counter() - t < 25  # not Client()'s 30 s of retries
+    assert not (tmp_path / "out").exists()  # probed before anything is written
+    assert f.read_text() == "x"
+
+
+def test_bridgevib_run_of_a_folder_is_bad_input(tmp_path):
+    r = cli(["run", str(tmp_path)], prog="bridgevib")
+    assert r.returncode == 2
+    assert str(tmp_path) in one_line_error(r, "bridgevib")
+
+
+# ---------------------------------------------------------------------- 5. crashes
+CRASH_GRID = """
+[base]
+engine = "toy"
+bridge = {span_ft = 60, beams = 2}
+""" + "".join(
+    f'[[cases]]\n"vehicle.speed_mph" = {v}\n"surface.amplitude_in" = {a}\n'
+    + ('"control.fail" = "crash"\n' if v == 40 and a == 0.5 else "")
+    for v in (30, 40, 50)
+    for a in (0.0, 0.5, 1.0)
+)
+
+
+@pytest.mark.parametrize("mode", [[], ["--jobs", "2", "--batch-size", "3"]], ids=["default-in-process", "jobs2"])
+def test_a_crashing_case_is_recorded_and_resume_does_not_crash_on_it_again(tmp_path, mode):
+    g = tmp_path / "crash.toml"
+    g.write_text(CRASH_GRID)
+    out = tmp_path / "out"
+    r = cli(sweep_cmd(g, out, *mode))
+    assert r.returncode == 1, r.stderr
+    assert "1 failed" in r.stdout and "WorkerCrashed" in r.stdout
+    df = sweeps.load(out)
+    bad = (df["vehicle_speed_mph"] == 40) & (df["surface_amplitude_in"] == 0.5)
+    crashed = df[bad]
+    assert (crashed["error_type"] == "WorkerCrashed").all() and len(crashed) == 1
+    assert (df.loc[~bad, "status"] == "ok").all()
+    assert df["case_id"].nunique() == 9
+    # the same numbers as the cases run alone, without the crashing ones
+    ok_grid = tmp_path / "ok.toml"
+    ok_grid.write_text(CRASH_GRID.replace('"control.fail" = "crash"', ""))
+    ref = sweeps.load(sweeps.run(ok_grid, out=tmp_path / "ref", jobs=1, builder=TOY).out_dir)
+    keep = ~bad
+    cols = [c for c in df.columns if c not in TIMING and c not in ("case_id", "control_fail")]
+    # (the crashed case is not built again for its row: its input columns that are not axes are
+    # empty, and an integer column with an empty value is read as float; the values are the same)
+    pd.testing.assert_frame_equal(
+        df.loc[keep, cols].reset_index(drop=True),
+        ref.loc[~((ref["vehicle_speed_mph"] == 40) & (ref["surface_amplitude_in"] == 0.5)), cols].reset_index(
+            drop=True
+        ),
+        check_dtype=False,
+    )
+    before = {f.name: f.read_bytes() for f in (out / "parts").glob("part-*.parquet")}
+    # --resume keeps the recorded crashes: nothing runs again
+    r = cli(sweep_cmd(g, out, "--resume", *mode))
+    assert r.returncode == 1 and "(0 run now, 9 from earlier parts)" in r.stdout, r.stdout + r.stderr
+    assert {f.name: f.read_bytes() for f in (out / "parts").glob("part-*.parquet")} == before
+    # --retry-failed runs it again (in this process: one case) and it crashes again, recorded once
+    r = cli(sweep_cmd(g, out, "--resume", "--retry-failed"))
+    assert r.returncode == 1 and "(1 run now, 8 from earlier parts)" in r.stdout, r.stdout + r.stderr
+    again = sweeps.load(out)
+    assert len(again) == len(df) and again["case_id"].nunique() == 9
+    pd.testing.assert_frame_equal(
+        again.drop(columns=TIMING + ["error"]).reset_index(drop=True), df.drop(columns=TIMING + ["error"])
+    )
+
+
+# ---------------------------------------------------------------------- 6. memory
+def test_an_n_steps_that_would_exhaust_memory_is_refused_before_computing(tmp_path):
+    from bridgevib.examples import resolve_case_file
+
+    case = resolve_case_file("three_span_rough")
+    base = tmp_path / "big.toml"
+    base.write_text(Path(case).read_text().replace("n_steps = 2000 ", "n_steps = 5000000 "))
+    g = tmp_path / "bigg.toml"
+    g.write_text('base = "big.toml"\n[product]\n"vehicle.speed_mph" = [50, 60]\n')
+    out = tmp_path / "out"
+    r = cli([sys.executable, "-m", "sweeps", "run", str(g), "--out", str(out), "--quiet"])
+    assert r.returncode == 2
+    line = one_line_error(r)
+    assert "n_steps must be <= " in line and "got 5000000" in line and "memory budget of 2 GiB" in line
+    largest = int(line.split("n_steps must be <= ")[1].split()[0])
+    assert 100_000 < largest < 5_000_000
+    assert not out.exists()  # refused before anything was computed or written
+
+
+# ---------------------------------------------------------------------- 7. the lock
+def _lock(out: Path) -> Path:
+    out.mkdir(exist_ok=True)
+    return out / ".sweep.lock"
+
+
+@pytest.mark.parametrize("content", [b"", b"\x00\x00\x00", b'{"pid": 12', b"[1, 2]", b'{"host": "x"}'])
+def test_an_empty_or_garbled_lock_is_refused_with_how_to_recover(tmp_path, reference, content):
+    g = grid(tmp_path)
+    out = tmp_path / "out"
+    lock = _lock(out)
+    lock.write_bytes(content)
+    with pytest.raises(EnvironmentFault) as e:
+        sweeps.run(g, out=out, jobs=1, builder=TOY)
+    msg = str(e.value)
+    assert str(lock) in msg and "unreadable" in msg and f"delete {lock}" in msg
+    assert lock.read_bytes() == content and not (out / "parts").exists()
+    lock.unlink()  # as the message says
+    sweeps.run(g, out=out, jobs=1, builder=TOY)
+    assert_complete_and_identical(out, reference())
+
+
+@pytest.mark.skipif(not LINUX, reason="reads /proc")
+def test_a_lock_whose_pid_is_now_another_process_is_taken_over(tmp_path, reference):
+    from sweeps.storage import _boot_id, _proc_start
+
+    g = grid(tmp_path)
+    out = tmp_path / "out"
+    lock = _lock(out)
+    other = subprocess.Popen(["sleep", "60"])  # a live process that is not a sweep (pid reuse)
+    try:
+        held = {"pid": other.pid, "host": platform.node(), "start_ticks": str(int(_proc_start(other.pid)[0]) - 5)}
+        held["boot_id"] = _boot_id()
+        lock.write_text(json.dumps(held))
+        s = sweeps.run(g, out=out, jobs=1, builder=TOY)
+        assert s.n_cases == N_CASES
+        lock.write_text(json.dumps({"pid": other.pid, "host": platform.node()}))  # an old lock: no start time
+        s = sweeps.run(g, out=out, jobs=1, builder=TOY, overwrite=True)
+        assert other.poll() is None  # left alone
+    finally:
+        other.kill()
+        other.wait()
+    assert_complete_and_identical(out, reference())
+
+
+def test_a_lock_of_a_running_sweep_is_refused_naming_it_and_how_to_recover(tmp_path):
+    from sweeps.storage import _identity
+
+    g = grid(tmp_path)
+    out = tmp_path / "out"
+    lock = _lock(out)
+    lock.write_text(json.dumps(_identity()))  # this process: a live sweep
+    with pytest.raises(EnvironmentFault) as e:
+        sweeps.run(g, out=out, jobs=1, builder=TOY)
+    msg = str(e.value)
+    assert f"pid {os.getpid()}" in msg and "wait for it to finish" in msg and f"kill {os.getpid()}" in msg
+    assert lock.exists()
+    lock.write_text(json.dumps(dict(_identity(), host="elsewhere.example")))
+    with pytest.raises(EnvironmentFault, match=f"delete {lock}"):
+        sweeps.run(g, out=out, jobs=1, builder=TOY)
+
+
+def test_two_sweeps_started_together_on_one_folder_one_runs(tmp_path, reference):
+    g = grid(tmp_path)
+    out = tmp_path / "out"
+    procs = [subprocess.Popen(sweep_cmd(g, out, "--jobs", "1"), stdout=subprocess.PIPE, stderr=subprocess.PIPE)]
+    procs.append(subprocess.Popen(sweep_cmd(g, out, "--jobs", "1"), stdout=subprocess.PIPE, stderr=subprocess.PIPE))
+    res = [(p.wait(timeout=120), p.stderr.read().decode()) for p in procs]
+    codes = sorted(rc for rc, _ in res)
+    # one ran (exit 1: the grid's failing cases); the other was refused by the lock (exit 3), or,
+    # if it came after the first had finished, by the results already there (exit 2)
+    assert codes[0] == 1 and codes[1] in (2, 3), res
+    refused = next(err for rc, err in res if rc != 1)
+    assert ("held by a running sweep" in refused) or ("already holds results" in refused), refused
+    assert_complete_and_identical(out, reference())
+
+
+# ---------------------------------------------------------------------- 8. options and plans
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("--batch-size", "0"), ("--batch-size", "-3"), ("--max-cases", "0"), ("--max-cases", "-1"), ("--jobs", "0")],
+)
+def test_bad_options_are_refused_with_exit_2_before_anything_is_written(tmp_path, option, value):
+    from sweeps.cli import main
+
+    out = tmp_path / "out"
+    args = ["run", str(grid(tmp_path)), "--out", str(out), "--builder", TOY, "--quiet", option, value]
+    import io
+    from contextlib import redirect_stderr
+
+    err = io.StringIO()
+    with redirect_stderr(err):
+        rc = main(args)
+    assert rc == 2
+    line = err.getvalue().strip()
+    assert line.startswith("sweep: error: ") and "\n" not in line
+    assert f"'{option}'" in line and f"got {value}" in line
+    assert not out.exists()
+
+
+def test_bad_option_through_the_command_line(tmp_path):
+    r = run_cli(sweep_cmd(grid(tmp_path), tmp_path / "out", "--batch-size", "0"))
+    assert r.returncode == 2 and "'--batch-size'" in one_line_error(r)
+    assert not (tmp_path / "out").exists()
+
+
+def test_sweep_plan_of_ten_million_cases_answers_at_once(tmp_path):
+    g = tmp_path / "huge.toml"
+    g.write_text("""
+[base]
+engine = "toy"
+[product]
+"vehicle.speed_mph" = {start = 1, stop = 1000, step = 1}
+"bridge.span_ft" = {start = 1, stop = 100, step = 1}
+"surface.amplitude_in" = {start = 0.01, stop = 1.0, num = 100}
+""")
+    r = cli(["plan", str(g), "--max-cases", "10000000", "--no-time", "--builder", TOY])
+    assert r.returncode == 0, r.stderr
+    assert "10000000 cases" in r.stdout and "every case validated" in r.stdout
