@@ -466,16 +466,20 @@ def _read(results) -> tuple[pd.DataFrame, dict]:
         return results, dict(results.attrs.get("provenance", {}))
     p = Path(results)
     if p.is_dir():
+        from bridgevib.io import DamagedFileError
+
         from .storage import load
 
         try:
             df = load(p)
+        except DamagedFileError:
+            raise  # the machine's fault, not bad input: it names the file and how to rebuild it (exit 3)
         except Exception as e:  # noqa: BLE001
             raise InputError("RESULTS", str(results), f"a sweep output folder with results ({e})") from None
         return df, dict(df.attrs.get("provenance", {}))
     if not p.is_file():
         raise InputError("RESULTS", str(results), "a sweep output folder or a Parquet file of results")
-    from bridgevib.io import DIGEST_KEY, read_metadata, read_parquet
+    from bridgevib.io import DIGEST_KEY, DamagedFileError, read_metadata, read_parquet
 
     try:
         return read_parquet(p), read_metadata(p)  # verified: a damaged byte is an error
@@ -483,14 +487,21 @@ def _read(results) -> tuple[pd.DataFrame, dict]:
         error = e
     # a file of one's own making (pandas' to_parquet of a filtered sweep, say) carries neither
     # bridgevib's metadata nor its checksums: read as it is; one of ours that fails is damaged
+    ours = False
     try:
         import pyarrow.parquet as pq
 
         keys = pq.read_metadata(p).metadata or {}
         if b"bridgevib" not in keys and DIGEST_KEY not in keys:
             return pd.read_parquet(p), {}
+        ours = True
     except Exception:  # noqa: BLE001
-        pass
+        with contextlib.suppress(OSError), open(p, "rb") as fh:
+            ours = fh.read(4) == b"PAR1"  # a Parquet file whose footer is damaged
+    if ours and isinstance(error, DamagedFileError):
+        from .storage import _rebuild_hint
+
+        raise DamagedFileError(p, error.reason, _rebuild_hint(p.parent)) from None
     raise InputError("RESULTS", str(results), f"a readable Parquet file ({error})") from None
 
 

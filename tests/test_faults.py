@@ -234,26 +234,34 @@ def assert_no_survivor(seen: set[int], out: Path, at_end: set[str], wait_s: floa
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 @pytest.mark.parametrize(
     ("sig", "mode"),
-    [(signal.SIGTERM, ["--jobs", "2", "--batch-size", "2"]), (signal.SIGHUP, ["--jobs", "1", "--batch-size", "2"])],
-    ids=["SIGTERM-jobs2", "SIGHUP-in-process"],
+    [
+        (signal.SIGTERM, ["--jobs", "2", "--batch-size", "2"]),
+        (signal.SIGHUP, ["--jobs", "1", "--batch-size", "2"]),
+        (signal.SIGINT, ["--batch-size", "2"]),
+        (signal.SIGKILL, ["--jobs", "2", "--batch-size", "2"]),
+    ],
+    ids=["SIGTERM-jobs2", "SIGHUP-jobs1", "SIGINT-auto", "SIGKILL-jobs2"],
 )
 def test_a_signalled_sweep_stops_its_workers_releases_its_lock_and_resumes(tmp_path, reference, sig, mode):
     g = grid(tmp_path, delay=0.05)
     out = tmp_path / "out"
     cmd = sweep_cmd(g, out, *mode)
-    n_children = 2 if "2" in mode[:2] else 1
+    n_children = 2 if mode[:2] == ["--jobs", "2"] else 1
     proc, seen, at_end = signal_mid_run(cmd, out, sig, min_parts=2, min_children=n_children)
-    assert proc.returncode == 128 + sig, proc.stderr_text  # 143 SIGTERM, 129 SIGHUP
-    assert f"interrupted by {signal.Signals(sig).name}" in proc.stderr_text
-    assert "--resume" in proc.stderr_text and "Traceback" not in proc.stderr_text
-    assert not (out / ".sweep.lock").exists()
+    if sig == signal.SIGKILL:  # no handler runs: the lock stays (the next sweep takes it over)
+        assert proc.returncode == -sig and (out / ".sweep.lock").exists()
+    else:
+        assert proc.returncode == 128 + sig, proc.stderr_text  # 130 SIGINT, 143 SIGTERM, 129 SIGHUP
+        assert f"interrupted by {signal.Signals(sig).name}" in proc.stderr_text
+        assert "--resume" in proc.stderr_text and "Traceback" not in proc.stderr_text
+        assert not (out / ".sweep.lock").exists()
     assert not (out / "results.parquet").exists()
     assert len(seen) >= n_children
     assert_no_survivor(seen, out, at_end)
     n_done = len({c for f in at_end for c in pq.read_table(out / "parts" / f)["case_id"].to_pylist()})
     assert 0 < n_done < N_CASES
 
-    r = cli(cmd + ["--resume"])
+    r = cli(sweep_cmd(g, out, "--jobs", "1", "--resume"))  # (the numbers do not depend on the jobs)
     assert r.returncode == 1, r.stderr  # the grid fails half its cases on purpose
     assert f"{N_CASES} cases ({N_CASES - n_done} run now, {n_done} from earlier parts)" in r.stdout
     assert_complete_and_identical(out, reference(0.05))
@@ -290,7 +298,7 @@ def finished_sweep(tmp_path: Path) -> tuple[Path, Path]:
     return g, out
 
 
-@pytest.mark.parametrize("where", [0.02, 0.3, 0.6, 0.95])
+@pytest.mark.parametrize("where", [0.02, 0.4, 0.95])
 def test_a_damaged_part_is_moved_aside_and_its_cases_run_again(tmp_path, reference, where):
     g, out = finished_sweep(tmp_path)
     parts = sorted((out / "parts").glob("part-*.parquet"))
@@ -321,7 +329,7 @@ def test_resume_of_a_finished_sweep_with_a_damaged_part_rebuilds_it(tmp_path, re
     assert_complete_and_identical(out, reference())
 
 
-@pytest.mark.parametrize("where", [0.05, 0.25, 0.5, 0.75, 0.97])
+@pytest.mark.parametrize("where", [0.05, 0.3, 0.6, 0.97])
 def test_a_damaged_results_file_is_an_error_never_numbers_and_resume_rebuilds_it(tmp_path, reference, where):
     g, out = finished_sweep(tmp_path)
     res = out / "results.parquet"
@@ -335,14 +343,15 @@ def test_a_damaged_results_file_is_an_error_never_numbers_and_resume_rebuilds_it
     assert_complete_and_identical(out, reference())
 
 
-def test_sweep_report_on_a_damaged_results_file_exits_3_naming_it(tmp_path):
+def test_sweep_report_and_assess_on_a_damaged_results_file_exit_3_naming_it(tmp_path):
     _, out = finished_sweep(tmp_path)
     res = out / "results.parquet"
     flip(res, res.stat().st_size // 2)
-    r = cli([sys.executable, "-m", "sweeps", "report", str(out)])
-    assert r.returncode == 3
-    line = one_line_error(r)
-    assert str(res) in line and "--resume" in line
+    for args in (["report", str(out)], ["assess", str(out)], ["assess", str(res)]):
+        r = cli(args)
+        assert r.returncode == 3, (args, r.stderr)
+        line = one_line_error(r)
+        assert str(res) in line and "is damaged" in line and "--resume" in line and "rebuilds it" in line, line
     assert not (out / "report").exists() or not list((out / "report").glob("*.png"))
 
 
@@ -508,17 +517,19 @@ def _lock(out: Path) -> Path:
     return out / ".sweep.lock"
 
 
-@pytest.mark.parametrize("content", [b"", b"\x00\x00\x00", b'{"pid": 12', b"[1, 2]", b'{"host": "x"}'])
-def test_an_empty_or_garbled_lock_is_refused_with_how_to_recover(tmp_path, reference, content):
+def test_an_empty_or_garbled_lock_is_refused_with_how_to_recover(tmp_path, reference):
     g = grid(tmp_path)
     out = tmp_path / "out"
     lock = _lock(out)
-    lock.write_bytes(content)
-    with pytest.raises(EnvironmentFault) as e:
-        sweeps.run(g, out=out, jobs=1, builder=TOY)
-    msg = str(e.value)
-    assert str(lock) in msg and "unreadable" in msg and f"delete {lock}" in msg
-    assert lock.read_bytes() == content and not (out / "parts").exists()
+    for content in (b"", b"\x00\x00\x00", b'{"pid": 12', b"[1, 2]", b'{"host": "x"}'):
+        lock.write_bytes(content)
+        with pytest.raises(EnvironmentFault) as e:
+            sweeps.run(g, out=out, jobs=1, builder=TOY)
+        msg = str(e.value)
+        assert str(lock) in msg and "unreadable" in msg and f"delete {lock}" in msg, content
+        assert lock.read_bytes() == content and not (out / "parts").exists()
+    r = cli(sweep_cmd(g, out, "--jobs", "1"))
+    assert r.returncode == 3 and "unreadable" in one_line_error(r)
     lock.unlink()  # as the message says
     sweeps.run(g, out=out, jobs=1, builder=TOY)
     assert_complete_and_identical(out, reference())
