@@ -10,7 +10,7 @@ damaged byte is an error (:class:`DamagedFileError`, naming the file), never a n
   the column names and types, the metadata: most of a small file's bytes); the digests do.
   Measured on a 27 kB sweep dataset flipped one bit at a time at every byte: with page
   checksums alone 1194 of the footer's 20031 byte positions changed the values read
-  without an error and 2153 the metadata; with both checks, none (tests/test_sweep_faults.py
+  without an error and 2153 the metadata; with both checks, none (tests/test_faults.py
   repeats this on a sample of positions).  A file without the digests (a bit flipped in the
   footer's key-value list drops them all, or a file written elsewhere) cannot be verified
   and is refused the same way.

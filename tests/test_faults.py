@@ -632,3 +632,31 @@ engine = "toy"
     r = cli(["plan", str(g), "--max-cases", "10000000", "--no-time", "--builder", TOY])
     assert r.returncode == 0, r.stderr
     assert "10000000 cases" in r.stdout and "every case validated" in r.stdout
+
+
+def test_one_flipped_bit_anywhere_is_an_error_or_changes_nothing(tmp_path):
+    """bridgevib.io's claim, on a sample of positions of a real sweep file: a flipped bit gives
+    DamagedFileError, or (in bytes that carry no value: padding, statistics) the very same table
+    and metadata; never other numbers."""
+    from bridgevib.io import read_metadata
+
+    _, out = finished_sweep(tmp_path)
+    src = sorted((out / "parts").glob("part-*.parquet"))[0]
+    good, meta = read_table(src), read_metadata(src)
+    good_df = good.to_pandas()
+    raw = src.read_bytes()
+    f = tmp_path / "flipped.parquet"
+    n_err = 0
+    positions = range(0, len(raw), max(1, len(raw) // 400))
+    for pos in positions:
+        b = bytearray(raw)
+        b[pos] ^= 1 << (pos % 8)
+        f.write_bytes(bytes(b))
+        try:
+            t = read_table(f)
+        except DamagedFileError:
+            n_err += 1
+            continue
+        assert t.schema.equals(good.schema, check_metadata=True) and read_metadata(f) == meta, pos
+        assert t.to_pandas().equals(good_df), pos  # NaN where NaN was, every other value the same
+    assert n_err > 0.5 * len(positions)  # most bytes carry a value, a length or a checksum (measured: 256 of 404)
