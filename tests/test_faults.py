@@ -429,10 +429,16 @@ def test_an_out_that_is_a_file_or_under_one_and_an_unreachable_scheduler_are_exi
     assert f.read_text() == "x"
 
 
-def test_bridgevib_run_of_a_folder_is_bad_input(tmp_path):
+def test_bridgevib_run_of_a_folder_is_bad_input_and_an_out_that_is_a_file_exit_3(tmp_path):
     r = cli(["run", str(tmp_path)], prog="bridgevib")
     assert r.returncode == 2
     assert str(tmp_path) in one_line_error(r, "bridgevib")
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    r = cli(["run", "three_span_rough", "--out", str(f / "sub")], prog="bridgevib")
+    assert r.returncode == 3, r.stderr
+    assert str(f / "sub") in one_line_error(r, "bridgevib")
+    assert f.read_text() == "x"
 
 
 # ---------------------------------------------------------------------- 5. crashes
