@@ -585,19 +585,60 @@ def test_a_lock_of_a_running_sweep_is_refused_naming_it_and_how_to_recover(tmp_p
         sweeps.run(g, out=out, jobs=1, builder=TOY)
 
 
-def test_two_sweeps_started_together_on_one_folder_one_runs(tmp_path, reference):
-    g = grid(tmp_path)
+def _race_for_the_lock(out: Path, start: float, report: int, release: int) -> None:
+    """In a forked child: take out's lock at ``start``, say what happened, and hold the lock
+    until the test lets go."""
+    from sweeps.storage import _OutLock
+
+    code = 0
+    try:
+        while time.time() < start:
+            pass
+        try:
+            with _OutLock(out):
+                os.write(report, b"took\n")
+                os.read(release, 1)  # held until the test has heard from every process
+        except EnvironmentFault as e:
+            os.write(report, f"refused {e}\n".encode())
+    except BaseException:  # noqa: BLE001
+        code = 1
+    finally:
+        os._exit(code)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="forks")
+def test_sweeps_racing_for_one_folder_one_takes_the_lock(tmp_path):
+    """Four processes try to take one folder's lock at the same instant, five times: each time
+    exactly one takes it (and holds it until all have tried), the others are refused naming
+    it, and it is released complete."""
     out = tmp_path / "out"
-    procs = [subprocess.Popen(sweep_cmd(g, out, "--jobs", "1"), stdout=subprocess.PIPE, stderr=subprocess.PIPE)]
-    procs.append(subprocess.Popen(sweep_cmd(g, out, "--jobs", "1"), stdout=subprocess.PIPE, stderr=subprocess.PIPE))
-    res = [(p.wait(timeout=120), p.stderr.read().decode()) for p in procs]
-    codes = sorted(rc for rc, _ in res)
-    # one ran (exit 1: the grid's failing cases); the other was refused by the lock (exit 3), or,
-    # if it came after the first had finished, by the results already there (exit 2)
-    assert codes[0] == 1 and codes[1] in (2, 3), res
-    refused = next(err for rc, err in res if rc != 1)
-    assert ("held by a running sweep" in refused) or ("already holds results" in refused), refused
-    assert_complete_and_identical(out, reference())
+    out.mkdir()
+    for _ in range(5):
+        start = time.time() + 0.3
+        pids, reads, releases = [], [], []
+        for _ in range(4):
+            r, w = os.pipe()
+            rr, rw = os.pipe()
+            pid = os.fork()
+            if pid == 0:
+                for fd in reads + releases + [r, rw]:  # the other ends: EOF reaches whoever waits
+                    os.close(fd)
+                _race_for_the_lock(out, start, w, rr)
+            os.close(w)
+            os.close(rr)
+            pids.append(pid)
+            reads.append(r)
+            releases.append(rw)
+        said = []
+        for r in reads:
+            with os.fdopen(r, "rb") as fh:
+                said.append(fh.readline().decode().strip())
+        for rw in releases:
+            os.close(rw)
+        assert all(os.waitpid(pid, 0)[1] == 0 for pid in pids)
+        assert sum(x == "took" for x in said) == 1, said
+        assert all(x == "took" or ("refused" in x and "held by a running sweep" in x) for x in said), said
+        assert not list(out.iterdir())  # the lock released, no temporary lock left
 
 
 # ---------------------------------------------------------------------- 8. options and plans
@@ -621,12 +662,6 @@ def test_bad_options_are_refused_with_exit_2_before_anything_is_written(tmp_path
     assert line.startswith("sweep: error: ") and "\n" not in line
     assert f"'{option}'" in line and f"got {value}" in line
     assert not out.exists()
-
-
-def test_bad_option_through_the_command_line(tmp_path):
-    r = run_cli(sweep_cmd(grid(tmp_path), tmp_path / "out", "--batch-size", "0"))
-    assert r.returncode == 2 and "'--batch-size'" in one_line_error(r)
-    assert not (tmp_path / "out").exists()
 
 
 def test_sweep_plan_of_ten_million_cases_answers_at_once(tmp_path):
