@@ -270,7 +270,7 @@ def test_a_signalled_sweep_stops_its_workers_releases_its_lock_and_resumes(tmp_p
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 @pytest.mark.skipif(
     not os.environ.get("BRIDGEVIB_SLOW_TESTS"),
-    reason="starts a Dask process cluster: 22-29 s on the 2-core machine at load 9; set BRIDGEVIB_SLOW_TESTS=1",
+    reason="starts a Dask process cluster: 17 s at load 3.5, 22-29 s at load 9; BRIDGEVIB_SLOW_TESTS=1 runs it",
 )
 def test_sigterm_to_a_sweep_on_its_own_dask_cluster_ends_the_cluster(tmp_path, reference):
     pytest.importorskip("distributed")
