@@ -231,6 +231,12 @@ def assert_no_survivor(seen: set[int], out: Path, at_end: set[str], wait_s: floa
 
 
 # ---------------------------------------------------------------------- 1. signals
+#: variants that other test files also cover, run with BRIDGEVIB_SLOW_TESTS=1 (the suite's time)
+SLOW = pytest.mark.skipif(
+    not os.environ.get("BRIDGEVIB_SLOW_TESTS"), reason="covered elsewhere too; BRIDGEVIB_SLOW_TESTS=1 runs it"
+)
+
+
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 @pytest.mark.parametrize(
     ("sig", "mode"),
@@ -238,7 +244,7 @@ def assert_no_survivor(seen: set[int], out: Path, at_end: set[str], wait_s: floa
         (signal.SIGTERM, ["--jobs", "2", "--batch-size", "2"]),
         (signal.SIGHUP, ["--jobs", "1", "--batch-size", "2"]),
         (signal.SIGINT, ["--batch-size", "2"]),
-        (signal.SIGKILL, ["--jobs", "2", "--batch-size", "2"]),
+        pytest.param(signal.SIGKILL, ["--jobs", "2", "--batch-size", "2"], marks=SLOW),  # tests/test_sweep_kill.py
     ],
     ids=["SIGTERM-jobs2", "SIGHUP-jobs1", "SIGINT-auto", "SIGKILL-jobs2"],
 )
@@ -458,7 +464,12 @@ bridge = {span_ft = 60, beams = 2}
 )
 
 
-@pytest.mark.parametrize("mode", [[], ["--jobs", "2", "--batch-size", "3"]], ids=["default-in-process", "jobs2"])
+@pytest.mark.parametrize(
+    "mode",
+    # with two workers: also tests/test_sweep_run.py (a crash recorded as WorkerCrashed)
+    [[], pytest.param(["--jobs", "2", "--batch-size", "3"], marks=SLOW)],
+    ids=["default-in-process", "jobs2"],
+)
 def test_a_crashing_case_is_recorded_and_resume_does_not_crash_on_it_again(tmp_path, mode):
     g = tmp_path / "crash.toml"
     g.write_text(CRASH_GRID)
