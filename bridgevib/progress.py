@@ -29,9 +29,11 @@ def progress_bar(
     force: bool = False,
     initial: int = 0,
     bar_format: str | None = None,
+    delay: float = 0.0,
 ):
-    """A :class:`tqdm.tqdm` bar of ``total`` items on ``stream`` (default stderr), disabled
-    unless ``enabled`` and the stream is a terminal (or ``force``)."""
+    """A :class:`tqdm.tqdm` bar of ``total`` items (None: a count and a rate) on ``stream``
+    (default stderr), disabled unless ``enabled`` and the stream is a terminal (or ``force``);
+    drawn only once ``delay`` seconds have passed (work that ends sooner shows nothing)."""
     from tqdm import tqdm
 
     stream = sys.stderr if stream is None else stream
@@ -47,4 +49,5 @@ def progress_bar(
         mininterval=0.1,
         leave=True,
         bar_format=bar_format,
+        delay=delay,
     )

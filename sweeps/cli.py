@@ -199,7 +199,7 @@ def _cmd_plan(a) -> int:
     check_run_options(jobs=a.jobs, max_cases=a.max_cases, cli=True)
     if a.preview < 0:
         raise InputError("--preview", a.preview, "an integer >= 0")
-    plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases)
+    plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases, progress=True)
     eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
     print(f"grid {plan.name} ({plan.grid_path})")
     if plan.description:
@@ -235,7 +235,7 @@ def _cmd_run(a) -> int:
     check_run_options(
         a.jobs, a.batch_size, a.max_cases, a.backend, a.scheduler, a.resume, a.overwrite, a.retry_failed, cli=True
     )
-    plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases)
+    plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases, progress=not a.quiet)
     if not a.quiet:
         eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
         print(f"{plan.name}: {len(plan)} cases ({eng}), all validated.", file=sys.stderr)

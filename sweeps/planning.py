@@ -664,12 +664,89 @@ def _validator(build: Callable, builder: Callable | str | None, studies: list[_S
     return None
 
 
+def _validation_bar(progress, objs, how, validate_from):
+    """The validation's progress bar (see :func:`make_plan`): of the draws when every study is
+    a Monte Carlo one (each draw is validated), else a count and a rate."""
+    from bridgevib.progress import progress_bar
+
+    total = None
+    if how and all(st.random is not None for st in objs):
+        total = sum(st.n - validate_from * st.n_points for st in objs)
+    if progress is True or progress is False:
+        return progress_bar(total, desc="validating", unit="case", enabled=bool(progress), delay=2.0)
+    return progress_bar(total, desc="validating", unit="case", stream=progress, force=True)
+
+
+def _validate_studies(objs, how, file, cases, unique, index_of, offsets, validate_from, bar):
+    """Each distinct sub-case validated once: (number validated, the distinct solver tables,
+    cases per engine)."""
+    solver_settings: dict[str, dict] = {}
+    n_validated = 0
+    engine_counts: dict[str, int] = {}
+    for si, st in enumerate(objs):
+        seen: set[int] = set()
+        groups = _groups(st, how[1] if how else ())
+        if st.random is not None:  # every draw is a distinct sub-case: each is checked (once)
+            combos = range(validate_from * st.n_points, st.n) if how else ()
+        else:
+            combos = _component_combos(st, groups) if how else ()
+        for k in combos:
+            if k in seen:
+                continue
+            seen.add(k)
+            ov = st.overrides(k)
+            d = st.case_dict(ov)
+            idx = index_of.get((si, k), offsets[si] + k) if unique is not None else offsets[si] + k
+            what = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
+            if st.random is not None:
+                what = f"sample {st.sample_of(k)}: {what}"
+            ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({what})"
+            try:
+                how[0](d, f"{file}: {ctx}")
+            except GridError:
+                raise
+            except InputError as e:
+                msg = str(e)
+                if msg.startswith(f"{file}: "):
+                    msg = msg[len(file) + 2 :]
+                if msg.startswith(f"{ctx}: "):
+                    msg = msg[len(ctx) + 2 :]
+                raise GridError(
+                    file,
+                    getattr(e, "parameter", "?"),
+                    getattr(e, "value", None),
+                    getattr(e, "allowed", ""),
+                    ctx,
+                    message=msg,
+                ) from e
+            except Exception as e:  # noqa: BLE001 - any rejection stops the sweep before computing
+                raise GridError(
+                    file, "case", None, "", ctx, message=f"the case builder rejected the case: {type(e).__name__}: {e}"
+                ) from e
+            n_validated += 1
+            bar.update(1)
+            sol = d.get("solver")
+            if isinstance(sol, dict):
+                solver_settings.setdefault(json.dumps(sol, sort_keys=True, default=str), sol)
+        # cases per engine (the engine is the base's unless an axis sets it)
+        eng_axes = [j for j, ax in enumerate(st.axes) if "engine" in ax.tables]
+        if not eng_axes:
+            n_st = st.n if unique is None else sum(1 for x in unique[0] if x == si)
+            engine_counts[_engine_of(st.base)] = engine_counts.get(_engine_of(st.base), 0) + n_st
+        else:
+            for c in cases:
+                if c._study is st:
+                    engine_counts[c.engine] = engine_counts.get(c.engine, 0) + 1
+    return n_validated, solver_settings, engine_counts
+
+
 def make_plan(
     grid: str | Path,
     builder: Callable | str | None = None,
     max_cases: int | None = None,
     samples: int | None = None,
     validate_from: int = 0,
+    progress=False,
 ) -> Plan:
     """Read, expand and validate a grid; nothing is computed.
 
@@ -689,6 +766,9 @@ def make_plan(
     validate_from : int
         Validate the draws from this index on only (the earlier ones were validated by the
         plan this one extends).
+    progress : bool or stream
+        True: a progress bar of the validation on stderr (a terminal only) once it has taken
+        more than 2 s; a stream: drawn on it at once (tests).
     """
     path, data, raw = load_grid(grid)
     file = str(path)
@@ -894,62 +974,13 @@ def make_plan(
         index_of = {(si, k): i for i, (si, k) in enumerate(zip(unique[0], unique[1], strict=True))}
     offsets = cases._offsets
     how = _validator(build, builder, objs)
-    solver_settings: dict[str, dict] = {}
-    n_validated = 0
-    engine_counts: dict[str, int] = {}
-    for si, st in enumerate(objs):
-        seen: set[int] = set()
-        groups = _groups(st, how[1] if how else ())
-        if st.random is not None:  # every draw is a distinct sub-case: each is checked (once)
-            combos = range(validate_from * st.n_points, st.n) if how else ()
-        else:
-            combos = _component_combos(st, groups) if how else ()
-        for k in combos:
-            if k in seen:
-                continue
-            seen.add(k)
-            ov = st.overrides(k)
-            d = st.case_dict(ov)
-            idx = index_of.get((si, k), offsets[si] + k) if unique is not None else offsets[si] + k
-            what = ", ".join(f"{p}={_show(v)}" for p, v in ov.items()) or "base case"
-            if st.random is not None:
-                what = f"sample {st.sample_of(k)}: {what}"
-            ctx = f"case {idx}" + (f" of study '{st.name}'" if st.name else "") + f" ({what})"
-            try:
-                how[0](d, f"{file}: {ctx}")
-            except GridError:
-                raise
-            except InputError as e:
-                msg = str(e)
-                if msg.startswith(f"{file}: "):
-                    msg = msg[len(file) + 2 :]
-                if msg.startswith(f"{ctx}: "):
-                    msg = msg[len(ctx) + 2 :]
-                raise GridError(
-                    file,
-                    getattr(e, "parameter", "?"),
-                    getattr(e, "value", None),
-                    getattr(e, "allowed", ""),
-                    ctx,
-                    message=msg,
-                ) from e
-            except Exception as e:  # noqa: BLE001 - any rejection stops the sweep before computing
-                raise GridError(
-                    file, "case", None, "", ctx, message=f"the case builder rejected the case: {type(e).__name__}: {e}"
-                ) from e
-            n_validated += 1
-            sol = d.get("solver")
-            if isinstance(sol, dict):
-                solver_settings.setdefault(json.dumps(sol, sort_keys=True, default=str), sol)
-        # cases per engine (the engine is the base's unless an axis sets it)
-        eng_axes = [j for j, ax in enumerate(st.axes) if "engine" in ax.tables]
-        if not eng_axes:
-            n_st = st.n if unique is None else sum(1 for x in unique[0] if x == si)
-            engine_counts[_engine_of(st.base)] = engine_counts.get(_engine_of(st.base), 0) + n_st
-        else:
-            for c in cases:
-                if c._study is st:
-                    engine_counts[c.engine] = engine_counts.get(c.engine, 0) + 1
+    bar = _validation_bar(progress, objs, how, validate_from)
+    try:
+        n_validated, solver_settings, engine_counts = _validate_studies(
+            objs, how, file, cases, unique, index_of, offsets, validate_from, bar
+        )
+    finally:
+        bar.close()
     structure = json.dumps(
         [[st.name, st.base, [[ax.kind, ax.keys, ax.rows] for ax in st.axes]] for st in objs]
         + [unique is not None]

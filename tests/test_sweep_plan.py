@@ -474,3 +474,14 @@ def test_a_misspelled_grid_key_gets_the_nearest(tmp_path):
     g = write(tmp_path, BASE + '[prodcut]\n"vehicle.speed_mph" = [1, 2]\n')
     with pytest.raises(GridError, match="did you mean 'product'"):
         sweeps.plan(g, builder=TOY)
+
+
+def test_planning_shows_its_progress(tmp_path):
+    """The validation draws a bar (forced on a stream here; on a terminal after 2 s)."""
+    import io
+
+    g = write(tmp_path, FORTY)
+    stream = io.StringIO()
+    p = sweeps.planning.make_plan(g, progress=stream)
+    text = stream.getvalue()
+    assert "validating" in text and f"{p.n_validated}" in text
