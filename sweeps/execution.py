@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import itertools
 import math
 import os
 import pickle
@@ -26,6 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 
@@ -38,6 +40,7 @@ from .progress import Progress
 from .rows import _failed_frame, run_batch
 from .rows import spec_dict as _spec_dict
 from .storage import (
+    CaseIndex,
     SweepSummary,
     _clean_tmp,
     _consolidate,
@@ -564,13 +567,14 @@ def _run_plan(
 
     damaged: list[tuple] = []
     n_retried = 0
-    ids_in_plan = set(plan.case_ids) if resume else set()
+    index = CaseIndex(plan) if resume else None  # the plan's ids, to look the parts' up
     if resume:
         scan = scan_parts(parts_dir, out)
         damaged += scan.moved
         done = scan.done
         if retry_failed:
-            retry = {c for c in scan.failed if c in ids_in_plan}
+            failed = list(scan.failed)
+            retry = {c for c, i in zip(failed, index.lookup(failed), strict=True) if i >= 0}
             n_retried = len(retry)
             _drop_failed(scan, retry, parts_dir)
             scan = scan_parts(parts_dir, out)
@@ -588,7 +592,14 @@ def _run_plan(
             done = keep
     else:
         done = set()
-    todo = [c for c in plan.cases if c.case_id not in done]
+    # the cases to run, as case indices: the plan makes each CaseSpec when a batch is made
+    if done:
+        done_mask = np.zeros(len(plan), dtype=bool)
+        hit = index.lookup(list(done))
+        done_mask[hit[hit >= 0]] = True
+        todo = np.flatnonzero(~done_mask)
+    else:
+        todo = np.arange(len(plan), dtype=np.int64)
     n_resumed = len(plan) - len(todo)
 
     auto_jobs = jobs is None
@@ -620,11 +631,12 @@ def _run_plan(
     files = (str(parts_dir), str(hist_dir) if histories else None, part_meta, os.getpid())
     local = (_Forked if _can_fork() and backend != "sequential" else _InProcess)(build_ref, histories, files)
 
-    specs = todo
+    specs = todo  # case indices
+    engines = set(plan.engine_counts)
     interrupted = False
     try:
         rounds: list[list[list[CaseSpec]]] = []
-        if specs and auto_jobs and jobs > 1 and backend == "loky":
+        if len(specs) and auto_jobs and jobs > 1 and backend == "loky":
             # --jobs not given: a short sweep costs less in this process than starting
             # workers.  Run the first two cases of each engine here (the first compiles or
             # loads the kernels into the disk cache, the second is timed warm), and go
@@ -634,7 +646,10 @@ def _run_plan(
             tried: dict[str, int] = {}
             timed: dict[str, int] = {}
             first: dict[str, list[CaseSpec]] = {}
-            for sp in specs:
+            for i in specs:
+                if len(engines) == len(first) and all(timed.get(e, 0) >= 2 or tried[e] >= 4 for e in first):
+                    break  # every engine is timed (or tried): the rest need not be looked at
+                sp = plan.cases[int(i)]
                 e = sp.engine
                 if timed.get(e, 0) >= 2 or tried.get(e, 0) >= 4:
                     continue
@@ -645,27 +660,32 @@ def _run_plan(
                     timed[e] = timed.get(e, 0) + 1
                     per[e] = t  # the case, not its part file; the last one timed is warm
                 per.setdefault(e, 0.0)
-            firsts = {sp.case_id for sps in first.values() for sp in sps}
-            specs = [sp for sp in specs if sp.case_id not in firsts]
-            if sum(per[sp.engine] for sp in specs) < AUTO_IN_PROCESS_S:
+            specs = np.setdiff1d(specs, [sp.index for sps in first.values() for sp in sps])
+            if len(per) == 1:  # one engine: its cases cost alike
+                rest_s = next(iter(per.values())) * len(specs)
+            else:
+                rest_s = sum(per[plan.cases[int(i)].engine] for i in specs)
+            if rest_s < AUTO_IN_PROCESS_S:
                 jobs = 1
                 bs = int(batch_size) if batch_size else _auto_batch(len(specs), 1)
             else:
                 local.close()  # the workers take over
             warm = False  # the kernels are in the disk cache now
-        if specs and warm and jobs > 1 and backend in ("loky", "dask"):
+        if len(specs) and warm and jobs > 1 and backend in ("loky", "dask"):
             # first round: the first case of each engine alone, so that one worker compiles
             # (or loads) the Numba kernels into their on-disk cache before the others need them
             first_l, seen = [], set()
-            for sp in specs:
+            for i in specs:
+                if len(seen) == len(engines):
+                    break
+                sp = plan.cases[int(i)]
                 if sp.engine not in seen:
                     seen.add(sp.engine)
                     first_l.append(sp)
             rounds.append([[sp] for sp in first_l])
-            firsts = {sp.case_id for sp in first_l}
-            specs = [sp for sp in specs if sp.case_id not in firsts]
-        if specs:
-            rounds.append(_batches(specs, bs))
+            specs = np.setdiff1d(specs, [sp.index for sp in first_l])
+        if len(specs):
+            rounds.append(_batches(plan, specs, bs))
         if rounds:
             _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write, files, local)
         local.close()
@@ -713,19 +733,19 @@ def _run_plan(
     return summary
 
 
-def _batches(specs: list[CaseSpec], bs: int) -> list[list[CaseSpec]]:
+def _batches(plan: Plan, indices, bs: int):
     """Batches of at most ``bs`` cases, each a run of consecutive case indices, so that
-    every part file holds one contiguous range of the plan."""
-    out: list[list[CaseSpec]] = []
+    every part file holds one contiguous range of the plan; made as they are taken (a
+    generator: the parent never holds every case of a large plan)."""
     cur: list[CaseSpec] = []
-    for sp in specs:
-        if cur and (len(cur) >= bs or sp.index != cur[-1].index + 1):
-            out.append(cur)
+    for i in indices:
+        i = int(i)
+        if cur and (len(cur) >= bs or i != cur[-1].index + 1):
+            yield cur
             cur = []
-        cur.append(sp)
+        cur.append(plan.cases[i])
     if cur:
-        out.append(cur)
-    return out
+        yield cur
 
 
 def _dispatch(
@@ -801,23 +821,24 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
     from joblib import Parallel, parallel_config
 
     died = _worker_died_errors()
-    pending = list(batches)
+    pending = iter(batches)  # taken lazily: only the batches handed to joblib are held
     for _attempt in range(2):
-        written: set[str] = set()
+        inflight: dict[str, list[CaseSpec]] = {}  # first case id -> batch, handed out and not yet written
         gen = None
         try:
             with parallel_config(backend=backend, n_jobs=jobs):
                 par = Parallel(n_jobs=jobs, return_as="generator_unordered", batch_size=1, pre_dispatch="2*n_jobs")
-                gen = _zip_results(par, tasks(pending), pending)
+                gen = _zip_results(par, tasks(_handed_out(pending, inflight)), inflight)
                 for (peaks, hist), b in gen:
                     write(peaks, hist, b)
-                    written.add(b[0].case_id)
             return
         except died as e:
             sig = _stop_signal_of(e)
             if sig is not None:
                 raise SweepInterrupted(sig) from None
-            pending = [[sp] for b in pending if b[0].case_id not in written for sp in b]
+            # the unfinished batches, then the rest, one case per task
+            unfinished = list(inflight.values())
+            pending = ([sp] for b in itertools.chain(unfinished, pending) for sp in b)
         finally:
             if gen is not None:
                 gen.close()  # joblib kills the workers of an unfinished generator
@@ -868,16 +889,23 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
             ex.shutdown(wait=False, kill_workers=True)
 
 
-def _zip_results(par, tasks, batches):
-    """Pair unordered results with their batch (found by the first case id)."""
-    by_first = {b[0].case_id: b for b in batches}
+def _handed_out(batches, inflight: dict):
+    """The batches, each recorded in ``inflight`` (by its first case id) as it is taken."""
+    for b in batches:
+        inflight[b[0].case_id] = b
+        yield b
+
+
+def _zip_results(par, tasks, inflight: dict):
+    """Pair unordered results with their batch (found by the first case id among the batches
+    handed out, and forgotten there)."""
     for res in par(tasks):
         if isinstance(res, _Written):
-            yield (res, None), by_first[res.first_case_id]
+            yield (res, None), inflight.pop(res.first_case_id)
         else:
             peaks, hist = res
             first = peaks.column("case_id")[0].as_py() if isinstance(peaks, pa.Table) else peaks["case_id"].iloc[0]
-            yield (peaks, hist), by_first[first]
+            yield (peaks, hist), inflight.pop(first)
 
 
 # ---------------------------------------------------------------------- Dask

@@ -90,6 +90,43 @@ def write_batch(
     return int(peaks.loc[peaks["status"] != "ok", "case_id"].nunique())
 
 
+# ---------------------------------------------------------------------- case index
+class CaseIndex:
+    """The plan's case ids by case index, as 64-bit integers (a case id is 16 hex digits),
+    with a sorted copy to look ids up: 24 bytes per case, where a dict of id strings took
+    about 200.  The set of cases found is then a bitmap over case indices."""
+
+    def __init__(self, plan: Plan):
+        n = len(plan)
+        self.ids = np.fromiter((int(c.case_id, 16) for c in plan.cases), dtype=np.uint64, count=n)
+        self._order = np.argsort(self.ids, kind="stable")
+        self._sorted = self.ids[self._order]
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def lookup(self, case_ids) -> np.ndarray:
+        """The case index of every id (int64), -1 for an id not in the plan."""
+        q = np.fromiter((_id_int(c) for c in case_ids), dtype=np.uint64, count=len(case_ids))
+        if len(self._sorted) == 0 or len(q) == 0:
+            return np.full(len(q), -1, dtype=np.int64)
+        pos = np.minimum(np.searchsorted(self._sorted, q), len(self._sorted) - 1)
+        valid = np.fromiter((_id_ok(c) for c in case_ids), dtype=bool, count=len(case_ids))
+        hit = (self._sorted[pos] == q) & valid
+        return np.where(hit, self._order[pos], -1).astype(np.int64)
+
+    def id_of(self, i: int) -> str:
+        return f"{int(self.ids[i]):016x}"
+
+
+def _id_ok(c) -> bool:
+    return isinstance(c, str) and len(c) == 16 and all(ch in "0123456789abcdef" for ch in c)
+
+
+def _id_int(c) -> int:
+    return int(c, 16) if _id_ok(c) else 0
+
+
 # ---------------------------------------------------------------------- files
 def _part_name(specs: list[CaseSpec]) -> str:
     h = hashlib.sha256(",".join(s.case_id for s in specs).encode()).hexdigest()[:10]
@@ -314,13 +351,13 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
 
 
 def _stream_parts(
-    folder: Path, dest: Path, index_of: dict, meta: dict, columns, require_all: bool = False, check=None
-) -> set:
+    folder: Path, dest: Path, index: CaseIndex, meta: dict, columns, require_all: bool = False, check=None
+) -> np.ndarray:
     """Concatenate the part files of ``folder`` into ``dest`` one part at a time (memory
-    flat in the number of cases), each case of ``index_of`` taken once (from the first
+    flat in the number of cases), each case of ``index`` taken once (from the first
     part that holds it), rows in case order.  ``columns(dtypes)`` gives the column order.
     Every part is read whole and verified (a damaged one raises DamagedFileError).
-    Returns the cases found."""
+    Returns the cases found (a bitmap over case indices)."""
     files = sorted(_part_files(folder), key=lambda f: (int(f.name.split("-")[1]), f.name))
     dtypes = _target_dtypes(files, _TEXT_COLUMNS)
     order = columns(dtypes)
@@ -331,7 +368,7 @@ def _stream_parts(
     # the target schema, with pandas' metadata for these dtypes ("string", "boolean")
     empty = pd.DataFrame({c: pd.Series([], dtype=dtypes[c]) for c in order})
     schema = pa.Table.from_pandas(empty, preserve_index=False).schema
-    taken: set = set()
+    taken = np.zeros(len(index), dtype=bool)
     in_order, last = True, -1
     staged = dest.parent / f".tmp-{dest.stem}-unsorted.parquet"  # whole, then renamed or sorted
     pending: list = []
@@ -340,15 +377,15 @@ def _stream_parts(
         with ParquetStream(staged, schema, meta) as writer:
             for f in files:
                 t = read_table(f)
-                ids = t.column("case_id").to_pylist()
-                keep = [i in index_of and i not in taken for i in ids]
-                if not all(keep):
+                idx = index.lookup(t.column("case_id").to_pylist())
+                keep = idx >= 0
+                keep[keep] = ~taken[idx[keep]]  # a case is taken from the first part that holds it
+                if not keep.all():
                     t = t.filter(pa.array(keep, type=pa.bool_()))
-                    ids = [i for i, k in zip(ids, keep, strict=True) if k]
+                    idx = idx[keep]
                 if t.num_rows == 0:
                     continue
-                taken.update(ids)
-                idx = np.fromiter((index_of[i] for i in ids), dtype=np.int64, count=len(ids))
+                taken[idx] = True
                 if idx[0] < last or np.any(np.diff(idx) < 0):
                     in_order = False
                 last = max(last, int(idx.max()))
@@ -368,10 +405,11 @@ def _stream_parts(
                     pending, n_pending = [], 0
             if pending:
                 writer.write_table(pa.concat_tables(pending))
-            if require_all and len(taken) < len(index_of):
-                first = next(c for c in index_of if c not in taken)
+            n_taken = int(np.count_nonzero(taken))
+            if require_all and n_taken < len(index):
+                first = index.id_of(int(np.argmin(taken)))
                 raise SweepError(
-                    f"{len(index_of) - len(taken)} case(s) have no result in {folder} "
+                    f"{len(index) - n_taken} case(s) have no result in {folder} "
                     f"(first: {first}); run again with --resume."
                 )
         if in_order:
@@ -380,7 +418,7 @@ def _stream_parts(
             os.replace(staged, dest)
         else:  # parts from runs with other batch sizes overlap: sort (rare)
             t = read_table(staged)
-            keys = np.fromiter((index_of[i] for i in t.column("case_id").to_pylist()), dtype=np.int64)
+            keys = index.lookup(t.column("case_id").to_pylist())
             write_parquet(t.take(pa.array(np.argsort(keys, kind="stable"))), dest, meta, check=check)
     except OSError as e:  # named after the dataset, not its temporary file
         raise fault(OSError(e.errno, e.strerror or str(e), str(dest)), dest, "cannot write the dataset") from None
@@ -394,7 +432,7 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
     """results.parquet (and histories.parquet) from the part files, streamed.  A part found
     damaged here is moved aside and the sweep stops (EnvironmentFault): ``--resume`` runs its
     cases again."""
-    index_of = {c.case_id: c.index for c in plan.cases}
+    index_of = CaseIndex(plan)
     files = _part_files(out / "parts")
     param_cols = _param_columns(files)
     meta = dict(meta, solver_parameters=_solver_parameters(files))
@@ -530,7 +568,9 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
         if c in names
     ]
     failures: dict[str, dict] = {}
-    per_case: dict[str, float] = {}
+    # the largest |acceleration| of each case, by case index (-1: not rated); per group, its
+    # cases' largest values in chunks (case index, value), reduced at the end
+    per_case = np.full(len(plan), -1.0)
     groups: dict[tuple, dict] = {}
     for batch in iter_tables(path, columns=cols):  # row groups of 64k rows, verified
         df = batch.to_pandas()
@@ -544,36 +584,43 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
         if ok.empty:
             continue
         ok["_abs"] = ok["acceleration_in_s2"].abs()
-        for cid, m in ok.groupby("case_id", sort=False)["_abs"].max().items():
-            per_case[cid] = max(m, per_case.get(cid, -1.0))
+        m = ok.groupby("case_index", sort=False)["_abs"].max()
+        i = m.index.to_numpy(dtype=np.int64)
+        per_case[i] = np.maximum(per_case[i], m.to_numpy(dtype=float))
         for key, g in ok.groupby(group_by, sort=False, dropna=False):
             key = key if isinstance(key, tuple) else (key,)
-            st = groups.setdefault(key, {"best": None, "cases": {}})
+            st = groups.setdefault(key, {"best": None, "cases": []})
             r = g.loc[g["_abs"].idxmax()]
             if st["best"] is None or r["_abs"] > st["best"]["_abs"]:
                 st["best"] = r.to_dict()
-            for cid, m in g.groupby("case_id", sort=False)["_abs"].max().items():
-                st["cases"][cid] = max(m, st["cases"].get(cid, -1.0))
-    ov_of = {c.case_id: c.overrides for c in plan.cases} if groups else {}
+            gm = g.groupby("case_index", sort=False)["_abs"].max()
+            st["cases"].append((gm.index.to_numpy(dtype=np.int64), gm.to_numpy(dtype=float)))
     worst = []
     for key, st in groups.items():
         r = st["best"]
+        gi = np.concatenate([c[0] for c in st["cases"]])
+        gv = np.concatenate([c[1] for c in st["cases"]])
+        o = np.argsort(gi, kind="stable")
+        gi, gv = gi[o], gv[o]
+        starts = np.flatnonzero(np.r_[True, gi[1:] != gi[:-1]])
+        gmax = np.maximum.reduceat(gv, starts)
         worst.append(
             {
                 "group": ", ".join(str(k) for k in key),
                 "case_id": r["case_id"],
-                "n_cases": len(st["cases"]),
-                "n_exceeding": sum(m > limit for m in st["cases"].values()),
+                "n_cases": len(starts),
+                "n_exceeding": int(np.count_nonzero(gmax > limit)),
                 "case_index": int(r["case_index"]),
                 "location": r["location"],
                 "acceleration_in_s2": float(r["acceleration_in_s2"]),
                 "comfort_band": r["comfort_band"],
                 "exceeds": bool(r["_abs"] > COMFORT_LIMIT_IN_S2),
-                "overrides": ov_of.get(r["case_id"], {}),
+                "overrides": plan.cases[int(r["case_index"])].overrides,
             }
         )
-    n_ex = sum(m > limit for m in per_case.values())
-    return list(failures.values()), int(n_ex), len(per_case), worst
+    n_ex = int(np.count_nonzero(per_case > limit))
+    n_rated = int(np.count_nonzero(per_case >= 0))
+    return list(failures.values()), n_ex, n_rated, worst
 
 
 # ---------------------------------------------------------------------- lock
