@@ -367,7 +367,7 @@ def test_sweep_throughput(benchmark, quick):
         )
 
 
-@pytest.mark.parametrize("n_cases", [10_000, 100_000])
+@pytest.mark.parametrize("n_cases", [10_000, 100_000, 1_000_000])
 def test_sweep_memory(benchmark, quick, n_cases):
     """Peak resident memory of a sweep of toy-engine cases (the sweep machinery alone)."""
     if quick:

@@ -15,9 +15,13 @@ from .solver import MAX_FUNCTIONS, MAX_TERMS
 
 __all__ = ["y_functions", "stiffness_matrix", "mass_matrix", "natural_frequencies_Hz", "static_response"]
 
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(400)
-_GL_X = 0.5 * (_GL_X + 1.0)
-_GL_W = 0.5 * _GL_W
+
+@functools.cache
+def _gauss_400():
+    """The 400-point Gauss-Legendre rule on [0, 1] (points, weights), made on first use: its
+    eigenvalue solve (400 x 400) was part of every import, plate case or not."""
+    x, w = np.polynomial.legendre.leggauss(400)
+    return 0.5 * (x + 1.0), 0.5 * w
 
 
 # --------------------------------------------------------------------------- Y functions
@@ -60,10 +64,11 @@ def y_functions(n_functions: int, eta, derivative: int = 0) -> np.ndarray:
 def _y_integrals(nf: int):
     """int_0^1 Y Y^T, Y' Y'^T, Y'' Y''^T d eta (400-point Gauss), read-only; they depend on
     nf alone, so they are computed once per process."""
-    Y = y_functions(nf, _GL_X)
-    Y1 = y_functions(nf, _GL_X, 1)
-    Y2 = y_functions(nf, _GL_X, 2)
-    w = _GL_W[:, None]
+    gl_x, gl_w = _gauss_400()
+    Y = y_functions(nf, gl_x)
+    Y1 = y_functions(nf, gl_x, 1)
+    Y2 = y_functions(nf, gl_x, 2)
+    w = gl_w[:, None]
     return tuple(_read_only(a) for a in (Y.T @ (w * Y), Y1.T @ (w * Y1), Y2.T @ (w * Y2)))
 
 
