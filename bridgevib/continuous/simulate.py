@@ -43,6 +43,60 @@ __all__ = ["simulate_continuous", "prepare_crossing", "check_crossing", "Crossin
 
 _HIGHEST_FREQUENCY = Memo()
 _VEHICLE_ARRAYS = Memo()
+# the axles' load coefficients of a crossing depend on the beam, the coordinates, the model
+# and the axle positions alone (not on the speed, the damping, the vehicle's springs or the
+# road): cases of a sweep that share them (the same positions, bit for bit) share one
+# computation.  About 1 MB per 1000 steps and axle of a 13-node beam: a few are kept.
+_AXLE_COEFFICIENTS = Memo(max_kept=8)
+_LOCATION_INFO = Memo(max_kept=64)
+# the static response (Yst, BM_st, Rs_st) depends on the axle coefficients and the static
+# axle loads alone: once per axle-coefficient entry and P_st
+_STATIC_RESPONSE = Memo(max_kept=8)
+
+
+def _axle_coefficients(beam: ContinuousBeam, axle_x: np.ndarray, modal: bool, nodal_feel: bool):
+    """(AxleCoefficients with Hpp divided by EI, the kernel's wall time, 0 when shared): once per
+    beam (its instance: equal beams are shared, :func:`~bridgevib.continuous.beam.shared_beam`),
+    basis, model and axle positions.  The arrays are shared: nothing downstream writes them."""
+
+    computed = []
+
+    def compute():
+        computed.append(True)
+        co = beam.coefficients
+        S, n_ax = axle_x.shape
+        Nn = co.node_x_m.size - 1
+        n = co.free.size
+        out = _md.AxleCoefficients(
+            Q=np.zeros((S, Nn + 1, n_ax)),
+            G=np.zeros((S, Nn + 1, n_ax)),
+            QfB=np.zeros((S, n, n_ax)),  # generalised forces (nodal or modal) per unit axle load
+            HyB=np.zeros((S, n_ax, n)),  # deflection under the axles per unit coordinate
+            Hpp=np.zeros((S, n_ax, n_ax)),
+        )
+        t_k = _time.perf_counter()
+        _md.crossing_axle_coefficients(
+            _md.Panels(co.panel_lengths_m, co.node_x_m),
+            beam.panel_responses,
+            beam.modal_basis if modal else beam.nodal_basis,
+            axle_x,
+            nodal_feel,
+            out,
+        )
+        wall = _time.perf_counter() - t_k
+        Hpp = out.Hpp
+        Hpp /= beam.EI_N_m2  # in place, as before
+        return beam, out, wall  # the beam is kept with its entry, so that its id stays its own
+
+    key = (id(beam), modal, bool(nodal_feel), axle_x.shape, axle_x.tobytes())
+    _, out, wall = _AXLE_COEFFICIENTS.get(key, compute)
+    return out, (wall if computed else 0.0)
+
+
+def _location_info(beam: ContinuousBeam, sections: tuple) -> dict:
+    """``beam.location_info(sections)``, once per beam and sections (a fresh outer dict)."""
+    key = (id(beam), tuple(sections))
+    return {lab: dict(v) for lab, v in _LOCATION_INFO.get(key, lambda: (beam, beam.location_info(sections)))[1].items()}
 
 
 def _highest_frequency_hz(beam: ContinuousBeam, traffic: Traffic) -> float:
@@ -257,30 +311,10 @@ def prepare_crossing(
 
     # ---------------------------------------------------- load coefficients
     co = beam.coefficients
-    EI = beam.EI_N_m2
-    Nn = co.node_x_m.size - 1
-    S = N + 1
     n = co.free.size
     modal = basis == "modal"
-    out = _md.AxleCoefficients(
-        Q=np.zeros((S, Nn + 1, n_ax)),
-        G=np.zeros((S, Nn + 1, n_ax)),
-        QfB=np.zeros((S, n, n_ax)),  # generalised forces (nodal or modal) per unit axle load
-        HyB=np.zeros((S, n_ax, n)),  # deflection under the axles per unit coordinate
-        Hpp=np.zeros((S, n_ax, n_ax)),
-    )
-    t_k = _time.perf_counter()
-    _md.crossing_axle_coefficients(
-        _md.Panels(co.panel_lengths_m, co.node_x_m),
-        beam.panel_responses,
-        beam.modal_basis if modal else beam.nodal_basis,
-        axle_x,
-        model.axles_feel_nodal_deflections,
-        out,
-    )
-    kernels_wall = _time.perf_counter() - t_k
+    out, kernels_wall = _axle_coefficients(beam, axle_x, modal, model.axles_feel_nodal_deflections)
     Hpp = out.Hpp
-    Hpp /= EI
     dprof = np.ascontiguousarray(surface.elevation(axle_x))
     coupling = _cs.Coupling(out.QfB, out.HyB, Hpp, dprof)
     if modal:
@@ -448,10 +482,21 @@ def simulate_continuous(
         Rs=np.empty((S, sup.size)),
         Rs_st=np.empty((S, sup.size)),
     )
+    computed = []
+
+    def static_response():  # the whole kernel: the moments and reactions, and the static response
+        computed.append(True)
+        _cs.crossing_statics(cr.statics, Y, P, Pst, st, True)
+        return cr.statics.Qall, st.Yst.copy(), st.BM_st.copy(), st.Rs_st.copy()
+
     t_k = _time.perf_counter()
-    _cs.crossing_statics(cr.statics, Y, P, Pst, st)
+    _, y_st, BM_st, Rs_st = _STATIC_RESPONSE.get((id(cr.statics.Qall), Pst.tobytes()), static_response)
+    if not computed:  # the static response is known: the moments and reactions alone
+        st = st._replace(Yst=y_st, BM_st=BM_st, Rs_st=Rs_st)
+        _cs.crossing_statics(cr.statics, Y, P, Pst, st, False)
     kernels_wall += _time.perf_counter() - t_k
-    y_st, BM, BM_st, Rs, Rs_st = st
+    # the Result's arrays are its own (the memo's stay unchanged)
+    y_st, BM, BM_st, Rs, Rs_st = st.Yst.copy(), st.BM, st.BM_st, st.Rs, st.Rs_st.copy()
     node_lab, sup_lab = beam.node_labels, beam.support_labels
     if traffic.n_vehicles == 1:
         axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
@@ -523,7 +568,7 @@ def simulate_continuous(
         info["vehicle_speeds_m_s"] = [e.speed_m_s for e in traffic.entries]
     if STEP_KERNEL_REPEATS != 1:
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
-    where = beam.location_info(output.sections_x_over_Lb)
+    where = _location_info(beam, output.sections_x_over_Lb)
     where.update({lab: {"location_label": f"{lab} of the vehicle (moves with it)"} for lab in axle_lab})
     return Result(
         "continuous",

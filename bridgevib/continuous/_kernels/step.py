@@ -495,7 +495,7 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
 
 
 @njit(cache=True)
-def crossing_statics(coeffs, Y, P, Pst, out):
+def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     """Moments and reactions by statics at every instant, and the static response; in place.
 
     Qall, Gall (S, N+1, na): reactions and moments per unit axle load with the nodes held;
@@ -503,6 +503,9 @@ def crossing_statics(coeffs, Y, P, Pst, out):
     the inverse of the free nodes' stiffness; Y (S, n) deflections of the free nodes;
     P (S, na) axle forces.  Outputs: Yst (S, n) static deflections under Pst;
     BM, BM_st (S, N+1) nodal moments; Rs, Rs_st (S, n_sup) support reactions.
+    ``with_static`` False: Yst, BM_st and Rs_st are left as they are (they depend on the
+    axle positions and Pst alone, so a caller that has them computes only BM and Rs; each
+    output's sums are the same either way, bit for bit).
 
     ``coeffs``: :class:`StaticCoefficients`; ``out``: :class:`Statics`.  The sums run column
     by column (r innermost), so that the additions are independent.
@@ -527,46 +530,63 @@ def crossing_statics(coeffs, Y, P, Pst, out):
     m = np.empty(N1)
     mst = np.empty(N1)
     for s in range(S):
-        for a in range(n):
-            f[a] = 0.0
-            Yst[s, a] = 0.0
-        for i in range(na):
+        if with_static:
             for a in range(n):
-                f[a] += Qall[s, free[a], i] * Pst[i]
-        for b in range(n):
-            for a in range(n):
-                Yst[s, a] += KinvT[b, a] * f[b]
+                f[a] = 0.0
+                Yst[s, a] = 0.0
+            for i in range(na):
+                for a in range(n):
+                    f[a] += Qall[s, free[a], i] * Pst[i]
+            for b in range(n):
+                for a in range(n):
+                    Yst[s, a] += KinvT[b, a] * f[b]
         for r in range(N1):
             m[r] = 0.0
             mst[r] = 0.0
-        for i in range(na):
-            pi = P[s, i]
-            psi = Pst[i]
+        if with_static:
+            for i in range(na):
+                pi = P[s, i]
+                psi = Pst[i]
+                for r in range(N1):
+                    g = Gall[s, r, i]
+                    m[r] += g * pi
+                    mst[r] += g * psi
+            for a in range(n):
+                ya = Y[s, a]
+                yst = Yst[s, a]
+                for r in range(N1):
+                    m[r] += JT[a, r] * ya
+                    mst[r] += JT[a, r] * yst
             for r in range(N1):
-                g = Gall[s, r, i]
-                m[r] += g * pi
-                mst[r] += g * psi
-        for a in range(n):
-            ya = Y[s, a]
-            yst = Yst[s, a]
+                BM[s, r] = m[r]
+                BM_st[s, r] = mst[r]
+        else:
+            for i in range(na):
+                pi = P[s, i]
+                for r in range(N1):
+                    m[r] += Gall[s, r, i] * pi
+            for a in range(n):
+                ya = Y[s, a]
+                for r in range(N1):
+                    m[r] += JT[a, r] * ya
             for r in range(N1):
-                m[r] += JT[a, r] * ya
-                mst[r] += JT[a, r] * yst
-        for r in range(N1):
-            BM[s, r] = m[r]
-            BM_st[s, r] = mst[r]
+                BM[s, r] = m[r]
         for q in range(nsup):
             r = sup[q]
             v = 0.0
             vst = 0.0
             for i in range(na):
                 v += Qall[s, r, i] * P[s, i]
-                vst += Qall[s, r, i] * Pst[i]
+                if with_static:
+                    vst += Qall[s, r, i] * Pst[i]
             Rs[s, q] = v
-            Rs_st[s, q] = vst
+            if with_static:
+                Rs_st[s, q] = vst
         for a in range(n):
             ya = Y[s, a]
-            yst = Yst[s, a]
             for q in range(nsup):
                 Rs[s, q] += RT[a, q] * ya
-                Rs_st[s, q] += RT[a, q] * yst
+            if with_static:
+                yst = Yst[s, a]
+                for q in range(nsup):
+                    Rs_st[s, q] += RT[a, q] * yst
