@@ -1,0 +1,96 @@
+"""Work shared between cases (issue 13) changes no number: the continuous engine's memos of
+the axle coefficients and the static response, and the sweep's id index and bitmaps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bridgevib.continuous import simulate, simulate_continuous
+from bridgevib.continuous.beam import beam_preset, shared_beam
+from bridgevib.continuous.solver import SolverSettings
+from bridgevib.continuous.vehicle import vehicle_preset
+from bridgevib.surface import HalfSineProfile
+from bridgevib.units import IN, MPH
+from sweeps.storage import CaseIndex
+
+QUANTITIES = ("acceleration", "deflection", "static_deflection", "moment", "static_moment", "reaction")
+
+
+def _clear():
+    for m in (simulate._AXLE_COEFFICIENTS, simulate._STATIC_RESPONSE, simulate._LOCATION_INFO):
+        m._values.clear()
+
+
+def _run(speed_mph, waves, amp_in):
+    beam = shared_beam(beam_preset("three-span 64-80-64"))
+    veh = vehicle_preset("HS20-44").with_speed(speed_mph * MPH)
+    return simulate_continuous(beam, veh, HalfSineProfile(waves, amp_in * IN), solver=SolverSettings(n_steps=400))
+
+
+def _arrays(r):
+    return {q: np.column_stack([r.history(q, k) for k in r.locations(q)]) for q in QUANTITIES}
+
+
+def test_shared_coefficients_and_statics_give_the_same_numbers_bit_for_bit():
+    # the second and third cases share the first's axle positions (same speed and N): with the
+    # memos they reuse its coefficients and static response; computed afresh they must agree
+    cases = [(60, 4, 0.5), (60, 7, 0.25), (60, 4, 0.5), (45, 4, 0.5)]
+    _clear()
+    shared = [_arrays(_run(*c)) for c in cases]
+    assert len(simulate._AXLE_COEFFICIENTS._values) == 2  # two speeds: two sets of positions
+    for c, got in zip(cases, shared, strict=True):
+        _clear()
+        fresh = _arrays(_run(*c))
+        for q in QUANTITIES:
+            assert np.array_equal(got[q], fresh[q]), (c, q)
+    # a case's different road changes its numbers (the memo is not keyed too coarsely)
+    assert not np.array_equal(shared[0]["acceleration"], shared[1]["acceleration"])
+
+
+def test_a_results_static_arrays_are_its_own():
+    _clear()
+    r1 = _run(60, 4, 0.5)
+    qs = ("static_deflection", "static_reaction", "static_moment")
+    before = {q: r1.histories[q][1].copy() for q in qs}
+    for q in qs:
+        r1.histories[q][1][:] = -1.0  # the user edits the first result's arrays
+    r2 = _run(60, 4, 0.5)  # shares the first's static response
+    for q in qs:
+        assert np.array_equal(r2.histories[q][1], before[q]), q
+
+
+class _Plan:
+    def __init__(self, ids):
+        self.cases = [type("C", (), {"case_id": i})() for i in ids]
+
+    def __len__(self):
+        return len(self.cases)
+
+
+def test_case_index_looks_ids_up_and_refuses_foreign_ones():
+    ids = ["00000000000000ff", "a0b1c2d3e4f50617", "0000000000000001", "ffffffffffffffff"]
+    idx = CaseIndex(_Plan(ids))
+    q = ids[::-1] + ["0000000000000002", "00000000000000FF", "ff", "not-an-id-at-all", ""]
+    assert idx.lookup(q).tolist() == [3, 2, 1, 0, -1, -1, -1, -1, -1]
+    assert [idx.id_of(i) for i in range(4)] == ids
+    assert CaseIndex(_Plan([])).lookup(["00000000000000ff"]).tolist() == [-1]
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_toy_sweep_consolidates_every_case_once_in_order(tmp_path, jobs):
+    import sweeps
+
+    g = tmp_path / "g.toml"
+    g.write_text(
+        'name = "t"\n[base]\nengine = "toy"\nbridge = {span_ft = 60, beams = 5}\n'
+        "vehicle = {speed_mph = 60, weight_kips = 72}\n"
+        'surface = {type = "half_sine", waves_per_span = 2, amplitude_in = 0.5}\n'
+        '[product]\n"vehicle.speed_mph" = [30, 40, 50, 60, 70]\n"surface.waves_per_span" = [0, 1, 2, 3, 4, 5, 6]\n'
+    )
+    s = sweeps.run(g, out=tmp_path / "o", jobs=jobs, batch_size=4, builder="sweeps.testing:build_case")
+    df = sweeps.load(tmp_path / "o")
+    first = df.drop_duplicates("case_id")
+    assert s.n_cases == 35 and len(first) == 35
+    assert first["case_index"].tolist() == list(range(35))
+    assert s.n_rated == 35
