@@ -242,7 +242,44 @@ def figures(raw: dict) -> dict:
     st = b.get("test_startup")
     if st and st["extra_info"]:
         fig["startup"] = dict(st["extra_info"])
+    fig["goals"] = goals(fig)
     return fig
+
+
+#: issue 13's throughput goals: (figure, limit, "max" or "min"), each a ratio of one run
+GOALS = {
+    "sweep_wall_per_case_over_step_bound": (2.0, "max"),
+    "call_over_step_kernel": (1.5, "max"),
+    "cold_start_s": (6.0, "max"),
+    "sweep_memory_1e6_peak_parent_MB": (500.0, "max"),
+    "sweep_speedup_over_machine": (0.9, "min"),
+}
+
+
+def goals(fig: dict) -> dict:
+    """Issue 13's goals from the stable keys of one run: each ``{value, limit, met}``, for
+    those whose benchmarks ran.  The wall time per case is the 2-worker sweep's
+    (``sweep.two_workers_s / sweep.n_cases``) over ``crossings.three_span_rough.step_bound_s``;
+    the whole call is ``call_s / step_kernel_s`` of ``three_span_rough``."""
+    vals = {}
+    c = fig.get("crossings", {}).get("three_span_rough")
+    if "sweep" in fig and c:
+        vals["sweep_wall_per_case_over_step_bound"] = (
+            fig["sweep"]["two_workers_s"] / fig["sweep"]["n_cases"] / (c["step_bound_s"])
+        )
+    if c:
+        vals["call_over_step_kernel"] = c["call_s"] / c["step_kernel_s"]
+    if "startup" in fig:
+        vals["cold_start_s"] = fig["startup"]["cold_s"]
+    if "1000000" in fig.get("sweep_memory", {}):
+        vals["sweep_memory_1e6_peak_parent_MB"] = fig["sweep_memory"]["1000000"]["peak_parent_MB"]
+    if "sweep_speedup_over_machine" in fig:
+        vals["sweep_speedup_over_machine"] = fig["sweep_speedup_over_machine"]
+    out = {}
+    for k, v in vals.items():
+        limit, how = GOALS[k]
+        out[k] = {"value": v, "limit": limit, "met": bool(v <= limit if how == "max" else v >= limit)}
+    return out
 
 
 def check(fig: dict, baseline: dict) -> dict[str, str]:
@@ -366,6 +403,11 @@ def table(fig: dict) -> str:
                 f"  {int(n):,} toy cases: peak {m['peak_parent_MB']:.0f} MB (parent), "
                 f"{m['peak_worker_MB']:.0f} MB (a worker), {m['wall_s']:.0f} s"
             )
+    if fig.get("goals"):
+        L += ["", "issue 13's goals (one run):"]
+        for k, g in fig["goals"].items():
+            rel = "<=" if GOALS[k][1] == "max" else ">="
+            L.append(f"  {k}: {g['value']:.3g} ({rel} {g['limit']:g}: {'met' if g['met'] else 'NOT met'})")
     if "startup" in fig:
         s = fig["startup"]
         L.append(

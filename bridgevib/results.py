@@ -32,6 +32,7 @@ every peak with ``status = "failed"`` and the reason in ``error``; its history f
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -107,8 +108,10 @@ def _check_units(units: str) -> str:
     return units
 
 
+@functools.lru_cache(maxsize=4096)
 def _us_of(column: str) -> tuple[str, float] | None:
-    """The US-unit column of an SI column and the size of its unit in SI, or None (no US unit)."""
+    """The US-unit column of an SI column and the size of its unit in SI, or None (no US unit);
+    once per column name in a process (a sweep asks it for every column of every case)."""
     for q, dim in QUANTITIES.items():
         si, us, _ = OUTPUT_UNITS[dim]
         if si and column == f"{q}_{si}":
