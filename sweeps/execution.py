@@ -177,7 +177,7 @@ def run_batch_to_files(
     then only counts): the parent's work per batch stays small, so that it does not limit
     the workers.  The worker ends itself if the sweep (``parent_pid``) goes."""
     _watch_parent(parent_pid)
-    peaks, hist = run_batch(specs, builder, histories, as_table=True)
+    peaks, hist = run_batch(specs, builder, histories)
     check = _parent_check(parent_pid)
     try:
         nf = write_batch(
@@ -326,7 +326,7 @@ class _Forked:
             _, specs, name = msg
             try:
                 t0 = time.perf_counter()
-                peaks, hist = run_batch(specs, self.builder, self.histories, as_table=True)
+                peaks, hist = run_batch(specs, self.builder, self.histories)
                 dt = time.perf_counter() - t0
                 nf = write_batch(
                     peaks, hist, name, Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta, check=check
@@ -397,7 +397,7 @@ class _InProcess:
     def run(self, batch: list[CaseSpec]) -> tuple[_Written, float]:
         parts_dir, hist_dir, part_meta = self.files[:3]
         t0 = time.perf_counter()
-        peaks, hist = run_batch([_spec_dict(c) for c in batch], self.builder, self.histories, as_table=True)
+        peaks, hist = run_batch([_spec_dict(c) for c in batch], self.builder, self.histories)
         dt = time.perf_counter() - t0
         nf = write_batch(
             peaks, hist, _part_name(batch), Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta
@@ -472,22 +472,50 @@ def run_plan(
     out = Path(out) if out is not None else default_out_dir(plan)
     _make_out(out)
     with _signals_stop_the_sweep(), _OutLock(out):
-        return _run_plan(
-            plan,
-            out,
-            jobs=jobs,
-            batch_size=batch_size,
-            resume=resume,
-            overwrite=overwrite,
-            histories=histories,
-            backend=backend,
-            scheduler=scheduler,
-            quiet=quiet,
-            builder=builder,
-            progress_stream=progress_stream,
-            warm=warm,
-            retry_failed=retry_failed,
-        )
+        rounds: list[dict] = []
+        while True:
+            summary = _run_plan(
+                plan,
+                out,
+                jobs=jobs,
+                batch_size=batch_size,
+                resume=resume,
+                overwrite=overwrite,
+                histories=histories,
+                backend=backend,
+                scheduler=scheduler,
+                quiet=quiet,
+                builder=builder,
+                progress_stream=progress_stream,
+                warm=warm,
+                retry_failed=retry_failed,
+            )
+            if plan.random is None or not plan.random.adaptive:
+                return summary
+            # adaptive Monte Carlo: extend the draws (fixed by the seed) until every exceedance
+            # probability's 95 % interval is narrow enough; the next round resumes this one
+            from .assess import exceedance_counts
+            from .sampling import next_total
+
+            counts = exceedance_counts(summary.results_path, by=plan.report.get("group_by"))
+            step = next_total(plan.random, plan.n_samples, counts)
+            rounds.append(
+                {
+                    "samples": plan.n_samples,
+                    "worst_halfwidth": step.worst_halfwidth,
+                    "reason": step.reason,
+                    "next_samples": step.next_total,
+                }
+            )
+            rounds[-1].update(n_run=summary.n_run, wall_time_s=summary.wall_time_s)
+            summary.rounds = list(rounds)
+            if step.next_total is None:  # the counts and times of every round
+                summary.n_run = sum(r["n_run"] for r in rounds)
+                summary.n_resumed = summary.n_cases - summary.n_run
+                summary.wall_time_s = sum(r["wall_time_s"] for r in rounds)
+                return summary
+            plan = plan.with_samples(step.next_total)
+            resume, overwrite, retry_failed, warm = True, False, False, False
 
 
 def _make_out(out: Path) -> None:
@@ -776,7 +804,7 @@ def _dispatch(
     from joblib import delayed
 
     def tasks(batches):
-        return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories, True) for b in batches)
+        return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories) for b in batches)
 
     def local_tasks(batches):
         return (
@@ -864,7 +892,7 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
                     ).result()
                     peaks, hist = res, None
                 else:
-                    peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, True).result()
+                    peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories).result()
             except died as e:
                 sig = _stop_signal_of(e)
                 if sig is not None:
@@ -963,7 +991,7 @@ def _dispatch_dask(rounds, builder, histories: bool, jobs: int, scheduler: str |
             of = {}
 
             def submit(b, of=of, ac=ac):
-                f = client.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, True, pure=False)
+                f = client.submit(run_batch, [_spec_dict(c) for c in b], builder, histories, pure=False)
                 of[f.key] = b
                 futures.append(f)
                 ac.add(f)
