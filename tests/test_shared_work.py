@@ -3,6 +3,8 @@ the axle coefficients and the static response, and the sweep's id index and bitm
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -24,7 +26,7 @@ def _clear():
 
 def _run(speed_mph, waves, amp_in):
     beam = shared_beam(beam_preset("three-span 64-80-64"))
-    veh = vehicle_preset("HS20-44").with_speed(speed_mph * MPH)
+    veh = dataclasses.replace(vehicle_preset("HS20-44"), speed_m_s=speed_mph * MPH)
     return simulate_continuous(beam, veh, HalfSineProfile(waves, amp_in * IN), solver=SolverSettings(n_steps=400))
 
 
