@@ -24,6 +24,13 @@ def _gauss_400():
     return 0.5 * (x + 1.0), 0.5 * w
 
 
+def __getattr__(name: str):
+    """``_GL_X`` and ``_GL_W`` (the rule's points and weights), made when first read."""
+    if name in ("_GL_X", "_GL_W"):
+        return _gauss_400()[name == "_GL_W"]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 # --------------------------------------------------------------------------- Y functions
 def y_functions(n_functions: int, eta, derivative: int = 0) -> np.ndarray:
     """Transverse functions Y_-1 = 1, Y_0 = 0.5 - eta, Y_n = sin(n pi eta) (eq. 2-5).
