@@ -48,6 +48,38 @@ def test_dask_backend_gives_the_loky_numbers(tmp_path, cluster):
     assert any("run_batch" in k for k in cluster.scheduler.task_prefixes)
 
 
+MONTE_CARLO = """
+[base]
+engine = "toy"
+bridge = {span_ft = 60.0, beams = 3}
+[product]
+"bridge.span_ft" = [60.0, 80.0]
+[random]
+samples = 12
+seed = 2027
+method = "sobol"
+"vehicle.speed_mph" = {distribution = "uniform", low = 40, high = 80}
+"surface.amplitude_in" = {distribution = "normal", mean = 0.5, std = 0.3, low = 0.0, high = 1.0}
+"""
+
+
+def test_a_monte_carlo_sweep_on_dask_equals_the_local_runs(tmp_path, cluster):
+    """Issue 14's determinism: the same seed gives the same case ids and numbers with --jobs 1
+    and on Dask (--jobs 2: tests/test_montecarlo.py)."""
+    g = tmp_path / "mc.toml"
+    g.write_text(MONTE_CARLO)
+    runs = {
+        "one": sweeps.run(g, out=tmp_path / "one", jobs=1, builder=TOY),
+        "dask": sweeps.run(
+            g, out=tmp_path / "dask", backend="dask", scheduler=cluster.scheduler_address, batch_size=4, builder=TOY
+        ),
+    }
+    assert all(s.ok and s.n_cases == 24 for s in runs.values())
+    frames = {k: sweeps.load(tmp_path / k).drop(columns=["wall_time_s", "kernel_time_s"]) for k in runs}
+    assert frames["one"]["case_id"].is_unique and frames["one"]["sample"].nunique() == 12
+    pd.testing.assert_frame_equal(frames["dask"], frames["one"])
+
+
 def test_dask_backend_with_the_real_continuous_engine(tmp_path, cluster):
     pytest.importorskip("bridgevib.continuous.case")
     g = tmp_path / "cont.toml"
