@@ -164,13 +164,9 @@ class Key:
     @property
     def allowed(self) -> str:
         """What the key allows, in words (errors and documentation)."""
-        if self.type == "bool":
-            return "true or false"
-        if self.choices is not None:
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        if self.type == "text":
-            return "a string"
         what = self.one_allowed
+        if self.type in ("bool", "text") or self.choices is not None:
+            return what
         if self.many is True:
             return "a list, each " + what
         if self.many is None:

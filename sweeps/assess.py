@@ -87,6 +87,7 @@ from bridgevib.comfort import (
 from bridgevib.errors import InputError
 from bridgevib.units import FT, IN
 
+from .rows import RESULT_PREFIXES
 from .sampling import binomial_interval  # defined there: the adaptive rounds need it without this module
 
 __all__ = [
@@ -320,17 +321,7 @@ def parse_compact_column(name: str) -> tuple[str, str] | None:
     return m, loc
 
 
-_RESULT_PREFIXES = (
-    "acceleration",
-    "deflection",
-    "static_",
-    "moment",
-    "interacting_force",
-    "force_increment",
-    "reaction",
-    "vehicle_displacement",
-    "location_",
-)
+_RESULT_PREFIXES = (*RESULT_PREFIXES, "location_")
 _PER_LOCATION_EXTRA = {"location", "comfort_band", "exceeds_comfort_limit"}
 _NOT_INPUTS = {
     "case_index",

@@ -29,18 +29,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .rows import RESULT_PREFIXES as _RESULT_PREFIXES
+
 __all__ = ["write_sweep_report", "comfort_summary", "varying_inputs", "independent_inputs"]
 
-_RESULT_PREFIXES = (
-    "acceleration",
-    "deflection",
-    "static_",
-    "moment",
-    "interacting_force",
-    "force_increment",
-    "reaction",
-    "vehicle_displacement",
-)
 _ID = {
     "case_index",
     "case_id",

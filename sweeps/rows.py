@@ -22,6 +22,18 @@ from bridgevib.units import IN
 
 from .grid import copy_tree
 
+#: The name prefixes of the result columns a case's rows hold (the inputs are the others).
+RESULT_PREFIXES = (
+    "acceleration",
+    "deflection",
+    "static_",
+    "moment",
+    "interacting_force",
+    "force_increment",
+    "reaction",
+    "vehicle_displacement",
+)
+
 __all__ = [
     "ID_COLUMNS",
     "DERIVED_COLUMNS",

@@ -238,37 +238,29 @@ def _write_json_atomic(path: Path, obj: dict) -> None:
             os.unlink(tmp)
 
 
-def _param_columns(files: list[Path]) -> list[str]:
-    """The input columns of the parts, in the order they first appear (in every part the
-    input columns come before ``location``): the plan builds no case, so the cases' own
-    parameters name the columns."""
-    out: dict[str, None] = {}
+def _part_inputs(files: list[Path]) -> tuple[list[str], dict]:
+    """From one pass over the parts: their input columns, in the order they first appear (in
+    every part the input columns come before ``location``; the plan builds no case, so the
+    cases' own parameters name the columns), and the distinct values of every ``solver_*``
+    input column.  An unreadable part is skipped (the stream that follows names it)."""
+    cols: dict[str, None] = {}
+    solver: dict[str, list] = {}
     for f in files:
         try:
             names = read_schema(f).names
+            solver_names = [n for n in names if n.startswith("solver_")]
+            t = read_table(f, columns=solver_names)
         except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
             continue
         stop = "location" if "location" in names else "acceleration_in_s2"  # compact rows: no location
         for n in names[: names.index(stop)] if stop in names else []:
             if n not in ID_COLUMNS:
-                out.setdefault(n, None)
-    return list(out)
-
-
-def _solver_parameters(files: list[Path]) -> dict:
-    """The distinct values of every ``solver_*`` input column of the parts."""
-    out: dict[str, list] = {}
-    for f in files:
-        try:
-            names = [n for n in read_schema(f).names if n.startswith("solver_")]
-            t = read_table(f, columns=names)
-        except Exception:  # noqa: BLE001
-            continue
-        for n in names:
+                cols.setdefault(n, None)
+        for n in solver_names:
             for v in t.column(n).unique().to_pylist():
-                if v is not None and v not in out.setdefault(n, []):
-                    out[n].append(v)
-    return out
+                if v is not None and v not in solver.setdefault(n, []):
+                    solver[n].append(v)
+    return list(cols), solver
 
 
 def _provenance(plan: Plan, extra: dict | None = None) -> dict:
@@ -438,8 +430,8 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
     cases again."""
     index_of = CaseIndex(plan)
     files = _part_files(out / "parts")
-    param_cols = _param_columns(files)
-    meta = dict(meta, solver_parameters=_solver_parameters(files))
+    param_cols, solver_parameters = _part_inputs(files)
+    meta = dict(meta, solver_parameters=solver_parameters)
 
     def peak_columns(dtypes: dict) -> list[str]:
         present = list(dtypes)
