@@ -37,7 +37,7 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -166,6 +166,43 @@ def signed_peak(values: np.ndarray) -> tuple[float, int]:
         return float("nan"), -1
     i = int(np.nanargmax(np.abs(v)))
     return float(v[i]), i
+
+
+class _PeakLayout(NamedTuple):
+    """Where each history column's peak goes in a peak table (:func:`_peak_layout`)."""
+
+    locations: tuple  # the table's locations, in order of first appearance
+    names: tuple  # its columns per quantity: the peak, its time, the front axles' positions
+    spans: tuple  # per quantity, (first, end) of its columns among all history columns
+    peak_cells: np.ndarray  # per history column, the flat index of its peak cell in the grid
+    n_history_columns: int
+    increments: tuple  # (quantity, row of its peak, row of its static companion's peak)
+
+
+@functools.lru_cache(maxsize=64)
+def _peak_layout(labels_of: tuple, n_vehicles: int) -> _PeakLayout:
+    """The layout of :meth:`Result.peak_columns` for histories with these ``(quantity,
+    labels)`` in order: once per shape of result in a process (a sweep's cases share it)."""
+    locs: dict[str, int] = {}
+    for _, labels in labels_of:
+        for loc in labels:
+            locs.setdefault(loc, len(locs))
+    nl = len(locs)
+    n_rows = 2 + n_vehicles
+    names: list[str] = []
+    cells, spans = [], []
+    first = 0
+    for iq, (q, labels) in enumerate(labels_of):
+        names += [column_name(q), f"{q}_time_s_at_peak", f"{q}_front_axle_x_over_Lb_at_peak"]
+        names += [f"{q}_vehicle_{k + 1}_front_axle_x_over_Lb_at_peak" for k in range(1, n_vehicles)]
+        cells.append(iq * n_rows * nl + np.array([locs[lab] for lab in labels], dtype=np.int64))
+        spans.append((first, first + len(labels)))
+        first += len(labels)
+    row = {q: iq * n_rows for iq, (q, _) in enumerate(labels_of)}
+    increments = tuple((q, row[q], row[qs]) for q, qs in STATIC_OF.items() if q in row and qs in row)
+    peak_cells = np.concatenate(cells) if cells else np.zeros(0, dtype=np.int64)
+    peak_cells.setflags(write=False)
+    return _PeakLayout(tuple(locs), tuple(names), tuple(spans), peak_cells, first, increments)
 
 
 @dataclass(frozen=True)
@@ -297,50 +334,49 @@ class Result:
         every case.  With a ``timings`` dict, the time spent in the compiled peak kernel is
         added to its ``"kernel_s"``."""
         _check_units(units)
-        locs: dict[str, int] = {}
-        for labels, _ in self.histories.values():
-            for loc in labels:
-                if loc not in locs:
-                    locs[loc] = len(locs)
-        nl = len(locs)
-        cols: dict[str, Any] = self._location_columns(list(locs))
         fronts = self.front_axle_x_over_Lb
         n_veh = 1 if fronts is None else fronts.shape[1]
-        tk = 0.0
-        for q, (labels, values) in self.histories.items():
-            t0 = time.perf_counter()
-            pk, idx = signed_peaks(values)
-            tk += time.perf_counter() - t0
-            if not self.success:
-                pk = np.full_like(pk, np.nan)
-                idx = np.full_like(idx, -1)
-            at = np.maximum(idx, 0)
-            found = idx >= 0
-            positions = [(f"{q}_time_s_at_peak", self.time_s), (f"{q}_front_axle_x_over_Lb_at_peak", self.x_over_Lb)]
-            positions += [(f"{q}_vehicle_{k + 1}_front_axle_x_over_Lb_at_peak", fronts[:, k]) for k in range(1, n_veh)]
-            same = len(labels) == nl and all(locs[lab] == j for j, lab in enumerate(labels))
-            pos = None if same else [locs[lab] for lab in labels]
-
-            def place(v, pos=pos):
-                if pos is None:
-                    return v
-                out = np.full(nl, np.nan)
-                out[pos] = v
-                return out
-
-            cols[column_name(q)] = place(pk)
-            for name, series in positions:
-                cols[name] = place(np.where(found, series[at], np.nan))
-        for q, qs in STATIC_OF.items():
-            cq, cs = column_name(q), column_name(qs)
-            if cq in cols and cs in cols:
-                s = np.abs(cols[cs])
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    cols[f"{q}_dynamic_increment"] = np.where(s > 0, np.abs(cols[cq]) / s - 1.0, np.nan)
+        lay = _peak_layout(tuple((q, tuple(labels)) for q, (labels, _) in self.histories.items()), n_veh)
+        nl = len(lay.locations)
+        # every history column's signed peak, written by the kernel into one array
+        pk = np.empty(lay.n_history_columns)
+        idx = np.empty(lay.n_history_columns, dtype=np.int64)
+        t0 = time.perf_counter()
+        for (_, values), (a, b) in zip(self.histories.values(), lay.spans, strict=True):
+            _peaks.signed_peaks(np.ascontiguousarray(values, dtype=float), pk[a:b], idx[a:b])
+        tk = time.perf_counter() - t0
+        if not self.success:  # a failed crossing has no peak
+            pk[:] = np.nan
+            idx[:] = -1
+        at = np.maximum(idx, 0)
+        found = idx >= 0
+        # one row per column of the table, one entry per location (NaN where it lacks the quantity)
+        grid = np.full(len(lay.names) * nl, np.nan)
+        cell = lay.peak_cells
+        grid[cell] = pk
+        grid[cell + nl] = np.where(found, self.time_s[at], np.nan)
+        grid[cell + 2 * nl] = np.where(found, self.x_over_Lb[at], np.nan)
+        for k in range(1, n_veh):
+            grid[cell + (2 + k) * nl] = np.where(found, fronts[at, k], np.nan)
+        grid = grid.reshape(len(lay.names), nl)
+        incr = []
+        for _, row_q, row_s in lay.increments:
+            s = np.abs(grid[row_s])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                incr.append(np.where(s > 0, np.abs(grid[row_q]) / s - 1.0, np.nan))
         if timings is not None:
             timings["kernel_s"] = timings.get("kernel_s", 0.0) + tk
+        cols: dict[str, Any] = self._location_columns(list(lay.locations))
+        if units == "si":  # the lists straight from the arrays (what a sweep asks for)
+            out = {k: v.tolist() for k, v in cols.items()}
+            out.update(zip(lay.names, grid.tolist(), strict=True))
+            for (q, _, _), v in zip(lay.increments, incr, strict=True):
+                out[f"{q}_dynamic_increment"] = v.tolist()
+            return list(lay.locations), out
+        cols.update(zip(lay.names, grid, strict=True))
+        cols.update(zip((f"{q}_dynamic_increment" for q, _, _ in lay.increments), incr, strict=True))
         cols = _with_us(cols, units)
-        return list(locs), {k: v.tolist() for k, v in cols.items()}
+        return list(lay.locations), {k: v.tolist() for k, v in cols.items()}
 
     def history_frame(self, units: str = "si", partial: bool = False) -> pd.DataFrame:
         """Tidy histories: one row per step and location, one column per quantity (SI, and

@@ -1,5 +1,5 @@
 """Work shared between cases (issue 13) changes no number: the continuous engine's memos of
-the axle coefficients and the static response, and the sweep's id index and bitmaps."""
+the axle coefficients, the static response and the modal step matrices, and the sweep's id index and bitmaps."""
 
 from __future__ import annotations
 
@@ -20,7 +20,12 @@ QUANTITIES = ("acceleration", "deflection", "static_deflection", "moment", "stat
 
 
 def _clear():
-    for m in (simulate._AXLE_COEFFICIENTS, simulate._STATIC_RESPONSE, simulate._LOCATION_INFO):
+    for m in (
+        simulate._AXLE_COEFFICIENTS,
+        simulate._STATIC_RESPONSE,
+        simulate._MODAL_STEP_MATRICES,
+        simulate._LOCATION_INFO,
+    ):
         m._values.clear()
 
 
@@ -41,6 +46,7 @@ def test_shared_coefficients_and_statics_give_the_same_numbers_bit_for_bit():
     _clear()
     shared = [_arrays(_run(*c)) for c in cases]
     assert len(simulate._AXLE_COEFFICIENTS._values) == 2  # two speeds: two sets of positions
+    assert len(simulate._MODAL_STEP_MATRICES._values) == 2  # and two time steps
     for c, got in zip(cases, shared, strict=True):
         _clear()
         fresh = _arrays(_run(*c))

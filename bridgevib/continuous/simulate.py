@@ -61,6 +61,8 @@ _LOCATION_INFO = Memo(max_kept=64)
 # the static response (Yst, BM_st, Rs_st) depends on the axle coefficients and the static
 # axle loads alone: once per axle-coefficient entry and P_st
 _STATIC_RESPONSE = Memo(max_kept=8)
+# the modal step matrices GQ, W: once per axle-coefficient entry, dt, modes and B_v
+_MODAL_STEP_MATRICES = Memo(max_kept=8)
 
 
 def _axle_coefficients(beam: ContinuousBeam, axle_x: np.ndarray, modal: bool, nodal_feel: bool):
@@ -100,6 +102,38 @@ def _axle_coefficients(beam: ContinuousBeam, axle_x: np.ndarray, modal: bool, no
     key = (id(beam), modal, bool(nodal_feel), axle_x.shape, axle_x.tobytes())
     _, out, wall = _AXLE_COEFFICIENTS.get(key, compute)
     return out, (wall if computed else 0.0)
+
+
+def _modal_step_matrices(dt: float, bridge: _cs.ModalBridge, coupling: _cs.Coupling, Bv: np.ndarray):
+    """(GQ, W, the kernel's wall time, 0 when shared) of :func:`modal_step_matrices`: once per
+    axle-coefficient entry (``coupling.Q`` and ``coupling.Hpp`` are its shared arrays), time
+    step, modes, modal damping and vehicle mass matrix B_v.  A speed x roughness x friction
+    sweep shares them across every case of one speed; the road profile and the springs do
+    not enter them.  The arrays are shared: the step kernel only reads them."""
+    computed = []
+
+    def compute():
+        computed.append(True)
+        S, n, n_ax = coupling.Q.shape
+        GQ = np.empty((S, n, n_ax))
+        W = np.empty((S, n_ax, n_ax))
+        t_k = _time.perf_counter()
+        _cs.modal_step_matrices(dt, bridge, coupling, Bv, GQ, W)
+        # the coefficient arrays are kept with the entry, so that their ids stay their own
+        return (coupling.Q, coupling.H, coupling.Hpp), GQ, W, _time.perf_counter() - t_k
+
+    key = (
+        id(coupling.Q),
+        id(coupling.H),
+        id(coupling.Hpp),
+        float(dt),
+        Bv.shape,
+        Bv.tobytes(),
+        bridge.lam.tobytes(),
+        bridge.cm.tobytes(),
+    )
+    _, GQ, W, wall = _MODAL_STEP_MATRICES.get(key, compute)
+    return GQ, W, (wall if computed else 0.0)
 
 
 def _location_info(beam: ContinuousBeam, sections: tuple) -> dict:
@@ -599,11 +633,8 @@ def simulate_continuous(
         Y, A = hist_out.q, hist_out.qdd
     else:
         hist_out = _cs.BridgeHistories(np.empty((S, n)), np.empty((S, n)), np.empty((S, n)))
-        GQ = np.empty((S, n, n_ax))
-        Wm = np.empty((S, n_ax, n_ax))
-        t_k = _time.perf_counter()
-        _cs.modal_step_matrices(dt, cr.bridge, cr.coupling, cr.axles.Bv, GQ, Wm)
-        kernels_wall += _time.perf_counter() - t_k
+        GQ, Wm, wall_m = _modal_step_matrices(dt, cr.bridge, cr.coupling, cr.axles.Bv)
+        kernels_wall += wall_m
         steps_m = _cs.ModalSteps(GQ, cr.coupling.H, Wm, cr.coupling.dprof)
         t0 = _time.perf_counter()
         for _ in range(STEP_KERNEL_REPEATS):  # 1 but under the benchmark switch
@@ -634,7 +665,8 @@ def simulate_continuous(
             raise ConvergenceError(message)
 
     # ------------------------------------------------------------ statics
-    Pst_hist = np.broadcast_to(Pst, (S, n_ax))
+    Pst_hist = np.empty((S, n_ax))  # the static axle loads at every instant
+    Pst_hist[:] = Pst
     st = _cs.Statics(
         Yst=np.empty((S, n)),
         BM=np.empty((S, Nn + 1)),
@@ -673,7 +705,7 @@ def simulate_continuous(
         "reaction": (sup_lab, Rs),
         "static_reaction": (sup_lab, Rs_st),
         "interacting_force": (axle_lab, P),
-        "static_interacting_force": (axle_lab, np.array(Pst_hist)),
+        "static_interacting_force": (axle_lab, Pst_hist),
     }
     if output.sections_x_over_Lb:
         xs = np.array(output.sections_x_over_Lb) * beam.length_m
@@ -710,7 +742,8 @@ def simulate_continuous(
         "shortest_period_s": float(cr.steps.shortest_period_s),
         "steps_required": int(cr.steps.steps_required),
         "iterations_max": int(iters.max()),
-        "iterations_mean": float(iters[1:last].mean()) if last > 1 else 0.0,
+        # the mean of the integers as numpy's mean gives it (their sum is exact in float64)
+        "iterations_mean": float(iters[1:last].sum()) / (last - 1) if last > 1 else 0.0,
         "kernel_wall_time_s": wall,  # the step loop
         "kernels_wall_time_s": kernels_wall + wall,  # every compiled kernel of the call
         "n_coordinates": int(n),

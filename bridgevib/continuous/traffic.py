@@ -45,6 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._memo import Memo
 from ..errors import InputError, check_int, check_nonnegative, check_positive
 from .initial import SMOOTH, InitialConditions
 from .vehicle import Vehicle
@@ -128,11 +129,22 @@ def _named(index: int):
         raise type(e)(e.parameter, e.value, e.allowed, vehicle_where(index)) from None
 
 
+#: the pairs (initial conditions, vehicle without its speed and name) found valid: a sweep
+#: builds a Traffic of the same pair for every case, several times each (case, checks, run)
+_VALID_INITIAL = Memo(max_kept=256)
+
+
 def _check_initial(initial: InitialConditions, vehicle: Vehicle, prefix: str = "") -> None:
-    """The initial conditions against the vehicle: one value or one per axle, |F(0)| <= F'."""
-    try:
+    """The initial conditions against the vehicle: one value or one per axle, |F(0)| <= F'
+    (once per valid pair; an invalid one raises every time)."""
+
+    def check():
         initial.per_axle(vehicle.n_axles)
         initial.vehicle_state(vehicle)
+        return True
+
+    try:
+        _VALID_INITIAL.get((initial, vehicle.key_without_speed()), check)
     except InputError as e:
         if not prefix:
             raise
