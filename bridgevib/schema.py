@@ -21,14 +21,21 @@ trip through SI).
 
 from __future__ import annotations
 
+import copy
 import difflib
+import json
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, NoReturn
 
+from ._memo import Memo
 from .errors import InputError, StabilityError
 from .units import UNITS
+
+#: tables parsed in this process, by table, place and content as typed (a sweep's cases repeat
+#: most of their tables): a :class:`Values` is read-only
+_PARSED = Memo(max_kept=1024)
 
 __all__ = [
     "Check",
@@ -211,6 +218,17 @@ class Table:
             if k.name == name:
                 return k
         raise KeyError(name)
+
+    def parse_once(self, raw: Any, where: Where) -> Values:
+        """:meth:`parse`, once per distinct table content (in its key order, with JSON's types:
+        ``60`` and ``60.0`` differ) and place in a process; a table that JSON cannot hold as
+        it is (a NumPy array, say) is parsed every time, and a bad table raises every time."""
+        try:
+            text = json.dumps(raw, allow_nan=True)
+        except (TypeError, ValueError):
+            return self.parse(raw, where)
+        # the kept Values holds its own copy of the lists it was given
+        return _PARSED.get((self.name, where.file, where.table, text), lambda: self.parse(copy.deepcopy(raw), where))
 
     def parse(self, raw: Any, where: Where) -> Values:
         """Check every key and value of ``raw`` (a table of a case file) and convert them to SI."""

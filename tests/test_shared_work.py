@@ -102,3 +102,27 @@ def test_toy_sweep_consolidates_every_case_once_in_order(tmp_path, jobs):
     assert s.n_cases == 35 and len(first) == 35
     assert first["case_index"].tolist() == list(range(35))
     assert s.n_rated == 35
+
+
+def test_a_table_is_parsed_once_per_content_and_place_and_errors_every_time():
+    from bridgevib.schema import CaseError, Where
+    from bridgevib.surface import SURFACE_TABLE as SURFACE
+
+    at = Where("a.toml", "surface")
+    raw = {"type": "measured", "stations_ft": [0.0, 100.0, 300.0], "elevations_in": [0.0, 0.5, 0.0]}
+    v1 = SURFACE.parse_once(raw, at)
+    raw["elevations_in"][1] = 9.0  # the caller edits its table afterwards
+    assert v1.si("elevations")[1] == pytest.approx(0.5 * 0.0254)  # the kept one has its own lists
+    assert SURFACE.parse_once(raw, at).si("elevations")[1] == pytest.approx(9.0 * 0.0254)
+    same = {"type": "measured", "stations_ft": [0.0, 100.0, 300.0], "elevations_in": [0.0, 0.5, 0.0]}
+    assert SURFACE.parse_once(same, at) is v1
+    assert SURFACE.parse_once(same, Where("b.toml", "surface")) is not v1  # errors name their own file
+    h1 = SURFACE.parse_once({"type": "half_sine", "waves_per_span": 2, "amplitude_in": 1}, at)
+    h2 = SURFACE.parse_once({"type": "half_sine", "waves_per_span": 2, "amplitude_in": 1.0}, at)
+    assert h1 is not h2 and h1.typed("amplitude") == 1 and isinstance(h2.typed("amplitude"), float)
+    odd = {"type": "half_sine", "waves_per_span": 2, "amplitude_in": np.float32(0.5)}  # not JSON: parse() as it is
+    with pytest.raises(CaseError, match="amplitude_in must be a number"):
+        SURFACE.parse_once(odd, at)
+    for _ in range(2):
+        with pytest.raises(CaseError, match="waves_per_span"):
+            SURFACE.parse_once({"type": "half_sine", "waves_per_span": -1, "amplitude_in": 0.5}, at)

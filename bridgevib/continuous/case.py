@@ -676,7 +676,7 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
         )
     tables = [t for t in TABLES if t is not VEHICLES and not (several and t.name in ("vehicle", "initial"))]
     raws = {t.name: _dict_of(d, t.name, where) for t in tables}
-    vals = {t.name: t.parse(raws[t.name], where.at(t.name)) for t in tables}
+    vals = {t.name: t.parse_once(raws[t.name], where.at(t.name)) for t in tables}
     beam = _memo("beam", raws["bridge"], compute=lambda: _beam(vals["bridge"]))
     traffic = None
     if several:

@@ -676,7 +676,9 @@ def build(d: dict, where: Where | None = None) -> PlateCase:
     if "model" in d:
         where.fail("model", d["model"], "absent: the plate engine has no model options")
     raws = {t.name: _table(d, t.name, where) for t in TABLES}
-    vals = {t.name: t.parse(raws[t.name], where.at(t.name)) for t in TABLES if t.name in d or t.name != "dimensionless"}
+    vals = {
+        t.name: t.parse_once(raws[t.name], where.at(t.name)) for t in TABLES if t.name in d or t.name != "dimensionless"
+    }
     sv = vals["solver"]
     solver = translated(sv, PlateSolver, **{k: sv.typed(k) for k in sv})
     ov = vals["output"]
