@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from bridgevib.errors import InputError
 
 from .errors import GridError
@@ -197,7 +199,19 @@ class CaseSpec:
     :meth:`case_dict`, which does not keep it.
     """
 
-    __slots__ = ("index", "study", "overrides", "engine", "_study", "_case", "_parameters", "_id", "_kept", "_sample")
+    __slots__ = (
+        "index",
+        "study",
+        "overrides",
+        "engine",
+        "_study",
+        "_case",
+        "_parameters",
+        "_id",
+        "_kept",
+        "_sample",
+        "_ids",
+    )
 
     def __init__(
         self,
@@ -209,10 +223,11 @@ class CaseSpec:
         cid: str | None = None,
         kept: dict | None = None,
         sample: int | None = None,
+        ids: _IdCache | None = None,
     ):
         self.index, self.study, self.overrides, self.engine = index, study, overrides, engine
         self._study, self._case, self._parameters, self._id, self._kept = owner, None, None, cid, kept
-        self._sample = sample
+        self._sample, self._ids = sample, ids
 
     @property
     def case_id(self) -> str:
@@ -222,6 +237,8 @@ class CaseSpec:
             d = self.case_dict()
             s = self.sample
             self._id = case_id(d) if s is None else case_id({"case": d, "sample": s})
+            if self._ids is not None and self._case is None:  # the plan's own case: the plan keeps its id
+                self._ids.put(self.index, self._id)
         return self._id
 
     @property
@@ -240,6 +257,8 @@ class CaseSpec:
         """The case dict, kept with this case (edits to it are what the run uses)."""
         if self._case is None:
             self._case = self.case_dict()
+            if self._ids is not None:  # its id is the hash of this dict, as it may be edited
+                self._id = None
             if self._kept is not None:  # the plan hands out this object from now on
                 self._kept[self.index] = self
         return self._case
@@ -274,6 +293,25 @@ def _engine_of(d: Mapping[str, Any]) -> str:
     return e if isinstance(e, str) else str(e)
 
 
+class _IdCache:
+    """The case ids computed so far, by case index: a case id is 16 hex digits, kept as a
+    64-bit integer with a bitmap of the ids known (9 bytes per case; the pages of cases never
+    asked for are never touched).  A sweep asks for every id at dispatch and again to
+    consolidate; each is hashed once."""
+
+    def __init__(self, n: int):
+        self.ids = np.zeros(n, dtype=np.uint64)
+        self.known = np.zeros(n, dtype=bool)
+
+    def get(self, i: int) -> str | None:
+        return f"{int(self.ids[i]):016x}" if self.known[i] else None
+
+    def put(self, i: int, cid: str) -> None:
+        if len(cid) == 16:
+            self.ids[i] = int(cid, 16)
+            self.known[i] = True
+
+
 class _Cases(Sequence):
     """The cases of a plan, made on demand (a sequence of :class:`CaseSpec`)."""
 
@@ -283,6 +321,19 @@ class _Cases(Sequence):
         # unique: None (every combination is a case) or (study index, combination, id, studies) per case
         self._unique = unique
         self._kept: dict[int, CaseSpec] = {}  # the cases whose dict was read (and may be edited)
+        self._ids = _IdCache(len(self)) if unique is None else None
+
+    def ids_uint64(self) -> np.ndarray:
+        """Every case's id as a 64-bit integer, by case index (each hashed once per plan)."""
+        if self._ids is None:
+            return np.fromiter((int(c.case_id, 16) for c in self), dtype=np.uint64, count=len(self))
+        for i in np.flatnonzero(~self._ids.known):
+            self._make(int(i)).case_id  # noqa: B018 - computes and keeps the id
+        kept = [i for i in self._kept if self._kept[i]._case is not None]
+        out = self._ids.ids.copy()
+        for i in kept:  # a case read (and perhaps edited) has the id it was given
+            out[i] = int(self._kept[i].case_id, 16)
+        return out
 
     def __len__(self) -> int:
         return len(self._unique[0]) if self._unique is not None else self._offsets[-1]
@@ -304,7 +355,8 @@ class _Cases(Sequence):
         k = i - self._offsets[si]
         ov = st.overrides(k)
         engine = _engine_of(st.case_dict(ov)) if any(p.split(".")[0] == "engine" for p in ov) else _engine_of(st.base)
-        return CaseSpec(i, st.name, ov, st, engine, kept=self._kept, sample=st.sample_of(k))
+        cid = self._ids.get(i)
+        return CaseSpec(i, st.name, ov, st, engine, cid, self._kept, st.sample_of(k), self._ids)
 
     def __getitem__(self, i):
         if isinstance(i, slice):

@@ -98,7 +98,10 @@ class CaseIndex:
 
     def __init__(self, plan: Plan):
         n = len(plan)
-        self.ids = np.fromiter((int(c.case_id, 16) for c in plan.cases), dtype=np.uint64, count=n)
+        if hasattr(plan.cases, "ids_uint64"):  # the ids the plan already has are not hashed again
+            self.ids = plan.cases.ids_uint64()
+        else:
+            self.ids = np.fromiter((int(c.case_id, 16) for c in plan.cases), dtype=np.uint64, count=n)
         self._order = np.argsort(self.ids, kind="stable")
         self._sorted = self.ids[self._order]
 
@@ -106,21 +109,33 @@ class CaseIndex:
         return len(self.ids)
 
     def lookup(self, case_ids) -> np.ndarray:
-        """The case index of every id (int64), -1 for an id not in the plan."""
-        q = np.fromiter((_id_int(c) for c in case_ids), dtype=np.uint64, count=len(case_ids))
+        """The case index of every id (int64), -1 for an id not in the plan.  Each distinct id
+        is read once (a part file repeats a case's id on every one of its rows)."""
+        case_ids = list(case_ids)
+        distinct: dict = {}
+        try:
+            code = np.fromiter((distinct.setdefault(c, len(distinct)) for c in case_ids), np.int64, len(case_ids))
+        except TypeError:  # an unhashable entry: not an id
+            distinct = {}
+            code = np.fromiter((distinct.setdefault(repr(c), len(distinct)) for c in case_ids), np.int64, len(case_ids))
+        keys = list(distinct)
+        q = np.fromiter((_id_int(c) for c in keys), dtype=np.uint64, count=len(keys))
         if len(self._sorted) == 0 or len(q) == 0:
-            return np.full(len(q), -1, dtype=np.int64)
+            return np.full(len(case_ids), -1, dtype=np.int64)
         pos = np.minimum(np.searchsorted(self._sorted, q), len(self._sorted) - 1)
-        valid = np.fromiter((_id_ok(c) for c in case_ids), dtype=bool, count=len(case_ids))
+        valid = np.fromiter((_id_ok(c) for c in keys), dtype=bool, count=len(keys))
         hit = (self._sorted[pos] == q) & valid
-        return np.where(hit, self._order[pos], -1).astype(np.int64)
+        return np.where(hit, self._order[pos], -1).astype(np.int64)[code]
 
     def id_of(self, i: int) -> str:
         return f"{int(self.ids[i]):016x}"
 
 
+_HEX = frozenset("0123456789abcdef")
+
+
 def _id_ok(c) -> bool:
-    return isinstance(c, str) and len(c) == 16 and all(ch in "0123456789abcdef" for ch in c)
+    return isinstance(c, str) and len(c) == 16 and _HEX.issuperset(c)
 
 
 def _id_int(c) -> int:

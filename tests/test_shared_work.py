@@ -126,3 +126,38 @@ def test_a_table_is_parsed_once_per_content_and_place_and_errors_every_time():
     for _ in range(2):
         with pytest.raises(CaseError, match="waves_per_span"):
             SURFACE.parse_once({"type": "half_sine", "waves_per_span": -1, "amplitude_in": 0.5}, at)
+
+
+def test_case_index_reads_repeated_ids_once_each_and_keeps_their_rows():
+    ids = ["00000000000000ff", "a0b1c2d3e4f50617"]
+    idx = CaseIndex(_Plan(ids))
+    rows = [ids[1]] * 3 + [ids[0]] * 2 + [None, "nope", ids[1]]
+    assert idx.lookup(rows).tolist() == [1, 1, 1, 0, 0, -1, -1, 1]
+    assert idx.lookup([]).tolist() == []
+
+
+def test_a_plans_ids_are_hashed_once_and_a_read_case_keeps_its_own(tmp_path, monkeypatch):
+    import sweeps
+    from sweeps import planning
+
+    g = tmp_path / "g.toml"
+    g.write_text(
+        'name = "t"\n[base]\nengine = "toy"\nbridge = {span_ft = 60, beams = 5}\n'
+        "vehicle = {speed_mph = 60, weight_kips = 72}\n"
+        'surface = {type = "half_sine", waves_per_span = 2, amplitude_in = 0.5}\n'
+        '[product]\n"vehicle.speed_mph" = [30, 40, 50]\n"surface.waves_per_span" = [0, 1, 2, 3]\n'
+    )
+    plan = sweeps.plan(g, builder="sweeps.testing:build_case")
+    expected = [planning.case_id(plan.cases.__getitem__(i).case_dict()) for i in range(len(plan))]
+    calls = []
+    real = planning.case_id
+    monkeypatch.setattr(planning, "case_id", lambda d: calls.append(1) or real(d))
+    first = CaseIndex(plan)
+    n_first = len(calls)
+    again = CaseIndex(plan)
+    assert [first.id_of(i) for i in range(len(plan))] == expected
+    assert n_first <= len(plan) and len(calls) == n_first  # the second index hashes nothing
+    assert np.array_equal(first.ids, again.ids)
+    kept = plan.cases[5]
+    kept.case["vehicle"]["speed_mph"] = 99  # read and edited before its id was asked for
+    assert CaseIndex(plan).id_of(5) == real(kept.case) != expected[5]
