@@ -24,6 +24,7 @@ def _clear():
         simulate._AXLE_COEFFICIENTS,
         simulate._STATIC_RESPONSE,
         simulate._MODAL_STEP_MATRICES,
+        simulate._PROFILE_SHAPES,
         simulate._LOCATION_INFO,
     ):
         m._values.clear()
@@ -161,3 +162,16 @@ def test_a_plans_ids_are_hashed_once_and_a_read_case_keeps_its_own(tmp_path, mon
     kept = plan.cases[5]
     kept.case["vehicle"]["speed_mph"] = 99  # read and edited before its id was asked for
     assert CaseIndex(plan).id_of(5) == real(kept.case) != expected[5]
+
+
+@pytest.mark.parametrize("waves", [0, 1, 4, 7])
+@pytest.mark.parametrize("amplitude_in", [0.5, -0.3, 0.0, -0.0])
+def test_the_kept_half_sine_shape_gives_the_profile_bit_for_bit(waves, amplitude_in):
+    # against the profile's own kernel, signs of zero included, at the span edges and off the bridge
+    spans = (19.5072, 24.384, 19.5072)
+    x = np.linspace(-20.0, 90.0, 6003).reshape(2001, 3) + np.random.default_rng(1).normal(0.0, 1e-3, (2001, 3))
+    x[5, 1], x[7, 2], x[9, 0] = 0.0, spans[0], sum(spans)
+    surface = HalfSineProfile(waves, amplitude_in * IN).bind(spans)
+    for _ in range(2):  # computed, then kept
+        got = simulate._profile_under_axles(surface, x, x.tobytes())
+        assert got.tobytes() == surface.elevation(x).tobytes()

@@ -27,7 +27,7 @@ from .._memo import Memo
 from ..errors import ConvergenceError, InputError
 from ..results import OutputRequest, Result
 from ..stepping import TimeSteps, decide_steps
-from ..surface import LevelSurface, SurfaceProfile, approach_of
+from ..surface import HalfSineProfile, LevelSurface, SurfaceProfile, approach_of
 from ..units import G
 from ._kernels import moment_distribution as _md
 from ._kernels import step as _cs
@@ -63,12 +63,41 @@ _LOCATION_INFO = Memo(max_kept=64)
 _STATIC_RESPONSE = Memo(max_kept=8)
 # the modal step matrices GQ, W: once per axle-coefficient entry, dt, modes and B_v
 _MODAL_STEP_MATRICES = Memo(max_kept=8)
+# the half-sine shape under the axles: once per axle positions, spans and wave count
+_PROFILE_SHAPES = Memo(max_kept=16)
 
 
-def _axle_coefficients(beam: ContinuousBeam, axle_x: np.ndarray, modal: bool, nodal_feel: bool):
+def _profile_under_axles(surface: SurfaceProfile, axle_x: np.ndarray, positions: bytes) -> np.ndarray:
+    """The road profile under every axle at every instant, d_P (S, n_axles), m, positive up.
+
+    For half-sine waves (the report's roughness) the shape sin(n pi (x - x_k) / L_k) is kept
+    once per axle positions (``positions``: their bytes), spans and wave count, and each case
+    scales it by its amplitude: the same product the profile's kernel forms, so the same
+    numbers bit for bit (0 off the bridge, as there).  A speed x waves x amplitude sweep
+    computes each shape once per speed and wave count."""
+    if type(surface) is not HalfSineProfile or not surface.span_lengths_m:
+        return np.ascontiguousarray(surface.elevation(axle_x))
+
+    def shape():
+        unit = HalfSineProfile(surface.waves_per_span, 1.0, surface.span_lengths_m).elevation(axle_x)
+        end = float(np.sum(surface.span_lengths_m))
+        off = (axle_x < 0.0) | (axle_x > end)
+        return unit, off, axle_x.shape
+
+    key = (positions, int(surface.waves_per_span), tuple(surface.span_lengths_m))
+    unit, off, _ = _PROFILE_SHAPES.get(key, shape)
+    out = surface.amplitude_m * unit
+    out[off] = 0.0  # +0.0 whatever the amplitude's sign
+    return out
+
+
+def _axle_coefficients(
+    beam: ContinuousBeam, axle_x: np.ndarray, modal: bool, nodal_feel: bool, positions: bytes | None = None
+):
     """(AxleCoefficients with Hpp divided by EI, the kernel's wall time, 0 when shared): once per
     beam (its instance: equal beams are shared, :func:`~bridgevib.continuous.beam.shared_beam`),
-    basis, model and axle positions.  The arrays are shared: nothing downstream writes them."""
+    basis, model and axle positions (``positions``: their bytes, when the caller has them).
+    The arrays are shared: nothing downstream writes them."""
 
     computed = []
 
@@ -99,7 +128,7 @@ def _axle_coefficients(beam: ContinuousBeam, axle_x: np.ndarray, modal: bool, no
         Hpp /= beam.EI_N_m2  # in place, as before
         return beam, out, wall  # the beam is kept with its entry, so that its id stays its own
 
-    key = (id(beam), modal, bool(nodal_feel), axle_x.shape, axle_x.tobytes())
+    key = (id(beam), modal, bool(nodal_feel), axle_x.shape, axle_x.tobytes() if positions is None else positions)
     _, out, wall = _AXLE_COEFFICIENTS.get(key, compute)
     return out, (wall if computed else 0.0)
 
@@ -501,9 +530,10 @@ def prepare_crossing(
     co = beam.coefficients
     n = co.free.size
     modal = basis == "modal"
-    out, kernels_wall = _axle_coefficients(beam, axle_x, modal, model.axles_feel_nodal_deflections)
+    positions = axle_x.tobytes()  # the key of what the positions alone decide (hashed once)
+    out, kernels_wall = _axle_coefficients(beam, axle_x, modal, model.axles_feel_nodal_deflections, positions)
     Hpp = out.Hpp
-    dprof = np.ascontiguousarray(surface.elevation(axle_x))
+    dprof = _profile_under_axles(surface, axle_x, positions)
     coupling = _cs.Coupling(out.QfB, out.HyB, Hpp, dprof)
     if modal:
         # mass-normalised modes: Phi^T M Phi = I, Phi^T K Phi = diag(lam); the dashpots are
