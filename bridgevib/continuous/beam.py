@@ -65,10 +65,12 @@ class BeamCoefficients:
     masses_kg: np.ndarray  # (n_free,)
     K: np.ndarray  # (n_free, n_free) stiffness = -R[free, free]
 
-    @property
+    @cached_property
     def free_then_supports(self) -> np.ndarray:
         """Node indices in the order of the results' locations: free nodes, then supports."""
-        return np.concatenate([self.free, self.supports])
+        out = np.concatenate([self.free, self.supports])
+        out.setflags(write=False)
+        return out
 
 
 @dataclass(frozen=True)
@@ -142,12 +144,12 @@ class ContinuousBeam:
         N = sum(self.panels_per_span)
         return np.setdiff1d(np.arange(N + 1), self.support_nodes).astype(np.int64)
 
-    @property
+    @cached_property
     def node_labels(self) -> tuple:
         """'node 1' ... numbered like the report (deflecting nodes only, left to right)."""
         return tuple(f"node {k + 1}" for k in range(self.free_nodes.size))
 
-    @property
+    @cached_property
     def support_labels(self) -> tuple:
         return tuple(f"support {k + 1}" for k in range(self.support_nodes.size))
 

@@ -709,10 +709,12 @@ def simulate_continuous(
     def static_response():  # the whole kernel: the moments and reactions, and the static response
         computed.append(True)
         _cs.crossing_statics(cr.statics, Y, P, Pst, st, True)
-        return cr.statics.Qall, st.Yst.copy(), st.BM_st.copy(), st.Rs_st.copy()
+        BM_st = st.BM_st.copy()
+        # and the static moments in the order of the locations (free nodes, then supports)
+        return cr.statics.Qall, st.Yst.copy(), BM_st, st.Rs_st.copy(), BM_st[:, co.free_then_supports]
 
     t_k = _time.perf_counter()
-    _, y_st, BM_st, Rs_st = _STATIC_RESPONSE.get((id(cr.statics.Qall), Pst.tobytes()), static_response)
+    _, y_st, BM_st, Rs_st, BM_st_at = _STATIC_RESPONSE.get((id(cr.statics.Qall), Pst.tobytes()), static_response)
     if not computed:  # the static response is known: the moments and reactions alone
         st = st._replace(Yst=y_st, BM_st=BM_st, Rs_st=Rs_st)
         _cs.crossing_statics(cr.statics, Y, P, Pst, st, False)
@@ -731,7 +733,7 @@ def simulate_continuous(
         "deflection": (node_lab, Y),
         "static_deflection": (node_lab, y_st),
         "moment": (node_lab + sup_lab, BM[:, co.free_then_supports]),
-        "static_moment": (node_lab + sup_lab, BM_st[:, co.free_then_supports]),
+        "static_moment": (node_lab + sup_lab, BM_st_at.copy()),
         "reaction": (sup_lab, Rs),
         "static_reaction": (sup_lab, Rs_st),
         "interacting_force": (axle_lab, P),
