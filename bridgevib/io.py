@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import errno as _errno
+import functools
 import hashlib
 import json
 import os
@@ -102,12 +103,23 @@ def _metadata_digest(metadata: Mapping | None) -> str:
     return h.hexdigest()[:_DIGEST_HEX]
 
 
+@functools.lru_cache(maxsize=64)
+def _all_valid(n: int) -> np.ndarray:
+    """The validity stream of an array of ``n`` entries without a null (read-only, shared)."""
+    out = np.ones(n, dtype=np.uint8)
+    out.setflags(write=False)
+    return out
+
+
 def _array_parts(a: pa.Array) -> Iterable[tuple[int, Any]]:
     """The bytes of an array's values as (stream, bytes) pairs, so that a column's digest does
     not depend on how it is chunked: stream 0 its validity, 1 its values (nulls as zero or
     empty), 2 the bytes of its strings, 3 any other type's values one by one."""
     t = a.type
-    yield 0, np.ascontiguousarray(a.is_valid().to_numpy(zero_copy_only=False), dtype=np.uint8)
+    if a.null_count == 0 and not pa.types.is_null(t):  # every entry valid: ones, without a compute call
+        yield 0, _all_valid(len(a))
+    else:
+        yield 0, np.ascontiguousarray(a.is_valid().to_numpy(zero_copy_only=False), dtype=np.uint8)
     if pa.types.is_null(t):
         return
     if pa.types.is_integer(t) or pa.types.is_floating(t):

@@ -426,9 +426,7 @@ def _run_local(batch: list[CaseSpec], local, builder, write) -> float | None:
                 queue.extendleft(reversed([[sp] for sp in b]))
                 continue
             write(
-                _failed_frame(
-                    _spec_dict(b[0]), builder, "WorkerCrashed", f"the process running this case died ({e.how})"
-                ),
+                _failed_frame(_spec_dict(b[0]), "WorkerCrashed", f"the process running this case died ({e.how})"),
                 None,
                 b,
             )
@@ -471,7 +469,7 @@ def run_plan(
         _probe_scheduler(scheduler)  # before anything is written
     out = Path(out) if out is not None else default_out_dir(plan)
     _make_out(out)
-    with _signals_stop_the_sweep(), _OutLock(out):
+    with _signals_stop_the_sweep(), _OutLock(out) as lock:
         rounds: list[dict] = []
         while True:
             summary = _run_plan(
@@ -490,6 +488,7 @@ def run_plan(
                 warm=warm,
                 retry_failed=retry_failed,
             )
+            summary.took_over_lock = lock.took_over
             if plan.random is None or not plan.random.adaptive:
                 return summary
             # adaptive Monte Carlo: extend the draws (fixed by the seed) until every exceedance
@@ -900,7 +899,6 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
                 peaks, hist = (
                     _failed_frame(
                         _spec_dict(b[0]),
-                        builder,
                         "WorkerCrashed",
                         f"the worker process died while running this case ({' '.join(str(e).split())[-60:]})",
                     ),
@@ -1007,7 +1005,7 @@ def _dispatch_dask(rounds, builder, histories: bool, jobs: int, scheduler: str |
                         queue.extendleft(reversed([[sp] for sp in b]))
                     else:
                         peaks = _failed_frame(
-                            _spec_dict(b[0]), builder, "WorkerCrashed", "the Dask worker died while running this case"
+                            _spec_dict(b[0]), "WorkerCrashed", "the Dask worker died while running this case"
                         )
                         write(peaks, None, b)
                 else:

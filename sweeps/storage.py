@@ -33,6 +33,7 @@ import json
 import os
 import platform
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -253,7 +254,20 @@ def _write_json_atomic(path: Path, obj: dict) -> None:
             os.unlink(tmp)
 
 
-def _part_inputs(files: list[Path]) -> tuple[list[str], dict]:
+def _schemas() -> Callable[[Path], pa.Schema]:
+    """``read_schema`` of each part once (a consolidation asks for every part's schema twice);
+    a part that cannot be read raises every time it is asked for."""
+    kept: dict[Path, pa.Schema] = {}
+
+    def schema_of(f: Path) -> pa.Schema:
+        if f not in kept:
+            kept[f] = read_schema(f)
+        return kept[f]
+
+    return schema_of
+
+
+def _part_inputs(files: list[Path], schema_of: Callable[[Path], pa.Schema] = read_schema) -> tuple[list[str], dict]:
     """From one pass over the parts: their input columns, in the order they first appear (in
     every part the input columns come before ``location``; the plan builds no case, so the
     cases' own parameters name the columns), and the distinct values of every ``solver_*``
@@ -262,7 +276,7 @@ def _part_inputs(files: list[Path]) -> tuple[list[str], dict]:
     solver: dict[str, list] = {}
     for f in files:
         try:
-            names = read_schema(f).names
+            names = schema_of(f).names
             solver_names = [n for n in names if n.startswith("solver_")]
             t = read_table(f, columns=solver_names)
         except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
@@ -320,7 +334,9 @@ def _provenance(plan: Plan, extra: dict | None = None) -> dict:
 _TEXT_COLUMNS = ("case_id", "study", "engine", "location", "comfort_band", "status", "error_type", "error")
 
 
-def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]:
+def _target_dtypes(
+    files: list[Path], always_text: tuple = (), schema_of: Callable[[Path], pa.Schema] = read_schema
+) -> dict[str, str]:
     """One pandas dtype per column over all part files (read from their schemas only):
     text -> "string", bool -> "boolean", int64 if every part has it as an integer, else
     float64."""
@@ -328,7 +344,7 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
     counts: dict[str, int] = {}
     n = 0
     for f in files:
-        schema = read_schema(f)  # a damaged part raises DamagedFileError (see _consolidate)
+        schema = schema_of(f)  # a damaged part raises DamagedFileError (see _consolidate)
         n += 1
         for fld in schema:
             t = fld.type
@@ -362,7 +378,14 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
 
 
 def _stream_parts(
-    folder: Path, dest: Path, index: CaseIndex, meta: dict, columns, require_all: bool = False, check=None
+    folder: Path,
+    dest: Path,
+    index: CaseIndex,
+    meta: dict,
+    columns,
+    require_all: bool = False,
+    check=None,
+    schema_of: Callable[[Path], pa.Schema] = read_schema,
 ) -> np.ndarray:
     """Concatenate the part files of ``folder`` into ``dest`` one part at a time (memory
     flat in the number of cases), each case of ``index`` taken once (from the first
@@ -370,7 +393,7 @@ def _stream_parts(
     Every part is read whole and verified (a damaged one raises DamagedFileError).
     Returns the cases found (a bitmap over case indices)."""
     files = sorted(_part_files(folder), key=lambda f: (int(f.name.split("-")[1]), f.name))
-    dtypes = _target_dtypes(files, _TEXT_COLUMNS)
+    dtypes = _target_dtypes(files, _TEXT_COLUMNS, schema_of)
     order = columns(dtypes)
     for c in order:
         dtypes.setdefault(
@@ -445,7 +468,8 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
     cases again."""
     index_of = CaseIndex(plan)
     files = _part_files(out / "parts")
-    param_cols, solver_parameters = _part_inputs(files)
+    schema_of = _schemas()
+    param_cols, solver_parameters = _part_inputs(files, schema_of)
     meta = dict(meta, solver_parameters=solver_parameters)
 
     def peak_columns(dtypes: dict) -> list[str]:
@@ -470,7 +494,9 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
 
     path = out / "results.parquet"
     try:
-        _stream_parts(out / "parts", path, index_of, meta, peak_columns, require_all=True, check=check)
+        _stream_parts(
+            out / "parts", path, index_of, meta, peak_columns, require_all=True, check=check, schema_of=schema_of
+        )
         if histories and _part_files(out / "histories"):
             _stream_parts(
                 out / "histories",
@@ -516,6 +542,7 @@ class SweepSummary:
     damaged: list[tuple] = field(default_factory=list)  # (part file, moved to, why): run again
     n_retried: int = 0  # failed cases of earlier runs run again (--retry-failed)
     rounds: list[dict] = field(default_factory=list)  # adaptive Monte Carlo rounds: samples, half-width, why
+    took_over_lock: dict | None = None  # the lock of an ended sweep that this one took over
 
     @property
     def ok(self) -> bool:
@@ -529,6 +556,14 @@ class SweepSummary:
         ]
         for f, to, why in self.damaged:
             lines.append(f"Damaged part file {f} ({why}): moved to {to}; its cases were run again.")
+        if self.took_over_lock is not None:
+            held = self.took_over_lock
+            why = "its pid now belongs to another process" if held.get("state") == "reused" else "it had ended"
+            since = f", since {held['created_utc']}" if held.get("created_utc") else ""
+            lines.append(
+                f"Took over the output folder's lock of an earlier sweep (pid {held.get('pid')} on "
+                f"{held.get('host')}{since}): {why}."
+            )
         if self.n_retried:
             lines.append(f"{self.n_retried} case(s) that had failed were run again (--retry-failed).")
         for r in self.rounds:

@@ -570,9 +570,21 @@ def test_a_lock_whose_pid_is_now_another_process_is_taken_over(tmp_path, referen
         lock.write_text(json.dumps(held))
         s = sweeps.run(g, out=out, jobs=1, builder=TOY)
         assert s.n_cases == N_CASES
+        # the report says whose lock it took over, and why
+        assert s.took_over_lock["pid"] == other.pid and s.took_over_lock["state"] == "reused"
+        assert f"lock of an earlier sweep (pid {other.pid} on {platform.node()}" in s.report()
+        assert "its pid now belongs to another process" in s.report()
         lock.write_text(json.dumps({"pid": other.pid, "host": platform.node()}))  # an old lock: no start time
         s = sweeps.run(g, out=out, jobs=1, builder=TOY, overwrite=True)
         assert other.poll() is None  # left alone
+        assert s.took_over_lock is not None
+        ended = subprocess.Popen(["true"])
+        ended.wait()
+        lock.write_text(json.dumps({"pid": ended.pid, "host": platform.node(), "boot_id": _boot_id()}))
+        s = sweeps.run(g, out=out, jobs=1, builder=TOY, overwrite=True)
+        assert s.took_over_lock["state"] == "gone" and "it had ended" in s.report()
+        s = sweeps.run(g, out=out, jobs=1, builder=TOY, overwrite=True)  # no lock left: nothing taken over
+        assert s.took_over_lock is None and "Took over" not in s.report()
     finally:
         other.kill()
         other.wait()

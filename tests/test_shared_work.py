@@ -175,3 +175,27 @@ def test_the_kept_half_sine_shape_gives_the_profile_bit_for_bit(waves, amplitude
     for _ in range(2):  # computed, then kept
         got = simulate._profile_under_axles(surface, x, x.tobytes())
         assert got.tobytes() == surface.elevation(x).tobytes()
+
+
+def test_the_validity_stream_of_an_array_without_nulls_is_the_one_is_valid_gives():
+    # a column's digest hashes its validity as one byte per entry: the shortcut for arrays
+    # without nulls must give those bytes, so that files written before it still verify
+    import pyarrow as pa
+
+    from bridgevib import io
+
+    arrays = [
+        pa.array([1.0, 2.5, float("nan")]),
+        pa.array([1, None, 3]),
+        pa.array(["a", "bc", None, ""]),
+        pa.array([True, False]),
+        pa.array([], type=pa.float64()),
+        pa.nulls(3),
+        pa.chunked_array([[1.0, 2.0], [3.0]]).chunk(1),
+        pa.array([1.0, 2.0, 3.0, 4.0]).slice(1, 2),
+    ]
+    for a in arrays:
+        got = next(iter(io._array_parts(a)))
+        assert got[0] == 0
+        want = np.ascontiguousarray(a.is_valid().to_numpy(zero_copy_only=False), dtype=np.uint8)
+        assert bytes(memoryview(got[1])) == want.tobytes(), a
