@@ -6,11 +6,13 @@ Runs the cases of the benchmark's roughness grid (``cases.sweep_grid``: the thre
 crossing, N = 2000, speeds x wave counts x amplitudes) in this process, the way a worker runs
 a batch (``sweeps.rows``), and times each phase of every case: the build (parse and validate
 the case dict), ``parameters()``, the engine call (split into its step loop, its other
-compiled kernels and the Python around them), the peak table, and the rest of the row
-(comfort band, US-unit columns, the Arrow table of the batch).  Each phase is the fastest of
-``rounds`` passes over all cases (load only ever lengthens a timing), per case, in ms and as a
-multiple of the step loop's flop bound, measured by the rate probe of ``flops.py`` around
-the passes.
+compiled kernels and the Python around them), the peak table, the rest of the worker's row
+(comfort band, US-unit columns, the row's lists: the case run again as the worker runs it,
+minus the phases above) and the Arrow table of each batch of 128.  The phases come from the
+fastest of ``rounds`` passes over all cases (load only ever lengthens a timing), per case, in
+ms and as a multiple of the step loop's flop bound (the rate probe of ``flops.py``, the highest
+rate measured around the passes).  ``worker_case`` is the whole of a case in a worker, but the
+part file's write.
 
 Issue 13 asks for a sweep's wall time per case on two workers of at most 2 x the bound; this
 shows how much of that each phase takes on its own (on one core).
@@ -47,10 +49,13 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
     rows.run_batch(specs[:3], None)  # load the kernels
     probe = flops.RateProbe()
     rates = [probe.rate()]
-    best: dict[str, float] = {}
+    passes = []
     info = None
     for _ in range(rounds):
-        acc = dict.fromkeys(("build", "parameters", "call", "step_loop", "other_kernels", "peak_table", "row"), 0.0)
+        acc = dict.fromkeys(
+            ("build", "parameters", "call", "step_loop", "other_kernels", "peak_table", "case_row", "batch_table"), 0.0
+        )
+        blocks = []
         for s in specs:
             t0 = time.perf_counter()
             c = build_case(copy_tree(s["case"]))
@@ -61,27 +66,41 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
             t3 = time.perf_counter()
             r.peak_columns("si", {})
             t4 = time.perf_counter()
+            blocks.append(rows._case_rows(s, build, False)[0])  # the same case, as a worker runs it
+            t5 = time.perf_counter()
             acc["build"] += t1 - t0
             acc["parameters"] += t2 - t1
             acc["call"] += t3 - t2
             acc["step_loop"] += r.info["kernel_wall_time_s"]
             acc["other_kernels"] += r.info["kernels_wall_time_s"] - r.info["kernel_wall_time_s"]
             acc["peak_table"] += t4 - t3
+            acc["case_row"] += t5 - t4
             info = r.info
-        # the whole worker's batch, the same cases: what is left is the row and the Arrow table
-        t = time.perf_counter()
-        for b in range(0, len(specs), 128):
-            rows.run_batch(specs[b : b + 128], build)
-        batch = time.perf_counter() - t
-        acc["row"] = batch - acc["build"] - acc["parameters"] - acc["call"] - acc["peak_table"]
-        acc["worker_batch"] = batch
+        for b in range(0, len(blocks), 128):  # the worker's Arrow table of each batch of 128
+            t = time.perf_counter()
+            rows._batch_table(blocks[b : b + 128])
+            acc["batch_table"] += time.perf_counter() - t
         rates.append(probe.rate())
-        for k, v in acc.items():
-            best[k] = min(best.get(k, float("inf")), v / len(specs))
+        passes.append({k: v / len(specs) for k, v in acc.items()})
+    # the pass with the fastest whole row (load only ever lengthens a timing), all its phases
+    best = dict(min(passes, key=lambda p: p["case_row"] + p["batch_table"]))
+    # what the worker's row adds to the case's own work: comfort, US columns, the row's lists
+    best["rest_of_row"] = best["case_row"] - best["build"] - best["parameters"] - best["call"] - best["peak_table"]
+    best["worker_case"] = best["case_row"] + best["batch_table"]
     best["python_in_call"] = best["call"] - best["step_loop"] - best["other_kernels"]
     ops = info["n_steps"] * flops.continuous_step_flops(info["n_coordinates"], info["n_axles"], info["iterations_mean"])
     bound = ops / max(rates)
-    order = ("build", "parameters", "step_loop", "other_kernels", "python_in_call", "peak_table", "row", "worker_batch")
+    order = (
+        "build",
+        "parameters",
+        "step_loop",
+        "other_kernels",
+        "python_in_call",
+        "peak_table",
+        "rest_of_row",
+        "batch_table",
+        "worker_case",
+    )
     return {
         "n_cases": len(specs),
         "rounds": rounds,

@@ -33,10 +33,9 @@ import json
 import os
 import platform
 import tempfile
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 import pandas as pd
@@ -161,6 +160,11 @@ def _part_files(d: Path) -> list[Path]:
     return sorted(d.glob("part-*.parquet")) if d.is_dir() else []
 
 
+def _in_case_order(files: list[Path]) -> list[Path]:
+    """Part files by the index of their first case (``part-<index>-<hash>``)."""
+    return sorted(files, key=lambda f: (int(f.name.split("-")[1]), f.name))
+
+
 @dataclass
 class PartScan:
     """What the part files of a folder hold, every file read whole and verified."""
@@ -254,29 +258,20 @@ def _write_json_atomic(path: Path, obj: dict) -> None:
             os.unlink(tmp)
 
 
-def _schemas() -> Callable[[Path], pa.Schema]:
-    """``read_schema`` of each part once (a consolidation asks for every part's schema twice);
-    a part that cannot be read raises every time it is asked for."""
-    kept: dict[Path, pa.Schema] = {}
-
-    def schema_of(f: Path) -> pa.Schema:
-        if f not in kept:
-            kept[f] = read_schema(f)
-        return kept[f]
-
-    return schema_of
-
-
-def _part_inputs(files: list[Path], schema_of: Callable[[Path], pa.Schema] = read_schema) -> tuple[list[str], dict]:
+def _part_inputs(files: list[Path], tally: _DtypeTally | None = None) -> tuple[list[str], dict]:
     """From one pass over the parts: their input columns, in the order they first appear (in
     every part the input columns come before ``location``; the plan builds no case, so the
     cases' own parameters name the columns), and the distinct values of every ``solver_*``
-    input column.  An unreadable part is skipped (the stream that follows names it)."""
+    input column.  An unreadable part is skipped (the stream that follows names it); with a
+    ``tally``, every schema is also counted into it (for :func:`_stream_parts`), and a part
+    whose schema cannot be read raises (DamagedFileError), as the stream would."""
     cols: dict[str, None] = {}
     solver: dict[str, list] = {}
     for f in files:
+        if tally is not None:
+            tally.add(read_schema(f))  # the one read of this part's schema
         try:
-            names = schema_of(f).names
+            names = tally.last_names if tally is not None else read_schema(f).names
             solver_names = [n for n in names if n.startswith("solver_")]
             t = read_table(f, columns=solver_names)
         except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
@@ -334,18 +329,18 @@ def _provenance(plan: Plan, extra: dict | None = None) -> dict:
 _TEXT_COLUMNS = ("case_id", "study", "engine", "location", "comfort_band", "status", "error_type", "error")
 
 
-def _target_dtypes(
-    files: list[Path], always_text: tuple = (), schema_of: Callable[[Path], pa.Schema] = read_schema
-) -> dict[str, str]:
-    """One pandas dtype per column over all part files (read from their schemas only):
-    text -> "string", bool -> "boolean", int64 if every part has it as an integer, else
-    float64."""
-    kinds: dict[str, set] = {}
-    counts: dict[str, int] = {}
-    n = 0
-    for f in files:
-        schema = schema_of(f)  # a damaged part raises DamagedFileError (see _consolidate)
-        n += 1
+class _DtypeTally:
+    """The column types over part files, one schema at a time (nothing kept per part)."""
+
+    def __init__(self):
+        self.kinds: dict[str, set] = {}
+        self.counts: dict[str, int] = {}
+        self.n = 0
+        self.last_names: list[str] = []
+
+    def add(self, schema: pa.Schema) -> None:
+        self.n += 1
+        self.last_names = schema.names
         for fld in schema:
             t = fld.type
             k = (
@@ -361,20 +356,32 @@ def _target_dtypes(
                 if pa.types.is_null(t)
                 else "other"
             )
-            kinds.setdefault(fld.name, set()).add(k)
-            counts[fld.name] = counts.get(fld.name, 0) + 1
-    out = {}
-    for name, ks in kinds.items():
-        ks = ks - {"null"}
-        if name in always_text or "text" in ks or "other" in ks:
-            out[name] = "string"
-        elif ks == {"bool"}:
-            out[name] = "boolean"
-        elif ks == {"int"} and counts.get(name) == n:
-            out[name] = "int64"
-        else:
-            out[name] = "float64"
-    return out
+            self.kinds.setdefault(fld.name, set()).add(k)
+            self.counts[fld.name] = self.counts.get(fld.name, 0) + 1
+
+    def dtypes(self, always_text: tuple = ()) -> dict[str, str]:
+        out = {}
+        for name, ks in self.kinds.items():
+            ks = ks - {"null"}
+            if name in always_text or "text" in ks or "other" in ks:
+                out[name] = "string"
+            elif ks == {"bool"}:
+                out[name] = "boolean"
+            elif ks == {"int"} and self.counts.get(name) == self.n:
+                out[name] = "int64"
+            else:
+                out[name] = "float64"
+        return out
+
+
+def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]:
+    """One pandas dtype per column over all part files (read from their schemas only):
+    text -> "string", bool -> "boolean", int64 if every part has it as an integer, else
+    float64."""
+    tally = _DtypeTally()
+    for f in files:
+        tally.add(read_schema(f))  # a damaged part raises DamagedFileError (see _consolidate)
+    return tally.dtypes(always_text)
 
 
 def _stream_parts(
@@ -385,15 +392,16 @@ def _stream_parts(
     columns,
     require_all: bool = False,
     check=None,
-    schema_of: Callable[[Path], pa.Schema] = read_schema,
+    dtypes: dict[str, str] | None = None,
 ) -> np.ndarray:
     """Concatenate the part files of ``folder`` into ``dest`` one part at a time (memory
     flat in the number of cases), each case of ``index`` taken once (from the first
     part that holds it), rows in case order.  ``columns(dtypes)`` gives the column order.
     Every part is read whole and verified (a damaged one raises DamagedFileError).
+    ``dtypes``: the parts' column types, when the caller has tallied them (else read here).
     Returns the cases found (a bitmap over case indices)."""
-    files = sorted(_part_files(folder), key=lambda f: (int(f.name.split("-")[1]), f.name))
-    dtypes = _target_dtypes(files, _TEXT_COLUMNS, schema_of)
+    files = _in_case_order(_part_files(folder))
+    dtypes = dict(dtypes) if dtypes is not None else _target_dtypes(files, _TEXT_COLUMNS)
     order = columns(dtypes)
     for c in order:
         dtypes.setdefault(
@@ -467,9 +475,12 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
     damaged here is moved aside and the sweep stops (EnvironmentFault): ``--resume`` runs its
     cases again."""
     index_of = CaseIndex(plan)
-    files = _part_files(out / "parts")
-    schema_of = _schemas()
-    param_cols, solver_parameters = _part_inputs(files, schema_of)
+    files = _in_case_order(_part_files(out / "parts"))  # the stream's order: the same column order
+    tally = _DtypeTally()
+    try:  # each part's schema read once: the input columns, the solver values and the types
+        param_cols, solver_parameters = _part_inputs(files, tally)
+    except DamagedFileError as e:
+        _stop_on_damage(e, out)
     meta = dict(meta, solver_parameters=solver_parameters)
 
     def peak_columns(dtypes: dict) -> list[str]:
@@ -495,7 +506,14 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
     path = out / "results.parquet"
     try:
         _stream_parts(
-            out / "parts", path, index_of, meta, peak_columns, require_all=True, check=check, schema_of=schema_of
+            out / "parts",
+            path,
+            index_of,
+            meta,
+            peak_columns,
+            require_all=True,
+            check=check,
+            dtypes=tally.dtypes(_TEXT_COLUMNS),
         )
         if histories and _part_files(out / "histories"):
             _stream_parts(
@@ -507,14 +525,19 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
                 check=check,
             )
     except DamagedFileError as e:
-        f = Path(e.path)
-        moved = quarantine(f, out) if f.exists() and f.parent.name in ("parts", "histories") else f
-        raise EnvironmentFault(
-            f,
-            f"damaged ({e.reason}); moved to {moved}",
-            "run again with --resume: its cases run again",
-        ) from None
+        _stop_on_damage(e, out)
     return path
+
+
+def _stop_on_damage(e: DamagedFileError, out: Path) -> NoReturn:
+    """Move the damaged part aside and stop the sweep (EnvironmentFault)."""
+    f = Path(e.path)
+    moved = quarantine(f, out) if f.exists() and f.parent.name in ("parts", "histories") else f
+    raise EnvironmentFault(
+        f,
+        f"damaged ({e.reason}); moved to {moved}",
+        "run again with --resume: its cases run again",
+    ) from None
 
 
 # ---------------------------------------------------------------------- summary
