@@ -45,6 +45,7 @@ import numpy as np
 
 from . import schema as _schema
 from .errors import InputError, check_finite, check_int, check_nonnegative, check_positive
+from .units import FT
 
 __all__ = [
     "SurfaceProfile",
@@ -266,11 +267,14 @@ class MeasuredProfile(SurfaceProfile):
 
     def check_approach(self, approach_m):
         if approach_m > 0 and self.stations_m[0] > -approach_m:
+            first = self.stations_m[0]
+            most = max(0.0, -first)
+            # in metres and feet: the case file may give the approach and the stations in either
             raise InputError(
                 "approach_m",
                 approach_m,
-                f"<= {max(0.0, -self.stations_m[0]):g} m: a measured profile must cover its approach (its first "
-                f"station is at {self.stations_m[0]:g} m; give stations before the bridge, at negative x)",
+                f"<= {most:g} m ({most / FT:g} ft): a measured profile must cover its approach (its first "
+                f"station is at {first:g} m = {first / FT:g} ft; give stations before the bridge, at negative x)",
             )
 
     def to_dict(self):

@@ -251,7 +251,11 @@ def test_bad_approach_refused_before_computing():
     with pytest.raises(InputError, match=r"\[surface\] approach_ft must be >= 0; got -1"):
         cbuild(d)
     d["surface"] = {"type": "measured", "stations_m": [-5, 0, 30], "elevations_m": [0, 0.01, 0], "approach_m": 8}
-    with pytest.raises(InputError, match=r"approach_m must be <= 5 m: a measured profile must cover its approach"):
+    with pytest.raises(InputError, match=r"approach_m must be <= 5 m \(16.4042 ft\): a measured profile must cover"):
+        cbuild(d)
+    # typed in feet: the limit and the first station are given in feet too
+    d["surface"] = {"type": "measured", "stations_ft": [0, 100, 208], "elevations_in": [0, 0.5, 0], "approach_ft": 50}
+    with pytest.raises(InputError, match=r"approach_ft must be <= 0 m \(0 ft\).*first station is at 0 m = 0 ft;"):
         cbuild(d)
     d["surface"] = {"type": "iso8608", "approach_m": 50}
     d["initial"] = {"C": 0.2, "theta_deg": 90}
