@@ -27,7 +27,7 @@ def _clear():
         simulate._PROFILE_SHAPES,
         simulate._LOCATION_INFO,
     ):
-        m._values.clear()
+        m.clear()
 
 
 def _run(speed_mph, waves, amp_in):
@@ -199,3 +199,31 @@ def test_the_validity_stream_of_an_array_without_nulls_is_the_one_is_valid_gives
         assert got[0] == 0
         want = np.ascontiguousarray(a.is_valid().to_numpy(zero_copy_only=False), dtype=np.uint8)
         assert bytes(memoryview(got[1])) == want.tobytes(), a
+
+
+def test_a_memo_bounded_in_bytes_drops_its_oldest_but_always_keeps_the_newest():
+    from bridgevib._memo import Memo, arrays_nbytes
+
+    m = Memo(max_kept=8, max_bytes=3000, size_of=lambda v: arrays_nbytes(v))
+    for k in range(4):  # 1600 bytes each: two do not fit
+        m.get(k, lambda: np.zeros(200))
+    assert list(m._values) == [3] and m.nbytes == 1600
+    m.get("big", lambda: np.zeros(1000))  # 8000 bytes, over the bound alone: kept (the newest)
+    assert list(m._values) == ["big"] and m.nbytes == 8000
+    assert arrays_nbytes((np.zeros(3), (np.zeros(2), "x")), 1.0) == 40
+
+
+def test_the_engine_memos_within_a_tight_byte_bound_give_the_same_numbers(monkeypatch):
+    # every entry over the bound: each case recomputes what it would have shared, bit for bit
+    cases = [(60, 4, 0.5), (60, 7, 0.25), (45, 4, 0.5), (60, 4, 0.5)]
+    _clear()
+    shared = [_arrays(_run(*c)) for c in cases]
+    memos = (simulate._AXLE_COEFFICIENTS, simulate._STATIC_RESPONSE, simulate._MODAL_STEP_MATRICES)
+    for m in memos:
+        monkeypatch.setattr(m, "max_bytes", 1)
+    _clear()
+    tight = [_arrays(_run(*c)) for c in cases]
+    assert all(len(m._values) == 1 for m in memos)
+    for a, b in zip(shared, tight, strict=True):
+        for q in QUANTITIES:
+            assert np.array_equal(a[q], b[q]), q

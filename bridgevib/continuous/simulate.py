@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._kernels import STEP_KERNEL_REPEATS
-from .._memo import Memo
+from .._memo import Memo, arrays_nbytes
 from ..errors import ConvergenceError, InputError
 from ..results import OutputRequest, Result
 from ..stepping import TimeSteps, decide_steps
@@ -56,15 +56,20 @@ _VEHICLE_ARRAYS = Memo()
 # and the axle positions alone (not on the speed, the damping, the vehicle's springs or the
 # road): cases of a sweep that share them (the same positions, bit for bit) share one
 # computation.  About 1 MB per 1000 steps and axle of a 13-node beam: a few are kept.
-_AXLE_COEFFICIENTS = Memo(max_kept=8)
+#: the most bytes of per-step arrays each memo below keeps in a process (a worker): the
+#: newest entry is always kept, so that consecutive cases of one speed still share it
+MEMO_MAX_BYTES = 256 * 2**20
+# (value: beam, AxleCoefficients, wall): the beam's own arrays are not the memo's
+_AXLE_COEFFICIENTS = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(tuple(v[1])))
 _LOCATION_INFO = Memo(max_kept=64)
 # the static response (Yst, BM_st, Rs_st) depends on the axle coefficients and the static
-# axle loads alone: once per axle-coefficient entry and P_st
-_STATIC_RESPONSE = Memo(max_kept=8)
+# axle loads alone: once per axle-coefficient entry and P_st (value: Qall, kept for its id, then
+# the memo's own arrays)
+_STATIC_RESPONSE = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(v[1:]))
 # the modal step matrices GQ, W: once per axle-coefficient entry, dt, modes and B_v
-_MODAL_STEP_MATRICES = Memo(max_kept=8)
+_MODAL_STEP_MATRICES = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(v[1], v[2]))
 # the half-sine shape under the axles: once per axle positions, spans and wave count
-_PROFILE_SHAPES = Memo(max_kept=16)
+_PROFILE_SHAPES = Memo(max_kept=16, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(v[0], v[1]))
 
 
 def _profile_under_axles(surface: SurfaceProfile, axle_x: np.ndarray, positions: bytes) -> np.ndarray:
