@@ -258,21 +258,21 @@ def _write_json_atomic(path: Path, obj: dict) -> None:
             os.unlink(tmp)
 
 
-def _part_inputs(files: list[Path], tally: _DtypeTally | None = None) -> tuple[list[str], dict]:
+def _part_inputs(files: list[Path], tally: _DtypeTally) -> tuple[list[str], dict]:
     """From one pass over the parts: their input columns, in the order they first appear (in
     every part the input columns come before ``location``; the plan builds no case, so the
     cases' own parameters name the columns), and the distinct values of every ``solver_*``
-    input column.  An unreadable part is skipped (the stream that follows names it); with a
-    ``tally``, every schema is also counted into it (for :func:`_stream_parts`), and a part
-    whose schema cannot be read raises (DamagedFileError), as the stream would."""
+    input column; every schema is also counted into ``tally`` (for :func:`_stream_parts`).
+    A part whose schema cannot be read raises (DamagedFileError), as the stream would; one
+    whose solver columns cannot be read is skipped (the stream that follows names it)."""
     cols: dict[str, None] = {}
     solver: dict[str, list] = {}
     for f in files:
-        if tally is not None:
-            tally.add(read_schema(f))  # the one read of this part's schema
+        schema = read_schema(f)  # the one read of this part's schema
+        tally.add(schema)
+        names = schema.names
+        solver_names = [n for n in names if n.startswith("solver_")]
         try:
-            names = tally.last_names if tally is not None else read_schema(f).names
-            solver_names = [n for n in names if n.startswith("solver_")]
             t = read_table(f, columns=solver_names)
         except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
             continue
@@ -336,11 +336,9 @@ class _DtypeTally:
         self.kinds: dict[str, set] = {}
         self.counts: dict[str, int] = {}
         self.n = 0
-        self.last_names: list[str] = []
 
     def add(self, schema: pa.Schema) -> None:
         self.n += 1
-        self.last_names = schema.names
         for fld in schema:
             t = fld.type
             k = (

@@ -72,6 +72,18 @@ _MODAL_STEP_MATRICES = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda
 _PROFILE_SHAPES = Memo(max_kept=16, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(v[0], v[1]))
 
 
+def _axle_histories(S: int, n_axles: int) -> _cs.AxleHistories:
+    """The per-axle histories a step kernel fills (S instants; every entry is written)."""
+    return _cs.AxleHistories(
+        Z=np.empty((S, n_axles)),
+        ZD=np.empty((S, n_axles)),
+        ZDD=np.empty((S, n_axles)),
+        P=np.empty((S, n_axles)),
+        DS=np.empty((S, n_axles)),
+        iters=np.zeros(S, dtype=np.int64),
+    )
+
+
 def _profile_under_axles(surface: SurfaceProfile, axle_x: np.ndarray, positions: bytes) -> np.ndarray:
     """The road profile under every axle at every instant, d_P (S, n_axles), m, positive up.
 
@@ -341,14 +353,7 @@ def approach_crossing(
     dprof = np.ascontiguousarray(surface.elevation(axle_x))
     coupling = _cs.Coupling(np.zeros((S, 0, na)), np.zeros((S, na, 0)), np.zeros((S, na, na)), dprof)
     stepping = _cs.Stepping(float(dt), float(solver.tolerance), int(solver.max_iterations))
-    out = _cs.AxleHistories(
-        Z=np.empty((S, na)),
-        ZD=np.empty((S, na)),
-        ZDD=np.empty((S, na)),
-        P=np.empty((S, na)),
-        DS=np.empty((S, na)),
-        iters=np.zeros(S, dtype=np.int64),
-    )
+    out = _axle_histories(S, na)
     if not np.any(dprof) and not np.any(start.zd):
         # a level approach: the start is the static state, which the scheme keeps exactly; not
         # integrated, so that the round-off of the direct solution's small LU (not 0 when the
@@ -651,14 +656,7 @@ def simulate_continuous(
 
     # ---------------------------------------------------------- integrate
     # outputs of the step kernels: every entry is written
-    axle_out = _cs.AxleHistories(
-        Z=np.empty((S, n_ax)),
-        ZD=np.empty((S, n_ax)),
-        ZDD=np.empty((S, n_ax)),
-        P=np.empty((S, n_ax)),
-        DS=np.empty((S, n_ax)),
-        iters=np.zeros(S, dtype=np.int64),
-    )
+    axle_out = _axle_histories(S, n_ax)
     if cr.basis == "nodal":
         hist_out = _cs.BridgeHistories(np.zeros((S, n)), np.zeros((S, n)), np.zeros((S, n)))
         t0 = _time.perf_counter()
