@@ -112,6 +112,27 @@ def test_continuous_crossing(benchmark, rounds, bridge, rough):
     )
 
 
+def test_continuous_crossing_acceleration_only(benchmark, rounds, quick):
+    """The three-span rough crossing of :func:`test_continuous_crossing` asking for the
+    accelerations alone (``[output] quantities = ["acceleration"]``): what a comfort study
+    needs, without the statics of every instant."""
+    if quick:
+        pytest.skip("quick: not run")
+    d = dict(cases.continuous_case(cases.CONTINUOUS["three_span"], True), output={"quantities": ["acceleration"]})
+
+    def step_flops(info):
+        return info["n_steps"] * flops.continuous_step_flops(
+            info["n_coordinates"], info["n_axles"], info["iterations_mean"]
+        )
+
+    done, one = _timed_rounds(d, step_flops)
+    benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
+    benchmark.extra_info.update(
+        _crossing_figures(done, step_flops),
+        kernels_s=min(i["kernels_wall_time_s"] for _, inf in done for i in inf),
+    )
+
+
 def traffic_of(n_trucks: int):
     """One, two or three HS 20-44 trucks at 60 mph on the three-span bridge: one forward; a
     second meeting it from the other end; a third following the first at a 1 s headway."""

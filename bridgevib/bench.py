@@ -128,10 +128,14 @@ def figures(raw: dict) -> dict:
         fig["step_kernel_repeats"] = int(os.environ[REPEAT_ENV])
     crossings = {}
     for name, x in b.items():
-        if name.startswith("test_continuous_crossing[") or name.startswith("test_plate_crossing["):
+        accel = name == "test_continuous_crossing_acceleration_only"
+        if name.startswith("test_continuous_crossing[") or name.startswith("test_plate_crossing[") or accel:
             e = x["extra_info"]
-            key = name.split("[", 1)[1].rstrip("]").replace("-", "_")
-            key = ("plate_" + key) if name.startswith("test_plate") else key
+            if accel:
+                key = "three_span_rough_acceleration_only"
+            else:
+                key = name.split("[", 1)[1].rstrip("]").replace("-", "_")
+                key = ("plate_" + key) if name.startswith("test_plate") else key
             # the bound at the best dependent rate of the probes around this crossing's rounds
             rate = e.get("best_rate_flops_per_s", cal.get("dependent_flops_per_s"))
             c = {
@@ -158,6 +162,9 @@ def figures(raw: dict) -> dict:
     plate = crossings.get("plate_rough")
     if cont:
         fig["continuous_step_kernel_over_bound"] = cont["step_kernel_over_bound"]
+    acc = crossings.get("three_span_rough_acceleration_only")
+    if acc:  # the whole call of a comfort study (accelerations alone) over its step loop
+        fig["call_over_step_kernel_acceleration_only"] = acc["call_s"] / acc["step_kernel_s"]
     if plate:
         fig["plate_step_kernel_over_bound"] = plate["step_kernel_over_bound"]
     nbx = {n.split("[")[1].rstrip("]"): x for n, x in b.items() if n.startswith("test_numpy_baseline[")}
@@ -346,11 +353,17 @@ def table(fig: dict) -> str:
         )
     if "step_kernel_repeats" in fig:
         L.append(f"BENCHMARK SWITCH ON: every step kernel runs {fig['step_kernel_repeats']} times per crossing")
-    L += ["", f"{'crossing':<22}{'call ms':>9}{'kernels ms':>11}{'step ms':>9}{'bound ms':>9}{'step/bound':>11}"]
+    L += ["", f"{'crossing':<36}{'call ms':>9}{'kernels ms':>11}{'step ms':>9}{'bound ms':>9}{'step/bound':>11}"]
     for k, c in fig["crossings"].items():
         L.append(
-            f"{k:<22}{c['call_s'] * 1e3:>9.2f}{c.get('kernels_s', float('nan')) * 1e3:>11.2f}"
+            f"{k:<36}{c['call_s'] * 1e3:>9.2f}{c.get('kernels_s', float('nan')) * 1e3:>11.2f}"
             f"{c['step_kernel_s'] * 1e3:>9.3f}{c['step_bound_s'] * 1e3:>9.3f}{c['step_kernel_over_bound']:>11.2f}"
+        )
+    if "call_over_step_kernel_acceleration_only" in fig and "three_span_rough" in fig["crossings"]:
+        c = fig["crossings"]["three_span_rough"]
+        L.append(
+            f"whole call over step loop, three-span rough: {c['call_s'] / c['step_kernel_s']:.2f} (every "
+            f"quantity), {fig['call_over_step_kernel_acceleration_only']:.2f} (accelerations alone)"
         )
     if "numpy_baseline_over_step_kernel" in fig:
         L += [

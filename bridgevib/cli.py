@@ -102,8 +102,8 @@ def _cmd_run(args) -> int:
     if args.plot:
         from . import plotting
 
-        fig = plotting.plot_history(res, quantity="acceleration", units=units)
-        paths = plotting.save_figure(fig, out / f"{stem}_acceleration")
+        fig = plotting.plot_history(res, quantity=qty, units=units)
+        paths = plotting.save_figure(fig, out / f"{stem}_{qty}")
         print("figure:   ", ", ".join(str(p) for p in paths))
     return 0
 
@@ -210,7 +210,12 @@ def _parser() -> argparse.ArgumentParser:
         choices=["us", "si"],
         help="us: every quantity in SI and in the report's US units; si: SI only (default: the case's)",
     )
-    r.add_argument("--plot", action="store_true", help="also plot the acceleration histories (PNG, SVG)")
+    r.add_argument(
+        "--plot",
+        action="store_true",
+        help="also plot the acceleration histories (PNG, SVG; the first quantity reported when the case asks for "
+        "no acceleration)",
+    )
     r.set_defaults(func=_cmd_run)
     e = sub.add_parser("examples", help="list the example cases shipped with the package")
     e.set_defaults(func=_cmd_examples)

@@ -207,19 +207,48 @@ def _peak_layout(labels_of: tuple, n_vehicles: int) -> _PeakLayout:
 
 @dataclass(frozen=True)
 class OutputRequest:
-    """What is reported beyond each engine's own locations: sections, as fractions of the
-    bridge length (x / L_b; for a simple span, x / L).  The continuous engine adds them to its
-    nodes and supports; the plate engine reports its girders at each of them (default the
-    midspan, 0.5)."""
+    """What is reported: sections beyond each engine's own locations, as fractions of the
+    bridge length (x / L_b; for a simple span, x / L), and which quantities.
+
+    Parameters
+    ----------
+    sections_x_over_Lb : tuple of float
+        The continuous engine adds them to its nodes and supports; the plate engine reports its
+        girders at each of them (default the midspan, 0.5).
+    quantities : tuple of str
+        The quantities reported (the names of :attr:`Result.histories`, e.g.
+        ``("acceleration",)``); empty (the default) reports every one.  The engine computes
+        only what they need: the continuous engine skips the statics of every instant (moments,
+        reactions, static response) when no quantity asked for needs them.  Each engine says
+        which names it knows (:data:`bridgevib.continuous.QUANTITIES`,
+        :data:`bridgevib.plate.QUANTITIES`).
+    """
 
     sections_x_over_Lb: tuple = ()
+    quantities: tuple = ()
 
     def __post_init__(self):
-        from .errors import check_range
+        from .errors import InputError, check_range
 
         for s in self.sections_x_over_Lb:
             check_range("sections_x_over_Lb", s, 0.0, 1.0)
         object.__setattr__(self, "sections_x_over_Lb", tuple(float(s) for s in self.sections_x_over_Lb))
+        q = (self.quantities,) if isinstance(self.quantities, str) else tuple(self.quantities)
+        for name in q:
+            if not isinstance(name, str):
+                raise InputError("quantities", name, "a quantity's name (a string)")
+        if len(set(q)) != len(q):
+            raise InputError("quantities", list(q), "a list without repeats")
+        object.__setattr__(self, "quantities", q)
+
+    def check_quantities(self, known: tuple) -> frozenset | None:
+        """The quantities asked for, checked against an engine's ``known`` names; None when
+        every quantity is asked for."""
+        from .errors import check_choice
+
+        for name in self.quantities:
+            check_choice("quantities", name, known)
+        return frozenset(self.quantities) if self.quantities else None
 
 
 @dataclass(frozen=True)

@@ -172,10 +172,10 @@ class Key:
     def allowed(self) -> str:
         """What the key allows, in words (errors and documentation)."""
         what = self.one_allowed
-        if self.type in ("bool", "text") or self.choices is not None:
-            return what
         if self.many is True:
             return "a list, each " + what
+        if self.type in ("bool", "text") or self.choices is not None:
+            return what
         if self.many is None:
             return what + " (or a list of them)"
         return what

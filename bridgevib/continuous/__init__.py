@@ -12,7 +12,7 @@ from ..results import OutputRequest
 from .beam import BEAM_PRESETS, BeamCoefficients, ContinuousBeam, beam_preset, bpr_beam, three_span_bpr, two_span_bpr
 from .initial import SMOOTH, InitialConditions
 from .model import ModelOptions
-from .simulate import Crossing, MovingForces, check_crossing, prepare_crossing, simulate_continuous
+from .simulate import QUANTITIES, Crossing, MovingForces, check_crossing, prepare_crossing, simulate_continuous
 from .solver import SolverSettings
 from .traffic import Traffic, VehicleEntry, platoon
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
@@ -29,6 +29,7 @@ __all__ = [
     "InitialConditions",
     "MovingForces",
     "OutputRequest",
+    "QUANTITIES",
     "check_crossing",
     "prepare_crossing",
     "Crossing",

@@ -37,7 +37,7 @@ from ..units import FT, IN, KIP, MPH, G
 from .beam import BEAM_PRESETS, ContinuousBeam, beam_preset, bpr_section_properties, shared_beam
 from .initial import SMOOTH, InitialConditions
 from .model import ModelOptions
-from .simulate import OutputRequest, check_approach, check_crossing, simulate_continuous
+from .simulate import QUANTITIES, OutputRequest, check_approach, check_crossing, simulate_continuous
 from .solver import SolverSettings
 from .traffic import DIRECTIONS, Traffic, check_vehicle_tables, traffic_from_entries
 from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
@@ -345,9 +345,19 @@ OUTPUT = Table(
             field="OutputRequest.sections_x_over_Lb",
             symbol="x/L_b",
         ),
+        Key(
+            "quantities",
+            "the quantities reported (every one when omitted); the statics of every instant are "
+            "skipped when none asked for needs them (accelerations, nodal deflections, axle forces "
+            "and vehicle displacements need none)",
+            type="text",
+            many=True,
+            choices=QUANTITIES,
+            field="OutputRequest.quantities",
+        ),
         Key("units", "units of the printed tables", type="text", choices=("us", "si"), default="us"),
     ),
-    doc="What is reported beyond the nodes, supports and axles.",
+    doc="What is reported: sections beyond the nodes, supports and axles, and which quantities.",
 )
 
 ENTRY_KEYS = (
@@ -692,7 +702,7 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
     solver = translated(sv, SolverSettings, **{k: sv.typed(k) for k in sv})
     model = translated(vals["model"], ModelOptions, **{k: vals["model"].typed(k) for k in vals["model"]})
     ov = vals["output"]
-    output = translated(ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", ())))
+    output = translated(ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", ())), tuple(ov.typed("quantities", ())))
     units = ov.typed("units", "us")
     try:
         steps = check_crossing(beam, traffic if several else vehicle, solver, model)

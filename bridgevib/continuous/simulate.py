@@ -39,6 +39,7 @@ from .traffic import MovingForces, Traffic, as_traffic
 from .vehicle import Vehicle
 
 __all__ = [
+    "QUANTITIES",
     "simulate_continuous",
     "prepare_crossing",
     "check_crossing",
@@ -577,6 +578,25 @@ def prepare_crossing(
     )
 
 
+#: The quantities the continuous engine reports (the names of its Result's histories), in
+#: their order: what ``OutputRequest.quantities`` may ask for.
+QUANTITIES = (
+    "acceleration",
+    "deflection",
+    "static_deflection",
+    "moment",
+    "static_moment",
+    "reaction",
+    "static_reaction",
+    "interacting_force",
+    "static_interacting_force",
+    "vehicle_displacement",
+)
+#: The quantities that need the statics of every instant (:func:`crossing_statics`); the
+#: deflection at a section needs them too (the moments of its panel).
+_BY_STATICS = frozenset(("static_deflection", "moment", "static_moment", "reaction", "static_reaction"))
+
+
 def simulate_continuous(
     beam: ContinuousBeam,
     vehicle: Vehicle | MovingForces | Traffic,
@@ -640,6 +660,9 @@ def simulate_continuous(
     """
     solver = SolverSettings() if solver is None else solver
     output = OutputRequest() if output is None else output
+    wanted = output.check_quantities(QUANTITIES)  # None: every quantity
+    sections = output.sections_x_over_Lb
+    with_statics = wanted is None or bool(wanted & _BY_STATICS) or ("deflection" in wanted and bool(sections))
     cr = prepare_crossing(beam, vehicle, surface, initial, solver, model, steps)
     N, dt = cr.steps.n_steps, cr.steps.dt_s
     t, x_front, axle_x = cr.time_s, cr.x_front_m, cr.axle_x_m
@@ -700,30 +723,31 @@ def simulate_continuous(
     # ------------------------------------------------------------ statics
     Pst_hist = np.empty((S, n_ax))  # the static axle loads at every instant
     Pst_hist[:] = Pst
-    st = _cs.Statics(
-        Yst=np.empty((S, n)),
-        BM=np.empty((S, Nn + 1)),
-        BM_st=np.empty((S, Nn + 1)),
-        Rs=np.empty((S, sup.size)),
-        Rs_st=np.empty((S, sup.size)),
-    )
-    computed = []
+    if with_statics:
+        st = _cs.Statics(
+            Yst=np.empty((S, n)),
+            BM=np.empty((S, Nn + 1)),
+            BM_st=np.empty((S, Nn + 1)),
+            Rs=np.empty((S, sup.size)),
+            Rs_st=np.empty((S, sup.size)),
+        )
+        computed = []
 
-    def static_response():  # the whole kernel: the moments and reactions, and the static response
-        computed.append(True)
-        _cs.crossing_statics(cr.statics, Y, P, Pst, st, True)
-        BM_st = st.BM_st.copy()
-        # and the static moments in the order of the locations (free nodes, then supports)
-        return cr.statics.Qall, st.Yst.copy(), BM_st, st.Rs_st.copy(), BM_st[:, co.free_then_supports]
+        def static_response():  # the whole kernel: the moments and reactions, and the static response
+            computed.append(True)
+            _cs.crossing_statics(cr.statics, Y, P, Pst, st, True)
+            BM_st = st.BM_st.copy()
+            # and the static moments in the order of the locations (free nodes, then supports)
+            return cr.statics.Qall, st.Yst.copy(), BM_st, st.Rs_st.copy(), BM_st[:, co.free_then_supports]
 
-    t_k = _time.perf_counter()
-    _, y_st, BM_st, Rs_st, BM_st_at = _STATIC_RESPONSE.get((id(cr.statics.Qall), Pst.tobytes()), static_response)
-    if not computed:  # the static response is known: the moments and reactions alone
-        st = st._replace(Yst=y_st, BM_st=BM_st, Rs_st=Rs_st)
-        _cs.crossing_statics(cr.statics, Y, P, Pst, st, False)
-    kernels_wall += _time.perf_counter() - t_k
-    # the Result's arrays are its own (the memo's stay unchanged)
-    y_st, BM, BM_st, Rs, Rs_st = st.Yst.copy(), st.BM, st.BM_st, st.Rs, st.Rs_st.copy()
+        t_k = _time.perf_counter()
+        _, y_st, BM_st, Rs_st, BM_st_at = _STATIC_RESPONSE.get((id(cr.statics.Qall), Pst.tobytes()), static_response)
+        if not computed:  # the static response is known: the moments and reactions alone
+            st = st._replace(Yst=y_st, BM_st=BM_st, Rs_st=Rs_st)
+            _cs.crossing_statics(cr.statics, Y, P, Pst, st, False)
+        kernels_wall += _time.perf_counter() - t_k
+        # the Result's arrays are its own (the memo's stay unchanged)
+        y_st, BM, BM_st, Rs, Rs_st = st.Yst.copy(), st.BM, st.BM_st, st.Rs, st.Rs_st.copy()
     node_lab, sup_lab = beam.node_labels, beam.support_labels
     if traffic.n_vehicles == 1:
         axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
@@ -731,18 +755,31 @@ def simulate_continuous(
         axle_lab = tuple(
             f"vehicle {k + 1} axle {i + 1}" for k, e in enumerate(traffic.entries) for i in range(e.n_axles)
         )
-    hist = {
-        "acceleration": (node_lab, A),
-        "deflection": (node_lab, Y),
-        "static_deflection": (node_lab, y_st),
-        "moment": (node_lab + sup_lab, BM[:, co.free_then_supports]),
-        "static_moment": (node_lab + sup_lab, BM_st_at.copy()),
-        "reaction": (sup_lab, Rs),
-        "static_reaction": (sup_lab, Rs_st),
-        "interacting_force": (axle_lab, P),
-        "static_interacting_force": (axle_lab, Pst_hist),
-    }
-    if output.sections_x_over_Lb:
+    if with_statics:
+        hist = {
+            "acceleration": (node_lab, A),
+            "deflection": (node_lab, Y),
+            "static_deflection": (node_lab, y_st),
+            "moment": (node_lab + sup_lab, BM[:, co.free_then_supports]),
+            "static_moment": (node_lab + sup_lab, BM_st_at.copy()),
+            "reaction": (sup_lab, Rs),
+            "static_reaction": (sup_lab, Rs_st),
+            "interacting_force": (axle_lab, P),
+            "static_interacting_force": (axle_lab, Pst_hist),
+        }
+    else:  # what needs no statics (and no section deflection: that needs the moments)
+        hist = {
+            "acceleration": (node_lab, A),
+            "deflection": (node_lab, Y),
+            "interacting_force": (axle_lab, P),
+            "static_interacting_force": (axle_lab, Pst_hist),
+        }
+    if output.sections_x_over_Lb and not with_statics:
+        lab = tuple(f"section x/L_b={s:g}" for s in output.sections_x_over_Lb)
+        xs = np.array(output.sections_x_over_Lb) * beam.length_m
+        labels, vals = hist["acceleration"]
+        hist["acceleration"] = (labels + lab, np.hstack([vals, _section_acceleration(co, xs, A)]))
+    elif output.sections_x_over_Lb:
         xs = np.array(output.sections_x_over_Lb) * beam.length_m
         lab = tuple(f"section x/L_b={s:g}" for s in output.sections_x_over_Lb)
         yall = np.zeros((S, Nn + 1))
@@ -767,6 +804,8 @@ def simulate_continuous(
 
     freqs = beam.frequencies_hz
     hist["vehicle_displacement"] = (axle_lab, Z)
+    if wanted is not None:  # the quantities asked for, in the engine's order
+        hist = {q: v for q, v in hist.items() if q in wanted}
     info = {
         "n_steps": int(N),
         "dt_s": float(dt),

@@ -19,7 +19,7 @@ from .bridge import (
 )
 from .dimensionless import PlateParameters
 from .matrices import mass_matrix, natural_frequencies_Hz, static_response, stiffness_matrix, y_functions
-from .simulate import highest_frequency_rad_s, simulate_plate
+from .simulate import QUANTITIES, highest_frequency_rad_s, simulate_plate
 from .solver import MAX_FUNCTIONS, MAX_TERMS, PlateSolver
 from .vehicle import TIRE_STIFFNESS_N_M, PlateVehicle, standard_vehicle
 
@@ -39,6 +39,7 @@ __all__ = [
     "stiffness_matrix",
     "y_functions",
     "highest_frequency_rad_s",
+    "QUANTITIES",
     "simulate_plate",
     "MAX_FUNCTIONS",
     "MAX_TERMS",

@@ -24,7 +24,7 @@ from ..surface import SURFACE_TABLE, SurfaceProfile, surface_from_values
 from ..units import FT, IN, KIP, MPH
 from .bridge import PlateBridge, bpr_bridge, five_girder_bridge
 from .dimensionless import PlateParameters
-from .simulate import check_crossing, simulate_plate
+from .simulate import QUANTITIES, check_crossing, simulate_plate
 from .solver import MAX_FUNCTIONS, MAX_TERMS, PlateSolver
 from .vehicle import TIRE_STIFFNESS_N_M, PlateVehicle
 
@@ -386,9 +386,18 @@ OUTPUT = Table(
             field="OutputRequest.sections_x_over_Lb",
             symbol="xi",
         ),
+        Key(
+            "quantities",
+            "the quantities reported (every one when omitted; acceleration_dimensionless with "
+            "a [dimensionless] table only)",
+            type="text",
+            many=True,
+            choices=QUANTITIES,
+            field="OutputRequest.quantities",
+        ),
         Key("units", "units of the printed tables", type="text", choices=("us", "si"), default="us"),
     ),
-    doc="Where the girders are reported.",
+    doc="Where the girders are reported, and which quantities.",
 )
 
 #: The plate engine's case tables, in their order in a case file.
@@ -682,7 +691,9 @@ def build(d: dict, where: Where | None = None) -> PlateCase:
     sv = vals["solver"]
     solver = translated(sv, PlateSolver, **{k: sv.typed(k) for k in sv})
     ov = vals["output"]
-    output = translated(ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", (0.5,))))
+    output = translated(
+        ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", (0.5,))), tuple(ov.typed("quantities", ()))
+    )
     units = ov.typed("units", "us")
     name = str(d.get("name", ""))
     if "dimensionless" in d:

@@ -269,6 +269,25 @@ def _values_per_step(bridge: PlateBridge, vehicle: PlateVehicle, solver: PlateSo
     return path + integrate + responses
 
 
+#: The quantities the plate engine reports (the names of its Result's histories), in their
+#: order: what ``OutputRequest.quantities`` may ask for (``acceleration_dimensionless`` only
+#: for a bridge given by the report's dimensionless parameters).
+QUANTITIES = (
+    "acceleration",
+    "deflection",
+    "static_deflection",
+    "deflection_increment",
+    "moment",
+    "static_moment",
+    "moment_increment",
+    "interacting_force",
+    "static_interacting_force",
+    "force_increment",
+    "force_increment_ratio",
+    "acceleration_dimensionless",
+)
+
+
 def simulate_plate(
     bridge,
     vehicle: PlateVehicle | None = None,
@@ -333,6 +352,7 @@ def simulate_plate(
     solver = PlateSolver() if solver is None else solver
     if not isinstance(solver, PlateSolver):
         raise InputError("solver", solver, "a PlateSolver")
+    wanted = (output or OutputRequest()).check_quantities(QUANTITIES)  # None: every quantity
     w0 = None
     params = None
     if isinstance(bridge, PlateParameters):
@@ -342,6 +362,13 @@ def simulate_plate(
         bridge, vehicle, surface, w0 = params.to_dimensional()
     if not isinstance(bridge, PlateBridge):
         raise InputError("bridge", bridge, "a PlateBridge or PlateParameters")
+    if params is None and wanted is not None and "acceleration_dimensionless" in wanted:
+        raise InputError(
+            "quantities",
+            list(output.quantities),
+            "quantities of a dimensional bridge (acceleration_dimensionless needs the bridge given "
+            "by the report's dimensionless parameters)",
+        )
     if not isinstance(vehicle, PlateVehicle):
         raise InputError("vehicle", vehicle, "a PlateVehicle")
     if steps is None:
@@ -478,6 +505,8 @@ def simulate_plate(
     if w0 is not None:
         a = hist["acceleration"]
         hist["acceleration_dimensionless"] = (a[0], a[1] / (w0 * (v / L) ** 2))
+    if wanted is not None:  # the quantities asked for, in the engine's order
+        hist = {q: v for q, v in hist.items() if q in wanted}
     wheels = dict(zip(vehicle.labels, vehicle.wheel_eta, strict=True))
     if len(sections) == 1:
         where = bridge.location_info(sections[0], wheels)
