@@ -26,6 +26,8 @@ def _clear():
         simulate._MODAL_STEP_MATRICES,
         simulate._PROFILE_SHAPES,
         simulate._LOCATION_INFO,
+        simulate._SECTION_GEOMETRY,
+        simulate._STATIC_SECTIONS,
     ):
         m.clear()
 
@@ -227,3 +229,62 @@ def test_the_engine_memos_within_a_tight_byte_bound_give_the_same_numbers(monkey
     for a, b in zip(shared, tight, strict=True):
         for q in QUANTITIES:
             assert np.array_equal(a[q], b[q]), q
+
+
+def _run_sections(speed_mph, waves, amp_in, weight_factor=1.0):
+    from bridgevib.results import OutputRequest
+
+    beam = shared_beam(beam_preset("three-span 64-80-64"))
+    truck = vehicle_preset("HS20-44")
+    veh = dataclasses.replace(truck, speed_m_s=speed_mph * MPH, weight_N=truck.weight_N * weight_factor)
+    return simulate_continuous(
+        beam,
+        veh,
+        HalfSineProfile(waves, amp_in * IN),
+        solver=SolverSettings(n_steps=400),
+        output=OutputRequest((0.1, 0.3077, 0.5)),
+    )
+
+
+def test_shared_section_geometry_and_static_sections_give_the_same_numbers_bit_for_bit():
+    # the section geometry is shared by cases of one set of axle positions, the static
+    # deflections and moments there by cases of one static response too
+    # (a heavier truck of the same geometry: the same positions, other static loads)
+    cases = [(60, 4, 0.5, 1.0), (60, 7, 0.25, 1.0), (60, 4, 0.5, 1.25), (45, 4, 0.5, 1.0)]
+    sec = [f"section x/L_b={x:g}" for x in (0.1, 0.3077, 0.5)]
+    _clear()
+    shared = [_run_sections(*c) for c in cases]
+    assert len(simulate._SECTION_GEOMETRY._values) == 2  # two speeds: two sets of positions
+    assert len(simulate._STATIC_SECTIONS._values) == 3  # and two weights at one speed
+    for c, got in zip(cases, shared, strict=True):
+        _clear()
+        fresh = _run_sections(*c)
+        for q, (labels, values) in fresh.histories.items():
+            assert got.histories[q][0] == labels
+            assert values.tobytes() == got.histories[q][1].tobytes(), (c, q)
+    # the memo is not keyed too coarsely: the heavier truck's static moment at a section differs
+    a = shared[0].history("static_moment", sec[2])
+    b = shared[2].history("static_moment", sec[2])
+    assert np.abs(a).max() > 0 and not np.array_equal(a, b)
+
+
+def test_a_failed_crossing_has_no_values_after_the_failure():
+    # every history, the vehicle's displacement included, is NaN from the step that failed
+    beam = shared_beam(beam_preset("three-span 64-80-64"))
+    veh = vehicle_preset("HS20-44")
+    r = simulate_continuous(
+        beam,
+        veh,
+        HalfSineProfile(4, 0.5 * IN),
+        solver=SolverSettings(n_steps=400, max_iterations=2, step_solution="iteration"),
+        raise_on_failure=False,
+    )
+    assert not r.success
+    frame = r.history_frame(partial=True)
+    first_nan = {q: int(np.flatnonzero(np.isnan(v).any(axis=1))[0]) for q, (_, v) in r.histories.items()}
+    assert len(set(first_nan.values())) == 1, first_nan
+    last = first_nan["acceleration"]
+    for q, (_, v) in r.histories.items():
+        assert np.isnan(v[last:]).all(), q
+        assert np.isfinite(v[:last]).all(), q
+    assert frame.loc[frame["step"] >= last, "vehicle_displacement_m"].isna().all()

@@ -71,6 +71,17 @@ _STATIC_RESPONSE = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: 
 _MODAL_STEP_MATRICES = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(v[1], v[2]))
 # the half-sine shape under the axles: once per axle positions, spans and wave count
 _PROFILE_SHAPES = Memo(max_kept=16, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(v[0], v[1]))
+# where the output sections are against the axles (each section's panel, and each axle's
+# influence on it while inside that panel): once per axle-coefficient entry and sections
+# (value: Qall, kept for its id, then the geometry)
+_SECTION_GEOMETRY = Memo(
+    max_kept=8,
+    max_bytes=MEMO_MAX_BYTES,
+    size_of=lambda v: arrays_nbytes(*(a for g in v[1] for ax in g[5] for a in ax)),
+)
+# the static response at the output sections: once per static-response entry and sections
+# (value: Qall, kept for its id, then the static deflections and moments there)
+_STATIC_SECTIONS = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(v[1], v[2]))
 
 
 def _axle_histories(S: int, n_axles: int) -> _cs.AxleHistories:
@@ -784,10 +795,17 @@ def simulate_continuous(
         lab = tuple(f"section x/L_b={s:g}" for s in output.sections_x_over_Lb)
         yall = np.zeros((S, Nn + 1))
         yall[:, free] = Y
-        yall_st = np.zeros((S, Nn + 1))
-        yall_st[:, free] = y_st
-        dsec, msec = _sections(co, EI, xs, axle_x, yall, BM, P)
-        dsec_st, msec_st = _sections(co, EI, xs, axle_x, yall_st, BM_st, Pst_hist)
+        qall = cr.statics.Qall  # the axle-coefficient entry: its id stands for the beam and positions
+        key = (id(qall), output.sections_x_over_Lb)
+        _, geom = _SECTION_GEOMETRY.get(key, lambda: (qall, _section_geometry(co, EI, xs, axle_x)))
+        dsec, msec = _sections_at(geom, yall, BM, P)
+
+        def static_sections():
+            yall_st = np.zeros((S, Nn + 1))
+            yall_st[:, free] = y_st
+            return (qall, *_sections_at(geom, yall_st, BM_st, Pst_hist))
+
+        _, dsec_st, msec_st = _STATIC_SECTIONS.get((*key, Pst.tobytes()), static_sections)
         for q, lab_v in (
             ("acceleration", _section_acceleration(co, xs, A)),
             ("deflection", dsec),
@@ -797,13 +815,13 @@ def simulate_continuous(
         ):
             labels, vals = hist[q]
             hist[q] = (labels + lab, np.hstack([vals, lab_v]))
-    if status != 0:
+    hist["vehicle_displacement"] = (axle_lab, Z)
+    if status != 0:  # nothing after the failure (the histories were not written there)
         hist = {q: (lab, v.copy()) for q, (lab, v) in hist.items()}
         for q in hist:
             hist[q][1][last:] = np.nan
 
     freqs = beam.frequencies_hz
-    hist["vehicle_displacement"] = (axle_lab, Z)
     if wanted is not None:  # the quantities asked for, in the engine's order
         hist = {q: v for q, v in hist.items() if q in wanted}
     info = {
@@ -879,24 +897,21 @@ def _section_acceleration(co, xs, A):
     return out
 
 
-def _sections(co, EI, xs, axle_x, yall, BM, P):
-    """Deflection and moment at fixed sections by statics of the panel that holds them."""
+def _section_geometry(co, EI, xs, axle_x):
+    """What the deflection and moment at fixed sections need of the beam and the axle
+    positions alone (:func:`_sections_at`), per section: the panel p that holds it (of length
+    h), the section's place s in it, h^2 / (6 EI), the end-moment weights 2s - 3s^2 + s^3 and
+    s - s^3, and per axle (inside the panel at each instant, the simple-beam deflection at the
+    section per unit load there, and the moment)."""
     node_x = co.node_x_m
     N = node_x.size - 1
-    S = yall.shape[0]
-    defl = np.zeros((S, xs.size))
-    mom = np.zeros((S, xs.size))
-    for k, x in enumerate(xs):
+    out = []
+    for x in xs:
         p = int(np.clip(np.searchsorted(node_x, x, side="left"), 1, N))
         h = node_x[p] - node_x[p - 1]
         s = (x - node_x[p - 1]) / h
-        defl[:, k] = (
-            (1 - s) * yall[:, p - 1]
-            + s * yall[:, p]
-            + h * h / (6 * EI) * (BM[:, p - 1] * (2 * s - 3 * s * s + s**3) + BM[:, p] * (s - s**3))
-        )
-        mom[:, k] = (1 - s) * BM[:, p - 1] + s * BM[:, p]
         a = x - node_x[p - 1]
+        axles = []
         for i in range(axle_x.shape[1]):
             xi = axle_x[:, i]
             inside = (xi > node_x[p - 1]) & (xi < node_x[p])
@@ -906,6 +921,22 @@ def _sections(co, EI, xs, axle_x, yall, BM, P):
             hi = np.maximum(a, c)
             dfl = lo * (h - hi) * (h * h - (h - hi) ** 2 - lo**2) / (6 * h * EI)
             mm = lo * (h - hi) / h
+            axles.append((inside, dfl, mm))
+        out.append((p, s, h * h / (6 * EI), 2 * s - 3 * s * s + s**3, s - s**3, tuple(axles)))
+    return tuple(out)
+
+
+def _sections_at(geometry, yall, BM, P):
+    """Deflection and moment at fixed sections by statics of the panel that holds them
+    (``geometry`` from :func:`_section_geometry`): the chord between the panel's end nodes,
+    the bending by the nodal moments, and the loads of the axles inside the panel."""
+    S = yall.shape[0]
+    defl = np.zeros((S, len(geometry)))
+    mom = np.zeros((S, len(geometry)))
+    for k, (p, s, c6, wa, wb, axles) in enumerate(geometry):
+        defl[:, k] = (1 - s) * yall[:, p - 1] + s * yall[:, p] + c6 * (BM[:, p - 1] * wa + BM[:, p] * wb)
+        mom[:, k] = (1 - s) * BM[:, p - 1] + s * BM[:, p]
+        for i, (inside, dfl, mm) in enumerate(axles):
             defl[:, k] += np.where(inside, dfl * P[:, i], 0.0)
             mom[:, k] += np.where(inside, mm * P[:, i], 0.0)
     return defl, mom
