@@ -356,12 +356,15 @@ class Result:
                 cols[k] = np.array(vals, dtype=object)
         return cols
 
-    def peak_columns(self, units: str = "si", timings: dict | None = None) -> tuple[list[str], dict[str, list]]:
+    def peak_columns(
+        self, units: str = "si", timings: dict | None = None, arrays: bool = False
+    ) -> tuple[list[str], dict[str, list]]:
         """The values of :meth:`peaks` column by column, without a DataFrame (and without its
         status columns): (locations, {column: one value per location}), NaN where a location
         lacks the quantity, and for every peak of a failed crossing.  What a sweep writes for
         every case.  With a ``timings`` dict, the time spent in the compiled peak kernel is
-        added to its ``"kernel_s"``."""
+        added to its ``"kernel_s"``.  ``arrays`` (SI only): each column of numbers as a float64
+        array, not a list (the same values; what a sweep's batch table takes straight)."""
         _check_units(units)
         fronts = self.front_axle_x_over_Lb
         n_veh = 1 if fronts is None else fronts.shape[1]
@@ -396,7 +399,13 @@ class Result:
         if timings is not None:
             timings["kernel_s"] = timings.get("kernel_s", 0.0) + tk
         cols: dict[str, Any] = self._location_columns(list(lay.locations))
-        if units == "si":  # the lists straight from the arrays (what a sweep asks for)
+        if units == "si" and arrays:  # the arrays themselves (what a sweep asks for)
+            out = {k: v if v.dtype == np.float64 else v.tolist() for k, v in cols.items()}
+            out.update(zip(lay.names, grid, strict=True))
+            for (q, _, _), v in zip(lay.increments, incr, strict=True):
+                out[f"{q}_dynamic_increment"] = v
+            return list(lay.locations), out
+        if units == "si":  # the lists straight from the arrays
             out = {k: v.tolist() for k, v in cols.items()}
             out.update(zip(lay.names, grid.tolist(), strict=True))
             for (q, _, _), v in zip(lay.increments, incr, strict=True):

@@ -160,13 +160,29 @@ def _comfort(acc_m_s2: np.ndarray) -> tuple[list, list]:
     return bands, exceeds
 
 
-def _us_columns(cols: dict[str, list], units: str) -> dict[str, list]:
+def _us_columns(cols: dict, units: str) -> dict[str, np.ndarray]:
     """With the case's ``units = "us"``: the US-unit column of every SI quantity and coordinate
     (``deflection_in``, ``moment_kip_ft``, ``interacting_force_kip``, ``location_x_ft`` ...;
     :func:`bridgevib.results.us_columns`) that the row does not have yet."""
     if units != "us":
         return {}
-    return {k: v.tolist() for k, v in us_columns(cols).items() if k not in DERIVED_COLUMNS}
+    return {k: v for k, v in us_columns(cols).items() if k not in DERIVED_COLUMNS}
+
+
+class _Repeat:
+    """A column of a case's rows that holds one value at every location (its identity, inputs
+    and status): kept once, repeated when the batch's table is made."""
+
+    __slots__ = ("value", "n")
+
+    def __init__(self, value: Any, n: int):
+        self.value, self.n = value, n
+
+    def __len__(self) -> int:
+        return self.n
+
+    def tolist(self) -> list:
+        return [self.value] * self.n
 
 
 def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str, list], pd.DataFrame | None]:
@@ -183,7 +199,7 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
             raise _NotConverged(getattr(res, "message", "the crossing did not converge"))
         timings: dict = {}
         if hasattr(res, "peak_columns"):
-            locations, cols = res.peak_columns("si", timings)
+            locations, cols = res.peak_columns("si", timings, arrays=True)
         else:
             pk = res.peaks("si")
             locations, cols = pk["location"].tolist(), {c: pk[c].tolist() for c in pk if c != "location"}
@@ -207,10 +223,10 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
             return block, hist
         acc = np.array(cols.get("acceleration_m_s2", [math.nan] * n), dtype=float)
         bands, exceeds = _comfort(acc)
-        block = {k: [v] * n for k, v in head.items()}
+        block = {k: _Repeat(v, n) for k, v in head.items()}
         block["location"] = locations
         block.update(cols)
-        block["acceleration_in_s2"] = (acc / IN).tolist()
+        block["acceleration_in_s2"] = acc / IN
         block["comfort_band"] = bands
         block["exceeds_comfort_limit"] = exceeds
         block.update(_us_columns(cols, getattr(case, "units", "us")))
@@ -221,7 +237,7 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str
             ("wall_time_s", wall),
             ("kernel_time_s", ktime),
         ):
-            block[k] = [v] * n
+            block[k] = _Repeat(v, n)
     except Exception as e:  # noqa: BLE001 - a case that fails must not stop the sweep
         wall = time.perf_counter() - t0
         etype = "ConvergenceError" if isinstance(e, _NotConverged) else type(e).__name__
@@ -342,33 +358,69 @@ def _failed_frame(spec: dict, error_type: str, message: str) -> pa.Table:
     return _batch_table([{k: [v] for k, v in row.items()}])
 
 
-def _batch_columns(blocks: list[dict[str, list]]) -> dict[str, list]:
+def _column_order(blocks: list[dict]) -> tuple[list[str], list[int]]:
     order: dict[str, None] = {}
     for b in blocks:
         for k in b:
             order.setdefault(k, None)
-    sizes = [len(b["case_id"]) for b in blocks]
+    return list(order), [len(b["case_id"]) for b in blocks]
+
+
+def _as_list(v, n: int) -> list:
+    """A block's column as a list (None at every row where the case lacks the column)."""
+    if v is None:
+        return [None] * n
+    return v if isinstance(v, list) else v.tolist()
+
+
+def _batch_columns(blocks: list[dict]) -> dict[str, list]:
+    """The batch's columns as lists, a case's rows after another's."""
+    order, sizes = _column_order(blocks)
     data = {}
     for k in order:
         col: list = []
         for b, n in zip(blocks, sizes, strict=True):
-            v = b.get(k)
-            col += v if v is not None else [None] * n
+            col += _as_list(b.get(k), n)
         data[k] = col
     return data
 
 
-def _batch_table(blocks: list[dict[str, list]]) -> pa.Table:
-    """One Arrow table from the cases' column blocks, built straight from the lists (the
-    DataFrame route costs several times more); a column whose values Arrow cannot type
-    (mixed numbers and text) goes through pandas."""
+def _arrow_column(parts: list, sizes: list[int], repeat: pa.Array):
+    """One column of the batch's table from its cases' parts (each a list, a float64 array, a
+    :class:`_Repeat`, or None where the case lacks the column): the values Arrow gets from the
+    concatenated lists, made without them where every part is a repeat (each case's value
+    typed once, then repeated by ``repeat``, the case of every row) or a float64 array
+    (concatenated; null where missing)."""
+    kinds = {type(p) for p in parts}
+    if kinds <= {_Repeat, type(None)}:
+        values = pa.array([None if p is None else p.value for p in parts])
+        return values if len(repeat) == len(parts) else values.take(repeat)
+    if kinds <= {np.ndarray, type(None)} and all(p is None or p.dtype == np.float64 for p in parts):
+        if type(None) not in kinds:
+            return pa.array(np.concatenate(parts))
+        # zeros under the nulls, as Arrow puts there from a list's None
+        values = np.concatenate([np.zeros(n) if p is None else p for p, n in zip(parts, sizes, strict=True)])
+        missing = np.concatenate([np.full(n, p is None) for p, n in zip(parts, sizes, strict=True)])
+        return pa.array(values, mask=missing)
+    col: list = []
+    for p, n in zip(parts, sizes, strict=True):
+        col += _as_list(p, n)
+    return col
+
+
+def _batch_table(blocks: list[dict]) -> pa.Table:
+    """One Arrow table from the cases' column blocks, built straight from their values (the
+    DataFrame route costs several times more): the same table as from the concatenated lists;
+    a column whose values Arrow cannot type (mixed numbers and text) goes through pandas."""
     try:
-        return pa.Table.from_pydict(_batch_columns(blocks))
+        order, sizes = _column_order(blocks)
+        repeat = pa.array(np.repeat(np.arange(len(blocks)), sizes))
+        return pa.Table.from_pydict({k: _arrow_column([b.get(k) for b in blocks], sizes, repeat) for k in order})
     except (pa.ArrowInvalid, pa.ArrowTypeError):
         return pa.Table.from_pandas(_batch_frame(blocks), preserve_index=False)
 
 
-def _batch_frame(blocks: list[dict[str, list]]) -> pd.DataFrame:
+def _batch_frame(blocks: list[dict]) -> pd.DataFrame:
     """One DataFrame from the cases' column blocks (a column missing in a case is null there)."""
     peaks = pd.DataFrame(_batch_columns(blocks))
     peaks["exceeds_comfort_limit"] = pd.array(peaks["exceeds_comfort_limit"].tolist(), dtype="boolean")
