@@ -88,22 +88,24 @@ def _crossing_figures(rounds: list, flops_of) -> dict:
     )
 
 
+def _continuous_step_flops(info) -> float:
+    """The continuous step loop's operations in one crossing (``info`` of its Result)."""
+    return info["n_steps"] * flops.continuous_step_flops(
+        info["n_coordinates"], info["n_axles"], info["iterations_mean"]
+    )
+
+
 @pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
 @pytest.mark.parametrize("bridge", list(cases.CONTINUOUS))
 def test_continuous_crossing(benchmark, rounds, bridge, rough):
     d = cases.continuous_case(cases.CONTINUOUS[bridge], rough)
 
-    def step_flops(info):
-        return info["n_steps"] * flops.continuous_step_flops(
-            info["n_coordinates"], info["n_axles"], info["iterations_mean"]
-        )
-
-    done, one = _timed_rounds(d, step_flops)
+    done, one = _timed_rounds(d, _continuous_step_flops)
     benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
     info = done[-1][1][-1]
     n, na, S = info["n_coordinates"], info["n_axles"], info["n_steps"]
     benchmark.extra_info.update(
-        _crossing_figures(done, step_flops),
+        _crossing_figures(done, _continuous_step_flops),
         kernels_s=min(i["kernels_wall_time_s"] for _, inf in done for i in inf),
         n_coordinates=n,
         n_axles=na,
@@ -120,15 +122,10 @@ def test_continuous_crossing_acceleration_only(benchmark, rounds, quick):
         pytest.skip("quick: not run")
     d = dict(cases.continuous_case(cases.CONTINUOUS["three_span"], True), output={"quantities": ["acceleration"]})
 
-    def step_flops(info):
-        return info["n_steps"] * flops.continuous_step_flops(
-            info["n_coordinates"], info["n_axles"], info["iterations_mean"]
-        )
-
-    done, one = _timed_rounds(d, step_flops)
+    done, one = _timed_rounds(d, _continuous_step_flops)
     benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
     benchmark.extra_info.update(
-        _crossing_figures(done, step_flops),
+        _crossing_figures(done, _continuous_step_flops),
         kernels_s=min(i["kernels_wall_time_s"] for _, inf in done for i in inf),
     )
 

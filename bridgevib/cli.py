@@ -253,11 +253,16 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     import signal
+    import threading
 
-    if hasattr(signal, "SIGPIPE"):
-        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-    args = _parser().parse_args(argv)
+    # a closed pipe (`bridgevib reproduce all --format csv | head`) ends the command quietly, as
+    # for any Unix tool; the process's own disposition is put back on return, so that a caller
+    # in the same process (a test, a notebook, a Dask client) keeps Python's (ignored: EPIPE)
+    previous = None
+    if hasattr(signal, "SIGPIPE") and threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     try:
+        args = _parser().parse_args(argv)
         return args.func(args)
     except BridgevibError as e:
         print(f"bridgevib: error: {' '.join(str(e).split())}", file=sys.stderr)
@@ -266,6 +271,9 @@ def main(argv=None) -> int:
         where = f"{e.filename}: " if e.filename else ""
         print(f"bridgevib: error: {where}{e.strerror or ' '.join(str(e).split())}", file=sys.stderr)
         return 3
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGPIPE, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

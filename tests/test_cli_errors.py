@@ -88,3 +88,18 @@ def test_sweep_bad_grid_is_one_line_exit_2(name, command, tmp_path, capsys):
     line = _one_line(captured.err)
     assert line.startswith(f"sweep: error: {g}: ") and said in line, line
     assert captured.out == "" and not out.exists()
+
+
+@pytest.mark.parametrize("argv", [["examples"], ["run", "no-such-case.toml"], ["--no-such-option"]])
+def test_the_command_leaves_the_processes_sigpipe_as_it_was(argv, capsys):
+    # `bridgevib ... | head` ends quietly (SIGPIPE at its default while the command runs), but
+    # a caller in the same process (this test run, a notebook, a Dask client) keeps its own
+    # disposition: left at the default, a write to a closed socket would kill it
+    import contextlib
+    import signal
+
+    before = signal.getsignal(signal.SIGPIPE)
+    with contextlib.suppress(SystemExit):  # argparse's own exit on a bad option
+        bridgevib_main(argv)
+    assert signal.getsignal(signal.SIGPIPE) == before
+    assert before == signal.SIG_IGN  # what Python sets at start-up
