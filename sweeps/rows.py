@@ -185,9 +185,10 @@ class _Repeat:
         return [self.value] * self.n
 
 
-def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict[str, list], pd.DataFrame | None]:
+def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict, pd.DataFrame | None]:
     """Run one case; a failure of any kind is recorded, never raised.  Returns its rows as
-    columns (one list per column, one entry per output location) and its histories."""
+    columns, one entry per output location (each column a list, a float64 array, or a
+    :class:`_Repeat` of one value), and its histories."""
     t0 = time.perf_counter()
     head = _head(spec)
     hist = None
