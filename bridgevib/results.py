@@ -399,17 +399,15 @@ class Result:
         if timings is not None:
             timings["kernel_s"] = timings.get("kernel_s", 0.0) + tk
         cols: dict[str, Any] = self._location_columns(list(lay.locations))
-        if units == "si" and arrays:  # the arrays themselves (what a sweep asks for)
-            out = {k: v if v.dtype == np.float64 else v.tolist() for k, v in cols.items()}
-            out.update(zip(lay.names, grid, strict=True))
+        if units == "si":  # straight from the arrays: lists, or the float64 arrays themselves
+
+            def column(v: np.ndarray):
+                return v if arrays and v.dtype == np.float64 else v.tolist()
+
+            out = {k: column(v) for k, v in cols.items()}
+            out.update((name, column(row)) for name, row in zip(lay.names, grid, strict=True))
             for (q, _, _), v in zip(lay.increments, incr, strict=True):
-                out[f"{q}_dynamic_increment"] = v
-            return list(lay.locations), out
-        if units == "si":  # the lists straight from the arrays
-            out = {k: v.tolist() for k, v in cols.items()}
-            out.update(zip(lay.names, grid.tolist(), strict=True))
-            for (q, _, _), v in zip(lay.increments, incr, strict=True):
-                out[f"{q}_dynamic_increment"] = v.tolist()
+                out[f"{q}_dynamic_increment"] = column(v)
             return list(lay.locations), out
         cols.update(zip(lay.names, grid, strict=True))
         cols.update(zip((f"{q}_dynamic_increment" for q, _, _ in lay.increments), incr, strict=True))

@@ -710,7 +710,8 @@ def simulate_continuous(
             )
         wall = _time.perf_counter() - t0
         Phi = cr.modes
-        Y = hist_out.q @ Phi.T
+        # the nodal deflections only when something needs them (the statics, or deflection itself)
+        Y = hist_out.q @ Phi.T if with_statics or "deflection" in wanted else None
         A = hist_out.qdd @ Phi.T
     P, Z, iters = axle_out.P, axle_out.Z, axle_out.iters
     last = S if status == 0 else status
@@ -766,64 +767,48 @@ def simulate_continuous(
         axle_lab = tuple(
             f"vehicle {k + 1} axle {i + 1}" for k, e in enumerate(traffic.entries) for i in range(e.n_axles)
         )
+    hist = {"acceleration": (node_lab, A)}
+    if Y is not None:
+        hist["deflection"] = (node_lab, Y)
     if with_statics:
-        hist = {
-            "acceleration": (node_lab, A),
-            "deflection": (node_lab, Y),
-            "static_deflection": (node_lab, y_st),
-            "moment": (node_lab + sup_lab, BM[:, co.free_then_supports]),
-            "static_moment": (node_lab + sup_lab, BM_st_at.copy()),
-            "reaction": (sup_lab, Rs),
-            "static_reaction": (sup_lab, Rs_st),
-            "interacting_force": (axle_lab, P),
-            "static_interacting_force": (axle_lab, Pst_hist),
-        }
-    else:  # what needs no statics (and no section deflection: that needs the moments)
-        hist = {
-            "acceleration": (node_lab, A),
-            "deflection": (node_lab, Y),
-            "interacting_force": (axle_lab, P),
-            "static_interacting_force": (axle_lab, Pst_hist),
-        }
-    if output.sections_x_over_Lb and not with_statics:
-        lab = tuple(f"section x/L_b={s:g}" for s in output.sections_x_over_Lb)
-        xs = np.array(output.sections_x_over_Lb) * beam.length_m
-        labels, vals = hist["acceleration"]
-        hist["acceleration"] = (labels + lab, np.hstack([vals, _section_acceleration(co, xs, A)]))
-    elif output.sections_x_over_Lb:
-        xs = np.array(output.sections_x_over_Lb) * beam.length_m
-        lab = tuple(f"section x/L_b={s:g}" for s in output.sections_x_over_Lb)
-        yall = np.zeros((S, Nn + 1))
-        yall[:, free] = Y
-        qall = cr.statics.Qall  # the axle-coefficient entry: its id stands for the beam and positions
-        key = (id(qall), output.sections_x_over_Lb)
-        _, geom = _SECTION_GEOMETRY.get(key, lambda: (qall, _section_geometry(co, EI, xs, axle_x)))
-        dsec, msec = _sections_at(geom, yall, BM, P)
+        hist["static_deflection"] = (node_lab, y_st)
+        hist["moment"] = (node_lab + sup_lab, BM[:, co.free_then_supports])
+        hist["static_moment"] = (node_lab + sup_lab, BM_st_at.copy())
+        hist["reaction"] = (sup_lab, Rs)
+        hist["static_reaction"] = (sup_lab, Rs_st)
+    hist["interacting_force"] = (axle_lab, P)
+    hist["static_interacting_force"] = (axle_lab, Pst_hist)
+    if sections:
+        xs = np.array(sections) * beam.length_m
+        at_sections = {"acceleration": _section_acceleration(co, xs, A)}
+        if with_statics:  # deflection and moment by the statics of the panel (no deflection without them)
+            yall = np.zeros((S, Nn + 1))
+            yall[:, free] = Y
+            qall = cr.statics.Qall  # the axle-coefficient entry: its id stands for the beam and positions
+            key = (id(qall), sections)
+            _, geom = _SECTION_GEOMETRY.get(key, lambda: (qall, _section_geometry(co, EI, xs, axle_x)))
+            dsec, msec = _sections_at(geom, yall, BM, P)
 
-        def static_sections():
-            yall_st = np.zeros((S, Nn + 1))
-            yall_st[:, free] = y_st
-            return (qall, *_sections_at(geom, yall_st, BM_st, Pst_hist))
+            def static_sections():
+                yall_st = np.zeros((S, Nn + 1))
+                yall_st[:, free] = y_st
+                return (qall, *_sections_at(geom, yall_st, BM_st, Pst_hist))
 
-        _, dsec_st, msec_st = _STATIC_SECTIONS.get((*key, Pst.tobytes()), static_sections)
-        for q, lab_v in (
-            ("acceleration", _section_acceleration(co, xs, A)),
-            ("deflection", dsec),
-            ("static_deflection", dsec_st),
-            ("moment", msec),
-            ("static_moment", msec_st),
-        ):
+            _, dsec_st, msec_st = _STATIC_SECTIONS.get((*key, Pst.tobytes()), static_sections)
+            at_sections.update(deflection=dsec, static_deflection=dsec_st, moment=msec, static_moment=msec_st)
+        lab = tuple(f"section x/L_b={s:g}" for s in sections)
+        for q, lab_v in at_sections.items():
             labels, vals = hist[q]
             hist[q] = (labels + lab, np.hstack([vals, lab_v]))
     hist["vehicle_displacement"] = (axle_lab, Z)
+    if wanted is not None:  # the quantities asked for, in the engine's order
+        hist = {q: v for q, v in hist.items() if q in wanted}
     if status != 0:  # nothing after the failure (the histories were not written there)
         hist = {q: (lab, v.copy()) for q, (lab, v) in hist.items()}
         for q in hist:
             hist[q][1][last:] = np.nan
 
     freqs = beam.frequencies_hz
-    if wanted is not None:  # the quantities asked for, in the engine's order
-        hist = {q: v for q, v in hist.items() if q in wanted}
     info = {
         "n_steps": int(N),
         "dt_s": float(dt),
@@ -864,7 +849,7 @@ def simulate_continuous(
             "suspension_deformation_m": ap["ds"].tolist(),
             "interacting_force_N": ap["P"].tolist(),
         }
-    where = _location_info(beam, output.sections_x_over_Lb)
+    where = _location_info(beam, sections)
     if traffic.n_vehicles == 1:
         where.update({lab: {"location_label": f"{lab} of the vehicle (moves with it)"} for lab in axle_lab})
     else:
