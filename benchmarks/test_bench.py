@@ -95,10 +95,23 @@ def _continuous_step_flops(info) -> float:
     )
 
 
-@pytest.mark.parametrize("rough", [False, True], ids=["level", "rough"])
-@pytest.mark.parametrize("bridge", list(cases.CONTINUOUS))
-def test_continuous_crossing(benchmark, rounds, bridge, rough):
+#: the continuous crossings: each bridge on a level and a rough road, and the three-span rough
+#: crossing asking for the accelerations alone (``[output] quantities = ["acceleration"]``:
+#: what a comfort study needs, without the statics of every instant; not in the quick suite)
+CONTINUOUS_CROSSINGS = [
+    pytest.param(bridge, rough, False, id=f"{bridge}-{'rough' if rough else 'level'}")
+    for rough in (False, True)
+    for bridge in cases.CONTINUOUS
+] + [pytest.param("three_span", True, True, id="three_span-rough-acceleration_only")]
+
+
+@pytest.mark.parametrize("bridge, rough, acceleration_only", CONTINUOUS_CROSSINGS)
+def test_continuous_crossing(benchmark, rounds, quick, bridge, rough, acceleration_only):
+    if acceleration_only and quick:
+        pytest.skip("quick: not run")
     d = cases.continuous_case(cases.CONTINUOUS[bridge], rough)
+    if acceleration_only:
+        d["output"] = {"quantities": ["acceleration"]}
 
     done, one = _timed_rounds(d, _continuous_step_flops)
     benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
@@ -111,22 +124,6 @@ def test_continuous_crossing(benchmark, rounds, bridge, rough):
         n_axles=na,
         trials_per_step=info["iterations_mean"],
         matrices_flops=(S + 1) * flops.continuous_matrices_flops(n, na),
-    )
-
-
-def test_continuous_crossing_acceleration_only(benchmark, rounds, quick):
-    """The three-span rough crossing of :func:`test_continuous_crossing` asking for the
-    accelerations alone (``[output] quantities = ["acceleration"]``): what a comfort study
-    needs, without the statics of every instant."""
-    if quick:
-        pytest.skip("quick: not run")
-    d = dict(cases.continuous_case(cases.CONTINUOUS["three_span"], True), output={"quantities": ["acceleration"]})
-
-    done, one = _timed_rounds(d, _continuous_step_flops)
-    benchmark.pedantic(one, rounds=rounds, iterations=1, warmup_rounds=1)
-    benchmark.extra_info.update(
-        _crossing_figures(done, _continuous_step_flops),
-        kernels_s=min(i["kernels_wall_time_s"] for _, inf in done for i in inf),
     )
 
 

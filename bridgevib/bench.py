@@ -128,14 +128,10 @@ def figures(raw: dict) -> dict:
         fig["step_kernel_repeats"] = int(os.environ[REPEAT_ENV])
     crossings = {}
     for name, x in b.items():
-        accel = name == "test_continuous_crossing_acceleration_only"
-        if name.startswith("test_continuous_crossing[") or name.startswith("test_plate_crossing[") or accel:
+        if name.startswith("test_continuous_crossing[") or name.startswith("test_plate_crossing["):
             e = x["extra_info"]
-            if accel:
-                key = "three_span_rough_acceleration_only"
-            else:
-                key = name.split("[", 1)[1].rstrip("]").replace("-", "_")
-                key = ("plate_" + key) if name.startswith("test_plate") else key
+            key = name.split("[", 1)[1].rstrip("]").replace("-", "_")
+            key = ("plate_" + key) if name.startswith("test_plate") else key
             # the bound at the best dependent rate of the probes around this crossing's rounds
             rate = e.get("best_rate_flops_per_s", cal.get("dependent_flops_per_s"))
             c = {

@@ -384,6 +384,7 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
 
 def _stream_parts(
     folder: Path,
+    files: list[Path],
     dest: Path,
     index: CaseIndex,
     meta: dict,
@@ -392,13 +393,12 @@ def _stream_parts(
     check=None,
     dtypes: dict[str, str] | None = None,
 ) -> np.ndarray:
-    """Concatenate the part files of ``folder`` into ``dest`` one part at a time (memory
-    flat in the number of cases), each case of ``index`` taken once (from the first
-    part that holds it), rows in case order.  ``columns(dtypes)`` gives the column order.
-    Every part is read whole and verified (a damaged one raises DamagedFileError).
-    ``dtypes``: the parts' column types, when the caller has tallied them (else read here).
-    Returns the cases found (a bitmap over case indices)."""
-    files = _in_case_order(_part_files(folder))
+    """Concatenate the part files ``files`` of ``folder`` (:func:`_in_case_order`) into
+    ``dest`` one part at a time (memory flat in the number of cases), each case of ``index``
+    taken once (from the first part that holds it), rows in case order.  ``columns(dtypes)``
+    gives the column order.  Every part is read whole and verified (a damaged one raises
+    DamagedFileError).  ``dtypes``: the parts' column types, when the caller has tallied them
+    (else read here).  Returns the cases found (a bitmap over case indices)."""
     dtypes = dict(dtypes) if dtypes is not None else _target_dtypes(files, _TEXT_COLUMNS)
     order = columns(dtypes)
     for c in order:
@@ -505,6 +505,7 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
     try:
         _stream_parts(
             out / "parts",
+            files,
             path,
             index_of,
             meta,
@@ -513,9 +514,11 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
             check=check,
             dtypes=tally.dtypes(_TEXT_COLUMNS),
         )
-        if histories and _part_files(out / "histories"):
+        hist_files = _in_case_order(_part_files(out / "histories")) if histories else []
+        if hist_files:
             _stream_parts(
                 out / "histories",
+                hist_files,
                 out / "histories.parquet",
                 index_of,
                 dict(meta, dataset="histories"),
