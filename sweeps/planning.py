@@ -266,12 +266,16 @@ class CaseSpec:
     @property
     def values(self) -> dict:
         """The value of every path the grid varies or sets, read back from this case."""
-        d = self.case_dict()
+        return self.values_in(self.case_dict())
+
+    def values_in(self, d: Mapping[str, Any]) -> dict:
+        """:attr:`values` read from ``d``, this case's dict (:meth:`case_dict`) when the caller
+        has it already (made once, not twice); the values are copies, not parts of ``d``."""
         out = {}
         for p in self._study.paths:
             ok, v = _get_path(d, p)
             if ok:
-                out[p] = v
+                out[p] = copy_tree(v)
         return out
 
     @property

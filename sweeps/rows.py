@@ -454,13 +454,14 @@ def spec_dict(c) -> dict:
     """What a worker needs of a case (a :class:`~sweeps.planning.CaseSpec`; made when its
     batch is dispatched).  A Monte Carlo case also carries its draw index (``sample``) and
     asks for the comfort metrics (``metrics``); a compact plan's cases say so (``rows``)."""
+    case = c.case_dict()
     d = {
         "index": c.index,
         "case_id": c.case_id,
         "study": c.study,
         "engine": c.engine,
-        "case": c.case_dict(),
-        "values": c.values,
+        "case": case,
+        "values": c.values_in(case) if hasattr(c, "values_in") else c.values,
     }
     sample = getattr(c, "sample", None)
     if sample is not None:

@@ -21,6 +21,7 @@ QUANTITIES = ("acceleration", "deflection", "static_deflection", "moment", "stat
 
 def _clear():
     for m in (
+        simulate._CROSSING_ARRAYS,
         simulate._AXLE_COEFFICIENTS,
         simulate._STATIC_RESPONSE,
         simulate._MODAL_STEP_MATRICES,
@@ -49,6 +50,7 @@ def test_shared_coefficients_and_statics_give_the_same_numbers_bit_for_bit():
     _clear()
     shared = [_arrays(_run(*c)) for c in cases]
     assert len(simulate._AXLE_COEFFICIENTS._values) == 2  # two speeds: two sets of positions
+    assert len(simulate._CROSSING_ARRAYS._values) == 2  # and two sets of crossing arrays
     assert len(simulate._MODAL_STEP_MATRICES._values) == 2  # and two time steps
     for c, got in zip(cases, shared, strict=True):
         _clear()
@@ -69,6 +71,30 @@ def test_a_results_static_arrays_are_its_own():
     r2 = _run(60, 4, 0.5)  # shares the first's static response
     for q in qs:
         assert np.array_equal(r2.histories[q][1], before[q]), q
+
+
+def test_cases_that_differ_in_the_road_share_the_crossing_arrays_but_not_the_time_axis(monkeypatch):
+    # the time axis, the axle positions and the vehicle's and bridge's arrays depend on the
+    # speed, not on the road: the second case takes the first's (no axle-coefficient kernel),
+    # and each Result's time axis is its own
+    _clear()
+    calls = []
+    kernel = simulate._md.crossing_axle_coefficients
+    monkeypatch.setattr(simulate._md, "crossing_axle_coefficients", lambda *a: calls.append(1) or kernel(*a))
+    r1 = _run(60, 4, 0.5)
+    (entry,) = simulate._CROSSING_ARRAYS._values.values()
+    simulate._AXLE_COEFFICIENTS.clear()  # the crossing's own entry is what keeps the second case from the kernel
+    r2 = _run(60, 7, 0.25)
+    assert len(simulate._CROSSING_ARRAYS._values) == 1 and len(calls) == 1
+    assert np.array_equal(r1.time_s, r2.time_s) and r1.time_s is not r2.time_s
+    assert r1.time_s is not entry[1].time_s and r2.time_s is not entry[1].time_s
+    t_before = entry[1].time_s.copy()
+    r1.time_s[:] = -1.0  # the user edits the first result's time axis
+    assert np.array_equal(entry[1].time_s, t_before)
+    assert np.array_equal(_run(60, 4, 0.5).time_s, t_before)
+    # another speed, damping or vehicle is another entry (the memo is not keyed too coarsely)
+    _run(45, 4, 0.5)
+    assert len(simulate._CROSSING_ARRAYS._values) == 2 and len(calls) == 2
 
 
 class _Plan:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import time as _time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -63,6 +64,14 @@ MEMO_MAX_BYTES = 256 * 2**20
 # (value: beam, AxleCoefficients, wall): the beam's own arrays are not the memo's
 _AXLE_COEFFICIENTS = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(tuple(v[1])))
 _LOCATION_INFO = Memo(max_kept=64)
+# a crossing's time axis, axle positions, vehicle and bridge arrays and load coefficients
+# (:func:`_crossing_arrays`): once per beam, vehicles, N, dt, basis and model (value: beam,
+# kept for its id, then the arrays; their bytes are mostly the axle coefficients')
+_CROSSING_ARRAYS = Memo(
+    max_kept=8,
+    max_bytes=MEMO_MAX_BYTES,
+    size_of=lambda v: arrays_nbytes(v[1].time_s, v[1].front_x_m, v[1].axle_x_m, tuple(v[1].coefficients)),
+)
 # the static response (Yst, BM_st, Rs_st) depends on the axle coefficients and the static
 # axle loads alone: once per axle-coefficient entry and P_st (value: Qall, kept for its id, then
 # the memo's own arrays)
@@ -512,11 +521,78 @@ def prepare_crossing(
     surface = (surface or LevelSurface()).bind(beam.span_lengths_m)
     approach_m = check_approach(surface, traffic)
     rigid = traffic.rigid
-    n_ax = traffic.n_axles
+    N, dt = steps.n_steps, steps.dt_s
+    modal = basis == "modal"
+    key = (id(beam), traffic, int(N), float(dt), modal, bool(model.axles_feel_nodal_deflections))
+    computed = []
 
+    def compute():
+        computed.append(True)
+        return beam, _crossing_arrays(beam, traffic, N, dt, modal, model.axles_feel_nodal_deflections)
+
+    ca = _CROSSING_ARRAYS.get(key, compute)[1]
+    kernels_wall = ca.kernels_s if computed else 0.0
+    z0, zd0, ds0, P0 = ca.z0, ca.zd0, ca.ds0, ca.P0
+    approach = None
+    if approach_m > 0 and not rigid:
+        e = traffic.entries[0]
+        approach = approach_crossing(e.vehicle, surface, e.initial, dt, solver)
+        z0, zd0, ds0, P0 = approach["z"], approach["zd"], approach["ds"], approach["P"]
+    out = ca.coefficients
+    dprof = _profile_under_axles(surface, ca.axle_x_m, ca.positions)
+    coupling = _cs.Coupling(out.QfB, out.HyB, out.Hpp, dprof)
+    return Crossing(
+        steps=steps,
+        time_s=ca.time_s.copy(),  # the Result's own
+        x_front_m=ca.front_x_m[:, 0],
+        axle_x_m=ca.axle_x_m,
+        basis=basis,
+        stepping=_cs.Stepping(float(dt), float(solver.tolerance), int(solver.max_iterations)),
+        bridge=ca.bridge,
+        coupling=coupling,
+        axles=ca.axles,
+        start=_cs.Start(ca.q0, ca.q0, z0, zd0, ds0, P0),
+        statics=ca.statics,
+        modes=ca.modes,
+        kernels_s=kernels_wall,
+        traffic=traffic,
+        front_x_m=ca.front_x_m,
+        approach=approach,
+    )
+
+
+class _CrossingArrays(NamedTuple):
+    """What a crossing's arrays depend on the beam, the vehicles (speeds, entries, springs,
+    initial conditions), N, dt, the basis and the model alone: not on the road or the solver's
+    tolerance (:func:`_crossing_arrays`)."""
+
+    time_s: np.ndarray
+    front_x_m: np.ndarray
+    axle_x_m: np.ndarray
+    positions: bytes
+    axles: _cs.Axles
+    z0: np.ndarray
+    zd0: np.ndarray
+    ds0: np.ndarray
+    P0: np.ndarray
+    q0: np.ndarray
+    coefficients: _md.AxleCoefficients
+    kernels_s: float
+    bridge: _cs.ModalBridge | _cs.NodalBridge
+    modes: np.ndarray | None
+    statics: _cs.StaticCoefficients
+
+
+def _crossing_arrays(beam, traffic: Traffic, N: int, dt: float, modal: bool, nodal_feel: bool) -> _CrossingArrays:
+    """The time axis, the axle positions, the vehicles' arrays at their axles and start state
+    (before any approach), the load coefficients and the bridge's arrays of a crossing: once
+    per beam, vehicles, N, dt, basis and model (:data:`_CROSSING_ARRAYS`), so that the cases of
+    a sweep that differ in the road alone share them.  The arrays are shared: the kernels only
+    read them, and the Result gets its own time axis."""
     # ------------------------------------------------------------- time axis
     # from the first entry; each vehicle's axles from its speed, direction and entry time
-    N, dt = steps.n_steps, steps.dt_s
+    rigid = traffic.rigid
+    n_ax = traffic.n_axles
     elapsed = np.arange(N + 1) * dt
     t = traffic.first_entry_s + elapsed
     fronts = traffic.front_positions_m(elapsed, beam.length_m)
@@ -542,21 +618,12 @@ def prepare_crossing(
         for sl, p in zip(traffic.axle_slices, parts, strict=True):
             Bv[sl, sl] = p[4]
         z0, zd0, ds0, P0 = (np.concatenate([p[5][j] for p in parts]) for j in range(4))
-    approach = None
-    if approach_m > 0 and not rigid:
-        e = traffic.entries[0]
-        approach = approach_crossing(e.vehicle, surface, e.initial, dt, solver)
-        z0, zd0, ds0, P0 = approach["z"], approach["zd"], approach["ds"], approach["P"]
 
     # ---------------------------------------------------- load coefficients
     co = beam.coefficients
     n = co.free.size
-    modal = basis == "modal"
     positions = axle_x.tobytes()  # the key of what the positions alone decide (hashed once)
-    out, kernels_wall = _axle_coefficients(beam, axle_x, modal, model.axles_feel_nodal_deflections, positions)
-    Hpp = out.Hpp
-    dprof = _profile_under_axles(surface, axle_x, positions)
-    coupling = _cs.Coupling(out.QfB, out.HyB, Hpp, dprof)
+    out, kernels_wall = _axle_coefficients(beam, axle_x, modal, nodal_feel, positions)
     if modal:
         # mass-normalised modes: Phi^T M Phi = I, Phi^T K Phi = diag(lam); the dashpots are
         # mass-proportional (c_r = 2 zeta omega_1 m_r), so Phi^T C Phi = 2 zeta omega_1 I
@@ -569,23 +636,22 @@ def prepare_crossing(
         Phi = None
         bridge = _cs.NodalBridge(m=co.masses_kg, c=beam.dashpots_N_s_m, K=co.K)
     statics = _cs.StaticCoefficients(out.Q, out.G, co.free, co.supports, co.J, co.R, beam.stiffness_inverse)
-    return Crossing(
-        steps=steps,
+    return _CrossingArrays(
         time_s=t,
-        x_front_m=fronts[:, 0],
-        axle_x_m=axle_x,
-        basis=basis,
-        stepping=_cs.Stepping(float(dt), float(solver.tolerance), int(solver.max_iterations)),
-        bridge=bridge,
-        coupling=coupling,
-        axles=_cs.Axles(Bv, Pst, kt, ks, Fp, bool(rigid)),
-        start=_cs.Start(np.zeros(n), np.zeros(n), z0, zd0, ds0, P0),
-        statics=statics,
-        modes=Phi,
-        kernels_s=kernels_wall,
-        traffic=traffic,
         front_x_m=fronts,
-        approach=approach,
+        axle_x_m=axle_x,
+        positions=positions,
+        axles=_cs.Axles(Bv, Pst, kt, ks, Fp, bool(rigid)),
+        z0=z0,
+        zd0=zd0,
+        ds0=ds0,
+        P0=P0,
+        q0=np.zeros(n),
+        coefficients=out,
+        kernels_s=kernels_wall,
+        bridge=bridge,
+        modes=Phi,
+        statics=statics,
     )
 
 
