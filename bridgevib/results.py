@@ -392,9 +392,9 @@ class Result:
             grid[cell + (2 + k) * nl] = np.where(found, fronts[at, k], np.nan)
         grid = grid.reshape(len(lay.names), nl)
         incr = []
-        for _, row_q, row_s in lay.increments:
-            s = np.abs(grid[row_s])
-            with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for _, row_q, row_s in lay.increments:
+                s = np.abs(grid[row_s])
                 incr.append(np.where(s > 0, np.abs(grid[row_q]) / s - 1.0, np.nan))
         if timings is not None:
             timings["kernel_s"] = timings.get("kernel_s", 0.0) + tk

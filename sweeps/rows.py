@@ -190,7 +190,7 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict, pd
     columns, one entry per output location (each column a list, a float64 array, or a
     :class:`_Repeat` of one value), and its histories."""
     t0 = time.perf_counter()
-    head = _head(spec)
+    head = None  # made once the case is built (its parameters); the plan's values on a failure before
     hist = None
     try:
         case = builder(copy_tree(spec["case"]))  # the one build of this case
@@ -242,6 +242,8 @@ def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict, pd
     except Exception as e:  # noqa: BLE001 - a case that fails must not stop the sweep
         wall = time.perf_counter() - t0
         etype = "ConvergenceError" if isinstance(e, _NotConverged) else type(e).__name__
+        if head is None:
+            head = _head(spec)
         block = {k: [v] for k, v in _failed_row(head, etype, str(e) or repr(e), wall, spec.get("rows")).items()}
         hist = None
     return block, hist

@@ -314,3 +314,10 @@ def test_a_failed_crossing_has_no_values_after_the_failure():
         assert np.isnan(v[last:]).all(), q
         assert np.isfinite(v[:last]).all(), q
     assert frame.loc[frame["step"] >= last, "vehicle_displacement_m"].isna().all()
+
+
+def test_every_history_is_in_c_order():
+    # the peak kernel reads each history as it is (a Fortran-order one would be copied first)
+    r = _run(60, 4, 0.5)
+    for q, (_, v) in r.histories.items():
+        assert v.flags["C_CONTIGUOUS"] and v.dtype == np.float64, q

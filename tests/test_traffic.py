@@ -477,3 +477,20 @@ def test_bad_traffic_is_refused_naming_the_vehicle(monkeypatch):
         as_traffic("HS20-44")
     with pytest.raises(InputError, match="at least one"):
         Traffic(())
+
+
+def test_the_traffic_of_one_vehicle_is_made_once_per_vehicle_and_initial_conditions():
+    # a case's checks and its crossing share one Traffic; another vehicle or other initial
+    # conditions (equal or not) get their own, equal to a fresh one
+    truck = vehicle_preset("HS20-44")
+    ini = InitialConditions(C=(0.1, 0.0, 0.0))
+    a = as_traffic(truck, ini)
+    assert as_traffic(truck, ini) is a
+    assert a == Traffic((VehicleEntry(truck, initial=ini),))
+    b = as_traffic(truck)
+    assert b is not a and b.entries[0].initial == InitialConditions()
+    other = replace(truck, speed_m_s=truck.speed_m_s / 2)
+    c = as_traffic(other, ini)
+    assert c is not a and c.entries[0].vehicle.speed_m_s == truck.speed_m_s / 2
+    forces = MovingForces((1e5, 1e5), (0.0, 4.0), 20.0)
+    assert as_traffic(forces) is as_traffic(forces) and as_traffic(forces).entries[0].vehicle is forces

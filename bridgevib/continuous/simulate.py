@@ -838,7 +838,9 @@ def simulate_continuous(
         hist["deflection"] = (node_lab, Y)
     if with_statics:
         hist["static_deflection"] = (node_lab, y_st)
-        hist["moment"] = (node_lab + sup_lab, BM[:, co.free_then_supports])
+        # np.take: C order, as every other history (BM[:, idx] is Fortran order), so that the peak
+        # kernel reads it without a copy; the same values
+        hist["moment"] = (node_lab + sup_lab, np.take(BM, co.free_then_supports, axis=1))
         hist["static_moment"] = (node_lab + sup_lab, BM_st_at.copy())
         hist["reaction"] = (sup_lab, Rs)
         hist["static_reaction"] = (sup_lab, Rs_st)

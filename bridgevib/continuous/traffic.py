@@ -396,10 +396,19 @@ def as_traffic(vehicle, initial: InitialConditions = SMOOTH) -> Traffic:
             )
         return vehicle
     if isinstance(vehicle, MovingForces):
-        return Traffic((VehicleEntry(vehicle),))
+        return _ONE_VEHICLE.get((id(vehicle), None), lambda: (vehicle, None, Traffic((VehicleEntry(vehicle),))))[2]
     if isinstance(vehicle, Vehicle):
-        return Traffic((VehicleEntry(vehicle, initial=initial),))
+        return _ONE_VEHICLE.get(
+            (id(vehicle), id(initial)), lambda: (vehicle, initial, Traffic((VehicleEntry(vehicle, initial=initial),)))
+        )[2]
     raise InputError("vehicle", type(vehicle).__name__, "a Vehicle, MovingForces or Traffic")
+
+
+# the Traffic of one vehicle (and its initial conditions), once per vehicle and initial objects:
+# a case's checks and its crossing ask for it, and a sweep's cases share their vehicle objects
+# (value: the vehicle and initial conditions, kept so that their ids stay theirs, then the
+# Traffic, which is frozen)
+_ONE_VEHICLE = Memo(max_kept=256)
 
 
 def platoon(
