@@ -562,8 +562,8 @@ def prepare_crossing(
 
 
 class _CrossingArrays(NamedTuple):
-    """What a crossing's arrays depend on the beam, the vehicles (speeds, entries, springs,
-    initial conditions), N, dt, the basis and the model alone: not on the road or the solver's
+    """The arrays of a crossing that depend on the beam, the vehicles (speeds, entries, springs,
+    initial conditions), N, dt, the basis and the model alone, not on the road or the solver's
     tolerance (:func:`_crossing_arrays`)."""
 
     time_s: np.ndarray
