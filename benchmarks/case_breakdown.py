@@ -8,10 +8,12 @@ a batch (``sweeps.rows``), and times each phase of every case: the build (parse 
 the case dict), ``parameters()``, the engine call (split into its step loop, its other
 compiled kernels and the Python around them), the peak table, the rest of the worker's row
 (comfort band, US-unit columns, the row's lists: the case run again as the worker runs it,
-minus the phases above) and the Arrow table of each batch of 128.  The phases come from the
-fastest of ``rounds`` passes over all cases (load only ever lengthens a timing), per case, in
-ms and as a multiple of the step loop's flop bound (the rate probe of ``flops.py``, the highest
-rate measured around the passes).  ``worker_case`` is the whole of a case in a worker, but the
+minus the phases above) and the Arrow table of each batch of 128; and, timed apart,
+``prepare_crossing`` of the case again (the part of the Python in the call that makes the step
+kernels' arrays, with the memos as the case left them).  The phases come from the fastest of
+``rounds`` passes over all cases (load only ever lengthens a timing), per case, in ms and as a
+multiple of the step loop's flop bound (the rate probe of ``flops.py``, the highest rate
+measured around the passes).  ``worker_case`` is the whole of a case in a worker, but the
 part file's write.
 
 Issue 13 asks for a sweep's wall time per case on two workers of at most 2 x the bound; this
@@ -34,6 +36,15 @@ import cases  # noqa: E402
 import flops  # noqa: E402
 
 
+def _prepare(case) -> None:
+    """``prepare_crossing`` of a built continuous case, with the arguments its ``run`` passes."""
+    from bridgevib.continuous import prepare_crossing
+    from bridgevib.continuous.initial import SMOOTH
+
+    load, initial = (case.traffic, SMOOTH) if case.traffic is not None else (case.vehicle, case.initial)
+    prepare_crossing(case.beam, load, case.surface, initial, case.solver, case.model, case.steps)
+
+
 def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
     import sweeps
     from bridgevib.case import build_case
@@ -53,7 +64,18 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
     info = None
     for _ in range(rounds):
         acc = dict.fromkeys(
-            ("build", "parameters", "call", "step_loop", "other_kernels", "peak_table", "case_row", "batch_table"), 0.0
+            (
+                "build",
+                "parameters",
+                "call",
+                "step_loop",
+                "other_kernels",
+                "peak_table",
+                "case_row",
+                "batch_table",
+                "prepare_crossing",
+            ),
+            0.0,
         )
         blocks = []
         for s in specs:
@@ -75,6 +97,9 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
             acc["other_kernels"] += r.info["kernels_wall_time_s"] - r.info["kernel_wall_time_s"]
             acc["peak_table"] += t4 - t3
             acc["case_row"] += t5 - t4
+            t6 = time.perf_counter()
+            _prepare(c)  # the case's crossing arrays again, as its call made them (a part of python_in_call)
+            acc["prepare_crossing"] += time.perf_counter() - t6
             info = r.info
         for b in range(0, len(blocks), 128):  # the worker's Arrow table of each batch of 128
             t = time.perf_counter()
@@ -96,6 +121,7 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
         "step_loop",
         "other_kernels",
         "python_in_call",
+        "prepare_crossing",
         "peak_table",
         "rest_of_row",
         "batch_table",
