@@ -71,8 +71,29 @@ _SCHEDULER = re.compile(r"^((tcp|tls|ucx|inproc|ws|wss)://\S+|[A-Za-z0-9_.\-\[\]
 
 def _auto_batch(n: int, jobs: int) -> int:
     """About n / (8 jobs) cases per task, between 1 and 128: enough tasks to balance the
-    workers, few enough part files (each costs a write, an fsync and two reads)."""
-    return max(1, min(128, math.ceil(n / max(1, jobs * 8))))
+    workers, few enough part files (each costs a write, an fsync and two reads).  Within
+    [half of that, that], the size whose tasks, dealt to the workers in turn, load them most
+    evenly (:func:`_dealt_gap`; the largest such size): 2400 cases on 2 jobs are 20 tasks of
+    120, not 18 of 128 and one of 96, one worker running the last task alone."""
+    jobs = max(1, jobs)
+    first = max(1, min(128, math.ceil(n / (jobs * 8))))
+    if n <= 0:
+        return first
+    best, gap = first, _dealt_gap(n, first, jobs)
+    for b in range(first - 1, max(1, first // 2) - 1, -1):
+        g = _dealt_gap(n, b, jobs)
+        if g < gap:
+            best, gap = b, g
+    return best
+
+
+def _dealt_gap(n: int, size: int, jobs: int) -> int:
+    """How many more cases one worker gets than another when ``n`` cases, in tasks of ``size``
+    (the last one smaller), are dealt to ``jobs`` workers in turn."""
+    t = math.ceil(n / size)
+    loads = [((t - w + jobs - 1) // jobs) * size for w in range(jobs)]
+    loads[(t - 1) % jobs] -= t * size - n
+    return max(loads) - min(loads)
 
 
 def _is_int(v) -> bool:

@@ -424,3 +424,24 @@ def test_without_jobs_a_short_sweep_stays_in_process_and_a_long_one_goes_paralle
     pd.testing.assert_frame_equal(
         a.drop(columns=["wall_time_s", "kernel_time_s"]), c.drop(columns=["wall_time_s", "kernel_time_s"])
     )
+
+
+def test_the_automatic_batch_size_loads_the_workers_evenly():
+    from sweeps.execution import _auto_batch
+
+    def dealt(n, b, jobs):  # the cases each worker gets when the tasks are dealt in turn
+        loads = [0] * jobs
+        for k, start in enumerate(range(0, n, b)):
+            loads[k % jobs] += min(b, n - start)
+        return max(loads) - min(loads)
+
+    # the benchmark's 2400 cases on 2 workers: 20 tasks of 120 (18 of 128 and one of 96 before)
+    assert _auto_batch(2400, 2) == 120 and dealt(2400, 120, 2) == 0 and dealt(2400, 128, 2) == 96
+    assert _auto_batch(356, 2) == 22 and dealt(356, 22, 2) == 4 and dealt(356, 23, 2) == 12  # the roughness grid
+    assert _auto_batch(96, 1) == 12 and _auto_batch(0, 2) == 1 and _auto_batch(1, 2) == 1
+    for jobs in (1, 2, 3, 4):
+        for n in range(1, 6000, 11):
+            first = max(1, min(128, math.ceil(n / (jobs * 8))))  # about n / (8 jobs), at most 128
+            b = _auto_batch(n, jobs)
+            assert max(1, first // 2) <= b <= first, (n, jobs, b)
+            assert dealt(n, b, jobs) <= dealt(n, first, jobs), (n, jobs, b)
