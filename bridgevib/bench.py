@@ -108,6 +108,11 @@ def _by_name(raw: dict) -> dict:
     return {b["name"]: b for b in raw["benchmarks"]}
 
 
+def _call_over_step(crossing: dict) -> float:
+    """A crossing benchmark's whole call over its step loop (``call_s / step_kernel_s``)."""
+    return crossing["call_s"] / crossing["step_kernel_s"]
+
+
 def figures(raw: dict) -> dict:
     """The report's figures from pytest-benchmark's JSON (keys in docs/performance.md)."""
     b = _by_name(raw)
@@ -160,7 +165,7 @@ def figures(raw: dict) -> dict:
         fig["continuous_step_kernel_over_bound"] = cont["step_kernel_over_bound"]
     acc = crossings.get("three_span_rough_acceleration_only")
     if acc:  # the whole call of a comfort study (accelerations alone) over its step loop
-        fig["call_over_step_kernel_acceleration_only"] = acc["call_s"] / acc["step_kernel_s"]
+        fig["call_over_step_kernel_acceleration_only"] = _call_over_step(acc)
     if plate:
         fig["plate_step_kernel_over_bound"] = plate["step_kernel_over_bound"]
     nbx = {n.split("[")[1].rstrip("]"): x for n, x in b.items() if n.startswith("test_numpy_baseline[")}
@@ -271,7 +276,7 @@ def goals(fig: dict) -> dict:
             fig["sweep"]["two_workers_s"] / fig["sweep"]["n_cases"] / (c["step_bound_s"])
         )
     if c:
-        vals["call_over_step_kernel"] = c["call_s"] / c["step_kernel_s"]
+        vals["call_over_step_kernel"] = _call_over_step(c)
     if "startup" in fig:
         vals["cold_start_s"] = fig["startup"]["cold_s"]
     if "1000000" in fig.get("sweep_memory", {}):
@@ -358,7 +363,7 @@ def table(fig: dict) -> str:
     if "call_over_step_kernel_acceleration_only" in fig and "three_span_rough" in fig["crossings"]:
         c = fig["crossings"]["three_span_rough"]
         L.append(
-            f"whole call over step loop, three-span rough: {c['call_s'] / c['step_kernel_s']:.2f} (every "
+            f"whole call over step loop, three-span rough: {_call_over_step(c):.2f} (every "
             f"quantity), {fig['call_over_step_kernel_acceleration_only']:.2f} (accelerations alone)"
         )
     if "numpy_baseline_over_step_kernel" in fig:

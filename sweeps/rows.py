@@ -376,16 +376,18 @@ def _as_list(v, n: int) -> list:
     return v if isinstance(v, list) else v.tolist()
 
 
+def _joined(parts: list, sizes: list[int]) -> list:
+    """One column of the batch as a list: its cases' parts (:func:`_as_list`), one after another."""
+    col: list = []
+    for p, n in zip(parts, sizes, strict=True):
+        col += _as_list(p, n)
+    return col
+
+
 def _batch_columns(blocks: list[dict]) -> dict[str, list]:
     """The batch's columns as lists, a case's rows after another's."""
     order, sizes = _column_order(blocks)
-    data = {}
-    for k in order:
-        col: list = []
-        for b, n in zip(blocks, sizes, strict=True):
-            col += _as_list(b.get(k), n)
-        data[k] = col
-    return data
+    return {k: _joined([b.get(k) for b in blocks], sizes) for k in order}
 
 
 def _arrow_column(parts: list, sizes: list[int], repeat: pa.Array):
@@ -405,10 +407,7 @@ def _arrow_column(parts: list, sizes: list[int], repeat: pa.Array):
         values = np.concatenate([np.zeros(n) if p is None else p for p, n in zip(parts, sizes, strict=True)])
         missing = np.concatenate([np.full(n, p is None) for p, n in zip(parts, sizes, strict=True)])
         return pa.array(values, mask=missing)
-    col: list = []
-    for p, n in zip(parts, sizes, strict=True):
-        col += _as_list(p, n)
-    return col
+    return _joined(parts, sizes)
 
 
 def _batch_table(blocks: list[dict]) -> pa.Table:
@@ -463,7 +462,7 @@ def spec_dict(c) -> dict:
         "study": c.study,
         "engine": c.engine,
         "case": case,
-        "values": c.values_in(case) if hasattr(c, "values_in") else c.values,
+        "values": c.values_in(case),
     }
     sample = getattr(c, "sample", None)
     if sample is not None:
