@@ -5,7 +5,8 @@
 Runs the cases of the benchmark's roughness grid (``cases.sweep_grid``: the three-span
 crossing, N = 2000, speeds x wave counts x amplitudes) in this process, the way a worker runs
 a batch (``sweeps.rows``), and times each phase of every case: the build (parse and validate
-the case dict), ``parameters()``, the engine call (split into its step loop, its other
+the case dict, or only its road when the case before differs in nothing else, as a worker
+builds it), ``parameters()``, the engine call (split into its step loop, its other
 compiled kernels and the Python around them), the peak table, the rest of the worker's row
 (comfort band, US-unit columns, the row's lists: the case run again as the worker runs it,
 minus the phases above) and the Arrow table of each batch of 128; and, timed apart,
@@ -78,9 +79,11 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
             0.0,
         )
         blocks = []
+        made, worker = [], []  # the last case built, for the builds from it (a worker's, each kept apart)
         for s in specs:
             t0 = time.perf_counter()
-            c = build_case(copy_tree(s["case"]))
+            # the build as a worker makes it: from the case before where only the road differs
+            c = rows._build(s, build, made) if hasattr(rows, "_build") else build_case(copy_tree(s["case"]))
             t1 = time.perf_counter()
             c.parameters()
             t2 = time.perf_counter()
@@ -88,7 +91,8 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
             t3 = time.perf_counter()
             r.peak_columns("si", {})
             t4 = time.perf_counter()
-            blocks.append(rows._case_rows(s, build, False)[0])  # the same case, as a worker runs it
+            # the same case, as a worker runs it
+            blocks.append((rows._case_rows(s, build, False, worker) if made else rows._case_rows(s, build, False))[0])
             t5 = time.perf_counter()
             acc["build"] += t1 - t0
             acc["parameters"] += t2 - t1

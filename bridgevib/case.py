@@ -22,6 +22,7 @@ __all__ = [
     "load_case",
     "build_case",
     "validate_case",
+    "rebuild_case",
     "run_case",
     "ENGINES",
     "engine_tables",
@@ -122,10 +123,39 @@ def validate_case(d: dict, source: str | None = None) -> None:
     build_case(d, source)
 
 
+def rebuild_case(previous, previous_d: dict, d: dict, source: str | None = None):
+    """The case :func:`build_case` makes of ``d``, made from ``previous`` (the case built of
+    ``previous_d``) when the two dicts differ in their road alone (the [surface] table): only
+    that table is checked and built (``previous.with_surface``), with the errors
+    :func:`build_case` gives.  None when they differ in anything else (keys and values compared
+    with their types and order, ``60`` is not ``60.0``), or ``previous`` cannot change its road:
+    then build ``d`` with :func:`build_case`.  A sweep over roads builds its cases this way."""
+    if not (isinstance(d, dict) and isinstance(previous_d, dict)) or "surface" not in d:
+        return None
+    if list(d) != list(previous_d) or any(k != "surface" and not _same(v, previous_d[k]) for k, v in d.items()):
+        return None
+    with_surface = getattr(previous, "with_surface", None)
+    return None if with_surface is None else with_surface(d["surface"], Where(source))
+
+
+def _same(a, b) -> bool:
+    """The same content, typed alike: equal values of the same types, tables with the same keys
+    in the same order (what a case dict's parse and its "as typed" columns see)."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, dict):
+        return list(a) == list(b) and all(_same(v, b[k]) for k, v in a.items())
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
+
+
 # The protocol of a case builder that the sweep planner reads (sweeps.planning): how to check
-# a case without keeping it, and the tables whose validity depends on no other table.
+# a case without keeping it, and the tables whose validity depends on no other table; and the
+# one a sweep's worker reads (sweeps.rows): how to build a case from the one before it.
 build_case.validate = validate_case
 build_case.independent_tables = ("surface", "output")
+build_case.rebuild = rebuild_case
 
 
 def run_case(d: dict, raise_on_failure: bool = True) -> Result:

@@ -185,15 +185,33 @@ class _Repeat:
         return [self.value] * self.n
 
 
-def _case_rows(spec: dict, builder: Callable, histories: bool) -> tuple[dict, pd.DataFrame | None]:
+def _build(spec: dict, builder: Callable, previous: list):
+    """The case of ``spec``: made from the batch's case before it where the builder can
+    (``builder.rebuild``, a case that differs from it in its road alone), else built; the one
+    build of this case.  ``previous`` holds the last case built and its dict (it is updated)."""
+    rebuild = getattr(builder, "rebuild", None)
+    case = None
+    if rebuild is not None and previous:
+        case = rebuild(previous[1], previous[0], spec["case"])
+    if case is None:
+        case = builder(copy_tree(spec["case"]))
+    if rebuild is not None:
+        previous[:] = [spec["case"], case]
+    return case
+
+
+def _case_rows(
+    spec: dict, builder: Callable, histories: bool, previous: list | None = None
+) -> tuple[dict, pd.DataFrame | None]:
     """Run one case; a failure of any kind is recorded, never raised.  Returns its rows as
     columns, one entry per output location (each column a list, a float64 array, or a
-    :class:`_Repeat` of one value), and its histories."""
+    :class:`_Repeat` of one value), and its histories.  ``previous``: the batch's last case
+    built and its dict (:func:`_build`)."""
     t0 = time.perf_counter()
     head = None  # made once the case is built (its parameters); the plan's values on a failure before
     hist = None
     try:
-        case = builder(copy_tree(spec["case"]))  # the one build of this case
+        case = _build(spec, builder, [] if previous is None else previous)
         head = _head(spec, case.parameters())
         res = case.run(raise_on_failure=True)
         if not getattr(res, "success", True):
@@ -441,8 +459,9 @@ def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool
     peaks as an Arrow table."""
     build = resolve_builder(builder)
     blocks, hists = [], []
+    previous: list = []  # the last case built, from which the next is made where it differs in its road alone
     for s in specs:
-        b, h = _case_rows(s, build, histories)
+        b, h = _case_rows(s, build, histories, previous)
         blocks.append(b)
         if h is not None:
             hists.append(h)

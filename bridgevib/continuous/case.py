@@ -9,7 +9,7 @@ case dict into a :class:`ContinuousCase`, validated once, with its time steps de
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -420,6 +420,9 @@ class ContinuousCase:
     given: tuple = ()
     engine: str = "continuous"
     traffic: Traffic | None = None
+    #: the parts of :meth:`parameters` that the road does not change, made at its first call
+    #: (not an input: :func:`dataclasses.replace` starts it empty; :meth:`with_surface` shares it)
+    _fixed: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def run(self, raise_on_failure: bool = True) -> Result:
         if self.traffic is not None:
@@ -438,12 +441,51 @@ class ContinuousCase:
             raise_on_failure=raise_on_failure,
         )
 
+    def with_surface(self, raw: Any, where: Where | None = None) -> ContinuousCase | None:
+        """This case on another road: ``raw``, a [surface] table, checked and built as
+        :func:`build` checks and builds it (the same errors), the rest of the case this one's.
+        The case :func:`build` makes of this case's dict with ``raw`` as its [surface], without
+        checking its other tables again (a sweep over roads builds a case per road this way).
+        None when ``raw`` is not a table, or this case or ``raw`` has no [surface] key (build
+        the case then)."""
+        where = where or Where()
+        at = [i for i, (name, _) in enumerate(self.given) if name == "surface"]
+        if not isinstance(raw, dict) or not raw or not at:
+            return None
+        surface, sv = _surface(raw, self.traffic if self.traffic is not None else self.vehicle, self.initial, where)
+        if not len(sv):
+            return None
+        given = self.given[: at[0]] + (("surface", dict(sv)),) + self.given[at[0] + 1 :]
+        case = replace(self, surface=surface, given=given)
+        case._fixed.update(self._fixed)  # what parameters() keeps does not depend on the road
+        return case
+
     def parameters(self) -> dict:
         """Flat canonical inputs, every key with its unit: the model's values in SI, and every
         key of the case file exactly as typed (``<table>_<key>``: ``vehicle_speed_mph = 60``).
 
         With ``[[vehicles]]``: ``n_vehicles``, and each vehicle's under ``vehicle_<k>_`` (k from 1,
         as in the labels: ``vehicle_2_speed_mph``, ``vehicle_2_entry_time_s``, ``vehicle_2_initial_C``)."""
+        fixed = self._fixed
+        if not fixed:
+            fixed.update(self._fixed_parameters())
+        p = dict(fixed["before_surface"])
+        sd = self.surface.to_dict()
+        p["surface_type"] = sd.pop("type")
+        for k, val in sd.items():
+            p[f"surface_{k}"] = val if not isinstance(val, list) else ",".join(f"{x:.6g}" for x in val)
+        if p["surface_type"] == "half_sine":
+            p["surface_amplitude_in"] = round(sd["amplitude_m"] / IN, 12)
+        p.update(fixed["after_surface"])
+        # the keys as typed, the tables in their order (the road's between the others)
+        p.update(fixed["typed_before_surface"])
+        p.update(typed_parameters(tuple(g for g in self.given if g[0] == "surface")))
+        p.update(fixed["typed_after_surface"])
+        return p
+
+    def _fixed_parameters(self) -> dict:
+        """The parts of :meth:`parameters` that do not depend on the road: the keys before the
+        surface's, those after, and the keys as typed of the tables before and after [surface]."""
         b = self.beam
         bridge_weight = b.mass_per_length_kg_m * G * b.length_m
         p: dict[str, Any] = {
@@ -473,25 +515,26 @@ class ContinuousCase:
                 p[pre + "weight_ratio"] = e.vehicle.weight_N / bridge_weight
                 p.update(_initial_parameters(pre + "initial_", e.initial, e.vehicle))
                 p[pre + "speed_parameter_alpha"] = _alpha(e.vehicle, b)
-        sd = self.surface.to_dict()
-        p["surface_type"] = sd.pop("type")
-        for k, val in sd.items():
-            p[f"surface_{k}"] = val if not isinstance(val, list) else ",".join(f"{x:.6g}" for x in val)
-        if p["surface_type"] == "half_sine":
-            p["surface_amplitude_in"] = round(sd["amplitude_m"] / IN, 12)
+        q: dict[str, Any] = {}
         if self.traffic is None:
-            p.update(_initial_parameters("initial_", self.initial, self.vehicle))
-        p["solver_n_steps"] = self.solver.n_steps
-        p["solver_tolerance"] = self.solver.tolerance
-        p["solver_max_iterations"] = self.solver.max_iterations
-        p["solver_auto_steps"] = self.solver.auto_steps
-        p["solver_step_solution"] = self.solver.step_solution
-        p["model_axles_feel_nodal_deflections"] = self.model.axles_feel_nodal_deflections
+            q.update(_initial_parameters("initial_", self.initial, self.vehicle))
+        q["solver_n_steps"] = self.solver.n_steps
+        q["solver_tolerance"] = self.solver.tolerance
+        q["solver_max_iterations"] = self.solver.max_iterations
+        q["solver_auto_steps"] = self.solver.auto_steps
+        q["solver_step_solution"] = self.solver.step_solution
+        q["model_axles_feel_nodal_deflections"] = self.model.axles_feel_nodal_deflections
         if self.traffic is None:
             # speed parameter of Chapter VI: alpha = v T_b / 2L, L = longest span
-            p["speed_parameter_alpha"] = _alpha(self.vehicle, b)
-        p.update(typed_parameters(self.given))
-        return p
+            q["speed_parameter_alpha"] = _alpha(self.vehicle, b)
+        names = [name for name, _ in self.given]
+        cut = names.index("surface") if "surface" in names else len(names)
+        return {
+            "before_surface": p,
+            "after_surface": q,
+            "typed_before_surface": typed_parameters(self.given[:cut]),
+            "typed_after_surface": typed_parameters(self.given[cut + 1 :]),
+        }
 
 
 def _vehicle_parameters(pre: str, v: Vehicle) -> dict:
@@ -607,9 +650,9 @@ def _vehicle(v: Values, beam: ContinuousBeam) -> Vehicle:
     veh = vehicle_preset(v.typed("preset"))
     n = veh.n_axles
     ch: dict[str, Any] = {}
-    for name, field in (("speed", "speed_m_s"), ("weight", "weight_N")):
+    for name, attr in (("speed", "speed_m_s"), ("weight", "weight_N")):
         if name in v:
-            ch[field] = v.si(name)
+            ch[attr] = v.si(name)
     if "axle_spacings" in v:
         ax = v.si("axle_spacings")
         ch["axle_spacings_m"] = tuple(ax if isinstance(ax, list) else [ax])
@@ -657,6 +700,16 @@ def _initial(v: Values, vehicle: Vehicle) -> InitialConditions:
     return initial
 
 
+def _surface(raw: dict, load, initial: InitialConditions, where: Where, parsed: Values | None = None):
+    """The road of a [surface] table ``raw`` (its keys parsed, ``parsed``, unless given), checked
+    against the load (a Vehicle or a Traffic) and the initial conditions: approach_<unit> with
+    C_i, several vehicles (:func:`check_approach`).  Returns (surface, parsed keys)."""
+    sv = SURFACE_TABLE.parse_once(raw, where.at("surface")) if parsed is None else parsed
+    surface = _memo("surface", raw, compute=lambda: surface_from_values(sv))
+    translated(sv, check_approach, surface, load, initial)
+    return surface, sv
+
+
 def _dict_of(d: dict, name: str, where: Where) -> dict:
     t = d.get(name, {})
     if not isinstance(t, dict):
@@ -695,9 +748,7 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
     else:
         vehicle = _memo("vehicle", raws["vehicle"], beam, compute=lambda: _vehicle(vals["vehicle"], beam))
         initial = _memo("initial", raws["initial"], vehicle, compute=lambda: _initial(vals["initial"], vehicle))
-    surface = _memo("surface", raws["surface"], compute=lambda: surface_from_values(vals["surface"]))
-    # approach_<unit> with C, several vehicles
-    translated(vals["surface"], check_approach, surface, traffic if several else vehicle, initial)
+    surface, _ = _surface(raws["surface"], traffic if several else vehicle, initial, where, vals["surface"])
     sv = vals["solver"]
     solver = translated(sv, SolverSettings, **{k: sv.typed(k) for k in sv})
     model = translated(vals["model"], ModelOptions, **{k: vals["model"].typed(k) for k in vals["model"]})
