@@ -32,6 +32,7 @@ every peak with ``status = "failed"`` and the reason in ``error``; its history f
 
 from __future__ import annotations
 
+import copy
 import functools
 import time
 from collections.abc import Mapping
@@ -251,6 +252,30 @@ class OutputRequest:
         return frozenset(self.quantities) if self.quantities else None
 
 
+#: The location columns of :meth:`Result.peak_columns` by locations: (the location_info they
+#: were made of, the columns); the newest few kept.
+_LOCATION_COLUMNS: dict = {}
+_LOCATION_COLUMNS_KEPT = 16
+
+
+def _value_types(location_info: Mapping) -> tuple:
+    return tuple(type(v) for info in location_info.values() for v in info.values())
+
+
+def _location_columns(location_info: Mapping, locations: list[str]) -> dict[str, np.ndarray]:
+    """:meth:`Result._location_columns`, made afresh."""
+    cols: dict[str, np.ndarray] = {}
+    keys = list(dict.fromkeys(k for info in location_info.values() for k in info))
+    for k in keys:
+        vals = [location_info.get(loc, {}).get(k) for loc in locations]
+        numeric = all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in vals)
+        if numeric and any(isinstance(v, float) for v in vals):
+            cols[k] = np.array([np.nan if v is None else v for v in vals], dtype=float)
+        else:
+            cols[k] = np.array(vals, dtype=object)
+    return cols
+
+
 @dataclass(frozen=True)
 class Result:
     """Outcome of one simulated crossing.
@@ -344,17 +369,19 @@ class Result:
 
     def _location_columns(self, locations: list[str]) -> dict[str, np.ndarray]:
         """The ``location_info`` columns over ``locations``: float (NaN where a location lacks
-        the coordinate) for real numbers; object for text and counts (None where lacking)."""
-        cols: dict[str, np.ndarray] = {}
-        keys = list(dict.fromkeys(k for info in self.location_info.values() for k in info))
-        for k in keys:
-            vals = [self.location_info.get(loc, {}).get(k) for loc in locations]
-            numeric = all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in vals)
-            if numeric and any(isinstance(v, float) for v in vals):
-                cols[k] = np.array([np.nan if v is None else v for v in vals], dtype=float)
-            else:
-                cols[k] = np.array(vals, dtype=object)
-        return cols
+        the coordinate) for real numbers; object for text and counts (None where lacking).
+        Made once per distinct ``locations`` and ``location_info`` in a process (a sweep's
+        cases share them); each call gets arrays of its own."""
+        info = self.location_info
+        key = tuple(locations)
+        kept = _LOCATION_COLUMNS.get(key)
+        # equal content, typed alike (1 and 1.0 are equal, but make other columns): the same columns
+        if kept is None or kept[0] != info or kept[1] != _value_types(info):
+            kept = (copy.deepcopy(dict(info)), _value_types(info), _location_columns(info, locations))
+            _LOCATION_COLUMNS[key] = kept
+            while len(_LOCATION_COLUMNS) > _LOCATION_COLUMNS_KEPT:
+                del _LOCATION_COLUMNS[next(iter(_LOCATION_COLUMNS))]
+        return {k: v.copy() for k, v in kept[2].items()}
 
     def peak_columns(
         self, units: str = "si", timings: dict | None = None, arrays: bool = False

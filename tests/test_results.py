@@ -108,3 +108,31 @@ def test_peaks_follow_their_definition_for_both_engines(engine):
                     else:
                         assert inc == pytest.approx(abs(dyn) / abs(st) - 1, rel=1e-12)
         assert n_checked > 10 and len(got) == len({l for lab, _ in r.histories.values() for l in lab})
+
+
+def _located(info: dict) -> Result:
+    t = np.linspace(0, 1, 3)
+    h = {"acceleration": (("node 1", "node 2"), np.array([[0.0, 1.0], [0.5, -2.0], [0.0, 1.0]]))}
+    return Result("continuous", t, t, h, location_info=info)
+
+
+def test_kept_location_columns_follow_the_location_info_of_each_result():
+    # the columns are kept per locations and content: a result of other content (or of equal
+    # content typed otherwise, 1 for 1.0) gets its own, and editing the arrays given changes nothing
+    info = {"node 1": {"location_x_m": 1.0, "location_span": 1}, "node 2": {"location_x_m": 2.0, "location_span": 1}}
+    first = _located(info)
+    a = first.peak_columns("si")[1]
+    assert a["location_x_m"] == [1.0, 2.0] and a["location_span"] == [1, 1]
+    cols = first._location_columns(["node 1", "node 2"])
+    cols["location_x_m"][:] = -1.0
+    assert first.peak_columns("si")[1]["location_x_m"] == [1.0, 2.0]
+    other = {k: dict(v) for k, v in info.items()}
+    other["node 2"]["location_x_m"] = 3.0
+    assert _located(other).peak_columns("si")[1]["location_x_m"] == [1.0, 3.0]
+    typed = {k: dict(v) for k, v in info.items()}
+    typed["node 1"]["location_x_m"], typed["node 2"]["location_x_m"] = 1, 2  # ints: counts, not coordinates
+    b = _located(typed).peak_columns("si", arrays=True)[1]["location_x_m"]
+    assert isinstance(b, list) and [type(x) for x in b] == [int, int]
+    first.location_info["node 1"]["location_x_m"] = 5.0  # a result edited after it was made
+    assert first.peak_columns("si")[1]["location_x_m"] == [5.0, 2.0]
+    assert _located(info).peak_columns("si")[1]["location_x_m"] == [5.0, 2.0]  # info is that dict
