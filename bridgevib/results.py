@@ -178,6 +178,9 @@ class _PeakLayout(NamedTuple):
     peak_cells: np.ndarray  # per history column, the flat index of its peak cell in the grid
     n_history_columns: int
     increments: tuple  # (quantity, row of its peak, row of its static companion's peak)
+    increment_names: tuple  # the increments' columns, "<quantity>_dynamic_increment"
+    increment_rows: np.ndarray  # the rows of their peaks (int64)
+    increment_static_rows: np.ndarray  # the rows of their static companions' peaks
 
 
 @functools.lru_cache(maxsize=64)
@@ -202,8 +205,14 @@ def _peak_layout(labels_of: tuple, n_vehicles: int) -> _PeakLayout:
     row = {q: iq * n_rows for iq, (q, _) in enumerate(labels_of)}
     increments = tuple((q, row[q], row[qs]) for q, qs in STATIC_OF.items() if q in row and qs in row)
     peak_cells = np.concatenate(cells) if cells else np.zeros(0, dtype=np.int64)
-    peak_cells.setflags(write=False)
-    return _PeakLayout(tuple(locs), tuple(names), tuple(spans), peak_cells, first, increments)
+    rows_q = np.array([r for _, r, _ in increments], dtype=np.int64)
+    rows_s = np.array([r for _, _, r in increments], dtype=np.int64)
+    for a in (peak_cells, rows_q, rows_s):
+        a.setflags(write=False)
+    inc_names = tuple(f"{q}_dynamic_increment" for q, _, _ in increments)
+    return _PeakLayout(
+        tuple(locs), tuple(names), tuple(spans), peak_cells, first, increments, inc_names, rows_q, rows_s
+    )
 
 
 @dataclass(frozen=True)
@@ -418,26 +427,25 @@ class Result:
         for k in range(1, n_veh):
             grid[cell + (2 + k) * nl] = np.where(found, fronts[at, k], np.nan)
         grid = grid.reshape(len(lay.names), nl)
-        incr = []
+        # every increment at once: |peak| / |static peak| - 1, NaN where the static peak is 0
         with np.errstate(divide="ignore", invalid="ignore"):
-            for _, row_q, row_s in lay.increments:
-                s = np.abs(grid[row_s])
-                incr.append(np.where(s > 0, np.abs(grid[row_q]) / s - 1.0, np.nan))
+            s = np.abs(grid[lay.increment_static_rows])
+            incr = np.where(s > 0, np.abs(grid[lay.increment_rows]) / s - 1.0, np.nan)
         if timings is not None:
             timings["kernel_s"] = timings.get("kernel_s", 0.0) + tk
         cols: dict[str, Any] = self._location_columns(list(lay.locations))
         if units == "si":  # straight from the arrays: lists, or the float64 arrays themselves
-
-            def column(v: np.ndarray):
-                return v if arrays and v.dtype == np.float64 else v.tolist()
-
-            out = {k: column(v) for k, v in cols.items()}
-            out.update((name, column(row)) for name, row in zip(lay.names, grid, strict=True))
-            for (q, _, _), v in zip(lay.increments, incr, strict=True):
-                out[f"{q}_dynamic_increment"] = column(v)
+            if arrays:  # the rows of the grid and of the increments are float64 arrays
+                out = {k: v if v.dtype == np.float64 else v.tolist() for k, v in cols.items()}
+                out.update(zip(lay.names, grid, strict=True))
+                out.update(zip(lay.increment_names, incr, strict=True))
+            else:
+                out = {k: v.tolist() for k, v in cols.items()}
+                out.update(zip(lay.names, grid.tolist(), strict=True))
+                out.update(zip(lay.increment_names, incr.tolist(), strict=True))
             return list(lay.locations), out
         cols.update(zip(lay.names, grid, strict=True))
-        cols.update(zip((f"{q}_dynamic_increment" for q, _, _ in lay.increments), incr, strict=True))
+        cols.update(zip(lay.increment_names, incr, strict=True))
         cols = _with_us(cols, units)
         return list(lay.locations), {k: v.tolist() for k, v in cols.items()}
 

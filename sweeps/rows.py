@@ -4,6 +4,7 @@ A case that fails is recorded with its error and NaN values, never raised."""
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import math
@@ -91,7 +92,13 @@ def builder_name(builder: Callable | str | None) -> str:
 
 
 # ---------------------------------------------------------------------- one batch (worker side)
+#: The types whose values are their own column values (:func:`_param_value`).
+_PLAIN = frozenset((str, float, int, bool, type(None)))
+
+
 def _param_value(v: Any) -> Any:
+    if type(v) in _PLAIN:
+        return v
     if isinstance(v, (dict, list, tuple)):
         return json.dumps(v, sort_keys=True)
     if hasattr(v, "item") and not isinstance(v, (str, bytes)):
@@ -105,6 +112,7 @@ def _param_value(v: Any) -> Any:
 _RESERVED = set(ID_COLUMNS) | {"location", "sample"} | set(DERIVED_COLUMNS) | set(STATUS_COLUMNS)
 
 
+@functools.lru_cache(maxsize=4096)
 def _param_key(k: str) -> str | None:
     """Column of an input parameter: its own name, ``input_<name>`` on a clash with a
     column of the schema; ``engine`` is dropped (it is the engine column)."""
@@ -143,21 +151,21 @@ def _param_row(params: dict, overrides: dict | None = None) -> dict:
 
 
 def _comfort(acc_m_s2: np.ndarray) -> tuple[list, list]:
+    """The comfort band (Wright and Walker's transient column) and whether the report's limit
+    is exceeded, per acceleration (m/s^2); None where it is not finite."""
     a = np.asarray(acc_m_s2, dtype=float)
     ok = np.isfinite(a)
-    bands: list = [None] * a.size
-    exceeds: list = [None] * a.size
-    if ok.any():
-        a_in = np.abs(a[ok]) / IN
-        if wright_walker_bands is not None:
-            b = wright_walker_bands(a_in, column="transient", units="in_s2")
-        else:  # pragma: no cover
-            b = [None] * a_in.size
-        ex = a_in > COMFORT_LIMIT_IN_S2 * (1.0 + 1e-12)
-        for i, bi, ei in zip(np.flatnonzero(ok), b, ex, strict=True):
-            bands[i] = None if bi is None else str(bi)
-            exceeds[i] = bool(ei)
-    return bands, exceeds
+    if not ok.any():
+        return [None] * a.size, [None] * a.size
+    a_in = np.abs(a[ok]) / IN
+    b = wright_walker_bands(a_in, column="transient", units="in_s2").astype(object)  # str
+    ex = (a_in > COMFORT_LIMIT_IN_S2 * (1.0 + 1e-12)).astype(object)  # bool
+    if ok.all():
+        return b.tolist(), ex.tolist()
+    bands = np.full(a.size, None, dtype=object)
+    exceeds = np.full(a.size, None, dtype=object)
+    bands[ok], exceeds[ok] = b, ex
+    return bands.tolist(), exceeds.tolist()
 
 
 def _us_columns(cols: dict, units: str) -> dict[str, np.ndarray]:
