@@ -42,6 +42,7 @@ from .rows import spec_dict as _spec_dict
 from .storage import (
     CaseIndex,
     SweepSummary,
+    VerifiedParts,
     _clean_tmp,
     _consolidate,
     _OutLock,
@@ -666,15 +667,20 @@ def _run_plan(
 
     prog = Progress(total=len(plan), done=n_resumed, label=plan.stem, enabled=not quiet, stream=progress_stream)
     n_failed_now = 0
+    # each part read and verified as its batch finishes, while the workers run the next (the
+    # consolidation then does not read it again)
+    verified = VerifiedParts()
 
     def write(peaks, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:  # peaks: table, frame or _Written
         nonlocal n_failed_now
+        name = _part_name(specs)
         if isinstance(peaks, _Written):  # the worker wrote the part itself
             nf = peaks.n_failed
         else:
-            nf = write_batch(peaks, hist, _part_name(specs), parts_dir, hist_dir if histories else None, part_meta)
+            nf = write_batch(peaks, hist, name, parts_dir, hist_dir if histories else None, part_meta)
         n_failed_now += nf
         prog.update(len(specs), failed=nf)
+        verified.add(parts_dir / name)
 
     files = (str(parts_dir), str(hist_dir) if histories else None, part_meta, os.getpid())
     local = (_Forked if _can_fork() and backend != "sequential" else _InProcess)(build_ref, histories, files)
@@ -738,7 +744,7 @@ def _run_plan(
             _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write, files, local)
         local.close()
         meta = _provenance(plan, dict(meta_base, state="complete"))
-        path = _consolidate(plan, out, meta, histories)
+        path = _consolidate(plan, out, meta, histories, verified=verified)
         failures, n_ex, n_rated, worst = _summarise(plan, path)
     except OSError as e:
         raise fault(e) from None

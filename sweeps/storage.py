@@ -90,6 +90,58 @@ def write_batch(
     return int(peaks.loc[peaks["status"] != "ok", "case_id"].nunique())
 
 
+# ---------------------------------------------------------------------- parts read early
+def _file_identity(path: Path) -> tuple:
+    st = os.stat(path)
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+
+
+class VerifiedParts:
+    """Part files read and verified (:func:`bridgevib.io.read_table`) as their batches finish,
+    while the parent waits for its workers, and kept for the consolidation, which then does not
+    read them again: the reading moves out of the sweep's serial end into time when a core
+    waits.  At most ``max_bytes`` of tables are kept (later parts are read at the end, as
+    before).  Each is kept with the file's identity (device, inode, size, modification time)
+    when it was read: a file changed since is read again.  A part that cannot be read or
+    verified here is not kept (the consolidation reads it and reports it)."""
+
+    def __init__(self, max_bytes: int = 64 * 2**20):
+        self.max_bytes = max_bytes
+        self.nbytes = 0
+        self._kept: dict[str, tuple] = {}
+
+    def __len__(self) -> int:
+        return len(self._kept)
+
+    def add(self, path: Path) -> None:
+        if self.nbytes >= self.max_bytes:
+            return
+        try:
+            before = _file_identity(path)
+            t = read_table(path)
+            if _file_identity(path) != before:
+                return
+        except Exception:  # noqa: BLE001 - damaged or unreadable: the consolidation says so
+            return
+        if self.nbytes + t.nbytes <= self.max_bytes:
+            self._kept[str(path)] = (before, t)
+            self.nbytes += t.nbytes
+
+    def get(self, path: Path, pop: bool = False) -> pa.Table | None:
+        """The part's table as :func:`bridgevib.io.read_table` read it, if kept and the file is
+        unchanged since; else None (read it).  ``pop``: forget it."""
+        kept = self._kept.pop(str(path), None) if pop else self._kept.get(str(path))
+        if kept is None:
+            return None
+        if pop:
+            self.nbytes -= kept[1].nbytes
+        try:
+            same = _file_identity(path) == kept[0]
+        except OSError:
+            same = False
+        return kept[1] if same else None
+
+
 # ---------------------------------------------------------------------- case index
 class CaseIndex:
     """The plan's case ids by case index, as 64-bit integers (a case id is 16 hex digits),
@@ -258,22 +310,26 @@ def _write_json_atomic(path: Path, obj: dict) -> None:
             os.unlink(tmp)
 
 
-def _part_inputs(files: list[Path], tally: _DtypeTally) -> tuple[list[str], dict]:
+def _part_inputs(
+    files: list[Path], tally: _DtypeTally, verified: VerifiedParts | None = None
+) -> tuple[list[str], dict]:
     """From one pass over the parts: their input columns, in the order they first appear (in
     every part the input columns come before ``location``; the plan builds no case, so the
     cases' own parameters name the columns), and the distinct values of every ``solver_*``
     input column; every schema is also counted into ``tally`` (for :func:`_stream_parts`).
     A part whose schema cannot be read raises (DamagedFileError), as the stream would; one
-    whose solver columns cannot be read is skipped (the stream that follows names it)."""
+    whose solver columns cannot be read is skipped (the stream that follows names it).  A part
+    in ``verified`` is not read again."""
     cols: dict[str, None] = {}
     solver: dict[str, list] = {}
     for f in files:
-        schema = read_schema(f)  # the one read of this part's schema
+        whole = verified.get(f) if verified is not None else None
+        schema = whole.schema if whole is not None else read_schema(f)  # the one read of this part's schema
         tally.add(schema)
         names = schema.names
         solver_names = [n for n in names if n.startswith("solver_")]
         try:
-            t = read_table(f, columns=solver_names)
+            t = whole.select(solver_names) if whole is not None else read_table(f, columns=solver_names)
         except Exception:  # noqa: BLE001 - an unreadable part is skipped (its cases rerun)
             continue
         stop = "location" if "location" in names else "acceleration_in_s2"  # compact rows: no location
@@ -392,13 +448,15 @@ def _stream_parts(
     require_all: bool = False,
     check=None,
     dtypes: dict[str, str] | None = None,
+    verified: VerifiedParts | None = None,
 ) -> np.ndarray:
     """Concatenate the part files ``files`` of ``folder`` (:func:`_in_case_order`) into
     ``dest`` one part at a time (memory flat in the number of cases), each case of ``index``
     taken once (from the first part that holds it), rows in case order.  ``columns(dtypes)``
     gives the column order.  Every part is read whole and verified (a damaged one raises
     DamagedFileError).  ``dtypes``: the parts' column types, when the caller has tallied them
-    (else read here).  Returns the cases found (a bitmap over case indices)."""
+    (else read here).  ``verified``: parts read and verified already (not read again).  Returns
+    the cases found (a bitmap over case indices)."""
     dtypes = dict(dtypes) if dtypes is not None else _target_dtypes(files, _TEXT_COLUMNS)
     order = columns(dtypes)
     for c in order:
@@ -416,7 +474,9 @@ def _stream_parts(
     try:
         with ParquetStream(staged, schema, meta) as writer:
             for f in files:
-                t = read_table(f)
+                t = verified.get(f, pop=True) if verified is not None else None
+                if t is None:
+                    t = read_table(f)
                 idx = index.lookup(t.column("case_id").to_pylist())
                 keep = idx >= 0
                 keep[keep] = ~taken[idx[keep]]  # a case is taken from the first part that holds it
@@ -468,15 +528,17 @@ def _stream_parts(
     return taken
 
 
-def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None) -> Path:
+def _consolidate(
+    plan: Plan, out: Path, meta: dict, histories: bool, check=None, verified: VerifiedParts | None = None
+) -> Path:
     """results.parquet (and histories.parquet) from the part files, streamed.  A part found
     damaged here is moved aside and the sweep stops (EnvironmentFault): ``--resume`` runs its
-    cases again."""
+    cases again.  ``verified``: peaks parts read and verified while the sweep ran."""
     index_of = CaseIndex(plan)
     files = _in_case_order(_part_files(out / "parts"))  # the stream's order: the same column order
     tally = _DtypeTally()
     try:  # each part's schema read once: the input columns, the solver values and the types
-        param_cols, solver_parameters = _part_inputs(files, tally)
+        param_cols, solver_parameters = _part_inputs(files, tally, verified)
     except DamagedFileError as e:
         _stop_on_damage(e, out)
     meta = dict(meta, solver_parameters=solver_parameters)
@@ -513,6 +575,7 @@ def _consolidate(plan: Plan, out: Path, meta: dict, histories: bool, check=None)
             require_all=True,
             check=check,
             dtypes=tally.dtypes(_TEXT_COLUMNS),
+            verified=verified,
         )
         hist_files = _in_case_order(_part_files(out / "histories")) if histories else []
         if hist_files:

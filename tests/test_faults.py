@@ -728,3 +728,60 @@ def test_one_flipped_bit_anywhere_is_an_error_or_changes_nothing(tmp_path):
         assert t.schema.equals(good.schema, check_metadata=True) and read_metadata(f) == meta, pos
         assert t.to_pandas().equals(good_df), pos  # NaN where NaN was, every other value the same
     assert n_err > 0.5 * len(positions)  # most bytes carry a value, a length or a checksum (measured: 256 of 404)
+
+
+def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_same_dataset(
+    tmp_path, reference, monkeypatch
+):
+    # the parent reads and verifies each part when its batch is done (sweeps.storage.VerifiedParts);
+    # the consolidation then reads none of them again, and the dataset is the one of reading them
+    from sweeps import execution, storage
+
+    kept, reads = [], []
+    consolidate = storage._consolidate
+
+    def watched(*args, **kw):
+        kept.append(len(kw["verified"]))
+        return consolidate(*args, **kw)
+
+    def counted(f, *a, **kw):
+        if "parts" in Path(f).parts:
+            reads.append(Path(f).name)
+        return read_table(f, *a, **kw)
+
+    monkeypatch.setattr(execution, "_consolidate", watched)
+    g = grid(tmp_path)
+    out = tmp_path / "out"
+    real_add = storage.VerifiedParts.add
+    monkeypatch.setattr(storage.VerifiedParts, "add", lambda self, p: (real_add(self, p), reads.clear()))
+    monkeypatch.setattr(storage, "read_table", counted)
+    monkeypatch.setattr(storage, "read_schema", lambda f: counted(f).schema)
+    s = sweeps.run(g, out=out, jobs=1, batch_size=5, builder=TOY)
+    assert s.n_cases == N_CASES
+    n_parts = len(list((out / "parts").glob("part-*.parquet")))
+    assert kept == [n_parts] and n_parts == 10
+    assert reads == []  # after the last batch's part was kept: no part read again
+    assert_complete_and_identical(out, reference())
+
+
+def test_a_kept_part_changed_since_is_read_again_and_a_damaged_one_is_never_kept(tmp_path):
+    from sweeps.storage import VerifiedParts
+
+    _, out = finished_sweep(tmp_path)
+    first, second, third = sorted((out / "parts").glob("part-*.parquet"))[:3]
+    v = VerifiedParts()
+    v.add(first)
+    v.add(second)
+    assert len(v) == 2 and v.nbytes > 0
+    got, again = v.get(first), read_table(first)
+    assert got.schema.equals(again.schema, check_metadata=True) and got.to_pandas().equals(again.to_pandas())
+    assert v.get(first) is not None  # still kept after a get
+    assert v.get(first, pop=True) is not None and v.get(first) is None  # popped
+    shutil.copy(third, second)  # another file under the kept one's name
+    assert v.get(second) is None
+    flip(third, third.stat().st_size // 2)
+    v.add(third)
+    assert v.get(third) is None and len(v) == 1  # a damaged part is not kept (the stream reports it)
+    small = VerifiedParts(max_bytes=1)
+    small.add(first)
+    assert len(small) == 0  # the bound: nothing above it is kept
