@@ -147,7 +147,10 @@ def _same(a, b) -> bool:
         return list(a) == list(b) and all(_same(v, b[k]) for k, v in a.items())
     if isinstance(a, (list, tuple)):
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
-    return a == b
+    try:  # a value whose == is not one bool (an array) is not taken for the same
+        return (a == b) is True
+    except Exception:  # noqa: BLE001
+        return False
 
 
 # The protocol of a case builder that the sweep planner reads (sweeps.planning): how to check

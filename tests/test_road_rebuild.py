@@ -130,3 +130,15 @@ def test_a_sweep_batch_gives_the_same_table_with_and_without_the_rebuild():
     assert a.equals(b)
     assert made.schema == built.schema
     assert list(a["status"]).count("failed") == 1
+
+
+def test_tables_compared_strictly_values_typed_alike_and_arrays_never_the_same():
+    from bridgevib.case import _same
+
+    assert _same({"a": [1.0, 2.0], "b": "x"}, {"a": [1.0, 2.0], "b": "x"})
+    assert not _same({"a": 1}, {"a": 1.0}) and not _same({"a": True}, {"a": 1})
+    assert not _same({"a": 1, "b": 2}, {"b": 2, "a": 1})  # another key order
+    assert not _same(float("nan"), float("nan"))
+    np = pytest.importorskip("numpy")
+    x = np.arange(3.0)
+    assert not _same({"p": x}, {"p": x.copy()})  # built again, not compared element by element
