@@ -667,9 +667,9 @@ def _run_plan(
 
     prog = Progress(total=len(plan), done=n_resumed, label=plan.stem, enabled=not quiet, stream=progress_stream)
     n_failed_now = 0
-    # each part read and verified as its batch finishes, while the workers run the next (the
-    # consolidation then does not read it again)
-    verified = VerifiedParts()
+    # each part read and verified as its batch finishes, while the workers run the next, when a
+    # core waits for the parent then (_spare_core); the consolidation does not read it again
+    verified = VerifiedParts(max_bytes=0)
 
     def write(peaks, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:  # peaks: table, frame or _Written
         nonlocal n_failed_now
@@ -741,6 +741,7 @@ def _run_plan(
         if len(specs):
             rounds.append(_batches(plan, specs, bs))
         if rounds:
+            verified.max_bytes = VerifiedParts.MAX_BYTES if _spare_core(jobs, backend, scheduler) else 0
             _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write, files, local)
         local.close()
         meta = _provenance(plan, dict(meta_base, state="complete"))
@@ -785,6 +786,17 @@ def _run_plan(
     )
     _write_json_atomic(out / "sweep.json", manifest)
     return summary
+
+
+def _spare_core(jobs: int, backend: str, scheduler: str | None) -> bool:
+    """Whether a core of this machine waits while the workers run, so that the parent can read
+    and verify the finished parts then (:class:`~sweeps.storage.VerifiedParts`): fewer local
+    workers than cores, or a Dask cluster elsewhere (a scheduler address).  With as many
+    workers as cores the reads would only take their time from the workers (measured:
+    ``benchmarks/consolidation.py``, docs/performance.md)."""
+    if backend == "dask":
+        return scheduler is not None
+    return jobs < (os.cpu_count() or 1)
 
 
 def _batches(plan: Plan, indices, bs: int):

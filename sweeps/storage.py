@@ -105,7 +105,10 @@ class VerifiedParts:
     when it was read: a file changed since is read again.  A part that cannot be read or
     verified here is not kept (the consolidation reads it and reports it)."""
 
-    def __init__(self, max_bytes: int = 64 * 2**20):
+    #: the default bound (bytes of tables kept)
+    MAX_BYTES = 64 * 2**20
+
+    def __init__(self, max_bytes: int = MAX_BYTES):
         self.max_bytes = max_bytes
         self.nbytes = 0
         self._kept: dict[str, tuple] = {}

@@ -750,6 +750,7 @@ def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_
         return read_table(f, *a, **kw)
 
     monkeypatch.setattr(execution, "_consolidate", watched)
+    monkeypatch.setattr(execution, "_spare_core", lambda *a: True)  # whatever this machine's cores
     g = grid(tmp_path)
     out = tmp_path / "out"
     real_add = storage.VerifiedParts.add
@@ -785,3 +786,12 @@ def test_a_kept_part_changed_since_is_read_again_and_a_damaged_one_is_never_kept
     small = VerifiedParts(max_bytes=1)
     small.add(first)
     assert len(small) == 0  # the bound: nothing above it is kept
+
+
+def test_parts_are_read_early_only_when_a_core_waits_for_the_parent(monkeypatch):
+    from sweeps.execution import _spare_core
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    assert _spare_core(1, "loky", None) and not _spare_core(2, "loky", None)
+    assert _spare_core(1, "sequential", None) and not _spare_core(3, "loky", None)
+    assert _spare_core(2, "dask", "tcp://10.0.0.5:8786") and not _spare_core(2, "dask", None)

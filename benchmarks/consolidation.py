@@ -1,0 +1,75 @@
+"""How long a sweep's serial end takes: the consolidation of its part files into results.parquet.
+
+    PYTHONPATH=<tree> python benchmarks/consolidation.py [--runs 2] [--jobs 2]
+
+Runs the 2400-case benchmark sweep (``cases.sweep_grid(10, 12, 20)``, the one of
+``test_sweep_throughput``) ``--runs`` times after a warm-up, and times, in each run, the whole
+sweep, ``sweeps.storage._consolidate`` (the part files into the dataset, after the last batch)
+and, where the tree has them (``sweeps.storage.VerifiedParts``), the parent's reads of each part
+while the workers ran (``add``; their time overlaps the workers').  Prints one line per run,
+in seconds.  Speed is compared, never asserted: alternate two trees to compare them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import cases  # noqa: E402
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--runs", type=int, default=2)
+    p.add_argument("--jobs", type=int, default=2)
+    a = p.parse_args(argv)
+
+    import sweeps
+    from sweeps import execution, storage
+
+    spent = {"consolidate": 0.0, "reads": 0.0, "n_reads": 0}
+    consolidate = execution._consolidate
+
+    def timed(*args, **kw):
+        t = time.perf_counter()
+        try:
+            return consolidate(*args, **kw)
+        finally:
+            spent["consolidate"] += time.perf_counter() - t
+
+    execution._consolidate = timed
+    kept = getattr(storage, "VerifiedParts", None)
+    if kept is not None:
+        add = kept.add
+
+        def timed_add(self, path):
+            t = time.perf_counter()
+            add(self, path)
+            spent["reads"] += time.perf_counter() - t
+            spent["n_reads"] += 1
+
+        kept.add = timed_add
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        plan = sweeps.plan(cases.sweep_grid(10, 12, 20, d))
+        (d / "warm").mkdir()
+        sweeps.run(cases.sweep_grid(2, 2, 1, d / "warm"), out=d / "warm" / "o", jobs=a.jobs)
+        for _ in range(a.runs):
+            spent.update(consolidate=0.0, reads=0.0, n_reads=0)
+            t = time.perf_counter()
+            sweeps.run_plan(plan, out=d / "o", jobs=a.jobs, overwrite=True)
+            wall = time.perf_counter() - t
+            line = f"sweep {wall:.2f} s, consolidation {spent['consolidate']:.2f} s"
+            if kept is not None:
+                line += f", parts read while the workers ran: {spent['n_reads']} in {spent['reads']:.2f} s"
+            print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main()
