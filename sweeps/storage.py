@@ -322,11 +322,17 @@ def _part_inputs(
     input column; every schema is also counted into ``tally`` (for :func:`_stream_parts`).
     A part whose schema cannot be read raises (DamagedFileError), as the stream would; one
     whose solver columns cannot be read is skipped (the stream that follows names it).  A part
-    in ``verified`` is not read again."""
+    in ``verified`` is not read again, and one read here is kept there for the stream (each part
+    read once, within its bound)."""
     cols: dict[str, None] = {}
     solver: dict[str, list] = {}
     for f in files:
-        whole = verified.get(f) if verified is not None else None
+        whole = None
+        if verified is not None:
+            whole = verified.get(f)
+            if whole is None:  # read whole now, once, for the stream too (within the bound)
+                verified.add(f)
+                whole = verified.get(f)
         schema = whole.schema if whole is not None else read_schema(f)  # the one read of this part's schema
         tally.add(schema)
         names = schema.names
@@ -536,8 +542,11 @@ def _consolidate(
 ) -> Path:
     """results.parquet (and histories.parquet) from the part files, streamed.  A part found
     damaged here is moved aside and the sweep stops (EnvironmentFault): ``--resume`` runs its
-    cases again.  ``verified``: peaks parts read and verified while the sweep ran."""
+    cases again.  ``verified``: peaks parts read and verified while the sweep ran; the others are
+    read once here (not once for their inputs and again for the stream) within its bound."""
     index_of = CaseIndex(plan)
+    if verified is None or verified.max_bytes == 0:
+        verified = VerifiedParts()
     files = _in_case_order(_part_files(out / "parts"))  # the stream's order: the same column order
     tally = _DtypeTally()
     try:  # each part's schema read once: the input columns, the solver values and the types

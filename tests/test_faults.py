@@ -730,19 +730,26 @@ def test_one_flipped_bit_anywhere_is_an_error_or_changes_nothing(tmp_path):
     assert n_err > 0.5 * len(positions)  # most bytes carry a value, a length or a checksum (measured: 256 of 404)
 
 
+@pytest.mark.parametrize("spare_core", [True, False])
 def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_same_dataset(
-    tmp_path, reference, monkeypatch
+    tmp_path, reference, monkeypatch, spare_core
 ):
-    # the parent reads and verifies each part when its batch is done (sweeps.storage.VerifiedParts);
-    # the consolidation then reads none of them again, and the dataset is the one of reading them
+    # with a core to spare, the parent reads and verifies each part when its batch is done
+    # (sweeps.storage.VerifiedParts), and the consolidation reads none of them again; without,
+    # the consolidation reads each part once (not for its inputs and again for the stream).
+    # The dataset is the one of reading them at the end either way.
     from sweeps import execution, storage
 
-    kept, reads = [], []
+    kept, reads, during = [], [], []
     consolidate = storage._consolidate
 
     def watched(*args, **kw):
         kept.append(len(kw["verified"]))
-        return consolidate(*args, **kw)
+        start = len(reads)
+        try:
+            return consolidate(*args, **kw)
+        finally:
+            during.extend(reads[start:])  # the parts read by the consolidation
 
     def counted(f, *a, **kw):
         if "parts" in Path(f).parts:
@@ -750,18 +757,18 @@ def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_
         return read_table(f, *a, **kw)
 
     monkeypatch.setattr(execution, "_consolidate", watched)
-    monkeypatch.setattr(execution, "_spare_core", lambda *a: True)  # whatever this machine's cores
+    monkeypatch.setattr(execution, "_spare_core", lambda *a: spare_core)  # whatever this machine's cores
     g = grid(tmp_path)
     out = tmp_path / "out"
-    real_add = storage.VerifiedParts.add
-    monkeypatch.setattr(storage.VerifiedParts, "add", lambda self, p: (real_add(self, p), reads.clear()))
     monkeypatch.setattr(storage, "read_table", counted)
     monkeypatch.setattr(storage, "read_schema", lambda f: counted(f).schema)
     s = sweeps.run(g, out=out, jobs=1, batch_size=5, builder=TOY)
     assert s.n_cases == N_CASES
-    n_parts = len(list((out / "parts").glob("part-*.parquet")))
-    assert kept == [n_parts] and n_parts == 10
-    assert reads == []  # after the last batch's part was kept: no part read again
+    names = sorted(p.name for p in (out / "parts").glob("part-*.parquet"))
+    assert kept == [len(names) if spare_core else 0] and len(names) == 10
+    # every part read once: while the sweep ran (and not again), or by the consolidation
+    assert sorted(during) == ([] if spare_core else names)
+    assert sorted(reads) == names
     assert_complete_and_identical(out, reference())
 
 
