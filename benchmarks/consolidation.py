@@ -6,7 +6,8 @@ Runs the 2400-case benchmark sweep (``cases.sweep_grid(10, 12, 20)``, the one of
 ``test_sweep_throughput``) ``--runs`` times after a warm-up, and times, in each run, the whole
 sweep, ``sweeps.storage._consolidate`` (the part files into the dataset, after the last batch)
 and, where the tree has them (``sweeps.storage.VerifiedParts``), the parent's reads of each part
-while the workers ran (``add``; their time overlaps the workers').  Prints one line per run,
+while the workers ran (``add``, when a core waits for the parent: fewer workers than cores;
+their time overlaps the workers').  Prints one line per run,
 in seconds.  Speed is compared, never asserted: alternate two trees to compare them.
 """
 
@@ -33,14 +34,16 @@ def main(argv=None) -> None:
     import sweeps
     from sweeps import execution, storage
 
-    spent = {"consolidate": 0.0, "reads": 0.0, "n_reads": 0}
+    spent = {"consolidate": 0.0, "reads": 0.0, "n_reads": 0, "in_consolidation": False}
     consolidate = execution._consolidate
 
     def timed(*args, **kw):
         t = time.perf_counter()
+        spent["in_consolidation"] = True
         try:
             return consolidate(*args, **kw)
         finally:
+            spent["in_consolidation"] = False
             spent["consolidate"] += time.perf_counter() - t
 
     execution._consolidate = timed
@@ -48,11 +51,13 @@ def main(argv=None) -> None:
     if kept is not None:
         add = kept.add
 
-        def timed_add(self, path):
+        def timed_add(self, path):  # the early reads (the consolidation's own are in its time)
             t = time.perf_counter()
+            n = len(self)
             add(self, path)
-            spent["reads"] += time.perf_counter() - t
-            spent["n_reads"] += 1
+            if not spent["in_consolidation"] and len(self) > n:
+                spent["reads"] += time.perf_counter() - t
+                spent["n_reads"] += 1
 
         kept.add = timed_add
     with tempfile.TemporaryDirectory() as d:
