@@ -1,6 +1,6 @@
 """How long a sweep's serial end takes: the consolidation of its part files into results.parquet.
 
-    PYTHONPATH=<tree> python benchmarks/consolidation.py [--runs 2] [--jobs 2]
+    PYTHONPATH=<tree> python benchmarks/consolidation.py [--runs 2] [--jobs 2] [--early-reads alternate]
 
 Runs the 2400-case benchmark sweep (``cases.sweep_grid(10, 12, 20)``, the one of
 ``test_sweep_throughput``) ``--runs`` times after a warm-up, and times, in each run, the whole
@@ -29,6 +29,13 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=2)
     p.add_argument("--jobs", type=int, default=2)
+    p.add_argument(
+        "--early-reads",
+        choices=("auto", "on", "off", "alternate"),
+        default="auto",
+        help="read the parts while the workers run: as the tree decides (auto), always, never, or "
+        "on and off in turn, run by run (to compare the two in one process)",
+    )
     a = p.parse_args(argv)
 
     import sweeps
@@ -65,12 +72,15 @@ def main(argv=None) -> None:
         plan = sweeps.plan(cases.sweep_grid(10, 12, 20, d))
         (d / "warm").mkdir()
         sweeps.run(cases.sweep_grid(2, 2, 1, d / "warm"), out=d / "warm" / "o", jobs=a.jobs)
-        for _ in range(a.runs):
+        for r in range(a.runs):
+            mode = a.early_reads if a.early_reads != "alternate" else ("on", "off")[r % 2]
+            if mode != "auto" and hasattr(execution, "_spare_core"):
+                execution._spare_core = lambda *args, on=(mode == "on"): on
             spent.update(consolidate=0.0, reads=0.0, n_reads=0)
             t = time.perf_counter()
             sweeps.run_plan(plan, out=d / "o", jobs=a.jobs, overwrite=True)
             wall = time.perf_counter() - t
-            line = f"sweep {wall:.2f} s, consolidation {spent['consolidate']:.2f} s"
+            line = f"early reads {mode}: sweep {wall:.2f} s, consolidation {spent['consolidate']:.2f} s"
             if kept is not None:
                 line += f", parts read while the workers ran: {spent['n_reads']} in {spent['reads']:.2f} s"
             print(line, flush=True)
