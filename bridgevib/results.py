@@ -271,6 +271,15 @@ def _value_types(location_info: Mapping) -> tuple:
     return tuple(type(v) for info in location_info.values() for v in info.values())
 
 
+def _same_info(kept: tuple, location_info: Mapping) -> bool:
+    """Whether ``location_info`` is the one the kept columns were made of: equal, typed alike
+    (a value that does not compare to one bool, an array, is taken for another)."""
+    try:
+        return bool(kept[0] == location_info) and kept[1] == _value_types(location_info)
+    except (ValueError, TypeError):
+        return False
+
+
 def _location_columns(location_info: Mapping, locations: list[str]) -> dict[str, np.ndarray]:
     """:meth:`Result._location_columns`, made afresh."""
     cols: dict[str, np.ndarray] = {}
@@ -385,7 +394,7 @@ class Result:
         key = tuple(locations)
         kept = _LOCATION_COLUMNS.get(key)
         # equal content, typed alike (1 and 1.0 are equal, but make other columns): the same columns
-        if kept is None or kept[0] != info or kept[1] != _value_types(info):
+        if kept is None or not _same_info(kept, info):
             kept = (copy.deepcopy(dict(info)), _value_types(info), _location_columns(info, locations))
             _LOCATION_COLUMNS[key] = kept
             while len(_LOCATION_COLUMNS) > _LOCATION_COLUMNS_KEPT:

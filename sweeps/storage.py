@@ -121,6 +121,8 @@ class VerifiedParts:
             return
         try:
             before = _file_identity(path)
+            if self.nbytes + before[2] > self.max_bytes:  # a file larger than the room left: not read for it
+                return
             t = read_table(path)
             if _file_identity(path) != before:
                 return

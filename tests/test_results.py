@@ -136,3 +136,10 @@ def test_kept_location_columns_follow_the_location_info_of_each_result():
     first.location_info["node 1"]["location_x_m"] = 5.0  # a result edited after it was made
     assert first.peak_columns("si")[1]["location_x_m"] == [5.0, 2.0]
     assert _located(info).peak_columns("si")[1]["location_x_m"] == [5.0, 2.0]  # info is that dict
+
+
+def test_location_info_holding_an_array_gets_its_columns_made_every_time():
+    info = {"node 1": {"location_x_m": 1.0, "location_shape": np.array([1.0, 2.0])}, "node 2": {"location_x_m": 2.0}}
+    a = _located(info).peak_columns("si")[1]
+    b = _located({k: dict(v) for k, v in info.items()}).peak_columns("si")[1]
+    assert a["location_x_m"] == b["location_x_m"] == [1.0, 2.0]
