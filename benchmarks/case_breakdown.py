@@ -59,6 +59,7 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
     specs = [rows.spec_dict(c) for c in plan.cases]
     build = rows.resolve_builder(None)
     rows.run_batch(specs[:3], None)  # load the kernels
+    from_before = hasattr(rows, "_build")  # a tree whose workers build a case from the one before
     probe = flops.RateProbe()
     rates = [probe.rate()]
     passes = []
@@ -83,7 +84,7 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
         for s in specs:
             t0 = time.perf_counter()
             # the build as a worker makes it: from the case before where only the road differs
-            c = rows._build(s, build, made) if hasattr(rows, "_build") else build_case(copy_tree(s["case"]))
+            c = rows._build(s, build, made) if from_before else build_case(copy_tree(s["case"]))
             t1 = time.perf_counter()
             c.parameters()
             t2 = time.perf_counter()
@@ -92,7 +93,7 @@ def breakdown(n_cases: int = 240, rounds: int = 3) -> dict:
             r.peak_columns("si", {})
             t4 = time.perf_counter()
             # the same case, as a worker runs it
-            blocks.append((rows._case_rows(s, build, False, worker) if made else rows._case_rows(s, build, False))[0])
+            blocks.append(rows._case_rows(s, build, False, *([worker] if from_before else []))[0])
             t5 = time.perf_counter()
             acc["build"] += t1 - t0
             acc["parameters"] += t2 - t1
