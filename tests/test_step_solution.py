@@ -184,6 +184,55 @@ def test_statics_kernel_equals_numpy():
         np.testing.assert_allclose(x, r, rtol=1e-9, atol=1e-9 * np.abs(r).max())
 
 
+@pytest.mark.parametrize("S", [1, 4, 7, 50])
+def test_statics_kernel_sums_in_its_stated_order(S):
+    """Every moment, reaction and static deflection of crossing_statics is its sum started from
+    0.0, terms added in the order its docstring states, bit for bit (a slow, obvious loop in
+    Python), whether the instants run four at a time or one at a time (S = 1, 4, 7, 50); and
+    with_static=False leaves the static outputs as they were."""
+    from bridgevib.continuous._kernels.step import StaticCoefficients, Statics, crossing_statics
+
+    beam = beam_preset("three-span 64-80-64")
+    co = beam.coefficients
+    rng = np.random.default_rng(S)
+    na, N1, n = 3, co.node_x_m.size, co.free.size
+    Q, G = rng.normal(size=(S, N1, na)), rng.normal(size=(S, N1, na))
+    Y, P, Pst = rng.normal(size=(S, n)), rng.normal(size=(S, na)), rng.normal(size=na)
+    J, R, Kinv, free, sup = co.J, co.R, beam.stiffness_inverse, co.free, co.supports
+    coeffs = StaticCoefficients(Q, G, free, sup, J, R, Kinv)
+
+    def total(terms):
+        v = 0.0
+        for t in terms:
+            v += t
+        return v
+
+    def static_deflection(s, a):
+        f = [total(Q[s, free[b], i] * Pst[i] for i in range(na)) for b in range(n)]
+        return total(Kinv[a, b] * f[b] for b in range(n))
+
+    def entry(A, C, p, y, s, r):  # held-node part (axles), then the nodal deflections' part
+        return total([*(A[s, r, i] * p[s, i] for i in range(na)), *(C[r, free[a]] * y[s, a] for a in range(n))])
+
+    def moments(p, y):
+        return np.array([[entry(G, J, p, y, s, r) for r in range(N1)] for s in range(S)])
+
+    def reactions(p, y):
+        return np.array([[entry(Q, R, p, y, s, r) for r in sup] for s in range(S)])
+
+    Yst = np.array([[static_deflection(s, a) for a in range(n)] for s in range(S)])
+    Pst_s = np.tile(Pst, (S, 1))
+    ref = [Yst, moments(P, Y), moments(Pst_s, Yst), reactions(P, Y), reactions(Pst_s, Yst)]
+    out = Statics(*(np.full_like(r, 7.0) for r in ref))
+    crossing_statics(coeffs, Y, P, Pst, out)
+    for x, r in zip(out, ref, strict=True):
+        assert np.array_equal(x.view(np.int64), r.view(np.int64))
+    out = Statics(*(np.full_like(r, 7.0) for r in ref))
+    crossing_statics(coeffs, Y, P, Pst, out, False)
+    assert np.array_equal(out.BM, ref[1]) and np.array_equal(out.Rs, ref[3])
+    assert all((x == 7.0).all() for x in (out.Yst, out.BM_st, out.Rs_st))
+
+
 def test_bad_step_solution_is_named():
     from bridgevib.errors import InputError
 

@@ -495,6 +495,56 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
 
 
 @njit(cache=True)
+def _instant_sums(A, P, C, Y, rows, out):
+    """out[s, k] = sum_i A[s, rows[k], i] P[s, i] + sum_a C[k, a] Y[s, a], in place.
+
+    Each entry's sum starts from 0.0 and adds the terms in that order (i, then a, each
+    ascending), one addition at a time.  Four instants run side by side, so that their four
+    sums are independent chains (the step loop's statics, written one instant at a time,
+    waited on each addition); every entry's sum is the same as one instant at a time, bit for
+    bit.  A (S, N+1, na); P (S, na); C (len(rows), n); Y (S, n); out (S, len(rows)).
+    """
+    S = A.shape[0]
+    na = A.shape[2]
+    n = Y.shape[1]
+    nr = rows.shape[0]
+    s = 0
+    while s + 4 <= S:
+        for k in range(nr):
+            r = rows[k]
+            v0 = 0.0
+            v1 = 0.0
+            v2 = 0.0
+            v3 = 0.0
+            for i in range(na):
+                v0 += A[s, r, i] * P[s, i]
+                v1 += A[s + 1, r, i] * P[s + 1, i]
+                v2 += A[s + 2, r, i] * P[s + 2, i]
+                v3 += A[s + 3, r, i] * P[s + 3, i]
+            for a in range(n):
+                c = C[k, a]
+                v0 += c * Y[s, a]
+                v1 += c * Y[s + 1, a]
+                v2 += c * Y[s + 2, a]
+                v3 += c * Y[s + 3, a]
+            out[s, k] = v0
+            out[s + 1, k] = v1
+            out[s + 2, k] = v2
+            out[s + 3, k] = v3
+        s += 4
+    while s < S:
+        for k in range(nr):
+            r = rows[k]
+            v = 0.0
+            for i in range(na):
+                v += A[s, r, i] * P[s, i]
+            for a in range(n):
+                v += C[k, a] * Y[s, a]
+            out[s, k] = v
+        s += 1
+
+
+@njit(cache=True)
 def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     """Moments and reactions by statics at every instant, and the static response; in place.
 
@@ -507,86 +557,46 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     axle positions and Pst alone, so a caller that has them computes only BM and Rs; each
     output's sums are the same either way, bit for bit).
 
-    ``coeffs``: :class:`StaticCoefficients`; ``out``: :class:`Statics`.  The sums run column
-    by column (r innermost), so that the additions are independent.
+    ``coeffs``: :class:`StaticCoefficients`; ``out``: :class:`Statics`.  Every sum starts from
+    0.0 and adds its terms in a fixed order (:func:`_instant_sums`): a moment
+    BM[s, r] = sum_i Gall[s, r, i] P[s, i] + sum_a J[r, free[a]] Y[s, a], a reaction
+    Rs[s, q] = sum_i Qall[s, sup[q], i] P[s, i] + sum_a R[sup[q], free[a]] Y[s, a], and a
+    static deflection Yst[s, a] = sum_b Kinv[a, b] (sum_i Qall[s, free[b], i] Pst[i]).
     """
     Qall, Gall, free, sup = coeffs.Qall, coeffs.Gall, coeffs.free, coeffs.supports
     J, R, Kinv = coeffs.J, coeffs.R, coeffs.Kinv
-    Yst, BM, BM_st, Rs, Rs_st = out.Yst, out.BM, out.BM_st, out.Rs, out.Rs_st
     S = Qall.shape[0]
     N1 = Qall.shape[1]
     na = Qall.shape[2]
     n = free.shape[0]
     nsup = sup.shape[0]
-    JT = np.empty((n, N1))  # JT[a, r] = J[r, free[a]]
-    KinvT = np.ascontiguousarray(Kinv.T)
-    RT = np.empty((n, nsup))
+    Jf = np.empty((N1, n))  # Jf[r, a] = J[r, free[a]]
+    Rf = np.empty((nsup, n))  # Rf[q, a] = R[sup[q], free[a]]
     for a in range(n):
         for r in range(N1):
-            JT[a, r] = J[r, free[a]]
+            Jf[r, a] = J[r, free[a]]
         for q in range(nsup):
-            RT[a, q] = R[sup[q], free[a]]
+            Rf[q, a] = R[sup[q], free[a]]
+    nodes = np.arange(N1)
+    _instant_sums(Gall, P, Jf, Y, nodes, out.BM)
+    _instant_sums(Qall, P, Rf, Y, sup, out.Rs)
+    if not with_static:
+        return
+    Yst = out.Yst
     f = np.empty(n)
-    m = np.empty(N1)
-    mst = np.empty(N1)
+    Pst_s = np.empty((S, na))  # the static axle loads at every instant
     for s in range(S):
-        if with_static:
-            for a in range(n):
-                f[a] = 0.0
-                Yst[s, a] = 0.0
-            for i in range(na):
-                for a in range(n):
-                    f[a] += Qall[s, free[a], i] * Pst[i]
-            for b in range(n):
-                for a in range(n):
-                    Yst[s, a] += KinvT[b, a] * f[b]
-        for r in range(N1):
-            m[r] = 0.0
-            mst[r] = 0.0
-        if with_static:
-            for i in range(na):
-                pi = P[s, i]
-                psi = Pst[i]
-                for r in range(N1):
-                    g = Gall[s, r, i]
-                    m[r] += g * pi
-                    mst[r] += g * psi
-            for a in range(n):
-                ya = Y[s, a]
-                yst = Yst[s, a]
-                for r in range(N1):
-                    m[r] += JT[a, r] * ya
-                    mst[r] += JT[a, r] * yst
-            for r in range(N1):
-                BM[s, r] = m[r]
-                BM_st[s, r] = mst[r]
-        else:
-            for i in range(na):
-                pi = P[s, i]
-                for r in range(N1):
-                    m[r] += Gall[s, r, i] * pi
-            for a in range(n):
-                ya = Y[s, a]
-                for r in range(N1):
-                    m[r] += JT[a, r] * ya
-            for r in range(N1):
-                BM[s, r] = m[r]
-        for q in range(nsup):
-            r = sup[q]
+        for b in range(n):
             v = 0.0
-            vst = 0.0
             for i in range(na):
-                v += Qall[s, r, i] * P[s, i]
-                if with_static:
-                    vst += Qall[s, r, i] * Pst[i]
-            Rs[s, q] = v
-            if with_static:
-                Rs_st[s, q] = vst
+                v += Qall[s, free[b], i] * Pst[i]
+            f[b] = v
         for a in range(n):
-            ya = Y[s, a]
-            for q in range(nsup):
-                Rs[s, q] += RT[a, q] * ya
-            if with_static:
-                yst = Yst[s, a]
-                for q in range(nsup):
-                    Rs_st[s, q] += RT[a, q] * yst
+            v = 0.0
+            for b in range(n):
+                v += Kinv[a, b] * f[b]
+            Yst[s, a] = v
+        for i in range(na):
+            Pst_s[s, i] = Pst[i]
+    _instant_sums(Gall, Pst_s, Jf, Yst, nodes, out.BM_st)
+    _instant_sums(Qall, Pst_s, Rf, Yst, sup, out.Rs_st)
