@@ -799,8 +799,9 @@ def simulate_continuous(
             raise ConvergenceError(message)
 
     # ------------------------------------------------------------ statics
-    Pst_hist = np.empty((S, n_ax))  # the static axle loads at every instant
-    Pst_hist[:] = Pst
+    # the static axle loads at every instant: for their history, or the sections' static response
+    need_pst = wanted is None or "static_interacting_force" in wanted or (with_statics and bool(sections))
+    Pst_hist = np.repeat(Pst[None, :], S, axis=0) if need_pst else None
     if with_statics:
         st = _cs.Statics(
             Yst=np.empty((S, n)),
@@ -845,7 +846,8 @@ def simulate_continuous(
         hist["reaction"] = (sup_lab, Rs)
         hist["static_reaction"] = (sup_lab, Rs_st)
     hist["interacting_force"] = (axle_lab, P)
-    hist["static_interacting_force"] = (axle_lab, Pst_hist)
+    if Pst_hist is not None:
+        hist["static_interacting_force"] = (axle_lab, Pst_hist)
     if sections:
         xs = np.array(sections) * beam.length_m
         at_sections = {"acceleration": _section_acceleration(co, xs, A)}
