@@ -56,13 +56,21 @@ def compile_notice(engine: str, step_solution: str = "direct") -> str | None:
     return None if compiled(*_engine_kernels(engine, step_solution)) else COMPILE_NOTICE
 
 
-def _notice(engines_solutions) -> None:
-    """Print the notice of a first run on stderr, once, while the kernels compile."""
+def _notice(engines_solutions, quiet: bool = False) -> None:
+    """On a first run (kernels missing from Numba's cache): print the notice on stderr, once
+    (not when ``quiet``), and compile the kernels now, on two cores where it can
+    (the continuous engine's, direct step solution: :func:`bridgevib.continuous._kernels.warmup.warm_up`;
+    the others compile at their first call)."""
+    printed = quiet
     for engine, solution in engines_solutions:
         msg = compile_notice(engine, solution)
-        if msg:
+        if msg and not printed:
             print(msg, file=sys.stderr, flush=True)
-            return
+            printed = True
+        if msg and engine == "continuous" and solution == "direct":
+            from .continuous._kernels.warmup import warm_up
+
+            warm_up()
 
 
 def _cmd_run(args) -> int:

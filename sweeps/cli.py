@@ -239,9 +239,9 @@ def _cmd_run(a) -> int:
     if not a.quiet:
         eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
         print(f"{plan.name}: {len(plan)} cases ({eng}), all validated.", file=sys.stderr)
-        from bridgevib.cli import _notice
+    from bridgevib.cli import _notice
 
-        _notice([(e, "direct") for e in plan.engines])  # the first run's notice, while kernels compile
+    _notice([(e, "direct") for e in plan.engines], quiet=a.quiet)  # a first run: the notice, and compiling
     s = run_plan(
         plan,
         out=a.out,

@@ -1,0 +1,180 @@
+"""A first run's compiling of the continuous engine's kernels, on two cores.
+
+With Numba's cache empty (a first run, or a first run after the source changed), a continuous
+crossing compiles ten kernels one after another, 12-15 s on this project's 2-core machine,
+most of it Numba's own typing and lowering.  :func:`warm_up` compiles them before the first
+crossing, in two processes at once: this one, and a child that compiles the step kernels
+(:data:`CHILD_KERNELS`) into the same cache, from which this process then loads them.  The
+child is a fresh interpreter that ends with this process (SIGKILL when its parent dies, on
+Linux; elsewhere it watches its parent), prints nothing, and can only save work: a kernel it
+did not compile (it failed, or was stopped) compiles at its first call, as without it.
+
+Each kernel is compiled for the one type signature a crossing calls it with (every array
+float64 or int64, C-contiguous, writable), described here by one-element arrays of the same
+types (:func:`continuous_signatures`); ``tests/test_warmup.py`` checks that a crossing after
+:func:`warm_up` compiles nothing.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+#: The continuous kernels the child compiles (the step side: about half of the compiling).
+CHILD_KERNELS = ("modal_step_matrices", "integrate_crossing_modal")
+#: The most seconds this process waits for the child once its own kernels are compiled; the
+#: child is then stopped (its kernels compile at their first call).
+CHILD_TIMEOUT_S = 600.0
+#: Set to ``0`` to compile lazily, one kernel after another at its first call (as before).
+PARALLEL_ENV = "BRIDGEVIB_PARALLEL_COMPILE"
+
+
+def _a(ndim: int, dtype=np.float64) -> np.ndarray:
+    return np.zeros((1,) * ndim, dtype=dtype)
+
+
+def continuous_signatures() -> dict:
+    """``{name: (dispatcher, arguments)}``: every kernel of a continuous crossing (direct step
+    solution), its peaks included, with arguments of the types a crossing passes."""
+    import numba
+
+    from ..._kernels import peaks, surface
+    from . import moment_distribution as md
+    from . import step as cs
+
+    f1, f2, f3, i1 = _a(1), _a(2), _a(3), _a(1, np.int64)
+    calls = {
+        "effective_coefficients": (md.effective_coefficients, (f1,) * 6),
+        "moment_deflection_coefficients": (md.moment_deflection_coefficients, (f1,) * 4 + (f2,)),
+        "reaction_deflection_coefficients": (md.reaction_deflection_coefficients, (f1, f2, f2)),
+        "panel_end_moment_responses": (md.panel_end_moment_responses, (f1,) * 4 + (f2,) * 4),
+        "crossing_axle_coefficients": (
+            md.crossing_axle_coefficients,
+            (
+                md.Panels(f1, f1),
+                md.PanelResponses(f2, f2, f2, f2),
+                md.Basis(f2, f2, f2, f2),
+                f2,
+                True,
+                md.AxleCoefficients(f3, f3, f3, f3, f3),
+            ),
+        ),
+        "half_sine_elevation": (surface.half_sine_elevation, (f2, f1, 0.0, 0.0, f2)),
+        "modal_step_matrices": (
+            cs.modal_step_matrices,
+            (0.0, cs.ModalBridge(f1, f1), cs.Coupling(f3, f3, f3, f2), f2, f3, f3),
+        ),
+        "integrate_crossing_modal": (
+            cs.integrate_crossing_modal,
+            (
+                cs.Stepping(0.0, 0.0, 0),
+                cs.ModalBridge(f1, f1),
+                cs.ModalSteps(f3, f3, f3, f2),
+                cs.Axles(f2, f1, f1, f1, f1, False),
+                cs.Start(f1, f1, f1, f1, f1, f1),
+                cs.BridgeHistories(f2, f2, f2),
+                cs.AxleHistories(f2, f2, f2, f2, f2, i1),
+            ),
+        ),
+        "crossing_statics": (
+            cs.crossing_statics,
+            (cs.StaticCoefficients(f3, f3, i1, i1, f2, f2, f2), f2, f2, f1, cs.Statics(f2, f2, f2, f2, f2), True),
+        ),
+        "signed_peaks": (peaks.signed_peaks, (f2, f1, i1)),
+    }
+    return {k: (d, tuple(numba.typeof(a) for a in args)) for k, (d, args) in calls.items()}
+
+
+def _compile(names, signatures: dict) -> None:
+    for name in names:
+        dispatcher, sig = signatures[name]
+        dispatcher.compile(sig)  # loads it from the cache where it is there
+
+
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _child_code(parent_pid: int) -> str:
+    root = str(Path(__file__).resolve().parents[3])
+    return (
+        f"import sys; sys.path.insert(0, {root!r})\n"
+        "from bridgevib.continuous._kernels import warmup\n"
+        f"warmup._child_main({parent_pid})\n"
+    )
+
+
+def _die_with(parent_pid: int) -> None:
+    """In the child: end as soon as the parent has gone."""
+    try:
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+    except Exception:  # noqa: BLE001 - not Linux: watch the parent instead
+        import threading
+        import time
+
+        def watch():
+            while True:
+                if os.getppid() != parent_pid:
+                    os._exit(1)
+                time.sleep(0.2)
+
+        threading.Thread(target=watch, daemon=True).start()
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+
+def _child_main(parent_pid: int) -> None:
+    _die_with(parent_pid)
+    _compile(CHILD_KERNELS, continuous_signatures())
+
+
+def warm_up() -> bool:
+    """Compile the kernels of a continuous crossing (direct step solution) now, on two cores,
+    when Numba's cache lacks them (a first run); returns whether it compiled anything.
+
+    Only with two cores or more, and ``BRIDGEVIB_PARALLEL_COMPILE`` not ``0``; else every
+    kernel compiles at its first call, as before.  A kernel that fails to compile here raises
+    at its first call, as it would have.
+    """
+    if os.environ.get(PARALLEL_ENV, "1") == "0" or _cpus() < 2:
+        return False
+    from ..._kernels import compiled
+
+    signatures = continuous_signatures()
+    if compiled(*(d for d, _ in signatures.values())):
+        return False
+    child = None
+    if not compiled(*(signatures[k][0] for k in CHILD_KERNELS)):
+        try:
+            child = subprocess.Popen(
+                [sys.executable, "-c", _child_code(os.getpid())],
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        except OSError:
+            child = None
+    try:
+        own = [k for k in signatures if child is None or k not in CHILD_KERNELS]
+        with contextlib.suppress(Exception):  # a failing kernel compiles (and raises) at its first call
+            _compile(own, signatures)
+        if child is not None:
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                child.wait(timeout=CHILD_TIMEOUT_S)
+    finally:
+        if child is not None and child.poll() is None:
+            child.kill()
+            child.wait()
+    return True
