@@ -9,6 +9,7 @@ be made or written, a full disk: one line ``bridgevib: error: PATH: cause``).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -56,11 +57,29 @@ def compile_notice(engine: str, step_solution: str = "direct") -> str | None:
     return None if compiled(*_engine_kernels(engine, step_solution)) else COMPILE_NOTICE
 
 
-def _notice(engines_solutions, quiet: bool = False) -> None:
+@contextlib.contextmanager
+def _first_run():
+    """A first run's compiling of the continuous kernels (the kernels missing from Numba's
+    cache), started as the block starts, before its cases are built: its child compiles the
+    step kernels while they are (:func:`bridgevib.continuous._kernels.warmup.start`).  Yields
+    it (None when there is nothing to compile); :func:`_notice` finishes it, and the block's end
+    stops what nothing finished (an error while building, an engine without it)."""
+    from .continuous._kernels.warmup import start
+
+    warm = start()
+    try:
+        yield warm
+    finally:
+        if warm is not None:
+            warm.cancel()
+
+
+def _notice(engines_solutions, quiet: bool = False, warm=None) -> None:
     """On a first run (kernels missing from Numba's cache): print the notice on stderr, once
-    (not when ``quiet``), and compile the kernels now, on two cores where it can
-    (the continuous engine's, direct step solution: :func:`bridgevib.continuous._kernels.warmup.warm_up`;
-    the others compile at their first call)."""
+    (not when ``quiet``), and compile the kernels now, on two cores where it can: the
+    continuous engine's with the direct step solution (``warm``, from :func:`_first_run`, or
+    :func:`bridgevib.continuous._kernels.warmup.warm_up`); the others compile at their first
+    call."""
     printed = quiet
     for engine, solution in engines_solutions:
         msg = compile_notice(engine, solution)
@@ -68,9 +87,15 @@ def _notice(engines_solutions, quiet: bool = False) -> None:
             print(msg, file=sys.stderr, flush=True)
             printed = True
         if msg and engine == "continuous" and solution == "direct":
-            from .continuous._kernels.warmup import warm_up
+            if warm is not None:
+                warm.finish()
+                warm = None
+            else:
+                from .continuous._kernels.warmup import warm_up
 
-            warm_up()
+                warm_up()
+    if warm is not None:  # no continuous crossing to compile for
+        warm.cancel()
 
 
 def _cmd_run(args) -> int:
@@ -80,13 +105,14 @@ def _cmd_run(args) -> int:
 
     if Path(args.case).is_dir():
         raise InputError("CASE", str(args.case), "a case file (TOML), not a folder")
-    path = resolve_case_file(args.case)
-    d = load_case(path)
-    case = build_case(d, str(path))
-    stem = path.stem
-    out = Path(args.out) if args.out else Path("bridgevib-output") / stem
-    _output_folder(out)  # before computing: a misplaced --out is found at once
-    _notice([(case.engine, getattr(case.solver, "step_solution", "direct"))])
+    with _first_run() as warm:  # a first run: the step kernels compile while the case is built
+        path = resolve_case_file(args.case)
+        d = load_case(path)
+        case = build_case(d, str(path))
+        stem = path.stem
+        out = Path(args.out) if args.out else Path("bridgevib-output") / stem
+        _output_folder(out)  # before computing: a misplaced --out is found at once
+        _notice([(case.engine, getattr(case.solver, "step_solution", "direct"))], warm=warm)
     res = case.run(raise_on_failure=False)
     units = args.units or getattr(case, "units", "us")
     meta = {"case_file": str(path), "parameters": case.parameters(), "bridgevib_version": __version__}

@@ -235,13 +235,14 @@ def _cmd_run(a) -> int:
     check_run_options(
         a.jobs, a.batch_size, a.max_cases, a.backend, a.scheduler, a.resume, a.overwrite, a.retry_failed, cli=True
     )
-    plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases, progress=not a.quiet)
-    if not a.quiet:
-        eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
-        print(f"{plan.name}: {len(plan)} cases ({eng}), all validated.", file=sys.stderr)
-    from bridgevib.cli import _notice
+    from bridgevib.cli import _first_run, _notice
 
-    _notice([(e, "direct") for e in plan.engines], quiet=a.quiet)  # a first run: the notice, and compiling
+    with _first_run() as warm:  # a first run: the step kernels compile while the plan validates the cases
+        plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases, progress=not a.quiet)
+        if not a.quiet:
+            eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
+            print(f"{plan.name}: {len(plan)} cases ({eng}), all validated.", file=sys.stderr)
+        _notice([(e, "direct") for e in plan.engines], quiet=a.quiet, warm=warm)  # the notice, and compiling
     s = run_plan(
         plan,
         out=a.out,

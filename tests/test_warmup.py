@@ -143,3 +143,40 @@ def _state(pid: int) -> str:
     except OSError:
         return "gone"
     return ""
+
+
+STOPPED = textwrap.dedent(
+    """
+    import os, sys
+    sys.path.insert(0, {root!r})
+    from bridgevib.cli import _first_run, _notice
+
+    try:
+        with _first_run() as warm:
+            print("started", warm is not None and warm.child is not None, flush=True)
+            raise ValueError("a bad case")
+    except ValueError:
+        pass
+    try:
+        os.waitpid(-1, os.WNOHANG)
+        print("a child is left", flush=True)
+    except ChildProcessError:
+        print("no child left", flush=True)
+    with _first_run() as warm:  # a plate-only plan: the continuous child is stopped
+        _notice([("plate", "direct")], quiet=True, warm=warm)
+        print("stopped", warm.child.poll() is not None, flush=True)
+    """
+)
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2 if hasattr(os, "sched_getaffinity") else True, reason="one core")
+def test_a_first_run_that_ends_early_stops_its_child(tmp_path):
+    """The command lines' first run (bridgevib.cli._first_run) stops its compiling child when
+    building the cases fails, and when no continuous crossing is to run."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("BRIDGEVIB_PARALLEL_COMPILE", None)
+    out = subprocess.run(
+        [sys.executable, "-c", STOPPED.format(root=str(ROOT))], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == ["started True", "no child left", "stopped True"], out.stdout

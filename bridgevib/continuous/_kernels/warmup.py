@@ -2,9 +2,11 @@
 
 With Numba's cache empty (a first run, or a first run after the source changed), a continuous
 crossing compiles ten kernels one after another, 12-15 s on this project's 2-core machine,
-most of it Numba's own typing and lowering.  :func:`warm_up` compiles them before the first
-crossing, in two processes at once: this one, and a child that compiles the step kernels
-(:data:`CHILD_KERNELS`) into the same cache, from which this process then loads them.  The
+most of it Numba's own typing and lowering.  :func:`start` and :meth:`WarmUp.finish`
+(:func:`warm_up`: both at once) compile them before the first crossing, in two processes at
+once: this one, and a child that compiles the step kernels (:data:`CHILD_KERNELS`) into the
+same cache, from which this process then loads them.  The command lines start it before they
+build the cases (``bridgevib.cli._first_run``).  The
 child is a fresh interpreter that ends with this process (SIGKILL when its parent dies, on
 Linux; elsewhere it watches its parent), prints nothing, and can only save work: a kernel it
 did not compile (it failed, or was stopped) compiles at its first call, as without it.
@@ -25,8 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-#: The continuous kernels the child compiles (the step side: about half of the compiling).
-CHILD_KERNELS = ("modal_step_matrices", "integrate_crossing_modal")
+#: The continuous kernels the child compiles (the step side and the peaks: about half of the
+#: compiling when the moment distribution compiles here while the cases are built).
+CHILD_KERNELS = ("modal_step_matrices", "integrate_crossing_modal", "half_sine_elevation", "signed_peaks")
 #: The most seconds this process waits for the child once its own kernels are compiled; the
 #: child is then stopped (its kernels compile at their first call).
 CHILD_TIMEOUT_S = 600.0
@@ -140,21 +143,49 @@ def _child_main(parent_pid: int) -> None:
     _compile(CHILD_KERNELS, continuous_signatures())
 
 
-def warm_up() -> bool:
-    """Compile the kernels of a continuous crossing (direct step solution) now, on two cores,
-    when Numba's cache lacks them (a first run); returns whether it compiled anything.
+class WarmUp:
+    """A first run's compiling under way (:func:`start`): the child compiling the step kernels.
+    :meth:`finish` compiles the other kernels here, then waits for the child; :meth:`cancel`
+    stops the child (the kernels then compile at their first call)."""
 
-    Only with two cores or more, and ``BRIDGEVIB_PARALLEL_COMPILE`` not ``0``; else every
-    kernel compiles at its first call, as before.  A kernel that fails to compile here raises
-    at its first call, as it would have.
+    def __init__(self, signatures: dict, child: subprocess.Popen | None):
+        self.signatures, self.child = signatures, child
+
+    def finish(self) -> None:
+        """Compile this process's share of the kernels, then wait for the child (at most
+        :data:`CHILD_TIMEOUT_S`)."""
+        try:
+            own = [k for k in self.signatures if self.child is None or k not in CHILD_KERNELS]
+            with contextlib.suppress(Exception):  # a failing kernel compiles (and raises) at its first call
+                _compile(own, self.signatures)
+            if self.child is not None:
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    self.child.wait(timeout=CHILD_TIMEOUT_S)
+        finally:
+            self.cancel()
+
+    def cancel(self) -> None:
+        """Stop the child if it still runs (nothing else to undo)."""
+        if self.child is not None and self.child.poll() is None:
+            self.child.kill()
+            self.child.wait()
+
+
+def start() -> WarmUp | None:
+    """Start a first run's compiling of a continuous crossing's kernels (direct step
+    solution), when Numba's cache lacks them: the child that compiles the step kernels starts
+    now, and this process compiles the rest at :meth:`WarmUp.finish`.  Started early (before
+    the cases are built: the moment distribution compiles then), the child's work overlaps
+    theirs.  None when there is nothing to do: the kernels are in the cache, one core, or
+    ``BRIDGEVIB_PARALLEL_COMPILE=0``.
     """
     if os.environ.get(PARALLEL_ENV, "1") == "0" or _cpus() < 2:
-        return False
+        return None
     from ..._kernels import compiled
 
     signatures = continuous_signatures()
     if compiled(*(d for d, _ in signatures.values())):
-        return False
+        return None
     child = None
     if not compiled(*(signatures[k][0] for k in CHILD_KERNELS)):
         try:
@@ -166,15 +197,17 @@ def warm_up() -> bool:
             )
         except OSError:
             child = None
-    try:
-        own = [k for k in signatures if child is None or k not in CHILD_KERNELS]
-        with contextlib.suppress(Exception):  # a failing kernel compiles (and raises) at its first call
-            _compile(own, signatures)
-        if child is not None:
-            with contextlib.suppress(subprocess.TimeoutExpired):
-                child.wait(timeout=CHILD_TIMEOUT_S)
-    finally:
-        if child is not None and child.poll() is None:
-            child.kill()
-            child.wait()
+    return WarmUp(signatures, child)
+
+
+def warm_up() -> bool:
+    """Compile the kernels of a continuous crossing (direct step solution) now, on two cores,
+    when Numba's cache lacks them (a first run): :func:`start`, then :meth:`WarmUp.finish`.
+    Returns whether there was anything to compile.  A kernel that fails to compile here
+    raises at its first call, as it would have.
+    """
+    w = start()
+    if w is None:
+        return False
+    w.finish()
     return True
