@@ -58,15 +58,16 @@ def compile_notice(engine: str, step_solution: str = "direct") -> str | None:
 
 
 @contextlib.contextmanager
-def _first_run():
+def _first_run(here: bool = True):
     """A first run's compiling of the continuous kernels (the kernels missing from Numba's
     cache), started as the block starts, before its cases are built: its child compiles the
     step kernels while they are (:func:`bridgevib.continuous._kernels.warmup.start`).  Yields
-    it (None when there is nothing to compile); :func:`_notice` finishes it, and the block's end
-    stops what nothing finished (an error while building, an engine without it)."""
+    it (None when there is nothing to compile, or not ``here``: the crossings run elsewhere);
+    :func:`_notice` finishes it, and the block's end stops what nothing finished (an error
+    while building, an engine without it)."""
     from .continuous._kernels.warmup import start
 
-    warm = start()
+    warm = start() if here else None
     try:
         yield warm
     finally:
@@ -74,19 +75,20 @@ def _first_run():
             warm.cancel()
 
 
-def _notice(engines_solutions, quiet: bool = False, warm=None) -> None:
+def _notice(engines_solutions, quiet: bool = False, warm=None, here: bool = True) -> None:
     """On a first run (kernels missing from Numba's cache): print the notice on stderr, once
     (not when ``quiet``), and compile the kernels now, on two cores where it can: the
     continuous engine's with the direct step solution (``warm``, from :func:`_first_run`, or
     :func:`bridgevib.continuous._kernels.warmup.warm_up`); the others compile at their first
-    call."""
+    call.  Not ``here`` (the crossings run on other machines: a Dask cluster): nothing
+    compiles here."""
     printed = quiet
     for engine, solution in engines_solutions:
         msg = compile_notice(engine, solution)
         if msg and not printed:
             print(msg, file=sys.stderr, flush=True)
             printed = True
-        if msg and engine == "continuous" and solution == "direct":
+        if msg and here and engine == "continuous" and solution == "direct":
             if warm is not None:
                 warm.finish()
                 warm = None

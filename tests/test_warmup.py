@@ -34,11 +34,10 @@ def test_the_warm_up_signatures_are_those_of_a_crossing():
         assert sig in dispatcher.signatures, (name, sig, dispatcher.signatures)
 
 
-CHILD = textwrap.dedent(
+WARM = textwrap.dedent(
     """
     import os, sys
     sys.path.insert(0, {root!r})
-    from numba.core import event
     from bridgevib.continuous._kernels.warmup import warm_up
 
     print("warmed", warm_up(), flush=True)
@@ -47,6 +46,14 @@ CHILD = textwrap.dedent(
         print("a child is left", flush=True)
     except ChildProcessError:
         print("no child left", flush=True)
+    """
+)
+
+CROSSING = textwrap.dedent(
+    """
+    import sys
+    sys.path.insert(0, {root!r})
+    from numba.core import event
     compiled = []
 
     class Listener(event.Listener):
@@ -58,6 +65,7 @@ CHILD = textwrap.dedent(
 
     event.register("numba:compile", Listener())
     from bridgevib.case import build_case
+    from bridgevib.continuous._kernels.warmup import warm_up
 
     res = build_case({{
         "engine": "continuous",
@@ -67,7 +75,7 @@ CHILD = textwrap.dedent(
         "solver": {{"n_steps": 2000}},
     }}).run()
     res.peak_columns("si")
-    print("compiled after:", compiled, flush=True)
+    print("compiled:", compiled, flush=True)
     print("warmed again", warm_up(), flush=True)
     """
 )
@@ -75,16 +83,19 @@ CHILD = textwrap.dedent(
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2 if hasattr(os, "sched_getaffinity") else True, reason="one core")
 def test_a_crossing_after_the_warm_up_compiles_nothing(tmp_path):
-    """With an empty Numba cache: warm_up compiles (in two processes), leaves no child, and a
-    crossing then loads every kernel from the cache; a second warm_up has nothing to do."""
+    """With an empty Numba cache: warm_up compiles (in two processes) and leaves no child; a
+    crossing in a fresh process then loads every kernel from the cache (the ones this process
+    compiled and the child's), and a second warm_up has nothing to do."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     env.pop("BRIDGEVIB_PARALLEL_COMPILE", None)
-    out = subprocess.run(
-        [sys.executable, "-c", CHILD.format(root=str(ROOT))], env=env, capture_output=True, text=True, timeout=600
-    )
-    assert out.returncode == 0, out.stderr
-    lines = out.stdout.splitlines()
-    assert lines == ["warmed True", "no child left", "compiled after: []", "warmed again False"], out.stdout
+    outs = []
+    for script in (WARM, CROSSING):
+        out = subprocess.run(
+            [sys.executable, "-c", script.format(root=str(ROOT))], env=env, capture_output=True, text=True, timeout=600
+        )
+        assert out.returncode == 0, out.stderr
+        outs += out.stdout.splitlines()
+    assert outs == ["warmed True", "no child left", "compiled: []", "warmed again False"], outs
 
 
 KILLED = textwrap.dedent(
@@ -180,3 +191,25 @@ def test_a_first_run_that_ends_early_stops_its_child(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.splitlines() == ["started True", "no child left", "stopped True"], out.stdout
+
+
+def test_nothing_compiles_here_for_a_dask_cluster(monkeypatch):
+    """`sweep run --backend dask --scheduler ADDRESS`: the cluster's workers compile their own
+    kernels, so a first run starts no compiling here (bridgevib.cli._first_run(here=False),
+    _notice(here=False)); here=True does."""
+    from bridgevib import cli
+    from bridgevib.continuous._kernels import warmup
+
+    def fail():
+        raise AssertionError("compiled here")
+
+    monkeypatch.setattr(cli, "compile_notice", lambda e, s="direct": "notice")
+    monkeypatch.setattr(warmup, "start", fail)
+    monkeypatch.setattr(warmup, "warm_up", fail)
+    with cli._first_run(here=False) as warm:
+        assert warm is None
+        cli._notice([("continuous", "direct")], quiet=True, warm=warm, here=False)
+    with pytest.raises(AssertionError, match="compiled here"):
+        cli._notice([("continuous", "direct")], quiet=True)
+    with pytest.raises(AssertionError, match="compiled here"), cli._first_run():
+        pass
