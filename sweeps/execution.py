@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
+from bridgevib._process import die_with_parent, watch_parent
 from bridgevib.errors import InputError
 from bridgevib.io import read_metadata, read_table, write_parquet
 
@@ -153,23 +154,10 @@ class _SweepGone(Exception):
     """The sweep that started this worker has gone: write nothing."""
 
 
-_WATCHED: dict = {}
-
-
 def _watch_parent(parent_pid: int) -> None:
     """In a worker: end this process as soon as the sweep (its parent) has gone, so that no
     worker outlives its sweep (a SIGKILL of the sweep included).  Started once per process."""
-    if parent_pid is None or parent_pid == os.getpid() or _WATCHED.get("pid") == parent_pid:
-        return  # not in a worker (the threading backend), or watched already
-    _WATCHED["pid"] = parent_pid
-
-    def watch():
-        while True:
-            if os.getppid() != parent_pid:
-                os._exit(1)
-            time.sleep(0.2)
-
-    threading.Thread(target=watch, name="sweep-parent-watch", daemon=True).start()
+    watch_parent(parent_pid, name="sweep-parent-watch")  # not in a worker (threading backend): nothing
 
 
 def _parent_check(parent_pid: int | None):
@@ -291,15 +279,6 @@ def _read_exact(fd: int, n: int) -> bytes | None:
     return bytes(buf)
 
 
-def _die_with_parent() -> None:
-    """Linux: the kernel kills this process when its parent dies (PR_SET_PDEATHSIG)."""
-    with contextlib.suppress(Exception):
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
-
-
 class _Forked:
     """Runs batches one at a time in a forked copy of this process, so that a case that kills
     its interpreter (a segfault, ``os._exit``) kills that copy, not the sweep.  The copy is
@@ -326,7 +305,7 @@ class _Forked:
                     if hasattr(signal, nm):
                         signal.signal(getattr(signal, nm), signal.SIG_DFL)
                 signal.signal(signal.SIGINT, signal.SIG_IGN)  # the sweep stops it
-                _die_with_parent()
+                die_with_parent()
                 if os.getppid() != parent:
                     os._exit(1)
                 self._serve(r1, w2, parent)

@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._process import die_with_parent, watch_parent
+
 #: The continuous kernels the child compiles (the step side and the peaks: about half of the
 #: compiling when the moment distribution compiles here while the cases are built).
 CHILD_KERNELS = ("modal_step_matrices", "integrate_crossing_modal", "half_sine_elevation", "signed_peaks")
@@ -115,31 +117,13 @@ def _child_code(parent_pid: int) -> str:
     )
 
 
-def _die_with(parent_pid: int) -> None:
-    """In the child: end as soon as the parent has gone."""
-    try:
-        import ctypes
-        import signal
-
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
-    except Exception:  # noqa: BLE001 - not Linux: watch the parent instead
-        import threading
-        import time
-
-        def watch():
-            while True:
-                if os.getppid() != parent_pid:
-                    os._exit(1)
-                time.sleep(0.2)
-
-        threading.Thread(target=watch, daemon=True).start()
+def _child_main(parent_pid: int) -> None:
+    """In the child: end with the parent (the kernel's signal on Linux, a watching thread
+    everywhere; and at once if it has gone already), then compile."""
+    die_with_parent()
+    watch_parent(parent_pid, name="warm-up-parent-watch")
     if os.getppid() != parent_pid:
         os._exit(1)
-
-
-def _child_main(parent_pid: int) -> None:
-    _die_with(parent_pid)
     _compile(CHILD_KERNELS, continuous_signatures())
 
 
