@@ -319,15 +319,20 @@ def _ndtri(p):
 
 
 def _truncated_standard_normal(u: np.ndarray, a: float, b: float) -> np.ndarray:
-    """Inverse CDF of the standard normal truncated to [a, b] (infinite ends allowed); the
-    upper tail is reflected into the lower one so that tail truncations keep precision."""
-    flip = a > 0
-    if flip:
-        a, b = -b, -a
+    """Inverse CDF of the standard normal truncated to [a, b] (infinite ends allowed),
+    increasing in u.
+
+    A truncation in the upper tail (a > 0) is computed in the lower one, where the normal CDF
+    keeps its precision: Z on [a, b] is -Z' with Z' on [-b, -a], so F_Z(z) = 1 - F_Z'(-z) and
+    F_Z^-1(u) = -F_Z'^-1(1 - u), with F_Z'^-1(1 - u) = ndtri(fb' - u (fb' - fa')) (the same
+    affine map written from the upper end, without forming 1 - u)."""
+    u = _clip_u(u)
+    if a > 0:
+        fa, fb = float(_ndtr(-b)), float(_ndtr(-a))
+        z = np.clip(_ndtri(fb - u * (fb - fa)), -b, -a)
+        return -z
     fa, fb = float(_ndtr(a)), float(_ndtr(b))
-    z = _ndtri(fa + _clip_u(u) * (fb - fa))
-    z = np.clip(z, a, b)
-    return -z if flip else z
+    return np.clip(_ndtri(fa + u * (fb - fa)), a, b)
 
 
 def _normal_mass(a: float, b: float) -> float:

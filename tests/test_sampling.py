@@ -104,6 +104,41 @@ def test_lognormal_has_the_variables_mean_and_std():
     assert x.min() > 0
 
 
+PPF_CASES = [  # (Normal or LogNormal keys, scipy's frozen distribution): both branches of each
+    (("normal", 0.0, 1.0, 3.0, None), stats.truncnorm(3.0, np.inf)),  # upper tail: the reflected branch
+    (("normal", 0.0, 1.0, 1.5, 4.0), stats.truncnorm(1.5, 4.0)),
+    (("normal", 60.0, 5.0, 45.0, 75.0), stats.truncnorm(-3.0, 3.0, loc=60.0, scale=5.0)),
+    (("normal", 0.0, 1.0, None, -2.0), stats.truncnorm(-np.inf, -2.0)),  # lower tail
+    (("normal", 10.0, 2.0, None, None), stats.norm(10.0, 2.0)),
+]
+
+
+def _truncated_lognormal(mean, std, low, high):
+    sigma, mu = _lognorm(mean, std)
+    a = -np.inf if low is None else (math.log(low) - mu) / sigma
+    b = np.inf if high is None else (math.log(high) - mu) / sigma
+    return stats.truncnorm(a, b, loc=mu, scale=sigma), mu, sigma
+
+
+@pytest.mark.parametrize("k", range(len(PPF_CASES) + 2))
+def test_ppf_is_increasing_and_equals_scipys_on_both_branches(k):
+    from sweeps.sampling import LogNormal, Normal
+
+    u = np.linspace(0.001, 0.999, 999)
+    if k < len(PPF_CASES):
+        (_, mean, std, low, high), ref = PPF_CASES[k]
+        x = Normal("x", mean=mean, std=std, low=low, high=high).ppf(u)
+        expected = ref.ppf(u)
+    else:  # lognormal, truncated above the median of ln(x) (reflected) and below it
+        low, high = (120.0, None) if k == len(PPF_CASES) else (None, 40.0)
+        ln_ref, _, _ = _truncated_lognormal(55.0, 15.0, low, high)
+        x = LogNormal("x", mean=55.0, std=15.0, low=low, high=high).ppf(u)
+        expected = np.exp(ln_ref.ppf(u))
+    assert np.all(np.diff(x) > 0), "the inverse CDF must increase with u"
+    # the draws keep 12 significant digits (_round_sig), so agreement is to ~1e-11
+    np.testing.assert_allclose(x, expected, rtol=1e-9)
+
+
 # --------------------------------------------------------------------------- discrete: chi-square
 DISCRETE = [
     (
