@@ -109,9 +109,21 @@ def _cpus() -> int:
 
 
 def _child_code(parent_pid: int) -> str:
+    """The child's program: it asks the kernel for its parent's death signal and checks that
+    the parent is still there before it imports anything heavy (importing NumPy and Numba
+    takes seconds on a loaded machine, and a parent killed meanwhile must take the child
+    with it), then compiles (:func:`_child_main`)."""
     root = str(Path(__file__).resolve().parents[3])
     return (
-        f"import sys; sys.path.insert(0, {root!r})\n"
+        "import os, signal, sys\n"
+        "try:\n"
+        "    import ctypes\n"
+        "    ctypes.CDLL(None).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG\n"
+        "except Exception:\n"
+        "    pass\n"
+        f"if os.getppid() != {parent_pid}:\n"
+        "    os._exit(1)\n"
+        f"sys.path.insert(0, {root!r})\n"
         "from bridgevib.continuous._kernels import warmup\n"
         f"warmup._child_main({parent_pid})\n"
     )
