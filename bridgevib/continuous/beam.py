@@ -29,6 +29,7 @@ from ._kernels import moment_distribution as _md
 
 __all__ = [
     "ContinuousBeam",
+    "BeamSegment",
     "BeamCoefficients",
     "three_span_bpr",
     "two_span_bpr",
@@ -74,8 +75,57 @@ class BeamCoefficients:
 
 
 @dataclass(frozen=True)
+class BeamSegment:
+    """A stretch of the beam whose section differs from its span's: a haunch, a cover plate
+    (``[[bridge.segments]]``) or damage (``[[bridge.damage]]``, EI_factor in (0, 1]).
+
+    Parameters
+    ----------
+    from_m, to_m : float
+        Its ends, m from the first abutment (from_m < to_m).
+    EI_N_m2 : float, optional
+        Its flexural rigidity, N m^2 (a segment only; exclusive with ``EI_factor``).
+    EI_factor : float, optional
+        Its EI over the span's EI there (> 0).
+    mass_factor : float
+        Its mass per length over the span's there (> 0; 1: unchanged).
+    """
+
+    from_m: float
+    to_m: float
+    EI_N_m2: float | None = None
+    EI_factor: float | None = None
+    mass_factor: float = 1.0
+
+    def __post_init__(self):
+        check_positive("mass_factor", self.mass_factor)
+        if (self.EI_N_m2 is None) == (self.EI_factor is None):
+            raise InputError("EI_factor", self.EI_factor, "given, or EI_N_m2 (one of the two)")
+        if self.EI_N_m2 is not None:
+            check_positive("EI_N_m2", self.EI_N_m2)
+        else:
+            check_positive("EI_factor", self.EI_factor)
+        if not (float(self.to_m) > float(self.from_m)):
+            raise InputError("to_m", self.to_m, f"greater than from_m = {self.from_m:g} m")
+
+
+def _per_span(name, value, n):
+    """A float, or a tuple of ``n`` positive floats (one per span)."""
+    if isinstance(value, (tuple, list, np.ndarray)):
+        vals = tuple(float(v) for v in value)
+        if len(vals) != n:
+            raise InputError(name, tuple(value), f"one value, or a list of {n} (one per span)")
+        for i, v in enumerate(vals):
+            check_positive(f"{name}[{i}]", v)
+        return vals
+    check_positive(name, value)
+    return value
+
+
+@dataclass(frozen=True)
 class ContinuousBeam:
-    """A prismatic continuous beam on rigid supports (report section 2.3).
+    """A continuous beam with lumped masses (report section 2.3): prismatic on rigid supports
+    as in the report, or with an EI and mass per span, segments, damage and elastic supports.
 
     Parameters
     ----------
@@ -83,23 +133,42 @@ class ContinuousBeam:
         Span lengths, m, from the first abutment (the report's aL, L, aL or L, L).
     panels_per_span : tuple of int
         Equal panels in each span (the report's n, m, n).
-    EI_N_m2 : float
-        Flexural rigidity of the whole cross section, N m^2 (the report's EI).
-    mass_per_length_kg_m : float
-        Mass per length of the whole cross section, kg/m (the report's W_b / g).
+    EI_N_m2 : float or tuple of float
+        Flexural rigidity of the whole cross section, N m^2 (the report's EI); or one per span.
+    mass_per_length_kg_m : float or tuple of float
+        Mass per length of the whole cross section, kg/m (the report's W_b / g); or one per span.
     damping_ratio : float
         Viscous damping as a fraction of critical in the lumped model's fundamental
         mode (the report's c/c_r), 0 <= zeta < 1.
     name : str
         Label.
+    segments : tuple of BeamSegment
+        Haunches, cover plates: stretches of another EI (and mass); they may not overlap.
+    damage : tuple of BeamSegment
+        Damaged stretches: EI_factor in (0, 1] times the EI there (a segment's included); they
+        may not overlap one another.
+    support_stiffness_N_m : tuple of float
+        One vertical spring per support (abutments and piers, left to right), N/m; ``inf``
+        for a rigid one; empty: every support rigid.
+
+    Notes
+    -----
+    With scalar EI and mass, no segments, no damage and rigid supports (:attr:`is_prismatic`)
+    the coefficients are those of the report's prismatic beam (the kernels in EI = 1 units);
+    otherwise the members' kernels (:mod:`bridgevib.continuous._kernels.moment_distribution`,
+    true units) build them from the panels' piecewise EI, and the elastic supports are
+    condensed statically (docs/continuous_model.md, "Non-prismatic spans and elastic supports").
     """
 
     span_lengths_m: tuple
     panels_per_span: tuple
-    EI_N_m2: float
-    mass_per_length_kg_m: float
+    EI_N_m2: float | tuple
+    mass_per_length_kg_m: float | tuple
     damping_ratio: float = 0.02
     name: str = "continuous beam"
+    segments: tuple = ()
+    damage: tuple = ()
+    support_stiffness_N_m: tuple = ()
 
     def __post_init__(self):
         spans = tuple(self.span_lengths_m)
@@ -112,13 +181,65 @@ class ContinuousBeam:
             raise InputError("panels_per_span", panels, f"a list of {len(spans)} panel counts (one per span)")
         for n in panels:
             check_int("panels_per_span", n, lo=1, hi=500)
-        check_positive("EI_N_m2", self.EI_N_m2)
-        check_positive("mass_per_length_kg_m", self.mass_per_length_kg_m)
+        object.__setattr__(self, "EI_N_m2", _per_span("EI_N_m2", self.EI_N_m2, len(spans)))
+        object.__setattr__(
+            self, "mass_per_length_kg_m", _per_span("mass_per_length_kg_m", self.mass_per_length_kg_m, len(spans))
+        )
         check_range("damping_ratio", self.damping_ratio, 0.0, 1.0, hi_open=True)
         if sum(panels) < 2:
             raise InputError("panels_per_span", panels, "at least 2 panels in all (one deflecting node)")
         object.__setattr__(self, "span_lengths_m", tuple(float(L) for L in spans))
         object.__setattr__(self, "panels_per_span", tuple(int(n) for n in panels))
+        Lb = float(sum(self.span_lengths_m))
+        for what in ("segments", "damage"):
+            items = tuple(getattr(self, what))
+            object.__setattr__(self, what, items)
+            order = sorted(range(len(items)), key=lambda i: items[i].from_m)
+            for i in order:
+                sg = items[i]
+                if not isinstance(sg, BeamSegment):
+                    raise InputError(f"{what}[{i}]", sg, "a BeamSegment")
+                if sg.from_m < 0.0:
+                    raise InputError(f"{what}[{i}].from_m", sg.from_m, "0 or more (m from the first abutment)")
+                if sg.to_m > Lb * (1.0 + 1e-12):
+                    raise InputError(f"{what}[{i}].to_m", sg.to_m, f"at most the bridge's length {Lb:g} m")
+                if what == "damage":
+                    if sg.EI_factor is None or not (0.0 < sg.EI_factor <= 1.0):
+                        raise InputError(f"{what}[{i}].EI_factor", sg.EI_factor, "in (0, 1]")
+                    if sg.mass_factor != 1.0:
+                        raise InputError(f"{what}[{i}].mass_factor", sg.mass_factor, "1 (damage changes EI only)")
+            for i, j in zip(order, order[1:], strict=False):
+                if items[j].from_m < items[i].to_m:
+                    raise InputError(
+                        f"{what}[{j}].from_m",
+                        items[j].from_m,
+                        f"at least {items[i].to_m:g} m, the end of {what}[{i}] (they may not overlap)",
+                    )
+        ks = tuple(float(k) for k in self.support_stiffness_N_m)
+        if ks:
+            n_sup = len(spans) + 1
+            if len(ks) != n_sup:
+                raise InputError(
+                    "support_stiffness_N_m", ks, f"a list of {n_sup} stiffnesses (one per support, inf: rigid)"
+                )
+            for i, k in enumerate(ks):
+                if not (k > 0.0):
+                    raise InputError(f"support_stiffness_N_m[{i}]", k, '> 0 ("inf" for a rigid support)')
+            if all(np.isinf(k) for k in ks):
+                ks = ()
+        object.__setattr__(self, "support_stiffness_N_m", ks)
+
+    @property
+    def is_prismatic(self) -> bool:
+        """The report's beam: one EI and mass, no segments or damage, rigid supports (the
+        coefficients of the prismatic kernels, bit for bit as they always were)."""
+        return (
+            not isinstance(self.EI_N_m2, tuple)
+            and not isinstance(self.mass_per_length_kg_m, tuple)
+            and not self.segments
+            and not self.damage
+            and not self.support_stiffness_N_m
+        )
 
     # ----------------------------------------------------------------- geometry
     @property
@@ -196,6 +317,8 @@ class ContinuousBeam:
     # ------------------------------------------------------------- coefficients
     @cached_property
     def coefficients(self) -> BeamCoefficients:
+        if not self.is_prismatic:
+            return self._member_coefficients
         x = self.node_x_m
         N = x.size - 1
         h = np.empty(N + 1)
@@ -246,6 +369,11 @@ class ContinuousBeam:
 
     def _basis(self, B):
         GA, GB, QA, QB = self.panel_responses
+        if not self.is_prismatic:
+            # the supports' rows of B: their deflections per coordinate (elastic supports);
+            # J B in true units, as the members' kernel takes it
+            B = self.support_transform @ B[self.free_nodes]
+            return _md.Basis(B, QA @ B, QB @ B, self.held_moments @ B)
         J1 = self.coefficients.J / self.EI_N_m2
         return _md.Basis(B, QA @ B, QB @ B, J1 @ B)
 
@@ -267,6 +395,235 @@ class ContinuousBeam:
         B = np.zeros((c.node_x_m.size, c.free.size))
         B[c.free] = self.modes[1]
         return self._basis(B)
+
+    # ------------------------------------------------- non-prismatic members, springs
+    def EI_pieces(self) -> tuple[np.ndarray, np.ndarray]:
+        """(breaks (k+1,), EI (k,)): the beam's EI, N m^2, piecewise constant between the breaks
+        (m from the first abutment): the span's, a segment's in its stretch (its EI, or its
+        factor times the span's), times a damage's factor in its stretch."""
+        ends = np.concatenate([[0.0], np.cumsum(self.span_lengths_m)])
+        Lb = ends[-1]
+        pts = [ends, self.node_x_m]
+        for sg in self.segments + self.damage:
+            pts.append(np.array([sg.from_m, min(sg.to_m, Lb)]))
+        br = np.unique(np.concatenate(pts))
+        # a break within round-off of a panel point is that panel point (no sliver pieces)
+        x = self.node_x_m
+        near = np.clip(np.searchsorted(x, br), 1, x.size - 1)
+        for k, b in enumerate(br):
+            for j in (near[k] - 1, near[k]):
+                if abs(b - x[j]) <= 1e-9 * Lb:
+                    br[k] = x[j]
+        br = np.unique(br)
+        mid = 0.5 * (br[:-1] + br[1:])
+        span = np.clip(np.searchsorted(ends, mid, side="right") - 1, 0, len(self.span_lengths_m) - 1)
+        EI_span = np.broadcast_to(np.asarray(self.EI_N_m2, dtype=float), (len(self.span_lengths_m),))
+        EI = EI_span[span].copy()
+        for sg in self.segments:
+            inside = (mid > sg.from_m) & (mid < sg.to_m)
+            EI[inside] = sg.EI_N_m2 if sg.EI_N_m2 is not None else sg.EI_factor * EI[inside]
+        for sg in self.damage:
+            inside = (mid > sg.from_m) & (mid < sg.to_m)
+            EI[inside] *= sg.EI_factor
+        return br, EI
+
+    def mass_pieces(self) -> tuple[np.ndarray, np.ndarray]:
+        """(breaks, mass per length kg/m between them): the span's times a segment's mass_factor."""
+        ends = np.concatenate([[0.0], np.cumsum(self.span_lengths_m)])
+        pts = [ends] + [np.array([sg.from_m, min(sg.to_m, ends[-1])]) for sg in self.segments]
+        br = np.unique(np.concatenate(pts))
+        mid = 0.5 * (br[:-1] + br[1:])
+        span = np.clip(np.searchsorted(ends, mid, side="right") - 1, 0, len(self.span_lengths_m) - 1)
+        m_span = np.broadcast_to(np.asarray(self.mass_per_length_kg_m, dtype=float), (len(self.span_lengths_m),))
+        m = m_span[span].copy()
+        for sg in self.segments:
+            m[(mid > sg.from_m) & (mid < sg.to_m)] *= sg.mass_factor
+        return br, m
+
+    @property
+    def total_mass_kg(self) -> float:
+        """The beam's mass, kg (the mass per length integrated over the bridge)."""
+        if not isinstance(self.mass_per_length_kg_m, tuple) and not self.segments:
+            return self.mass_per_length_kg_m * self.length_m
+        br, m = self.mass_pieces()
+        return float(np.sum(m * np.diff(br)))
+
+    @cached_property
+    def members(self) -> _md.Members:
+        """The panels as members of piecewise EI (:class:`~bridgevib.continuous._kernels.moment_distribution.Members`)."""
+        x = self.node_x_m
+        N = x.size - 1
+        br, EI = self.EI_pieces()
+        start = br[:-1]
+        panel = np.clip(np.searchsorted(x, 0.5 * (br[:-1] + br[1:])), 1, N)
+        x0s, x1s, inv, ptr = [], [], [], np.zeros(N + 2, dtype=np.int64)
+        for p in range(1, N + 1):
+            ptr[p] = len(x0s)
+            for k in np.flatnonzero(panel == p):
+                lo, hi, w = start[k] - x[p - 1], br[k + 1] - x[p - 1], 1.0 / EI[k]
+                if len(x0s) > ptr[p] and inv[-1] == w:
+                    x1s[-1] = hi  # the same EI as the piece before it in this panel: one piece
+                else:
+                    x0s.append(lo)
+                    x1s.append(hi)
+                    inv.append(w)
+            x0s[ptr[p]] = 0.0  # the panel's pieces span it exactly
+            x1s[-1] = x[p] - x[p - 1]
+        ptr[N + 1] = len(x0s)
+        F = [np.zeros(N + 1) for _ in range(3)]
+        h = np.concatenate([[0.0], np.diff(x)])
+        a0, a1, ai = np.array(x0s), np.array(x1s), np.array(inv)
+        _md.member_flexibilities(h, ptr, a0, a1, ai, *F)
+        return _md.Members(ptr, a0, a1, ai, *F)
+
+    @cached_property
+    def _member_arrays(self):
+        """(h, S_L, S_R, d, cof_L, cof_R, J, R) of the members' kernels, true units, every
+        column of J and R (a support that deflects included)."""
+        x = self.node_x_m
+        N = x.size - 1
+        h = np.concatenate([[0.0], np.diff(x)])
+        mb = self.members
+        kAA, kAB, kBB, S_L, S_R, d, cL, cR = (np.empty(N + 1) for _ in range(8))
+        _md.member_effective_coefficients(mb.F11, mb.F12, mb.F22, kAA, kAB, kBB, S_L, S_R, d, cL, cR)
+        J = np.zeros((N + 1, N + 1))
+        _md.member_moment_deflection_coefficients(h, kAA, kAB, kBB, d, cL, cR, J)
+        R = np.zeros((N + 1, N + 1))
+        _md.reaction_deflection_coefficients(h, J, R)
+        return h, S_L, S_R, d, cL, cR, J, R
+
+    @property
+    def held_moments(self) -> np.ndarray:
+        """J (N+1, N+1): nodal moments, N m, per unit deflection of any panel point, m (the
+        members' kernel; the supports' columns too)."""
+        return self._member_arrays[6]
+
+    @cached_property
+    def soft_supports(self) -> np.ndarray:
+        """Indices (into the panel points) of the supports on finite springs."""
+        ks = np.array(self.support_stiffness_N_m, dtype=float)
+        if ks.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        return self.support_nodes[np.isfinite(ks)]
+
+    @cached_property
+    def _condensation(self):
+        """(C, T): C = (diag(k) - R_ss)^-1 over the soft supports s, and T (N+1, n_free) the
+        deflections of every panel point per unit deflection of each free node with the soft
+        supports in equilibrium, y_s = C (R_sf y_f + Q_s P)."""
+        R = self._member_arrays[7]
+        s, f = self.soft_supports, self.free_nodes
+        ks = np.array(self.support_stiffness_N_m, dtype=float)
+        k_soft = ks[np.isfinite(ks)] if ks.size else np.zeros(0)
+        C = np.linalg.inv(np.diag(k_soft) - R[np.ix_(s, s)]) if s.size else np.zeros((0, 0))
+        T = np.zeros((self.node_x_m.size, f.size))
+        T[f, np.arange(f.size)] = 1.0
+        if s.size:
+            T[s] = C @ R[np.ix_(s, f)]
+        return C, T
+
+    @property
+    def support_transform(self) -> np.ndarray:
+        """T (N+1, n_free): every panel point's deflection per unit deflection of each free node
+        (rows 1 at the free nodes; the soft supports' C R_sf; 0 at the rigid supports)."""
+        return self._condensation[1]
+
+    @cached_property
+    def _member_coefficients(self) -> BeamCoefficients:
+        x = self.node_x_m
+        h, S_L, S_R, d, cL, cR, J, R = self._member_arrays
+        f, s = self.free_nodes, self.soft_supports
+        C, T = self._condensation
+        K = -(R[np.ix_(f, f)] + (R[np.ix_(f, s)] @ C @ R[np.ix_(s, f)] if s.size else 0.0))
+        # the moments and reactions per unit free-node deflection with the soft supports in
+        # equilibrium (the columns the statics read; the others as held)
+        Je, Re = J.copy(), R.copy()
+        Je[:, f] = J @ T
+        Re[:, f] = R @ T
+        with np.errstate(divide="ignore"):
+            angle = np.where(S_L > 0, 1.0 / np.where(S_L > 0, S_L, 1), 0.0) + np.where(
+                S_R > 0, 1.0 / np.where(S_R > 0, S_R, 1), 0.0
+            )
+        # lumped masses: the mass per length integrated over each panel point's tributary
+        # length (half a panel either side)
+        br, m = self.mass_pieces()
+        cum = np.concatenate([[0.0], np.cumsum(m * np.diff(br))])
+
+        def mass_to(xq):
+            k = np.clip(np.searchsorted(br, xq, side="right") - 1, 0, m.size - 1)
+            return cum[k] + m[k] * (xq - br[k])
+
+        lo = np.concatenate([[x[0]], 0.5 * (x[:-1] + x[1:])])
+        hi = np.concatenate([0.5 * (x[:-1] + x[1:]), [x[-1]]])
+        masses = (mass_to(hi) - mass_to(lo))[f]
+        return BeamCoefficients(x, h, f, self.support_nodes, S_L, S_R, d, cL, cR, Je, Re, angle, masses, K)
+
+    def load_transfer(self, Q: np.ndarray, G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The held beam's reactions Q and moments G (S, N+1, na) per unit axle load with the
+        soft supports in equilibrium: Q + R_:s C Q_s and G + J_:s C Q_s (the free nodes' loads,
+        the supports' reactions, the moments with every free node held); unchanged without
+        springs."""
+        s = self.soft_supports
+        if not s.size:
+            return Q, G
+        J, R = self._member_arrays[6], self._member_arrays[7]
+        C, _ = self._condensation
+        CQ = np.einsum("qt,ktj->kqj", C, Q[:, s, :])
+        return Q + np.einsum("rq,kqj->krj", R[:, s], CQ), G + np.einsum("rq,kqj->krj", J[:, s], CQ)
+
+    def support_deflections_m(self, reactions_N: np.ndarray) -> np.ndarray:
+        """Every support's deflection (S, n_sup), m, downward: its reaction over its spring
+        (0 for a rigid support)."""
+        ks = np.array(self.support_stiffness_N_m, dtype=float)
+        if ks.size == 0:
+            return np.zeros_like(reactions_N)
+        return reactions_N / ks[None, :]
+
+    def member_axle_coefficients(self, axle_x: np.ndarray, modal: bool, couple_nodes: bool) -> _md.AxleCoefficients:
+        """The axles' coefficients of a crossing for the members' kernel (true units: Hpp in
+        m/N), Q and G with the soft supports in equilibrium (:meth:`load_transfer`), and Hpp
+        with the soft supports' settlement under the held beam's reactions, H_s C Q_s."""
+        co = self.coefficients
+        S, n_ax = axle_x.shape
+        Nn = co.node_x_m.size - 1
+        basis = self.modal_basis if modal else self.nodal_basis
+        s = self.soft_supports
+        nb = basis.B.shape[1]
+        if s.size:  # the soft supports' unit deflections as extra columns: their H_s and Q_s
+            E = np.zeros((Nn + 1, s.size))
+            E[s, np.arange(s.size)] = 1.0
+            GA, GB, QA, QB = self.panel_responses
+            J = self.held_moments
+            basis = _md.Basis(*(np.hstack([b, e]) for b, e in zip(basis, (E, QA @ E, QB @ E, J @ E), strict=True)))
+        nt = basis.B.shape[1]
+        out = _md.AxleCoefficients(
+            Q=np.zeros((S, Nn + 1, n_ax)),
+            G=np.zeros((S, Nn + 1, n_ax)),
+            QfB=np.zeros((S, nt, n_ax)),
+            HyB=np.zeros((S, n_ax, nt)),
+            Hpp=np.zeros((S, n_ax, n_ax)),
+        )
+        _md.crossing_axle_coefficients_members(
+            _md.Panels(co.panel_lengths_m, co.node_x_m),
+            self.members,
+            self.panel_responses,
+            basis,
+            axle_x,
+            couple_nodes,
+            out,
+        )
+        if not s.size:
+            return out
+        C, _ = self._condensation
+        Hpp = out.Hpp + np.einsum("siq,qt,stj->sij", out.HyB[:, :, nb:], C, out.QfB[:, nb:, :])
+        Q, G = self.load_transfer(out.Q, out.G)
+        return _md.AxleCoefficients(
+            Q=Q,
+            G=G,
+            QfB=np.ascontiguousarray(out.QfB[:, :nb, :]),
+            HyB=np.ascontiguousarray(out.HyB[:, :, :nb]),
+            Hpp=Hpp,
+        )
 
     # -------------------------------------------------------------------- modes
     @cached_property
@@ -300,6 +657,9 @@ class ContinuousBeam:
         with every panel point held against deflection (G in N m per N)."""
         c = self.coefficients
         N = c.node_x_m.size - 1
+        if not self.is_prismatic:
+            out = self.member_axle_coefficients(np.array([[float(x_m)]]), False, False)
+            return out.Q[0, :, 0].copy(), out.G[0, :, 0].copy()
         Q = np.zeros(N + 1)
         Gm = np.zeros(N + 1)
         x = float(x_m)
