@@ -450,7 +450,7 @@ class ContinuousBeam:
 
     @cached_property
     def members(self) -> _md.Members:
-        """The panels as members of piecewise EI (:class:`~bridgevib.continuous._kernels.moment_distribution.Members`)."""
+        """The panels as members of piecewise EI (:class:`.._kernels.moment_distribution.Members`)."""
         x = self.node_x_m
         N = x.size - 1
         br, EI = self.EI_pieces()
