@@ -75,6 +75,8 @@ QUANTITIES: dict[str, str] = {
     "static_interacting_force": "force",
     "force_increment": "force",
     "vehicle_displacement": "deflection",
+    "support_deflection": "deflection",
+    "static_support_deflection": "deflection",
     # dimensionless outputs of the plate engine run from dimensionless inputs
     "acceleration_dimensionless": "dimensionless",
     "force_increment_ratio": "dimensionless",

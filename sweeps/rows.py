@@ -33,6 +33,7 @@ RESULT_PREFIXES = (
     "force_increment",
     "reaction",
     "vehicle_displacement",
+    "support_deflection",
 )
 
 __all__ = [

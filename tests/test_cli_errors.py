@@ -13,6 +13,14 @@ from sweeps.cli import main as sweep_main
 
 CASE = '[bridge]\npreset = "three-span 64-80-64"\n[vehicle]\npreset = "HS20-44"\n'
 
+SPRUNG = 'engine = "continuous"\n[bridge]\nspans_m = [20, 20]\npanels = 8\nEI_N_m2 = 2e9\nmass_kg_m = 9000\n'
+TRUCK = '[vehicle]\npreset = "typical 2-axle"\n'
+
+
+def _stretch(what, lo, hi, factor):
+    return f"[[bridge.{what}]]\nfrom_m = {lo}\nto_m = {hi}\n{factor}\n"
+
+
 BAD_CASES = {
     "negative list item": (
         'engine = "continuous"\n[bridge]\nspans_ft = [64, -80, 64]\ngirder = "36WF170"\n'
@@ -31,6 +39,46 @@ BAD_CASES = {
         'engine = "plate"\n[bridge]\npreset = "five-girder-60ft"\n[vehicle]\npreset = "HS20-44"\nspeed_mph = 60\n'
         "[solver]\nm_0 = 15\n",
         "[solver] m_0 is not a key of [solver]; did you mean 'm0'?",
+    ),
+    "support stiffness zero": (
+        SPRUNG + 'support_stiffness_kN_m = ["inf", 0, "inf"]\n' + TRUCK,
+        '[bridge] support_stiffness_kN_m[1] must be > 0 or "inf"; got 0.',
+    ),
+    "supports' list too short": (
+        SPRUNG + 'support_stiffness_kN_m = ["inf", 400000]\n' + TRUCK,
+        "[bridge] support_stiffness_kN_m must be a list of 3 (one per support",
+    ),
+    "EI list against the spans": (
+        SPRUNG.replace("EI_N_m2 = 2e9", "EI_N_m2 = [2e9, 1e9, 3e9]") + TRUCK,
+        "[bridge] EI_N_m2 must be one value, or a list of 2 (one per span)",
+    ),
+    "weight list against the spans": (
+        SPRUNG.replace("mass_kg_m = 9000", "weight_kN_m = [90, 80, 70]") + TRUCK,
+        "[bridge] weight_kN_m must be one value, or a list of 2 (one per span); got [90, 80, 70].",
+    ),
+    "segments overlap": (
+        SPRUNG
+        + TRUCK
+        + _stretch("segments", 17, 23, "EI_factor = 1.5")
+        + _stretch("segments", 22, 25, "EI_factor = 2"),
+        "[bridge.segments.1] from_m must be at least the end of segments entry 0 (to_m = 23): they may not overlap; "
+        "got 22.",
+    ),
+    "segment past the bridge": (
+        SPRUNG + TRUCK + _stretch("segments", 37, 43, "EI_factor = 1.5"),
+        "[bridge.segments.0] to_m must be at most the bridge's length (40 m); got 43.",
+    ),
+    "segment factor zero": (
+        SPRUNG + TRUCK + _stretch("segments", 7, 9, "EI_factor = 0"),
+        "[bridge.segments.0] EI_factor must be > 0; got 0.",
+    ),
+    "damage factor above 1": (
+        SPRUNG + TRUCK + _stretch("damage", 7, 9, "EI_factor = 1.2"),
+        "[bridge.damage.0] EI_factor must be in (0, 1]; got 1.2.",
+    ),
+    "damage factor zero": (
+        SPRUNG + TRUCK + _stretch("damage", 7, 9, "EI_factor = 0"),
+        "[bridge.damage.0] EI_factor must be in (0, 1]; got 0.",
     ),
 }
 

@@ -302,3 +302,66 @@ def test_bad_model_inputs(kw, key):
     with pytest.raises(InputError) as e:
         ContinuousBeam((25.0,), (10,), mass_per_length_kg_m=1000.0, **args)
     assert e.value.parameter == key
+
+
+CASE = """engine = "continuous"
+[bridge]
+spans_m = [20, 20]
+panels = 8
+EI_N_m2 = [2e9, 2.5e9]
+weight_kN_m = [88.26, 93.16]
+support_stiffness_kN_m = ["inf", 400000, "inf"]
+[[bridge.segments]]
+from_m = 17.0
+to_m = 23.0
+EI_factor = 1.5
+mass_factor = 1.2
+[[bridge.damage]]
+from_m = 27
+to_m = 29
+EI_factor = 0.8
+[vehicle]
+preset = "typical 2-axle"
+speed_m_s = 12
+[solver]
+n_steps = 900
+"""
+
+
+def test_a_case_file_builds_the_beam_and_reports_the_supports_deflections(tmp_path):
+    """The case keys give the same beam as the model built directly (SI, lists per span,
+    segments, damage, springs); the supports' deflections are the reactions over the springs,
+    in SI and US columns."""
+    import tomllib
+
+    from bridgevib.case import build_case, run_case
+    from bridgevib.units import IN
+
+    d = tomllib.loads(CASE)
+    case = build_case(d)
+    g = 9.80665
+    direct = ContinuousBeam(
+        (20.0, 20.0),
+        (8, 8),
+        (2e9, 2.5e9),
+        (88.26e3 / g, 93.16e3 / g),
+        0.02,
+        case.beam.name,
+        (BeamSegment(17.0, 23.0, EI_factor=1.5, mass_factor=1.2),),
+        (BeamSegment(27.0, 29.0, EI_factor=0.8),),
+        (INF, 4e8, INF),
+    )
+    np.testing.assert_allclose(case.beam.frequencies_hz, direct.frequencies_hz, rtol=1e-13)
+    p = case.parameters()
+    assert p["bridge_damage_0_EI_factor"] == 0.8 and p["bridge_segments_0_mass_factor"] == 1.2
+    assert p["bridge_support_stiffness_kN_m"] == "inf,400000,inf"
+    r = run_case(d)
+    lab, Rs = r.histories["reaction"]
+    _, ys = r.histories["support_deflection"]
+    np.testing.assert_array_equal(ys[:, [0, 2]], 0.0)
+    np.testing.assert_allclose(ys[:, 1], Rs[:, 1] / 4e8, rtol=1e-14)
+    assert ys[:, 1].max() > 1e-4  # the pier settles under the truck
+    peaks = r.peaks("us").set_index("location")
+    assert peaks.loc["support 2", "support_deflection_in"] == pytest.approx(
+        peaks.loc["support 2", "support_deflection_m"] / IN, rel=1e-12
+    )

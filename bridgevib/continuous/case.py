@@ -34,7 +34,7 @@ from ..sections import STEEL_MODULUS_PA
 from ..stepping import TimeSteps
 from ..surface import SURFACE_TABLE, SurfaceProfile, surface_from_values
 from ..units import FT, IN, KIP, MPH, G
-from .beam import BEAM_PRESETS, ContinuousBeam, beam_preset, bpr_section_properties, shared_beam
+from .beam import BEAM_PRESETS, BeamSegment, ContinuousBeam, beam_preset, bpr_section_properties, shared_beam
 from .initial import SMOOTH, InitialConditions
 from .model import ModelOptions
 from .simulate import QUANTITIES, OutputRequest, check_approach, check_crossing, simulate_continuous
@@ -105,23 +105,26 @@ BRIDGE = Table(
         Key("E", "Young's modulus (with I)", dimension="modulus", check=positive(), default="29 000 ksi", symbol="E"),
         Key(
             "EI",
-            "flexural rigidity of the whole section",
+            "flexural rigidity of the whole section: one for every span, or one per span",
             dimension="flexural_rigidity",
+            many=None,
             check=positive(),
             field="ContinuousBeam.EI_N_m2",
             symbol="EI",
         ),
         Key(
             "weight",
-            "weight per length of the whole section",
+            "weight per length of the whole section: one for every span, or one per span",
             dimension="force_per_length",
+            many=None,
             check=positive(),
             symbol="W_b",
         ),
         Key(
             "mass",
-            "mass per length of the whole section",
+            "mass per length of the whole section: one for every span, or one per span",
             dimension="mass_per_length",
+            many=None,
             check=positive(),
             field="ContinuousBeam.mass_per_length_kg_m",
             symbol="W_b / g",
@@ -134,8 +137,86 @@ BRIDGE = Table(
             field="ContinuousBeam.damping_ratio",
             symbol="c/c_r",
         ),
+        Key(
+            "support_stiffness",
+            'a vertical spring under each support (abutments and piers, left to right), "inf" for a '
+            "rigid one; the reactions are then the springs' forces, and the supports' deflections "
+            "are outputs (support_deflection)",
+            dimension="stiffness",
+            many=True,
+            check=positive(),
+            inf=True,
+            default="rigid supports",
+            field="ContinuousBeam.support_stiffness_N_m",
+            symbol="k_s",
+        ),
     ),
-    doc="The continuous beam (report section 2.3): spans, panels, section, damping.",
+    doc="The continuous beam (report section 2.3): spans, panels, section, damping; elastic supports. "
+    "Haunches and cover plates are `[[bridge.segments]]`, damage `[[bridge.damage]]` (arrays of tables "
+    "under [bridge]; grid paths such as `bridge.damage.0.EI_factor` count from 0).",
+)
+
+_STRETCH_KEYS = (
+    Key(
+        "from",
+        "where it starts, from the first abutment",
+        dimension="length",
+        check=nonnegative(),
+        field="BeamSegment.from_m",
+    ),
+    Key(
+        "to",
+        "where it ends, from the first abutment (beyond from, at most the bridge's length)",
+        dimension="length",
+        check=positive(),
+        field="BeamSegment.to_m",
+    ),
+)
+#: ``[[bridge.segments]]``: haunches, cover plates.
+SEGMENTS = Table(
+    "bridge.segments",
+    _STRETCH_KEYS
+    + (
+        Key(
+            "EI",
+            "its flexural rigidity (or EI_factor)",
+            dimension="flexural_rigidity",
+            check=positive(),
+            field="BeamSegment.EI_N_m2",
+        ),
+        Key(
+            "EI_factor",
+            "its EI over the span's EI there (or EI_<unit>)",
+            check=positive(),
+            field="BeamSegment.EI_factor",
+        ),
+        Key(
+            "mass_factor",
+            "its mass per length over the span's there",
+            check=positive(),
+            default="1",
+            field="BeamSegment.mass_factor",
+        ),
+    ),
+    doc="Stretches of another section within the spans (an array of tables, `[[bridge.segments]]`): "
+    "haunches, cover plates.  They may not overlap.  The flexibilities come from the piecewise EI "
+    "exactly, also in a panel that a segment's end cuts; the masses stay lumped at the panel points, "
+    "each the mass per length integrated over its half panels either side.",
+)
+#: ``[[bridge.damage]]``: damaged stretches (a segment by another name, for studies that sweep it).
+DAMAGE = Table(
+    "bridge.damage",
+    _STRETCH_KEYS
+    + (
+        Key(
+            "EI_factor",
+            "the damaged EI over the EI there (a segment's included)",
+            check=within(0.0, 1.0, lo_open=True),
+            field="BeamSegment.EI_factor",
+        ),
+    ),
+    doc="Damaged stretches (an array of tables, `[[bridge.damage]]`): the EI there times EI_factor, "
+    "the mass unchanged.  They may not overlap one another; they may lie on segments.",
 )
 
 VEHICLE = Table(
@@ -395,7 +476,9 @@ _ENTRY = Table("vehicles", VEHICLE.keys + ENTRY_KEYS, doc=VEHICLES.doc)
 _VEHICLE_KEY_NAMES = frozenset(k.name for k in VEHICLE.keys)
 
 #: The continuous engine's case tables, in their order in a case file.
-TABLES = (BRIDGE, VEHICLE, VEHICLES, SURFACE_TABLE, INITIAL, SOLVER, MODEL, OUTPUT)
+TABLES = (BRIDGE, SEGMENTS, DAMAGE, VEHICLE, VEHICLES, SURFACE_TABLE, INITIAL, SOLVER, MODEL, OUTPUT)
+#: The arrays of tables under [bridge] (not tables of a case file's top level).
+_BRIDGE_ARRAYS = {"segments": SEGMENTS, "damage": DAMAGE}
 
 
 # ----------------------------------------------------------------------- the case
@@ -487,7 +570,7 @@ class ContinuousCase:
         """The parts of :meth:`parameters` that do not depend on the road: the keys before the
         surface's, those after, and the keys as typed of the tables before and after [surface]."""
         b = self.beam
-        bridge_weight = b.mass_per_length_kg_m * G * b.length_m
+        bridge_weight = b.mass_per_length_kg_m * G * b.length_m if b.is_prismatic else b.total_mass_kg * G
         p: dict[str, Any] = {
             "engine": "continuous",
             "bridge_name": b.name,
@@ -496,8 +579,8 @@ class ContinuousCase:
             "bridge_spans_m": ",".join(f"{L:.6g}" for L in b.span_lengths_m),
             "bridge_spans_ft": ",".join(f"{L / FT:.6g}" for L in b.span_lengths_m),
             "bridge_panels": ",".join(str(n) for n in b.panels_per_span),
-            "bridge_EI_N_m2": b.EI_N_m2,
-            "bridge_mass_per_length_kg_m": b.mass_per_length_kg_m,
+            "bridge_EI_N_m2": _one_or_list(b.EI_N_m2),
+            "bridge_mass_per_length_kg_m": _one_or_list(b.mass_per_length_kg_m),
             "bridge_weight_N": bridge_weight,
             "bridge_damping_ratio": b.damping_ratio,
             "bridge_fundamental_frequency_hz": b.fundamental_frequency_hz,
@@ -561,6 +644,11 @@ def _initial_parameters(pre: str, initial: InitialConditions, v: Vehicle) -> dic
     }
 
 
+def _one_or_list(v):
+    """A per-span value as the parameters hold it: the number, or the values comma-separated."""
+    return ",".join(f"{x:.6g}" for x in v) if isinstance(v, tuple) else v
+
+
 def _alpha(v: Vehicle, b: ContinuousBeam) -> float:
     """The speed parameter of Chapter VI: alpha = v T_b / 2L, L the longest span."""
     return v.speed_m_s / b.fundamental_frequency_hz / (2 * max(b.span_lengths_m))
@@ -580,7 +668,8 @@ def _scalar_or_list(v, n):
     return list(v) if isinstance(v, list) else [v] * n
 
 
-def _beam(v: Values) -> ContinuousBeam:
+def _beam(v: Values, stretches: dict | None = None) -> ContinuousBeam:
+    stretches = stretches or {}
     base = beam_preset(v.typed("preset")) if "preset" in v else None
     spans = v.si("spans")
     center = v.si("center_span")
@@ -627,7 +716,7 @@ def _beam(v: Values) -> ContinuousBeam:
         v.fail("EI", f"not combined with {v.spelled('I' if I is not None else 'E')}")
     if mass is None:
         if w is not None:
-            mass = w / G
+            mass = [x / G for x in w] if isinstance(w, list) else w / G
         elif base is not None:
             mass = base.mass_per_length_kg_m
         else:
@@ -640,8 +729,71 @@ def _beam(v: Values) -> ContinuousBeam:
         if base and "girder" not in v and spans == list(base.span_lengths_m)
         else "-".join(f"{L / FT:g}" for L in spans) + " ft"
     )
-    beam = translated(v, ContinuousBeam, tuple(spans), tuple(panels), EI, mass, zeta, name)
+    n_spans = len(spans)
+    for k, val in (("EI", EI), ("mass", mass)):
+        if isinstance(val, list) and len(val) != n_spans:
+            key = k if k in v else ("weight" if k == "mass" and "weight" in v else k)
+            v.fail(key, f"one value, or a list of {n_spans} (one per span)")
+    EI = tuple(EI) if isinstance(EI, list) else EI
+    mass = tuple(mass) if isinstance(mass, list) else mass
+    ks = v.si("support_stiffness")
+    if ks is not None and len(ks) != n_spans + 1:
+        v.fail("support_stiffness", f'a list of {n_spans + 1} (one per support, "inf" for a rigid one)')
+    Lb = float(sum(spans))
+    segments = _stretches(stretches.get("segments", ()), "segments", Lb)
+    damage = _stretches(stretches.get("damage", ()), "damage", Lb)
+    beam = translated(
+        v,
+        ContinuousBeam,
+        tuple(spans),
+        tuple(panels),
+        EI,
+        mass,
+        zeta,
+        name,
+        segments,
+        damage,
+        tuple(ks) if ks is not None else (),
+    )
     return shared_beam(beam)
+
+
+def _stretch_values(raw, table: Table, where: Where) -> list:
+    """The parsed entries of ``[[bridge.segments]]`` or ``[[bridge.damage]]`` (table
+    ``bridge.segments.<i>``)."""
+    name = table.name
+    if not isinstance(raw, list):
+        where.at("bridge").fail(name.split(".")[1], raw, "an array of tables ([[" + name + "]])")
+    return [table.parse_once(r, where.at(f"{name}.{i}")) for i, r in enumerate(raw)]
+
+
+def _stretches(entries: list, what: str, Lb: float) -> tuple:
+    """The BeamSegments of parsed entries; refused (naming the key and value as typed): an end
+    before its start or past the bridge, overlaps, neither or both of EI and EI_factor."""
+    out = []
+    for e in entries:
+        lo, hi = e.require("from"), e.require("to")
+        if hi <= lo:
+            e.fail("to", f"beyond from ({e.spelled('from')} = {e.typed('from')})")
+        if hi > Lb * (1 + 1e-12):
+            e.fail("to", f"at most the bridge's length ({Lb:g} m)")
+        if what == "segments":
+            if "EI" in e and "EI_factor" in e:
+                e.fail("EI_factor", f"not combined with {e.spelled('EI')}")
+            if "EI" not in e:
+                e.require("EI_factor", "or EI_<unit> (one of the two)")
+            seg = translated(e, BeamSegment, lo, hi, e.si("EI"), e.si("EI_factor"), e.si("mass_factor", 1.0))
+        else:
+            seg = translated(e, BeamSegment, lo, hi, None, e.require("EI_factor"))
+        out.append((seg, e))
+    order = sorted(range(len(out)), key=lambda i: out[i][0].from_m)
+    for i, j in zip(order, order[1:], strict=False):
+        if out[j][0].from_m < out[i][0].to_m:
+            e = out[j][1]
+            prev = out[i][1]
+            end = f"{prev.spelled('to')} = {prev.typed('to')}"
+            e.fail("from", f"at least the end of {what} entry {i} ({end}): they may not overlap")
+    return tuple(seg for seg, _ in out)
 
 
 def _vehicle(v: Values, beam: ContinuousBeam) -> Vehicle:
@@ -737,10 +889,23 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
             d["initial"],
             "omitted with [[vehicles]] (each entry takes its own initial = {...})",
         )
-    tables = [t for t in TABLES if t is not VEHICLES and not (several and t.name in ("vehicle", "initial"))]
+    tables = [
+        t
+        for t in TABLES
+        if t not in (VEHICLES, SEGMENTS, DAMAGE) and not (several and t.name in ("vehicle", "initial"))
+    ]
     raws = {t.name: _dict_of(d, t.name, where) for t in tables}
+    bridge_raw = raws["bridge"]
+    stretches = {}
+    if any(k in bridge_raw for k in _BRIDGE_ARRAYS):
+        raws["bridge"] = {k: v for k, v in bridge_raw.items() if k not in _BRIDGE_ARRAYS}
+        stretches = {
+            name: _stretch_values(bridge_raw[name], t, where)
+            for name, t in _BRIDGE_ARRAYS.items()
+            if name in bridge_raw
+        }
     vals = {t.name: t.parse_once(raws[t.name], where.at(t.name)) for t in tables}
-    beam = _memo("beam", raws["bridge"], compute=lambda: _beam(vals["bridge"]))
+    beam = _memo("beam", bridge_raw, compute=lambda: _beam(vals["bridge"], stretches))
     traffic = None
     if several:
         traffic, given_vehicles = _traffic(d["vehicles"], beam, where)
@@ -772,6 +937,10 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
                     given.append((f"vehicle_{k + 1}_initial", dict(gv.initial)))
         if len(v):
             given.append((name, dict(v)))
+        if name == "bridge":  # the entries of [[bridge.segments]] and [[bridge.damage]]
+            for what, entries in stretches.items():
+                for i, e in enumerate(entries):
+                    given.append((f"bridge_{what}_{i}", dict(e)))
     return ContinuousCase(
         beam, vehicle, surface, initial, solver, output, model, steps, units, tuple(given), traffic=traffic
     )

@@ -141,6 +141,10 @@ def _axle_coefficients(
 
     def compute():
         computed.append(True)
+        if not beam.is_prismatic:  # the members' kernel, in true units (Hpp in m/N)
+            t_k = _time.perf_counter()
+            out = beam.member_axle_coefficients(axle_x, modal, nodal_feel)
+            return beam, out, _time.perf_counter() - t_k
         co = beam.coefficients
         S, n_ax = axle_x.shape
         Nn = co.node_x_m.size - 1
@@ -665,13 +669,25 @@ QUANTITIES = (
     "static_moment",
     "reaction",
     "static_reaction",
+    "support_deflection",
+    "static_support_deflection",
     "interacting_force",
     "static_interacting_force",
     "vehicle_displacement",
 )
 #: The quantities that need the statics of every instant (:func:`crossing_statics`); the
 #: deflection at a section needs them too (the moments of its panel).
-_BY_STATICS = frozenset(("static_deflection", "moment", "static_moment", "reaction", "static_reaction"))
+_BY_STATICS = frozenset(
+    (
+        "static_deflection",
+        "moment",
+        "static_moment",
+        "reaction",
+        "static_reaction",
+        "support_deflection",
+        "static_support_deflection",
+    )
+)
 
 
 def simulate_continuous(
@@ -845,23 +861,36 @@ def simulate_continuous(
         hist["static_moment"] = (node_lab + sup_lab, BM_st_at.copy())
         hist["reaction"] = (sup_lab, Rs)
         hist["static_reaction"] = (sup_lab, Rs_st)
+        if beam.support_stiffness_N_m:  # elastic supports: their deflections (spring force / k)
+            hist["support_deflection"] = (sup_lab, beam.support_deflections_m(Rs))
+            hist["static_support_deflection"] = (sup_lab, beam.support_deflections_m(Rs_st))
     hist["interacting_force"] = (axle_lab, P)
     if Pst_hist is not None:
         hist["static_interacting_force"] = (axle_lab, Pst_hist)
     if sections:
         xs = np.array(sections) * beam.length_m
-        at_sections = {"acceleration": _section_acceleration(co, xs, A)}
+        at_sections = {
+            "acceleration": _section_acceleration(
+                co, xs, A, beam.support_transform if beam.soft_supports.size else None
+            )
+        }
         if with_statics:  # deflection and moment by the statics of the panel (no deflection without them)
             yall = np.zeros((S, Nn + 1))
             yall[:, free] = Y
             qall = cr.statics.Qall  # the axle-coefficient entry: its id stands for the beam and positions
             key = (id(qall), sections)
-            _, geom = _SECTION_GEOMETRY.get(key, lambda: (qall, _section_geometry(co, EI, xs, axle_x)))
+            if not beam.is_prismatic:  # the supports' deflections (springs), the panels' EI
+                yall[:, sup] = beam.support_deflections_m(Rs)
+                _, geom = _SECTION_GEOMETRY.get(key, lambda: (qall, _member_section_geometry(beam, xs, axle_x)))
+            else:
+                _, geom = _SECTION_GEOMETRY.get(key, lambda: (qall, _section_geometry(co, EI, xs, axle_x)))
             dsec, msec = _sections_at(geom, yall, BM, P)
 
             def static_sections():
                 yall_st = np.zeros((S, Nn + 1))
                 yall_st[:, free] = y_st
+                if not beam.is_prismatic:
+                    yall_st[:, sup] = beam.support_deflections_m(Rs_st)
                 return (qall, *_sections_at(geom, yall_st, BM_st, Pst_hist))
 
             _, dsec_st, msec_st = _STATIC_SECTIONS.get((*key, Pst.tobytes()), static_sections)
@@ -937,12 +966,16 @@ def simulate_continuous(
     )
 
 
-def _section_acceleration(co, xs, A):
+def _section_acceleration(co, xs, A, transform=None):
     """Acceleration at fixed sections: linear between the two panel points that bound each
-    section (exact at a panel point; docs/continuous_model.md, "Output sections")."""
+    section (exact at a panel point; docs/continuous_model.md, "Output sections").  On elastic
+    supports (``transform``: :attr:`~bridgevib.continuous.beam.ContinuousBeam.support_transform`)
+    a support's acceleration is the part that follows the free nodes' (T A)."""
     node_x = co.node_x_m
     N = node_x.size - 1
     aall = np.zeros((A.shape[0], N + 1))  # the supports do not move
+    if transform is not None:
+        aall[:] = A @ transform.T
     aall[:, co.free] = A
     out = np.empty((A.shape[0], xs.size))
     for k, x in enumerate(xs):
@@ -978,6 +1011,37 @@ def _section_geometry(co, EI, xs, axle_x):
             mm = lo * (h - hi) / h
             axles.append((inside, dfl, mm))
         out.append((p, s, h * h / (6 * EI), 2 * s - 3 * s * s + s**3, s - s**3, tuple(axles)))
+    return tuple(out)
+
+
+def _member_section_geometry(beam: ContinuousBeam, xs, axle_x):
+    """:func:`_section_geometry` for a beam of piecewise EI: the end-moment weights are the
+    integrals int m_a (1 - x/h) / EI and int m_a (x/h) / EI of the section's panel (with the
+    factor 1 in place of h^2 / 6 EI), the simple-beam deflection per unit load at each axle
+    int m_a m_c / EI, all exact (:func:`~bridgevib.continuous._kernels.moment_distribution.panel_integral`)."""
+    co = beam.coefficients
+    mb = beam.members
+    node_x = co.node_x_m
+    N = node_x.size - 1
+    out = []
+    for x in xs:
+        p = int(np.clip(np.searchsorted(node_x, x, side="left"), 1, N))
+        h = node_x[p] - node_x[p - 1]
+        s = (x - node_x[p - 1]) / h
+        a = x - node_x[p - 1]
+        wa = _md.panel_integral(mb.ptr, mb.x0, mb.x1, mb.inv, p, h, a, a, 2, 0)
+        wb = _md.panel_integral(mb.ptr, mb.x0, mb.x1, mb.inv, p, h, a, a, 2, 1)
+        axles = []
+        for i in range(axle_x.shape[1]):
+            xi = axle_x[:, i]
+            inside = (xi > node_x[p - 1]) & (xi < node_x[p])
+            c = np.ascontiguousarray(xi - node_x[p - 1])
+            dfl = np.empty(c.size)
+            _md.panel_influences(mb.ptr, mb.x0, mb.x1, mb.inv, p, h, a, c, inside, dfl)
+            lo = np.minimum(a, c)
+            hi = np.maximum(a, c)
+            axles.append((inside, dfl, lo * (h - hi) / h))
+        out.append((p, s, 1.0, wa, wb, tuple(axles)))
     return tuple(out)
 
 
