@@ -594,6 +594,9 @@ def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str, specs:
     out: dict = {}
     for path in paths:
         parts = path.split(".")
+        if len(parts) >= 4 and f"{parts[0]}.{parts[1]}" in tables and parts[2].isdigit():
+            # a key of an entry of an array of tables within a table (bridge.damage.0.EI_factor)
+            parts = [f"{parts[0]}.{parts[1]}", *parts[3:]]
         if len(parts) == 1:
             keys, tname = TOP.keys, None
         else:
