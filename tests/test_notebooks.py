@@ -11,6 +11,7 @@ NB_DIR = Path(__file__).resolve().parent.parent / "notebooks"
 #: What each notebook must print (its analysis ran to the end).
 EXPECTED = {
     "roughness_analysis.ipynb": ["cases exceed 100 in/s^2", "curves;"],
+    "drive_by.ipynb": ["bridge frequency in the truck's spectrum", "spectral against modal shifts"],
     "serviceability.ipynb": ["P(peak > 100 in/s^2) per bridge", "the by-hand probabilities agree with sweep assess"],
 }
 
