@@ -365,3 +365,31 @@ def test_a_case_file_builds_the_beam_and_reports_the_supports_deflections(tmp_pa
     assert peaks.loc["support 2", "support_deflection_in"] == pytest.approx(
         peaks.loc["support 2", "support_deflection_m"] / IN, rel=1e-12
     )
+
+
+def test_a_crossing_on_the_members_path_equals_the_prismatic_crossing():
+    """A whole crossing (a vehicle, sections inside panels) on the members' kernel of a
+    prismatic rigid beam: every history equals the report kernels' to 1e-12 of its peak."""
+    from bridgevib.continuous.simulate import simulate_continuous
+    from bridgevib.continuous.vehicle import vehicle_preset
+    from bridgevib.results import OutputRequest
+
+    b = three_span_bpr()
+    g = ContinuousBeam(
+        b.span_lengths_m,
+        b.panels_per_span,
+        b.EI_N_m2,
+        b.mass_per_length_kg_m,
+        b.damping_ratio,
+        "g",
+        (BeamSegment(1.0, 3.0, EI_factor=1.0),),
+    )
+    v = vehicle_preset("HS20-44")
+    out = OutputRequest((0.3, 0.5))
+    r1 = simulate_continuous(b, v, output=out)
+    r2 = simulate_continuous(g, v, output=out)
+    assert r1.histories.keys() == r2.histories.keys()
+    for q, (lab, a) in r1.histories.items():
+        lab2, z = r2.histories[q]
+        assert lab == lab2
+        assert np.max(np.abs(a - z)) <= 1e-12 * max(np.max(np.abs(a)), 1e-30), q
