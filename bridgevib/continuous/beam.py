@@ -568,8 +568,8 @@ class ContinuousBeam:
             return Q, G
         J, R = self._member_arrays[6], self._member_arrays[7]
         C, _ = self._condensation
-        CQ = np.einsum("qt,ktj->kqj", C, Q[:, s, :])
-        return Q + np.einsum("rq,kqj->krj", R[:, s], CQ), G + np.einsum("rq,kqj->krj", J[:, s], CQ)
+        CQ = C @ Q[:, s, :]  # (S, n_soft, na)
+        return Q + R[:, s] @ CQ, G + J[:, s] @ CQ
 
     def support_deflections_m(self, reactions_N: np.ndarray) -> np.ndarray:
         """Every support's deflection (S, n_sup), m, downward: its reaction over its spring
@@ -615,7 +615,7 @@ class ContinuousBeam:
         if not s.size:
             return out
         C, _ = self._condensation
-        Hpp = out.Hpp + np.einsum("siq,qt,stj->sij", out.HyB[:, :, nb:], C, out.QfB[:, nb:, :])
+        Hpp = out.Hpp + (out.HyB[:, :, nb:] @ C) @ out.QfB[:, nb:, :]
         Q, G = self.load_transfer(out.Q, out.G)
         return _md.AxleCoefficients(
             Q=Q,

@@ -515,7 +515,8 @@ def crossing_axle_coefficients_members(panels, members, responses, basis, axle_x
     fixed-end moments from :func:`member_fixed_end_moments`, its bending under the axle from the
     end moments (int m_a (1 - x/h) / EI and int m_a (x/h) / EI) and the deflection under axle i
     of a load at axle k in the same panel int m_a m_c / EI, all exact for piecewise EI
-    (:func:`panel_integral`)."""
+    (:func:`panel_integral`); a panel of one EI takes the prismatic closed forms over its EI
+    (the same integrals, without the quadrature)."""
     h, node_x = panels.h, panels.node_x
     ptr, x0, x1, inv = members.ptr, members.x0, members.x1, members.inv
     F11, F12, F22 = members.F11, members.F12, members.F22
@@ -547,15 +548,21 @@ def crossing_axle_coefficients_members(panels, members, responses, basis, axle_x
             hp = h[p]
             a = x - node_x[p - 1]
             b = hp - a
-            hm0[i] = panel_integral(ptr, x0, x1, inv, p, hp, a, a, 2, 0)
-            hm1[i] = panel_integral(ptr, x0, x1, inv, p, hp, a, a, 2, 1)
-            FA, FB = member_fixed_end_moments(F11, F12, F22, p, hm0[i], hm1[i])
+            si = a / hp
+            if ptr[p + 1] - ptr[p] == 1:  # one EI in the panel: the prismatic closed forms over EI
+                hm0[i] = inv[ptr[p]] * hp * hp / 6.0 * (2.0 * si - 3.0 * si * si + si**3)
+                hm1[i] = inv[ptr[p]] * hp * hp / 6.0 * (si - si**3)
+                FA = -a * b * b / (hp * hp)
+                FB = a * a * b / (hp * hp)
+            else:
+                hm0[i] = panel_integral(ptr, x0, x1, inv, p, hp, a, a, 2, 0)
+                hm1[i] = panel_integral(ptr, x0, x1, inv, p, hp, a, a, 2, 1)
+                FA, FB = member_fixed_end_moments(F11, F12, F22, p, hm0[i], hm1[i])
             for r in range(N + 1):
                 G[s, r, i] = FA * GA[p, r] + FB * GB[p, r]
                 Q[s, r, i] = FA * QA[p, r] + FB * QB[p, r]
             Q[s, p - 1, i] += b / hp
             Q[s, p, i] += a / hp
-            si = a / hp
             for k in range(nb):
                 QfB[s, k, i] = FA * QAB[p, k] + FB * QBB[p, k] + (1.0 - si) * B[p - 1, k] + si * B[p, k]
             if couple_nodes:
@@ -571,7 +578,10 @@ def crossing_axle_coefficients_members(panels, members, responses, basis, axle_x
                 v = hm0[i] * G[s, p - 1, k] + hm1[i] * G[s, p, k]
                 xk = axle_x[s, k]
                 if panel[k] == p and xk < node_x[p]:
-                    v += panel_integral(ptr, x0, x1, inv, p, hp, ai, xk - node_x[p - 1], 2, 3)
+                    if ptr[p + 1] - ptr[p] == 1:
+                        v += inv[ptr[p]] * simple_beam_deflection(hp, ai, xk - node_x[p - 1])
+                    else:
+                        v += panel_integral(ptr, x0, x1, inv, p, hp, ai, xk - node_x[p - 1], 2, 3)
                 Hpp[s, i, k] = v
 
 
