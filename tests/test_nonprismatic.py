@@ -393,3 +393,32 @@ def test_a_crossing_on_the_members_path_equals_the_prismatic_crossing():
         lab2, z = r2.histories[q]
         assert lab == lab2
         assert np.max(np.abs(a - z)) <= 1e-12 * max(np.max(np.abs(a)), 1e-30), q
+
+
+def test_deflections_under_axles_in_cut_panels_equal_pycba():
+    """The deflection under each axle, H_y y + H_P P, with axles inside panels that a haunch's
+    end cuts (two of them in one such panel, the cut between them): PyCBA's nodal deflections
+    (a node at every axle) to 1e-9 of the largest."""
+    loads = ((16.3, 100e3), (17.6, 120e3), (23.4, 90e3), (47.2, 140e3))
+    pycba = pytest.importorskip("pycba")
+    _, ba0, _ = _pycba_model(loads)
+    # the same members, split again at the axles so that PyCBA gives their deflections exactly
+    cuts = sorted({0.0, 20.0, 50.0, 70.0, 17.0, 23.0, 46.5, 53.5} | {x for x, _ in loads})
+    mid = 0.5 * (np.array(cuts[:-1]) + np.array(cuts[1:]))
+    old_cuts = np.concatenate([[0.0], np.cumsum(ba0.beam.mbr_lengths)])
+    EI = [float(ba0.beam.mbr_EIs[int(np.searchsorted(old_cuts, x)) - 1]) for x in mid]
+    springs = {0.0: -1, 20.0: SPRINGS[1], 50.0: SPRINGS[2], 70.0: -1}
+    R = []
+    for c in cuts:
+        R += [springs.get(c, 0), 0]
+    LM = [[cuts.index(x), 2, P, x - cuts[cuts.index(x) - 1]] for x, P in loads]  # at each member's end
+    ba = pycba.BeamAnalysis(np.diff(cuts), EI, R, LM)
+    ba.analyze()
+    theirs = np.array([-ba.beam_results.D[2 * cuts.index(x)] for x, _ in loads])  # downward
+    beam = bridge(10)
+    xs = np.array([[x for x, _ in loads]])
+    P = np.array([P for _, P in loads])
+    out = beam.member_axle_coefficients(xs, False, True)
+    y = beam.stiffness_inverse @ (out.QfB[0] @ P)
+    ours = out.HyB[0] @ y + out.Hpp[0] @ P
+    assert np.max(np.abs(ours - theirs)) <= 1e-9 * np.max(np.abs(theirs))
