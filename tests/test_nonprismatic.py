@@ -31,10 +31,11 @@ def bridge(n=10, segments=SEGMENTS, springs=SPRINGS):
     )
 
 
-def _pycba_model(loads):
-    """The same bridge in PyCBA: every span split into prismatic members at the haunches' ends."""
+def _pycba_model(loads, extra_cuts=()):
+    """The same bridge in PyCBA: every span split into prismatic members at the haunches' ends
+    (and at ``extra_cuts``, nodes where its results are wanted exactly)."""
     pycba = pytest.importorskip("pycba")
-    cuts = sorted({0.0, 20.0, 50.0, 70.0, 17.0, 23.0, 46.5, 53.5})
+    cuts = sorted({0.0, 20.0, 50.0, 70.0, 17.0, 23.0, 46.5, 53.5} | {float(c) for c in extra_cuts})
     mid = 0.5 * (np.array(cuts[:-1]) + np.array(cuts[1:]))
     EI, mass = [], []
     for x in mid:
@@ -422,3 +423,40 @@ def test_deflections_under_axles_in_cut_panels_equal_pycba():
     y = beam.stiffness_inverse @ (out.QfB[0] @ P)
     ours = out.HyB[0] @ y + out.Hpp[0] @ P
     assert np.max(np.abs(ours - theirs)) <= 1e-9 * np.max(np.abs(theirs))
+
+
+def test_a_crossings_static_response_on_springs_equals_pycba():
+    """Moving forces over the three-span bridge with haunches and springs: at instants with
+    the forces on the bridge, the crossing's static reactions (spring forces), its supports'
+    static deflections and its static moments at the panel points and at a section inside a
+    cut panel equal PyCBA's static analysis of the forces there to 1e-9."""
+    from bridgevib.continuous.simulate import simulate_continuous
+    from bridgevib.continuous.traffic import MovingForces
+    from bridgevib.results import OutputRequest
+
+    beam = bridge(10)
+    forces = MovingForces((35e3, 140e3, 140e3), (0.0, 4.3, 13.6), 20.0)
+    r = simulate_continuous(beam, forces, output=OutputRequest((16.9 / 70.0,)))
+    _, Rs = r.histories["static_reaction"]
+    _, ys = r.histories["static_support_deflection"]
+    labels, M = r.histories["static_moment"]
+    x_front = r.x_over_Lb * beam.length_m
+    co = beam.coefficients
+    at = np.concatenate([co.node_x_m[co.free_then_supports], [16.9]])
+    checked = 0
+    for s in np.flatnonzero((x_front > 14.0) & (x_front < 69.0))[::40]:
+        loads = [(x_front[s] - o, P) for P, o in zip(forces.forces_N, forces.offsets_m, strict=True)]
+        loads = [(x, P) for x, P in loads if 0.0 < x < beam.length_m]
+        extra = [c for c in at if all(abs(c - x) > 1e-6 for x, _ in loads)]
+        _, ba, _ = _pycba_model(loads, extra)
+        ba.analyze()
+        res = ba.beam_results
+        theirs_R = np.array([res.R[0], res.Rs[0], res.Rs[1], res.R[1]])
+        np.testing.assert_allclose(Rs[s], theirs_R, rtol=1e-9, atol=1e-9 * np.abs(theirs_R).max())
+        cuts = np.concatenate([[0.0], np.cumsum(ba.beam.mbr_lengths)])
+        piers = [2 * int(np.argmin(np.abs(cuts - x))) for x in (20.0, 50.0)]
+        np.testing.assert_allclose(ys[s, 1:3], -res.D[piers], rtol=1e-9)
+        theirs_M = np.interp(at, res.results.x, res.results.M)
+        assert np.max(np.abs(M[s] - theirs_M)) <= 1e-9 * np.max(np.abs(theirs_M))
+        checked += 1
+    assert checked >= 5
