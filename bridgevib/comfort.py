@@ -89,6 +89,11 @@ __all__ = [
     "Assessment",
     "Criterion",
     "CRITERIA",
+    "SweepCheck",
+    "SWEEP_CHECKS",
+    "exceeds_limit",
+    "AASHTO_SPAN_DIVISORS",
+    "ISO2631_NOT_UNCOMFORTABLE_M_S2",
     "get_criterion",
     "assess",
     "peak_comfort_table",
@@ -261,6 +266,28 @@ def _check_limit(name: str, value: Any) -> float:
     return check_positive(name, value)
 
 
+def exceeds_limit(value: Any, limit: Any) -> Any:
+    """Whether ``|value|`` exceeds ``limit``: the one rule of every limit in this package.
+
+    A value equal to the limit within a relative 1e-12 does not exceed it, so that a unit
+    conversion (in/s^2 <-> m/s^2) cannot move a value across.  NaN never exceeds.
+
+    Parameters
+    ----------
+    value : float or array_like
+        Values in the limit's unit (signed: the magnitude is used).
+    limit : float or array_like
+        Limit(s), same unit, > 0 (broadcast against ``value``).
+
+    Returns
+    -------
+    bool or ndarray of bool
+    """
+    with np.errstate(invalid="ignore"):
+        out = np.abs(np.asarray(value, dtype=float)) > np.asarray(limit, dtype=float) * (1.0 + _EDGE_RTOL)
+    return bool(out) if out.ndim == 0 else out
+
+
 def exceeds_comfort_limit(acceleration_m_s2: Any, limit_in_s2: float = COMFORT_LIMIT_IN_S2):
     """Whether |acceleration| exceeds the comfort limit (the report's 100 in/s^2).
 
@@ -278,9 +305,7 @@ def exceeds_comfort_limit(acceleration_m_s2: Any, limit_in_s2: float = COMFORT_L
         1e-12) does not exceed it.
     """
     lim = _check_limit("limit_in_s2", limit_in_s2) * IN
-    a = _magnitudes("acceleration_m_s2", acceleration_m_s2)
-    out = a > lim * (1.0 + _EDGE_RTOL)
-    return bool(out) if out.ndim == 0 else out
+    return exceeds_limit(_magnitudes("acceleration_m_s2", acceleration_m_s2), lim)
 
 
 # --------------------------------------------------------------------------- OHBDC / CSA S6
@@ -355,6 +380,10 @@ def ohbdc_deflection_limit_mm(frequency_hz: Any, pedestrian_use: str = "none", c
 
 
 # --------------------------------------------------------------------------- simple limits
+#: AASHTO LRFD 2.5.2.6.2 deflection limits L/n: n without (False) and with (True) pedestrians.
+AASHTO_SPAN_DIVISORS = {False: 800.0, True: 1000.0}
+
+
 def aashto_deflection_limit(span_m: float, pedestrian_use: bool = False) -> float:
     """AASHTO LRFD 2.5.2.6.2 optional live-load deflection limit, m.
 
@@ -368,7 +397,7 @@ def aashto_deflection_limit(span_m: float, pedestrian_use: bool = False) -> floa
     L = check_positive("span_m", span_m)
     if not isinstance(pedestrian_use, (bool, np.bool_)):
         raise InputError("pedestrian_use", pedestrian_use, "True or False")
-    return L / (1000.0 if pedestrian_use else 800.0)
+    return L / AASHTO_SPAN_DIVISORS[bool(pedestrian_use)]
 
 
 #: EN 1990 Annex A2 (A2.4.3.2) maximum vertical deck acceleration of footbridges, m/s^2.
@@ -722,9 +751,12 @@ def vdv(weighted_m_s2: Any, fs_hz: float) -> float:
 
 
 #: ISO 2631-1:1997 Annex C.2.3 likely reactions in public transport: (lower, upper m/s^2, text).
+#: ISO 2631-1 Annex C upper edge of "not uncomfortable", m/s^2: the default MTVV limit.
+ISO2631_NOT_UNCOMFORTABLE_M_S2 = 0.315
+
 ISO2631_COMFORT_REACTIONS = (
-    (0.0, 0.315, "not uncomfortable"),
-    (0.315, 0.63, "a little uncomfortable"),
+    (0.0, ISO2631_NOT_UNCOMFORTABLE_M_S2, "not uncomfortable"),
+    (ISO2631_NOT_UNCOMFORTABLE_M_S2, 0.63, "a little uncomfortable"),
     (0.5, 1.0, "fairly uncomfortable"),
     (0.8, 1.6, "uncomfortable"),
     (1.25, 2.5, "very uncomfortable"),
@@ -936,6 +968,10 @@ class Criterion:
         What it checks.
     assess : callable
         ``assess(**inputs) -> Assessment``; see each criterion's docstring.
+    sweep_checks : tuple of SweepCheck
+        What it checks in a sweep's per-location peaks (the probabilities ``sweep assess``
+        estimates): its limits and bands, in report order; empty where a sweep's results do
+        not hold its quantity (a static deflection, a class).
     """
 
     name: str
@@ -944,6 +980,142 @@ class Criterion:
     applies_to: tuple[str, ...]
     quantity: str
     assess: Callable[..., Assessment]
+    sweep_checks: tuple[SweepCheck, ...] = ()
+
+
+@dataclass(frozen=True)
+class SweepCheck:
+    """One probability a sweep's results answer: a limit (P(|value| > limit)) or a band
+    (P(lower <= |value| < upper)) of a per-location metric, belonging to a :class:`Criterion`.
+
+    Attributes
+    ----------
+    name : str
+        Unique over :data:`SWEEP_CHECKS`; what ``sweep assess --criterion`` selects.
+    family : str
+        Checks reported together (the bands of one table share one; a limit is its own).
+    metric : str
+        Per-location metric it reads (a sweep column, e.g. ``acceleration_m_s2``).
+    kind : {"exceedance", "band"}
+        ``exceedance``: a limit, :func:`exceeds_limit`; ``band``: one band of a table.
+    threshold : float
+        The limit in the metric's unit (``exceedance``); for a span limit, the divisor n of L/n.
+    lower, upper : float
+        Band edges (``band``), the metric's unit; NaN for a limit.
+    span_divisor : float or None
+        The limit is L / span_divisor, L the location's span, m.
+    overlapping : bool
+        The family's bands overlap (ISO 2631 Annex C): a value may be in several.
+    source, title : str
+    """
+
+    name: str
+    family: str
+    metric: str
+    kind: str
+    threshold: float = math.nan
+    lower: float = math.nan
+    upper: float = math.nan
+    span_divisor: float | None = None
+    overlapping: bool = False
+    source: str = ""
+    title: str = ""
+
+    @property
+    def band(self) -> str:
+        """The band's name (the part after ``": "``), empty for a limit."""
+        return self.name.split(": ", 1)[1] if self.kind == "band" else ""
+
+
+def _aramraks_checks() -> tuple[SweepCheck, ...]:
+    src = "Aramraks (1975) Table 1.1 (Wright and Walker 1971), transient column"
+    out = [
+        SweepCheck(
+            "aramraks_1975_100_in_s2",
+            "aramraks_1975_100_in_s2",
+            "acceleration_m_s2",
+            "exceedance",
+            COMFORT_LIMIT_M_S2,
+            source="Aramraks (1975) Ch. I: 100 in/s^2 comfort limit (after Wright and Walker 1971)",
+            title="|peak acceleration| > 100 in/s^2",
+        )
+    ]
+    for lab, lo, hi in wright_walker_edges("transient", "m_s2"):
+        out.append(
+            SweepCheck(
+                f"wright_walker_transient: {lab}",
+                "wright_walker_transient",
+                "acceleration_m_s2",
+                "band",
+                lower=lo,
+                upper=hi,
+                source=src,
+                title=f"peak acceleration in band '{lab}'",
+            )
+        )
+    return tuple(out)
+
+
+def _aashto_checks() -> tuple[SweepCheck, ...]:
+    return tuple(
+        SweepCheck(
+            f"aashto_lrfd_L_{div:g}",
+            f"aashto_lrfd_L_{div:g}",
+            "deflection_m",
+            "exceedance",
+            div,
+            span_divisor=div,
+            source="AASHTO LRFD Bridge Design Specifications, Art. 2.5.2.6.2 (optional limits)",
+            title=f"|peak deflection| > L/{div:g} ({'vehicular and pedestrian' if ped else 'vehicular'})",
+        )
+        for ped, div in AASHTO_SPAN_DIVISORS.items()
+    )
+
+
+def _en1990_checks() -> tuple[SweepCheck, ...]:
+    lim = EN1990_VERTICAL_LIMIT_M_S2
+    return (
+        SweepCheck(
+            f"en1990_a2_{lim:g}_m_s2",
+            f"en1990_a2_{lim:g}_m_s2",
+            "acceleration_m_s2",
+            "exceedance",
+            lim,
+            source="EN 1990:2002/A1:2005 Annex A2, A2.4.3.2 (footbridges; check required where f1 < "
+            f"{EN1990_FREQUENCY_CHECK_HZ:g} Hz)",
+            title=f"|peak acceleration| > {lim:g} m/s^2 (pedestrians)",
+        ),
+    )
+
+
+def _iso2631_checks() -> tuple[SweepCheck, ...]:
+    lim = ISO2631_NOT_UNCOMFORTABLE_M_S2
+    out = [
+        SweepCheck(
+            f"iso2631_mtvv_{lim:g}_m_s2",
+            f"iso2631_mtvv_{lim:g}_m_s2",
+            "acceleration_mtvv_m_s2",
+            "exceedance",
+            lim,
+            source=f"ISO 2631-1:1997 6.3.1 (MTVV, tau = 1 s) against Annex C 'not uncomfortable' (< {lim:g} m/s^2)",
+            title=f"MTVV (Wk) > {lim:g} m/s^2",
+        )
+    ]
+    for lo, hi, text in ISO2631_COMFORT_REACTIONS:
+        out.append(
+            SweepCheck(
+                f"iso2631_annex_c: {text}",
+                "iso2631_annex_c",
+                "acceleration_wk_rms_m_s2",
+                "band",
+                lower=lo,
+                upper=hi,
+                overlapping=True,
+                source="ISO 2631-1:1997 Annex C.2.3 (ranges overlap)",
+                title=f"Wk r.m.s. a_w in [{lo:g}, {hi:g}) m/s^2: '{text}'",
+            )
+        )
+    return tuple(out)
 
 
 def _peak_acc(peak_acceleration_m_s2: Any) -> float:
@@ -1052,7 +1224,11 @@ def _assess_hivoss(peak_acceleration_m_s2: float, required_class: str = "CL2") -
 
 
 def _assess_iso2631(
-    acceleration_m_s2: Any, fs_hz: float, limit_m_s2: float = 0.315, tau_s: float = 1.0, band_limit: bool | None = None
+    acceleration_m_s2: Any,
+    fs_hz: float,
+    limit_m_s2: float = ISO2631_NOT_UNCOMFORTABLE_M_S2,
+    tau_s: float = 1.0,
+    band_limit: bool | None = None,
 ) -> Assessment:
     """Acceleration history (m/s^2, fs Hz): MTVV of the Wk-weighted signal against ``limit_m_s2``."""
     lim = _check_limit("limit_m_s2", limit_m_s2)
@@ -1072,6 +1248,7 @@ CRITERIA: dict[str, Criterion] = {
             (USERS[0], USERS[1]),
             "peak vertical acceleration",
             _assess_aramraks,
+            _aramraks_checks(),
         ),
         Criterion(
             "ohbdc",
@@ -1089,6 +1266,7 @@ CRITERIA: dict[str, Criterion] = {
             (USERS[0], USERS[1]),
             "live-load deflection",
             _assess_aashto,
+            _aashto_checks(),
         ),
         Criterion(
             "en1990_a2",
@@ -1097,6 +1275,7 @@ CRITERIA: dict[str, Criterion] = {
             (USERS[2],),
             "peak vertical deck acceleration",
             _assess_en1990,
+            _en1990_checks(),
         ),
         Criterion(
             "bs5400",
@@ -1122,9 +1301,18 @@ CRITERIA: dict[str, Criterion] = {
             (USERS[1], USERS[0]),
             "Wk-weighted acceleration history",
             _assess_iso2631,
+            _iso2631_checks(),
         ),
     ]
 }
+
+
+#: Every check of a sweep's results, in report order: the report's limit and Table 1.1, EN 1990,
+#: ISO 2631 (MTVV limit and Annex C), AASHTO; each belongs to a criterion of :data:`CRITERIA`.
+SWEEP_CHECKS: tuple[SweepCheck, ...] = tuple(
+    c for k in (DEFAULT_CRITERION, "en1990_a2", "iso2631", "aashto_lrfd") for c in CRITERIA[k].sweep_checks
+)
+assert len(SWEEP_CHECKS) == sum(len(c.sweep_checks) for c in CRITERIA.values())
 
 
 def get_criterion(name: str) -> Criterion:

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from bridgevib.comfort import COMFORT_LIMIT_IN_S2, COMFORT_METRICS, wright_walker_bands
+from bridgevib.comfort import COMFORT_LIMIT_IN_S2, COMFORT_METRICS, exceeds_limit, wright_walker_bands
 from bridgevib.errors import InputError
 from bridgevib.results import us_columns
 from bridgevib.units import IN
@@ -159,7 +159,7 @@ def _comfort(acc_m_s2: np.ndarray) -> tuple[list, list]:
         return [None] * a.size, [None] * a.size
     a_in = np.abs(a[ok]) / IN
     b = wright_walker_bands(a_in, column="transient", units="in_s2").astype(object)  # str
-    ex = (a_in > COMFORT_LIMIT_IN_S2 * (1.0 + 1e-12)).astype(object)  # bool
+    ex = np.asarray(exceeds_limit(a_in, COMFORT_LIMIT_IN_S2)).astype(object)  # bool
     if ok.all():
         return b.tolist(), ex.tolist()
     bands = np.full(a.size, None, dtype=object)

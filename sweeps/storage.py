@@ -41,7 +41,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from bridgevib.comfort import COMFORT_LIMIT_IN_S2
+from bridgevib.comfort import COMFORT_LIMIT_IN_S2, exceeds_limit
 from bridgevib.io import (
     DamagedFileError,
     ParquetStream,
@@ -713,7 +713,6 @@ def _fmt_s(s: float) -> str:
 def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]]:
     """Failures and the comfort summary, read from results.parquet a batch of rows at a time
     (never the whole dataset): (failures, n_exceeding, n_rated, worst per group)."""
-    limit = COMFORT_LIMIT_IN_S2 * (1 + 1e-12)
     names = set(read_schema(path).names)
     loc_col = "location" if "location" in names else "acceleration_location"  # compact rows: the worst's
     group_by = plan.report.get("group_by") or (["study"] if plan.studies else ["engine"])
@@ -768,16 +767,16 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
                 "group": ", ".join(str(k) for k in key),
                 "case_id": r["case_id"],
                 "n_cases": len(starts),
-                "n_exceeding": int(np.count_nonzero(gmax > limit)),
+                "n_exceeding": int(np.count_nonzero(exceeds_limit(gmax, COMFORT_LIMIT_IN_S2))),
                 "case_index": int(r["case_index"]),
                 "location": r[loc_col],
                 "acceleration_in_s2": float(r["acceleration_in_s2"]),
                 "comfort_band": r["comfort_band"],
-                "exceeds": bool(r["_abs"] > COMFORT_LIMIT_IN_S2),
+                "exceeds": exceeds_limit(r["_abs"], COMFORT_LIMIT_IN_S2),
                 "overrides": plan.cases[int(r["case_index"])].overrides,
             }
         )
-    n_ex = int(np.count_nonzero(per_case > limit))
+    n_ex = int(np.count_nonzero(exceeds_limit(per_case, COMFORT_LIMIT_IN_S2)))
     n_rated = int(np.count_nonzero(per_case >= 0))
     return list(failures.values()), n_ex, n_rated, worst
 
