@@ -1,10 +1,15 @@
 """``sweep assess RESULTS``: how likely is a crossing to exceed the comfort limits?
 
 For each group of cases (default: the bridge, column ``bridge_name``), each location and
-"anywhere on the bridge" (the worst location of each case), and each criterion: the number
-of cases ``n``, the ``exceedances``, the estimated probability ``p = exceedances / n`` and
-its 95 % interval ``ci_low``, ``ci_high``; the quantiles of the peak acceleration (and of
-the other per-location metrics present) with distribution-free intervals; which random
+"anywhere on the bridge" (the worst location of each case), and each check of
+:data:`bridgevib.comfort.SWEEP_CHECKS`: the number of cases ``n`` and, for a **limit**, the
+``exceedances``, the estimated probability ``p = exceedances / n`` and its 95 % interval
+``ci_low``, ``ci_high``; for a **band** of a table, the distribution over the bands in two
+readings: ``in_band`` with ``p_in_band`` (the value lies in the band) and ``at_or_above`` with
+``p_at_or_above`` (in the band or a higher one), each with its interval.  Every record says
+where its location is (``location_label``, ``location_x_m``, ``location_x_ft``,
+``location_x_over_Lb``, ``location_span``).  Also: the quantiles of the peak acceleration (and
+of the other per-location metrics present) with distribution-free intervals; which random
 inputs drive the peak; figures and a Markdown page.
 
 Intervals
@@ -24,25 +29,26 @@ Quantile intervals are the order-statistic intervals [X_(r), X_(s)] with r and s
 binomial(n, q) distribution (coverage >= 95 %, no assumption on the distribution); an end
 that would need an order statistic beyond the sample is NaN (too few cases).
 
-Criteria (:data:`CRITERIA`, all from :mod:`bridgevib.comfort`)
---------------------------------------------------------------
+Criteria (:data:`CRITERIA`: the registry's :data:`bridgevib.comfort.SWEEP_CHECKS`)
+-----------------------------------------------------------------------------------
 ``aramraks_1975_100_in_s2``  |peak acceleration| > 100 in/s^2 (2.54 m/s^2), the report's limit.
-``wright_walker_transient: <band>``  the probability of each band of Table 1.1 (transient
-    column; a value on an edge belongs to the higher band), family ``wright_walker_transient``.
+``wright_walker_transient: <band>``  each band of Table 1.1 (transient column; a value on an
+    edge belongs to the higher band), family ``wright_walker_transient``.
 ``en1990_a2_0.7_m_s2``  |peak acceleration| > 0.7 m/s^2 (EN 1990 A2.4.3.2, written for
     footbridges; here a check for pedestrians on the bridge; EN 1990 requires it where
     f1 < 5 Hz: the page notes f1 where the dataset has it).
 ``iso2631_mtvv_0.315_m_s2``  MTVV of the Wk-weighted history > 0.315 m/s^2 (ISO 2631-1
-    Annex C, the upper edge of "not uncomfortable"; the default of ``comfort.CRITERIA["iso2631"]``).
-``iso2631_annex_c: <reaction>``  the probability that the Wk-weighted r.m.s. a_w lies in each
-    Annex C range (the ranges overlap, so these do not sum to 1), family ``iso2631_annex_c``.
+    Annex C, the upper edge of "not uncomfortable").
+``iso2631_annex_c: <reaction>``  each Annex C range of the Wk-weighted r.m.s. a_w (the
+    ranges overlap, so ``in_band`` adds up to more than n; the page and the terminal say so),
+    family ``iso2631_annex_c``.
 ``aashto_lrfd_L_800``, ``aashto_lrfd_L_1000``  |peak deflection| > L/800 (vehicular), L/1000
     (vehicular and pedestrian), AASHTO LRFD 2.5.2.6.2, with L the span of the location
     (column ``location_span_m`` where the dataset has it; else the bridge's span when it
     has one; else its shortest span, the strictest limit, and the record says so).
 
-A value exactly on a limit (within a relative 1e-12) does not exceed it, as in
-:func:`bridgevib.comfort.exceeds_comfort_limit`.  ISO 2631 criteria appear where the dataset
+A value exactly on a limit (within a relative 1e-12) does not exceed it: the rule of
+:func:`bridgevib.comfort.exceeds_limit`.  ISO 2631 criteria appear where the dataset
 has the metrics (:data:`bridgevib.comfort.COMFORT_METRICS`); the VDV has no limit in
 :mod:`bridgevib.comfort` and is reported through its quantiles.  Failed cases are not
 counted (``n`` is the number of finished cases with a value); each record gives
@@ -76,11 +82,13 @@ import numpy as np
 import pandas as pd
 
 from bridgevib.comfort import (
-    COMFORT_LIMIT_M_S2,
     COMFORT_METRICS,
     EN1990_FREQUENCY_CHECK_HZ,
     EN1990_VERTICAL_LIMIT_M_S2,
     ISO2631_COMFORT_REACTIONS,
+    SWEEP_CHECKS,
+    SweepCheck,
+    exceeds_limit,
     wright_walker_bands,
     wright_walker_edges,
 )
@@ -93,10 +101,12 @@ from .sampling import binomial_interval  # defined there: the adaptive rounds ne
 __all__ = [
     "SEPARATOR",
     "ANYWHERE",
+    "ANYWHERE_LABEL",
+    "WHERE_COLUMNS",
     "COMPACT_METRICS",
     "METRIC_UNITS",
     "QUANTILES",
-    "Criterion",
+    "SweepCheck",
     "CRITERIA",
     "select_criteria",
     "binomial_interval",
@@ -110,6 +120,8 @@ __all__ = [
     "assess_sweep",
     "exceedance_counts",
     "write_assessment",
+    "terminal_summary",
+    "format_p",
 ]
 
 #: Separates the metric from the location in a compact column name.
@@ -128,7 +140,6 @@ METRIC_UNITS = {
 }
 #: Quantile levels reported by default.
 QUANTILES = (0.5, 0.9, 0.95, 0.99)
-_EDGE_RTOL = 1e-12
 _PEAK = "acceleration_m_s2"
 
 
@@ -139,9 +150,11 @@ def quantile_interval(values: Any, q: float, confidence: float = 0.95) -> tuple[
     Returns
     -------
     (estimate, low, high)
-        ``np.quantile`` (linear interpolation) and the order statistics X_(r), X_(s) with
-        r, s from binomial(n, q) so that P(X_(r) <= x_q <= X_(s)) >= confidence; an end
-        beyond the sample is NaN.  NaN values are ignored; an empty sample gives NaNs.
+        ``np.quantile`` (linear interpolation) and the interval of
+        ``scipy.stats.quantile_test(x, p=q).confidence_interval(confidence)``: the order
+        statistics X_(r), X_(s) with r, s from binomial(n, q) so that
+        P(X_(r) <= x_q <= X_(s)) >= confidence; an end beyond the sample is NaN.  NaN values
+        are ignored; an empty sample gives NaNs.
     """
 
     if not 0 < q < 1:
@@ -153,144 +166,24 @@ def quantile_interval(values: Any, q: float, confidence: float = 0.95) -> tuple[
 def _quantile_sorted(x: np.ndarray, q: float, confidence: float) -> tuple[float, float, float]:
     from scipy import stats
 
-    n = x.size
-    if n == 0:
+    if x.size == 0:
         return math.nan, math.nan, math.nan
-    a = (1.0 - confidence) / 2
-    r = int(stats.binom.ppf(a, n, q))  # 1-based order statistic: P(B <= r - 1) < a
-    s = int(stats.binom.ppf(1 - a, n, q)) + 1  # P(B <= s - 1) >= 1 - a
-    lo = float(x[r - 1]) if r >= 1 else math.nan
-    hi = float(x[s - 1]) if s <= n else math.nan
-    # linear interpolation between order statistics, as np.quantile's default
-    h = (n - 1) * q
-    i = int(math.floor(h))
-    est = float(x[i] + (h - i) * (x[min(i + 1, n - 1)] - x[i]))
-    return est, lo, hi
+    ci = stats.quantile_test(x, p=q).confidence_interval(confidence)
+    return float(np.quantile(x, q)), float(ci.low), float(ci.high)
 
 
 # --------------------------------------------------------------------------- criteria
-@dataclass(frozen=True)
-class Criterion:
-    """One probability to estimate.
-
-    Attributes
-    ----------
-    name : str
-        Unique; what ``--criterion`` selects (or its ``family``).
-    family : str
-        Criteria reported together (the bands of one table share one).
-    metric : str
-        Per-location metric it reads (a :data:`COMPACT_METRICS` name); magnitudes are used.
-    kind : {"exceedance", "band"}
-        ``exceedance``: P(|value| > threshold); ``band``: P(lower <= |value| < upper).
-    threshold : float
-        Limit in the metric's unit (``exceedance``); for a span criterion, the divisor n of L/n.
-    lower, upper : float
-        Band edges (``band``), metric's unit.
-    span_divisor : float or None
-        The limit is L / span_divisor, L the location's span (m).
-    source, title : str
-    """
-
-    name: str
-    family: str
-    metric: str
-    kind: str
-    threshold: float = math.nan
-    lower: float = math.nan
-    upper: float = math.nan
-    span_divisor: float | None = None
-    source: str = ""
-    title: str = ""
+#: Every check, in report order: :data:`bridgevib.comfort.SWEEP_CHECKS`, the registry's.
+CRITERIA: tuple[SweepCheck, ...] = SWEEP_CHECKS
 
 
-def _default_criteria() -> tuple[Criterion, ...]:
-    out = [
-        Criterion(
-            "aramraks_1975_100_in_s2",
-            "aramraks_1975_100_in_s2",
-            _PEAK,
-            "exceedance",
-            COMFORT_LIMIT_M_S2,
-            source="Aramraks (1975) Ch. I: 100 in/s^2 comfort limit (after Wright and Walker 1971)",
-            title="|peak acceleration| > 100 in/s^2",
-        )
-    ]
-    for lab, lo, hi in wright_walker_edges("transient", "m_s2"):
-        out.append(
-            Criterion(
-                f"wright_walker_transient: {lab}",
-                "wright_walker_transient",
-                _PEAK,
-                "band",
-                lower=lo,
-                upper=hi,
-                source="Aramraks (1975) Table 1.1 (Wright and Walker 1971), transient column",
-                title=f"peak acceleration in band '{lab}'",
-            )
-        )
-    out.append(
-        Criterion(
-            f"en1990_a2_{EN1990_VERTICAL_LIMIT_M_S2:g}_m_s2",
-            f"en1990_a2_{EN1990_VERTICAL_LIMIT_M_S2:g}_m_s2",
-            _PEAK,
-            "exceedance",
-            EN1990_VERTICAL_LIMIT_M_S2,
-            source="EN 1990:2002/A1:2005 Annex A2, A2.4.3.2 (footbridges; check required where f1 < 5 Hz)",
-            title="|peak acceleration| > 0.7 m/s^2 (pedestrians)",
-        )
-    )
-    out.append(
-        Criterion(
-            "iso2631_mtvv_0.315_m_s2",
-            "iso2631_mtvv_0.315_m_s2",
-            "acceleration_mtvv_m_s2",
-            "exceedance",
-            0.315,
-            source="ISO 2631-1:1997 6.3.1 (MTVV, tau = 1 s) against Annex C 'not uncomfortable' (< 0.315 m/s^2)",
-            title="MTVV (Wk) > 0.315 m/s^2",
-        )
-    )
-    for lo, hi, text in ISO2631_COMFORT_REACTIONS:
-        out.append(
-            Criterion(
-                f"iso2631_annex_c: {text}",
-                "iso2631_annex_c",
-                "acceleration_wk_rms_m_s2",
-                "band",
-                lower=lo,
-                upper=hi,
-                source="ISO 2631-1:1997 Annex C.2.3 (ranges overlap)",
-                title=f"Wk r.m.s. a_w in [{lo:g}, {hi:g}) m/s^2: '{text}'",
-            )
-        )
-    for div, who in ((800.0, "vehicular"), (1000.0, "vehicular and pedestrian")):
-        out.append(
-            Criterion(
-                f"aashto_lrfd_L_{div:g}",
-                f"aashto_lrfd_L_{div:g}",
-                "deflection_m",
-                "exceedance",
-                div,
-                span_divisor=div,
-                source="AASHTO LRFD Bridge Design Specifications, Art. 2.5.2.6.2 (optional limits)",
-                title=f"|peak deflection| > L/{div:g} ({who})",
-            )
-        )
-    return tuple(out)
-
-
-#: Every criterion, in report order.
-CRITERIA: tuple[Criterion, ...] = _default_criteria()
-
-
-def select_criteria(names: Iterable[str] | None = None) -> tuple[Criterion, ...]:
+def select_criteria(names: Iterable[str] | None = None) -> tuple[SweepCheck, ...]:
     """Criteria named exactly, or by family, or else by a word of the name (``100`` selects
     the report's limit, ``en1990`` the EN 1990 one), or else by a case-insensitive part of the
     name; all of :data:`CRITERIA` for None."""
     if names is None:
         return CRITERIA
-    out: list[Criterion] = []
+    out: list[SweepCheck] = []
     for nm in names:
         low = str(nm).lower()
         hit = [c for c in CRITERIA if nm in (c.name, c.family)]
@@ -321,6 +214,13 @@ def parse_compact_column(name: str) -> tuple[str, str] | None:
     return m, loc
 
 
+#: Where a location is, as the sweep dataset and ``bridgevib run`` say it: its label ("span 2
+#: midspan", "beam 1 (left edge girder) at midspan"), x from the bridge's left end (m, ft),
+#: x over the bridge's length, and its span (from 1; NaN at a support).
+WHERE_COLUMNS = ("location_label", "location_x_m", "location_x_ft", "location_x_over_Lb", "location_span")
+#: The label of "anywhere on the bridge".
+ANYWHERE_LABEL = "anywhere on the bridge (the worst location of each case)"
+
 _RESULT_PREFIXES = (*RESULT_PREFIXES, "location_")
 _PER_LOCATION_EXTRA = {"location", "comfort_band", "exceeds_comfort_limit"}
 _NOT_INPUTS = {
@@ -347,8 +247,8 @@ def compact_from_full(df: pd.DataFrame, metrics: Sequence[str] = COMPACT_METRICS
     """The compact form (one row per case) of a sweep dataset (one row per case and location).
 
     Keeps the per-case columns (identity, inputs, status) of each case's first row and adds
-    ``<metric>@<location>`` for each of ``metrics`` the dataset has, locations in the order
-    they appear.
+    ``<metric>@<location>`` for each of ``metrics`` and of :data:`WHERE_COLUMNS` (where the
+    location is) the dataset has, locations in the order they appear.
     """
     if "location" not in df:
         raise InputError("df", "no 'location' column", "a sweep dataset (one row per case and location)")
@@ -362,11 +262,15 @@ def compact_from_full(df: pd.DataFrame, metrics: Sequence[str] = COMPACT_METRICS
     lcodes = pd.Categorical(df["location"], categories=locs).codes
     have = lcodes >= 0
     new = {}
-    for m in metrics:
+    for m in dict.fromkeys((*metrics, *WHERE_COLUMNS)):
         if m not in df:
             continue
-        mat = np.full((len(out), len(locs)), np.nan)
-        mat[rows[have], lcodes[have]] = df[m].to_numpy(dtype=float)[have]
+        if m == "location_label":
+            mat = np.full((len(out), len(locs)), None, dtype=object)
+            mat[rows[have], lcodes[have]] = df[m].astype(object).where(df[m].notna(), None).to_numpy()[have]
+        else:
+            mat = np.full((len(out), len(locs)), np.nan)
+            mat[rows[have], lcodes[have]] = pd.to_numeric(df[m], errors="coerce").to_numpy(dtype=float)[have]
         for j, loc in enumerate(locs):
             new[compact_column(m, loc)] = mat[:, j]
     return pd.concat([out, pd.DataFrame(new)], axis=1)
@@ -391,6 +295,10 @@ class CaseTable:
         Span of each location for the deflection limits, m (NaN: unknown).
     span_note : str
         How the spans were found.
+    where : dict
+        :data:`WHERE_COLUMNS` name -> array (n_cases, n_locations): where each location is
+        (labels as objects, None where unknown; coordinates NaN where unknown), from the
+        dataset, else from the bridge its columns describe.
     """
 
     cases: pd.DataFrame
@@ -400,12 +308,106 @@ class CaseTable:
     provenance: dict = field(default_factory=dict)
     span_m: np.ndarray | None = None
     span_note: str = ""
+    where: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> np.ndarray:
         if "status" not in self.cases:
             return np.ones(len(self.cases), dtype=bool)
         return (self.cases["status"] == "ok").to_numpy(dtype=bool)
+
+
+def _bridge_where(r: pd.Series) -> dict[str, dict]:
+    """Where each location of a case's bridge is, from the bridge its columns describe (the
+    engine's own ``location_info``); empty where the columns do not say enough."""
+    engine = str(r.get("engine", ""))
+    try:
+        if engine == "continuous":
+            from bridgevib.continuous.beam import ContinuousBeam
+
+            beam = ContinuousBeam(
+                tuple(_number_list(r["bridge_spans_m"])),
+                tuple(int(x) for x in _number_list(r["bridge_panels"])),
+                float(r["bridge_EI_N_m2"]),
+                float(r["bridge_mass_per_length_kg_m"]),
+            )
+            return beam.location_info(tuple(_number_list(r.get("output_sections_x_over_Lb"))))
+        if engine == "plate":
+            from bridgevib.plate.bridge import PlateBridge
+
+            br = PlateBridge(
+                float(r["bridge_span_m"]),
+                float(r["bridge_width_m"]),
+                int(r["bridge_n_girders"]),
+                float(r["bridge_slab_D_N_m"]),
+                float(r["bridge_slab_mass_kg_m2"]),
+                float(r["bridge_EI_interior_N_m2"]),
+                float(r["bridge_mass_interior_kg_m"]),
+            )
+            sec = _number_list(r.get("output_sections_x_over_Lb")) or [0.5]
+            return br.location_info(sec[0])
+    except (KeyError, TypeError, ValueError, InputError):
+        return {}
+    return {}
+
+
+def _where_from_bridges(cases: pd.DataFrame, locs: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """:data:`WHERE_COLUMNS` of a dataset that does not hold them (compact rows), from each
+    bridge's own description of its locations (one bridge per ``bridge_name`` and engine);
+    locations that move with the vehicle ("axle 1", "wheel 2") are said to."""
+    n = len(cases)
+    out = {
+        m: np.full(
+            (n, len(locs)), None if m == "location_label" else np.nan, dtype=object if m == "location_label" else float
+        )
+        for m in WHERE_COLUMNS
+    }
+    keys = [c for c in ("engine", "bridge_name") if c in cases]
+    if not keys or not n:
+        return out
+    k = cases[keys].astype(str).agg("|".join, axis=1)
+    for _, rows in k.groupby(k, sort=False).groups.items():
+        rows = np.asarray([cases.index.get_loc(i) for i in rows])
+        info = _bridge_where(cases.iloc[rows[0]])
+        for j, loc in enumerate(locs):
+            w = info.get(loc)
+            if w is None and loc.split(" ")[0] in ("axle", "wheel"):
+                w = {"location_label": f"{loc} (moves with the vehicle)"}
+            if not w:
+                continue
+            for m in WHERE_COLUMNS:
+                v = w.get(m)
+                if m == "location_x_ft" and w.get("location_x_m") is not None:
+                    v = w["location_x_m"] / FT
+                if v is not None:
+                    out[m][rows, j] = v
+    return out
+
+
+def _where(table: CaseTable, idx: np.ndarray, j: int) -> dict[str, Any]:
+    """Where location ``j`` is over the cases ``idx``: its label and coordinates when they
+    share one (labels that differ are joined with " / "; coordinates that differ are NaN)."""
+    out: dict[str, Any] = {}
+    for m in WHERE_COLUMNS:
+        mat = table.where.get(m)
+        if m == "location_x_ft" and mat is None and "location_x_m" in table.where:
+            mat = table.where["location_x_m"] / FT
+        if mat is None:
+            out[m] = None if m == "location_label" else math.nan
+            continue
+        v = mat[idx, j]
+        if m == "location_label":
+            u = list(dict.fromkeys(x for x in v if isinstance(x, str) and x))
+            out[m] = " / ".join(u) if u else None
+        else:
+            v = np.asarray(v, dtype=float)
+            v = v[np.isfinite(v)]
+            out[m] = float(v[0]) if v.size and np.all(v == v[0]) else math.nan
+    return out
+
+
+def _where_anywhere() -> dict[str, Any]:
+    return {m: ANYWHERE_LABEL if m == "location_label" else math.nan for m in WHERE_COLUMNS}
 
 
 def _read(results) -> tuple[pd.DataFrame, dict]:
@@ -503,7 +505,7 @@ def load_cases(results, metrics: Sequence[str] | None = None) -> CaseTable:
     df, prov = _read(results)
     if "location" in df.columns:
         form = "full"
-        comp = compact_from_full(df, metrics + ("location_span_m",))
+        comp = compact_from_full(df, metrics + ("location_span_m",) + WHERE_COLUMNS)
     elif any(SEPARATOR in c for c in df.columns):
         form, comp = "compact", df
     else:
@@ -541,6 +543,21 @@ def load_cases(results, metrics: Sequence[str] | None = None) -> CaseTable:
             continue
         mat[~ok] = np.nan
         values[m] = mat
+    where = {}
+    for m in WHERE_COLUMNS:
+        cols = {pm[1]: c for c, pm in parsed.items() if pm and pm[0] == m}
+        if not cols:
+            continue
+        text = m == "location_label"
+        mat = np.full((len(cases), len(locs)), None if text else np.nan, dtype=object if text else float)
+        for j, loc in enumerate(locs):
+            if loc in cols:
+                col = comp[cols[loc]]
+                v = col.astype(object).where(col.notna(), None) if text else pd.to_numeric(col, errors="coerce")
+                mat[:, j] = v.to_numpy()[order]
+        where[m] = mat
+    if "location_label" not in where:
+        where = _where_from_bridges(cases, tuple(locs))
     short, count = _spans_of(cases)
     if span is not None and np.isfinite(span).any():
         note = "the span of each location (the dataset's location_span_m)"
@@ -556,7 +573,7 @@ def load_cases(results, metrics: Sequence[str] | None = None) -> CaseTable:
             )
         else:
             note = "the bridge's span"
-    return CaseTable(cases, tuple(locs), values, form, prov, span, note)
+    return CaseTable(cases, tuple(locs), values, form, prov, span, note, where)
 
 
 # --------------------------------------------------------------------------- assessment
@@ -579,7 +596,7 @@ def _groups(cases: pd.DataFrame, by: Sequence[str] | None) -> tuple[list[str], l
     return by, out
 
 
-def _utilisation(table: CaseTable, c: Criterion) -> np.ndarray | None:
+def _utilisation(table: CaseTable, c: SweepCheck) -> np.ndarray | None:
     """|value| / limit per case and location (exceedance criteria), NaN where missing."""
     v = table.values.get(c.metric)
     if v is None:
@@ -591,15 +608,32 @@ def _utilisation(table: CaseTable, c: Criterion) -> np.ndarray | None:
 
 
 def _exceeds(u: np.ndarray) -> np.ndarray:
-    return u > 1.0 + _EDGE_RTOL
+    """Whether a utilisation |value| / limit exceeds 1, by :func:`bridgevib.comfort.exceeds_limit`."""
+    return exceeds_limit(u, 1.0)
 
 
-def _in_band(a: np.ndarray, c: Criterion) -> np.ndarray:
-    """Whether |a| (finite) lies in the band; the Table 1.1 bands by bridgevib.comfort's rule."""
+def _band_index(a: np.ndarray, c: SweepCheck) -> np.ndarray:
+    """Index of each finite |a| in the ordered bands of ``c``'s family by
+    :mod:`bridgevib.comfort`'s band rule (Table 1.1); -1 where not finite."""
+    labels = [lab for lab, _, _ in wright_walker_edges("transient", "m_s2")]
+    out = np.full(a.shape, -1, dtype=int)
+    fin = np.isfinite(a)
+    if fin.any():
+        lab = wright_walker_bands(a[fin], "transient", "m_s2")
+        out[fin] = [labels.index(x) for x in lab]
+    return out
+
+
+def _band_hits(a: np.ndarray, c: SweepCheck, idx: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(in the band, at or above the band's lower edge) of each |a| (finite).
+
+    Table 1.1's bands by :mod:`bridgevib.comfort`'s rule (``idx`` their index, from
+    :func:`_band_index`); other bands (ISO 2631 Annex C, overlapping) lower edge inclusive,
+    upper exclusive."""
     if c.family == "wright_walker_transient":
-        lab = c.name.split(": ", 1)[1]
-        return wright_walker_bands(a, "transient", "m_s2") == lab
-    return (a >= c.lower) & (a < c.upper)
+        j = [lab for lab, _, _ in wright_walker_edges("transient", "m_s2")].index(c.band)
+        return idx == j, idx >= j
+    return (a >= c.lower) & (a < c.upper), a >= c.lower
 
 
 def _worst(mat: np.ndarray) -> np.ndarray:
@@ -658,7 +692,7 @@ class SweepAssessment:
     table: CaseTable
     by: list[str]
     inputs: list[str]
-    criteria: tuple[Criterion, ...]
+    criteria: tuple[SweepCheck, ...]
     interval: str = "wilson"
     notes: list[str] = field(default_factory=list)
 
@@ -787,6 +821,7 @@ def assess_sweep(
     for label, idx, keys in groups:
         n_failed = int((~ok[idx]).sum())
         band_cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        where = [_where(table, idx, j) for j in range(len(locs))] + [_where_anywhere()]
         for c in crit:
             note = table.span_note if c.span_divisor is not None else ""
             if c.kind == "exceedance":
@@ -796,49 +831,56 @@ def assess_sweep(
                 if c.metric not in band_cache:
                     mat = np.abs(table.values[c.metric][idx])
                     x_all = np.column_stack([mat, _worst(mat)])
-                    lab = np.full(x_all.shape, None, dtype=object)
-                    fin_all = np.isfinite(x_all)
-                    if c.family == "wright_walker_transient":
-                        lab[fin_all] = wright_walker_bands(x_all[fin_all], "transient", "m_s2")
-                    band_cache[c.metric] = (x_all, lab)
-                x_all, lab = band_cache[c.metric]
+                    band_cache[c.metric] = (x_all, _band_index(x_all, c))
+                x_all, bidx = band_cache[c.metric]
             for j, loc in enumerate([*locs, ANYWHERE]):
                 x = x_all[:, j]
                 fin = np.isfinite(x)
                 n = int(fin.sum())
                 if n == 0:
                     continue
+                rec = {
+                    "group": label,
+                    **keys,
+                    "location": loc,
+                    **where[j],
+                    "criterion": c.name,
+                    "family": c.family,
+                    "kind": c.kind,
+                    "metric": c.metric,
+                    "threshold": c.threshold if c.kind == "exceedance" else math.nan,
+                    "band_low": c.lower,
+                    "band_high": c.upper,
+                    "unit": "L/n" if c.span_divisor else METRIC_UNITS.get(c.metric, ""),
+                    "n": n,
+                    **_NO_LIMIT,
+                    **_NO_BAND,
+                    "interval": interval,
+                    "n_failed": n_failed,
+                    "note": note,
+                }
                 if c.kind == "exceedance":
-                    hit = _exceeds(x[fin])
-                elif c.family == "wright_walker_transient":
-                    hit = lab[fin, j] == c.name.split(": ", 1)[1]
+                    k = int(_exceeds(x[fin]).sum())
+                    lo, hi = binomial_interval(k, n, confidence, interval)
+                    rec.update({"exceedances": k, "p": k / n, "ci_low": lo, "ci_high": hi})
                 else:
-                    hit = _in_band(x[fin], c)
-                k = int(hit.sum())
-                lo, hi = binomial_interval(k, n, confidence, interval)
-                prob_rows.append(
-                    {
-                        "group": label,
-                        **keys,
-                        "location": loc,
-                        "criterion": c.name,
-                        "family": c.family,
-                        "kind": c.kind,
-                        "metric": c.metric,
-                        "threshold": c.threshold if c.kind == "exceedance" else math.nan,
-                        "band_low": c.lower,
-                        "band_high": c.upper,
-                        "unit": "L/n" if c.span_divisor else METRIC_UNITS.get(c.metric, ""),
-                        "n": n,
-                        "exceedances": k,
-                        "p": k / n,
-                        "ci_low": lo,
-                        "ci_high": hi,
-                        "interval": interval,
-                        "n_failed": n_failed,
-                        "note": note,
-                    }
-                )
+                    inside, above = _band_hits(x[fin], c, bidx[fin, j])
+                    k_in, k_up = int(inside.sum()), int(above.sum())
+                    lo, hi = binomial_interval(k_in, n, confidence, interval)
+                    lo2, hi2 = binomial_interval(k_up, n, confidence, interval)
+                    rec.update(
+                        {
+                            "in_band": k_in,
+                            "p_in_band": k_in / n,
+                            "p_in_band_ci_low": lo,
+                            "p_in_band_ci_high": hi,
+                            "at_or_above": k_up,
+                            "p_at_or_above": k_up / n,
+                            "p_at_or_above_ci_low": lo2,
+                            "p_at_or_above_ci_high": hi2,
+                        }
+                    )
+                prob_rows.append(rec)
             if c.kind == "exceedance":
                 order = _sample_order(table.cases, idx)
                 w = _worst(util[c.name][order])
@@ -897,7 +939,7 @@ def assess_sweep(
     if f1 and any(c.name.startswith("en1990") for c in crit):
         notes.append(f1)
     return SweepAssessment(
-        pd.DataFrame(prob_rows),
+        _probability_frame(prob_rows),
         pd.DataFrame(q_rows),
         cor,
         quart,
@@ -909,6 +951,29 @@ def assess_sweep(
         interval,
         notes,
     )
+
+
+#: Columns of a limit's record, missing (NA) in a band's.
+_NO_LIMIT = {"exceedances": pd.NA, "p": math.nan, "ci_low": math.nan, "ci_high": math.nan}
+#: Columns of a band's record, missing (NA) in a limit's.
+_NO_BAND = {
+    "in_band": pd.NA,
+    "p_in_band": math.nan,
+    "p_in_band_ci_low": math.nan,
+    "p_in_band_ci_high": math.nan,
+    "at_or_above": pd.NA,
+    "p_at_or_above": math.nan,
+    "p_at_or_above_ci_low": math.nan,
+    "p_at_or_above_ci_high": math.nan,
+}
+
+
+def _probability_frame(rows: list[dict]) -> pd.DataFrame:
+    df = pd.DataFrame(rows)
+    for c in ("exceedances", "in_band", "at_or_above"):
+        if c in df:
+            df[c] = df[c].astype("Int64")
+    return df
 
 
 def _frequency_note(table: CaseTable, groups) -> str:
@@ -1107,8 +1172,98 @@ def _fig_sensitivity(plt, a: SweepAssessment, label: str):
     return fig
 
 
-def _fmt_p(x: float) -> str:
-    return "" if x is None or not np.isfinite(x) else f"{x:.4g}"
+def format_p(x: Any) -> str:
+    """A probability or an interval's end as both the terminal and the page print it: 4 decimals
+    (empty where there is none)."""
+    if x is None or x is pd.NA or not np.isfinite(float(x)):
+        return ""
+    return f"{float(x):.4f}"
+
+
+_fmt_p = format_p
+
+#: What the page and the terminal say where they print overlapping bands.
+OVERLAP_NOTE = (
+    "ISO 2631-1 Annex C's ranges overlap ("
+    + ", ".join(
+        f"{lo:g}-{hi:g}"
+        for (_, hi, _), (lo, _, _) in zip(ISO2631_COMFORT_REACTIONS, ISO2631_COMFORT_REACTIONS[1:], strict=False)
+        if lo < hi
+    )
+    + " m/s^2 lie in two ranges): a crossing there is counted in both, so in_band adds up to more than n "
+    "over the ranges; at_or_above (a_w at or above the range's lower edge) does not depend on the overlap."
+)
+
+
+def _where_text(r) -> str:
+    """``"node 5 (span 2 midspan, x = 104 ft)"``: a location with its label and position."""
+    loc = str(r["location"])
+    if loc == ANYWHERE:
+        return ANYWHERE_LABEL
+    bits = []
+    lab = r.get("location_label")
+    if isinstance(lab, str) and lab and lab != loc:
+        bits.append(lab)
+    x_ft = r.get("location_x_ft")
+    if x_ft is not None and np.isfinite(float(x_ft)):
+        bits.append(f"x = {float(x_ft):.4g} ft")
+    return f"{loc} ({', '.join(bits)})" if bits else loc
+
+
+def terminal_summary(a: SweepAssessment) -> str:
+    """What ``sweep assess`` prints: anywhere on the bridge, for each group, the limits
+    (``exceedances``, ``p`` and its interval), then each band table as a distribution
+    (``in_band``, ``p_in_band``; ``at_or_above``, ``p_at_or_above``), then where each group's
+    report limit is most often exceeded, and the notes."""
+    pr = a.probabilities
+    d = pr[pr["location"] == ANYWHERE]
+    lim = d[d["kind"] == "exceedance"]
+    band = d[d["kind"] == "band"]
+    w = max([len(str(g)) for g in d["group"]] + [5])
+    out = []
+    if len(lim):
+        wc = max([len(str(c)) for c in lim["criterion"]] + [9])
+        out.append(
+            f"{'group':<{w}}  {'criterion (limit)':<{wc}}  {'n':>6}  {'exceedances':>11}  {'p':>6}  "
+            f"95 % interval ({a.interval})"
+        )
+        for _, r in lim.iterrows():
+            out.append(
+                f"{r['group']:<{w}}  {r['criterion']:<{wc}}  {r['n']:>6}  {r['exceedances']:>11}  "
+                f"{format_p(r['p']):>6}  [{format_p(r['ci_low'])}, {format_p(r['ci_high'])}]"
+            )
+    for fam, f in band.groupby("family", sort=False):
+        wb = max([len(str(c).split(": ", 1)[-1]) for c in f["criterion"]] + [4])
+        out += [
+            "",
+            f"{fam}: the distribution of the crossings over the bands (in_band: the peak is in the band; "
+            "at_or_above: it is in the band or a higher one)",
+            f"{'group':<{w}}  {'band':<{wb}}  {'n':>6}  {'in_band':>7}  {'p_in_band':>9}  {'at_or_above':>11}  "
+            f"{'p_at_or_above':>13}",
+        ]
+        for _, r in f.iterrows():
+            out.append(
+                f"{r['group']:<{w}}  {str(r['criterion']).split(': ', 1)[-1]:<{wb}}  {r['n']:>6}  {r['in_band']:>7}  "
+                f"{format_p(r['p_in_band']):>9}  {r['at_or_above']:>11}  {format_p(r['p_at_or_above']):>13}"
+            )
+        if f["criterion"].map(lambda c: _check(c).overlapping).any():
+            out.append(f"note: {OVERLAP_NOTE}")
+    main = pr[(pr["criterion"] == CRITERIA[0].name) & (pr["location"] != ANYWHERE)]
+    if len(main):
+        out.append("")
+        for g, e in main.groupby("group", sort=False):
+            r = e.loc[e["p"].idxmax()]
+            out.append(
+                f"{g}: {CRITERIA[0].title} most often at {_where_text(r)}: p = {format_p(r['p'])} "
+                f"[{format_p(r['ci_low'])}, {format_p(r['ci_high'])}]"
+            )
+    out.append(f"(anywhere on the bridge; per location: --json or --out; {len(pr)} records)")
+    out += [f"note: {nt}" for nt in a.notes]
+    return "\n".join(out)
+
+
+def _check(name: str) -> SweepCheck:
+    return next(c for c in CRITERIA if c.name == name)
 
 
 def write_assessment(assessment, out, figures: bool = True) -> Path:
@@ -1145,30 +1300,53 @@ def write_assessment(assessment, out, figures: bool = True) -> Path:
         L += [f"## {label}", ""]
         g = pr[pr["group"] == label] if len(pr) else pr
         any_ = g[(g["location"] == ANYWHERE)] if len(g) else g
-        if len(any_):
+        lim = any_[any_["kind"] == "exceedance"] if len(any_) else any_
+        if len(lim):
             L += [
-                "Anywhere on the bridge (the worst location of each case):",
+                "Anywhere on the bridge (the worst location of each case), limits:",
                 "",
                 "| criterion | n | exceedances | p | 95 % interval |",
                 "|---|---|---|---|---|",
             ]
-            for _, r in any_.iterrows():
+            for _, r in lim.iterrows():
                 L.append(
                     f"| {r['criterion']} | {r['n']} | {r['exceedances']} | {_fmt_p(r['p'])} | "
                     f"[{_fmt_p(r['ci_low'])}, {_fmt_p(r['ci_high'])}] |"
                 )
             L.append("")
-        main = g[(g["family"] == "aramraks_1975_100_in_s2") & (g["location"] != ANYWHERE)] if len(g) else g
+        bands = any_[any_["kind"] == "band"] if len(any_) else any_
+        for fam, f in bands.groupby("family", sort=False) if len(bands) else ():
+            L += [
+                f"Anywhere on the bridge, {fam}: the distribution over the bands (in_band: the peak is in the "
+                "band; at_or_above: in the band or a higher one):",
+                "",
+                "| band | n | in_band | p_in_band | 95 % interval | at_or_above | p_at_or_above | 95 % interval |",
+                "|---|---|---|---|---|---|---|---|",
+            ]
+            for _, r in f.iterrows():
+                L.append(
+                    f"| {str(r['criterion']).split(': ', 1)[-1]} | {r['n']} | {r['in_band']} | "
+                    f"{_fmt_p(r['p_in_band'])} | [{_fmt_p(r['p_in_band_ci_low'])}, {_fmt_p(r['p_in_band_ci_high'])}] | "
+                    f"{r['at_or_above']} | {_fmt_p(r['p_at_or_above'])} | "
+                    f"[{_fmt_p(r['p_at_or_above_ci_low'])}, {_fmt_p(r['p_at_or_above_ci_high'])}] |"
+                )
+            L.append("")
+            if f["criterion"].map(lambda c: _check(c).overlapping).any():
+                L += [f"*{OVERLAP_NOTE}*", ""]
+        main = g[(g["family"] == CRITERIA[0].family) & (g["location"] != ANYWHERE)] if len(g) else g
         if len(main):
             L += [
-                "Per location, |peak acceleration| > 100 in/s^2:",
+                f"Per location, {CRITERIA[0].title}:",
                 "",
-                "| location | n | p | 95 % interval |",
-                "|---|---|---|---|",
+                "| location | where | x (ft) | x/L_b | n | p | 95 % interval |",
+                "|---|---|---|---|---|---|---|",
             ]
             for _, r in main.iterrows():
                 ci = f"[{_fmt_p(r['ci_low'])}, {_fmt_p(r['ci_high'])}]"
-                L.append(f"| {r['location']} | {r['n']} | {_fmt_p(r['p'])} | {ci} |")
+                lab = r["location_label"] if isinstance(r["location_label"], str) else ""
+                xf = f"{r['location_x_ft']:.4g}" if np.isfinite(r["location_x_ft"]) else ""
+                xl = f"{r['location_x_over_Lb']:.4g}" if np.isfinite(r["location_x_over_Lb"]) else ""
+                L.append(f"| {r['location']} | {lab} | {xf} | {xl} | {r['n']} | {_fmt_p(r['p'])} | {ci} |")
             L.append("")
         qq = a.quantiles
         qq = qq[(qq["group"] == label) & (qq["location"] == ANYWHERE)] if len(qq) else qq

@@ -139,25 +139,13 @@ def _parser() -> argparse.ArgumentParser:
 def _cmd_assess(a) -> int:
     import json
 
-    from .assess import ANYWHERE, assess_sweep, write_assessment
+    from .assess import assess_sweep, terminal_summary, write_assessment
 
     res = assess_sweep(a.results, by=a.by, criteria=a.criterion)
     if a.json:
         print(json.dumps(res.records(), indent=1))
     else:
-        d = res.probabilities
-        d = d[(d["location"] == ANYWHERE)]
-        w = max([len(str(g)) for g in d["group"]] + [5])
-        wc = max([len(str(c)) for c in d["criterion"]] + [9])
-        print(f"{'group':<{w}}  {'criterion':<{wc}}  {'n':>7}  {'exceed':>7}  {'p':>8}  95 % interval (Wilson)")
-        for _, r in d.iterrows():
-            print(
-                f"{r['group']:<{w}}  {r['criterion']:<{wc}}  {r['n']:>7}  {r['exceedances']:>7}  {r['p']:>8.4f}  "
-                f"[{r['ci_low']:.4f}, {r['ci_high']:.4f}]"
-            )
-        print(f"(anywhere on the bridge; per location: --json or --out; {len(res.probabilities)} records)")
-        for nt in res.notes:
-            print(f"note: {nt}")
+        print(terminal_summary(res))
     if a.out:
         page = write_assessment(res, a.out)
         print(f"assessment: {page}", file=sys.stderr if a.json else sys.stdout)

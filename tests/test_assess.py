@@ -255,8 +255,8 @@ def test_counts_of_a_hand_made_dataset():
     assert ("A", "axle 1", MAIN) not in p.index  # no acceleration there
     # Table 1.1 bands: each location's probabilities sum to 1; 2.54 m/s^2 = 100 in/s^2 is 'Unpleasant to some'
     ww = a.probabilities.query("family == 'wright_walker_transient'")
-    assert np.allclose(ww.groupby(["group", "location"])["p"].sum(), 1.0)
-    assert p.loc[("A", "node 1", "wright_walker_transient: Unpleasant to some"), "exceedances"] == 1
+    assert np.allclose(ww.groupby(["group", "location"])["p_in_band"].sum(), 1.0)
+    assert p.loc[("A", "node 1", "wright_walker_transient: Unpleasant to some"), "in_band"] == 1
     # AASHTO: L = the shortest span, 20 m: L/800 = 0.025 m, L/1000 = 0.02 m
     assert p.loc[("A", "node 2", "aashto_lrfd_L_800"), "exceedances"] == 2
     assert p.loc[("A", "node 1", "aashto_lrfd_L_800"), "exceedances"] == 0
@@ -296,7 +296,7 @@ def test_iso_criteria_appear_where_the_metrics_were_computed():
     assert p.loc[("A", ANYWHERE, "iso2631_mtvv_0.315_m_s2"), "exceedances"] == 2
     assert p.loc[("B", ANYWHERE, "iso2631_mtvv_0.315_m_s2"), "exceedances"] == 1
     assert p.loc[("B", "node 1", "iso2631_mtvv_0.315_m_s2"), "n"] == 2
-    assert p.loc[("B", ANYWHERE, "iso2631_annex_c: not uncomfortable"), "exceedances"] == 2
+    assert p.loc[("B", ANYWHERE, "iso2631_annex_c: not uncomfortable"), "in_band"] == 2
 
 
 # --------------------------------------------------------------------------- command line and page
@@ -407,3 +407,155 @@ def test_comfort_metrics_refuse_bad_input():
         comfort_metrics(np.array([0.0, np.nan, 1.0]), 0.001)
     with pytest.raises(InputError, match="shape"):
         comfort_metrics(np.zeros((2, 2, 2)), 0.001)
+
+
+# --------------------------------------------------------------------------- bands as distributions
+def test_bands_are_a_distribution_with_both_readings():
+    df = _hand()
+    df["acceleration_wk_rms_m_s2"] = df["acceleration_m_s2"].abs() / 4  # 0.25 .. 0.875 m/s^2
+    a = assess_sweep(df)
+    pr = a.probabilities
+    ww = pr.query("family == 'wright_walker_transient'")
+    lim = pr.query("criterion == @MAIN").set_index(["group", "location"])
+    for (g, loc), e in ww.groupby(["group", "location"]):
+        n = int(lim.loc[(g, loc), "n"])
+        assert e["in_band"].sum() == n and e["at_or_above"].iloc[0] == n
+        # at_or_above is the tail of the distribution: in_band summed from this band up
+        np.testing.assert_array_equal(e["at_or_above"].to_numpy(), e["in_band"].to_numpy()[::-1].cumsum()[::-1])
+        np.testing.assert_allclose(e["p_at_or_above"], e["at_or_above"].to_numpy(dtype=float) / n)
+        assert e["exceedances"].isna().all() and e["p"].isna().all()  # no "exceed" column for a band
+    # 'Unpleasant to some' begins at 100 in/s^2: at or above it differs from the limit only by a value ON it
+    up = ww.set_index(["group", "location"]).query("criterion == 'wright_walker_transient: Unpleasant to some'")
+    assert up.loc[("A", "node 1"), "at_or_above"] == 1 and lim.loc[("A", "node 1"), "exceedances"] == 0  # 2.54
+    assert up.loc[("B", ANYWHERE), "at_or_above"] == lim.loc[("B", ANYWHERE), "exceedances"] == 1
+    # limits keep exceedances and p, and have no band columns
+    assert lim["in_band"].isna().all() and (lim["exceedances"] >= 0).all()
+    # ISO 2631 Annex C overlaps: a_w = 0.875/4... case B/3 node 2: 0.71 / 4 = 0.1775; B/2 node 2: 0.875 -> in
+    # 'fairly uncomfortable' (0.5-1) and 'uncomfortable' (0.8-1.6) both
+    iso = pr.query("family == 'iso2631_annex_c' and group == 'B' and location == 'node 2'").set_index("criterion")
+    assert iso.loc["iso2631_annex_c: fairly uncomfortable", "in_band"] == 1
+    assert iso.loc["iso2631_annex_c: uncomfortable", "in_band"] == 1
+    assert iso["in_band"].sum() == 3 > iso["n"].iloc[0] == 2  # overlapping ranges add up to more than n
+    assert list(iso["at_or_above"]) == [2, 1, 1, 1, 0, 0]
+
+
+def test_terminal_and_page_print_the_bands_by_name_and_explain_the_overlap(tmp_path):
+    from sweeps.assess import OVERLAP_NOTE, terminal_summary
+
+    df = _hand()
+    df["acceleration_wk_rms_m_s2"] = df["acceleration_m_s2"].abs() / 4
+    a = assess_sweep(df)
+    text = terminal_summary(a)
+    assert "in_band" in text and "p_at_or_above" in text and "exceedances" in text
+    assert "0.5-0.63, 0.8-1, 1.25-1.6, 2-2.5 m/s^2" in OVERLAP_NOTE and OVERLAP_NOTE in text
+    page = write_assessment(a, tmp_path, figures=False).read_text()
+    assert "| band | n | in_band | p_in_band |" in page and OVERLAP_NOTE in page
+
+
+# --------------------------------------------------------------------------- where the locations are
+def test_locations_carry_their_labels_and_coordinates(tmp_path, capsys):
+    from sweeps.cli import main
+
+    df = _hand()
+    where = {"node 1": ("span 1 midspan", 10.0), "node 2": ("span 2 midspan", 32.0), "axle 1": ("axle 1", math.nan)}
+    df["location_label"] = df["location"].map(lambda v: where.get(v, (None,))[0])
+    df["location_x_m"] = df["location"].map(lambda v: where.get(v, (None, math.nan))[1])
+    for dataset in (df, compact_from_full(df)):  # both forms carry them
+        p = assess_sweep(dataset).probabilities.set_index(["group", "location", "criterion"])
+        r = p.loc[("A", "node 2", MAIN)]
+        assert r["location_label"] == "span 2 midspan" and r["location_x_m"] == 32.0
+        assert r["location_x_ft"] == pytest.approx(32.0 / 0.3048, rel=1e-12)
+        assert p.loc[("A", ANYWHERE, MAIN), "location_label"].startswith("anywhere on the bridge")
+    path = tmp_path / "r.parquet"
+    df.to_parquet(path)
+    assert main(["assess", str(path), "--json", "--criterion", "100"]) == 0
+    recs = json.loads(capsys.readouterr().out)
+    assert {(r["location"], r["location_label"]) for r in recs} >= {("node 2", "span 2 midspan")}
+    assert main(["assess", str(path), "--criterion", "100", "--out", str(tmp_path / "page")]) == 0
+    out = capsys.readouterr().out
+    assert "most often at node 2 (span 2 midspan, x = 105 ft)" in out  # 32 m = 104.99 ft
+    page = (tmp_path / "page" / "index.md").read_text()
+    assert "| node 2 | span 2 midspan | 105 |" in page
+
+
+def test_compact_rows_without_labels_get_them_from_the_bridge():
+    """The shipped serviceability rows (compact, no label columns): the labels and x come from
+    each bridge's columns; on the 64-80-64 ft bridge node 5 is the middle of the 80 ft span,
+    64 + 40 = 104 ft from the left end; on the plate bridge beam 1 is the left edge girder."""
+    from pathlib import Path
+
+    t = load_cases(Path(__file__).parents[1] / "notebooks" / "serviceability_small.parquet")
+    assert t.form == "compact" and "location_label" in t.where
+    three = np.flatnonzero(t.cases["bridge_name"] == "64-80-64 ft 36WF170")[0]
+    j = t.locations.index("node 5")
+    assert t.where["location_label"][three, j] == "span 2 midspan"
+    assert t.where["location_x_ft"][three, j] == pytest.approx(104.0, rel=1e-9)
+    assert t.where["location_span"][three, j] == 2
+    plate = np.flatnonzero(t.cases["bridge_name"] == "5-girder 60 ft 36WF230")[0]
+    assert t.where["location_label"][plate, t.locations.index("beam 1")] == "beam 1 (left edge girder) at midspan"
+    assert t.where["location_x_ft"][plate, t.locations.index("beam 1")] == pytest.approx(30.0, rel=1e-9)
+
+
+# --------------------------------------------------------------------------- one format
+def test_terminal_and_page_print_probabilities_alike(tmp_path):
+    from sweeps.assess import format_p, terminal_summary
+
+    a = assess_sweep(_hand(), criteria=["100"])
+    r = a.probabilities.query("group == 'A' and location == @ANYWHERE").iloc[0]
+    ci = f"[{format_p(r['ci_low'])}, {format_p(r['ci_high'])}]"
+    assert format_p(0.7021) == "0.7021" and format_p(0.738) == "0.7380" and format_p(math.nan) == ""
+    assert ci in terminal_summary(a)
+    assert ci in write_assessment(a, tmp_path, figures=False).read_text()
+
+
+# --------------------------------------------------------------------------- the library's intervals
+def test_intervals_equal_scipys():
+    """binomial_interval equals scipy.stats.binomtest(k, n).proportion_ci (Wilson, exact) and
+    quantile_interval equals scipy.stats.quantile_test(...).confidence_interval() and an order
+    statistic computed here from binomial(n, q), to 1e-11."""
+    worst = 0.0
+    for n in (1, 2, 3, 7, 20, 99, 400):
+        k = np.unique(np.linspace(0, n, 12).astype(int))
+        for mine, theirs in (("wilson", "wilson"), ("clopper-pearson", "exact")):
+            lo, hi = binomial_interval(k, np.full(k.size, n), method=mine)
+            for i, kk in enumerate(k):
+                ci = stats.binomtest(int(kk), n).proportion_ci(0.95, method=theirs)
+                worst = max(worst, abs(lo[i] - ci.low), abs(hi[i] - ci.high))
+    assert worst < 1e-11
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 5, 19, 20, 60, 333):
+        x = rng.lognormal(size=n)
+        xs = np.sort(x)
+        for q in (0.05, 0.5, 0.9, 0.95, 0.99):
+            est, lo, hi = quantile_interval(x, q)
+            r = int(stats.binom.ppf(0.025, n, q))  # X_(r): P(B <= r - 1) < 0.025
+            s = int(stats.binom.ppf(0.975, n, q)) + 1
+            want_lo = xs[r - 1] if r >= 1 else math.nan
+            want_hi = xs[s - 1] if s <= n else math.nan
+            np.testing.assert_allclose([est, lo, hi], [np.quantile(x, q), want_lo, want_hi], rtol=1e-11)
+
+
+# --------------------------------------------------------------------------- one registry, one rule
+def test_one_registry_of_criteria_and_one_exceedance_rule():
+    import sweeps.assess as sa
+    from bridgevib import comfort as cf
+    from sweeps.rows import _comfort
+
+    assert sa.CRITERIA is cf.SWEEP_CHECKS
+    owners = {c.name: k for k, crit in cf.CRITERIA.items() for c in crit.sweep_checks}
+    assert set(owners) == {c.name for c in sa.CRITERIA}
+    by = {c.name: c for c in sa.CRITERIA}
+    assert owners[MAIN] == cf.DEFAULT_CRITERION and by[MAIN].threshold == cf.COMFORT_LIMIT_M_S2
+    assert by["iso2631_mtvv_0.315_m_s2"].threshold == cf.ISO2631_NOT_UNCOMFORTABLE_M_S2
+    assert by["en1990_a2_0.7_m_s2"].threshold == cf.EN1990_VERTICAL_LIMIT_M_S2
+    assert [by[f"aashto_lrfd_L_{d:g}"].span_divisor for d in (800, 1000)] == list(cf.AASHTO_SPAN_DIVISORS.values())
+    assert cf.aashto_deflection_limit(20.0, True) == 20.0 / cf.AASHTO_SPAN_DIVISORS[True]
+    # the rule: within a relative 1e-12 of the limit is not above it, in every place that rates a peak
+    on, above = cf.COMFORT_LIMIT_M_S2 * (1 + 1e-13), cf.COMFORT_LIMIT_M_S2 * (1 + 1e-11)
+    assert list(cf.exceeds_limit([on, -above, math.nan], cf.COMFORT_LIMIT_M_S2)) == [False, True, False]
+    assert list(cf.exceeds_comfort_limit(np.array([on, above]))) == [False, True]
+    assert _comfort(np.array([on, above]))[1] == [False, True]
+    hand = _hand()
+    hand.loc[hand["acceleration_m_s2"] == cf.COMFORT_LIMIT_M_S2, "acceleration_m_s2"] = on
+    p = assess_sweep(hand, criteria=["100"]).probabilities.set_index(["group", "location"])
+    assert p.loc[("A", "node 1"), "exceedances"] == 0
