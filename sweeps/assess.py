@@ -121,6 +121,8 @@ __all__ = [
     "exceedance_counts",
     "write_assessment",
     "terminal_summary",
+    "first_order_index",
+    "NUISANCE_PATTERN",
     "format_p",
 ]
 
@@ -677,6 +679,13 @@ class SweepAssessment:
     convergence : DataFrame
         ``group``, ``criterion``, ``n``, ``exceedances``, ``p``, ``ci_low``, ``ci_high``: the
         estimate anywhere on the bridge after the first n cases (in sample order).
+    sensitivity : DataFrame
+        ``group``, ``input``, ``output`` (the worst peak |acceleration| of each case, or the
+        indicator of exceeding a limit, ``P(<criterion>)``), ``S1``, ``S1_ci_low``,
+        ``S1_ci_high`` (first-order Sobol' index, :func:`first_order_index`), ``n``,
+        ``n_bins``, ``categorical``, ``rank`` (by S1 of the peak, 1 = the largest): every input
+        that varies in the group, categorical ones included, nuisance inputs (seeds) left out
+        unless named.
     table : CaseTable
     by : list of str
     inputs : list of str
@@ -695,6 +704,7 @@ class SweepAssessment:
     criteria: tuple[SweepCheck, ...]
     interval: str = "wilson"
     notes: list[str] = field(default_factory=list)
+    sensitivity: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     def records(self) -> list[dict]:
         """The probability records as JSON-ready dicts (NaN -> None)."""
@@ -934,7 +944,13 @@ def assess_sweep(
             "the probabilities are biased."
         )
     ins = _random_inputs(table, inputs)
-    cor, quart = _sensitivity(table, groups, ins, crit, confidence, interval)
+    cor, quart, sens, left_out = _sensitivity(table, groups, ins, crit, confidence, interval, inputs is not None)
+    if left_out:
+        names = sorted({x for v in left_out.values() for x in v})
+        notes.append(
+            f"Left out of the sensitivity ranking as nuisance inputs (a seed or a draw index: its value "
+            f"means nothing of its own): {', '.join(names)}; name them in inputs to rank them."
+        )
     f1 = _frequency_note(table, groups)
     if f1 and any(c.name.startswith("en1990") for c in crit):
         notes.append(f1)
@@ -950,6 +966,7 @@ def assess_sweep(
         crit,
         interval,
         notes,
+        sens,
     )
 
 
@@ -998,24 +1015,170 @@ def _frequency_note(table: CaseTable, groups) -> str:
     )
 
 
-def _sensitivity(table, groups, inputs, crit, confidence, interval):
+#: Inputs whose values mean nothing of their own (random seeds, draw indices): left out of the
+#: sensitivity ranking unless named in ``inputs``.
+NUISANCE_PATTERN = re.compile(r"(^|_)(seed|sample)$")
+#: A text input with more values than this is not a category (a list written as text, an id).
+MAX_CATEGORIES = 20
+
+
+def first_order_index(
+    x: Any,
+    y: Any,
+    categorical: bool | None = None,
+    n_bins: int | None = None,
+    n_boot: int = 200,
+    confidence: float = 0.95,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """First-order (main-effect) Sobol' index S = Var(E[Y | X]) / Var(Y) of one input, by the
+    binning estimator, with a bootstrap interval.
+
+    The cases are put into bins of X (each value of a categorical X; else ``n_bins``
+    equal-count bins, default ``clip(round(sqrt(n) / 2), 2, 32)``), E[Y | X] is estimated by
+    each bin's mean, and the between-bin share of the variance is corrected for the bins'
+    sampling noise as in an analysis of variance (the adjusted eta^2,
+    ``1 - (SS_within / (n - B)) / (SS_total / (n - 1))``; Saltelli et al. 2008, Global
+    Sensitivity Analysis, 4.3; Plischke 2010, Reliab. Eng. Syst. Saf. 95, 354).  It needs no
+    particular design of the draws (any random, LHS or Sobol' sample of independent inputs),
+    which a pick-freeze estimator does.  The interval is the percentile interval of
+    ``n_boot`` bootstrap resamples of the cases (the bins kept).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        The input's value per case (numbers, or any labels for a categorical input).
+    y : array_like, shape (n,)
+        The output per case (a peak, or an exceedance indicator 0/1); NaN cases are dropped.
+    categorical : bool, optional
+        Default: x is categorical unless it is numeric with more than ``MAX_CATEGORIES`` values.
+    n_bins : int, optional
+    n_boot : int, default 200
+    confidence : float, default 0.95
+    seed : int, default 0
+        Seed of the bootstrap's resampling (the result is reproducible).
+
+    Returns
+    -------
+    dict
+        ``S1``, ``S1_ci_low``, ``S1_ci_high``, ``n``, ``n_bins``, ``categorical``; S1 NaN
+        where y does not vary or fewer than 2 bins hold cases.
+    """
+    yy = np.asarray(y, dtype=float)
+    xs = pd.Series(np.asarray(x, dtype=object) if not isinstance(x, pd.Series) else x.to_numpy(dtype=object))
+    keep = np.isfinite(yy) & xs.notna().to_numpy()
+    yy, xs = yy[keep], xs[keep].reset_index(drop=True)
+    n = yy.size
+    num = pd.to_numeric(xs, errors="coerce")
+    numeric = bool(num.notna().all()) and n > 0
+    if categorical is None:
+        categorical = not (numeric and num.nunique() > MAX_CATEGORIES)
+    if categorical:
+        codes, uniq = pd.factorize(xs, sort=False)
+        nb = len(uniq)
+    else:
+        nb = int(n_bins or np.clip(round(math.sqrt(n) / 2), 2, 32))
+        ranks = num.rank(method="first").to_numpy() - 1
+        codes = np.minimum((ranks * nb / n).astype(int), nb - 1)
+    out = {"S1": math.nan, "S1_ci_low": math.nan, "S1_ci_high": math.nan, "n": int(n), "n_bins": int(nb)}
+    out["categorical"] = bool(categorical)
+    if n < 3 or nb < 2 or np.ptp(yy) == 0:
+        return out
+    rng = np.random.default_rng(seed)
+    w = np.vstack([np.ones(n), rng.multinomial(n, np.full(n, 1.0 / n), size=n_boot)])  # row 0: the sample
+    yc = yy - yy.mean()  # centred for accuracy; the index does not depend on the shift
+    s = _adjusted_eta2(w, codes, yc, nb)
+    out["S1"] = float(s[0])
+    a = (1.0 - confidence) / 2
+    boot = s[1:][np.isfinite(s[1:])]
+    if boot.size:
+        out["S1_ci_low"], out["S1_ci_high"] = (float(v) for v in np.quantile(boot, [a, 1 - a]))
+    return out
+
+
+def _adjusted_eta2(w: np.ndarray, codes: np.ndarray, y: np.ndarray, nb: int) -> np.ndarray:
+    """The adjusted between-bin share of the variance of y for each row of case weights w."""
+    m = w.shape[0]
+    idx = codes[None, :] + nb * np.arange(m)[:, None]
+    cnt = np.bincount(idx.ravel(), w.ravel(), minlength=m * nb).reshape(m, nb)
+    s1 = np.bincount(idx.ravel(), (w * y).ravel(), minlength=m * nb).reshape(m, nb)
+    n = w.sum(axis=1)
+    tot1 = s1.sum(axis=1)
+    tot2 = (w * y * y).sum(axis=1)
+    sst = tot2 - tot1**2 / n
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ssb = np.where(cnt > 0, s1**2 / np.where(cnt > 0, cnt, 1), 0.0).sum(axis=1) - tot1**2 / n
+        b = (cnt > 0).sum(axis=1)
+        ssw = sst - ssb
+        s = 1.0 - (ssw / (n - b)) / (sst / (n - 1))
+    return np.where((sst > 0) & (b >= 2) & (n > b), s, np.nan)
+
+
+def _group_inputs(cases: pd.DataFrame, inputs: Sequence[str], named: bool) -> tuple[list[str], list[str]]:
+    """The inputs that vary over ``cases`` (one group), one column per input (the same input in
+    another unit, or one-to-one with it, kept once), text columns with more than
+    :data:`MAX_CATEGORIES` values dropped; and, apart, the nuisance inputs (seeds) unless
+    ``named``."""
+    keep, nuisance, codes_seen = [], [], []
+    for inp in inputs:
+        s = cases[inp]
+        if s.nunique(dropna=True) < 2:
+            continue
+        numeric = pd.api.types.is_numeric_dtype(s) and not pd.api.types.is_bool_dtype(s)
+        if not numeric and s.nunique(dropna=True) > MAX_CATEGORIES:
+            continue
+        if not named and NUISANCE_PATTERN.search(inp):
+            nuisance.append(inp)
+            continue
+        if numeric and s.nunique(dropna=True) > MAX_CATEGORIES:
+            key = ("rank", s.rank(method="average").to_numpy(dtype=float))  # the same input in another unit
+        else:
+            key = ("codes", pd.factorize(s, sort=True)[0])
+        if any(k == key[0] and _same_input(key, (k, c)) for k, c in codes_seen):
+            continue
+        codes_seen.append(key)
+        keep.append(inp)
+    return keep, nuisance
+
+
+def _same_input(a: tuple, b: tuple) -> bool:
+    if a[0] == "rank":
+        r, q = a[1], b[1]
+        return bool(np.array_equal(r, q) or np.array_equal(r, len(r) + 1 - q))
+    return _one_to_one(a[1], b[1])
+
+
+def _one_to_one(a: np.ndarray, b: np.ndarray) -> bool:
+    pairs = pd.DataFrame({"a": a, "b": b}).drop_duplicates()
+    return bool(pairs["a"].is_unique and pairs["b"].is_unique)
+
+
+def _sensitivity(table, groups, inputs, crit, confidence, interval, named=False):
     from scipy import stats
 
-    cor_rows, q_rows = [], []
+    cor_rows, q_rows, s_rows, left_out = [], [], [], {}
     if _PEAK not in table.values or not inputs:
-        return pd.DataFrame(cor_rows), pd.DataFrame(q_rows)
+        return pd.DataFrame(cor_rows), pd.DataFrame(q_rows), pd.DataFrame(s_rows), left_out
     peak = _worst(np.abs(table.values[_PEAK]))
     main = [c for c in crit if c.kind == "exceedance" and c.metric == _PEAK]
     for label, idx, _ in groups:
         y = peak[idx]
         fin = np.isfinite(y)
-        for inp in inputs:
-            s = table.cases[inp].iloc[idx][fin]
-            yy = y[fin]
+        cg = table.cases.iloc[idx][fin]
+        ins, nuis = _group_inputs(cg, inputs, named)
+        if nuis:
+            left_out[label] = nuis
+        yy = y[fin]
+        for inp in ins:
+            s = cg[inp]
             numeric = pd.api.types.is_numeric_dtype(s) and not pd.api.types.is_bool_dtype(s)
             nun = s.nunique(dropna=True)
-            if nun < 2:
-                continue
+            si = first_order_index(s, yy, categorical=None if numeric else True)
+            rec = {"group": label, "input": inp, "output": "worst peak |acceleration|", **si}
+            s_rows.append(rec)
+            for c in main:
+                ind = _exceeds(yy / c.threshold).astype(float)
+                s_rows.append({**rec, "output": f"P({c.name})", **first_order_index(s, ind, si["categorical"])})
             if numeric:
                 x = s.to_numpy(dtype=float)
                 good = np.isfinite(x)
@@ -1063,7 +1226,14 @@ def _sensitivity(table, groups, inputs, crit, confidence, interval):
                             "ci_high": hi,
                         }
                     )
-    return pd.DataFrame(cor_rows), pd.DataFrame(q_rows)
+    sens = pd.DataFrame(s_rows)
+    if len(sens):
+        first = sens[sens["output"] == "worst peak |acceleration|"]
+        rank = first.groupby("group")["S1"].rank(ascending=False, method="first", na_option="bottom").astype(int)
+        rank = dict(zip(zip(first["group"], first["input"], strict=True), rank, strict=True))
+        sens["rank"] = [rank[(g, i)] for g, i in zip(sens["group"], sens["input"], strict=True)]
+        sens = sens.sort_values(["group", "rank", "input"], kind="stable").reset_index(drop=True)
+    return pd.DataFrame(cor_rows), pd.DataFrame(q_rows), sens, left_out
 
 
 def exceedance_counts(results, by: Sequence[str] | None = None, criteria: Iterable[str] | None = None):
@@ -1144,31 +1314,63 @@ def _fig_convergence(plt, a: SweepAssessment, label: str):
 
 
 def _fig_sensitivity(plt, a: SweepAssessment, label: str):
-    cor = a.correlations[a.correlations["group"] == label] if len(a.correlations) else a.correlations
-    qt = a.quartiles[a.quartiles["group"] == label] if len(a.quartiles) else a.quartiles
-    if not len(cor) and not len(qt):
+    """The inputs ranked by their first-order Sobol' index (of the worst peak and of the
+    exceedance indicator, with bootstrap intervals), and, as small multiples in rank order,
+    each input's effect on the exceedance probability (quartiles or values, 95 % intervals)."""
+    se = a.sensitivity[a.sensitivity["group"] == label] if len(a.sensitivity) else a.sensitivity
+    if not len(se):
         return None
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 0.45 * max(len(cor), 3) + 1.8), layout="constrained")
-    if len(cor):
-        c = cor.sort_values("spearman_rho", key=lambda s: s.abs())
-        ax1.barh(c["input"], c["spearman_rho"], color=["C3" if r > 0 else "C0" for r in c["spearman_rho"]])
-        ax1.axvline(0, color="0.3", lw=0.8)
-        ax1.set_xlim(-1, 1)
-        ax1.set_xlabel("Spearman rank correlation with the worst peak |acceleration|")
-        ax1.tick_params(labelsize=7)
-    if len(qt):
-        crit = qt["criterion"].iloc[0]
-        q = qt[qt["criterion"] == crit]
-        for i, (inp, e) in enumerate(q.groupby("input", sort=False)):
-            x = np.arange(1, len(e) + 1) + (i - 0.5 * q["input"].nunique()) * 0.04
-            yerr = np.vstack([e["p"] - e["ci_low"], e["ci_high"] - e["p"]])
-            ax2.errorbar(x, e["p"], yerr=yerr, marker="o", ms=3, capsize=2, lw=1, label=inp)
-        ax2.set_xticks(range(1, int(q.groupby("input").size().max()) + 1))
-        ax2.set_xlabel("quartile (or value) of the input")
-        ax2.set_ylabel(f"P({crit})", fontsize=8)
-        ax2.legend(fontsize=6)
-        ax2.tick_params(labelsize=7)
-    fig.suptitle(f"{label}: what drives the peak", fontsize=9)
+    peak = se[se["output"] == "worst peak |acceleration|"].sort_values("rank", kind="stable")
+    crit = next((o for o in se["output"] if o != "worst peak |acceleration|"), None)
+    ind = se[se["output"] == crit].set_index("input") if crit else None
+    qt = a.quartiles[(a.quartiles["group"] == label)] if len(a.quartiles) else a.quartiles
+    qcrit = crit[2:-1] if crit else None
+    k = len(peak)
+    ncol = min(4, k)
+    nrow = math.ceil(k / ncol)
+    fig = plt.figure(figsize=(10, 0.32 * k + 1.6 + 2.1 * nrow), layout="constrained")
+    top, bottom = fig.subfigures(2, 1, height_ratios=[0.32 * k + 1.6, 2.1 * nrow])
+    ax = top.subplots()
+    names = [f"{r['input']}{' (categorical)' if r['categorical'] else ''}" for _, r in peak.iterrows()]
+    yv = np.arange(k)[::-1]
+    s1 = peak["S1"].to_numpy(dtype=float)
+    err = np.vstack([s1 - peak["S1_ci_low"].to_numpy(dtype=float), peak["S1_ci_high"].to_numpy(dtype=float) - s1])
+    ax.barh(yv + 0.18, s1, height=0.36, color="C0", label="S1 of the worst peak |acceleration|")
+    ax.errorbar(s1, yv + 0.18, xerr=np.clip(err, 0, None), fmt="none", ecolor="0.2", lw=0.8, capsize=2)
+    if ind is not None:
+        s2 = ind.reindex(peak["input"])
+        v = s2["S1"].to_numpy(dtype=float)
+        e2 = np.vstack([v - s2["S1_ci_low"].to_numpy(dtype=float), s2["S1_ci_high"].to_numpy(dtype=float) - v])
+        ax.barh(yv - 0.18, v, height=0.36, color="C3", label=f"S1 of the indicator of {qcrit}")
+        ax.errorbar(v, yv - 0.18, xerr=np.clip(e2, 0, None), fmt="none", ecolor="0.2", lw=0.8, capsize=2)
+    ax.set_yticks(yv, names, fontsize=7)
+    ax.set_xlim(min(0.0, np.nanmin(peak["S1_ci_low"].to_numpy(dtype=float), initial=0.0)), 1.0)
+    ax.axvline(0, color="0.3", lw=0.8)
+    ax.set_xlabel("first-order Sobol' index S1 (share of the variance explained by the input alone; 95 % bootstrap)")
+    ax.tick_params(axis="x", labelsize=7)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(f"{label}: what drives the peak, every input ranked", fontsize=9)
+    axes = np.atleast_1d(bottom.subplots(nrow, ncol, sharey=True, squeeze=False)).ravel()
+    for axi, (_, r) in zip(axes, peak.iterrows(), strict=False):
+        q = qt[(qt["input"] == r["input"]) & (qt["criterion"] == qcrit)] if len(qt) else qt
+        if len(q):
+            x = np.arange(len(q))
+            yerr = np.vstack([q["p"] - q["ci_low"], q["ci_high"] - q["p"]])
+            axi.errorbar(x, q["p"], yerr=np.clip(yerr, 0, None), marker="o", ms=3, capsize=2, lw=1, color="C3")
+            ticks = [b.split(" ", 1)[0] if str(b).startswith("Q") else str(b) for b in q["bin"]]
+            axi.set_xticks(x, ticks, fontsize=6, rotation=30 if max(len(t) for t in ticks) > 4 else 0)
+            axi.set_xlim(-0.5, len(q) - 0.5)
+        axi.set_ylim(0, 1)
+        axi.set_title(f"{int(r['rank'])}. {r['input']}", fontsize=7)
+        axi.tick_params(axis="y", labelsize=6)
+    for axi in axes[k:]:
+        axi.set_visible(False)
+    for axi in axes[::ncol]:
+        axi.set_ylabel(f"P({qcrit})" if qcrit else "P", fontsize=6)
+    bottom.suptitle(
+        "effect of each input on the exceedance probability (quartiles Q1-Q4, or each value; 95 % intervals)",
+        fontsize=8,
+    )
     return fig
 
 
@@ -1280,6 +1482,7 @@ def write_assessment(assessment, out, figures: bool = True) -> Path:
     a.correlations.to_csv(out / "correlations.csv", index=False)
     a.quartiles.to_csv(out / "quartiles.csv", index=False)
     a.convergence.to_csv(out / "convergence.csv", index=False)
+    a.sensitivity.to_csv(out / "sensitivity.csv", index=False)
     t = a.table
     ok = t.ok
     L = [
@@ -1364,17 +1567,36 @@ def write_assessment(assessment, out, figures: bool = True) -> Path:
                     f"[{_fmt_p(r['ci_low'])}, {_fmt_p(r['ci_high'])}] | {ins} |"
                 )
             L.append("")
-        co = a.correlations
-        co = co[co["group"] == label] if len(co) else co
-        if len(co):
+        se = a.sensitivity
+        se = se[se["group"] == label] if len(se) else se
+        if len(se):
+            co = a.correlations
+            rho = co[co["group"] == label].set_index("input")["spearman_rho"] if len(co) else pd.Series(dtype=float)
+            pk = se[se["output"] == "worst peak |acceleration|"]
+            ind = se[se["output"] != "worst peak |acceleration|"]
+            out_name = ind["output"].iloc[0] if len(ind) else ""
+            ind = ind[ind["output"] == out_name].set_index("input") if len(ind) else ind
             L += [
-                "Sensitivity (rank correlation with the worst peak |acceleration|):",
+                "Sensitivity: first-order Sobol' index S1 of each input (binning estimator, 95 % bootstrap "
+                "intervals; S1 near 0, or slightly below, is no effect on its own), ranked by its S1 for the worst "
+                "peak |acceleration|; Spearman's rho for numeric inputs:",
                 "",
-                "| input | n | Spearman rho | p-value |",
-                "|---|---|---|---|",
+                f"| rank | input | S1, peak | 95 % interval | S1, {out_name} | 95 % interval | Spearman rho |",
+                "|---|---|---|---|---|---|---|",
             ]
-            for _, r in co.sort_values("spearman_rho", key=lambda s: -s.abs()).iterrows():
-                L.append(f"| {r['input']} | {r['n']} | {r['spearman_rho']:.3f} | {r['p_value']:.3g} |")
+            for _, r in pk.iterrows():
+                i = ind.loc[r["input"]] if len(ind) and r["input"] in ind.index else None
+                kind = " (categorical)" if r["categorical"] else ""
+                L.append(
+                    f"| {r['rank']} | {r['input']}{kind} | {_fmt_p(r['S1'])} | "
+                    f"[{_fmt_p(r['S1_ci_low'])}, {_fmt_p(r['S1_ci_high'])}] | "
+                    + (
+                        f"{_fmt_p(i['S1'])} | [{_fmt_p(i['S1_ci_low'])}, {_fmt_p(i['S1_ci_high'])}] | "
+                        if i is not None
+                        else " | | "
+                    )
+                    + (f"{rho[r['input']]:.3f} |" if r["input"] in rho.index else " |")
+                )
             L.append("")
         qt = a.quartiles
         qt = qt[qt["group"] == label] if len(qt) else qt

@@ -559,3 +559,78 @@ def test_one_registry_of_criteria_and_one_exceedance_rule():
     hand.loc[hand["acceleration_m_s2"] == cf.COMFORT_LIMIT_M_S2, "acceleration_m_s2"] = on
     p = assess_sweep(hand, criteria=["100"]).probabilities.set_index(["group", "location"])
     assert p.loc[("A", "node 1"), "exceedances"] == 0
+
+
+# --------------------------------------------------------------------------- sensitivity: Sobol' indices
+def test_first_order_index_against_the_ishigami_function():
+    """Ishigami, a = 7, b = 0.1, inputs uniform on [-pi, pi]: S1 = 0.3139, S2 = 0.4424, S3 = 0
+    (Saltelli et al. 2008, 4.3; the closed forms written here)."""
+    from sweeps.assess import first_order_index
+
+    a, b = 7.0, 0.1
+    v = a**2 / 8 + b * math.pi**4 / 5 + b**2 * math.pi**8 / 18 + 0.5
+    exact = [0.5 * (1 + b * math.pi**4 / 5) ** 2 / v, a**2 / 8 / v, 0.0]
+    assert exact[0] == pytest.approx(0.3139, abs=1e-4) and exact[1] == pytest.approx(0.4424, abs=1e-4)
+    rng = np.random.default_rng(11)
+    x = rng.uniform(-math.pi, math.pi, (20000, 3))
+    y = np.sin(x[:, 0]) + a * np.sin(x[:, 1]) ** 2 + b * x[:, 2] ** 4 * np.sin(x[:, 0])
+    for i in range(3):
+        r = first_order_index(x[:, i], y, n_boot=100)
+        assert not r["categorical"] and r["n_bins"] == 32
+        assert r["S1"] == pytest.approx(exact[i], abs=0.015), (i, r)
+        assert r["S1_ci_low"] - 0.01 <= exact[i] <= r["S1_ci_high"] + 0.01
+    # an input the output does not depend on: S1 about 0; a constant output: NaN
+    assert abs(first_order_index(rng.uniform(size=2000), rng.normal(size=2000))["S1"]) < 0.02
+    assert math.isnan(first_order_index(np.arange(10.0), np.ones(10))["S1"])
+
+
+def test_first_order_index_of_a_linear_model_with_a_categorical_input():
+    """y = x + g(c), x ~ U(0, 1) (variance 1/12), c uniform over three labels with g = 0, 0.5, 1
+    (variance 1/6): S_x = 1/3, S_c = 2/3."""
+    from sweeps.assess import first_order_index
+
+    rng = np.random.default_rng(5)
+    n = 6000
+    x = rng.uniform(size=n)
+    c = rng.choice(np.array(["smooth", "average", "rough"]), n)
+    y = x + pd.Series(c).map({"smooth": 0.0, "average": 0.5, "rough": 1.0}).to_numpy()
+    rx, rc = first_order_index(x, y), first_order_index(c, y)
+    assert rc["categorical"] and rc["n_bins"] == 3 and not rx["categorical"]
+    assert rx["S1"] == pytest.approx(1 / 3, abs=0.02) and rc["S1"] == pytest.approx(2 / 3, abs=0.02)
+    assert rc["S1_ci_low"] < 2 / 3 < rc["S1_ci_high"]
+    assert first_order_index(c, y, seed=1)["S1"] == rc["S1"]  # the estimate does not depend on the seed
+
+
+def test_sensitivity_ranks_every_input_categorical_included_and_leaves_seeds_out(mc, tmp_path):
+    df = mc.copy()
+    df.attrs = {}
+    rng = np.random.default_rng(0)
+    per_case = df.drop_duplicates("case_id")[["case_id"]].copy()
+    per_case["road_class"] = rng.choice(["A", "B", "C"], len(per_case))
+    per_case["surface_seed"] = rng.integers(0, 2**31, len(per_case))
+    df = df.merge(per_case, on="case_id")
+    a = assess_sweep(df, criteria=["100"])
+    pk = a.sensitivity.query("output == 'worst peak |acceleration|'").set_index("input")
+    assert set(pk.index) == {"vehicle_speed_mph", "vehicle_weight_kips", "road_class"}
+    assert pk.loc["vehicle_speed_mph", "rank"] == 1 and pk.loc["vehicle_speed_mph", "S1"] > 0.8
+    assert pk.loc["road_class", "categorical"] and abs(pk.loc["road_class", "S1"]) < 0.05  # drawn apart
+    assert abs(pk.loc["vehicle_weight_kips", "S1"]) < 0.05  # the toy's acceleration ignores the weight
+    ind = a.sensitivity[a.sensitivity["output"] == f"P({MAIN})"].set_index("input")
+    assert ind.loc["vehicle_speed_mph", "S1"] > 0.3
+    assert any("surface_seed" in nt and "Left out" in nt for nt in a.notes)
+    named = assess_sweep(df, criteria=["100"], inputs=["surface_seed", "vehicle_speed_mph"])
+    assert set(named.sensitivity["input"]) == {"surface_seed", "vehicle_speed_mph"}
+    assert not any("Left out" in nt for nt in named.notes)
+    # the figure: the ranking and one small multiple per ranked input
+    from bridgevib import plotting
+    from sweeps.assess import _fig_sensitivity
+
+    plt = plotting._pyplot()
+    fig = _fig_sensitivity(plt, a, "all")
+    visible = [ax for ax in fig.get_axes() if ax.get_visible()]
+    assert len(visible) == 1 + 3
+    top = max(visible[0].get_yticklabels(), key=lambda t: t.get_position()[1])
+    assert top.get_text() == "vehicle_speed_mph"  # rank 1 on top
+    plt.close(fig)
+    page = write_assessment(a, tmp_path).read_text()
+    assert "| 1 | vehicle_speed_mph |" in page and "road_class (categorical)" in page
