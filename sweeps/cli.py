@@ -6,7 +6,8 @@
     sweep plan GRID [--preview N] [--jobs N] [--no-time]
     sweep run GRID [--out DIR] [--jobs N] [--batch-size K] [--resume [--retry-failed] | --overwrite]
                    [--quiet] [--histories] [--backend loky|dask] [--scheduler ADDRESS]
-    sweep report RESULTS [--out DIR]   figures and a summary page (sweeps.report)
+    sweep report RESULTS [--out DIR] [--location PLACE]
+                                       figures and a summary page (sweeps.report)
     sweep assess RESULTS [--json] [--out DIR] [--by COLUMN ...] [--criterion NAME ...]
                                        probabilities of exceeding the comfort criteria (sweeps.assess)
 
@@ -116,6 +117,13 @@ def _parser() -> argparse.ArgumentParser:
     prp = sub.add_parser("report", help="figures and a summary page for a sweep's results")
     prp.add_argument("results", help="a sweep output folder or its results.parquet")
     prp.add_argument("--out", "-o", default=None, metavar="DIR", help="default RESULTS/report/")
+    prp.add_argument(
+        "--location",
+        default=None,
+        metavar="PLACE",
+        help="the place asked about: a location label ('span 2 midspan'), a name ('node 5') or x/L_b (0.5); "
+        "the summary gives its answer",
+    )
     pa = sub.add_parser(
         "assess", help="probabilities of exceeding the comfort criteria, quantiles and sensitivity (Monte Carlo)"
     )
@@ -156,10 +164,12 @@ def _cmd_report(a) -> int:
     from .report import write_sweep_report
 
     try:
-        page = write_sweep_report(a.results, a.out)
+        page = write_sweep_report(a.results, a.out, a.location)
     except DamagedFileError as e:
         p = Path(a.results)
         raise DamagedFileError(e.path, e.reason, _rebuild_hint(p if p.is_dir() else p.parent)) from None
+    head = page.read_text().split("\n## ", 1)[0].splitlines()[1:]  # the summary, before the first section
+    print("\n".join(line for line in head if line.strip()))
     print(f"report: {page}")
     return 0
 

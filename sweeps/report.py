@@ -1,6 +1,8 @@
-"""``sweep report RESULTS [--out DIR]``: figures and a summary table for any sweep's results.
+"""``sweep report RESULTS [--out DIR] [--location PLACE]``: figures and a summary for any sweep's results.
 
-For every study of the dataset (or the whole dataset when it has none):
+For every study of the dataset (or the whole dataset when it has none), one section with all
+its cases, whatever other studies share them (a case that several studies share, its
+``study`` the names joined by commas, is in each of their sections):
 
 * the comfort summary: per case the worst peak acceleration, where, its Wright-Walker band
   and whether it exceeds the 100 in/s^2 limit (``summary.csv``, and in ``index.md``);
@@ -19,6 +21,11 @@ Inputs that determine one another one to one across a bridge's cases (``vehicle_
 and ``vehicle_speed_m_s``; the speed and alpha on one bridge) are one input: one figure.
 Figures are written as PNG and SVG with the plotted numbers beside them (CSV); the page
 ``index.md`` links them.  Failed cases are listed with their errors, never as numbers.
+
+``location`` (a location's label, "span 2 midspan", or its name, "node 5", or a position
+x/L_b along the bridge, 0.5) names the place the question is about: the summary then gives
+that place's answer (the worst |acceleration| there and how many cases exceed the limit
+there, on the bridges that have it) beside the answer anywhere on the bridge.
 """
 
 from __future__ import annotations
@@ -31,7 +38,14 @@ import pandas as pd
 
 from .rows import RESULT_PREFIXES as _RESULT_PREFIXES
 
-__all__ = ["write_sweep_report", "comfort_summary", "varying_inputs", "independent_inputs"]
+__all__ = [
+    "write_sweep_report",
+    "comfort_summary",
+    "varying_inputs",
+    "independent_inputs",
+    "study_names",
+    "select_location",
+]
 
 _ID = {
     "case_index",
@@ -65,6 +79,87 @@ def _load(results) -> pd.DataFrame:
     from bridgevib.io import read_parquet
 
     return read_parquet(p)  # verified: a damaged file is an error, never a number
+
+
+#: Separates the names of the studies that share a case in its ``study`` column.
+STUDY_SEPARATOR = ","
+
+
+def study_names(study) -> list[str]:
+    """The studies of a case: its ``study`` value split at the commas that join the names of
+    the studies sharing it; ``[]`` for none."""
+    if not isinstance(study, str) or not study:
+        return []
+    return [x for x in (t.strip() for t in study.split(STUDY_SEPARATOR)) if x]
+
+
+def _study_order(values) -> list[str]:
+    """The studies named in ``study`` values, in the grid's order: a shared case lists its
+    studies in that order, so the order is the one every list agrees with (the first to
+    appear first where none says)."""
+    seen: dict[str, int] = {}
+    after: dict[str, set[str]] = {}
+    for v in values:
+        names = study_names(v)
+        for nm in names:
+            seen.setdefault(nm, len(seen))
+            after.setdefault(nm, set())
+        for a, b in zip(names, names[1:], strict=False):
+            after[a].add(b)
+    before = {nm: sum(nm in after[o] for o in after) for nm in after}
+    out: list[str] = []
+    ready = sorted((nm for nm, k in before.items() if k == 0), key=seen.get)
+    while ready:
+        nm = ready.pop(0)
+        out.append(nm)
+        for b in after[nm]:
+            before[b] -= 1
+            if before[b] == 0:
+                ready.append(b)
+        ready.sort(key=seen.get)
+    return out if len(out) == len(seen) else list(seen)
+
+
+def _in_study(col: pd.Series, st: str) -> np.ndarray:
+    return np.array([st in study_names(v) for v in col.tolist()], dtype=bool)
+
+
+def select_location(df: pd.DataFrame, location) -> tuple[np.ndarray, str]:
+    """The rows of the place ``location`` names, and how to say it.
+
+    ``location``: a label (``"span 2 midspan"``, matched against ``location_label`` without
+    regard to case), a location's name (``"node 5"``), or a number x/L_b in [0, 1] (the rows
+    whose ``location_x_over_Lb`` is within 1e-9 of it).  Refused (naming what the dataset
+    has) where no row matches.
+    """
+    from bridgevib.errors import InputError
+
+    labels = df["location_label"].astype(object) if "location_label" in df else pd.Series(None, index=df.index)
+    names = df["location"].astype(object) if "location" in df else pd.Series(None, index=df.index)
+    try:
+        x = float(location)
+    except (TypeError, ValueError):
+        x = None
+    if x is not None:
+        if not 0.0 <= x <= 1.0 or "location_x_over_Lb" not in df:
+            raise InputError("location", location, "x/L_b in [0, 1] in a dataset with location_x_over_Lb")
+        xl = pd.to_numeric(df["location_x_over_Lb"], errors="coerce").to_numpy(dtype=float)
+        mask = np.abs(xl - x) <= 1e-9
+        what = f"x/L_b = {x:g}"
+    else:
+        want = str(location).strip().lower()
+        mask = (labels.map(lambda v: isinstance(v, str) and v.lower() == want)).to_numpy(dtype=bool)
+        what = str(location)
+        if not mask.any():
+            mask = (names.map(lambda v: isinstance(v, str) and v.lower() == want)).to_numpy(dtype=bool)
+    if not mask.any():
+        have = list(dict.fromkeys(v for v in labels.tolist() if isinstance(v, str)))[:12]
+        raise InputError(
+            "location",
+            location,
+            "a location label of the dataset (" + ", ".join(have) + ", ...), a location name or x/L_b in [0, 1]",
+        )
+    return mask, what
 
 
 def varying_inputs(df: pd.DataFrame) -> list[str]:
@@ -207,28 +302,65 @@ def _input_text(r: pd.Series, cols: list[str]) -> str:
     return ", ".join(parts)
 
 
-def write_sweep_report(results, out=None) -> Path:
-    """Write the figures and summary of a sweep's results; returns the page's path."""
+def _place_line(summ_at: pd.DataFrame, what: str, n_all: int) -> str:
+    """The answer at the place asked about: the worst there, how many of the cases exceed there."""
+    if not len(summ_at):
+        return f"at {what}: no case of these has this place"
+    w = summ_at.loc[summ_at["acceleration_in_s2"].abs().idxmax()]
+    loc = w["worst_location"]
+    if (
+        isinstance(w.get("worst_location_label"), str)
+        and w["worst_location_label"]
+        and w["worst_location_label"] != loc
+    ):
+        loc += f" ({w['worst_location_label']})"
+    on = f" on {w['bridge']}" if isinstance(w.get("bridge"), str) and w["bridge"] else ""
+    k = int(summ_at["exceeds_comfort_limit"].sum())
+    have = "" if len(summ_at) == n_all else f" (the {len(summ_at)} of {n_all} whose bridge has it)"
+    return (
+        f"at {what}: {k} of {len(summ_at)} cases{have} exceed 100 in/s^2; worst {w['acceleration_in_s2']:.2f} "
+        f"in/s^2 at {loc}{on}, case {w['case_id']}"
+    )
+
+
+def write_sweep_report(results, out=None, location=None) -> Path:
+    """Write the figures and summary of a sweep's results; returns the page's path.
+
+    Parameters
+    ----------
+    results : str or Path
+        A sweep output folder or its ``results.parquet``.
+    out : str or Path, optional
+        Default ``RESULTS/report/``.
+    location : str or float, optional
+        The place asked about (:func:`select_location`): its answer heads the summary.
+    """
     from bridgevib import plotting
 
     plt = plotting._pyplot()
     df = _load(results)
+    at_mask, at_what = select_location(df, location) if location is not None else (None, "")
     out = Path(out) if out else (Path(results) if Path(results).is_dir() else Path(results).parent) / "report"
     out.mkdir(parents=True, exist_ok=True)
     summ = comfort_summary(df)
     summ.to_csv(out / "summary.csv", index=False)
+    summ_at = comfort_summary(df[at_mask]) if at_mask is not None else None
+    if summ_at is not None:
+        summ_at.to_csv(out / "summary_at_location.csv", index=False)
     n_ex = int(summ["exceeds_comfort_limit"].sum()) if len(summ) else 0
-    lines = [
-        "# Sweep report",
-        "",
+    lines = ["# Sweep report", ""]
+    if summ_at is not None:
+        lines += [_place_line(summ_at, at_what, len(summ)) + ".", ""]
+    lines += [
         f"{summ.shape[0]} cases computed, {summ.attrs['failed_cases']} failed; "
-        f"{n_ex} exceed the 100 in/s^2 comfort limit (Wright-Walker, transient column).",
+        f"{n_ex} exceed the 100 in/s^2 comfort limit at some location of the bridge (Wright-Walker, transient "
+        "column).",
         "",
     ]
     ok = df[df["status"] == "ok"] if "status" in df else df
-    studies = list(dict.fromkeys(ok["study"])) if "study" in ok else [None]
-    for st in studies:
-        d = ok if st is None else ok[ok["study"] == st]
+    studies = _study_order(pd.unique(ok["study"])) if "study" in ok else []
+    for st in studies or [None]:
+        d = ok if st is None else ok[_in_study(ok["study"], st)]
         title = st or "all cases"
         lines += [f"## {title}", ""]
         acc = d[d["acceleration_in_s2"].notna()]
@@ -307,7 +439,10 @@ def write_sweep_report(results, out=None) -> Path:
                     f"{label}: effect of {c}\neach case's worst location; envelope over {', '.join(others)}",
                 )
                 save(fig, f"{stem_b}_{_safe(c)}", f"effect of {c}{where}", caption, env, cb["case_id"])
-        s = summ if st is None else summ[summ["study"] == st]
+        s = summ if st is None else summ[_in_study(summ["study"], st)]
+        if summ_at is not None and len(s):
+            sa = summ_at if st is None else summ_at[_in_study(summ_at["study"], st)]
+            lines += [_place_line(sa, at_what, len(s)) + ".", ""]
         if len(s):
             w = s.loc[s["acceleration_in_s2"].abs().idxmax()]
             wrow = cases[cases["case_id"] == w["case_id"]].iloc[0]
@@ -320,7 +455,7 @@ def write_sweep_report(results, out=None) -> Path:
             lines += [
                 f"worst: {w['acceleration_in_s2']:.2f} in/s^2 at {loc}{on} ({w['comfort_band']}), case "
                 f"{w['case_id']}" + (f" ({_input_text(wrow, inputs)})" if inputs else "") + "; "
-                f"{int(s['exceeds_comfort_limit'].sum())} of {len(s)} cases exceed 100 in/s^2"
+                f"{int(s['exceeds_comfort_limit'].sum())} of {len(s)} cases exceed 100 in/s^2 at some location"
                 + (f"; it is in: {', '.join(shown)}" if shown else ""),
                 "",
             ]
@@ -342,7 +477,8 @@ def write_sweep_report(results, out=None) -> Path:
     for _, r in summ.iterrows():
         lab = r["worst_location_label"] if isinstance(r["worst_location_label"], str) else ""
         lines.append(
-            f"| {r['study']} | {r['case_id']} | {r['bridge']} | {r['worst_location']} | {lab} | "
+            f"| {'; '.join(study_names(r['study']))} | {r['case_id']} | {r['bridge']} | {r['worst_location']} | "
+            f"{lab} | "
             f"{r['acceleration_in_s2']:.2f} | {r['front_axle_x_over_Lb_at_peak']:.2f} | {r['comfort_band']} | "
             f"{'yes' if r['exceeds_comfort_limit'] else 'no'} |"
         )

@@ -715,7 +715,7 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
     (never the whole dataset): (failures, n_exceeding, n_rated, worst per group)."""
     names = set(read_schema(path).names)
     loc_col = "location" if "location" in names else "acceleration_location"  # compact rows: the worst's
-    group_by = plan.report.get("group_by") or (["study"] if plan.studies else ["engine"])
+    group_by = plan.report.get("group_by") or (["study"] if plan.studies else ["bridge_name"])
     group_by = [g for g in group_by if g in names] or ["engine"]
     cols = [
         c
