@@ -493,6 +493,24 @@ def _number_list(v: Any) -> list[float]:
         return []
 
 
+def _span_of_location(cases: pd.DataFrame, where: dict) -> np.ndarray | None:
+    """The length (m) of the span each location is in, from its ``location_span`` and the
+    bridge's ``bridge_spans_m``; None where the dataset says neither for a bridge of several
+    spans."""
+    num = where.get("location_span")
+    if num is None or "bridge_spans_m" not in cases or not np.isfinite(num.astype(float)).any():
+        return None
+    out = np.full(num.shape, np.nan)
+    for i, v in enumerate(cases["bridge_spans_m"].tolist()):
+        spans = _number_list(v)
+        if len(spans) < 2:
+            continue
+        k = num[i].astype(float)
+        ok = np.isfinite(k) & (k >= 1) & (k <= len(spans))
+        out[i, ok] = np.asarray(spans)[k[ok].astype(int) - 1]
+    return out if np.isfinite(out).any() else None
+
+
 def load_cases(results, metrics: Sequence[str] | None = None) -> CaseTable:
     """Read a sweep's results in either form (see the module docstring) for assessment.
 
@@ -558,13 +576,20 @@ def load_cases(results, metrics: Sequence[str] | None = None) -> CaseTable:
                 v = col.astype(object).where(col.notna(), None) if text else pd.to_numeric(col, errors="coerce")
                 mat[:, j] = v.to_numpy()[order]
         where[m] = mat
-    if "location_label" not in where:
-        where = _where_from_bridges(cases, tuple(locs))
+    if "location_label" not in where:  # what the dataset does not say, from the bridges
+        where = {**_where_from_bridges(cases, tuple(locs)), **where}
     short, count = _spans_of(cases)
+    of_loc = _span_of_location(cases, where)
     if span is not None and np.isfinite(span).any():
         note = "the span of each location (the dataset's location_span_m)"
         fill = np.isnan(span)
         span = np.where(fill, short[:, None], span)
+    elif of_loc is not None:
+        note = (
+            "the span each location is in (location_span of the bridge's spans); at a support, or where that is "
+            "not known, the bridge's shortest span (the strictest limit)"
+        )
+        span = np.where(np.isnan(of_loc), short[:, None], of_loc)
     else:
         span = np.repeat(short[:, None], len(locs), axis=1)
         multi = count > 1

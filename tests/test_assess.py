@@ -634,3 +634,15 @@ def test_sensitivity_ranks_every_input_categorical_included_and_leaves_seeds_out
     plt.close(fig)
     page = write_assessment(a, tmp_path).read_text()
     assert "| 1 | vehicle_speed_mph |" in page and "road_class (categorical)" in page
+
+
+def test_deflection_limits_use_the_span_each_location_is_in():
+    """Spans 20 and 24 m; node 2 in span 2: L/800 = 0.03 m, its 0.03 m deflection is on the limit,
+    not above it (with the shortest span, 0.025 m, it was above); node 1 in span 1: 0.025 m."""
+    df = _hand()
+    df["location_span"] = df["location"].map({"node 1": 1, "node 2": 2})
+    p = assess_sweep(df, criteria=["aashto"]).probabilities.set_index(["group", "location", "criterion"])
+    assert p.loc[("A", "node 2", "aashto_lrfd_L_800"), "exceedances"] == 0
+    assert p.loc[("A", "node 1", "aashto_lrfd_L_800"), "exceedances"] == 0  # 0.02 < 0.025
+    assert p.loc[("A", "node 2", "aashto_lrfd_L_1000"), "exceedances"] == 2  # 0.03 > 0.024
+    assert "the span each location is in" in p.loc[("A", "node 2", "aashto_lrfd_L_800"), "note"]
