@@ -1429,7 +1429,9 @@ def _where_text(r) -> str:
         return ANYWHERE_LABEL
     bits = []
     lab = r.get("location_label")
-    if isinstance(lab, str) and lab and lab != loc:
+    if isinstance(lab, str) and lab.startswith(loc):  # "beam 1 (left edge girder) at midspan" names it
+        loc = lab
+    elif isinstance(lab, str) and lab:
         bits.append(lab)
     x_ft = r.get("location_x_ft")
     if x_ft is not None and np.isfinite(float(x_ft)):
@@ -1486,7 +1488,7 @@ def terminal_summary(a: SweepAssessment) -> str:
             )
     out.append(f"(anywhere on the bridge; per location: --json or --out; {len(pr)} records)")
     out += [f"note: {nt}" for nt in a.notes]
-    return "\n".join(out)
+    return "\n".join(out).lstrip("\n")
 
 
 def _check(name: str) -> SweepCheck:
