@@ -121,6 +121,7 @@ __all__ = [
     "exceedance_counts",
     "write_assessment",
     "terminal_summary",
+    "format_value",
     "first_order_index",
     "NUISANCE_PATTERN",
     "format_p",
@@ -1409,6 +1410,15 @@ def format_p(x: Any) -> str:
 
 _fmt_p = format_p
 
+
+def format_value(x: Any) -> str:
+    """A physical value (a quantile and its interval's ends) as the page prints it: 4
+    significant figures (empty where there is none)."""
+    if x is None or x is pd.NA or not np.isfinite(float(x)):
+        return ""
+    return f"{float(x):.4g}"
+
+
 #: What the page and the terminal say where they print overlapping bands.
 OVERLAP_NOTE = (
     "ISO 2631-1 Annex C's ranges overlap ("
@@ -1588,10 +1598,10 @@ def write_assessment(assessment, out, figures: bool = True) -> Path:
                 "|---|---|---|---|---|",
             ]
             for _, r in qq.iterrows():
-                ins = f"{r['value'] / IN:.4g}" if r["unit"] == "m/s^2" else ""
+                ins = format_value(r["value"] / IN) if r["unit"] == "m/s^2" else ""
                 L.append(
-                    f"| {r['metric']} | {r['q']:g} | {r['value']:.4g} {r['unit']} | "
-                    f"[{_fmt_p(r['ci_low'])}, {_fmt_p(r['ci_high'])}] | {ins} |"
+                    f"| {r['metric']} | {r['q']:g} | {format_value(r['value'])} {r['unit']} | "
+                    f"[{format_value(r['ci_low'])}, {format_value(r['ci_high'])}] | {ins} |"
                 )
             L.append("")
         se = a.sensitivity

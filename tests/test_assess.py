@@ -505,7 +505,14 @@ def test_terminal_and_page_print_probabilities_alike(tmp_path):
     ci = f"[{format_p(r['ci_low'])}, {format_p(r['ci_high'])}]"
     assert format_p(0.7021) == "0.7021" and format_p(0.738) == "0.7380" and format_p(math.nan) == ""
     assert ci in terminal_summary(a)
-    assert ci in write_assessment(a, tmp_path, figures=False).read_text()
+    page = write_assessment(a, tmp_path, figures=False).read_text()
+    assert ci in page
+    # a quantile and its interval: one format too (4 significant figures, a physical value)
+    from sweeps.assess import format_value
+
+    q = a.quantiles.query("group == 'B' and location == @ANYWHERE and metric == 'deflection_m' and q == 0.5").iloc[0]
+    assert format_value(0.015534) == "0.01553" and format_value(math.nan) == ""
+    assert f"| {format_value(q['value'])} m | [{format_value(q['ci_low'])}, {format_value(q['ci_high'])}] |" in page
 
 
 # --------------------------------------------------------------------------- the library's intervals
