@@ -572,7 +572,7 @@ def test_one_registry_of_criteria_and_one_exceedance_rule():
 def test_first_order_index_against_the_ishigami_function():
     """Ishigami, a = 7, b = 0.1, inputs uniform on [-pi, pi]: S1 = 0.3139, S2 = 0.4424, S3 = 0
     (Saltelli et al. 2008, 4.3; the closed forms written here)."""
-    from sweeps.assess import first_order_index
+    from sweeps.sensitivity import first_order_index
 
     a, b = 7.0, 0.1
     v = a**2 / 8 + b * math.pi**4 / 5 + b**2 * math.pi**8 / 18 + 0.5
@@ -594,7 +594,7 @@ def test_first_order_index_against_the_ishigami_function():
 def test_first_order_index_of_a_linear_model_with_a_categorical_input():
     """y = x + g(c), x ~ U(0, 1) (variance 1/12), c uniform over three labels with g = 0, 0.5, 1
     (variance 1/6): S_x = 1/3, S_c = 2/3."""
-    from sweeps.assess import first_order_index
+    from sweeps.sensitivity import first_order_index
 
     rng = np.random.default_rng(5)
     n = 6000
