@@ -6,7 +6,8 @@
     sweep plan GRID [--preview N] [--jobs N] [--no-time]
     sweep run GRID [--out DIR] [--jobs N] [--batch-size K] [--resume [--retry-failed] | --overwrite]
                    [--quiet] [--histories] [--backend loky|dask] [--scheduler ADDRESS]
-    sweep report RESULTS [--out DIR]   figures and a summary page (sweeps.report)
+    sweep report RESULTS [--out DIR] [--location PLACE]
+                                       figures and a summary page (sweeps.report)
     sweep assess RESULTS [--json] [--out DIR] [--by COLUMN ...] [--criterion NAME ...]
                                        probabilities of exceeding the comfort criteria (sweeps.assess)
 
@@ -116,6 +117,13 @@ def _parser() -> argparse.ArgumentParser:
     prp = sub.add_parser("report", help="figures and a summary page for a sweep's results")
     prp.add_argument("results", help="a sweep output folder or its results.parquet")
     prp.add_argument("--out", "-o", default=None, metavar="DIR", help="default RESULTS/report/")
+    prp.add_argument(
+        "--location",
+        default=None,
+        metavar="PLACE",
+        help="the place asked about: a location label ('span 2 midspan'), a name ('node 5') or x/L_b (0.5); "
+        "the summary gives its answer",
+    )
     pa = sub.add_parser(
         "assess", help="probabilities of exceeding the comfort criteria, quantiles and sensitivity (Monte Carlo)"
     )
@@ -139,25 +147,13 @@ def _parser() -> argparse.ArgumentParser:
 def _cmd_assess(a) -> int:
     import json
 
-    from .assess import ANYWHERE, assess_sweep, write_assessment
+    from .assess import assess_sweep, terminal_summary, write_assessment
 
     res = assess_sweep(a.results, by=a.by, criteria=a.criterion)
     if a.json:
         print(json.dumps(res.records(), indent=1))
     else:
-        d = res.probabilities
-        d = d[(d["location"] == ANYWHERE)]
-        w = max([len(str(g)) for g in d["group"]] + [5])
-        wc = max([len(str(c)) for c in d["criterion"]] + [9])
-        print(f"{'group':<{w}}  {'criterion':<{wc}}  {'n':>7}  {'exceed':>7}  {'p':>8}  95 % interval (Wilson)")
-        for _, r in d.iterrows():
-            print(
-                f"{r['group']:<{w}}  {r['criterion']:<{wc}}  {r['n']:>7}  {r['exceedances']:>7}  {r['p']:>8.4f}  "
-                f"[{r['ci_low']:.4f}, {r['ci_high']:.4f}]"
-            )
-        print(f"(anywhere on the bridge; per location: --json or --out; {len(res.probabilities)} records)")
-        for nt in res.notes:
-            print(f"note: {nt}")
+        print(terminal_summary(res))
     if a.out:
         page = write_assessment(res, a.out)
         print(f"assessment: {page}", file=sys.stderr if a.json else sys.stdout)
@@ -168,10 +164,12 @@ def _cmd_report(a) -> int:
     from .report import write_sweep_report
 
     try:
-        page = write_sweep_report(a.results, a.out)
+        page = write_sweep_report(a.results, a.out, a.location)
     except DamagedFileError as e:
         p = Path(a.results)
         raise DamagedFileError(e.path, e.reason, _rebuild_hint(p if p.is_dir() else p.parent)) from None
+    head = page.read_text().split("\n## ", 1)[0].splitlines()[1:]  # the summary, before the first section
+    print("\n".join(line for line in head if line.strip()))
     print(f"report: {page}")
     return 0
 
