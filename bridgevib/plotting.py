@@ -19,6 +19,7 @@ acceleration against alpha = v T_b / 2L per weight ratio (Figures 6.1, 6.2) ->
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import sys
@@ -36,6 +37,7 @@ __all__ = [
     "plot_parameter_effect",
     "plot_distribution",
     "plot_design_chart",
+    "plot_peak_histogram",
     "save_figure",
     "comfort_limit_for_column",
 ]
@@ -155,6 +157,50 @@ def _axis_label(col: str) -> str:
     return str(col).replace("_", " ")
 
 
+def _identical_groups(vals: np.ndarray, cols: list[int]) -> list[list[int]]:
+    """The positions in ``cols`` grouped by identical histories (equal to 1e-9 of their largest
+    value, NaN equal to NaN: the rounding of a position), in the order of their first
+    appearance: one curve for locations that are one place (a requested section on a node)."""
+    groups: list[list[int]] = []
+    for k, j in enumerate(cols):
+        for g in groups:
+            a, b = vals[:, cols[g[0]]], vals[:, j]
+            scale = float(np.nanmax(np.abs(a))) if np.any(np.isfinite(a)) else 0.0
+            if np.allclose(a, b, rtol=0.0, atol=1e-9 * scale, equal_nan=True):
+                g.append(k)
+                break
+        else:
+            groups.append([k])
+    return groups
+
+
+def _curve_label(result, locs: list[str]) -> str:
+    """A curve's legend entry: its location(s) and where they are ("node 5 = section
+    x/L_b=0.5: span 2 midspan")."""
+    info = getattr(result, "location_info", None) or {}
+    where = list(dict.fromkeys(w for w in (info.get(loc, {}).get("location_label") for loc in locs) if w))
+    name = " = ".join(loc.replace("x/L_b", "x/L$_b$") for loc in locs)
+    if len(locs) == 1 and len(where) == 1 and where[0].startswith(locs[0]):
+        return where[0]  # "beam 1 (left edge girder) at midspan" names itself
+    return f"{name}: {'; '.join(where)}" if where else name
+
+
+def _front_axle_label(result) -> str:
+    """The x axis of a history: whose axle's position x/L_b it is."""
+    if getattr(result, "engine", "") == "plate":
+        return "axle position x/L$_b$ (from the left end)"
+    info = getattr(result, "info", None) or {}
+    n = int(info.get("n_vehicles", 1) or 1)
+    if n <= 1:
+        return "front axle position x/L$_b$ (from the left end)"
+    direction = (info.get("vehicle_directions") or ["forward"])[0]
+    entry = (info.get("vehicle_entry_times_s") or [0.0])[0]
+    return (
+        f"vehicle 1's front axle position x/L$_b$ (from the left end; vehicle 1 of {n}: {direction}, "
+        f"enters at {entry:.3g} s)"
+    )
+
+
 # --------------------------------------------------------------------------- histories
 def plot_history(
     result,
@@ -216,15 +262,22 @@ def plot_history(
     unit_text = _UNIT_TEXT.get(unit, unit)
     x = np.asarray(result.x_over_Lb, dtype=float)
 
-    fig, ax = _fig_ax(ax)
     vals = np.asarray(values, dtype=float)
+    groups = _identical_groups(vals, [labels.index(loc) for loc in locations])
+    names = [_curve_label(result, [locations[k] for k in g]) for g in groups]
+    own_figure = ax is None
+    if own_figure:  # room under the axes for the legend: one row per two curves, and the bands
+        rows = (len(groups) + 1) // 2 + (2 if comfort_bands and quantity == "acceleration" else 0)
+        fig, ax = _pyplot().subplots(figsize=(7.5, 4.2 + 0.2 * rows), layout="constrained")
+    else:
+        fig = ax.figure
     ymax = 0.0
-    for loc in locations:
-        y = vals[:, labels.index(loc)] * factor
-        ax.plot(x, y, label=loc, gid="curve", zorder=2)
+    for g, name in zip(groups, names, strict=True):
+        y = vals[:, labels.index(locations[g[0]])] * factor
+        ax.plot(x, y, label=name, gid="curve", zorder=2)
         if np.any(np.isfinite(y)):
             ymax = max(ymax, float(np.nanmax(np.abs(y))))
-    ax.set_xlabel("x/L$_b$")
+    ax.set_xlabel(_front_axle_label(result))
     ax.set_ylabel(f"{quantity.replace('_', ' ')} ({unit_text})" if unit else quantity.replace("_", " "))
     ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=1)
 
@@ -270,7 +323,11 @@ def plot_history(
         ax.set_ylim(-top, top)
     if x.size:
         ax.set_xlim(float(np.nanmin(x)), float(np.nanmax(x)))
-    legend_below(ax)
+    if own_figure:  # the figure's legend under everything of the axes: never on the x label
+        handles, texts = ax.get_legend_handles_labels()
+        fig.legend(handles, texts, loc="outside lower center", ncol=2, fontsize=7.5, frameon=False)
+    else:
+        legend_below(ax)
     return fig
 
 
@@ -506,6 +563,115 @@ def plot_design_chart(
     if magnitude:
         ax.set_ylim(bottom=0.0)
     legend_outside(ax)
+    return fig
+
+
+# --------------------------------------------------------------------------- peaks histogram
+def _drop_overlapping_texts(fig, texts, spans=None) -> None:
+    """Remove, in order, each of ``texts`` that leaves its axes, leaves its span (``spans``:
+    an (x0, x1) in data coordinates per text, or None) or overlaps one kept before it: a band
+    too narrow for its label is then unlabelled, never half-labelled."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    kept = []
+    for k, t in enumerate(texts):
+        box = t.get_window_extent(r)
+        frame = t.axes.get_window_extent(r)
+        x0, x1 = frame.x0, frame.x1
+        if spans is not None and spans[k] is not None:
+            px = t.axes.transData.transform([(spans[k][0], 0.0), (spans[k][1], 0.0)])[:, 0]
+            x0, x1 = max(x0, float(px.min())), min(x1, float(px.max()))
+        inside = box.x0 >= x0 and box.x1 <= x1 and box.y0 >= frame.y0 and box.y1 <= frame.y1
+        if not inside or any(box.overlaps(b) for b in kept):
+            t.remove()
+        else:
+            kept.append(box)
+
+
+def plot_peak_histogram(peaks_in_s2, title: str | None = None, ax=None):
+    """Histogram of peak accelerations (one per crossing) on a log axis, over the Wright-Walker
+    transient bands (Table 1.1), with the report's 100 in/s^2 limit and EN 1990 A2's 0.7 m/s^2.
+
+    Parameters
+    ----------
+    peaks_in_s2 : array_like
+        Peak |acceleration| of each crossing, in/s^2; NaN and values <= 0 are left out.
+    title : str, optional
+        The figure's title; ``"(n = ...)"``, the number of peaks drawn, is appended.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Band labels (gid ``"ww_band_label"``) inside the axes, each in its band, above the
+        bars; a band too narrow for its label is shaded unlabelled.  The axis reads plain
+        numbers (20, 50, 100, ...).  With a new figure the legend is under the axes.
+    """
+    from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
+
+    from .comfort import COMFORT_LIMIT_IN_S2, EN1990_VERTICAL_LIMIT_M_S2, wright_walker_edges
+
+    peak = np.abs(np.asarray(peaks_in_s2, dtype=float).ravel())
+    peak = peak[np.isfinite(peak) & (peak > 0)]
+    own_figure = ax is None
+    if own_figure:
+        fig, ax = _pyplot().subplots(figsize=(7.5, 4.6), layout="constrained")
+    else:
+        fig = ax.figure
+    en1990 = EN1990_VERTICAL_LIMIT_M_S2 / IN
+    lo = max(min(peak.min() if peak.size else 1.0, en1990) / 1.5, 0.5)  # both limits in view
+    hi = max(peak.max() if peak.size else COMFORT_LIMIT_IN_S2, COMFORT_LIMIT_IN_S2) * 1.5
+    counts = np.zeros(0)
+    if peak.size:
+        counts, _, _ = ax.hist(peak, bins=np.geomspace(lo, hi, 50), color="C0", alpha=0.85, zorder=2, gid="curve")
+    top = max(float(counts.max()) if counts.size else 1.0, 1.0)
+    ax.set_ylim(0.0, 1.6 * top)  # the upper part of the axes holds the band labels, above the bars
+    labels, spans = [], []
+    for i, (lab, e0, e1) in enumerate(wright_walker_edges("transient", "in_s2")):
+        a0, a1 = max(e0, lo), min(e1, hi)
+        if a1 <= a0:
+            continue
+        ax.axvspan(a0, a1, color=("#f2f2f2" if i % 2 else "#e0e8f0"), zorder=0, gid="ww_band")
+        spans.append((a0, a1))
+        labels.append(
+            ax.text(
+                math.sqrt(a0 * a1),
+                0.98,
+                lab,
+                rotation=90,
+                va="top",
+                ha="center",
+                fontsize=7,
+                transform=ax.get_xaxis_transform(),
+                color="0.3",
+                gid="ww_band_label",
+            )
+        )
+    ax.axvline(
+        COMFORT_LIMIT_IN_S2, color="C3", lw=1.6, zorder=3, label="report limit 100 in/s$^2$", gid="comfort_limit"
+    )
+    ax.axvline(
+        en1990,
+        color="C1",
+        lw=1.2,
+        ls="--",
+        zorder=3,
+        label=f"EN 1990 A2 {EN1990_VERTICAL_LIMIT_M_S2:g} m/s$^2$ (pedestrians)",
+    )
+    ax.set_xscale("log")
+    ax.set_xlim(lo, hi)
+    ax.xaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 3.0, 5.0)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("worst peak |acceleration| of each crossing (in/s$^2$); bands: Table 1.1, transient")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_ylabel("cases")
+    ax.set_title(f"{title + ': ' if title else ''}distribution of peaks (n = {peak.size})", fontsize=9)
+    if own_figure:
+        fig.legend(loc="outside lower center", ncol=2, fontsize=7.5, frameon=False)
+    else:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    _drop_overlapping_texts(fig, labels, spans)
     return fig
 
 

@@ -1013,47 +1013,9 @@ def _safe(s: str) -> str:
 
 
 def _fig_peaks(plt, a: SweepAssessment, label: str, idx: np.ndarray):
-    peak = _worst(np.abs(a.table.values[_PEAK][idx])) / IN
-    peak = peak[np.isfinite(peak) & (peak > 0)]
-    fig, ax = plt.subplots(figsize=(7.5, 4.2), layout="constrained")
-    edges = wright_walker_edges("transient", "in_s2")
-    lo = max(min(peak.min() if peak.size else 1.0, 100.0) / 1.5, 0.5)
-    hi = max(peak.max() if peak.size else 100.0, 100.0) * 1.5
-    for i, (lab, e0, e1) in enumerate(edges):
-        a0, a1 = max(e0, lo), min(e1, hi)
-        if a1 <= a0:
-            continue
-        ax.axvspan(a0, a1, color=("#f2f2f2" if i % 2 else "#e0e8f0"), zorder=0)
-        ax.text(
-            math.sqrt(a0 * a1),
-            1.0,
-            lab,
-            rotation=90,
-            va="top",
-            ha="center",
-            fontsize=6.5,
-            transform=ax.get_xaxis_transform(),
-            color="0.3",
-        )
-    if peak.size:
-        bins = np.geomspace(lo, hi, 50)
-        ax.hist(peak, bins=bins, color="C0", alpha=0.85, zorder=2)
-    ax.axvline(100.0, color="C3", lw=1.6, zorder=3, label="report limit 100 in/s$^2$")
-    ax.axvline(
-        EN1990_VERTICAL_LIMIT_M_S2 / IN,
-        color="C1",
-        lw=1.2,
-        ls="--",
-        zorder=3,
-        label="EN 1990 A2 0.7 m/s$^2$ (pedestrians)",
-    )
-    ax.set_xscale("log")
-    ax.set_xlim(lo, hi)
-    ax.set_xlabel("worst peak |acceleration| of each crossing, in/s$^2$ (bands: Table 1.1, transient)")
-    ax.set_ylabel("cases")
-    ax.set_title(f"{label}: distribution of peaks (n = {peak.size})", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 0.85))
-    return fig
+    from bridgevib.plotting import plot_peak_histogram
+
+    return plot_peak_histogram(_worst(np.abs(a.table.values[_PEAK][idx])) / IN, title=label)
 
 
 def _fig_convergence(plt, a: SweepAssessment, label: str):

@@ -81,7 +81,7 @@ def test_plot_history_acceleration_us():
     assert [c.get_label() for c in curves] == ["beam 1", "beam 2"]
     np.testing.assert_allclose(curves[0].get_xdata(), res.x_over_Lb)
     np.testing.assert_allclose(curves[1].get_ydata(), res.history("acceleration", "beam 2") / IN)
-    assert ax.get_xlabel() == "x/L$_b$"
+    assert ax.get_xlabel() == "axle position x/L$_b$ (from the left end)"  # a plate result: one axle
     assert "acceleration" in ax.get_ylabel() and "in/s" in ax.get_ylabel()
     lims = _limits(ax)
     assert sorted(l.get_ydata()[0] for l in lims) == pytest.approx([-100.0, 100.0])

@@ -441,7 +441,7 @@ def test_history_legend_and_band_labels_stay_off_the_data():
     fig.canvas.draw()
     r = fig.canvas.get_renderer()
     box = ax.get_window_extent(r)
-    leg = ax.get_legend().get_window_extent(r)
+    leg = (ax.get_legend() or fig.legends[0]).get_window_extent(r)  # the figure's legend, made here
     assert leg.y1 <= box.y0 or leg.x0 >= box.x1  # below or beside the axes, not on the curves
     labels = [t for t in ax.texts if t.get_gid() == "ww_band_label"]
     assert labels
