@@ -41,6 +41,12 @@ def reproduction_identical() -> bool:
         sys.exit(f"reproduce failed: {out.stderr[-2000:]}")
     new = pd.read_csv(io.StringIO(out.stdout))
     ref = pd.read_csv(os.path.join(REF, "reproduce_all.csv"))
+    # columns added after the reference's (value_unit, the unit of value) are listed, not compared;
+    # every reference column is compared under its name (none renamed), as text
+    added = [c for c in new.columns if c not in ref.columns]
+    if added:
+        print("reproduce all CSV: columns added since the reference (not compared):", added)
+        new = new[[c for c in new.columns if c not in added]]
     same = new.shape == ref.shape and new.astype(str).equals(ref.astype(str))
     print("reproduce all CSV identical:", same, new.shape, ref.shape)
     for c in ref.columns if not same else ():

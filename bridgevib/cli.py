@@ -204,6 +204,8 @@ def _cmd_reproduce(args) -> int:
             if not by_case:
                 bar.update(1)
             if args.format == "csv":
+                if "value" in df:  # the unit of value and published, after the table's columns
+                    df = df.assign(value_unit=rp.value_unit(t))
                 if args.with_published:
                     df = rp.with_published(t, df)
                 df.to_csv(sys.stdout, index=False, header=first, float_format="%.6g")
@@ -261,14 +263,17 @@ def _parser() -> argparse.ArgumentParser:
         description="Compute a table of the report's Chapters III to V beside the published numbers. "
         "In the CSV, x_over_Lb is the front axle's position over the bridge length when the peak "
         "occurs (not the location's position), or the given position in the convergence tables "
-        "3.1-3.3, 4.2 and 5.1.",
+        "3.1-3.3, 4.2 and 5.1; value_unit is the unit of value and published (in/s^2, or dimensionless in "
+        "Tables 3.1-3.3: acceleration over w0 (v/L)^2).",
     )
     q.add_argument("table", help="table number, e.g. 4.9, or 'all'")
     q.add_argument("--format", choices=["text", "csv"], default="text")
     q.add_argument(
         "--with-published",
         action="store_true",
-        help="CSV: add the columns published and deviation (|computed|/|published| - 1) after the others",
+        help="CSV: add the columns published (in value_unit), deviation (|computed|/|published| - 1), "
+        "signed_deviation (computed/published - 1: below -1 where the signs differ) and sign_agrees after the "
+        "others",
     )
     q.add_argument("--jobs", type=int, default=1, help="parallel jobs (joblib)")
     q.add_argument("--report", help="write the reproduction report (Markdown + PNG) into this directory")

@@ -160,7 +160,7 @@ def test_toml_syntax_error_gives_line_and_column(tmp_path, capsys):
 def test_reproduce_csv_has_the_reference_rows(capsys):
     assert main(["reproduce", "4.13", "--format", "csv"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
-    assert out[0] == "table,case,varied,varied_value,location,value,x_over_Lb"
+    assert out[0] == "table,case,varied,varied_value,location,value,x_over_Lb,value_unit"
     ref = rp.reference_table("4.13")
     assert len(out) - 1 == len(ref)
     df = pd.read_csv(__import__("io").StringIO("\n".join(out)), dtype=str)

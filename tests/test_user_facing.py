@@ -335,15 +335,22 @@ def test_reproduce_text_tables_are_whole():
             assert f"{ref['varied'].iloc[0]} = {v}" in text  # main printed '...=2' for 20 and 25
 
 
-def test_reproduce_csv_with_published_adds_two_columns_after_the_others(capsys):
+def test_reproduce_csv_with_published_adds_the_comparison_after_the_others(capsys):
     from bridgevib.reproduction import tables as rp
 
     assert main(["reproduce", "4.5", "--format", "csv", "--quiet"]) == 0
     plain = pd.read_csv(io.StringIO(capsys.readouterr().out), dtype=str, keep_default_na=False)
-    assert list(plain.columns) == rp.OUT_COLUMNS
+    assert list(plain.columns) == rp.OUT_COLUMNS + ["value_unit"]
+    assert set(plain["value_unit"]) == {"in/s^2"}
     assert main(["reproduce", "4.5", "--format", "csv", "--with-published", "--quiet"]) == 0
     withp = pd.read_csv(io.StringIO(capsys.readouterr().out))
-    assert list(withp.columns) == rp.OUT_COLUMNS + ["published", "deviation"]
+    assert list(withp.columns) == rp.OUT_COLUMNS + [
+        "value_unit",
+        "published",
+        "deviation",
+        "signed_deviation",
+        "sign_agrees",
+    ]
     ref = rp.reference_table("4.5")
     np.testing.assert_allclose(withp["published"], pd.to_numeric(ref["value"]))
     dev = withp["value"].abs() / withp["published"].abs() - 1

@@ -8,8 +8,10 @@ Tables 3.1-3.3) with the report's sign convention (deflection and acceleration p
 downward), ``x_over_Lb`` the front axle's position over the bridge length L_b when the signed peak
 occurs (the vehicle's position, not the location's; it runs past 1 while the last axles are
 on the bridge), or, in the convergence tables 3.1-3.3, 4.2 and 5.1, the given front-axle
-position at which the value is read.  :func:`with_published` adds the published value and
-the deviation beside them (``bridgevib reproduce T --format csv --with-published``).
+position at which the value is read.  :func:`value_unit` names the unit of ``value`` and of
+the published value (the command's CSV adds it as the column ``value_unit``).
+:func:`with_published` adds the published value and the deviations beside them
+(``bridgevib reproduce T --format csv --with-published``).
 
 The conditions of every table of Chapters IV and V (the report's headings and prose,
 TABLES_*.md, the withheld README) are written once, in the table's shipped grid
@@ -32,12 +34,26 @@ __all__ = [
     "agreement",
     "format_table",
     "with_published",
+    "value_unit",
     "TABLES",
     "CONTINUOUS_TABLES",
     "table_cases",
 ]
 
 OUT_COLUMNS = ["table", "case", "varied", "varied_value", "location", "value", "x_over_Lb"]
+#: The tables whose value is dimensionless: acceleration over w0 (v/L)^2 (eq. 2-57).
+DIMENSIONLESS_TABLES = ("3.1", "3.2", "3.3")
+
+
+def value_unit(table: str) -> str:
+    """The unit of a table's ``value`` and published value: ``"in/s^2"``, or ``"dimensionless"``
+    for Tables 3.1-3.3 (acceleration over w0 (v/L)^2, eq. 2-57); ``""`` for Tables 3.4 and 4.3,
+    whose columns name their units (``freq_cps``, ``period_sec``, ...)."""
+    if table not in TABLES:
+        raise InputError("table", table, "one of " + ", ".join(TABLES))
+    if table in ("3.4", "4.3"):
+        return ""
+    return "dimensionless" if table in DIMENSIONLESS_TABLES else "in/s^2"
 
 
 def _node_label(location: str) -> str:
@@ -163,25 +179,34 @@ def agreement(computed: pd.DataFrame, table: str) -> dict:
 
 
 def with_published(table: str, computed: pd.DataFrame) -> pd.DataFrame:
-    """``computed`` with the published value and the deviation added after its columns.
+    """``computed`` with the published value and its comparison added after its columns.
 
-    ``published`` is the report's number for the row (empty for a withheld table);
-    ``deviation`` is |computed| / |published| - 1 (by magnitude, as in :func:`agreement`),
-    NaN where either is missing.  Table 4.3 compares its frequency (``freq_cps``)."""
+    ``published`` is the report's number for the row (empty for a withheld table), in the
+    unit of ``value`` (:func:`value_unit`); ``deviation`` is |computed| / |published| - 1 (by
+    magnitude, as in :func:`agreement`); ``signed_deviation`` is computed / published - 1 (a
+    sign disagreement makes it < -1: 13.82 against -13.26 gives -2.04 where ``deviation`` is
+    0.042); ``sign_agrees`` is whether both have the same sign.  NaN (``sign_agrees``: empty)
+    where either is missing.  Table 4.3 compares its frequency (``freq_cps``)."""
     ref = reference_table(table)
     out = computed.copy()
     vcol = "value" if "value" in computed else "freq_cps" if "freq_cps" in computed else None
     if vcol is None or vcol not in ref or len(ref) != len(out):
         out["published"] = ""
         out["deviation"] = np.nan
+        out["signed_deviation"] = np.nan
+        out["sign_agrees"] = pd.array([pd.NA] * len(out), dtype="boolean")
         return out
     pub = ref[vcol].reset_index(drop=True)
     out["published"] = pub.to_numpy()
     p = pd.to_numeric(pub, errors="coerce").to_numpy(dtype=float)
     c = pd.to_numeric(out[vcol], errors="coerce").to_numpy(dtype=float)
+    both = np.isfinite(p) & np.isfinite(c) & (p != 0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        dev = np.where(np.isfinite(p) & np.isfinite(c) & (p != 0), np.abs(c) / np.abs(p) - 1.0, np.nan)
-    out["deviation"] = dev
+        out["deviation"] = np.where(both, np.abs(c) / np.abs(p) - 1.0, np.nan)
+        out["signed_deviation"] = np.where(both, c / p - 1.0, np.nan)
+    agrees = pd.array(np.sign(c) == np.sign(p), dtype="boolean")
+    agrees[~(np.isfinite(p) & np.isfinite(c))] = pd.NA
+    out["sign_agrees"] = agrees
     return out
 
 
@@ -193,19 +218,20 @@ def _number(v, fmt: str) -> str:
     return "" if not np.isfinite(x) else format(x, fmt)
 
 
-def _aligned(t: pd.DataFrame, left=()) -> str:
-    """``t`` as text, every column as wide as its widest value (nothing cut): the ``left``
-    columns flush left, the others flush right."""
-    cols = [[str(c)] + [str(v) for v in t[c]] for c in t.columns]
-    widths = [max(len(x) for x in col) for col in cols]
-    rows = []
-    for i in range(len(t) + 1):
-        cells = [
-            col[i].ljust(w) if name in left else col[i].rjust(w)
-            for name, col, w in zip(t.columns, cols, widths, strict=True)
-        ]
-        rows.append("  ".join(cells).rstrip())
-    return "\n".join(rows)
+def _text(t: pd.DataFrame, left=()) -> str:
+    """``t`` as text (:meth:`pandas.DataFrame.to_string`), every value whole, two spaces between
+    columns: the ``left`` columns flush left, the others flush right."""
+    width = {c: max([len(str(c))] + [len(str(v)) for v in t[c]]) for c in t.columns}
+    fmt = {c: f"{{:<{width[c] + 1}}}".format for c in left}
+    space = {c: width[c] + 1 for c in t.columns if c not in left}
+    lines = t.to_string(index=False, formatters=fmt, col_space=space).splitlines()
+    head = lines[0]
+    for c in left:  # their headers flush left too
+        w = width[c] + 1
+        i = head.find(f"{c:>{w}}")
+        if i >= 0:
+            head = head[:i] + f"{c:<{w}}" + head[i + w :]
+    return "\n".join(ln.rstrip() for ln in [head, *lines[1:]])
 
 
 def format_table(table: str, computed: pd.DataFrame) -> str:
@@ -219,25 +245,30 @@ def format_table(table: str, computed: pd.DataFrame) -> str:
             lines.append("published freq_cps: " + ", ".join(ref["freq_cps"]))
         return "\n".join(lines)
     conv = table in ("3.1", "3.2", "3.3", "4.2", "5.1")
-    pub = ref["value"].to_numpy() if "value" in ref else np.full(len(ref), "")
+    unit = value_unit(table)
     pubx = ref["x_over_Lb"].to_numpy() if "x_over_Lb" in ref else np.full(len(ref), "")
+    cmp = with_published(table, computed)
     t = pd.DataFrame(
         {
             "case": computed["case"].to_numpy(),
             "varied": (computed["varied"] + " = " + computed["varied_value"]).to_numpy(),
             "location": computed["location"].to_numpy(),
-            "computed": [_number(v, ".4g") for v in computed["value"]],
+            f"computed ({unit})": [_number(v, ".4g") for v in computed["value"]],
             "front axle x/L_b" + (" (given)" if conv else " at peak"): [
                 _number(v, ".2f") for v in computed["x_over_Lb"]
             ],
-            "published": pub,
+            f"published ({unit})": cmp["published"].to_numpy(),
         }
     )
     if not conv:
         t["published x/L_b"] = pubx
+    t["computed/published - 1"] = [_number(v, "+.3f") for v in cmp["signed_deviation"]]
+    t["signs"] = ["" if pd.isna(v) else "agree" if v else "DIFFER" for v in cmp["sign_agrees"]]
     if (t["case"].astype(str) == "").all():
         t = t.drop(columns="case")
-    lines.append(_aligned(t, left=("case", "varied", "location")))
+    if (t["signs"] == "").all():  # withheld: nothing to compare
+        t = t.drop(columns=["computed/published - 1", "signs"])
+    lines.append(_text(t, left=[c for c in ("case", "varied", "location") if c in t]))
     a = agreement(computed, table)
     if a.get("withheld"):
         lines.append("published values withheld: computed only")
