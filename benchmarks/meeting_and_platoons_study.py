@@ -43,7 +43,7 @@ SURFACES = {"level": LevelSurface(), "4 half-sines 0.5 in": HalfSineProfile(4, 0
 def peaks(beam, traffic, surface, dt):
     steps = check_crossing(beam, traffic, SolverSettings(n_steps=10, auto_steps=True))
     n = max(10, math.ceil(steps.duration_s / dt - 1e-9))
-    r = simulate_continuous(beam, traffic, surface, solver=SolverSettings(n_steps=n))
+    r = simulate_continuous(beam, traffic, surface, solver=SolverSettings(n_steps=n, n_steps_over="crossing"))
     a = {loc: np.abs(r.history("acceleration", loc)).max() / IN for loc in MIDSPANS}
     worst = max(a, key=a.get)
     i = int(np.argmax(np.abs(r.history("acceleration", worst))))

@@ -15,6 +15,7 @@ import tomllib
 from pathlib import Path
 
 from .errors import InputError
+from .examples import resolve_case_file
 from .results import Result
 from .schema import Key, Table, Where, markdown
 
@@ -63,17 +64,21 @@ def top_keys(engine: str) -> list[str]:
 
 
 def load_case(path: str | Path) -> dict:
-    """Read a case TOML file into a dict.
+    """Read a case TOML file into a dict: a file's path, or the name of a shipped example
+    (``load_case("three_span_rough")``, as ``bridgevib run`` finds it:
+    :func:`bridgevib.examples.resolve_case_file`) when no such file exists where you are.
 
     Raises
     ------
     InputError
-        The file is missing, is a directory, cannot be read, or is not valid TOML (the
-        message gives the line and column).
+        The file is missing (and no example has that name: the message lists them), is a
+        directory, cannot be read, or is not valid TOML (the message gives the line and column).
     """
     path = Path(path)
     if path.is_dir():
         raise InputError("case file", str(path), "a TOML file, not a directory")
+    if not path.exists():
+        path = resolve_case_file(path)
     try:
         raw = path.read_bytes()
     except FileNotFoundError:

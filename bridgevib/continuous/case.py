@@ -315,6 +315,16 @@ SOLVER = Table(
             default="direct",
             field="SolverSettings.step_solution",
         ),
+        Key(
+            "n_steps_over",
+            "with several vehicles, what n_steps divides: one vehicle's crossing alone, the shortest of "
+            "theirs (their time step: more steps over the longer crossing), or the whole crossing; "
+            "the same for one vehicle",
+            type="text",
+            choices=("vehicle", "crossing"),
+            default="vehicle",
+            field="SolverSettings.n_steps_over",
+        ),
     ),
     doc="The step-by-step integration (report eqs. 2-79, 2-80).",
 )
@@ -523,6 +533,8 @@ class ContinuousCase:
         q["solver_max_iterations"] = self.solver.max_iterations
         q["solver_auto_steps"] = self.solver.auto_steps
         q["solver_step_solution"] = self.solver.step_solution
+        if self.traffic is not None:
+            q["solver_n_steps_over"] = self.solver.n_steps_over
         q["model_axles_feel_nodal_deflections"] = self.model.axles_feel_nodal_deflections
         if self.traffic is None:
             # speed parameter of Chapter VI: alpha = v T_b / 2L, L = longest span

@@ -282,6 +282,12 @@ def check_crossing(
     traffic.check(beam.length_m)
     T_total = traffic.duration_s(beam.length_m)
     T_min = 1.0 / _highest_frequency_hz(beam, traffic)
+    T_n, _ = traffic.steps_duration_s(beam.length_m, solver.n_steps_over)
+    if T_n != T_total:  # several vehicles: one vehicle's time step (its N, bound), over the whole crossing
+        dt = decide_steps(solver.n_steps, solver.auto_steps, T_n, T_min).dt_s
+        # (1e-6 of a step: a crossing a whole number of steps long, its times typed to 9 decimals)
+        n_total = max(int(np.ceil(T_total / dt - 1e-6)), solver.n_steps)
+        return decide_steps(n_total, False, T_total, T_min, _values_per_step(beam, traffic))
     return decide_steps(solver.n_steps, solver.auto_steps, T_total, T_min, _values_per_step(beam, traffic))
 
 
@@ -906,6 +912,13 @@ def simulate_continuous(
         info["vehicle_entry_times_s"] = [e.entry_time_s for e in traffic.entries]
         info["vehicle_directions"] = [e.direction for e in traffic.entries]
         info["vehicle_speeds_m_s"] = [e.speed_m_s for e in traffic.entries]
+        info["n_steps_over"] = solver.n_steps_over
+        T_n, k = traffic.steps_duration_s(beam.length_m, solver.n_steps_over)
+        info["time_step_of"] = (
+            f"vehicle {k + 1} alone (n_steps over its crossing of {T_n:.4g} s, the shortest of the vehicles')"
+            if k >= 0
+            else "the whole crossing (n_steps over it)"
+        ) + f": dt = {dt:.4g} s, {N} steps over the crossing of {cr.steps.duration_s:.4g} s"
     if STEP_KERNEL_REPEATS != 1:
         info["step_kernel_repeats"] = STEP_KERNEL_REPEATS
     if cr.approach is not None:

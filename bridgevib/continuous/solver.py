@@ -36,6 +36,13 @@ class SolverSettings:
         equations in the bridge's modes, with the axles' stick/slip pattern found by trial
         (docs/continuous_model.md); it gives the same histories to the tolerance, about 8
         times faster (docs/performance.md).
+    n_steps_over : {"vehicle", "crossing"}
+        What ``n_steps`` divides with several vehicles (:class:`~bridgevib.continuous.traffic.Traffic`).
+        ``"vehicle"`` (default): the crossing of one vehicle of the list alone, the shortest of
+        theirs, so that several vehicles take the time step the fastest of them would get
+        alone, over their longer crossing (more steps than ``n_steps``).  ``"crossing"``: the
+        whole crossing, from the first entry until the last axle of the last vehicle has left.
+        The same for one vehicle.
     """
 
     n_steps: int = 2000
@@ -43,6 +50,7 @@ class SolverSettings:
     max_iterations: int = 200
     auto_steps: bool = False
     step_solution: str = "direct"
+    n_steps_over: str = "vehicle"
 
     def __post_init__(self):
         check_int("n_steps", self.n_steps, lo=10, hi=5_000_000)
@@ -52,3 +60,5 @@ class SolverSettings:
             raise InputError("auto_steps", self.auto_steps, "true or false")
         if self.step_solution not in ("direct", "iteration"):
             raise InputError("step_solution", self.step_solution, "'direct' or 'iteration'")
+        if self.n_steps_over not in ("vehicle", "crossing"):
+            raise InputError("n_steps_over", self.n_steps_over, "'vehicle' or 'crossing'")

@@ -298,6 +298,19 @@ class Traffic:
         t0 = self.first_entry_s
         return max((e.entry_time_s - t0) + e.travel_time_s(bridge_length_m) for e in self.entries)
 
+    def steps_duration_s(self, bridge_length_m: float, n_steps_over: str = "vehicle") -> tuple[float, int]:
+        """The duration that ``n_steps`` divides, s, and the vehicle it is of (from 0; -1: the
+        whole crossing).
+
+        ``"vehicle"``: the shortest crossing of one vehicle alone (:meth:`VehicleEntry.travel_time_s`):
+        N steps over it give the time step that vehicle would get alone, the smallest of theirs;
+        ``"crossing"``: :meth:`duration_s`.  One vehicle: its crossing, either way."""
+        if n_steps_over == "crossing" or self.n_vehicles == 1:
+            return self.duration_s(bridge_length_m), -1 if self.n_vehicles > 1 else 0
+        alone = [e.travel_time_s(bridge_length_m) for e in self.entries]
+        k = int(np.argmin(alone))
+        return float(alone[k]), k
+
     def front_positions_m(self, elapsed_s: np.ndarray, bridge_length_m: float) -> np.ndarray:
         """Every vehicle's front-axle x at the times ``elapsed_s`` after the first entry,
         (S, n_vehicles), m from the left end (see the module's notes)."""
