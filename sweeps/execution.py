@@ -1043,7 +1043,7 @@ def _dispatch_dask(rounds, builder, histories: bool, jobs: int, scheduler: str |
 
 # ---------------------------------------------------------------------- API
 def run(
-    grid: str | Path,
+    grid: str | Path | dict,
     out: str | Path | None = None,
     jobs: int | None = None,
     batch_size: int | None = None,
@@ -1061,11 +1061,12 @@ def run(
 
     Parameters
     ----------
-    grid : path or name
-        A grid file, or the name of a shipped grid (``"roughness"``).
+    grid : path, name or dict
+        A grid file, the name of a shipped grid (``"roughness"``), or a grid as a dict (the
+        content of a grid file, :func:`sweeps.grid.load_grid`).
     out : path, optional
-        Output folder; default ``sweep-results/<grid file stem>/`` under the
-        current directory.
+        Output folder; default ``sweep-results/<grid file stem>/`` (a dict: its ``name``)
+        under the current directory.
     jobs : int, optional
         Worker processes (default: every core, unless the second case of each engine, run
         in this process, shows that the rest would take under ``AUTO_IN_PROCESS_S``: then

@@ -381,8 +381,16 @@ def _read_toml(path: Path, what: str = "grid") -> dict:
         raise GridError(path, "file", str(path), "valid TOML", message=f"invalid TOML: {e}.") from None
 
 
-def load_grid(path: str | Path) -> tuple[Path, dict, bytes]:
-    """Read a grid file (``path`` resolved as by :func:`resolve_grid`)."""
+def load_grid(path: str | Path | Mapping) -> tuple[Path, dict, bytes]:
+    """Read a grid file (``path`` resolved as by :func:`resolve_grid`), or take a grid given as
+    a dict (the content of a grid file): its path is then ``<name>.toml`` in the current folder
+    (a file that need not exist: it names the grid, its default output folder, and is where
+    relative paths in it start), its bytes for the grid's hash are its canonical JSON."""
+    if isinstance(path, Mapping):
+        data = copy_tree(dict(path))
+        name = data.get("name")
+        stem = name if isinstance(name, str) and name and "/" not in name and "\\" not in name else "grid"
+        return Path.cwd() / f"{stem}.toml", data, canonical_json(data).encode()
     p = resolve_grid(path)
     data = _read_toml(p)
     return p, data, p.read_bytes()
