@@ -255,7 +255,13 @@ def _parser() -> argparse.ArgumentParser:
         "no acceleration)",
     )
     r.set_defaults(func=_cmd_run)
-    e = sub.add_parser("examples", help="list the example cases shipped with the package")
+    e = sub.add_parser(
+        "examples",
+        help="list the example cases shipped with the package",
+        description="List the example case files shipped with the package (bridgevib/data/examples/), each "
+        "with its name; run one by name from any folder: bridgevib run NAME (in Python: "
+        "bridgevib.load_case(NAME)).",
+    )
     e.set_defaults(func=_cmd_examples)
     q = sub.add_parser(
         "reproduce",
@@ -279,7 +285,13 @@ def _parser() -> argparse.ArgumentParser:
     q.add_argument("--report", help="write the reproduction report (Markdown + PNG) into this directory")
     q.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     q.set_defaults(func=_cmd_reproduce)
-    b = sub.add_parser("bench", help="run the benchmark suite (benchmarks/) and report its ratios")
+    b = sub.add_parser(
+        "bench",
+        help="run the benchmark suite (benchmarks/) and report its ratios",
+        description="Run the benchmark suite (benchmarks/, pytest-benchmark) and print its figures as ratios "
+        "of timings made in the same run (kernels against their floating-point bound, the sweep's overhead, "
+        "workers' speedup, memory); docs/performance.md explains each.",
+    )
     b.add_argument("--quick", action="store_true", help="the quick suite (seconds; what CI checks)")
     b.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     b.add_argument(

@@ -34,13 +34,11 @@ import tomllib
 from pathlib import Path
 
 from bridgevib.errors import BridgevibError, InputError
-from bridgevib.io import DamagedFileError
 
 from .errors import EnvironmentFault, GridError, SweepError, SweepInterrupted
-from .execution import check_run_options, run_plan
-from .grid import list_grids
-from .planning import make_plan
-from .storage import _fmt_s, _rebuild_hint, default_out_dir
+
+# the sweep's modules (pandas, joblib, pyarrow) are imported by the commands that use them, so
+# that `sweep --version` and `sweep --help` start at once
 
 #: exit statuses
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_ENVIRONMENT = 0, 1, 2, 3
@@ -53,6 +51,12 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+_GRID_HELP = (
+    "a grid file (TOML), or the name of a shipped grid (sweep list): roughness, roughness.toml and "
+    "grids/roughness.toml all name sweeps/grids/roughness.toml from any folder"
+)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="sweep", description="Parameter sweeps of bridgevib cases.")
     from bridgevib._version import __version__ as bridgevib_version
@@ -62,10 +66,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"sweep {__version__} (bridgevib {bridgevib_version})")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
 
-    sub.add_parser("list", help="list the grids shipped with the package")
+    sub.add_parser(
+        "list",
+        help="list the grids shipped with the package",
+        description="List the grids shipped with the package (sweeps/grids/), each with its description; "
+        "run one by name from any folder: sweep run NAME.",
+    )
 
-    pp = sub.add_parser("plan", help="expand and validate a grid, preview it, estimate its run time")
-    pp.add_argument("grid")
+    pp = sub.add_parser(
+        "plan",
+        help="expand and validate a grid, preview it, estimate its run time",
+        description="Expand and validate every case of a grid (nothing is written), preview the first cases "
+        "and estimate the run time from one case per engine.",
+    )
+    pp.add_argument("grid", help=_GRID_HELP)
     pp.add_argument("--preview", type=int, default=10, metavar="N", help="cases to show (default 10)")
     pp.add_argument(
         "--jobs", "-j", type=int, default=None, help="jobs for the estimate (default: cores; negative: cores + 1 + N)"
@@ -76,8 +90,13 @@ def _parser() -> argparse.ArgumentParser:
         "--builder", default=None, metavar="MODULE:FUNCTION", help="case builder (default bridgevib.case:build_case)"
     )
 
-    pr = sub.add_parser("run", help="run a grid and write its Parquet dataset")
-    pr.add_argument("grid")
+    pr = sub.add_parser(
+        "run",
+        help="run a grid and write its Parquet dataset",
+        description="Run every case of a grid, on all cores when it gains from them, writing part files as "
+        "batches finish, then one results.parquet (one row per case and location) and a comfort summary.",
+    )
+    pr.add_argument("grid", help=_GRID_HELP)
     pr.add_argument(
         "--out", "-o", default=None, metavar="DIR", help="output folder (default ./sweep-results/<grid file stem>/)"
     )
@@ -165,7 +184,10 @@ def _cmd_assess(a) -> int:
 
 
 def _cmd_report(a) -> int:
+    from bridgevib.io import DamagedFileError
+
     from .report import write_sweep_report
+    from .storage import _rebuild_hint
 
     try:
         page = write_sweep_report(a.results, a.out)
@@ -177,6 +199,8 @@ def _cmd_report(a) -> int:
 
 
 def _cmd_list() -> int:
+    from .grid import list_grids
+
     grids = list_grids()
     if not grids:
         print("no grids shipped")
@@ -195,6 +219,10 @@ def _cmd_list() -> int:
 
 def _cmd_plan(a) -> int:
     import os
+
+    from .execution import check_run_options
+    from .planning import make_plan
+    from .storage import _fmt_s, default_out_dir
 
     check_run_options(jobs=a.jobs, max_cases=a.max_cases, cli=True)
     if a.preview < 0:
@@ -232,6 +260,9 @@ def _cmd_plan(a) -> int:
 
 
 def _cmd_run(a) -> int:
+    from .execution import check_run_options, run_plan
+    from .planning import make_plan
+
     check_run_options(
         a.jobs, a.batch_size, a.max_cases, a.backend, a.scheduler, a.resume, a.overwrite, a.retry_failed, cli=True
     )
@@ -268,6 +299,8 @@ def _one_line(e: BaseException) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     a = _parser().parse_args(argv)
+    from bridgevib.io import DamagedFileError
+
     try:
         if a.cmd == "list":
             return _cmd_list()
