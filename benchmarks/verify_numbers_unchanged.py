@@ -74,6 +74,10 @@ def sweep_identical() -> bool:
         for c in o.columns
         if c.endswith("_x_over_Lb") and c not in n.columns
     }
+    # columns renamed since (sweeps.storage.RENAMED_COLUMNS): compared under their names now
+    from sweeps.storage import RENAMED_COLUMNS
+
+    renamed.update({c: RENAMED_COLUMNS[c] for c in o.columns if c in RENAMED_COLUMNS and c not in n.columns})
     o = o.rename(columns=renamed)
     key = ["case_id", "location"]
     n = n.sort_values(key).reset_index(drop=True)

@@ -1008,6 +1008,35 @@ def _rebuild_hint(out: Path) -> str:
     return f"`sweep run {grid} --out {out} --resume` rebuilds it from the part files"
 
 
+#: Columns renamed since datasets were first written: old name -> name now (one spelling of the
+#: frequencies in both engines).  Reading a dataset that has an old name gives it the name now.
+RENAMED_COLUMNS = {
+    "bridge_beam_frequency_Hz": "bridge_fundamental_frequency_hz",
+    "vehicle_frequency_Hz": "vehicle_frequency_hz",
+}
+
+
+def _current_column_names(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with the old names of :data:`RENAMED_COLUMNS` under their names now, and a
+    DeprecationWarning naming them (a dataset written before the renaming)."""
+    old = {o: n for o, n in RENAMED_COLUMNS.items() if o in df.columns and n not in df.columns}
+    if not old:
+        return df
+    import warnings
+
+    warnings.warn(
+        "this dataset has the old column names "
+        + ", ".join(f"{o!r} (now {n!r})" for o, n in old.items())
+        + "; they are read under the names now",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    attrs = dict(df.attrs)
+    df = df.rename(columns=old)
+    df.attrs.update(attrs)
+    return df
+
+
 def load(out_dir: str | Path, histories: bool = False, include_partial: bool = True) -> pd.DataFrame:
     """The dataset of a sweep as a DataFrame.
 
@@ -1026,7 +1055,7 @@ def load(out_dir: str | Path, histories: bool = False, include_partial: bool = T
             df.attrs["provenance"] = read_metadata(final)
         except DamagedFileError as e:
             raise DamagedFileError(final, e.reason, _rebuild_hint(out)) from None
-        return df
+        return _current_column_names(df)
     parts = _part_files(out / ("histories" if histories else "parts"))
     if not parts or not include_partial:
         raise SweepError(f"no sweep results in {out}")
@@ -1045,4 +1074,4 @@ def load(out_dir: str | Path, histories: bool = False, include_partial: bool = T
     if "case_index" in df:
         df = df.sort_values("case_index", kind="stable").reset_index(drop=True)
     df.attrs["provenance"] = read_metadata(parts[0])
-    return df
+    return _current_column_names(df)

@@ -73,7 +73,7 @@ def test_parameters_flat_json_with_units():
     assert p["bridge_span_m"] == pytest.approx(60 * FT)
     assert p["vehicle_speed_m_s"] == pytest.approx(26.8224)
     assert p["surface_amplitude_m"] == pytest.approx(0.5 * IN)
-    assert p["bridge_beam_frequency_Hz"] == pytest.approx(4.79, abs=0.006)
+    assert p["bridge_fundamental_frequency_hz"] == pytest.approx(4.79, abs=0.006)  # one spelling, both engines
     # the keys as typed keep the unit they were typed in (wheel_positions_ft, axle_load_kip, ...)
     units = (
         "_m",
@@ -83,7 +83,7 @@ def test_parameters_flat_json_with_units():
         "_N_m2",
         "_kg_m",
         "_kg_m2",
-        "_Hz",
+        "_hz",
         "_m3",
         "_mph",
         "_in",

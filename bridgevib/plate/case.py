@@ -457,7 +457,7 @@ class PlateCase:
             p[f"bridge_{k}"] = val
         p["bridge_girder_spacing_m"] = b.spacing_m
         p["bridge_weight_N"] = b.weight_N
-        p["bridge_beam_frequency_Hz"] = b.beam_frequency_Hz
+        p["bridge_fundamental_frequency_hz"] = b.beam_frequency_Hz  # f_b, eq. 2-44
         p["vehicle_name"] = v.name
         p["vehicle_axle_load_N"] = v.axle_load_N
         p["vehicle_speed_m_s"] = v.speed_m_s
@@ -467,7 +467,7 @@ class PlateCase:
         p["vehicle_tire_stiffness_N_m"] = v.tire_stiffness_N_m
         p["vehicle_unsprung_ratio"] = v.unsprung_ratio
         p["vehicle_roll_inertia_ratio"] = v.roll_inertia_ratio
-        p["vehicle_frequency_Hz"] = v.frequency_Hz
+        p["vehicle_frequency_hz"] = v.frequency_Hz
         dp = self.dimensionless or _from_dimensional(b, v)
         for k in (
             "c",
