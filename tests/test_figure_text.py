@@ -87,13 +87,16 @@ def _texts(fig):
     return out
 
 
-def assert_text_clear(fig):
-    """No two texts of ``fig`` overlap, none leaves the figure, and no legend covers the data."""
+def assert_text_clear(fig, saved_tight: bool = False):
+    """No two texts of ``fig`` overlap, none leaves the figure, and no legend covers the data.
+
+    ``saved_tight``: the figure is saved with ``bbox_inches="tight"`` (the saved image grows to
+    hold every text), so leaving the canvas cuts nothing off and is not checked."""
     fig.canvas.draw()
     texts = _texts(fig)
     assert texts
     page = fig.bbox
-    for name, b in texts:
+    for name, b in [] if saved_tight else texts:
         assert b.x0 >= page.x0 - 0.5 and b.x1 <= page.x1 + 0.5, f"{name} is cut off by the figure: {b} in {page}"
         assert b.y0 >= page.y0 - 0.5 and b.y1 <= page.y1 + 0.5, f"{name} is cut off by the figure: {b} in {page}"
     for i, (n1, b1) in enumerate(texts):
@@ -213,3 +216,32 @@ def test_peak_histogram_counts_the_peaks():
     bars = [p for p in fig.axes[0].patches if p.get_gid() == "curve"]
     assert bars and sum(p.get_height() for p in bars) == 6  # NaN left out; the magnitude of -150
     assert "(n = 6)" in fig.axes[0].get_title()
+
+
+def test_sweep_report_figures_read_cleanly(tmp_path, monkeypatch):
+    """Every figure `sweep report` draws of a small sweep of both engines (saved tight)."""
+    import sweeps
+    from sweeps.report import write_sweep_report
+
+    base = {"vehicle": {"preset": "HS20-44", "speed_mph": 50}, "surface": {"type": "half_sine", "amplitude_in": 0.5}}
+    grid = {
+        "name": "small",
+        "base": base,
+        "product": {"vehicle.speed_mph": [30, 50, 70], "surface.waves_per_span": [0, 4]},
+        "cases": [
+            {"bridge": {"preset": "two-span 60-60"}},
+            {"bridge": {"preset": "three-span 64-80-64"}},
+        ],
+    }
+    assert sweeps.run(grid, out=tmp_path / "sweep").ok
+    checked = []
+    real = plt.Figure.savefig
+
+    def check(self, path, *a, **k):
+        assert_text_clear(self, saved_tight=k.get("bbox_inches") == "tight")
+        checked.append(Path(path).name)
+        return real(self, path, *a, **k)
+
+    monkeypatch.setattr(plt.Figure, "savefig", check)
+    write_sweep_report(tmp_path / "sweep", tmp_path / "report")
+    assert len([p for p in checked if p.endswith(".png")]) >= 2, checked
