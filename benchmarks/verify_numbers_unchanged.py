@@ -77,7 +77,10 @@ def sweep_identical() -> bool:
     # columns renamed since (sweeps.storage.RENAMED_COLUMNS): compared under their names now
     from sweeps.storage import RENAMED_COLUMNS
 
-    renamed.update({c: RENAMED_COLUMNS[c] for c in o.columns if c in RENAMED_COLUMNS and c not in n.columns})
+    for c in [c for c in o.columns if c in RENAMED_COLUMNS and c not in n.columns]:
+        now = RENAMED_COLUMNS[c]  # the old name's rows fill the new column (one engine each)
+        o[now] = o[now].where(o[now].notna(), o[c]) if now in o.columns else o[c]
+        o = o.drop(columns=c)
     o = o.rename(columns=renamed)
     key = ["case_id", "location"]
     n = n.sort_values(key).reset_index(drop=True)

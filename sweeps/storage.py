@@ -1017,9 +1017,10 @@ RENAMED_COLUMNS = {
 
 
 def _current_column_names(df: pd.DataFrame) -> pd.DataFrame:
-    """``df`` with the old names of :data:`RENAMED_COLUMNS` under their names now, and a
+    """``df`` with the old names of :data:`RENAMED_COLUMNS` under their names now (an old
+    column's values fill the rows the new one lacks: a dataset of both engines had both), and a
     DeprecationWarning naming them (a dataset written before the renaming)."""
-    old = {o: n for o, n in RENAMED_COLUMNS.items() if o in df.columns and n not in df.columns}
+    old = {o: n for o, n in RENAMED_COLUMNS.items() if o in df.columns}
     if not old:
         return df
     import warnings
@@ -1032,6 +1033,8 @@ def _current_column_names(df: pd.DataFrame) -> pd.DataFrame:
         stacklevel=3,
     )
     attrs = dict(df.attrs)
+    both = {o: n for o, n in old.items() if n in df.columns}
+    df = df.assign(**{n: df[n].where(df[n].notna(), df[o]) for o, n in both.items()}).drop(columns=list(both))
     df = df.rename(columns=old)
     df.attrs.update(attrs)
     return df

@@ -60,6 +60,19 @@ def test_a_dataset_with_the_old_names_reads_under_the_new_ones(sweep_dir, tmp_pa
     for c in RENAMED_COLUMNS.values():
         np.testing.assert_array_equal(back[c].to_numpy(), new[c].to_numpy())
     assert back.attrs["provenance"] == new.attrs["provenance"]
+    # a dataset of both engines written before: the plate rows under the old name, the
+    # continuous rows under the name now: read as one column
+    mixed = new.copy()
+    plate = mixed["engine"] == "plate"
+    mixed["bridge_beam_frequency_Hz"] = mixed["bridge_fundamental_frequency_hz"].where(plate)
+    mixed["bridge_fundamental_frequency_hz"] = mixed["bridge_fundamental_frequency_hz"].where(~plate)
+    write_parquet(mixed, tmp_path / "mixed" / "results.parquet", read_metadata(sweep_dir / "results.parquet"))
+    with pytest.warns(DeprecationWarning):
+        back = sweeps.load(tmp_path / "mixed")
+    assert "bridge_beam_frequency_Hz" not in back.columns
+    np.testing.assert_array_equal(
+        back["bridge_fundamental_frequency_hz"].to_numpy(), new["bridge_fundamental_frequency_hz"].to_numpy()
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a dataset with the names now: no warning
         sweeps.load(sweep_dir)
