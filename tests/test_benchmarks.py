@@ -212,7 +212,7 @@ def test_benchmark_switch_repeats_the_step_kernel_and_changes_no_number(tmp_path
         if not k.endswith("_repeats"):
             assert np.array_equal(a[k], b[k], equal_nan=True), k
     p = subprocess.run(
-        [sys.executable, "-c", "import bridgevib"],
+        [sys.executable, "-c", "import bridgevib.continuous"],  # an engine's first import reads it
         capture_output=True,
         text=True,
         env=dict(env, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL="twice"),
