@@ -41,6 +41,12 @@ def reproduction_identical() -> bool:
         sys.exit(f"reproduce failed: {out.stderr[-2000:]}")
     new = pd.read_csv(io.StringIO(out.stdout))
     ref = pd.read_csv(os.path.join(REF, "reproduce_all.csv"))
+    # columns added after the reference's (value_unit, the unit of value) are listed, not compared;
+    # every reference column is compared under its name (none renamed), as text
+    added = [c for c in new.columns if c not in ref.columns]
+    if added:
+        print("reproduce all CSV: columns added since the reference (not compared):", added)
+        new = new[[c for c in new.columns if c not in added]]
     same = new.shape == ref.shape and new.astype(str).equals(ref.astype(str))
     print("reproduce all CSV identical:", same, new.shape, ref.shape)
     for c in ref.columns if not same else ():
@@ -68,6 +74,13 @@ def sweep_identical() -> bool:
         for c in o.columns
         if c.endswith("_x_over_Lb") and c not in n.columns
     }
+    # columns renamed since (sweeps.storage.RENAMED_COLUMNS): compared under their names now
+    from sweeps.storage import RENAMED_COLUMNS
+
+    for c in [c for c in o.columns if c in RENAMED_COLUMNS and c not in n.columns]:
+        now = RENAMED_COLUMNS[c]  # the old name's rows fill the new column (one engine each)
+        o[now] = o[now].where(o[now].notna(), o[c]) if now in o.columns else o[c]
+        o = o.drop(columns=c)
     o = o.rename(columns=renamed)
     key = ["case_id", "location"]
     n = n.sort_values(key).reset_index(drop=True)

@@ -1007,6 +1007,38 @@ def _rebuild_hint(out: Path) -> str:
     return f"`sweep run {grid} --out {out} --resume` rebuilds it from the part files"
 
 
+#: Columns renamed since datasets were first written: old name -> name now (one spelling of the
+#: frequencies in both engines).  Reading a dataset that has an old name gives it the name now.
+RENAMED_COLUMNS = {
+    "bridge_beam_frequency_Hz": "bridge_fundamental_frequency_hz",
+    "vehicle_frequency_Hz": "vehicle_frequency_hz",
+}
+
+
+def _current_column_names(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with the old names of :data:`RENAMED_COLUMNS` under their names now (an old
+    column's values fill the rows the new one lacks: a dataset of both engines had both), and a
+    DeprecationWarning naming them (a dataset written before the renaming)."""
+    old = {o: n for o, n in RENAMED_COLUMNS.items() if o in df.columns}
+    if not old:
+        return df
+    import warnings
+
+    warnings.warn(
+        "this dataset has the old column names "
+        + ", ".join(f"{o!r} (now {n!r})" for o, n in old.items())
+        + "; they are read under the names now",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    attrs = dict(df.attrs)
+    both = {o: n for o, n in old.items() if n in df.columns}
+    df = df.assign(**{n: df[n].where(df[n].notna(), df[o]) for o, n in both.items()}).drop(columns=list(both))
+    df = df.rename(columns=old)
+    df.attrs.update(attrs)
+    return df
+
+
 def load(out_dir: str | Path, histories: bool = False, include_partial: bool = True) -> pd.DataFrame:
     """The dataset of a sweep as a DataFrame.
 
@@ -1025,7 +1057,7 @@ def load(out_dir: str | Path, histories: bool = False, include_partial: bool = T
             df.attrs["provenance"] = read_metadata(final)
         except DamagedFileError as e:
             raise DamagedFileError(final, e.reason, _rebuild_hint(out)) from None
-        return df
+        return _current_column_names(df)
     parts = _part_files(out / ("histories" if histories else "parts"))
     if not parts or not include_partial:
         raise SweepError(f"no sweep results in {out}")
@@ -1044,4 +1076,4 @@ def load(out_dir: str | Path, histories: bool = False, include_partial: bool = T
     if "case_index" in df:
         df = df.sort_values("case_index", kind="stable").reset_index(drop=True)
     df.attrs["provenance"] = read_metadata(parts[0])
-    return df
+    return _current_column_names(df)
