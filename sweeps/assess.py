@@ -84,7 +84,6 @@ import pandas as pd
 from bridgevib.comfort import (
     COMFORT_METRICS,
     EN1990_FREQUENCY_CHECK_HZ,
-    EN1990_VERTICAL_LIMIT_M_S2,
     ISO2631_COMFORT_REACTIONS,
     SWEEP_CHECKS,
     SweepCheck,
