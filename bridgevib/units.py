@@ -43,6 +43,7 @@ UNITS: dict[str, dict[str, float]] = {
     "frequency": {"Hz": 1.0, "cps": 1.0},
     "angle": {"deg": 3.141592653589793 / 180.0, "rad": 1.0},
     "time": {"s": 1.0},
+    "damping": {"N_s_m": 1.0, "kN_s_m": 1e3, "lbf_s_in": LBF / IN, "kip_s_in": KIP / IN},
     "weight_density": {"N_m3": 1.0, "pcf": LBF / FT**3, "kN_m3": 1e3},
 }
 

@@ -227,6 +227,26 @@ VEHICLE = Table(
             symbol="mu_i",
         ),
         Key(
+            "tire_damping",
+            "viscous damper in parallel with each tire spring (one, or one per axle)",
+            dimension="damping",
+            many=None,
+            check=nonnegative(),
+            default="0",
+            field="Vehicle.tire_damping_N_s_m",
+            symbol="c_t,i",
+        ),
+        Key(
+            "suspension_damping",
+            "viscous damper in parallel with each suspension spring and its interleaf friction (one, or one per axle)",
+            dimension="damping",
+            many=None,
+            check=nonnegative(),
+            default="0",
+            field="Vehicle.suspension_damping_N_s_m",
+            symbol="c_s,i",
+        ),
+        Key(
             "frequency_ratio",
             "the rear axles' tire frequency over the bridge's fundamental frequency, the "
             "suspension locked (Tables 4.11, 5.7)",
@@ -663,10 +683,13 @@ def _vehicle(v: Values, beam: ContinuousBeam) -> Vehicle:
         "tire_frequencies_hz",
         "series_frequencies_hz",
         "interleaf_friction",
+        "tire_damping",
+        "suspension_damping",
     ):
         if k in v:
             size = n if k not in ("sprung_weight_ratios", "dynamic_indices") else len(getattr(veh, k))
-            ch[k] = tuple(_scalar_or_list(v.si(k), size))
+            attr = k + "_N_s_m" if k.endswith("_damping") else k
+            ch[attr] = tuple(_scalar_or_list(v.si(k), size))
     for k in ("a1", "a3", "a5", "name"):
         if k in v:
             ch[k] = v.typed(k)

@@ -102,6 +102,7 @@ def _axle_histories(S: int, n_axles: int) -> _cs.AxleHistories:
         P=np.empty((S, n_axles)),
         DS=np.empty((S, n_axles)),
         iters=np.zeros(S, dtype=np.int64),
+        U=np.empty((S, n_axles)),
     )
 
 
@@ -361,8 +362,11 @@ def approach_crossing(
     S = n + 1
     elev0, slope0 = surface.approach_road(axle_x[0])
     z0, _, ds0, P0 = initial.vehicle_state(vehicle)
-    start = _cs.Start(np.zeros(0), np.zeros(0), z0 - elev0, -v * slope0, ds0, P0)
+    # u = z + d_P on the rigid approach
+    zs = z0 - elev0
+    start = _cs.Start(np.zeros(0), np.zeros(0), zs, -v * slope0, ds0, P0, zs + elev0)
     Bv = np.linalg.inv(vehicle.mass_coefficients) * G / vehicle.weight_N
+    ct, cs = vehicle.tire_damping_N_s_m, vehicle.suspension_damping_N_s_m
     axles = _cs.Axles(
         Bv,
         vehicle.static_axle_loads_N,
@@ -370,6 +374,9 @@ def approach_crossing(
         vehicle.suspension_stiffness_N_m,
         vehicle.friction_limit_N,
         False,
+        np.array(ct, dtype=float),
+        np.array(cs, dtype=float),
+        vehicle.damped,
     )
     dprof = np.ascontiguousarray(surface.elevation(axle_x))
     coupling = _cs.Coupling(np.zeros((S, 0, na)), np.zeros((S, na, 0)), np.zeros((S, na, na)), dprof)
@@ -381,7 +388,7 @@ def approach_crossing(
         # start's friction force is not) leaves the crossing bit for bit as without an approach
         status = 0
         _cs._initial_axle_state(start, axles, out)
-        for arr in (out.Z, out.ZD, out.ZDD, out.P, out.DS):
+        for arr in (out.Z, out.ZD, out.ZDD, out.P, out.DS, out.U):
             arr[1:] = arr[0]
     elif solver.step_solution == "iteration":
         bridge = _cs.NodalBridge(np.zeros(0), np.zeros(0), np.zeros((0, 0)))
@@ -402,6 +409,7 @@ def approach_crossing(
         "zd": out.ZD[-1].copy(),
         "ds": out.DS[-1].copy(),
         "P": out.P[-1].copy(),
+        "u": out.U[-1].copy(),
         "n_steps": int(n),
         "dt_s": float(dt),
         "time_s": dt * np.arange(S),
@@ -541,6 +549,8 @@ def prepare_crossing(
     out = ca.coefficients
     dprof = _profile_under_axles(surface, ca.axle_x_m, ca.positions)
     coupling = _cs.Coupling(out.QfB, out.HyB, out.Hpp, dprof)
+    # the shortening of tire and suspension at t = 0, u = z + d_P - y_P (the bridge at rest)
+    u0 = z0 + dprof[0] - out.Hpp[0] @ P0
     return Crossing(
         steps=steps,
         time_s=ca.time_s.copy(),  # the Result's own
@@ -551,7 +561,7 @@ def prepare_crossing(
         bridge=ca.bridge,
         coupling=coupling,
         axles=ca.axles,
-        start=_cs.Start(ca.q0, ca.q0, z0, zd0, ds0, P0),
+        start=_cs.Start(ca.q0, ca.q0, z0, zd0, ds0, P0, u0),
         statics=ca.statics,
         modes=ca.modes,
         kernels_s=kernels_wall,
@@ -604,6 +614,8 @@ def _crossing_arrays(beam, traffic: Traffic, N: int, dt: float, modal: bool, nod
         kt = np.ones(n_ax)
         ks = np.ones(n_ax)
         Fp = np.full(n_ax, np.inf)
+        ct = np.zeros(n_ax)
+        cs = np.zeros(n_ax)
         Bv = np.zeros((n_ax, n_ax))
         z0 = np.zeros(n_ax)
         zd0 = np.zeros(n_ax)
@@ -618,6 +630,8 @@ def _crossing_arrays(beam, traffic: Traffic, N: int, dt: float, modal: bool, nod
         for sl, p in zip(traffic.axle_slices, parts, strict=True):
             Bv[sl, sl] = p[4]
         z0, zd0, ds0, P0 = (np.concatenate([p[5][j] for p in parts]) for j in range(4))
+        ct = np.concatenate([np.array(e.vehicle.tire_damping_N_s_m, dtype=float) for e in traffic.entries])
+        cs = np.concatenate([np.array(e.vehicle.suspension_damping_N_s_m, dtype=float) for e in traffic.entries])
 
     # ---------------------------------------------------- load coefficients
     co = beam.coefficients
@@ -641,7 +655,7 @@ def _crossing_arrays(beam, traffic: Traffic, N: int, dt: float, modal: bool, nod
         front_x_m=fronts,
         axle_x_m=axle_x,
         positions=positions,
-        axles=_cs.Axles(Bv, Pst, kt, ks, Fp, bool(rigid)),
+        axles=_cs.Axles(Bv, Pst, kt, ks, Fp, bool(rigid), ct, cs, bool(np.any(ct) or np.any(cs))),
         z0=z0,
         zd0=zd0,
         ds0=ds0,

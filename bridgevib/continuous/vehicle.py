@@ -74,6 +74,12 @@ class Vehicle:
     speed_m_s : float
         Constant speed v, m/s.
     name : str
+    tire_damping_N_s_m : tuple of float
+        c_t,i: a viscous damper in parallel with each tire spring, N s/m (one number for
+        every axle, or a tuple of one per axle; empty: none, 0).
+    suspension_damping_N_s_m : tuple of float
+        c_s,i: a viscous damper in parallel with each suspension spring and its interleaf
+        friction, N s/m (as ``tire_damping_N_s_m``).
     """
 
     n_axles: int
@@ -90,6 +96,8 @@ class Vehicle:
     interleaf_friction: tuple
     speed_m_s: float
     name: str = "vehicle"
+    tire_damping_N_s_m: tuple = ()
+    suspension_damping_N_s_m: tuple = ()
 
     def __post_init__(self):
         n = check_int("n_axles", self.n_axles, lo=1, hi=3)
@@ -136,6 +144,10 @@ class Vehicle:
                 "interleaf_friction", self.interleaf_friction, n, lambda nm, x: check_nonnegative(nm, x, allow_inf=True)
             ),
         )
+        for nm in ("tire_damping_N_s_m", "suspension_damping_N_s_m"):
+            c = getattr(self, nm)
+            c = (c,) * n if np.isscalar(c) else tuple(c)
+            object.__setattr__(self, nm, vec(nm, c or (0.0,) * n, n, check_nonnegative))
         for k, (ft, fts) in enumerate(zip(self.tire_frequencies_hz, self.series_frequencies_hz, strict=True)):
             if not fts < ft:
                 raise InputError(
@@ -163,6 +175,11 @@ class Vehicle:
             )
 
     # ----------------------------------------------------------------- derived
+    @property
+    def damped(self) -> bool:
+        """Whether any tire or suspension damper is not 0."""
+        return any(self.tire_damping_N_s_m) or any(self.suspension_damping_N_s_m)
+
     @property
     def length_m(self) -> float:
         """Distance from the front to the last axle, m (l1 + l2)."""

@@ -72,7 +72,9 @@ class ModalSteps(NamedTuple):
 
 class Axles(NamedTuple):
     """The vehicle at its axles: Bv (na, na) = (g/W) A^-1, static loads Pst, tire springs kt,
-    suspension springs ks, friction limits Fp (na,); ``rigid``: constant forces, no vehicle."""
+    suspension springs ks, friction limits Fp (na,); ``rigid``: constant forces, no vehicle;
+    the viscous dampers beside the tire springs ct and beside the suspensions cs (na,), N s/m;
+    ``damped``: some damper is not 0 (False: the undamped kernels' operations, bit for bit)."""
 
     Bv: np.ndarray
     Pst: np.ndarray
@@ -80,11 +82,15 @@ class Axles(NamedTuple):
     ks: np.ndarray
     Fp: np.ndarray
     rigid: bool
+    ct: np.ndarray
+    cs: np.ndarray
+    damped: bool
 
 
 class Start(NamedTuple):
     """The state at t = 0: bridge coordinates q and rates qd (n,); per axle the displacement z,
-    rate zd, suspension deformation ds and force P (na,)."""
+    rate zd, suspension deformation ds, force P and the tire and suspension's shortening u
+    (na,; the dampers' rates over the first step start from it)."""
 
     q: np.ndarray
     qd: np.ndarray
@@ -92,6 +98,7 @@ class Start(NamedTuple):
     zd: np.ndarray
     ds: np.ndarray
     P: np.ndarray
+    u: np.ndarray
 
 
 class BridgeHistories(NamedTuple):
@@ -104,7 +111,8 @@ class BridgeHistories(NamedTuple):
 
 class AxleHistories(NamedTuple):
     """Per axle (S, na): displacement Z, rate ZD, acceleration ZDD, force P, suspension
-    deformation DS; and the iterations (or trials) of every step, iters (S,)."""
+    deformation DS; the iterations (or trials) of every step, iters (S,); and per axle the
+    shortening of tire and suspension U (S, na) (0 for constant forces)."""
 
     Z: np.ndarray
     ZD: np.ndarray
@@ -112,6 +120,7 @@ class AxleHistories(NamedTuple):
     P: np.ndarray
     DS: np.ndarray
     iters: np.ndarray
+    U: np.ndarray
 
 
 class StaticCoefficients(NamedTuple):
@@ -157,17 +166,40 @@ def friction_force(u, ds_old, Pst, kt, ks, Fp):
 
 
 @njit(cache=True)
+def damped_friction_force(u, u_old, ds_old, Pst, kt, ks, Fp, ctd, csd):
+    """The return map of :func:`friction_force` with a dashpot beside each spring.
+
+    The tire (spring kt, dashpot ct) in series with the suspension (spring ks, dashpot cs and
+    the friction element, in parallel); each dashpot's rate over a step is its elongation's
+    change over the step divided by dt (docs/continuous_model.md, "Viscous dampers"):
+    ``ctd = ct / dt``, ``csd = cs / dt``.  ``u``, ``u_old`` the shortening at the end and
+    start of the step, ``ds_old`` the suspension's deformation at its start.
+    Returns (P, ds_new).
+    """
+    T = kt * (u - ds_old) + ctd * (u - u_old)  # the tire's force if the suspension sticks
+    F = T - ks * ds_old
+    if abs(F) <= Fp:
+        return Pst + T, ds_old
+    sgn = 1.0 if F > 0.0 else -1.0
+    ktp = kt + ctd
+    ht = ctd * (u_old - ds_old)
+    ds = (ktp * u - ht + csd * ds_old - sgn * Fp) / (ktp + ks + csd)
+    return Pst + ktp * (u - ds) - ht, ds
+
+
+@njit(cache=True)
 def _initial_axle_state(start, axles, out):
     """Row 0 of the per-axle histories; z''(0) = -Bv (P(0) - Pst) (0 for rigid forces)."""
     z0, zd0, ds0, P0 = start.z, start.zd, start.ds, start.P
     Bv, Pst, rigid_forces = axles.Bv, axles.Pst, axles.rigid
-    Z, ZD, ZDD, P, DS = out.Z, out.ZD, out.ZDD, out.P, out.DS
+    Z, ZD, ZDD, P, DS, U = out.Z, out.ZD, out.ZDD, out.P, out.DS, out.U
     na = z0.shape[0]
     for i in range(na):
         Z[0, i] = z0[i]
         ZD[0, i] = zd0[i]
         P[0, i] = P0[i]
         DS[0, i] = ds0[i]
+        U[0, i] = start.u[i]
     for i in range(na):
         acc = 0.0
         if not rigid_forces:
@@ -199,9 +231,11 @@ def integrate_crossing(stepping, bridge, coupling, axles, start, out, axle_out):
     m, c, K = bridge.m, bridge.c, bridge.K
     Qf, Hy, Hpp, dprof = coupling.Q, coupling.H, coupling.Hpp, coupling.dprof
     Bv, Pst, kt, ks, Fp, rigid_forces = axles.Bv, axles.Pst, axles.kt, axles.ks, axles.Fp, axles.rigid
+    damped = axles.damped
     y0, v0 = start.q, start.qd
     Y, V, A = out.q, out.qd, out.qdd
     Z, ZD, ZDD, P, DS, iters = axle_out.Z, axle_out.ZD, axle_out.ZDD, axle_out.P, axle_out.DS, axle_out.iters
+    U = axle_out.U
     S = Qf.shape[0]
     n = m.shape[0]
     na = Pst.shape[0]
@@ -225,6 +259,12 @@ def integrate_crossing(stepping, bridge, coupling, axles, start, out, axle_out):
     zdd = np.empty(na)
     p = np.empty(na)
     ds = np.empty(na)
+    uu = np.zeros(na)
+    ctd = np.empty(na)
+    csd = np.empty(na)
+    for i in range(na):
+        ctd[i] = axles.ct[i] / dt
+        csd[i] = axles.cs[i] / dt
     for s in range(S - 1):
         t1 = s + 1
         # step 2: predictor with the accelerations of t_s
@@ -266,7 +306,13 @@ def integrate_crossing(stepping, bridge, coupling, axles, start, out, axle_out):
                     for k in range(na):
                         yP += Hpp[t1, i, k] * p[k]
                     u = z[i] + dprof[t1, i] - yP
-                    pi, dsi = friction_force(u, DS[s, i], Pst[i], kt[i], ks[i], Fp[i])
+                    uu[i] = u
+                    if damped:
+                        pi, dsi = damped_friction_force(
+                            u, U[s, i], DS[s, i], Pst[i], kt[i], ks[i], Fp[i], ctd[i], csd[i]
+                        )
+                    else:
+                        pi, dsi = friction_force(u, DS[s, i], Pst[i], kt[i], ks[i], Fp[i])
                     p[i] = pi
                     ds[i] = dsi
                     acc = 0.0
@@ -296,6 +342,7 @@ def integrate_crossing(stepping, bridge, coupling, axles, start, out, axle_out):
             ZDD[t1, i] = zdd[i]
             P[t1, i] = p[i]
             DS[t1, i] = ds[i]
+            U[t1, i] = uu[i]
     return 0
 
 
@@ -365,6 +412,8 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
     q0, qd0, P0 = start.q, start.qd, start.P
     Q, QD, QDD = out.q, out.qd, out.qdd
     Z, ZD, ZDD, P, DS, iters = axle_out.Z, axle_out.ZD, axle_out.ZDD, axle_out.P, axle_out.DS, axle_out.iters
+    U = axle_out.U
+    damped = axles.damped
     S = GQ.shape[0]
     n = lam.shape[0]
     na = Pst.shape[0]
@@ -382,6 +431,19 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
         e_slip[i] = kt[i] * Fp[i] / (kt[i] + ks[i]) if Fp[i] < np.inf else 0.0
         for k in range(na):
             BvPst[i] += Bv[i, k] * Pst[k]
+    # with dampers (damped_friction_force): ct/dt, cs/dt, kt + ct/dt, kt + ct/dt + ks + cs/dt, and
+    # the slope of the force against u while the suspension slips
+    ctd = np.empty(na)
+    csd = np.empty(na)
+    ktp = np.empty(na)
+    kall = np.empty(na)
+    c_slip_d = np.empty(na)
+    for i in range(na):
+        ctd[i] = axles.ct[i] / dt
+        csd[i] = axles.cs[i] / dt
+        ktp[i] = kt[i] + ctd[i]
+        kall[i] = ktp[i] + ks[i] + csd[i]
+        c_slip_d[i] = ktp[i] * (ks[i] + csd[i]) / kall[i]
     pmax = 0.0
     for i in range(na):
         pmax = max(pmax, abs(Pst[i]))
@@ -404,6 +466,7 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
     ub = np.empty(na)
     p = np.empty(na)
     ds = np.empty(na)
+    uu = np.zeros(na)
     ce = np.empty(na)
     ee = np.empty(na)
     Amat = np.empty((na, na))
@@ -435,7 +498,19 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
             while it < max_iter:
                 it += 1
                 for i in range(na):
-                    if state[i] == 0:
+                    if damped:
+                        dso = DS[s, i]
+                        uo = U[s, i]
+                        if state[i] == 0:
+                            ce[i] = ktp[i]
+                            ee[i] = Pst[i] - kt[i] * dso - ctd[i] * uo
+                        else:
+                            ht = ctd[i] * (uo - dso)
+                            ce[i] = c_slip_d[i]
+                            ee[i] = (
+                                Pst[i] - (ht * (ks[i] + csd[i]) + ktp[i] * (csd[i] * dso - state[i] * Fp[i])) / kall[i]
+                            )
+                    elif state[i] == 0:
                         ce[i] = c_stick[i]
                         ee[i] = Pst[i] - c_stick[i] * DS[s, i]
                     else:
@@ -454,8 +529,25 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
                     u = ub[i]
                     for j in range(na):
                         u += W[t1, i, j] * p[j]
-                    # the exact return map (friction_force) at this u
+                    uu[i] = u
                     dso = DS[s, i]
+                    if damped:  # the exact return map with the dampers (damped_friction_force)
+                        uo = U[s, i]
+                        T = kt[i] * (u - dso) + ctd[i] * (u - uo)
+                        F = T - ks[i] * dso
+                        if abs(F) <= Fp[i]:
+                            state[i] = 0
+                            pt = Pst[i] + T
+                            ds[i] = dso
+                        else:
+                            state[i] = 1 if F > 0.0 else -1
+                            ht = ctd[i] * (uo - dso)
+                            ds[i] = (ktp[i] * u - ht + csd[i] * dso - state[i] * Fp[i]) / kall[i]
+                            pt = Pst[i] + ktp[i] * (u - ds[i]) - ht
+                        if abs(pt - p[i]) > ptol:
+                            settled = False
+                        continue
+                    # the exact return map (friction_force) at this u
                     F = kt[i] * (u - dso) - ks[i] * dso
                     if abs(F) <= Fp[i]:
                         state[i] = 0
@@ -491,6 +583,7 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
             ZD[t1, i] = ZD[s, i] + 0.5 * dt * (ZDD[s, i] + a1)
             P[t1, i] = p[i]
             DS[t1, i] = ds[i]
+            U[t1, i] = uu[i]
     return 0
 
 

@@ -80,10 +80,10 @@ def continuous_signatures() -> dict:
                 cs.Stepping(0.0, 0.0, 0),
                 cs.ModalBridge(f1, f1),
                 cs.ModalSteps(f3, f3, f3, f2),
-                cs.Axles(f2, f1, f1, f1, f1, False),
-                cs.Start(f1, f1, f1, f1, f1, f1),
+                cs.Axles(f2, f1, f1, f1, f1, False, f1, f1, False),
+                cs.Start(f1, f1, f1, f1, f1, f1, f1),
                 cs.BridgeHistories(f2, f2, f2),
-                cs.AxleHistories(f2, f2, f2, f2, f2, i1),
+                cs.AxleHistories(f2, f2, f2, f2, f2, i1, f2),
             ),
         ),
         "crossing_statics": (
