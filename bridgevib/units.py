@@ -33,6 +33,7 @@ UNITS: dict[str, dict[str, float]] = {
         "lbf_ft": LBF / FT,
     },
     "mass_per_length": {"kg_m": 1.0},
+    "mass": {"kg": 1.0, "t": 1e3, "lb": 0.45359237},
     "stiffness": {"N_m": 1.0, "kN_m": 1e3, "kip_in": KIP / IN, "kips_in": KIP / IN, "lbf_in": LBF / IN},
     "modulus": {"Pa": 1.0, "MPa": 1e6, "GPa": 1e9, "ksi": KSI, "psi": PSI},
     "second_moment": {"m4": 1.0, "in4": IN**4, "mm4": 1e-12},

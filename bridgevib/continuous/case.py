@@ -40,7 +40,7 @@ from .model import ModelOptions
 from .simulate import QUANTITIES, OutputRequest, check_approach, check_crossing, simulate_continuous
 from .solver import SolverSettings
 from .traffic import DIRECTIONS, Traffic, check_vehicle_tables, traffic_from_entries
-from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
+from .vehicle import SPRUNG_MASS, VEHICLE_PRESETS, Vehicle, sprung_mass_vehicle, vehicle_preset
 
 __all__ = ["ContinuousCase", "build", "TABLES"]
 
@@ -245,6 +245,30 @@ VEHICLE = Table(
             default="0",
             field="Vehicle.suspension_damping_N_s_m",
             symbol="c_s,i",
+        ),
+        Key(
+            "mass",
+            "with preset = 'sprung mass': the mass on the one spring",
+            dimension="mass",
+            check=positive(),
+            default="5750 kg",
+            symbol="m_v",
+        ),
+        Key(
+            "stiffness",
+            "with preset = 'sprung mass': the one spring",
+            dimension="stiffness",
+            check=positive(),
+            default="1595 kN/m",
+            symbol="k_v",
+        ),
+        Key(
+            "damping",
+            "with preset = 'sprung mass': the one damper, beside the spring",
+            dimension="damping",
+            check=nonnegative(),
+            default="0",
+            symbol="c_v",
         ),
         Key(
             "frequency_ratio",
@@ -668,6 +692,21 @@ def _vehicle(v: Values, beam: ContinuousBeam) -> Vehicle:
     if "preset" not in v:
         v.require("preset", "one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS) + "; the other keys override it")
     veh = vehicle_preset(v.typed("preset"))
+    if v.typed("preset") == "sprung mass":
+        if "mass" in v and "weight" in v:
+            v.fail("mass", f"not combined with {v.spelled('weight')}")
+        if "damping" in v and "tire_damping" in v:
+            v.fail("damping", f"not combined with {v.spelled('tire_damping')} (the one damper)")
+        mass = v.si("mass", SPRUNG_MASS["mass_kg"])
+        veh = sprung_mass_vehicle(
+            mass if "weight" not in v else v.si("weight") / G,
+            v.si("stiffness", SPRUNG_MASS["stiffness_N_m"]),
+            v.si("damping", SPRUNG_MASS["damping_N_s_m"]),
+        )
+    else:
+        for k in ("mass", "stiffness", "damping"):
+            if k in v:
+                v.fail(k, "used with preset = 'sprung mass' only")
     n = veh.n_axles
     ch: dict[str, Any] = {}
     for name, attr in (("speed", "speed_m_s"), ("weight", "weight_N")):

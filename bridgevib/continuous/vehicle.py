@@ -39,7 +39,7 @@ from .._memo import Memo, fields_except
 from ..errors import InputError, check_int, check_nonnegative, check_positive, check_range
 from ..units import FT, KIP, G
 
-__all__ = ["Vehicle", "VEHICLE_PRESETS", "vehicle_preset", "F_T_MID_HZ"]
+__all__ = ["Vehicle", "VEHICLE_PRESETS", "vehicle_preset", "sprung_mass_vehicle", "SPRUNG_MASS", "F_T_MID_HZ"]
 
 F_T_MID_HZ = 3.425  # middle of Table 4.1's 3.13-3.72 cps
 
@@ -334,6 +334,46 @@ def _two_axle(W_kip, l1_ft, front_kip, name, speed_m_s=60 * 0.44704):
     )
 
 
+#: VBI-2D's and Yang & Wu's 1-DOF verification vehicle: mass, spring, damper
+SPRUNG_MASS = {"mass_kg": 5750.0, "stiffness_N_m": 1595e3, "damping_N_s_m": 0.0}
+
+
+def sprung_mass_vehicle(
+    mass_kg: float,
+    stiffness_N_m: float,
+    damping_N_s_m: float = 0.0,
+    speed_m_s: float = 60 * 0.44704,
+    name: str = "sprung mass",
+) -> Vehicle:
+    """A 1-DOF sprung mass: one mass m on one spring k and one damper c in parallel.
+
+    The one-axle unit with no unsprung weight (its mass W/g = m), the suspension locked
+    (mu = inf), the tire spring k (pseudo-frequency sqrt(k/m) / 2 pi) and the tire damper c.
+    The series frequency, idle with the suspension locked, is set to half the tire's.
+    """
+    check_positive("mass_kg", mass_kg)
+    check_positive("stiffness_N_m", stiffness_N_m)
+    check_nonnegative("damping_N_s_m", damping_N_s_m)
+    f = float(np.sqrt(stiffness_N_m / mass_kg) / (2 * np.pi))
+    return Vehicle(
+        1,
+        mass_kg * G,
+        (),
+        (),
+        (0.0,),
+        (),
+        0.5,
+        0.5,
+        0.0,
+        (f,),
+        (0.5 * f,),
+        (float("inf"),),
+        speed_m_s,
+        name,
+        tire_damping_N_s_m=(float(damping_N_s_m),),
+    )
+
+
 VEHICLE_PRESETS = {
     # HS 20-44 as the report idealises it: Table 4.1's three-axle unit, 8/32/32 kip,
     # tractor 12 ft, trailer 30 ft (the l2 = 30 ft column of Tables 4.9 and 5.5 is the baseline).
@@ -349,6 +389,9 @@ VEHICLE_PRESETS = {
     "typical 3-axle": lambda: _three_axle(72.0, 12.0, 20.0, "typical 3-axle"),
     # two-axle 64 kip, 32/32: spacing 14-35 ft in Table 4.1; the middle, 24.5 ft, is taken.
     "typical 2-axle": lambda: _two_axle(64.0, 24.5, 32.0, "typical 2-axle"),
+    # VBI-2D's and Yang & Wu's verification vehicle (the keys mass_<unit>, stiffness_<unit>,
+    # damping_<unit> of a case file set its three parts)
+    "sprung mass": lambda: sprung_mass_vehicle(**SPRUNG_MASS),
     "typical 1-axle": lambda: Vehicle(
         1, 64.0 * KIP, (), (), (0.0,), (), 0.5, 0.5, 0.0, (F_T_MID_HZ,), _FTS1, (_MU,), 60 * 0.44704, "typical 1-axle"
     ),
