@@ -27,6 +27,11 @@ BAD_CASES = {
     "too few steps": (CASE + "[solver]\nn_steps = 100\n", "[solver] n_steps must be >= "),
     "unknown engine": ('engine = "beam"\n' + CASE, "engine must be one of 'continuous', 'plate'; got 'beam'."),
     "toml syntax": ('[bridge]\npreset = "two-span 60-60"\n[vehicle\n', "(at line 3, column 9)"),
+    "negative damping": (CASE + "tire_damping_N_s_m = -5\n", "[vehicle] tire_damping_N_s_m must be >= 0; got -5."),
+    "damping per axle, wrong count": (
+        CASE + "suspension_damping_kN_s_m = [1, 2]\n",
+        "[vehicle] suspension_damping_kN_s_m must be a list of 3 values for a 3-axle vehicle; got [1, 2].",
+    ),
     "plate misspelled key": (
         'engine = "plate"\n[bridge]\npreset = "five-girder-60ft"\n[vehicle]\npreset = "HS20-44"\nspeed_mph = 60\n'
         "[solver]\nm_0 = 15\n",
