@@ -32,6 +32,11 @@ BAD_CASES = {
         CASE + "suspension_damping_kN_s_m = [1, 2]\n",
         "[vehicle] suspension_damping_kN_s_m must be a list of 3 values for a 3-axle vehicle; got [1, 2].",
     ),
+    "braking vehicle stops on the bridge": (
+        CASE + "acceleration_m_s2 = -5\n",
+        "[vehicle] acceleration_m_s2 must be such that the vehicle leaves the bridge, or [solver] duration_s to "
+        "simulate it standing: it stops 71.94 m (236 ft) past its entry end",
+    ),
     "plate misspelled key": (
         'engine = "plate"\n[bridge]\npreset = "five-girder-60ft"\n[vehicle]\npreset = "HS20-44"\nspeed_mph = 60\n'
         "[solver]\nm_0 = 15\n",

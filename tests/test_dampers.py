@@ -95,13 +95,21 @@ def test_the_iteration_gives_the_direct_solution_with_dampers_and_friction(mu):
     assert np.max(np.abs(P - P0)) > 0.05 * np.max(np.abs(P0 - veh.static_axle_loads_N))
 
 
-def test_zero_dampers_change_nothing_bit_for_bit():
+def test_zero_dampers_and_acceleration_change_nothing_bit_for_bit():
     base = {
         "bridge": {"preset": "three-span 64-80-64"},
         "vehicle": {"preset": "HS20-44"},
         "surface": {"type": "half_sine", "waves_per_span": 7, "amplitude_in": 0.5},
     }
-    zero = {**base, "vehicle": {"preset": "HS20-44", "tire_damping_N_s_m": 0, "suspension_damping_kip_s_in": [0, 0, 0]}}
+    zero = {
+        **base,
+        "vehicle": {
+            "preset": "HS20-44",
+            "tire_damping_N_s_m": 0,
+            "suspension_damping_kip_s_in": [0, 0, 0],
+            "acceleration_m_s2": 0,
+        },
+    }
     for solution in ("direct", "iteration"):
         a = build_case({**base, "solver": {"step_solution": solution}}).run()
         b = build_case({**zero, "solver": {"step_solution": solution}}).run()

@@ -9,13 +9,15 @@ scipy's solve_ivp (DOP853, tight tolerances, restarted at the road's kinks).  Th
 midspan deflection history must agree to 0.1 % of the reference's peak.
 
 Inputs are VBI-2D's: L = 25 m, E = 3.5e10 N/m^2, I = 1.3901 m^4, m = 18 358 kg/m, no beam
-damping; m_v = 5750 kg, k_v = 1595 kN/m, c_v = 0 or 4e5 N s/m; v0 = 25 m/s; the ramp rises from 0
-to 10 mm between x = L/3 and L/2, then stays at 10 mm.  Gravity is the engine's standard
-g = 9.80665 m/s^2 in both (the vehicle's weight is m_v g); VBI-2D's 9.81 scales the static part
-by 1.00034.
+damping; m_v = 5750 kg, k_v = 1595 kN/m, c_v = 0 or 4e5 N s/m; v0 = 25 m/s, optionally accelerating
+at 10 m/s^2; the ramp rises from 0 to 10 mm between x = L/3 and L/2, then stays at 10 mm.
+Gravity is the engine's standard g = 9.80665 m/s^2 in both (the vehicle's weight is m_v g);
+VBI-2D's 9.81 scales the static part by 1.00034.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -94,9 +96,9 @@ def modal_reference(times, c_v, road=None, accel=0.0, n_modes=15):
     return out
 
 
-def engine(c_v, road=None, panels=20, n_steps=8000, step_solution="direct"):
+def engine(c_v, road=None, accel=0.0, panels=20, n_steps=8000, step_solution="direct"):
     beam = ContinuousBeam((L,), (panels,), EI, MBAR, 0.0, "VBI-2D beam")
-    veh = sprung_mass_vehicle(MV, KV, c_v, V0)
+    veh = replace(sprung_mass_vehicle(MV, KV, c_v, V0), acceleration_m_s2=accel)
     r = simulate_continuous(
         beam,
         veh,
@@ -107,26 +109,29 @@ def engine(c_v, road=None, panels=20, n_steps=8000, step_solution="direct"):
 
 
 CASES = {
-    "sprung mass": (0.0, False),
-    "sprung mass, ramp": (0.0, True),
-    "sprung mass, ramp, damper": (4e5, True),
+    "sprung mass": (0.0, False, 0.0),
+    "sprung mass, ramp": (0.0, True, 0.0),
+    "sprung mass, ramp, damper": (4e5, True, 0.0),
+    "sprung mass, ramp, damper, acceleration": (4e5, True, 10.0),
 }
 
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_midspan_deflection_equals_the_modal_reference(case):
-    c_v, with_ramp = CASES[case]
+    c_v, with_ramp, accel = CASES[case]
     road = ramp() if with_ramp else None
-    t, y = engine(c_v, road)
-    ref = modal_reference(t, c_v, road)
+    t, y = engine(c_v, road, accel)
+    if accel:  # the crossing ends as the vehicle leaves: x(T) = L
+        assert V0 * t[-1] + 0.5 * accel * t[-1] ** 2 == pytest.approx(L, rel=1e-12)
+    ref = modal_reference(t, c_v, road, accel)
     err = np.max(np.abs(y - ref)) / np.max(np.abs(ref))
     assert err <= 1e-3, err
 
 
 def test_the_report_iteration_gives_the_direct_solution_with_a_damper():
     road = ramp()
-    _, y = engine(4e5, road, n_steps=3000)
-    _, y_it = engine(4e5, road, n_steps=3000, step_solution="iteration")
+    _, y = engine(4e5, road, 10.0, n_steps=3000)
+    _, y_it = engine(4e5, road, 10.0, n_steps=3000, step_solution="iteration")
     assert np.max(np.abs(y - y_it)) <= 1e-9 * np.max(np.abs(y))
 
 

@@ -157,6 +157,16 @@ VEHICLE = Table(
             field="Vehicle.speed_m_s",
             symbol="v",
         ),
+        Key(
+            "acceleration",
+            "constant acceleration over the crossing, negative brakes (speed is then the entry speed; "
+            "the longitudinal force is not modelled)",
+            dimension="acceleration",
+            check=finite(),
+            default="0",
+            field="Vehicle.acceleration_m_s2",
+            symbol="a",
+        ),
         Key("weight", "total weight", dimension="force", check=positive(), field="Vehicle.weight_N", symbol="W"),
         Key(
             "axle_spacings",
@@ -350,6 +360,15 @@ SOLVER = Table(
             type="bool",
             default="false",
             field="SolverSettings.auto_steps",
+        ),
+        Key(
+            "duration",
+            "how long to simulate, in place of the crossing (a braking vehicle that stops on the bridge "
+            "then stands still while the bridge rings down)",
+            dimension="time",
+            check=positive(),
+            default="the crossing: front axle entering to last axle leaving",
+            field="SolverSettings.duration_s",
         ),
         Key(
             "step_solution",
@@ -709,7 +728,7 @@ def _vehicle(v: Values, beam: ContinuousBeam) -> Vehicle:
                 v.fail(k, "used with preset = 'sprung mass' only")
     n = veh.n_axles
     ch: dict[str, Any] = {}
-    for name, attr in (("speed", "speed_m_s"), ("weight", "weight_N")):
+    for name, attr in (("speed", "speed_m_s"), ("weight", "weight_N"), ("acceleration", "acceleration_m_s2")):
         if name in v:
             ch[attr] = v.si(name)
     if "axle_spacings" in v:
@@ -812,7 +831,10 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
         initial = _memo("initial", raws["initial"], vehicle, compute=lambda: _initial(vals["initial"], vehicle))
     surface, _ = _surface(raws["surface"], traffic if several else vehicle, initial, where, vals["surface"])
     sv = vals["solver"]
-    solver = translated(sv, SolverSettings, **{k: sv.typed(k) for k in sv})
+    solver_kw = {k: sv.typed(k) for k in sv if k != "duration"}
+    if "duration" in sv:
+        solver_kw["duration_s"] = sv.si("duration")
+    solver = translated(sv, SolverSettings, **solver_kw)
     model = translated(vals["model"], ModelOptions, **{k: vals["model"].typed(k) for k in vals["model"]})
     ov = vals["output"]
     output = translated(ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", ())), tuple(ov.typed("quantities", ())))
@@ -824,6 +846,8 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
             raise given_vehicles[_entry_index(e.where)].translate(e) from None
         if e.parameter == "axles_feel_nodal_deflections":
             raise vals["model"].translate(e) from None
+        if e.parameter == "acceleration_m_s2" and not several:
+            raise vals["vehicle"].translate(e) from None
         raise vals["solver"].translate(e) from None
     given = []
     for name, v in vals.items():

@@ -281,7 +281,17 @@ def check_crossing(
     traffic = as_traffic(vehicle)
     model.check(len(beam.span_lengths_m))
     traffic.check(beam.length_m)
-    T_total = traffic.duration_s(beam.length_m)
+    T_total = traffic.duration_s(beam.length_m) if solver.duration_s is None else float(solver.duration_s)
+    if not np.isfinite(T_total):  # a braking vehicle stops before its last axle leaves
+        e = next(e for e in traffic.entries if not np.isfinite(e.travel_time_s(beam.length_m)))
+        d = e.stopping_distance_m()
+        raise InputError(
+            "acceleration_m_s2",
+            e.acceleration_m_s2,
+            f"such that the vehicle leaves the bridge, or [solver] duration_s to simulate it standing: it stops "
+            f"{d:.4g} m ({d / 0.3048:.4g} ft) past its entry end, before its last axle has left "
+            f"(L_b + its length = {beam.length_m + e.length_m:.4g} m)",
+        )
     T_min = 1.0 / _highest_frequency_hz(beam, traffic)
     return decide_steps(solver.n_steps, solver.auto_steps, T_total, T_min, _values_per_step(beam, traffic))
 

@@ -29,6 +29,10 @@ class SolverSettings:
     auto_steps : bool
         If the stability bound dt <= 0.389 T_min (:mod:`bridgevib.stepping`) asks for more
         steps than ``n_steps``, use the fewest it allows instead of raising.
+    duration_s : float, optional
+        How long to simulate, s, in place of the crossing (front axle entering to last axle
+        leaving): needed for a braking vehicle that stops on the bridge (it then stands
+        still and the bridge rings down).  The steps' bound and ``auto_steps`` apply to it.
     step_solution : {"direct", "iteration"}
         Continuous engine: how each step's equations are solved.  ``"iteration"`` is the
         report's procedure (steps 1-5: the nodes, then the axles, one at a time with the
@@ -43,8 +47,11 @@ class SolverSettings:
     max_iterations: int = 200
     auto_steps: bool = False
     step_solution: str = "direct"
+    duration_s: float | None = None
 
     def __post_init__(self):
+        if self.duration_s is not None:
+            check_positive("duration_s", self.duration_s)
         check_int("n_steps", self.n_steps, lo=10, hi=5_000_000)
         check_positive("tolerance", self.tolerance)
         check_int("max_iterations", self.max_iterations, lo=1, hi=100000)

@@ -214,9 +214,41 @@ class VehicleEntry:
     def length_m(self) -> float:
         return float(self.vehicle.length_m)
 
+    @property
+    def acceleration_m_s2(self) -> float:
+        """The vehicle's constant acceleration (0 for moving forces), m/s^2."""
+        return float(getattr(self.vehicle, "acceleration_m_s2", 0.0))
+
     def travel_time_s(self, bridge_length_m: float) -> float:
-        """From its front axle entering to its last axle leaving, s: (L_b + length) / v."""
-        return (bridge_length_m + self.vehicle.length_m) / self.vehicle.speed_m_s
+        """From its front axle entering to its last axle leaving, s: (L_b + length) / v; with
+        an acceleration a, the root of v T + a T^2 / 2 = L_b + length (inf if it stops first)."""
+        a = self.acceleration_m_s2
+        if a == 0.0:
+            return (bridge_length_m + self.vehicle.length_m) / self.vehicle.speed_m_s
+        D = bridge_length_m + self.vehicle.length_m
+        v = self.vehicle.speed_m_s
+        disc = v * v + 2.0 * a * D
+        if disc <= 0.0:
+            return math.inf
+        return 2.0 * D / (v + math.sqrt(disc))
+
+    def stopping_distance_m(self) -> float:
+        """How far the front axle travels past its entry end before it stops, m (inf unless it
+        brakes): v^2 / (2 |a|)."""
+        a = self.acceleration_m_s2
+        return self.vehicle.speed_m_s**2 / (-2.0 * a) if a < 0.0 else math.inf
+
+    def travelled_m(self, tau_s: np.ndarray) -> np.ndarray:
+        """The front axle's distance past its entry end ``tau_s`` after it entered, m: v tau
+        (before its entry too), with an acceleration v tau + a tau^2 / 2 from the entry on, and
+        the stopping distance once a braking vehicle has stopped."""
+        v, a = self.vehicle.speed_m_s, self.acceleration_m_s2
+        if a == 0.0:
+            return v * tau_s
+        t = np.maximum(tau_s, 0.0)
+        if a < 0.0:
+            t = np.minimum(t, v / -a)
+        return np.where(tau_s < 0.0, v * tau_s, v * t + 0.5 * a * t * t)
 
 
 @dataclass(frozen=True)
@@ -304,7 +336,7 @@ class Traffic:
         t0 = self.first_entry_s
         out = np.empty((elapsed_s.size, self.n_vehicles))
         for k, e in enumerate(self.entries):
-            travelled = e.vehicle.speed_m_s * (elapsed_s - (e.entry_time_s - t0))
+            travelled = e.travelled_m(elapsed_s - (e.entry_time_s - t0))
             out[:, k] = travelled if e.direction == "forward" else bridge_length_m - travelled
         return out
 
@@ -336,6 +368,14 @@ class Traffic:
         t0 = self.first_entry_s
         L = float(bridge_length_m)
         es = self.entries
+        for k, e in enumerate(es):
+            if len(es) > 1 and e.acceleration_m_s2 != 0.0:
+                raise InputError(
+                    "acceleration_m_s2",
+                    e.acceleration_m_s2,
+                    "0 with several vehicles (an accelerating or braking vehicle crosses alone)",
+                    vehicle_where(k),
+                )
         for b in range(1, len(es)):
             for a in range(b):
                 ea, eb = es[a], es[b]

@@ -80,6 +80,11 @@ class Vehicle:
     suspension_damping_N_s_m : tuple of float
         c_s,i: a viscous damper in parallel with each suspension spring and its interleaf
         friction, N s/m (as ``tire_damping_N_s_m``).
+    acceleration_m_s2 : float
+        Constant acceleration a over the crossing, m/s^2, negative for braking; ``speed_m_s``
+        is then the front axle's speed as it enters, and the front axle is at
+        x = v t + a t^2 / 2 (a braking vehicle stands still once it stops).  Only the vertical
+        dynamics are modelled: the longitudinal braking or traction force is not.
     """
 
     n_axles: int
@@ -98,6 +103,7 @@ class Vehicle:
     name: str = "vehicle"
     tire_damping_N_s_m: tuple = ()
     suspension_damping_N_s_m: tuple = ()
+    acceleration_m_s2: float = 0.0
 
     def __post_init__(self):
         n = check_int("n_axles", self.n_axles, lo=1, hi=3)
@@ -144,6 +150,9 @@ class Vehicle:
                 "interleaf_friction", self.interleaf_friction, n, lambda nm, x: check_nonnegative(nm, x, allow_inf=True)
             ),
         )
+        if not (isinstance(self.acceleration_m_s2, (int, float)) and np.isfinite(self.acceleration_m_s2)):
+            raise InputError("acceleration_m_s2", self.acceleration_m_s2, "a finite number (m/s^2; < 0 brakes)")
+        object.__setattr__(self, "acceleration_m_s2", float(self.acceleration_m_s2))
         for nm in ("tire_damping_N_s_m", "suspension_damping_N_s_m"):
             c = getattr(self, nm)
             c = (c,) * n if np.isscalar(c) else tuple(c)
@@ -268,8 +277,9 @@ class Vehicle:
         return _frequencies_hz(self.key_without_speed(), self, active).copy()
 
     def key_without_speed(self) -> tuple:
-        """Every field but the speed and the name: what the vehicle's mechanics depend on."""
-        return fields_except(self, "speed_m_s", "name")
+        """Every field but the speed, the acceleration and the name: what the vehicle's
+        mechanics depend on."""
+        return fields_except(self, "speed_m_s", "name", "acceleration_m_s2")
 
 
 _FREQUENCIES = Memo()
