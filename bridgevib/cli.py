@@ -131,9 +131,10 @@ def _cmd_run(args) -> int:
     qty = "acceleration" if "acceleration" in res.histories else next(iter(res.histories))
     print()
     print(res.peak_table(qty, units=units))
-    if "interacting_force" in res.histories:
-        print()
-        print(res.peak_table("interacting_force", units=units))
+    for q in ("interacting_force", "vehicle_acceleration", "tire_damper_force", "suspension_damper_force"):
+        if q in res.histories:
+            print()
+            print(res.peak_table(q, units=units))
     print(f"\npeaks:     {p1}\nhistories: {p2}")
     if args.plot:
         from . import plotting

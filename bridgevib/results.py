@@ -75,6 +75,9 @@ QUANTITIES: dict[str, str] = {
     "static_interacting_force": "force",
     "force_increment": "force",
     "vehicle_displacement": "deflection",
+    "vehicle_acceleration": "acceleration",
+    "tire_damper_force": "force",
+    "suspension_damper_force": "force",
     # dimensionless outputs of the plate engine run from dimensionless inputs
     "acceleration_dimensionless": "dimensionless",
     "force_increment_ratio": "dimensionless",

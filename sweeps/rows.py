@@ -33,6 +33,9 @@ RESULT_PREFIXES = (
     "force_increment",
     "reaction",
     "vehicle_displacement",
+    "vehicle_acceleration",
+    "tire_damper_force",
+    "suspension_damper_force",
 )
 
 __all__ = [

@@ -116,3 +116,31 @@ def test_zero_dampers_and_acceleration_change_nothing_bit_for_bit():
         assert a.histories.keys() == b.histories.keys()
         for q in a.histories:
             assert np.array_equal(a.histories[q][1], b.histories[q][1]), q
+
+
+def test_the_vehicle_acceleration_and_the_damper_forces_are_the_vehicle_s():
+    from bridgevib.continuous.beam import ContinuousBeam
+    from bridgevib.continuous.vehicle import sprung_mass_vehicle
+    from bridgevib.surface import MeasuredProfile
+
+    beam = ContinuousBeam((25.0,), (20,), 3.5e10 * 1.3901, 18358.0, 0.0)
+    m, k, c = 5750.0, 1595e3, 4e4
+    veh = sprung_mass_vehicle(m, k, c, 25.0)
+    x = np.linspace(0.0, 25.0, 501)
+    road = MeasuredProfile(tuple(x), tuple(0.005 * np.sin(2 * np.pi * x / 6.0) ** 2))
+    r = simulate_continuous(beam, veh, road, solver=SolverSettings(n_steps=4000))
+    dt = r.info["dt_s"]
+    a = r.history("vehicle_acceleration", "axle 1")
+    z = r.history("vehicle_displacement", "axle 1")
+    dP = r.history("interacting_force", "axle 1") - veh.static_axle_loads_N[0]
+    fd = r.history("tire_damper_force", "axle 1")
+    assert np.max(np.abs(a + dP / m)) <= 1e-9 * np.max(np.abs(a))  # m z'' = -(P - P_st)
+    # linear acceleration: z_{k+1} - 2 z_k + z_{k-1} = dt^2 (a_{k-1} + 4 a_k + a_{k+1}) / 6
+    lhs = z[2:] - 2 * z[1:-1] + z[:-2]
+    rhs = dt * dt * (a[:-2] + 4 * a[1:-1] + a[2:]) / 6
+    assert np.max(np.abs(lhs - rhs)) <= 1e-9 * np.max(np.abs(rhs))
+    # the spring carries the rest, k e, and the damper's force is c times e's change over a step
+    e = (dP - fd) / k
+    assert fd[0] == 0.0 and np.max(np.abs(fd[1:] - c * np.diff(e) / dt)) <= 1e-6 * np.max(np.abs(fd))
+    assert np.max(np.abs(fd)) > 0.05 * np.max(np.abs(dP))
+    assert np.all(r.history("suspension_damper_force", "axle 1") == 0.0)  # the suspension is locked

@@ -492,7 +492,7 @@ def test_readme_worked_example_is_the_one_that_was_run(tmp_path, capsys):
     assert main(["run", "three_span_rough", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out.splitlines()
     table = [ln for ln in out if ln.startswith(("location", "node", "section", "axle"))]
-    assert len(table) == 15
+    assert len(table) == 19
     for ln in table:
         assert ln in text, ln
     assert "bridgevib run three_span_rough" in text

@@ -692,6 +692,9 @@ QUANTITIES = (
     "interacting_force",
     "static_interacting_force",
     "vehicle_displacement",
+    "vehicle_acceleration",
+    "tire_damper_force",
+    "suspension_damper_force",
 )
 #: The quantities that need the statics of every instant (:func:`crossing_statics`); the
 #: deflection at a section needs them too (the moments of its panel).
@@ -751,7 +754,8 @@ def simulate_continuous(
         moment, static_moment; at the supports ("support 1"...): moment, static_moment,
         reaction, static_reaction; at each axle ("axle 1"..., or "vehicle 1 axle 1"... when
         several vehicles cross): interacting_force, static_interacting_force,
-        vehicle_displacement; at the requested sections: acceleration, deflection,
+        vehicle_displacement, vehicle_acceleration (the sprung mass's z'' over the axle), and
+        with dampers tire_damper_force and suspension_damper_force; at the requested sections: acceleration, deflection,
         static_deflection, moment, static_moment.  ``location_info`` says where each location
         is (:meth:`ContinuousBeam.location_info`).  ``time_s`` runs from the first entry's
         time; ``x_over_Lb`` is vehicle 1's front-axle position over L_b (its distance from the
@@ -895,6 +899,16 @@ def simulate_continuous(
             labels, vals = hist[q]
             hist[q] = (labels + lab, np.hstack([vals, lab_v]))
     hist["vehicle_displacement"] = (axle_lab, Z)
+    # the sprung masses' vertical acceleration at the axles (the vehicle coordinates' z'')
+    hist["vehicle_acceleration"] = (axle_lab, axle_out.ZDD)
+    if cr.axles.damped:  # each dashpot's force: c times its elongation's change over the step / dt
+        e = axle_out.U - axle_out.DS
+        f_t = np.zeros((S, n_ax))
+        f_s = np.zeros((S, n_ax))
+        f_t[1:] = cr.axles.ct / dt * np.diff(e, axis=0)
+        f_s[1:] = cr.axles.cs / dt * np.diff(axle_out.DS, axis=0)
+        hist["tire_damper_force"] = (axle_lab, f_t)
+        hist["suspension_damper_force"] = (axle_lab, f_s)
     if wanted is not None:  # the quantities asked for, in the engine's order
         hist = {q: v for q, v in hist.items() if q in wanted}
     if status != 0:  # nothing after the failure (the histories were not written there)
