@@ -230,6 +230,22 @@ VEHICLE = Table(
             symbol="k",
         ),
         Key(
+            "tire_damping",
+            "viscous damper in parallel with each wheel's tire spring",
+            dimension="damping",
+            check=nonnegative(),
+            default="0",
+            field="PlateVehicle.tire_damping_N_s_m",
+            symbol="c",
+        ),
+        Key(
+            "acceleration",
+            "0 only: the plate engine's axle crosses at constant speed (the continuous engine takes an acceleration)",
+            dimension="acceleration",
+            check=finite(),
+            default="0",
+        ),
+        Key(
             "wheel_positions",
             "wheel positions across the deck from beam 1 (the left slab edge)",
             dimension="length",
@@ -613,6 +629,12 @@ def _vehicle(v: Values, bridge: PlateBridge) -> PlateVehicle:
     else:
         W = v.require("axle_load", "or a preset")
     speed = v.require("speed")
+    if v.si("acceleration", 0.0) != 0.0:
+        v.fail(
+            "acceleration",
+            "0 on the plate engine: its axle crosses at constant speed (the bridge's shape sin(pi v t / L) "
+            "along the path); use engine = 'continuous' for an accelerating or braking vehicle",
+        )
     k = v.si("tire_stiffness", TIRE_STIFFNESS_N_M)
     has_pos = "wheel_positions" in v
     if has_pos == ("wheel_eta" in v):
@@ -645,6 +667,7 @@ def _vehicle(v: Values, bridge: PlateBridge) -> PlateVehicle:
         speed_m_s=speed,
         wheel_eta=eta,
         tire_stiffness_N_m=k,
+        tire_damping_N_s_m=v.si("tire_damping", 0.0),
         unsprung_ratio=v.typed("unsprung_ratio", 0.0),
         roll_inertia_ratio=v.typed("roll_inertia_ratio", 0.5),
         name=str(v.typed("name", preset or "")),

@@ -79,6 +79,7 @@ def coupled_system(bridge: PlateBridge, vehicle: PlateVehicle, n1: int) -> Syste
         arm,
         float(Mv),
         float(Mr),
+        np.full(nw, vehicle.tire_damping_N_s_m),
     )
 
 
@@ -225,6 +226,7 @@ def coupled_system_alone(vehicle: PlateVehicle) -> System:
         arm,
         float(Mv),
         float(Mr),
+        np.full(nw, vehicle.tire_damping_N_s_m),
     )
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..errors import InputError, check_positive, check_range
+from ..errors import InputError, check_nonnegative, check_positive, check_range
 from ..units import IN, KIP, MPH, G
 from .bridge import _chk
 
@@ -37,6 +37,8 @@ class PlateVehicle:
         rho = J / (M b1^2), b1 half the wheel spacing (two wheels only).
     name : str
         Label.
+    tire_damping_N_s_m : float
+        A viscous damper c in parallel with each wheel's tire spring, N s/m (0: none).
     """
 
     axle_load_N: float
@@ -46,6 +48,7 @@ class PlateVehicle:
     unsprung_ratio: float = 0.0
     roll_inertia_ratio: float = 0.5
     name: str = ""
+    tire_damping_N_s_m: float = 0.0
 
     def __post_init__(self):
         w = f"PlateVehicle {self.name!r}" if self.name else "PlateVehicle"
@@ -69,6 +72,8 @@ class PlateVehicle:
         _chk(check_positive, "tire_stiffness_N_m", self.tire_stiffness_N_m, w)
         _chk(lambda n, v: check_range(n, v, 0.0, 1.0, hi_open=True), "unsprung_ratio", self.unsprung_ratio, w)
         _chk(check_positive, "roll_inertia_ratio", self.roll_inertia_ratio, w)
+        _chk(check_nonnegative, "tire_damping_N_s_m", self.tire_damping_N_s_m, w)
+        object.__setattr__(self, "tire_damping_N_s_m", float(self.tire_damping_N_s_m))
 
     @property
     def n_wheels(self) -> int:
@@ -95,6 +100,7 @@ class PlateVehicle:
             "tire_stiffness_N_m": self.tire_stiffness_N_m,
             "unsprung_ratio": self.unsprung_ratio,
             "roll_inertia_ratio": self.roll_inertia_ratio,
+            **({"tire_damping_N_s_m": self.tire_damping_N_s_m} if self.tire_damping_N_s_m else {}),
         }
 
 
@@ -104,12 +110,14 @@ def standard_vehicle(loading: str, wheel_eta, speed_mph: float = 60.0, n_wheels:
     Tire spring 6 kip/in per wheel, unsprung weight neglected (sec. 3.3.1), rho = 0.5
     (the only value the report prints, Table 3.1).  With ``n_wheels = 1`` the single
     wheel carries the whole axle load and both tire springs (12 kip/in), so that the
-    vehicle frequency is unchanged.
+    vehicle frequency is unchanged (and both tire dampers, ``tire_damping_N_s_m``).
     """
     loads = {"H15-44": 30.0, "HS20-44": 72.0}
     if loading not in loads:
         raise InputError("loading", loading, "one of 'H15-44', 'HS20-44'")
     k = kw.pop("tire_stiffness_N_m", TIRE_STIFFNESS_N_M) * (2 if n_wheels == 1 else 1)
+    if "tire_damping_N_s_m" in kw and n_wheels == 1:
+        kw["tire_damping_N_s_m"] = 2 * kw["tire_damping_N_s_m"]
     return PlateVehicle(
         axle_load_N=loads[loading] * KIP,
         speed_m_s=speed_mph * MPH,

@@ -36,7 +36,9 @@ class System(NamedTuple):
     """The coupled bridge-vehicle system: the bridge's generalised mass Mb (kg) and stiffness
     Kb (N/m) (nb, nb); Yw (nw, nb) Y_s at the wheel paths; per wheel the tire stiffness kw
     (N/m), unsprung mass mw (kg), static load Pst (N) and roll arm ratio arm (nw,); the
-    sprung mass Mv (kg) and roll mass Mr = J / r_ref^2 (kg)."""
+    sprung mass Mv (kg) and roll mass Mr = J / r_ref^2 (kg); per wheel the tire damper cw (N s/m,
+    0: none), beside the tire spring; its rate over a step is the change of the spring's
+    shortening over the step divided by dt."""
 
     Mb: np.ndarray
     Kb: np.ndarray
@@ -47,6 +49,7 @@ class System(NamedTuple):
     arm: np.ndarray
     Mv: float
     Mr: float
+    cw: np.ndarray
 
 
 class Path(NamedTuple):
@@ -103,8 +106,9 @@ def mass_matrix(Mb, Yw, mw, Mv, Mr, S, out):
 
 
 @njit(cache=True)
-def right_hand_side(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, rhs, R):
-    """Forces of the equations of motion except the mass terms; R_j per wheel."""
+def right_hand_side(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, rhs, R, ctd, e_old):
+    """Forces of the equations of motion except the mass terms; R_j per wheel.  ``ctd``: each
+    wheel's tire damper over dt, ``e_old`` its spring's shortening at the start of the step."""
     nb = Kb.shape[0]
     nw = Yw.shape[0]
     z = q[nb]
@@ -124,6 +128,8 @@ def right_hand_side(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, rhs, 
             yad += Yw[j, c] * qd[c]
         y = S * ya + w1[j]
         spring = kw[j] * (z + arm[j] * u - y)
+        if ctd[j] != 0.0:
+            spring += ctd[j] * ((z + arm[j] * u - y) - e_old[j])
         Rj = Pst[j] + spring - mw[j] * (2.0 * Sd * yad + Sdd * ya + w1dd[j])
         R[j] = Rj
         fz -= spring
@@ -144,9 +150,9 @@ def _advance(q, qd, qdd, r, dt):
 
 
 @njit(cache=True)
-def _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r, P, rhs, R):
+def _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r, P, rhs, R, ctd, e_old):
     """P[r, j] = R_j - m_j S Y_j.a'' at instant r (rhs and R are work arrays)."""
-    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[r], Sd[r], Sdd[r], w1[r], w1dd[r], q[r], qd[r], rhs, R)
+    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[r], Sd[r], Sdd[r], w1[r], w1dd[r], q[r], qd[r], rhs, R, ctd, e_old)
     _forces_from_R(Yw, mw, S[r], qdd, r, R, P)
 
 
@@ -161,12 +167,27 @@ def _forces_from_R(Yw, mw, Sr, qdd, r, R, P):
 
 
 @njit(cache=True)
-def _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new):
+def _shortenings(Yw, arm, S, w1, q, out):
+    """Each tire spring's shortening z + arm_j u - (S Y_j.a + w1_j) at one instant."""
+    nb = Yw.shape[1]
+    for j in range(Yw.shape[0]):
+        ya = 0.0
+        for c in range(nb):
+            ya += Yw[j, c] * q[c]
+        out[j] = q[nb] + arm[j] * q[nb + 1] - (S * ya + w1[j])
+
+
+@njit(cache=True)
+def _initial_state(
+    Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new, ctd, e_old
+):
     """Second derivatives and interacting forces at t = 0 from the equations of motion
-    (A, piv, rhs, R, new are work arrays)."""
+    (A, piv, rhs, R, new are work arrays; the dampers carry no force at t = 0: e_old is
+    filled with the shortenings at t = 0)."""
+    _shortenings(Yw, arm, S[0], w1[0], q[0], e_old)
     mass_matrix(Mb, Yw, mw, Mv, Mr, S[0], A)
     lu_factor(A, piv)
-    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[0], Sd[0], Sdd[0], w1[0], w1dd[0], q[0], qd[0], rhs, R)
+    right_hand_side(Kb, Yw, kw, mw, Pst, arm, S[0], Sd[0], Sdd[0], w1[0], w1dd[0], q[0], qd[0], rhs, R, ctd, e_old)
     lu_solve(A, piv, rhs, new)
     for i in range(new.shape[0]):
         qdd[0, i] = new[i]
@@ -191,7 +212,7 @@ def integrate_plate(system, path, stepping, out):
     int
         0 when every step converged, else the index (>= 1) of the failing step.
     """
-    Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr = system
+    Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, cw = system
     S, Sd, Sdd, w1, w1dd = path
     dt, tol, atol, max_iter = stepping
     q, qd, qdd, P, iters = out
@@ -204,7 +225,13 @@ def integrate_plate(system, path, stepping, out):
     rhs = np.empty(nq)
     R = np.empty(nw)
     new = np.empty(nq)
-    _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new)
+    ctd = np.empty(nw)
+    for j in range(nw):
+        ctd[j] = cw[j] / dt
+    e_old = np.empty(nw)
+    _initial_state(
+        Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new, ctd, e_old
+    )
     iters[0] = 0
     for r in range(n):
         mass_matrix(Mb, Yw, mw, Mv, Mr, S[r + 1], A)
@@ -235,6 +262,8 @@ def integrate_plate(system, path, stepping, out):
                 qd[r + 1],
                 rhs,
                 R,
+                ctd,
+                e_old,
             )
             lu_solve(A, piv, rhs, new)
             # step 5: compare
@@ -254,7 +283,8 @@ def integrate_plate(system, path, stepping, out):
                 break
         # final state consistent with the accepted second derivatives
         _advance(q, qd, qdd, r, dt)
-        _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r + 1, P, rhs, R)
+        _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r + 1, P, rhs, R, ctd, e_old)
+        _shortenings(Yw, arm, S[r + 1], w1[r + 1], q[r + 1], e_old)
         iters[r + 1] = it
         if not converged:
             return r + 1
@@ -273,7 +303,7 @@ def integrate_plate_direct(system, path, stepping, out):
     one LU per step.  Inputs and outputs as :func:`integrate_plate` (``iters`` = 1; of
     ``stepping`` only dt is used).  Returns 0, or the index of a step whose matrix is singular.
     """
-    Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr = system
+    Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, cw = system
     S, Sd, Sdd, w1, w1dd = path
     dt = stepping.dt
     q, qd, qdd, P, iters = out
@@ -294,7 +324,13 @@ def integrate_plate_direct(system, path, stepping, out):
     rhs = np.empty(nq)
     R = np.empty(nw)
     new = np.empty(nq)
-    _initial_state(Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new)
+    ctd = np.empty(nw)
+    for j in range(nw):
+        ctd[j] = cw[j] / dt
+    e_old = np.empty(nw)
+    _initial_state(
+        Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new, ctd, e_old
+    )
     iters[0] = 0
     for r in range(n):
         s1 = S[r + 1]
@@ -311,9 +347,15 @@ def integrate_plate_direct(system, path, stepping, out):
                 Kt[i, c] = Kb[i, c]
         for j in range(nw):
             kj = kw[j]
+            hj = 0.0
+            if ctd[j] != 0.0:  # the damper: (k + c/dt) e - (c/dt) e_old
+                kj = kw[j] + ctd[j]
+                hj = ctd[j] * e_old[j]
             cz = s1 * (kj * s1 + mw[j] * sdd1)  # bridge-bridge stiffness weight
             cv = s1 * 2.0 * mw[j] * sd1  # bridge-bridge damping weight
             fj = s1 * (Pst[j] - kj * w1[r + 1, j] - mw[j] * w1dd[r + 1, j])
+            if ctd[j] != 0.0:
+                fj -= s1 * hj
             for i in range(nb):
                 yi = Yw[j, i]
                 for c in range(nb):
@@ -330,6 +372,9 @@ def integrate_plate_direct(system, path, stepping, out):
             Kt[nb + 1, nb + 1] += kj * arm[j] * arm[j]
             f[nb] += kj * w1[r + 1, j]
             f[nb + 1] += kj * arm[j] * w1[r + 1, j]
+            if ctd[j] != 0.0:
+                f[nb] += hj
+                f[nb + 1] += arm[j] * hj
         # the matrix and right-hand side of the step
         mass_matrix(Mb, Yw, mw, Mv, Mr, s1, A)
         for c in range(nq):
@@ -348,6 +393,7 @@ def integrate_plate_direct(system, path, stepping, out):
             qdd[r + 1, i] = new[i]
         # the state at t_{r+1} and the interacting forces
         _advance(q, qd, qdd, r, dt)
-        _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r + 1, P, rhs, R)
+        _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r + 1, P, rhs, R, ctd, e_old)
+        _shortenings(Yw, arm, S[r + 1], w1[r + 1], q[r + 1], e_old)
         iters[r + 1] = 1
     return 0
