@@ -157,16 +157,6 @@ VEHICLE = Table(
             field="Vehicle.speed_m_s",
             symbol="v",
         ),
-        Key(
-            "acceleration",
-            "constant acceleration over the crossing, negative brakes (speed is then the entry speed; "
-            "the longitudinal force is not modelled)",
-            dimension="acceleration",
-            check=finite(),
-            default="0",
-            field="Vehicle.acceleration_m_s2",
-            symbol="a",
-        ),
         Key("weight", "total weight", dimension="force", check=positive(), field="Vehicle.weight_N", symbol="W"),
         Key(
             "axle_spacings",
@@ -235,6 +225,16 @@ VEHICLE = Table(
             default="0.15",
             field="Vehicle.interleaf_friction",
             symbol="mu_i",
+        ),
+        Key(
+            "acceleration",
+            "constant acceleration over the crossing, negative brakes (speed is then the entry speed; "
+            "the longitudinal force is not modelled)",
+            dimension="acceleration",
+            check=finite(),
+            default="0",
+            field="Vehicle.acceleration_m_s2",
+            symbol="a",
         ),
         Key(
             "tire_damping",
