@@ -34,6 +34,17 @@ def continuous_case(bridge: str, rough: bool, n_steps: int = 2000) -> dict:
     }
 
 
+#: the vehicle's dampers of the damped crossing (tire and suspension, every axle)
+DAMPED_VEHICLE = {"tire_damping_kN_s_m": 5.0, "suspension_damping_kN_s_m": 20.0}
+
+
+def damped_nonprismatic_case() -> dict:
+    """The three-span rough crossing with the vehicle's dampers (``crossings.damped_nonprismatic``)."""
+    d = continuous_case(CONTINUOUS["three_span"], True)
+    d["vehicle"].update(DAMPED_VEHICLE)
+    return d
+
+
 def plate_case(rough: bool) -> dict:
     return {
         "engine": "plate",

@@ -102,14 +102,20 @@ CONTINUOUS_CROSSINGS = [
     pytest.param(bridge, rough, False, id=f"{bridge}-{'rough' if rough else 'level'}")
     for rough in (False, True)
     for bridge in cases.CONTINUOUS
-] + [pytest.param("three_span", True, True, id="three_span-rough-acceleration_only")]
+] + [
+    pytest.param("three_span", True, True, id="three_span-rough-acceleration_only"),
+    pytest.param("damped_nonprismatic", True, False, id="damped_nonprismatic"),
+]
 
 
 @pytest.mark.parametrize("bridge, rough, acceleration_only", CONTINUOUS_CROSSINGS)
 def test_continuous_crossing(benchmark, rounds, quick, bridge, rough, acceleration_only):
-    if acceleration_only and quick:
+    if (acceleration_only or bridge == "damped_nonprismatic") and quick:
         pytest.skip("quick: not run")
-    d = cases.continuous_case(cases.CONTINUOUS[bridge], rough)
+    if bridge == "damped_nonprismatic":
+        d = cases.damped_nonprismatic_case()
+    else:
+        d = cases.continuous_case(cases.CONTINUOUS[bridge], rough)
     if acceleration_only:
         d["output"] = {"quantities": ["acceleration"]}
 

@@ -166,6 +166,11 @@ def figures(raw: dict) -> dict:
     acc = crossings.get("three_span_rough_acceleration_only")
     if acc:  # the whole call of a comfort study (accelerations alone) over its step loop
         fig["call_over_step_kernel_acceleration_only"] = _call_over_step(acc)
+    damped = crossings.get("damped_nonprismatic")
+    if damped and cont:  # the damped crossing per step over the report's model's
+        fig["damped_nonprismatic_over_three_span_rough_call"] = (damped["call_s"] / damped["n_steps"]) / (
+            cont["call_s"] / cont["n_steps"]
+        )
     if plate:
         fig["plate_step_kernel_over_bound"] = plate["step_kernel_over_bound"]
     nbx = {n.split("[")[1].rstrip("]"): x for n, x in b.items() if n.startswith("test_numpy_baseline[")}
