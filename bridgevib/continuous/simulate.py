@@ -431,6 +431,11 @@ def approach_crossing(
     }
 
 
+def _damped(traffic: Traffic) -> bool:
+    """Whether some vehicle of the traffic has a damper that is not 0."""
+    return any(isinstance(v, Vehicle) and v.damped for v in traffic.vehicles)
+
+
 def _values_per_step(beam: ContinuousBeam, traffic) -> int:
     """The 8-byte values the arrays of a crossing hold per step, counted from
     :func:`prepare_crossing` and :func:`simulate_continuous` (one output section; a failed
@@ -438,7 +443,8 @@ def _values_per_step(beam: ContinuousBeam, traffic) -> int:
     co = beam.coefficients
     nodes, n, sup, na = co.node_x_m.size, co.free.size, co.supports.size, traffic.n_axles
     prepare = 2 + 2 * na + 2 * nodes * na + 2 * n * na + na * na  # t, x, axle x, Q, G, QfB, HyB, Hpp, dprof
-    integrate = 5 * na + 1 + 3 * n + n * na + na * na + 2 * n  # axle and bridge histories, GQ, Wm, Y, A
+    # axle (and with dampers the dampers' force) and bridge histories, GQ, Wm, Y, A
+    integrate = 6 * na + 1 + 3 * n + n * na + na * na + 2 * n + (2 * na if _damped(traffic) else 0)
     statics = n + 2 * nodes + 2 * sup + 2 * (n + sup) + na  # Yst, BM, Rs, moments at nodes+supports, P_st
     section = 2 * nodes + 4 + 2 * (2 * n + sup + 2) + 10 * na  # all-node deflections, sections, temporaries
     failed = 4 * n + 4 * sup + 2 * na + 4  # the NaN-padded copies of a crossing that did not converge
