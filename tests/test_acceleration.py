@@ -60,3 +60,17 @@ def test_several_vehicles_must_keep_their_speed():
     traffic = Traffic((VehicleEntry(v), VehicleEntry(replace(v, acceleration_m_s2=1.0), 5.0)))
     with pytest.raises(InputError, match="acceleration_m_s2"):
         simulate_continuous(beam_preset("three-span 64-80-64"), traffic)
+
+
+def test_cases_differing_in_acceleration_share_no_positions():
+    beam = beam_preset("two-span 60-60")
+    v = vehicle_preset("HS20-44")
+    solver = SolverSettings(auto_steps=True)
+    first = simulate_continuous(beam, v, solver=solver)
+    other = simulate_continuous(beam, replace(v, acceleration_m_s2=1.0), solver=solver)
+    again = simulate_continuous(beam, replace(v, acceleration_m_s2=0.0), solver=solver)
+    for q in first.histories:
+        assert np.array_equal(first.histories[q][1], again.histories[q][1]), q
+    assert other.time_s[-1] < first.time_s[-1]
+    n = min(first.time_s.size, other.time_s.size)
+    assert not np.array_equal(first.x_over_Lb[:n], other.x_over_Lb[:n])
