@@ -60,6 +60,7 @@ def test_the_dampers_work_balances_the_energy_lost(mu, c_t, c_s):
         "typical 2-axle", interleaf_friction=(mu, mu), tire_damping_N_s_m=c_t, suspension_damping_N_s_m=c_s
     )
     dE, work, damper = _energy_balance(beam, veh, HalfSineProfile(5, 0.25 * IN), 4000)
+    print(f"mu = {mu}: (dE + damper work - loads' work) / loads' work = {(dE + damper - work) / work:.3g}")
     assert damper > 0.3 * work  # the dampers take a good part of the work
     # measured 1.3e-4 and 5e-5 of the work at 4000 steps (half that at 8000: the integrator's error)
     assert abs(dE + damper - work) <= 3e-4 * work

@@ -125,6 +125,7 @@ def test_midspan_deflection_equals_the_modal_reference(case):
         assert V0 * t[-1] + 0.5 * accel * t[-1] ** 2 == pytest.approx(L, rel=1e-12)
     ref = modal_reference(t, c_v, road, accel)
     err = np.max(np.abs(y - ref)) / np.max(np.abs(ref))
+    print(f"{case}: max |engine - reference| / reference peak = {err:.3g}")  # shown with pytest -s
     assert err <= 1e-3, err
 
 
