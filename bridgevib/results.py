@@ -77,6 +77,9 @@ QUANTITIES: dict[str, str] = {
     "vehicle_displacement": "deflection",
     "support_deflection": "deflection",
     "static_support_deflection": "deflection",
+    "vehicle_acceleration": "acceleration",
+    "tire_damper_force": "force",
+    "suspension_damper_force": "force",
     # dimensionless outputs of the plate engine run from dimensionless inputs
     "acceleration_dimensionless": "dimensionless",
     "force_increment_ratio": "dimensionless",

@@ -34,6 +34,9 @@ RESULT_PREFIXES = (
     "reaction",
     "vehicle_displacement",
     "support_deflection",
+    "vehicle_acceleration",
+    "tire_damper_force",
+    "suspension_damper_force",
 )
 
 __all__ = [

@@ -40,7 +40,7 @@ from .model import ModelOptions
 from .simulate import QUANTITIES, OutputRequest, check_approach, check_crossing, simulate_continuous
 from .solver import SolverSettings
 from .traffic import DIRECTIONS, Traffic, check_vehicle_tables, traffic_from_entries
-from .vehicle import VEHICLE_PRESETS, Vehicle, vehicle_preset
+from .vehicle import SPRUNG_MASS, VEHICLE_PRESETS, Vehicle, sprung_mass_vehicle, vehicle_preset
 
 __all__ = ["ContinuousCase", "build", "TABLES"]
 
@@ -308,6 +308,60 @@ VEHICLE = Table(
             symbol="mu_i",
         ),
         Key(
+            "acceleration",
+            "constant acceleration over the crossing, negative brakes (speed is then the entry speed; "
+            "the longitudinal force is not modelled)",
+            dimension="acceleration",
+            check=finite(),
+            default="0",
+            field="Vehicle.acceleration_m_s2",
+            symbol="a",
+        ),
+        Key(
+            "tire_damping",
+            "viscous damper in parallel with each tire spring (one, or one per axle)",
+            dimension="damping",
+            many=None,
+            check=nonnegative(),
+            default="0",
+            field="Vehicle.tire_damping_N_s_m",
+            symbol="c_t,i",
+        ),
+        Key(
+            "suspension_damping",
+            "viscous damper in parallel with each suspension spring and its interleaf friction (one, or one per axle)",
+            dimension="damping",
+            many=None,
+            check=nonnegative(),
+            default="0",
+            field="Vehicle.suspension_damping_N_s_m",
+            symbol="c_s,i",
+        ),
+        Key(
+            "mass",
+            "with preset = 'sprung mass': the mass on the one spring",
+            dimension="mass",
+            check=positive(),
+            default="5750 kg",
+            symbol="m_v",
+        ),
+        Key(
+            "stiffness",
+            "with preset = 'sprung mass': the one spring",
+            dimension="stiffness",
+            check=positive(),
+            default="1595 kN/m",
+            symbol="k_v",
+        ),
+        Key(
+            "damping",
+            "with preset = 'sprung mass': the one damper, beside the spring",
+            dimension="damping",
+            check=nonnegative(),
+            default="0",
+            symbol="c_v",
+        ),
+        Key(
             "frequency_ratio",
             "the rear axles' tire frequency over the bridge's fundamental frequency, the "
             "suspension locked (Tables 4.11, 5.7)",
@@ -387,6 +441,15 @@ SOLVER = Table(
             type="bool",
             default="false",
             field="SolverSettings.auto_steps",
+        ),
+        Key(
+            "duration",
+            "how long to simulate, in place of the crossing (a braking vehicle that stops on the bridge "
+            "then stands still while the bridge rings down)",
+            dimension="time",
+            check=positive(),
+            default="the crossing: front axle entering to last axle leaving",
+            field="SolverSettings.duration_s",
         ),
         Key(
             "step_solution",
@@ -812,9 +875,24 @@ def _vehicle(v: Values, beam: ContinuousBeam) -> Vehicle:
     if "preset" not in v:
         v.require("preset", "one of " + ", ".join(repr(k) for k in VEHICLE_PRESETS) + "; the other keys override it")
     veh = vehicle_preset(v.typed("preset"))
+    if v.typed("preset") == "sprung mass":
+        if "mass" in v and "weight" in v:
+            v.fail("mass", f"not combined with {v.spelled('weight')}")
+        if "damping" in v and "tire_damping" in v:
+            v.fail("damping", f"not combined with {v.spelled('tire_damping')} (the one damper)")
+        mass = v.si("mass", SPRUNG_MASS["mass_kg"])
+        veh = sprung_mass_vehicle(
+            mass if "weight" not in v else v.si("weight") / G,
+            v.si("stiffness", SPRUNG_MASS["stiffness_N_m"]),
+            v.si("damping", SPRUNG_MASS["damping_N_s_m"]),
+        )
+    else:
+        for k in ("mass", "stiffness", "damping"):
+            if k in v:
+                v.fail(k, "used with preset = 'sprung mass' only")
     n = veh.n_axles
     ch: dict[str, Any] = {}
-    for name, attr in (("speed", "speed_m_s"), ("weight", "weight_N")):
+    for name, attr in (("speed", "speed_m_s"), ("weight", "weight_N"), ("acceleration", "acceleration_m_s2")):
         if name in v:
             ch[attr] = v.si(name)
     if "axle_spacings" in v:
@@ -827,10 +905,13 @@ def _vehicle(v: Values, beam: ContinuousBeam) -> Vehicle:
         "tire_frequencies_hz",
         "series_frequencies_hz",
         "interleaf_friction",
+        "tire_damping",
+        "suspension_damping",
     ):
         if k in v:
             size = n if k not in ("sprung_weight_ratios", "dynamic_indices") else len(getattr(veh, k))
-            ch[k] = tuple(_scalar_or_list(v.si(k), size))
+            attr = k + "_N_s_m" if k.endswith("_damping") else k
+            ch[attr] = tuple(_scalar_or_list(v.si(k), size))
     for k in ("a1", "a3", "a5", "name"):
         if k in v:
             ch[k] = v.typed(k)
@@ -927,7 +1008,10 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
         initial = _memo("initial", raws["initial"], vehicle, compute=lambda: _initial(vals["initial"], vehicle))
     surface, _ = _surface(raws["surface"], traffic if several else vehicle, initial, where, vals["surface"])
     sv = vals["solver"]
-    solver = translated(sv, SolverSettings, **{k: sv.typed(k) for k in sv})
+    solver_kw = {k: sv.typed(k) for k in sv if k != "duration"}
+    if "duration" in sv:
+        solver_kw["duration_s"] = sv.si("duration")
+    solver = translated(sv, SolverSettings, **solver_kw)
     model = translated(vals["model"], ModelOptions, **{k: vals["model"].typed(k) for k in vals["model"]})
     ov = vals["output"]
     output = translated(ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", ())), tuple(ov.typed("quantities", ())))
@@ -939,6 +1023,8 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
             raise given_vehicles[_entry_index(e.where)].translate(e) from None
         if e.parameter == "axles_feel_nodal_deflections":
             raise vals["model"].translate(e) from None
+        if e.parameter == "acceleration_m_s2" and not several:
+            raise vals["vehicle"].translate(e) from None
         raise vals["solver"].translate(e) from None
     given = []
     for name, v in vals.items():

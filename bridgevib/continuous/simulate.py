@@ -102,6 +102,7 @@ def _axle_histories(S: int, n_axles: int) -> _cs.AxleHistories:
         P=np.empty((S, n_axles)),
         DS=np.empty((S, n_axles)),
         iters=np.zeros(S, dtype=np.int64),
+        U=np.empty((S, n_axles)),
     )
 
 
@@ -284,7 +285,17 @@ def check_crossing(
     traffic = as_traffic(vehicle)
     model.check(len(beam.span_lengths_m))
     traffic.check(beam.length_m)
-    T_total = traffic.duration_s(beam.length_m)
+    T_total = traffic.duration_s(beam.length_m) if solver.duration_s is None else float(solver.duration_s)
+    if not np.isfinite(T_total):  # a braking vehicle stops before its last axle leaves
+        e = next(e for e in traffic.entries if not np.isfinite(e.travel_time_s(beam.length_m)))
+        d = e.stopping_distance_m()
+        raise InputError(
+            "acceleration_m_s2",
+            e.acceleration_m_s2,
+            f"such that the vehicle leaves the bridge, or [solver] duration_s to simulate it standing: it stops "
+            f"{d:.4g} m ({d / 0.3048:.4g} ft) past its entry end, before its last axle has left "
+            f"(L_b + its length = {beam.length_m + e.length_m:.4g} m)",
+        )
     T_min = 1.0 / _highest_frequency_hz(beam, traffic)
     T_n, _ = traffic.steps_duration_s(beam.length_m, solver.n_steps_over)
     if T_n != T_total:  # several vehicles: one vehicle's time step (its N, bound), over the whole crossing
@@ -371,8 +382,11 @@ def approach_crossing(
     S = n + 1
     elev0, slope0 = surface.approach_road(axle_x[0])
     z0, _, ds0, P0 = initial.vehicle_state(vehicle)
-    start = _cs.Start(np.zeros(0), np.zeros(0), z0 - elev0, -v * slope0, ds0, P0)
+    # u = z + d_P on the rigid approach
+    zs = z0 - elev0
+    start = _cs.Start(np.zeros(0), np.zeros(0), zs, -v * slope0, ds0, P0, zs + elev0)
     Bv = np.linalg.inv(vehicle.mass_coefficients) * G / vehicle.weight_N
+    ct, cs = vehicle.tire_damping_N_s_m, vehicle.suspension_damping_N_s_m
     axles = _cs.Axles(
         Bv,
         vehicle.static_axle_loads_N,
@@ -380,6 +394,9 @@ def approach_crossing(
         vehicle.suspension_stiffness_N_m,
         vehicle.friction_limit_N,
         False,
+        np.array(ct, dtype=float),
+        np.array(cs, dtype=float),
+        vehicle.damped,
     )
     dprof = np.ascontiguousarray(surface.elevation(axle_x))
     coupling = _cs.Coupling(np.zeros((S, 0, na)), np.zeros((S, na, 0)), np.zeros((S, na, na)), dprof)
@@ -391,7 +408,7 @@ def approach_crossing(
         # start's friction force is not) leaves the crossing bit for bit as without an approach
         status = 0
         _cs._initial_axle_state(start, axles, out)
-        for arr in (out.Z, out.ZD, out.ZDD, out.P, out.DS):
+        for arr in (out.Z, out.ZD, out.ZDD, out.P, out.DS, out.U):
             arr[1:] = arr[0]
     elif solver.step_solution == "iteration":
         bridge = _cs.NodalBridge(np.zeros(0), np.zeros(0), np.zeros((0, 0)))
@@ -412,6 +429,7 @@ def approach_crossing(
         "zd": out.ZD[-1].copy(),
         "ds": out.DS[-1].copy(),
         "P": out.P[-1].copy(),
+        "u": out.U[-1].copy(),
         "n_steps": int(n),
         "dt_s": float(dt),
         "time_s": dt * np.arange(S),
@@ -423,6 +441,11 @@ def approach_crossing(
     }
 
 
+def _damped(traffic: Traffic) -> bool:
+    """Whether some vehicle of the traffic has a damper that is not 0."""
+    return any(isinstance(v, Vehicle) and v.damped for v in traffic.vehicles)
+
+
 def _values_per_step(beam: ContinuousBeam, traffic) -> int:
     """The 8-byte values the arrays of a crossing hold per step, counted from
     :func:`prepare_crossing` and :func:`simulate_continuous` (one output section; a failed
@@ -430,7 +453,8 @@ def _values_per_step(beam: ContinuousBeam, traffic) -> int:
     co = beam.coefficients
     nodes, n, sup, na = co.node_x_m.size, co.free.size, co.supports.size, traffic.n_axles
     prepare = 2 + 2 * na + 2 * nodes * na + 2 * n * na + na * na  # t, x, axle x, Q, G, QfB, HyB, Hpp, dprof
-    integrate = 5 * na + 1 + 3 * n + n * na + na * na + 2 * n  # axle and bridge histories, GQ, Wm, Y, A
+    # axle (and with dampers the dampers' force) and bridge histories, GQ, Wm, Y, A
+    integrate = 6 * na + 1 + 3 * n + n * na + na * na + 2 * n + (2 * na if _damped(traffic) else 0)
     statics = n + 2 * nodes + 2 * sup + 2 * (n + sup) + na  # Yst, BM, Rs, moments at nodes+supports, P_st
     section = 2 * nodes + 4 + 2 * (2 * n + sup + 2) + 10 * na  # all-node deflections, sections, temporaries
     failed = 4 * n + 4 * sup + 2 * na + 4  # the NaN-padded copies of a crossing that did not converge
@@ -551,6 +575,8 @@ def prepare_crossing(
     out = ca.coefficients
     dprof = _profile_under_axles(surface, ca.axle_x_m, ca.positions)
     coupling = _cs.Coupling(out.QfB, out.HyB, out.Hpp, dprof)
+    # the shortening of tire and suspension at t = 0, u = z + d_P - y_P (the bridge at rest)
+    u0 = z0 + dprof[0] - out.Hpp[0] @ P0
     return Crossing(
         steps=steps,
         time_s=ca.time_s.copy(),  # the Result's own
@@ -561,7 +587,7 @@ def prepare_crossing(
         bridge=ca.bridge,
         coupling=coupling,
         axles=ca.axles,
-        start=_cs.Start(ca.q0, ca.q0, z0, zd0, ds0, P0),
+        start=_cs.Start(ca.q0, ca.q0, z0, zd0, ds0, P0, u0),
         statics=ca.statics,
         modes=ca.modes,
         kernels_s=kernels_wall,
@@ -614,6 +640,8 @@ def _crossing_arrays(beam, traffic: Traffic, N: int, dt: float, modal: bool, nod
         kt = np.ones(n_ax)
         ks = np.ones(n_ax)
         Fp = np.full(n_ax, np.inf)
+        ct = np.zeros(n_ax)
+        cs = np.zeros(n_ax)
         Bv = np.zeros((n_ax, n_ax))
         z0 = np.zeros(n_ax)
         zd0 = np.zeros(n_ax)
@@ -628,6 +656,8 @@ def _crossing_arrays(beam, traffic: Traffic, N: int, dt: float, modal: bool, nod
         for sl, p in zip(traffic.axle_slices, parts, strict=True):
             Bv[sl, sl] = p[4]
         z0, zd0, ds0, P0 = (np.concatenate([p[5][j] for p in parts]) for j in range(4))
+        ct = np.concatenate([np.array(e.vehicle.tire_damping_N_s_m, dtype=float) for e in traffic.entries])
+        cs = np.concatenate([np.array(e.vehicle.suspension_damping_N_s_m, dtype=float) for e in traffic.entries])
 
     # ---------------------------------------------------- load coefficients
     co = beam.coefficients
@@ -651,7 +681,7 @@ def _crossing_arrays(beam, traffic: Traffic, N: int, dt: float, modal: bool, nod
         front_x_m=fronts,
         axle_x_m=axle_x,
         positions=positions,
-        axles=_cs.Axles(Bv, Pst, kt, ks, Fp, bool(rigid)),
+        axles=_cs.Axles(Bv, Pst, kt, ks, Fp, bool(rigid), ct, cs, bool(np.any(ct) or np.any(cs))),
         z0=z0,
         zd0=zd0,
         ds0=ds0,
@@ -680,6 +710,9 @@ QUANTITIES = (
     "interacting_force",
     "static_interacting_force",
     "vehicle_displacement",
+    "vehicle_acceleration",
+    "tire_damper_force",
+    "suspension_damper_force",
 )
 #: The quantities that need the statics of every instant (:func:`crossing_statics`); the
 #: deflection at a section needs them too (the moments of its panel).
@@ -749,7 +782,8 @@ def simulate_continuous(
         moment, static_moment; at the supports ("support 1"...): moment, static_moment,
         reaction, static_reaction; at each axle ("axle 1"..., or "vehicle 1 axle 1"... when
         several vehicles cross): interacting_force, static_interacting_force,
-        vehicle_displacement; at the requested sections: acceleration, deflection,
+        vehicle_displacement, vehicle_acceleration (the sprung mass's z'' over the axle), and
+        with dampers tire_damper_force and suspension_damper_force; at the requested sections: acceleration, deflection,
         static_deflection, moment, static_moment.  ``location_info`` says where each location
         is (:meth:`ContinuousBeam.location_info`).  ``time_s`` runs from the first entry's
         time; ``x_over_Lb`` is vehicle 1's front-axle position over L_b (its distance from the
@@ -906,6 +940,16 @@ def simulate_continuous(
             labels, vals = hist[q]
             hist[q] = (labels + lab, np.hstack([vals, lab_v]))
     hist["vehicle_displacement"] = (axle_lab, Z)
+    # the sprung masses' vertical acceleration at the axles (the vehicle coordinates' z'')
+    hist["vehicle_acceleration"] = (axle_lab, axle_out.ZDD)
+    if cr.axles.damped:  # each dashpot's force: c times its elongation's change over the step / dt
+        e = axle_out.U - axle_out.DS
+        f_t = np.zeros((S, n_ax))
+        f_s = np.zeros((S, n_ax))
+        f_t[1:] = cr.axles.ct / dt * np.diff(e, axis=0)
+        f_s[1:] = cr.axles.cs / dt * np.diff(axle_out.DS, axis=0)
+        hist["tire_damper_force"] = (axle_lab, f_t)
+        hist["suspension_damper_force"] = (axle_lab, f_s)
     if wanted is not None:  # the quantities asked for, in the engine's order
         hist = {q: v for q, v in hist.items() if q in wanted}
     if status != 0:  # nothing after the failure (the histories were not written there)
