@@ -297,7 +297,10 @@ def check_crossing(
             f"(L_b + its length = {beam.length_m + e.length_m:.4g} m)",
         )
     T_min = 1.0 / _highest_frequency_hz(beam, traffic)
-    T_n, _ = traffic.steps_duration_s(beam.length_m, solver.n_steps_over)
+    if solver.duration_s is None:
+        T_n, _ = traffic.steps_duration_s(beam.length_m, solver.n_steps_over)
+    else:  # n_steps over the duration asked for
+        T_n = T_total
     if T_n != T_total:  # several vehicles: one vehicle's time step (its N, bound), over the whole crossing
         dt = decide_steps(solver.n_steps, solver.auto_steps, T_n, T_min).dt_s
         # (1e-6 of a step: a crossing a whole number of steps long, its times typed to 9 decimals)
@@ -988,7 +991,9 @@ def simulate_continuous(
         info["n_steps_over"] = solver.n_steps_over
         T_n, k = traffic.steps_duration_s(beam.length_m, solver.n_steps_over)
         info["time_step_of"] = (
-            f"vehicle {k + 1} alone (n_steps over its crossing of {T_n:.4g} s, the shortest of the vehicles')"
+            "[solver] duration_s (n_steps over it)"
+            if solver.duration_s is not None
+            else f"vehicle {k + 1} alone (n_steps over its crossing of {T_n:.4g} s, the shortest of the vehicles')"
             if k >= 0
             else "the whole crossing (n_steps over it)"
         ) + f": dt = {dt:.4g} s, {N} steps over the crossing of {cr.steps.duration_s:.4g} s"
