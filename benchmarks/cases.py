@@ -38,10 +38,20 @@ def continuous_case(bridge: str, rough: bool, n_steps: int = 2000) -> dict:
 DAMPED_VEHICLE = {"tire_damping_kN_s_m": 5.0, "suspension_damping_kN_s_m": 20.0}
 
 
+#: haunches over the 64-80-64 ft bridge's piers (x = 64 and 144 ft): 1.5 EI over 8 ft each side,
+#: their ends inside panels (the panels are 16 and 20 ft long)
+HAUNCHES = [
+    {"from_ft": 56.0, "to_ft": 72.0, "EI_factor": 1.5, "mass_factor": 1.2},
+    {"from_ft": 136.0, "to_ft": 152.0, "EI_factor": 1.5, "mass_factor": 1.2},
+]
+
+
 def damped_nonprismatic_case() -> dict:
-    """The three-span rough crossing with the vehicle's dampers (``crossings.damped_nonprismatic``)."""
+    """The three-span rough crossing with the vehicle's dampers and haunched piers, piecewise EI
+    (``crossings.damped_nonprismatic``)."""
     d = continuous_case(CONTINUOUS["three_span"], True)
     d["vehicle"].update(DAMPED_VEHICLE)
+    d["bridge"]["segments"] = [dict(h) for h in HAUNCHES]
     return d
 
 
