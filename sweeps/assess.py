@@ -1155,7 +1155,8 @@ def _fig_convergence(plt, a: SweepAssessment, label: str):
         ax.set_title(nm, fontsize=8)
         ax.set_xscale("log")
         ax.tick_params(labelsize=7)
-    axes[0, 0].legend(fontsize=7)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=7, frameon=False)
     axes[-1, 0].set_xlabel("cases n (in sample order)")
     fig.suptitle(f"{label}: convergence of the exceedance probabilities, anywhere on the bridge", fontsize=9)
     return fig
@@ -1196,7 +1197,7 @@ def _fig_sensitivity(plt, a: SweepAssessment, label: str):
     ax.axvline(0, color="0.3", lw=0.8)
     ax.set_xlabel("first-order Sobol' index S1 (share of the variance explained by the input alone; 95 % bootstrap)")
     ax.tick_params(axis="x", labelsize=7)
-    ax.legend(fontsize=7, loc="lower right")
+    top.legend(loc="outside lower center", ncols=2, fontsize=7, frameon=False)
     ax.set_title(f"{label}: what drives the peak, every input ranked", fontsize=9)
     axes = np.atleast_1d(bottom.subplots(nrow, ncol, sharey=True, squeeze=False)).ravel()
     for axi, (_, r) in zip(axes, peak.iterrows(), strict=False):

@@ -5,21 +5,13 @@ Each figure is rendered as the command makes it, and the window extents (matplot
 labels, the texts placed on the axes (band labels), and the legend (its frame as one box).
 """
 
-try:  # the package may not be installed in the venv: fall back to the source tree
-    import bridgevib  # noqa: F401
-except ModuleNotFoundError:  # pragma: no cover
-    import sys as _sys
-    from pathlib import Path as _Path
-
-    _sys.path.insert(0, str(_Path(__file__).resolve().parents[1]))
-
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 import pytest
 
-mpl = pytest.importorskip("matplotlib")
-mpl.use("Agg")
+matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from bridgevib import plotting  # noqa: E402
@@ -245,3 +237,23 @@ def test_sweep_report_figures_read_cleanly(tmp_path, monkeypatch):
     monkeypatch.setattr(plt.Figure, "savefig", check)
     write_sweep_report(tmp_path / "sweep", tmp_path / "report")
     assert len([p for p in checked if p.endswith(".png")]) >= 2, checked
+
+
+def test_sweep_assess_figures_read_cleanly(tmp_path, monkeypatch):
+    """Every figure `sweep assess` draws (peaks, convergence, sensitivity) of the shipped
+    Monte Carlo sample, one bridge."""
+    from sweeps.assess import assess_sweep, write_assessment
+
+    checked = []
+    real = plt.Figure.savefig
+
+    def check(self, path, *a, **k):
+        assert_text_clear(self, saved_tight=k.get("bbox_inches") == "tight")
+        checked.append(Path(path).name)
+        return real(self, path, *a, **k)
+
+    monkeypatch.setattr(plt.Figure, "savefig", check)
+    a = assess_sweep(ROOT / "notebooks" / "serviceability_small.parquet")
+    write_assessment(a, tmp_path / "assess")
+    stems = {p.split("_")[0] for p in checked}
+    assert {"peaks", "convergence", "sensitivity"} <= stems, checked
