@@ -35,6 +35,7 @@ def _pycba_model(loads, extra_cuts=()):
     """The same bridge in PyCBA: every span split into prismatic members at the haunches' ends
     (and at ``extra_cuts``, nodes where its results are wanted exactly)."""
     import pycba
+
     cuts = sorted({0.0, 20.0, 50.0, 70.0, 17.0, 23.0, 46.5, 53.5} | {float(c) for c in extra_cuts})
     mid = 0.5 * (np.array(cuts[:-1]) + np.array(cuts[1:]))
     EI, mass = [], []
@@ -402,6 +403,7 @@ def test_deflections_under_axles_in_cut_panels_equal_pycba():
     (a node at every axle) to 1e-9 of the largest."""
     loads = ((16.3, 100e3), (17.6, 120e3), (23.4, 90e3), (47.2, 140e3))
     import pycba
+
     _, ba0, _ = _pycba_model(loads)
     # the same members, split again at the axles so that PyCBA gives their deflections exactly
     cuts = sorted({0.0, 20.0, 50.0, 70.0, 17.0, 23.0, 46.5, 53.5} | {x for x, _ in loads})
