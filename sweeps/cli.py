@@ -133,7 +133,13 @@ def _parser() -> argparse.ArgumentParser:
     pr.add_argument(
         "--builder", default=None, metavar="MODULE:FUNCTION", help="case builder (default bridgevib.case:build_case)"
     )
-    prp = sub.add_parser("report", help="figures and a summary page for a sweep's results")
+    prp = sub.add_parser(
+        "report",
+        help="figures and a summary page for a sweep's results",
+        description="Draw, per study and bridge, each input's effect on the peak acceleration (the worst "
+        "and the median over the other inputs) and the design charts, and write a Markdown page with the "
+        "comfort summary against 100 in/s^2; --location names the place the summary answers for.",
+    )
     prp.add_argument("results", help="a sweep output folder or its results.parquet")
     prp.add_argument("--out", "-o", default=None, metavar="DIR", help="default RESULTS/report/")
     prp.add_argument(
@@ -144,7 +150,11 @@ def _parser() -> argparse.ArgumentParser:
         "the summary gives its answer",
     )
     pa = sub.add_parser(
-        "assess", help="probabilities of exceeding the comfort criteria, quantiles and sensitivity (Monte Carlo)"
+        "assess",
+        help="probabilities of exceeding the comfort criteria, quantiles and sensitivity (Monte Carlo)",
+        description="From a Monte Carlo sweep's results: per bridge, the probability that a crossing exceeds "
+        "each comfort criterion (with its interval), the distribution over the comfort bands, quantiles of the "
+        "peaks, and the inputs ranked by their first-order Sobol' index; a Markdown page and figures with --out.",
     )
     pa.add_argument("results", help="a sweep output folder or a Parquet file (per-location rows or compact rows)")
     pa.add_argument("--json", action="store_true", help="print the probability records as JSON")
