@@ -25,7 +25,8 @@ edges inclusive, upper edges exclusive).  Values within a relative 1e-12 of an
 edge count as on it, so that unit conversions (in/s^2 <-> m/s^2) do not move a
 value across an edge.  The last row, "Intolerable", has no number in the table
 and can therefore never be returned; the numbered row above it is open-ended.
-The row labels are the CSV's (including the uncertain OCR word "rew").
+The row labels are the CSV's, but row 9's OCR word "rew" is printed "few"; the two rows
+"Intolerable to few" then carry their ranges, so that each band keeps a name of its own.
 
 Other criteria
 --------------
@@ -159,12 +160,31 @@ def _bands_of(column: str) -> tuple[tuple[str, ...], np.ndarray]:
     for lab, v in zip(_WW_LABELS[1:], vals[1:], strict=True):
         if v is None:
             continue
-        labels.append(lab)
+        labels.append(_printed_label(lab))
         edges.append(v)
     e = np.asarray(edges, dtype=float)
     if np.any(np.diff(e) <= 0):  # pragma: no cover - guards the shipped data
         raise RuntimeError("Table 1.1 edges are not increasing")
-    return tuple(labels), e
+    return _unique_labels(labels, e), e
+
+
+def _printed_label(label: str) -> str:
+    """A row label as printed: the OCR's "Intolerable to rew" (row 9) reads "few" (docs/comfort.md)."""
+    return "Intolerable to few" if label == "Intolerable to rew" else label
+
+
+def _unique_labels(labels: list[str], edges: np.ndarray) -> tuple[str, ...]:
+    """Labels that name one band each: a label the table gives two bands (rows 8 and 9,
+    "Intolerable to few") carries its band's range, "Intolerable to few (500-1000 in/s^2)"."""
+    lows = np.concatenate([[0.0], edges])
+    highs = np.concatenate([edges, [np.inf]])
+    out = []
+    for k, lab in enumerate(labels):
+        if labels.count(lab) > 1:
+            hi = f"{highs[k]:g}" if np.isfinite(highs[k]) else ""
+            lab = f"{lab} ({lows[k]:g}-{hi} in/s^2)" if hi else f"{lab} (from {lows[k]:g} in/s^2)"
+        out.append(lab)
+    return tuple(out)
 
 
 _WW_BANDS = {c: _bands_of(c) for c in WRIGHT_WALKER_COLUMNS}
@@ -182,7 +202,7 @@ def wright_walker_table() -> list[dict[str, Any]]:
     return [
         {
             "row": i + 1,
-            "human_response": lab,
+            "human_response": _printed_label(lab),
             "transient_in_s2": _WW_VALUES["transient"][i],
             "sustained_in_s2": _WW_VALUES["sustained"][i],
         }

@@ -31,6 +31,16 @@ def test_table_read_from_package_csv():
     assert rows[0]["transient_in_s2"] is None and rows[-1]["sustained_in_s2"] is None
     assert [r["transient_in_s2"] for r in rows[1:10]] == [5, 10, 20, 50, 100, 200, 500, 1000, 2000]
     assert [r["sustained_in_s2"] for r in rows[1:10]] == [0.5, 1, 2, 5, 10, 20, 50, 100, 200]
+    # row 9's OCR word "rew" is printed "few"
+    assert [r["human_response"] for r in rows[7:9]] == ["Intolerable to few", "Intolerable to few"]
+
+
+def test_every_band_has_a_name_of_its_own_in_both_columns():
+    for column in cf.WRIGHT_WALKER_COLUMNS:
+        labels = [lab for lab, _, _ in cf.wright_walker_edges(column)]
+        assert len(set(labels)) == len(labels)
+        assert not any("rew" in lab for lab in labels)
+    assert cf.wright_walker_band(150.0, "sustained") == "Intolerable to few (100-200 in/s^2)"
 
 
 def test_limit_constants():
@@ -53,9 +63,9 @@ def test_limit_constants():
         (100.0, "Unpleasant to some"),
         (199.9, "Unpleasant to some"),
         (200.0, "Unpleasant"),
-        (500.0, "Intolerable to few"),
-        (1000.0, "Intolerable to rew"),
-        (1999.0, "Intolerable to rew"),
+        (500.0, "Intolerable to few (500-1000 in/s^2)"),
+        (1000.0, "Intolerable to few (1000-2000 in/s^2)"),
+        (1999.0, "Intolerable to few (1000-2000 in/s^2)"),
         (2000.0, "Intolerable to some"),
         (1e6, "Intolerable to some"),
     ],
