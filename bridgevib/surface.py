@@ -38,6 +38,7 @@ wheel positions of every step before calling their kernels.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -59,6 +60,7 @@ __all__ = [
     "SURFACE_TABLE",
     "WithApproach",
     "approach_of",
+    "cosine_sum",
 ]
 
 #: ISO 8608 classes: geometric mean of Gd(n0) in m^3 (n0 = 0.1 cycle/m)
@@ -338,21 +340,22 @@ class ISO8608Profile(SurfaceProfile):
         return replace(self, length_m=float(np.sum(span_lengths_m)))
 
     def _components(self):
-        edges = np.geomspace(self.n_min_cycles_m, self.n_max_cycles_m, self.n_harmonics + 1)
-        n = np.sqrt(edges[:-1] * edges[1:])
-        dn = np.diff(edges)
-        amp = np.sqrt(2.0 * self.psd(n) * dn)
-        phase = np.random.default_rng(int(self.seed)).uniform(0.0, 2.0 * np.pi, n.size)
-        return n, amp, phase
+        """Spatial frequencies n_k (cycles/m), amplitudes a_k (m) and phases phi_k (rad) of
+        the cosines (read-only arrays, kept per profile parameters)."""
+        return _iso_components(
+            float(self.n_min_cycles_m),
+            float(self.n_max_cycles_m),
+            int(self.n_harmonics),
+            self.gd_n0,
+            float(self.waviness),
+            int(self.seed),
+        )
 
-    def _raw(self, x, deriv=0):
+    def _raw(self, x, deriv=0, lo=-np.inf, hi=np.inf):
+        """sum_k a_k cos(2 pi n_k x + phi_k) (``deriv`` 0), or its first or second derivative,
+        at x (m) inside [lo, hi], 0 outside (:func:`cosine_sum`)."""
         n, amp, phase = self._components()
-        arg = 2.0 * np.pi * np.multiply.outer(np.asarray(x, dtype=float), n) + phase
-        if deriv == 0:
-            return (amp * np.cos(arg)).sum(axis=-1)
-        if deriv == 1:
-            return (-(2.0 * np.pi * n) * amp * np.sin(arg)).sum(axis=-1)
-        return (-((2.0 * np.pi * n) ** 2) * amp * np.cos(arg)).sum(axis=-1)
+        return cosine_sum(x, n, amp, phase, deriv, lo, hi)
 
     def elevation(self, x):
         if self.length_m <= 0:
@@ -360,14 +363,14 @@ class ISO8608Profile(SurfaceProfile):
         x = np.asarray(x, dtype=float)
         L = self.length_m
         r0, r1 = self._raw(np.array([0.0, L]))
-        v = self._raw(x) - (r0 + (r1 - r0) * x / L)
+        v = self._raw(x, 0, 0.0, L) - (r0 + (r1 - r0) * x / L)
         return np.where((x >= 0) & (x <= L), v, 0.0)
 
     def curvature(self, x):
         if self.length_m <= 0:
             raise InputError("length_m", self.length_m, "> 0 (call bind() with the bridge's spans)")
         x = np.asarray(x, dtype=float)
-        return np.where((x >= 0) & (x <= self.length_m), self._raw(x, 2), 0.0)
+        return np.where((x >= 0) & (x <= self.length_m), self._raw(x, 2, 0.0, self.length_m), 0.0)
 
     def approach_elevation(self, x):
         """The same sum of cosines minus the same line through the abutments, continued to x < 0."""
@@ -398,6 +401,96 @@ class ISO8608Profile(SurfaceProfile):
         if self.gd_n0_m3 is not None:
             d["gd_n0_m3"] = self.gd_n0_m3
         return d
+
+
+@functools.lru_cache(maxsize=64)
+def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
+    edges = np.geomspace(n_min, n_max, n_harmonics + 1)
+    n = np.sqrt(edges[:-1] * edges[1:])
+    dn = np.diff(edges)
+    amp = np.sqrt(2.0 * (gd_n0 * (n / 0.1) ** (-waviness)) * dn)
+    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
+    for a in (n, amp, phase):
+        a.flags.writeable = False
+    return n, amp, phase
+
+
+#: spreading half-width of the Gaussian gridding (grid points each side of a source) and the
+#: oversampling of its grid: an error of about 1e-15 of sum |a_k| (tests/test_surface.py)
+_NUFFT_HALF_WIDTH = 16
+_NUFFT_OVERSAMPLING = 2
+#: runs shorter than this are summed term by term (the FFT does not pay for itself)
+_NUFFT_MIN_RUN = 64
+
+
+@functools.lru_cache(maxsize=256)
+def _fft_size(n: int) -> int:
+    """The smallest 2^a 3^b 5^c >= n (a size NumPy's FFT does fast)."""
+    m = n
+    while True:
+        k = m
+        for p in (2, 3, 5):
+            while k % p == 0:
+                k //= p
+        if k == 1:
+            return m
+        m += 1
+
+
+def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf) -> np.ndarray:
+    """f(x) = sum_k a_k cos(2 pi n_k x + phi_k) (``deriv`` 0), f' (1) or f'' (2), at the
+    positions ``x`` (m, any shape) inside [lo, hi]; 0 outside.
+
+    A column of positions (the last axis of a 2-D ``x``; a 1-D ``x`` is one column) that steps
+    uniformly, as an axle at constant speed does, is evaluated on its longest uniform run by a
+    non-uniform FFT (``bridgevib._kernels.surface``), the rest term by term.  Equal to the sum
+    taken term by term to about 1e-15 of sum |a_k| w_k^d (tests/test_surface.py).
+
+    Parameters
+    ----------
+    x : array_like
+        Positions, m.
+    n, amp, phase : ndarray (K,)
+        Spatial frequencies (cycles/m), amplitudes (m) and phases (rad).
+    deriv : int
+        0, 1 or 2: the sum or its first or second derivative in x (m/m, 1/m).
+    lo, hi : float
+        The positions summed (m); the others give 0.
+    """
+    from ._kernels import surface as _k
+
+    if deriv not in (0, 1, 2):
+        raise InputError("deriv", deriv, "0, 1 or 2")
+    x = np.asarray(x, dtype=float)
+    shape = x.shape
+    x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
+    S, m = x2.shape
+    n = np.ascontiguousarray(n, dtype=float)
+    amp = np.ascontiguousarray(amp, dtype=float)
+    phase = np.ascontiguousarray(phase, dtype=float)
+    omega = 2.0 * np.pi * n
+    start = np.zeros(m, dtype=np.int64)
+    length = np.zeros(m, dtype=np.int64)
+    if S >= _NUFFT_MIN_RUN:
+        _k.cosine_sum_runs(x2, float(lo), float(hi), _NUFFT_MIN_RUN, start, length)
+    M = 2 * ((int(length.max()) + 1) // 2) if m else 0
+    out = np.empty((S, m))
+    if M == 0:
+        spectrum = np.zeros((m, 1), dtype=complex)
+        tau = 1.0
+    else:
+        Mr = _fft_size(_NUFFT_OVERSAMPLING * M)
+        R = Mr / M
+        tau = np.pi * _NUFFT_HALF_WIDTH / (M * M * R * (R - 0.5))
+        grid = np.empty((m, Mr), dtype=complex)
+        _k.cosine_sum_spread(
+            x2, start, length, omega, amp, phase, int(deriv), _NUFFT_HALF_WIDTH, tau, M, grid.view(np.float64)
+        )
+        spectrum = np.fft.fft(grid, axis=1)
+    _k.cosine_sum_gather(
+        x2, float(lo), float(hi), start, length, omega, n, amp, phase, int(deriv), spectrum, tau, M, out
+    )
+    return out.reshape(shape)
 
 
 @dataclass(frozen=True)

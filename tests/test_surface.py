@@ -75,7 +75,7 @@ def test_iso8608_same_seed_same_profile_and_variance_matches_psd():
     band = ISO8608Profile("C", seed=7, n_min_cycles_m=0.5, n_max_cycles_m=2.83, n_harmonics=200).bind([L])
     n = np.geomspace(0.5, 2.83, 20001)
     expected = np.sum(0.5 * (band.psd(n[1:]) + band.psd(n[:-1])) * np.diff(n))
-    raw = band._raw(x)
+    raw = band._raw(x, 0, 0.0, L)  # summed as elevation() sums it (the abutments term by term)
     assert np.mean(raw**2) == pytest.approx(expected, rel=0.02)
     # on the deck the deviation is measured from the line through the abutments: raw minus a line
     diff = raw - band.elevation(x)
@@ -83,6 +83,75 @@ def test_iso8608_same_seed_same_profile_and_variance_matches_psd():
     # one class up: four times the PSD, twice the r.m.s.
     d = ISO8608Profile("D", seed=7, n_harmonics=800).bind([L])
     assert np.std(d.elevation(x)) == pytest.approx(2 * np.std(za), rel=1e-9)
+
+
+def _sum_of_cosines_numpy(profile, x, deriv=0):
+    """The slow reference: every cosine at every position, in NumPy (an outer product of
+    positions by harmonics, then cos)."""
+    n, amp, phase = profile._components()
+    arg = 2.0 * np.pi * np.multiply.outer(np.asarray(x, dtype=float), n) + phase
+    if deriv == 0:
+        return (amp * np.cos(arg)).sum(axis=-1)
+    if deriv == 1:
+        return (-(2.0 * np.pi * n) * amp * np.sin(arg)).sum(axis=-1)
+    return (-((2.0 * np.pi * n) ** 2) * amp * np.cos(arg)).sum(axis=-1)
+
+
+def _crossing_positions(L, n_steps, offsets, v_dt):
+    front = v_dt * np.arange(n_steps + 1)
+    return front[:, None] - np.asarray(offsets)[None, :]
+
+
+@pytest.mark.parametrize("seed, n_harmonics", [(1, 400), (2, 400), (5, 100), (9, 1000)])
+def test_iso8608_profile_equals_the_sum_of_cosines_term_by_term(seed, n_harmonics):
+    p = ISO8608Profile("B", seed=seed, n_harmonics=n_harmonics).bind([19.5072, 24.384, 19.5072])
+    L = p.length_m
+    # the axles of a crossing (uniform steps, partly off the bridge), the plate's single wheel
+    # line (uniform, clipped at the far abutment), scattered points, a short array, a scalar
+    rng = np.random.default_rng(seed)
+    xs = [
+        _crossing_positions(L, 2000, [0.0, 3.6576, 12.8016], (L + 12.8016) / 2000),
+        np.minimum(np.arange(401) * (L / 400.0) * 1.001, L),
+        rng.uniform(-5.0, L + 5.0, (300, 2)),
+        np.linspace(0.0, L, 7),
+        np.array(31.7),
+    ]
+    r0, r1 = _sum_of_cosines_numpy(p, np.array([0.0, L]))
+    for x in xs:
+        on = (x >= 0) & (x <= L)
+        ref = np.where(on, _sum_of_cosines_numpy(p, x) - (r0 + (r1 - r0) * x / L), 0.0)
+        ref_c = np.where(on, _sum_of_cosines_numpy(p, x, 2), 0.0)
+        ref_a = _sum_of_cosines_numpy(p, x) - (r0 + (r1 - r0) * x / L)
+        ref_s = _sum_of_cosines_numpy(p, x, 1) - (r1 - r0) / L
+        for got, want in (
+            (p.elevation(x), ref),
+            (p.curvature(x), ref_c),
+            (p.approach_elevation(x), ref_a),
+            (p.approach_slope(x), ref_s),
+        ):
+            assert got.shape == want.shape
+            scale = np.max(np.abs(want))
+            assert np.max(np.abs(got - want)) <= 1e-12 * scale
+            assert np.all(got[~np.broadcast_to(on, want.shape)] == 0.0) or want is ref_a or want is ref_s
+
+
+def test_iso8608_crossing_positions_take_the_fft_path():
+    """The uniform run of each axle is found (else the sum would be taken term by term)."""
+    from bridgevib._kernels.surface import cosine_sum_runs
+
+    L = 63.3984
+    x = np.ascontiguousarray(_crossing_positions(L, 2000, [0.0, 3.6576, 12.8016], (L + 12.8016) / 2000))
+    start = np.zeros(3, dtype=np.int64)
+    length = np.zeros(3, dtype=np.int64)
+    cosine_sum_runs(x, 0.0, L, 64, start, length)
+    on = (x >= 0) & (x <= L)
+    np.testing.assert_array_equal(length, on.sum(axis=0))
+    np.testing.assert_array_equal(start, np.argmax(on, axis=0))
+    # a step that breaks the uniform spacing ends a run
+    y = x.copy()
+    y[1000, 1] += 1e-6
+    cosine_sum_runs(y, 0.0, L, 64, start, length)
+    assert length[1] < on[:, 1].sum() - 100 and length[0] == on[:, 0].sum()
 
 
 def test_surface_from_dict_units_and_errors():
