@@ -602,6 +602,12 @@ def wk_sos(fs_hz: float, band_limit: bool | None = None) -> np.ndarray:
     return np.vstack(rows)
 
 
+# Compiled here rather than taken from scipy.signal (sosfilt, lfilter), which give the same
+# numbers bit for bit on the Wk sections and the exponential average: importing scipy.signal
+# takes about 3 s in a fresh worker process (against a Monte Carlo sweep's few ms per case),
+# and scipy's calls are no faster (one location of 2001 samples, 4 sections: sosfilt 50 us
+# against this kernel's 42 us, lfilter 18 us against 6 us; nine locations side by side in
+# :func:`_weighted_and_running_ms`); ``python benchmarks/comfort_filters.py`` measures it.
 @numba.njit(cache=True)
 def _sosfilt_kernel(sos, x, y):  # pragma: no cover - compiled
     n = x.shape[0]
@@ -807,6 +813,54 @@ COMFORT_METRICS = (
 )
 
 
+@numba.njit(cache=True)
+def _weighted_and_running_ms(sos, a, n_avg, aw, ms_max):  # pragma: no cover - compiled
+    """aw[j] = the sections ``sos`` applied to a[:, j] (as :func:`_sosfilt_kernel`), and
+    ms_max[j] = the largest running mean square of aw[j] over ``n_avg`` samples (as
+    :func:`running_rms`, ``"linear"``).  The locations are filtered side by side, sample by
+    sample: independent recurrences, so one waits less on another's multiply-adds."""
+    n, m = a.shape
+    for j in range(m):
+        for i in range(n):
+            aw[j, i] = a[i, j]
+    z1 = np.empty(m)
+    z2 = np.empty(m)
+    for k in range(sos.shape[0]):
+        b0 = sos[k, 0]
+        b1 = sos[k, 1]
+        b2 = sos[k, 2]
+        a1 = sos[k, 4]
+        a2 = sos[k, 5]
+        for j in range(m):
+            z1[j] = 0.0
+            z2[j] = 0.0
+        for i in range(n):
+            for j in range(m):
+                xi = aw[j, i]
+                yi = b0 * xi + z1[j]
+                z1[j] = b1 * xi - a1 * yi + z2[j]
+                z2[j] = b2 * xi - a2 * yi
+                aw[j, i] = yi
+    c = np.empty(n + 1)
+    for j in range(m):
+        # the running sums of squares (np.cumsum's order), then the windowed means
+        c[0] = 0.0
+        acc = 0.0
+        for i in range(n):
+            v = aw[j, i]
+            acc = acc + v * v if i > 0 else v * v
+            c[i + 1] = acc
+        best = -np.inf
+        for i in range(1, n + 1):
+            lo = i - n_avg
+            if lo < 0:
+                lo = 0
+            ms = (c[i] - c[lo]) / n_avg
+            if ms > best:
+                best = ms
+        ms_max[j] = best
+
+
 def comfort_metrics(
     acceleration_m_s2: Any, dt_s: float, tau_s: float = 1.0, band_limit: bool | None = None
 ) -> dict[str, Any]:
@@ -867,16 +921,23 @@ def comfort_metrics(
     tau = check_positive("tau_s", tau_s)
     fs = 1.0 / dt
     sos = wk_sos(fs, band_limit)
-    cols = a.reshape(a.shape[0], -1)
+    cols = np.ascontiguousarray(a.reshape(a.shape[0], -1))
     peak, _ = signed_peaks(cols)
-    out = {k: np.empty(cols.shape[1]) for k in COMFORT_METRICS}
-    out["acceleration_m_s2"] = peak
-    out["acceleration_rms_m_s2"] = np.sqrt(np.mean(cols * cols, axis=0))
-    for j in range(cols.shape[1]):
-        aw = sos_filter(sos, cols[:, j])
-        out["acceleration_wk_rms_m_s2"][j] = math.sqrt(float(np.mean(aw * aw)))
-        out["acceleration_mtvv_m_s2"][j] = mtvv(aw, fs, tau)
-        out["acceleration_vdv_m_s1_75"][j] = vdv(aw, fs)
+    out = {"acceleration_m_s2": peak, "acceleration_rms_m_s2": np.sqrt(np.mean(cols * cols, axis=0))}
+    # every location's Wk filter and running mean square in one compiled pass (the same
+    # operations, location by location, as sos_filter and running_rms); the sums over the
+    # record along each contiguous row, as np.mean and np.sum of one history take them
+    aw = np.empty((cols.shape[1], cols.shape[0]))
+    ms_max = np.empty(cols.shape[1])
+    _weighted_and_running_ms(sos, cols, max(1, int(round(tau * fs))), aw, ms_max)
+    out["acceleration_mtvv_m_s2"] = np.sqrt(np.maximum(ms_max, 0.0))
+    # VDV: a_w^4 as (a_w^2)^2, where :func:`vdv` takes NumPy's a**4 (a call of pow per sample,
+    # most of the time of the metrics): equal to it to a few units in the last place (the one
+    # place where these metrics' order of operations differs from the functions'); each
+    # location's (sum / fs) ** 0.25 as a scalar, as :func:`vdv` takes it
+    sq = aw * aw
+    out["acceleration_wk_rms_m_s2"] = np.sqrt(np.mean(sq, axis=1))
+    out["acceleration_vdv_m_s1_75"] = np.array([(s / fs) ** 0.25 for s in np.sum(sq * sq, axis=1)])
     if a.ndim == 1:
         return {k: float(v[0]) for k, v in out.items()}
     return out

@@ -363,3 +363,42 @@ def test_iso2631_from_result():
     assert ev["a_w_m_s2"] == pytest.approx(2.0 * cf.wk_magnitude(4.0) / math.sqrt(2), rel=0.03)
     with pytest.raises(InputError, match="'location'"):
         cf.iso2631_from_result(_result(), "beam 7")
+
+
+def _comfort_metrics_location_by_location(a, dt, tau=1.0):
+    """The slow reference: each location through the public functions, one after another."""
+    from bridgevib.comfort import COMFORT_METRICS, mtvv, sos_filter, vdv, wk_sos
+    from bridgevib.results import signed_peaks
+
+    fs = 1.0 / dt
+    sos = wk_sos(fs)
+    cols = a.reshape(a.shape[0], -1)
+    out = {k: np.empty(cols.shape[1]) for k in COMFORT_METRICS}
+    out["acceleration_m_s2"] = signed_peaks(cols)[0]
+    out["acceleration_rms_m_s2"] = np.sqrt(np.mean(cols * cols, axis=0))
+    for j in range(cols.shape[1]):
+        aw = sos_filter(sos, cols[:, j])
+        out["acceleration_wk_rms_m_s2"][j] = np.sqrt(np.mean(aw * aw))
+        out["acceleration_mtvv_m_s2"][j] = mtvv(aw, fs, tau)
+        out["acceleration_vdv_m_s1_75"][j] = vdv(aw, fs)
+    return out
+
+
+@pytest.mark.parametrize(
+    "shape, dt, tau", [((2001, 9), 0.0015, 1.0), ((5000, 3), 0.001, 0.5), ((37, 1), 0.004, 1.0), ((2001,), 0.0015, 2.0)]
+)
+def test_comfort_metrics_equal_the_functions_location_by_location(shape, dt, tau):
+    from bridgevib.comfort import comfort_metrics
+
+    rng = np.random.default_rng(len(shape) + shape[0])
+    a = rng.standard_normal(shape) * 0.3 + np.sin(np.arange(shape[0]) * dt * 2 * np.pi * 3.0).reshape(
+        -1, *([1] * (len(shape) - 1))
+    )
+    got = comfort_metrics(a, dt, tau)
+    want = _comfort_metrics_location_by_location(a, dt, tau)
+    for k, w in want.items():
+        g = np.atleast_1d(got[k])
+        if k == "acceleration_vdv_m_s1_75":  # a^4 as (a^2)^2 there: to rounding
+            np.testing.assert_allclose(g, w, rtol=1e-12, atol=0)
+        else:  # the same operations: bit for bit
+            np.testing.assert_array_equal(g, w)
