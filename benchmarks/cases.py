@@ -154,6 +154,52 @@ def sweep_grid(n_speeds: int, n_waves: int, n_amplitudes: int, folder: Path) -> 
     return g
 
 
+def montecarlo_grid(n_cases: int, folder: Path) -> Path:
+    """A Monte Carlo study of the three-span crossing: ``n_cases`` draws of a random ISO 8608
+    road (classes A-C, a new realisation each, the ISO default of 400 harmonics), speed,
+    weight and Table 4.1 suspension and friction, N = 2000; compact rows with the comfort
+    metrics (the default with [random]).  The distributions of grids/serviceability.toml."""
+    g = folder / "bench_montecarlo.toml"
+    u = 'distribution = "uniform"'
+    edges = [30, 40, 50, 60, 70, 80, 90]
+    probs = [0.10, 0.20, 0.15, 0.20, 0.25, 0.10]
+    g.write_text(
+        textwrap.dedent(f"""
+        name = "bench-montecarlo"
+        max_cases = 1000000
+        [base]
+        engine = "continuous"
+        bridge = {{preset = "three-span 64-80-64", damping_ratio = 0.02}}
+        surface = {{type = "iso8608", road_class = "B", seed = 0, n_harmonics = 400}}
+        solver = {{n_steps = 2000}}
+        [base.vehicle]
+        preset = "HS20-44"
+        speed_mph = 60
+        interleaf_friction = [0.075, 0.2, 0.2]
+        tire_frequencies_hz = [3.425, 3.425, 3.425]
+        series_frequencies_hz = [1.61, 2.065, 2.05]
+        [random]
+        samples = {n_cases}
+        seed = 2027
+        method = "random"
+        "vehicle.speed_mph" = {{distribution = "normal", mean = 60, std = 5, low = 45, high = 75}}
+        "surface.road_class" = {{distribution = "choice", values = ["A", "B", "C"], weights = [0.3, 0.5, 0.2]}}
+        "surface.seed" = {{distribution = "integers", low = 0, high = 2147483647}}
+        "vehicle.weight_kip" = {{distribution = "empirical", edges = {edges}, probabilities = {probs}}}
+        "vehicle.interleaf_friction.0" = {{{u}, low = 0.05, high = 0.10}}
+        "vehicle.interleaf_friction.1" = {{{u}, low = 0.12, high = 0.28}}
+        "vehicle.interleaf_friction.2" = {{{u}, low = 0.12, high = 0.28}}
+        "vehicle.tire_frequencies_hz.0" = {{{u}, low = 3.13, high = 3.72}}
+        "vehicle.tire_frequencies_hz.1" = {{{u}, low = 3.13, high = 3.72}}
+        "vehicle.tire_frequencies_hz.2" = {{{u}, low = 3.13, high = 3.72}}
+        "vehicle.series_frequencies_hz.0" = {{{u}, low = 1.57, high = 1.65}}
+        "vehicle.series_frequencies_hz.1" = {{{u}, low = 1.99, high = 2.14}}
+        "vehicle.series_frequencies_hz.2" = {{{u}, low = 1.74, high = 2.36}}
+        """)
+    )
+    return g
+
+
 def toy_grid(n_cases: int, folder: Path) -> Path:
     """A grid of ``n_cases`` toy-engine cases (sweeps.testing): the sweep machinery alone."""
     n_a = 10

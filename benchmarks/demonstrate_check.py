@@ -1,13 +1,16 @@
-"""Demonstration that the regression check (``bridgevib bench --quick --check``) passes a
-correct build and fails a slow one, with one core of the machine kept busy.
+"""Demonstration that the regression check passes a correct build and fails one whose step
+kernels do twice their work, with one core of the machine kept busy.
 
-    python benchmarks/demonstrate_check.py [--runs 3]
+    python benchmarks/demonstrate_check.py [--runs 3] [--all] [--no-busy]
 
 Starts a process that keeps one core busy (a Python busy loop), then runs the check
-``--runs`` times as it is, and ``--runs`` times with the benchmark switch
-``BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL=2`` (every step kernel does its work twice).  Prints
-each run's exit status and the lines the check wrote; exits 0 when every plain run passed
-and every switched run failed.  docs/performance.md, "Regression checks", shows its output.
+``--runs`` times as it is and ``--runs`` times with the benchmark switch
+``BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL=2`` (every step kernel does its work twice).  By default
+the check is of the two ratios the switch moves most and that need no sweep,
+``bridgevib bench --quick --check --only continuous_step_kernel_over_bound --only
+numpy_baseline_over_step_kernel`` (seconds a run); ``--all`` checks the whole quick suite.
+Prints each run's exit status and the lines the check wrote; exits 0 when every plain run
+passed and every switched run failed.  tests/test_benchmarks.py runs it once.
 """
 
 from __future__ import annotations
@@ -18,39 +21,55 @@ import subprocess
 import sys
 import time
 
+#: the ratios the demonstration checks by default
+RATIOS = ("continuous_step_kernel_over_bound", "numpy_baseline_over_step_kernel")
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=3)
-    ap.add_argument("--no-busy", action="store_true", help="do not keep a core busy")
-    a = ap.parse_args()
-    busy = None if a.no_busy else subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+def command(all_ratios: bool = False) -> list[str]:
+    cmd = [sys.executable, "-m", "bridgevib.cli", "bench", "--quick", "--check"]
+    if not all_ratios:
+        for r in RATIOS:
+            cmd += ["--only", r]
+    return cmd
+
+
+def demonstrate(runs: int = 3, busy_core: bool = True, all_ratios: bool = False, out=print) -> bool:
+    """Run the check ``runs`` times plain and ``runs`` times switched; True when each plain
+    run exited 0 and each switched run 1."""
+    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy_core else None
     ok = True
     try:
         for switch in ("1", "2"):
             env = dict(os.environ, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL=switch)
-            for i in range(a.runs):
+            for i in range(runs):
                 t = time.perf_counter()
-                p = subprocess.run(
-                    [sys.executable, "-m", "bridgevib.cli", "bench", "--quick", "--check"],
-                    capture_output=True,
-                    text=True,
-                    env=env,
-                )
+                p = subprocess.run(command(all_ratios), capture_output=True, text=True, env=env)
                 wall = time.perf_counter() - t
                 expect = 0 if switch == "1" else 1
                 ok &= p.returncode == expect
-                print(
+                out(
                     f"switch {switch} run {i + 1}: exit {p.returncode} "
-                    f"({'as expected' if p.returncode == expect else 'NOT as expected'}), {wall:.0f} s",
-                    flush=True,
+                    f"({'as expected' if p.returncode == expect else 'NOT as expected'}), {wall:.0f} s"
                 )
                 for line in p.stderr.splitlines():
-                    if line.startswith(("checked", "regression", "measurement", "no ratio")):
-                        print("    " + line, flush=True)
+                    if line.startswith(("checked", "regression", "measurement", "no ratio", "baseline stale")):
+                        out("    " + line)
+                if p.returncode not in (0, 1):
+                    out(p.stderr[-2000:])
     finally:
         if busy is not None:
             busy.kill()
+            busy.wait()
+    return ok
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--all", action="store_true", help="check the whole quick suite, not the two ratios")
+    ap.add_argument("--no-busy", action="store_true", help="do not keep a core busy")
+    a = ap.parse_args()
+    ok = demonstrate(a.runs, not a.no_busy, a.all, out=lambda s: print(s, flush=True))
     return 0 if ok else 1
 
 

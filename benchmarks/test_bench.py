@@ -382,6 +382,55 @@ def test_sweep_throughput(benchmark, quick):
         )
 
 
+#: draws of the Monte Carlo benchmark sweep (quick and full suites alike)
+MONTECARLO_CASES = 1200
+
+
+def test_montecarlo_sweep(benchmark, quick):
+    """A Monte Carlo sweep of the three-span crossing on 2 workers (``cases.montecarlo_grid``:
+    random ISO 8608 roads at 400 harmonics, speed, weight, Table 4.1 suspension and friction;
+    compact rows with the comfort metrics), the fastest of its rounds (load only ever
+    lengthens a timing), against the flop bound of the three-span rough crossing's step loop
+    at the best rate of probes taken around the rounds: the same bound as
+    ``crossings.three_span_rough.step_bound_s``, measured here so that a re-measurement of
+    this benchmark alone gives the whole ratio."""
+    import sweeps
+
+    probe = flops.RateProbe()
+    info = cases.run_case(cases.continuous_case(cases.CONTINUOUS["three_span"], True)).info
+    F = _continuous_step_flops(info)
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        plan = sweeps.plan(cases.montecarlo_grid(MONTECARLO_CASES, d))
+        n = len(plan)
+        (d / "warm").mkdir()
+        sweeps.run(cases.montecarlo_grid(8, d / "warm"), out=d / "warm" / "o", jobs=2)
+        rates = [probe.rate()]
+        walls = []
+
+        def run():
+            t = time.perf_counter()
+            s = sweeps.run_plan(plan, out=d / "out", jobs=2, overwrite=True)
+            walls.append(time.perf_counter() - t)
+            assert s.ok
+            rates.append(probe.rate())
+
+        benchmark.pedantic(run, rounds=2, iterations=1)
+        import pandas as pd
+
+        df = pd.read_parquet(d / "out" / "results.parquet", columns=["case_id", "wall_time_s", "kernel_time_s"])
+        per_case = df.drop_duplicates("case_id")
+        bound = F / max(rates)
+        benchmark.extra_info.update(
+            n_cases=n,
+            two_workers_s=min(walls),
+            step_bound_s=bound,
+            wall_per_case_over_step_bound=min(walls) / n / bound,
+            case_wall_s=float(per_case["wall_time_s"].sum()),
+            kernel_s=float(per_case["kernel_time_s"].sum()),
+        )
+
+
 @pytest.mark.parametrize("n_cases", [10_000, 100_000, 1_000_000])
 def test_sweep_memory(benchmark, quick, n_cases):
     """Peak resident memory of a sweep of toy-engine cases (the sweep machinery alone)."""

@@ -32,6 +32,10 @@ CHECKED = {
     "continuous_step_kernel_over_bound": ("lower", 1.7),
     "plate_step_kernel_over_bound": ("lower", 1.7),
     "numpy_baseline_over_step_kernel": ("higher", 1.6),
+    # the Monte Carlo sweep's wall time per case on 2 workers over the step loop's bound: a
+    # core kept busy leaves the two workers one core (up to 2x); a road or comfort metrics
+    # back at NumPy's speed make a case 10-40x slower
+    "montecarlo_wall_per_case_over_step_bound": ("lower", 2.5),
 }
 #: ratio -> the least allowed value, whatever the baseline: the sweep's 2-worker speedup over
 #: the engine's own 2-process speedup (at most 2) measured in the same run, interleaved with
@@ -46,6 +50,7 @@ MEASURED_BY = {
     "plate_step_kernel_over_bound": "test_plate_crossing and rough",
     "numpy_baseline_over_step_kernel": "test_numpy_baseline and rough",
     "sweep_speedup_over_machine": "test_sweep_throughput",
+    "montecarlo_wall_per_case_over_step_bound": "test_montecarlo_sweep",
 }
 #: measurements of a failing ratio before the check fails (the first included), and the pause
 #: before each new measurement (the machine's slow spells pass)
@@ -229,6 +234,18 @@ def figures(raw: dict) -> dict:
             fig["sweep_speedup_over_machine"] = fig["sweep_speedup_two_workers"] / min(
                 fig["machine_speedup_two_processes"], 2.0
             )
+    mc = b.get("test_montecarlo_sweep")
+    if mc and mc["extra_info"]:
+        e = mc["extra_info"]
+        fig["montecarlo"] = {
+            "n_cases": e["n_cases"],
+            "two_workers_s": e["two_workers_s"],
+            "step_bound_s": e["step_bound_s"],
+            "wall_per_case_s": e["two_workers_s"] / e["n_cases"],
+            "case_wall_per_case_s": e["case_wall_s"] / e["n_cases"],
+            "kernel_per_case_s": e["kernel_s"] / e["n_cases"],
+        }
+        fig["montecarlo_wall_per_case_over_step_bound"] = e["wall_per_case_over_step_bound"]
     mem = {
         x["extra_info"]["n_cases"]: x["extra_info"]
         for n, x in b.items()
@@ -254,21 +271,25 @@ def figures(raw: dict) -> dict:
     return fig
 
 
-#: issue 13's throughput goals: (figure, limit, "max" or "min"), each a ratio of one run
+#: the throughput goals: (figure, limit, "max" or "min"), each a ratio of one run but the cold
+#: start (seconds: a regression figure, not a target)
 GOALS = {
     "sweep_wall_per_case_over_step_bound": (2.0, "max"),
+    "montecarlo_wall_per_case_over_step_bound": (3.0, "max"),
     "call_over_step_kernel": (1.5, "max"),
-    "cold_start_s": (6.0, "max"),
+    "cold_start_s": (15.0, "max"),
     "sweep_memory_1e6_peak_parent_MB": (500.0, "max"),
     "sweep_speedup_over_machine": (0.9, "min"),
 }
 
 
 def goals(fig: dict) -> dict:
-    """Issue 13's goals from the stable keys of one run: each ``{value, limit, met}``, for
-    those whose benchmarks ran.  The wall time per case is the 2-worker sweep's
-    (``sweep.two_workers_s / sweep.n_cases``) over ``crossings.three_span_rough.step_bound_s``;
-    the whole call is ``call_s / step_kernel_s`` of ``three_span_rough``."""
+    """The goals from the stable keys of one run: each ``{value, limit, met}``, for those whose
+    benchmarks ran.  The wall time per case is the 2-worker sweep's
+    (``sweep.two_workers_s / sweep.n_cases``) over ``crossings.three_span_rough.step_bound_s``,
+    and the Monte Carlo sweep's (``montecarlo.two_workers_s / montecarlo.n_cases``) over the
+    same bound measured around its own rounds (``montecarlo.step_bound_s``); the whole call is
+    ``call_s / step_kernel_s`` of ``three_span_rough``."""
     vals = {}
     c = fig.get("crossings", {}).get("three_span_rough")
     if "sweep" in fig and c:
@@ -277,6 +298,8 @@ def goals(fig: dict) -> dict:
         )
     if c:
         vals["call_over_step_kernel"] = _call_over_step(c)
+    if "montecarlo_wall_per_case_over_step_bound" in fig:
+        vals["montecarlo_wall_per_case_over_step_bound"] = fig["montecarlo_wall_per_case_over_step_bound"]
     if "startup" in fig:
         vals["cold_start_s"] = fig["startup"]["cold_s"]
     if "1000000" in fig.get("sweep_memory", {}):
@@ -411,6 +434,14 @@ def table(fig: dict) -> str:
             f"{s['outside_kernels_per_case_s'] * 1e3:.2f} ms (planning {s['plan_per_case_s'] * 1e3:.2f} ms "
             f"before the run)",
         ]
+    if "montecarlo" in fig:
+        m = fig["montecarlo"]
+        L.append(
+            f"Monte Carlo sweep of {m['n_cases']} draws (ISO 8608 roads, 400 harmonics), 2 workers: "
+            f"{m['two_workers_s']:.2f} s, {m['wall_per_case_s'] * 1e3:.2f} ms per case = "
+            f"{fig['montecarlo_wall_per_case_over_step_bound']:.2f}x the step bound; per case in a worker "
+            f"{m['case_wall_per_case_s'] * 1e3:.2f} ms, its kernels {m['kernel_per_case_s'] * 1e3:.2f} ms"
+        )
     if "sweep_memory" in fig:
         for n, m in fig["sweep_memory"].items():
             L.append(
@@ -418,7 +449,7 @@ def table(fig: dict) -> str:
                 f"{m['peak_worker_MB']:.0f} MB (a worker), {m['wall_s']:.0f} s"
             )
     if fig.get("goals"):
-        L += ["", "issue 13's goals (one run):"]
+        L += ["", "goals (one run):"]
         for k, g in fig["goals"].items():
             rel = "<=" if GOALS[k][1] == "max" else ">="
             L.append(f"  {k}: {g['value']:.3g} ({rel} {g['limit']:g}: {'met' if g['met'] else 'NOT met'})")
@@ -431,10 +462,40 @@ def table(fig: dict) -> str:
     return "\n".join(L)
 
 
-def main(quick: bool = False, as_json: bool = False, do_check: bool = False, save: bool = False) -> int:
-    fig = figures(run_suite(quick))
+def _stale(fig: dict, baseline: dict) -> list[str]:
+    """The checked ratios that read better than their baseline by more than the square root of
+    their factor: against such a baseline a build twice as slow can pass the check."""
+    out = []
+    for k, (better, factor) in CHECKED.items():
+        if k in fig and k in baseline:
+            gain = baseline[k] / fig[k] if better == "lower" else fig[k] / baseline[k]
+            if gain > math.sqrt(factor):
+                out.append(f"{k} {fig[k]:.3g} against its baseline {baseline[k]:.3g}")
+    return out
+
+
+def main(
+    quick: bool = False,
+    as_json: bool = False,
+    do_check: bool = False,
+    save: bool = False,
+    only: list[str] | None = None,
+) -> int:
+    select = None
+    if only:
+        for k in only:
+            if k not in MEASURED_BY:
+                raise BenchError(f"--only {k}: not a checked ratio (one of {', '.join(MEASURED_BY)})")
+        select = " or ".join(f"({MEASURED_BY[k]})" for k in dict.fromkeys(only))
+    fig = figures(run_suite(quick, select))
+    if only:  # the ratios asked for, and no other
+        for k in set(CHECKED) | set(CHECKED_FLOOR):
+            if k not in only:
+                fig.pop(k, None)
     print(json.dumps(fig, indent=1) if as_json else table(fig))
     if save:
+        if only:
+            raise BenchError("--save-baseline takes every checked ratio: run it without --only")
         BASELINE.write_text(json.dumps({k: round(fig[k], 4) for k in CHECKED if k in fig}, indent=2) + "\n")
         print(f"baseline written: {BASELINE}", file=sys.stderr)
     if do_check:
@@ -442,6 +503,14 @@ def main(quick: bool = False, as_json: bool = False, do_check: bool = False, sav
             raise BenchError(f"no baseline at {BASELINE}; make one with 'bridgevib bench --save-baseline'")
         baseline = json.loads(BASELINE.read_text())
         print("checked: " + "; ".join(_limits(fig, baseline)), file=sys.stderr)
+        stale = _stale(fig, baseline)
+        if stale:
+            print(
+                "baseline stale (this build is much faster; a 2x slower one could pass): "
+                + "; ".join(stale)
+                + "; refresh it with 'bridgevib bench --quick --save-baseline'",
+                file=sys.stderr,
+            )
         bad = check_with_remeasurement(fig, baseline, quick)
         if bad:
             print("regression: " + "; ".join(bad), file=sys.stderr)

@@ -219,7 +219,7 @@ def _cmd_reproduce(args) -> int:
 def _cmd_bench(args) -> int:
     from . import bench
 
-    return bench.main(quick=args.quick, as_json=args.json, do_check=args.check, save=args.save_baseline)
+    return bench.main(quick=args.quick, as_json=args.json, do_check=args.check, save=args.save_baseline, only=args.only)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -283,6 +283,12 @@ def _parser() -> argparse.ArgumentParser:
         help="fail (exit 1) if a ratio regressed beyond its factor against benchmarks/baseline.json",
     )
     b.add_argument("--save-baseline", action="store_true", help="write the ratios as the new baseline")
+    b.add_argument(
+        "--only",
+        action="append",
+        metavar="RATIO",
+        help="run only the benchmarks that measure this checked ratio (repeatable; see docs/performance.md)",
+    )
     b.set_defaults(func=_cmd_bench)
     return p
 

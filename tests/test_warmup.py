@@ -98,6 +98,68 @@ def test_a_crossing_after_the_warm_up_compiles_nothing(tmp_path):
     assert outs == ["warmed True", "no child left", "compiled: []", "warmed again False"], outs
 
 
+NO_PRIVATE_NAME = textwrap.dedent(
+    """
+    import sys
+    sys.path.insert(0, {root!r})
+    from numba.core import event
+    from bridgevib.continuous._kernels.warmup import continuous_signatures, warm_up
+
+    class WithoutCacheFile:
+        # a Numba whose cache no longer has the private _cache_file (the rest as it is)
+        def __init__(self, cache):
+            object.__setattr__(self, "inner", cache)
+
+        def __getattr__(self, name):
+            if name == "_cache_file":
+                raise AttributeError(name)
+            return getattr(self.inner, name)
+
+    for dispatcher, _ in continuous_signatures().values():
+        dispatcher._cache = WithoutCacheFile(dispatcher._cache)
+    compiled = []
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+
+        def on_end(self, ev):
+            pass
+
+    event.register("numba:compile", Listener())
+    print("warmed", warm_up(), flush=True)
+    from bridgevib.case import build_case
+
+    res = build_case({{
+        "engine": "continuous",
+        "bridge": {{"preset": "two-span 60-60"}},
+        "vehicle": {{"preset": "HS20-44", "speed_mph": 50.0}},
+        "surface": {{"type": "half_sine", "waves_per_span": 2, "amplitude_in": 0.3}},
+        "solver": {{"n_steps": 400}},
+    }}).run()
+    print("lazily compiled", len(compiled) > 0, flush=True)
+    print("peak", float(abs(res.histories["acceleration"][1]).max()) > 0, flush=True)
+    """
+)
+
+
+def test_without_numbas_private_cache_name_the_kernels_compile_lazily(tmp_path):
+    """The one private Numba name the warm-up reads (``Dispatcher._cache._cache_file``) gone,
+    with an empty cache: no warm-up starts, and a crossing compiles its kernels at their first
+    call and runs."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("BRIDGEVIB_PARALLEL_COMPILE", None)
+    out = subprocess.run(
+        [sys.executable, "-c", NO_PRIVATE_NAME.format(root=str(ROOT))],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == ["warmed False", "lazily compiled True", "peak True"], out.stdout
+
+
 KILLED = textwrap.dedent(
     """
     import sys

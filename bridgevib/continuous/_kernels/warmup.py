@@ -1,8 +1,8 @@
 """A first run's compiling of the continuous engine's kernels, on two cores.
 
 With Numba's cache empty (a first run, or a first run after the source changed), a continuous
-crossing compiles ten kernels one after another, 12-15 s on this project's 2-core machine,
-most of it Numba's own typing and lowering.  :func:`start` and :meth:`WarmUp.finish`
+crossing compiles ten kernels one after another, seconds each, most of it Numba's own typing
+and lowering.  :func:`start` and :meth:`WarmUp.finish`
 (:func:`warm_up`: both at once) compile them before the first crossing, in two processes at
 once: this one, and a child that compiles the step kernels (:data:`CHILD_KERNELS`) into the
 same cache, from which this process then loads them.  The command lines start it before they
@@ -15,6 +15,12 @@ Each kernel is compiled for the one type signature a crossing calls it with (eve
 float64 or int64, C-contiguous, writable), described here by one-element arrays of the same
 types (:func:`continuous_signatures`); ``tests/test_warmup.py`` checks that a crossing after
 :func:`warm_up` compiles nothing.
+
+Numba's interfaces used: ``numba.typeof`` and ``Dispatcher.compile(signature)`` (public), and
+one private name, ``Dispatcher._cache._cache_file._load_index`` (whether a kernel is in the
+cache: :func:`bridgevib._kernels.compiled`).  Should a Numba release drop or rename it, the
+check answers "compiled": no warm-up starts, no notice is printed, and each kernel compiles
+lazily at its first call (``tests/test_warmup.py`` runs a crossing so).
 """
 
 from __future__ import annotations
@@ -35,7 +41,7 @@ CHILD_KERNELS = ("modal_step_matrices", "integrate_crossing_modal", "half_sine_e
 #: The most seconds this process waits for the child once its own kernels are compiled; the
 #: child is then stopped (its kernels compile at their first call).
 CHILD_TIMEOUT_S = 600.0
-#: Set to ``0`` to compile lazily, one kernel after another at its first call (as before).
+#: Set to ``0`` to compile lazily, one kernel after another at its first call.
 PARALLEL_ENV = "BRIDGEVIB_PARALLEL_COMPILE"
 
 
