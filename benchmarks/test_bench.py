@@ -415,7 +415,7 @@ def test_montecarlo_sweep(benchmark, quick):
             assert s.ok
             rates.append(probe.rate())
 
-        benchmark.pedantic(run, rounds=2, iterations=1)
+        benchmark.pedantic(run, rounds=1 if quick else 2, iterations=1)
         import pandas as pd
 
         df = pd.read_parquet(d / "out" / "results.parquet", columns=["case_id", "wall_time_s", "kernel_time_s"])
