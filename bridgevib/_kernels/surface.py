@@ -37,8 +37,9 @@ def half_sine_elevation(x, edges, amplitude, waves, out):
 # onto an oversampled grid of Mr points by a Gaussian of width tau, one FFT (NumPy's, between
 # the two kernels below) and the Gaussian's Fourier factor divided out.  Its error is a fixed
 # fraction of sum |c_k| set by the spreading half-width (tests/test_surface.py measures it
-# against the sum evaluated term by term).  Points off the run, or more than a few rounding
-# units off its line, are summed term by term.
+# against the sum evaluated term by term).  Columns whose runs lie on one grid (axles whose
+# spacings are whole steps) share one evaluation.  Points off the runs, or more than a few
+# rounding units off their grid, are summed term by term.
 
 
 @njit(cache=True)
@@ -77,9 +78,10 @@ def cosine_sum_runs(x, lo, hi, min_run, start, length):
 
 
 @njit(cache=True)
-def cosine_sum_spread(x, start, length, omega, amp, phase, deriv, half_width, tau, M, grid):
-    """Spread each column's sources onto its row of ``grid`` (m, 2 Mr): the real and imaginary
-    parts, interleaved, of a complex grid of Mr points (zeroed here)."""
+def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, grid):
+    """Spread the sources of each uniform grid x_ref[g] + j h[g] (j = 0 .. M-1) onto row g of
+    ``grid`` (G, 2 Mr): the real and imaginary parts, interleaved, of a complex grid of Mr
+    points (zeroed here)."""
     m = grid.shape[0]
     Mr = grid.shape[1] // 2
     two_pi = 2.0 * np.pi
@@ -90,14 +92,9 @@ def cosine_sum_spread(x, start, length, omega, amp, phase, deriv, half_width, ta
     for i in range(W):
         l = i - half_width + 1
         e3[i] = np.exp(-((l * delta) ** 2) / (4.0 * tau))
-    x_ref = np.zeros(m)
-    h = np.zeros(m)
     for c in range(m):
         for q in range(2 * Mr):
             grid[c, q] = 0.0
-        if length[c] > 0:
-            x_ref[c] = x[start[c], c]
-            h[c] = (x[start[c] + length[c] - 1, c] - x_ref[c]) / (length[c] - 1)
     wt = np.empty(W)
     for k in range(K):
         w = omega[k]
@@ -108,8 +105,6 @@ def cosine_sum_spread(x, start, length, omega, amp, phase, deriv, half_width, ta
         theta = 0.0
         q0 = 0
         for c in range(m):
-            if length[c] == 0:
-                continue
             if h[c] != h_done:
                 # the weights exp(-(xi - l delta)^2 / 4 tau), l = -half_width + 1 .. half_width,
                 # as e1 e2^l e3[l] (fast Gaussian gridding); the same for columns of one step
@@ -161,9 +156,15 @@ def _direct(xs, omega, n, amp, phase, deriv):
 
 
 @njit(cache=True)
-def cosine_sum_gather(x, lo, hi, start, length, omega, n, amp, phase, deriv, spectrum, tau, M, out):
-    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), from the FFT of the spread
-    grid (``spectrum`` (m, Mr)) on the column's run, term by term elsewhere and at lo and hi."""
+def cosine_sum_gather(
+    x, lo, hi, ends, start, length, group, offset, x_ref, h, omega, n, amp, phase, deriv, spectrum, tau, M, out
+):
+    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside).  On column c's run (rows
+    start[c] .. start[c] + length[c] - 1) from the FFT of the spread grid of its group
+    (``spectrum[group[c]]``, the grid x_ref + j h of the group, the run's first row at
+    j = offset[c]), where the position is that grid's to rounding; term by term elsewhere and
+    at lo and hi, or there ``ends[0]``, ``ends[1]`` where they are not NaN (the sums at lo and
+    hi taken term by term before)."""
     S, m = x.shape
     Mr = spectrum.shape[1]
     norm = np.sqrt(np.pi / tau) / Mr
@@ -172,24 +173,28 @@ def cosine_sum_gather(x, lo, hi, start, length, omega, n, amp, phase, deriv, spe
     for j in range(M):
         jp = j - M // 2
         factor[j] = norm * np.exp(jp * jp * tau)
+    eps = 2.220446049250313e-16
     for c in range(m):
         nrun = length[c]
         s0 = start[c]
-        x_ref = 0.0
-        h = 0.0
-        if nrun > 0:
-            x_ref = x[s0, c]
-            h = (x[s0 + nrun - 1, c] - x_ref) / (nrun - 1)
+        g = group[c]
         for s in range(S):
             xs = x[s, c]
             if not (xs >= lo and xs <= hi):
                 out[s, c] = 0.0
                 continue
+            if xs == lo and not np.isnan(ends[0]):
+                out[s, c] = ends[0]
+                continue
+            if xs == hi and not np.isnan(ends[1]):
+                out[s, c] = ends[1]
+                continue
             j = s - s0
             # the ends lo, hi (a bridge's abutments) term by term, as the line through them is
             if nrun > 0 and j >= 0 and j < nrun and xs != lo and xs != hi:
-                line = x_ref + j * h
-                if abs(xs - line) <= 8.0 * 2.220446049250313e-16 * (abs(xs) + abs(x_ref) + abs(h) * nrun):
-                    out[s, c] = spectrum[c, (j - M // 2) % Mr].real * factor[j]
+                J = offset[c] + j
+                line = x_ref[g] + J * h[g]
+                if abs(xs - line) <= 8.0 * eps * (abs(xs) + abs(x_ref[g]) + abs(h[g]) * J):
+                    out[s, c] = spectrum[g, (J - M // 2) % Mr].real * factor[J]
                     continue
             out[s, c] = _direct(xs, omega, n, amp, phase, deriv)
