@@ -17,7 +17,7 @@ multiple of the step loop's flop bound (the rate probe of ``flops.py``, the high
 measured around the passes).  ``worker_case`` is the whole of a case in a worker, but the
 part file's write.
 
-Issue 13 asks for a sweep's wall time per case on two workers of at most 2 x the bound; this
+Against the goal of a sweep's wall time per case on two workers of at most 2 x the bound, this
 shows how much of that each phase takes on its own (on one core).
 """
 

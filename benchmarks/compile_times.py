@@ -10,8 +10,8 @@ included), the function and its first argument types.  Then the import time, the
 whole time and the total.  ``--quantities`` sets ``[output] quantities`` (e.g.
 ``acceleration``: the statics kernel is then never compiled).
 
-Issue 13 asks for a cold one-case ``sweep run`` of at most 6 s; this shows where the compile
-time goes, kernel by kernel.
+For the cold start of a one-case ``sweep run`` (``startup.cold_s``), this shows where the
+compile time goes, kernel by kernel.
 """
 
 from __future__ import annotations

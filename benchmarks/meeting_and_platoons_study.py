@@ -1,4 +1,4 @@
-"""The study of issue 15 through the Python API (until the case files take ``[[vehicles]]``):
+"""The meeting and platoon study through the Python API (until the case files take ``[[vehicles]]``):
 two HS 20-44 trucks at 60 mph meeting on the 64-80-64 ft bridge, the meeting point swept
 along the bridge through the difference of their entry times; platoons of 2 and 3 trucks at
 headways of 0.5 to 4 s; on a level road and on 4 half-sine waves of 0.5 in per span.

@@ -11,7 +11,7 @@ then, in this tree's venv:  BRIDGEVIB_REF=REF python benchmarks/verify_numbers_u
 
 It compares ``bridgevib reproduce all --format csv`` and the report's summary.csv byte for byte, and
 the roughness sweep's case ids, locations and every common column bit for bit (the peak-position
-columns under their names since issue 11, ``<q>_front_axle_x_over_Lb_at_peak``), and prints
+columns under their current names, ``<q>_front_axle_x_over_Lb_at_peak``), and prints
 ALL IDENTICAL or the columns that differ.
 """
 
