@@ -41,6 +41,7 @@ to which users.  Every input is SI unless its name says otherwise
 from __future__ import annotations
 
 import csv
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -814,12 +815,21 @@ COMFORT_METRICS = (
 
 
 @numba.njit(cache=True)
-def _weighted_and_running_ms(sos, a, n_avg, aw, ms_max):  # pragma: no cover - compiled
-    """aw[j] = the sections ``sos`` applied to a[:, j] (as :func:`_sosfilt_kernel`), and
+def _weighted_and_running_ms(sos, a, n_avg, aw, ms_max, sum_sq):  # pragma: no cover - compiled
+    """aw[j] = the sections ``sos`` applied to a[:, j] (as :func:`_sosfilt_kernel`),
     ms_max[j] = the largest running mean square of aw[j] over ``n_avg`` samples (as
-    :func:`running_rms`, ``"linear"``).  The locations are filtered side by side, sample by
-    sample: independent recurrences, so one waits less on another's multiply-adds."""
+    :func:`running_rms`, ``"linear"``) and sum_sq[j] = the sum of a[:, j]^2 taken row after row
+    (as NumPy's sum over the first axis of a C-ordered array).  The locations are filtered
+    side by side, sample by sample: independent recurrences, so one waits less on another's
+    multiply-adds."""
     n, m = a.shape
+    for j in range(m):
+        v = a[0, j]
+        sum_sq[j] = v * v
+    for i in range(1, n):
+        for j in range(m):
+            v = a[i, j]
+            sum_sq[j] += v * v
     for j in range(m):
         for i in range(n):
             aw[j, i] = a[i, j]
@@ -859,6 +869,14 @@ def _weighted_and_running_ms(sos, a, n_avg, aw, ms_max):  # pragma: no cover - c
             if ms > best:
                 best = ms
         ms_max[j] = best
+
+
+@functools.lru_cache(maxsize=16)
+def _wk_sos_kept(fs_hz: float, band_limit: bool | None) -> np.ndarray:
+    """:func:`wk_sos`, kept per sampling frequency (read-only)."""
+    sos = wk_sos(fs_hz, band_limit)
+    sos.flags.writeable = False
+    return sos
 
 
 def comfort_metrics(
@@ -920,16 +938,20 @@ def comfort_metrics(
     dt = check_positive("dt_s", dt_s)
     tau = check_positive("tau_s", tau_s)
     fs = 1.0 / dt
-    sos = wk_sos(fs, band_limit)
+    sos = _wk_sos_kept(fs, band_limit)
     cols = np.ascontiguousarray(a.reshape(a.shape[0], -1))
     peak, _ = signed_peaks(cols)
-    out = {"acceleration_m_s2": peak, "acceleration_rms_m_s2": np.sqrt(np.mean(cols * cols, axis=0))}
     # every location's Wk filter and running mean square in one compiled pass (the same
     # operations, location by location, as sos_filter and running_rms); the sums over the
     # record along each contiguous row, as np.mean and np.sum of one history take them
     aw = np.empty((cols.shape[1], cols.shape[0]))
     ms_max = np.empty(cols.shape[1])
-    _weighted_and_running_ms(sos, cols, max(1, int(round(tau * fs))), aw, ms_max)
+    sum_sq = np.empty(cols.shape[1])
+    _weighted_and_running_ms(sos, cols, max(1, int(round(tau * fs))), aw, ms_max, sum_sq)
+    # the unweighted r.m.s. as np.mean(cols * cols, axis=0) takes it: its sums row after row
+    # for several locations, pairwise for one (then the summed axis is contiguous)
+    ms = sum_sq / cols.shape[0] if cols.shape[1] > 1 else np.mean(cols * cols, axis=0)
+    out = {"acceleration_m_s2": peak, "acceleration_rms_m_s2": np.sqrt(ms)}
     out["acceleration_mtvv_m_s2"] = np.sqrt(np.maximum(ms_max, 0.0))
     # VDV: a_w^4 as (a_w^2)^2, where :func:`vdv` takes NumPy's a**4 (a call of pow per sample,
     # most of the time of the metrics): equal to it to a few units in the last place (the one

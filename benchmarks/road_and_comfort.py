@@ -1,0 +1,85 @@
+"""What the random road and the comfort metrics cost a Monte Carlo case, against its kernels.
+
+    python benchmarks/road_and_comfort.py [--calls 15]
+
+The three-span crossing (64-80-64 ft, HS 20-44 at 60 mph, N = 2000) on an ISO 8608 class B
+road of 400 harmonics.  Interleaved ``--calls`` times: the engine call (its step loop,
+``info["kernel_wall_time_s"]``, and all its kernels, ``info["kernels_wall_time_s"]``), the
+road under the axles (``ISO8608Profile.elevation`` at the crossing's axle positions, as the
+engine calls it) and ``comfort_metrics`` of the case's acceleration histories (its output
+locations x 2001 samples, as a sweep worker computes them).  Prints the fastest of each
+(load only ever lengthens a timing) and the ratios of the goals: road / step loop (at most
+0.2) and comfort metrics / all kernels (at most 0.3); and, once, the road as the sum of
+cosines in NumPy (an outer product of positions by harmonics, then cos), for comparison.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import cases  # noqa: E402
+
+
+def _numpy_road(sf, x):
+    n, amp, phase = sf._components()
+    arg = 2.0 * np.pi * np.multiply.outer(x, n) + phase
+    raw = (amp * np.cos(arg)).sum(axis=-1)
+    r0, r1 = sf._abutments()
+    return np.where((x >= 0) & (x <= sf.length_m), raw - (r0 + (r1 - r0) * x / sf.length_m), 0.0)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--calls", type=int, default=15)
+    a = ap.parse_args()
+    from bridgevib.case import build_case
+    from bridgevib.comfort import comfort_metrics
+    from bridgevib.continuous import prepare_crossing
+
+    d = cases.continuous_case(cases.CONTINUOUS["three_span"], True)
+    d["surface"] = {"type": "iso8608", "road_class": "B", "seed": 3, "n_harmonics": 400}
+    c = build_case(d)
+    r = c.run()
+    sf = c.surface.bind(c.beam.span_lengths_m)
+    x = prepare_crossing(c.beam, c.vehicle, c.surface, c.initial, c.solver, c.model, c.steps).axle_x_m
+    labels, acc = r.histories["acceleration"]
+    dt = float(r.info["dt_s"]) if "dt_s" in r.info else float(r.time_s[1] - r.time_s[0])
+    comfort_metrics(acc, dt)
+    best = dict.fromkeys(("call", "step", "kernels", "road", "comfort"), float("inf"))
+    for _ in range(a.calls):
+        t = time.perf_counter()
+        r = c.run()
+        best["call"] = min(best["call"], time.perf_counter() - t)
+        best["step"] = min(best["step"], r.info["kernel_wall_time_s"])
+        best["kernels"] = min(best["kernels"], r.info["kernels_wall_time_s"])
+        t = time.perf_counter()
+        sf.elevation(x)
+        best["road"] = min(best["road"], time.perf_counter() - t)
+        t = time.perf_counter()
+        comfort_metrics(acc, dt)
+        best["comfort"] = min(best["comfort"], time.perf_counter() - t)
+    t = time.perf_counter()
+    slow = _numpy_road(sf, x)
+    numpy_road = time.perf_counter() - t
+    diff = float(np.max(np.abs(slow - sf.elevation(x))) / np.max(np.abs(slow)))
+    print(f"positions {x.shape[0]} x {x.shape[1]} axles, {sf.n_harmonics} harmonics; comfort: {acc.shape}")
+    for k, v in best.items():
+        print(f"{k:<10} {v * 1e3:8.3f} ms")
+    print(f"road / step loop          {best['road'] / best['step']:.2f}  (goal <= 0.2)")
+    print(f"comfort / all kernels     {best['comfort'] / best['kernels']:.2f}  (goal <= 0.3)")
+    print(
+        f"road in NumPy             {numpy_road * 1e3:8.1f} ms = {numpy_road / best['road']:.0f}x; "
+        f"max difference {diff:.1e} of the largest value"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
