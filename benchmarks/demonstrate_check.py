@@ -25,17 +25,17 @@ import time
 RATIOS = ("continuous_step_kernel_over_bound", "numpy_baseline_over_step_kernel")
 
 
-def command(all_ratios: bool = False) -> list[str]:
+def command(all_ratios: bool = False, ratios=RATIOS) -> list[str]:
     cmd = [sys.executable, "-m", "bridgevib.cli", "bench", "--quick", "--check"]
     if not all_ratios:
-        for r in RATIOS:
+        for r in ratios:
             cmd += ["--only", r]
     return cmd
 
 
-def demonstrate(runs: int = 3, busy_core: bool = True, all_ratios: bool = False, out=print) -> bool:
-    """Run the check ``runs`` times plain and ``runs`` times switched; True when each plain
-    run exited 0 and each switched run 1."""
+def demonstrate(runs: int = 3, busy_core: bool = True, all_ratios: bool = False, out=print, ratios=RATIOS) -> bool:
+    """Run the check (of ``ratios``, or of the whole quick suite) ``runs`` times plain and
+    ``runs`` times switched; True when each plain run exited 0 and each switched run 1."""
     busy = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy_core else None
     ok = True
     try:
@@ -43,7 +43,7 @@ def demonstrate(runs: int = 3, busy_core: bool = True, all_ratios: bool = False,
             env = dict(os.environ, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL=switch)
             for i in range(runs):
                 t = time.perf_counter()
-                p = subprocess.run(command(all_ratios), capture_output=True, text=True, env=env)
+                p = subprocess.run(command(all_ratios, ratios), capture_output=True, text=True, env=env)
                 wall = time.perf_counter() - t
                 expect = 0 if switch == "1" else 1
                 ok &= p.returncode == expect

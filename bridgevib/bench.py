@@ -463,14 +463,14 @@ def table(fig: dict) -> str:
 
 
 def _stale(fig: dict, baseline: dict) -> list[str]:
-    """The checked ratios that read better than their baseline by more than the square root of
-    their factor: against such a baseline a build twice as slow can pass the check."""
+    """The checked ratios of a timing over a bound (lower is better) that read better than
+    their baseline by more than the square root of their factor: against such a baseline a
+    build twice as slow can pass the check.  (Load only makes these read worse; a ratio where
+    higher is better, the NumPy loop over the kernel, can read better under load.)"""
     out = []
     for k, (better, factor) in CHECKED.items():
-        if k in fig and k in baseline:
-            gain = baseline[k] / fig[k] if better == "lower" else fig[k] / baseline[k]
-            if gain > math.sqrt(factor):
-                out.append(f"{k} {fig[k]:.3g} against its baseline {baseline[k]:.3g}")
+        if better == "lower" and k in fig and k in baseline and baseline[k] / fig[k] > math.sqrt(factor):
+            out.append(f"{k} {fig[k]:.3g} against its baseline {baseline[k]:.3g}")
     return out
 
 

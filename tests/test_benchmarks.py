@@ -222,12 +222,16 @@ def test_benchmark_switch_repeats_the_step_kernel_and_changes_no_number(tmp_path
 
 def test_the_check_fails_a_build_twice_as_slow_and_passes_a_correct_one_with_a_core_busy():
     """The regression check's power, on every landing: with one core kept busy, the check of
-    the continuous step loop and the NumPy ratio (``benchmarks/demonstrate_check.py``) passes
-    the build as it is and fails it under the benchmark switch (every step kernel twice)."""
+    the continuous step loop (``benchmarks/demonstrate_check.py``; the ratio the switch moves
+    whatever the load) passes the build as it is and fails it under the benchmark switch (every
+    step kernel twice)."""
     import demonstrate_check
 
     lines = []
-    assert demonstrate_check.demonstrate(runs=1, busy_core=True, out=lines.append), "\n".join(lines)
+    ok = demonstrate_check.demonstrate(
+        runs=1, busy_core=True, out=lines.append, ratios=("continuous_step_kernel_over_bound",)
+    )
+    assert ok, "\n".join(lines)
     assert sum("as expected" in line and "NOT" not in line for line in lines) == 2
 
 
@@ -239,8 +243,8 @@ def test_only_runs_the_benchmarks_of_one_ratio_and_names_a_wrong_one():
 def test_a_baseline_much_slower_than_the_build_is_reported_stale():
     base = {"continuous_step_kernel_over_bound": 1.46, "numpy_baseline_over_step_kernel": 296.0}
     fig = {"continuous_step_kernel_over_bound": 0.97, "numpy_baseline_over_step_kernel": 572.0}
-    stale = bench._stale(fig, base)
-    assert len(stale) == 2 and "0.97 against its baseline 1.46" in stale[0]
+    stale = bench._stale(fig, base)  # the NumPy ratio (higher is better) can read high under load
+    assert len(stale) == 1 and "0.97 against its baseline 1.46" in stale[0]
     assert bench._stale({"continuous_step_kernel_over_bound": 1.3}, base) == []
 
 
