@@ -386,34 +386,53 @@ def test_sweep_throughput(benchmark, quick):
 MONTECARLO_CASES = 1200
 
 
+#: crossings of the engine alone per process, timed in 2 processes around each Monte Carlo round
+MONTECARLO_ENGINE_CROSSINGS = 200
+
+
 def test_montecarlo_sweep(benchmark, quick):
     """A Monte Carlo sweep of the three-span crossing on 2 workers (``cases.montecarlo_grid``:
     random ISO 8608 roads at 400 harmonics, speed, weight, Table 4.1 suspension and friction;
     compact rows with the comfort metrics), the fastest of its rounds (load only ever
-    lengthens a timing), against the flop bound of the three-span rough crossing's step loop
-    at the best rate of probes taken around the rounds: the same bound as
-    ``crossings.three_span_rough.step_bound_s``, measured here so that a re-measurement of
-    this benchmark alone gives the whole ratio."""
+    lengthens a timing), against
+
+    * the flop bound of the three-span rough crossing's step loop at the best rate of probes
+      taken around the rounds (the bound of ``crossings.three_span_rough.step_bound_s``,
+      measured here so that this benchmark alone gives the whole ratio: the goal);
+    * the engine alone (no sweep machinery) on that crossing in 2 processes, timed before and
+      after each round, the fastest: what the machine gives two processes now (the check's
+      ratio, which load moves much less than the sweep's seconds)."""
+    from joblib import Parallel, delayed
+
     import sweeps
 
     probe = flops.RateProbe()
     info = cases.run_case(cases.continuous_case(cases.CONTINUOUS["three_span"], True)).info
     F = _continuous_step_flops(info)
+    k = MONTECARLO_ENGINE_CROSSINGS
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
         plan = sweeps.plan(cases.montecarlo_grid(MONTECARLO_CASES, d))
         n = len(plan)
         (d / "warm").mkdir()
         sweeps.run(cases.montecarlo_grid(8, d / "warm"), out=d / "warm" / "o", jobs=2)
+        Parallel(n_jobs=2)(delayed(cases.engine_loop)(3) for _ in range(2))
         rates = [probe.rate()]
-        walls = []
+        walls, engine = [], []
+
+        def engine_two():
+            t = time.perf_counter()
+            Parallel(n_jobs=2)(delayed(cases.engine_loop)(k) for _ in range(2))
+            engine.append(time.perf_counter() - t)
 
         def run():
+            engine_two()
             t = time.perf_counter()
             s = sweeps.run_plan(plan, out=d / "out", jobs=2, overwrite=True)
             walls.append(time.perf_counter() - t)
             assert s.ok
             rates.append(probe.rate())
+            engine_two()
 
         benchmark.pedantic(run, rounds=1 if quick else 2, iterations=1)
         import pandas as pd
@@ -421,11 +440,14 @@ def test_montecarlo_sweep(benchmark, quick):
         df = pd.read_parquet(d / "out" / "results.parquet", columns=["case_id", "wall_time_s", "kernel_time_s"])
         per_case = df.drop_duplicates("case_id")
         bound = F / max(rates)
+        per_crossing = min(engine) / (2 * k)
         benchmark.extra_info.update(
             n_cases=n,
             two_workers_s=min(walls),
             step_bound_s=bound,
             wall_per_case_over_step_bound=min(walls) / n / bound,
+            engine_two_processes_per_crossing_s=per_crossing,
+            wall_per_case_over_engine=min(walls) / n / per_crossing,
             case_wall_s=float(per_case["wall_time_s"].sum()),
             kernel_s=float(per_case["kernel_time_s"].sum()),
         )

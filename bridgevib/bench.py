@@ -32,10 +32,10 @@ CHECKED = {
     "continuous_step_kernel_over_bound": ("lower", 1.7),
     "plate_step_kernel_over_bound": ("lower", 1.7),
     "numpy_baseline_over_step_kernel": ("higher", 1.6),
-    # the Monte Carlo sweep's wall time per case on 2 workers over the step loop's bound: a
-    # core kept busy leaves the two workers one core (up to 2x); a road or comfort metrics
+    # the Monte Carlo sweep's wall time per case on 2 workers over the engine alone's per
+    # crossing in 2 processes, timed around it (load slows both); a road or comfort metrics
     # back at NumPy's speed make a case 10-40x slower
-    "montecarlo_wall_per_case_over_step_bound": ("lower", 2.5),
+    "montecarlo_wall_per_case_over_engine": ("lower", 2.5),
 }
 #: ratio -> the least allowed value, whatever the baseline: the sweep's 2-worker speedup over
 #: the engine's own 2-process speedup (at most 2) measured in the same run, interleaved with
@@ -50,7 +50,7 @@ MEASURED_BY = {
     "plate_step_kernel_over_bound": "test_plate_crossing and rough",
     "numpy_baseline_over_step_kernel": "test_numpy_baseline and rough",
     "sweep_speedup_over_machine": "test_sweep_throughput",
-    "montecarlo_wall_per_case_over_step_bound": "test_montecarlo_sweep",
+    "montecarlo_wall_per_case_over_engine": "test_montecarlo_sweep",
 }
 #: measurements of a failing ratio before the check fails (the first included), and the pause
 #: before each new measurement (the machine's slow spells pass)
@@ -246,6 +246,9 @@ def figures(raw: dict) -> dict:
             "kernel_per_case_s": e["kernel_s"] / e["n_cases"],
         }
         fig["montecarlo_wall_per_case_over_step_bound"] = e["wall_per_case_over_step_bound"]
+        if "wall_per_case_over_engine" in e:
+            fig["montecarlo"]["engine_two_processes_per_crossing_s"] = e["engine_two_processes_per_crossing_s"]
+            fig["montecarlo_wall_per_case_over_engine"] = e["wall_per_case_over_engine"]
     mem = {
         x["extra_info"]["n_cases"]: x["extra_info"]
         for n, x in b.items()
