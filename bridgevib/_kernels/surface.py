@@ -195,6 +195,9 @@ def cosine_sum_gather(
                 J = offset[c] + j
                 line = x_ref[g] + J * h[g]
                 if abs(xs - line) <= 8.0 * eps * (abs(xs) + abs(x_ref[g]) + abs(h[g]) * J):
-                    out[s, c] = spectrum[g, (J - M // 2) % Mr].real * factor[J]
+                    q = J - M // 2  # j' in [-M/2, M/2): its FFT bin, j' mod Mr
+                    if q < 0:
+                        q += Mr
+                    out[s, c] = spectrum[g, q].real * factor[J]
                     continue
             out[s, c] = _direct(xs, omega, n, amp, phase, deriv)
