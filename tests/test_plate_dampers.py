@@ -1,6 +1,7 @@
 """The plate engine's tire dampers: on the rigid approach a wheel is a mass on a spring and a
 damper driven by the road (against solve_ivp); the iteration and the direct solution agree with
-dampers on the bridge; a damping of 0 is no damper, bit for bit; an acceleration is refused."""
+dampers on the bridge; a damping of 0 is no damper, bit for bit; a braking axle that would
+stop on the span is refused unless [solver] duration_s."""
 
 from __future__ import annotations
 
@@ -83,8 +84,12 @@ def test_zero_tire_damping_is_no_damper_bit_for_bit():
             assert np.array_equal(a.histories[q][1], b.histories[q][1]), q
 
 
-def test_an_accelerating_axle_is_refused_on_the_plate_engine():
+def test_a_braking_axle_that_stops_on_the_span_is_refused_without_duration_s():
     d = copy.deepcopy(EXAMPLE)
-    d["vehicle"]["acceleration_m_s2"] = 1.0
-    with pytest.raises(CaseError, match="acceleration_m_s2 must be 0 on the plate engine"):
+    d["vehicle"]["acceleration_m_s2"] = -20.0  # 26.82 m/s: stops 17.99 m past the entry, L = 18.29 m
+    msg = r"acceleration_m_s2 must be such that the axle leaves the span.*17.99 m \(59.01 ft\)"
+    with pytest.raises(CaseError, match=msg):
         build(d)
+    d["solver"]["duration_s"] = 2.0
+    r = build(d).run()
+    assert r.info["crossing_time_s"] == 2.0 and r.x_over_Lb[-1] == pytest.approx(17.99 / 18.288, abs=1e-3)

@@ -219,7 +219,14 @@ VEHICLE = Table(
             field="PlateVehicle.axle_load_N",
             symbol="W",
         ),
-        Key("speed", "constant speed", dimension="speed", check=positive(), field="PlateVehicle.speed_m_s", symbol="v"),
+        Key(
+            "speed",
+            "speed (with an acceleration, at the entry)",
+            dimension="speed",
+            check=positive(),
+            field="PlateVehicle.speed_m_s",
+            symbol="v",
+        ),
         Key(
             "tire_stiffness",
             "tire spring of each wheel",
@@ -240,10 +247,13 @@ VEHICLE = Table(
         ),
         Key(
             "acceleration",
-            "0 only: the plate engine's axle crosses at constant speed (the continuous engine takes an acceleration)",
+            "constant acceleration over the crossing, negative brakes (speed is then the entry speed; "
+            "the longitudinal force is not modelled)",
             dimension="acceleration",
             check=finite(),
             default="0",
+            field="PlateVehicle.acceleration_m_s2",
+            symbol="a",
         ),
         Key(
             "wheel_positions",
@@ -386,6 +396,15 @@ SOLVER = Table(
             default="direct",
             field="PlateSolver.step_solution",
         ),
+        Key(
+            "duration",
+            "how long to simulate, in place of the crossing (a braking axle that stops on the span "
+            "then stands still while the bridge rings down)",
+            dimension="time",
+            check=positive(),
+            default="the crossing: the axle's entry until it leaves the span",
+            field="PlateSolver.duration_s",
+        ),
     ),
     doc="The step-by-step integration (report sec. 2.2.3) and the series' sizes.",
 )
@@ -484,6 +503,8 @@ class PlateCase:
         p["vehicle_unsprung_ratio"] = v.unsprung_ratio
         p["vehicle_roll_inertia_ratio"] = v.roll_inertia_ratio
         p["vehicle_frequency_hz"] = v.frequency_Hz
+        if v.acceleration_m_s2 != 0.0:
+            p["vehicle_acceleration_m_s2"] = v.acceleration_m_s2
         dp = self.dimensionless or _from_dimensional(b, v)
         for k in (
             "c",
@@ -517,6 +538,8 @@ class PlateCase:
             p["surface_per_wheel_json"] = json.dumps([x.to_dict() for x in surfs])
         for k in ("n_steps", "m0", "n0", "n1", "n2", "tolerance", "max_iterations", "auto_steps", "step_solution"):
             p[f"solver_{k}"] = getattr(s, k)
+        if s.duration_s is not None:
+            p["solver_duration_s"] = s.duration_s
         p["output_sections_x_over_Lb"] = ",".join(f"{x:g}" for x in self.output.sections_x_over_Lb)
         p.update(typed_parameters(self.given))
         return p
@@ -629,12 +652,6 @@ def _vehicle(v: Values, bridge: PlateBridge) -> PlateVehicle:
     else:
         W = v.require("axle_load", "or a preset")
     speed = v.require("speed")
-    if v.si("acceleration", 0.0) != 0.0:
-        v.fail(
-            "acceleration",
-            "0 on the plate engine: its axle crosses at constant speed (the bridge's shape sin(pi v t / L) "
-            "along the path); use engine = 'continuous' for an accelerating or braking vehicle",
-        )
     k = v.si("tire_stiffness", TIRE_STIFFNESS_N_M)
     has_pos = "wheel_positions" in v
     if has_pos == ("wheel_eta" in v):
@@ -668,6 +685,7 @@ def _vehicle(v: Values, bridge: PlateBridge) -> PlateVehicle:
         wheel_eta=eta,
         tire_stiffness_N_m=k,
         tire_damping_N_s_m=v.si("tire_damping", 0.0),
+        acceleration_m_s2=v.si("acceleration", 0.0),
         unsprung_ratio=v.typed("unsprung_ratio", 0.0),
         roll_inertia_ratio=v.typed("roll_inertia_ratio", 0.5),
         name=str(v.typed("name", preset or "")),
@@ -712,7 +730,10 @@ def build(d: dict, where: Where | None = None) -> PlateCase:
         t.name: t.parse_once(raws[t.name], where.at(t.name)) for t in TABLES if t.name in d or t.name != "dimensionless"
     }
     sv = vals["solver"]
-    solver = translated(sv, PlateSolver, **{k: sv.typed(k) for k in sv})
+    solver_kw = {k: sv.typed(k) for k in sv if k != "duration"}
+    if "duration" in sv:
+        solver_kw["duration_s"] = sv.si("duration")
+    solver = translated(sv, PlateSolver, **solver_kw)
     ov = vals["output"]
     output = translated(
         ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", (0.5,))), tuple(ov.typed("quantities", ()))
@@ -737,6 +758,8 @@ def build(d: dict, where: Where | None = None) -> PlateCase:
     try:
         steps = check_crossing(bridge, vehicle, solver)
     except InputError as e:
+        if e.parameter == "acceleration_m_s2" and "vehicle" in vals:
+            raise vals["vehicle"].translate(e) from None
         raise sv.translate(e) from None
     given = tuple((n, dict(v)) for n, v in vals.items() if len(v))
     return PlateCase(bridge, vehicle, surface, solver, steps, output, dp, units, name, given)

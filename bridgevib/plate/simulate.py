@@ -88,9 +88,10 @@ def highest_frequency_rad_s(bridge: PlateBridge, vehicle: PlateVehicle, n1: int)
 
     Evaluated for the wheels at xi = 0, 1/2 and at 0.05 steps in between (S = sin pi xi),
     with the unsprung masses and tire springs attached; used for the time-step bound.
-    The speed does not enter: computed once per bridge, vehicle and n1 in a process.
+    The speed and the acceleration do not enter: computed once per bridge, vehicle and n1 in a
+    process.
     """
-    key = (bridge, fields_except(vehicle, "speed_m_s", "name"), int(n1))
+    key = (bridge, fields_except(vehicle, "speed_m_s", "name", "acceleration_m_s2"), int(n1))
     return _HIGHEST_FREQUENCY.get(key, lambda: _highest_frequency_uncached(bridge, vehicle, int(n1)))
 
 
@@ -233,8 +234,9 @@ def coupled_system_alone(vehicle: PlateVehicle) -> System:
 def check_crossing(bridge: PlateBridge, vehicle: PlateVehicle, solver: PlateSolver | None = None) -> TimeSteps:
     """Validate a crossing's inputs together and decide its time steps, before any computing.
 
-    The one place of the plate engine's checks that involve several inputs: the stability
-    bound dt <= 0.389 T_min over the crossing (the axle from x = 0 to x = L), T_min the
+    The one place of the plate engine's checks that involve several inputs: a braking axle
+    must leave the span (or ``solver.duration_s`` be given); the stability bound
+    dt <= 0.389 T_min over the crossing (the axle from x = 0 to x = L, or ``duration_s``), T_min the
     shortest period of the coupled system in ``solver.n1`` functions
     (:func:`highest_frequency_rad_s`).
 
@@ -255,7 +257,18 @@ def check_crossing(bridge: PlateBridge, vehicle: PlateVehicle, solver: PlateSolv
         raise InputError("bridge", bridge, "a PlateBridge or PlateParameters")
     if not isinstance(vehicle, PlateVehicle):
         raise InputError("vehicle", vehicle, "a PlateVehicle")
-    T = bridge.span_m / vehicle.speed_m_s
+    if solver.duration_s is not None:
+        T = solver.duration_s
+    else:
+        T = vehicle.crossing_time_s(bridge.span_m)
+        if not math.isfinite(T):
+            d = vehicle.stopping_distance_m()
+            raise InputError(
+                "acceleration_m_s2",
+                vehicle.acceleration_m_s2,
+                f"such that the axle leaves the span, or [solver] duration_s to simulate it standing: it stops "
+                f"{d:.4g} m ({d / 0.3048:.4g} ft) past its entry, on the span (L = {bridge.span_m:.4g} m)",
+            )
     T_min = 2 * math.pi / highest_frequency_rad_s(bridge, vehicle, solver.n1)
     return decide_steps(solver.n_steps, solver.auto_steps, T, T_min, _values_per_step(bridge, vehicle, solver))
 
@@ -286,6 +299,8 @@ QUANTITIES = (
     "static_interacting_force",
     "force_increment",
     "force_increment_ratio",
+    "vehicle_acceleration",
+    "tire_damper_force",
     "acceleration_dimensionless",
 )
 
@@ -339,8 +354,9 @@ def simulate_plate(
         static_deflection, deflection_increment, moment, static_moment,
         moment_increment per girder at each section of ``output`` ("beam 1" ... for one
         section, "beam 1 at x/L_b=0.25" ... for several); interacting_force,
-        static_interacting_force, force_increment and force_increment_ratio (the
-        report's Delta_j) per wheel.
+        static_interacting_force, force_increment, force_increment_ratio (the
+        report's Delta_j) and vehicle_acceleration (the sprung mass's z'' + (-1)^j u'' at
+        the wheel, down) per wheel, and with tire dampers their tire_damper_force.
 
     Raises
     ------
@@ -385,17 +401,20 @@ def simulate_plate(
     nw = vehicle.n_wheels
     dt = steps.dt_s
     t = np.arange(N + 1) * dt
-    tau = np.clip(t / T, 0.0, 1.0)
-    tau[-1] = 1.0
-    S = np.sin(np.pi * tau)
-    Sd = (np.pi * v / L) * np.cos(np.pi * tau)
-    Sdd = -((np.pi * v / L) ** 2) * S
-    x = tau * L
-    w1 = np.empty((N + 1, nw))
-    w1dd = np.empty((N + 1, nw))
-    for j, sf in enumerate(surfs):
-        w1[:, j] = -np.asarray(sf.elevation(x), dtype=float)
-        w1dd[:, j] = -v * v * np.asarray(sf.curvature(x), dtype=float)
+    if vehicle.acceleration_m_s2 == 0.0 and solver.duration_s is None:  # the report's constant speed
+        tau = np.clip(t / T, 0.0, 1.0)
+        tau[-1] = 1.0
+        S = np.sin(np.pi * tau)
+        Sd = (np.pi * v / L) * np.cos(np.pi * tau)
+        Sdd = -((np.pi * v / L) ** 2) * S
+        x = tau * L
+        w1 = np.empty((N + 1, nw))
+        w1dd = np.empty((N + 1, nw))
+        for j, sf in enumerate(surfs):
+            w1[:, j] = -np.asarray(sf.elevation(x), dtype=float)
+            w1dd[:, j] = -v * v * np.asarray(sf.curvature(x), dtype=float)
+    else:
+        tau, S, Sd, Sdd, w1, w1dd = _moving_path(vehicle, surfs, L, t, exact_end=solver.duration_s is None)
     if not (np.all(np.isfinite(w1)) and np.all(np.isfinite(w1dd))):
         raise InputError("surface", surface, "a profile with finite elevation and curvature on the bridge")
     out = Histories(
@@ -445,6 +464,7 @@ def simulate_plate(
     last = N + 1 if status == 0 else status
     sections = (output or OutputRequest()).sections_x_over_Lb or (0.5,)
     hist = _responses(bridge, vehicle, solver, sections, s, tau, qdd, P)
+    _vehicle_responses(hist, vehicle, s, path, out, dt)
     if status != 0:
         for _, vals in hist.values():
             vals[last:] = np.nan
@@ -545,6 +565,75 @@ def _responses(bridge, vehicle, solver, sections, s: System, tau, qdd, P) -> dic
         else:  # per wheel: the same at every section
             out[q] = parts[0][q]
     return out
+
+
+def axle_motion(vehicle: PlateVehicle, span_m: float, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The axle's position x (m from the entry), speed and acceleration at the times ``t`` (s
+    from the entry): x = v t + a t^2 / 2; a braking axle stands from t = v / |a| on, and an axle
+    that has left the span (a ``duration_s`` beyond its crossing) is held at x = L, still: the
+    bridge then rings down free (S = 0) and the vehicle's outputs are those of the axle standing
+    on the road at the exit."""
+    v, a = vehicle.speed_m_s, vehicle.acceleration_m_s2
+    t = np.asarray(t, dtype=float)
+    ts = np.minimum(t, v / -a) if a < 0.0 else t
+    x = v * ts + 0.5 * a * ts * ts
+    xd = v + a * ts
+    xdd = np.full(t.shape, a)
+    if a < 0.0:
+        xdd[t >= v / -a] = 0.0
+        xd[t >= v / -a] = 0.0
+    off = x >= span_m
+    x[off], xd[off], xdd[off] = span_m, 0.0, 0.0
+    return x, xd, xdd
+
+
+#: Half the interval of the central difference that gives a profile's slope (m), for the road's
+#: second time derivative under an accelerating wheel: x'' r'(x) beside x'^2 r''(x).
+SLOPE_STEP_M = 1e-5
+
+
+def _moving_path(vehicle: PlateVehicle, surfs, L: float, t, exact_end: bool):
+    """The path arrays of an axle that accelerates (or whose ``duration_s`` outlasts its
+    crossing): tau = x/L, S = sin(pi tau), S' = (pi/L) x' cos(pi tau),
+    S'' = (pi/L) x'' cos(pi tau) - (pi/L)^2 x'^2 S, and under each wheel w1 = -r(x) and
+    w1'' = -(x'^2 r''(x) + x'' r'(x)), r' by a central difference over 2 SLOPE_STEP_M (inside the
+    span).  ``exact_end``: the last instant is the axle's exit (tau = 1)."""
+    x, xd, xdd = axle_motion(vehicle, L, t)
+    if exact_end:
+        x[-1] = L
+    tau = x / L
+    S = np.sin(np.pi * tau)
+    c = np.cos(np.pi * tau)
+    k = np.pi / L
+    Sd = k * xd * c
+    Sdd = k * xdd * c - k * k * xd * xd * S
+    nw = vehicle.n_wheels
+    w1 = np.empty((x.size, nw))
+    w1dd = np.empty((x.size, nw))
+    lo, hi = np.clip(x - SLOPE_STEP_M, 0.0, L), np.clip(x + SLOPE_STEP_M, 0.0, L)
+    for j, sf in enumerate(surfs):
+        w1[:, j] = -np.asarray(sf.elevation(x), dtype=float)
+        slope = (np.asarray(sf.elevation(hi), dtype=float) - np.asarray(sf.elevation(lo), dtype=float)) / (hi - lo)
+        w1dd[:, j] = -(xd * xd * np.asarray(sf.curvature(x), dtype=float) + xdd * slope)
+    return tau, S, Sd, Sdd, w1, w1dd
+
+
+def _vehicle_responses(hist: dict, vehicle: PlateVehicle, s: System, path: Path, out: Histories, dt: float) -> None:
+    """The sprung mass's own response at each wheel, added to ``hist``: vehicle_acceleration
+    z'' + arm_j u'' (m/s^2, down; the bounce and the roll times the wheel's arm), and with tire
+    dampers tire_damper_force c (e_j(t) - e_j(t - dt)) / dt (N, pressing the deck positive, as
+    the interacting force; 0 at t = 0), e_j = z + arm_j u - (S Y_j.a + w1_j) the tire spring's
+    shortening (the kernels' dashpot law, docs/plate_derivation.md)."""
+    nb = s.Mb.shape[0]
+    wl = vehicle.labels
+    q, qdd = out.q, out.qdd
+    hist["vehicle_acceleration"] = (wl, qdd[:, nb : nb + 1] + s.arm[None, :] * qdd[:, nb + 1 : nb + 2])
+    if np.any(s.cw != 0.0):
+        y = path.S[:, None] * (q[:, :nb] @ s.Yw.T) + path.w1  # the deck under each wheel, down
+        e = q[:, nb : nb + 1] + s.arm[None, :] * q[:, nb + 1 : nb + 2] - y
+        f = np.zeros_like(e)
+        f[1:] = s.cw[None, :] / dt * np.diff(e, axis=0)
+        hist["tire_damper_force"] = (wl, f)
 
 
 def _section_responses(bridge, vehicle, solver, xo, s: System, tau, qdd, P) -> dict:

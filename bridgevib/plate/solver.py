@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import InputError, check_int, check_range
+from ..errors import InputError, check_int, check_positive, check_range
 from .bridge import _chk
 
 __all__ = ["PlateSolver", "MAX_FUNCTIONS", "MAX_TERMS"]
@@ -46,6 +46,10 @@ class PlateSolver:
         (iterated to ``tolerance``); ``"direct"`` (default) solves the same linear step
         equations at once (one LU per step, docs/plate_derivation.md), the same histories
         to the tolerance.
+    duration_s : float, optional
+        How long to simulate, s, in place of the crossing (the axle's entry until it leaves the
+        span), ``n_steps`` over it: needed for a braking axle that stops on the span (it then
+        stands and the bridge rings down).  The stability bound and ``auto_steps`` apply to it.
     """
 
     n_steps: int = 400
@@ -57,6 +61,7 @@ class PlateSolver:
     max_iterations: int = 100
     auto_steps: bool = False
     step_solution: str = "direct"
+    duration_s: float | None = None
 
     def __post_init__(self):
         w = "PlateSolver"
@@ -80,3 +85,6 @@ class PlateSolver:
         except InputError as e:
             raise InputError(e.parameter, e.value, e.allowed, w) from None
         _chk(lambda n, v: check_range(n, v, 0.0, 1e-2, lo_open=True), "tolerance", self.tolerance, w)
+        if self.duration_s is not None:
+            _chk(check_positive, "duration_s", self.duration_s, w)
+            object.__setattr__(self, "duration_s", float(self.duration_s))

@@ -26,7 +26,7 @@ class PlateVehicle:
     axle_load_N : float
         Total weight W = (M + 2 m) g, N.
     speed_m_s : float
-        Speed v, m/s.
+        Speed v, m/s (with an acceleration, the speed at which the axle enters the span).
     wheel_eta : tuple of float
         Transverse wheel positions eta_j = y_j / b (one or two wheels), in [0, 1].
     tire_stiffness_N_m : float
@@ -39,6 +39,9 @@ class PlateVehicle:
         Label.
     tire_damping_N_s_m : float
         A viscous damper c in parallel with each wheel's tire spring, N s/m (0: none).
+    acceleration_m_s2 : float
+        Constant acceleration over the crossing, m/s^2 (negative brakes; 0: constant speed): the
+        axle is at x(t) = v t + a t^2 / 2 from its entry, and stands once a braking axle stops.
     """
 
     axle_load_N: float
@@ -49,6 +52,7 @@ class PlateVehicle:
     roll_inertia_ratio: float = 0.5
     name: str = ""
     tire_damping_N_s_m: float = 0.0
+    acceleration_m_s2: float = 0.0
 
     def __post_init__(self):
         w = f"PlateVehicle {self.name!r}" if self.name else "PlateVehicle"
@@ -74,6 +78,10 @@ class PlateVehicle:
         _chk(check_positive, "roll_inertia_ratio", self.roll_inertia_ratio, w)
         _chk(check_nonnegative, "tire_damping_N_s_m", self.tire_damping_N_s_m, w)
         object.__setattr__(self, "tire_damping_N_s_m", float(self.tire_damping_N_s_m))
+        a = self.acceleration_m_s2
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not math.isfinite(a):
+            raise InputError("acceleration_m_s2", a, "a finite number (m/s^2; < 0 brakes)", w)
+        object.__setattr__(self, "acceleration_m_s2", float(a))
 
     @property
     def n_wheels(self) -> int:
@@ -101,7 +109,24 @@ class PlateVehicle:
             "unsprung_ratio": self.unsprung_ratio,
             "roll_inertia_ratio": self.roll_inertia_ratio,
             **({"tire_damping_N_s_m": self.tire_damping_N_s_m} if self.tire_damping_N_s_m else {}),
+            **({"acceleration_m_s2": self.acceleration_m_s2} if self.acceleration_m_s2 else {}),
         }
+
+    def crossing_time_s(self, span_m: float) -> float:
+        """From the axle's entry until it leaves the span, s: L / v; with an acceleration a the
+        root of v T + a T^2 / 2 = L (inf when a braking axle stops on the span first)."""
+        a, v = self.acceleration_m_s2, self.speed_m_s
+        if a == 0.0:
+            return span_m / v
+        disc = v * v + 2.0 * a * span_m
+        if disc <= 0.0:
+            return math.inf
+        return 2.0 * span_m / (v + math.sqrt(disc))
+
+    def stopping_distance_m(self) -> float:
+        """How far past its entry a braking axle stops, m: v^2 / (2 |a|) (inf unless a < 0)."""
+        a = self.acceleration_m_s2
+        return self.speed_m_s**2 / (-2.0 * a) if a < 0.0 else math.inf
 
 
 def standard_vehicle(loading: str, wheel_eta, speed_mph: float = 60.0, n_wheels: int = 2, **kw) -> PlateVehicle:
