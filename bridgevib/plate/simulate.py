@@ -582,8 +582,9 @@ def axle_motion(vehicle: PlateVehicle, span_m: float, t) -> tuple[np.ndarray, np
     if a < 0.0:
         xdd[t >= v / -a] = 0.0
         xd[t >= v / -a] = 0.0
-    off = x >= span_m
-    x[off], xd[off], xdd[off] = span_m, 0.0, 0.0
+    off = x > span_m * (1.0 + 1e-12)  # past the exit (at it, within round-off, still moving)
+    xd[off], xdd[off] = 0.0, 0.0
+    np.minimum(x, span_m, out=x)
     return x, xd, xdd
 
 
