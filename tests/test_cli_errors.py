@@ -15,6 +15,10 @@ CASE = '[bridge]\npreset = "three-span 64-80-64"\n[vehicle]\npreset = "HS20-44"\
 
 SPRUNG = 'engine = "continuous"\n[bridge]\nspans_m = [20, 20]\npanels = 8\nEI_N_m2 = 2e9\nmass_kg_m = 9000\n'
 TRUCK = '[vehicle]\npreset = "typical 2-axle"\n'
+PLATE = (
+    'engine = "plate"\n[bridge]\npreset = "five-girder-60ft"\n'
+    '[vehicle]\npreset = "HS20-44"\nspeed_mph = 60\nwheel_positions_ft = [0, 6]\n'
+)
 
 
 def _stretch(what, lo, hi, factor):
@@ -50,6 +54,16 @@ BAD_CASES = {
         "[solver]\nm_0 = 15\n",
         "[solver] m_0 is not a key of [solver]; did you mean 'm0'?",
     ),
+    "plate negative damping": (
+        PLATE + "tire_damping_kip_s_in = -0.1\n",
+        "[vehicle] tire_damping_kip_s_in must be >= 0; got -0.1.",
+    ),
+    "plate braking axle stops on the span": (
+        PLATE + "acceleration_ft_s2 = -80\n",
+        "[vehicle] acceleration_ft_s2 must be such that the axle leaves the span, or [solver] duration_s to "
+        "simulate it standing: it stops 14.75 m (48.4 ft) past its entry, on the span (L = 18.29 m); got -80.",
+    ),
+    "plate duration zero": (PLATE + "[solver]\nduration_s = 0\n", "[solver] duration_s must be > 0; got 0."),
     "support stiffness zero": (
         SPRUNG + 'support_stiffness_kN_m = ["inf", 0, "inf"]\n' + TRUCK,
         '[bridge] support_stiffness_kN_m[1] must be > 0 or "inf"; got 0.',
