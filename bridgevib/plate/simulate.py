@@ -5,8 +5,9 @@ long edges, on p + 1 girders uniformly spaced across the width b (beam 1 on the
 left edge, eta = 0; beam p + 1 on the right edge, eta = 1).  Interior girders
 are alike; the two exterior girders lie on the slab edges and may differ.  The
 vehicle is one axle with one or two wheels: a sprung mass (bounce z, roll u) on
-linear tire springs and two equal unsprung masses that follow the deck; no
-damping anywhere.
+linear tire springs (optionally with viscous tire dampers) and two equal unsprung
+masses that follow the deck; the axle crosses at constant speed, or at a constant
+acceleration (:func:`axle_motion`).
 
 * Static problem (eqs. 2-2 to 2-19): Levy series in x (``m0`` terms) times a
   Rayleigh-Ritz expansion across the width in ``n0`` functions Y_-1 = 1,

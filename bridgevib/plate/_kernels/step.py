@@ -11,7 +11,7 @@ the midspan amplitude of the transverse function Y_s), the sprung-mass bounce
     s_j = k_j (z + arm_j u - y_j),  y_j = S Y_j.a + w1_j
     R_j = Pst_j + s_j - m_j (2 S' Y_j.a' + S'' Y_j.a + w1''_j)
 
-(S = sin(pi v t / L) and its time derivatives are given per step), and the
+(S = sin(pi x(t) / L), x = v t at constant speed, and its time derivatives are given per step), and the
 interacting force of wheel j is P_j = R_j - m_j S Y_j.a''.  The step is the
 report's linear-acceleration scheme (eqs. 2-49, 2-50) iterated per steps 1-5 of
 section 2.2.3 until the change of every second derivative is below ``tol``
@@ -53,7 +53,7 @@ class System(NamedTuple):
 
 
 class Path(NamedTuple):
-    """The axle's path at every instant (N+1,): the shape value S = sin(pi v t / L) and its
+    """The axle's path at every instant (N+1,): the shape value S = sin(pi x(t) / L) and its
     first and second time derivatives Sd, Sdd; (N+1, nw) the surface deviation w1 (m, down)
     under each wheel and its second time derivative w1dd (m/s^2)."""
 
