@@ -154,3 +154,23 @@ def test_the_acceleration_and_the_duration_are_case_keys_in_si():
     assert c.solver.duration_s == 1.5 and c.steps.duration_s == 1.5
     p = c.parameters()
     assert p["vehicle_acceleration_m_s2"] == pytest.approx(-3.048) and p["solver_duration_s"] == 1.5
+
+
+def test_the_acceleration_and_the_tire_damping_are_sweep_axes_of_the_plate_engine(tmp_path):
+    import sweeps
+    from bridgevib.case import build_case
+
+    g = tmp_path / "grid.toml"
+    g.write_text(
+        '[base]\nengine = "plate"\nbridge = {preset = "five-girder-60ft"}\n'
+        'vehicle = {preset = "HS20-44", speed_mph = 60, wheel_positions_ft = [0, 6]}\n'
+        '[product]\n"vehicle.acceleration_m_s2" = [-2.0, 0.0, 1.5]\n"vehicle.tire_damping_kN_s_m" = [0, 5]\n'
+    )
+    p = sweeps.plan(g)
+    assert len(p) == 6
+    cases = [build_case(c.case) for c in p.cases]
+    assert sorted({c.vehicle.acceleration_m_s2 for c in cases}) == [-2.0, 0.0, 1.5]
+    assert sorted({c.vehicle.tire_damping_N_s_m for c in cases}) == [0.0, 5e3]
+    fast = next(c for c in cases if c.vehicle.acceleration_m_s2 == 1.5)
+    slow = next(c for c in cases if c.vehicle.acceleration_m_s2 == -2.0)
+    assert fast.steps.duration_s < 18.288 / (60 * MPH) < slow.steps.duration_s
