@@ -458,6 +458,31 @@ class Result:
         cols = _with_us(cols, units)
         return list(lay.locations), {k: v.tolist() for k, v in cols.items()}
 
+    def _history_parts(self, units: str, partial: bool, first_row: bool = False):
+        """The tidy histories' columns, one location at a time (:meth:`history_frame`); with
+        ``first_row`` only each location's first row."""
+        _check_units(units)
+        n = min(self.time_s.size, 1) if first_row else self.time_s.size
+        hide = not self.success and not partial
+        frames = {}
+        for q, (labels, values) in self.histories.items():
+            col = column_name(q)
+            for j, loc in enumerate(labels):
+                frames.setdefault(loc, {})[col] = np.full(n, np.nan) if hide else values[:n, j]
+        where = self._location_columns(list(frames))
+        for i, (loc, cols) in enumerate(frames.items()):
+            d = {
+                "step": np.arange(n),
+                "time_s": self.time_s[:n],
+                "front_axle_x_over_Lb": self.x_over_Lb[:n],
+                "location": np.full(n, loc, dtype=object),
+            }
+            for k, v in where.items():
+                d[k] = np.full(n, v[i], dtype=v.dtype)
+            d.update(cols)
+            d["status"] = np.full(n, self.status_text, dtype=object)
+            yield _with_us(d, units)
+
     def history_frame(self, units: str = "si", partial: bool = False) -> pd.DataFrame:
         """Tidy histories: one row per step and location, one column per quantity (SI, and
         with ``units="us"`` also in US units), with the location's coordinates (the
@@ -467,29 +492,32 @@ class Result:
         A failed crossing gives NaN for every quantity; with ``partial=True`` the steps
         integrated before the failure keep their values (NaN after it), for diagnosis.
         """
-        _check_units(units)
-        n = self.time_s.size
-        hide = not self.success and not partial
-        frames = {}
-        for q, (labels, values) in self.histories.items():
-            col = column_name(q)
-            for j, loc in enumerate(labels):
-                frames.setdefault(loc, {})[col] = np.full(n, np.nan) if hide else values[:, j]
-        where = self._location_columns(list(frames))
-        parts = []
-        for i, (loc, cols) in enumerate(frames.items()):
-            d = {
-                "step": np.arange(n),
-                "time_s": self.time_s,
-                "front_axle_x_over_Lb": self.x_over_Lb,
-                "location": np.full(n, loc, dtype=object),
-            }
-            for k, v in where.items():
-                d[k] = np.full(n, v[i], dtype=v.dtype)
-            d.update(cols)
-            d["status"] = np.full(n, self.status_text, dtype=object)
-            parts.append(pd.DataFrame(_with_us(d, units)))
+        parts = [pd.DataFrame(d) for d in self._history_parts(units, partial)]
         return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+
+    def history_tables(self, units: str = "si", partial: bool = False, case_id: str | None = None):
+        """The rows of :meth:`history_frame` as Arrow tables, one per location, all of one
+        schema (the frame's), so that a writer holds one location's rows at a time beside
+        the histories; with ``case_id`` a first column ``case_id`` holds it."""
+        import pyarrow as pa
+
+        def table(d):  # a location's rows, a column it lacks null (as the frame's concat gives)
+            if case_id is not None:
+                d = {"case_id": np.full(d["step"].size, case_id, dtype=object), **d}
+            t = pa.Table.from_pandas(pd.DataFrame(d), preserve_index=False)
+            n = t.num_rows
+            cols = [t.column(f.name) if f.name in d else pa.nulls(n, f.type) for f in schema]
+            return pa.Table.from_arrays(cols, schema=schema.remove_metadata()).cast(schema)
+
+        heads = [pd.DataFrame(d) for d in self._history_parts(units, partial, first_row=True)]
+        if not heads:
+            return
+        first_rows = pd.concat(heads, ignore_index=True)
+        if case_id is not None:
+            first_rows.insert(0, "case_id", case_id)
+        schema = pa.Table.from_pandas(first_rows, preserve_index=False).schema
+        for d in self._history_parts(units, partial):
+            yield table(d)
 
     def peak_table(self, quantity: str = "acceleration", units: str = "us") -> str:
         """Printable table of the signed peaks of one quantity, location by location with
@@ -557,7 +585,7 @@ class Result:
         self, directory: str | Path, stem: str = "case", units: str = "si", metadata: Mapping[str, Any] | None = None
     ) -> tuple[Path, Path]:
         """Write ``<stem>_peaks.parquet`` and ``<stem>_histories.parquet`` atomically."""
-        from .io import write_parquet
+        from .io import ParquetStream, write_parquet
 
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
@@ -566,5 +594,14 @@ class Result:
             meta.update(metadata)
         meta["status_text"] = self.status_text
         p1 = write_parquet(self.peaks(units), directory / f"{stem}_peaks.parquet", meta)
-        p2 = write_parquet(self.history_frame(units), directory / f"{stem}_histories.parquet", meta)
+        p2 = directory / f"{stem}_histories.parquet"
+        tables = self.history_tables(units)
+        first = next(tables, None)
+        if first is None:
+            write_parquet(pd.DataFrame(), p2, meta)
+            return p1, p2
+        with ParquetStream(p2, first.schema, meta) as w:  # one location at a time: see history_tables
+            w.write_table(first)
+            for t in tables:
+                w.write_table(t)
         return p1, p2

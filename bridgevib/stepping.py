@@ -9,8 +9,9 @@ linear system converges while (omega dt)^2 / 6 < 1, i.e. dt / T < sqrt(6) / (2 p
 The memory of a case grows with its steps (every history, every coefficient table is
 (N + 1) x something), so the steps are also bounded by a per-case memory budget
 (:data:`CASE_MEMORY_BUDGET_BYTES`, 2 GiB): each engine counts the 8-byte values its arrays
-hold per step and :func:`decide_steps` refuses, before any computing, an ``n_steps`` whose
-estimate exceeds the budget, naming the largest that fits.
+hold per step, :data:`MEMORY_MARGIN` adds what a run holds beside them, and
+:func:`decide_steps` refuses, before any computing, an ``n_steps`` whose estimate exceeds the
+budget, naming the largest that fits.
 """
 
 from __future__ import annotations
@@ -36,9 +37,12 @@ STABILITY_RATIO = 0.389
 #: peaks), bytes: 2 GiB, so that a few workers fit on an ordinary machine.
 CASE_MEMORY_BUDGET_BYTES = 2 * 1024**3
 
-#: margin on the engines' count of values per step (temporaries, allocator): the counts are
-#: checked against the measured peak memory by tests/test_sweep_faults.py
-MEMORY_MARGIN = 1.25
+#: factor on the engines' count of the values their arrays hold per step: what a run holds
+#: beside them (its temporaries, the allocator's, and the tidy histories a sweep with
+#: ``--histories`` writes, the largest: 1.7 times the count at 20000 steps of the three-span
+#: case, against 0.7 for a sweep's batch and for ``bridgevib run`` with its Parquet files).
+#: tests/test_faults.py measures the resident memory of the three against the estimate.
+MEMORY_MARGIN = 2.5
 
 
 def memory_estimate_bytes(n_steps: int, values_per_step: float, fixed_bytes: int = 0) -> int:

@@ -210,7 +210,7 @@ def _build(spec: dict, builder: Callable, previous: list):
 
 def _case_rows(
     spec: dict, builder: Callable, histories: bool, previous: list | None = None
-) -> tuple[dict, pd.DataFrame | None]:
+) -> tuple[dict, pa.Table | None]:
     """Run one case; a failure of any kind is recorded, never raised.  Returns its rows as
     columns, one entry per output location (each column a list, a float64 array, or a
     :class:`_Repeat` of one value), and its histories.  ``previous``: the batch's last case
@@ -234,8 +234,7 @@ def _case_rows(
         if n == 0:
             raise RuntimeError("the result has no output location")
         if histories:
-            hist = res.history_frame("si")
-            hist.insert(0, "case_id", spec["case_id"])
+            hist = _history_table(res, spec["case_id"])
         wall = time.perf_counter() - t0
         info = getattr(res, "info", None) or {}
         ktime = float(info.get("kernels_wall_time_s", info.get("kernel_wall_time_s", math.nan))) + timings.get(
@@ -463,8 +462,8 @@ class _NotConverged(Exception):
 
 
 def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False):
-    """Run a batch of cases (in a worker); returns ``(peaks, histories_df or None)``, the
-    peaks as an Arrow table."""
+    """Run a batch of cases (in a worker); returns ``(peaks, histories or None)``, the peaks
+    as an Arrow table, the histories as one too (a DataFrame when the cases' columns differ)."""
     build = resolve_builder(builder)
     blocks, hists = [], []
     previous: list = []  # the last case built, from which the next is made where it differs in its road alone
@@ -474,8 +473,24 @@ def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool
         if h is not None:
             hists.append(h)
     peaks = _batch_table(blocks)
-    hist = pd.concat(hists, ignore_index=True) if hists else None
-    return peaks, hist
+    if not hists:
+        return peaks, None
+    if all(h.schema.equals(hists[0].schema) for h in hists):
+        return peaks, pa.concat_tables(hists)
+    return peaks, pd.concat([h.to_pandas() for h in hists], ignore_index=True)  # the columns' union
+
+
+def _history_table(res, case_id: str) -> pa.Table:
+    """A case's histories (``case_id`` first) as one Arrow table, made a location at a time
+    (:meth:`bridgevib.results.Result.history_tables`): a worker holds the histories once
+    more, not the several copies a DataFrame and its conversion take."""
+    if hasattr(res, "history_tables"):
+        tables = list(res.history_tables("si", case_id=case_id))
+        if tables:
+            return pa.concat_tables(tables)
+    hist = res.history_frame("si")
+    hist.insert(0, "case_id", case_id)
+    return pa.Table.from_pandas(hist, preserve_index=False)
 
 
 def spec_dict(c) -> dict:

@@ -532,6 +532,59 @@ def test_an_n_steps_that_would_exhaust_memory_is_refused_before_computing(tmp_pa
     assert not out.exists()  # refused before anything was computed or written
 
 
+MEMORY_PROBE = r"""
+import gc, json, resource, sys, tempfile
+from pathlib import Path
+from bridgevib.case import build_case, load_case
+from bridgevib.examples import resolve_case_file
+from bridgevib.io import write_parquet
+from sweeps.rows import run_batch
+
+def spec(d):
+    return {"case": d, "case_id": "c", "index": 0, "study": "", "engine": "continuous", "axes": {}}
+
+def rss():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+small = load_case(resolve_case_file("three_span_rough"))
+run_batch([spec(small)], None, True)  # the kernels loaded, the imports made
+small["solver"]["n_steps"] = 4000
+write_parquet(run_batch([spec(small)], None, True)[1], Path(tempfile.mkdtemp()) / "h.parquet")
+d = load_case(resolve_case_file("three_span_rough"))
+d["solver"]["n_steps"] = int(sys.argv[1])
+estimate = build_case(d, "x").steps.memory_bytes
+gc.collect()
+rss0, peaks = rss(), {}
+for path in ("sweep run", "bridgevib run", "sweep run --histories"):  # the peak grows from one to the next
+    if path == "bridgevib run":  # what the command does: run, then write the peaks and histories
+        build_case(d, "x").run(raise_on_failure=False).to_parquet(tempfile.mkdtemp(), units="us")
+    else:  # a worker's batch, then its part files
+        rows, hist = run_batch([spec(d)], None, path.endswith("histories"))
+        if hist is not None:
+            write_parquet(hist, Path(tempfile.mkdtemp()) / "h.parquet")
+        del rows, hist
+    gc.collect()
+    peaks[path] = rss() - rss0  # the largest resident memory of this path and those before it
+print(json.dumps({"estimate": estimate, "peaks": peaks}))
+"""
+
+
+def test_the_memory_estimate_holds_what_a_run_really_holds():
+    """The budget's estimate (stepping.decide_steps, from the engine's count of values per
+    step) against the resident memory a case of 20000 steps adds to its process, in the three
+    ways a case is run: a sweep's batch and its part file, the command's run and its Parquet
+    files (US units), and a sweep's batch with --histories.  The estimate must hold each of
+    them (so that the largest n_steps accepted fits the budget) and be within a factor 2 of
+    the largest."""
+    r = subprocess.run([sys.executable, "-c", MEMORY_PROBE, "20000"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout.strip().splitlines()[-1])
+    est, peaks = got["estimate"], got["peaks"]
+    for path, peak in peaks.items():
+        assert peak <= est, (path, peak / est)
+    assert max(peaks.values()) > est / 2, {k: v / est for k, v in peaks.items()}
+
+
 # ---------------------------------------------------------------------- 7. the lock
 def _lock(out: Path) -> Path:
     out.mkdir(exist_ok=True)
