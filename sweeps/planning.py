@@ -594,6 +594,29 @@ def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str, specs:
     out: dict = {}
     for path in paths:
         parts = path.split(".")
+        entries = base.get(parts[0])
+        if len(parts) > 2 and parts[1].isdigit() and isinstance(entries, list) and parts[0] in tables:
+            # an entry of an array of tables ([[vehicles]]): its own keys, those of the table it
+            # stands for ([vehicle]), and its nested tables (initial = {...}) by their own keys
+            if int(parts[1]) >= len(entries):
+                raise GridError(
+                    file,
+                    path,
+                    (specs or {}).get(path),
+                    f"a path to an entry of [[{parts[0]}]], which has {len(entries)} (counted from 0)",
+                    ctx,
+                )
+            rest = parts[2:]
+            if len(rest) > 1 and rest[0] in tables and tables[rest[0]].by is None:
+                t = tables[rest[0]]
+                tname, keys, typed, index = f"{parts[0]}.{parts[1]}.{t.name}", t.keys, rest[1], rest[2:]
+            else:
+                tname = f"{parts[0]}.{parts[1]}"
+                single = tables.get(parts[0][:-1])
+                keys = tables[parts[0]].keys + (single.keys if single is not None else ())
+                typed, index = rest[0], rest[1:]
+            out.update(_key_range_of(path, tname, keys, typed, index, file, ctx, specs))
+            continue
         if len(parts) == 1:
             keys, tname = TOP.keys, None
         else:
@@ -614,18 +637,23 @@ def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str, specs:
                 variant = sub.get(t.by, t.key(t.by).default or None)
             keys = t.all_keys(variant if variant in t.variants else None)
         typed = parts[0] if tname is None else parts[1]
-        index = parts[2] if tname is not None and len(parts) > 2 else None
-        hit = next((k for k in keys if k.match(typed) is not None), None)
-        if hit is None or (index is not None and (not index.isdigit() or len(parts) > 3 or hit.many is False)):
-            shown = ", ".join(f"{k.name}_<unit>" if k.dimension else k.name for k in keys)
-            where = f"[{tname}]" if tname else "the top level"
-            raise GridError(
-                file, path, (specs or {}).get(path), f"a path that names an input: a key of {where} ({shown})", ctx
-            )
-        r = _key_range(hit)
-        if r is not None:
-            out[path] = r
+        index = parts[2:] if tname is not None else parts[1:]
+        out.update(_key_range_of(path, tname, keys, typed, index, file, ctx, specs))
     return out
+
+
+def _key_range_of(path, tname, keys, typed, index, file, ctx, specs) -> dict:
+    """``{path: range}`` of the key ``typed`` among ``keys`` (of table ``tname``; ``index``:
+    the path's parts after the key, one item of a list at most); {} for a key without one."""
+    hit = next((k for k in keys if k.match(typed) is not None), None)
+    if hit is None or (index and (not index[0].isdigit() or len(index) > 1 or hit.many is False)):
+        shown = ", ".join(f"{k.name}_<unit>" if k.dimension else k.name for k in keys)
+        where = f"[{tname}]" if tname else "the top level"
+        raise GridError(
+            file, path, (specs or {}).get(path), f"a path that names an input: a key of {where} ({shown})", ctx
+        )
+    r = _key_range(hit)
+    return {} if r is None else {path: r}
 
 
 def _random_table(tbl: Any, file: str, ctx: str, settings: bool) -> dict:

@@ -153,7 +153,7 @@ name = "entry times"
 [base]
 engine = "continuous"
 bridge = {preset = "three-span 64-80-64"}
-solver = {n_steps = 300}
+solver = {n_steps = 300, auto_steps = true}
 [[base.vehicles]]
 preset = "HS20-44"
 [[base.vehicles]]
@@ -194,6 +194,51 @@ def test_grid_paths_reach_the_entries_and_overlap_is_refused_at_plan_time(tmp_pa
     # a path past the end of the array names the list
     g.write_text(GRID.replace("DIRECTION", "backward").replace("vehicles.1.initial.C", "vehicles.2.initial.C"))
     with pytest.raises(GridError, match="has 2 items"):
+        sweeps.plan(g)
+
+
+RANDOM_VEHICLES = """
+[base]
+engine = "continuous"
+bridge = {preset = "three-span 64-80-64"}
+solver = {n_steps = 300, auto_steps = true}
+[[base.vehicles]]
+preset = "HS20-44"
+[[base.vehicles]]
+preset = "HS20-44"
+direction = "backward"
+[random]
+samples = 3
+seed = 5
+"vehicles.0.entry_time_s" = {distribution = "uniform", low = 0.0, high = 0.5}
+"vehicles.1.entry_time_s" = {distribution = "uniform", low = 0.0, high = 3.0}
+"vehicles.1.speed_mph" = {distribution = "uniform", low = 40.0, high = 60.0}
+"vehicles.1.initial.C" = {distribution = "uniform", low = 0.0, high = 0.2}
+"""
+
+
+def test_random_axes_reach_the_entries_of_vehicles(tmp_path):
+    """The paths a [product] axis takes into [[vehicles]] are random axes too: each checked
+    against its key's range in the schema, the draws set in the right entry."""
+    g = tmp_path / "g.toml"
+    g.write_text(RANDOM_VEHICLES)
+    p = sweeps.plan(g)
+    assert len(p) == 3
+    for c in p.cases:
+        v0, v1 = c.case["vehicles"]
+        assert 0.0 <= v0["entry_time_s"] <= 0.5 and 0.0 <= v1["entry_time_s"] <= 3.0
+        assert 40.0 <= v1["speed_mph"] <= 60.0 and 0.0 <= v1["initial"]["C"] <= 0.2
+        assert "speed_mph" not in v0 and "initial" not in v0
+    # the schema's range of each key holds: a speed that may be negative is refused, naming it
+    g.write_text(RANDOM_VEHICLES.replace("low = 40.0, high = 60.0", "low = -10.0, high = 60.0"))
+    with pytest.raises(GridError, match=r"vehicles\.1\.speed_mph.*\(0, inf\)"):
+        sweeps.plan(g)
+    # a key no entry has, and an entry past the end, are refused naming the path
+    g.write_text(RANDOM_VEHICLES.replace('"vehicles.1.speed_mph"', '"vehicles.1.sped_mph"'))
+    with pytest.raises(GridError, match=r"vehicles\.1\.sped_mph.*a key of \[vehicles\.1\]"):
+        sweeps.plan(g)
+    g.write_text(RANDOM_VEHICLES.replace('"vehicles.1.initial.C"', '"vehicles.2.initial.C"'))
+    with pytest.raises(GridError, match=r"\[\[vehicles\]\], which has 2"):
         sweeps.plan(g)
 
 
