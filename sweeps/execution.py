@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import faulthandler
 import itertools
 import math
 import os
@@ -158,6 +159,21 @@ def _watch_parent(parent_pid: int) -> None:
     """In a worker: end this process as soon as the sweep (its parent) has gone, so that no
     worker outlives its sweep (a SIGKILL of the sweep included).  Started once per process."""
     watch_parent(parent_pid, name="sweep-parent-watch")  # not in a worker (threading backend): nothing
+    _no_fault_dumps(parent_pid)
+
+
+def _no_fault_dumps(sweep_pid: int | None) -> None:
+    """In a worker (not the sweep's process ``sweep_pid``): no traceback dump of every thread
+    on stderr when a case kills it (loky enables :mod:`faulthandler` in its workers); the case
+    is recorded with the signal that killed it (:func:`_crash_reason`)."""
+    if sweep_pid is not None and sweep_pid != os.getpid():
+        faulthandler.disable()
+
+
+def _run_batch_in_worker(specs: list[dict], builder, histories: bool, sweep_pid: int | None = None):
+    """:func:`~sweeps.rows.run_batch` as a worker's task (no fault dumps)."""
+    _no_fault_dumps(sweep_pid)
+    return run_batch(specs, builder, histories)
 
 
 def _parent_check(parent_pid: int | None):
@@ -821,7 +837,10 @@ def _dispatch(
     from joblib import delayed
 
     def tasks(batches):
-        return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories) for b in batches)
+        sweep_pid = os.getpid()
+        return (
+            delayed(_run_batch_in_worker)([_spec_dict(c) for c in b], builder, histories, sweep_pid) for b in batches
+        )
 
     def local_tasks(batches):
         return (
@@ -855,6 +874,19 @@ def _stop_signal_of(e: BaseException) -> int | None:
         if f"{signal.Signals(sig).name}(" in text:
             return sig
     return None
+
+
+def _crash_reason(e: BaseException) -> str:
+    """How a loky worker died, from its exit code in loky's message ("The exit codes of the
+    workers are {SIGSEGV(-11)}"), in the words of the in-process mode: "killed by SIGSEGV",
+    "exit status 70"."""
+    found = re.search(r"exit codes of the workers are \{([^{}]*)\}", str(e))
+    codes = re.findall(r"\((-?\d+)\)", found.group(1)) if found else []
+    if not codes:
+        return " ".join(str(e).split()[:12]) or type(e).__name__
+    # a wait status: the signal's number, or the exit status shifted by 8
+    how = [_describe_status(-c if c < 0 else c << 8)[0] for c in map(int, codes)]
+    return ", ".join(dict.fromkeys(how))
 
 
 def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, files=None) -> None:
@@ -909,7 +941,9 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
                     ).result()
                     peaks, hist = res, None
                 else:
-                    peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories).result()
+                    peaks, hist = ex.submit(
+                        _run_batch_in_worker, [_spec_dict(c) for c in b], builder, histories, os.getpid()
+                    ).result()
             except died as e:
                 sig = _stop_signal_of(e)
                 if sig is not None:
@@ -918,7 +952,7 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
                     _failed_frame(
                         _spec_dict(b[0]),
                         "WorkerCrashed",
-                        f"the worker process died while running this case ({' '.join(str(e).split())[-60:]})",
+                        f"the worker process died while running this case ({_crash_reason(e)})",
                     ),
                     None,
                 )

@@ -7,7 +7,8 @@ values raise :class:`bridgevib.errors.InputError` naming the key) and returns a
 case whose ``run()`` gives a :class:`bridgevib.results.Result` computed from
 closed-form histories, so that sweeps can be tested in milliseconds.  Its
 ``[control]`` table makes a case fail on purpose (``fail = "raise"``,
-``"converge"``, or ``"crash"``: the process exits at once, as on a segfault) or take time
+``"converge"``, ``"crash"``: the process exits at once with status 70, or ``"segfault"``: it
+sends itself SIGSEGV) or take time
 (``delay_s``), for the failure-isolation and kill/resume tests.  Use it with
 ``sweep run GRID --builder sweeps.testing:build_case``.
 """
@@ -62,6 +63,11 @@ class ToyCase:
             import os
 
             os._exit(70)  # the interpreter dies, as on a segfault
+        if self.fail == "segfault":
+            import os
+            import signal
+
+            os.kill(os.getpid(), signal.SIGSEGV)  # a real segfault's signal
         if self.fail == "converge" and raise_on_failure:
             raise ConvergenceError("step 7 did not converge in 20 iterations")
         L = self.span_ft * FT
@@ -127,8 +133,8 @@ def build_case(d: dict, where: str = "case") -> ToyCase:
     if amp > 2.0:
         raise InputError("amplitude_in", amp, "in [0, 2]", f"{where} [surface]")
     fail = c.get("fail", "none")
-    if fail not in ("none", "raise", "converge", "crash"):
-        raise InputError("fail", fail, "one of 'none', 'raise', 'converge', 'crash'", f"{where} [control]")
+    if fail not in ("none", "raise", "converge", "crash", "segfault"):
+        raise InputError("fail", fail, "one of 'none', 'raise', 'converge', 'crash', 'segfault'", f"{where} [control]")
     delay = check_nonnegative("delay_s", c.get("delay_s", 0.0))
     n_steps = check_int("n_steps", c.get("n_steps", 200), lo=10, hi=100000)
     return ToyCase(

@@ -513,6 +513,25 @@ def test_a_crashing_case_is_recorded_and_resume_does_not_crash_on_it_again(tmp_p
     )
 
 
+@pytest.mark.parametrize("mode", [[], ["--jobs", "2", "--batch-size", "3"]], ids=["in-process", "jobs2"])
+def test_a_case_killed_by_a_signal_is_recorded_with_the_signal_and_no_dumps(tmp_path, mode):
+    """A case that kills its process with SIGSEGV: the reason names the signal in every mode,
+    and the workers print no fault dump of their threads."""
+    g = tmp_path / "segv.toml"
+    g.write_text(CRASH_GRID.replace('"control.fail" = "crash"', '"control.fail" = "segfault"'))
+    out = tmp_path / "out"
+    r = run_cli(sweep_cmd(g, out, *mode))
+    assert r.returncode == 1, r.stdout + r.stderr
+    df = sweeps.load(out)
+    crashed = df[df["status"] != "ok"]
+    assert len(crashed) == 1 and crashed["error_type"].item() == "WorkerCrashed"
+    assert crashed["error"].item().endswith("died while running this case (killed by SIGSEGV)") or (
+        crashed["error"].item() == "the process running this case died (killed by SIGSEGV)"
+    ), crashed["error"].item()
+    assert "Fatal Python error" not in r.stderr and "Current thread" not in r.stderr, r.stderr
+    assert len(r.stderr.splitlines()) <= 2, r.stderr
+
+
 # ---------------------------------------------------------------------- 6. memory
 def test_an_n_steps_that_would_exhaust_memory_is_refused_before_computing(tmp_path):
     from bridgevib.examples import resolve_case_file
