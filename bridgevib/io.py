@@ -1,19 +1,22 @@
 """Parquet with JSON provenance metadata, written atomically and checksummed, read verified.
 
-Every file written here carries two checks, and every read here verifies both, so that a
+Every file written here carries three checks, and every read here verifies them, so that a
 damaged byte is an error (:class:`DamagedFileError`, naming the file), never a number:
 
 * Parquet page checksums (CRC32 of every data page; pyarrow ``write_page_checksum=True``,
   verified with ``page_checksum_verification=True``);
 * a SHA-256 digest of every column's values and of the schema with its metadata, in the
-  footer key ``bridgevib.sha256``.  The page checksums do not cover the footer (the schema,
-  the column names and types, the metadata: most of a small file's bytes); the digests do.
-  Measured on a 27 kB sweep dataset flipped one bit at a time at every byte: with page
-  checksums alone 1194 of the footer's 20031 byte positions changed the values read
-  without an error and 2153 the metadata; with both checks, none (tests/test_faults.py
-  repeats this on a sample of positions).  A file without the digests (a bit flipped in the
-  footer's key-value list drops them all, or a file written elsewhere) cannot be verified
-  and is refused the same way.
+  footer key ``bridgevib.sha256``: the page checksums do not cover the footer (the schema,
+  the column names and types, the metadata: most of a small file's bytes);
+* in the same record, a SHA-256 of the bytes before the footer: the leading magic bytes
+  and the page headers, whose statistics (min, max, null count) no reader of these files
+  uses, so that a flip there changes no value read and is found by this digest alone.
+
+A file without the record (a bit flipped in the footer's key-value list drops it, with
+pyarrow's copy of the schema; or a file written elsewhere) cannot be verified and is refused
+the same way.  ``pd.read_parquet`` and ``pyarrow.parquet.read_table`` verify none of this
+(pyarrow checks the page checksums only with ``page_checksum_verification=True``); read
+these files with :func:`read_table`, :func:`read_parquet` or ``sweeps.load``.
 
 A file is written to a hidden temporary file in its folder (``.tmp-*``), flushed to disk
 (fsync), and moved into place with ``os.replace``, so that a reader never sees a partial
@@ -160,16 +163,80 @@ class _Digests:
     def column(self, name: str) -> str:
         return hashlib.sha256("".join(h.hexdigest() for h in self.cols[name]).encode()).hexdigest()[:_DIGEST_HEX]
 
-    def record(self) -> bytes:
+    def record(self, data: str) -> bytes:
         return json.dumps(
             {
                 "fields": _fields(self.schema),
                 "metadata": _metadata_digest(self.schema.metadata),
                 "rows": self.rows,
                 "columns": {k: self.column(k) for k in self.cols},
+                "data": data,
             },
             separators=(",", ":"),
         ).encode()
+
+
+class _HashingFile:
+    """A binary file that hashes what is written to it: the Parquet writer's sink, so that the
+    bytes before the footer (the leading magic, the page headers and their statistics, the
+    pages) get a SHA-256 of their own (the record's ``data``)."""
+
+    def __init__(self, path: str):
+        self._f = open(path, "wb")  # noqa: SIM115 - closed by close()
+        self._h = hashlib.sha256()
+
+    def write(self, b) -> int:
+        self._h.update(b)
+        return self._f.write(b)
+
+    def hexdigest(self) -> str:
+        return self._h.hexdigest()[:_DIGEST_HEX]
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+    def flush(self) -> None:
+        self._f.flush()
+
+    def close(self) -> None:
+        self._f.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._f.closed
+
+    def writable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return False
+
+    def readable(self) -> bool:
+        return False
+
+
+def _data_digest(path: Path) -> str:
+    """SHA-256 of a Parquet file's bytes before its footer (the file's ending: the footer, its
+    4-byte length and the magic ``PAR1``)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        fh.seek(0, os.SEEK_END)
+        size = fh.tell()
+        if size < 12:
+            raise DamagedFileError(path, "it is too short to be a Parquet file")
+        fh.seek(size - 8)
+        end = fh.read(8)
+        n = size - 8 - int.from_bytes(end[:4], "little")
+        if end[4:] != b"PAR1" or n < 4:
+            raise DamagedFileError(path, "its footer is damaged")
+        fh.seek(0)
+        while n > 0:
+            b = fh.read(min(n, 1 << 20))
+            if not b:
+                raise DamagedFileError(path, "it is shorter than its footer says")
+            h.update(b)
+            n -= len(b)
+    return h.hexdigest()[:_DIGEST_HEX]
 
 
 # ---------------------------------------------------------------------- writing
@@ -234,23 +301,8 @@ def write_parquet(
     path = Path(path)
     _make_folder(path.parent)
     table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
-    table = table.replace_schema_metadata(_with_checksum_marker(table.schema, metadata).metadata)
-    d = _Digests(table.schema)
-    d.update(table)
-    meta = dict(table.schema.metadata)
-    meta[DIGEST_KEY] = d.record()
-    table = table.replace_schema_metadata(meta)
-    tmp = None
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=path.parent)
-        os.close(fd)
-        pq.write_table(table, tmp, write_page_checksum=True)
-        _commit(tmp, path, check)
-    except OSError as e:
-        raise _io_error(e, path) from e
-    finally:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
+    with ParquetStream(path, table.schema, metadata, check) as w:
+        w.write_table(table)
     return path
 
 
@@ -273,12 +325,14 @@ class ParquetStream:
         self._digests = _Digests(self.schema)
         self._tmp: str | None = None
         self._writer = None
+        self._sink: _HashingFile | None = None
 
     def __enter__(self) -> ParquetStream:
         try:
             fd, self._tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=self.path.parent)
             os.close(fd)
-            self._writer = pq.ParquetWriter(self._tmp, self.schema, write_page_checksum=True)
+            self._sink = _HashingFile(self._tmp)
+            self._writer = pq.ParquetWriter(self._sink, self.schema, write_page_checksum=True)
         except OSError as e:
             self._cleanup()
             raise _io_error(e, self.path) from e
@@ -296,6 +350,9 @@ class ParquetStream:
             with contextlib.suppress(Exception):
                 self._writer.close()
             self._writer = None
+        if self._sink is not None:
+            with contextlib.suppress(Exception):
+                self._sink.close()
         if self._tmp is not None and os.path.exists(self._tmp):
             with contextlib.suppress(OSError):
                 os.unlink(self._tmp)
@@ -304,9 +361,11 @@ class ParquetStream:
         try:
             if etype is None:
                 try:
-                    self._writer.add_key_value_metadata({DIGEST_KEY: self._digests.record()})
+                    # every row group is in the file now; the footer comes with close()
+                    self._writer.add_key_value_metadata({DIGEST_KEY: self._digests.record(self._sink.hexdigest())})
                     self._writer.close()
                     self._writer = None
+                    self._sink.close()
                     _commit(self._tmp, self.path, self.check)
                 except OSError as e:
                     raise _io_error(e, self.path) from e
@@ -328,8 +387,10 @@ def _damage_is_an_error(path: Path):
 
 
 def _open(path: Path) -> pq.ParquetFile:
-    with open(path, "rb"):  # a missing, unreadable or misplaced file is an OSError, not damage
-        pass
+    with open(path, "rb") as fh:  # a missing, unreadable or misplaced file is an OSError, not damage
+        head = fh.read(4)
+    if head != b"PAR1":  # pyarrow reads the magic at the end only
+        raise DamagedFileError(path, "its leading magic bytes are not PAR1")
     with _damage_is_an_error(path):
         return pq.ParquetFile(path, page_checksum_verification=True)
 
@@ -405,7 +466,22 @@ def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:
     for name in d.cols:
         if rec["columns"].get(name) != d.column(name):
             raise DamagedFileError(path, f"column {name!r} does not match its checksum")
+    _check_data(path, rec)
     return t
+
+
+def _check_data(path: Path, rec: dict) -> None:
+    """The bytes before the footer against their digest: the one check that sees a flip in
+    the leading magic bytes or in a page header's statistics (min, max, null count), which no
+    reader of these files uses and which change no value read, but are damage all the same."""
+    if "data" not in rec:  # a bit flipped in the record's key, or a file written before it was kept
+        raise DamagedFileError(path, "its checksum record has no digest of its pages, so it cannot be verified")
+    if _data_digest(path) != rec["data"]:
+        raise DamagedFileError(
+            path,
+            "its bytes before the footer do not match their checksum (a page header or its statistics, "
+            "which change no value read)",
+        )
 
 
 def iter_tables(path: str | Path, columns: list[str] | None = None):
@@ -433,6 +509,7 @@ def iter_tables(path: str | Path, columns: list[str] | None = None):
     for name in d.cols if d is not None else ():
         if rec["columns"].get(name) != d.column(name):
             raise DamagedFileError(path, f"column {name!r} does not match its checksum")
+    _check_data(path, rec)
 
 
 def read_schema(path: str | Path) -> pa.Schema:

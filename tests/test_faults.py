@@ -802,6 +802,37 @@ def test_one_flipped_bit_anywhere_is_an_error_or_changes_nothing(tmp_path):
     assert n_err > 0.5 * len(positions)  # most bytes carry a value, a length or a checksum (measured: 256 of 404)
 
 
+def test_every_flipped_bit_before_the_footer_is_an_error(tmp_path):
+    """The bytes before the footer (the leading magic, the page headers with their statistics,
+    the pages) carry a digest of their own: a flip there is always DamagedFileError, also where
+    it changes no value read (the leading magic, a page header's min or max), and --resume
+    moves the part aside naming it."""
+    import pyarrow.parquet as pq_
+
+    g, out = finished_sweep(tmp_path)
+    src = sorted((out / "parts").glob("part-*.parquet"))[0]
+    raw = src.read_bytes()
+    footer_start = len(raw) - 8 - int.from_bytes(raw[-8:-4], "little")
+    f = tmp_path / "flipped.parquet"
+    unseen_by_pyarrow = 0
+    for pos in [0, 1, 2, 3, *range(4, footer_start, max(1, footer_start // 150))]:
+        b = bytearray(raw)
+        b[pos] ^= 1 << (pos % 8)
+        f.write_bytes(bytes(b))
+        with pytest.raises(DamagedFileError):
+            read_table(f)
+        with contextlib.suppress(Exception):
+            pq_.read_table(f, page_checksum_verification=True)
+            unseen_by_pyarrow += 1
+    assert unseen_by_pyarrow >= 4  # the leading magic at least: pyarrow's own checks miss it
+    b = bytearray(raw)
+    b[0] ^= 1
+    src.write_bytes(bytes(b))
+    r = cli(sweep_cmd(g, out, "--resume", "--jobs", "1"))
+    assert src.name in r.stdout + r.stderr and "leading magic bytes" in r.stdout + r.stderr, r.stdout + r.stderr
+    assert not src.exists() and (out / "damaged" / "parts" / src.name).exists()
+
+
 @pytest.mark.parametrize("spare_core", [True, False])
 def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_same_dataset(
     tmp_path, reference, monkeypatch, spare_core
