@@ -100,6 +100,11 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="with --resume (implied): also run again the cases that failed before (WorkerCrashed included)",
     )
+    pr.add_argument(
+        "--resume-other-grid",
+        action="store_true",
+        help="with --resume: accept a folder whose sweep was of another grid file",
+    )
     pr.add_argument("--quiet", "-q", action="store_true", help="no progress bar, summary only")
     pr.add_argument("--histories", action="store_true", help="also write the full histories")
     pr.add_argument("--backend", choices=("loky", "dask"), default="loky")
@@ -257,6 +262,7 @@ def _cmd_run(a) -> int:
         quiet=a.quiet,
         builder=a.builder,
         retry_failed=a.retry_failed,
+        other_grid=a.resume_other_grid,
     )
     print(s.report())
     return EXIT_OK if s.ok else EXIT_FAILED

@@ -34,7 +34,7 @@ import pyarrow as pa
 
 from bridgevib._process import die_with_parent, watch_parent
 from bridgevib.errors import InputError
-from bridgevib.io import read_metadata, read_table, write_parquet
+from bridgevib.io import DamagedFileError, read_metadata, read_table, write_parquet
 
 from .errors import EnvironmentFault, SweepError, SweepInterrupted
 from .planning import CaseSpec, Plan, make_plan
@@ -52,11 +52,13 @@ from .storage import (
     _part_name,
     _provenance,
     _summarise,
-    _write_json_atomic,
     default_out_dir,
     fault,
+    quarantine,
+    read_manifest,
     scan_parts,
     write_batch,
+    write_manifest,
 )
 
 __all__ = ["run", "run_plan", "AUTO_IN_PROCESS_S", "check_run_options"]
@@ -473,6 +475,7 @@ def run_plan(
     progress_stream=None,
     warm: bool = True,
     retry_failed: bool = False,
+    other_grid: bool = False,
 ) -> SweepSummary:
     """Run a validated :class:`~sweeps.planning.Plan`; see :func:`sweeps.run`.
 
@@ -504,6 +507,7 @@ def run_plan(
                 progress_stream=progress_stream,
                 warm=warm,
                 retry_failed=retry_failed,
+                other_grid=other_grid,
             )
             summary.took_over_lock = lock.took_over
             if plan.random is None or not plan.random.adaptive:
@@ -568,6 +572,31 @@ def _drop_failed(scan, retry: set[str], parts_dir: Path) -> None:
         f.unlink()
 
 
+def _check_same_grid(plan: Plan, out: Path, parts_dir: Path, other_grid: bool) -> tuple | None:
+    """Before a resume: the folder's sweep must be of this plan's grid file (the file may have
+    grown), named by the run record, or by a part file's provenance when the record is gone
+    or damaged; unless ``other_grid``.  A damaged record is moved aside: returns (record,
+    moved to, why) then, else None."""
+    damaged = None
+    try:
+        earlier = read_manifest(out)
+    except DamagedFileError as e:
+        damaged, earlier = (e.path, quarantine(out / "sweep.json", out), e.reason), None
+    if earlier is None:
+        for f in _part_files(parts_dir):
+            with contextlib.suppress(DamagedFileError, OSError):
+                earlier = read_metadata(f)
+                break
+    was = (earlier or {}).get("grid_path")
+    if was and not other_grid and was != str(plan.grid_path):
+        raise SweepError(
+            f"{out} holds a sweep of the grid {was}, not of {plan.grid_path}: --resume would mix the cases "
+            "of two grids in one dataset; resume it with its own grid, choose another --out, or pass "
+            "--resume-other-grid to add this grid's cases to it"
+        )
+    return damaged
+
+
 def _run_plan(
     plan: Plan,
     out: Path,
@@ -583,6 +612,7 @@ def _run_plan(
     progress_stream,
     warm,
     retry_failed=False,
+    other_grid=False,
 ) -> SweepSummary:
     t_start = time.perf_counter()
     parts_dir, hist_dir = out / "parts", out / "histories"
@@ -610,9 +640,11 @@ def _run_plan(
     _clean_tmp(out, parts_dir, hist_dir)
 
     damaged: list[tuple] = []
+    damaged_record = None
     n_retried = 0
     index = CaseIndex(plan) if resume else None  # the plan's ids, to look the parts' up
     if resume:
+        damaged_record = _check_same_grid(plan, out, parts_dir, other_grid)
         scan = scan_parts(parts_dir, out)
         damaged += scan.moved
         done = scan.done
@@ -657,7 +689,7 @@ def _run_plan(
 
     meta_base = {"jobs": jobs, "backend": backend, "batch_size": bs, "histories": histories, "scheduler": scheduler}
     manifest = _provenance(plan, dict(meta_base, state="running", out_dir=str(out)))
-    _write_json_atomic(out / "sweep.json", manifest)
+    write_manifest(out, manifest)
     part_meta = _provenance(plan, meta_base)
 
     prog = Progress(total=len(plan), done=n_resumed, label=plan.stem, enabled=not quiet, stream=progress_stream)
@@ -772,6 +804,7 @@ def _run_plan(
         histories_path=(out / "histories.parquet") if histories and (out / "histories.parquet").exists() else None,
         damaged=damaged,
         n_retried=n_retried,
+        damaged_record=damaged_record,
     )
     manifest.update(
         state="complete",
@@ -779,7 +812,7 @@ def _run_plan(
         wall_time_s=wall,
         finished_utc=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     )
-    _write_json_atomic(out / "sweep.json", manifest)
+    write_manifest(out, manifest)
     return summary
 
 
@@ -1090,6 +1123,7 @@ def run(
     builder: Callable | str | None = None,
     max_cases: int | None = None,
     retry_failed: bool = False,
+    other_grid: bool = False,
 ) -> SweepSummary:
     """Plan, validate and run a grid; write and consolidate its Parquet dataset.
 
@@ -1127,6 +1161,9 @@ def run(
     retry_failed : bool
         With resume: run again the cases that failed in earlier runs (``WorkerCrashed``
         included); without it they are kept as recorded.
+    other_grid : bool
+        With resume: accept a folder whose sweep was of another grid file (refused without
+        it, naming both grids: their cases would mix in one dataset).
 
     Returns
     -------
@@ -1158,4 +1195,5 @@ def run(
         quiet=quiet,
         builder=builder,
         retry_failed=retry_failed,
+        other_grid=other_grid,
     )

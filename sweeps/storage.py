@@ -260,8 +260,9 @@ def scan_parts(folder: Path, out: Path) -> PartScan:
 
 
 def quarantine(f: Path, out: Path) -> Path:
-    """Move a damaged file to ``out/damaged/<its folder>/`` (never over an earlier one)."""
-    dest_dir = out / "damaged" / f.parent.name
+    """Move a damaged file to ``out/damaged/<its folder>/`` (one of ``out`` itself to
+    ``out/damaged/``; never over an earlier one)."""
+    dest_dir = out / "damaged" if f.parent == out else out / "damaged" / f.parent.name
     try:
         dest_dir.mkdir(parents=True, exist_ok=True)
         dest = dest_dir / f.name
@@ -313,6 +314,45 @@ def _write_json_atomic(path: Path, obj: dict) -> None:
     finally:
         if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
+
+
+#: the run record's key holding the SHA-256 of the rest of it
+RECORD_CHECKSUM_KEY = "record_sha256"
+
+
+def _record_digest(record: dict) -> str:
+    rest = {k: v for k, v in record.items() if k != RECORD_CHECKSUM_KEY}
+    return hashlib.sha256(json.dumps(rest, sort_keys=True, separators=(",", ":"), default=str).encode()).hexdigest()
+
+
+def write_manifest(out: Path, record: dict) -> None:
+    """Write the run record ``out/sweep.json`` atomically, with the SHA-256 of its content
+    (``record_sha256``), so that a flipped bit that keeps it valid JSON is found."""
+    rec = json.loads(json.dumps({k: v for k, v in record.items() if k != RECORD_CHECKSUM_KEY}, default=str))
+    rec[RECORD_CHECKSUM_KEY] = _record_digest(rec)
+    _write_json_atomic(out / "sweep.json", rec)
+
+
+def read_manifest(out: Path) -> dict | None:
+    """The run record ``out/sweep.json``, verified against its checksum; None when there is
+    none.  Raises :class:`~bridgevib.io.DamagedFileError` for one that is not JSON, has no
+    checksum or does not match it."""
+    path = out / "sweep.json"
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        return None
+    except OSError as e:
+        raise fault(e, path, "the run record cannot be read") from None
+    try:
+        rec = json.loads(raw)
+    except ValueError:
+        raise DamagedFileError(path, "it is not valid JSON") from None
+    if not isinstance(rec, dict) or not isinstance(rec.get(RECORD_CHECKSUM_KEY), str):
+        raise DamagedFileError(path, f"it carries no checksum ({RECORD_CHECKSUM_KEY!r})")
+    if rec[RECORD_CHECKSUM_KEY] != _record_digest(rec):
+        raise DamagedFileError(path, "its content does not match its checksum")
+    return rec
 
 
 def _part_inputs(
@@ -644,6 +684,7 @@ class SweepSummary:
     n_retried: int = 0  # failed cases of earlier runs run again (--retry-failed)
     rounds: list[dict] = field(default_factory=list)  # adaptive Monte Carlo rounds: samples, half-width, why
     took_over_lock: dict | None = None  # the lock of an ended sweep that this one took over
+    damaged_record: tuple | None = None  # (sweep.json, moved to, why): written anew by this run
 
     @property
     def ok(self) -> bool:
@@ -657,6 +698,9 @@ class SweepSummary:
         ]
         for f, to, why in self.damaged:
             lines.append(f"Damaged part file {f} ({why}): moved to {to}; its cases were run again.")
+        if self.damaged_record is not None:
+            f, to, why = self.damaged_record
+            lines.append(f"Damaged run record {f} ({why}): moved to {to}; this run wrote it anew.")
         if self.took_over_lock is not None:
             held = self.took_over_lock
             why = "its pid now belongs to another process" if held.get("state") == "reused" else "it had ended"

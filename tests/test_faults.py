@@ -28,6 +28,7 @@ import pytest
 
 import sweeps
 from bridgevib.io import DamagedFileError, read_table
+from sweeps import storage
 from sweeps.errors import EnvironmentFault
 
 TOY = "sweeps.testing:build_case"
@@ -800,6 +801,55 @@ def test_one_flipped_bit_anywhere_is_an_error_or_changes_nothing(tmp_path):
         assert t.schema.equals(good.schema, check_metadata=True) and read_metadata(f) == meta, pos
         assert t.to_pandas().equals(good_df), pos  # NaN where NaN was, every other value the same
     assert n_err > 0.5 * len(positions)  # most bytes carry a value, a length or a checksum (measured: 256 of 404)
+
+
+@pytest.mark.parametrize(
+    ("key", "old", "new"),
+    [
+        ("n_cases", "48", "40"),
+        ("grid_sha256", None, None),
+        ("plan_sha256", None, None),
+        ("state", '"complete"', '"running"'),
+        ("batch_size", "5", "4"),
+    ],
+)
+def test_a_flipped_bit_in_the_run_record_is_reported(tmp_path, key, old, new):
+    """sweep.json carries the SHA-256 of its content: a change that keeps it valid JSON is
+    found by --resume, which moves it aside, says so and writes it anew."""
+    g, out = finished_sweep(tmp_path)
+    rec = out / "sweep.json"
+    text = rec.read_text()
+    value = json.loads(text)[key]
+    if old is None:  # a hex digest: one digit changed
+        old, new = f'"{value}"', f'"{value[:-1]}{"0" if value[-1] != "0" else "1"}"'
+    assert f'"{key}": {old}' in text
+    rec.write_text(text.replace(f'"{key}": {old}', f'"{key}": {new}'))
+    json.loads(rec.read_text())  # still valid JSON
+    with pytest.raises(DamagedFileError, match="does not match its checksum"):
+        storage.read_manifest(out)
+    s = sweeps.run(g, out=out, jobs=1, resume=True, builder=TOY)
+    assert s.n_run == 0 and "Damaged run record" in s.report() and "sweep.json" in s.report(), s.report()
+    assert (out / "damaged" / "sweep.json").read_text() == text.replace(f'"{key}": {old}', f'"{key}": {new}')
+    assert storage.read_manifest(out)["n_cases"] == N_CASES
+
+
+def test_resume_with_another_grid_is_refused_naming_both_unless_asked(tmp_path):
+    g, out = finished_sweep(tmp_path)
+    other = tmp_path / "other.toml"
+    other.write_text(GRID.replace("DELAY", "0.0").replace("stop = 120", "stop = 60"))
+    before = sorted(f.name for f in (out / "parts").iterdir())
+    with pytest.raises(sweeps.SweepError) as e:
+        sweeps.run(other, out=out, jobs=1, resume=True, builder=TOY)
+    assert str(g) in str(e.value) and str(other) in str(e.value) and "--resume-other-grid" in str(e.value)
+    assert sorted(f.name for f in (out / "parts").iterdir()) == before  # nothing written
+    r = cli(sweep_cmd(other, out, "--resume", "--jobs", "1"))
+    assert r.returncode == 2 and str(other) in one_line_error(r)
+    # without the record, the parts' provenance names the grid
+    (out / "sweep.json").unlink()
+    with pytest.raises(sweeps.SweepError, match="holds a sweep of the grid"):
+        sweeps.run(other, out=out, jobs=1, resume=True, builder=TOY)
+    s = sweeps.run(other, out=out, jobs=1, resume=True, builder=TOY, other_grid=True)
+    assert s.n_run == 0 and s.n_cases == 24  # its cases are among the first grid's
 
 
 def test_every_flipped_bit_before_the_footer_is_an_error(tmp_path):
