@@ -615,7 +615,7 @@ def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str, specs:
                 single = tables.get(parts[0][:-1])
                 keys = tables[parts[0]].keys + (single.keys if single is not None else ())
                 typed, index = rest[0], rest[1:]
-            out.update(_key_range_of(path, tname, keys, typed, index, file, ctx, specs))
+            out.update(_key_range_of(path, tname, keys, typed, index, file, ctx))
             continue
         if len(parts) == 1:
             keys, tname = TOP.keys, None
@@ -638,19 +638,32 @@ def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str, specs:
             keys = t.all_keys(variant if variant in t.variants else None)
         typed = parts[0] if tname is None else parts[1]
         index = parts[2:] if tname is not None else parts[1:]
-        out.update(_key_range_of(path, tname, keys, typed, index, file, ctx, specs))
+        out.update(_key_range_of(path, tname, keys, typed, index, file, ctx))
     return out
 
 
-def _key_range_of(path, tname, keys, typed, index, file, ctx, specs) -> dict:
+def _key_range_of(path, tname, keys, typed, index, file, ctx) -> dict:
     """``{path: range}`` of the key ``typed`` among ``keys`` (of table ``tname``; ``index``:
     the path's parts after the key, one item of a list at most); {} for a key without one."""
     hit = next((k for k in keys if k.match(typed) is not None), None)
     if hit is None or (index and (not index[0].isdigit() or len(index) > 1 or hit.many is False)):
         shown = ", ".join(f"{k.name}_<unit>" if k.dimension else k.name for k in keys)
         where = f"[{tname}]" if tname else "the top level"
+        if hit is None:  # a misspelled key: the nearest, as a case file's unknown key gets
+            spellings = [sp for k in keys for sp in k.spellings()]
+            near = difflib.get_close_matches(typed, spellings, n=1, cutoff=0.6)
+            head = path[: len(path) - len(".".join([typed, *index]))]
+            hint = f"; did you mean {head + '.'.join([near[0], *index])!r}?" if near else ""
+            why = f"{typed} is not a key of {where}{hint}"
+        else:
+            why = f"{hit.name} takes {'no item index' if hit.many is False else 'one item index, from 0'}"
         raise GridError(
-            file, path, (specs or {}).get(path), f"a path that names an input: a key of {where} ({shown})", ctx
+            file,
+            path,
+            path,
+            f"a path that names an input: a key of {where} ({shown})",
+            ctx,
+            message=f"{path!r} names no input: {why}{'' if why.endswith('?') else '.'} Known keys of {where}: {shown}.",
         )
     r = _key_range(hit)
     return {} if r is None else {path: r}

@@ -213,7 +213,11 @@ seed = 1
     "axis, key, words",
     [
         ('"vehicle.speed_mph" = {distribution = "normal", mean = 60, std = 5}', "vehicle.speed_mph", ["truncate"]),
-        ('"vehicle.sped_mph" = {distribution = "uniform", low = 40, high = 60}', "vehicle.sped_mph", ["speed_<unit>"]),
+        (
+            '"vehicle.sped_mph" = {distribution = "uniform", low = 40, high = 60}',
+            "vehicle.sped_mph",
+            ["speed_<unit>", "did you mean 'vehicle.speed_mph'?"],
+        ),
         ('"initial.C" = {distribution = "uniform", low = -0.1, high = 0.3}', "initial.C", ["[0, inf)"]),
         ('"vehicle.interleaf_friction" = {distribution = "unknown"}', "distribution", ["uniform"]),
         ('"surface.road_class" = {distribution = "choice", values = ["A", "Z"]}', "surface.road_class", ["'Z'"]),
@@ -237,6 +241,8 @@ def test_bad_random_input_is_refused_before_computing(tmp_path, axis, key, words
     assert str(g) in msg and (key in msg or key == e.value.parameter), msg
     for w in words:
         assert w in msg, msg
+    if key == "vehicle.sped_mph":  # the path is what is wrong, not the distribution
+        assert "got {" not in msg and "'distribution'" not in msg, msg
 
 
 def test_a_random_axis_and_a_product_axis_may_not_set_one_input(tmp_path):
