@@ -306,39 +306,20 @@ class Uniform(Distribution):
         return {"distribution": "uniform", "low": self.low, "high": self.high}
 
 
-def _ndtr(x):
-    from scipy.special import ndtr
-
-    return ndtr(x)
-
-
-def _ndtri(p):
-    from scipy.special import ndtri
-
-    return ndtri(p)
-
-
 def _truncated_standard_normal(u: np.ndarray, a: float, b: float) -> np.ndarray:
     """Inverse CDF of the standard normal truncated to [a, b] (infinite ends allowed),
-    increasing in u.
+    increasing in u: ``scipy.stats.truncnorm(a, b).ppf``, which keeps its precision in either
+    tail."""
+    from scipy.stats import truncnorm
 
-    A truncation in the upper tail (a > 0) is computed in the lower one, where the normal CDF
-    keeps its precision: Z on [a, b] is -Z' with Z' on [-b, -a], so F_Z(z) = 1 - F_Z'(-z) and
-    F_Z^-1(u) = -F_Z'^-1(1 - u), with F_Z'^-1(1 - u) = ndtri(fb' - u (fb' - fa')) (the same
-    affine map written from the upper end, without forming 1 - u)."""
-    u = _clip_u(u)
-    if a > 0:
-        fa, fb = float(_ndtr(-b)), float(_ndtr(-a))
-        z = np.clip(_ndtri(fb - u * (fb - fa)), -b, -a)
-        return -z
-    fa, fb = float(_ndtr(a)), float(_ndtr(b))
-    return np.clip(_ndtri(fa + u * (fb - fa)), a, b)
+    return np.clip(truncnorm(a, b).ppf(_clip_u(u)), a, b)
 
 
 def _normal_mass(a: float, b: float) -> float:
-    if a > 0:
-        a, b = -b, -a
-    return float(_ndtr(b) - _ndtr(a))
+    """The standard normal's probability on [a, b], from the tail nearer to it."""
+    from scipy.stats import norm
+
+    return float(norm.sf(a) - norm.sf(b)) if a > 0 else float(norm.cdf(b) - norm.cdf(a))
 
 
 @dataclass(frozen=True, eq=False)
@@ -519,6 +500,9 @@ class Empirical(Distribution):
         return cum
 
     def ppf(self, u):
+        # a histogram's inverse CDF by hand: scipy.stats.rv_histogram(...).ppf agrees to 1e-15,
+        # but its last bit differs, and after the rounding to 12 significant digits one of the
+        # 2400 draws of grids/serviceability.toml's axle load (71.3914191242) would change
         cum = self._cum()
         uu = _clip_u(u)
         if not self.is_histogram:
@@ -790,7 +774,7 @@ def parse_distribution(
             d = LogNormal(path, mean, std, low, high)
             what = "lognormal"
         if low is not None or high is not None:
-            mass = _normal_mass(*d._ab())
+            mass = _normal_mass(*d._ab())  # of the normal of ln(x) for a lognormal
             if not mass >= 1e-6:
                 raise _err(
                     file,
