@@ -43,11 +43,11 @@ from .rows import _failed_frame, run_batch
 from .rows import spec_dict as _spec_dict
 from .storage import (
     CaseIndex,
+    OutLock,
     SweepSummary,
     VerifiedParts,
     _clean_tmp,
     _consolidate,
-    _OutLock,
     _part_files,
     _part_name,
     _provenance,
@@ -489,7 +489,7 @@ def run_plan(
         _probe_scheduler(scheduler)  # before anything is written
     out = Path(out) if out is not None else default_out_dir(plan)
     _make_out(out)
-    with _signals_stop_the_sweep(), _OutLock(out) as lock:
+    with _signals_stop_the_sweep(), OutLock(out) as lock:
         rounds: list[dict] = []
         while True:
             summary = _run_plan(

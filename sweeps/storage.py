@@ -5,8 +5,8 @@
 Output folder layout (default ``sweep-results/<grid file stem>/`` under the
 current directory)::
 
-    sweep.json                   manifest: grid, hashes, case ids, state (atomic)
-    .sweep.lock                  while running: pid and host of the sweep writing here
+    sweep.json                   the run record: grid, hashes, options, state, its checksum (atomic)
+    .sweep.lock                  while running: flocked by the sweep writing here (its pid and host)
     parts/part-000000-<h>.parquet   one file per finished batch (atomic)
     results.parquet              every case exactly once, in plan order (atomic)
     histories/part-....parquet   with --histories: one file per batch
@@ -830,124 +830,112 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
 LOCK_NAME = ".sweep.lock"
 
 
-def _proc_start(pid: int) -> tuple[str, str] | None:
-    """(start time in clock ticks since boot, state) of a process, from /proc (Linux)."""
-    try:
-        with open(f"/proc/{pid}/stat", "rb") as fh:
-            rest = fh.read().rsplit(b")", 1)[1].split()
-        return rest[19].decode(), rest[0].decode()
-    except (OSError, IndexError):
-        return None
-
-
-def _boot_id() -> str | None:
-    try:
-        with open("/proc/sys/kernel/random/boot_id") as fh:
-            return fh.read().strip()
-    except OSError:
-        return None
-
-
 def _identity() -> dict:
+    """What a lock says of the sweep that holds it (for the messages; the flock decides)."""
     import sys
 
-    me = {"pid": os.getpid(), "host": platform.node(), "program": "sweep", "argv": sys.argv[:8]}
-    st = _proc_start(os.getpid())
-    if st:
-        me["start_ticks"] = st[0]
-    b = _boot_id()
-    if b:
-        me["boot_id"] = b
-    me["created_utc"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    return me
+    return {
+        "pid": os.getpid(),
+        "host": platform.node(),
+        "program": "sweep",
+        "argv": sys.argv[:8],
+        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+    }
 
 
-def _holder(held: dict) -> str:
-    """'alive' when the lock's process runs and is the sweep that wrote it; 'gone' when it
-    has ended; 'reused' when its pid now belongs to another process (not a sweep); 'host'
-    when it runs on another machine."""
-    pid, host = held.get("pid"), held.get("host")
-    if host != platform.node():
-        return "host"
-    b = held.get("boot_id")
-    if b and _boot_id() not in (None, b):
-        return "gone"  # the machine restarted since
-    if not _alive(pid):
-        return "gone"
-    st = _proc_start(pid)
-    if st is not None and st[1] in ("Z", "X"):
-        return "gone"  # ended, not yet reaped
-    if "start_ticks" in held:
-        if st is not None and st[0] != held["start_ticks"]:
-            return "reused"
-        return "alive"
-    # a lock from before start times were recorded: its pid must at least run Python
-    try:
-        with open(f"/proc/{pid}/cmdline", "rb") as fh:
-            cmd = fh.read()
-    except OSError:
-        return "alive"
-    return "alive" if (b"python" in cmd or b"sweep" in cmd) else "reused"
+#: the lock files this process holds (open, flocked), closed in a forked child so that only
+#: the sweep's own process holds them
+_HELD: set[int] = set()
 
 
-class _OutLock:
-    """``DIR/.sweep.lock``: the identity of the sweep writing into DIR (pid, host, the
-    process's start time, boot id).  It is written complete under a temporary name and
-    linked into place (``os.link`` fails if a lock exists: atomic, never a partial lock);
-    the check and the take-over of a stale lock are serialised by ``flock`` on DIR.  A lock
-    is stale only if its process has ended (or the machine restarted) or its pid now belongs
-    to another process; a lock held by a running sweep, by another host, or that cannot be
-    read is refused with how to recover (EnvironmentFault)."""
+def _close_held_in_child() -> None:
+    for fd in list(_HELD):
+        with contextlib.suppress(OSError):
+            os.close(fd)
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_held_in_child)
+
+
+class OutLock:
+    """``DIR/.sweep.lock``: an exclusive ``fcntl.flock`` held on the file for as long as the
+    sweep writes into DIR; the kernel releases it when the sweep's process ends, however it
+    ends.  The file holds the holder's identity (pid, host, start), written complete under a
+    temporary name and linked into place, so that the messages can name it.
+
+    Taking it is serialised by a ``flock`` on DIR: a lock file that is flocked belongs to a
+    running sweep and is refused, naming it; one that is not is stale (its sweep was killed)
+    and is taken over, and the run's report says whose (``took_over``) -- unless it names
+    another host (a flock may not reach across a network file system) or cannot be read
+    (not a sweep's): both are refused, saying how to recover (EnvironmentFault)."""
 
     def __init__(self, out: Path):
         self.out = out
         self.path = out / LOCK_NAME
-        self.mine: bytes | None = None
+        self.fd: int | None = None
         self.took_over: dict | None = None
 
     def _refuse(self, cause: str, recovery: str):
         raise EnvironmentFault(self.path, cause, recovery) from None
 
     def __enter__(self):
+        import fcntl
+
         data = json.dumps(_identity()).encode()
         with _dir_flock(self.out):
-            for _ in range(3):
+            try:
+                fd = os.open(self.path, os.O_RDWR)
+            except FileNotFoundError:
+                fd = None
+            except OSError as e:
+                raise fault(e, self.path, "cannot read the lock") from None
+            if fd is not None:
                 try:
-                    _link_new(self.path, data)
-                except FileExistsError:
-                    held = self._read()
-                    state = _holder(held)
-                    pid, host = held.get("pid"), held.get("host")
-                    since = f", since {held['created_utc']}" if held.get("created_utc") else ""
-                    if state == "alive":
-                        mine = pid == os.getpid()
-                        self._refuse(
-                            f"held by {'this process' if mine else 'a running sweep'} (pid {pid} on {host}{since})",
-                            f"wait for it to finish, stop it (kill {pid}), or use another --out",
-                        )
-                    if state == "host":
-                        self._refuse(
-                            f"held by a sweep on host {host} (pid {pid}{since})",
-                            f"if that sweep is no longer running, delete {self.path} and run again",
-                        )
-                    # stale: its sweep ended (killed) or its pid is another process's now
-                    self.took_over = dict(held, state=state)
                     try:
-                        self.path.unlink(missing_ok=True)
-                    except OSError as e:
-                        raise fault(e, self.path, "cannot remove the stale lock") from None
-                    continue
+                        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    except BlockingIOError:
+                        held = self._read(running=True)
+                        mine = held.get("pid") == os.getpid()
+                        since = f", since {held['created_utc']}" if held.get("created_utc") else ""
+                        self._refuse(
+                            f"held by {'this process' if mine else 'a running sweep'} "
+                            f"(pid {held.get('pid', '?')} on {held.get('host', '?')}{since})",
+                            f"wait for it to finish, stop it (kill {held.get('pid', 'PID')}), or use another --out",
+                        )
+                    held = self._read()
+                finally:
+                    os.close(fd)
+                if held.get("host") != platform.node():
+                    since = f", since {held['created_utc']}" if held.get("created_utc") else ""
+                    self._refuse(
+                        f"held by a sweep on host {held.get('host')} (pid {held.get('pid')}{since})",
+                        f"if that sweep is no longer running, delete {self.path} and run again",
+                    )
+                # stale: no process holds it (its sweep was killed); the report says whose
+                self.took_over = dict(held, state="reused" if _alive(held.get("pid")) else "gone")
+                try:
+                    self.path.unlink(missing_ok=True)
                 except OSError as e:
-                    raise fault(e, self.path, "cannot write the lock") from None
-                self.mine = data
-                return self
-        self._refuse("cannot be taken (it keeps coming back)", "check which process writes it")
+                    raise fault(e, self.path, "cannot remove the stale lock") from None
+            try:
+                _link_new(self.path, data)
+                self.fd = os.open(self.path, os.O_RDWR)
+                fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # under the folder's flock: free
+            except OSError as e:
+                if self.fd is not None:
+                    os.close(self.fd)
+                    self.fd = None
+                raise fault(e, self.path, "cannot write the lock") from None
+            _HELD.add(self.fd)
+        return self
 
-    def _read(self) -> dict:
+    def _read(self, running: bool = False) -> dict:
+        """The lock's identity; ``running``: a flocked lock, whose holder may not have written
+        it yet (then it says nothing)."""
         try:
             raw = self.path.read_bytes()
-        except FileNotFoundError:
-            return {"pid": None, "host": platform.node()}  # gone meanwhile: stale
         except OSError as e:
             raise fault(e, self.path, "cannot read the lock") from None
         try:
@@ -955,6 +943,8 @@ class _OutLock:
             if not isinstance(held, dict) or not isinstance(held.get("pid"), int) or "host" not in held:
                 raise ValueError
         except ValueError:
+            if running:
+                return {}
             what = "empty" if not raw.strip() else "not a sweep lock"
             self._refuse(
                 f"unreadable ({what}, {len(raw)} bytes): cannot tell which sweep holds it",
@@ -963,11 +953,15 @@ class _OutLock:
         return held
 
     def __exit__(self, *exc):
-        if self.mine is not None:
-            with contextlib.suppress(OSError):
-                if self.path.read_bytes() == self.mine:  # never someone else's lock
-                    self.path.unlink()
-            self.mine = None
+        if self.fd is not None:
+            with contextlib.ExitStack() as stack:
+                with contextlib.suppress(EnvironmentFault):  # a folder gone: nothing to serialise
+                    stack.enter_context(_dir_flock(self.out))
+                with contextlib.suppress(OSError):
+                    self.path.unlink()  # still holding it: no other sweep has it
+                _HELD.discard(self.fd)
+                os.close(self.fd)
+                self.fd = None
         return False
 
 
@@ -1003,16 +997,14 @@ def _link_new(path: Path, data: bytes) -> None:
 @contextlib.contextmanager
 def _dir_flock(folder: Path, timeout_s: float = 30.0):
     """An exclusive ``flock`` on the folder while a lock is checked and taken (released by
-    the kernel if the process dies); a no-op where flock is not supported."""
+    the kernel if the process dies)."""
+    import fcntl
     import time
 
     try:
-        import fcntl
-
         fd = os.open(folder, os.O_RDONLY)
-    except (ImportError, OSError):
-        yield
-        return
+    except OSError as e:
+        raise fault(e, folder, "cannot open the output folder") from None
     try:
         t0 = time.monotonic()
         while True:
@@ -1023,14 +1015,13 @@ def _dir_flock(folder: Path, timeout_s: float = 30.0):
                 if time.monotonic() - t0 > timeout_s:
                     raise EnvironmentFault(folder, "another process keeps it locked", "try again") from None
                 time.sleep(0.01)
-            except OSError:  # not supported on this file system
-                break
         yield
     finally:
         os.close(fd)
 
 
 def _alive(pid) -> bool:
+    """Whether a process of that pid runs (for the report's words on a stale lock)."""
     if not isinstance(pid, int) or pid <= 0:
         return False
     try:

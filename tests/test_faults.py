@@ -631,16 +631,13 @@ def test_an_empty_or_garbled_lock_is_refused_with_how_to_recover(tmp_path, refer
 
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 def test_a_lock_whose_pid_is_now_another_process_is_taken_over(tmp_path, reference):
-    from sweeps.storage import _boot_id, _proc_start
-
     g = grid(tmp_path)
     out = tmp_path / "out"
     lock = _lock(out)
     other = subprocess.Popen(["sleep", "60"])  # a live process that is not a sweep (pid reuse)
     try:
-        held = {"pid": other.pid, "host": platform.node(), "start_ticks": str(int(_proc_start(other.pid)[0]) - 5)}
-        held["boot_id"] = _boot_id()
-        lock.write_text(json.dumps(held))
+        held = {"pid": other.pid, "host": platform.node(), "created_utc": "2000-01-01T00:00:00+00:00"}
+        lock.write_text(json.dumps(held))  # no process holds its flock
         s = sweeps.run(g, out=out, jobs=1, builder=TOY)
         assert s.n_cases == N_CASES
         # the report says whose lock it took over, and why
@@ -653,7 +650,7 @@ def test_a_lock_whose_pid_is_now_another_process_is_taken_over(tmp_path, referen
         assert s.took_over_lock is not None
         ended = subprocess.Popen(["true"])
         ended.wait()
-        lock.write_text(json.dumps({"pid": ended.pid, "host": platform.node(), "boot_id": _boot_id()}))
+        lock.write_text(json.dumps({"pid": ended.pid, "host": platform.node()}))
         s = sweeps.run(g, out=out, jobs=1, builder=TOY, overwrite=True)
         assert s.took_over_lock["state"] == "gone" and "it had ended" in s.report()
         s = sweeps.run(g, out=out, jobs=1, builder=TOY, overwrite=True)  # no lock left: nothing taken over
@@ -665,17 +662,17 @@ def test_a_lock_whose_pid_is_now_another_process_is_taken_over(tmp_path, referen
 
 
 def test_a_lock_of_a_running_sweep_is_refused_naming_it_and_how_to_recover(tmp_path):
-    from sweeps.storage import _identity
+    from sweeps.storage import OutLock, _identity
 
     g = grid(tmp_path)
     out = tmp_path / "out"
     lock = _lock(out)
-    lock.write_text(json.dumps(_identity()))  # this process: a live sweep
-    with pytest.raises(EnvironmentFault) as e:
-        sweeps.run(g, out=out, jobs=1, builder=TOY)
-    msg = str(e.value)
-    assert f"pid {os.getpid()}" in msg and "wait for it to finish" in msg and f"kill {os.getpid()}" in msg
-    assert lock.exists()
+    with OutLock(out):  # this process: a live sweep holding the lock
+        with pytest.raises(EnvironmentFault) as e:
+            sweeps.run(g, out=out, jobs=1, builder=TOY)
+        msg = str(e.value)
+        assert f"pid {os.getpid()}" in msg and "wait for it to finish" in msg and f"kill {os.getpid()}" in msg
+        assert lock.exists()
     lock.write_text(json.dumps(dict(_identity(), host="elsewhere.example")))
     with pytest.raises(EnvironmentFault, match=f"delete {lock}"):
         sweeps.run(g, out=out, jobs=1, builder=TOY)
@@ -684,14 +681,14 @@ def test_a_lock_of_a_running_sweep_is_refused_naming_it_and_how_to_recover(tmp_p
 def _race_for_the_lock(out: Path, start: float, report: int, release: int) -> None:
     """In a forked child: take out's lock at ``start``, say what happened, and hold the lock
     until the test lets go."""
-    from sweeps.storage import _OutLock
+    from sweeps.storage import OutLock
 
     code = 0
     try:
         while time.time() < start:
             pass
         try:
-            with _OutLock(out):
+            with OutLock(out):
                 os.write(report, b"took\n")
                 os.read(release, 1)  # held until the test has heard from every process
         except EnvironmentFault as e:

@@ -369,18 +369,20 @@ def test_output_folder_lock(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     lock = out / ".sweep.lock"
-    # held by a live process on this host (a child that sleeps, with its start time as a
-    # sweep's lock records it; whatever started pytest): refused, nothing written
+    # held by a live process on this host (a child that holds the folder's lock as a sweep
+    # does, and sleeps): refused, nothing written
     import platform
     import subprocess
     import sys
 
-    from sweeps.storage import _proc_start
-
-    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    hold = f"from pathlib import Path; from sweeps.storage import OutLock; OutLock(Path({str(out)!r})).__enter__()"
+    holder = subprocess.Popen(
+        [sys.executable, "-c", hold + "; print('held', flush=True); import time; time.sleep(120)"],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
-        held = {"pid": holder.pid, "host": platform.node(), "start_ticks": _proc_start(holder.pid)[0]}
-        lock.write_text(json.dumps(held))
+        assert holder.stdout.readline().strip() == "held"
         with pytest.raises(SweepError, match="held by a running sweep"):
             sweeps.run(g, out=out, jobs=1, builder=TOY)
         assert not (out / "parts").exists()
