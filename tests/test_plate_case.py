@@ -180,8 +180,9 @@ def test_run_without_raising_returns_failed_result():
     assert r.status == 1 and not r.success and "did not converge" in r.message
 
 
-def test_casefile_dispatch_if_available():
-    casefile = pytest.importorskip("bridgevib.case")
+def test_casefile_dispatch():
+    import bridgevib.case as casefile
+
     c = casefile.build_case(EXAMPLE)
     assert isinstance(c, PlateCase)
 

@@ -139,6 +139,7 @@ def test_tables_compared_strictly_values_typed_alike_and_arrays_never_the_same()
     assert not _same({"a": 1}, {"a": 1.0}) and not _same({"a": True}, {"a": 1})
     assert not _same({"a": 1, "b": 2}, {"b": 2, "a": 1})  # another key order
     assert not _same(float("nan"), float("nan"))
-    np = pytest.importorskip("numpy")
+    import numpy as np
+
     x = np.arange(3.0)
     assert not _same({"p": x}, {"p": x.copy()})  # built again, not compared element by element

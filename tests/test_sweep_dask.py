@@ -81,7 +81,6 @@ def test_a_monte_carlo_sweep_on_dask_equals_the_local_runs(tmp_path, cluster):
 
 
 def test_dask_backend_with_the_real_continuous_engine(tmp_path, cluster):
-    pytest.importorskip("bridgevib.continuous.case")
     g = tmp_path / "cont.toml"
     g.write_text("""
 [base]

@@ -5,12 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import bridgevib.case as casefile
 import sweeps
 from sweeps import GridError
-
-casefile = pytest.importorskip("bridgevib.case")
-pytest.importorskip("bridgevib.plate.case")
-pytest.importorskip("bridgevib.continuous.case")
 
 MIXED = """
 name = "mixed"
@@ -153,9 +150,9 @@ def test_readme_examples_plan(tmp_path):
 def test_shipped_table_grid_gives_the_reproduction_numbers(tmp_path, table):
     """The table grids are the reproduction module's cases: same numbers, same case order."""
     if table.startswith("3."):
-        reproduce = pytest.importorskip("bridgevib.reproduction.plate")
+        import bridgevib.reproduction.plate as reproduce
     else:
-        reproduce = pytest.importorskip("bridgevib.reproduction.tables")
+        import bridgevib.reproduction.tables as reproduce
     ref = reproduce.compute_table(table)
     ch, k = table.split(".")
     s = sweeps.run(f"table_{ch}_{int(k):02d}", out=tmp_path / "out", jobs=1)

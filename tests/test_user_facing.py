@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import matplotlib as mpl
 import numpy as np
 import pandas as pd
 import pytest
@@ -17,7 +18,6 @@ from bridgevib.errors import InputError
 from bridgevib.results import Result, signed_peak
 from bridgevib.units import FT, IN, KIP
 
-mpl = pytest.importorskip("matplotlib")
 mpl.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
