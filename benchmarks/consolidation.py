@@ -4,7 +4,7 @@
 
 Runs the 2400-case benchmark sweep (``cases.sweep_grid(10, 12, 20)``, the one of
 ``test_sweep_throughput``) ``--runs`` times after a warm-up, and times, in each run, the whole
-sweep, ``sweeps.storage._consolidate`` (the part files into the dataset, after the last batch)
+sweep, ``sweeps.storage.consolidate`` (the part files into the dataset, after the last batch)
 and, where the tree has them (``sweeps.storage.VerifiedParts``), the parent's reads of each part
 while the workers ran (``add``, when a core waits for the parent: fewer workers than cores;
 their time overlaps the workers').  Prints one line per run,
@@ -42,7 +42,7 @@ def main(argv=None) -> None:
     from sweeps import execution, storage
 
     spent = {"consolidate": 0.0, "reads": 0.0, "n_reads": 0, "in_consolidation": False}
-    consolidate = execution._consolidate
+    consolidate = execution.consolidate
 
     def timed(*args, **kw):
         t = time.perf_counter()
@@ -53,7 +53,7 @@ def main(argv=None) -> None:
             spent["in_consolidation"] = False
             spent["consolidate"] += time.perf_counter() - t
 
-    execution._consolidate = timed
+    execution.consolidate = timed
     kept = getattr(storage, "VerifiedParts", None)
     if kept is not None:
         add = kept.add

@@ -446,9 +446,9 @@ def _read(results) -> tuple[pd.DataFrame, dict]:
         with contextlib.suppress(OSError), open(p, "rb") as fh:
             ours = fh.read(4) == b"PAR1"  # a Parquet file whose footer is damaged
     if ours and isinstance(error, DamagedFileError):
-        from .storage import _rebuild_hint
+        from .storage import rebuild_hint
 
-        raise DamagedFileError(p, error.reason, _rebuild_hint(p.parent)) from None
+        raise DamagedFileError(p, error.reason, rebuild_hint(p.parent)) from None
     raise InputError("RESULTS", str(results), f"a readable Parquet file ({error})") from None
 
 

@@ -40,7 +40,7 @@ from .errors import EnvironmentFault, GridError, SweepError, SweepInterrupted
 from .execution import check_run_options, run_plan
 from .grid import list_grids
 from .planning import make_plan
-from .storage import _fmt_s, _rebuild_hint, default_out_dir
+from .storage import default_out_dir, format_seconds, rebuild_hint
 
 #: exit statuses
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_ENVIRONMENT = 0, 1, 2, 3
@@ -176,7 +176,7 @@ def _cmd_report(a) -> int:
         page = write_sweep_report(a.results, a.out)
     except DamagedFileError as e:
         p = Path(a.results)
-        raise DamagedFileError(e.path, e.reason, _rebuild_hint(p if p.is_dir() else p.parent)) from None
+        raise DamagedFileError(e.path, e.reason, rebuild_hint(p if p.is_dir() else p.parent)) from None
     print(f"report: {page}")
     return 0
 
@@ -222,13 +222,13 @@ def _cmd_plan(a) -> int:
         if a.jobs is None and est["serial_s"] < AUTO_IN_PROCESS_S:
             # what `sweep run` without --jobs does with a sweep this short
             print(
-                f"estimated run time: ~{_fmt_s(est['serial_s'])} in this process, too short to gain from "
+                f"estimated run time: ~{format_seconds(est['serial_s'])} in this process, too short to gain from "
                 f"workers (one case measured per engine: {per})"
             )
         else:
             print(
-                f"estimated run time: ~{_fmt_s(est['total_s'])} on {jobs} job(s) "
-                f"({_fmt_s(est['serial_s'])} serial; one case measured per engine: {per})"
+                f"estimated run time: ~{format_seconds(est['total_s'])} on {jobs} job(s) "
+                f"({format_seconds(est['serial_s'])} serial; one case measured per engine: {per})"
             )
         for e, msg in est["sample_failed"].items():
             print(f"  note: the sampled {e} case failed: {msg}")

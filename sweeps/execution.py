@@ -39,24 +39,24 @@ from bridgevib.io import DamagedFileError, read_metadata, read_table, write_parq
 from .errors import EnvironmentFault, SweepError, SweepInterrupted
 from .planning import CaseSpec, Plan, make_plan
 from .progress import Progress
-from .rows import _failed_frame, run_batch
+from .rows import failed_frame, run_batch
 from .rows import spec_dict as _spec_dict
 from .storage import (
     CaseIndex,
     OutLock,
     SweepSummary,
     VerifiedParts,
-    _clean_tmp,
-    _consolidate,
-    _part_files,
-    _part_name,
-    _provenance,
-    _summarise,
+    clean_tmp,
+    consolidate,
     default_out_dir,
     fault,
+    part_files,
+    part_name,
+    provenance,
     quarantine,
     read_manifest,
     scan_parts,
+    summarise,
     write_batch,
     write_manifest,
 )
@@ -363,7 +363,7 @@ class _Forked:
         if self.pid is None:
             self._start()
         try:
-            _send(self.to_child, ("run", [_spec_dict(c) for c in batch], _part_name(batch)))
+            _send(self.to_child, ("run", [_spec_dict(c) for c in batch], part_name(batch)))
             reply = _recv(self.from_child)
         except BrokenPipeError:
             reply = None
@@ -419,7 +419,7 @@ class _InProcess:
         peaks, hist = run_batch([_spec_dict(c) for c in batch], self.builder, self.histories)
         dt = time.perf_counter() - t0
         nf = write_batch(
-            peaks, hist, _part_name(batch), Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta
+            peaks, hist, part_name(batch), Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta
         )
         return _Written(batch[0].case_id, nf), dt
 
@@ -445,7 +445,7 @@ def _run_local(batch: list[CaseSpec], local, builder, write) -> float | None:
                 queue.extendleft(reversed([[sp] for sp in b]))
                 continue
             write(
-                _failed_frame(_spec_dict(b[0]), "WorkerCrashed", f"the process running this case died ({e.how})"),
+                failed_frame(_spec_dict(b[0]), "WorkerCrashed", f"the process running this case died ({e.how})"),
                 None,
                 b,
             )
@@ -583,7 +583,7 @@ def _check_same_grid(plan: Plan, out: Path, parts_dir: Path, other_grid: bool) -
     except DamagedFileError as e:
         damaged, earlier = (e.path, quarantine(out / "sweep.json", out), e.reason), None
     if earlier is None:
-        for f in _part_files(parts_dir):
+        for f in part_files(parts_dir):
             with contextlib.suppress(DamagedFileError, OSError):
                 earlier = read_metadata(f)
                 break
@@ -616,7 +616,7 @@ def _run_plan(
 ) -> SweepSummary:
     t_start = time.perf_counter()
     parts_dir, hist_dir = out / "parts", out / "histories"
-    existing = _part_files(parts_dir) or (out / "results.parquet").exists()
+    existing = part_files(parts_dir) or (out / "results.parquet").exists()
     if existing and not resume:
         if not overwrite:
             raise SweepError(
@@ -624,7 +624,7 @@ def _run_plan(
                 f"(only missing cases run) or --overwrite to start again."
             )
         try:
-            for f in _part_files(parts_dir) + _part_files(hist_dir):
+            for f in part_files(parts_dir) + part_files(hist_dir):
                 f.unlink()
             for f in (out / "results.parquet", out / "histories.parquet"):
                 if f.exists():
@@ -637,7 +637,7 @@ def _run_plan(
             hist_dir.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise fault(e, out, "cannot make the parts folder") from None
-    _clean_tmp(out, parts_dir, hist_dir)
+    clean_tmp(out, parts_dir, hist_dir)
 
     damaged: list[tuple] = []
     damaged_record = None
@@ -688,9 +688,9 @@ def _run_plan(
     build_ref = builder if builder is not None else plan.builder
 
     meta_base = {"jobs": jobs, "backend": backend, "batch_size": bs, "histories": histories, "scheduler": scheduler}
-    manifest = _provenance(plan, dict(meta_base, state="running", out_dir=str(out)))
+    manifest = provenance(plan, dict(meta_base, state="running", out_dir=str(out)))
     write_manifest(out, manifest)
-    part_meta = _provenance(plan, meta_base)
+    part_meta = provenance(plan, meta_base)
 
     prog = Progress(total=len(plan), done=n_resumed, label=plan.stem, enabled=not quiet, stream=progress_stream)
     n_failed_now = 0
@@ -700,7 +700,7 @@ def _run_plan(
 
     def write(peaks, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:  # peaks: table, frame or _Written
         nonlocal n_failed_now
-        name = _part_name(specs)
+        name = part_name(specs)
         if isinstance(peaks, _Written):  # the worker wrote the part itself
             nf = peaks.n_failed
         else:
@@ -771,9 +771,9 @@ def _run_plan(
             verified.max_bytes = VerifiedParts.MAX_BYTES if _spare_core(jobs, backend, scheduler) else 0
             _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write, files, local)
         local.close()
-        meta = _provenance(plan, dict(meta_base, state="complete"))
-        path = _consolidate(plan, out, meta, histories, verified=verified)
-        failures, n_ex, n_rated, worst = _summarise(plan, path)
+        meta = provenance(plan, dict(meta_base, state="complete"))
+        path = consolidate(plan, out, meta, histories, verified=verified)
+        failures, n_ex, n_rated, worst = summarise(plan, path)
     except OSError as e:
         raise fault(e) from None
     except BaseException:
@@ -783,7 +783,7 @@ def _run_plan(
         local.close(kill=True)
         prog.close()
         if interrupted:  # the workers are stopped: their temporary files can go
-            _clean_tmp(out, parts_dir, hist_dir)
+            clean_tmp(out, parts_dir, hist_dir)
     wall = time.perf_counter() - t_start
     summary = SweepSummary(
         grid=plan.name,
@@ -877,7 +877,7 @@ def _dispatch(
 
     def local_tasks(batches):
         return (
-            delayed(run_batch_to_files)([_spec_dict(c) for c in b], builder, histories, _part_name(b), *files)
+            delayed(run_batch_to_files)([_spec_dict(c) for c in b], builder, histories, part_name(b), *files)
             for b in batches
         )
 
@@ -968,7 +968,7 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
                         [_spec_dict(c) for c in b],
                         builder,
                         histories,
-                        _part_name(b),
+                        part_name(b),
                         *files[:3],
                         parent_pid,
                     ).result()
@@ -982,7 +982,7 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
                 if sig is not None:
                     raise SweepInterrupted(sig) from None
                 peaks, hist = (
-                    _failed_frame(
+                    failed_frame(
                         _spec_dict(b[0]),
                         "WorkerCrashed",
                         f"the worker process died while running this case ({_crash_reason(e)})",
@@ -1089,7 +1089,7 @@ def _dispatch_dask(rounds, builder, histories: bool, jobs: int, scheduler: str |
                     if len(b) > 1:
                         queue.extendleft(reversed([[sp] for sp in b]))
                     else:
-                        peaks = _failed_frame(
+                        peaks = failed_frame(
                             _spec_dict(b[0]), "WorkerCrashed", "the Dask worker died while running this case"
                         )
                         write(peaks, None, b)

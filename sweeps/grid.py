@@ -88,7 +88,7 @@ __all__ = [
 
 DEFAULT_MAX_CASES = 10_000
 
-_TOP_KEYS = {
+TOP_KEYS = {
     "name",
     "description",
     "max_cases",
@@ -102,8 +102,8 @@ _TOP_KEYS = {
     "study",
     "report",
 }
-_STUDY_KEYS = {"name", "description", "base", "set", "product", "zip", "cases", "random"}
-_REPORT_KEYS = {"group_by"}
+STUDY_KEYS = {"name", "description", "base", "set", "product", "zip", "cases", "random"}
+REPORT_KEYS = {"group_by"}
 _RANGE_KEYS = {"start", "stop", "step", "num", "scale"}
 
 
@@ -233,34 +233,32 @@ def _is_range(d: Any) -> bool:
     return isinstance(d, dict) and ("start" in d or "stop" in d)
 
 
-def _flatten_axes(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
-    """``{"vehicle": {"speed_mph": [..]}}`` and ``{"vehicle.speed_mph": [..]}`` alike."""
+def flatten(table: Mapping[str, Any], leaf=None, prefix: str = "") -> list[tuple[str, Any]]:
+    """The leaves of nested tables as ``(dotted path, value)``, in file order: a table value
+    is descended into unless it is empty or ``leaf(value)`` says it is a value itself (a
+    range, a distribution).  ``{"vehicle": {"speed_mph": x}}`` and ``{"vehicle.speed_mph": x}``
+    give the same entry."""
     out = []
     for k, v in table.items():
         path = f"{prefix}{k}"
-        if isinstance(v, dict) and not _is_range(v):
-            if not v:
-                out.append((path, v))
-            else:
-                out.extend(_flatten_axes(v, path + "."))
+        if isinstance(v, dict) and v and not (leaf is not None and leaf(v)):
+            out.extend(flatten(v, leaf, path + "."))
         else:
             out.append((path, v))
     return out
 
 
-def _flatten_set(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
-    """Leaves of nested override tables (nested tables merge key by key)."""
-    out = []
-    for k, v in table.items():
-        path = f"{prefix}{k}"
-        if isinstance(v, dict) and v:
-            out.extend(_flatten_set(v, path + "."))
-        else:
-            out.append((path, v))
-    return out
+def flatten_axes(table: Mapping[str, Any]) -> list[tuple[str, Any]]:
+    """The axes of a [product] or [[zip]] table: a range table is one value."""
+    return flatten(table, _is_range)
 
 
-def _set_path(d: dict, path: str, value: Any, file: str, context: str) -> None:
+def flatten_set(table: Mapping[str, Any]) -> list[tuple[str, Any]]:
+    """The leaves of nested override tables (nested tables merge key by key)."""
+    return flatten(table)
+
+
+def set_path(d: dict, path: str, value: Any, file: str, context: str) -> None:
     parts = path.split(".")
     if any(p == "" for p in parts):
         raise GridError(file, path, value, "a dotted path of case keys such as 'vehicle.speed_mph'", context)
@@ -303,7 +301,7 @@ def _set_path(d: dict, path: str, value: Any, file: str, context: str) -> None:
         cur[last] = copy_tree(value)
 
 
-def _get_path(d: Any, path: str) -> tuple[bool, Any]:
+def get_path(d: Any, path: str) -> tuple[bool, Any]:
     cur = d
     for p in path.split("."):
         if isinstance(cur, dict) and p in cur:
@@ -315,11 +313,11 @@ def _get_path(d: Any, path: str) -> tuple[bool, Any]:
     return True, cur
 
 
-def _deep_merge(base: dict, over: Mapping[str, Any]) -> dict:
+def deep_merge(base: dict, over: Mapping[str, Any]) -> dict:
     out = copy.deepcopy(base)
     for k, v in over.items():
         if isinstance(v, Mapping) and isinstance(out.get(k), dict):
-            out[k] = _deep_merge(out[k], v)
+            out[k] = deep_merge(out[k], v)
         else:
             out[k] = copy.deepcopy(v)
     return out
@@ -364,7 +362,7 @@ def resolve_grid(arg: str | Path) -> Path:
     )
 
 
-def _read_toml(path: Path, what: str = "grid") -> dict:
+def read_toml(path: Path, what: str = "grid") -> dict:
     try:
         raw = path.read_bytes()
     except OSError as e:
@@ -384,7 +382,7 @@ def _read_toml(path: Path, what: str = "grid") -> dict:
 def load_grid(path: str | Path) -> tuple[Path, dict, bytes]:
     """Read a grid file (``path`` resolved as by :func:`resolve_grid`)."""
     p = resolve_grid(path)
-    data = _read_toml(p)
+    data = read_toml(p)
     return p, data, p.read_bytes()
 
 

@@ -37,21 +37,21 @@ from bridgevib.errors import InputError
 
 from .errors import GridError
 from .grid import (
-    _REPORT_KEYS,
-    _STUDY_KEYS,
-    _TOP_KEYS,
     DEFAULT_MAX_CASES,
-    _deep_merge,
-    _flatten_axes,
-    _flatten_set,
-    _get_path,
-    _read_toml,
-    _set_path,
+    REPORT_KEYS,
+    STUDY_KEYS,
+    TOP_KEYS,
     canonical_json,
     case_id,
     copy_tree,
+    deep_merge,
     expand_values,
+    flatten_axes,
+    flatten_set,
+    get_path,
     load_grid,
+    read_toml,
+    set_path,
 )
 from .rows import DEFAULT_BUILDER, ROWS_MODES, builder_name, resolve_builder, run_batch, spec_dict
 from .sampling import SETTINGS as _RANDOM_SETTINGS
@@ -169,7 +169,7 @@ class _Study:
     def case_dict(self, overrides: Mapping[str, Any]) -> dict:
         d = copy_tree(self.base)
         for p, v in overrides.items():
-            _set_path(d, p, v, "", "")
+            set_path(d, p, v, "", "")
         return d
 
     def ident(self, k: int, d: Mapping[str, Any]) -> str:
@@ -273,7 +273,7 @@ class CaseSpec:
         has it already (made once, not twice); the values are copies, not parts of ``d``."""
         out = {}
         for p in self._study.paths:
-            ok, v = _get_path(d, p)
+            ok, v = get_path(d, p)
             if ok:
                 out[p] = copy_tree(v)
         return out
@@ -529,7 +529,7 @@ def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
     axes: list[Axis] = []
     if "product" in tbl:
         prod = _check_table(file, "product", tbl["product"], ctx or None)
-        for path, spec in _flatten_axes(prod):
+        for path, spec in flatten_axes(prod):
             c = f"{ctx + ' ' if ctx else ''}[product]"
             vals = expand_values(spec, path, file, c)
             axes.append(Axis("product", [path], [{path: v} for v in vals], c))
@@ -541,7 +541,7 @@ def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
             raise GridError(file, "zip", zips, "an array of tables ([[zip]])", ctx or None)
         for j, z in enumerate(zips):
             c = f"{ctx + ' ' if ctx else ''}[[zip]] #{j + 1}"
-            items = _flatten_axes(z)
+            items = flatten_axes(z)
             if not items:
                 raise GridError(file, "zip", z, "a table of at least one key", c)
             cols = {path: expand_values(spec, path, file, c) for path, spec in items}
@@ -556,7 +556,7 @@ def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
         c = f"{ctx + ' ' if ctx else ''}[[cases]]"
         if not isinstance(cases, list) or not cases or not all(isinstance(x, dict) for x in cases):
             raise GridError(file, "cases", cases, "a non-empty array of tables ([[cases]])", ctx or None)
-        rows = [dict(_flatten_set(x)) for x in cases]
+        rows = [dict(flatten_set(x)) for x in cases]
         keys: list[str] = []
         for r in rows:
             keys += [k for k in r if k not in keys]
@@ -691,7 +691,7 @@ def _merge_random(top: dict | None, study: dict | None) -> dict | None:
     path the study gives again replaces the grid's)."""
     if top is None and study is None:
         return None
-    from .sampling import _flatten as _random_axes
+    from .sampling import axis_entries as _random_axes
 
     out = {k: v for k, v in (top or {}).items() if k in _RANDOM_SETTINGS}
     for p, v in _random_axes(top or {}) + _random_axes(study or {}):
@@ -705,9 +705,9 @@ def _resolve_base(value: Any, file: str, grid_dir: Path, ctx: str | None, inheri
         p = (grid_dir / value).expanduser()
         if not p.is_file():
             raise GridError(file, "base", value, "the path of an existing case file (relative to the grid)", ctx)
-        return _read_toml(p, "case")
+        return read_toml(p, "case")
     if isinstance(value, dict):
-        return _deep_merge(inherited or {}, value)
+        return deep_merge(inherited or {}, value)
     raise GridError(file, "base", value, "a case file path or a table of case keys", ctx)
 
 
@@ -869,19 +869,19 @@ def make_plan(
     """
     path, data, raw = load_grid(grid)
     file = str(path)
-    unknown = sorted(set(data) - _TOP_KEYS)
+    unknown = sorted(set(data) - TOP_KEYS)
     if unknown:
         k = unknown[0]
-        near = difflib.get_close_matches(k, sorted(_TOP_KEYS), n=1, cutoff=0.6)
+        near = difflib.get_close_matches(k, sorted(TOP_KEYS), n=1, cutoff=0.6)
         raise GridError(
             file,
             k,
             data[k],
-            "absent: a grid's keys are " + ", ".join(sorted(_TOP_KEYS)) + " (case keys go in [base], [set] or an axis)",
+            "absent: a grid's keys are " + ", ".join(sorted(TOP_KEYS)) + " (case keys go in [base], [set] or an axis)",
             message=f"{k!r} is not a key of a grid"
             + (f"; did you mean {near[0]!r}?" if near else ".")
             + " A grid's keys are "
-            + ", ".join(sorted(_TOP_KEYS))
+            + ", ".join(sorted(TOP_KEYS))
             + " (case keys go in [base], [set] or an axis).",
         )
     name = data.get("name", path.stem)
@@ -896,7 +896,7 @@ def make_plan(
     if max_cases is not None:
         limit = max(limit, int(max_cases))
     report = _check_table(file, "report", data.get("report", {}))
-    bad = sorted(set(report) - _REPORT_KEYS)
+    bad = sorted(set(report) - REPORT_KEYS)
     if bad:
         raise GridError(file, f"report.{bad[0]}", report[bad[0]], "absent: [report] has only group_by")
     gb = report.get("group_by", None)
@@ -914,7 +914,7 @@ def make_plan(
 
     grid_dir = path.parent
     top_base = _resolve_base(data.get("base", {}), file, grid_dir, None, None)
-    top_set = _flatten_set(_check_table(file, "set", data.get("set", {})))
+    top_set = flatten_set(_check_table(file, "set", data.get("set", {})))
     top_axes = _parse_axes(data, file, "")
 
     studies_raw = data.get("study", None)
@@ -935,19 +935,19 @@ def make_plan(
             if sname in seen:
                 raise GridError(file, "study.name", sname, "unique among the studies", ctx)
             seen.add(sname)
-            bad = sorted(set(s) - _STUDY_KEYS)
+            bad = sorted(set(s) - STUDY_KEYS)
             if bad:
                 raise GridError(
                     file,
                     f"study.{bad[0]}",
                     s[bad[0]],
-                    "absent: a study's keys are " + ", ".join(sorted(_STUDY_KEYS)),
+                    "absent: a study's keys are " + ", ".join(sorted(STUDY_KEYS)),
                     ctx,
                 )
             if not isinstance(s.get("description", ""), str):
                 raise GridError(file, "study.description", s["description"], "a string", ctx)
             sbase = _resolve_base(s["base"], file, grid_dir, ctx, top_base) if "base" in s else top_base
-            sset = _flatten_set(_check_table(file, "set", s.get("set", {}), ctx))
+            sset = flatten_set(_check_table(file, "set", s.get("set", {}), ctx))
             srandom = _random_table(s["random"], file, ctx, False) if "random" in s else None
             studies.append((sname, sbase, sset, _parse_axes(s, file, ctx), _merge_random(top_random, srandom)))
 
@@ -963,13 +963,13 @@ def make_plan(
                 )
             specs.append(None)
             continue
-        from .sampling import _flatten as _random_axes
+        from .sampling import axis_entries as _random_axes
 
         rentries = dict(_random_axes(srand))
         rpaths = list(rentries)
         probe_base = copy.deepcopy(sbase)
         for p, v in top_set + list(sset):
-            _set_path(probe_base, p, v, file, "[set]")
+            set_path(probe_base, p, v, file, "[set]")
         ranges_of = getattr(build, "random_ranges", None)
         if ranges_of is not None:
             ranges = ranges_of(probe_base, rpaths)
@@ -1018,20 +1018,20 @@ def make_plan(
     for (sname, sbase, sset, saxes, _), sp in zip(studies, specs, strict=True):
         base = copy.deepcopy(sbase)
         for p, v in top_set:
-            _set_path(base, p, v, file, "[set]")
+            set_path(base, p, v, file, "[set]")
         for p, v in sset:
-            _set_path(base, p, v, file, f"[[study]] '{sname}' set")
+            set_path(base, p, v, file, f"[[study]] '{sname}' set")
         axes = top_axes + saxes
         # every axis path must name an input of the base (checked on the first row of each axis)
         probe = copy_tree(base)
         for ax in axes:
             for p, v in ax.rows[0].items():
-                _set_path(probe, p, v, file, ax.context)
+                set_path(probe, p, v, file, ax.context)
         st = _Study(sname or "", base, axes, paths, build, sp, n_samples)
         st.rows = rows
         if sp is not None:
             for p, v in st.drawn(0).items():
-                _set_path(probe, p, v, file, "[random]")
+                set_path(probe, p, v, file, "[random]")
         objs.append(st)
     if not any(st.base for st in objs) and not any(st.axes for st in objs):
         raise GridError(

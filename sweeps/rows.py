@@ -381,7 +381,7 @@ def _head(spec: dict, params: dict | None = None) -> dict:
     return head
 
 
-def _failed_frame(spec: dict, error_type: str, message: str) -> pa.Table:
+def failed_frame(spec: dict, error_type: str, message: str) -> pa.Table:
     row = _failed_row(_head(spec), error_type, message, math.nan, spec.get("rows"))
     return _batch_table([{k: [v] for k, v in row.items()}])
 

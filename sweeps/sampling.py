@@ -128,6 +128,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .errors import GridError
+from .grid import flatten
 
 __all__ = [
     "METHODS",
@@ -844,19 +845,15 @@ def parse_distribution(
     return Empirical(path, lows=tuple(e[:-1]), highs=tuple(e[1:]), probabilities=p)
 
 
-def _flatten(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
-    """Axis entries of a [random] table: a table with any non-table value is a distribution;
-    a table holding only tables is a namespace (TOML dotted/nested keys)."""
-    out = []
-    for k, v in table.items():
-        p = f"{prefix}{k}"
-        if not prefix and k in SETTINGS:
-            continue
-        if isinstance(v, dict) and v and all(isinstance(x, dict) for x in v.values()):
-            out.extend(_flatten(v, p + "."))
-        else:
-            out.append((p, v))
-    return out
+def _is_distribution(v: Mapping) -> bool:
+    """A table with any non-table value is a distribution; one holding only tables is a
+    namespace (TOML dotted or nested keys)."""
+    return not all(isinstance(x, dict) for x in v.values())
+
+
+def axis_entries(table: Mapping[str, Any]) -> list[tuple[str, Any]]:
+    """The axis entries of a [random] table (its settings left out)."""
+    return [(p, v) for p, v in flatten(table, _is_distribution) if p.split(".")[0] not in SETTINGS]
 
 
 def _suggest_truncation(d: Distribution, r: Range) -> str:
@@ -1011,7 +1008,7 @@ def parse_random(
             )
         if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < samples:
             raise _err(file, "max_samples", max_samples, f"an integer >= samples = {samples}", ctx)
-    entries = _flatten(table)
+    entries = axis_entries(table)
     if not entries:
         raise _err(
             file, "random", dict(table), 'a table with at least one random axis ("path" = {distribution = ...})', None

@@ -200,12 +200,12 @@ def _id_int(c) -> int:
 
 
 # ---------------------------------------------------------------------- files
-def _part_name(specs: list[CaseSpec]) -> str:
+def part_name(specs: list[CaseSpec]) -> str:
     h = hashlib.sha256(",".join(s.case_id for s in specs).encode()).hexdigest()[:10]
     return f"part-{specs[0].index:06d}-{h}.parquet"
 
 
-def _clean_tmp(*dirs: Path) -> None:
+def clean_tmp(*dirs: Path) -> None:
     for d in dirs:
         if d.is_dir():
             for f in d.glob(".tmp-*"):
@@ -213,7 +213,7 @@ def _clean_tmp(*dirs: Path) -> None:
                     f.unlink()
 
 
-def _part_files(d: Path) -> list[Path]:
+def part_files(d: Path) -> list[Path]:
     return sorted(d.glob("part-*.parquet")) if d.is_dir() else []
 
 
@@ -240,7 +240,7 @@ def scan_parts(folder: Path, out: Path) -> PartScan:
     one is moved to ``out/damaged/<folder name>/`` (kept for inspection) and its cases count
     as not done."""
     scan = PartScan()
-    for f in _part_files(folder):
+    for f in part_files(folder):
         try:
             t = read_table(f)
             ids = t.column("case_id").to_pylist()
@@ -394,7 +394,7 @@ def _part_inputs(
     return list(cols), solver
 
 
-def _provenance(plan: Plan, extra: dict | None = None) -> dict:
+def provenance(plan: Plan, extra: dict | None = None) -> dict:
     from bridgevib._version import __version__ as bridgevib_version
 
     from ._version import __version__ as sweeps_version
@@ -485,7 +485,7 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
     float64."""
     tally = _DtypeTally()
     for f in files:
-        tally.add(read_schema(f))  # a damaged part raises DamagedFileError (see _consolidate)
+        tally.add(read_schema(f))  # a damaged part raises DamagedFileError (see consolidate)
     return tally.dtypes(always_text)
 
 
@@ -579,7 +579,7 @@ def _stream_parts(
     return taken
 
 
-def _consolidate(
+def consolidate(
     plan: Plan, out: Path, meta: dict, histories: bool, check=None, verified: VerifiedParts | None = None
 ) -> Path:
     """results.parquet (and histories.parquet) from the part files, streamed.  A part found
@@ -589,7 +589,7 @@ def _consolidate(
     index_of = CaseIndex(plan)
     if verified is None or verified.max_bytes == 0:
         verified = VerifiedParts()
-    files = _in_case_order(_part_files(out / "parts"))  # the stream's order: the same column order
+    files = _in_case_order(part_files(out / "parts"))  # the stream's order: the same column order
     tally = _DtypeTally()
     try:  # each part's schema read once: the input columns, the solver values and the types
         param_cols, solver_parameters = _part_inputs(files, tally, verified)
@@ -631,7 +631,7 @@ def _consolidate(
             dtypes=tally.dtypes(_TEXT_COLUMNS),
             verified=verified,
         )
-        hist_files = _in_case_order(_part_files(out / "histories")) if histories else []
+        hist_files = _in_case_order(part_files(out / "histories")) if histories else []
         if hist_files:
             _stream_parts(
                 out / "histories",
@@ -693,7 +693,7 @@ class SweepSummary:
     def report(self) -> str:
         lines = [
             f"{self.grid}: {self.n_cases} cases ({self.n_run} run now, {self.n_resumed} from earlier "
-            f"parts), {self.n_failed} failed, in {_fmt_s(self.wall_time_s)} on {self.jobs} job(s) "
+            f"parts), {self.n_failed} failed, in {format_seconds(self.wall_time_s)} on {self.jobs} job(s) "
             f"({self.backend}, batches of {self.batch_size})."
         ]
         for f, to, why in self.damaged:
@@ -746,7 +746,7 @@ class SweepSummary:
         return "\n".join(lines)
 
 
-def _fmt_s(s: float) -> str:
+def format_seconds(s: float) -> str:
     if s < 60:
         return f"{s:.1f} s"
     m, s = divmod(int(round(s)), 60)
@@ -754,7 +754,7 @@ def _fmt_s(s: float) -> str:
     return f"{h}:{m:02d}:{s:02d}" if h else f"{m} min {s:02d} s"
 
 
-def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]]:
+def summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]]:
     """Failures and the comfort summary, read from results.parquet a batch of rows at a time
     (never the whole dataset): (failures, n_exceeding, n_rated, worst per group)."""
     limit = COMFORT_LIMIT_IN_S2 * (1 + 1e-12)
@@ -1036,7 +1036,7 @@ def _alive(pid) -> bool:
 
 
 # ---------------------------------------------------------------------- load
-def _rebuild_hint(out: Path) -> str:
+def rebuild_hint(out: Path) -> str:
     grid = "GRID"
     with contextlib.suppress(Exception):
         grid = json.loads((out / "sweep.json").read_text()).get("grid_path") or grid
@@ -1060,9 +1060,9 @@ def load(out_dir: str | Path, histories: bool = False, include_partial: bool = T
             df = read_table(final).to_pandas()
             df.attrs["provenance"] = read_metadata(final)
         except DamagedFileError as e:
-            raise DamagedFileError(final, e.reason, _rebuild_hint(out)) from None
+            raise DamagedFileError(final, e.reason, rebuild_hint(out)) from None
         return df
-    parts = _part_files(out / ("histories" if histories else "parts"))
+    parts = part_files(out / ("histories" if histories else "parts"))
     if not parts or not include_partial:
         raise SweepError(f"no sweep results in {out}")
     frames, taken = [], set()

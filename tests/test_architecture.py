@@ -12,6 +12,10 @@ Every ``import`` and ``from ... import`` statement counts, at module level or in
 * ``bridgevib.reproduction`` (the report's tables, run through the public sweep API);
 * the command lines and the package's flat API (``bridgevib.cli``, ``bridgevib.bench``,
   ``bridgevib.__init__``, ``bridgevib.__main__``).
+
+A name with a leading underscore is private to its module: no other module imports it (a
+private module such as ``bridgevib._version`` or ``_kernels`` is imported by its name, and
+dunders such as ``__version__`` are public).
 """
 
 from __future__ import annotations
@@ -150,3 +154,54 @@ def test_the_engines_import_neither_sweeps_nor_the_reproduction():
     for m, deps in GRAPH.items():
         if _layer(m) <= 2:
             assert not any(d.startswith(("sweeps", "bridgevib.reproduction")) for d in deps), m
+
+
+def _private_imports() -> list[tuple[str, str, str]]:
+    """(module, the module it imports from, the private name) for every ``from M import _x``
+    of a name (not a module) defined in another module of ours."""
+    out = []
+    for mod, path in MODULES.items():
+        here = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            base = node.module or ""
+            if node.level:
+                base = here
+                for _ in range(node.level - 1):
+                    base = base.rpartition(".")[0]
+                base = f"{base}.{node.module}" if node.module else base
+            target = _resolve(base)
+            if target is None or target == mod:
+                continue
+            for a in node.names:
+                private = a.name.startswith("_") and not a.name.startswith("__")
+                if private and f"{base}.{a.name}" not in MODULES:
+                    out.append((mod, target, a.name))
+    return out
+
+
+#: private names still imported across modules in files that other work owns at present; each
+#: gets a public name in its module (bridgevib/cli.py, bridgevib/plotting.py, the plate engine)
+KNOWN_PRIVATE_IMPORTS = {
+    ("sweeps.cli", "bridgevib.cli", "_first_run"),
+    ("sweeps.cli", "bridgevib.cli", "_notice"),
+    ("bridgevib.reproduction.report", "bridgevib.plotting", "_pyplot"),
+    ("bridgevib.plate.vehicle", "bridgevib.plate.bridge", "_chk"),
+    ("bridgevib.plate.solver", "bridgevib.plate.bridge", "_chk"),
+    ("bridgevib.plate.dimensionless", "bridgevib.plate.bridge", "_chk"),
+    ("bridgevib.plate.dimensionless", "bridgevib.plate.bridge", "_girder_arrays"),
+    ("bridgevib.plate.matrices", "bridgevib.plate.bridge", "_read_only"),
+    ("bridgevib.plate.simulate", "bridgevib.plate.matrices", "_influence"),
+}
+
+
+def test_the_private_import_check_sees_what_it_should():
+    # a check that sees nothing cannot fail: the known ones are found
+    assert ("sweeps.cli", "bridgevib.cli", "_first_run") in _private_imports()
+
+
+def test_no_module_imports_another_modules_private_names():
+    found = set(_private_imports())
+    assert found - KNOWN_PRIVATE_IMPORTS == set()
+    assert KNOWN_PRIVATE_IMPORTS - found == set()  # one made public: take it off the list

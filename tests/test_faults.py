@@ -1,6 +1,6 @@
-"""What machines and schedulers do to a sweep (issue 12), with real processes and real files.
+"""What machines and schedulers do to a sweep, with real processes and real files.
 
-One test (or a few) per point of the issue: (1) SIGTERM / SIGHUP, (2) a damaged part file,
+One test (or a few) per fault: (1) SIGTERM / SIGHUP, (2) a damaged part file,
 (3) a damaged results.parquet, (4) the machine's faults (a full disk on a small tmpfs, an
 ``--out`` that is a file, a read-only folder, a scheduler that cannot be reached), (5) a case
 that crashes its interpreter, (6) an ``n_steps`` that would exhaust memory, (7) the lock's
@@ -277,7 +277,7 @@ def test_a_signalled_sweep_stops_its_workers_releases_its_lock_and_resumes(tmp_p
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 @pytest.mark.skipif(
     not os.environ.get("BRIDGEVIB_SLOW_TESTS"),
-    reason="starts a Dask process cluster: 17 s at load 3.5, 22-29 s at load 9; BRIDGEVIB_SLOW_TESTS=1 runs it",
+    reason="starts a Dask process cluster (tens of seconds); BRIDGEVIB_SLOW_TESTS=1 runs it",
 )
 def test_sigterm_to_a_sweep_on_its_own_dask_cluster_ends_the_cluster(tmp_path, reference):
     pytest.importorskip("distributed")
@@ -891,7 +891,7 @@ def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_
     from sweeps import execution, storage
 
     kept, reads, during = [], [], []
-    consolidate = storage._consolidate
+    consolidate = storage.consolidate
 
     def watched(*args, **kw):
         kept.append(len(kw["verified"]))
@@ -906,7 +906,7 @@ def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_
             reads.append(Path(f).name)
         return read_table(f, *a, **kw)
 
-    monkeypatch.setattr(execution, "_consolidate", watched)
+    monkeypatch.setattr(execution, "consolidate", watched)
     monkeypatch.setattr(execution, "_spare_core", lambda *a: spare_core)  # whatever this machine's cores
     g = grid(tmp_path)
     out = tmp_path / "out"

@@ -1,7 +1,7 @@
 """``[output] quantities``: a case reports only the quantities asked for, with the same numbers
 bit for bit as a case that reports every one, and the continuous engine skips the statics of
-every instant when no quantity asked for needs them (issue 13: compute only what the requested
-outputs need)."""
+every instant when no quantity asked for needs them (only what the requested outputs need is
+computed)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""A case made from the one before it on another road (issue 13: each case built once, its
-other tables not checked again) is the case build_case makes: the same parameters, the same
+"""A case made from the one before it on another road (each case built once, its other
+tables not checked again) is the case build_case makes: the same parameters, the same
 numbers, the same errors; and a sweep's batch gives the same table either way."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Work shared between cases (issue 13) changes no number: the continuous engine's memos of
+"""Work shared between cases changes no number: the continuous engine's memos of
 the axle coefficients, the static response and the modal step matrices, and the sweep's id index and bitmaps."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Several vehicles at once on a continuous bridge (issue 15): a one-vehicle traffic is the
+"""Several vehicles at once on a continuous bridge: a one-vehicle traffic is the
 vehicle alone, bit for bit; mirror symmetry; superposition of moving forces; separation in
 time; energy balance; the stacked kernels against slow references; bad input refused before
 any computing, naming the vehicle."""

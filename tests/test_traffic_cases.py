@@ -1,4 +1,4 @@
-"""Several vehicles in case files and sweeps (issue 15): ``[[vehicles]]`` end to end against the
+"""Several vehicles in case files and sweeps: ``[[vehicles]]`` end to end against the
 Python API, its errors before any computing, grid paths into the array, the shipped grid."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""What the user reads (issue 11): a failed case shown without numbers, every location with its
+"""What the user reads: a failed case shown without numbers, every location with its
 coordinates, every quantity in SI and US units, reports that do not slice silently, whole
 reproduction tables, the CLI conventions, and figures whose legends and labels stay off the data."""
 
