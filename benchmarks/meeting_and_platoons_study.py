@@ -1,6 +1,7 @@
 """Trucks meeting and platoons through the Python API (sweeps/grids/meeting_and_platoons.toml
-runs the same cases as a sweep of ``[[vehicles]]`` cases): two HS 20-44 trucks at 60 mph meeting on the 64-80-64 ft bridge, the meeting point swept
-along the bridge through the difference of their entry times; platoons of 2 and 3 trucks at
+runs the same cases as a sweep of ``[[vehicles]]`` cases): two HS 20-44 trucks at 60 mph
+meeting on the 64-80-64 ft bridge, the meeting point swept along the bridge through the
+difference of their entry times; platoons of 2 and 3 trucks at
 headways of 0.5 to 4 s; on a level road and on 4 half-sine waves of 0.5 in per span.
 
 Every crossing takes the time step of one truck at N = 2000 (N grows with the crossing's
