@@ -17,10 +17,8 @@ import faulthandler
 import itertools
 import math
 import os
-import pickle
 import re
 import signal
-import struct
 import threading
 import time
 from collections import deque
@@ -271,32 +269,6 @@ def _describe_status(status: int) -> tuple[str, int | None]:
     return f"wait status {status}", None
 
 
-def _send(fd: int, obj) -> None:
-    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    view = memoryview(struct.pack("<Q", len(data)) + data)
-    while view:
-        view = view[os.write(fd, view) :]
-
-
-def _recv(fd: int):
-    """One message, or None at the end of the pipe (the other side has gone)."""
-    head = _read_exact(fd, 8)
-    if head is None:
-        return None
-    body = _read_exact(fd, struct.unpack("<Q", head)[0])
-    return None if body is None else pickle.loads(body)
-
-
-def _read_exact(fd: int, n: int) -> bytes | None:
-    buf = bytearray()
-    while len(buf) < n:
-        chunk = os.read(fd, n - len(buf))
-        if not chunk:
-            return None
-        buf += chunk
-    return bytes(buf)
-
-
 class _Forked:
     """Runs batches one at a time in a forked copy of this process, so that a case that kills
     its interpreter (a segfault, ``os._exit``) kills that copy, not the sweep.  The copy is
@@ -307,18 +279,20 @@ class _Forked:
     def __init__(self, builder, histories: bool, files: tuple):
         self.builder, self.histories, self.files = builder, histories, files
         self.pid: int | None = None
-        self.to_child = self.from_child = None
+        self.to_child = self.from_child = None  # multiprocessing connections (pickled messages)
 
     def _start(self) -> None:
-        r1, w1 = os.pipe()  # parent -> child
-        r2, w2 = os.pipe()  # child -> parent
+        from multiprocessing import Pipe
+
+        r1, w1 = Pipe(duplex=False)  # parent -> child
+        r2, w2 = Pipe(duplex=False)  # child -> parent
         parent = os.getpid()
         pid = os.fork()
         if pid == 0:  # the copy: never returns
             code = 0
             try:
-                os.close(w1)
-                os.close(r2)
+                w1.close()
+                r2.close()
                 for nm in ("SIGTERM", "SIGHUP"):
                     if hasattr(signal, nm):
                         signal.signal(getattr(signal, nm), signal.SIG_DFL)
@@ -331,16 +305,19 @@ class _Forked:
                 code = 1
             finally:
                 os._exit(code)
-        os.close(r1)
-        os.close(w2)
+        r1.close()
+        w2.close()
         self.pid, self.to_child, self.from_child = pid, w1, r2
 
-    def _serve(self, rfd: int, wfd: int, parent: int) -> None:
+    def _serve(self, inbox, outbox, parent: int) -> None:
         parts_dir, hist_dir, part_meta = self.files[:3]
         check = _parent_check(parent)
         while True:
-            msg = _recv(rfd)
-            if msg is None or msg[0] == "exit":
+            try:
+                msg = inbox.recv()
+            except EOFError:  # the sweep has gone
+                return
+            if msg[0] == "exit":
                 return
             _, specs, name = msg
             try:
@@ -350,22 +327,22 @@ class _Forked:
                 nf = write_batch(
                     peaks, hist, name, Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta, check=check
                 )
-                _send(wfd, ("done", specs[0]["case_id"], nf, dt))
+                outbox.send(("done", specs[0]["case_id"], nf, dt))
             except _SweepGone:
                 os._exit(1)
             except OSError as e:
-                _send(wfd, ("oserror", e.errno, e.strerror or str(e), e.filename))
+                outbox.send(("oserror", e.errno, e.strerror or str(e), e.filename))
             except Exception as e:  # noqa: BLE001
-                _send(wfd, ("error", f"{type(e).__name__}: {e}"))
+                outbox.send(("error", f"{type(e).__name__}: {e}"))
 
     def run(self, batch: list[CaseSpec]) -> tuple[_Written, float]:
         """Run one batch in the copy; raises _ChildDied if the copy died on it."""
         if self.pid is None:
             self._start()
         try:
-            _send(self.to_child, ("run", [_spec_dict(c) for c in batch], part_name(batch)))
-            reply = _recv(self.from_child)
-        except BrokenPipeError:
+            self.to_child.send(("run", [_spec_dict(c) for c in batch], part_name(batch)))
+            reply = self.from_child.recv()
+        except (EOFError, BrokenPipeError):  # the copy died
             reply = None
         if reply is None:
             how, sig = self._reap()
@@ -382,9 +359,9 @@ class _Forked:
         return _describe_status(status)
 
     def _forget(self) -> None:
-        for fd in (self.to_child, self.from_child):
+        for conn in (self.to_child, self.from_child):
             with contextlib.suppress(OSError):
-                os.close(fd)
+                conn.close()
         self.pid = self.to_child = self.from_child = None
 
     def close(self, kill: bool = False) -> None:
@@ -397,7 +374,7 @@ class _Forked:
                 os.kill(pid, signal.SIGKILL)
         else:
             with contextlib.suppress(OSError):
-                _send(self.to_child, ("exit",))
+                self.to_child.send(("exit",))
         with contextlib.suppress(ChildProcessError, OSError):
             os.waitpid(pid, 0)
         self._forget()
