@@ -65,6 +65,7 @@ value of every path the grid varies or sets (``CaseSpec.values``) as
 from __future__ import annotations
 
 import copy
+import difflib
 import hashlib
 import json
 import math
@@ -166,15 +167,8 @@ def expand_values(spec: Any, key: str, file: str, context: str) -> list:
             "a list of values or a range table {start, stop, step} or {start, stop, num, scale}",
             context,
         )
-    unknown = sorted(set(spec) - _RANGE_KEYS)
-    if unknown:
-        raise GridError(
-            file,
-            f"{key}.{unknown[0]}",
-            spec[unknown[0]],
-            "absent: a range table has only start, stop, step, num and scale",
-            context,
-        )
+    only = "absent: a range table has only start, stop, step, num and scale"
+    _no_other_keys(file, spec, _RANGE_KEYS, key, only, context)
     for k in ("start", "stop"):
         if k not in spec:
             raise GridError(file, f"{key}.{k}", None, "given (a range needs start and stop)", context)
@@ -396,3 +390,86 @@ def copy_tree(x: Any) -> Any:
     if isinstance(x, (str, int, float, bool)) or x is None:
         return x
     return copy.deepcopy(x)
+
+
+# ---------------------------------------------------------------------- the grid's own tables
+def _no_other_keys(file: str, table: Mapping, known: set, prefix: str, allowed: str, context: str | None = None):
+    """A GridError naming the first key of ``table`` (in sorted order) that is not ``known``."""
+    bad = sorted(set(table) - known)
+    if bad:
+        raise GridError(file, f"{prefix}.{bad[0]}", table[bad[0]], allowed, context)
+
+
+def check_table(file: str, key: str, value: Any, context: str | None = None) -> dict:
+    """``value`` if it is a table, else a GridError naming ``key``."""
+    if not isinstance(value, dict):
+        raise GridError(file, key, value, "a table", context)
+    return value
+
+
+def grid_settings(data: Mapping[str, Any], file: str, max_cases: int | None = None) -> tuple[str, str, int, dict]:
+    """The grid's own keys checked (every top-level key known, the nearest suggested for one
+    that is not): ``(name, description, max_cases, report)``; ``max_cases`` raises the grid's."""
+    unknown = sorted(set(data) - TOP_KEYS)
+    if unknown:
+        k = unknown[0]
+        near = difflib.get_close_matches(k, sorted(TOP_KEYS), n=1, cutoff=0.6)
+        raise GridError(
+            file,
+            k,
+            data[k],
+            "absent: a grid's keys are " + ", ".join(sorted(TOP_KEYS)) + " (case keys go in [base], [set] or an axis)",
+            message=f"{k!r} is not a key of a grid"
+            + (f"; did you mean {near[0]!r}?" if near else ".")
+            + " A grid's keys are "
+            + ", ".join(sorted(TOP_KEYS))
+            + " (case keys go in [base], [set] or an axis).",
+        )
+    name = data.get("name", Path(file).stem)
+    if not isinstance(name, str) or not name:
+        raise GridError(file, "name", name, "a non-empty string")
+    desc = data.get("description", "")
+    if not isinstance(desc, str):
+        raise GridError(file, "description", desc, "a string")
+    limit = data.get("max_cases", DEFAULT_MAX_CASES)
+    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
+        raise GridError(file, "max_cases", limit, "an integer >= 1")
+    if max_cases is not None:
+        limit = max(limit, int(max_cases))
+    report = check_table(file, "report", data.get("report", {}))
+    _no_other_keys(file, report, REPORT_KEYS, "report", "absent: [report] has only group_by")
+    gb = report.get("group_by", None)
+    if gb is not None:
+        if isinstance(gb, str):
+            gb = [gb]
+        if not isinstance(gb, list) or not gb or not all(isinstance(x, str) for x in gb):
+            raise GridError(file, "report.group_by", report["group_by"], "a column name or a list of them")
+        report = {"group_by": gb}
+    return name, desc, limit, report
+
+
+def study_tables(data: Mapping[str, Any], file: str) -> list[tuple[str, str, dict]] | None:
+    """The grid's ``[[study]]`` tables checked for their own keys (a unique name, known keys,
+    a text description): ``(name, context for messages, table)`` each; None without studies."""
+    studies_raw = data.get("study", None)
+    if studies_raw is None:
+        return None
+    if isinstance(studies_raw, dict):
+        studies_raw = [studies_raw]
+    if not isinstance(studies_raw, list) or not studies_raw or not all(isinstance(s, dict) for s in studies_raw):
+        raise GridError(file, "study", studies_raw, "a non-empty array of tables ([[study]])")
+    out = []
+    seen = set()
+    for j, s in enumerate(studies_raw):
+        sname = s.get("name", f"study {j + 1}")
+        ctx = f"[[study]] '{sname}'"
+        if not isinstance(sname, str) or not sname:
+            raise GridError(file, "study.name", sname, "a non-empty string", f"[[study]] #{j + 1}")
+        if sname in seen:
+            raise GridError(file, "study.name", sname, "unique among the studies", ctx)
+        seen.add(sname)
+        _no_other_keys(file, s, STUDY_KEYS, "study", "absent: a study's keys are " + ", ".join(sorted(STUDY_KEYS)), ctx)
+        if not isinstance(s.get("description", ""), str):
+            raise GridError(file, "study.description", s["description"], "a string", ctx)
+        out.append((sname, ctx, s))
+    return out

@@ -37,21 +37,20 @@ from bridgevib.errors import InputError
 
 from .errors import GridError
 from .grid import (
-    DEFAULT_MAX_CASES,
-    REPORT_KEYS,
-    STUDY_KEYS,
-    TOP_KEYS,
     canonical_json,
     case_id,
+    check_table,
     copy_tree,
     deep_merge,
     expand_values,
     flatten_axes,
     flatten_set,
     get_path,
+    grid_settings,
     load_grid,
     read_toml,
     set_path,
+    study_tables,
 )
 from .rows import DEFAULT_BUILDER, ROWS_MODES, builder_name, resolve_builder, run_batch, spec_dict
 from .sampling import SETTINGS as _RANDOM_SETTINGS
@@ -519,16 +518,10 @@ def _show(v: Any) -> str:
     return repr(v) if isinstance(v, str) else str(v)
 
 
-def _check_table(file: str, key: str, value: Any, context: str | None = None) -> dict:
-    if not isinstance(value, dict):
-        raise GridError(file, key, value, "a table", context)
-    return value
-
-
 def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
     axes: list[Axis] = []
     if "product" in tbl:
-        prod = _check_table(file, "product", tbl["product"], ctx or None)
+        prod = check_table(file, "product", tbl["product"], ctx or None)
         for path, spec in flatten_axes(prod):
             c = f"{ctx + ' ' if ctx else ''}[product]"
             vals = expand_values(spec, path, file, c)
@@ -671,7 +664,7 @@ def _key_range_of(path, tname, keys, typed, index, file, ctx) -> dict:
 
 def _random_table(tbl: Any, file: str, ctx: str, settings: bool) -> dict:
     """A [random] table checked for its place: a study's holds random axes only."""
-    tbl = _check_table(file, "random", tbl, ctx or None)
+    tbl = check_table(file, "random", tbl, ctx or None)
     if not settings:
         bad = [k for k in tbl if k in _RANDOM_SETTINGS]
         if bad:
@@ -869,44 +862,7 @@ def make_plan(
     """
     path, data, raw = load_grid(grid)
     file = str(path)
-    unknown = sorted(set(data) - TOP_KEYS)
-    if unknown:
-        k = unknown[0]
-        near = difflib.get_close_matches(k, sorted(TOP_KEYS), n=1, cutoff=0.6)
-        raise GridError(
-            file,
-            k,
-            data[k],
-            "absent: a grid's keys are " + ", ".join(sorted(TOP_KEYS)) + " (case keys go in [base], [set] or an axis)",
-            message=f"{k!r} is not a key of a grid"
-            + (f"; did you mean {near[0]!r}?" if near else ".")
-            + " A grid's keys are "
-            + ", ".join(sorted(TOP_KEYS))
-            + " (case keys go in [base], [set] or an axis).",
-        )
-    name = data.get("name", path.stem)
-    if not isinstance(name, str) or not name:
-        raise GridError(file, "name", name, "a non-empty string")
-    desc = data.get("description", "")
-    if not isinstance(desc, str):
-        raise GridError(file, "description", desc, "a string")
-    limit = data.get("max_cases", DEFAULT_MAX_CASES)
-    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
-        raise GridError(file, "max_cases", limit, "an integer >= 1")
-    if max_cases is not None:
-        limit = max(limit, int(max_cases))
-    report = _check_table(file, "report", data.get("report", {}))
-    bad = sorted(set(report) - REPORT_KEYS)
-    if bad:
-        raise GridError(file, f"report.{bad[0]}", report[bad[0]], "absent: [report] has only group_by")
-    gb = report.get("group_by", None)
-    if gb is not None:
-        if isinstance(gb, str):
-            gb = [gb]
-        if not isinstance(gb, list) or not gb or not all(isinstance(x, str) for x in gb):
-            raise GridError(file, "report.group_by", report["group_by"], "a column name or a list of them")
-        report = {"group_by": gb}
-
+    name, desc, limit, report = grid_settings(data, file, max_cases)
     top_random = _random_table(data["random"], file, "", True) if "random" in data else None
     rows = data.get("rows", "compact" if top_random is not None or _any_study_random(data) else "full")
     if rows not in ROWS_MODES:
@@ -914,45 +870,94 @@ def make_plan(
 
     grid_dir = path.parent
     top_base = _resolve_base(data.get("base", {}), file, grid_dir, None, None)
-    top_set = flatten_set(_check_table(file, "set", data.get("set", {})))
+    top_set = flatten_set(check_table(file, "set", data.get("set", {})))
     top_axes = _parse_axes(data, file, "")
 
-    studies_raw = data.get("study", None)
-    if studies_raw is None:
-        studies = [(None, top_base, [], [], top_random)]
-    else:
-        if isinstance(studies_raw, dict):
-            studies_raw = [studies_raw]
-        if not isinstance(studies_raw, list) or not studies_raw or not all(isinstance(s, dict) for s in studies_raw):
-            raise GridError(file, "study", studies_raw, "a non-empty array of tables ([[study]])")
-        studies = []
-        seen = set()
-        for j, s in enumerate(studies_raw):
-            sname = s.get("name", f"study {j + 1}")
-            ctx = f"[[study]] '{sname}'"
-            if not isinstance(sname, str) or not sname:
-                raise GridError(file, "study.name", sname, "a non-empty string", f"[[study]] #{j + 1}")
-            if sname in seen:
-                raise GridError(file, "study.name", sname, "unique among the studies", ctx)
-            seen.add(sname)
-            bad = sorted(set(s) - STUDY_KEYS)
-            if bad:
-                raise GridError(
-                    file,
-                    f"study.{bad[0]}",
-                    s[bad[0]],
-                    "absent: a study's keys are " + ", ".join(sorted(STUDY_KEYS)),
-                    ctx,
-                )
-            if not isinstance(s.get("description", ""), str):
-                raise GridError(file, "study.description", s["description"], "a string", ctx)
-            sbase = _resolve_base(s["base"], file, grid_dir, ctx, top_base) if "base" in s else top_base
-            sset = flatten_set(_check_table(file, "set", s.get("set", {}), ctx))
-            srandom = _random_table(s["random"], file, ctx, False) if "random" in s else None
-            studies.append((sname, sbase, sset, _parse_axes(s, file, ctx), _merge_random(top_random, srandom)))
+    studies = _studies(data, file, grid_dir, top_base, top_random)
 
-    # the random axes of each study, checked against what the inputs allow (the case schema)
     build = resolve_builder(builder)
+    specs = _random_specs(studies, top_set, top_axes, build, builder, file, grid_dir)
+    bad_samples = isinstance(samples, bool) or not isinstance(samples, int) or samples < 1
+    if samples is not None and any(sp is not None for sp in specs) and bad_samples:
+        raise InputError("samples", samples, "an integer >= 1")
+    n_samples = samples if samples is not None else next((sp.samples for sp in specs if sp is not None), 0)
+
+    _check_count(studies, specs, top_axes, n_samples, limit, file)  # before expanding
+
+    objs = _study_objects(studies, specs, top_set, top_axes, build, n_samples, rows, file)
+
+    unique = _each_case_once(objs)
+    cases = _Cases(objs, unique)
+    n_expanded = sum(st.n for st in objs)
+
+    # validation: each distinct sub-case once
+    index_of: dict[tuple[int, int], int] = {}
+    if unique is not None:
+        index_of = {(si, k): i for i, (si, k) in enumerate(zip(unique[0], unique[1], strict=True))}
+    offsets = cases._offsets
+    how = _validator(build, builder, objs)
+    bar = _validation_bar(progress, objs, how, validate_from)
+    try:
+        n_validated, solver_settings, engine_counts = _validate_studies(
+            objs, how, file, cases, unique, index_of, offsets, validate_from, bar
+        )
+    finally:
+        bar.close()
+    structure = json.dumps(
+        [[st.name, st.base, [[ax.kind, ax.keys, ax.rows] for ax in st.axes]] for st in objs]
+        + [unique is not None]
+        + [[_random_identity(st.random), st.n_samples] for st in objs if st.random is not None],
+        sort_keys=True,
+        default=str,
+    )
+    random_all = _random_of_all(specs)
+    if random_all is not None:
+
+        def remake(n: int, _grid=path, _builder=builder, _max=max_cases, _from=n_samples) -> Plan:
+            return make_plan(_grid, builder=_builder, max_cases=_max, samples=n, validate_from=min(_from, n))
+
+    else:
+        remake = None
+    return Plan(
+        grid_path=path,
+        grid_sha256=hashlib.sha256(raw).hexdigest(),
+        name=name,
+        description=desc,
+        cases=cases,
+        max_cases=limit,
+        report=report,
+        studies=[s[0] for s in studies if s[0]],
+        n_expanded=n_expanded,
+        builder=builder_name(builder),
+        solver_settings=list(solver_settings.values()),
+        structure_sha256=hashlib.sha256(structure.encode()).hexdigest(),
+        engine_counts=engine_counts,
+        n_validated=n_validated,
+        random=random_all,
+        n_samples=n_samples if random_all is not None else 0,
+        rows=rows,
+        remake=remake,
+    )
+
+
+def _studies(data: Mapping[str, Any], file: str, grid_dir: Path, top_base: dict, top_random) -> list[tuple]:
+    """Each study as (name or None, base, set entries, axes, its [random] table): the grid's
+    [[study]] tables (:func:`~sweeps.grid.study_tables`), or the grid itself as one."""
+    tables = study_tables(data, file)
+    if tables is None:
+        return [(None, top_base, [], [], top_random)]
+    studies = []
+    for sname, ctx, s in tables:
+        sbase = _resolve_base(s["base"], file, grid_dir, ctx, top_base) if "base" in s else top_base
+        sset = flatten_set(check_table(file, "set", s.get("set", {}), ctx))
+        srandom = _random_table(s["random"], file, ctx, False) if "random" in s else None
+        studies.append((sname, sbase, sset, _parse_axes(s, file, ctx), _merge_random(top_random, srandom)))
+    return studies
+
+
+def _random_specs(studies, top_set, top_axes, build, builder, file: str, grid_dir: Path) -> list:
+    """The random axes of each study (a :class:`~sweeps.sampling.RandomSpec` or None),
+    checked against what the inputs allow (the case schema) and against the other axes."""
     specs: list[RandomSpec | None] = []
     for sname, sbase, sset, saxes, srand in studies:
         ctx = f"[[study]] '{sname}' [random]" if sname else "[random]"
@@ -984,12 +989,11 @@ def make_plan(
                     if k == p or k.startswith(p + ".") or p.startswith(k + "."):
                         raise GridError(file, p, k, f"a path that no other axis sets (also set by {ax.context})", ctx)
         specs.append(spec)
-    bad_samples = isinstance(samples, bool) or not isinstance(samples, int) or samples < 1
-    if samples is not None and any(sp is not None for sp in specs) and bad_samples:
-        raise InputError("samples", samples, "an integer >= 1")
-    n_samples = samples if samples is not None else next((sp.samples for sp in specs if sp is not None), 0)
+    return specs
 
-    # count before expanding
+
+def _check_count(studies, specs, top_axes, n_samples: int, limit: int, file: str) -> None:
+    """Refuse a grid of more than ``limit`` cases, counted before anything is expanded."""
     total = 0
     for (_, _, _, saxes, _), sp in zip(studies, specs, strict=True):
         n = 1 if sp is None else n_samples
@@ -1006,7 +1010,11 @@ def make_plan(
             f"raise 'max_cases' in the grid (or pass --max-cases) to run it.",
         )
 
-    # the value of every path the grid varies or sets, read back from each case
+
+def _study_objects(studies, specs, top_set, top_axes, build, n_samples: int, rows: str, file: str) -> list:
+    """Each study's :class:`_Study`: its base with the [set] entries, its axes, its draws; every
+    axis path checked on the base; the value of every path the grid varies or sets is read
+    back from each case."""
     paths: list[str] = [p for p, _ in top_set]
     for (_, _, sset, saxes, _), sp in zip(studies, specs, strict=True):
         paths += [p for p, _ in sset]
@@ -1042,8 +1050,12 @@ def make_plan(
             message="the grid has no [base] and no axes: it describes no case; put the case's keys in "
             '[base] (or base = "case.toml").',
         )
+    return objs
 
-    # the cases, each once
+
+def _each_case_once(objs: list) -> tuple | None:
+    """With several studies or cases that can repeat: (study, index, case id, studies) of
+    each distinct case, in plan order, a case found again adding its study; else None."""
     unique = None
     if len(objs) > 1 or not all(st.duplicate_free() for st in objs):
         si_col, k_col, id_col, names_col = [], [], [], []
@@ -1062,64 +1074,24 @@ def make_plan(
                 id_col.append(cid)
                 names_col.append(st.name)
         unique = (si_col, k_col, id_col, names_col)
-    cases = _Cases(objs, unique)
-    n_expanded = sum(st.n for st in objs)
+    return unique
 
-    # validation: each distinct sub-case once
-    index_of: dict[tuple[int, int], int] = {}
-    if unique is not None:
-        index_of = {(si, k): i for i, (si, k) in enumerate(zip(unique[0], unique[1], strict=True))}
-    offsets = cases._offsets
-    how = _validator(build, builder, objs)
-    bar = _validation_bar(progress, objs, how, validate_from)
-    try:
-        n_validated, solver_settings, engine_counts = _validate_studies(
-            objs, how, file, cases, unique, index_of, offsets, validate_from, bar
-        )
-    finally:
-        bar.close()
-    structure = json.dumps(
-        [[st.name, st.base, [[ax.kind, ax.keys, ax.rows] for ax in st.axes]] for st in objs]
-        + [unique is not None]
-        + [[_random_identity(st.random), st.n_samples] for st in objs if st.random is not None],
-        sort_keys=True,
-        default=str,
-    )
-    random_all = None
-    if any(sp is not None for sp in specs):
-        import dataclasses
 
-        axes_all: dict = {}
-        for sp in specs:
-            for a in sp.axes:
-                axes_all.setdefault(a.path, a)
-        first_spec = next(sp for sp in specs if sp is not None)
-        random_all = dataclasses.replace(first_spec, axes=tuple(axes_all.values()))
+def _random_of_all(specs: list):
+    """The Monte Carlo settings and every study's random axes, in one RandomSpec (None
+    without [random])."""
+    if not any(sp is not None for sp in specs):
+        return None
+    import dataclasses
 
-        def remake(n: int, _grid=path, _builder=builder, _max=max_cases, _from=n_samples) -> Plan:
-            return make_plan(_grid, builder=_builder, max_cases=_max, samples=n, validate_from=min(_from, n))
-    else:
-        remake = None
-    return Plan(
-        grid_path=path,
-        grid_sha256=hashlib.sha256(raw).hexdigest(),
-        name=name,
-        description=desc,
-        cases=cases,
-        max_cases=limit,
-        report=report,
-        studies=[s[0] for s in studies if s[0]],
-        n_expanded=n_expanded,
-        builder=builder_name(builder),
-        solver_settings=list(solver_settings.values()),
-        structure_sha256=hashlib.sha256(structure.encode()).hexdigest(),
-        engine_counts=engine_counts,
-        n_validated=n_validated,
-        random=random_all,
-        n_samples=n_samples if random_all is not None else 0,
-        rows=rows,
-        remake=remake,
-    )
+    axes_all: dict = {}
+    for sp in specs:
+        if sp is None:
+            continue
+        for a in sp.axes:
+            axes_all.setdefault(a.path, a)
+    first_spec = next(sp for sp in specs if sp is not None)
+    return dataclasses.replace(first_spec, axes=tuple(axes_all.values()))
 
 
 def _any_study_random(data: Mapping[str, Any]) -> bool:
