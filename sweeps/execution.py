@@ -7,7 +7,11 @@ Faults (sweeps/README.md, "Faults"): SIGINT, SIGTERM and SIGHUP stop the sweep a
 (:class:`~sweeps.errors.SweepInterrupted`: the workers are stopped, the lock released); a
 worker never outlives its sweep and never writes once the sweep has gone; the machine's faults
 (disk full, a folder that cannot be written, a scheduler that cannot be reached) are an
-:class:`~sweeps.errors.EnvironmentFault` naming the path and the cause."""
+:class:`~sweeps.errors.EnvironmentFault` naming the path and the cause.
+
+The three ways of running (the forked copy, loky, Dask) share one module with the signals and
+the crash isolation because each must do all of it alike: the same batches, the same crash
+record in the same words, the same stop on a signal."""
 
 from __future__ import annotations
 

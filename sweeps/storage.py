@@ -1,5 +1,10 @@
-"""A sweep's output folder: part files, resume, the lock, consolidation into
+"""A sweep's output folder: part files, resume, the run record, the lock, consolidation into
 ``results.parquet``, the run summary, and :func:`load`.
+
+These concerns share one module because they share one thing, the folder's layout below:
+each of them reads or writes the files the others do (the parts that resume scans are the
+ones the consolidation streams and :func:`load` reads before it; the record and the lock say
+which sweep owns them), and keeping the layout in one place keeps them consistent.
 
 
 Output folder layout (default ``sweep-results/<grid file stem>/`` under the
