@@ -169,9 +169,36 @@ def _watch_parent(parent_pid: int) -> None:
 def _no_fault_dumps(sweep_pid: int | None) -> None:
     """In a worker (not the sweep's process ``sweep_pid``): no traceback dump of every thread
     on stderr when a case kills it (loky enables :mod:`faulthandler` in its workers); the case
-    is recorded with the signal that killed it (:func:`_crash_reason`)."""
+    is recorded with the signal that killed it (:func:`_crash_reason`).  And loky told what a
+    worker holds by design (:func:`worker_holds_bytes`)."""
     if sweep_pid is not None and sweep_pid != os.getpid():
         faulthandler.disable()
+        _loky_knows_what_a_worker_holds()
+
+
+def worker_holds_bytes() -> int:
+    """The memory a worker may hold beyond its size after its first batch, by design, bytes:
+    one case's arrays (the per-case budget, :data:`bridgevib.stepping.CASE_MEMORY_BUDGET_BYTES`)
+    and the continuous engine's memos of per-step arrays (each bounded in bytes)."""
+    from bridgevib._memo import Memo
+    from bridgevib.continuous import simulate
+    from bridgevib.stepping import CASE_MEMORY_BUDGET_BYTES
+
+    memos = sum(m.max_bytes for m in vars(simulate).values() if isinstance(m, Memo) and m.max_bytes)
+    return CASE_MEMORY_BUDGET_BYTES + memos
+
+
+def _loky_knows_what_a_worker_holds() -> None:
+    """loky restarts a worker whose resident memory has grown by more than 300 MB since its
+    first task, taking it for a leak, and warns "A worker stopped while some jobs were given to
+    the executor" when jobs were waiting.  The engine's memos of per-step arrays grow past that
+    by design in a sweep of long crossings (several 256 MiB memos), so the threshold, loky's
+    module global, is raised to what a worker holds by design; a leak beyond it is still found."""
+    from joblib.externals.loky import process_executor
+
+    holds = worker_holds_bytes()
+    if getattr(process_executor, "_MAX_MEMORY_LEAK_SIZE", holds) < holds:
+        process_executor._MAX_MEMORY_LEAK_SIZE = holds
 
 
 def _run_batch_in_worker(specs: list[dict], builder, histories: bool, sweep_pid: int | None = None):

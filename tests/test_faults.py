@@ -605,6 +605,29 @@ def test_the_memory_estimate_holds_what_a_run_really_holds():
     assert max(peaks.values()) > est / 2, {k: v / est for k, v in peaks.items()}
 
 
+def test_workers_holding_the_engines_memos_are_not_restarted_as_leaking(tmp_path):
+    """A sweep of long crossings on two workers: the continuous engine's memos of per-step
+    arrays (bounded in bytes, by design) grow a worker past loky's 300 MB leak threshold, which
+    restarted it mid-run with "A worker stopped while some jobs were given to the executor";
+    the workers tell loky what they hold by design (sweeps.execution.worker_holds_bytes)."""
+    from bridgevib.continuous.simulate import MEMO_MAX_BYTES
+    from bridgevib.examples import resolve_case_file
+    from bridgevib.stepping import CASE_MEMORY_BUDGET_BYTES
+
+    base = tmp_path / "long.toml"
+    case = Path(resolve_case_file("three_span_rough")).read_text()
+    base.write_text(case.replace("n_steps = 2000 ", "n_steps = 60000 "))
+    g = tmp_path / "long_grid.toml"
+    g.write_text('base = "long.toml"\n[product]\n"vehicle.speed_mph" = [46, 48, 50, 52, 54, 56, 58, 60, 62, 64]\n')
+    cmd = [sys.executable, "-m", "sweeps", "run", str(g), "--out", str(tmp_path / "out"), "--quiet"]
+    r = run_cli([*cmd, "--jobs", "2", "--batch-size", "1"], timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "A worker stopped" not in r.stderr and "Warning" not in r.stderr, r.stderr
+    from sweeps.execution import worker_holds_bytes
+
+    assert worker_holds_bytes() >= CASE_MEMORY_BUDGET_BYTES + 4 * MEMO_MAX_BYTES
+
+
 # ---------------------------------------------------------------------- 7. the lock
 def _lock(out: Path) -> Path:
     out.mkdir(exist_ok=True)
