@@ -120,6 +120,11 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="with --resume (implied): also run again the cases that failed before (WorkerCrashed included)",
     )
+    pr.add_argument(
+        "--resume-other-grid",
+        action="store_true",
+        help="with --resume: accept a folder whose sweep was of another grid file",
+    )
     pr.add_argument("--quiet", "-q", action="store_true", help="no progress bar, summary only")
     pr.add_argument("--histories", action="store_true", help="also write the full histories")
     pr.add_argument("--backend", choices=("loky", "dask"), default="loky")
@@ -193,13 +198,13 @@ def _cmd_report(a) -> int:
     from bridgevib.io import DamagedFileError
 
     from .report import write_sweep_report
-    from .storage import _rebuild_hint
+    from .storage import rebuild_hint
 
     try:
         page = write_sweep_report(a.results, a.out, a.location)
     except DamagedFileError as e:
         p = Path(a.results)
-        raise DamagedFileError(e.path, e.reason, _rebuild_hint(p if p.is_dir() else p.parent)) from None
+        raise DamagedFileError(e.path, e.reason, rebuild_hint(p if p.is_dir() else p.parent)) from None
     head = page.read_text().split("\n## ", 1)[0].splitlines()[1:]  # the summary, before the first section
     print("\n".join(line for line in head if line.strip()))
     print(f"report: {page}")
@@ -230,7 +235,7 @@ def _cmd_plan(a) -> int:
 
     from .execution import check_run_options
     from .planning import make_plan
-    from .storage import _fmt_s, default_out_dir
+    from .storage import default_out_dir, format_seconds
 
     check_run_options(jobs=a.jobs, max_cases=a.max_cases, cli=True)
     if a.preview < 0:
@@ -253,13 +258,13 @@ def _cmd_plan(a) -> int:
         if a.jobs is None and est["serial_s"] < AUTO_IN_PROCESS_S:
             # what `sweep run` without --jobs does with a sweep this short
             print(
-                f"estimated run time: ~{_fmt_s(est['serial_s'])} in this process, too short to gain from "
+                f"estimated run time: ~{format_seconds(est['serial_s'])} in this process, too short to gain from "
                 f"workers (one case measured per engine: {per})"
             )
         else:
             print(
-                f"estimated run time: ~{_fmt_s(est['total_s'])} on {jobs} job(s) "
-                f"({_fmt_s(est['serial_s'])} serial; one case measured per engine: {per})"
+                f"estimated run time: ~{format_seconds(est['total_s'])} on {jobs} job(s) "
+                f"({format_seconds(est['serial_s'])} serial; one case measured per engine: {per})"
             )
         for e, msg in est["sample_failed"].items():
             print(f"  note: the sampled {e} case failed: {msg}")
@@ -296,6 +301,7 @@ def _cmd_run(a) -> int:
         quiet=a.quiet,
         builder=a.builder,
         retry_failed=a.retry_failed,
+        other_grid=a.resume_other_grid,
     )
     print(s.report())
     return EXIT_OK if s.ok else EXIT_FAILED

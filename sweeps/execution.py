@@ -7,19 +7,22 @@ Faults (sweeps/README.md, "Faults"): SIGINT, SIGTERM and SIGHUP stop the sweep a
 (:class:`~sweeps.errors.SweepInterrupted`: the workers are stopped, the lock released); a
 worker never outlives its sweep and never writes once the sweep has gone; the machine's faults
 (disk full, a folder that cannot be written, a scheduler that cannot be reached) are an
-:class:`~sweeps.errors.EnvironmentFault` naming the path and the cause."""
+:class:`~sweeps.errors.EnvironmentFault` naming the path and the cause.
+
+The three ways of running (the forked copy, loky, Dask) share one module with the signals and
+the crash isolation because each must do all of it alike: the same batches, the same crash
+record in the same words, the same stop on a signal."""
 
 from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import faulthandler
 import itertools
 import math
 import os
-import pickle
 import re
 import signal
-import struct
 import threading
 import time
 from collections import deque
@@ -33,29 +36,31 @@ import pyarrow as pa
 
 from bridgevib._process import die_with_parent, watch_parent
 from bridgevib.errors import InputError
-from bridgevib.io import read_metadata, read_table, write_parquet
+from bridgevib.io import DamagedFileError, read_metadata, read_table, write_parquet
 
 from .errors import EnvironmentFault, SweepError, SweepInterrupted
 from .planning import CaseSpec, Plan, make_plan
 from .progress import Progress
-from .rows import _failed_frame, run_batch
+from .rows import failed_frame, run_batch
 from .rows import spec_dict as _spec_dict
 from .storage import (
     CaseIndex,
+    OutLock,
     SweepSummary,
     VerifiedParts,
-    _clean_tmp,
-    _consolidate,
-    _OutLock,
-    _part_files,
-    _part_name,
-    _provenance,
-    _summarise,
-    _write_json_atomic,
+    clean_tmp,
+    consolidate,
     default_out_dir,
     fault,
+    part_files,
+    part_name,
+    provenance,
+    quarantine,
+    read_manifest,
     scan_parts,
+    summarise,
     write_batch,
+    write_manifest,
 )
 
 __all__ = ["run", "run_plan", "AUTO_IN_PROCESS_S", "check_run_options"]
@@ -158,6 +163,48 @@ def _watch_parent(parent_pid: int) -> None:
     """In a worker: end this process as soon as the sweep (its parent) has gone, so that no
     worker outlives its sweep (a SIGKILL of the sweep included).  Started once per process."""
     watch_parent(parent_pid, name="sweep-parent-watch")  # not in a worker (threading backend): nothing
+    _no_fault_dumps(parent_pid)
+
+
+def _no_fault_dumps(sweep_pid: int | None) -> None:
+    """In a worker (not the sweep's process ``sweep_pid``): no traceback dump of every thread
+    on stderr when a case kills it (loky enables :mod:`faulthandler` in its workers); the case
+    is recorded with the signal that killed it (:func:`_crash_reason`).  And loky told what a
+    worker holds by design (:func:`worker_holds_bytes`)."""
+    if sweep_pid is not None and sweep_pid != os.getpid():
+        faulthandler.disable()
+        _loky_knows_what_a_worker_holds()
+
+
+def worker_holds_bytes() -> int:
+    """The memory a worker may hold beyond its size after its first batch, by design, bytes:
+    one case's arrays (the per-case budget, :data:`bridgevib.stepping.CASE_MEMORY_BUDGET_BYTES`)
+    and the continuous engine's memos of per-step arrays (each bounded in bytes)."""
+    from bridgevib._memo import Memo
+    from bridgevib.continuous import simulate
+    from bridgevib.stepping import CASE_MEMORY_BUDGET_BYTES
+
+    memos = sum(m.max_bytes for m in vars(simulate).values() if isinstance(m, Memo) and m.max_bytes)
+    return CASE_MEMORY_BUDGET_BYTES + memos
+
+
+def _loky_knows_what_a_worker_holds() -> None:
+    """loky restarts a worker whose resident memory has grown by more than 300 MB since its
+    first task, taking it for a leak, and warns "A worker stopped while some jobs were given to
+    the executor" when jobs were waiting.  The engine's memos of per-step arrays grow past that
+    by design in a sweep of long crossings (several 256 MiB memos), so the threshold, loky's
+    module global, is raised to what a worker holds by design; a leak beyond it is still found."""
+    from joblib.externals.loky import process_executor
+
+    holds = worker_holds_bytes()
+    if getattr(process_executor, "_MAX_MEMORY_LEAK_SIZE", holds) < holds:
+        process_executor._MAX_MEMORY_LEAK_SIZE = holds
+
+
+def _run_batch_in_worker(specs: list[dict], builder, histories: bool, sweep_pid: int | None = None):
+    """:func:`~sweeps.rows.run_batch` as a worker's task (no fault dumps)."""
+    _no_fault_dumps(sweep_pid)
+    return run_batch(specs, builder, histories)
 
 
 def _parent_check(parent_pid: int | None):
@@ -253,32 +300,6 @@ def _describe_status(status: int) -> tuple[str, int | None]:
     return f"wait status {status}", None
 
 
-def _send(fd: int, obj) -> None:
-    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    view = memoryview(struct.pack("<Q", len(data)) + data)
-    while view:
-        view = view[os.write(fd, view) :]
-
-
-def _recv(fd: int):
-    """One message, or None at the end of the pipe (the other side has gone)."""
-    head = _read_exact(fd, 8)
-    if head is None:
-        return None
-    body = _read_exact(fd, struct.unpack("<Q", head)[0])
-    return None if body is None else pickle.loads(body)
-
-
-def _read_exact(fd: int, n: int) -> bytes | None:
-    buf = bytearray()
-    while len(buf) < n:
-        chunk = os.read(fd, n - len(buf))
-        if not chunk:
-            return None
-        buf += chunk
-    return bytes(buf)
-
-
 class _Forked:
     """Runs batches one at a time in a forked copy of this process, so that a case that kills
     its interpreter (a segfault, ``os._exit``) kills that copy, not the sweep.  The copy is
@@ -289,18 +310,20 @@ class _Forked:
     def __init__(self, builder, histories: bool, files: tuple):
         self.builder, self.histories, self.files = builder, histories, files
         self.pid: int | None = None
-        self.to_child = self.from_child = None
+        self.to_child = self.from_child = None  # multiprocessing connections (pickled messages)
 
     def _start(self) -> None:
-        r1, w1 = os.pipe()  # parent -> child
-        r2, w2 = os.pipe()  # child -> parent
+        from multiprocessing import Pipe
+
+        r1, w1 = Pipe(duplex=False)  # parent -> child
+        r2, w2 = Pipe(duplex=False)  # child -> parent
         parent = os.getpid()
         pid = os.fork()
         if pid == 0:  # the copy: never returns
             code = 0
             try:
-                os.close(w1)
-                os.close(r2)
+                w1.close()
+                r2.close()
                 for nm in ("SIGTERM", "SIGHUP"):
                     if hasattr(signal, nm):
                         signal.signal(getattr(signal, nm), signal.SIG_DFL)
@@ -313,16 +336,19 @@ class _Forked:
                 code = 1
             finally:
                 os._exit(code)
-        os.close(r1)
-        os.close(w2)
+        r1.close()
+        w2.close()
         self.pid, self.to_child, self.from_child = pid, w1, r2
 
-    def _serve(self, rfd: int, wfd: int, parent: int) -> None:
+    def _serve(self, inbox, outbox, parent: int) -> None:
         parts_dir, hist_dir, part_meta = self.files[:3]
         check = _parent_check(parent)
         while True:
-            msg = _recv(rfd)
-            if msg is None or msg[0] == "exit":
+            try:
+                msg = inbox.recv()
+            except EOFError:  # the sweep has gone
+                return
+            if msg[0] == "exit":
                 return
             _, specs, name = msg
             try:
@@ -332,22 +358,22 @@ class _Forked:
                 nf = write_batch(
                     peaks, hist, name, Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta, check=check
                 )
-                _send(wfd, ("done", specs[0]["case_id"], nf, dt))
+                outbox.send(("done", specs[0]["case_id"], nf, dt))
             except _SweepGone:
                 os._exit(1)
             except OSError as e:
-                _send(wfd, ("oserror", e.errno, e.strerror or str(e), e.filename))
+                outbox.send(("oserror", e.errno, e.strerror or str(e), e.filename))
             except Exception as e:  # noqa: BLE001
-                _send(wfd, ("error", f"{type(e).__name__}: {e}"))
+                outbox.send(("error", f"{type(e).__name__}: {e}"))
 
     def run(self, batch: list[CaseSpec]) -> tuple[_Written, float]:
         """Run one batch in the copy; raises _ChildDied if the copy died on it."""
         if self.pid is None:
             self._start()
         try:
-            _send(self.to_child, ("run", [_spec_dict(c) for c in batch], _part_name(batch)))
-            reply = _recv(self.from_child)
-        except BrokenPipeError:
+            self.to_child.send(("run", [_spec_dict(c) for c in batch], part_name(batch)))
+            reply = self.from_child.recv()
+        except (EOFError, BrokenPipeError):  # the copy died
             reply = None
         if reply is None:
             how, sig = self._reap()
@@ -364,9 +390,9 @@ class _Forked:
         return _describe_status(status)
 
     def _forget(self) -> None:
-        for fd in (self.to_child, self.from_child):
+        for conn in (self.to_child, self.from_child):
             with contextlib.suppress(OSError):
-                os.close(fd)
+                conn.close()
         self.pid = self.to_child = self.from_child = None
 
     def close(self, kill: bool = False) -> None:
@@ -379,7 +405,7 @@ class _Forked:
                 os.kill(pid, signal.SIGKILL)
         else:
             with contextlib.suppress(OSError):
-                _send(self.to_child, ("exit",))
+                self.to_child.send(("exit",))
         with contextlib.suppress(ChildProcessError, OSError):
             os.waitpid(pid, 0)
         self._forget()
@@ -401,7 +427,7 @@ class _InProcess:
         peaks, hist = run_batch([_spec_dict(c) for c in batch], self.builder, self.histories)
         dt = time.perf_counter() - t0
         nf = write_batch(
-            peaks, hist, _part_name(batch), Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta
+            peaks, hist, part_name(batch), Path(parts_dir), Path(hist_dir) if hist_dir else None, part_meta
         )
         return _Written(batch[0].case_id, nf), dt
 
@@ -427,7 +453,7 @@ def _run_local(batch: list[CaseSpec], local, builder, write) -> float | None:
                 queue.extendleft(reversed([[sp] for sp in b]))
                 continue
             write(
-                _failed_frame(_spec_dict(b[0]), "WorkerCrashed", f"the process running this case died ({e.how})"),
+                failed_frame(_spec_dict(b[0]), "WorkerCrashed", f"the process running this case died ({e.how})"),
                 None,
                 b,
             )
@@ -457,6 +483,7 @@ def run_plan(
     progress_stream=None,
     warm: bool = True,
     retry_failed: bool = False,
+    other_grid: bool = False,
 ) -> SweepSummary:
     """Run a validated :class:`~sweeps.planning.Plan`; see :func:`sweeps.run`.
 
@@ -470,7 +497,7 @@ def run_plan(
         _probe_scheduler(scheduler)  # before anything is written
     out = Path(out) if out is not None else default_out_dir(plan)
     _make_out(out)
-    with _signals_stop_the_sweep(), _OutLock(out) as lock:
+    with _signals_stop_the_sweep(), OutLock(out) as lock:
         rounds: list[dict] = []
         while True:
             summary = _run_plan(
@@ -488,6 +515,7 @@ def run_plan(
                 progress_stream=progress_stream,
                 warm=warm,
                 retry_failed=retry_failed,
+                other_grid=other_grid,
             )
             summary.took_over_lock = lock.took_over
             if plan.random is None or not plan.random.adaptive:
@@ -552,6 +580,31 @@ def _drop_failed(scan, retry: set[str], parts_dir: Path) -> None:
         f.unlink()
 
 
+def _check_same_grid(plan: Plan, out: Path, parts_dir: Path, other_grid: bool) -> tuple | None:
+    """Before a resume: the folder's sweep must be of this plan's grid file (the file may have
+    grown), named by the run record, or by a part file's provenance when the record is gone
+    or damaged; unless ``other_grid``.  A damaged record is moved aside: returns (record,
+    moved to, why) then, else None."""
+    damaged = None
+    try:
+        earlier = read_manifest(out)
+    except DamagedFileError as e:
+        damaged, earlier = (e.path, quarantine(out / "sweep.json", out), e.reason), None
+    if earlier is None:
+        for f in part_files(parts_dir):
+            with contextlib.suppress(DamagedFileError, OSError):
+                earlier = read_metadata(f)
+                break
+    was = (earlier or {}).get("grid_path")
+    if was and not other_grid and was != str(plan.grid_path):
+        raise SweepError(
+            f"{out} holds a sweep of the grid {was}, not of {plan.grid_path}: --resume would mix the cases "
+            "of two grids in one dataset; resume it with its own grid, choose another --out, or pass "
+            "--resume-other-grid to add this grid's cases to it"
+        )
+    return damaged
+
+
 def _run_plan(
     plan: Plan,
     out: Path,
@@ -567,10 +620,11 @@ def _run_plan(
     progress_stream,
     warm,
     retry_failed=False,
+    other_grid=False,
 ) -> SweepSummary:
     t_start = time.perf_counter()
     parts_dir, hist_dir = out / "parts", out / "histories"
-    existing = _part_files(parts_dir) or (out / "results.parquet").exists()
+    existing = part_files(parts_dir) or (out / "results.parquet").exists()
     if existing and not resume:
         if not overwrite:
             raise SweepError(
@@ -578,7 +632,7 @@ def _run_plan(
                 f"(only missing cases run) or --overwrite to start again."
             )
         try:
-            for f in _part_files(parts_dir) + _part_files(hist_dir):
+            for f in part_files(parts_dir) + part_files(hist_dir):
                 f.unlink()
             for f in (out / "results.parquet", out / "histories.parquet"):
                 if f.exists():
@@ -591,12 +645,14 @@ def _run_plan(
             hist_dir.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise fault(e, out, "cannot make the parts folder") from None
-    _clean_tmp(out, parts_dir, hist_dir)
+    clean_tmp(out, parts_dir, hist_dir)
 
     damaged: list[tuple] = []
+    damaged_record = None
     n_retried = 0
     index = CaseIndex(plan) if resume else None  # the plan's ids, to look the parts' up
     if resume:
+        damaged_record = _check_same_grid(plan, out, parts_dir, other_grid)
         scan = scan_parts(parts_dir, out)
         damaged += scan.moved
         done = scan.done
@@ -640,9 +696,9 @@ def _run_plan(
     build_ref = builder if builder is not None else plan.builder
 
     meta_base = {"jobs": jobs, "backend": backend, "batch_size": bs, "histories": histories, "scheduler": scheduler}
-    manifest = _provenance(plan, dict(meta_base, state="running", out_dir=str(out)))
-    _write_json_atomic(out / "sweep.json", manifest)
-    part_meta = _provenance(plan, meta_base)
+    manifest = provenance(plan, dict(meta_base, state="running", out_dir=str(out)))
+    write_manifest(out, manifest)
+    part_meta = provenance(plan, meta_base)
 
     prog = Progress(total=len(plan), done=n_resumed, label=plan.stem, enabled=not quiet, stream=progress_stream)
     n_failed_now = 0
@@ -652,7 +708,7 @@ def _run_plan(
 
     def write(peaks, hist: pd.DataFrame | None, specs: list[CaseSpec]) -> None:  # peaks: table, frame or _Written
         nonlocal n_failed_now
-        name = _part_name(specs)
+        name = part_name(specs)
         if isinstance(peaks, _Written):  # the worker wrote the part itself
             nf = peaks.n_failed
         else:
@@ -723,9 +779,9 @@ def _run_plan(
             verified.max_bytes = VerifiedParts.MAX_BYTES if _spare_core(jobs, backend, scheduler) else 0
             _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write, files, local)
         local.close()
-        meta = _provenance(plan, dict(meta_base, state="complete"))
-        path = _consolidate(plan, out, meta, histories, verified=verified)
-        failures, n_ex, n_rated, worst = _summarise(plan, path)
+        meta = provenance(plan, dict(meta_base, state="complete"))
+        path = consolidate(plan, out, meta, histories, verified=verified)
+        failures, n_ex, n_rated, worst = summarise(plan, path)
     except OSError as e:
         raise fault(e) from None
     except BaseException:
@@ -735,7 +791,7 @@ def _run_plan(
         local.close(kill=True)
         prog.close()
         if interrupted:  # the workers are stopped: their temporary files can go
-            _clean_tmp(out, parts_dir, hist_dir)
+            clean_tmp(out, parts_dir, hist_dir)
     wall = time.perf_counter() - t_start
     summary = SweepSummary(
         grid=plan.name,
@@ -756,6 +812,7 @@ def _run_plan(
         histories_path=(out / "histories.parquet") if histories and (out / "histories.parquet").exists() else None,
         damaged=damaged,
         n_retried=n_retried,
+        damaged_record=damaged_record,
     )
     manifest.update(
         state="complete",
@@ -763,7 +820,7 @@ def _run_plan(
         wall_time_s=wall,
         finished_utc=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     )
-    _write_json_atomic(out / "sweep.json", manifest)
+    write_manifest(out, manifest)
     return summary
 
 
@@ -821,11 +878,14 @@ def _dispatch(
     from joblib import delayed
 
     def tasks(batches):
-        return (delayed(run_batch)([_spec_dict(c) for c in b], builder, histories) for b in batches)
+        sweep_pid = os.getpid()
+        return (
+            delayed(_run_batch_in_worker)([_spec_dict(c) for c in b], builder, histories, sweep_pid) for b in batches
+        )
 
     def local_tasks(batches):
         return (
-            delayed(run_batch_to_files)([_spec_dict(c) for c in b], builder, histories, _part_name(b), *files)
+            delayed(run_batch_to_files)([_spec_dict(c) for c in b], builder, histories, part_name(b), *files)
             for b in batches
         )
 
@@ -855,6 +915,19 @@ def _stop_signal_of(e: BaseException) -> int | None:
         if f"{signal.Signals(sig).name}(" in text:
             return sig
     return None
+
+
+def _crash_reason(e: BaseException) -> str:
+    """How a loky worker died, from its exit code in loky's message ("The exit codes of the
+    workers are {SIGSEGV(-11)}"), in the words of the in-process mode: "killed by SIGSEGV",
+    "exit status 70"."""
+    found = re.search(r"exit codes of the workers are \{([^{}]*)\}", str(e))
+    codes = re.findall(r"\((-?\d+)\)", found.group(1)) if found else []
+    if not codes:
+        return " ".join(str(e).split()[:12]) or type(e).__name__
+    # a wait status: the signal's number, or the exit status shifted by 8
+    how = [_describe_status(-c if c < 0 else c << 8)[0] for c in map(int, codes)]
+    return ", ".join(dict.fromkeys(how))
 
 
 def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, files=None) -> None:
@@ -903,22 +976,24 @@ def _dispatch_loky(batches, builder, histories, jobs, backend, write, tasks, fil
                         [_spec_dict(c) for c in b],
                         builder,
                         histories,
-                        _part_name(b),
+                        part_name(b),
                         *files[:3],
                         parent_pid,
                     ).result()
                     peaks, hist = res, None
                 else:
-                    peaks, hist = ex.submit(run_batch, [_spec_dict(c) for c in b], builder, histories).result()
+                    peaks, hist = ex.submit(
+                        _run_batch_in_worker, [_spec_dict(c) for c in b], builder, histories, os.getpid()
+                    ).result()
             except died as e:
                 sig = _stop_signal_of(e)
                 if sig is not None:
                     raise SweepInterrupted(sig) from None
                 peaks, hist = (
-                    _failed_frame(
+                    failed_frame(
                         _spec_dict(b[0]),
                         "WorkerCrashed",
-                        f"the worker process died while running this case ({' '.join(str(e).split())[-60:]})",
+                        f"the worker process died while running this case ({_crash_reason(e)})",
                     ),
                     None,
                 )
@@ -1022,7 +1097,7 @@ def _dispatch_dask(rounds, builder, histories: bool, jobs: int, scheduler: str |
                     if len(b) > 1:
                         queue.extendleft(reversed([[sp] for sp in b]))
                     else:
-                        peaks = _failed_frame(
+                        peaks = failed_frame(
                             _spec_dict(b[0]), "WorkerCrashed", "the Dask worker died while running this case"
                         )
                         write(peaks, None, b)
@@ -1056,6 +1131,7 @@ def run(
     builder: Callable | str | None = None,
     max_cases: int | None = None,
     retry_failed: bool = False,
+    other_grid: bool = False,
 ) -> SweepSummary:
     """Plan, validate and run a grid; write and consolidate its Parquet dataset.
 
@@ -1094,6 +1170,9 @@ def run(
     retry_failed : bool
         With resume: run again the cases that failed in earlier runs (``WorkerCrashed``
         included); without it they are kept as recorded.
+    other_grid : bool
+        With resume: accept a folder whose sweep was of another grid file (refused without
+        it, naming both grids: their cases would mix in one dataset).
 
     Returns
     -------
@@ -1125,4 +1204,5 @@ def run(
         quiet=quiet,
         builder=builder,
         retry_failed=retry_failed,
+        other_grid=other_grid,
     )

@@ -65,6 +65,7 @@ value of every path the grid varies or sets (``CaseSpec.values``) as
 from __future__ import annotations
 
 import copy
+import difflib
 import hashlib
 import json
 import math
@@ -88,7 +89,7 @@ __all__ = [
 
 DEFAULT_MAX_CASES = 10_000
 
-_TOP_KEYS = {
+TOP_KEYS = {
     "name",
     "description",
     "max_cases",
@@ -102,8 +103,8 @@ _TOP_KEYS = {
     "study",
     "report",
 }
-_STUDY_KEYS = {"name", "description", "base", "set", "product", "zip", "cases", "random"}
-_REPORT_KEYS = {"group_by"}
+STUDY_KEYS = {"name", "description", "base", "set", "product", "zip", "cases", "random"}
+REPORT_KEYS = {"group_by"}
 _RANGE_KEYS = {"start", "stop", "step", "num", "scale"}
 
 
@@ -166,15 +167,8 @@ def expand_values(spec: Any, key: str, file: str, context: str) -> list:
             "a list of values or a range table {start, stop, step} or {start, stop, num, scale}",
             context,
         )
-    unknown = sorted(set(spec) - _RANGE_KEYS)
-    if unknown:
-        raise GridError(
-            file,
-            f"{key}.{unknown[0]}",
-            spec[unknown[0]],
-            "absent: a range table has only start, stop, step, num and scale",
-            context,
-        )
+    only = "absent: a range table has only start, stop, step, num and scale"
+    _no_other_keys(file, spec, _RANGE_KEYS, key, only, context)
     for k in ("start", "stop"):
         if k not in spec:
             raise GridError(file, f"{key}.{k}", None, "given (a range needs start and stop)", context)
@@ -233,34 +227,32 @@ def _is_range(d: Any) -> bool:
     return isinstance(d, dict) and ("start" in d or "stop" in d)
 
 
-def _flatten_axes(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
-    """``{"vehicle": {"speed_mph": [..]}}`` and ``{"vehicle.speed_mph": [..]}`` alike."""
+def flatten(table: Mapping[str, Any], leaf=None, prefix: str = "") -> list[tuple[str, Any]]:
+    """The leaves of nested tables as ``(dotted path, value)``, in file order: a table value
+    is descended into unless it is empty or ``leaf(value)`` says it is a value itself (a
+    range, a distribution).  ``{"vehicle": {"speed_mph": x}}`` and ``{"vehicle.speed_mph": x}``
+    give the same entry."""
     out = []
     for k, v in table.items():
         path = f"{prefix}{k}"
-        if isinstance(v, dict) and not _is_range(v):
-            if not v:
-                out.append((path, v))
-            else:
-                out.extend(_flatten_axes(v, path + "."))
+        if isinstance(v, dict) and v and not (leaf is not None and leaf(v)):
+            out.extend(flatten(v, leaf, path + "."))
         else:
             out.append((path, v))
     return out
 
 
-def _flatten_set(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
-    """Leaves of nested override tables (nested tables merge key by key)."""
-    out = []
-    for k, v in table.items():
-        path = f"{prefix}{k}"
-        if isinstance(v, dict) and v:
-            out.extend(_flatten_set(v, path + "."))
-        else:
-            out.append((path, v))
-    return out
+def flatten_axes(table: Mapping[str, Any]) -> list[tuple[str, Any]]:
+    """The axes of a [product] or [[zip]] table: a range table is one value."""
+    return flatten(table, _is_range)
 
 
-def _set_path(d: dict, path: str, value: Any, file: str, context: str) -> None:
+def flatten_set(table: Mapping[str, Any]) -> list[tuple[str, Any]]:
+    """The leaves of nested override tables (nested tables merge key by key)."""
+    return flatten(table)
+
+
+def set_path(d: dict, path: str, value: Any, file: str, context: str) -> None:
     parts = path.split(".")
     if any(p == "" for p in parts):
         raise GridError(file, path, value, "a dotted path of case keys such as 'vehicle.speed_mph'", context)
@@ -303,7 +295,7 @@ def _set_path(d: dict, path: str, value: Any, file: str, context: str) -> None:
         cur[last] = copy_tree(value)
 
 
-def _get_path(d: Any, path: str) -> tuple[bool, Any]:
+def get_path(d: Any, path: str) -> tuple[bool, Any]:
     cur = d
     for p in path.split("."):
         if isinstance(cur, dict) and p in cur:
@@ -315,11 +307,11 @@ def _get_path(d: Any, path: str) -> tuple[bool, Any]:
     return True, cur
 
 
-def _deep_merge(base: dict, over: Mapping[str, Any]) -> dict:
+def deep_merge(base: dict, over: Mapping[str, Any]) -> dict:
     out = copy.deepcopy(base)
     for k, v in over.items():
         if isinstance(v, Mapping) and isinstance(out.get(k), dict):
-            out[k] = _deep_merge(out[k], v)
+            out[k] = deep_merge(out[k], v)
         else:
             out[k] = copy.deepcopy(v)
     return out
@@ -364,7 +356,7 @@ def resolve_grid(arg: str | Path) -> Path:
     )
 
 
-def _read_toml(path: Path, what: str = "grid") -> dict:
+def read_toml(path: Path, what: str = "grid") -> dict:
     try:
         raw = path.read_bytes()
     except OSError as e:
@@ -392,7 +384,7 @@ def load_grid(path: str | Path | Mapping) -> tuple[Path, dict, bytes]:
         stem = name if isinstance(name, str) and name and "/" not in name and "\\" not in name else "grid"
         return Path.cwd() / f"{stem}.toml", data, canonical_json(data).encode()
     p = resolve_grid(path)
-    data = _read_toml(p)
+    data = read_toml(p)
     return p, data, p.read_bytes()
 
 
@@ -406,3 +398,86 @@ def copy_tree(x: Any) -> Any:
     if isinstance(x, (str, int, float, bool)) or x is None:
         return x
     return copy.deepcopy(x)
+
+
+# ---------------------------------------------------------------------- the grid's own tables
+def _no_other_keys(file: str, table: Mapping, known: set, prefix: str, allowed: str, context: str | None = None):
+    """A GridError naming the first key of ``table`` (in sorted order) that is not ``known``."""
+    bad = sorted(set(table) - known)
+    if bad:
+        raise GridError(file, f"{prefix}.{bad[0]}", table[bad[0]], allowed, context)
+
+
+def check_table(file: str, key: str, value: Any, context: str | None = None) -> dict:
+    """``value`` if it is a table, else a GridError naming ``key``."""
+    if not isinstance(value, dict):
+        raise GridError(file, key, value, "a table", context)
+    return value
+
+
+def grid_settings(data: Mapping[str, Any], file: str, max_cases: int | None = None) -> tuple[str, str, int, dict]:
+    """The grid's own keys checked (every top-level key known, the nearest suggested for one
+    that is not): ``(name, description, max_cases, report)``; ``max_cases`` raises the grid's."""
+    unknown = sorted(set(data) - TOP_KEYS)
+    if unknown:
+        k = unknown[0]
+        near = difflib.get_close_matches(k, sorted(TOP_KEYS), n=1, cutoff=0.6)
+        raise GridError(
+            file,
+            k,
+            data[k],
+            "absent: a grid's keys are " + ", ".join(sorted(TOP_KEYS)) + " (case keys go in [base], [set] or an axis)",
+            message=f"{k!r} is not a key of a grid"
+            + (f"; did you mean {near[0]!r}?" if near else ".")
+            + " A grid's keys are "
+            + ", ".join(sorted(TOP_KEYS))
+            + " (case keys go in [base], [set] or an axis).",
+        )
+    name = data.get("name", Path(file).stem)
+    if not isinstance(name, str) or not name:
+        raise GridError(file, "name", name, "a non-empty string")
+    desc = data.get("description", "")
+    if not isinstance(desc, str):
+        raise GridError(file, "description", desc, "a string")
+    limit = data.get("max_cases", DEFAULT_MAX_CASES)
+    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
+        raise GridError(file, "max_cases", limit, "an integer >= 1")
+    if max_cases is not None:
+        limit = max(limit, int(max_cases))
+    report = check_table(file, "report", data.get("report", {}))
+    _no_other_keys(file, report, REPORT_KEYS, "report", "absent: [report] has only group_by")
+    gb = report.get("group_by", None)
+    if gb is not None:
+        if isinstance(gb, str):
+            gb = [gb]
+        if not isinstance(gb, list) or not gb or not all(isinstance(x, str) for x in gb):
+            raise GridError(file, "report.group_by", report["group_by"], "a column name or a list of them")
+        report = {"group_by": gb}
+    return name, desc, limit, report
+
+
+def study_tables(data: Mapping[str, Any], file: str) -> list[tuple[str, str, dict]] | None:
+    """The grid's ``[[study]]`` tables checked for their own keys (a unique name, known keys,
+    a text description): ``(name, context for messages, table)`` each; None without studies."""
+    studies_raw = data.get("study", None)
+    if studies_raw is None:
+        return None
+    if isinstance(studies_raw, dict):
+        studies_raw = [studies_raw]
+    if not isinstance(studies_raw, list) or not studies_raw or not all(isinstance(s, dict) for s in studies_raw):
+        raise GridError(file, "study", studies_raw, "a non-empty array of tables ([[study]])")
+    out = []
+    seen = set()
+    for j, s in enumerate(studies_raw):
+        sname = s.get("name", f"study {j + 1}")
+        ctx = f"[[study]] '{sname}'"
+        if not isinstance(sname, str) or not sname:
+            raise GridError(file, "study.name", sname, "a non-empty string", f"[[study]] #{j + 1}")
+        if sname in seen:
+            raise GridError(file, "study.name", sname, "unique among the studies", ctx)
+        seen.add(sname)
+        _no_other_keys(file, s, STUDY_KEYS, "study", "absent: a study's keys are " + ", ".join(sorted(STUDY_KEYS)), ctx)
+        if not isinstance(s.get("description", ""), str):
+            raise GridError(file, "study.description", s["description"], "a string", ctx)
+        out.append((sname, ctx, s))
+    return out

@@ -37,21 +37,20 @@ from bridgevib.errors import InputError
 
 from .errors import GridError
 from .grid import (
-    _REPORT_KEYS,
-    _STUDY_KEYS,
-    _TOP_KEYS,
-    DEFAULT_MAX_CASES,
-    _deep_merge,
-    _flatten_axes,
-    _flatten_set,
-    _get_path,
-    _read_toml,
-    _set_path,
     canonical_json,
     case_id,
+    check_table,
     copy_tree,
+    deep_merge,
     expand_values,
+    flatten_axes,
+    flatten_set,
+    get_path,
+    grid_settings,
     load_grid,
+    read_toml,
+    set_path,
+    study_tables,
 )
 from .rows import DEFAULT_BUILDER, ROWS_MODES, builder_name, resolve_builder, run_batch, spec_dict
 from .sampling import SETTINGS as _RANDOM_SETTINGS
@@ -169,7 +168,7 @@ class _Study:
     def case_dict(self, overrides: Mapping[str, Any]) -> dict:
         d = copy_tree(self.base)
         for p, v in overrides.items():
-            _set_path(d, p, v, "", "")
+            set_path(d, p, v, "", "")
         return d
 
     def ident(self, k: int, d: Mapping[str, Any]) -> str:
@@ -273,7 +272,7 @@ class CaseSpec:
         has it already (made once, not twice); the values are copies, not parts of ``d``."""
         out = {}
         for p in self._study.paths:
-            ok, v = _get_path(d, p)
+            ok, v = get_path(d, p)
             if ok:
                 out[p] = copy_tree(v)
         return out
@@ -519,17 +518,11 @@ def _show(v: Any) -> str:
     return repr(v) if isinstance(v, str) else str(v)
 
 
-def _check_table(file: str, key: str, value: Any, context: str | None = None) -> dict:
-    if not isinstance(value, dict):
-        raise GridError(file, key, value, "a table", context)
-    return value
-
-
 def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
     axes: list[Axis] = []
     if "product" in tbl:
-        prod = _check_table(file, "product", tbl["product"], ctx or None)
-        for path, spec in _flatten_axes(prod):
+        prod = check_table(file, "product", tbl["product"], ctx or None)
+        for path, spec in flatten_axes(prod):
             c = f"{ctx + ' ' if ctx else ''}[product]"
             vals = expand_values(spec, path, file, c)
             axes.append(Axis("product", [path], [{path: v} for v in vals], c))
@@ -541,7 +534,7 @@ def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
             raise GridError(file, "zip", zips, "an array of tables ([[zip]])", ctx or None)
         for j, z in enumerate(zips):
             c = f"{ctx + ' ' if ctx else ''}[[zip]] #{j + 1}"
-            items = _flatten_axes(z)
+            items = flatten_axes(z)
             if not items:
                 raise GridError(file, "zip", z, "a table of at least one key", c)
             cols = {path: expand_values(spec, path, file, c) for path, spec in items}
@@ -556,7 +549,7 @@ def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
         c = f"{ctx + ' ' if ctx else ''}[[cases]]"
         if not isinstance(cases, list) or not cases or not all(isinstance(x, dict) for x in cases):
             raise GridError(file, "cases", cases, "a non-empty array of tables ([[cases]])", ctx or None)
-        rows = [dict(_flatten_set(x)) for x in cases]
+        rows = [dict(flatten_set(x)) for x in cases]
         keys: list[str] = []
         for r in rows:
             keys += [k for k in r if k not in keys]
@@ -597,6 +590,29 @@ def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str, specs:
         if len(parts) >= 4 and f"{parts[0]}.{parts[1]}" in tables and parts[2].isdigit():
             # a key of an entry of an array of tables within a table (bridge.damage.0.EI_factor)
             parts = [f"{parts[0]}.{parts[1]}", *parts[3:]]
+        entries = base.get(parts[0])
+        if len(parts) > 2 and parts[1].isdigit() and isinstance(entries, list) and parts[0] in tables:
+            # an entry of an array of tables ([[vehicles]]): its own keys, those of the table it
+            # stands for ([vehicle]), and its nested tables (initial = {...}) by their own keys
+            if int(parts[1]) >= len(entries):
+                raise GridError(
+                    file,
+                    path,
+                    (specs or {}).get(path),
+                    f"a path to an entry of [[{parts[0]}]], which has {len(entries)} (counted from 0)",
+                    ctx,
+                )
+            rest = parts[2:]
+            if len(rest) > 1 and rest[0] in tables and tables[rest[0]].by is None:
+                t = tables[rest[0]]
+                tname, keys, typed, index = f"{parts[0]}.{parts[1]}.{t.name}", t.keys, rest[1], rest[2:]
+            else:
+                tname = f"{parts[0]}.{parts[1]}"
+                single = tables.get(parts[0][:-1])
+                keys = tables[parts[0]].keys + (single.keys if single is not None else ())
+                typed, index = rest[0], rest[1:]
+            out.update(_key_range_of(path, tname, keys, typed, index, file, ctx))
+            continue
         if len(parts) == 1:
             keys, tname = TOP.keys, None
         else:
@@ -617,23 +633,41 @@ def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str, specs:
                 variant = sub.get(t.by, t.key(t.by).default or None)
             keys = t.all_keys(variant if variant in t.variants else None)
         typed = parts[0] if tname is None else parts[1]
-        index = parts[2] if tname is not None and len(parts) > 2 else None
-        hit = next((k for k in keys if k.match(typed) is not None), None)
-        if hit is None or (index is not None and (not index.isdigit() or len(parts) > 3 or hit.many is False)):
-            shown = ", ".join(f"{k.name}_<unit>" if k.dimension else k.name for k in keys)
-            where = f"[{tname}]" if tname else "the top level"
-            raise GridError(
-                file, path, (specs or {}).get(path), f"a path that names an input: a key of {where} ({shown})", ctx
-            )
-        r = _key_range(hit)
-        if r is not None:
-            out[path] = r
+        index = parts[2:] if tname is not None else parts[1:]
+        out.update(_key_range_of(path, tname, keys, typed, index, file, ctx))
     return out
+
+
+def _key_range_of(path, tname, keys, typed, index, file, ctx) -> dict:
+    """``{path: range}`` of the key ``typed`` among ``keys`` (of table ``tname``; ``index``:
+    the path's parts after the key, one item of a list at most); {} for a key without one."""
+    hit = next((k for k in keys if k.match(typed) is not None), None)
+    if hit is None or (index and (not index[0].isdigit() or len(index) > 1 or hit.many is False)):
+        shown = ", ".join(f"{k.name}_<unit>" if k.dimension else k.name for k in keys)
+        where = f"[{tname}]" if tname else "the top level"
+        if hit is None:  # a misspelled key: the nearest, as a case file's unknown key gets
+            spellings = [sp for k in keys for sp in k.spellings()]
+            near = difflib.get_close_matches(typed, spellings, n=1, cutoff=0.6)
+            head = path[: len(path) - len(".".join([typed, *index]))]
+            hint = f"; did you mean {head + '.'.join([near[0], *index])!r}?" if near else ""
+            why = f"{typed} is not a key of {where}{hint}"
+        else:
+            why = f"{hit.name} takes {'no item index' if hit.many is False else 'one item index, from 0'}"
+        raise GridError(
+            file,
+            path,
+            path,
+            f"a path that names an input: a key of {where} ({shown})",
+            ctx,
+            message=f"{path!r} names no input: {why}{'' if why.endswith('?') else '.'} Known keys of {where}: {shown}.",
+        )
+    r = _key_range(hit)
+    return {} if r is None else {path: r}
 
 
 def _random_table(tbl: Any, file: str, ctx: str, settings: bool) -> dict:
     """A [random] table checked for its place: a study's holds random axes only."""
-    tbl = _check_table(file, "random", tbl, ctx or None)
+    tbl = check_table(file, "random", tbl, ctx or None)
     if not settings:
         bad = [k for k in tbl if k in _RANDOM_SETTINGS]
         if bad:
@@ -653,7 +687,7 @@ def _merge_random(top: dict | None, study: dict | None) -> dict | None:
     path the study gives again replaces the grid's)."""
     if top is None and study is None:
         return None
-    from .sampling import _flatten as _random_axes
+    from .sampling import axis_entries as _random_axes
 
     out = {k: v for k, v in (top or {}).items() if k in _RANDOM_SETTINGS}
     for p, v in _random_axes(top or {}) + _random_axes(study or {}):
@@ -667,9 +701,9 @@ def _resolve_base(value: Any, file: str, grid_dir: Path, ctx: str | None, inheri
         p = (grid_dir / value).expanduser()
         if not p.is_file():
             raise GridError(file, "base", value, "the path of an existing case file (relative to the grid)", ctx)
-        return _read_toml(p, "case")
+        return read_toml(p, "case")
     if isinstance(value, dict):
-        return _deep_merge(inherited or {}, value)
+        return deep_merge(inherited or {}, value)
     raise GridError(file, "base", value, "a case file path or a table of case keys", ctx)
 
 
@@ -831,44 +865,7 @@ def make_plan(
     """
     path, data, raw = load_grid(grid)
     file = str(path)
-    unknown = sorted(set(data) - _TOP_KEYS)
-    if unknown:
-        k = unknown[0]
-        near = difflib.get_close_matches(k, sorted(_TOP_KEYS), n=1, cutoff=0.6)
-        raise GridError(
-            file,
-            k,
-            data[k],
-            "absent: a grid's keys are " + ", ".join(sorted(_TOP_KEYS)) + " (case keys go in [base], [set] or an axis)",
-            message=f"{k!r} is not a key of a grid"
-            + (f"; did you mean {near[0]!r}?" if near else ".")
-            + " A grid's keys are "
-            + ", ".join(sorted(_TOP_KEYS))
-            + " (case keys go in [base], [set] or an axis).",
-        )
-    name = data.get("name", path.stem)
-    if not isinstance(name, str) or not name:
-        raise GridError(file, "name", name, "a non-empty string")
-    desc = data.get("description", "")
-    if not isinstance(desc, str):
-        raise GridError(file, "description", desc, "a string")
-    limit = data.get("max_cases", DEFAULT_MAX_CASES)
-    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
-        raise GridError(file, "max_cases", limit, "an integer >= 1")
-    if max_cases is not None:
-        limit = max(limit, int(max_cases))
-    report = _check_table(file, "report", data.get("report", {}))
-    bad = sorted(set(report) - _REPORT_KEYS)
-    if bad:
-        raise GridError(file, f"report.{bad[0]}", report[bad[0]], "absent: [report] has only group_by")
-    gb = report.get("group_by", None)
-    if gb is not None:
-        if isinstance(gb, str):
-            gb = [gb]
-        if not isinstance(gb, list) or not gb or not all(isinstance(x, str) for x in gb):
-            raise GridError(file, "report.group_by", report["group_by"], "a column name or a list of them")
-        report = {"group_by": gb}
-
+    name, desc, limit, report = grid_settings(data, file, max_cases)
     top_random = _random_table(data["random"], file, "", True) if "random" in data else None
     rows = data.get("rows", "compact" if top_random is not None or _any_study_random(data) else "full")
     if rows not in ROWS_MODES:
@@ -876,154 +873,23 @@ def make_plan(
 
     grid_dir = path.parent
     top_base = _resolve_base(data.get("base", {}), file, grid_dir, None, None)
-    top_set = _flatten_set(_check_table(file, "set", data.get("set", {})))
+    top_set = flatten_set(check_table(file, "set", data.get("set", {})))
     top_axes = _parse_axes(data, file, "")
 
-    studies_raw = data.get("study", None)
-    if studies_raw is None:
-        studies = [(None, top_base, [], [], top_random)]
-    else:
-        if isinstance(studies_raw, dict):
-            studies_raw = [studies_raw]
-        if not isinstance(studies_raw, list) or not studies_raw or not all(isinstance(s, dict) for s in studies_raw):
-            raise GridError(file, "study", studies_raw, "a non-empty array of tables ([[study]])")
-        studies = []
-        seen = set()
-        for j, s in enumerate(studies_raw):
-            sname = s.get("name", f"study {j + 1}")
-            ctx = f"[[study]] '{sname}'"
-            if not isinstance(sname, str) or not sname:
-                raise GridError(file, "study.name", sname, "a non-empty string", f"[[study]] #{j + 1}")
-            if sname in seen:
-                raise GridError(file, "study.name", sname, "unique among the studies", ctx)
-            seen.add(sname)
-            bad = sorted(set(s) - _STUDY_KEYS)
-            if bad:
-                raise GridError(
-                    file,
-                    f"study.{bad[0]}",
-                    s[bad[0]],
-                    "absent: a study's keys are " + ", ".join(sorted(_STUDY_KEYS)),
-                    ctx,
-                )
-            if not isinstance(s.get("description", ""), str):
-                raise GridError(file, "study.description", s["description"], "a string", ctx)
-            sbase = _resolve_base(s["base"], file, grid_dir, ctx, top_base) if "base" in s else top_base
-            sset = _flatten_set(_check_table(file, "set", s.get("set", {}), ctx))
-            srandom = _random_table(s["random"], file, ctx, False) if "random" in s else None
-            studies.append((sname, sbase, sset, _parse_axes(s, file, ctx), _merge_random(top_random, srandom)))
+    studies = _studies(data, file, grid_dir, top_base, top_random)
 
-    # the random axes of each study, checked against what the inputs allow (the case schema)
     build = resolve_builder(builder)
-    specs: list[RandomSpec | None] = []
-    for sname, sbase, sset, saxes, srand in studies:
-        ctx = f"[[study]] '{sname}' [random]" if sname else "[random]"
-        if srand is None:
-            if any(st[4] is not None for st in studies):
-                raise GridError(
-                    file, "random", None, "random axes in every study of a Monte Carlo grid", f"[[study]] '{sname}'"
-                )
-            specs.append(None)
-            continue
-        from .sampling import _flatten as _random_axes
-
-        rentries = dict(_random_axes(srand))
-        rpaths = list(rentries)
-        probe_base = copy.deepcopy(sbase)
-        for p, v in top_set + list(sset):
-            _set_path(probe_base, p, v, file, "[set]")
-        ranges_of = getattr(build, "random_ranges", None)
-        if ranges_of is not None:
-            ranges = ranges_of(probe_base, rpaths)
-        elif _engine_of(probe_base) in _bridgevib_engines() and builder_name(builder) == DEFAULT_BUILDER:
-            ranges = _schema_ranges(probe_base, rpaths, file, ctx, rentries)
-        else:
-            ranges = {}
-        spec = parse_random(srand, ranges, file=file, grid_dir=grid_dir)
-        for ax in top_axes + saxes:
-            for k in ax.keys:
-                for p in rpaths:
-                    if k == p or k.startswith(p + ".") or p.startswith(k + "."):
-                        raise GridError(file, p, k, f"a path that no other axis sets (also set by {ax.context})", ctx)
-        specs.append(spec)
+    specs = _random_specs(studies, top_set, top_axes, build, builder, file, grid_dir)
     bad_samples = isinstance(samples, bool) or not isinstance(samples, int) or samples < 1
     if samples is not None and any(sp is not None for sp in specs) and bad_samples:
         raise InputError("samples", samples, "an integer >= 1")
     n_samples = samples if samples is not None else next((sp.samples for sp in specs if sp is not None), 0)
 
-    # count before expanding
-    total = 0
-    for (_, _, _, saxes, _), sp in zip(studies, specs, strict=True):
-        n = 1 if sp is None else n_samples
-        for ax in top_axes + saxes:
-            n *= len(ax.rows)
-        total += n
-    if total > limit:
-        raise GridError(
-            file,
-            "max_cases",
-            limit,
-            f">= {total} to run this grid",
-            message=f"the grid expands to {total} cases, more than max_cases = {limit}; "
-            f"raise 'max_cases' in the grid (or pass --max-cases) to run it.",
-        )
+    _check_count(studies, specs, top_axes, n_samples, limit, file)  # before expanding
 
-    # the value of every path the grid varies or sets, read back from each case
-    paths: list[str] = [p for p, _ in top_set]
-    for (_, _, sset, saxes, _), sp in zip(studies, specs, strict=True):
-        paths += [p for p, _ in sset]
-        for ax in top_axes + saxes:
-            paths += ax.keys
-        paths += list(sp.paths) if sp is not None else []
-    paths = list(dict.fromkeys(paths))
-    objs: list[_Study] = []
-    for (sname, sbase, sset, saxes, _), sp in zip(studies, specs, strict=True):
-        base = copy.deepcopy(sbase)
-        for p, v in top_set:
-            _set_path(base, p, v, file, "[set]")
-        for p, v in sset:
-            _set_path(base, p, v, file, f"[[study]] '{sname}' set")
-        axes = top_axes + saxes
-        # every axis path must name an input of the base (checked on the first row of each axis)
-        probe = copy_tree(base)
-        for ax in axes:
-            for p, v in ax.rows[0].items():
-                _set_path(probe, p, v, file, ax.context)
-        st = _Study(sname or "", base, axes, paths, build, sp, n_samples)
-        st.rows = rows
-        if sp is not None:
-            for p, v in st.drawn(0).items():
-                _set_path(probe, p, v, file, "[random]")
-        objs.append(st)
-    if not any(st.base for st in objs) and not any(st.axes for st in objs):
-        raise GridError(
-            file,
-            "base",
-            {},
-            "a table of case keys ([base]) or axes",
-            message="the grid has no [base] and no axes: it describes no case; put the case's keys in "
-            '[base] (or base = "case.toml").',
-        )
+    objs = _study_objects(studies, specs, top_set, top_axes, build, n_samples, rows, file)
 
-    # the cases, each once
-    unique = None
-    if len(objs) > 1 or not all(st.duplicate_free() for st in objs):
-        si_col, k_col, id_col, names_col = [], [], [], []
-        first: dict[str, int] = {}
-        for si, st in enumerate(objs):
-            for k in range(st.n):
-                cid = st.ident(k, st.case_dict(st.overrides(k)))
-                j = first.get(cid)
-                if j is not None:
-                    if st.name and st.name not in names_col[j].split(","):
-                        names_col[j] = f"{names_col[j]},{st.name}" if names_col[j] else st.name
-                    continue
-                first[cid] = len(id_col)
-                si_col.append(si)
-                k_col.append(k)
-                id_col.append(cid)
-                names_col.append(st.name)
-        unique = (si_col, k_col, id_col, names_col)
+    unique = _each_case_once(objs)
     cases = _Cases(objs, unique)
     n_expanded = sum(st.n for st in objs)
 
@@ -1047,19 +913,12 @@ def make_plan(
         sort_keys=True,
         default=str,
     )
-    random_all = None
-    if any(sp is not None for sp in specs):
-        import dataclasses
-
-        axes_all: dict = {}
-        for sp in specs:
-            for a in sp.axes:
-                axes_all.setdefault(a.path, a)
-        first_spec = next(sp for sp in specs if sp is not None)
-        random_all = dataclasses.replace(first_spec, axes=tuple(axes_all.values()))
+    random_all = _random_of_all(specs)
+    if random_all is not None:
 
         def remake(n: int, _grid=path, _builder=builder, _max=max_cases, _from=n_samples) -> Plan:
             return make_plan(_grid, builder=_builder, max_cases=_max, samples=n, validate_from=min(_from, n))
+
     else:
         remake = None
     return Plan(
@@ -1082,6 +941,160 @@ def make_plan(
         rows=rows,
         remake=remake,
     )
+
+
+def _studies(data: Mapping[str, Any], file: str, grid_dir: Path, top_base: dict, top_random) -> list[tuple]:
+    """Each study as (name or None, base, set entries, axes, its [random] table): the grid's
+    [[study]] tables (:func:`~sweeps.grid.study_tables`), or the grid itself as one."""
+    tables = study_tables(data, file)
+    if tables is None:
+        return [(None, top_base, [], [], top_random)]
+    studies = []
+    for sname, ctx, s in tables:
+        sbase = _resolve_base(s["base"], file, grid_dir, ctx, top_base) if "base" in s else top_base
+        sset = flatten_set(check_table(file, "set", s.get("set", {}), ctx))
+        srandom = _random_table(s["random"], file, ctx, False) if "random" in s else None
+        studies.append((sname, sbase, sset, _parse_axes(s, file, ctx), _merge_random(top_random, srandom)))
+    return studies
+
+
+def _random_specs(studies, top_set, top_axes, build, builder, file: str, grid_dir: Path) -> list:
+    """The random axes of each study (a :class:`~sweeps.sampling.RandomSpec` or None),
+    checked against what the inputs allow (the case schema) and against the other axes."""
+    specs: list[RandomSpec | None] = []
+    for sname, sbase, sset, saxes, srand in studies:
+        ctx = f"[[study]] '{sname}' [random]" if sname else "[random]"
+        if srand is None:
+            if any(st[4] is not None for st in studies):
+                raise GridError(
+                    file, "random", None, "random axes in every study of a Monte Carlo grid", f"[[study]] '{sname}'"
+                )
+            specs.append(None)
+            continue
+        from .sampling import axis_entries as _random_axes
+
+        rentries = dict(_random_axes(srand))
+        rpaths = list(rentries)
+        probe_base = copy.deepcopy(sbase)
+        for p, v in top_set + list(sset):
+            set_path(probe_base, p, v, file, "[set]")
+        ranges_of = getattr(build, "random_ranges", None)
+        if ranges_of is not None:
+            ranges = ranges_of(probe_base, rpaths)
+        elif _engine_of(probe_base) in _bridgevib_engines() and builder_name(builder) == DEFAULT_BUILDER:
+            ranges = _schema_ranges(probe_base, rpaths, file, ctx, rentries)
+        else:
+            ranges = {}
+        spec = parse_random(srand, ranges, file=file, grid_dir=grid_dir)
+        for ax in top_axes + saxes:
+            for k in ax.keys:
+                for p in rpaths:
+                    if k == p or k.startswith(p + ".") or p.startswith(k + "."):
+                        raise GridError(file, p, k, f"a path that no other axis sets (also set by {ax.context})", ctx)
+        specs.append(spec)
+    return specs
+
+
+def _check_count(studies, specs, top_axes, n_samples: int, limit: int, file: str) -> None:
+    """Refuse a grid of more than ``limit`` cases, counted before anything is expanded."""
+    total = 0
+    for (_, _, _, saxes, _), sp in zip(studies, specs, strict=True):
+        n = 1 if sp is None else n_samples
+        for ax in top_axes + saxes:
+            n *= len(ax.rows)
+        total += n
+    if total > limit:
+        raise GridError(
+            file,
+            "max_cases",
+            limit,
+            f">= {total} to run this grid",
+            message=f"the grid expands to {total} cases, more than max_cases = {limit}; "
+            f"raise 'max_cases' in the grid (or pass --max-cases) to run it.",
+        )
+
+
+def _study_objects(studies, specs, top_set, top_axes, build, n_samples: int, rows: str, file: str) -> list:
+    """Each study's :class:`_Study`: its base with the [set] entries, its axes, its draws; every
+    axis path checked on the base; the value of every path the grid varies or sets is read
+    back from each case."""
+    paths: list[str] = [p for p, _ in top_set]
+    for (_, _, sset, saxes, _), sp in zip(studies, specs, strict=True):
+        paths += [p for p, _ in sset]
+        for ax in top_axes + saxes:
+            paths += ax.keys
+        paths += list(sp.paths) if sp is not None else []
+    paths = list(dict.fromkeys(paths))
+    objs: list[_Study] = []
+    for (sname, sbase, sset, saxes, _), sp in zip(studies, specs, strict=True):
+        base = copy.deepcopy(sbase)
+        for p, v in top_set:
+            set_path(base, p, v, file, "[set]")
+        for p, v in sset:
+            set_path(base, p, v, file, f"[[study]] '{sname}' set")
+        axes = top_axes + saxes
+        # every axis path must name an input of the base (checked on the first row of each axis)
+        probe = copy_tree(base)
+        for ax in axes:
+            for p, v in ax.rows[0].items():
+                set_path(probe, p, v, file, ax.context)
+        st = _Study(sname or "", base, axes, paths, build, sp, n_samples)
+        st.rows = rows
+        if sp is not None:
+            for p, v in st.drawn(0).items():
+                set_path(probe, p, v, file, "[random]")
+        objs.append(st)
+    if not any(st.base for st in objs) and not any(st.axes for st in objs):
+        raise GridError(
+            file,
+            "base",
+            {},
+            "a table of case keys ([base]) or axes",
+            message="the grid has no [base] and no axes: it describes no case; put the case's keys in "
+            '[base] (or base = "case.toml").',
+        )
+    return objs
+
+
+def _each_case_once(objs: list) -> tuple | None:
+    """With several studies or cases that can repeat: (study, index, case id, studies) of
+    each distinct case, in plan order, a case found again adding its study; else None."""
+    unique = None
+    if len(objs) > 1 or not all(st.duplicate_free() for st in objs):
+        si_col, k_col, id_col, names_col = [], [], [], []
+        first: dict[str, int] = {}
+        for si, st in enumerate(objs):
+            for k in range(st.n):
+                cid = st.ident(k, st.case_dict(st.overrides(k)))
+                j = first.get(cid)
+                if j is not None:
+                    if st.name and st.name not in names_col[j].split(","):
+                        names_col[j] = f"{names_col[j]},{st.name}" if names_col[j] else st.name
+                    continue
+                first[cid] = len(id_col)
+                si_col.append(si)
+                k_col.append(k)
+                id_col.append(cid)
+                names_col.append(st.name)
+        unique = (si_col, k_col, id_col, names_col)
+    return unique
+
+
+def _random_of_all(specs: list):
+    """The Monte Carlo settings and every study's random axes, in one RandomSpec (None
+    without [random])."""
+    if not any(sp is not None for sp in specs):
+        return None
+    import dataclasses
+
+    axes_all: dict = {}
+    for sp in specs:
+        if sp is None:
+            continue
+        for a in sp.axes:
+            axes_all.setdefault(a.path, a)
+    first_spec = next(sp for sp in specs if sp is not None)
+    return dataclasses.replace(first_spec, axes=tuple(axes_all.values()))
 
 
 def _any_study_random(data: Mapping[str, Any]) -> bool:

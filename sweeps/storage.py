@@ -1,12 +1,17 @@
-"""A sweep's output folder: part files, resume, the lock, consolidation into
+"""A sweep's output folder: part files, resume, the run record, the lock, consolidation into
 ``results.parquet``, the run summary, and :func:`load`.
+
+These concerns share one module because they share one thing, the folder's layout below:
+each of them reads or writes the files the others do (the parts that resume scans are the
+ones the consolidation streams and :func:`load` reads before it; the record and the lock say
+which sweep owns them), and keeping the layout in one place keeps them consistent.
 
 
 Output folder layout (default ``sweep-results/<grid file stem>/`` under the
 current directory)::
 
-    sweep.json                   manifest: grid, hashes, case ids, state (atomic)
-    .sweep.lock                  while running: pid and host of the sweep writing here
+    sweep.json                   the run record: grid, hashes, options, state, its checksum (atomic)
+    .sweep.lock                  while running: flocked by the sweep writing here (its pid and host)
     parts/part-000000-<h>.parquet   one file per finished batch (atomic)
     results.parquet              every case exactly once, in plan order (atomic)
     histories/part-....parquet   with --histories: one file per batch
@@ -200,12 +205,12 @@ def _id_int(c) -> int:
 
 
 # ---------------------------------------------------------------------- files
-def _part_name(specs: list[CaseSpec]) -> str:
+def part_name(specs: list[CaseSpec]) -> str:
     h = hashlib.sha256(",".join(s.case_id for s in specs).encode()).hexdigest()[:10]
     return f"part-{specs[0].index:06d}-{h}.parquet"
 
 
-def _clean_tmp(*dirs: Path) -> None:
+def clean_tmp(*dirs: Path) -> None:
     for d in dirs:
         if d.is_dir():
             for f in d.glob(".tmp-*"):
@@ -213,7 +218,7 @@ def _clean_tmp(*dirs: Path) -> None:
                     f.unlink()
 
 
-def _part_files(d: Path) -> list[Path]:
+def part_files(d: Path) -> list[Path]:
     return sorted(d.glob("part-*.parquet")) if d.is_dir() else []
 
 
@@ -240,7 +245,7 @@ def scan_parts(folder: Path, out: Path) -> PartScan:
     one is moved to ``out/damaged/<folder name>/`` (kept for inspection) and its cases count
     as not done."""
     scan = PartScan()
-    for f in _part_files(folder):
+    for f in part_files(folder):
         try:
             t = read_table(f)
             ids = t.column("case_id").to_pylist()
@@ -260,8 +265,9 @@ def scan_parts(folder: Path, out: Path) -> PartScan:
 
 
 def quarantine(f: Path, out: Path) -> Path:
-    """Move a damaged file to ``out/damaged/<its folder>/`` (never over an earlier one)."""
-    dest_dir = out / "damaged" / f.parent.name
+    """Move a damaged file to ``out/damaged/<its folder>/`` (one of ``out`` itself to
+    ``out/damaged/``; never over an earlier one)."""
+    dest_dir = out / "damaged" if f.parent == out else out / "damaged" / f.parent.name
     try:
         dest_dir.mkdir(parents=True, exist_ok=True)
         dest = dest_dir / f.name
@@ -315,6 +321,45 @@ def _write_json_atomic(path: Path, obj: dict) -> None:
             os.unlink(tmp)
 
 
+#: the run record's key holding the SHA-256 of the rest of it
+RECORD_CHECKSUM_KEY = "record_sha256"
+
+
+def _record_digest(record: dict) -> str:
+    rest = {k: v for k, v in record.items() if k != RECORD_CHECKSUM_KEY}
+    return hashlib.sha256(json.dumps(rest, sort_keys=True, separators=(",", ":"), default=str).encode()).hexdigest()
+
+
+def write_manifest(out: Path, record: dict) -> None:
+    """Write the run record ``out/sweep.json`` atomically, with the SHA-256 of its content
+    (``record_sha256``), so that a flipped bit that keeps it valid JSON is found."""
+    rec = json.loads(json.dumps({k: v for k, v in record.items() if k != RECORD_CHECKSUM_KEY}, default=str))
+    rec[RECORD_CHECKSUM_KEY] = _record_digest(rec)
+    _write_json_atomic(out / "sweep.json", rec)
+
+
+def read_manifest(out: Path) -> dict | None:
+    """The run record ``out/sweep.json``, verified against its checksum; None when there is
+    none.  Raises :class:`~bridgevib.io.DamagedFileError` for one that is not JSON, has no
+    checksum or does not match it."""
+    path = out / "sweep.json"
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        return None
+    except OSError as e:
+        raise fault(e, path, "the run record cannot be read") from None
+    try:
+        rec = json.loads(raw)
+    except ValueError:
+        raise DamagedFileError(path, "it is not valid JSON") from None
+    if not isinstance(rec, dict) or not isinstance(rec.get(RECORD_CHECKSUM_KEY), str):
+        raise DamagedFileError(path, f"it carries no checksum ({RECORD_CHECKSUM_KEY!r})")
+    if rec[RECORD_CHECKSUM_KEY] != _record_digest(rec):
+        raise DamagedFileError(path, "its content does not match its checksum")
+    return rec
+
+
 def _part_inputs(
     files: list[Path], tally: _DtypeTally, verified: VerifiedParts | None = None
 ) -> tuple[list[str], dict]:
@@ -354,7 +399,7 @@ def _part_inputs(
     return list(cols), solver
 
 
-def _provenance(plan: Plan, extra: dict | None = None) -> dict:
+def provenance(plan: Plan, extra: dict | None = None) -> dict:
     from bridgevib._version import __version__ as bridgevib_version
 
     from ._version import __version__ as sweeps_version
@@ -445,7 +490,7 @@ def _target_dtypes(files: list[Path], always_text: tuple = ()) -> dict[str, str]
     float64."""
     tally = _DtypeTally()
     for f in files:
-        tally.add(read_schema(f))  # a damaged part raises DamagedFileError (see _consolidate)
+        tally.add(read_schema(f))  # a damaged part raises DamagedFileError (see consolidate)
     return tally.dtypes(always_text)
 
 
@@ -539,7 +584,7 @@ def _stream_parts(
     return taken
 
 
-def _consolidate(
+def consolidate(
     plan: Plan, out: Path, meta: dict, histories: bool, check=None, verified: VerifiedParts | None = None
 ) -> Path:
     """results.parquet (and histories.parquet) from the part files, streamed.  A part found
@@ -549,7 +594,7 @@ def _consolidate(
     index_of = CaseIndex(plan)
     if verified is None or verified.max_bytes == 0:
         verified = VerifiedParts()
-    files = _in_case_order(_part_files(out / "parts"))  # the stream's order: the same column order
+    files = _in_case_order(part_files(out / "parts"))  # the stream's order: the same column order
     tally = _DtypeTally()
     try:  # each part's schema read once: the input columns, the solver values and the types
         param_cols, solver_parameters = _part_inputs(files, tally, verified)
@@ -591,7 +636,7 @@ def _consolidate(
             dtypes=tally.dtypes(_TEXT_COLUMNS),
             verified=verified,
         )
-        hist_files = _in_case_order(_part_files(out / "histories")) if histories else []
+        hist_files = _in_case_order(part_files(out / "histories")) if histories else []
         if hist_files:
             _stream_parts(
                 out / "histories",
@@ -644,6 +689,7 @@ class SweepSummary:
     n_retried: int = 0  # failed cases of earlier runs run again (--retry-failed)
     rounds: list[dict] = field(default_factory=list)  # adaptive Monte Carlo rounds: samples, half-width, why
     took_over_lock: dict | None = None  # the lock of an ended sweep that this one took over
+    damaged_record: tuple | None = None  # (sweep.json, moved to, why): written anew by this run
 
     @property
     def ok(self) -> bool:
@@ -652,11 +698,14 @@ class SweepSummary:
     def report(self) -> str:
         lines = [
             f"{self.grid}: {self.n_cases} cases ({self.n_run} run now, {self.n_resumed} from earlier "
-            f"parts), {self.n_failed} failed, in {_fmt_s(self.wall_time_s)} on {self.jobs} job(s) "
+            f"parts), {self.n_failed} failed, in {format_seconds(self.wall_time_s)} on {self.jobs} job(s) "
             f"({self.backend}, batches of {self.batch_size})."
         ]
         for f, to, why in self.damaged:
             lines.append(f"Damaged part file {f} ({why}): moved to {to}; its cases were run again.")
+        if self.damaged_record is not None:
+            f, to, why = self.damaged_record
+            lines.append(f"Damaged run record {f} ({why}): moved to {to}; this run wrote it anew.")
         if self.took_over_lock is not None:
             held = self.took_over_lock
             why = "its pid now belongs to another process" if held.get("state") == "reused" else "it had ended"
@@ -702,7 +751,7 @@ class SweepSummary:
         return "\n".join(lines)
 
 
-def _fmt_s(s: float) -> str:
+def format_seconds(s: float) -> str:
     if s < 60:
         return f"{s:.1f} s"
     m, s = divmod(int(round(s)), 60)
@@ -710,7 +759,7 @@ def _fmt_s(s: float) -> str:
     return f"{h}:{m:02d}:{s:02d}" if h else f"{m} min {s:02d} s"
 
 
-def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]]:
+def summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]]:
     """Failures and the comfort summary, read from results.parquet a batch of rows at a time
     (never the whole dataset): (failures, n_exceeding, n_rated, worst per group)."""
     names = set(read_schema(path).names)
@@ -785,124 +834,112 @@ def _summarise(plan: Plan, path: Path) -> tuple[list[dict], int, int, list[dict]
 LOCK_NAME = ".sweep.lock"
 
 
-def _proc_start(pid: int) -> tuple[str, str] | None:
-    """(start time in clock ticks since boot, state) of a process, from /proc (Linux)."""
-    try:
-        with open(f"/proc/{pid}/stat", "rb") as fh:
-            rest = fh.read().rsplit(b")", 1)[1].split()
-        return rest[19].decode(), rest[0].decode()
-    except (OSError, IndexError):
-        return None
-
-
-def _boot_id() -> str | None:
-    try:
-        with open("/proc/sys/kernel/random/boot_id") as fh:
-            return fh.read().strip()
-    except OSError:
-        return None
-
-
 def _identity() -> dict:
+    """What a lock says of the sweep that holds it (for the messages; the flock decides)."""
     import sys
 
-    me = {"pid": os.getpid(), "host": platform.node(), "program": "sweep", "argv": sys.argv[:8]}
-    st = _proc_start(os.getpid())
-    if st:
-        me["start_ticks"] = st[0]
-    b = _boot_id()
-    if b:
-        me["boot_id"] = b
-    me["created_utc"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    return me
+    return {
+        "pid": os.getpid(),
+        "host": platform.node(),
+        "program": "sweep",
+        "argv": sys.argv[:8],
+        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+    }
 
 
-def _holder(held: dict) -> str:
-    """'alive' when the lock's process runs and is the sweep that wrote it; 'gone' when it
-    has ended; 'reused' when its pid now belongs to another process (not a sweep); 'host'
-    when it runs on another machine."""
-    pid, host = held.get("pid"), held.get("host")
-    if host != platform.node():
-        return "host"
-    b = held.get("boot_id")
-    if b and _boot_id() not in (None, b):
-        return "gone"  # the machine restarted since
-    if not _alive(pid):
-        return "gone"
-    st = _proc_start(pid)
-    if st is not None and st[1] in ("Z", "X"):
-        return "gone"  # ended, not yet reaped
-    if "start_ticks" in held:
-        if st is not None and st[0] != held["start_ticks"]:
-            return "reused"
-        return "alive"
-    # a lock from before start times were recorded: its pid must at least run Python
-    try:
-        with open(f"/proc/{pid}/cmdline", "rb") as fh:
-            cmd = fh.read()
-    except OSError:
-        return "alive"
-    return "alive" if (b"python" in cmd or b"sweep" in cmd) else "reused"
+#: the lock files this process holds (open, flocked), closed in a forked child so that only
+#: the sweep's own process holds them
+_HELD: set[int] = set()
 
 
-class _OutLock:
-    """``DIR/.sweep.lock``: the identity of the sweep writing into DIR (pid, host, the
-    process's start time, boot id).  It is written complete under a temporary name and
-    linked into place (``os.link`` fails if a lock exists: atomic, never a partial lock);
-    the check and the take-over of a stale lock are serialised by ``flock`` on DIR.  A lock
-    is stale only if its process has ended (or the machine restarted) or its pid now belongs
-    to another process; a lock held by a running sweep, by another host, or that cannot be
-    read is refused with how to recover (EnvironmentFault)."""
+def _close_held_in_child() -> None:
+    for fd in list(_HELD):
+        with contextlib.suppress(OSError):
+            os.close(fd)
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_held_in_child)
+
+
+class OutLock:
+    """``DIR/.sweep.lock``: an exclusive ``fcntl.flock`` held on the file for as long as the
+    sweep writes into DIR; the kernel releases it when the sweep's process ends, however it
+    ends.  The file holds the holder's identity (pid, host, start), written complete under a
+    temporary name and linked into place, so that the messages can name it.
+
+    Taking it is serialised by a ``flock`` on DIR: a lock file that is flocked belongs to a
+    running sweep and is refused, naming it; one that is not is stale (its sweep was killed)
+    and is taken over, and the run's report says whose (``took_over``) -- unless it names
+    another host (a flock may not reach across a network file system) or cannot be read
+    (not a sweep's): both are refused, saying how to recover (EnvironmentFault)."""
 
     def __init__(self, out: Path):
         self.out = out
         self.path = out / LOCK_NAME
-        self.mine: bytes | None = None
+        self.fd: int | None = None
         self.took_over: dict | None = None
 
     def _refuse(self, cause: str, recovery: str):
         raise EnvironmentFault(self.path, cause, recovery) from None
 
     def __enter__(self):
+        import fcntl
+
         data = json.dumps(_identity()).encode()
         with _dir_flock(self.out):
-            for _ in range(3):
+            try:
+                fd = os.open(self.path, os.O_RDWR)
+            except FileNotFoundError:
+                fd = None
+            except OSError as e:
+                raise fault(e, self.path, "cannot read the lock") from None
+            if fd is not None:
                 try:
-                    _link_new(self.path, data)
-                except FileExistsError:
-                    held = self._read()
-                    state = _holder(held)
-                    pid, host = held.get("pid"), held.get("host")
-                    since = f", since {held['created_utc']}" if held.get("created_utc") else ""
-                    if state == "alive":
-                        mine = pid == os.getpid()
-                        self._refuse(
-                            f"held by {'this process' if mine else 'a running sweep'} (pid {pid} on {host}{since})",
-                            f"wait for it to finish, stop it (kill {pid}), or use another --out",
-                        )
-                    if state == "host":
-                        self._refuse(
-                            f"held by a sweep on host {host} (pid {pid}{since})",
-                            f"if that sweep is no longer running, delete {self.path} and run again",
-                        )
-                    # stale: its sweep ended (killed) or its pid is another process's now
-                    self.took_over = dict(held, state=state)
                     try:
-                        self.path.unlink(missing_ok=True)
-                    except OSError as e:
-                        raise fault(e, self.path, "cannot remove the stale lock") from None
-                    continue
+                        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    except BlockingIOError:
+                        held = self._read(running=True)
+                        mine = held.get("pid") == os.getpid()
+                        since = f", since {held['created_utc']}" if held.get("created_utc") else ""
+                        self._refuse(
+                            f"held by {'this process' if mine else 'a running sweep'} "
+                            f"(pid {held.get('pid', '?')} on {held.get('host', '?')}{since})",
+                            f"wait for it to finish, stop it (kill {held.get('pid', 'PID')}), or use another --out",
+                        )
+                    held = self._read()
+                finally:
+                    os.close(fd)
+                if held.get("host") != platform.node():
+                    since = f", since {held['created_utc']}" if held.get("created_utc") else ""
+                    self._refuse(
+                        f"held by a sweep on host {held.get('host')} (pid {held.get('pid')}{since})",
+                        f"if that sweep is no longer running, delete {self.path} and run again",
+                    )
+                # stale: no process holds it (its sweep was killed); the report says whose
+                self.took_over = dict(held, state="reused" if _alive(held.get("pid")) else "gone")
+                try:
+                    self.path.unlink(missing_ok=True)
                 except OSError as e:
-                    raise fault(e, self.path, "cannot write the lock") from None
-                self.mine = data
-                return self
-        self._refuse("cannot be taken (it keeps coming back)", "check which process writes it")
+                    raise fault(e, self.path, "cannot remove the stale lock") from None
+            try:
+                _link_new(self.path, data)
+                self.fd = os.open(self.path, os.O_RDWR)
+                fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # under the folder's flock: free
+            except OSError as e:
+                if self.fd is not None:
+                    os.close(self.fd)
+                    self.fd = None
+                raise fault(e, self.path, "cannot write the lock") from None
+            _HELD.add(self.fd)
+        return self
 
-    def _read(self) -> dict:
+    def _read(self, running: bool = False) -> dict:
+        """The lock's identity; ``running``: a flocked lock, whose holder may not have written
+        it yet (then it says nothing)."""
         try:
             raw = self.path.read_bytes()
-        except FileNotFoundError:
-            return {"pid": None, "host": platform.node()}  # gone meanwhile: stale
         except OSError as e:
             raise fault(e, self.path, "cannot read the lock") from None
         try:
@@ -910,6 +947,8 @@ class _OutLock:
             if not isinstance(held, dict) or not isinstance(held.get("pid"), int) or "host" not in held:
                 raise ValueError
         except ValueError:
+            if running:
+                return {}
             what = "empty" if not raw.strip() else "not a sweep lock"
             self._refuse(
                 f"unreadable ({what}, {len(raw)} bytes): cannot tell which sweep holds it",
@@ -918,11 +957,15 @@ class _OutLock:
         return held
 
     def __exit__(self, *exc):
-        if self.mine is not None:
-            with contextlib.suppress(OSError):
-                if self.path.read_bytes() == self.mine:  # never someone else's lock
-                    self.path.unlink()
-            self.mine = None
+        if self.fd is not None:
+            with contextlib.ExitStack() as stack:
+                with contextlib.suppress(EnvironmentFault):  # a folder gone: nothing to serialise
+                    stack.enter_context(_dir_flock(self.out))
+                with contextlib.suppress(OSError):
+                    self.path.unlink()  # still holding it: no other sweep has it
+                _HELD.discard(self.fd)
+                os.close(self.fd)
+                self.fd = None
         return False
 
 
@@ -958,16 +1001,14 @@ def _link_new(path: Path, data: bytes) -> None:
 @contextlib.contextmanager
 def _dir_flock(folder: Path, timeout_s: float = 30.0):
     """An exclusive ``flock`` on the folder while a lock is checked and taken (released by
-    the kernel if the process dies); a no-op where flock is not supported."""
+    the kernel if the process dies)."""
+    import fcntl
     import time
 
     try:
-        import fcntl
-
         fd = os.open(folder, os.O_RDONLY)
-    except (ImportError, OSError):
-        yield
-        return
+    except OSError as e:
+        raise fault(e, folder, "cannot open the output folder") from None
     try:
         t0 = time.monotonic()
         while True:
@@ -978,14 +1019,13 @@ def _dir_flock(folder: Path, timeout_s: float = 30.0):
                 if time.monotonic() - t0 > timeout_s:
                     raise EnvironmentFault(folder, "another process keeps it locked", "try again") from None
                 time.sleep(0.01)
-            except OSError:  # not supported on this file system
-                break
         yield
     finally:
         os.close(fd)
 
 
 def _alive(pid) -> bool:
+    """Whether a process of that pid runs (for the report's words on a stale lock)."""
     if not isinstance(pid, int) or pid <= 0:
         return False
     try:
@@ -1000,7 +1040,7 @@ def _alive(pid) -> bool:
 
 
 # ---------------------------------------------------------------------- load
-def _rebuild_hint(out: Path) -> str:
+def rebuild_hint(out: Path) -> str:
     grid = "GRID"
     with contextlib.suppress(Exception):
         grid = json.loads((out / "sweep.json").read_text()).get("grid_path") or grid
@@ -1056,9 +1096,9 @@ def load(out_dir: str | Path, histories: bool = False, include_partial: bool = T
             df = read_table(final).to_pandas()
             df.attrs["provenance"] = read_metadata(final)
         except DamagedFileError as e:
-            raise DamagedFileError(final, e.reason, _rebuild_hint(out)) from None
+            raise DamagedFileError(final, e.reason, rebuild_hint(out)) from None
         return _current_column_names(df)
-    parts = _part_files(out / ("histories" if histories else "parts"))
+    parts = part_files(out / ("histories" if histories else "parts"))
     if not parts or not include_partial:
         raise SweepError(f"no sweep results in {out}")
     frames, taken = [], set()

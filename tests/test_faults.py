@@ -1,6 +1,6 @@
-"""What machines and schedulers do to a sweep (issue 12), with real processes and real files.
+"""What machines and schedulers do to a sweep, with real processes and real files.
 
-One test (or a few) per point of the issue: (1) SIGTERM / SIGHUP, (2) a damaged part file,
+One test (or a few) per fault: (1) SIGTERM / SIGHUP, (2) a damaged part file,
 (3) a damaged results.parquet, (4) the machine's faults (a full disk on a small tmpfs, an
 ``--out`` that is a file, a read-only folder, a scheduler that cannot be reached), (5) a case
 that crashes its interpreter, (6) an ``n_steps`` that would exhaust memory, (7) the lock's
@@ -28,6 +28,7 @@ import pytest
 
 import sweeps
 from bridgevib.io import DamagedFileError, read_table
+from sweeps import storage
 from sweeps.errors import EnvironmentFault
 
 TOY = "sweeps.testing:build_case"
@@ -276,7 +277,7 @@ def test_a_signalled_sweep_stops_its_workers_releases_its_lock_and_resumes(tmp_p
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 @pytest.mark.skipif(
     not os.environ.get("BRIDGEVIB_SLOW_TESTS"),
-    reason="starts a Dask process cluster: 17 s at load 3.5, 22-29 s at load 9; BRIDGEVIB_SLOW_TESTS=1 runs it",
+    reason="starts a Dask process cluster (tens of seconds); BRIDGEVIB_SLOW_TESTS=1 runs it",
 )
 def test_sigterm_to_a_sweep_on_its_own_dask_cluster_ends_the_cluster(tmp_path, reference):
     pytest.importorskip("distributed")
@@ -513,6 +514,25 @@ def test_a_crashing_case_is_recorded_and_resume_does_not_crash_on_it_again(tmp_p
     )
 
 
+@pytest.mark.parametrize("mode", [[], ["--jobs", "2", "--batch-size", "3"]], ids=["in-process", "jobs2"])
+def test_a_case_killed_by_a_signal_is_recorded_with_the_signal_and_no_dumps(tmp_path, mode):
+    """A case that kills its process with SIGSEGV: the reason names the signal in every mode,
+    and the workers print no fault dump of their threads."""
+    g = tmp_path / "segv.toml"
+    g.write_text(CRASH_GRID.replace('"control.fail" = "crash"', '"control.fail" = "segfault"'))
+    out = tmp_path / "out"
+    r = run_cli(sweep_cmd(g, out, *mode))
+    assert r.returncode == 1, r.stdout + r.stderr
+    df = sweeps.load(out)
+    crashed = df[df["status"] != "ok"]
+    assert len(crashed) == 1 and crashed["error_type"].item() == "WorkerCrashed"
+    assert crashed["error"].item().endswith("died while running this case (killed by SIGSEGV)") or (
+        crashed["error"].item() == "the process running this case died (killed by SIGSEGV)"
+    ), crashed["error"].item()
+    assert "Fatal Python error" not in r.stderr and "Current thread" not in r.stderr, r.stderr
+    assert len(r.stderr.splitlines()) <= 2, r.stderr
+
+
 # ---------------------------------------------------------------------- 6. memory
 def test_an_n_steps_that_would_exhaust_memory_is_refused_before_computing(tmp_path):
     from bridgevib.examples import resolve_case_file
@@ -530,6 +550,82 @@ def test_an_n_steps_that_would_exhaust_memory_is_refused_before_computing(tmp_pa
     largest = int(line.split("n_steps must be <= ")[1].split()[0])
     assert 100_000 < largest < 5_000_000
     assert not out.exists()  # refused before anything was computed or written
+
+
+MEMORY_PROBE = r"""
+import gc, json, resource, sys, tempfile
+from pathlib import Path
+from bridgevib.case import build_case, load_case
+from bridgevib.examples import resolve_case_file
+from bridgevib.io import write_parquet
+from sweeps.rows import run_batch
+
+def spec(d):
+    return {"case": d, "case_id": "c", "index": 0, "study": "", "engine": "continuous", "axes": {}}
+
+def rss():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+small = load_case(resolve_case_file("three_span_rough"))
+run_batch([spec(small)], None, True)  # the kernels loaded, the imports made
+small["solver"]["n_steps"] = 4000
+write_parquet(run_batch([spec(small)], None, True)[1], Path(tempfile.mkdtemp()) / "h.parquet")
+d = load_case(resolve_case_file("three_span_rough"))
+d["solver"]["n_steps"] = int(sys.argv[1])
+estimate = build_case(d, "x").steps.memory_bytes
+gc.collect()
+rss0, peaks = rss(), {}
+for path in ("sweep run", "bridgevib run", "sweep run --histories"):  # the peak grows from one to the next
+    if path == "bridgevib run":  # what the command does: run, then write the peaks and histories
+        build_case(d, "x").run(raise_on_failure=False).to_parquet(tempfile.mkdtemp(), units="us")
+    else:  # a worker's batch, then its part files
+        rows, hist = run_batch([spec(d)], None, path.endswith("histories"))
+        if hist is not None:
+            write_parquet(hist, Path(tempfile.mkdtemp()) / "h.parquet")
+        del rows, hist
+    gc.collect()
+    peaks[path] = rss() - rss0  # the largest resident memory of this path and those before it
+print(json.dumps({"estimate": estimate, "peaks": peaks}))
+"""
+
+
+def test_the_memory_estimate_holds_what_a_run_really_holds():
+    """The budget's estimate (stepping.decide_steps, from the engine's count of values per
+    step) against the resident memory a case of 20000 steps adds to its process, in the three
+    ways a case is run: a sweep's batch and its part file, the command's run and its Parquet
+    files (US units), and a sweep's batch with --histories.  The estimate must hold each of
+    them (so that the largest n_steps accepted fits the budget) and be within a factor 2 of
+    the largest."""
+    r = subprocess.run([sys.executable, "-c", MEMORY_PROBE, "20000"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout.strip().splitlines()[-1])
+    est, peaks = got["estimate"], got["peaks"]
+    for path, peak in peaks.items():
+        assert peak <= est, (path, peak / est)
+    assert max(peaks.values()) > est / 2, {k: v / est for k, v in peaks.items()}
+
+
+def test_workers_holding_the_engines_memos_are_not_restarted_as_leaking(tmp_path):
+    """A sweep of long crossings on two workers: the continuous engine's memos of per-step
+    arrays (bounded in bytes, by design) grow a worker past loky's 300 MB leak threshold, which
+    restarted it mid-run with "A worker stopped while some jobs were given to the executor";
+    the workers tell loky what they hold by design (sweeps.execution.worker_holds_bytes)."""
+    from bridgevib.continuous.simulate import MEMO_MAX_BYTES
+    from bridgevib.examples import resolve_case_file
+    from bridgevib.stepping import CASE_MEMORY_BUDGET_BYTES
+
+    base = tmp_path / "long.toml"
+    case = Path(resolve_case_file("three_span_rough")).read_text()
+    base.write_text(case.replace("n_steps = 2000 ", "n_steps = 60000 "))
+    g = tmp_path / "long_grid.toml"
+    g.write_text('base = "long.toml"\n[product]\n"vehicle.speed_mph" = [46, 48, 50, 52, 54, 56, 58, 60, 62, 64]\n')
+    cmd = [sys.executable, "-m", "sweeps", "run", str(g), "--out", str(tmp_path / "out"), "--quiet"]
+    r = run_cli([*cmd, "--jobs", "2", "--batch-size", "1"], timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "A worker stopped" not in r.stderr and "Warning" not in r.stderr, r.stderr
+    from sweeps.execution import worker_holds_bytes
+
+    assert worker_holds_bytes() >= CASE_MEMORY_BUDGET_BYTES + 4 * MEMO_MAX_BYTES
 
 
 # ---------------------------------------------------------------------- 7. the lock
@@ -558,16 +654,13 @@ def test_an_empty_or_garbled_lock_is_refused_with_how_to_recover(tmp_path, refer
 
 @pytest.mark.skipif(not LINUX, reason="reads /proc")
 def test_a_lock_whose_pid_is_now_another_process_is_taken_over(tmp_path, reference):
-    from sweeps.storage import _boot_id, _proc_start
-
     g = grid(tmp_path)
     out = tmp_path / "out"
     lock = _lock(out)
     other = subprocess.Popen(["sleep", "60"])  # a live process that is not a sweep (pid reuse)
     try:
-        held = {"pid": other.pid, "host": platform.node(), "start_ticks": str(int(_proc_start(other.pid)[0]) - 5)}
-        held["boot_id"] = _boot_id()
-        lock.write_text(json.dumps(held))
+        held = {"pid": other.pid, "host": platform.node(), "created_utc": "2000-01-01T00:00:00+00:00"}
+        lock.write_text(json.dumps(held))  # no process holds its flock
         s = sweeps.run(g, out=out, jobs=1, builder=TOY)
         assert s.n_cases == N_CASES
         # the report says whose lock it took over, and why
@@ -580,7 +673,7 @@ def test_a_lock_whose_pid_is_now_another_process_is_taken_over(tmp_path, referen
         assert s.took_over_lock is not None
         ended = subprocess.Popen(["true"])
         ended.wait()
-        lock.write_text(json.dumps({"pid": ended.pid, "host": platform.node(), "boot_id": _boot_id()}))
+        lock.write_text(json.dumps({"pid": ended.pid, "host": platform.node()}))
         s = sweeps.run(g, out=out, jobs=1, builder=TOY, overwrite=True)
         assert s.took_over_lock["state"] == "gone" and "it had ended" in s.report()
         s = sweeps.run(g, out=out, jobs=1, builder=TOY, overwrite=True)  # no lock left: nothing taken over
@@ -592,17 +685,17 @@ def test_a_lock_whose_pid_is_now_another_process_is_taken_over(tmp_path, referen
 
 
 def test_a_lock_of_a_running_sweep_is_refused_naming_it_and_how_to_recover(tmp_path):
-    from sweeps.storage import _identity
+    from sweeps.storage import OutLock, _identity
 
     g = grid(tmp_path)
     out = tmp_path / "out"
     lock = _lock(out)
-    lock.write_text(json.dumps(_identity()))  # this process: a live sweep
-    with pytest.raises(EnvironmentFault) as e:
-        sweeps.run(g, out=out, jobs=1, builder=TOY)
-    msg = str(e.value)
-    assert f"pid {os.getpid()}" in msg and "wait for it to finish" in msg and f"kill {os.getpid()}" in msg
-    assert lock.exists()
+    with OutLock(out):  # this process: a live sweep holding the lock
+        with pytest.raises(EnvironmentFault) as e:
+            sweeps.run(g, out=out, jobs=1, builder=TOY)
+        msg = str(e.value)
+        assert f"pid {os.getpid()}" in msg and "wait for it to finish" in msg and f"kill {os.getpid()}" in msg
+        assert lock.exists()
     lock.write_text(json.dumps(dict(_identity(), host="elsewhere.example")))
     with pytest.raises(EnvironmentFault, match=f"delete {lock}"):
         sweeps.run(g, out=out, jobs=1, builder=TOY)
@@ -611,14 +704,14 @@ def test_a_lock_of_a_running_sweep_is_refused_naming_it_and_how_to_recover(tmp_p
 def _race_for_the_lock(out: Path, start: float, report: int, release: int) -> None:
     """In a forked child: take out's lock at ``start``, say what happened, and hold the lock
     until the test lets go."""
-    from sweeps.storage import _OutLock
+    from sweeps.storage import OutLock
 
     code = 0
     try:
         while time.time() < start:
             pass
         try:
-            with _OutLock(out):
+            with OutLock(out):
                 os.write(report, b"took\n")
                 os.read(release, 1)  # held until the test has heard from every process
         except EnvironmentFault as e:
@@ -730,6 +823,86 @@ def test_one_flipped_bit_anywhere_is_an_error_or_changes_nothing(tmp_path):
     assert n_err > 0.5 * len(positions)  # most bytes carry a value, a length or a checksum (measured: 256 of 404)
 
 
+@pytest.mark.parametrize(
+    ("key", "old", "new"),
+    [
+        ("n_cases", "48", "40"),
+        ("grid_sha256", None, None),
+        ("plan_sha256", None, None),
+        ("state", '"complete"', '"running"'),
+        ("batch_size", "5", "4"),
+    ],
+)
+def test_a_flipped_bit_in_the_run_record_is_reported(tmp_path, key, old, new):
+    """sweep.json carries the SHA-256 of its content: a change that keeps it valid JSON is
+    found by --resume, which moves it aside, says so and writes it anew."""
+    g, out = finished_sweep(tmp_path)
+    rec = out / "sweep.json"
+    text = rec.read_text()
+    value = json.loads(text)[key]
+    if old is None:  # a hex digest: one digit changed
+        old, new = f'"{value}"', f'"{value[:-1]}{"0" if value[-1] != "0" else "1"}"'
+    assert f'"{key}": {old}' in text
+    rec.write_text(text.replace(f'"{key}": {old}', f'"{key}": {new}'))
+    json.loads(rec.read_text())  # still valid JSON
+    with pytest.raises(DamagedFileError, match="does not match its checksum"):
+        storage.read_manifest(out)
+    s = sweeps.run(g, out=out, jobs=1, resume=True, builder=TOY)
+    assert s.n_run == 0 and "Damaged run record" in s.report() and "sweep.json" in s.report(), s.report()
+    assert (out / "damaged" / "sweep.json").read_text() == text.replace(f'"{key}": {old}', f'"{key}": {new}')
+    assert storage.read_manifest(out)["n_cases"] == N_CASES
+
+
+def test_resume_with_another_grid_is_refused_naming_both_unless_asked(tmp_path):
+    g, out = finished_sweep(tmp_path)
+    other = tmp_path / "other.toml"
+    other.write_text(GRID.replace("DELAY", "0.0").replace("stop = 120", "stop = 60"))
+    before = sorted(f.name for f in (out / "parts").iterdir())
+    with pytest.raises(sweeps.SweepError) as e:
+        sweeps.run(other, out=out, jobs=1, resume=True, builder=TOY)
+    assert str(g) in str(e.value) and str(other) in str(e.value) and "--resume-other-grid" in str(e.value)
+    assert sorted(f.name for f in (out / "parts").iterdir()) == before  # nothing written
+    r = cli(sweep_cmd(other, out, "--resume", "--jobs", "1"))
+    assert r.returncode == 2 and str(other) in one_line_error(r)
+    # without the record, the parts' provenance names the grid
+    (out / "sweep.json").unlink()
+    with pytest.raises(sweeps.SweepError, match="holds a sweep of the grid"):
+        sweeps.run(other, out=out, jobs=1, resume=True, builder=TOY)
+    s = sweeps.run(other, out=out, jobs=1, resume=True, builder=TOY, other_grid=True)
+    assert s.n_run == 0 and s.n_cases == 24  # its cases are among the first grid's
+
+
+def test_every_flipped_bit_before_the_footer_is_an_error(tmp_path):
+    """The bytes before the footer (the leading magic, the page headers with their statistics,
+    the pages) carry a digest of their own: a flip there is always DamagedFileError, also where
+    it changes no value read (the leading magic, a page header's min or max), and --resume
+    moves the part aside naming it."""
+    import pyarrow.parquet as pq_
+
+    g, out = finished_sweep(tmp_path)
+    src = sorted((out / "parts").glob("part-*.parquet"))[0]
+    raw = src.read_bytes()
+    footer_start = len(raw) - 8 - int.from_bytes(raw[-8:-4], "little")
+    f = tmp_path / "flipped.parquet"
+    unseen_by_pyarrow = 0
+    for pos in [0, 1, 2, 3, *range(4, footer_start, max(1, footer_start // 150))]:
+        b = bytearray(raw)
+        b[pos] ^= 1 << (pos % 8)
+        f.write_bytes(bytes(b))
+        with pytest.raises(DamagedFileError):
+            read_table(f)
+        with contextlib.suppress(Exception):
+            pq_.read_table(f, page_checksum_verification=True)
+            unseen_by_pyarrow += 1
+    assert unseen_by_pyarrow >= 4  # the leading magic at least: pyarrow's own checks miss it
+    b = bytearray(raw)
+    b[0] ^= 1
+    src.write_bytes(bytes(b))
+    r = cli(sweep_cmd(g, out, "--resume", "--jobs", "1"))
+    assert src.name in r.stdout + r.stderr and "leading magic bytes" in r.stdout + r.stderr, r.stdout + r.stderr
+    assert not src.exists() and (out / "damaged" / "parts" / src.name).exists()
+
+
 @pytest.mark.parametrize("spare_core", [True, False])
 def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_same_dataset(
     tmp_path, reference, monkeypatch, spare_core
@@ -741,7 +914,7 @@ def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_
     from sweeps import execution, storage
 
     kept, reads, during = [], [], []
-    consolidate = storage._consolidate
+    consolidate = storage.consolidate
 
     def watched(*args, **kw):
         kept.append(len(kw["verified"]))
@@ -756,7 +929,7 @@ def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_
             reads.append(Path(f).name)
         return read_table(f, *a, **kw)
 
-    monkeypatch.setattr(execution, "_consolidate", watched)
+    monkeypatch.setattr(execution, "consolidate", watched)
     monkeypatch.setattr(execution, "_spare_core", lambda *a: spare_core)  # whatever this machine's cores
     g = grid(tmp_path)
     out = tmp_path / "out"

@@ -1,4 +1,4 @@
-"""What the user reads (issue 11): a failed case shown without numbers, every location with its
+"""What the user reads: a failed case shown without numbers, every location with its
 coordinates, every quantity in SI and US units, reports that do not slice silently, whole
 reproduction tables, the CLI conventions, and figures whose legends and labels stay off the data."""
 
@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import matplotlib as mpl
 import numpy as np
 import pandas as pd
 import pytest
@@ -17,7 +18,6 @@ from bridgevib.errors import InputError
 from bridgevib.results import Result, signed_peak
 from bridgevib.units import FT, IN, KIP
 
-mpl = pytest.importorskip("matplotlib")
 mpl.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
