@@ -470,11 +470,21 @@ def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:
     return t
 
 
+#: the checksum record's keys in files written before it held the digest of the bytes before
+#: the footer (``"data"``): such files are read, verified by their column digests
+_RECORD_KEYS_WITHOUT_DATA = frozenset({"columns", "fields", "metadata", "rows"})
+
+
 def _check_data(path: Path, rec: dict) -> None:
     """The bytes before the footer against their digest: the one check that sees a flip in
     the leading magic bytes or in a page header's statistics (min, max, null count), which no
     reader of these files uses and which change no value read, but are damage all the same."""
-    if "data" not in rec:  # a bit flipped in the record's key, or a file written before it was kept
+    if "data" not in rec:
+        if set(rec) == _RECORD_KEYS_WITHOUT_DATA:
+            # written before the record kept the bytes' digest: its values, schema and row count
+            # are verified as they always were; its page headers and magic cannot be
+            return
+        # another key in the record: a bit flipped in the key "data" (JSON that still parses)
         raise DamagedFileError(path, "its checksum record has no digest of its pages, so it cannot be verified")
     if _data_digest(path) != rec["data"]:
         raise DamagedFileError(

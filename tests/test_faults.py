@@ -975,3 +975,35 @@ def test_parts_are_read_early_only_when_a_core_waits_for_the_parent(monkeypatch)
     assert _spare_core(1, "loky", None) and not _spare_core(2, "loky", None)
     assert _spare_core(1, "sequential", None) and not _spare_core(3, "loky", None)
     assert _spare_core(2, "dask", "tcp://10.0.0.5:8786") and not _spare_core(2, "dask", None)
+
+
+def _rewrite_record(src: Path, dst: Path, edit) -> None:
+    """``src`` written again to ``dst`` page for page by pyarrow, its checksum record edited
+    by ``edit`` (as a writer of another version of this package would have left it)."""
+    from bridgevib.io import DIGEST_KEY
+
+    pf = pq.ParquetFile(src)
+    rec = json.loads(pf.metadata.metadata[DIGEST_KEY])
+    t = pf.read()
+    with pq.ParquetWriter(dst, t.schema, write_page_checksum=True) as w:
+        w.write_table(t)
+        w.add_key_value_metadata({DIGEST_KEY: json.dumps(edit(rec))})
+
+
+def test_a_file_written_before_the_pages_digest_reads_and_a_flipped_record_key_does_not(tmp_path):
+    """A results file whose checksum record predates the digest of the bytes before the footer
+    (its keys: columns, fields, metadata, rows) is read, verified by its column digests; the
+    same record with the key "data" flipped to another name is damage."""
+    import pyarrow as pa
+
+    from bridgevib.io import write_parquet
+
+    src = tmp_path / "new.parquet"
+    write_parquet(pa.table({"x": [1.0, 2.0, 3.0], "s": ["a", "b", "c"]}), src, metadata={"k": "v"})
+    old = tmp_path / "old.parquet"
+    _rewrite_record(src, old, lambda r: {k: v for k, v in r.items() if k != "data"})
+    assert read_table(old).column("x").to_pylist() == [1.0, 2.0, 3.0]
+    flipped = tmp_path / "flipped.parquet"
+    _rewrite_record(src, flipped, lambda r: {("dbta" if k == "data" else k): v for k, v in r.items()})
+    with pytest.raises(DamagedFileError, match="no digest of its pages"):
+        read_table(flipped)
