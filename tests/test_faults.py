@@ -193,11 +193,20 @@ def parts_of(out: Path) -> set[str]:
     return {f.name for f in (out / "parts").glob("part-*.parquet")} if (out / "parts").is_dir() else set()
 
 
+def _sigint_as_at_a_terminal() -> None:
+    """In the sweep's process before it starts: SIGINT at its default disposition, as for a
+    command run at a terminal (a shell script's background job, which may run this suite,
+    starts its commands with SIGINT ignored, and a sweep started so inherits that)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def signal_mid_run(cmd: list[str], out: Path, sig: int, min_parts: int, min_children: int) -> tuple[int, set, set]:
     """Start ``cmd``, wait for ``min_parts`` part files and ``min_children`` processes below it,
     send ``sig`` to the sweep's process alone (as timeout, systemd and Slurm's first signal
     do), and wait for it.  Returns (exit status, the processes seen below it, parts at its end)."""
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, preexec_fn=_sigint_as_at_a_terminal
+    )
     seen: set[int] = set()
     try:
         deadline = time.monotonic() + 90

@@ -32,6 +32,13 @@ control = {delay_s = 0.04}
 
 
 @pytest.mark.skipif(not hasattr(os, "killpg"), reason="needs POSIX process groups")
+def _sigint_as_at_a_terminal() -> None:
+    """In the sweep's process before it starts: SIGINT at its default disposition, as for a
+    command run at a terminal (a shell script's background job, which may run this suite,
+    starts its commands with SIGINT ignored, and a sweep started so inherits that)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sigkill_mid_run_then_resume_loses_nothing_and_repeats_nothing(tmp_path):
     g = tmp_path / "slow.toml"
     g.write_text(GRID)
@@ -53,7 +60,9 @@ def test_sigkill_mid_run_then_resume_loses_nothing_and_repeats_nothing(tmp_path)
         TOY,
         "--quiet",
     ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, preexec_fn=_sigint_as_at_a_terminal
+    )
     parts = out / "parts"
     deadline = time.monotonic() + 90
     try:
