@@ -572,8 +572,25 @@ from sweeps.rows import run_batch
 def spec(d):
     return {"case": d, "case_id": "c", "index": 0, "study": "", "engine": "continuous", "axes": {}}
 
-def rss():
+def status_kb(key):
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(key + ":"):
+            return int(line.split()[1]) * 1024
+    raise KeyError(key)
+
+def rss():  # the largest resident memory since the last reset (VmHWM), else since the start
+    if Path("/proc/self/clear_refs").exists():
+        return status_kb("VmHWM")
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+def reset_peak():
+    # the peak's count restarts from the memory held now (Linux >= 4.0: 5 > clear_refs), so
+    # that a kernel compiled during the warm-up (LLVM's memory) is not taken for the run's
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+        return status_kb("VmRSS")
+    except OSError:
+        return rss()
 
 small = load_case(resolve_case_file("three_span_rough"))
 run_batch([spec(small)], None, True)  # the kernels loaded, the imports made
@@ -583,7 +600,7 @@ d = load_case(resolve_case_file("three_span_rough"))
 d["solver"]["n_steps"] = int(sys.argv[1])
 estimate = build_case(d, "x").steps.memory_bytes
 gc.collect()
-rss0, peaks = rss(), {}
+rss0, peaks = reset_peak(), {}
 for path in ("sweep run", "bridgevib run", "sweep run --histories"):  # the peak grows from one to the next
     if path == "bridgevib run":  # what the command does: run, then write the peaks and histories
         build_case(d, "x").run(raise_on_failure=False).to_parquet(tempfile.mkdtemp(), units="us")
