@@ -16,9 +16,11 @@ passed and every switched run failed.  tests/test_benchmarks.py runs it once.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 #: the ratios the demonstration checks by default
@@ -33,14 +35,44 @@ def command(all_ratios: bool = False, ratios=RATIOS) -> list[str]:
     return cmd
 
 
-def demonstrate(runs: int = 3, busy_core: bool = True, all_ratios: bool = False, out=print, ratios=RATIOS) -> bool:
+def calibrated_baseline(ratios=RATIOS, out=print) -> str:
+    """A baseline of ``ratios`` measured now, on this machine as loaded now, by the plain build
+    (``bridgevib bench --quick --json --only ...``), written to a temporary file; its path."""
+    env = dict(os.environ, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL="1")
+    env.pop("BRIDGEVIB_BENCH_BASELINE", None)
+    cmd = [sys.executable, "-m", "bridgevib.cli", "bench", "--quick", "--json"]
+    for r in ratios:
+        cmd += ["--only", r]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
+    fig = json.loads(p.stdout)
+    base = {r: fig[r] for r in ratios}
+    fd, path = tempfile.mkstemp(suffix=".json", prefix="baseline-")
+    with os.fdopen(fd, "w") as f:
+        json.dump(base, f)
+    out("calibrated baseline: " + ", ".join(f"{k} {v:.3g}" for k, v in base.items()))
+    return path
+
+
+def demonstrate(
+    runs: int = 3, busy_core: bool = True, all_ratios: bool = False, out=print, ratios=RATIOS, calibrate: bool = False
+) -> bool:
     """Run the check (of ``ratios``, or of the whole quick suite) ``runs`` times plain and
-    ``runs`` times switched; True when each plain run exited 0 and each switched run 1."""
+    ``runs`` times switched; True when each plain run exited 0 and each switched run 1.
+
+    ``calibrate``: check against a baseline of ``ratios`` measured first, in the same conditions
+    (:func:`calibrated_baseline`), not benchmarks/baseline.json: what the demonstration then
+    shows is that the check's statistic tells a build whose step kernels do twice their work
+    from the same build as it is, on the machine as it is loaded."""
     busy = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy_core else None
     ok = True
+    base = None
     try:
+        if calibrate:
+            base = calibrated_baseline(ratios, out)
         for switch in ("1", "2"):
             env = dict(os.environ, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL=switch)
+            if base is not None:
+                env["BRIDGEVIB_BENCH_BASELINE"] = base
             for i in range(runs):
                 t = time.perf_counter()
                 p = subprocess.run(command(all_ratios, ratios), capture_output=True, text=True, env=env)
@@ -60,6 +92,8 @@ def demonstrate(runs: int = 3, busy_core: bool = True, all_ratios: bool = False,
         if busy is not None:
             busy.kill()
             busy.wait()
+        if base is not None:
+            os.unlink(base)
     return ok
 
 
@@ -68,8 +102,11 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--all", action="store_true", help="check the whole quick suite, not the two ratios")
     ap.add_argument("--no-busy", action="store_true", help="do not keep a core busy")
+    ap.add_argument(
+        "--calibrate", action="store_true", help="against a baseline measured first, not benchmarks/baseline.json"
+    )
     a = ap.parse_args()
-    ok = demonstrate(a.runs, not a.no_busy, a.all, out=lambda s: print(s, flush=True))
+    ok = demonstrate(a.runs, not a.no_busy, a.all, out=lambda s: print(s, flush=True), calibrate=a.calibrate)
     return 0 if ok else 1
 
 

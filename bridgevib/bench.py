@@ -21,7 +21,9 @@ from pathlib import Path
 from .errors import BridgevibError
 
 SUITE = Path(__file__).resolve().parents[1] / "benchmarks"
-BASELINE = SUITE / "baseline.json"
+#: the baseline the check reads: benchmarks/baseline.json, or the file BRIDGEVIB_BENCH_BASELINE
+#: names (a baseline measured in the same run, as the regression check's demonstration makes)
+BASELINE = Path(os.environ.get("BRIDGEVIB_BENCH_BASELINE") or SUITE / "baseline.json")
 
 #: ratio -> (which way is better, allowed factor against benchmarks/baseline.json before it
 #: is a regression).  Each ratio compares two timings made seconds apart in the same run.

@@ -223,13 +223,16 @@ def test_benchmark_switch_repeats_the_step_kernel_and_changes_no_number(tmp_path
 def test_the_check_fails_a_build_twice_as_slow_and_passes_a_correct_one_with_a_core_busy():
     """The regression check's power, on every landing: with one core kept busy, the check of
     the continuous step loop (``benchmarks/demonstrate_check.py``; the ratio the switch moves
-    whatever the load) passes the build as it is and fails it under the benchmark switch (every
-    step kernel twice)."""
+    whatever the load), against a baseline the plain build measured first in the same
+    conditions, passes the build as it is and fails it under the benchmark switch (every step
+    kernel twice).  (Against benchmarks/baseline.json the same check must pass a correct build
+    on a loaded machine, where the ratio reads up to twice its quiet value: that baseline cannot
+    also fail a 2x build on a quiet one.)"""
     import demonstrate_check
 
     lines = []
     ok = demonstrate_check.demonstrate(
-        runs=1, busy_core=True, out=lines.append, ratios=("continuous_step_kernel_over_bound",)
+        runs=1, busy_core=True, out=lines.append, ratios=("continuous_step_kernel_over_bound",), calibrate=True
     )
     assert ok, "\n".join(lines)
     assert sum("as expected" in line and "NOT" not in line for line in lines) == 2
