@@ -25,8 +25,8 @@ edges inclusive, upper edges exclusive).  Values within a relative 1e-12 of an
 edge count as on it, so that unit conversions (in/s^2 <-> m/s^2) do not move a
 value across an edge.  The last row, "Intolerable", has no number in the table
 and can therefore never be returned; the numbered row above it is open-ended.
-The row labels are the CSV's, but row 9's OCR word "rew" is printed "few"; the two rows
-"Intolerable to few" then carry their ranges, so that each band keeps a name of its own.
+The row labels are the CSV's, but row 9's OCR word "rew" is printed "few"; the second of the
+two rows "Intolerable to few" then carries its range, so that each band keeps a name of its own.
 
 Other criteria
 --------------
@@ -175,13 +175,14 @@ def _printed_label(label: str) -> str:
 
 
 def _unique_labels(labels: list[str], edges: np.ndarray) -> tuple[str, ...]:
-    """Labels that name one band each: a label the table gives two bands (rows 8 and 9,
-    "Intolerable to few") carries its band's range, "Intolerable to few (500-1000 in/s^2)"."""
+    """Labels that name one band each: where the table gives a label to two bands (rows 8 and
+    9, "Intolerable to few"), the higher band carries its range, "Intolerable to few
+    (1000-2000 in/s^2)"; the lower keeps the name it had in the datasets written before."""
     lows = np.concatenate([[0.0], edges])
     highs = np.concatenate([edges, [np.inf]])
     out = []
     for k, lab in enumerate(labels):
-        if labels.count(lab) > 1:
+        if lab in labels[:k]:
             hi = f"{highs[k]:g}" if np.isfinite(highs[k]) else ""
             lab = f"{lab} ({lows[k]:g}-{hi} in/s^2)" if hi else f"{lab} (from {lows[k]:g} in/s^2)"
         out.append(lab)

@@ -63,7 +63,7 @@ def test_limit_constants():
         (100.0, "Unpleasant to some"),
         (199.9, "Unpleasant to some"),
         (200.0, "Unpleasant"),
-        (500.0, "Intolerable to few (500-1000 in/s^2)"),
+        (500.0, "Intolerable to few"),
         (1000.0, "Intolerable to few (1000-2000 in/s^2)"),
         (1999.0, "Intolerable to few (1000-2000 in/s^2)"),
         (2000.0, "Intolerable to some"),
