@@ -1160,35 +1160,29 @@ def binomial_interval(k: Any, n: Any, confidence: float = 0.95, method: str = "w
         Floats, or arrays of the broadcast shape.
     """
     from scipy import stats
-    from scipy.special import ndtri
 
     from bridgevib.errors import InputError
 
-    if method not in ("wilson", "clopper-pearson"):
+    if method not in _BINOMTEST_METHOD:
         raise InputError("method", method, "one of 'wilson', 'clopper-pearson'")
     if not 0 < confidence < 1:
         raise InputError("confidence", confidence, "in (0, 1)")
-    kk = np.asarray(k, dtype=float)
-    nn = np.asarray(n, dtype=float)
+    kk, nn = np.broadcast_arrays(np.asarray(k, dtype=float), np.asarray(n, dtype=float))
     if np.any(nn < 1) or np.any(kk < 0) or np.any(kk > nn):
         raise InputError("k, n", (k, n), "0 <= k <= n and n >= 1")
-    alpha = 1.0 - confidence
-    if method == "wilson":
-        z = float(ndtri(1.0 - alpha / 2))
-        p = kk / nn
-        den = 1.0 + z * z / nn
-        centre = (p + z * z / (2 * nn)) / den
-        half = z * np.sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn)) / den
-        lo, hi = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
-        lo = np.where(kk == 0, 0.0, lo)
-        hi = np.where(kk == nn, 1.0, hi)
-    else:
-        with np.errstate(invalid="ignore"):
-            lo = np.where(kk == 0, 0.0, stats.beta.ppf(alpha / 2, kk, nn - kk + 1))
-            hi = np.where(kk == nn, 1.0, stats.beta.ppf(1 - alpha / 2, kk + 1, nn - kk))
-    if np.ndim(lo) == 0:
+    if np.any(kk != np.round(kk)) or np.any(nn != np.round(nn)):
+        raise InputError("k, n", (k, n), "whole numbers")
+    lo, hi = np.empty(kk.shape), np.empty(kk.shape)
+    for i in np.ndindex(kk.shape):
+        ci = stats.binomtest(int(kk[i]), int(nn[i])).proportion_ci(confidence, _BINOMTEST_METHOD[method])
+        lo[i], hi[i] = ci.low, ci.high
+    if lo.ndim == 0:
         return float(lo), float(hi)
     return lo, hi
+
+
+#: scipy.stats.binomtest's name of each interval method
+_BINOMTEST_METHOD = {"wilson": "wilson", "clopper-pearson": "exact"}
 
 
 class AdaptiveStep(NamedTuple):

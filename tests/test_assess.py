@@ -54,7 +54,7 @@ def test_wilson_and_clopper_pearson_closed_forms():
     assert hi == pytest.approx(1 - 0.025**0.1)
     lo, hi = binomial_interval(np.array([1, 3]), np.array([20, 20]))
     assert lo.shape == (2,) and np.all(lo < [0.05, 0.15]) and np.all(hi > [0.05, 0.15])
-    for bad in ((-1, 5), (6, 5), (0, 0)):
+    for bad in ((-1, 5), (6, 5), (0, 0), (2.5, 5)):
         with pytest.raises(InputError):
             binomial_interval(*bad)
 
