@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
@@ -17,6 +18,7 @@ __all__ = [
     "InputError",
     "ConvergenceError",
     "StabilityError",
+    "Interval",
     "check_positive",
     "check_nonnegative",
     "check_range",
@@ -50,6 +52,85 @@ class ConvergenceError(BridgevibError, RuntimeError):
     """The iteration within an integration step did not converge."""
 
 
+@dataclass(frozen=True)
+class Interval:
+    """The numbers an input allows: ``lo`` .. ``hi`` (infinite for no bound), each end closed
+    unless ``lo_open`` / ``hi_open``; ``integer`` for an integer-valued input.
+
+    The one description of a range: the case-file schema's checks, the sampler's allowed range
+    of a random input and :func:`check_range` are all intervals, and all say what they allow
+    in the same words (:attr:`allowed`: ``in [0, 1)``, ``> 0``; :attr:`notation`: ``(0, inf)``).
+    """
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+    integer: bool = False
+
+    def contains(self, v: float) -> bool:
+        """Whether the number ``v`` lies in the interval (NaN never does)."""
+        if math.isnan(v):
+            return False
+        return self.lo_ok(v) and self.hi_ok(v)
+
+    def lo_ok(self, lo: float, closed: bool = True) -> bool:
+        """Whether a lower end ``lo`` (attained when ``closed``) is allowed."""
+        if lo == -math.inf:
+            return self.lo == -math.inf
+        return lo > self.lo or (lo == self.lo and not (self.lo_open and closed))
+
+    def hi_ok(self, hi: float, closed: bool = True) -> bool:
+        """Whether an upper end ``hi`` (attained when ``closed``) is allowed."""
+        if hi == math.inf:
+            return self.hi == math.inf
+        return hi < self.hi or (hi == self.hi and not (self.hi_open and closed))
+
+    def covers(self, lo: float, hi: float, lo_closed: bool = True, hi_closed: bool = True) -> bool:
+        """Whether the interval from ``lo`` to ``hi`` (ends closed as told) lies in this one."""
+        return self.lo_ok(lo, lo_closed) and self.hi_ok(hi, hi_closed)
+
+    @property
+    def bounded(self) -> bool:
+        """Whether either end is finite."""
+        return math.isfinite(self.lo) or math.isfinite(self.hi)
+
+    @property
+    def allowed(self) -> str:
+        """What a number must be, in an error's words: ``in [0, 1)``, ``> 0``, ``<= 5``."""
+        if math.isfinite(self.lo) and math.isfinite(self.hi):
+            return "in " + self.notation
+        if math.isfinite(self.lo):
+            return f"{'>' if self.lo_open else '>='} {_bound(self.lo)}"
+        if math.isfinite(self.hi):
+            return f"{'<' if self.hi_open else '<='} {_bound(self.hi)}"
+        return "a finite number"
+
+    @property
+    def notation(self) -> str:
+        """The interval in brackets, ``(0, inf)``; ``integers in [0, 10]`` for an integer one."""
+        lb = "(" if self.lo_open or not math.isfinite(self.lo) else "["
+        rb = ")" if self.hi_open or not math.isfinite(self.hi) else "]"
+        s = f"{lb}{_bound(self.lo)}, {_bound(self.hi)}{rb}"
+        return ("integers in " + s) if self.integer else s
+
+    def check(self, name: str, value: Any) -> float:
+        """``value`` as a float if it is a finite number in the interval; else an
+        :class:`InputError` naming ``name``, the value and :attr:`allowed`."""
+        v = check_finite(name, value)
+        if not self.contains(v):
+            raise InputError(name, value, self.allowed)
+        return v
+
+
+def _bound(x: float) -> str:
+    """An interval's end as written: ``inf``, ``1`` for 1.0, ``0.01``."""
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    x = float(x)
+    return str(int(x)) if x.is_integer() and abs(x) < 1e16 else repr(x)
+
+
 def check_finite(name: str, value: Any) -> float:
     try:
         v = float(value)
@@ -78,35 +159,21 @@ def check_nonnegative(name: str, value: Any, allow_inf: bool = False) -> float:
 
 
 def check_range(name: str, value: Any, lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> float:
-    v = check_finite(name, value)
-    ok_lo = v > lo if lo_open else v >= lo
-    ok_hi = v < hi if hi_open else v <= hi
-    if not (ok_lo and ok_hi):
-        lb = "(" if lo_open else "["
-        rb = ")" if hi_open else "]"
-        raise InputError(name, value, f"in {lb}{lo}, {hi}{rb}")
-    return v
+    """``value`` as a float if it lies in ``lo`` .. ``hi`` (an :class:`Interval`)."""
+    return Interval(lo, hi, lo_open, hi_open).check(name, value)
 
 
 def check_int(name: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
+    bounds = Interval(-math.inf if lo is None else lo, math.inf if hi is None else hi)
+    allowed = "an integer" + (" " + bounds.allowed if bounds.bounded else "")
     if isinstance(value, bool) or not (
         isinstance(value, int) or (isinstance(value, float) and float(value).is_integer())
     ):
-        raise InputError(name, value, "an integer" + _int_bounds(lo, hi))
+        raise InputError(name, value, allowed)
     v = int(value)
-    if (lo is not None and v < lo) or (hi is not None and v > hi):
-        raise InputError(name, value, "an integer" + _int_bounds(lo, hi))
+    if not bounds.contains(v):
+        raise InputError(name, value, allowed)
     return v
-
-
-def _int_bounds(lo, hi) -> str:
-    if lo is not None and hi is not None:
-        return f" in [{lo}, {hi}]"
-    if lo is not None:
-        return f" >= {lo}"
-    if hi is not None:
-        return f" <= {hi}"
-    return ""
 
 
 def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:

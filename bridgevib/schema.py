@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any, NoReturn
 
 from ._memo import Memo
-from .errors import InputError, StabilityError
+from .errors import InputError, Interval, StabilityError
 from .units import UNITS
 
 #: tables parsed in this process, by table, place and content as typed (a sweep's cases repeat
@@ -38,7 +38,6 @@ from .units import UNITS
 _PARSED = Memo(max_kept=1024)
 
 __all__ = [
-    "Check",
     "positive",
     "nonnegative",
     "finite",
@@ -59,55 +58,27 @@ _MISSING = object()
 
 
 # ----------------------------------------------------------------------- checks of one value
-@dataclass(frozen=True)
-class Check:
-    """A check of one number: ``lo``/``hi`` bounds (open or closed; None: unbounded)."""
-
-    lo: float | None = None
-    hi: float | None = None
-    lo_open: bool = False
-    hi_open: bool = False
-
-    def ok(self, v: float) -> bool:
-        if math.isnan(v):
-            return False
-        if self.lo is not None and not (v > self.lo if self.lo_open else v >= self.lo):
-            return False
-        return not (self.hi is not None and not (v < self.hi if self.hi_open else v <= self.hi))
-
-    @property
-    def text(self) -> str:
-        if self.lo is not None and self.hi is not None:
-            return f"in {'(' if self.lo_open else '['}{_num(self.lo)}, {_num(self.hi)}{')' if self.hi_open else ']'}"
-        if self.lo is not None:
-            return f"{'>' if self.lo_open else '>='} {_num(self.lo)}"
-        if self.hi is not None:
-            return f"{'<' if self.hi_open else '<='} {_num(self.hi)}"
-        return "a finite number"
+# A key's check is a bridgevib.errors.Interval, in the unit typed (the checks used are unit-independent).
 
 
-def _num(x: float) -> str:
-    return f"{x:g}" if isinstance(x, float) else str(x)
+def positive() -> Interval:
+    return Interval(0.0, lo_open=True)
 
 
-def positive() -> Check:
-    return Check(0.0, None, lo_open=True)
+def nonnegative() -> Interval:
+    return Interval(0.0)
 
 
-def nonnegative() -> Check:
-    return Check(0.0, None)
+def finite() -> Interval:
+    return Interval()
 
 
-def finite() -> Check:
-    return Check()
+def within(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> Interval:
+    return Interval(lo, hi, lo_open, hi_open)
 
 
-def within(lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> Check:
-    return Check(lo, hi, lo_open, hi_open)
-
-
-def at_least(lo: float) -> Check:
-    return Check(lo, None)
+def at_least(lo: float) -> Interval:
+    return Interval(lo)
 
 
 # ----------------------------------------------------------------------- keys and tables
@@ -126,7 +97,7 @@ class Key:
     type : {"number", "integer", "bool", "text"}
     many : bool or None
         False: one value; True: a list; None: one value or a list.
-    check : Check, optional
+    check : bridgevib.errors.Interval, optional
         The range of every number (in the unit typed; the checks used are unit-independent).
     choices : tuple, optional
         The allowed values (text keys).
@@ -146,7 +117,7 @@ class Key:
     dimension: str | None = None
     type: str = "number"
     many: bool | None = False
-    check: Check | None = None
+    check: Interval | None = None
     choices: tuple | None = None
     inf: bool = False
     default: str = ""
@@ -190,8 +161,8 @@ class Key:
         if self.type == "text":
             return "a string"
         what = "an integer" if self.type == "integer" else "a number"
-        if self.check is not None and (self.check.lo is not None or self.check.hi is not None):
-            what += " " + self.check.text
+        if self.check is not None and self.check.bounded:
+            what += " " + self.check.allowed
         if self.inf:
             what += ' or "inf"'
         return what
@@ -301,8 +272,8 @@ def _given(k: Key, typed: str, unit: str, value: Any, where: Where) -> Given:
         x = float(v)
         if math.isinf(x) and k.inf and x > 0:
             return x
-        if not math.isfinite(x) or (k.check is not None and not k.check.ok(x)):
-            rng = k.check.text if k.check is not None and math.isfinite(x) else "a finite number"
+        if not math.isfinite(x) or (k.check is not None and not k.check.contains(x)):
+            rng = k.check.allowed if k.check is not None and math.isfinite(x) else "a finite number"
             where.fail(typed, v, rng + (' or "inf"' if k.inf else ""), index)
         return x if k.type == "number" else v
 

@@ -27,13 +27,13 @@ import hashlib
 import itertools
 import json
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from bridgevib.errors import InputError
+from bridgevib.errors import InputError, Interval
 
 from .errors import GridError
 from .grid import (
@@ -54,7 +54,7 @@ from .grid import (
 )
 from .rows import DEFAULT_BUILDER, ROWS_MODES, builder_name, resolve_builder, run_batch, spec_dict
 from .sampling import SETTINGS as _RANDOM_SETTINGS
-from .sampling import RandomSpec, Range, draw, parse_random
+from .sampling import RandomSpec, draw, parse_random
 
 __all__ = ["CaseSpec", "Plan", "make_plan"]
 
@@ -558,7 +558,7 @@ def _parse_axes(tbl: Mapping[str, Any], file: str, ctx: str) -> list[Axis]:
 
 
 # ---------------------------------------------------------------------- random axes
-def _key_range(key) -> Range | frozenset | None:
+def _key_range(key) -> Interval | frozenset | None:
     """What a schema :class:`~bridgevib.schema.Key` allows, as a sampling range (None: text
     without choices, not checked)."""
     if key.type == "bool":
@@ -569,12 +569,8 @@ def _key_range(key) -> Range | frozenset | None:
         return None
     import math
 
-    c = key.check
-    lo = -math.inf if c is None or c.lo is None else float(c.lo)
-    hi = math.inf if c is None or c.hi is None else float(c.hi)
-    if key.inf:
-        hi = math.inf
-    return Range(lo, hi, bool(c and c.lo_open), bool(c and c.hi_open), key.type == "integer")
+    c = key.check or Interval()
+    return replace(c, hi=math.inf if key.inf else c.hi, integer=key.type == "integer")
 
 
 def _schema_ranges(base: dict, paths: Sequence[str], file: str, ctx: str, specs: Mapping | None = None) -> dict:

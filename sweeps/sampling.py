@@ -72,12 +72,12 @@ on the last bit of a library's inverse CDF.
 Allowed ranges
 --------------
 The case schema, not this module, knows what each input allows.  :func:`parse_random`
-takes ``ranges``, a mapping from dotted path to what the path allows: a :class:`Range`
-(``lo``, ``hi``, ``lo_open``, ``hi_open``, ``integer``), a 2-tuple ``(lo, hi)`` (closed
-ends; ``None`` or an infinity for no bound), or a set/frozenset/list of allowed values
-(categorical keys).  A distribution that can produce a value outside its key's range is
-refused, with a suggestion where one helps (an untruncated normal speed, which could go
-negative: truncate it).  A path missing from ``ranges`` is not checked, unless
+takes ``ranges``, a mapping from dotted path to what the path allows: a
+:class:`bridgevib.errors.Interval` (``lo``, ``hi``, ``lo_open``, ``hi_open``, ``integer``),
+a 2-tuple ``(lo, hi)`` (closed ends; ``None`` or an infinity for no bound), or a
+set/frozenset/list of allowed values (categorical keys).  A distribution that can produce a
+value outside its key's range is refused, with a suggestion where one helps (an untruncated
+normal speed, which could go negative: truncate it).  A path missing from ``ranges`` is not checked, unless
 ``require_known=True``, which refuses it as naming no input.
 
 Blocks, extension and laziness
@@ -127,6 +127,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from bridgevib.errors import Interval
+
 from .errors import GridError
 from .grid import flatten
 
@@ -135,7 +137,6 @@ __all__ = [
     "DISTRIBUTIONS",
     "SETTINGS",
     "DEFAULT_BLOCK_SIZE",
-    "Range",
     "Distribution",
     "Uniform",
     "Normal",
@@ -167,49 +168,16 @@ _PROB_SUM_RTOL = 5e-3
 
 
 # --------------------------------------------------------------------------- ranges
-class Range(NamedTuple):
-    """The values a numeric input allows: ``lo`` .. ``hi`` (infinite for no bound), each end
-    closed unless ``lo_open`` / ``hi_open``; ``integer`` for integer-valued inputs."""
-
-    lo: float = -math.inf
-    hi: float = math.inf
-    lo_open: bool = False
-    hi_open: bool = False
-    integer: bool = False
-
-    def lo_ok(self, lo: float, closed: bool = True) -> bool:
-        """Whether a lower end ``lo`` (attained when ``closed``) is allowed."""
-        if lo == -math.inf:
-            return self.lo == -math.inf
-        return lo > self.lo or (lo == self.lo and not (self.lo_open and closed))
-
-    def hi_ok(self, hi: float, closed: bool = True) -> bool:
-        """Whether an upper end ``hi`` (attained when ``closed``) is allowed."""
-        if hi == math.inf:
-            return self.hi == math.inf
-        return hi < self.hi or (hi == self.hi and not (self.hi_open and closed))
-
-    def contains(self, lo: float, hi: float, lo_closed: bool = True, hi_closed: bool = True) -> bool:
-        """Whether the interval from ``lo`` to ``hi`` (ends closed as told) lies in the range."""
-        return self.lo_ok(lo, lo_closed) and self.hi_ok(hi, hi_closed)
-
-    def text(self) -> str:
-        lb = "(" if self.lo_open or not math.isfinite(self.lo) else "["
-        rb = ")" if self.hi_open or not math.isfinite(self.hi) else "]"
-        s = f"{lb}{_num(self.lo)}, {_num(self.hi)}{rb}"
-        return ("integers in " + s) if self.integer else s
-
-
-def _as_range(path: str, r: Any) -> Range | frozenset | None:
-    if r is None or isinstance(r, Range):
+def _as_range(path: str, r: Any) -> Interval | frozenset | None:
+    if r is None or isinstance(r, Interval):
         return r
     if isinstance(r, tuple) and len(r) == 2:
         lo = -math.inf if r[0] is None else float(r[0])
         hi = math.inf if r[1] is None else float(r[1])
-        return Range(lo, hi)
+        return Interval(lo, hi)
     if isinstance(r, (set, frozenset, list)):
         return frozenset(_key(v) for v in r)
-    raise TypeError(f"ranges[{path!r}]: expected a Range, a (lo, hi) tuple or a set of values, got {r!r}")
+    raise TypeError(f"ranges[{path!r}]: expected an Interval, a (lo, hi) tuple or a set of values, got {r!r}")
 
 
 def _num(x: float) -> str:
@@ -856,7 +824,7 @@ def axis_entries(table: Mapping[str, Any]) -> list[tuple[str, Any]]:
     return [(p, v) for p, v in flatten(table, _is_distribution) if p.split(".")[0] not in SETTINGS]
 
 
-def _suggest_truncation(d: Distribution, r: Range) -> str:
+def _suggest_truncation(d: Distribution, r: Interval) -> str:
     if isinstance(d, (Normal, LogNormal)):
         lo, hi, lo_c, hi_c = d.support()
         parts = []
@@ -878,7 +846,7 @@ def _suggest_truncation(d: Distribution, r: Range) -> str:
     return ""
 
 
-def _check_range(file: str, d: Distribution, r: Range | frozenset) -> None:
+def _check_range(file: str, d: Distribution, r: Interval | frozenset) -> None:
     ctx = "[random]"
     if isinstance(r, frozenset):
         vals = d.values if isinstance(d, (Choice, Empirical)) and getattr(d, "values", None) is not None else None
@@ -902,23 +870,23 @@ def _check_range(file: str, d: Distribution, r: Range | frozenset) -> None:
             d.path,
             d.text(),
             f"an integer-valued distribution ('integers', or 'choice'/'empirical' of integers): {d.path} takes "
-            + r.text(),
+            + r.notation,
             ctx,
         )
     if isinstance(d, Choice):
-        bad = [v for v in d.values if isinstance(v, bool) or not isinstance(v, (int, float)) or not r.contains(v, v)]
+        bad = [v for v in d.values if isinstance(v, bool) or not isinstance(v, (int, float)) or not r.contains(v)]
         if bad:
-            raise _err(file, d.path, bad, f"values in {r.text()} (the allowed range of {d.path})", ctx)
+            raise _err(file, d.path, bad, f"values in {r.notation} (the allowed range of {d.path})", ctx)
         return
     lo, hi, lo_c, hi_c = d.support()
-    if not r.contains(lo, hi, lo_c, hi_c):
+    if not r.covers(lo, hi, lo_c, hi_c):
         lb = "[" if lo_c else "("
         rb = "]" if hi_c else ")"
         msg = (
-            f"The '{d.path}' distribution must stay within {r.text()}, the allowed range of {d.path}; "
+            f"The '{d.path}' distribution must stay within {r.notation}, the allowed range of {d.path}; "
             f"got {d.text()}, which takes values in {lb}{_num(lo)}, {_num(hi)}{rb}{_suggest_truncation(d, r)}."
         )
-        raise _err(file, d.path, d.text(), r.text(), ctx, message=msg)
+        raise _err(file, d.path, d.text(), r.notation, ctx, message=msg)
 
 
 def parse_random(
@@ -937,7 +905,7 @@ def parse_random(
         The table's contents as read from TOML (settings and axes; axes by quoted dotted
         paths or as nested tables).
     ranges : mapping, optional
-        Dotted path -> what the input allows: a :class:`Range`, a ``(lo, hi)`` tuple
+        Dotted path -> what the input allows: an :class:`~bridgevib.errors.Interval`, a ``(lo, hi)`` tuple
         (closed ends, None for no bound) or a set/frozenset/list of allowed values.  A
         distribution that can leave its key's range is refused.
     file : str or Path

@@ -72,7 +72,7 @@ def test_bad_bridge(key, val, allowed):
         ("axle_load_N", 0.0, "> 0"),
         ("speed_m_s", -3.0, "> 0"),
         ("tire_stiffness_N_m", 0.0, "> 0"),
-        ("unsprung_ratio", 1.0, "[0.0, 1.0)"),
+        ("unsprung_ratio", 1.0, "in [0, 1)"),
         ("roll_inertia_ratio", 0.0, "> 0"),
     ],
 )
@@ -93,7 +93,7 @@ def test_bad_vehicle(key, val, allowed):
         ("n1", 500, "[1, 40]"),
         ("n2", 0, "[1, 40]"),
         ("n_steps", 0, "[1,"),
-        ("tolerance", 0.0, "(0.0"),
+        ("tolerance", 0.0, "in (0, 0.01]"),
         ("max_iterations", 0, "[1,"),
         ("n1", 3.5, "an integer"),
     ],
@@ -191,7 +191,7 @@ def test_static_response_rejects_bad_load():
     br = five_girder_bridge()
     with pytest.raises(InputError) as e:
         static_response(br, [(1e5, 0.5, 1.3)])
-    _msg(e, "'eta'", "1.3", "[0.0, 1.0]")
+    _msg(e, "'eta'", "1.3", "in [0, 1]")
     with pytest.raises(InputError) as e:
         static_response(br, [(1e5, 0.5, 0.5)], m0=0)
     _msg(e, "'m0'", "0")

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from bridgevib.errors import Interval
 from sweeps import GridError
 from sweeps.sampling import (
     METHODS,
-    Range,
     draw,
     next_total,
     parse_random,
@@ -351,11 +351,11 @@ def test_next_total_needs_an_adaptive_spec():
 
 
 # --------------------------------------------------------------------------- bad input
-SPEED = Range(0.0, math.inf, lo_open=True)
+SPEED = Interval(0.0, math.inf, lo_open=True)
 RANGES = {
     "vehicle.speed_mph": SPEED,
     "surface.road_class": {"A", "B", "C", "D", "E"},
-    "surface.seed": Range(0, 2**31 - 1, integer=True),
+    "surface.seed": Interval(0, 2**31 - 1, integer=True),
 }
 
 
@@ -472,9 +472,13 @@ def test_unknown_path_is_refused_when_the_inputs_are_known():
 
 
 def test_range_ends():
-    r = Range(0.0, 1.0, lo_open=True)
-    assert r.contains(0.0, 1.0, lo_closed=False) and not r.contains(0.0, 1.0)
-    assert not r.contains(0.5, 1.5) and Range().contains(-math.inf, math.inf, False, False)
+    r = Interval(0.0, 1.0, lo_open=True)
+    assert r.covers(0.0, 1.0, lo_closed=False) and not r.covers(0.0, 1.0)
+    assert not r.covers(0.5, 1.5) and Interval().covers(-math.inf, math.inf, False, False)
+    # one wording for every range: the schema's, the sampler's and check_range's
+    assert (r.allowed, r.notation, SPEED.allowed, SPEED.notation) == ("in (0, 1]", "(0, 1]", "> 0", "(0, inf)")
+    assert RANGES["surface.seed"].notation == "integers in [0, 2147483647]" and Interval().allowed == "a finite number"
+    assert r.contains(1.0) and not r.contains(0.0) and not r.contains(math.nan)
     lognormal_speed = {"vehicle.speed_mph": {"distribution": "lognormal", "mean": 60, "std": 5}}
     parse_random(_base(**lognormal_speed), RANGES)  # (0, inf): never 0
     with pytest.raises(GridError):
