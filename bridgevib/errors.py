@@ -9,7 +9,7 @@ the parameter, its value and what is allowed, in the style of SciPy::
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,6 +23,7 @@ __all__ = [
     "check_nonnegative",
     "check_range",
     "check_int",
+    "check_at",
     "check_choice",
     "check_finite",
 ]
@@ -99,7 +100,7 @@ class Interval:
     def allowed(self) -> str:
         """What a number must be, in an error's words: ``in [0, 1)``, ``> 0``, ``<= 5``."""
         if math.isfinite(self.lo) and math.isfinite(self.hi):
-            return "in " + self.notation
+            return "in " + self._brackets()
         if math.isfinite(self.lo):
             return f"{'>' if self.lo_open else '>='} {_bound(self.lo)}"
         if math.isfinite(self.hi):
@@ -109,17 +110,34 @@ class Interval:
     @property
     def notation(self) -> str:
         """The interval in brackets, ``(0, inf)``; ``integers in [0, 10]`` for an integer one."""
+        return ("integers in " if self.integer else "") + self._brackets()
+
+    def _brackets(self) -> str:
         lb = "(" if self.lo_open or not math.isfinite(self.lo) else "["
         rb = ")" if self.hi_open or not math.isfinite(self.hi) else "]"
-        s = f"{lb}{_bound(self.lo)}, {_bound(self.hi)}{rb}"
-        return ("integers in " + s) if self.integer else s
+        return f"{lb}{_bound(self.lo)}, {_bound(self.hi)}{rb}"
 
-    def check(self, name: str, value: Any) -> float:
-        """``value`` as a float if it is a finite number in the interval; else an
-        :class:`InputError` naming ``name``, the value and :attr:`allowed`."""
-        v = check_finite(name, value)
+    def check(self, name: str, value: Any, where: str | None = None) -> Any:
+        """``value`` if it lies in the interval: a float, or an int for an integer interval;
+        else an :class:`InputError` naming ``name`` (at ``where``), the value and what is
+        allowed (:attr:`allowed`, after "an integer" for an integer interval)."""
+        if self.integer:
+            allowed = "an integer" + (" " + self.allowed if self.bounded else "")
+            if isinstance(value, bool) or not (
+                isinstance(value, int) or (isinstance(value, float) and float(value).is_integer())
+            ):
+                raise InputError(name, value, allowed, where)
+            if not self.contains(int(value)):
+                raise InputError(name, value, allowed, where)
+            return int(value)
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise InputError(name, value, "a finite number", where) from None
+        if not math.isfinite(v):
+            raise InputError(name, value, "a finite number", where)
         if not self.contains(v):
-            raise InputError(name, value, self.allowed)
+            raise InputError(name, value, self.allowed, where)
         return v
 
 
@@ -164,16 +182,17 @@ def check_range(name: str, value: Any, lo: float, hi: float, lo_open: bool = Fal
 
 
 def check_int(name: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
-    bounds = Interval(-math.inf if lo is None else lo, math.inf if hi is None else hi)
-    allowed = "an integer" + (" " + bounds.allowed if bounds.bounded else "")
-    if isinstance(value, bool) or not (
-        isinstance(value, int) or (isinstance(value, float) and float(value).is_integer())
-    ):
-        raise InputError(name, value, allowed)
-    v = int(value)
-    if not bounds.contains(v):
-        raise InputError(name, value, allowed)
-    return v
+    """``value`` as an int if it is an integer in ``lo`` .. ``hi`` (None: unbounded)."""
+    return Interval(-math.inf if lo is None else lo, math.inf if hi is None else hi, integer=True).check(name, value)
+
+
+def check_at(check: Callable[[str, Any], Any], name: str, value: Any, where: str | None) -> Any:
+    """``check(name, value)`` (one of the validators here), its :class:`InputError` reported at
+    ``where`` (a model class, say ``"PlateBridge"``)."""
+    try:
+        return check(name, value)
+    except InputError as e:
+        raise InputError(e.parameter, e.value, e.allowed, where) from None
 
 
 def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:

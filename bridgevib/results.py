@@ -38,12 +38,13 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 import pandas as pd
 
 from ._kernels import peaks as _peaks
+from .errors import Interval
 from .units import OUTPUT_UNITS, US_COORDINATE, US_UNIT_SIZE
 
 __all__ = [
@@ -242,11 +243,14 @@ class OutputRequest:
     sections_x_over_Lb: tuple = ()
     quantities: tuple = ()
 
+    #: the bounds of a section, once (both engines' case tables read them)
+    BOUNDS: ClassVar[dict[str, Interval]] = {"sections_x_over_Lb": Interval(0.0, 1.0)}
+
     def __post_init__(self):
-        from .errors import InputError, check_range
+        from .errors import InputError
 
         for s in self.sections_x_over_Lb:
-            check_range("sections_x_over_Lb", s, 0.0, 1.0)
+            self.BOUNDS["sections_x_over_Lb"].check("sections_x_over_Lb", s)
         object.__setattr__(self, "sections_x_over_Lb", tuple(float(s) for s in self.sections_x_over_Lb))
         q = (self.quantities,) if isinstance(self.quantities, str) else tuple(self.quantities)
         for name in q:

@@ -17,11 +17,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import ClassVar
 
 import numpy as np
 
 from .._memo import Memo
-from ..errors import InputError, check_int, check_positive, check_range
+from ..errors import InputError, Interval, check_positive
 from ..sections import STEEL_MODULUS_PA
 from ..sections import section as _section
 from ..units import FT, IN, KIP, G
@@ -32,6 +33,7 @@ __all__ = [
     "BeamSegment",
     "BeamCoefficients",
     "three_span_bpr",
+    "SPAN_RATIO",
     "two_span_bpr",
     "BEAM_PRESETS",
     "beam_preset",
@@ -170,6 +172,13 @@ class ContinuousBeam:
     damage: tuple = ()
     support_stiffness_N_m: tuple = ()
 
+    #: the bounds of the dimensionless inputs, once (the case table's keys read them)
+    BOUNDS: ClassVar[dict[str, Interval]] = {
+        "panels_per_span": Interval(1, 500, integer=True),
+        "damping_ratio": Interval(0.0, 1.0, hi_open=True),
+        "damage.EI_factor": Interval(0.0, 1.0, lo_open=True),
+    }
+
     def __post_init__(self):
         spans = tuple(self.span_lengths_m)
         panels = tuple(self.panels_per_span)
@@ -180,12 +189,12 @@ class ContinuousBeam:
         if len(panels) != len(spans):
             raise InputError("panels_per_span", panels, f"a list of {len(spans)} panel counts (one per span)")
         for n in panels:
-            check_int("panels_per_span", n, lo=1, hi=500)
+            self.BOUNDS["panels_per_span"].check("panels_per_span", n)
         object.__setattr__(self, "EI_N_m2", _per_span("EI_N_m2", self.EI_N_m2, len(spans)))
         object.__setattr__(
             self, "mass_per_length_kg_m", _per_span("mass_per_length_kg_m", self.mass_per_length_kg_m, len(spans))
         )
-        check_range("damping_ratio", self.damping_ratio, 0.0, 1.0, hi_open=True)
+        self.BOUNDS["damping_ratio"].check("damping_ratio", self.damping_ratio)
         if sum(panels) < 2:
             raise InputError("panels_per_span", panels, "at least 2 panels in all (one deflecting node)")
         object.__setattr__(self, "span_lengths_m", tuple(float(L) for L in spans))
@@ -204,8 +213,9 @@ class ContinuousBeam:
                 if sg.to_m > Lb * (1.0 + 1e-12):
                     raise InputError(f"{what}[{i}].to_m", sg.to_m, f"at most the bridge's length {Lb:g} m")
                 if what == "damage":
-                    if sg.EI_factor is None or not (0.0 < sg.EI_factor <= 1.0):
-                        raise InputError(f"{what}[{i}].EI_factor", sg.EI_factor, "in (0, 1]")
+                    factor = self.BOUNDS["damage.EI_factor"]
+                    if sg.EI_factor is None or not factor.contains(sg.EI_factor):
+                        raise InputError(f"{what}[{i}].EI_factor", sg.EI_factor, factor.allowed)
                     if sg.mass_factor != 1.0:
                         raise InputError(f"{what}[{i}].mass_factor", sg.mass_factor, "1 (damage changes EI only)")
             for i, j in zip(order, order[1:], strict=False):
@@ -728,6 +738,10 @@ def bpr_beam(spans_ft, panels, girder: str, damping_ratio: float = 0.02, name: s
     )
 
 
+#: the side span over the centre span a of a three-span bridge (the case table's span_ratio reads it)
+SPAN_RATIO = Interval(0.0, 10.0, lo_open=True)
+
+
 def three_span_bpr(
     center_span_ft: float = 80.0,
     span_ratio: float = 0.8,
@@ -741,7 +755,7 @@ def three_span_bpr(
     With the default 4:5:4 ratio the girder defaults to Table 4.3's section for that span.
     """
     check_positive("center_span_ft", center_span_ft)
-    check_range("span_ratio", span_ratio, 0.0, 10.0, lo_open=True)
+    SPAN_RATIO.check("span_ratio", span_ratio)
     side = span_ratio * center_span_ft
     if girder is None:
         key = (round(side), round(center_span_ft), round(side))

@@ -34,7 +34,15 @@ from ..sections import STEEL_MODULUS_PA
 from ..stepping import TimeSteps
 from ..surface import SURFACE_TABLE, SurfaceProfile, surface_from_values
 from ..units import FT, IN, KIP, MPH, G
-from .beam import BEAM_PRESETS, BeamSegment, ContinuousBeam, beam_preset, bpr_section_properties, shared_beam
+from .beam import (
+    BEAM_PRESETS,
+    SPAN_RATIO,
+    BeamSegment,
+    ContinuousBeam,
+    beam_preset,
+    bpr_section_properties,
+    shared_beam,
+)
 from .initial import SMOOTH, InitialConditions
 from .model import ModelOptions
 from .simulate import QUANTITIES, OutputRequest, check_approach, check_crossing, simulate_continuous
@@ -74,7 +82,7 @@ BRIDGE = Table(
         Key(
             "span_ratio",
             "side span over centre span (three spans)",
-            check=within(0.0, 10.0, lo_open=True),
+            check=SPAN_RATIO,
             default="0.8 with center_span",
             symbol="a",
         ),
@@ -83,7 +91,7 @@ BRIDGE = Table(
             "equal panels per span: one integer for every span, or one per span",
             type="integer",
             many=None,
-            check=within(1, 500),
+            check=ContinuousBeam.BOUNDS["panels_per_span"],
             default="the preset's, else 4",
             field="ContinuousBeam.panels_per_span",
             symbol="n, m",
@@ -132,7 +140,7 @@ BRIDGE = Table(
         Key(
             "damping_ratio",
             "viscous damping, a fraction of critical in the fundamental mode",
-            check=within(0.0, 1.0, hi_open=True),
+            check=ContinuousBeam.BOUNDS["damping_ratio"],
             default="the preset's, else 0.02",
             field="ContinuousBeam.damping_ratio",
             symbol="c/c_r",
@@ -211,7 +219,7 @@ DAMAGE = Table(
         Key(
             "EI_factor",
             "the damaged EI over the EI there (a segment's included)",
-            check=within(0.0, 1.0, lo_open=True),
+            check=ContinuousBeam.BOUNDS["damage.EI_factor"],
             field="BeamSegment.EI_factor",
         ),
     ),
@@ -252,7 +260,7 @@ VEHICLE = Table(
             "sprung_weight_ratios",
             "W1/W (and W2/W)",
             many=None,
-            check=within(0.0, 1.0),
+            check=Vehicle.BOUNDS["sprung_weight_ratios"],
             field="Vehicle.sprung_weight_ratios",
             symbol="W1/W, W2/W",
         ),
@@ -260,7 +268,7 @@ VEHICLE = Table(
             "unsprung_weight_ratios",
             "unsprung weight of each axle over W",
             many=None,
-            check=within(0.0, 1.0),
+            check=Vehicle.BOUNDS["unsprung_weight_ratios"],
             field="Vehicle.unsprung_weight_ratios",
             symbol="w_i/W",
         ),
@@ -275,12 +283,14 @@ VEHICLE = Table(
         Key(
             "a1",
             "tractor centre of gravity a1 l1 ahead of axle 2",
-            check=within(0.0, 1.0),
+            check=Vehicle.BOUNDS["a1"],
             field="Vehicle.a1",
             symbol="a1",
         ),
-        Key("a3", "trailer centre of gravity ratio", check=within(0.0, 1.0), field="Vehicle.a3", symbol="a3"),
-        Key("a5", "fifth-wheel pivot a5 l1 ahead of axle 2", check=within(0.0, 1.0), field="Vehicle.a5", symbol="a5"),
+        Key("a3", "trailer centre of gravity ratio", check=Vehicle.BOUNDS["a3"], field="Vehicle.a3", symbol="a3"),
+        Key(
+            "a5", "fifth-wheel pivot a5 l1 ahead of axle 2", check=Vehicle.BOUNDS["a5"], field="Vehicle.a5", symbol="a5"
+        ),
         Key(
             "tire_frequencies_hz",
             "axle pseudo-frequency on the tire spring, Hz (one, or one per axle)",
@@ -414,7 +424,7 @@ SOLVER = Table(
             "n_steps",
             "integration steps over the crossing (front axle entering to last axle leaving)",
             type="integer",
-            check=within(10, 5_000_000),
+            check=SolverSettings.BOUNDS["n_steps"],
             default="2000",
             field="SolverSettings.n_steps",
             symbol="N",
@@ -431,7 +441,7 @@ SOLVER = Table(
             "max_iterations",
             "iterations (or stick/slip trials) allowed per step",
             type="integer",
-            check=within(1, 100000),
+            check=SolverSettings.BOUNDS["max_iterations"],
             default="200",
             field="SolverSettings.max_iterations",
         ),
@@ -495,7 +505,7 @@ OUTPUT = Table(
             "sections_x_over_Lb",
             "extra sections, as fractions of the bridge length",
             many=True,
-            check=within(0.0, 1.0),
+            check=OutputRequest.BOUNDS["sections_x_over_Lb"],
             field="OutputRequest.sections_x_over_Lb",
             symbol="x/L_b",
         ),

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
-from ..errors import InputError, check_int, check_positive
+from ..errors import InputError, Interval, check_positive
 
 __all__ = ["SolverSettings"]
 
@@ -57,12 +58,18 @@ class SolverSettings:
     n_steps_over: str = "vehicle"
     duration_s: float | None = None
 
+    #: the bounds of the counts, once (the case table's keys read them)
+    BOUNDS: ClassVar[dict[str, Interval]] = {
+        "n_steps": Interval(10, 5_000_000, integer=True),
+        "max_iterations": Interval(1, 100000, integer=True),
+    }
+
     def __post_init__(self):
         if self.duration_s is not None:
             check_positive("duration_s", self.duration_s)
-        check_int("n_steps", self.n_steps, lo=10, hi=5_000_000)
+        self.BOUNDS["n_steps"].check("n_steps", self.n_steps)
         check_positive("tolerance", self.tolerance)
-        check_int("max_iterations", self.max_iterations, lo=1, hi=100000)
+        self.BOUNDS["max_iterations"].check("max_iterations", self.max_iterations)
         if not isinstance(self.auto_steps, bool):
             raise InputError("auto_steps", self.auto_steps, "true or false")
         if self.step_solution not in ("direct", "iteration"):

@@ -32,11 +32,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import ClassVar
 
 import numpy as np
 
 from .._memo import Memo, fields_except
-from ..errors import InputError, check_int, check_nonnegative, check_positive, check_range
+from ..errors import InputError, Interval, check_int, check_nonnegative, check_positive
 from ..units import FT, KIP, G
 
 __all__ = ["Vehicle", "VEHICLE_PRESETS", "vehicle_preset", "sprung_mass_vehicle", "SPRUNG_MASS", "F_T_MID_HZ"]
@@ -105,6 +106,11 @@ class Vehicle:
     suspension_damping_N_s_m: tuple = ()
     acceleration_m_s2: float = 0.0
 
+    #: the bounds of the ratios, once (the case table's keys read them)
+    BOUNDS: ClassVar[dict[str, Interval]] = {
+        nm: Interval(0.0, 1.0) for nm in ("sprung_weight_ratios", "unsprung_weight_ratios", "a1", "a3", "a5")
+    }
+
     def __post_init__(self):
         n = check_int("n_axles", self.n_axles, lo=1, hi=3)
         check_positive("weight_N", self.weight_N)
@@ -126,13 +132,13 @@ class Vehicle:
                 "sprung_weight_ratios",
                 self.sprung_weight_ratios,
                 {1: 0, 2: 1, 3: 2}[n],
-                lambda nm, x: check_range(nm, x, 0.0, 1.0),
+                self.BOUNDS["sprung_weight_ratios"].check,
             ),
         )
         object.__setattr__(
             self,
             "unsprung_weight_ratios",
-            vec("unsprung_weight_ratios", self.unsprung_weight_ratios, n, lambda nm, x: check_range(nm, x, 0.0, 1.0)),
+            vec("unsprung_weight_ratios", self.unsprung_weight_ratios, n, self.BOUNDS["unsprung_weight_ratios"].check),
         )
         object.__setattr__(
             self, "dynamic_indices", vec("dynamic_indices", self.dynamic_indices, {1: 0, 2: 1, 3: 2}[n], check_positive)
@@ -165,7 +171,7 @@ class Vehicle:
                     f"< tire_frequencies_hz[{k}] = {ft} (springs in series are softer than the tire alone)",
                 )
         for nm in ("a1", "a3", "a5"):
-            check_range(nm, getattr(self, nm), 0.0, 1.0)
+            self.BOUNDS[nm].check(nm, getattr(self, nm))
         total = sum(self.sprung_weight_ratios) + sum(self.unsprung_weight_ratios)
         if n == 1:
             total = 1.0
