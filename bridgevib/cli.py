@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .errors import BridgevibError, InputError
 
-__all__ = ["main"]
+__all__ = ["main", "compile_notice", "first_run", "notice_and_compile"]
 
 _DESCRIPTION = "Simulate highway bridges crossed by vehicles (after Aramraks, Purdue 1975)."
 _EPILOG = """examples:
@@ -58,12 +58,12 @@ def compile_notice(engine: str, step_solution: str = "direct") -> str | None:
 
 
 @contextlib.contextmanager
-def _first_run(here: bool = True):
+def first_run(here: bool = True):
     """A first run's compiling of the continuous kernels (the kernels missing from Numba's
     cache), started as the block starts, before its cases are built: its child compiles the
     step kernels while they are (:func:`bridgevib.continuous._kernels.warmup.start`).  Yields
     it (None when there is nothing to compile, or not ``here``: the crossings run elsewhere);
-    :func:`_notice` finishes it, and the block's end stops what nothing finished (an error
+    :func:`notice_and_compile` finishes it, and the block's end stops what nothing finished (an error
     while building, an engine without it)."""
     from .continuous._kernels.warmup import start
 
@@ -75,10 +75,10 @@ def _first_run(here: bool = True):
             warm.cancel()
 
 
-def _notice(engines_solutions, quiet: bool = False, warm=None, here: bool = True) -> None:
+def notice_and_compile(engines_solutions, quiet: bool = False, warm=None, here: bool = True) -> None:
     """On a first run (kernels missing from Numba's cache): print the notice on stderr, once
     (not when ``quiet``), and compile the kernels now, on two cores where it can: the
-    continuous engine's with the direct step solution (``warm``, from :func:`_first_run`, or
+    continuous engine's with the direct step solution (``warm``, from :func:`first_run`, or
     :func:`bridgevib.continuous._kernels.warmup.warm_up`); the others compile at their first
     call.  Not ``here`` (the crossings run on other machines: a Dask cluster): nothing
     compiles here."""
@@ -107,14 +107,14 @@ def _cmd_run(args) -> int:
 
     if Path(args.case).is_dir():
         raise InputError("CASE", str(args.case), "a case file (TOML), not a folder")
-    with _first_run() as warm:  # a first run: the step kernels compile while the case is built
+    with first_run() as warm:  # a first run: the step kernels compile while the case is built
         path = resolve_case_file(args.case)
         d = load_case(path)
         case = build_case(d, str(path))
         stem = path.stem
         out = Path(args.out) if args.out else Path("bridgevib-output") / stem
         _output_folder(out)  # before computing: a misplaced --out is found at once
-        _notice([(case.engine, getattr(case.solver, "step_solution", "direct"))], warm=warm)
+        notice_and_compile([(case.engine, getattr(case.solver, "step_solution", "direct"))], warm=warm)
     res = case.run(raise_on_failure=False)
     units = args.units or getattr(case, "units", "us")
     meta = {"case_file": str(path), "parameters": case.parameters(), "bridgevib_version": __version__}
@@ -183,7 +183,7 @@ def _cmd_reproduce(args) -> int:
         raise InputError("table", args.table, "'all' or one of " + ", ".join(rp.TABLES))
     plate = any(t in rp.PLATE_TABLES for t in tables) or args.report
     cont = any(t in rp.CONTINUOUS_TABLES for t in tables) or args.report
-    _notice(([("plate", "direct")] if plate else []) + ([("continuous", "direct")] if cont else []))
+    notice_and_compile(([("plate", "direct")] if plate else []) + ([("continuous", "direct")] if cont else []))
     if args.report:
         from .reproduction.report import write_report
 

@@ -40,6 +40,7 @@ __all__ = [
     "plot_peak_histogram",
     "save_figure",
     "comfort_limit_for_column",
+    "pyplot",
 ]
 
 _UNIT_TEXT = {
@@ -57,7 +58,9 @@ _UNIT_TEXT = {
 }
 
 
-def _pyplot():
+def pyplot():
+    """``matplotlib.pyplot``, imported at first use, on the Agg backend where there is no display
+    (and no ``MPLBACKEND``): the one way every figure of the project gets it."""
     import matplotlib
 
     if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
@@ -73,7 +76,7 @@ def _pyplot():
 
 def _fig_ax(ax):
     if ax is None:
-        plt = _pyplot()
+        plt = pyplot()
         fig, ax = plt.subplots(figsize=(7.0, 4.5))
         return fig, ax
     return ax.figure, ax
@@ -268,7 +271,7 @@ def plot_history(
     own_figure = ax is None
     if own_figure:  # room under the axes for the legend: one row per two curves, and the bands
         rows = (len(groups) + 1) // 2 + (2 if comfort_bands and quantity == "acceleration" else 0)
-        fig, ax = _pyplot().subplots(figsize=(7.5, 4.2 + 0.2 * rows), layout="constrained")
+        fig, ax = pyplot().subplots(figsize=(7.5, 4.2 + 0.2 * rows), layout="constrained")
     else:
         fig = ax.figure
     ymax = 0.0
@@ -615,7 +618,7 @@ def plot_peak_histogram(peaks_in_s2, title: str | None = None, ax=None):
     peak = peak[np.isfinite(peak) & (peak > 0)]
     own_figure = ax is None
     if own_figure:
-        fig, ax = _pyplot().subplots(figsize=(7.5, 4.6), layout="constrained")
+        fig, ax = pyplot().subplots(figsize=(7.5, 4.6), layout="constrained")
     else:
         fig = ax.figure
     en1990 = EN1990_VERTICAL_LIMIT_M_S2 / IN

@@ -1334,7 +1334,7 @@ def write_assessment(assessment, out, figures: bool = True) -> Path:
     from bridgevib import plotting
 
     a = assessment if isinstance(assessment, SweepAssessment) else assess_sweep(assessment)
-    plt = plotting._pyplot() if figures else None
+    plt = plotting.pyplot() if figures else None
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     a.probabilities.to_csv(out / "probabilities.csv", index=False)

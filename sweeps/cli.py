@@ -279,15 +279,15 @@ def _cmd_run(a) -> int:
     check_run_options(
         a.jobs, a.batch_size, a.max_cases, a.backend, a.scheduler, a.resume, a.overwrite, a.retry_failed, cli=True
     )
-    from bridgevib.cli import _first_run, _notice
+    from bridgevib.cli import first_run, notice_and_compile
 
     here = not (a.backend == "dask" and a.scheduler)  # a Dask cluster's workers compile their own
-    with _first_run(here) as warm:  # a first run: the step kernels compile while the plan validates the cases
+    with first_run(here) as warm:  # a first run: the step kernels compile while the plan validates the cases
         plan = make_plan(a.grid, builder=a.builder, max_cases=a.max_cases, progress=not a.quiet)
         if not a.quiet:
             eng = ", ".join(f"{n} {e}" for e, n in plan.engines.items())
             print(f"{plan.name}: {len(plan)} cases ({eng}), all validated.", file=sys.stderr)
-        _notice([(e, "direct") for e in plan.engines], quiet=a.quiet, warm=warm, here=here)  # and compiling
+        notice_and_compile([(e, "direct") for e in plan.engines], quiet=a.quiet, warm=warm, here=here)  # and compiling
     s = run_plan(
         plan,
         out=a.out,

@@ -272,7 +272,7 @@ def _envelope(cases: pd.DataFrame, c: str) -> pd.DataFrame:
 def _plot_envelope(env: pd.DataFrame, c: str, title: str):
     from bridgevib import plotting
 
-    plt = plotting._pyplot()
+    plt = plotting.pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
     x = env[c].to_numpy(dtype=float)
     ax.fill_between(
@@ -337,7 +337,7 @@ def write_sweep_report(results, out=None, location=None) -> Path:
     """
     from bridgevib import plotting
 
-    plt = plotting._pyplot()
+    plt = plotting.pyplot()
     df = _load(results)
     at_mask, at_what = select_location(df, location) if location is not None else (None, "")
     out = Path(out) if out else (Path(results) if Path(results).is_dir() else Path(results).parent) / "report"

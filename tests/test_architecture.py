@@ -156,11 +156,12 @@ def test_the_engines_import_neither_sweeps_nor_the_reproduction():
             assert not any(d.startswith(("sweeps", "bridgevib.reproduction")) for d in deps), m
 
 
-def _private_imports() -> list[tuple[str, str, str]]:
+def _private_imports(modules: dict | None = None) -> list[tuple[str, str, str]]:
     """(module, the module it imports from, the private name) for every ``from M import _x``
-    of a name (not a module) defined in another module of ours."""
+    of a name (not a module) defined in another module of ours (of ``modules``, name -> path:
+    the project's by default)."""
     out = []
-    for mod, path in MODULES.items():
+    for mod, path in (modules or MODULES).items():
         here = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
         for node in ast.walk(ast.parse(path.read_text())):
             if not isinstance(node, ast.ImportFrom):
@@ -181,27 +182,21 @@ def _private_imports() -> list[tuple[str, str, str]]:
     return out
 
 
-#: private names still imported across modules in files that other work owns at present; each
-#: gets a public name in its module (bridgevib/cli.py, bridgevib/plotting.py, the plate engine)
-KNOWN_PRIVATE_IMPORTS = {
-    ("sweeps.cli", "bridgevib.cli", "_first_run"),
-    ("sweeps.cli", "bridgevib.cli", "_notice"),
-    ("bridgevib.reproduction.report", "bridgevib.plotting", "_pyplot"),
-    ("bridgevib.plate.vehicle", "bridgevib.plate.bridge", "_chk"),
-    ("bridgevib.plate.solver", "bridgevib.plate.bridge", "_chk"),
-    ("bridgevib.plate.dimensionless", "bridgevib.plate.bridge", "_chk"),
-    ("bridgevib.plate.dimensionless", "bridgevib.plate.bridge", "_girder_arrays"),
-    ("bridgevib.plate.matrices", "bridgevib.plate.bridge", "_read_only"),
-    ("bridgevib.plate.simulate", "bridgevib.plate.matrices", "_influence"),
-}
-
-
-def test_the_private_import_check_sees_what_it_should():
-    # a check that sees nothing cannot fail: the known ones are found
-    assert ("sweeps.cli", "bridgevib.cli", "_first_run") in _private_imports()
+def test_the_private_import_check_sees_what_it_should(tmp_path):
+    # a check that sees nothing cannot fail: a module of ours that imports private names of two
+    # others (one relatively) is found, and its public and module imports are not
+    src = tmp_path / "probe.py"
+    src.write_text(
+        "from bridgevib.cli import _engine_kernels, main\n"
+        "from .bridge import _GIRDER_PROBE\n"
+        "from bridgevib import _kernels\n"
+    )
+    found = _private_imports({"bridgevib.plate.probe": src})
+    assert sorted(found) == [
+        ("bridgevib.plate.probe", "bridgevib.cli", "_engine_kernels"),
+        ("bridgevib.plate.probe", "bridgevib.plate.bridge", "_GIRDER_PROBE"),
+    ]
 
 
 def test_no_module_imports_another_modules_private_names():
-    found = set(_private_imports())
-    assert found - KNOWN_PRIVATE_IMPORTS == set()
-    assert KNOWN_PRIVATE_IMPORTS - found == set()  # one made public: take it off the list
+    assert _private_imports() == []

@@ -632,7 +632,7 @@ def test_sensitivity_ranks_every_input_categorical_included_and_leaves_seeds_out
     from bridgevib import plotting
     from sweeps.assess import _fig_sensitivity
 
-    plt = plotting._pyplot()
+    plt = plotting.pyplot()
     fig = _fig_sensitivity(plt, a, "all")
     visible = [ax for ax in fig.get_axes() if ax.get_visible()]
     assert len(visible) == 1 + 3

@@ -419,7 +419,7 @@ def test_the_compile_notice_follows_numbas_cache(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(cli, "_engine_kernels", lambda e, s="direct": (tiny_kernel_mod.f,))
     assert cli.compile_notice("continuous") is None
     monkeypatch.setattr(_kernels, "compiled", lambda *d: False)
-    cli._notice([("continuous", "direct")])
+    cli.notice_and_compile([("continuous", "direct")])
     assert capsys.readouterr().err.strip() == _kernels.COMPILE_NOTICE
 
 

@@ -222,10 +222,10 @@ STOPPED = textwrap.dedent(
     """
     import os, sys
     sys.path.insert(0, {root!r})
-    from bridgevib.cli import _first_run, _notice
+    from bridgevib.cli import first_run, notice_and_compile
 
     try:
-        with _first_run() as warm:
+        with first_run() as warm:
             print("started", warm is not None and warm.child is not None, flush=True)
             raise ValueError("a bad case")
     except ValueError:
@@ -235,8 +235,8 @@ STOPPED = textwrap.dedent(
         print("a child is left", flush=True)
     except ChildProcessError:
         print("no child left", flush=True)
-    with _first_run() as warm:  # a plate-only plan: the continuous child is stopped
-        _notice([("plate", "direct")], quiet=True, warm=warm)
+    with first_run() as warm:  # a plate-only plan: the continuous child is stopped
+        notice_and_compile([("plate", "direct")], quiet=True, warm=warm)
         print("stopped", warm.child.poll() is not None, flush=True)
     """
 )
@@ -244,7 +244,7 @@ STOPPED = textwrap.dedent(
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2 if hasattr(os, "sched_getaffinity") else True, reason="one core")
 def test_a_first_run_that_ends_early_stops_its_child(tmp_path):
-    """The command lines' first run (bridgevib.cli._first_run) stops its compiling child when
+    """The command lines' first run (bridgevib.cli.first_run) stops its compiling child when
     building the cases fails, and when no continuous crossing is to run."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     env.pop("BRIDGEVIB_PARALLEL_COMPILE", None)
@@ -257,8 +257,8 @@ def test_a_first_run_that_ends_early_stops_its_child(tmp_path):
 
 def test_nothing_compiles_here_for_a_dask_cluster(monkeypatch):
     """`sweep run --backend dask --scheduler ADDRESS`: the cluster's workers compile their own
-    kernels, so a first run starts no compiling here (bridgevib.cli._first_run(here=False),
-    _notice(here=False)); here=True does."""
+    kernels, so a first run starts no compiling here (bridgevib.cli.first_run(here=False),
+    notice_and_compile(here=False)); here=True does."""
     from bridgevib import cli
     from bridgevib.continuous._kernels import warmup
 
@@ -268,10 +268,10 @@ def test_nothing_compiles_here_for_a_dask_cluster(monkeypatch):
     monkeypatch.setattr(cli, "compile_notice", lambda e, s="direct": "notice")
     monkeypatch.setattr(warmup, "start", fail)
     monkeypatch.setattr(warmup, "warm_up", fail)
-    with cli._first_run(here=False) as warm:
+    with cli.first_run(here=False) as warm:
         assert warm is None
-        cli._notice([("continuous", "direct")], quiet=True, warm=warm, here=False)
+        cli.notice_and_compile([("continuous", "direct")], quiet=True, warm=warm, here=False)
     with pytest.raises(AssertionError, match="compiled here"):
-        cli._notice([("continuous", "direct")], quiet=True)
-    with pytest.raises(AssertionError, match="compiled here"), cli._first_run():
+        cli.notice_and_compile([("continuous", "direct")], quiet=True)
+    with pytest.raises(AssertionError, match="compiled here"), cli.first_run():
         pass

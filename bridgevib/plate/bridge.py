@@ -8,16 +8,19 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from ..errors import InputError, check_int, check_nonnegative, check_positive, check_range
+from ..errors import InputError, Interval, check_at, check_nonnegative, check_positive
 from ..sections import STEEL_MODULUS_PA
 from ..sections import section as _section
 from ..units import FT, IN, KSI, LBF, G
 
 __all__ = [
     "PlateBridge",
+    "girder_values",
+    "read_only",
     "bpr_bridge",
     "five_girder_bridge",
     "STEEL_MODULUS_PA",
@@ -49,12 +52,14 @@ CONCRETE_UNIT_WEIGHT_N_M3 = 150.0 * LBF / FT**3
 BPR_SLAB_WIDTH_FT = {28: 23.0, 44: 39.0}
 
 
-def _read_only(a: np.ndarray) -> np.ndarray:
+def read_only(a: np.ndarray) -> np.ndarray:
+    """``a``, made read-only (the bridge's cached arrays are shared)."""
     a.setflags(write=False)
     return a
 
 
-def _girder_arrays(n, interior, exterior):
+def girder_values(n: int, interior: float, exterior: float) -> np.ndarray:
+    """A property of each of ``n`` girders: ``exterior`` for the two outer ones, ``interior`` between."""
     arr = np.full(n, float(interior))
     if n >= 2:
         arr[0] = arr[-1] = float(exterior)
@@ -102,26 +107,29 @@ class PlateBridge:
     GJ_exterior_N_m2: float | None = None
     name: str = ""
 
+    #: the bounds of the dimensionless inputs, once (the case tables' keys read them)
+    BOUNDS: ClassVar[dict[str, Interval]] = {
+        "n_girders": Interval(1, 15, integer=True),
+        "concrete_poisson": Interval(0.0, 0.5, hi_open=True),
+    }
+
     def __post_init__(self):
         w = f"PlateBridge {self.name!r}" if self.name else "PlateBridge"
-        _chk(check_positive, "span_m", self.span_m, w)
-        _chk(check_positive, "width_m", self.width_m, w)
-        try:
-            check_int("n_girders", self.n_girders, lo=1, hi=15)
-        except InputError as e:
-            raise InputError(e.parameter, e.value, e.allowed, w) from None
-        _chk(check_positive, "slab_D_N_m", self.slab_D_N_m, w)
-        _chk(check_nonnegative, "slab_mass_kg_m2", self.slab_mass_kg_m2, w)
-        _chk(check_positive, "EI_interior_N_m2", self.EI_interior_N_m2, w)
-        _chk(check_positive, "mass_interior_kg_m", self.mass_interior_kg_m, w)
+        check_at(check_positive, "span_m", self.span_m, w)
+        check_at(check_positive, "width_m", self.width_m, w)
+        self.BOUNDS["n_girders"].check("n_girders", self.n_girders, w)
+        check_at(check_positive, "slab_D_N_m", self.slab_D_N_m, w)
+        check_at(check_nonnegative, "slab_mass_kg_m2", self.slab_mass_kg_m2, w)
+        check_at(check_positive, "EI_interior_N_m2", self.EI_interior_N_m2, w)
+        check_at(check_positive, "mass_interior_kg_m", self.mass_interior_kg_m, w)
         for k in ("EI_exterior_N_m2", "mass_exterior_kg_m"):
             if getattr(self, k) is None:
                 object.__setattr__(self, k, getattr(self, k.replace("exterior", "interior")))
-            _chk(check_positive, k, getattr(self, k), w)
+            check_at(check_positive, k, getattr(self, k), w)
         if self.GJ_exterior_N_m2 is None:
             object.__setattr__(self, "GJ_exterior_N_m2", self.GJ_interior_N_m2)
-        _chk(check_nonnegative, "GJ_interior_N_m2", self.GJ_interior_N_m2, w)
-        _chk(check_nonnegative, "GJ_exterior_N_m2", self.GJ_exterior_N_m2, w)
+        check_at(check_nonnegative, "GJ_interior_N_m2", self.GJ_interior_N_m2, w)
+        check_at(check_nonnegative, "GJ_exterior_N_m2", self.GJ_exterior_N_m2, w)
         object.__setattr__(self, "n_girders", int(self.n_girders))
 
     # derived -------------------------------------------------------------
@@ -129,7 +137,7 @@ class PlateBridge:
     def girder_eta(self) -> np.ndarray:
         """Transverse positions eta_i = y_i / b of the girders (beam 1 first); read-only."""
         eta = np.array([0.5]) if self.n_girders == 1 else np.linspace(0.0, 1.0, self.n_girders)
-        return _read_only(eta)
+        return read_only(eta)
 
     @property
     def spacing_m(self) -> float:
@@ -137,15 +145,15 @@ class PlateBridge:
 
     @functools.cached_property
     def EI(self) -> np.ndarray:
-        return _read_only(_girder_arrays(self.n_girders, self.EI_interior_N_m2, self.EI_exterior_N_m2))
+        return read_only(girder_values(self.n_girders, self.EI_interior_N_m2, self.EI_exterior_N_m2))
 
     @functools.cached_property
     def GJ(self) -> np.ndarray:
-        return _read_only(_girder_arrays(self.n_girders, self.GJ_interior_N_m2, self.GJ_exterior_N_m2))
+        return read_only(girder_values(self.n_girders, self.GJ_interior_N_m2, self.GJ_exterior_N_m2))
 
     @functools.cached_property
     def girder_mass(self) -> np.ndarray:
-        return _read_only(_girder_arrays(self.n_girders, self.mass_interior_kg_m, self.mass_exterior_kg_m))
+        return read_only(girder_values(self.n_girders, self.mass_interior_kg_m, self.mass_exterior_kg_m))
 
     @property
     def mass_per_length_kg_m(self) -> float:
@@ -273,11 +281,11 @@ class PlateBridge:
             G_b for ``*_J_m4`` (default 11200 ksi).
         """
         w = "PlateBridge.from_dimensions"
-        _chk(check_positive, "slab_thickness_m", slab_thickness_m, w)
-        _chk(check_positive, "concrete_modulus_Pa", concrete_modulus_Pa, w)
-        _chk(lambda n, v: check_range(n, v, 0.0, 0.5, hi_open=True), "concrete_poisson", concrete_poisson, w)
-        _chk(check_positive, "concrete_unit_weight_N_m3", concrete_unit_weight_N_m3, w)
-        _chk(check_positive, "steel_modulus_Pa", steel_modulus_Pa, w)
+        check_at(check_positive, "slab_thickness_m", slab_thickness_m, w)
+        check_at(check_positive, "concrete_modulus_Pa", concrete_modulus_Pa, w)
+        PlateBridge.BOUNDS["concrete_poisson"].check("concrete_poisson", concrete_poisson, w)
+        check_at(check_positive, "concrete_unit_weight_N_m3", concrete_unit_weight_N_m3, w)
+        check_at(check_positive, "steel_modulus_Pa", steel_modulus_Pa, w)
 
         def girder(sec, I, wt, which):
             if sec is not None:
@@ -287,14 +295,16 @@ class PlateBridge:
                 raise InputError(
                     f"{which}_section", sec, f"a WF section name or both {which}_I_m4 and {which}_weight_N_m", w
                 )
-            return _chk(check_positive, f"{which}_I_m4", I, w), _chk(check_positive, f"{which}_weight_N_m", wt, w)
+            return check_at(check_positive, f"{which}_I_m4", I, w), check_at(
+                check_positive, f"{which}_weight_N_m", wt, w
+            )
 
         def torsion(GJ, J, which):
             if GJ is not None and J is not None:
                 raise InputError(f"{which}_J_m4", J, f"absent when {which}_GJ_N_m2 is given", w)
             if J is not None:
-                _chk(check_positive, "steel_shear_modulus_Pa", steel_shear_modulus_Pa, w)
-                return steel_shear_modulus_Pa * _chk(check_nonnegative, f"{which}_J_m4", J, w)
+                check_at(check_positive, "steel_shear_modulus_Pa", steel_shear_modulus_Pa, w)
+                return steel_shear_modulus_Pa * check_at(check_nonnegative, f"{which}_J_m4", J, w)
             return GJ
 
         GJi = torsion(interior_GJ_N_m2, interior_J_m4, "interior")
@@ -320,13 +330,6 @@ class PlateBridge:
             GJ_exterior_N_m2=GJe,
             name=name,
         )
-
-
-def _chk(fn, name, value, where):
-    try:
-        return fn(name, value)
-    except InputError as e:
-        raise InputError(e.parameter, e.value, e.allowed, where) from None
 
 
 # --------------------------------------------------------------------------- presets

@@ -25,7 +25,7 @@ from ..units import FT, IN, KIP, MPH
 from .bridge import PlateBridge, bpr_bridge, five_girder_bridge
 from .dimensionless import PlateParameters
 from .simulate import QUANTITIES, check_crossing, simulate_plate
-from .solver import MAX_FUNCTIONS, MAX_TERMS, PlateSolver
+from .solver import PlateSolver
 from .vehicle import TIRE_STIFFNESS_N_M, PlateVehicle
 
 __all__ = ["PlateCase", "build", "TABLES", "BRIDGE_PRESETS", "VEHICLE_PRESETS"]
@@ -76,7 +76,7 @@ BRIDGE = Table(
             "n_girders",
             "girders, uniformly spaced b / p",
             type="integer",
-            check=within(1, 15),
+            check=PlateBridge.BOUNDS["n_girders"],
             field="PlateBridge.n_girders",
             symbol="p + 1",
         ),
@@ -191,7 +191,7 @@ BRIDGE = Table(
         Key(
             "concrete_poisson",
             "slab's Poisson ratio",
-            check=within(0.0, 0.5, hi_open=True),
+            check=PlateBridge.BOUNDS["concrete_poisson"],
             default="0.15",
             field="concrete_poisson",
             symbol="nu",
@@ -267,7 +267,7 @@ VEHICLE = Table(
             "wheel_eta",
             "wheel positions as y / b (instead of wheel_positions)",
             many=None,
-            check=within(0.0, 1.0),
+            check=PlateVehicle.BOUNDS["wheel_eta"],
             field="PlateVehicle.wheel_eta",
             symbol="eta_j",
         ),
@@ -275,7 +275,7 @@ VEHICLE = Table(
         Key(
             "unsprung_ratio",
             "unsprung over total weight",
-            check=within(0.0, 1.0, hi_open=True),
+            check=PlateVehicle.BOUNDS["unsprung_ratio"],
             default="0",
             field="PlateVehicle.unsprung_ratio",
             symbol="omega",
@@ -295,7 +295,7 @@ VEHICLE = Table(
 DIMENSIONLESS = Table(
     "dimensionless",
     (
-        Key("n_girders", "girders", type="integer", check=within(1, 15), symbol="p + 1"),
+        Key("n_girders", "girders", type="integer", check=PlateParameters.BOUNDS["n_girders"], symbol="p + 1"),
         Key("c", "b / L", check=positive(), symbol="c"),
         Key("lambda", "girder over slab rigidity, (E_b I_b)_i / (D b)", check=positive(), field="lam", symbol="lambda"),
         Key("lambda_exterior", "the same for the exterior girders", check=positive(), field="lam_exterior"),
@@ -304,15 +304,22 @@ DIMENSIONLESS = Table(
         Key("gamma", "weight of a girder over the bridge's", check=nonnegative(), symbol="gamma"),
         Key("gamma_exterior", "the same for the exterior girders", check=nonnegative()),
         Key("rho", "J / (M b1^2)", check=positive(), symbol="rho"),
-        Key("omega", "unsprung over total vehicle weight", check=within(0.0, 1.0, hi_open=True), symbol="omega"),
+        Key("omega", "unsprung over total vehicle weight", check=PlateParameters.BOUNDS["omega"], symbol="omega"),
         Key("alpha", "speed parameter v T_b / (2 L)", check=positive(), symbol="alpha"),
         Key("nu", "vehicle over bridge weight (printed mu in Table 3.1)", check=positive(), symbol="nu"),
         Key("kappa", "(f_v / f_b)^2", check=positive(), symbol="kappa"),
-        Key("eta", "wheel positions y / b", many=None, check=within(0.0, 1.0), symbol="eta_j"),
+        Key("eta", "wheel positions y / b", many=None, check=PlateParameters.BOUNDS["eta"], symbol="eta_j"),
         Key(
             "e", "roughness amplitudes of w0 e_j sin(m1 pi xi), positive down", many=None, check=finite(), symbol="e_j"
         ),
-        Key("m1", "half-sine waves of the roughness", type="integer", check=within(0, 1000), default="0", symbol="m1"),
+        Key(
+            "m1",
+            "half-sine waves of the roughness",
+            type="integer",
+            check=PlateParameters.BOUNDS["m1"],
+            default="0",
+            symbol="m1",
+        ),
     ),
     doc="The report's dimensionless inputs (eqs. 2-1, 2-17, 2-24, 2-43, 2-44), instead of [bridge], [vehicle] "
     "and [surface].",
@@ -325,7 +332,7 @@ SOLVER = Table(
             "n_steps",
             "integration steps over the crossing",
             type="integer",
-            check=within(1, 10_000_000),
+            check=PlateSolver.BOUNDS["n_steps"],
             default="400",
             field="PlateSolver.n_steps",
             symbol="N",
@@ -334,7 +341,7 @@ SOLVER = Table(
             "m0",
             "Levy terms of the static solutions",
             type="integer",
-            check=within(1, MAX_TERMS),
+            check=PlateSolver.BOUNDS["m0"],
             default="15",
             field="PlateSolver.m0",
             symbol="m0",
@@ -343,7 +350,7 @@ SOLVER = Table(
             "n0",
             "Y_n functions of the static solutions for the wheel loads",
             type="integer",
-            check=within(1, MAX_FUNCTIONS),
+            check=PlateSolver.BOUNDS["n0"],
             default="8",
             field="PlateSolver.n0",
             symbol="n0",
@@ -352,7 +359,7 @@ SOLVER = Table(
             "n1",
             "Y_n functions in the equations of motion",
             type="integer",
-            check=within(1, MAX_FUNCTIONS),
+            check=PlateSolver.BOUNDS["n1"],
             default="6",
             field="PlateSolver.n1",
             symbol="n1",
@@ -361,7 +368,7 @@ SOLVER = Table(
             "n2",
             "Y_n functions of the static solution for the inertia loads",
             type="integer",
-            check=within(1, MAX_FUNCTIONS),
+            check=PlateSolver.BOUNDS["n2"],
             default="n1",
             field="PlateSolver.n2",
             symbol="n2",
@@ -369,7 +376,7 @@ SOLVER = Table(
         Key(
             "tolerance",
             "relative tolerance of a step's iteration (step_solution = 'iteration'; the direct solution has none)",
-            check=within(0.0, 1e-2, lo_open=True),
+            check=PlateSolver.BOUNDS["tolerance"],
             default="1e-10",
             field="PlateSolver.tolerance",
         ),
@@ -377,7 +384,7 @@ SOLVER = Table(
             "max_iterations",
             "iterations allowed per step (step_solution = 'iteration')",
             type="integer",
-            check=within(1, 100000),
+            check=PlateSolver.BOUNDS["max_iterations"],
             default="100",
             field="PlateSolver.max_iterations",
         ),
@@ -416,7 +423,7 @@ OUTPUT = Table(
             "sections_x_over_Lb",
             "sections at which the girders are reported, as x / L",
             many=True,
-            check=within(0.0, 1.0),
+            check=OutputRequest.BOUNDS["sections_x_over_Lb"],
             default="[0.5]",
             field="OutputRequest.sections_x_over_Lb",
             symbol="xi",

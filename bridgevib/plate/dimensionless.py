@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
-from ..errors import InputError, check_int, check_nonnegative, check_positive, check_range
+from ..errors import InputError, Interval, check_at, check_nonnegative, check_positive
 from ..surface import HalfSineProfile
 from ..units import G
-from .bridge import PlateBridge, _chk, _girder_arrays
+from .bridge import PlateBridge, girder_values
 from .vehicle import PlateVehicle
 
 __all__ = ["PlateParameters"]
@@ -66,25 +67,30 @@ class PlateParameters:
     k_exterior: float | None = None
     gamma_exterior: float | None = None
 
+    #: the bounds of the inputs that have them, once (the [dimensionless] table's keys read them)
+    BOUNDS: ClassVar[dict[str, Interval]] = {
+        "n_girders": PlateBridge.BOUNDS["n_girders"],
+        "m1": Interval(0, 1000, integer=True),
+        "omega": PlateVehicle.BOUNDS["unsprung_ratio"],
+        "eta": PlateVehicle.BOUNDS["wheel_eta"],
+    }
+
     def __post_init__(self):
         w = "PlateParameters"
-        try:
-            check_int("n_girders", self.n_girders, lo=1, hi=15)
-            check_int("m1", self.m1, lo=0, hi=1000)
-        except InputError as e:
-            raise InputError(e.parameter, e.value, e.allowed, w) from None
+        self.BOUNDS["n_girders"].check("n_girders", self.n_girders, w)
+        self.BOUNDS["m1"].check("m1", self.m1, w)
         for k in ("c", "lam", "alpha", "nu", "kappa", "rho"):
-            _chk(check_positive, k, getattr(self, k), w)
-        _chk(check_nonnegative, "k", self.k, w)
-        _chk(check_nonnegative, "gamma", self.gamma, w)
-        _chk(lambda n, v: check_range(n, v, 0.0, 1.0, hi_open=True), "omega", self.omega, w)
+            check_at(check_positive, k, getattr(self, k), w)
+        check_at(check_nonnegative, "k", self.k, w)
+        check_at(check_nonnegative, "gamma", self.gamma, w)
+        self.BOUNDS["omega"].check("omega", self.omega, w)
         for k in ("lam", "k", "gamma"):
             if getattr(self, k + "_exterior") is None:
                 object.__setattr__(self, k + "_exterior", getattr(self, k))
-        _chk(check_positive, "lam_exterior", self.lam_exterior, w)
-        _chk(check_nonnegative, "k_exterior", self.k_exterior, w)
-        _chk(check_nonnegative, "gamma_exterior", self.gamma_exterior, w)
-        g = _girder_arrays(self.n_girders, self.gamma, self.gamma_exterior)
+        check_at(check_positive, "lam_exterior", self.lam_exterior, w)
+        check_at(check_nonnegative, "k_exterior", self.k_exterior, w)
+        check_at(check_nonnegative, "gamma_exterior", self.gamma_exterior, w)
+        g = girder_values(self.n_girders, self.gamma, self.gamma_exterior)
         if not g.sum() < 1.0:
             raise InputError(
                 "gamma",
@@ -95,7 +101,7 @@ class PlateParameters:
         eta = tuple(float(x) for x in (self.eta if not isinstance(self.eta, (int, float)) else (self.eta,)))
         if (
             len(eta) not in (1, 2)
-            or not all(math.isfinite(x) and 0.0 <= x <= 1.0 for x in eta)
+            or not all(self.BOUNDS["eta"].contains(x) for x in eta)
             or (len(eta) == 2 and not eta[0] < eta[1])
         ):
             raise InputError(
@@ -118,9 +124,9 @@ class PlateParameters:
         """
         L, v, Mb = span_m, speed_m_s, bridge_mass_kg
         n = self.n_girders
-        lam = _girder_arrays(n, self.lam, self.lam_exterior)
-        kk = _girder_arrays(n, self.k, self.k_exterior)
-        gam = _girder_arrays(n, self.gamma, self.gamma_exterior)
+        lam = girder_values(n, self.lam, self.lam_exterior)
+        kk = girder_values(n, self.k, self.k_exterior)
+        gam = girder_values(n, self.gamma, self.gamma_exterior)
         b = self.c * L
         mpl = Mb / L
         mu = (1.0 - gam.sum()) * mpl / b

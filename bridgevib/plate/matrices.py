@@ -10,10 +10,17 @@ import math
 import numpy as np
 
 from ..errors import check_finite, check_int, check_range
-from .bridge import PlateBridge, _read_only
+from .bridge import PlateBridge, read_only
 from .solver import MAX_FUNCTIONS, MAX_TERMS
 
-__all__ = ["y_functions", "stiffness_matrix", "mass_matrix", "natural_frequencies_Hz", "static_response"]
+__all__ = [
+    "y_functions",
+    "stiffness_matrix",
+    "mass_matrix",
+    "natural_frequencies_Hz",
+    "influence_coefficients",
+    "static_response",
+]
 
 
 @functools.cache
@@ -76,7 +83,7 @@ def _y_integrals(nf: int):
     Y1 = y_functions(nf, gl_x, 1)
     Y2 = y_functions(nf, gl_x, 2)
     w = gl_w[:, None]
-    return tuple(_read_only(a) for a in (Y.T @ (w * Y), Y1.T @ (w * Y1), Y2.T @ (w * Y2)))
+    return tuple(read_only(a) for a in (Y.T @ (w * Y), Y1.T @ (w * Y1), Y2.T @ (w * Y2)))
 
 
 # --------------------------------------------------------------------------- matrices
@@ -124,7 +131,7 @@ def natural_frequencies_Hz(bridge: PlateBridge, n1: int = 6) -> np.ndarray:
     return np.sort(np.sqrt(np.abs(ev))) / (2 * math.pi)
 
 
-def _influence(bridge: PlateBridge, eta_load, m0: int, n0: int):
+def influence_coefficients(bridge: PlateBridge, eta_load, m0: int, n0: int):
     """G[m, i, j] = Y(eta_i)^T K_m^-1 Y(eta_j) for m = 1..m0 (m/N); once per bridge, load
     positions and sizes in a process (a fresh copy is returned)."""
     eta = tuple(float(e) for e in np.atleast_1d(np.asarray(eta_load, dtype=float)))
@@ -168,7 +175,7 @@ def static_response(bridge: PlateBridge, loads, section_x_over_L: float = 0.5, m
         check_range("xi", xi, 0.0, 1.0)
         check_range("eta", eta, 0.0, 1.0)
     xs = np.atleast_1d(np.asarray(section_x_over_L, dtype=float))
-    G_ = _influence(bridge, [e for _, _, e in loads], m0, n0)
+    G_ = influence_coefficients(bridge, [e for _, _, e in loads], m0, n0)
     m = np.arange(1, m0 + 1)
     sx = np.sin(np.outer(xs, m) * math.pi)  # (ns, m0)
     defl = np.zeros((xs.size, bridge.n_girders))

@@ -46,7 +46,7 @@ from ..units import G
 from ._kernels.step import Histories, Path, Stepping, System, integrate_plate, integrate_plate_direct
 from .bridge import PlateBridge
 from .dimensionless import PlateParameters
-from .matrices import _influence, mass_matrix, natural_frequencies_Hz, stiffness_matrix, y_functions
+from .matrices import influence_coefficients, mass_matrix, natural_frequencies_Hz, stiffness_matrix, y_functions
 from .solver import PlateSolver
 from .vehicle import PlateVehicle
 
@@ -646,7 +646,7 @@ def _section_responses(bridge, vehicle, solver, xo, s: System, tau, qdd, P) -> d
     acc = math.sin(math.pi * xo) * qdd[:, :nb] @ Yg.T  # (N+1, ng)
     # wheel-load influence: infl[t, i, j] deflection of girder i from unit load at wheel j
     m0, n0, n2 = solver.m0, solver.n0, solver.n2
-    G_ = _influence(bridge, vehicle.wheel_eta, m0, n0)  # (m0, ng, nw)
+    G_ = influence_coefficients(bridge, vehicle.wheel_eta, m0, n0)  # (m0, ng, nw)
     m = np.arange(1, m0 + 1)
     st = np.sin(np.outer(tau, m) * math.pi) * np.sin(m * math.pi * xo)  # (N+1, m0)
     infl_d = np.einsum("tm,mij->tij", st, G_)

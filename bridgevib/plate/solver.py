@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
-from ..errors import InputError, check_int, check_positive, check_range
-from .bridge import _chk
+from ..errors import InputError, Interval, check_at, check_positive
 
 __all__ = ["PlateSolver", "MAX_FUNCTIONS", "MAX_TERMS"]
 
@@ -63,28 +63,27 @@ class PlateSolver:
     step_solution: str = "direct"
     duration_s: float | None = None
 
+    #: the bounds of the counts and the tolerance, once (the case table's keys read them)
+    BOUNDS: ClassVar[dict[str, Interval]] = {
+        "n_steps": Interval(1, 10_000_000, integer=True),
+        "m0": Interval(1, MAX_TERMS, integer=True),
+        "n0": Interval(1, MAX_FUNCTIONS, integer=True),
+        "n1": Interval(1, MAX_FUNCTIONS, integer=True),
+        "n2": Interval(1, MAX_FUNCTIONS, integer=True),
+        "max_iterations": Interval(1, 100000, integer=True),
+        "tolerance": Interval(0.0, 1e-2, lo_open=True),
+    }
+
     def __post_init__(self):
         w = "PlateSolver"
         if self.step_solution not in ("direct", "iteration"):
             raise InputError("step_solution", self.step_solution, "'direct' or 'iteration'", w)
-        for k, lo, hi in (
-            ("n_steps", 1, 10_000_000),
-            ("m0", 1, MAX_TERMS),
-            ("n0", 1, MAX_FUNCTIONS),
-            ("n1", 1, MAX_FUNCTIONS),
-            ("max_iterations", 1, 100000),
-        ):
-            try:
-                object.__setattr__(self, k, check_int(k, getattr(self, k), lo=lo, hi=hi))
-            except InputError as e:
-                raise InputError(e.parameter, e.value, e.allowed, w) from None
+        for k in ("n_steps", "m0", "n0", "n1", "max_iterations"):
+            object.__setattr__(self, k, self.BOUNDS[k].check(k, getattr(self, k), w))
         if self.n2 is None:
             object.__setattr__(self, "n2", self.n1)
-        try:
-            object.__setattr__(self, "n2", check_int("n2", self.n2, lo=1, hi=MAX_FUNCTIONS))
-        except InputError as e:
-            raise InputError(e.parameter, e.value, e.allowed, w) from None
-        _chk(lambda n, v: check_range(n, v, 0.0, 1e-2, lo_open=True), "tolerance", self.tolerance, w)
+        object.__setattr__(self, "n2", self.BOUNDS["n2"].check("n2", self.n2, w))
+        self.BOUNDS["tolerance"].check("tolerance", self.tolerance, w)
         if self.duration_s is not None:
-            _chk(check_positive, "duration_s", self.duration_s, w)
+            check_at(check_positive, "duration_s", self.duration_s, w)
             object.__setattr__(self, "duration_s", float(self.duration_s))

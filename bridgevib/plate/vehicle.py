@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
-from ..errors import InputError, check_nonnegative, check_positive, check_range
+from ..errors import InputError, Interval, check_at, check_nonnegative, check_positive
 from ..units import IN, KIP, MPH, G
-from .bridge import _chk
 
 __all__ = ["PlateVehicle", "standard_vehicle", "TIRE_STIFFNESS_N_M"]
 
@@ -54,10 +54,16 @@ class PlateVehicle:
     tire_damping_N_s_m: float = 0.0
     acceleration_m_s2: float = 0.0
 
+    #: the bounds of the dimensionless inputs, once (the case tables' keys read them)
+    BOUNDS: ClassVar[dict[str, Interval]] = {
+        "wheel_eta": Interval(0.0, 1.0),
+        "unsprung_ratio": Interval(0.0, 1.0, hi_open=True),
+    }
+
     def __post_init__(self):
         w = f"PlateVehicle {self.name!r}" if self.name else "PlateVehicle"
-        _chk(check_positive, "axle_load_N", self.axle_load_N, w)
-        _chk(check_positive, "speed_m_s", self.speed_m_s, w)
+        check_at(check_positive, "axle_load_N", self.axle_load_N, w)
+        check_at(check_positive, "speed_m_s", self.speed_m_s, w)
         eta = self.wheel_eta
         if isinstance(eta, (int, float)):
             eta = (eta,)
@@ -67,16 +73,17 @@ class PlateVehicle:
             raise InputError("wheel_eta", self.wheel_eta, "one or two numbers in [0, 1]", w) from None
         if len(eta) not in (1, 2):
             raise InputError("wheel_eta", self.wheel_eta, "one or two wheel positions", w)
+        on_deck = self.BOUNDS["wheel_eta"]
         for e in eta:
-            if not (math.isfinite(e) and 0.0 <= e <= 1.0):
-                raise InputError("wheel_eta", self.wheel_eta, "positions on the deck, eta = y/b in [0, 1]", w)
+            if not on_deck.contains(e):
+                raise InputError("wheel_eta", self.wheel_eta, f"positions on the deck, eta = y/b {on_deck.allowed}", w)
         if len(eta) == 2 and not eta[0] < eta[1]:
             raise InputError("wheel_eta", self.wheel_eta, "two increasing positions (left wheel first)", w)
         object.__setattr__(self, "wheel_eta", eta)
-        _chk(check_positive, "tire_stiffness_N_m", self.tire_stiffness_N_m, w)
-        _chk(lambda n, v: check_range(n, v, 0.0, 1.0, hi_open=True), "unsprung_ratio", self.unsprung_ratio, w)
-        _chk(check_positive, "roll_inertia_ratio", self.roll_inertia_ratio, w)
-        _chk(check_nonnegative, "tire_damping_N_s_m", self.tire_damping_N_s_m, w)
+        check_at(check_positive, "tire_stiffness_N_m", self.tire_stiffness_N_m, w)
+        self.BOUNDS["unsprung_ratio"].check("unsprung_ratio", self.unsprung_ratio, w)
+        check_at(check_positive, "roll_inertia_ratio", self.roll_inertia_ratio, w)
+        check_at(check_nonnegative, "tire_damping_N_s_m", self.tire_damping_N_s_m, w)
         object.__setattr__(self, "tire_damping_N_s_m", float(self.tire_damping_N_s_m))
         a = self.acceleration_m_s2
         if isinstance(a, bool) or not isinstance(a, (int, float)) or not math.isfinite(a):

@@ -99,9 +99,9 @@ def summary_markdown(summary: pd.DataFrame) -> str:
 
 
 def _effect_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Path):
-    from ..plotting import _pyplot, legend_outside, save_figure
+    from ..plotting import legend_outside, pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     pub = pd.to_numeric(ref["value"], errors="coerce") if "value" in ref else pd.Series(np.nan, index=ref.index)
     cases = list(dict.fromkeys(df["case"]))
@@ -179,9 +179,9 @@ def _convergence_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Pa
     """A convergence table (values at given front-axle positions against N or n1): per location
     a panel, one curve per position (computed lines, published circles); for Tables 4.2 and 5.1
     also the peak over the whole crossing against N, which is what converges."""
-    from ..plotting import _pyplot, legend_outside, save_figure
+    from ..plotting import legend_outside, pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     pub = pd.to_numeric(ref["value"], errors="coerce") if "value" in ref else pd.Series(np.nan, index=ref.index)
     locs = list(dict.fromkeys(df["location"]))
     peak_panel = table in ("4.2", "5.1")
@@ -234,9 +234,9 @@ def _convergence_figure(table: str, df: pd.DataFrame, ref: pd.DataFrame, out: Pa
 def _history_figures(out: Path, bar=None) -> list[tuple[str, str]]:
     """The report's history figures, from the engines (each counted on ``bar``)."""
     from ..case import build_case
-    from ..plotting import _pyplot, legend_below, plot_history, save_figure
+    from ..plotting import legend_below, plot_history, pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     figs = []
     specs = [
         (

@@ -6,7 +6,7 @@ and lowering.  :func:`start` and :meth:`WarmUp.finish`
 (:func:`warm_up`: both at once) compile them before the first crossing, in two processes at
 once: this one, and a child that compiles the step kernels (:data:`CHILD_KERNELS`) into the
 same cache, from which this process then loads them.  The command lines start it before they
-build the cases (``bridgevib.cli._first_run``).  The
+build the cases (``bridgevib.cli.first_run``).  The
 child is a fresh interpreter that ends with this process (SIGKILL when its parent dies, on
 Linux; elsewhere it watches its parent), prints nothing, and can only save work: a kernel it
 did not compile (it failed, or was stopped) compiles at its first call, as without it.
