@@ -572,6 +572,7 @@ class Result:
                 f"{quantity}_time_s_at_peak": "time at peak (s)",
             }
         )
+        # by hand: DataFrame.to_string right-aligns text values whatever its justify= (headers only), one space apart
         cells, left = {}, set()
         for c in t.columns:
             if t[c].dtype.kind == "f":

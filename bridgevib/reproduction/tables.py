@@ -221,6 +221,7 @@ def _number(v, fmt: str) -> str:
 def _text(t: pd.DataFrame, left=()) -> str:
     """``t`` as text (:meth:`pandas.DataFrame.to_string`), every value whole, two spaces between
     columns: the ``left`` columns flush left, the others flush right."""
+    # to_string right-aligns text values and its justify= moves every header: hence formatters and the header patch
     width = {c: max([len(str(c))] + [len(str(v)) for v in t[c]]) for c in t.columns}
     fmt = {c: f"{{:<{width[c] + 1}}}".format for c in left}
     space = {c: width[c] + 1 for c in t.columns if c not in left}
