@@ -359,6 +359,13 @@ class Where:
     def fail(self, key: str | None, value: Any, allowed: str, index: int | None = None) -> NoReturn:
         raise CaseError(self.file, self.table, key, value, allowed, index)
 
+    def table_of(self, d: Mapping, name: str) -> Any:
+        """The table ``name`` of the case ``d`` (empty when absent); refused if it is not a table."""
+        t = d.get(name, {})
+        if not isinstance(t, dict):
+            self.at(name).fail(None, t, "a table")
+        return t
+
     def missing(self, key: str, allowed: str) -> NoReturn:
         raise CaseError(self.file, self.table, key, _MISSING, allowed)
 

@@ -965,13 +965,6 @@ def _surface(raw: dict, load, initial: InitialConditions, where: Where, parsed: 
     return surface, sv
 
 
-def _dict_of(d: dict, name: str, where: Where) -> dict:
-    t = d.get(name, {})
-    if not isinstance(t, dict):
-        where.at(name).fail(None, t, "a table")
-    return t
-
-
 def build(d: dict, where: Where | None = None) -> ContinuousCase:
     """Validate the tables of a continuous case dict and build the case (no computing).
 
@@ -997,7 +990,7 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
         for t in TABLES
         if t not in (VEHICLES, SEGMENTS, DAMAGE) and not (several and t.name in ("vehicle", "initial"))
     ]
-    raws = {t.name: _dict_of(d, t.name, where) for t in tables}
+    raws = {t.name: where.table_of(d, t.name) for t in tables}
     bridge_raw = raws["bridge"]
     stretches = {}
     if any(k in bridge_raw for k in _BRIDGE_ARRAYS):

@@ -712,13 +712,6 @@ def _dimensionless(v: Values) -> PlateParameters:
     return translated(v, PlateParameters, **kw)
 
 
-def _table(d: dict, name: str, where: Where) -> dict:
-    t = d.get(name, {})
-    if not isinstance(t, dict):
-        where.at(name).fail(None, t, "a table")
-    return t
-
-
 def build(d: dict, where: Where | None = None) -> PlateCase:
     """Validate the tables of a plate case dict and build the case (no computing).
 
@@ -732,7 +725,7 @@ def build(d: dict, where: Where | None = None) -> PlateCase:
         where.fail("initial", d["initial"], "absent: the plate engine starts from static equilibrium")
     if "model" in d:
         where.fail("model", d["model"], "absent: the plate engine has no model options")
-    raws = {t.name: _table(d, t.name, where) for t in TABLES}
+    raws = {t.name: where.table_of(d, t.name) for t in TABLES}
     vals = {
         t.name: t.parse_once(raws[t.name], where.at(t.name)) for t in TABLES if t.name in d or t.name != "dimensionless"
     }
