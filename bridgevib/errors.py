@@ -9,7 +9,8 @@ the parameter, its value and what is allowed, in the style of SciPy::
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
@@ -17,10 +18,12 @@ __all__ = [
     "InputError",
     "ConvergenceError",
     "StabilityError",
+    "Interval",
     "check_positive",
     "check_nonnegative",
     "check_range",
     "check_int",
+    "check_at",
     "check_choice",
     "check_finite",
 ]
@@ -48,6 +51,102 @@ class StabilityError(InputError):
 
 class ConvergenceError(BridgevibError, RuntimeError):
     """The iteration within an integration step did not converge."""
+
+
+@dataclass(frozen=True)
+class Interval:
+    """The numbers an input allows: ``lo`` .. ``hi`` (infinite for no bound), each end closed
+    unless ``lo_open`` / ``hi_open``; ``integer`` for an integer-valued input.
+
+    The one description of a range: the case-file schema's checks, the sampler's allowed range
+    of a random input and :func:`check_range` are all intervals, and all say what they allow
+    in the same words (:attr:`allowed`: ``in [0, 1)``, ``> 0``; :attr:`notation`: ``(0, inf)``).
+    """
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+    integer: bool = False
+
+    def contains(self, v: float) -> bool:
+        """Whether the number ``v`` lies in the interval (NaN never does)."""
+        if math.isnan(v):
+            return False
+        return self.lo_ok(v) and self.hi_ok(v)
+
+    def lo_ok(self, lo: float, closed: bool = True) -> bool:
+        """Whether a lower end ``lo`` (attained when ``closed``) is allowed."""
+        if lo == -math.inf:
+            return self.lo == -math.inf
+        return lo > self.lo or (lo == self.lo and not (self.lo_open and closed))
+
+    def hi_ok(self, hi: float, closed: bool = True) -> bool:
+        """Whether an upper end ``hi`` (attained when ``closed``) is allowed."""
+        if hi == math.inf:
+            return self.hi == math.inf
+        return hi < self.hi or (hi == self.hi and not (self.hi_open and closed))
+
+    def covers(self, lo: float, hi: float, lo_closed: bool = True, hi_closed: bool = True) -> bool:
+        """Whether the interval from ``lo`` to ``hi`` (ends closed as told) lies in this one."""
+        return self.lo_ok(lo, lo_closed) and self.hi_ok(hi, hi_closed)
+
+    @property
+    def bounded(self) -> bool:
+        """Whether either end is finite."""
+        return math.isfinite(self.lo) or math.isfinite(self.hi)
+
+    @property
+    def allowed(self) -> str:
+        """What a number must be, in an error's words: ``in [0, 1)``, ``> 0``, ``<= 5``."""
+        if math.isfinite(self.lo) and math.isfinite(self.hi):
+            return "in " + self._brackets()
+        if math.isfinite(self.lo):
+            return f"{'>' if self.lo_open else '>='} {_bound(self.lo)}"
+        if math.isfinite(self.hi):
+            return f"{'<' if self.hi_open else '<='} {_bound(self.hi)}"
+        return "a finite number"
+
+    @property
+    def notation(self) -> str:
+        """The interval in brackets, ``(0, inf)``; ``integers in [0, 10]`` for an integer one."""
+        return ("integers in " if self.integer else "") + self._brackets()
+
+    def _brackets(self) -> str:
+        lb = "(" if self.lo_open or not math.isfinite(self.lo) else "["
+        rb = ")" if self.hi_open or not math.isfinite(self.hi) else "]"
+        return f"{lb}{_bound(self.lo)}, {_bound(self.hi)}{rb}"
+
+    def check(self, name: str, value: Any, where: str | None = None) -> Any:
+        """``value`` if it lies in the interval: a float, or an int for an integer interval;
+        else an :class:`InputError` naming ``name`` (at ``where``), the value and what is
+        allowed (:attr:`allowed`, after "an integer" for an integer interval)."""
+        if self.integer:
+            allowed = "an integer" + (" " + self.allowed if self.bounded else "")
+            if isinstance(value, bool) or not (
+                isinstance(value, int) or (isinstance(value, float) and float(value).is_integer())
+            ):
+                raise InputError(name, value, allowed, where)
+            if not self.contains(int(value)):
+                raise InputError(name, value, allowed, where)
+            return int(value)
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise InputError(name, value, "a finite number", where) from None
+        if not math.isfinite(v):
+            raise InputError(name, value, "a finite number", where)
+        if not self.contains(v):
+            raise InputError(name, value, self.allowed, where)
+        return v
+
+
+def _bound(x: float) -> str:
+    """An interval's end as written: ``inf``, ``1`` for 1.0, ``0.01``."""
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    x = float(x)
+    return str(int(x)) if x.is_integer() and abs(x) < 1e16 else repr(x)
 
 
 def check_finite(name: str, value: Any) -> float:
@@ -78,35 +177,22 @@ def check_nonnegative(name: str, value: Any, allow_inf: bool = False) -> float:
 
 
 def check_range(name: str, value: Any, lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> float:
-    v = check_finite(name, value)
-    ok_lo = v > lo if lo_open else v >= lo
-    ok_hi = v < hi if hi_open else v <= hi
-    if not (ok_lo and ok_hi):
-        lb = "(" if lo_open else "["
-        rb = ")" if hi_open else "]"
-        raise InputError(name, value, f"in {lb}{lo}, {hi}{rb}")
-    return v
+    """``value`` as a float if it lies in ``lo`` .. ``hi`` (an :class:`Interval`)."""
+    return Interval(lo, hi, lo_open, hi_open).check(name, value)
 
 
 def check_int(name: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
-    if isinstance(value, bool) or not (
-        isinstance(value, int) or (isinstance(value, float) and float(value).is_integer())
-    ):
-        raise InputError(name, value, "an integer" + _int_bounds(lo, hi))
-    v = int(value)
-    if (lo is not None and v < lo) or (hi is not None and v > hi):
-        raise InputError(name, value, "an integer" + _int_bounds(lo, hi))
-    return v
+    """``value`` as an int if it is an integer in ``lo`` .. ``hi`` (None: unbounded)."""
+    return Interval(-math.inf if lo is None else lo, math.inf if hi is None else hi, integer=True).check(name, value)
 
 
-def _int_bounds(lo, hi) -> str:
-    if lo is not None and hi is not None:
-        return f" in [{lo}, {hi}]"
-    if lo is not None:
-        return f" >= {lo}"
-    if hi is not None:
-        return f" <= {hi}"
-    return ""
+def check_at(check: Callable[[str, Any], Any], name: str, value: Any, where: str | None) -> Any:
+    """``check(name, value)`` (one of the validators here), its :class:`InputError` reported at
+    ``where`` (a model class, say ``"PlateBridge"``)."""
+    try:
+        return check(name, value)
+    except InputError as e:
+        raise InputError(e.parameter, e.value, e.allowed, where) from None
 
 
 def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:

@@ -54,7 +54,7 @@ def test_wilson_and_clopper_pearson_closed_forms():
     assert hi == pytest.approx(1 - 0.025**0.1)
     lo, hi = binomial_interval(np.array([1, 3]), np.array([20, 20]))
     assert lo.shape == (2,) and np.all(lo < [0.05, 0.15]) and np.all(hi > [0.05, 0.15])
-    for bad in ((-1, 5), (6, 5), (0, 0)):
+    for bad in ((-1, 5), (6, 5), (0, 0), (2.5, 5)):
         with pytest.raises(InputError):
             binomial_interval(*bad)
 
@@ -632,7 +632,7 @@ def test_sensitivity_ranks_every_input_categorical_included_and_leaves_seeds_out
     from bridgevib import plotting
     from sweeps.assess import _fig_sensitivity
 
-    plt = plotting._pyplot()
+    plt = plotting.pyplot()
     fig = _fig_sensitivity(plt, a, "all")
     visible = [ax for ax in fig.get_axes() if ax.get_visible()]
     assert len(visible) == 1 + 3
