@@ -351,11 +351,11 @@ class ISO8608Profile(SurfaceProfile):
             int(self.seed),
         )
 
-    def _raw(self, x, deriv=0, lo=-np.inf, hi=np.inf, ends=None):
+    def _raw(self, x, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line=None):
         """sum_k a_k cos(2 pi n_k x + phi_k) (``deriv`` 0), or its first or second derivative,
-        at x (m) inside [lo, hi], 0 outside (:func:`cosine_sum`)."""
+        at x (m) inside [lo, hi] (less ``line``), 0 outside (:func:`cosine_sum`)."""
         n, amp, phase = self._components()
-        return cosine_sum(x, n, amp, phase, deriv, lo, hi, ends)
+        return cosine_sum(x, n, amp, phase, deriv, lo, hi, ends, line)
 
     def _abutments(self):
         """The sum of cosines at the two abutments, x = 0 and L (kept per profile)."""
@@ -375,8 +375,7 @@ class ISO8608Profile(SurfaceProfile):
         x = np.asarray(x, dtype=float)
         L = self.length_m
         r0, r1 = self._abutments()
-        v = self._raw(x, 0, 0.0, L, (r0, r1)) - (r0 + (r1 - r0) * x / L)
-        return np.where((x >= 0) & (x <= L), v, 0.0)
+        return self._raw(x, 0, 0.0, L, (r0, r1), (r0, r1, L))
 
     def curvature(self, x):
         if self.length_m <= 0:
@@ -456,45 +455,7 @@ def _fft_size(n: int) -> int:
         m += 1
 
 
-def _shared_grids(x, start, length):
-    """The uniform grids x_ref[g] + j h[g], j = 0 .. M-1, that hold the columns' runs: a column
-    joins a grid when its step is the grid's and its first position a whole number of steps
-    from the grid's, to rounding (axles of one vehicle whose spacings are whole steps).
-    Returns each column's grid ``group`` and first index ``offset`` on it, the grids' x_ref
-    and h, and M (even; 0 when no column has a run)."""
-    m = x.shape[1]
-    group = np.zeros(m, dtype=np.int64)
-    offset = np.zeros(m, dtype=np.int64)
-    grids: list[list[float]] = []  # [x_ref, h, lowest index, highest index]
-    for c in range(m):
-        n = int(length[c])
-        if n == 0:
-            continue
-        x0 = float(x[start[c], c])
-        hc = (float(x[start[c] + n - 1, c]) - x0) / (n - 1)
-        for g, (xg, hg, jlo, jhi) in enumerate(grids):
-            if abs(hc - hg) > 1e-13 * abs(hg):
-                continue
-            k = round((x0 - xg) / hg)
-            if abs(x0 - (xg + k * hg)) <= 8.0 * np.finfo(float).eps * (abs(x0) + abs(xg) + (abs(k) + n) * abs(hg)):
-                group[c], offset[c] = g, k
-                grids[g][2], grids[g][3] = min(jlo, k), max(jhi, k + n - 1)
-                break
-        else:
-            group[c], offset[c] = len(grids), 0
-            grids.append([x0, hc, 0, n - 1])
-    if not grids:
-        return group, offset, np.zeros(1), np.zeros(1), 0
-    for c in range(m):  # index from each grid's lowest point
-        if length[c]:
-            offset[c] -= grids[group[c]][2]
-    x_ref = np.array([xg + jlo * hg for xg, hg, jlo, _ in grids])
-    h = np.array([hg for _, hg, _, _ in grids])
-    M = max(jhi - jlo + 1 for _, _, jlo, jhi in grids)
-    return group, offset, x_ref, h, 2 * ((M + 1) // 2)
-
-
-def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None) -> np.ndarray:
+def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line=None) -> np.ndarray:
     """f(x) = sum_k a_k cos(2 pi n_k x + phi_k) (``deriv`` 0), f' (1) or f'' (2), at the
     positions ``x`` (m, any shape) inside [lo, hi]; 0 outside.
 
@@ -516,6 +477,8 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None) -> n
         taken term by term, or is ``ends`` when given.
     ends : (float, float), optional
         The sum at lo and at hi, taken term by term before (this function's value there).
+    line : (float, float, float), optional
+        (r0, r1, L): subtract the line r0 + (r1 - r0) x / L (m) from the sum inside [lo, hi].
     """
     from ._kernels import surface as _k
 
@@ -531,25 +494,35 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None) -> n
     omega = 2.0 * np.pi * n
     start = np.zeros(m, dtype=np.int64)
     length = np.zeros(m, dtype=np.int64)
+    group = np.zeros(m, dtype=np.int64)
+    offset = np.zeros(m, dtype=np.int64)
+    x_ref = np.zeros(m)
+    h = np.zeros(m)
+    M = 0
     if S >= _NUFFT_MIN_RUN:
         _k.cosine_sum_runs(x2, float(lo), float(hi), _NUFFT_MIN_RUN, start, length)
-    group, offset, x_ref, h, M = _shared_grids(x2, start, length)
+        n_grids, M = _k.cosine_sum_grids(x2, start, length, group, offset, x_ref, h)
+        x_ref, h = x_ref[: max(n_grids, 1)], h[: max(n_grids, 1)]
     out = np.empty((S, m))
     if M == 0:
-        spectrum = np.zeros((1, 1), dtype=complex)
+        spectrum = np.zeros((1, 1))
         tau = 1.0
     else:
+        # the real part of the grid's FFT as one inverse real FFT of its hermitian half
         Mr = _fft_size(_NUFFT_OVERSAMPLING * M)
         R = Mr / M
         tau = np.pi * _NUFFT_HALF_WIDTH / (M * M * R * (R - 0.5))
-        grid = np.empty((x_ref.size, Mr), dtype=complex)
-        _k.cosine_sum_spread(x_ref, h, omega, amp, phase, int(deriv), _NUFFT_HALF_WIDTH, tau, M, grid.view(np.float64))
-        spectrum = np.fft.fft(grid, axis=1)
+        grid = np.empty((x_ref.size, Mr // 2 + 1), dtype=complex)
+        _k.cosine_sum_spread(
+            x_ref, h, omega, amp, phase, int(deriv), _NUFFT_HALF_WIDTH, tau, M, Mr, grid.view(np.float64)
+        )
+        spectrum = np.fft.irfft(grid, n=Mr, axis=1)
     _k.cosine_sum_gather(
         x2,
         float(lo),
         float(hi),
         np.array([np.nan, np.nan] if ends is None else ends, dtype=float),
+        np.array([np.nan, np.nan, np.nan] if line is None else line, dtype=float),
         start,
         length,
         group,

@@ -78,12 +78,15 @@ def cosine_sum_runs(x, lo, hi, min_run, start, length):
 
 
 @njit(cache=True)
-def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, grid):
+def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr, grid):
     """Spread the sources of each uniform grid x_ref[g] + j h[g] (j = 0 .. M-1) onto row g of
-    ``grid`` (G, 2 Mr): the real and imaginary parts, interleaved, of a complex grid of Mr
-    points (zeroed here)."""
+    ``grid`` (G, 2 (Mr // 2 + 1)), zeroed here.  With g the complex grid of Mr points the
+    sources are spread onto, the row holds the real and imaginary parts, interleaved, of
+    conj(g[q] + conj(g[-q])) for q = 0 .. Mr // 2: its inverse real FFT of Mr points, times
+    Mr, is twice the real part of the FFT of g, the sum's real part on the grid."""
     m = grid.shape[0]
-    Mr = grid.shape[1] // 2
+    nh = grid.shape[1] // 2
+    last = nh - 1
     two_pi = 2.0 * np.pi
     delta = two_pi / Mr
     K = omega.shape[0]
@@ -93,7 +96,7 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, gr
         l = i - half_width + 1
         e3[i] = np.exp(-((l * delta) ** 2) / (4.0 * tau))
     for c in range(m):
-        for q in range(2 * Mr):
+        for q in range(2 * nh):
             grid[c, q] = 0.0
     wt = np.empty(W)
     for k in range(K):
@@ -129,15 +132,28 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, gr
             cr = scale * np.cos(psi)
             ci = scale * np.sin(psi)
             g = grid[c]
-            if q0 >= 0 and q0 + W <= Mr:
+            if q0 >= 1 and q0 + W - 1 < last:
+                # every point in 1 .. Mr // 2 - 1 (no mirror image there): conj(c w)
                 for i in range(W):
-                    g[2 * (q0 + i)] += cr * wt[i]
-                    g[2 * (q0 + i) + 1] += ci * wt[i]
+                    q = q0 + i
+                    g[2 * q] += cr * wt[i]
+                    g[2 * q + 1] -= ci * wt[i]
+            elif q0 > Mr - last and q0 + W - 1 < Mr:
+                # every point in Mr - Mr // 2 + 1 .. Mr - 1: its mirror image Mr - q gets c w
+                for i in range(W):
+                    q = Mr - (q0 + i)
+                    g[2 * q] += cr * wt[i]
+                    g[2 * q + 1] += ci * wt[i]
             else:
                 for i in range(W):
                     q = (q0 + i) % Mr
-                    g[2 * q] += cr * wt[i]
-                    g[2 * q + 1] += ci * wt[i]
+                    if q <= last:
+                        g[2 * q] += cr * wt[i]
+                        g[2 * q + 1] -= ci * wt[i]
+                    qm = Mr - q if q > 0 else 0
+                    if qm <= last:
+                        g[2 * qm] += cr * wt[i]
+                        g[2 * qm + 1] += ci * wt[i]
 
 
 @njit(cache=True)
@@ -157,22 +173,34 @@ def _direct(xs, omega, n, amp, phase, deriv):
 
 @njit(cache=True)
 def cosine_sum_gather(
-    x, lo, hi, ends, start, length, group, offset, x_ref, h, omega, n, amp, phase, deriv, spectrum, tau, M, out
+    x, lo, hi, ends, line, start, length, group, offset, x_ref, h, omega, n, amp, phase, deriv, spectrum, tau, M, out
 ):
-    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside).  On column c's run (rows
-    start[c] .. start[c] + length[c] - 1) from the FFT of the spread grid of its group
-    (``spectrum[group[c]]``, the grid x_ref + j h of the group, the run's first row at
-    j = offset[c]), where the position is that grid's to rounding; term by term elsewhere and
-    at lo and hi, or there ``ends[0]``, ``ends[1]`` where they are not NaN (the sums at lo and
-    hi taken term by term before)."""
+    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), less the line
+    ``line[0] + (line[1] - line[0]) x / line[2]`` where ``line[2]`` is not NaN.  On column c's
+    run (rows start[c] .. start[c] + length[c] - 1) from the inverse real FFT of the spread
+    grid of its group (``spectrum[group[c]]``, the grid x_ref + j h of the group, the run's
+    first row at j = offset[c]), where the position is that grid's to rounding; term by term
+    elsewhere and at lo and hi, or there ``ends[0]``, ``ends[1]`` where they are not NaN (the
+    sums at lo and hi taken term by term before)."""
     S, m = x.shape
     Mr = spectrum.shape[1]
-    norm = np.sqrt(np.pi / tau) / Mr
+    norm = 0.5 * np.sqrt(np.pi / tau)
     # the Gaussian's Fourier factor, divided out: sqrt(pi / tau) exp(j'^2 tau) / Mr, j' = j - M/2
-    factor = np.empty(M)
-    for j in range(M):
-        jp = j - M // 2
-        factor[j] = norm * np.exp(jp * jp * tau)
+    # (with the inverse FFT's 1 / Mr and the hermitian sum's 2), exp(a^2 tau) for a = |j'| by
+    # exp((a + 1)^2 tau) = exp(a^2 tau) exp((2 a + 1) tau), taken afresh every 32 values
+    half = M // 2
+    ea = np.empty(half + 1)
+    e = 1.0
+    r = 1.0
+    r2 = np.exp(2.0 * tau)
+    for a in range(half + 1):
+        if a % 32 == 0:
+            e = np.exp(a * a * tau)
+            r = np.exp((2 * a + 1) * tau)
+        ea[a] = norm * e
+        e *= r
+        r *= r2
+    has_line = not np.isnan(line[2])
     eps = 2.220446049250313e-16
     for c in range(m):
         nrun = length[c]
@@ -183,21 +211,81 @@ def cosine_sum_gather(
             if not (xs >= lo and xs <= hi):
                 out[s, c] = 0.0
                 continue
+            v = 0.0
             if xs == lo and not np.isnan(ends[0]):
-                out[s, c] = ends[0]
+                v = ends[0]
+            elif xs == hi and not np.isnan(ends[1]):
+                v = ends[1]
+            else:
+                j = s - s0
+                done = False
+                # the ends lo, hi (a bridge's abutments) term by term, as the line through them is
+                if nrun > 0 and j >= 0 and j < nrun and xs != lo and xs != hi:
+                    J = offset[c] + j
+                    grid_x = x_ref[g] + J * h[g]
+                    # to rounding of positions of the grid's size (an axle's x = front - offset
+                    # carries the rounding of the front's)
+                    if abs(xs - grid_x) <= 8.0 * eps * (abs(xs) + abs(x_ref[g]) + abs(h[g]) * M):
+                        q = J - half  # j' in [-M/2, M/2): its FFT bin, j' mod Mr
+                        v = spectrum[g, q + Mr] * ea[-q] if q < 0 else spectrum[g, q] * ea[q]
+                        done = True
+                if not done:
+                    v = _direct(xs, omega, n, amp, phase, deriv)
+            if has_line:
+                v = v - (line[0] + (line[1] - line[0]) * xs / line[2])
+            out[s, c] = v
+
+
+@njit(cache=True)
+def cosine_sum_grids(x, start, length, group, offset, x_ref, h):
+    """The uniform grids x_ref[g] + j h[g], j = 0 .. M-1, that hold the columns' runs (from
+    :func:`cosine_sum_runs`): a column joins a grid when its step is the grid's and its first
+    position a whole number of steps from the grid's, to rounding (axles of one vehicle whose
+    spacings are whole steps).  Writes each column's grid ``group`` and first index ``offset``
+    on it and the grids' ``x_ref`` and ``h`` (up to one per column); returns the number of
+    grids and M (even; 0 when no column has a run)."""
+    m = x.shape[1]
+    eps = 2.220446049250313e-16
+    jlo = np.zeros(m, dtype=np.int64)
+    jhi = np.zeros(m, dtype=np.int64)
+    n_grids = 0
+    for c in range(m):
+        group[c] = 0
+        offset[c] = 0
+        n = length[c]
+        if n == 0:
+            continue
+        x0 = x[start[c], c]
+        hc = (x[start[c] + n - 1, c] - x0) / (n - 1)
+        joined = False
+        for g in range(n_grids):
+            hg = h[g]
+            xg = x_ref[g]
+            if abs(hc - hg) > 1e-13 * abs(hg):
                 continue
-            if xs == hi and not np.isnan(ends[1]):
-                out[s, c] = ends[1]
-                continue
-            j = s - s0
-            # the ends lo, hi (a bridge's abutments) term by term, as the line through them is
-            if nrun > 0 and j >= 0 and j < nrun and xs != lo and xs != hi:
-                J = offset[c] + j
-                line = x_ref[g] + J * h[g]
-                if abs(xs - line) <= 8.0 * eps * (abs(xs) + abs(x_ref[g]) + abs(h[g]) * J):
-                    q = J - M // 2  # j' in [-M/2, M/2): its FFT bin, j' mod Mr
-                    if q < 0:
-                        q += Mr
-                    out[s, c] = spectrum[g, q].real * factor[J]
-                    continue
-            out[s, c] = _direct(xs, omega, n, amp, phase, deriv)
+            k = int(round((x0 - xg) / hg))
+            if abs(x0 - (xg + k * hg)) <= 8.0 * eps * (abs(x0) + abs(xg) + (abs(k) + n) * abs(hg)):
+                group[c] = g
+                offset[c] = k
+                jlo[g] = min(jlo[g], k)
+                jhi[g] = max(jhi[g], k + n - 1)
+                joined = True
+                break
+        if not joined:
+            group[c] = n_grids
+            offset[c] = 0
+            x_ref[n_grids] = x0
+            h[n_grids] = hc
+            jlo[n_grids] = 0
+            jhi[n_grids] = n - 1
+            n_grids += 1
+    if n_grids == 0:
+        return 0, 0
+    for c in range(m):  # index from each grid's lowest point
+        if length[c] > 0:
+            offset[c] -= jlo[group[c]]
+    M = 0
+    for g in range(n_grids):
+        x_ref[g] = x_ref[g] + jlo[g] * h[g]
+        M = max(M, jhi[g] - jlo[g] + 1)
+    return n_grids, 2 * ((M + 1) // 2)
