@@ -867,60 +867,133 @@ COMFORT_METRICS = (
 
 
 @numba.njit(cache=True)
-def _weighted_and_running_ms(sos, a, n_avg, aw, ms_max, sum_sq):  # pragma: no cover - compiled
-    """aw[j] = the sections ``sos`` applied to a[:, j] (as :func:`_sosfilt_kernel`),
-    ms_max[j] = the largest running mean square of aw[j] over ``n_avg`` samples (as
-    :func:`running_rms`, ``"linear"``) and sum_sq[j] = the sum of a[:, j]^2 taken row after row
-    (as NumPy's sum over the first axis of a C-ordered array).  The locations are filtered
-    side by side, sample by sample: independent recurrences, so one waits less on another's
-    multiply-adds."""
+def _pairwise_block(w, j, lo, n, fourth):  # pragma: no cover - compiled
+    """NumPy's sum of at most 128 values v_i = w[i, j]^2 (or (w[i, j]^2)^2 when ``fourth``),
+    i = lo .. lo + n - 1: in eight running sums (one below 8 values), then the rest."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            v = w[i, j] * w[i, j]
+            res += v * v if fourth else v
+        return res
+    r = np.empty(8)
+    for k in range(8):
+        v = w[lo + k, j] * w[lo + k, j]
+        r[k] = v * v if fourth else v
+    i = 8
+    while i < n - (n % 8):
+        for k in range(8):
+            v = w[lo + i + k, j] * w[lo + i + k, j]
+            r[k] += v * v if fourth else v
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        v = w[lo + i, j] * w[lo + i, j]
+        res += v * v if fourth else v
+        i += 1
+    return res
+
+
+@numba.njit(cache=True)
+def _pairwise_sum_of_powers(w, j, n, fourth):  # pragma: no cover - compiled
+    """The sum of v_i = w[i, j]^2 (or (w[i, j]^2)^2 when ``fourth``), i = 0 .. n - 1, in
+    NumPy's pairwise order (its sum of a contiguous array of the v_i): blocks of at most 128
+    (:func:`_pairwise_block`), halves (the first a multiple of 8) summed above that; the
+    halving walked with a stack (a recursive kernel is not safe to cache)."""
+    if n <= 128:
+        return _pairwise_block(w, j, 0, n, fourth)
+    depth = 4 * (int(np.log2(n)) + 2)
+    s_lo = np.empty(depth, dtype=np.int64)
+    s_n = np.empty(depth, dtype=np.int64)
+    s_join = np.empty(depth, dtype=np.bool_)
+    vals = np.empty(depth)
+    sp = 0
+    vp = 0
+    s_lo[0] = 0
+    s_n[0] = n
+    s_join[0] = False
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        lo = s_lo[sp]
+        k = s_n[sp]
+        if k <= 128:
+            vals[vp] = _pairwise_block(w, j, lo, k, fourth)
+            vp += 1
+        elif s_join[sp]:
+            vals[vp - 2] = vals[vp - 2] + vals[vp - 1]
+            vp -= 1
+        else:
+            n2 = k // 2
+            n2 -= n2 % 8
+            s_join[sp] = True  # this node again, after its halves: their sum
+            sp += 1
+            s_lo[sp], s_n[sp], s_join[sp] = lo + n2, k - n2, False
+            sp += 1
+            s_lo[sp], s_n[sp], s_join[sp] = lo, n2, False
+            sp += 1
+    return vals[0]
+
+
+@numba.njit(cache=True)
+def _weighted_and_running_ms(sos, a, n_avg, ms_max, sum_sq, sum_w2, sum_w4):  # pragma: no cover - compiled
+    """For each location j (column of ``a``, n samples): ms_max[j] = the largest running mean
+    square over ``n_avg`` samples (as :func:`running_rms`, ``"linear"``) of a[:, j] through the
+    sections ``sos`` (as :func:`_sosfilt_kernel`), a_w; sum_w2[j], sum_w4[j] = the sums of
+    a_w^2 and (a_w^2)^2 in NumPy's pairwise order; sum_sq[j] = the sum of a[:, j]^2, row
+    after row (as NumPy's sum over the first axis of a C-ordered array) for several
+    locations, pairwise for one.  The locations go side by side, sample by sample, through
+    every section: independent recurrences, each location's operations in the order of the
+    functions."""
     n, m = a.shape
+    ns = sos.shape[0]
+    z1 = np.zeros((ns, m))
+    z2 = np.zeros((ns, m))
+    w = np.empty((n, m))  # a_w, sample by sample
+    c = np.empty((n + 1, m))  # the running sums of squares of a_w (np.cumsum's order)
+    best = np.empty(m)
     for j in range(m):
+        c[0, j] = 0.0
+        best[j] = -np.inf
         v = a[0, j]
         sum_sq[j] = v * v
-    for i in range(1, n):
-        for j in range(m):
-            v = a[i, j]
-            sum_sq[j] += v * v
-    for j in range(m):
-        for i in range(n):
-            aw[j, i] = a[i, j]
-    z1 = np.empty(m)
-    z2 = np.empty(m)
-    for k in range(sos.shape[0]):
-        b0 = sos[k, 0]
-        b1 = sos[k, 1]
-        b2 = sos[k, 2]
-        a1 = sos[k, 4]
-        a2 = sos[k, 5]
-        for j in range(m):
-            z1[j] = 0.0
-            z2[j] = 0.0
-        for i in range(n):
+    for i in range(n):
+        if i > 0:
             for j in range(m):
-                xi = aw[j, i]
-                yi = b0 * xi + z1[j]
-                z1[j] = b1 * xi - a1 * yi + z2[j]
-                z2[j] = b2 * xi - a2 * yi
-                aw[j, i] = yi
-    c = np.empty(n + 1)
+                v = a[i, j]
+                sum_sq[j] += v * v
+        wi = w[i]
+        for j in range(m):
+            wi[j] = a[i, j]
+        for k in range(ns):
+            b0 = sos[k, 0]
+            b1 = sos[k, 1]
+            b2 = sos[k, 2]
+            a1 = sos[k, 4]
+            a2 = sos[k, 5]
+            zk1 = z1[k]
+            zk2 = z2[k]
+            for j in range(m):
+                xi = wi[j]
+                yi = b0 * xi + zk1[j]
+                zk1[j] = b1 * xi - a1 * yi + zk2[j]
+                zk2[j] = b2 * xi - a2 * yi
+                wi[j] = yi
+        lo = i + 1 - n_avg
+        if lo < 0:
+            lo = 0
+        for j in range(m):
+            v = wi[j]
+            c[i + 1, j] = c[i, j] + v * v if i > 0 else v * v
+            ms = (c[i + 1, j] - c[lo, j]) / n_avg
+            if ms > best[j]:
+                best[j] = ms
     for j in range(m):
-        # the running sums of squares (np.cumsum's order), then the windowed means
-        c[0] = 0.0
-        acc = 0.0
-        for i in range(n):
-            v = aw[j, i]
-            acc = acc + v * v if i > 0 else v * v
-            c[i + 1] = acc
-        best = -np.inf
-        for i in range(1, n + 1):
-            lo = i - n_avg
-            if lo < 0:
-                lo = 0
-            ms = (c[i] - c[lo]) / n_avg
-            if ms > best:
-                best = ms
-        ms_max[j] = best
+        ms_max[j] = best[j]
+        sum_w2[j] = _pairwise_sum_of_powers(w, j, n, False)
+        sum_w4[j] = _pairwise_sum_of_powers(w, j, n, True)
+    if m == 1:
+        sum_sq[0] = _pairwise_sum_of_powers(a, 0, n, False)
 
 
 @functools.lru_cache(maxsize=16)
@@ -993,25 +1066,24 @@ def comfort_metrics(
     sos = _wk_sos_kept(fs, band_limit)
     cols = np.ascontiguousarray(a.reshape(a.shape[0], -1))
     peak, _ = signed_peaks(cols)
-    # every location's Wk filter and running mean square in one compiled pass (the same
-    # operations, location by location, as sos_filter and running_rms); the sums over the
-    # record along each contiguous row, as np.mean and np.sum of one history take them
-    aw = np.empty((cols.shape[1], cols.shape[0]))
-    ms_max = np.empty(cols.shape[1])
-    sum_sq = np.empty(cols.shape[1])
-    _weighted_and_running_ms(sos, cols, max(1, int(round(tau * fs))), aw, ms_max, sum_sq)
-    # the unweighted r.m.s. as np.mean(cols * cols, axis=0) takes it: its sums row after row
-    # for several locations, pairwise for one (then the summed axis is contiguous)
-    ms = sum_sq / cols.shape[0] if cols.shape[1] > 1 else np.mean(cols * cols, axis=0)
-    out = {"acceleration_m_s2": peak, "acceleration_rms_m_s2": np.sqrt(ms)}
+    # every location's Wk filter, running mean square and sums of squares in one compiled pass
+    # (the same operations, location by location, as sos_filter, running_rms, np.mean and
+    # np.sum of one history)
+    m = cols.shape[1]
+    ms_max = np.empty(m)
+    sum_sq = np.empty(m)
+    sum_w2 = np.empty(m)
+    sum_w4 = np.empty(m)
+    _weighted_and_running_ms(sos, cols, max(1, int(round(tau * fs))), ms_max, sum_sq, sum_w2, sum_w4)
+    n = cols.shape[0]
+    out = {"acceleration_m_s2": peak, "acceleration_rms_m_s2": np.sqrt(sum_sq / n)}
     out["acceleration_mtvv_m_s2"] = np.sqrt(np.maximum(ms_max, 0.0))
     # VDV: a_w^4 as (a_w^2)^2, where :func:`vdv` takes NumPy's a**4 (a call of pow per sample,
     # most of the time of the metrics): equal to it to a few units in the last place (the one
     # place where these metrics' order of operations differs from the functions'); each
     # location's (sum / fs) ** 0.25 as a scalar, as :func:`vdv` takes it
-    sq = aw * aw
-    out["acceleration_wk_rms_m_s2"] = np.sqrt(np.mean(sq, axis=1))
-    out["acceleration_vdv_m_s1_75"] = np.array([(s / fs) ** 0.25 for s in np.sum(sq * sq, axis=1)])
+    out["acceleration_wk_rms_m_s2"] = np.sqrt(sum_w2 / n)
+    out["acceleration_vdv_m_s1_75"] = np.array([(s / fs) ** 0.25 for s in sum_w4])
     if a.ndim == 1:
         return {k: float(v[0]) for k, v in out.items()}
     return out
