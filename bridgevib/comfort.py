@@ -867,46 +867,51 @@ COMFORT_METRICS = (
 
 
 @numba.njit(cache=True)
-def _pairwise_block(w, j, lo, n, fourth):  # pragma: no cover - compiled
-    """NumPy's sum of at most 128 values v_i = w[i, j]^2 (or (w[i, j]^2)^2 when ``fourth``),
-    i = lo .. lo + n - 1: in eight running sums (one below 8 values), then the rest."""
+def _pairwise_block(x, lo, n):  # pragma: no cover - compiled
+    """NumPy's sums of at most 128 values x_i^2 and of (x_i^2)^2, i = lo .. lo + n - 1: in
+    eight running sums each (one below 8 values), then the rest."""
     if n < 8:
-        res = 0.0
+        s2 = 0.0
+        s4 = 0.0
         for i in range(lo, lo + n):
-            v = w[i, j] * w[i, j]
-            res += v * v if fourth else v
-        return res
+            v = x[i] * x[i]
+            s2 += v
+            s4 += v * v
+        return s2, s4
     r = np.empty(8)
+    q = np.empty(8)
     for k in range(8):
-        v = w[lo + k, j] * w[lo + k, j]
-        r[k] = v * v if fourth else v
+        v = x[lo + k] * x[lo + k]
+        r[k] = v
+        q[k] = v * v
     i = 8
     while i < n - (n % 8):
+        b = lo + i
         for k in range(8):
-            v = w[lo + i + k, j] * w[lo + i + k, j]
-            r[k] += v * v if fourth else v
+            v = x[b + k] * x[b + k]
+            r[k] += v
+            q[k] += v * v
         i += 8
-    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    s2 = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    s4 = ((q[0] + q[1]) + (q[2] + q[3])) + ((q[4] + q[5]) + (q[6] + q[7]))
     while i < n:
-        v = w[lo + i, j] * w[lo + i, j]
-        res += v * v if fourth else v
+        v = x[lo + i] * x[lo + i]
+        s2 += v
+        s4 += v * v
         i += 1
-    return res
+    return s2, s4
 
 
 @numba.njit(cache=True)
-def _pairwise_sum_of_powers(w, j, n, fourth):  # pragma: no cover - compiled
-    """The sum of v_i = w[i, j]^2 (or (w[i, j]^2)^2 when ``fourth``), i = 0 .. n - 1, in
-    NumPy's pairwise order (its sum of a contiguous array of the v_i): blocks of at most 128
+def _pairwise_sums_of_powers(x, s_lo, s_n, s_join, vals):  # pragma: no cover - compiled
+    """The sums of x_i^2 and of (x_i^2)^2 over the 1-D array ``x``, each in NumPy's pairwise
+    order (its sum of a contiguous array of the values): blocks of at most 128
     (:func:`_pairwise_block`), halves (the first a multiple of 8) summed above that; the
-    halving walked with a stack (a recursive kernel is not safe to cache)."""
+    halving walked with the stack ``s_lo``, ``s_n``, ``s_join``, ``vals`` (2 columns) of at
+    least 4 (log2 n + 2) rows (a recursive kernel is not safe to cache)."""
+    n = x.shape[0]
     if n <= 128:
-        return _pairwise_block(w, j, 0, n, fourth)
-    depth = 4 * (int(np.log2(n)) + 2)
-    s_lo = np.empty(depth, dtype=np.int64)
-    s_n = np.empty(depth, dtype=np.int64)
-    s_join = np.empty(depth, dtype=np.bool_)
-    vals = np.empty(depth)
+        return _pairwise_block(x, 0, n)
     sp = 0
     vp = 0
     s_lo[0] = 0
@@ -918,10 +923,11 @@ def _pairwise_sum_of_powers(w, j, n, fourth):  # pragma: no cover - compiled
         lo = s_lo[sp]
         k = s_n[sp]
         if k <= 128:
-            vals[vp] = _pairwise_block(w, j, lo, k, fourth)
+            vals[vp, 0], vals[vp, 1] = _pairwise_block(x, lo, k)
             vp += 1
         elif s_join[sp]:
-            vals[vp - 2] = vals[vp - 2] + vals[vp - 1]
+            vals[vp - 2, 0] = vals[vp - 2, 0] + vals[vp - 1, 0]
+            vals[vp - 2, 1] = vals[vp - 2, 1] + vals[vp - 1, 1]
             vp -= 1
         else:
             n2 = k // 2
@@ -932,12 +938,13 @@ def _pairwise_sum_of_powers(w, j, n, fourth):  # pragma: no cover - compiled
             sp += 1
             s_lo[sp], s_n[sp], s_join[sp] = lo, n2, False
             sp += 1
-    return vals[0]
+    return vals[0, 0], vals[0, 1]
 
 
 @numba.njit(cache=True)
-def _weighted_and_running_ms(sos, a, n_avg, ms_max, sum_sq, sum_w2, sum_w4):  # pragma: no cover - compiled
-    """For each location j (column of ``a``, n samples): ms_max[j] = the largest running mean
+def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4):  # pragma: no cover - compiled
+    """For each location j (column of ``a``, n samples): peak[j] = the sample of largest
+    magnitude, the first on ties (as :func:`bridgevib.results.signed_peaks`); ms_max[j] = the largest running mean
     square over ``n_avg`` samples (as :func:`running_rms`, ``"linear"``) of a[:, j] through the
     sections ``sos`` (as :func:`_sosfilt_kernel`), a_w; sum_w2[j], sum_w4[j] = the sums of
     a_w^2 and (a_w^2)^2 in NumPy's pairwise order; sum_sq[j] = the sum of a[:, j]^2, row
@@ -949,22 +956,28 @@ def _weighted_and_running_ms(sos, a, n_avg, ms_max, sum_sq, sum_w2, sum_w4):  # 
     ns = sos.shape[0]
     z1 = np.zeros((ns, m))
     z2 = np.zeros((ns, m))
-    w = np.empty((n, m))  # a_w, sample by sample
+    xb = np.empty(m)  # one sample of every location, through the sections in turn
+    w = np.empty((m, n))  # a_w, a row per location
     c = np.empty((n + 1, m))  # the running sums of squares of a_w (np.cumsum's order)
     best = np.empty(m)
+    largest = np.empty(m)
     for j in range(m):
         c[0, j] = 0.0
         best[j] = -np.inf
         v = a[0, j]
         sum_sq[j] = v * v
+        peak[j] = v
+        largest[j] = abs(v)
     for i in range(n):
         if i > 0:
             for j in range(m):
                 v = a[i, j]
                 sum_sq[j] += v * v
-        wi = w[i]
+                if abs(v) > largest[j]:
+                    largest[j] = abs(v)
+                    peak[j] = v
         for j in range(m):
-            wi[j] = a[i, j]
+            xb[j] = a[i, j]
         for k in range(ns):
             b0 = sos[k, 0]
             b1 = sos[k, 1]
@@ -974,26 +987,36 @@ def _weighted_and_running_ms(sos, a, n_avg, ms_max, sum_sq, sum_w2, sum_w4):  # 
             zk1 = z1[k]
             zk2 = z2[k]
             for j in range(m):
-                xi = wi[j]
+                xi = xb[j]
                 yi = b0 * xi + zk1[j]
                 zk1[j] = b1 * xi - a1 * yi + zk2[j]
                 zk2[j] = b2 * xi - a2 * yi
-                wi[j] = yi
+                xb[j] = yi
         lo = i + 1 - n_avg
         if lo < 0:
             lo = 0
         for j in range(m):
-            v = wi[j]
+            v = xb[j]
+            w[j, i] = v
             c[i + 1, j] = c[i, j] + v * v if i > 0 else v * v
-            ms = (c[i + 1, j] - c[lo, j]) / n_avg
-            if ms > best[j]:
-                best[j] = ms
+            d = c[i + 1, j] - c[lo, j]
+            if d > best[j]:
+                best[j] = d
+    depth = 4 * (int(np.log2(n)) + 2)
+    s_lo = np.empty(depth, dtype=np.int64)
+    s_n = np.empty(depth, dtype=np.int64)
+    s_join = np.empty(depth, dtype=np.bool_)
+    vals = np.empty((depth, 2))
     for j in range(m):
-        ms_max[j] = best[j]
-        sum_w2[j] = _pairwise_sum_of_powers(w, j, n, False)
-        sum_w4[j] = _pairwise_sum_of_powers(w, j, n, True)
+        # the largest difference over the mean square's divisor: a division by a positive
+        # number keeps the order of its rounded quotients, so this is the largest of the
+        # running means (c[i] - c[lo]) / n_avg, as running_rms takes them
+        ms_max[j] = best[j] / n_avg
+        sum_w2[j], sum_w4[j] = _pairwise_sums_of_powers(w[j], s_lo, s_n, s_join, vals)
     if m == 1:
-        sum_sq[0] = _pairwise_sum_of_powers(a, 0, n, False)
+        for i in range(n):
+            w[0, i] = a[i, 0]
+        sum_sq[0], _ = _pairwise_sums_of_powers(w[0], s_lo, s_n, s_join, vals)
 
 
 @functools.lru_cache(maxsize=16)
@@ -1050,8 +1073,6 @@ def comfort_metrics(
     at rest at the first sample.  Each sample stands for one step dt in the integrals
     (rectangle rule), as in :func:`running_rms` and :func:`vdv`.
     """
-    from .results import signed_peaks
-
     try:
         a = np.asarray(acceleration_m_s2, dtype=float)
     except (TypeError, ValueError):
@@ -1065,16 +1086,16 @@ def comfort_metrics(
     fs = 1.0 / dt
     sos = _wk_sos_kept(fs, band_limit)
     cols = np.ascontiguousarray(a.reshape(a.shape[0], -1))
-    peak, _ = signed_peaks(cols)
     # every location's Wk filter, running mean square and sums of squares in one compiled pass
     # (the same operations, location by location, as sos_filter, running_rms, np.mean and
     # np.sum of one history)
     m = cols.shape[1]
+    peak = np.empty(m)
     ms_max = np.empty(m)
     sum_sq = np.empty(m)
     sum_w2 = np.empty(m)
     sum_w4 = np.empty(m)
-    _weighted_and_running_ms(sos, cols, max(1, int(round(tau * fs))), ms_max, sum_sq, sum_w2, sum_w4)
+    _weighted_and_running_ms(sos, cols, max(1, int(round(tau * fs))), peak, ms_max, sum_sq, sum_w2, sum_w4)
     n = cols.shape[0]
     out = {"acceleration_m_s2": peak, "acceleration_rms_m_s2": np.sqrt(sum_sq / n)}
     out["acceleration_mtvv_m_s2"] = np.sqrt(np.maximum(ms_max, 0.0))
