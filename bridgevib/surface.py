@@ -415,14 +415,23 @@ class ISO8608Profile(SurfaceProfile):
 
 
 @functools.lru_cache(maxsize=64)
-def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
+def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
+    """The spatial frequencies and amplitudes of the cosines (kept per class: a Monte Carlo
+    study draws a new seed for every case, few classes)."""
     edges = np.geomspace(n_min, n_max, n_harmonics + 1)
     n = np.sqrt(edges[:-1] * edges[1:])
     dn = np.diff(edges)
     amp = np.sqrt(2.0 * (gd_n0 * (n / 0.1) ** (-waviness)) * dn)
-    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
-    for a in (n, amp, phase):
+    for a in (n, amp):
         a.flags.writeable = False
+    return n, amp
+
+
+@functools.lru_cache(maxsize=64)
+def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
+    n, amp = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
+    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
+    phase.flags.writeable = False
     return n, amp, phase
 
 
@@ -492,12 +501,8 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line
     amp = np.ascontiguousarray(amp, dtype=float)
     phase = np.ascontiguousarray(phase, dtype=float)
     omega = 2.0 * np.pi * n
-    start = np.zeros(m, dtype=np.int64)
-    length = np.zeros(m, dtype=np.int64)
-    group = np.zeros(m, dtype=np.int64)
-    offset = np.zeros(m, dtype=np.int64)
-    x_ref = np.zeros(m)
-    h = np.zeros(m)
+    start, length, group, offset = np.zeros((4, m), dtype=np.int64)
+    x_ref, h = np.zeros((2, m))
     M = 0
     if S >= _NUFFT_MIN_RUN:
         _k.cosine_sum_runs(x2, float(lo), float(hi), _NUFFT_MIN_RUN, start, length)

@@ -303,12 +303,13 @@ def _comfort_columns(res, locations: list[str]) -> dict[str, list]:
     if not dt > 0 or 1.0 / dt <= 25.0:
         return out
     m = comfort_metrics(np.asarray(values, dtype=float), dt)
+    per_location = {name: np.atleast_1d(m[name]).tolist() for name in names}
     where = {loc: j for j, loc in enumerate(locations)}
     for j, lab in enumerate(labels):
         i = where.get(lab)
         if i is not None:
             for name in names:
-                out[name][i] = float(np.atleast_1d(m[name])[j])
+                out[name][i] = per_location[name][j]
     return out
 
 
