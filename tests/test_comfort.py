@@ -412,3 +412,18 @@ def test_comfort_metrics_equal_the_functions_location_by_location(shape, dt, tau
             np.testing.assert_allclose(g, w, rtol=1e-12, atol=0)
         else:  # the same operations: bit for bit
             np.testing.assert_array_equal(g, w)
+
+
+@pytest.mark.parametrize("n", [1, 7, 8, 9, 127, 128, 129, 136, 257, 1000, 2001, 4097])
+def test_the_compiled_pairwise_sums_are_numpys_bit_for_bit(n):
+    """The sums of x^2 and x^4 inside the one-pass comfort kernel follow NumPy's pairwise
+    order (blocks of 128 in eight running sums, halves above), so that the Wk r.m.s. and
+    VDV of comfort_metrics are np.mean's and np.sum's to the last bit."""
+    from bridgevib.comfort import _pairwise_sums_of_powers
+
+    depth = 4 * (int(np.log2(n)) + 2)
+    stack = (np.empty(depth, dtype=np.int64), np.empty(depth, dtype=np.int64), np.empty(depth, dtype=bool))
+    x = np.random.default_rng(n).standard_normal(n) * 10.0 ** np.random.default_rng(n + 1).uniform(-3, 3, n)
+    s2, s4 = _pairwise_sums_of_powers(x, *stack, np.empty((depth, 2)))
+    sq = x * x
+    assert s2 == np.sum(sq) and s4 == np.sum(sq * sq)
