@@ -210,6 +210,20 @@ def test_peak_histogram_counts_the_peaks():
     assert "(n = 6)" in fig.axes[0].get_title()
 
 
+def _check_every_saved_figure(monkeypatch) -> list[str]:
+    """Check every figure as it is saved (saved tight: no cut-off check); the names saved."""
+    checked: list[str] = []
+    real = plt.Figure.savefig
+
+    def check(self, path, *a, **k):
+        assert_text_clear(self, saved_tight=k.get("bbox_inches") == "tight")
+        checked.append(Path(path).name)
+        return real(self, path, *a, **k)
+
+    monkeypatch.setattr(plt.Figure, "savefig", check)
+    return checked
+
+
 def test_sweep_report_figures_read_cleanly(tmp_path, monkeypatch):
     """Every figure `sweep report` draws of a small sweep of both engines (saved tight)."""
     import sweeps
@@ -226,15 +240,7 @@ def test_sweep_report_figures_read_cleanly(tmp_path, monkeypatch):
         ],
     }
     assert sweeps.run(grid, out=tmp_path / "sweep").ok
-    checked = []
-    real = plt.Figure.savefig
-
-    def check(self, path, *a, **k):
-        assert_text_clear(self, saved_tight=k.get("bbox_inches") == "tight")
-        checked.append(Path(path).name)
-        return real(self, path, *a, **k)
-
-    monkeypatch.setattr(plt.Figure, "savefig", check)
+    checked = _check_every_saved_figure(monkeypatch)
     write_sweep_report(tmp_path / "sweep", tmp_path / "report")
     assert len([p for p in checked if p.endswith(".png")]) >= 2, checked
 
@@ -244,15 +250,7 @@ def test_sweep_assess_figures_read_cleanly(tmp_path, monkeypatch):
     Monte Carlo sample, one bridge."""
     from sweeps.assess import assess_sweep, write_assessment
 
-    checked = []
-    real = plt.Figure.savefig
-
-    def check(self, path, *a, **k):
-        assert_text_clear(self, saved_tight=k.get("bbox_inches") == "tight")
-        checked.append(Path(path).name)
-        return real(self, path, *a, **k)
-
-    monkeypatch.setattr(plt.Figure, "savefig", check)
+    checked = _check_every_saved_figure(monkeypatch)
     a = assess_sweep(ROOT / "notebooks" / "serviceability_small.parquet")
     write_assessment(a, tmp_path / "assess")
     stems = {p.split("_")[0] for p in checked}
