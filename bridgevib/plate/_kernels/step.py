@@ -226,8 +226,11 @@ def integrate_plate(system, path, stepping, out):
     R = np.empty(nw)
     new = np.empty(nq)
     ctd = np.empty(nw)
+    damped = False  # the shortenings are kept only for the dampers
     for j in range(nw):
         ctd[j] = cw[j] / dt
+        if ctd[j] != 0.0:
+            damped = True
     e_old = np.empty(nw)
     _initial_state(
         Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new, ctd, e_old
@@ -284,7 +287,8 @@ def integrate_plate(system, path, stepping, out):
         # final state consistent with the accepted second derivatives
         _advance(q, qd, qdd, r, dt)
         _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r + 1, P, rhs, R, ctd, e_old)
-        _shortenings(Yw, arm, S[r + 1], w1[r + 1], q[r + 1], e_old)
+        if damped:
+            _shortenings(Yw, arm, S[r + 1], w1[r + 1], q[r + 1], e_old)
         iters[r + 1] = it
         if not converged:
             return r + 1
@@ -325,8 +329,11 @@ def integrate_plate_direct(system, path, stepping, out):
     R = np.empty(nw)
     new = np.empty(nq)
     ctd = np.empty(nw)
+    damped = False  # the shortenings are kept only for the dampers
     for j in range(nw):
         ctd[j] = cw[j] / dt
+        if ctd[j] != 0.0:
+            damped = True
     e_old = np.empty(nw)
     _initial_state(
         Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new, ctd, e_old
@@ -394,6 +401,7 @@ def integrate_plate_direct(system, path, stepping, out):
         # the state at t_{r+1} and the interacting forces
         _advance(q, qd, qdd, r, dt)
         _interacting_forces(Kb, Yw, kw, mw, Pst, arm, S, Sd, Sdd, w1, w1dd, q, qd, qdd, r + 1, P, rhs, R, ctd, e_old)
-        _shortenings(Yw, arm, S[r + 1], w1[r + 1], q[r + 1], e_old)
+        if damped:
+            _shortenings(Yw, arm, S[r + 1], w1[r + 1], q[r + 1], e_old)
         iters[r + 1] = 1
     return 0
