@@ -342,14 +342,7 @@ class ISO8608Profile(SurfaceProfile):
     def _components(self):
         """Spatial frequencies n_k (cycles/m), amplitudes a_k (m) and phases phi_k (rad) of
         the cosines (read-only arrays, kept per profile parameters)."""
-        return _iso_components(
-            float(self.n_min_cycles_m),
-            float(self.n_max_cycles_m),
-            int(self.n_harmonics),
-            self.gd_n0,
-            float(self.waviness),
-            int(self.seed),
-        )
+        return _iso_components(*self._spectrum_key())
 
     def _raw(self, x, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line=None):
         """sum_k a_k cos(2 pi n_k x + phi_k) (``deriv`` 0), or its first or second derivative,
@@ -359,14 +352,17 @@ class ISO8608Profile(SurfaceProfile):
 
     def _abutments(self):
         """The sum of cosines at the two abutments, x = 0 and L (kept per profile)."""
-        return _iso_abutments(
+        return _iso_abutments(*self._spectrum_key(), float(self.length_m))
+
+    def _spectrum_key(self):
+        """The parameters the profile's cosines depend on, typed alike for the caches."""
+        return (
             float(self.n_min_cycles_m),
             float(self.n_max_cycles_m),
             int(self.n_harmonics),
             self.gd_n0,
             float(self.waviness),
             int(self.seed),
-            float(self.length_m),
         )
 
     def elevation(self, x):

@@ -1047,6 +1047,15 @@ def _section_acceleration(co, xs, A, transform=None):
     return out
 
 
+def _section_panel(node_x, x):
+    """The panel p (1..N) that holds the section at x (m), its length h, the section's place
+    s = a / h in it and its distance a from the panel's left node."""
+    p = int(np.clip(np.searchsorted(node_x, x, side="left"), 1, node_x.size - 1))
+    h = node_x[p] - node_x[p - 1]
+    a = x - node_x[p - 1]
+    return p, h, (x - node_x[p - 1]) / h, a
+
+
 def _section_geometry(co, EI, xs, axle_x):
     """What the deflection and moment at fixed sections need of the beam and the axle
     positions alone (:func:`_sections_at`), per section: the panel p that holds it (of length
@@ -1054,13 +1063,9 @@ def _section_geometry(co, EI, xs, axle_x):
     s - s^3, and per axle (inside the panel at each instant, the simple-beam deflection at the
     section per unit load there, and the moment)."""
     node_x = co.node_x_m
-    N = node_x.size - 1
     out = []
     for x in xs:
-        p = int(np.clip(np.searchsorted(node_x, x, side="left"), 1, N))
-        h = node_x[p] - node_x[p - 1]
-        s = (x - node_x[p - 1]) / h
-        a = x - node_x[p - 1]
+        p, h, s, a = _section_panel(node_x, x)
         axles = []
         for i in range(axle_x.shape[1]):
             xi = axle_x[:, i]
@@ -1084,13 +1089,9 @@ def _member_section_geometry(beam: ContinuousBeam, xs, axle_x):
     co = beam.coefficients
     mb = beam.members
     node_x = co.node_x_m
-    N = node_x.size - 1
     out = []
     for x in xs:
-        p = int(np.clip(np.searchsorted(node_x, x, side="left"), 1, N))
-        h = node_x[p] - node_x[p - 1]
-        s = (x - node_x[p - 1]) / h
-        a = x - node_x[p - 1]
+        p, h, s, a = _section_panel(node_x, x)
         wa = _md.panel_integral(mb.ptr, mb.x0, mb.x1, mb.inv, p, h, a, a, 2, 0)
         wb = _md.panel_integral(mb.ptr, mb.x0, mb.x1, mb.inv, p, h, a, a, 2, 1)
         axles = []

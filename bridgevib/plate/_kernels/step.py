@@ -167,6 +167,19 @@ def _forces_from_R(Yw, mw, Sr, qdd, r, R, P):
 
 
 @njit(cache=True)
+def _tire_dampers_over_dt(cw, dt):
+    """Each wheel's tire damper over dt (N/m), and whether any wheel has one (the springs'
+    shortenings are kept step by step only then)."""
+    ctd = np.empty(cw.shape[0])
+    damped = False
+    for j in range(cw.shape[0]):
+        ctd[j] = cw[j] / dt
+        if ctd[j] != 0.0:
+            damped = True
+    return ctd, damped
+
+
+@njit(cache=True)
 def _shortenings(Yw, arm, S, w1, q, out):
     """Each tire spring's shortening z + arm_j u - (S Y_j.a + w1_j) at one instant."""
     nb = Yw.shape[1]
@@ -225,12 +238,7 @@ def integrate_plate(system, path, stepping, out):
     rhs = np.empty(nq)
     R = np.empty(nw)
     new = np.empty(nq)
-    ctd = np.empty(nw)
-    damped = False  # the shortenings are kept only for the dampers
-    for j in range(nw):
-        ctd[j] = cw[j] / dt
-        if ctd[j] != 0.0:
-            damped = True
+    ctd, damped = _tire_dampers_over_dt(cw, dt)
     e_old = np.empty(nw)
     _initial_state(
         Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new, ctd, e_old
@@ -328,12 +336,7 @@ def integrate_plate_direct(system, path, stepping, out):
     rhs = np.empty(nq)
     R = np.empty(nw)
     new = np.empty(nq)
-    ctd = np.empty(nw)
-    damped = False  # the shortenings are kept only for the dampers
-    for j in range(nw):
-        ctd[j] = cw[j] / dt
-        if ctd[j] != 0.0:
-            damped = True
+    ctd, damped = _tire_dampers_over_dt(cw, dt)
     e_old = np.empty(nw)
     _initial_state(
         Mb, Kb, Yw, kw, mw, Pst, arm, Mv, Mr, S, Sd, Sdd, w1, w1dd, q, qd, qdd, P, A, piv, rhs, R, new, ctd, e_old
