@@ -72,20 +72,27 @@ def _static_response(beam, loads):
     return BM, Rs, y
 
 
-def test_general_path_equals_the_prismatic_kernels_on_a_prismatic_rigid_bridge():
-    """The members' kernels and the condensation on a prismatic beam on rigid supports (a
-    segment of EI_factor 1 sends it down that path) give the report kernels' coefficients to
-    round-off; the prismatic beam itself stays on the report's kernels."""
+def _prismatic_on_both_paths(damping_ratio=None):
+    """The report's 64-80-64 ft beam, and the same beam sent down the members' path by a
+    segment of EI_factor 1."""
     b = three_span_bpr()
     g = ContinuousBeam(
         b.span_lengths_m,
         b.panels_per_span,
         b.EI_N_m2,
         b.mass_per_length_kg_m,
-        0.02,
+        b.damping_ratio if damping_ratio is None else damping_ratio,
         "g",
         (BeamSegment(1.0, 3.0, EI_factor=1.0),),
     )
+    return b, g
+
+
+def test_general_path_equals_the_prismatic_kernels_on_a_prismatic_rigid_bridge():
+    """The members' kernels and the condensation on a prismatic beam on rigid supports (a
+    segment of EI_factor 1 sends it down that path) give the report kernels' coefficients to
+    round-off; the prismatic beam itself stays on the report's kernels."""
+    b, g = _prismatic_on_both_paths(0.02)
     assert b.is_prismatic and not g.is_prismatic
     cb, cg = b.coefficients, g.coefficients
     for f in (
@@ -376,16 +383,7 @@ def test_a_crossing_on_the_members_path_equals_the_prismatic_crossing():
     from bridgevib.continuous.vehicle import vehicle_preset
     from bridgevib.results import OutputRequest
 
-    b = three_span_bpr()
-    g = ContinuousBeam(
-        b.span_lengths_m,
-        b.panels_per_span,
-        b.EI_N_m2,
-        b.mass_per_length_kg_m,
-        b.damping_ratio,
-        "g",
-        (BeamSegment(1.0, 3.0, EI_factor=1.0),),
-    )
+    b, g = _prismatic_on_both_paths()
     v = vehicle_preset("HS20-44")
     out = OutputRequest((0.3, 0.5))
     r1 = simulate_continuous(b, v, output=out)
