@@ -188,6 +188,19 @@ def damped_friction_force(u, u_old, ds_old, Pst, kt, ks, Fp, ctd, csd):
 
 
 @njit(cache=True)
+def _dampers_over_dt(axles, dt):
+    """Each axle's tire and suspension dashpot over dt, ct/dt and cs/dt (N/m; see
+    :func:`damped_friction_force`)."""
+    na = axles.ct.shape[0]
+    ctd = np.empty(na)
+    csd = np.empty(na)
+    for i in range(na):
+        ctd[i] = axles.ct[i] / dt
+        csd[i] = axles.cs[i] / dt
+    return ctd, csd
+
+
+@njit(cache=True)
 def _initial_axle_state(start, axles, out):
     """Row 0 of the per-axle histories; z''(0) = -Bv (P(0) - Pst) (0 for rigid forces)."""
     z0, zd0, ds0, P0 = start.z, start.zd, start.ds, start.P
@@ -260,11 +273,7 @@ def integrate_crossing(stepping, bridge, coupling, axles, start, out, axle_out):
     p = np.empty(na)
     ds = np.empty(na)
     uu = np.zeros(na)
-    ctd = np.empty(na)
-    csd = np.empty(na)
-    for i in range(na):
-        ctd[i] = axles.ct[i] / dt
-        csd[i] = axles.cs[i] / dt
+    ctd, csd = _dampers_over_dt(axles, dt)
     for s in range(S - 1):
         t1 = s + 1
         # step 2: predictor with the accelerations of t_s
@@ -433,14 +442,11 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
             BvPst[i] += Bv[i, k] * Pst[k]
     # with dampers (damped_friction_force): ct/dt, cs/dt, kt + ct/dt, kt + ct/dt + ks + cs/dt, and
     # the slope of the force against u while the suspension slips
-    ctd = np.empty(na)
-    csd = np.empty(na)
+    ctd, csd = _dampers_over_dt(axles, dt)
     ktp = np.empty(na)
     kall = np.empty(na)
     c_slip_d = np.empty(na)
     for i in range(na):
-        ctd[i] = axles.ct[i] / dt
-        csd[i] = axles.cs[i] / dt
         ktp[i] = kt[i] + ctd[i]
         kall[i] = ktp[i] + ks[i] + csd[i]
         c_slip_d[i] = ktp[i] * (ks[i] + csd[i]) / kall[i]
