@@ -35,10 +35,11 @@ def _numpy_road(sf, x):
     return np.where((x >= 0) & (x <= sf.length_m), raw - (r0 + (r1 - r0) * x / sf.length_m), 0.0)
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--calls", type=int, default=15)
-    a = ap.parse_args()
+def measure(calls: int = 15) -> dict:
+    """The fastest of ``calls`` interleaved timings (s) of the case's whole call, step loop,
+    all kernels, the road under its axles and its comfort metrics, with the goals' ratios
+    ``road_over_step_kernel`` and ``comfort_over_kernels`` and the shapes measured; and the
+    bound profile with the axle positions it was evaluated at."""
     from bridgevib.case import build_case
     from bridgevib.comfort import comfort_metrics
     from bridgevib.continuous import prepare_crossing
@@ -52,8 +53,9 @@ def main() -> int:
     labels, acc = r.histories["acceleration"]
     dt = float(r.info["dt_s"]) if "dt_s" in r.info else float(r.time_s[1] - r.time_s[0])
     comfort_metrics(acc, dt)
+    sf.elevation(x)
     best = dict.fromkeys(("call", "step", "kernels", "road", "comfort"), float("inf"))
-    for _ in range(a.calls):
+    for _ in range(calls):
         t = time.perf_counter()
         r = c.run()
         best["call"] = min(best["call"], time.perf_counter() - t)
@@ -65,17 +67,37 @@ def main() -> int:
         t = time.perf_counter()
         comfort_metrics(acc, dt)
         best["comfort"] = min(best["comfort"], time.perf_counter() - t)
+    out = {f"{k}_s": v for k, v in best.items()}
+    out.update(
+        road_over_step_kernel=best["road"] / best["step"],
+        comfort_over_kernels=best["comfort"] / best["kernels"],
+        positions=list(x.shape),
+        n_harmonics=sf.n_harmonics,
+        comfort_samples=list(acc.shape),
+        calls=calls,
+    )
+    return out, (sf, x)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--calls", type=int, default=15)
+    a = ap.parse_args()
+    out, (sf, x) = measure(a.calls)
     t = time.perf_counter()
     slow = _numpy_road(sf, x)
     numpy_road = time.perf_counter() - t
     diff = float(np.max(np.abs(slow - sf.elevation(x))) / np.max(np.abs(slow)))
-    print(f"positions {x.shape[0]} x {x.shape[1]} axles, {sf.n_harmonics} harmonics; comfort: {acc.shape}")
-    for k, v in best.items():
-        print(f"{k:<10} {v * 1e3:8.3f} ms")
-    print(f"road / step loop          {best['road'] / best['step']:.2f}  (goal <= 0.2)")
-    print(f"comfort / all kernels     {best['comfort'] / best['kernels']:.2f}  (goal <= 0.3)")
     print(
-        f"road in NumPy             {numpy_road * 1e3:8.1f} ms = {numpy_road / best['road']:.0f}x; "
+        f"positions {out['positions'][0]} x {out['positions'][1]} axles, {out['n_harmonics']} harmonics; "
+        f"comfort: {tuple(out['comfort_samples'])}"
+    )
+    for k in ("call", "step", "kernels", "road", "comfort"):
+        print(f"{k:<10} {out[k + '_s'] * 1e3:8.3f} ms")
+    print(f"road / step loop          {out['road_over_step_kernel']:.2f}  (goal <= 0.2)")
+    print(f"comfort / all kernels     {out['comfort_over_kernels']:.2f}  (goal <= 0.3)")
+    print(
+        f"road in NumPy             {numpy_road * 1e3:8.1f} ms = {numpy_road / out['road_s']:.0f}x; "
         f"max difference {diff:.1e} of the largest value"
     )
     return 0

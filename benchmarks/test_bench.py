@@ -392,6 +392,24 @@ def test_sweep_throughput(benchmark, quick):
 MONTECARLO_CASES = 1200
 
 
+# ----------------------------------------------------------------------- road and comfort
+#: interleaved calls of the road-and-comfort benchmark (quick suite: a third of them)
+ROAD_AND_COMFORT_CALLS = 30
+
+
+def test_road_and_comfort(benchmark, quick):
+    """A Monte Carlo case's road and comfort metrics against its kernels
+    (``road_and_comfort.measure``: the three-span crossing on an ISO 8608 class B road of 400
+    harmonics; the road under its 3 axles x 2001 steps and ``comfort_metrics`` of its
+    acceleration histories, each the fastest of interleaved calls with the engine's)."""
+    import road_and_comfort
+
+    out = {}
+    calls = ROAD_AND_COMFORT_CALLS // 3 if quick else ROAD_AND_COMFORT_CALLS
+    benchmark.pedantic(lambda: out.update(road_and_comfort.measure(calls)[0]), rounds=1, iterations=1)
+    benchmark.extra_info.update(out)
+
+
 #: crossings of the engine alone per process, timed in 2 processes around each Monte Carlo round
 MONTECARLO_ENGINE_CROSSINGS = 200
 

@@ -185,6 +185,9 @@ def figures(raw: dict) -> dict:
     if "rough" in nbx:
         fig["numpy_baseline_over_step_kernel"] = nbx["rough"]["extra_info"]["baseline_over_step_kernel"]
         fig["numpy_baseline_over_call"] = nbx["rough"]["extra_info"]["baseline_over_call"]
+    rc = b.get("test_road_and_comfort")
+    if rc and rc["extra_info"]:
+        fig["road_and_comfort"] = dict(rc["extra_info"])
     os_ = b.get("test_opensees_moving_force")
     if os_ and os_["extra_info"]:
         e = os_["extra_info"]
@@ -287,6 +290,8 @@ GOALS = {
     "sweep_wall_per_case_over_step_bound": (2.0, "max"),
     "montecarlo_wall_per_case_over_step_bound": (3.0, "max"),
     "call_over_step_kernel": (1.5, "max"),
+    "road_over_step_kernel": (0.2, "max"),
+    "comfort_over_kernels": (0.3, "max"),
     "cold_start_s": (15.0, "max"),
     "sweep_memory_1e6_peak_parent_MB": (500.0, "max"),
     "sweep_speedup_over_machine": (0.9, "min"),
@@ -308,6 +313,9 @@ def goals(fig: dict) -> dict:
         )
     if c:
         vals["call_over_step_kernel"] = _call_over_step(c)
+    for k in ("road_over_step_kernel", "comfort_over_kernels"):
+        if k in fig.get("road_and_comfort", {}):
+            vals[k] = fig["road_and_comfort"][k]
     if "montecarlo_wall_per_case_over_step_bound" in fig:
         vals["montecarlo_wall_per_case_over_step_bound"] = fig["montecarlo_wall_per_case_over_step_bound"]
     if "startup" in fig:
@@ -398,6 +406,14 @@ def table(fig: dict) -> str:
         L.append(
             f"whole call over step loop, three-span rough: {_call_over_step(c):.2f} (every "
             f"quantity), {fig['call_over_step_kernel_acceleration_only']:.2f} (accelerations alone)"
+        )
+    if "road_and_comfort" in fig:
+        r = fig["road_and_comfort"]
+        L.append(
+            f"ISO 8608 road of {r['n_harmonics']} harmonics under {r['positions'][1]} axles x "
+            f"{r['positions'][0]} steps: {r['road_s'] * 1e3:.3f} ms = {r['road_over_step_kernel']:.2f}x the "
+            f"step loop; comfort metrics of {r['comfort_samples'][1]} locations: {r['comfort_s'] * 1e3:.3f} ms = "
+            f"{r['comfort_over_kernels']:.2f}x all kernels"
         )
     if "numpy_baseline_over_step_kernel" in fig:
         L += [

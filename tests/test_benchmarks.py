@@ -95,6 +95,17 @@ def _fake_run():
             ),
             bm("test_plate_crossing[rough]", 5e-3, step_kernel_s=1e-3, step_flops=1e6, n_steps=400),
             bm("test_numpy_baseline[rough]", 0.2, baseline_over_step_kernel=400.0, baseline_over_call=66.0),
+            bm(
+                "test_road_and_comfort",
+                1.0,
+                road_s=2e-4,
+                comfort_s=2e-4,
+                road_over_step_kernel=0.25,
+                comfort_over_kernels=0.1,
+                positions=[2001, 3],
+                n_harmonics=400,
+                comfort_samples=[2001, 9],
+            ),
             bm("test_moment_distribution_build[4]", 1e-3, panels_per_span=4, panel_points=13),
             bm("test_moment_distribution_build[16]", 4e-3, panels_per_span=16, panel_points=49),
             bm(
@@ -131,6 +142,11 @@ def test_figures_are_the_documented_ratios():
     assert f["sweep_speedup_over_machine"] == pytest.approx(1.0)
     assert s["kernel_per_case_s"] == pytest.approx(4e-3) and s["outside_kernels_per_case_s"] == pytest.approx(6e-3)
     assert "sweep of 100 cases" in bench.table(f)
+    # the road and the comfort metrics: one goal not met, one met
+    g = f["goals"]
+    assert g["road_over_step_kernel"] == {"value": 0.25, "limit": 0.2, "met": False}
+    assert g["comfort_over_kernels"] == {"value": 0.1, "limit": 0.3, "met": True}
+    assert "road of 400 harmonics under 3 axles x 2001 steps" in bench.table(f)
 
 
 def test_check_flags_only_regressions_beyond_the_factor():
