@@ -147,6 +147,30 @@ def test_axle_coefficients_equal_one_distribution_per_load(modal):
     np.testing.assert_allclose(HyB, Hy0 @ Bf, atol=1e-12 * np.abs(HyB).max())
 
 
+@pytest.mark.parametrize("couple_nodes", [False, True])
+def test_axle_coefficients_write_every_entry(couple_nodes):
+    """The axle-coefficient kernel writes every entry of its outputs (0 for an axle off the
+    bridge, and HyB without node coupling), so that the caller passes them uninitialised:
+    outputs filled with NaN first come out bit for bit as outputs filled with zeros."""
+    beam = ContinuousBeam((9.0, 13.0, 7.0), (3, 5, 2), 3e9, 5000.0, 0.02)
+    co = beam.coefficients
+    front = np.linspace(-3.0, 36.0, 200)  # every axle off the bridge, before and after
+    axle_x = front[:, None] - np.array([0.0, 1.2, 4.0])[None, :]
+    S, na = axle_x.shape
+    N, n = co.node_x_m.size - 1, co.free.size
+    shapes = ((S, N + 1, na), (S, N + 1, na), (S, n, na), (S, na, n), (S, na, na))
+    got = []
+    for fill in (0.0, np.nan):
+        out = md.AxleCoefficients(*(np.full(sh, fill) for sh in shapes))
+        md.crossing_axle_coefficients(
+            md.Panels(co.panel_lengths_m, co.node_x_m), beam.panel_responses, beam.modal_basis, axle_x, couple_nodes, out
+        )
+        got.append(out)
+    for a, b in zip(*got, strict=True):
+        assert np.array_equal(a.view(np.int64), b.view(np.int64))
+    assert not got[1].HyB.any() if not couple_nodes else got[1].HyB.any()
+
+
 def test_statics_kernel_equals_numpy():
     from bridgevib.continuous._kernels.step import StaticCoefficients, Statics, crossing_statics
 

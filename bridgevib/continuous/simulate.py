@@ -150,12 +150,12 @@ def _axle_coefficients(
         S, n_ax = axle_x.shape
         Nn = co.node_x_m.size - 1
         n = co.free.size
-        out = _md.AxleCoefficients(
-            Q=np.zeros((S, Nn + 1, n_ax)),
-            G=np.zeros((S, Nn + 1, n_ax)),
-            QfB=np.zeros((S, n, n_ax)),  # generalised forces (nodal or modal) per unit axle load
-            HyB=np.zeros((S, n_ax, n)),  # deflection under the axles per unit coordinate
-            Hpp=np.zeros((S, n_ax, n_ax)),
+        out = _md.AxleCoefficients(  # the kernel writes every entry
+            Q=np.empty((S, Nn + 1, n_ax)),
+            G=np.empty((S, Nn + 1, n_ax)),
+            QfB=np.empty((S, n, n_ax)),  # generalised forces (nodal or modal) per unit axle load
+            HyB=np.empty((S, n_ax, n)),  # deflection under the axles per unit coordinate
+            Hpp=np.empty((S, n_ax, n_ax)),
         )
         t_k = _time.perf_counter()
         _md.crossing_axle_coefficients(

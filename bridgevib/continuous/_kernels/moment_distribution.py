@@ -255,6 +255,20 @@ def panel_end_moment_responses(h, d, cof_L, cof_R, GA, GB, QA, QB):
 
 
 @njit(cache=True)
+def _zero_axle(out, s, i):
+    """The coefficients of axle i at step s when it is off the bridge: all 0 (``out``:
+    :class:`AxleCoefficients`)."""
+    for r in range(out.Q.shape[1]):
+        out.G[s, r, i] = 0.0
+        out.Q[s, r, i] = 0.0
+    for k in range(out.QfB.shape[1]):
+        out.QfB[s, k, i] = 0.0
+        out.HyB[s, i, k] = 0.0
+    for k in range(out.Hpp.shape[2]):
+        out.Hpp[s, i, k] = 0.0
+
+
+@njit(cache=True)
 def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, out):
     """Everything the step loop needs about where the axles are, for every step (EI = 1).
 
@@ -278,7 +292,8 @@ def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, o
     once by the caller.
 
     Panels are found by walking forward from the previous step's panel (the axles move
-    forward).  Axles off the bridge (x <= 0 or x >= L_b) get zero coefficients.
+    forward).  Axles off the bridge (x <= 0 or x >= L_b) get zero coefficients.  Every entry
+    of the outputs is written (the caller may pass them uninitialised).
     """
     h, node_x = panels.h, panels.node_x
     GA, GB, QA, QB = responses.GA, responses.GB, responses.QA, responses.QB
@@ -298,6 +313,7 @@ def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, o
             x = axle_x[s, i]
             panel[i] = 0
             if x <= 0.0 or x >= L_b:
+                _zero_axle(out, s, i)
                 continue
             p = walk[i]
             while p > 1 and x <= node_x[p - 1]:
@@ -326,6 +342,9 @@ def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, o
             if couple_nodes:
                 for k in range(nb):
                     HyB[s, i, k] = hm0[i] * JB[p - 1, k] + hm1[i] * JB[p, k] + (1.0 - si) * B[p - 1, k] + si * B[p, k]
+            else:
+                for k in range(nb):
+                    HyB[s, i, k] = 0.0
         for i in range(n_ax):
             p = panel[i]
             if p == 0:
@@ -537,6 +556,7 @@ def crossing_axle_coefficients_members(panels, members, responses, basis, axle_x
             x = axle_x[s, i]
             panel[i] = 0
             if x <= 0.0 or x >= L_b:
+                _zero_axle(out, s, i)
                 continue
             p = walk[i]
             while p > 1 and x <= node_x[p - 1]:
@@ -568,6 +588,9 @@ def crossing_axle_coefficients_members(panels, members, responses, basis, axle_x
             if couple_nodes:
                 for k in range(nb):
                     HyB[s, i, k] = hm0[i] * JB[p - 1, k] + hm1[i] * JB[p, k] + (1.0 - si) * B[p - 1, k] + si * B[p, k]
+            else:
+                for k in range(nb):
+                    HyB[s, i, k] = 0.0
         for i in range(n_ax):
             p = panel[i]
             if p == 0:

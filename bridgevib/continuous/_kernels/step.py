@@ -379,12 +379,34 @@ def modal_step_matrices(dt, bridge, coupling, Bv, GQ, W):
         for k in range(n):
             for i in range(na):
                 GQ[s, k, i] = g[k] * Qm[s, k, i]
+    # W four instants side by side (independent chains; each entry's sum in the same order)
+    s = 0
+    while s + 4 <= S:
+        for i in range(na):
+            for j in range(na):
+                b = Bv[i, j]
+                v0 = b
+                v1 = b
+                v2 = b
+                v3 = b
+                for k in range(n):
+                    v0 += Hm[s, i, k] * GQ[s, k, j]
+                    v1 += Hm[s + 1, i, k] * GQ[s + 1, k, j]
+                    v2 += Hm[s + 2, i, k] * GQ[s + 2, k, j]
+                    v3 += Hm[s + 3, i, k] * GQ[s + 3, k, j]
+                W[s, i, j] = -beta * v0 - Hpp[s, i, j]
+                W[s + 1, i, j] = -beta * v1 - Hpp[s + 1, i, j]
+                W[s + 2, i, j] = -beta * v2 - Hpp[s + 2, i, j]
+                W[s + 3, i, j] = -beta * v3 - Hpp[s + 3, i, j]
+        s += 4
+    while s < S:
         for i in range(na):
             for j in range(na):
                 acc = Bv[i, j]
                 for k in range(n):
                     acc += Hm[s, i, k] * GQ[s, k, j]
                 W[s, i, j] = -beta * acc - Hpp[s, i, j]
+        s += 1
 
 
 @njit(cache=True)
@@ -644,6 +666,80 @@ def _instant_sums(A, P, C, Y, rows, out):
 
 
 @njit(cache=True)
+def _instant_sums_pair(A, P, Pst, C, Y, Yst, rows, out, out_st):
+    """:func:`_instant_sums` of (A, P, C, Y) into ``out`` and of (A, Pst at every instant, C,
+    Yst) into ``out_st`` together, in place: each coefficient of A and C read once for both.
+
+    Each entry's sum is the one :func:`_instant_sums` forms (from 0.0, the terms in the same
+    order), bit for bit; four instants side by side, eight independent chains.  Pst (na,) the
+    static axle loads; Yst (S, n) the static deflections; out, out_st (S, len(rows)).
+    """
+    S = A.shape[0]
+    na = A.shape[2]
+    n = Y.shape[1]
+    nr = rows.shape[0]
+    s = 0
+    while s + 4 <= S:
+        for k in range(nr):
+            r = rows[k]
+            v0 = 0.0
+            v1 = 0.0
+            v2 = 0.0
+            v3 = 0.0
+            w0 = 0.0
+            w1 = 0.0
+            w2 = 0.0
+            w3 = 0.0
+            for i in range(na):
+                p = Pst[i]
+                a0 = A[s, r, i]
+                a1 = A[s + 1, r, i]
+                a2 = A[s + 2, r, i]
+                a3 = A[s + 3, r, i]
+                v0 += a0 * P[s, i]
+                v1 += a1 * P[s + 1, i]
+                v2 += a2 * P[s + 2, i]
+                v3 += a3 * P[s + 3, i]
+                w0 += a0 * p
+                w1 += a1 * p
+                w2 += a2 * p
+                w3 += a3 * p
+            for a in range(n):
+                c = C[k, a]
+                v0 += c * Y[s, a]
+                v1 += c * Y[s + 1, a]
+                v2 += c * Y[s + 2, a]
+                v3 += c * Y[s + 3, a]
+                w0 += c * Yst[s, a]
+                w1 += c * Yst[s + 1, a]
+                w2 += c * Yst[s + 2, a]
+                w3 += c * Yst[s + 3, a]
+            out[s, k] = v0
+            out[s + 1, k] = v1
+            out[s + 2, k] = v2
+            out[s + 3, k] = v3
+            out_st[s, k] = w0
+            out_st[s + 1, k] = w1
+            out_st[s + 2, k] = w2
+            out_st[s + 3, k] = w3
+        s += 4
+    while s < S:
+        for k in range(nr):
+            r = rows[k]
+            v = 0.0
+            w = 0.0
+            for i in range(na):
+                v += A[s, r, i] * P[s, i]
+                w += A[s, r, i] * Pst[i]
+            for a in range(n):
+                v += C[k, a] * Y[s, a]
+                w += C[k, a] * Yst[s, a]
+            out[s, k] = v
+            out_st[s, k] = w
+        s += 1
+
+
+@njit(cache=True)
 def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     """Moments and reactions by statics at every instant, and the static response; in place.
 
@@ -677,25 +773,19 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
         for q in range(nsup):
             Rf[q, a] = R[sup[q], free[a]]
     nodes = np.arange(N1)
-    _instant_sums(Gall, P, Jf, Y, nodes, out.BM)
-    _instant_sums(Qall, P, Rf, Y, sup, out.Rs)
     if not with_static:
+        _instant_sums(Gall, P, Jf, Y, nodes, out.BM)
+        _instant_sums(Qall, P, Rf, Y, sup, out.Rs)
         return
-    Yst = out.Yst
-    f = np.empty(n)
     Pst_s = np.empty((S, na))  # the static axle loads at every instant
     for s in range(S):
-        for b in range(n):
-            v = 0.0
-            for i in range(na):
-                v += Qall[s, free[b], i] * Pst[i]
-            f[b] = v
-        for a in range(n):
-            v = 0.0
-            for b in range(n):
-                v += Kinv[a, b] * f[b]
-            Yst[s, a] = v
         for i in range(na):
             Pst_s[s, i] = Pst[i]
-    _instant_sums(Gall, Pst_s, Jf, Yst, nodes, out.BM_st)
-    _instant_sums(Qall, Pst_s, Rf, Yst, sup, out.Rs_st)
+    # the nodal forces f[s, b] = sum_i Qall[s, free[b], i] Pst[i], then Yst[s] = Kinv f[s]: each
+    # sum as _instant_sums forms it, with no deflection terms for f and no load terms for Yst
+    f = np.empty((S, n))
+    _instant_sums(Qall, Pst_s, np.empty((n, 0)), np.empty((S, 0)), free, f)
+    _instant_sums(np.empty((S, n, 0)), np.empty((S, 0)), Kinv, f, np.arange(n), out.Yst)
+    # then each moment and reaction with its static counterpart, from one reading of Gall, Qall
+    _instant_sums_pair(Gall, P, Pst, Jf, Y, out.Yst, nodes, out.BM, out.BM_st)
+    _instant_sums_pair(Qall, P, Pst, Rf, Y, out.Yst, sup, out.Rs, out.Rs_st)
