@@ -255,20 +255,6 @@ def panel_end_moment_responses(h, d, cof_L, cof_R, GA, GB, QA, QB):
 
 
 @njit(cache=True)
-def _zero_axle(out, s, i):
-    """The coefficients of axle i at step s when it is off the bridge: all 0 (``out``:
-    :class:`AxleCoefficients`)."""
-    for r in range(out.Q.shape[1]):
-        out.G[s, r, i] = 0.0
-        out.Q[s, r, i] = 0.0
-    for k in range(out.QfB.shape[1]):
-        out.QfB[s, k, i] = 0.0
-        out.HyB[s, i, k] = 0.0
-    for k in range(out.Hpp.shape[2]):
-        out.Hpp[s, i, k] = 0.0
-
-
-@njit(cache=True)
 def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, out):
     """Everything the step loop needs about where the axles are, for every step (EI = 1).
 
@@ -313,7 +299,14 @@ def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, o
             x = axle_x[s, i]
             panel[i] = 0
             if x <= 0.0 or x >= L_b:
-                _zero_axle(out, s, i)
+                for r in range(N + 1):  # off the bridge: zero coefficients
+                    G[s, r, i] = 0.0
+                    Q[s, r, i] = 0.0
+                for k in range(nb):
+                    QfB[s, k, i] = 0.0
+                    HyB[s, i, k] = 0.0
+                for k in range(n_ax):
+                    Hpp[s, i, k] = 0.0
                 continue
             p = walk[i]
             while p > 1 and x <= node_x[p - 1]:
@@ -556,7 +549,14 @@ def crossing_axle_coefficients_members(panels, members, responses, basis, axle_x
             x = axle_x[s, i]
             panel[i] = 0
             if x <= 0.0 or x >= L_b:
-                _zero_axle(out, s, i)
+                for r in range(N + 1):  # off the bridge: zero coefficients
+                    G[s, r, i] = 0.0
+                    Q[s, r, i] = 0.0
+                for k in range(nb):
+                    QfB[s, k, i] = 0.0
+                    HyB[s, i, k] = 0.0
+                for k in range(n_ax):
+                    Hpp[s, i, k] = 0.0
                 continue
             p = walk[i]
             while p > 1 and x <= node_x[p - 1]:

@@ -379,34 +379,12 @@ def modal_step_matrices(dt, bridge, coupling, Bv, GQ, W):
         for k in range(n):
             for i in range(na):
                 GQ[s, k, i] = g[k] * Qm[s, k, i]
-    # W four instants side by side (independent chains; each entry's sum in the same order)
-    s = 0
-    while s + 4 <= S:
-        for i in range(na):
-            for j in range(na):
-                b = Bv[i, j]
-                v0 = b
-                v1 = b
-                v2 = b
-                v3 = b
-                for k in range(n):
-                    v0 += Hm[s, i, k] * GQ[s, k, j]
-                    v1 += Hm[s + 1, i, k] * GQ[s + 1, k, j]
-                    v2 += Hm[s + 2, i, k] * GQ[s + 2, k, j]
-                    v3 += Hm[s + 3, i, k] * GQ[s + 3, k, j]
-                W[s, i, j] = -beta * v0 - Hpp[s, i, j]
-                W[s + 1, i, j] = -beta * v1 - Hpp[s + 1, i, j]
-                W[s + 2, i, j] = -beta * v2 - Hpp[s + 2, i, j]
-                W[s + 3, i, j] = -beta * v3 - Hpp[s + 3, i, j]
-        s += 4
-    while s < S:
         for i in range(na):
             for j in range(na):
                 acc = Bv[i, j]
                 for k in range(n):
                     acc += Hm[s, i, k] * GQ[s, k, j]
                 W[s, i, j] = -beta * acc - Hpp[s, i, j]
-        s += 1
 
 
 @njit(cache=True)
