@@ -326,18 +326,18 @@ def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, o
             Q[s, p - 1, i] += b / hp
             Q[s, p, i] += a / hp
             si = a / hp
-            for k in range(nb):
-                QfB[s, k, i] = FA * QAB[p, k] + FB * QBB[p, k] + (1.0 - si) * B[p - 1, k] + si * B[p, k]
             # deflection at the axle of the simply supported panel under end moments
             # (sagging +): y = h^2/6 [M_A (2s - 3s^2 + s^3) + M_B (s - s^3)]
-            hm0[i] = hp * hp / 6.0 * (2.0 * si - 3.0 * si * si + si**3)
-            hm1[i] = hp * hp / 6.0 * (si - si**3)
-            if couple_nodes:
-                for k in range(nb):
-                    HyB[s, i, k] = hm0[i] * JB[p - 1, k] + hm1[i] * JB[p, k] + (1.0 - si) * B[p - 1, k] + si * B[p, k]
-            else:
-                for k in range(nb):
-                    HyB[s, i, k] = 0.0
+            h0 = hp * hp / 6.0 * (2.0 * si - 3.0 * si * si + si**3)
+            h1 = hp * hp / 6.0 * (si - si**3)
+            hm0[i] = h0
+            hm1[i] = h1
+            ri = 1.0 - si
+            for k in range(nb):  # the chord's two products once for both sums
+                c0 = ri * B[p - 1, k]
+                c1 = si * B[p, k]
+                QfB[s, k, i] = FA * QAB[p, k] + FB * QBB[p, k] + c0 + c1
+                HyB[s, i, k] = h0 * JB[p - 1, k] + h1 * JB[p, k] + c0 + c1 if couple_nodes else 0.0
         for i in range(n_ax):
             p = panel[i]
             if p == 0:
@@ -583,14 +583,14 @@ def crossing_axle_coefficients_members(panels, members, responses, basis, axle_x
                 Q[s, r, i] = FA * QA[p, r] + FB * QB[p, r]
             Q[s, p - 1, i] += b / hp
             Q[s, p, i] += a / hp
-            for k in range(nb):
-                QfB[s, k, i] = FA * QAB[p, k] + FB * QBB[p, k] + (1.0 - si) * B[p - 1, k] + si * B[p, k]
-            if couple_nodes:
-                for k in range(nb):
-                    HyB[s, i, k] = hm0[i] * JB[p - 1, k] + hm1[i] * JB[p, k] + (1.0 - si) * B[p - 1, k] + si * B[p, k]
-            else:
-                for k in range(nb):
-                    HyB[s, i, k] = 0.0
+            h0 = hm0[i]
+            h1 = hm1[i]
+            ri = 1.0 - si
+            for k in range(nb):  # the chord's two products once for both sums
+                c0 = ri * B[p - 1, k]
+                c1 = si * B[p, k]
+                QfB[s, k, i] = FA * QAB[p, k] + FB * QBB[p, k] + c0 + c1
+                HyB[s, i, k] = h0 * JB[p - 1, k] + h1 * JB[p, k] + c0 + c1 if couple_nodes else 0.0
         for i in range(n_ax):
             p = panel[i]
             if p == 0:
