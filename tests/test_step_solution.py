@@ -163,7 +163,12 @@ def test_axle_coefficients_write_every_entry(couple_nodes):
     for fill in (0.0, np.nan):
         out = md.AxleCoefficients(*(np.full(sh, fill) for sh in shapes))
         md.crossing_axle_coefficients(
-            md.Panels(co.panel_lengths_m, co.node_x_m), beam.panel_responses, beam.modal_basis, axle_x, couple_nodes, out
+            md.Panels(co.panel_lengths_m, co.node_x_m),
+            beam.panel_responses,
+            beam.modal_basis,
+            axle_x,
+            couple_nodes,
+            out,
         )
         got.append(out)
     for a, b in zip(*got, strict=True):
