@@ -731,7 +731,8 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     output's sums are the same either way, bit for bit).
 
     ``coeffs``: :class:`StaticCoefficients`; ``out``: :class:`Statics`.  Every sum starts from
-    0.0 and adds its terms in a fixed order (:func:`_instant_sums`): a moment
+    0.0 and adds its terms in a fixed order (:func:`_instant_sums`; with ``with_static``,
+    :func:`_instant_sums_pair` forms each moment and reaction with its static counterpart): a moment
     BM[s, r] = sum_i Gall[s, r, i] P[s, i] + sum_a J[r, free[a]] Y[s, a], a reaction
     Rs[s, q] = sum_i Qall[s, sup[q], i] P[s, i] + sum_a R[sup[q], free[a]] Y[s, a], and a
     static deflection Yst[s, a] = sum_b Kinv[a, b] (sum_i Qall[s, free[b], i] Pst[i]).
