@@ -11,12 +11,13 @@ when it was built), ``.run(raise_on_failure=True) -> Result`` and ``.parameters(
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from pathlib import Path
 
 from .errors import InputError
 from .examples import resolve_case_file
-from .results import Result
+from .results import OutputRequest, Result
 from .schema import Key, Table, Where, markdown
 
 __all__ = [
@@ -24,6 +25,7 @@ __all__ = [
     "build_case",
     "validate_case",
     "rebuild_case",
+    "reporting_only",
     "run_case",
     "ENGINES",
     "engine_tables",
@@ -158,12 +160,26 @@ def _same(a, b) -> bool:
         return False
 
 
+def reporting_only(case, quantities: tuple):
+    """``case`` reporting only ``quantities`` (names of its Result's histories) when its
+    [output] asks for every quantity: the engine then skips what only the others need (the
+    continuous engine's statics of every instant for a compact row's accelerations and
+    deflections).  The case itself when its [output] names its quantities (the user's choice
+    stands) or it has no such request; its numbers are the same either way."""
+    out = getattr(case, "output", None)
+    if not isinstance(out, OutputRequest) or out.quantities:
+        return case
+    return dataclasses.replace(case, output=dataclasses.replace(out, quantities=tuple(quantities)))
+
+
 # The protocol of a case builder that the sweep planner reads (sweeps.planning): how to check
 # a case without keeping it, and the tables whose validity depends on no other table; and the
-# one a sweep's worker reads (sweeps.rows): how to build a case from the one before it.
+# ones a sweep's worker reads (sweeps.rows): how to build a case from the one before it, and
+# how to make a case report only the quantities its rows keep.
 build_case.validate = validate_case
 build_case.independent_tables = ("surface", "output")
 build_case.rebuild = rebuild_case
+build_case.reporting_only = reporting_only
 
 
 def run_case(d: dict, raise_on_failure: bool = True) -> Result:

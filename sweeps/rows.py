@@ -64,6 +64,11 @@ COMPACT_CASE_COLUMNS = ["acceleration_in_s2", "acceleration_location", "comfort_
 #: The per-location metrics of a compact row, ``<metric>@<location>`` (the form of
 #: :mod:`sweeps.assess`, whose ``COMPACT_METRICS`` and ``compact_column`` these are).
 COMPACT_METRICS = tuple(COMFORT_METRICS) + ("deflection_m",)
+#: The quantities a compact row's metrics come from (the Result's histories): a case whose
+#: [output] asks for every quantity reports these alone in a compact row (its builder's
+#: ``reporting_only``), so the locations that have none of them (supports, axles) are not
+#: columns, and the engine skips what only the others need.
+COMPACT_QUANTITIES = ("acceleration", "deflection")
 
 
 # ---------------------------------------------------------------------- builder
@@ -225,6 +230,9 @@ def _case_rows(
     try:
         case = _build(spec, builder, [] if previous is None else previous)
         head = _head(spec, case.parameters())
+        if spec.get("rows") == "compact" and not histories:
+            only = getattr(builder, "reporting_only", None)
+            case = case if only is None else only(case, COMPACT_QUANTITIES)
         res = case.run(raise_on_failure=True)
         if not getattr(res, "success", True):
             raise _NotConverged(getattr(res, "message", "the crossing did not converge"))

@@ -277,3 +277,58 @@ def test_the_shipped_serviceability_grid_plans_and_validates():
     # every distribution in the grid is explained in a comment (its source or ASSUMPTION)
     text = sweeps.grid.resolve_grid("serviceability").read_text()
     assert text.count("ASSUMPTION") >= 5 and "Table 4.1" in text and math.isfinite(n)
+
+
+CONTINUOUS_MC = """
+name = "continuous-mc"
+{rows}
+[base]
+engine = "continuous"
+bridge = {{preset = "two-span 60-60"}}
+vehicle = {{preset = "HS20-44", speed_mph = 60}}
+surface = {{type = "iso8608", road_class = "B", seed = 0, n_harmonics = 50}}
+solver = {{n_steps = 400}}
+{output}
+[random]
+samples = 4
+seed = 3
+"vehicle.speed_mph" = {{distribution = "uniform", low = 40, high = 70}}
+"surface.seed" = {{distribution = "integers", low = 0, high = 1000}}
+"""
+
+
+def test_a_compact_row_reports_the_locations_of_its_metrics_with_the_full_rows_values(tmp_path):
+    """The continuous engine's compact rows ask for the accelerations and deflections alone
+    (``build_case.reporting_only``): columns at the nodes only, the full rows' values there."""
+    runs = {}
+    for rows in ("compact", "full"):
+        g = tmp_path / f"{rows}.toml"
+        g.write_text(CONTINUOUS_MC.format(rows=f'rows = "{rows}"', output=""))
+        sweeps.run(g, out=tmp_path / rows, jobs=1)
+        runs[rows] = sweeps.load(tmp_path / rows)
+    c, fc = runs["compact"], compact_from_full(runs["full"])
+    cols = [x for x in c.columns if "@" in x]
+    nodes = {x for x in runs["full"]["location"] if x.startswith("node ")}
+    assert len(nodes) >= 5 and {x.split("@")[1] for x in cols} == nodes
+    # the full rows' supports and axles have none of the compact metrics
+    from sweeps.rows import COMPACT_METRICS
+
+    dropped = [x for x in fc.columns if x.split("@")[0] in COMPACT_METRICS and x not in c]
+    assert dropped and any("support" in x for x in dropped) and any("axle" in x for x in dropped)
+    assert fc[dropped].isna().all().all()
+    order = np.argsort(c["case_id"].to_numpy()), np.argsort(fc["case_id"].to_numpy())
+    np.testing.assert_array_equal(c[cols].to_numpy(float)[order[0]], fc[cols].to_numpy(float)[order[1]])
+    f = runs["full"].dropna(subset=["acceleration_m_s2"])
+    worst = f.loc[f["acceleration_m_s2"].abs().groupby(f["case_id"]).idxmax()].set_index("case_id")
+    row = c.set_index("case_id").loc[worst.index]
+    assert list(row["acceleration_location"]) == list(worst["location"])
+    np.testing.assert_array_equal(row["acceleration_in_s2"], worst["acceleration_in_s2"])
+    # a case that names its quantities keeps its choice
+    g = tmp_path / "named.toml"
+    g.write_text(
+        CONTINUOUS_MC.format(rows='rows = "compact"', output='output = {quantities = ["acceleration", "moment"]}')
+    )
+    sweeps.run(g, out=tmp_path / "named", jobs=1)
+    named = sweeps.load(tmp_path / "named")
+    at = {x.split("@")[1] for x in named.columns if "@" in x}
+    assert "support 2" in at and not any(x.startswith("deflection_m@") for x in named.columns)
