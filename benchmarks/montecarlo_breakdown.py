@@ -48,6 +48,7 @@ def breakdown(n_cases: int = 120, rounds: int = 3) -> dict:
             c = rows._build(s, build, previous)
             t1 = time.perf_counter()
             head = rows._head(s, c.parameters())
+            c = build.reporting_only(c, rows.COMPACT_QUANTITIES)  # what a compact row asks for
             t2 = time.perf_counter()
             res = c.run(raise_on_failure=True)
             t3 = time.perf_counter()
