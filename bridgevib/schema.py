@@ -190,6 +190,20 @@ class Table:
                 return k
         raise KeyError(name)
 
+    def _spelled(self, variant: str | None) -> dict[str, tuple[Key, str]]:
+        """Every spelling of the keys of ``variant`` -> (its key, the unit suffix, "" without
+        one): the first key in order that spells it, as :meth:`Key.match` finds it (made once
+        per variant; the table is frozen)."""
+        kept = self.__dict__.setdefault("_spelled_kept", {})
+        out = kept.get(variant)
+        if out is None:
+            out = {}
+            for k in self.all_keys(variant):
+                for s in k.spellings():
+                    out.setdefault(s, (k, s[len(k.name) + 1 :] if k.dimension else ""))
+            kept[variant] = out
+        return out
+
     def parse_once(self, raw: Any, where: Where) -> Values:
         """:meth:`parse`, once per distinct table content (in its key order, with JSON's types:
         ``60`` and ``60.0`` differ) and place in a process; a table that JSON cannot hold as
@@ -214,14 +228,10 @@ class Table:
             if variant not in self.variants:
                 where.fail(self.by, variant, k.allowed)
         keys = self.all_keys(variant)
+        spelled = self._spelled(variant)
         out: dict[str, Given] = {}
         for typed, value in raw.items():
-            hit = None
-            for k in keys:
-                unit = k.match(str(typed))
-                if unit is not None:
-                    hit = (k, unit)
-                    break
+            hit = spelled.get(str(typed))
             if hit is None:
                 spellings = [s for k in keys for s in k.spellings()]
                 other = [s for vk in self.variants.values() for k in vk for s in k.spellings() if s not in spellings]
@@ -250,24 +260,22 @@ class Given:
 def _given(k: Key, typed: str, unit: str, value: Any, where: Where) -> Given:
     factor = UNITS[k.dimension][unit] if k.dimension else None
 
-    allowed = k.one_allowed
-
     def one(v, index=None):
         if k.type == "bool":
             if not isinstance(v, bool):
-                where.fail(typed, v, allowed, index)
+                where.fail(typed, v, k.one_allowed, index)
             return v
         if k.type == "text":
             if not isinstance(v, str) or (k.choices is not None and v not in k.choices):
-                where.fail(typed, v, allowed, index)
+                where.fail(typed, v, k.one_allowed, index)
             return v
         if k.inf and isinstance(v, str) and v.strip().lower() in ("inf", "infinity"):
             return float("inf")
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            where.fail(typed, v, allowed, index)
+            where.fail(typed, v, k.one_allowed, index)
         if k.type == "integer":
             if not (isinstance(v, int) or (math.isfinite(v) and float(v).is_integer())):
-                where.fail(typed, v, allowed, index)
+                where.fail(typed, v, k.one_allowed, index)
             v = int(v)
         x = float(v)
         if math.isinf(x) and k.inf and x > 0:

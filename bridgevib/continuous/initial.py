@@ -26,9 +26,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._memo import Memo
 from ..errors import InputError, check_finite, check_nonnegative
 
 __all__ = ["InitialConditions", "SMOOTH"]
+
+# the state at t = 0 of a vehicle under initial conditions, once per pair of objects (a case's
+# checks and its crossing ask for it several times): keyed by the objects' ids, which the value
+# keeps (then the state), so that an id stays its object's; both objects are frozen
+_STATES = Memo(max_kept=256)
 
 
 @dataclass(frozen=True)
@@ -85,7 +91,17 @@ class InitialConditions:
         )
 
     def vehicle_state(self, vehicle):
-        """z, dz/dt, suspension deformation ds, force P at t = 0 (SI arrays per axle)."""
+        """z, dz/dt, suspension deformation ds, force P at t = 0 (SI arrays per axle, the
+        caller's own).
+
+        Raises
+        ------
+        InputError
+            An initial friction force beyond the friction limit, |F_i(0)| > F'_i (every time)."""
+        kept = _STATES.get((id(self), id(vehicle)), lambda: (self, vehicle, self._vehicle_state(vehicle)))[2]
+        return tuple(a.copy() for a in kept)
+
+    def _vehicle_state(self, vehicle):
         n = vehicle.n_axles
         C, th, mu0 = self.per_axle(n)
         Pst = vehicle.static_axle_loads_N

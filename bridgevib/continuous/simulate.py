@@ -884,8 +884,10 @@ def simulate_continuous(
             st = st._replace(Yst=y_st, BM_st=BM_st, Rs_st=Rs_st)
             _cs.crossing_statics(cr.statics, Y, P, Pst, st, False)
         kernels_wall += _time.perf_counter() - t_k
-        # the Result's arrays are its own (the memo's stay unchanged)
-        y_st, BM, BM_st, Rs, Rs_st = st.Yst.copy(), st.BM, st.BM_st, st.Rs, st.Rs_st.copy()
+        # the Result's arrays are its own (the memo's stay unchanged; a new entry holds copies)
+        y_st, BM, BM_st, Rs, Rs_st = st.Yst, st.BM, st.BM_st, st.Rs, st.Rs_st
+        if not computed:
+            y_st, Rs_st = y_st.copy(), Rs_st.copy()
     node_lab, sup_lab = beam.node_labels, beam.support_labels
     if traffic.n_vehicles == 1:
         axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
@@ -898,9 +900,9 @@ def simulate_continuous(
         hist["deflection"] = (node_lab, Y)
     if with_statics:
         hist["static_deflection"] = (node_lab, y_st)
-        # np.take: C order, as every other history (BM[:, idx] is Fortran order), so that the peak
-        # kernel reads it without a copy; the same values
-        hist["moment"] = (node_lab + sup_lab, np.take(BM, co.free_then_supports, axis=1))
+        # C order, as every other history (BM[:, idx] is Fortran order), so that the peak kernel
+        # reads it without a copy; the same values (and fewer operations than np.take)
+        hist["moment"] = (node_lab + sup_lab, np.ascontiguousarray(BM[:, co.free_then_supports]))
         hist["static_moment"] = (node_lab + sup_lab, BM_st_at.copy())
         hist["reaction"] = (sup_lab, Rs)
         hist["static_reaction"] = (sup_lab, Rs_st)
