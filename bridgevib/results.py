@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import itertools
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -277,7 +278,7 @@ _LOCATION_COLUMNS_KEPT = 16
 
 
 def _value_types(location_info: Mapping) -> tuple:
-    return tuple(type(v) for info in location_info.values() for v in info.values())
+    return tuple(map(type, itertools.chain.from_iterable(info.values() for info in location_info.values())))
 
 
 def _same_info(kept: tuple, location_info: Mapping) -> bool:

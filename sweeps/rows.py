@@ -125,6 +125,7 @@ def _param_key(k: str) -> str | None:
     return f"input_{k}" if k in _RESERVED else k
 
 
+@functools.lru_cache(maxsize=4096)
 def _axis_key(path: str) -> str:
     """Column of an axis value: the dotted path with underscores (``vehicle.speed_mph`` ->
     ``vehicle_speed_mph``), the engines' own naming of their parameters; an entry of
@@ -336,9 +337,16 @@ def _compact_block(head: dict, locations: list[str], cols: dict[str, list]) -> d
         v = cols.get(m)
         if v is None:
             continue
-        for loc, x in zip(locations, v, strict=True):
-            block[f"{m}@{loc}"] = [math.nan if x is None else float(x)]
+        values = v.tolist() if isinstance(v, np.ndarray) else v
+        names = _compact_names(m, tuple(locations))
+        block.update(zip(names, [[math.nan if x is None else float(x)] for x in values], strict=True))
     return block
+
+
+@functools.lru_cache(maxsize=256)
+def _compact_names(metric: str, locations: tuple[str, ...]) -> tuple[str, ...]:
+    """The compact row's columns of ``metric`` at ``locations``, ``<metric>@<location>``."""
+    return tuple(f"{metric}@{loc}" for loc in locations)
 
 
 def _failed_row(head: dict, error_type: str, message: str, wall: float, rows: str | None = None) -> dict:

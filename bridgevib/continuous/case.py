@@ -562,6 +562,9 @@ _VEHICLE_KEY_NAMES = frozenset(k.name for k in VEHICLE.keys)
 TABLES = (BRIDGE, SEGMENTS, DAMAGE, VEHICLE, VEHICLES, SURFACE_TABLE, INITIAL, SOLVER, MODEL, OUTPUT)
 #: The arrays of tables under [bridge] (not tables of a case file's top level).
 _BRIDGE_ARRAYS = {"segments": SEGMENTS, "damage": DAMAGE}
+#: The tables that :func:`build` parses from a case dict's top level, in their order (the
+#: arrays of tables are parsed entry by entry); picked by identity, once
+_PARSED_TABLES = tuple(t for t in TABLES if not any(t is x for x in (VEHICLES, SEGMENTS, DAMAGE)))
 
 
 # ----------------------------------------------------------------------- the case
@@ -985,11 +988,7 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
             d["initial"],
             "omitted with [[vehicles]] (each entry takes its own initial = {...})",
         )
-    tables = [
-        t
-        for t in TABLES
-        if t not in (VEHICLES, SEGMENTS, DAMAGE) and not (several and t.name in ("vehicle", "initial"))
-    ]
+    tables = [t for t in _PARSED_TABLES if not (several and t.name in ("vehicle", "initial"))]
     raws = {t.name: where.table_of(d, t.name) for t in tables}
     bridge_raw = raws["bridge"]
     stretches = {}
