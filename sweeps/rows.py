@@ -4,7 +4,9 @@ A case that fails is recorded with its error and NaN values, never raised."""
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import gc
 import importlib
 import json
 import math
@@ -474,17 +476,36 @@ class _NotConverged(Exception):
     pass
 
 
+@contextlib.contextmanager
+def _older_objects_not_collected():
+    """Within: the objects that exist on entry (the modules, compiled kernels and kept values of
+    the process, some 10^5) left out of the cyclic garbage collector's passes
+    (:func:`gc.freeze`), and given back to it on exit (:func:`gc.unfreeze`).  A full pass over
+    them takes some 0.1 s, and a batch's rows trigger several; the objects a batch makes are
+    collected as before, and nothing is computed otherwise.  Left as it is when the collector
+    is off or something is already frozen (the caller's)."""
+    if not gc.isenabled() or gc.get_freeze_count():
+        yield
+        return
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+
+
 def run_batch(specs: list[dict], builder: Callable | str | None, histories: bool = False):
     """Run a batch of cases (in a worker); returns ``(peaks, histories or None)``, the peaks
     as an Arrow table, the histories as one too (a DataFrame when the cases' columns differ)."""
     build = resolve_builder(builder)
     blocks, hists = [], []
     previous: list = []  # the last case built, from which the next is made where it differs in its road alone
-    for s in specs:
-        b, h = _case_rows(s, build, histories, previous)
-        blocks.append(b)
-        if h is not None:
-            hists.append(h)
+    with _older_objects_not_collected():
+        for s in specs:
+            b, h = _case_rows(s, build, histories, previous)
+            blocks.append(b)
+            if h is not None:
+                hists.append(h)
     peaks = _batch_table(blocks)
     if not hists:
         return peaks, None
