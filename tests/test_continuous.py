@@ -1,5 +1,7 @@
 """The continuous engine against closed forms, energy balance and a slow reference solver."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -317,3 +319,23 @@ def test_bad_vehicle_input(kw, param):
 def test_unknown_vehicle_preset():
     with pytest.raises(InputError, match="'preset' parameter must be one of"):
         vehicle_preset("HS 99")
+
+
+def test_a_vehicle_state_kept_is_the_callers_own_and_a_bad_one_raises_every_time():
+    v = vehicle_preset("HS20-44")
+    ini = InitialConditions(C=(0.3,), theta_deg=(0.0, 60.0, 120.0), initial_friction_ratio=(0.0,))
+    first = ini.vehicle_state(v)
+    expected = ini._vehicle_state(v)  # computed afresh
+    for a, b in zip(first, expected, strict=True):
+        np.testing.assert_array_equal(a, b)
+        a[:] = np.nan  # the caller's own: the state kept is unchanged
+    for a, b in zip(ini.vehicle_state(v), expected, strict=True):
+        np.testing.assert_array_equal(a, b)
+    # another vehicle object of other loads: its own state, not the first one's
+    heavy = dataclasses.replace(v, weight_N=2 * v.weight_N)
+    assert not np.array_equal(ini.vehicle_state(heavy)[3], expected[3])
+    np.testing.assert_array_equal(ini.vehicle_state(heavy)[3], ini._vehicle_state(heavy)[3])
+    bad = InitialConditions(initial_friction_ratio=(5.0,))  # |F(0)| beyond F' = mu P_st
+    for _ in range(2):
+        with pytest.raises(InputError, match="initial_friction_ratio"):
+            bad.vehicle_state(v)

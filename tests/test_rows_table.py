@@ -101,3 +101,55 @@ def test_a_column_arrow_cannot_type_fails_as_the_lists_do():
     with pytest.raises(pa.ArrowInvalid) as got:
         rows._batch_table(batch)
     assert str(got.value) == str(ref.value)
+
+
+def _recording_builder(seen: list):
+    """A builder that records the collector's frozen count while the batch runs, then fails
+    (the failure is the case's row)."""
+
+    def build(d):
+        import gc
+
+        seen.append(gc.get_freeze_count())
+        raise ValueError("not built")
+
+    return build
+
+
+def _failing_specs(n: int) -> list[dict]:
+    return [
+        {"index": i, "case_id": f"c{i}", "study": "", "engine": "continuous", "case": {}, "values": {}}
+        for i in range(n)
+    ]
+
+
+def test_a_batch_leaves_the_older_objects_out_of_the_collector_and_gives_them_back():
+    import gc
+
+    assert gc.get_freeze_count() == 0
+    seen: list = []
+    peaks, _ = rows.run_batch(_failing_specs(3), _recording_builder(seen))
+    assert len(seen) == 3 and all(n > 0 for n in seen)  # frozen within the batch
+    assert gc.get_freeze_count() == 0  # and given back
+    assert peaks.column("status").to_pylist() == ["failed"] * 3
+    assert peaks.column("error").to_pylist() == ["not built"] * 3
+
+
+def test_a_batch_leaves_a_callers_frozen_objects_and_a_disabled_collector_alone():
+    import gc
+
+    gc.freeze()
+    try:
+        n = gc.get_freeze_count()
+        seen: list = []
+        rows.run_batch(_failing_specs(2), _recording_builder(seen))
+        assert seen == [n, n] and gc.get_freeze_count() == n
+    finally:
+        gc.unfreeze()
+    gc.disable()
+    try:
+        seen = []
+        rows.run_batch(_failing_specs(1), _recording_builder(seen))
+        assert seen == [0] and not gc.isenabled()
+    finally:
+        gc.enable()
