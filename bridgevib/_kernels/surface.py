@@ -112,8 +112,14 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
                 # the weights exp(-(xi - l delta)^2 / 4 tau), l = -half_width + 1 .. half_width,
                 # as e1 e2^l e3[l] (fast Gaussian gridding); the same for columns of one step
                 h_done = h[c]
-                theta = (w * h[c]) % two_pi
-                y = (two_pi - theta) % two_pi
+                # theta = (w h) mod 2 pi and y = (2 pi - theta) mod 2 pi, the remainders taken
+                # only where they change the number (a forward crossing's steps need neither)
+                theta = w * h[c]
+                if not (theta > 0.0 and theta < two_pi):
+                    theta = theta % two_pi
+                y = two_pi - theta
+                if not (y > 0.0 and y < two_pi):
+                    y = y % two_pi
                 m0 = int(np.floor(y / delta))
                 xi = y - m0 * delta
                 e1 = np.exp(-xi * xi / (4.0 * tau))
@@ -131,29 +137,39 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
             psi = phase[k] + w * x_ref[c] + 0.5 * M * theta + 0.5 * np.pi * deriv
             cr = scale * np.cos(psi)
             ci = scale * np.sin(psi)
+            # the window q0 .. q0 + W - 1, taken mod Mr, in at most two runs of consecutive points
             g = grid[c]
-            if q0 >= 1 and q0 + W - 1 < last:
-                # every point in 1 .. Mr // 2 - 1 (no mirror image there): conj(c w)
-                for i in range(W):
-                    q = q0 + i
-                    g[2 * q] += cr * wt[i]
-                    g[2 * q + 1] -= ci * wt[i]
-            elif q0 > Mr - last and q0 + W - 1 < Mr:
-                # every point in Mr - Mr // 2 + 1 .. Mr - 1: its mirror image Mr - q gets c w
-                for i in range(W):
-                    q = Mr - (q0 + i)
-                    g[2 * q] += cr * wt[i]
-                    g[2 * q + 1] += ci * wt[i]
+            if q0 < 0:
+                _spread_points(g, q0 + Mr, 0, -q0, cr, ci, wt, last, Mr)
+                _spread_points(g, 0, -q0, W + q0, cr, ci, wt, last, Mr)
+            elif q0 + W > Mr:
+                _spread_points(g, q0, 0, Mr - q0, cr, ci, wt, last, Mr)
+                _spread_points(g, 0, Mr - q0, W - (Mr - q0), cr, ci, wt, last, Mr)
             else:
-                for i in range(W):
-                    q = (q0 + i) % Mr
-                    if q <= last:
-                        g[2 * q] += cr * wt[i]
-                        g[2 * q + 1] -= ci * wt[i]
-                    qm = Mr - q if q > 0 else 0
-                    if qm <= last:
-                        g[2 * qm] += cr * wt[i]
-                        g[2 * qm + 1] += ci * wt[i]
+                _spread_points(g, q0, 0, W, cr, ci, wt, last, Mr)
+
+
+@njit(cache=True)
+def _spread_points(g, qa, ia, n, cr, ci, wt, last, Mr):
+    """Add c wt[ia + t] at the points q = qa + t, t = 0 .. n - 1 (0 <= q < Mr) of the complex grid
+    whose hermitian half ``g`` holds (real and imaginary parts interleaved, points 0 .. last):
+    conj(c w) at q <= last, c w at its mirror image Mr - q <= last (and at 0 for q = 0).  A
+    point that takes both (q and Mr - q in the run) takes q's first, as q < Mr - q."""
+    qb = qa + n - 1
+    d = ia - qa
+    for q in range(qa, min(qb, last) + 1):
+        t = wt[q + d]
+        g[2 * q] += cr * t
+        g[2 * q + 1] -= ci * t
+    if qa == 0:
+        t = wt[ia]
+        g[0] += cr * t
+        g[1] += ci * t
+    for q in range(max(qa, Mr - last, 1), qb + 1):
+        t = wt[q + d]
+        qm = Mr - q
+        g[2 * qm] += cr * t
+        g[2 * qm + 1] += ci * t
 
 
 @njit(cache=True)
