@@ -412,20 +412,21 @@ class ISO8608Profile(SurfaceProfile):
 
 @functools.lru_cache(maxsize=64)
 def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
-    """The spatial frequencies and amplitudes of the cosines (kept per class: a Monte Carlo
+    """The spatial frequencies n_k, amplitudes a_k and 2 pi n_k of the cosines (kept per class: a Monte Carlo
     study draws a new seed for every case, few classes)."""
     edges = np.geomspace(n_min, n_max, n_harmonics + 1)
     n = np.sqrt(edges[:-1] * edges[1:])
     dn = np.diff(edges)
     amp = np.sqrt(2.0 * (gd_n0 * (n / 0.1) ** (-waviness)) * dn)
-    for a in (n, amp):
+    omega = 2.0 * np.pi * n
+    for a in (n, amp, omega):
         a.flags.writeable = False
-    return n, amp
+    return n, amp, omega
 
 
 @functools.lru_cache(maxsize=64)
 def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
-    n, amp = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
+    n, amp, _ = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
     phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
     phase.flags.writeable = False
     return n, amp, phase
@@ -433,9 +434,14 @@ def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
 
 @functools.lru_cache(maxsize=64)
 def _iso_abutments(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_m):
+    from ._kernels.surface import cosine_sum_terms
+
     n, amp, phase = _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed)
-    r0, r1 = cosine_sum(np.array([0.0, length_m]), n, amp, phase)
-    return float(r0), float(r1)
+    r = np.empty(2)
+    cosine_sum_terms(
+        np.array([0.0, length_m]), _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)[2], n, amp, phase, 0, r
+    )
+    return float(r[0]), float(r[1])
 
 
 #: spreading half-width of the Gaussian gridding (grid points each side of a source) and the
@@ -444,20 +450,6 @@ _NUFFT_HALF_WIDTH = 16
 _NUFFT_OVERSAMPLING = 2
 #: runs shorter than this are summed term by term (the FFT does not pay for itself)
 _NUFFT_MIN_RUN = 64
-
-
-@functools.lru_cache(maxsize=256)
-def _fft_size(n: int) -> int:
-    """The smallest 2^a 3^b 5^c >= n (a size NumPy's FFT does fast)."""
-    m = n
-    while True:
-        k = m
-        for p in (2, 3, 5):
-            while k % p == 0:
-                k //= p
-        if k == 1:
-            return m
-        m += 1
 
 
 def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line=None) -> np.ndarray:
@@ -485,62 +477,61 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line
     line : (float, float, float), optional
         (r0, r1, L): subtract the line r0 + (r1 - r0) x / L (m) from the sum inside [lo, hi].
     """
-    from ._kernels import surface as _k
-
     if deriv not in (0, 1, 2):
         raise InputError("deriv", deriv, "0, 1 or 2")
-    x = np.asarray(x, dtype=float)
-    shape = x.shape
-    x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
-    S, m = x2.shape
     n = np.ascontiguousarray(n, dtype=float)
     amp = np.ascontiguousarray(amp, dtype=float)
     phase = np.ascontiguousarray(phase, dtype=float)
-    omega = 2.0 * np.pi * n
-    start, length, group, offset = np.zeros((4, m), dtype=np.int64)
-    x_ref, h = np.zeros((2, m))
-    M = 0
-    if S >= _NUFFT_MIN_RUN:
-        _k.cosine_sum_runs(x2, float(lo), float(hi), _NUFFT_MIN_RUN, start, length)
-        n_grids, M = _k.cosine_sum_grids(x2, start, length, group, offset, x_ref, h)
-        x_ref, h = x_ref[: max(n_grids, 1)], h[: max(n_grids, 1)]
-    out = np.empty((S, m))
-    if M == 0:
-        spectrum = np.zeros((1, 1))
-        tau = 1.0
-    else:
-        # the real part of the grid's FFT as one inverse real FFT of its hermitian half
-        Mr = _fft_size(_NUFFT_OVERSAMPLING * M)
-        R = Mr / M
-        tau = np.pi * _NUFFT_HALF_WIDTH / (M * M * R * (R - 0.5))
-        grid = np.empty((x_ref.size, Mr // 2 + 1), dtype=complex)
-        _k.cosine_sum_spread(
-            x_ref, h, omega, amp, phase, int(deriv), _NUFFT_HALF_WIDTH, tau, M, Mr, grid.view(np.float64)
-        )
-        spectrum = np.fft.irfft(grid, n=Mr, axis=1)
-    _k.cosine_sum_gather(
-        x2,
-        float(lo),
-        float(hi),
-        np.array([np.nan, np.nan] if ends is None else ends, dtype=float),
-        np.array([np.nan, np.nan, np.nan] if line is None else line, dtype=float),
-        start,
-        length,
-        group,
-        offset,
-        x_ref,
-        h,
-        omega,
-        n,
-        amp,
-        phase,
-        int(deriv),
-        spectrum,
-        tau,
-        M,
-        out,
+    return _cosine_sum(x, n, 2.0 * np.pi * n, amp, phase, int(deriv), lo, hi, _ends(ends), _line(line))
+
+
+def _ends(ends):
+    return _NO_ENDS if ends is None else np.array(ends, dtype=float)
+
+
+def _line(line):
+    return _NO_LINE if line is None else np.array(line, dtype=float)
+
+
+_NO_ENDS = np.full(2, np.nan)
+_NO_LINE = np.full(3, np.nan)
+_NO_SPECTRUM = np.zeros((1, 1))
+for _a in (_NO_ENDS, _NO_LINE, _NO_SPECTRUM):
+    _a.flags.writeable = False
+
+
+def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
+    """:func:`cosine_sum` on prepared arrays: ``omega`` = 2 pi ``n``, ``ends`` (2,) and ``line``
+    (3,) NaN where not given."""
+    from ._kernels import surface as _k
+
+    x = np.asarray(x, dtype=float)
+    shape = x.shape
+    x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
+    m = x2.shape[1]
+    runs = np.empty((4, m), dtype=np.int64)  # start, length, group, offset
+    grids = np.zeros((2, m))  # x_ref, h
+    lo, hi = float(lo), float(hi)
+    grid, M, Mr, tau = _k.cosine_sum_prepare(
+        x2, lo, hi, _NUFFT_MIN_RUN, omega, amp, phase, deriv, _NUFFT_HALF_WIDTH, _NUFFT_OVERSAMPLING, runs, grids
     )
+    # the real part of the grid's FFT as one inverse real FFT of its hermitian half
+    spectrum = _irfft(grid.view(complex), Mr) if M else _NO_SPECTRUM
+    out = np.empty(x2.shape)
+    start, length, group, offset = runs
+    _k.cosine_sum_gather(
+        x2, lo, hi, ends, line, start, length, group, offset, grids[0], grids[1],
+        omega, n, amp, phase, deriv, spectrum, tau, M, out,
+    )  # fmt: skip
     return out.reshape(shape)
+
+
+def _irfft(half, n):
+    """The inverse real FFT of length ``n`` of each row of ``half`` (SciPy's, one thread: the
+    same numbers as NumPy's, a little faster at these sizes)."""
+    import scipy.fft
+
+    return scipy.fft.irfft(half, n=n, axis=1, workers=1)
 
 
 @dataclass(frozen=True)

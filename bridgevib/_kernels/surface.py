@@ -247,9 +247,18 @@ def cosine_sum_gather(
                         done = True
                 if not done:
                     v = _direct(xs, omega, n, amp, phase, deriv)
-            if has_line:
-                v = v - (line[0] + (line[1] - line[0]) * xs / line[2])
             out[s, c] = v
+    if has_line:
+        # the line, in a pass of its own over the positions in [lo, hi] (its division vectorises)
+        xf = x.reshape(-1)
+        of = out.reshape(-1)
+        r0 = line[0]
+        r1 = line[1]
+        Lx = line[2]
+        for i in range(xf.shape[0]):
+            xs = xf[i]
+            o = of[i]
+            of[i] = o - (r0 + (r1 - r0) * xs / Lx) if (xs >= lo and xs <= hi) else o
 
 
 @njit(cache=True)
@@ -305,3 +314,58 @@ def cosine_sum_grids(x, start, length, group, offset, x_ref, h):
         x_ref[g] = x_ref[g] + jlo[g] * h[g]
         M = max(M, jhi[g] - jlo[g] + 1)
     return n_grids, 2 * ((M + 1) // 2)
+
+
+@njit(cache=True)
+def fft_size(n):
+    """The smallest 2^a 3^b 5^c >= n (a size the FFT does fast)."""
+    m = n
+    while True:
+        k = m
+        while k % 2 == 0:
+            k //= 2
+        while k % 3 == 0:
+            k //= 3
+        while k % 5 == 0:
+            k //= 5
+        if k == 1:
+            return m
+        m += 1
+
+
+@njit(cache=True)
+def cosine_sum_prepare(x, lo, hi, min_run, omega, amp, phase, deriv, half_width, oversampling, runs, grids):
+    """The uniform runs of the columns of ``x`` (S, m) and their grids (:func:`cosine_sum_runs`,
+    :func:`cosine_sum_grids`; when S >= ``min_run``), written into ``runs`` (4, m): start,
+    length, group, offset, and ``grids`` (2, m): x_ref, h; then the sources spread onto the
+    grids (:func:`cosine_sum_spread`).  Returns the spread rows (G, 2 (Mr // 2 + 1)), M, Mr
+    (the smallest 2^a 3^b 5^c >= ``oversampling`` M) and the Gaussian's tau; with no run,
+    ``(zeros((1, 2)), 0, 1, 1.0)``."""
+    m = x.shape[1]
+    start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
+    x_ref, h = grids[0], grids[1]
+    n_grids, M = 0, 0
+    if x.shape[0] >= min_run:
+        cosine_sum_runs(x, lo, hi, min_run, start, length)
+        n_grids, M = cosine_sum_grids(x, start, length, group, offset, x_ref, h)
+    else:
+        for c in range(m):
+            start[c] = 0
+            length[c] = 0
+            group[c] = 0
+            offset[c] = 0
+    if M == 0:
+        return np.zeros((1, 2)), 0, 1, 1.0
+    Mr = fft_size(oversampling * M)
+    R = Mr / M
+    tau = np.pi * half_width / (M * M * R * (R - 0.5))
+    grid = np.empty((n_grids, 2 * (Mr // 2 + 1)))
+    cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr, grid)
+    return grid, M, Mr, tau
+
+
+@njit(cache=True)
+def cosine_sum_terms(x, omega, n, amp, phase, deriv, out):
+    """out[i]: the sum (or its derivative ``deriv``) at x[i], term by term."""
+    for i in range(x.shape[0]):
+        out[i] = _direct(x[i], omega, n, amp, phase, deriv)
