@@ -6,11 +6,16 @@ The three-span crossing (64-80-64 ft, HS 20-44 at 60 mph, N = 2000) on an ISO 86
 road of 400 harmonics.  Interleaved ``--calls`` times: the engine call (its step loop,
 ``info["kernel_wall_time_s"]``, and all its kernels, ``info["kernels_wall_time_s"]``), the
 road under the axles (``ISO8608Profile.elevation`` at the crossing's axle positions, as the
-engine calls it) and ``comfort_metrics`` of the case's acceleration histories (its output
-locations x 2001 samples, as a sweep worker computes them).  Prints the fastest of each
-(load only ever lengthens a timing) and the ratios of the goals: road / step loop (at most
-0.2) and comfort metrics / all kernels (at most 0.3); and, once, the road as the sum of
-cosines in NumPy (an outer product of positions by harmonics, then cos), for comparison.
+engine calls it), the road of a new draw (a profile of a seed not seen before, bound to the
+bridge and evaluated there, as a Monte Carlo case's engine call does it: its phases, the sums
+at the abutments and the road under the axles) and ``comfort_metrics`` of the case's
+acceleration histories (its output locations x 2001 samples, as a sweep worker computes
+them).  The engine needs the profile alone under the axles (no slope or curvature: the
+continuous engine's axles ride on the elevation; no approach in this case).  Prints the
+fastest of each (load only ever lengthens a timing) and the ratios of the goals: road / step
+loop (at most 0.2; of the road kept and of a new draw) and comfort metrics / all kernels (at
+most 0.3); and, once, the road as the sum of cosines in NumPy (an outer product of positions
+by harmonics, then cos), for comparison.
 """
 
 from __future__ import annotations
@@ -42,6 +47,7 @@ def main() -> int:
     from bridgevib.case import build_case
     from bridgevib.comfort import comfort_metrics
     from bridgevib.continuous import prepare_crossing
+    from bridgevib.surface import ISO8608Profile
 
     d = cases.continuous_case(cases.CONTINUOUS["three_span"], True)
     d["surface"] = {"type": "iso8608", "road_class": "B", "seed": 3, "n_harmonics": 400}
@@ -52,7 +58,8 @@ def main() -> int:
     labels, acc = r.histories["acceleration"]
     dt = float(r.info["dt_s"]) if "dt_s" in r.info else float(r.time_s[1] - r.time_s[0])
     comfort_metrics(acc, dt)
-    best = dict.fromkeys(("call", "step", "kernels", "road", "comfort"), float("inf"))
+    best = dict.fromkeys(("call", "step", "kernels", "road", "road_draw", "comfort"), float("inf"))
+    draws = iter(range(10**6, 2 * 10**6))
     for _ in range(a.calls):
         t = time.perf_counter()
         r = c.run()
@@ -62,6 +69,10 @@ def main() -> int:
         t = time.perf_counter()
         sf.elevation(x)
         best["road"] = min(best["road"], time.perf_counter() - t)
+        draw = ISO8608Profile("B", seed=next(draws), n_harmonics=sf.n_harmonics)
+        t = time.perf_counter()
+        draw.bind(c.beam.span_lengths_m).elevation(x)
+        best["road_draw"] = min(best["road_draw"], time.perf_counter() - t)
         t = time.perf_counter()
         comfort_metrics(acc, dt)
         best["comfort"] = min(best["comfort"], time.perf_counter() - t)
@@ -73,6 +84,7 @@ def main() -> int:
     for k, v in best.items():
         print(f"{k:<10} {v * 1e3:8.3f} ms")
     print(f"road / step loop          {best['road'] / best['step']:.2f}  (goal <= 0.2)")
+    print(f"road of a new draw / step {best['road_draw'] / best['step']:.2f}")
     print(f"comfort / all kernels     {best['comfort'] / best['kernels']:.2f}  (goal <= 0.3)")
     print(
         f"road in NumPy             {numpy_road * 1e3:8.1f} ms = {numpy_road / best['road']:.0f}x; "
