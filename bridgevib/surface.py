@@ -495,8 +495,8 @@ def _line(line):
 
 _NO_ENDS = np.full(2, np.nan)
 _NO_LINE = np.full(3, np.nan)
-_NO_SPECTRUM = np.zeros((1, 1))
-for _a in (_NO_ENDS, _NO_LINE, _NO_SPECTRUM):
+_NO_TWIDDLES = np.zeros(0, dtype=complex)
+for _a in (_NO_ENDS, _NO_LINE, _NO_TWIDDLES):
     _a.flags.writeable = False
 
 
@@ -512,26 +512,28 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     runs = np.empty((4, m), dtype=np.int64)  # start, length, group, offset
     grids = np.zeros((2, m))  # x_ref, h
     lo, hi = float(lo), float(hi)
-    grid, M, Mr, tau = _k.cosine_sum_prepare(
-        x2, lo, hi, _NUFFT_MIN_RUN, omega, amp, phase, deriv, _NUFFT_HALF_WIDTH, _NUFFT_OVERSAMPLING, runs, grids
-    )
-    # the real part of the grid's FFT as one inverse real FFT of its hermitian half
-    spectrum = _irfft(grid.view(complex), Mr) if M else _NO_SPECTRUM
+    n_grids, M = _k.cosine_sum_layout(x2, lo, hi, _NUFFT_MIN_RUN, runs, grids)
+    w = _fft_twiddles(_fft_size(_NUFFT_OVERSAMPLING * M)) if M else _NO_TWIDDLES
     out = np.empty(x2.shape)
-    start, length, group, offset = runs
-    _k.cosine_sum_gather(
-        x2, lo, hi, ends, line, start, length, group, offset, grids[0], grids[1],
-        omega, n, amp, phase, deriv, spectrum, tau, M, out,
-    )  # fmt: skip
+    _k.cosine_sum_evaluate(
+        x2, lo, hi, ends, line, runs, grids, n_grids, M, w, omega, n, amp, phase, deriv, _NUFFT_HALF_WIDTH, out
+    )
     return out.reshape(shape)
 
 
-def _irfft(half, n):
-    """The inverse real FFT of length ``n`` of each row of ``half`` (SciPy's, one thread: the
-    same numbers as NumPy's, a little faster at these sizes)."""
-    import scipy.fft
+def _fft_size(n: int) -> int:
+    """The smallest power of 2 >= n (the FFT's size)."""
+    return 1 << (int(n) - 1).bit_length()
 
-    return scipy.fft.irfft(half, n=n, axis=1, workers=1)
+
+@functools.lru_cache(maxsize=32)
+def _fft_twiddles(n: int) -> np.ndarray:
+    """The FFT's twiddle factors for n points (kept per size)."""
+    from ._kernels.surface import fft_twiddles
+
+    w = fft_twiddles(n)
+    w.flags.writeable = False
+    return w
 
 
 @dataclass(frozen=True)

@@ -80,10 +80,17 @@ def cosine_sum_runs(x, lo, hi, min_run, start, length):
 @njit(cache=True)
 def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr, grid):
     """Spread the sources of each uniform grid x_ref[g] + j h[g] (j = 0 .. M-1) onto row g of
-    ``grid`` (G, 2 (Mr // 2 + 1)), zeroed here.  With g the complex grid of Mr points the
-    sources are spread onto, the row holds the real and imaginary parts, interleaved, of
-    conj(g[q] + conj(g[-q])) for q = 0 .. Mr // 2: its inverse real FFT of Mr points, times
-    Mr, is twice the real part of the FFT of g, the sum's real part on the grid."""
+    ``grid`` (G, 2 (Mr // 2 + 1)), zeroed here: the hermitian half X[0 .. Mr/2] (real and
+    imaginary parts interleaved) of the spectrum whose inverse real FFT of Mr points, times
+    Mr, is the Gaussian-smoothed sum's real part, twice, on the grid of Mr points.
+
+    A source c exp(i j theta) (theta = w h mod 2 pi taken into (-pi, pi]: the same for every
+    whole j, and 0.5 M theta the same mod 2 pi for M even) adds c G(e delta - theta) at the
+    points e of its window, G the Gaussian exp(-u^2 / 4 tau), delta = 2 pi / Mr; with
+    theta < 0 it is its conjugate, conj(c) G(e delta + theta), at the points near -theta.  A
+    point e < 0 (or past Mr/2) of the window is the conjugate's image: conj(c) G at -e (at
+    Mr - e).  Theta itself locates the source: 2 pi - theta would round a small theta to
+    2 pi's unit, which the phase j theta multiplies by up to M/2."""
     m = grid.shape[0]
     nh = grid.shape[1] // 2
     last = nh - 1
@@ -91,9 +98,11 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
     delta = two_pi / Mr
     K = omega.shape[0]
     W = 2 * half_width
+    # the window e = k0 - half_width .. k0 + half_width - 1 about a source at k0 delta - xi
+    # (0 <= xi < delta): G = exp(-(l delta + xi)^2 / 4 tau) = e1 e2^-l e3[l], l = e - k0
     e3 = np.empty(W)
     for i in range(W):
-        l = i - half_width + 1
+        l = i - half_width
         e3[i] = np.exp(-((l * delta) ** 2) / (4.0 * tau))
     for c in range(m):
         for q in range(2 * nh):
@@ -106,70 +115,74 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
             scale *= w
         h_done = np.nan
         theta = 0.0
-        q0 = 0
+        k0 = 0
+        conj = False
         for c in range(m):
             if h[c] != h_done:
-                # the weights exp(-(xi - l delta)^2 / 4 tau), l = -half_width + 1 .. half_width,
-                # as e1 e2^l e3[l] (fast Gaussian gridding); the same for columns of one step
                 h_done = h[c]
-                # theta = (w h) mod 2 pi and y = (2 pi - theta) mod 2 pi, the remainders taken
-                # only where they change the number (a forward crossing's steps need neither)
                 theta = w * h[c]
-                if not (theta > 0.0 and theta < two_pi):
-                    theta = theta % two_pi
-                y = two_pi - theta
-                if not (y > 0.0 and y < two_pi):
-                    y = y % two_pi
-                m0 = int(np.floor(y / delta))
-                xi = y - m0 * delta
+                if not (theta > -np.pi and theta <= np.pi):
+                    theta = theta - two_pi * np.round(theta / two_pi)
+                conj = theta < 0.0
+                t = -theta if conj else theta
+                k0 = int(np.ceil(t / delta))
+                xi = k0 * delta - t
+                if xi < 0.0 or xi >= delta:  # rounding at a grid point
+                    d0 = int(np.floor(xi / delta))
+                    k0 -= d0
+                    xi -= d0 * delta
                 e1 = np.exp(-xi * xi / (4.0 * tau))
                 e2 = np.exp(xi * delta / (2.0 * tau))
                 p = e1
-                for i in range(half_width - 1, W):
-                    wt[i] = p * e3[i]
-                    p *= e2
-                p = e1
                 inv = 1.0 / e2
-                for i in range(half_width - 2, -1, -1):
-                    p *= inv
+                for i in range(half_width, W):  # l >= 0
                     wt[i] = p * e3[i]
-                q0 = m0 - half_width + 1
+                    p *= inv
+                p = e1
+                for i in range(half_width - 1, -1, -1):  # l < 0
+                    p *= e2
+                    wt[i] = p * e3[i]
             psi = phase[k] + w * x_ref[c] + 0.5 * M * theta + 0.5 * np.pi * deriv
             cr = scale * np.cos(psi)
             ci = scale * np.sin(psi)
-            # the window q0 .. q0 + W - 1, taken mod Mr, in at most two runs of consecutive points
+            if conj:
+                ci = -ci
             g = grid[c]
-            if q0 < 0:
-                _spread_points(g, q0 + Mr, 0, -q0, cr, ci, wt, last, Mr)
-                _spread_points(g, 0, -q0, W + q0, cr, ci, wt, last, Mr)
-            elif q0 + W > Mr:
-                _spread_points(g, q0, 0, Mr - q0, cr, ci, wt, last, Mr)
-                _spread_points(g, 0, Mr - q0, W - (Mr - q0), cr, ci, wt, last, Mr)
+            e0 = k0 - half_width
+            if e0 + W - 1 < last:
+                i1 = 0
+                if e0 < 1:
+                    # the points e < 0 are the conjugate's at -e; e = 0 takes both (its real part twice)
+                    for i in range(min(-e0, W)):
+                        qd = -(e0 + i)
+                        g[2 * qd] += cr * wt[i]
+                        g[2 * qd + 1] -= ci * wt[i]
+                    i1 = -e0
+                    if i1 < W:
+                        g[0] += cr * wt[i1]
+                        g[1] += ci * wt[i1]
+                        g[0] += cr * wt[i1]
+                        g[1] -= ci * wt[i1]
+                    i1 += 1
+                n1 = W - i1
+                if n1 > 0:
+                    b = e0 + i1
+                    gg = g[2 * b : 2 * (b + n1)]
+                    ww = wt[i1:]
+                    for i in range(n1):
+                        gg[2 * i] += cr * ww[i]
+                        gg[2 * i + 1] += ci * ww[i]
             else:
-                _spread_points(g, q0, 0, W, cr, ci, wt, last, Mr)
-
-
-@njit(cache=True)
-def _spread_points(g, qa, ia, n, cr, ci, wt, last, Mr):
-    """Add c wt[ia + t] at the points q = qa + t, t = 0 .. n - 1 (0 <= q < Mr) of the complex grid
-    whose hermitian half ``g`` holds (real and imaginary parts interleaved, points 0 .. last):
-    conj(c w) at q <= last, c w at its mirror image Mr - q <= last (and at 0 for q = 0).  A
-    point that takes both (q and Mr - q in the run) takes q's first, as q < Mr - q."""
-    qb = qa + n - 1
-    d = ia - qa
-    for q in range(qa, min(qb, last) + 1):
-        t = wt[q + d]
-        g[2 * q] += cr * t
-        g[2 * q + 1] -= ci * t
-    if qa == 0:
-        t = wt[ia]
-        g[0] += cr * t
-        g[1] += ci * t
-    for q in range(max(qa, Mr - last, 1), qb + 1):
-        t = wt[q + d]
-        qm = Mr - q
-        g[2 * qm] += cr * t
-        g[2 * qm + 1] += ci * t
+                for i in range(W):
+                    e = e0 + i
+                    pe = e % Mr
+                    if pe <= last:
+                        g[2 * pe] += cr * wt[i]
+                        g[2 * pe + 1] += ci * wt[i]
+                    qd = (Mr - pe) % Mr
+                    if qd <= last:
+                        g[2 * qd] += cr * wt[i]
+                        g[2 * qd + 1] -= ci * wt[i]
 
 
 @njit(cache=True)
@@ -185,80 +198,6 @@ def _direct(xs, omega, n, amp, phase, deriv):
         else:
             acc += -(omega[k] * omega[k]) * amp[k] * np.cos(arg)
     return acc
-
-
-@njit(cache=True)
-def cosine_sum_gather(
-    x, lo, hi, ends, line, start, length, group, offset, x_ref, h, omega, n, amp, phase, deriv, spectrum, tau, M, out
-):
-    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), less the line
-    ``line[0] + (line[1] - line[0]) x / line[2]`` where ``line[2]`` is not NaN.  On column c's
-    run (rows start[c] .. start[c] + length[c] - 1) from the inverse real FFT of the spread
-    grid of its group (``spectrum[group[c]]``, the grid x_ref + j h of the group, the run's
-    first row at j = offset[c]), where the position is that grid's to rounding; term by term
-    elsewhere and at lo and hi, or there ``ends[0]``, ``ends[1]`` where they are not NaN (the
-    sums at lo and hi taken term by term before)."""
-    S, m = x.shape
-    Mr = spectrum.shape[1]
-    norm = 0.5 * np.sqrt(np.pi / tau)
-    # the Gaussian's Fourier factor, divided out: sqrt(pi / tau) exp(j'^2 tau) / Mr, j' = j - M/2
-    # (with the inverse FFT's 1 / Mr and the hermitian sum's 2), exp(a^2 tau) for a = |j'| by
-    # exp((a + 1)^2 tau) = exp(a^2 tau) exp((2 a + 1) tau), taken afresh every 32 values
-    half = M // 2
-    ea = np.empty(half + 1)
-    e = 1.0
-    r = 1.0
-    r2 = np.exp(2.0 * tau)
-    for a in range(half + 1):
-        if a % 32 == 0:
-            e = np.exp(a * a * tau)
-            r = np.exp((2 * a + 1) * tau)
-        ea[a] = norm * e
-        e *= r
-        r *= r2
-    has_line = not np.isnan(line[2])
-    eps = 2.220446049250313e-16
-    for c in range(m):
-        nrun = length[c]
-        s0 = start[c]
-        g = group[c]
-        for s in range(S):
-            xs = x[s, c]
-            if not (xs >= lo and xs <= hi):
-                out[s, c] = 0.0
-                continue
-            v = 0.0
-            if xs == lo and not np.isnan(ends[0]):
-                v = ends[0]
-            elif xs == hi and not np.isnan(ends[1]):
-                v = ends[1]
-            else:
-                j = s - s0
-                done = False
-                # the ends lo, hi (a bridge's abutments) term by term, as the line through them is
-                if nrun > 0 and j >= 0 and j < nrun and xs != lo and xs != hi:
-                    J = offset[c] + j
-                    grid_x = x_ref[g] + J * h[g]
-                    # to rounding of positions of the grid's size (an axle's x = front - offset
-                    # carries the rounding of the front's)
-                    if abs(xs - grid_x) <= 8.0 * eps * (abs(xs) + abs(x_ref[g]) + abs(h[g]) * M):
-                        q = J - half  # j' in [-M/2, M/2): its FFT bin, j' mod Mr
-                        v = spectrum[g, q + Mr] * ea[-q] if q < 0 else spectrum[g, q] * ea[q]
-                        done = True
-                if not done:
-                    v = _direct(xs, omega, n, amp, phase, deriv)
-            out[s, c] = v
-    if has_line:
-        # the line, in a pass of its own over the positions in [lo, hi] (its division vectorises)
-        xf = x.reshape(-1)
-        of = out.reshape(-1)
-        r0 = line[0]
-        r1 = line[1]
-        Lx = line[2]
-        for i in range(xf.shape[0]):
-            xs = xf[i]
-            o = of[i]
-            of[i] = o - (r0 + (r1 - r0) * xs / Lx) if (xs >= lo and xs <= hi) else o
 
 
 @njit(cache=True)
@@ -317,55 +256,173 @@ def cosine_sum_grids(x, start, length, group, offset, x_ref, h):
 
 
 @njit(cache=True)
-def fft_size(n):
-    """The smallest 2^a 3^b 5^c >= n (a size the FFT does fast)."""
-    m = n
-    while True:
-        k = m
-        while k % 2 == 0:
-            k //= 2
-        while k % 3 == 0:
-            k //= 3
-        while k % 5 == 0:
-            k //= 5
-        if k == 1:
-            return m
-        m += 1
+def cosine_sum_terms(x, omega, n, amp, phase, deriv, out):
+    """out[i]: the sum (or its derivative ``deriv``) at x[i], term by term."""
+    for i in range(x.shape[0]):
+        out[i] = _direct(x[i], omega, n, amp, phase, deriv)
 
 
 @njit(cache=True)
-def cosine_sum_prepare(x, lo, hi, min_run, omega, amp, phase, deriv, half_width, oversampling, runs, grids):
+def cosine_sum_layout(x, lo, hi, min_run, runs, grids):
     """The uniform runs of the columns of ``x`` (S, m) and their grids (:func:`cosine_sum_runs`,
-    :func:`cosine_sum_grids`; when S >= ``min_run``), written into ``runs`` (4, m): start,
-    length, group, offset, and ``grids`` (2, m): x_ref, h; then the sources spread onto the
-    grids (:func:`cosine_sum_spread`).  Returns the spread rows (G, 2 (Mr // 2 + 1)), M, Mr
-    (the smallest 2^a 3^b 5^c >= ``oversampling`` M) and the Gaussian's tau; with no run,
-    ``(zeros((1, 2)), 0, 1, 1.0)``."""
+    :func:`cosine_sum_grids`; none when S < ``min_run``), written into ``runs`` (4, m): start,
+    length, group, offset, and ``grids`` (2, m): x_ref, h.  Returns the number of grids and M."""
     m = x.shape[1]
     start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
-    x_ref, h = grids[0], grids[1]
-    n_grids, M = 0, 0
-    if x.shape[0] >= min_run:
-        cosine_sum_runs(x, lo, hi, min_run, start, length)
-        n_grids, M = cosine_sum_grids(x, start, length, group, offset, x_ref, h)
-    else:
+    if x.shape[0] < min_run:
         for c in range(m):
             start[c] = 0
             length[c] = 0
             group[c] = 0
             offset[c] = 0
-    if M == 0:
-        return np.zeros((1, 2)), 0, 1, 1.0
-    Mr = fft_size(oversampling * M)
-    R = Mr / M
-    tau = np.pi * half_width / (M * M * R * (R - 0.5))
-    grid = np.empty((n_grids, 2 * (Mr // 2 + 1)))
-    cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr, grid)
-    return grid, M, Mr, tau
+        return 0, 0
+    cosine_sum_runs(x, lo, hi, min_run, start, length)
+    return cosine_sum_grids(x, start, length, group, offset, grids[0], grids[1])
 
 
 @njit(cache=True)
-def cosine_sum_terms(x, omega, n, amp, phase, deriv, out):
-    """out[i]: the sum (or its derivative ``deriv``) at x[i], term by term."""
-    for i in range(x.shape[0]):
-        out[i] = _direct(x[i], omega, n, amp, phase, deriv)
+def fft_twiddles(n):
+    """exp(2 pi i k / n), k = 0 .. n/2 - 1: the twiddle factors of :func:`_inverse_real_fft`
+    of n points (a power of 2)."""
+    w = np.empty(n // 2, dtype=np.complex128)
+    for k in range(n // 2):
+        a = 2.0 * np.pi * k / n
+        w[k] = complex(np.cos(a), np.sin(a))
+    return w
+
+
+@njit(cache=True)
+def _inverse_fft(a, w, stride):
+    """a[m] <- sum_k a[k] exp(2 pi i k m / n), m = 0 .. n - 1 (n = len(a), a power of 2; no
+    1 / n), in place: iterative radix-2, decimation in time after the bit-reversal permutation;
+    ``w[k stride]`` = exp(2 pi i k / n)."""
+    n = a.shape[0]
+    j = 0
+    for i in range(1, n):
+        bit = n >> 1
+        while j & bit:
+            j ^= bit
+            bit >>= 1
+        j ^= bit
+        if i < j:
+            t = a[i]
+            a[i] = a[j]
+            a[j] = t
+    size = 2
+    while size <= n:
+        half = size // 2
+        step = (n // size) * stride
+        for s0 in range(0, n, size):
+            for k in range(half):
+                t = a[s0 + k + half] * w[k * step]
+                u = a[s0 + k]
+                a[s0 + k] = u + t
+                a[s0 + k + half] = u - t
+        size *= 2
+
+
+@njit(cache=True)
+def _inverse_real_fft(H, w, z):
+    """N x[p] = sum_k X[k] exp(2 pi i k p / N), p = 0 .. N - 1, of the hermitian X whose half
+    X[0 .. N/2] is ``H`` (the imaginary parts of X[0] and X[N/2] taken as 0), as one complex
+    inverse FFT of N/2 points: z[m] = N (x[2m] + i x[2m+1]) (m < N/2; ``w`` from
+    :func:`fft_twiddles` of N)."""
+    n2 = z.shape[0]
+    h0 = H[0].real
+    hn = H[n2].real
+    for k in range(n2):
+        A = h0 if k == 0 else H[k]
+        B = hn if k == 0 else np.conj(H[n2 - k])
+        z[k] = (A + B) + 1j * w[k] * (A - B)
+    _inverse_fft(z, w, 2)
+
+
+@njit(cache=True)
+def cosine_sum_evaluate(
+    x, lo, hi, ends, line, runs, grids, n_grids, M, w, omega, n, amp, phase, deriv, half_width, out
+):
+    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), less the line
+    ``line[0] + (line[1] - line[0]) x / line[2]`` where ``line[2]`` is not NaN.  ``runs`` and
+    ``grids`` from :func:`cosine_sum_layout` (``n_grids`` grids of M points; none when M = 0),
+    ``w`` the twiddle factors of N = len(w) * 2 points (:func:`fft_twiddles`), the grid's
+    oversampled size.  On column c's run (rows start[c] .. start[c] + length[c] - 1) from the
+    NUFFT of its group's grid x_ref + j h (the run's first row at j = offset[c]) where the
+    position is that grid's to rounding; term by term elsewhere and at lo and hi, or there
+    ``ends[0]``, ``ends[1]`` where they are not NaN (the sums at lo and hi taken term by term
+    before)."""
+    S, m = x.shape
+    start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
+    x_ref, h = grids[0], grids[1]
+    N = 2 * w.shape[0]
+    n2 = N // 2
+    tau = 1.0
+    z = np.zeros((max(n_grids, 1), max(n2, 1)), dtype=np.complex128)
+    if M > 0:
+        R = N / M
+        tau = np.pi * half_width / (M * M * R * (R - 0.5))
+        grid = np.empty((n_grids, 2 * (n2 + 1)))
+        cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, N, grid)
+        H = grid.view(np.complex128)
+        for g in range(n_grids):
+            _inverse_real_fft(H[g], w, z[g])
+    # the Gaussian's Fourier factor, divided out: sqrt(pi / tau) exp(j'^2 tau) / N, j' = j - M/2
+    # (with the inverse FFT's 1 / N and the hermitian sum's 2), exp(a^2 tau) for a = |j'| by
+    # exp((a + 1)^2 tau) = exp(a^2 tau) exp((2 a + 1) tau), taken afresh every 32 values
+    norm = 0.5 * np.sqrt(np.pi / tau) / max(N, 1)
+    half = M // 2
+    ea = np.empty(half + 1)
+    e = 1.0
+    r = 1.0
+    r2 = np.exp(2.0 * tau)
+    for a in range(half + 1):
+        if a % 32 == 0:
+            e = np.exp(a * a * tau)
+            r = np.exp((2 * a + 1) * tau)
+        ea[a] = norm * e
+        e *= r
+        r *= r2
+    has_line = not np.isnan(line[2])
+    eps = 2.220446049250313e-16
+    for c in range(m):
+        nrun = length[c]
+        s0 = start[c]
+        g = group[c]
+        for s in range(S):
+            xs = x[s, c]
+            if not (xs >= lo and xs <= hi):
+                out[s, c] = 0.0
+                continue
+            v = 0.0
+            if xs == lo and not np.isnan(ends[0]):
+                v = ends[0]
+            elif xs == hi and not np.isnan(ends[1]):
+                v = ends[1]
+            else:
+                j = s - s0
+                done = False
+                # the ends lo, hi (a bridge's abutments) term by term, as the line through them is
+                if nrun > 0 and j >= 0 and j < nrun and xs != lo and xs != hi:
+                    J = offset[c] + j
+                    grid_x = x_ref[g] + J * h[g]
+                    # to rounding of positions of the grid's size (an axle's x = front - offset
+                    # carries the rounding of the front's)
+                    if abs(xs - grid_x) <= 8.0 * eps * (abs(xs) + abs(x_ref[g]) + abs(h[g]) * M):
+                        q = J - half  # j' in [-M/2, M/2): its FFT point, j' mod N
+                        p = q + N if q < 0 else q
+                        zp = z[g, p >> 1]
+                        v = (zp.imag if p & 1 else zp.real) * ea[abs(q)]
+                        done = True
+                if not done:
+                    v = _direct(xs, omega, n, amp, phase, deriv)
+            out[s, c] = v
+    if has_line:
+        # the line, in a pass of its own over the positions in [lo, hi] (its division vectorises)
+        xf = x.reshape(-1)
+        of = out.reshape(-1)
+        r0 = line[0]
+        r1 = line[1]
+        Lx = line[2]
+        for i in range(xf.shape[0]):
+            xs = xf[i]
+            o = of[i]
+            of[i] = o - (r0 + (r1 - r0) * xs / Lx) if (xs >= lo and xs <= hi) else o
