@@ -335,9 +335,13 @@ class ISO8608Profile(SurfaceProfile):
         return self.gd_n0 * (n / 0.1) ** (-self.waviness)
 
     def bind(self, span_lengths_m):
-        from dataclasses import replace
-
-        return replace(self, length_m=float(np.sum(span_lengths_m)))
+        # dataclasses.replace with the other fields as checked already (it checks them all again)
+        L = float(np.sum(span_lengths_m))
+        check_nonnegative("length_m", L)
+        bound = object.__new__(ISO8608Profile)
+        bound.__dict__.update(self.__dict__)
+        object.__setattr__(bound, "length_m", L)
+        return bound
 
     def _components(self):
         """Spatial frequencies n_k (cycles/m), amplitudes a_k (m) and phases phi_k (rad) of
@@ -495,7 +499,7 @@ def _line(line):
 
 _NO_ENDS = np.full(2, np.nan)
 _NO_LINE = np.full(3, np.nan)
-_NO_TWIDDLES = np.zeros(0, dtype=complex)
+_NO_TWIDDLES = np.zeros((2, 1))
 for _a in (_NO_ENDS, _NO_LINE, _NO_TWIDDLES):
     _a.flags.writeable = False
 
@@ -513,10 +517,10 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     grids = np.zeros((2, m))  # x_ref, h
     lo, hi = float(lo), float(hi)
     n_grids, M = _k.cosine_sum_layout(x2, lo, hi, _NUFFT_MIN_RUN, runs, grids)
-    w = _fft_twiddles(_fft_size(_NUFFT_OVERSAMPLING * M)) if M else _NO_TWIDDLES
+    tw = _fft_twiddles(_fft_size(_NUFFT_OVERSAMPLING * M)) if M else _NO_TWIDDLES
     out = np.empty(x2.shape)
     _k.cosine_sum_evaluate(
-        x2, lo, hi, ends, line, runs, grids, n_grids, M, w, omega, n, amp, phase, deriv, _NUFFT_HALF_WIDTH, out
+        x2, lo, hi, ends, line, runs, grids, n_grids, M, tw, omega, n, amp, phase, deriv, _NUFFT_HALF_WIDTH, out
     )
     return out.reshape(shape)
 
@@ -531,9 +535,9 @@ def _fft_twiddles(n: int) -> np.ndarray:
     """The FFT's twiddle factors for n points (kept per size)."""
     from ._kernels.surface import fft_twiddles
 
-    w = fft_twiddles(n)
-    w.flags.writeable = False
-    return w
+    tw = fft_twiddles(n)
+    tw.flags.writeable = False
+    return tw
 
 
 @dataclass(frozen=True)

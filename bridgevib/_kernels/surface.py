@@ -201,6 +201,19 @@ def _direct(xs, omega, n, amp, phase, deriv):
 
 
 @njit(cache=True)
+def _off_grid(xs, lo, hi, ends, omega, n, amp, phase, deriv):
+    """The sum at a point off the grids: 0 outside [lo, hi], ``ends`` at lo and hi where not
+    NaN, else term by term."""
+    if not (xs >= lo and xs <= hi):
+        return 0.0
+    if xs == lo and not np.isnan(ends[0]):
+        return ends[0]
+    if xs == hi and not np.isnan(ends[1]):
+        return ends[1]
+    return _direct(xs, omega, n, amp, phase, deriv)
+
+
+@njit(cache=True)
 def cosine_sum_grids(x, start, length, group, offset, x_ref, h):
     """The uniform grids x_ref[g] + j h[g], j = 0 .. M-1, that hold the columns' runs (from
     :func:`cosine_sum_runs`): a column joins a grid when its step is the grid's and its first
@@ -282,21 +295,27 @@ def cosine_sum_layout(x, lo, hi, min_run, runs, grids):
 
 @njit(cache=True)
 def fft_twiddles(n):
-    """exp(2 pi i k / n), k = 0 .. n/2 - 1: the twiddle factors of :func:`_inverse_real_fft`
-    of n points (a power of 2)."""
-    w = np.empty(n // 2, dtype=np.complex128)
-    for k in range(n // 2):
-        a = 2.0 * np.pi * k / n
-        w[k] = complex(np.cos(a), np.sin(a))
-    return w
+    """exp(2 pi i k / s) for the stages s = 2, 4, .. n (a power of 2) of :func:`_inverse_fft`
+    and :func:`_inverse_real_fft`: real and imaginary parts, (2, n - 1), stage s at entries
+    s/2 - 1 + k, k < s/2."""
+    tw = np.empty((2, max(n - 1, 1)))
+    s = 2
+    while s <= n:
+        for k in range(s // 2):
+            a = 2.0 * np.pi * k / s
+            tw[0, s // 2 - 1 + k] = np.cos(a)
+            tw[1, s // 2 - 1 + k] = np.sin(a)
+        s *= 2
+    return tw
 
 
 @njit(cache=True)
-def _inverse_fft(a, w, stride):
-    """a[m] <- sum_k a[k] exp(2 pi i k m / n), m = 0 .. n - 1 (n = len(a), a power of 2; no
-    1 / n), in place: iterative radix-2, decimation in time after the bit-reversal permutation;
-    ``w[k stride]`` = exp(2 pi i k / n)."""
-    n = a.shape[0]
+def _inverse_fft(re, im, tw):
+    """(re + i im)[m] <- sum_k (re + i im)[k] exp(2 pi i k m / n), m = 0 .. n - 1 (n = len(re),
+    a power of 2 >= 4; no 1 / n), in place: the bit-reversal permutation, then radix-2 stages
+    of decimation in time on the real and imaginary parts apart (so that a stage's loop
+    vectorises), the first two stages (twiddles 1 and i) in one pass."""
+    n = re.shape[0]
     j = 0
     for i in range(1, n):
         bit = n >> 1
@@ -305,47 +324,82 @@ def _inverse_fft(a, w, stride):
             bit >>= 1
         j ^= bit
         if i < j:
-            t = a[i]
-            a[i] = a[j]
-            a[j] = t
-    size = 2
+            t = re[i]
+            re[i] = re[j]
+            re[j] = t
+            t = im[i]
+            im[i] = im[j]
+            im[j] = t
+    for s0 in range(0, n, 4):
+        b0r = re[s0] + re[s0 + 1]
+        b0i = im[s0] + im[s0 + 1]
+        b1r = re[s0] - re[s0 + 1]
+        b1i = im[s0] - im[s0 + 1]
+        b2r = re[s0 + 2] + re[s0 + 3]
+        b2i = im[s0 + 2] + im[s0 + 3]
+        b3r = re[s0 + 2] - re[s0 + 3]
+        b3i = im[s0 + 2] - im[s0 + 3]
+        re[s0] = b0r + b2r
+        im[s0] = b0i + b2i
+        re[s0 + 2] = b0r - b2r
+        im[s0 + 2] = b0i - b2i
+        re[s0 + 1] = b1r - b3i
+        im[s0 + 1] = b1i + b3r
+        re[s0 + 3] = b1r + b3i
+        im[s0 + 3] = b1i - b3r
+    size = 8
     while size <= n:
         half = size // 2
-        step = (n // size) * stride
+        wr = tw[0, half - 1 : size - 1]
+        wi = tw[1, half - 1 : size - 1]
         for s0 in range(0, n, size):
+            ar = re[s0 : s0 + half]
+            ai = im[s0 : s0 + half]
+            br = re[s0 + half : s0 + size]
+            bi = im[s0 + half : s0 + size]
             for k in range(half):
-                t = a[s0 + k + half] * w[k * step]
-                u = a[s0 + k]
-                a[s0 + k] = u + t
-                a[s0 + k + half] = u - t
+                xr = br[k] * wr[k] - bi[k] * wi[k]
+                xi = br[k] * wi[k] + bi[k] * wr[k]
+                ur = ar[k]
+                ui = ai[k]
+                ar[k] = ur + xr
+                ai[k] = ui + xi
+                br[k] = ur - xr
+                bi[k] = ui - xi
         size *= 2
 
 
 @njit(cache=True)
-def _inverse_real_fft(H, w, z):
+def _inverse_real_fft(H, tw, zr, zi):
     """N x[p] = sum_k X[k] exp(2 pi i k p / N), p = 0 .. N - 1, of the hermitian X whose half
-    X[0 .. N/2] is ``H`` (the imaginary parts of X[0] and X[N/2] taken as 0), as one complex
-    inverse FFT of N/2 points: z[m] = N (x[2m] + i x[2m+1]) (m < N/2; ``w`` from
-    :func:`fft_twiddles` of N)."""
-    n2 = z.shape[0]
-    h0 = H[0].real
-    hn = H[n2].real
+    X[0 .. N/2] is ``H`` (real and imaginary parts interleaved; those of X[0] and X[N/2] taken
+    as 0), as one complex inverse FFT of N/2 points: zr[m] = N x[2m], zi[m] = N x[2m + 1]
+    (``tw`` from :func:`fft_twiddles` of N)."""
+    n2 = zr.shape[0]
+    wr = tw[0, n2 - 1 :]
+    wi = tw[1, n2 - 1 :]
     for k in range(n2):
-        A = h0 if k == 0 else H[k]
-        B = hn if k == 0 else np.conj(H[n2 - k])
-        z[k] = (A + B) + 1j * w[k] * (A - B)
-    _inverse_fft(z, w, 2)
+        # A = X[k], B = X[k + N/2] = conj(X[N/2 - k]); Z = (A + B) + i w^k (A - B)
+        ar = H[2 * k]
+        ai = H[2 * k + 1] if k > 0 else 0.0
+        br = H[2 * (n2 - k)]
+        bi = -H[2 * (n2 - k) + 1] if k > 0 else 0.0
+        dr = ar - br
+        di = ai - bi
+        zr[k] = (ar + br) - (wr[k] * di + wi[k] * dr)
+        zi[k] = (ai + bi) + (wr[k] * dr - wi[k] * di)
+    _inverse_fft(zr, zi, tw)
 
 
 @njit(cache=True)
 def cosine_sum_evaluate(
-    x, lo, hi, ends, line, runs, grids, n_grids, M, w, omega, n, amp, phase, deriv, half_width, out
+    x, lo, hi, ends, line, runs, grids, n_grids, M, tw, omega, n, amp, phase, deriv, half_width, out
 ):
     """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), less the line
     ``line[0] + (line[1] - line[0]) x / line[2]`` where ``line[2]`` is not NaN.  ``runs`` and
     ``grids`` from :func:`cosine_sum_layout` (``n_grids`` grids of M points; none when M = 0),
-    ``w`` the twiddle factors of N = len(w) * 2 points (:func:`fft_twiddles`), the grid's
-    oversampled size.  On column c's run (rows start[c] .. start[c] + length[c] - 1) from the
+    ``tw`` the twiddle factors of N points (:func:`fft_twiddles`), the grid's oversampled
+    size.  On column c's run (rows start[c] .. start[c] + length[c] - 1) from the
     NUFFT of its group's grid x_ref + j h (the run's first row at j = offset[c]) where the
     position is that grid's to rounding; term by term elsewhere and at lo and hi, or there
     ``ends[0]``, ``ends[1]`` where they are not NaN (the sums at lo and hi taken term by term
@@ -353,18 +407,17 @@ def cosine_sum_evaluate(
     S, m = x.shape
     start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
     x_ref, h = grids[0], grids[1]
-    N = 2 * w.shape[0]
+    N = tw.shape[1] + 1 if M > 0 else 0
     n2 = N // 2
     tau = 1.0
-    z = np.zeros((max(n_grids, 1), max(n2, 1)), dtype=np.complex128)
+    z = np.zeros((max(n_grids, 1), 2, max(n2, 1)))  # N x[2m], N x[2m + 1] of each grid
     if M > 0:
         R = N / M
         tau = np.pi * half_width / (M * M * R * (R - 0.5))
         grid = np.empty((n_grids, 2 * (n2 + 1)))
         cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, N, grid)
-        H = grid.view(np.complex128)
         for g in range(n_grids):
-            _inverse_real_fft(H[g], w, z[g])
+            _inverse_real_fft(grid[g], tw, z[g, 0], z[g, 1])
     # the Gaussian's Fourier factor, divided out: sqrt(pi / tau) exp(j'^2 tau) / N, j' = j - M/2
     # (with the inverse FFT's 1 / N and the hermitian sum's 2), exp(a^2 tau) for a = |j'| by
     # exp((a + 1)^2 tau) = exp(a^2 tau) exp((2 a + 1) tau), taken afresh every 32 values
@@ -381,40 +434,57 @@ def cosine_sum_evaluate(
         ea[a] = norm * e
         e *= r
         r *= r2
+    # the grids' values at j = 0 .. M - 1: N x[j' mod N] times the factor, j' = j - M/2
+    vals = np.empty((max(n_grids, 1), max(M, 1)))
+    for g in range(n_grids):
+        zr = z[g, 0]
+        zi = z[g, 1]
+        for j in range(M):
+            q = j - half
+            p = q + N if q < 0 else q
+            vals[g, j] = (zi[p >> 1] if p & 1 else zr[p >> 1]) * ea[abs(q)]
     has_line = not np.isnan(line[2])
     eps = 2.220446049250313e-16
+    off = np.empty(S, dtype=np.int64)  # the rows of a run off its grid
     for c in range(m):
         nrun = length[c]
         s0 = start[c]
-        g = group[c]
+        # the rows off the run (a call per row costs more than the row: collected first)
+        n_off = 0
         for s in range(S):
-            xs = x[s, c]
-            if not (xs >= lo and xs <= hi):
-                out[s, c] = 0.0
+            if nrun > 0 and s0 <= s < s0 + nrun:
                 continue
-            v = 0.0
-            if xs == lo and not np.isnan(ends[0]):
-                v = ends[0]
-            elif xs == hi and not np.isnan(ends[1]):
-                v = ends[1]
-            else:
-                j = s - s0
-                done = False
-                # the ends lo, hi (a bridge's abutments) term by term, as the line through them is
-                if nrun > 0 and j >= 0 and j < nrun and xs != lo and xs != hi:
-                    J = offset[c] + j
-                    grid_x = x_ref[g] + J * h[g]
-                    # to rounding of positions of the grid's size (an axle's x = front - offset
-                    # carries the rounding of the front's)
-                    if abs(xs - grid_x) <= 8.0 * eps * (abs(xs) + abs(x_ref[g]) + abs(h[g]) * M):
-                        q = J - half  # j' in [-M/2, M/2): its FFT point, j' mod N
-                        p = q + N if q < 0 else q
-                        zp = z[g, p >> 1]
-                        v = (zp.imag if p & 1 else zp.real) * ea[abs(q)]
-                        done = True
-                if not done:
-                    v = _direct(xs, omega, n, amp, phase, deriv)
-            out[s, c] = v
+            xs = x[s, c]
+            out[s, c] = 0.0
+            if xs >= lo and xs <= hi:
+                off[n_off] = s
+                n_off += 1
+        for i in range(n_off):
+            s = off[i]
+            out[s, c] = _off_grid(x[s, c], lo, hi, ends, omega, n, amp, phase, deriv)
+        if nrun == 0:
+            continue
+        # the run: its grid's value where the position is the grid's to rounding of positions
+        # of the grid's size (an axle's x = front - offset carries the rounding of the
+        # front's); the ends lo, hi (a bridge's abutments) as off the grid (term by term, as
+        # the line through them is, or ``ends``)
+        g = group[c]
+        vg = vals[g]
+        xr = x_ref[g]
+        hg = h[g]
+        J0 = offset[c]
+        n_off = 0
+        for j in range(nrun):
+            s = s0 + j
+            xs = x[s, c]
+            J = J0 + j
+            out[s, c] = vg[J]
+            if not (lo < xs < hi and abs(xs - (xr + J * hg)) <= 8.0 * eps * (abs(xs) + abs(xr) + abs(hg) * M)):
+                off[n_off] = s
+                n_off += 1
+        for i in range(n_off):
+            s = off[i]
+            out[s, c] = _off_grid(x[s, c], lo, hi, ends, omega, n, amp, phase, deriv)
     if has_line:
         # the line, in a pass of its own over the positions in [lo, hi] (its division vectorises)
         xf = x.reshape(-1)
