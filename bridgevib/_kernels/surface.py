@@ -100,10 +100,13 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
     W = 2 * half_width
     # the window e = k0 - half_width .. k0 + half_width - 1 about a source at k0 delta - xi
     # (0 <= xi < delta): G = exp(-(l delta + xi)^2 / 4 tau) = e1 e2^-l e3[l], l = e - k0
+    inv_delta = 1.0 / delta
+    c4 = 1.0 / (4.0 * tau)
+    c2 = delta / (2.0 * tau)
     e3 = np.empty(W)
     for i in range(W):
         l = i - half_width
-        e3[i] = np.exp(-((l * delta) ** 2) / (4.0 * tau))
+        e3[i] = np.exp(-((l * delta) ** 2) * c4)
     for c in range(m):
         for q in range(2 * nh):
             grid[c, q] = 0.0
@@ -125,23 +128,50 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
                     theta = theta - two_pi * np.round(theta / two_pi)
                 conj = theta < 0.0
                 t = -theta if conj else theta
-                k0 = int(np.ceil(t / delta))
+                k0 = int(np.ceil(t * inv_delta))
                 xi = k0 * delta - t
                 if xi < 0.0 or xi >= delta:  # rounding at a grid point
-                    d0 = int(np.floor(xi / delta))
+                    d0 = int(np.floor(xi * inv_delta))
                     k0 -= d0
                     xi -= d0 * delta
-                e1 = np.exp(-xi * xi / (4.0 * tau))
-                e2 = np.exp(xi * delta / (2.0 * tau))
-                p = e1
-                inv = 1.0 / e2
-                for i in range(half_width, W):  # l >= 0
-                    wt[i] = p * e3[i]
-                    p *= inv
-                p = e1
-                for i in range(half_width - 1, -1, -1):  # l < 0
-                    p *= e2
-                    wt[i] = p * e3[i]
+                # four chains each way, so that no product waits for the one before
+                e1 = np.exp(-xi * xi * c4)
+                e2 = np.exp(xi * c2)
+                inv = np.exp(-xi * c2)
+                e2_2 = e2 * e2
+                e2_4 = e2_2 * e2_2
+                iv2 = inv * inv
+                iv4 = iv2 * iv2
+                u0 = e1
+                u1 = e1 * inv
+                u2 = e1 * iv2
+                u3 = u1 * iv2
+                v0 = e1 * e2
+                v1 = e1 * e2_2
+                v2 = v0 * e2_2
+                v3 = v1 * e2_2
+                for b in range(0, half_width, 4):
+                    i = half_width + b  # l = b .. b + 3
+                    j = half_width - 1 - b  # l = -1 - b .. -4 - b
+                    wt[i] = u0 * e3[i]
+                    wt[j] = v0 * e3[j]
+                    if b + 1 < half_width:
+                        wt[i + 1] = u1 * e3[i + 1]
+                        wt[j - 1] = v1 * e3[j - 1]
+                    if b + 2 < half_width:
+                        wt[i + 2] = u2 * e3[i + 2]
+                        wt[j - 2] = v2 * e3[j - 2]
+                    if b + 3 < half_width:
+                        wt[i + 3] = u3 * e3[i + 3]
+                        wt[j - 3] = v3 * e3[j - 3]
+                    u0 *= iv4
+                    u1 *= iv4
+                    u2 *= iv4
+                    u3 *= iv4
+                    v0 *= e2_4
+                    v1 *= e2_4
+                    v2 *= e2_4
+                    v3 *= e2_4
             psi = phase[k] + w * x_ref[c] + 0.5 * M * theta + 0.5 * np.pi * deriv
             cr = scale * np.cos(psi)
             ci = scale * np.sin(psi)
@@ -164,14 +194,10 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
                         g[0] += cr * wt[i1]
                         g[1] -= ci * wt[i1]
                     i1 += 1
-                n1 = W - i1
-                if n1 > 0:
-                    b = e0 + i1
-                    gg = g[2 * b : 2 * (b + n1)]
-                    ww = wt[i1:]
-                    for i in range(n1):
-                        gg[2 * i] += cr * ww[i]
-                        gg[2 * i + 1] += ci * ww[i]
+                for i in range(i1, W):
+                    q = 2 * (e0 + i)
+                    g[q] += cr * wt[i]
+                    g[q + 1] += ci * wt[i]
             else:
                 for i in range(W):
                     e = e0 + i
