@@ -53,24 +53,32 @@ def cosine_sum_runs(x, lo, hi, min_run, start, length):
         best_n = 0
         run_s = 0
         run_n = 0
+        x1 = 0.0  # x[s - 1, c], x[s - 2, c] and their magnitudes, carried
+        x2 = 0.0
+        a1 = 0.0
+        a2 = 0.0
         for s in range(S):
             xs = x[s, c]
+            ax = abs(xs)
             if not (xs >= lo and xs <= hi):
                 run_n = 0
-                continue
-            if run_n >= 2:
-                tol = 64.0 * 2.220446049250313e-16 * (abs(xs) + abs(x[s - 1, c]) + abs(x[s - 2, c]))
-                dd = xs - 2.0 * x[s - 1, c] + x[s - 2, c]
-                step = x[s - 1, c] - x[s - 2, c]
-                if abs(dd) > tol or step == 0.0:
-                    run_s = s - 1
-                    run_n = 1
-            if run_n == 0:
-                run_s = s
-            run_n += 1
-            if run_n > best_n:
-                best_n = run_n
-                best_s = run_s
+            else:
+                if run_n >= 2:
+                    tol = 64.0 * 2.220446049250313e-16 * (ax + a1 + a2)
+                    dd = xs - 2.0 * x1 + x2
+                    if abs(dd) > tol or x1 - x2 == 0.0:
+                        run_s = s - 1
+                        run_n = 1
+                if run_n == 0:
+                    run_s = s
+                run_n += 1
+                if run_n > best_n:
+                    best_n = run_n
+                    best_s = run_s
+            x2 = x1
+            x1 = xs
+            a2 = a1
+            a1 = ax
         if best_n < min_run:
             best_n = 0
         start[c] = best_s
