@@ -431,9 +431,27 @@ def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
 @functools.lru_cache(maxsize=64)
 def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
     n, amp, _ = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
-    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
+    phase = _iso_phases(seed, n.size)
     phase.flags.writeable = False
     return n, amp, phase
+
+
+def _iso_phases(seed: int, n: int) -> np.ndarray:
+    """``np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n)``, bit for bit, drawn by
+    :func:`bridgevib._kernels.surface.iso_phases` (NumPy takes longer to set the generator
+    up than the 400 draws)."""
+    from ._kernels.surface import iso_phases
+
+    words = []
+    s = int(seed)
+    while True:  # SeedSequence's 32-bit words of the seed, least significant first (0: [0])
+        words.append(s & 0xFFFFFFFF)
+        s >>= 32
+        if s == 0:
+            break
+    out = np.empty(n)
+    iso_phases(np.array(words, dtype=np.uint64), len(words), out)
+    return out
 
 
 @functools.lru_cache(maxsize=64)

@@ -530,3 +530,131 @@ def cosine_sum_evaluate(
             xs = xf[i]
             o = of[i]
             of[i] = o - (r0 + (r1 - r0) * xs / Lx) if (xs >= lo and xs <= hi) else o
+
+
+# --------------------------------------------------------------------------------------------
+# The random phases of an ISO 8608 profile, as NumPy draws them (unsigned arithmetic mod 2^64;
+# every constant typed uint64, so that Numba keeps the arithmetic unsigned).
+
+U = np.uint64
+MASK = U(0xFFFFFFFF)
+S16 = U(16)
+S32 = U(32)
+S11 = U(11)
+S58 = U(58)
+S63 = U(63)
+S1 = U(1)
+S0 = U(0)
+S64 = U(64)
+MULT_A = U(0x931E8875)
+MIX_L = U(0xCA01F9DD)
+MIX_R = U(0x4973F715)
+INIT_A = U(0x43B0D7E5)
+INIT_B = U(0x8B51F9DD)
+MULT_B = U(0x58F38DED)
+MH = U(2549297995355413924)
+ML = U(4865540595714422341)
+
+
+@njit(cache=True)
+def _hashmix(value, hc):
+    """SeedSequence's hashmix (32-bit words held in uint64)."""
+    value = (value ^ hc[0]) & MASK
+    hc[0] = (hc[0] * MULT_A) & MASK
+    value = (value * hc[0]) & MASK
+    value ^= value >> S16
+    return value
+
+
+@njit(cache=True)
+def _mix(x, y):
+    """SeedSequence's mix."""
+    r = ((MIX_L * x) - (MIX_R * y)) & MASK
+    r ^= r >> S16
+    return r
+
+
+@njit(cache=True)
+def _mul64(a, b):
+    """(hi, lo) of the 128-bit product of two uint64 (as uint64)."""
+    a0 = a & MASK
+    a1 = a >> S32
+    b0 = b & MASK
+    b1 = b >> S32
+    p00 = a0 * b0
+    p01 = a0 * b1
+    p10 = a1 * b0
+    p11 = a1 * b1
+    mid = (p00 >> S32) + (p01 & MASK) + (p10 & MASK)
+    lo = (p00 & MASK) | ((mid & MASK) << S32)
+    hi = p11 + (p01 >> S32) + (p10 >> S32) + (mid >> S32)
+    return hi, lo
+
+
+@njit(cache=True)
+def iso_phases(entropy, n_entropy, out):
+    """out[i] = 0 + 2 pi u_i: NumPy's ``default_rng(seed).uniform(0, 2 pi, len(out))`` (its
+    SeedSequence of the seed's 32-bit words ``entropy[:n_entropy]``, least significant first,
+    then PCG64's XSL-RR stream and (x >> 11) 2^-53 doubles), in a compiled call: NumPy takes
+    longer to set the generator up than to draw (tests/test_surface.py checks the phases
+    against NumPy's, bit for bit)."""
+    # SeedSequence: its pool of 4 words from the entropy
+    pool = np.zeros(4, dtype=np.uint64)
+    hc = np.zeros(1, dtype=np.uint64)
+    hc[0] = INIT_A
+    for i in range(4):
+        v = entropy[i] if i < n_entropy else S0
+        pool[i] = _hashmix(v, hc)
+    for i_src in range(4):
+        for i_dst in range(4):
+            if i_src != i_dst:
+                pool[i_dst] = _mix(pool[i_dst], _hashmix(pool[i_src], hc))
+    for i_src in range(4, n_entropy):
+        for i_dst in range(4):
+            pool[i_dst] = _mix(pool[i_dst], _hashmix(entropy[i_src], hc))
+    # generate_state(4, uint64): 8 uint32 words, cycling the pool
+    hcb = INIT_B
+    words = np.zeros(8, dtype=np.uint64)
+    for i in range(8):
+        d = pool[i % 4]
+        d = (d ^ hcb) & MASK
+        hcb = (hcb * MULT_B) & MASK
+        d = (d * hcb) & MASK
+        d ^= d >> S16
+        words[i] = d
+    s0 = words[0] | (words[1] << S32)
+    s1 = words[2] | (words[3] << S32)
+    s2 = words[4] | (words[5] << S32)
+    s3 = words[6] | (words[7] << S32)
+    # pcg64_set_seed: initstate = (s0 << 64) | s1, initseq = (s2 << 64) | s3
+    mh = MH
+    ml = ML
+    inc_h = (s2 << S1) | (s3 >> S63)
+    inc_l = (s3 << S1) | S1
+    st_h = S0
+    st_l = S0
+    # step: state = state * mult + inc
+    for it in range(2):
+        hi, lo = _mul64(st_l, ml)
+        hi = hi + st_l * mh + st_h * ml
+        lo2 = lo + inc_l
+        carry = S1 if lo2 < lo else S0
+        st_h = hi + inc_h + carry
+        st_l = lo2
+        if it == 0:
+            lo2 = st_l + s1
+            carry = S1 if lo2 < st_l else S0
+            st_h = st_h + s0 + carry
+            st_l = lo2
+    two_pi = 2.0 * np.pi
+    for i in range(out.shape[0]):
+        hi, lo = _mul64(st_l, ml)
+        hi = hi + st_l * mh + st_h * ml
+        lo2 = lo + inc_l
+        carry = S1 if lo2 < lo else S0
+        st_h = hi + inc_h + carry
+        st_l = lo2
+        v = st_h ^ st_l
+        rot = st_h >> S58
+        r = (v >> rot) | (v << ((S64 - rot) & S63))
+        out[i] = 0.0 + two_pi * ((r >> S11) * (1.0 / 9007199254740992.0))
