@@ -351,8 +351,10 @@ class ISO8608Profile(SurfaceProfile):
     def _raw(self, x, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line=None):
         """sum_k a_k cos(2 pi n_k x + phi_k) (``deriv`` 0), or its first or second derivative,
         at x (m) inside [lo, hi] (less ``line``), 0 outside (:func:`cosine_sum`)."""
-        n, amp, phase = self._components()
-        return cosine_sum(x, n, amp, phase, deriv, lo, hi, ends, line)
+        key = self._spectrum_key()
+        n, amp, phase = _iso_components(*key)
+        omega = _iso_spectrum(*key[:5])[2]
+        return _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, _ends(ends), _line(line))
 
     def _abutments(self):
         """The sum of cosines at the two abutments, x = 0 and L (kept per profile)."""
@@ -372,10 +374,11 @@ class ISO8608Profile(SurfaceProfile):
     def elevation(self, x):
         if self.length_m <= 0:
             raise InputError("length_m", self.length_m, "> 0 (call bind() with the bridge's spans)")
-        x = np.asarray(x, dtype=float)
-        L = self.length_m
-        r0, r1 = self._abutments()
-        return self._raw(x, 0, 0.0, L, (r0, r1), (r0, r1, L))
+        key = self._spectrum_key()
+        n, amp, phase = _iso_components(*key)
+        omega = _iso_spectrum(*key[:5])[2]
+        ends, line = _iso_ends_and_line(*key, float(self.length_m))
+        return _cosine_sum(x, n, omega, amp, phase, 0, 0.0, self.length_m, ends, line)
 
     def curvature(self, x):
         if self.length_m <= 0:
@@ -466,6 +469,15 @@ def _iso_abutments(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_m):
     return float(r[0]), float(r[1])
 
 
+@functools.lru_cache(maxsize=64)
+def _iso_ends_and_line(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_m):
+    """The sums at the abutments, (r0, r1), and the line through them, (r0, r1, L), as the
+    arrays :func:`_cosine_sum` takes (kept per profile)."""
+    r0, r1 = _iso_abutments(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_m)
+    # writable, as every array of ends and line the kernel takes (one compiled version)
+    return np.array([r0, r1]), np.array([r0, r1, length_m])
+
+
 #: spreading half-width of the Gaussian gridding (grid points each side of a source) and the
 #: oversampling of its grid: an error of about 1e-15 of sum |a_k| (tests/test_surface.py)
 _NUFFT_HALF_WIDTH = 16
@@ -518,8 +530,7 @@ def _line(line):
 _NO_ENDS = np.full(2, np.nan)
 _NO_LINE = np.full(3, np.nan)
 _NO_TWIDDLES = np.zeros((2, 1))
-for _a in (_NO_ENDS, _NO_LINE, _NO_TWIDDLES):
-    _a.flags.writeable = False
+_NO_TWIDDLES.flags.writeable = False  # as the twiddles kept per size
 
 
 def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
