@@ -115,6 +115,9 @@ def test_iso8608_profile_equals_the_sum_of_cosines_term_by_term(seed, n_harmonic
         rng.uniform(-5.0, L + 5.0, (300, 2)),
         np.linspace(0.0, L, 7),
         np.array(31.7),
+        # a crossing the other way (negative steps), and two vehicles of different steps (two grids)
+        L - _crossing_positions(L, 2000, [0.0, -3.6576, -12.8016], (L + 12.8016) / 2000),
+        np.stack([np.linspace(-2.0, L + 2.0, 1801), np.linspace(L + 7.0, -9.0, 1801) * 0.9], axis=1),
     ]
     r0, r1 = _sum_of_cosines_numpy(p, np.array([0.0, L]))
     for x in xs:
@@ -133,6 +136,94 @@ def test_iso8608_profile_equals_the_sum_of_cosines_term_by_term(seed, n_harmonic
             scale = np.max(np.abs(want))
             assert np.max(np.abs(got - want)) <= 1e-12 * scale
             assert np.all(got[~np.broadcast_to(on, want.shape)] == 0.0) or want is ref_a or want is ref_s
+
+
+def _sum_of_cosines_long(profile, x):
+    """The profile's sum of cosines in extended precision (np.longdouble: 64-bit significands on
+    x86), to measure errors well below the float64 sum's own."""
+    n, amp, phase = (np.asarray(a, dtype=np.longdouble) for a in profile._components())
+    two_pi = 2 * np.longdouble("3.14159265358979323846264338327950288")
+    arg = two_pi * np.multiply.outer(np.asarray(x, dtype=np.longdouble), n) + phase
+    return (amp * np.cos(arg)).sum(axis=-1)
+
+
+@pytest.mark.skipif(np.finfo(np.longdouble).nmant < 60, reason="needs an extended-precision long double")
+@pytest.mark.parametrize("seed", [3, 123456789])
+def test_iso8608_profile_within_1e13_of_the_exact_sum(seed):
+    """The NUFFT's own error, far inside the 1e-12 bound: each source is placed on the grid from
+    theta = w h itself (2 pi - theta would carry 2 pi's rounding into the phase j theta, up to
+    M/2 times: 2-4e-13 on 2000 steps, 1e-12 on 5000, as before), the Gaussian's half-width and
+    the oversampling hold its truncation and aliasing below 1e-14 at the worst ratio of grid to
+    run, 2 (M a power of 2), and at nearly 4 (one past it)."""
+    p = ISO8608Profile("B", seed=seed, n_harmonics=400).bind([19.5072, 24.384, 19.5072])
+    L = p.length_m
+    for x in (
+        _crossing_positions(L, 2000, [0.0, 3.6576, 12.8016], (L + 12.8016) / 2000),
+        np.linspace(0.001, L - 0.001, 5000),
+        np.arange(2048) / 32.0,  # an exact grid of M = 2048: N = 4096, ratio 2
+        np.arange(2049) / 32.0,  # M = 2050: N = 8192, ratio 4.0
+    ):
+        want = _sum_of_cosines_long(p, x).astype(float)
+        got = p._raw(x)
+        assert np.max(np.abs(got - want)) <= 1e-13 * np.max(np.abs(want))
+
+
+def test_iso8608_a_narrower_gaussian_would_show():
+    """The error the test above bounds is the spreading's when the Gaussian is too narrow: half
+    the half-width errs by far more than 1e-12 (so the bound can fail)."""
+    import bridgevib.surface as surface
+
+    p = ISO8608Profile("B", seed=3, n_harmonics=400).bind([19.5072, 24.384, 19.5072])
+    x = np.arange(2048) / 32.0
+    want = _sum_of_cosines_numpy(p, x)
+    hw = surface._NUFFT_HALF_WIDTH
+    try:
+        surface._NUFFT_HALF_WIDTH = hw // 2
+        err = np.max(np.abs(p._raw(x) - want)) / np.max(np.abs(want))
+    finally:
+        surface._NUFFT_HALF_WIDTH = hw
+    assert err > 1e-10
+
+
+def test_iso8608_phases_are_numpys_default_rng_bit_for_bit():
+    """The compiled draw of the phases is NumPy's default_rng(seed).uniform(0, 2 pi, n)."""
+    from bridgevib.surface import _iso_phases
+
+    seeds = [0, 1, 2, 7, 2**31 - 1, 2**32 - 1, 2**32, 2**40 + 5, 2**63 + 1, 2**64 - 1, 2**64, 2**100 + 3]
+    seeds += [int(s) for s in np.random.default_rng(11).integers(0, 2**63, 300)]
+    for seed in seeds:
+        for n in (1, 400, 1001):
+            np.testing.assert_array_equal(
+                _iso_phases(seed, n), np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n)
+            )
+
+
+def test_inverse_real_fft_equals_numpys():
+    """The kernels' inverse real FFT of a hermitian half (the imaginary parts at 0 and N/2 set
+    aside, as NumPy's irfft does) against np.fft.irfft, sizes 8 to 8192."""
+    from bridgevib._kernels.surface import _inverse_real_fft, fft_twiddles
+
+    rng = np.random.default_rng(2)
+    for k in range(3, 14):
+        N = 2**k
+        H = rng.standard_normal(N // 2 + 1) + 1j * rng.standard_normal(N // 2 + 1)
+        zr, zi = np.empty(N // 2), np.empty(N // 2)
+        _inverse_real_fft(H.view(np.float64), fft_twiddles(N), zr, zi)
+        got = np.empty(N)
+        got[0::2], got[1::2] = zr / N, zi / N
+        want = np.fft.irfft(H, n=N)
+        assert np.max(np.abs(got - want)) <= 1e-14 * np.max(np.abs(want)) * k
+
+
+def test_iso8608_bind_is_replace_of_the_length():
+    from dataclasses import replace
+
+    p = ISO8608Profile("C", seed=5, n_harmonics=300, gd_n0_m3=1e-4)
+    b = p.bind([10.0, 20.0])
+    assert b == replace(p, length_m=30.0) and hash(b) == hash(replace(p, length_m=30.0))
+    assert p.length_m == 0.0  # unchanged
+    with pytest.raises(InputError, match="'length_m' parameter must be >= 0"):
+        p.bind([-50.0])
 
 
 def test_iso8608_crossing_positions_take_the_fft_path():
