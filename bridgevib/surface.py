@@ -479,7 +479,8 @@ def _iso_ends_and_line(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_
 
 
 #: spreading half-width of the Gaussian gridding (grid points each side of a source) and the
-#: oversampling of its grid: an error of about 1e-15 of sum |a_k| (tests/test_surface.py)
+#: least oversampling of its grid (a power of 2 >= 2 M): the profile within 1e-13 of its
+#: largest value, at grid ratios 2 and 4 (tests/test_surface.py)
 _NUFFT_HALF_WIDTH = 16
 _NUFFT_OVERSAMPLING = 2
 #: runs shorter than this are summed term by term (the FFT does not pay for itself)
@@ -493,7 +494,7 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line
     A column of positions (the last axis of a 2-D ``x``; a 1-D ``x`` is one column) that steps
     uniformly, as an axle at constant speed does, is evaluated on its longest uniform run by a
     non-uniform FFT (``bridgevib._kernels.surface``), the rest term by term.  Equal to the sum
-    taken term by term to about 1e-15 of sum |a_k| w_k^d (tests/test_surface.py).
+    taken term by term to 1e-13 of the largest value (tests/test_surface.py).
 
     Parameters
     ----------

@@ -34,12 +34,16 @@ def half_sine_elevation(x, edges, amplitude, waves, out):
 # F(j) = sum_k c_k exp(i j theta_k), c_k = a_k (i w_k)^d exp(i (phi_k + w_k x_ref)),
 # theta_k = w_k h: a non-uniform discrete Fourier sum, evaluated by the Gaussian-gridding
 # NUFFT (Dutt and Rokhlin; Greengard and Lee, SIAM Review 46 (2004) 443): each source spread
-# onto an oversampled grid of Mr points by a Gaussian of width tau, one FFT (NumPy's, between
-# the two kernels below) and the Gaussian's Fourier factor divided out.  Its error is a fixed
-# fraction of sum |c_k| set by the spreading half-width (tests/test_surface.py measures it
-# against the sum evaluated term by term).  Columns whose runs lie on one grid (axles whose
-# spacings are whole steps) share one evaluation.  Points off the runs, or more than a few
-# rounding units off their grid, are summed term by term.
+# onto an oversampled grid of N points (a power of 2) by a Gaussian of width tau, one inverse
+# real FFT (in the kernel: a call to NumPy's or SciPy's after an engine call costs twice its
+# warm time) and the Gaussian's Fourier factor divided out, in one compiled call
+# (:func:`cosine_sum_evaluate`) after the search for the runs (:func:`cosine_sum_layout`).
+# Each source is placed on the grid from theta itself (not from 2 pi - theta, whose rounding
+# the phase j theta multiplies by up to M/2).  Its error is a fixed fraction of sum |c_k| set
+# by the spreading half-width and the oversampling (tests/test_surface.py measures it against
+# the sum in extended precision).  Columns whose runs lie on one grid (axles whose spacings
+# are whole steps) share one evaluation.  Points off the runs, or more than a few rounding
+# units off their grid, are summed term by term.
 
 
 @njit(cache=True)
