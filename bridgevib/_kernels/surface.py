@@ -482,16 +482,17 @@ def cosine_sum_evaluate(
             p = q + N if q < 0 else q
             vals[g, j] = (zi[p >> 1] if p & 1 else zr[p >> 1]) * ea[abs(q)]
     has_line = not np.isnan(line[2])
-    eps = 2.220446049250313e-16
-    off = np.empty(S, dtype=np.int64)  # the rows of a run off its grid
+    tol8 = 8.0 * 2.220446049250313e-16
+    off = np.empty(S, dtype=np.int64)  # the rows off the run
     for c in range(m):
         nrun = length[c]
         s0 = start[c]
         # the rows off the run (a call per row costs more than the row: collected first)
+        if nrun == 0:
+            s0 = S
         n_off = 0
-        for s in range(S):
-            if nrun > 0 and s0 <= s < s0 + nrun:
-                continue
+        for r in range(S - nrun):
+            s = r if r < s0 else r + nrun  # the rows before the run, then after it
             xs = x[s, c]
             out[s, c] = 0.0
             if xs >= lo and xs <= hi:
@@ -510,15 +511,16 @@ def cosine_sum_evaluate(
         vg = vals[g]
         xr = x_ref[g]
         hg = h[g]
+        axr = abs(xr)
+        ahm = abs(hg) * M
         J0 = offset[c]
         n_off = 0
         for j in range(nrun):
-            s = s0 + j
-            xs = x[s, c]
+            xs = x[s0 + j, c]
             J = J0 + j
-            out[s, c] = vg[J]
-            if not (lo < xs < hi and abs(xs - (xr + J * hg)) <= 8.0 * eps * (abs(xs) + abs(xr) + abs(hg) * M)):
-                off[n_off] = s
+            out[s0 + j, c] = vg[J]
+            if not (lo < xs < hi and abs(xs - (xr + J * hg)) <= tol8 * (abs(xs) + axr + ahm)):
+                off[n_off] = s0 + j
                 n_off += 1
         for i in range(n_off):
             s = off[i]
