@@ -206,10 +206,14 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
                         g[0] += cr * wt[i1]
                         g[1] -= ci * wt[i1]
                     i1 += 1
-                for i in range(i1, W):
-                    q = 2 * (e0 + i)
-                    g[q] += cr * wt[i]
-                    g[q + 1] += ci * wt[i]
+                # (a view from the window's first point on: indices that cannot be negative)
+                n1 = W - i1
+                gg = g[2 * (e0 + i1) : 2 * (e0 + W)]
+                ww = wt[i1:W]
+                for i in range(n1):
+                    t = ww[i]
+                    gg[2 * i] += cr * t
+                    gg[2 * i + 1] += ci * t
             else:
                 for i in range(W):
                     e = e0 + i
