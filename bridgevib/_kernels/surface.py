@@ -519,11 +519,13 @@ def cosine_sum_evaluate(
         ahm = abs(hg) * M
         J0 = offset[c]
         n_off = 0
+        xv = x[s0 : s0 + nrun, c]  # views from the run's first row (no wrap-around per row)
+        ov = out[s0 : s0 + nrun, c]
+        vv = vg[J0 : J0 + nrun]
         for j in range(nrun):
-            xs = x[s0 + j, c]
-            J = J0 + j
-            out[s0 + j, c] = vg[J]
-            if not (lo < xs < hi and abs(xs - (xr + J * hg)) <= tol8 * (abs(xs) + axr + ahm)):
+            xs = xv[j]
+            ov[j] = vv[j]
+            if not (lo < xs < hi and abs(xs - (xr + (J0 + j) * hg)) <= tol8 * (abs(xs) + axr + ahm)):
                 off[n_off] = s0 + j
                 n_off += 1
         for i in range(n_off):
