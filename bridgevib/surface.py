@@ -419,8 +419,8 @@ class ISO8608Profile(SurfaceProfile):
 
 @functools.lru_cache(maxsize=64)
 def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
-    """The spatial frequencies n_k, amplitudes a_k and 2 pi n_k of the cosines (kept per class: a Monte Carlo
-    study draws a new seed for every case, few classes)."""
+    """The spatial frequencies n_k, amplitudes a_k and 2 pi n_k of the cosines (kept per class:
+    a Monte Carlo study draws a new seed for every case, few classes)."""
     edges = np.geomspace(n_min, n_max, n_harmonics + 1)
     n = np.sqrt(edges[:-1] * edges[1:])
     dn = np.diff(edges)
@@ -521,10 +521,12 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line
 
 
 def _ends(ends):
+    """The kernels' array of the sums at lo and hi (NaN: not given)."""
     return _NO_ENDS if ends is None else np.array(ends, dtype=float)
 
 
 def _line(line):
+    """The kernels' array of the line (r0, r1, L) to subtract (NaN: none)."""
     return _NO_LINE if line is None else np.array(line, dtype=float)
 
 
