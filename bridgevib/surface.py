@@ -567,7 +567,8 @@ def _fft_twiddles(n: int) -> np.ndarray:
     """The FFT's twiddle factors for n points (kept per size)."""
     from ._kernels.surface import fft_twiddles
 
-    tw = fft_twiddles(n)
+    tw = np.empty((2, n - 1))
+    fft_twiddles(n, tw)
     tw.flags.writeable = False
     return tw
 

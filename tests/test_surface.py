@@ -208,7 +208,9 @@ def test_inverse_real_fft_equals_numpys():
         N = 2**k
         H = rng.standard_normal(N // 2 + 1) + 1j * rng.standard_normal(N // 2 + 1)
         zr, zi = np.empty(N // 2), np.empty(N // 2)
-        _inverse_real_fft(H.view(np.float64), fft_twiddles(N), zr, zi)
+        tw = np.empty((2, N - 1))
+        fft_twiddles(N, tw)
+        _inverse_real_fft(H.view(np.float64), tw, zr, zi)
         got = np.empty(N)
         got[0::2], got[1::2] = zr / N, zi / N
         want = np.fft.irfft(H, n=N)

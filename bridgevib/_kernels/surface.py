@@ -336,11 +336,10 @@ def cosine_sum_layout(x, lo, hi, min_run, runs, grids):
 
 
 @njit(cache=True)
-def fft_twiddles(n):
-    """exp(2 pi i k / s) for the stages s = 2, 4, .. n (a power of 2) of :func:`_inverse_fft`
-    and :func:`_inverse_real_fft`: real and imaginary parts, (2, n - 1), stage s at entries
-    s/2 - 1 + k, k < s/2."""
-    tw = np.empty((2, max(n - 1, 1)))
+def fft_twiddles(n, tw):
+    """tw (2, n - 1): exp(2 pi i k / s) for the stages s = 2, 4, .. n (a power of 2) of
+    :func:`_inverse_fft` and :func:`_inverse_real_fft`, real and imaginary parts, stage s at
+    entries s/2 - 1 + k, k < s/2."""
     s = 2
     while s <= n:
         for k in range(s // 2):
@@ -348,7 +347,6 @@ def fft_twiddles(n):
             tw[0, s // 2 - 1 + k] = np.cos(a)
             tw[1, s // 2 - 1 + k] = np.sin(a)
         s *= 2
-    return tw
 
 
 @njit(cache=True)
