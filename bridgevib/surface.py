@@ -434,27 +434,9 @@ def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
 @functools.lru_cache(maxsize=64)
 def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
     n, amp, _ = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
-    phase = _iso_phases(seed, n.size)
+    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
     phase.flags.writeable = False
     return n, amp, phase
-
-
-def _iso_phases(seed: int, n: int) -> np.ndarray:
-    """``np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n)``, bit for bit, drawn by
-    :func:`bridgevib._kernels.surface.iso_phases` (NumPy takes longer to set the generator
-    up than the 400 draws)."""
-    from ._kernels.surface import iso_phases
-
-    words = []
-    s = int(seed)
-    while True:  # SeedSequence's 32-bit words of the seed, least significant first (0: [0])
-        words.append(s & 0xFFFFFFFF)
-        s >>= 32
-        if s == 0:
-            break
-    out = np.empty(n)
-    iso_phases(np.array(words, dtype=np.uint64), len(words), out)
-    return out
 
 
 @functools.lru_cache(maxsize=64)
@@ -532,8 +514,7 @@ def _line(line):
 
 _NO_ENDS = np.full(2, np.nan)
 _NO_LINE = np.full(3, np.nan)
-_NO_TWIDDLES = np.zeros((2, 1))
-_NO_TWIDDLES.flags.writeable = False  # as the twiddles kept per size
+_NO_SPECTRUM = np.zeros((1, 1))
 
 
 def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
@@ -549,10 +530,20 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     grids = np.zeros((2, m))  # x_ref, h
     lo, hi = float(lo), float(hi)
     n_grids, M = _k.cosine_sum_layout(x2, lo, hi, _NUFFT_MIN_RUN, runs, grids)
-    tw = _fft_twiddles(_fft_size(_NUFFT_OVERSAMPLING * M)) if M else _NO_TWIDDLES
+    spectrum, tau = _NO_SPECTRUM, 1.0
+    if M:
+        # the sources spread onto the hermitian half of each grid, then its inverse real FFT
+        N = _fft_size(_NUFFT_OVERSAMPLING * M)
+        R = N / M
+        tau = np.pi * _NUFFT_HALF_WIDTH / (M * M * R * (R - 0.5))
+        half = np.empty((n_grids, N // 2 + 1), dtype=complex)
+        _k.cosine_sum_spread(
+            grids[0], grids[1], omega, amp, phase, deriv, _NUFFT_HALF_WIDTH, tau, M, N, half.view(np.float64)
+        )
+        spectrum = np.fft.irfft(half, n=N, axis=1)
     out = np.empty(x2.shape)
-    _k.cosine_sum_evaluate(
-        x2, lo, hi, ends, line, runs, grids, n_grids, M, tw, omega, n, amp, phase, deriv, _NUFFT_HALF_WIDTH, out
+    _k.cosine_sum_gather(
+        x2, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, tau, omega, n, amp, phase, deriv, out
     )
     return out.reshape(shape)
 
@@ -560,17 +551,6 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
 def _fft_size(n: int) -> int:
     """The smallest power of 2 >= n (the FFT's size)."""
     return 1 << (int(n) - 1).bit_length()
-
-
-@functools.lru_cache(maxsize=32)
-def _fft_twiddles(n: int) -> np.ndarray:
-    """The FFT's twiddle factors for n points (kept per size)."""
-    from ._kernels.surface import fft_twiddles
-
-    tw = np.empty((2, n - 1))
-    fft_twiddles(n, tw)
-    tw.flags.writeable = False
-    return tw
 
 
 @dataclass(frozen=True)

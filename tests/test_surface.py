@@ -185,36 +185,16 @@ def test_iso8608_a_narrower_gaussian_would_show():
     assert err > 1e-10
 
 
-def test_iso8608_phases_are_numpys_default_rng_bit_for_bit():
-    """The compiled draw of the phases is NumPy's default_rng(seed).uniform(0, 2 pi, n)."""
-    from bridgevib.surface import _iso_phases
-
-    seeds = [0, 1, 2, 7, 2**31 - 1, 2**32 - 1, 2**32, 2**40 + 5, 2**63 + 1, 2**64 - 1, 2**64, 2**100 + 3]
-    seeds += [int(s) for s in np.random.default_rng(11).integers(0, 2**63, 300)]
+def test_iso8608_phases_are_numpys_default_rng():
+    """The profile's phases are NumPy's default_rng(seed).uniform(0, 2 pi, n), bit for bit."""
+    seeds = [0, 1, 7, 2**32, 2**64 + 3]
+    seeds += [int(s) for s in np.random.default_rng(11).integers(0, 2**63, 20)]
     for seed in seeds:
-        for n in (1, 400, 1001):
+        for n_harmonics in (1, 400):
+            p = ISO8608Profile("B", seed=seed, n_harmonics=n_harmonics)
             np.testing.assert_array_equal(
-                _iso_phases(seed, n), np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n)
+                p._components()[2], np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n_harmonics)
             )
-
-
-def test_inverse_real_fft_equals_numpys():
-    """The kernels' inverse real FFT of a hermitian half (the imaginary parts at 0 and N/2 set
-    aside, as NumPy's irfft does) against np.fft.irfft, sizes 8 to 8192."""
-    from bridgevib._kernels.surface import _inverse_real_fft, fft_twiddles
-
-    rng = np.random.default_rng(2)
-    for k in range(3, 14):
-        N = 2**k
-        H = rng.standard_normal(N // 2 + 1) + 1j * rng.standard_normal(N // 2 + 1)
-        zr, zi = np.empty(N // 2), np.empty(N // 2)
-        tw = np.empty((2, N - 1))
-        fft_twiddles(N, tw)
-        _inverse_real_fft(H.view(np.float64), tw, zr, zi)
-        got = np.empty(N)
-        got[0::2], got[1::2] = zr / N, zi / N
-        want = np.fft.irfft(H, n=N)
-        assert np.max(np.abs(got - want)) <= 1e-14 * np.max(np.abs(want)) * k
 
 
 def test_iso8608_bind_is_replace_of_the_length():

@@ -34,10 +34,10 @@ def half_sine_elevation(x, edges, amplitude, waves, out):
 # F(j) = sum_k c_k exp(i j theta_k), c_k = a_k (i w_k)^d exp(i (phi_k + w_k x_ref)),
 # theta_k = w_k h: a non-uniform discrete Fourier sum, evaluated by the Gaussian-gridding
 # NUFFT (Dutt and Rokhlin; Greengard and Lee, SIAM Review 46 (2004) 443): each source spread
-# onto an oversampled grid of N points (a power of 2) by a Gaussian of width tau, one inverse
-# real FFT (in the kernel: a call to NumPy's or SciPy's after an engine call costs twice its
-# warm time) and the Gaussian's Fourier factor divided out, in one compiled call
-# (:func:`cosine_sum_evaluate`) after the search for the runs (:func:`cosine_sum_layout`).
+# onto an oversampled grid of N points (a power of 2) by a Gaussian of width tau
+# (:func:`cosine_sum_spread`, after the search for the runs, :func:`cosine_sum_layout`), one
+# inverse real FFT by the caller (NumPy's), then the Gaussian's Fourier factor divided out and
+# the values copied to the runs' positions (:func:`cosine_sum_gather`).
 # Each source is placed on the grid from theta itself (not from 2 pi - theta, whose rounding
 # the phase j theta multiplies by up to M/2).  Its error is a fixed fraction of sum |c_k| set
 # by the spreading half-width and the oversampling (tests/test_surface.py measures it against
@@ -336,132 +336,24 @@ def cosine_sum_layout(x, lo, hi, min_run, runs, grids):
 
 
 @njit(cache=True)
-def fft_twiddles(n, tw):
-    """tw (2, n - 1): exp(2 pi i k / s) for the stages s = 2, 4, .. n (a power of 2) of
-    :func:`_inverse_fft` and :func:`_inverse_real_fft`, real and imaginary parts, stage s at
-    entries s/2 - 1 + k, k < s/2."""
-    s = 2
-    while s <= n:
-        for k in range(s // 2):
-            a = 2.0 * np.pi * k / s
-            tw[0, s // 2 - 1 + k] = np.cos(a)
-            tw[1, s // 2 - 1 + k] = np.sin(a)
-        s *= 2
-
-
-@njit(cache=True)
-def _inverse_fft(re, im, tw):
-    """(re + i im)[m] <- sum_k (re + i im)[k] exp(2 pi i k m / n), m = 0 .. n - 1 (n = len(re),
-    a power of 2 >= 4; no 1 / n), in place: the bit-reversal permutation, then radix-2 stages
-    of decimation in time on the real and imaginary parts apart (so that a stage's loop
-    vectorises), the first two stages (twiddles 1 and i) in one pass."""
-    n = re.shape[0]
-    j = 0
-    for i in range(1, n):
-        bit = n >> 1
-        while j & bit:
-            j ^= bit
-            bit >>= 1
-        j ^= bit
-        if i < j:
-            t = re[i]
-            re[i] = re[j]
-            re[j] = t
-            t = im[i]
-            im[i] = im[j]
-            im[j] = t
-    for s0 in range(0, n, 4):
-        b0r = re[s0] + re[s0 + 1]
-        b0i = im[s0] + im[s0 + 1]
-        b1r = re[s0] - re[s0 + 1]
-        b1i = im[s0] - im[s0 + 1]
-        b2r = re[s0 + 2] + re[s0 + 3]
-        b2i = im[s0 + 2] + im[s0 + 3]
-        b3r = re[s0 + 2] - re[s0 + 3]
-        b3i = im[s0 + 2] - im[s0 + 3]
-        re[s0] = b0r + b2r
-        im[s0] = b0i + b2i
-        re[s0 + 2] = b0r - b2r
-        im[s0 + 2] = b0i - b2i
-        re[s0 + 1] = b1r - b3i
-        im[s0 + 1] = b1i + b3r
-        re[s0 + 3] = b1r + b3i
-        im[s0 + 3] = b1i - b3r
-    size = 8
-    while size <= n:
-        half = size // 2
-        wr = tw[0, half - 1 : size - 1]
-        wi = tw[1, half - 1 : size - 1]
-        for s0 in range(0, n, size):
-            ar = re[s0 : s0 + half]
-            ai = im[s0 : s0 + half]
-            br = re[s0 + half : s0 + size]
-            bi = im[s0 + half : s0 + size]
-            for k in range(half):
-                xr = br[k] * wr[k] - bi[k] * wi[k]
-                xi = br[k] * wi[k] + bi[k] * wr[k]
-                ur = ar[k]
-                ui = ai[k]
-                ar[k] = ur + xr
-                ai[k] = ui + xi
-                br[k] = ur - xr
-                bi[k] = ui - xi
-        size *= 2
-
-
-@njit(cache=True)
-def _inverse_real_fft(H, tw, zr, zi):
-    """N x[p] = sum_k X[k] exp(2 pi i k p / N), p = 0 .. N - 1, of the hermitian X whose half
-    X[0 .. N/2] is ``H`` (real and imaginary parts interleaved; those of X[0] and X[N/2] taken
-    as 0), as one complex inverse FFT of N/2 points: zr[m] = N x[2m], zi[m] = N x[2m + 1]
-    (``tw`` from :func:`fft_twiddles` of N)."""
-    n2 = zr.shape[0]
-    wr = tw[0, n2 - 1 :]
-    wi = tw[1, n2 - 1 :]
-    for k in range(n2):
-        # A = X[k], B = X[k + N/2] = conj(X[N/2 - k]); Z = (A + B) + i w^k (A - B)
-        ar = H[2 * k]
-        ai = H[2 * k + 1] if k > 0 else 0.0
-        br = H[2 * (n2 - k)]
-        bi = -H[2 * (n2 - k) + 1] if k > 0 else 0.0
-        dr = ar - br
-        di = ai - bi
-        zr[k] = (ar + br) - (wr[k] * di + wi[k] * dr)
-        zi[k] = (ai + bi) + (wr[k] * dr - wi[k] * di)
-    _inverse_fft(zr, zi, tw)
-
-
-@njit(cache=True)
-def cosine_sum_evaluate(
-    x, lo, hi, ends, line, runs, grids, n_grids, M, tw, omega, n, amp, phase, deriv, half_width, out
-):
+def cosine_sum_gather(x, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, tau, omega, n, amp, phase, deriv, out):
     """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), less the line
     ``line[0] + (line[1] - line[0]) x / line[2]`` where ``line[2]`` is not NaN.  ``runs`` and
     ``grids`` from :func:`cosine_sum_layout` (``n_grids`` grids of M points; none when M = 0),
-    ``tw`` the twiddle factors of N points (:func:`fft_twiddles`), the grid's oversampled
-    size.  On column c's run (rows start[c] .. start[c] + length[c] - 1) from the
-    NUFFT of its group's grid x_ref + j h (the run's first row at j = offset[c]) where the
-    position is that grid's to rounding; term by term elsewhere and at lo and hi, or there
-    ``ends[0]``, ``ends[1]`` where they are not NaN (the sums at lo and hi taken term by term
-    before)."""
+    ``spectrum`` (n_grids, N) the inverse real FFTs of N points of the grids spread by
+    :func:`cosine_sum_spread` with the Gaussian's ``tau``.  On column c's run (rows start[c] ..
+    start[c] + length[c] - 1) from its group's grid x_ref + j h (the run's first row at
+    j = offset[c]) where the position is that grid's to rounding; term by term elsewhere and at
+    lo and hi, or there ``ends[0]``, ``ends[1]`` where they are not NaN (the sums at lo and hi
+    taken term by term before)."""
     S, m = x.shape
     start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
     x_ref, h = grids[0], grids[1]
-    N = tw.shape[1] + 1 if M > 0 else 0
-    n2 = N // 2
-    tau = 1.0
-    z = np.zeros((max(n_grids, 1), 2, max(n2, 1)))  # N x[2m], N x[2m + 1] of each grid
-    if M > 0:
-        R = N / M
-        tau = np.pi * half_width / (M * M * R * (R - 0.5))
-        grid = np.empty((n_grids, 2 * (n2 + 1)))
-        cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, N, grid)
-        for g in range(n_grids):
-            _inverse_real_fft(grid[g], tw, z[g, 0], z[g, 1])
-    # the Gaussian's Fourier factor, divided out: sqrt(pi / tau) exp(j'^2 tau) / N, j' = j - M/2
-    # (with the inverse FFT's 1 / N and the hermitian sum's 2), exp(a^2 tau) for a = |j'| by
+    N = spectrum.shape[1] if M > 0 else 1
+    # the Gaussian's Fourier factor, divided out: sqrt(pi / tau) exp(j'^2 tau), j' = j - M/2
+    # (the inverse FFT's 1 / N and the hermitian sum's 2 taken), exp(a^2 tau) for a = |j'| by
     # exp((a + 1)^2 tau) = exp(a^2 tau) exp((2 a + 1) tau), taken afresh every 32 values
-    norm = 0.5 * np.sqrt(np.pi / tau) / max(N, 1)
+    norm = 0.5 * np.sqrt(np.pi / tau)
     half = M // 2
     ea = np.empty(half + 1)
     e = 1.0
@@ -474,15 +366,13 @@ def cosine_sum_evaluate(
         ea[a] = norm * e
         e *= r
         r *= r2
-    # the grids' values at j = 0 .. M - 1: N x[j' mod N] times the factor, j' = j - M/2
+    # the grids' values at j = 0 .. M - 1: x[j' mod N] times the factor, j' = j - M/2
     vals = np.empty((max(n_grids, 1), max(M, 1)))
     for g in range(n_grids):
-        zr = z[g, 0]
-        zi = z[g, 1]
+        sg = spectrum[g]
         for j in range(M):
             q = j - half
-            p = q + N if q < 0 else q
-            vals[g, j] = (zi[p >> 1] if p & 1 else zr[p >> 1]) * ea[abs(q)]
+            vals[g, j] = sg[q + N if q < 0 else q] * ea[abs(q)]
     has_line = not np.isnan(line[2])
     tol8 = 8.0 * 2.220446049250313e-16
     off = np.empty(S, dtype=np.int64)  # the rows off the run
@@ -540,131 +430,3 @@ def cosine_sum_evaluate(
             xs = xf[i]
             o = of[i]
             of[i] = o - (r0 + (r1 - r0) * xs / Lx) if (xs >= lo and xs <= hi) else o
-
-
-# --------------------------------------------------------------------------------------------
-# The random phases of an ISO 8608 profile, as NumPy draws them (unsigned arithmetic mod 2^64;
-# every constant typed uint64, so that Numba keeps the arithmetic unsigned).
-
-U = np.uint64
-MASK = U(0xFFFFFFFF)
-S16 = U(16)
-S32 = U(32)
-S11 = U(11)
-S58 = U(58)
-S63 = U(63)
-S1 = U(1)
-S0 = U(0)
-S64 = U(64)
-MULT_A = U(0x931E8875)
-MIX_L = U(0xCA01F9DD)
-MIX_R = U(0x4973F715)
-INIT_A = U(0x43B0D7E5)
-INIT_B = U(0x8B51F9DD)
-MULT_B = U(0x58F38DED)
-MH = U(2549297995355413924)
-ML = U(4865540595714422341)
-
-
-@njit(cache=True)
-def _hashmix(value, hc):
-    """SeedSequence's hashmix (32-bit words held in uint64)."""
-    value = (value ^ hc[0]) & MASK
-    hc[0] = (hc[0] * MULT_A) & MASK
-    value = (value * hc[0]) & MASK
-    value ^= value >> S16
-    return value
-
-
-@njit(cache=True)
-def _mix(x, y):
-    """SeedSequence's mix."""
-    r = ((MIX_L * x) - (MIX_R * y)) & MASK
-    r ^= r >> S16
-    return r
-
-
-@njit(cache=True)
-def _mul64(a, b):
-    """(hi, lo) of the 128-bit product of two uint64 (as uint64)."""
-    a0 = a & MASK
-    a1 = a >> S32
-    b0 = b & MASK
-    b1 = b >> S32
-    p00 = a0 * b0
-    p01 = a0 * b1
-    p10 = a1 * b0
-    p11 = a1 * b1
-    mid = (p00 >> S32) + (p01 & MASK) + (p10 & MASK)
-    lo = (p00 & MASK) | ((mid & MASK) << S32)
-    hi = p11 + (p01 >> S32) + (p10 >> S32) + (mid >> S32)
-    return hi, lo
-
-
-@njit(cache=True)
-def iso_phases(entropy, n_entropy, out):
-    """out[i] = 0 + 2 pi u_i: NumPy's ``default_rng(seed).uniform(0, 2 pi, len(out))`` (its
-    SeedSequence of the seed's 32-bit words ``entropy[:n_entropy]``, least significant first,
-    then PCG64's XSL-RR stream and (x >> 11) 2^-53 doubles), in a compiled call: NumPy takes
-    longer to set the generator up than to draw (tests/test_surface.py checks the phases
-    against NumPy's, bit for bit)."""
-    # SeedSequence: its pool of 4 words from the entropy
-    pool = np.zeros(4, dtype=np.uint64)
-    hc = np.zeros(1, dtype=np.uint64)
-    hc[0] = INIT_A
-    for i in range(4):
-        v = entropy[i] if i < n_entropy else S0
-        pool[i] = _hashmix(v, hc)
-    for i_src in range(4):
-        for i_dst in range(4):
-            if i_src != i_dst:
-                pool[i_dst] = _mix(pool[i_dst], _hashmix(pool[i_src], hc))
-    for i_src in range(4, n_entropy):
-        for i_dst in range(4):
-            pool[i_dst] = _mix(pool[i_dst], _hashmix(entropy[i_src], hc))
-    # generate_state(4, uint64): 8 uint32 words, cycling the pool
-    hcb = INIT_B
-    words = np.zeros(8, dtype=np.uint64)
-    for i in range(8):
-        d = pool[i % 4]
-        d = (d ^ hcb) & MASK
-        hcb = (hcb * MULT_B) & MASK
-        d = (d * hcb) & MASK
-        d ^= d >> S16
-        words[i] = d
-    s0 = words[0] | (words[1] << S32)
-    s1 = words[2] | (words[3] << S32)
-    s2 = words[4] | (words[5] << S32)
-    s3 = words[6] | (words[7] << S32)
-    # pcg64_set_seed: initstate = (s0 << 64) | s1, initseq = (s2 << 64) | s3
-    mh = MH
-    ml = ML
-    inc_h = (s2 << S1) | (s3 >> S63)
-    inc_l = (s3 << S1) | S1
-    st_h = S0
-    st_l = S0
-    # step: state = state * mult + inc
-    for it in range(2):
-        hi, lo = _mul64(st_l, ml)
-        hi = hi + st_l * mh + st_h * ml
-        lo2 = lo + inc_l
-        carry = S1 if lo2 < lo else S0
-        st_h = hi + inc_h + carry
-        st_l = lo2
-        if it == 0:
-            lo2 = st_l + s1
-            carry = S1 if lo2 < st_l else S0
-            st_h = st_h + s0 + carry
-            st_l = lo2
-    two_pi = 2.0 * np.pi
-    for i in range(out.shape[0]):
-        hi, lo = _mul64(st_l, ml)
-        hi = hi + st_l * mh + st_h * ml
-        lo2 = lo + inc_l
-        carry = S1 if lo2 < lo else S0
-        st_h = hi + inc_h + carry
-        st_l = lo2
-        v = st_h ^ st_l
-        rot = st_h >> S58
-        r = (v >> rot) | (v << ((S64 - rot) & S63))
-        out[i] = 0.0 + two_pi * ((r >> S11) * (1.0 / 9007199254740992.0))
