@@ -335,9 +335,13 @@ class ISO8608Profile(SurfaceProfile):
         return self.gd_n0 * (n / 0.1) ** (-self.waviness)
 
     def bind(self, span_lengths_m):
-        from dataclasses import replace
-
-        return replace(self, length_m=float(np.sum(span_lengths_m)))
+        # dataclasses.replace with the other fields as checked already (it checks them all again)
+        L = float(np.sum(span_lengths_m))
+        check_nonnegative("length_m", L)
+        bound = object.__new__(ISO8608Profile)
+        bound.__dict__.update(self.__dict__)
+        object.__setattr__(bound, "length_m", L)
+        return bound
 
     def _components(self):
         """Spatial frequencies n_k (cycles/m), amplitudes a_k (m) and phases phi_k (rad) of
@@ -347,8 +351,10 @@ class ISO8608Profile(SurfaceProfile):
     def _raw(self, x, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line=None):
         """sum_k a_k cos(2 pi n_k x + phi_k) (``deriv`` 0), or its first or second derivative,
         at x (m) inside [lo, hi] (less ``line``), 0 outside (:func:`cosine_sum`)."""
-        n, amp, phase = self._components()
-        return cosine_sum(x, n, amp, phase, deriv, lo, hi, ends, line)
+        key = self._spectrum_key()
+        n, amp, phase = _iso_components(*key)
+        omega = _iso_spectrum(*key[:5])[2]
+        return _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, _ends(ends), _line(line))
 
     def _abutments(self):
         """The sum of cosines at the two abutments, x = 0 and L (kept per profile)."""
@@ -368,10 +374,11 @@ class ISO8608Profile(SurfaceProfile):
     def elevation(self, x):
         if self.length_m <= 0:
             raise InputError("length_m", self.length_m, "> 0 (call bind() with the bridge's spans)")
-        x = np.asarray(x, dtype=float)
-        L = self.length_m
-        r0, r1 = self._abutments()
-        return self._raw(x, 0, 0.0, L, (r0, r1), (r0, r1, L))
+        key = self._spectrum_key()
+        n, amp, phase = _iso_components(*key)
+        omega = _iso_spectrum(*key[:5])[2]
+        ends, line = _iso_ends_and_line(*key, float(self.length_m))
+        return _cosine_sum(x, n, omega, amp, phase, 0, 0.0, self.length_m, ends, line)
 
     def curvature(self, x):
         if self.length_m <= 0:
@@ -412,20 +419,21 @@ class ISO8608Profile(SurfaceProfile):
 
 @functools.lru_cache(maxsize=64)
 def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
-    """The spatial frequencies and amplitudes of the cosines (kept per class: a Monte Carlo
-    study draws a new seed for every case, few classes)."""
+    """The spatial frequencies n_k, amplitudes a_k and 2 pi n_k of the cosines (kept per class:
+    a Monte Carlo study draws a new seed for every case, few classes)."""
     edges = np.geomspace(n_min, n_max, n_harmonics + 1)
     n = np.sqrt(edges[:-1] * edges[1:])
     dn = np.diff(edges)
     amp = np.sqrt(2.0 * (gd_n0 * (n / 0.1) ** (-waviness)) * dn)
-    for a in (n, amp):
+    omega = 2.0 * np.pi * n
+    for a in (n, amp, omega):
         a.flags.writeable = False
-    return n, amp
+    return n, amp, omega
 
 
 @functools.lru_cache(maxsize=64)
 def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
-    n, amp = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
+    n, amp, _ = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
     phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
     phase.flags.writeable = False
     return n, amp, phase
@@ -433,31 +441,32 @@ def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
 
 @functools.lru_cache(maxsize=64)
 def _iso_abutments(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_m):
+    from ._kernels.surface import cosine_sum_terms
+
     n, amp, phase = _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed)
-    r0, r1 = cosine_sum(np.array([0.0, length_m]), n, amp, phase)
-    return float(r0), float(r1)
+    r = np.empty(2)
+    cosine_sum_terms(
+        np.array([0.0, length_m]), _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)[2], n, amp, phase, 0, r
+    )
+    return float(r[0]), float(r[1])
+
+
+@functools.lru_cache(maxsize=64)
+def _iso_ends_and_line(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_m):
+    """The sums at the abutments, (r0, r1), and the line through them, (r0, r1, L), as the
+    arrays :func:`_cosine_sum` takes (kept per profile)."""
+    r0, r1 = _iso_abutments(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_m)
+    # writable, as every array of ends and line the kernel takes (one compiled version)
+    return np.array([r0, r1]), np.array([r0, r1, length_m])
 
 
 #: spreading half-width of the Gaussian gridding (grid points each side of a source) and the
-#: oversampling of its grid: an error of about 1e-15 of sum |a_k| (tests/test_surface.py)
+#: least oversampling of its grid (a power of 2 >= 2 M): the profile within 1e-13 of its
+#: largest value, at grid ratios 2 and 4 (tests/test_surface.py)
 _NUFFT_HALF_WIDTH = 16
 _NUFFT_OVERSAMPLING = 2
 #: runs shorter than this are summed term by term (the FFT does not pay for itself)
 _NUFFT_MIN_RUN = 64
-
-
-@functools.lru_cache(maxsize=256)
-def _fft_size(n: int) -> int:
-    """The smallest 2^a 3^b 5^c >= n (a size NumPy's FFT does fast)."""
-    m = n
-    while True:
-        k = m
-        for p in (2, 3, 5):
-            while k % p == 0:
-                k //= p
-        if k == 1:
-            return m
-        m += 1
 
 
 def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line=None) -> np.ndarray:
@@ -467,7 +476,7 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line
     A column of positions (the last axis of a 2-D ``x``; a 1-D ``x`` is one column) that steps
     uniformly, as an axle at constant speed does, is evaluated on its longest uniform run by a
     non-uniform FFT (``bridgevib._kernels.surface``), the rest term by term.  Equal to the sum
-    taken term by term to about 1e-15 of sum |a_k| w_k^d (tests/test_surface.py).
+    taken term by term to 1e-13 of the largest value (tests/test_surface.py).
 
     Parameters
     ----------
@@ -485,62 +494,63 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line
     line : (float, float, float), optional
         (r0, r1, L): subtract the line r0 + (r1 - r0) x / L (m) from the sum inside [lo, hi].
     """
-    from ._kernels import surface as _k
-
     if deriv not in (0, 1, 2):
         raise InputError("deriv", deriv, "0, 1 or 2")
-    x = np.asarray(x, dtype=float)
-    shape = x.shape
-    x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
-    S, m = x2.shape
     n = np.ascontiguousarray(n, dtype=float)
     amp = np.ascontiguousarray(amp, dtype=float)
     phase = np.ascontiguousarray(phase, dtype=float)
-    omega = 2.0 * np.pi * n
-    start, length, group, offset = np.zeros((4, m), dtype=np.int64)
-    x_ref, h = np.zeros((2, m))
-    M = 0
-    if S >= _NUFFT_MIN_RUN:
-        _k.cosine_sum_runs(x2, float(lo), float(hi), _NUFFT_MIN_RUN, start, length)
-        n_grids, M = _k.cosine_sum_grids(x2, start, length, group, offset, x_ref, h)
-        x_ref, h = x_ref[: max(n_grids, 1)], h[: max(n_grids, 1)]
-    out = np.empty((S, m))
-    if M == 0:
-        spectrum = np.zeros((1, 1))
-        tau = 1.0
-    else:
-        # the real part of the grid's FFT as one inverse real FFT of its hermitian half
-        Mr = _fft_size(_NUFFT_OVERSAMPLING * M)
-        R = Mr / M
+    return _cosine_sum(x, n, 2.0 * np.pi * n, amp, phase, int(deriv), lo, hi, _ends(ends), _line(line))
+
+
+def _ends(ends):
+    """The kernels' array of the sums at lo and hi (NaN: not given)."""
+    return _NO_ENDS if ends is None else np.array(ends, dtype=float)
+
+
+def _line(line):
+    """The kernels' array of the line (r0, r1, L) to subtract (NaN: none)."""
+    return _NO_LINE if line is None else np.array(line, dtype=float)
+
+
+_NO_ENDS = np.full(2, np.nan)
+_NO_LINE = np.full(3, np.nan)
+_NO_SPECTRUM = np.zeros((1, 1))
+
+
+def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
+    """:func:`cosine_sum` on prepared arrays: ``omega`` = 2 pi ``n``, ``ends`` (2,) and ``line``
+    (3,) NaN where not given."""
+    from ._kernels import surface as _k
+
+    x = np.asarray(x, dtype=float)
+    shape = x.shape
+    x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
+    m = x2.shape[1]
+    runs = np.empty((4, m), dtype=np.int64)  # start, length, group, offset
+    grids = np.zeros((2, m))  # x_ref, h
+    lo, hi = float(lo), float(hi)
+    n_grids, M = _k.cosine_sum_layout(x2, lo, hi, _NUFFT_MIN_RUN, runs, grids)
+    spectrum, tau = _NO_SPECTRUM, 1.0
+    if M:
+        # the sources spread onto the hermitian half of each grid, then its inverse real FFT
+        N = _fft_size(_NUFFT_OVERSAMPLING * M)
+        R = N / M
         tau = np.pi * _NUFFT_HALF_WIDTH / (M * M * R * (R - 0.5))
-        grid = np.empty((x_ref.size, Mr // 2 + 1), dtype=complex)
+        half = np.empty((n_grids, N // 2 + 1), dtype=complex)
         _k.cosine_sum_spread(
-            x_ref, h, omega, amp, phase, int(deriv), _NUFFT_HALF_WIDTH, tau, M, Mr, grid.view(np.float64)
+            grids[0], grids[1], omega, amp, phase, deriv, _NUFFT_HALF_WIDTH, tau, M, N, half.view(np.float64)
         )
-        spectrum = np.fft.irfft(grid, n=Mr, axis=1)
+        spectrum = np.fft.irfft(half, n=N, axis=1)
+    out = np.empty(x2.shape)
     _k.cosine_sum_gather(
-        x2,
-        float(lo),
-        float(hi),
-        np.array([np.nan, np.nan] if ends is None else ends, dtype=float),
-        np.array([np.nan, np.nan, np.nan] if line is None else line, dtype=float),
-        start,
-        length,
-        group,
-        offset,
-        x_ref,
-        h,
-        omega,
-        n,
-        amp,
-        phase,
-        int(deriv),
-        spectrum,
-        tau,
-        M,
-        out,
+        x2, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, tau, omega, n, amp, phase, deriv, out
     )
     return out.reshape(shape)
+
+
+def _fft_size(n: int) -> int:
+    """The smallest power of 2 >= n (the FFT's size)."""
+    return 1 << (int(n) - 1).bit_length()
 
 
 @dataclass(frozen=True)

@@ -34,12 +34,16 @@ def half_sine_elevation(x, edges, amplitude, waves, out):
 # F(j) = sum_k c_k exp(i j theta_k), c_k = a_k (i w_k)^d exp(i (phi_k + w_k x_ref)),
 # theta_k = w_k h: a non-uniform discrete Fourier sum, evaluated by the Gaussian-gridding
 # NUFFT (Dutt and Rokhlin; Greengard and Lee, SIAM Review 46 (2004) 443): each source spread
-# onto an oversampled grid of Mr points by a Gaussian of width tau, one FFT (NumPy's, between
-# the two kernels below) and the Gaussian's Fourier factor divided out.  Its error is a fixed
-# fraction of sum |c_k| set by the spreading half-width (tests/test_surface.py measures it
-# against the sum evaluated term by term).  Columns whose runs lie on one grid (axles whose
-# spacings are whole steps) share one evaluation.  Points off the runs, or more than a few
-# rounding units off their grid, are summed term by term.
+# onto an oversampled grid of N points (a power of 2) by a Gaussian of width tau
+# (:func:`cosine_sum_spread`, after the search for the runs, :func:`cosine_sum_layout`), one
+# inverse real FFT by the caller (NumPy's), then the Gaussian's Fourier factor divided out and
+# the values copied to the runs' positions (:func:`cosine_sum_gather`).
+# Each source is placed on the grid from theta itself (not from 2 pi - theta, whose rounding
+# the phase j theta multiplies by up to M/2).  Its error is a fixed fraction of sum |c_k| set
+# by the spreading half-width and the oversampling (tests/test_surface.py measures it against
+# the sum in extended precision).  Columns whose runs lie on one grid (axles whose spacings
+# are whole steps) share one evaluation.  Points off the runs, or more than a few rounding
+# units off their grid, are summed term by term.
 
 
 @njit(cache=True)
@@ -53,24 +57,32 @@ def cosine_sum_runs(x, lo, hi, min_run, start, length):
         best_n = 0
         run_s = 0
         run_n = 0
+        x1 = 0.0  # x[s - 1, c], x[s - 2, c] and their magnitudes, carried
+        x2 = 0.0
+        a1 = 0.0
+        a2 = 0.0
         for s in range(S):
             xs = x[s, c]
+            ax = abs(xs)
             if not (xs >= lo and xs <= hi):
                 run_n = 0
-                continue
-            if run_n >= 2:
-                tol = 64.0 * 2.220446049250313e-16 * (abs(xs) + abs(x[s - 1, c]) + abs(x[s - 2, c]))
-                dd = xs - 2.0 * x[s - 1, c] + x[s - 2, c]
-                step = x[s - 1, c] - x[s - 2, c]
-                if abs(dd) > tol or step == 0.0:
-                    run_s = s - 1
-                    run_n = 1
-            if run_n == 0:
-                run_s = s
-            run_n += 1
-            if run_n > best_n:
-                best_n = run_n
-                best_s = run_s
+            else:
+                if run_n >= 2:
+                    tol = 64.0 * 2.220446049250313e-16 * (ax + a1 + a2)
+                    dd = xs - 2.0 * x1 + x2
+                    if abs(dd) > tol or x1 - x2 == 0.0:
+                        run_s = s - 1
+                        run_n = 1
+                if run_n == 0:
+                    run_s = s
+                run_n += 1
+                if run_n > best_n:
+                    best_n = run_n
+                    best_s = run_s
+            x2 = x1
+            x1 = xs
+            a2 = a1
+            a1 = ax
         if best_n < min_run:
             best_n = 0
         start[c] = best_s
@@ -80,10 +92,17 @@ def cosine_sum_runs(x, lo, hi, min_run, start, length):
 @njit(cache=True)
 def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr, grid):
     """Spread the sources of each uniform grid x_ref[g] + j h[g] (j = 0 .. M-1) onto row g of
-    ``grid`` (G, 2 (Mr // 2 + 1)), zeroed here.  With g the complex grid of Mr points the
-    sources are spread onto, the row holds the real and imaginary parts, interleaved, of
-    conj(g[q] + conj(g[-q])) for q = 0 .. Mr // 2: its inverse real FFT of Mr points, times
-    Mr, is twice the real part of the FFT of g, the sum's real part on the grid."""
+    ``grid`` (G, 2 (Mr // 2 + 1)), zeroed here: the hermitian half X[0 .. Mr/2] (real and
+    imaginary parts interleaved) of the spectrum whose inverse real FFT of Mr points, times
+    Mr, is the Gaussian-smoothed sum's real part, twice, on the grid of Mr points.
+
+    A source c exp(i j theta) (theta = w h mod 2 pi taken into (-pi, pi]: the same for every
+    whole j, and 0.5 M theta the same mod 2 pi for M even) adds c G(e delta - theta) at the
+    points e of its window, G the Gaussian exp(-u^2 / 4 tau), delta = 2 pi / Mr; with
+    theta < 0 it is its conjugate, conj(c) G(e delta + theta), at the points near -theta.  A
+    point e < 0 (or past Mr/2) of the window is the conjugate's image: conj(c) G at -e (at
+    Mr - e).  Theta itself locates the source: 2 pi - theta would round a small theta to
+    2 pi's unit, which the phase j theta multiplies by up to M/2."""
     m = grid.shape[0]
     nh = grid.shape[1] // 2
     last = nh - 1
@@ -91,10 +110,15 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
     delta = two_pi / Mr
     K = omega.shape[0]
     W = 2 * half_width
+    # the window e = k0 - half_width .. k0 + half_width - 1 about a source at k0 delta - xi
+    # (0 <= xi < delta): G = exp(-(l delta + xi)^2 / 4 tau) = e1 e2^-l e3[l], l = e - k0
+    inv_delta = 1.0 / delta
+    c4 = 1.0 / (4.0 * tau)
+    c2 = delta / (2.0 * tau)
     e3 = np.empty(W)
     for i in range(W):
-        l = i - half_width + 1
-        e3[i] = np.exp(-((l * delta) ** 2) / (4.0 * tau))
+        l = i - half_width
+        e3[i] = np.exp(-((l * delta) ** 2) * c4)
     for c in range(m):
         for q in range(2 * nh):
             grid[c, q] = 0.0
@@ -106,54 +130,101 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
             scale *= w
         h_done = np.nan
         theta = 0.0
-        q0 = 0
+        k0 = 0
+        conj = False
         for c in range(m):
             if h[c] != h_done:
-                # the weights exp(-(xi - l delta)^2 / 4 tau), l = -half_width + 1 .. half_width,
-                # as e1 e2^l e3[l] (fast Gaussian gridding); the same for columns of one step
                 h_done = h[c]
-                theta = (w * h[c]) % two_pi
-                y = (two_pi - theta) % two_pi
-                m0 = int(np.floor(y / delta))
-                xi = y - m0 * delta
-                e1 = np.exp(-xi * xi / (4.0 * tau))
-                e2 = np.exp(xi * delta / (2.0 * tau))
-                p = e1
-                for i in range(half_width - 1, W):
-                    wt[i] = p * e3[i]
-                    p *= e2
-                p = e1
-                inv = 1.0 / e2
-                for i in range(half_width - 2, -1, -1):
-                    p *= inv
-                    wt[i] = p * e3[i]
-                q0 = m0 - half_width + 1
+                theta = w * h[c]
+                if not (theta > -np.pi and theta <= np.pi):
+                    theta = theta - two_pi * np.round(theta / two_pi)
+                conj = theta < 0.0
+                t = -theta if conj else theta
+                k0 = int(np.ceil(t * inv_delta))
+                xi = k0 * delta - t
+                if xi < 0.0 or xi >= delta:  # rounding at a grid point
+                    d0 = int(np.floor(xi * inv_delta))
+                    k0 -= d0
+                    xi -= d0 * delta
+                # four chains each way, so that no product waits for the one before
+                e1 = np.exp(-xi * xi * c4)
+                e2 = np.exp(xi * c2)
+                inv = np.exp(-xi * c2)
+                e2_2 = e2 * e2
+                e2_4 = e2_2 * e2_2
+                iv2 = inv * inv
+                iv4 = iv2 * iv2
+                u0 = e1
+                u1 = e1 * inv
+                u2 = e1 * iv2
+                u3 = u1 * iv2
+                v0 = e1 * e2
+                v1 = e1 * e2_2
+                v2 = v0 * e2_2
+                v3 = v1 * e2_2
+                for b in range(0, half_width, 4):
+                    i = half_width + b  # l = b .. b + 3
+                    j = half_width - 1 - b  # l = -1 - b .. -4 - b
+                    wt[i] = u0 * e3[i]
+                    wt[j] = v0 * e3[j]
+                    if b + 1 < half_width:
+                        wt[i + 1] = u1 * e3[i + 1]
+                        wt[j - 1] = v1 * e3[j - 1]
+                    if b + 2 < half_width:
+                        wt[i + 2] = u2 * e3[i + 2]
+                        wt[j - 2] = v2 * e3[j - 2]
+                    if b + 3 < half_width:
+                        wt[i + 3] = u3 * e3[i + 3]
+                        wt[j - 3] = v3 * e3[j - 3]
+                    u0 *= iv4
+                    u1 *= iv4
+                    u2 *= iv4
+                    u3 *= iv4
+                    v0 *= e2_4
+                    v1 *= e2_4
+                    v2 *= e2_4
+                    v3 *= e2_4
             psi = phase[k] + w * x_ref[c] + 0.5 * M * theta + 0.5 * np.pi * deriv
             cr = scale * np.cos(psi)
             ci = scale * np.sin(psi)
+            if conj:
+                ci = -ci
             g = grid[c]
-            if q0 >= 1 and q0 + W - 1 < last:
-                # every point in 1 .. Mr // 2 - 1 (no mirror image there): conj(c w)
-                for i in range(W):
-                    q = q0 + i
-                    g[2 * q] += cr * wt[i]
-                    g[2 * q + 1] -= ci * wt[i]
-            elif q0 > Mr - last and q0 + W - 1 < Mr:
-                # every point in Mr - Mr // 2 + 1 .. Mr - 1: its mirror image Mr - q gets c w
-                for i in range(W):
-                    q = Mr - (q0 + i)
-                    g[2 * q] += cr * wt[i]
-                    g[2 * q + 1] += ci * wt[i]
+            e0 = k0 - half_width
+            if e0 + W - 1 < last:
+                i1 = 0
+                if e0 < 1:
+                    # the points e < 0 are the conjugate's at -e; e = 0 takes both (its real part twice)
+                    for i in range(min(-e0, W)):
+                        qd = -(e0 + i)
+                        g[2 * qd] += cr * wt[i]
+                        g[2 * qd + 1] -= ci * wt[i]
+                    i1 = -e0
+                    if i1 < W:
+                        g[0] += cr * wt[i1]
+                        g[1] += ci * wt[i1]
+                        g[0] += cr * wt[i1]
+                        g[1] -= ci * wt[i1]
+                    i1 += 1
+                # (a view from the window's first point on: indices that cannot be negative)
+                n1 = W - i1
+                gg = g[2 * (e0 + i1) : 2 * (e0 + W)]
+                ww = wt[i1:W]
+                for i in range(n1):
+                    t = ww[i]
+                    gg[2 * i] += cr * t
+                    gg[2 * i + 1] += ci * t
             else:
                 for i in range(W):
-                    q = (q0 + i) % Mr
-                    if q <= last:
-                        g[2 * q] += cr * wt[i]
-                        g[2 * q + 1] -= ci * wt[i]
-                    qm = Mr - q if q > 0 else 0
-                    if qm <= last:
-                        g[2 * qm] += cr * wt[i]
-                        g[2 * qm + 1] += ci * wt[i]
+                    e = e0 + i
+                    pe = e % Mr
+                    if pe <= last:
+                        g[2 * pe] += cr * wt[i]
+                        g[2 * pe + 1] += ci * wt[i]
+                    qd = (Mr - pe) % Mr
+                    if qd <= last:
+                        g[2 * qd] += cr * wt[i]
+                        g[2 * qd + 1] -= ci * wt[i]
 
 
 @njit(cache=True)
@@ -172,68 +243,16 @@ def _direct(xs, omega, n, amp, phase, deriv):
 
 
 @njit(cache=True)
-def cosine_sum_gather(
-    x, lo, hi, ends, line, start, length, group, offset, x_ref, h, omega, n, amp, phase, deriv, spectrum, tau, M, out
-):
-    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), less the line
-    ``line[0] + (line[1] - line[0]) x / line[2]`` where ``line[2]`` is not NaN.  On column c's
-    run (rows start[c] .. start[c] + length[c] - 1) from the inverse real FFT of the spread
-    grid of its group (``spectrum[group[c]]``, the grid x_ref + j h of the group, the run's
-    first row at j = offset[c]), where the position is that grid's to rounding; term by term
-    elsewhere and at lo and hi, or there ``ends[0]``, ``ends[1]`` where they are not NaN (the
-    sums at lo and hi taken term by term before)."""
-    S, m = x.shape
-    Mr = spectrum.shape[1]
-    norm = 0.5 * np.sqrt(np.pi / tau)
-    # the Gaussian's Fourier factor, divided out: sqrt(pi / tau) exp(j'^2 tau) / Mr, j' = j - M/2
-    # (with the inverse FFT's 1 / Mr and the hermitian sum's 2), exp(a^2 tau) for a = |j'| by
-    # exp((a + 1)^2 tau) = exp(a^2 tau) exp((2 a + 1) tau), taken afresh every 32 values
-    half = M // 2
-    ea = np.empty(half + 1)
-    e = 1.0
-    r = 1.0
-    r2 = np.exp(2.0 * tau)
-    for a in range(half + 1):
-        if a % 32 == 0:
-            e = np.exp(a * a * tau)
-            r = np.exp((2 * a + 1) * tau)
-        ea[a] = norm * e
-        e *= r
-        r *= r2
-    has_line = not np.isnan(line[2])
-    eps = 2.220446049250313e-16
-    for c in range(m):
-        nrun = length[c]
-        s0 = start[c]
-        g = group[c]
-        for s in range(S):
-            xs = x[s, c]
-            if not (xs >= lo and xs <= hi):
-                out[s, c] = 0.0
-                continue
-            v = 0.0
-            if xs == lo and not np.isnan(ends[0]):
-                v = ends[0]
-            elif xs == hi and not np.isnan(ends[1]):
-                v = ends[1]
-            else:
-                j = s - s0
-                done = False
-                # the ends lo, hi (a bridge's abutments) term by term, as the line through them is
-                if nrun > 0 and j >= 0 and j < nrun and xs != lo and xs != hi:
-                    J = offset[c] + j
-                    grid_x = x_ref[g] + J * h[g]
-                    # to rounding of positions of the grid's size (an axle's x = front - offset
-                    # carries the rounding of the front's)
-                    if abs(xs - grid_x) <= 8.0 * eps * (abs(xs) + abs(x_ref[g]) + abs(h[g]) * M):
-                        q = J - half  # j' in [-M/2, M/2): its FFT bin, j' mod Mr
-                        v = spectrum[g, q + Mr] * ea[-q] if q < 0 else spectrum[g, q] * ea[q]
-                        done = True
-                if not done:
-                    v = _direct(xs, omega, n, amp, phase, deriv)
-            if has_line:
-                v = v - (line[0] + (line[1] - line[0]) * xs / line[2])
-            out[s, c] = v
+def _off_grid(xs, lo, hi, ends, omega, n, amp, phase, deriv):
+    """The sum at a point off the grids: 0 outside [lo, hi], ``ends`` at lo and hi where not
+    NaN, else term by term."""
+    if not (xs >= lo and xs <= hi):
+        return 0.0
+    if xs == lo and not np.isnan(ends[0]):
+        return ends[0]
+    if xs == hi and not np.isnan(ends[1]):
+        return ends[1]
+    return _direct(xs, omega, n, amp, phase, deriv)
 
 
 @njit(cache=True)
@@ -289,3 +308,125 @@ def cosine_sum_grids(x, start, length, group, offset, x_ref, h):
         x_ref[g] = x_ref[g] + jlo[g] * h[g]
         M = max(M, jhi[g] - jlo[g] + 1)
     return n_grids, 2 * ((M + 1) // 2)
+
+
+@njit(cache=True)
+def cosine_sum_terms(x, omega, n, amp, phase, deriv, out):
+    """out[i]: the sum (or its derivative ``deriv``) at x[i], term by term."""
+    for i in range(x.shape[0]):
+        out[i] = _direct(x[i], omega, n, amp, phase, deriv)
+
+
+@njit(cache=True)
+def cosine_sum_layout(x, lo, hi, min_run, runs, grids):
+    """The uniform runs of the columns of ``x`` (S, m) and their grids (:func:`cosine_sum_runs`,
+    :func:`cosine_sum_grids`; none when S < ``min_run``), written into ``runs`` (4, m): start,
+    length, group, offset, and ``grids`` (2, m): x_ref, h.  Returns the number of grids and M."""
+    m = x.shape[1]
+    start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
+    if x.shape[0] < min_run:
+        for c in range(m):
+            start[c] = 0
+            length[c] = 0
+            group[c] = 0
+            offset[c] = 0
+        return 0, 0
+    cosine_sum_runs(x, lo, hi, min_run, start, length)
+    return cosine_sum_grids(x, start, length, group, offset, grids[0], grids[1])
+
+
+@njit(cache=True)
+def cosine_sum_gather(x, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, tau, omega, n, amp, phase, deriv, out):
+    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), less the line
+    ``line[0] + (line[1] - line[0]) x / line[2]`` where ``line[2]`` is not NaN.  ``runs`` and
+    ``grids`` from :func:`cosine_sum_layout` (``n_grids`` grids of M points; none when M = 0),
+    ``spectrum`` (n_grids, N) the inverse real FFTs of N points of the grids spread by
+    :func:`cosine_sum_spread` with the Gaussian's ``tau``.  On column c's run (rows start[c] ..
+    start[c] + length[c] - 1) from its group's grid x_ref + j h (the run's first row at
+    j = offset[c]) where the position is that grid's to rounding; term by term elsewhere and at
+    lo and hi, or there ``ends[0]``, ``ends[1]`` where they are not NaN (the sums at lo and hi
+    taken term by term before)."""
+    S, m = x.shape
+    start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
+    x_ref, h = grids[0], grids[1]
+    N = spectrum.shape[1] if M > 0 else 1
+    # the Gaussian's Fourier factor, divided out: sqrt(pi / tau) exp(j'^2 tau), j' = j - M/2
+    # (the inverse FFT's 1 / N and the hermitian sum's 2 taken), exp(a^2 tau) for a = |j'| by
+    # exp((a + 1)^2 tau) = exp(a^2 tau) exp((2 a + 1) tau), taken afresh every 32 values
+    norm = 0.5 * np.sqrt(np.pi / tau)
+    half = M // 2
+    ea = np.empty(half + 1)
+    e = 1.0
+    r = 1.0
+    r2 = np.exp(2.0 * tau)
+    for a in range(half + 1):
+        if a % 32 == 0:
+            e = np.exp(a * a * tau)
+            r = np.exp((2 * a + 1) * tau)
+        ea[a] = norm * e
+        e *= r
+        r *= r2
+    # the grids' values at j = 0 .. M - 1: x[j' mod N] times the factor, j' = j - M/2
+    vals = np.empty((max(n_grids, 1), max(M, 1)))
+    for g in range(n_grids):
+        sg = spectrum[g]
+        for j in range(M):
+            q = j - half
+            vals[g, j] = sg[q + N if q < 0 else q] * ea[abs(q)]
+    has_line = not np.isnan(line[2])
+    tol8 = 8.0 * 2.220446049250313e-16
+    off = np.empty(S, dtype=np.int64)  # the rows off the run
+    for c in range(m):
+        nrun = length[c]
+        s0 = start[c]
+        # the rows off the run (a call per row costs more than the row: collected first)
+        if nrun == 0:
+            s0 = S
+        n_off = 0
+        for r in range(S - nrun):
+            s = r if r < s0 else r + nrun  # the rows before the run, then after it
+            xs = x[s, c]
+            out[s, c] = 0.0
+            if xs >= lo and xs <= hi:
+                off[n_off] = s
+                n_off += 1
+        for i in range(n_off):
+            s = off[i]
+            out[s, c] = _off_grid(x[s, c], lo, hi, ends, omega, n, amp, phase, deriv)
+        if nrun == 0:
+            continue
+        # the run: its grid's value where the position is the grid's to rounding of positions
+        # of the grid's size (an axle's x = front - offset carries the rounding of the
+        # front's); the ends lo, hi (a bridge's abutments) as off the grid (term by term, as
+        # the line through them is, or ``ends``)
+        g = group[c]
+        vg = vals[g]
+        xr = x_ref[g]
+        hg = h[g]
+        axr = abs(xr)
+        ahm = abs(hg) * M
+        J0 = offset[c]
+        n_off = 0
+        xv = x[s0 : s0 + nrun, c]  # views from the run's first row (no wrap-around per row)
+        ov = out[s0 : s0 + nrun, c]
+        vv = vg[J0 : J0 + nrun]
+        for j in range(nrun):
+            xs = xv[j]
+            ov[j] = vv[j]
+            if not (lo < xs < hi and abs(xs - (xr + (J0 + j) * hg)) <= tol8 * (abs(xs) + axr + ahm)):
+                off[n_off] = s0 + j
+                n_off += 1
+        for i in range(n_off):
+            s = off[i]
+            out[s, c] = _off_grid(x[s, c], lo, hi, ends, omega, n, amp, phase, deriv)
+    if has_line:
+        # the line, in a pass of its own over the positions in [lo, hi] (its division vectorises)
+        xf = x.reshape(-1)
+        of = out.reshape(-1)
+        r0 = line[0]
+        r1 = line[1]
+        Lx = line[2]
+        for i in range(xf.shape[0]):
+            xs = xf[i]
+            o = of[i]
+            of[i] = o - (r0 + (r1 - r0) * xs / Lx) if (xs >= lo and xs <= hi) else o
