@@ -45,6 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import kinematics
 from .._memo import Memo
 from ..errors import InputError, check_int, check_nonnegative, check_positive
 from .initial import SMOOTH, InitialConditions
@@ -222,21 +223,14 @@ class VehicleEntry:
     def travel_time_s(self, bridge_length_m: float) -> float:
         """From its front axle entering to its last axle leaving, s: (L_b + length) / v; with
         an acceleration a, the root of v T + a T^2 / 2 = L_b + length (inf if it stops first)."""
-        a = self.acceleration_m_s2
-        if a == 0.0:
-            return (bridge_length_m + self.vehicle.length_m) / self.vehicle.speed_m_s
-        D = bridge_length_m + self.vehicle.length_m
-        v = self.vehicle.speed_m_s
-        disc = v * v + 2.0 * a * D
-        if disc <= 0.0:
-            return math.inf
-        return 2.0 * D / (v + math.sqrt(disc))
+        return kinematics.travel_time_s(
+            bridge_length_m + self.vehicle.length_m, self.vehicle.speed_m_s, self.acceleration_m_s2
+        )
 
     def stopping_distance_m(self) -> float:
         """How far the front axle travels past its entry end before it stops, m (inf unless it
         brakes): v^2 / (2 |a|)."""
-        a = self.acceleration_m_s2
-        return self.vehicle.speed_m_s**2 / (-2.0 * a) if a < 0.0 else math.inf
+        return kinematics.stopping_distance_m(self.vehicle.speed_m_s, self.acceleration_m_s2)
 
     def travelled_m(self, tau_s: np.ndarray) -> np.ndarray:
         """The front axle's distance past its entry end ``tau_s`` after it entered, m: v tau

@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+from .. import kinematics
 from ..errors import InputError, Interval, check_at, check_nonnegative, check_positive
 from ..units import IN, KIP, MPH, G
 
@@ -122,18 +123,11 @@ class PlateVehicle:
     def crossing_time_s(self, span_m: float) -> float:
         """From the axle's entry until it leaves the span, s: L / v; with an acceleration a the
         root of v T + a T^2 / 2 = L (inf when a braking axle stops on the span first)."""
-        a, v = self.acceleration_m_s2, self.speed_m_s
-        if a == 0.0:
-            return span_m / v
-        disc = v * v + 2.0 * a * span_m
-        if disc <= 0.0:
-            return math.inf
-        return 2.0 * span_m / (v + math.sqrt(disc))
+        return kinematics.travel_time_s(span_m, self.speed_m_s, self.acceleration_m_s2)
 
     def stopping_distance_m(self) -> float:
         """How far past its entry a braking axle stops, m: v^2 / (2 |a|) (inf unless a < 0)."""
-        a = self.acceleration_m_s2
-        return self.speed_m_s**2 / (-2.0 * a) if a < 0.0 else math.inf
+        return kinematics.stopping_distance_m(self.speed_m_s, self.acceleration_m_s2)
 
 
 def standard_vehicle(loading: str, wheel_eta, speed_mph: float = 60.0, n_wheels: int = 2, **kw) -> PlateVehicle:
