@@ -10,7 +10,8 @@ from typing import Any
 
 
 class Memo:
-    """``get(key, compute)``: the value kept for ``key``, else ``compute()`` kept for it; the
+    """``get(key, compute)``: the value kept for ``key``, else ``compute()`` kept for it (and
+    ``peek(key)``: the value kept, or None); the
     least recently used of more than ``max_kept`` values is dropped.
 
     With ``max_bytes``, the least recently used values are also dropped while the values kept
@@ -37,6 +38,13 @@ class Memo:
             old, _ = self._values.popitem(last=False)
             self._sizes.pop(old, None)
         return value
+
+    def peek(self, key: Hashable) -> Any:
+        """The value kept for ``key`` (now the most recently used), or None: nothing computed."""
+        if key in self._values:
+            self._values.move_to_end(key)
+            return self._values[key]
+        return None
 
     @property
     def nbytes(self) -> int:

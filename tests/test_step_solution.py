@@ -176,6 +176,56 @@ def test_axle_coefficients_write_every_entry(couple_nodes):
     assert not got[1].HyB.any() if not couple_nodes else got[1].HyB.any()
 
 
+@pytest.mark.parametrize("modal", [False, True])
+def test_axle_coefficients_without_the_statics_loads_are_the_same(modal):
+    """Q and G of shape (S, 0, na) (a crossing without statics): the kernel keeps neither, and
+    writes every other output bit for bit as with them (axles on and off the bridge, on panel
+    points, two axles in one panel)."""
+    beam = ContinuousBeam((9.0, 13.0, 7.0), (3, 5, 2), 3e9, 5000.0, 0.02)
+    co = beam.coefficients
+    front = np.concatenate([np.linspace(-3.0, 36.0, 301), co.node_x_m[1:-1]])
+    front.sort()
+    axle_x = front[:, None] - np.array([0.0, 1.2, 4.0])[None, :]
+    S, na = axle_x.shape
+    N, n = co.node_x_m.size - 1, co.free.size
+    basis = beam.modal_basis if modal else beam.nodal_basis
+    got = []
+    for kept in (N + 1, 0):
+        shapes = ((S, kept, na), (S, kept, na), (S, n, na), (S, na, n), (S, na, na))
+        out = md.AxleCoefficients(*(np.full(sh, np.nan) for sh in shapes))
+        md.crossing_axle_coefficients(
+            md.Panels(co.panel_lengths_m, co.node_x_m), beam.panel_responses, basis, axle_x, True, out
+        )
+        got.append(out)
+    full, lean = got
+    assert lean.Q.shape == lean.G.shape == (S, 0, na)
+    for a, b in zip(full[2:], lean[2:], strict=True):
+        assert np.array_equal(a.view(np.int64), b.view(np.int64))
+    assert np.abs(full.Hpp).max() > 0
+
+
+def test_a_crossing_without_statics_has_the_same_accelerations_and_deflections():
+    """A crossing asked for accelerations and deflections alone (no statics: the load
+    coefficients without Q and G) gives them bit for bit as a crossing of every quantity,
+    whichever runs first (an entry with the statics' coefficients serves one without)."""
+    from bridgevib.continuous import simulate as sim
+    from bridgevib.results import OutputRequest
+
+    beam = beam_preset("three-span 64-80-64")
+    veh = vehicle_preset("HS20-44", speed_m_s=24.0)
+    surf = HalfSineProfile(3, 0.01)
+    solver = SolverSettings(n_steps=400)
+    lean = OutputRequest(quantities=("acceleration", "deflection"))
+    for order in ((None, lean), (lean, None)):
+        sim._CROSSING_ARRAYS.clear()
+        sim._AXLE_COEFFICIENTS.clear()
+        res = [simulate_continuous(beam, veh, surf, solver=solver, output=o) for o in order]
+        for q in ("acceleration", "deflection"):
+            a, b = (r.histories[q][1] for r in res)
+            assert np.array_equal(a, b) and np.abs(a).max() > 0
+    assert len(sim._AXLE_COEFFICIENTS._values) == 2  # the lean entry, then the full one
+
+
 def test_statics_kernel_equals_numpy():
     from bridgevib.continuous._kernels.step import StaticCoefficients, Statics, crossing_statics
 

@@ -131,11 +131,18 @@ def _profile_under_axles(surface: SurfaceProfile, axle_x: np.ndarray, positions:
 
 
 def _axle_coefficients(
-    beam: ContinuousBeam, axle_x: np.ndarray, modal: bool, nodal_feel: bool, positions: bytes | None = None
+    beam: ContinuousBeam,
+    axle_x: np.ndarray,
+    modal: bool,
+    nodal_feel: bool,
+    positions: bytes | None = None,
+    statics: bool = True,
 ):
     """(AxleCoefficients with Hpp divided by EI, the kernel's wall time, 0 when shared): once per
     beam (its instance: equal beams are shared, :func:`~bridgevib.continuous.beam.shared_beam`),
     basis, model and axle positions (``positions``: their bytes, when the caller has them).
+    ``statics`` False (a prismatic beam on rigid supports): Q and G, which only the statics of
+    every instant read, are not kept (shape (S, 0, na)); an entry that has them serves too.
     The arrays are shared: nothing downstream writes them."""
 
     computed = []
@@ -150,9 +157,10 @@ def _axle_coefficients(
         S, n_ax = axle_x.shape
         Nn = co.node_x_m.size - 1
         n = co.free.size
+        kept = Nn + 1 if statics else 0
         out = _md.AxleCoefficients(  # the kernel writes every entry
-            Q=np.empty((S, Nn + 1, n_ax)),
-            G=np.empty((S, Nn + 1, n_ax)),
+            Q=np.empty((S, kept, n_ax)),
+            G=np.empty((S, kept, n_ax)),
             QfB=np.empty((S, n, n_ax)),  # generalised forces (nodal or modal) per unit axle load
             HyB=np.empty((S, n_ax, n)),  # deflection under the axles per unit coordinate
             Hpp=np.empty((S, n_ax, n_ax)),
@@ -171,8 +179,10 @@ def _axle_coefficients(
         Hpp /= beam.EI_N_m2  # in place, as before
         return beam, out, wall  # the beam is kept with its entry, so that its id stays its own
 
+    statics = statics or not beam.is_prismatic  # the members' path keeps them always
     key = (id(beam), modal, bool(nodal_feel), axle_x.shape, axle_x.tobytes() if positions is None else positions)
-    _, out, wall = _AXLE_COEFFICIENTS.get(key, compute)
+    entry = None if statics else _AXLE_COEFFICIENTS.peek((*key, True))
+    _, out, wall = entry if entry is not None else _AXLE_COEFFICIENTS.get((*key, statics), compute)
     return out, (wall if computed else 0.0)
 
 
@@ -527,6 +537,7 @@ def prepare_crossing(
     model: ModelOptions | None = None,
     steps: TimeSteps | None = None,
     basis: str | None = None,
+    statics: bool = True,
 ) -> Crossing:
     """The arrays of one crossing, as the step kernels see them (no integration).
 
@@ -541,6 +552,9 @@ def prepare_crossing(
         The bridge's coordinates; default modal for ``step_solution = "direct"`` and nodal
         for ``"iteration"``.  The nodal arrays are what the tests' slow reference solutions
         and the benchmarks' plain-NumPy loop integrate.
+    statics : bool
+        Whether the statics of every instant will be computed (``Crossing.statics``); False
+        leaves out the load coefficients only they read (default True).
 
     Returns
     -------
@@ -560,14 +574,16 @@ def prepare_crossing(
     rigid = traffic.rigid
     N, dt = steps.n_steps, steps.dt_s
     modal = basis == "modal"
+    statics = statics or not beam.is_prismatic
     key = (id(beam), traffic, int(N), float(dt), modal, bool(model.axles_feel_nodal_deflections))
     computed = []
 
     def compute():
         computed.append(True)
-        return beam, _crossing_arrays(beam, traffic, N, dt, modal, model.axles_feel_nodal_deflections)
+        return beam, _crossing_arrays(beam, traffic, N, dt, modal, model.axles_feel_nodal_deflections, statics)
 
-    ca = _CROSSING_ARRAYS.get(key, compute)[1]
+    entry = None if statics else _CROSSING_ARRAYS.peek((*key, True))  # one with the statics' serves
+    ca = (entry if entry is not None else _CROSSING_ARRAYS.get((*key, statics), compute))[1]
     kernels_wall = ca.kernels_s if computed else 0.0
     z0, zd0, ds0, P0 = ca.z0, ca.zd0, ca.ds0, ca.P0
     approach = None
@@ -622,12 +638,15 @@ class _CrossingArrays(NamedTuple):
     statics: _cs.StaticCoefficients
 
 
-def _crossing_arrays(beam, traffic: Traffic, N: int, dt: float, modal: bool, nodal_feel: bool) -> _CrossingArrays:
+def _crossing_arrays(
+    beam, traffic: Traffic, N: int, dt: float, modal: bool, nodal_feel: bool, statics: bool = True
+) -> _CrossingArrays:
     """The time axis, the axle positions, the vehicles' arrays at their axles and start state
     (before any approach), the load coefficients and the bridge's arrays of a crossing: once
     per beam, vehicles, N, dt, basis and model (:data:`_CROSSING_ARRAYS`), so that the cases of
     a sweep that differ in the road alone share them.  The arrays are shared: the kernels only
-    read them, and the Result gets its own time axis."""
+    read them, and the Result gets its own time axis.  ``statics`` False: the load
+    coefficients without what only the statics read (:func:`_axle_coefficients`)."""
     # ------------------------------------------------------------- time axis
     # from the first entry; each vehicle's axles from its speed, direction and entry time
     rigid = traffic.rigid
@@ -666,7 +685,7 @@ def _crossing_arrays(beam, traffic: Traffic, N: int, dt: float, modal: bool, nod
     co = beam.coefficients
     n = co.free.size
     positions = axle_x.tobytes()  # the key of what the positions alone decide (hashed once)
-    out, kernels_wall = _axle_coefficients(beam, axle_x, modal, nodal_feel, positions)
+    out, kernels_wall = _axle_coefficients(beam, axle_x, modal, nodal_feel, positions, statics)
     if modal:
         # mass-normalised modes: Phi^T M Phi = I, Phi^T K Phi = diag(lam); the dashpots are
         # mass-proportional (c_r = 2 zeta omega_1 m_r), so Phi^T C Phi = 2 zeta omega_1 I
@@ -799,7 +818,7 @@ def simulate_continuous(
     wanted = output.check_quantities(QUANTITIES)  # None: every quantity
     sections = output.sections_x_over_Lb
     with_statics = wanted is None or bool(wanted & _BY_STATICS) or ("deflection" in wanted and bool(sections))
-    cr = prepare_crossing(beam, vehicle, surface, initial, solver, model, steps)
+    cr = prepare_crossing(beam, vehicle, surface, initial, solver, model, steps, statics=with_statics)
     N, dt = cr.steps.n_steps, cr.steps.dt_s
     t, x_front, axle_x = cr.time_s, cr.x_front_m, cr.axle_x_m
     traffic = cr.traffic

@@ -279,7 +279,9 @@ def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, o
 
     Panels are found by walking forward from the previous step's panel (the axles move
     forward).  Axles off the bridge (x <= 0 or x >= L_b) get zero coefficients.  Every entry
-    of the outputs is written (the caller may pass them uninitialised).
+    of the outputs is written (the caller may pass them uninitialised).  Q and G of shape
+    (S, 0, na) are not kept (a crossing without statics needs neither): G is then formed one
+    step at a time for Hpp alone, whose every entry is the same, bit for bit.
     """
     h, node_x = panels.h, panels.node_x
     GA, GB, QA, QB = responses.GA, responses.GB, responses.QA, responses.QB
@@ -294,14 +296,19 @@ def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, o
     walk = np.ones(n_ax, dtype=np.int64)
     hm0 = np.zeros(n_ax)
     hm1 = np.zeros(n_ax)
+    keep = Q.shape[1] > 0  # Q and G for every step (the statics), or G of this step alone
+    Gs = np.empty((N + 1, n_ax))
     for s in range(n_s):
         for i in range(n_ax):
             x = axle_x[s, i]
             panel[i] = 0
             if x <= 0.0 or x >= L_b:
-                for r in range(N + 1):  # off the bridge: zero coefficients
-                    G[s, r, i] = 0.0
-                    Q[s, r, i] = 0.0
+                if keep:
+                    for r in range(N + 1):  # off the bridge: zero coefficients
+                        G[s, r, i] = 0.0
+                        Q[s, r, i] = 0.0
+                for r in range(N + 1):
+                    Gs[r, i] = 0.0
                 for k in range(nb):
                     QfB[s, k, i] = 0.0
                     HyB[s, i, k] = 0.0
@@ -321,10 +328,13 @@ def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, o
             FA = -a * b * b / (hp * hp)
             FB = a * a * b / (hp * hp)
             for r in range(N + 1):
-                G[s, r, i] = FA * GA[p, r] + FB * GB[p, r]
-                Q[s, r, i] = FA * QA[p, r] + FB * QB[p, r]
-            Q[s, p - 1, i] += b / hp
-            Q[s, p, i] += a / hp
+                Gs[r, i] = FA * GA[p, r] + FB * GB[p, r]
+            if keep:
+                for r in range(N + 1):
+                    G[s, r, i] = Gs[r, i]
+                    Q[s, r, i] = FA * QA[p, r] + FB * QB[p, r]
+                Q[s, p - 1, i] += b / hp
+                Q[s, p, i] += a / hp
             si = a / hp
             # deflection at the axle of the simply supported panel under end moments
             # (sagging +): y = h^2/6 [M_A (2s - 3s^2 + s^3) + M_B (s - s^3)]
@@ -345,7 +355,7 @@ def crossing_axle_coefficients(panels, responses, basis, axle_x, couple_nodes, o
             hp = h[p]
             ai = axle_x[s, i] - node_x[p - 1]
             for k in range(n_ax):
-                v = hm0[i] * G[s, p - 1, k] + hm1[i] * G[s, p, k]
+                v = hm0[i] * Gs[p - 1, k] + hm1[i] * Gs[p, k]
                 xk = axle_x[s, k]
                 if panel[k] == p and xk < node_x[p]:
                     v += simple_beam_deflection(hp, ai, xk - node_x[p - 1])
