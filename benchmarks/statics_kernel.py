@@ -10,7 +10,9 @@ call (thread time, so that a round descheduled on this shared machine does not c
 * ``crossing_statics`` with the static response (``with_static=True``: the first case of each
   speed in a sweep, every draw of a Monte Carlo study) and without (the others);
 * ``axle_coefficients``: the axle coefficients as a new speed computes them, the outputs'
-  allocation included (``simulate._axle_coefficients`` with its memo emptied);
+  allocation included (``simulate._axle_coefficients`` with its memo emptied); and
+  ``axle_coefficients_without_statics``: the same for a crossing without statics (a compact
+  row's: no Q and G);
 * ``modal_step_matrices``: the same for the modal step matrices (``simulate._modal_step_matrices``).
 
 With ``--montecarlo N``, instead: N new draws of the benchmark's Monte Carlo study
@@ -146,15 +148,19 @@ def main(argv=None) -> None:
             t = _best(lambda args=args: kernel(*args), a.calls, a.rounds)
             line.append(f"with_static={with_static} {t * 1e3:.3f} ms")
 
-        def axle_coefficients():
+        def axle_coefficients(statics=True):
             simulate._AXLE_COEFFICIENTS.clear()
-            helpers["_axle_coefficients"](*seen["_axle_coefficients"])
+            helpers["_axle_coefficients"](*seen["_axle_coefficients"][:5], statics)
 
         def modal_step_matrices():
             simulate._MODAL_STEP_MATRICES.clear()
             helpers["_modal_step_matrices"](*seen["_modal_step_matrices"])
 
-        for name, f in (("axle_coefficients", axle_coefficients), ("modal_step_matrices", modal_step_matrices)):
+        for name, f in (
+            ("axle_coefficients", axle_coefficients),
+            ("axle_coefficients_without_statics", lambda: axle_coefficients(False)),
+            ("modal_step_matrices", modal_step_matrices),
+        ):
             line.append(f"{name} {_best(f, a.calls, a.rounds) * 1e3:.3f} ms")
         print(" ".join(line), flush=True)
 
