@@ -202,10 +202,11 @@ def test_statics_kernel_equals_numpy():
     yall[:, co.free] = Y
     yst = np.zeros((S, N + 1))
     yst[:, co.free] = Yst
+    at = co.free_then_supports  # the moments come in the order of the locations
     ref = [
         Yst,
-        yall @ co.J.T + np.einsum("srk,sk->sr", G, P),
-        yst @ co.J.T + G @ Pst,
+        (yall @ co.J.T + np.einsum("srk,sk->sr", G, P))[:, at],
+        (yst @ co.J.T + G @ Pst)[:, at],
         (yall @ co.R.T + np.einsum("srk,sk->sr", Q, P))[:, co.supports],
         (yst @ co.R.T + Q @ Pst)[:, co.supports],
     ]
@@ -217,8 +218,9 @@ def test_statics_kernel_equals_numpy():
 def test_statics_kernel_sums_in_its_stated_order(S):
     """Every moment, reaction and static deflection of crossing_statics is its sum started from
     0.0, terms added in the order its docstring states, bit for bit (a slow, obvious loop in
-    Python), whether the instants run four at a time or one at a time (S = 1, 4, 7, 50); and
-    with_static=False leaves the static outputs as they were."""
+    Python), whether the instants run four at a time or one at a time (S = 1, 4, 7, 50), the
+    moments in the order of the locations (free nodes, then supports); and with_static=False
+    leaves the static outputs as they were."""
     from bridgevib.continuous._kernels.step import StaticCoefficients, Statics, crossing_statics
 
     beam = beam_preset("three-span 64-80-64")
@@ -243,8 +245,8 @@ def test_statics_kernel_sums_in_its_stated_order(S):
     def entry(A, C, p, y, s, r):  # held-node part (axles), then the nodal deflections' part
         return total([*(A[s, r, i] * p[s, i] for i in range(na)), *(C[r, free[a]] * y[s, a] for a in range(n))])
 
-    def moments(p, y):
-        return np.array([[entry(G, J, p, y, s, r) for r in range(N1)] for s in range(S)])
+    def moments(p, y):  # in the order of the locations: the free nodes, then the supports
+        return np.array([[entry(G, J, p, y, s, r) for r in (*free, *sup)] for s in range(S)])
 
     def reactions(p, y):
         return np.array([[entry(Q, R, p, y, s, r) for r in sup] for s in range(S)])

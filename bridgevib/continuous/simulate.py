@@ -860,7 +860,10 @@ def simulate_continuous(
     # ------------------------------------------------------------ statics
     # the static axle loads at every instant: for their history, or the sections' static response
     need_pst = wanted is None or "static_interacting_force" in wanted or (with_statics and bool(sections))
-    Pst_hist = np.repeat(Pst[None, :], S, axis=0) if need_pst else None
+    Pst_hist = None
+    if need_pst:
+        Pst_hist = np.empty((S, n_ax))
+        Pst_hist[:] = Pst
     if with_statics:
         st = _cs.Statics(
             Yst=np.empty((S, n)),
@@ -874,20 +877,20 @@ def simulate_continuous(
         def static_response():  # the whole kernel: the moments and reactions, and the static response
             computed.append(True)
             _cs.crossing_statics(cr.statics, Y, P, Pst, st, True)
-            BM_st = st.BM_st.copy()
-            # and the static moments in the order of the locations (free nodes, then supports)
-            return cr.statics.Qall, st.Yst.copy(), BM_st, st.Rs_st.copy(), BM_st[:, co.free_then_supports]
+            return cr.statics.Qall, st.Yst.copy(), st.BM_st.copy(), st.Rs_st.copy()
 
         t_k = _time.perf_counter()
-        _, y_st, BM_st, Rs_st, BM_st_at = _STATIC_RESPONSE.get((id(cr.statics.Qall), Pst.tobytes()), static_response)
+        _, y_st, BM_st, Rs_st = _STATIC_RESPONSE.get((id(cr.statics.Qall), Pst.tobytes()), static_response)
         if not computed:  # the static response is known: the moments and reactions alone
             st = st._replace(Yst=y_st, BM_st=BM_st, Rs_st=Rs_st)
             _cs.crossing_statics(cr.statics, Y, P, Pst, st, False)
         kernels_wall += _time.perf_counter() - t_k
-        # the Result's arrays are its own (the memo's stay unchanged; a new entry holds copies)
+        # the moments in the order of the locations (free nodes, then supports), as the kernel
+        # writes them; the Result's arrays are its own (the memo's stay unchanged; a new entry
+        # holds copies)
         y_st, BM, BM_st, Rs, Rs_st = st.Yst, st.BM, st.BM_st, st.Rs, st.Rs_st
         if not computed:
-            y_st, Rs_st = y_st.copy(), Rs_st.copy()
+            y_st, BM_st, Rs_st = y_st.copy(), BM_st.copy(), Rs_st.copy()
     node_lab, sup_lab = beam.node_labels, beam.support_labels
     if traffic.n_vehicles == 1:
         axle_lab = tuple(f"axle {i + 1}" for i in range(n_ax))
@@ -900,10 +903,8 @@ def simulate_continuous(
         hist["deflection"] = (node_lab, Y)
     if with_statics:
         hist["static_deflection"] = (node_lab, y_st)
-        # C order, as every other history (BM[:, idx] is Fortran order), so that the peak kernel
-        # reads it without a copy; the same values (and fewer operations than np.take)
-        hist["moment"] = (node_lab + sup_lab, np.ascontiguousarray(BM[:, co.free_then_supports]))
-        hist["static_moment"] = (node_lab + sup_lab, BM_st_at.copy())
+        hist["moment"] = (node_lab + sup_lab, BM)
+        hist["static_moment"] = (node_lab + sup_lab, BM_st)
         hist["reaction"] = (sup_lab, Rs)
         hist["static_reaction"] = (sup_lab, Rs_st)
         if beam.support_stiffness_N_m:  # elastic supports: their deflections (spring force / k)
@@ -929,14 +930,15 @@ def simulate_continuous(
                 _, geom = _SECTION_GEOMETRY.get(key, lambda: (qall, _member_section_geometry(beam, xs, axle_x)))
             else:
                 _, geom = _SECTION_GEOMETRY.get(key, lambda: (qall, _section_geometry(co, EI, xs, axle_x)))
-            dsec, msec = _sections_at(geom, yall, BM, P)
+            col = np.argsort(co.free_then_supports)  # each node's column among the moments'
+            dsec, msec = _sections_at(geom, yall, BM, col, P)
 
             def static_sections():
                 yall_st = np.zeros((S, Nn + 1))
                 yall_st[:, free] = y_st
                 if not beam.is_prismatic:
                     yall_st[:, sup] = beam.support_deflections_m(Rs_st)
-                return (qall, *_sections_at(geom, yall_st, BM_st, Pst_hist))
+                return (qall, *_sections_at(geom, yall_st, BM_st, col, Pst_hist))
 
             _, dsec_st, msec_st = _STATIC_SECTIONS.get((*key, Pst.tobytes()), static_sections)
             at_sections.update(deflection=dsec, static_deflection=dsec_st, moment=msec, static_moment=msec_st)
@@ -1110,16 +1112,19 @@ def _member_section_geometry(beam: ContinuousBeam, xs, axle_x):
     return tuple(out)
 
 
-def _sections_at(geometry, yall, BM, P):
+def _sections_at(geometry, yall, BM, col, P):
     """Deflection and moment at fixed sections by statics of the panel that holds them
     (``geometry`` from :func:`_section_geometry`): the chord between the panel's end nodes,
-    the bending by the nodal moments, and the loads of the axles inside the panel."""
+    the bending by the nodal moments, and the loads of the axles inside the panel.  ``yall``
+    (S, N+1) the deflections of every node; ``BM`` the nodal moments, node r's in column
+    ``col[r]``."""
     S = yall.shape[0]
     defl = np.zeros((S, len(geometry)))
     mom = np.zeros((S, len(geometry)))
     for k, (p, s, c6, wa, wb, axles) in enumerate(geometry):
-        defl[:, k] = (1 - s) * yall[:, p - 1] + s * yall[:, p] + c6 * (BM[:, p - 1] * wa + BM[:, p] * wb)
-        mom[:, k] = (1 - s) * BM[:, p - 1] + s * BM[:, p]
+        m0, m1 = BM[:, col[p - 1]], BM[:, col[p]]
+        defl[:, k] = (1 - s) * yall[:, p - 1] + s * yall[:, p] + c6 * (m0 * wa + m1 * wb)
+        mom[:, k] = (1 - s) * m0 + s * m1
         for i, (inside, dfl, mm) in enumerate(axles):
             defl[:, k] += np.where(inside, dfl * P[:, i], 0.0)
             mom[:, k] += np.where(inside, mm * P[:, i], 0.0)

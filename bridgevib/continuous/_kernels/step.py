@@ -139,7 +139,8 @@ class StaticCoefficients(NamedTuple):
 
 class Statics(NamedTuple):
     """Filled by :func:`crossing_statics`: Yst (S, n) static deflections under Pst; BM, BM_st
-    (S, N+1) nodal moments; Rs, Rs_st (S, n_sup) support reactions."""
+    (S, N+1) nodal moments in the order of the results' locations (the free nodes, then the
+    supports); Rs, Rs_st (S, n_sup) support reactions."""
 
     Yst: np.ndarray
     BM: np.ndarray
@@ -724,8 +725,9 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     Qall, Gall (S, N+1, na): reactions and moments per unit axle load with the nodes held;
     J, R (N+1, N+1): nodal moments and reactions per unit nodal deflection; Kinv (n, n)
     the inverse of the free nodes' stiffness; Y (S, n) deflections of the free nodes;
-    P (S, na) axle forces.  Outputs: Yst (S, n) static deflections under Pst;
-    BM, BM_st (S, N+1) nodal moments; Rs, Rs_st (S, n_sup) support reactions.
+    P (S, na) axle forces.  Outputs: Yst (S, n) static deflections under Pst; BM, BM_st
+    (S, N+1) nodal moments, in the order of the results' locations: column k the moment at
+    node order[k], order = (free, then supports); Rs, Rs_st (S, n_sup) support reactions.
     ``with_static`` False: Yst, BM_st and Rs_st are left as they are (they depend on the
     axle positions and Pst alone, so a caller that has them computes only BM and Rs; each
     output's sums are the same either way, bit for bit).
@@ -733,7 +735,7 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     ``coeffs``: :class:`StaticCoefficients`; ``out``: :class:`Statics`.  Every sum starts from
     0.0 and adds its terms in a fixed order (:func:`_instant_sums`; with ``with_static``,
     :func:`_instant_sums_pair` forms each moment and reaction with its static counterpart): a moment
-    BM[s, r] = sum_i Gall[s, r, i] P[s, i] + sum_a J[r, free[a]] Y[s, a], a reaction
+    BM[s, k] = sum_i Gall[s, r, i] P[s, i] + sum_a J[r, free[a]] Y[s, a] with r = order[k], a reaction
     Rs[s, q] = sum_i Qall[s, sup[q], i] P[s, i] + sum_a R[sup[q], free[a]] Y[s, a], and a
     static deflection Yst[s, a] = sum_b Kinv[a, b] (sum_i Qall[s, free[b], i] Pst[i]).
     """
@@ -744,14 +746,17 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     na = Qall.shape[2]
     n = free.shape[0]
     nsup = sup.shape[0]
-    Jf = np.empty((N1, n))  # Jf[r, a] = J[r, free[a]]
+    order = np.empty(N1, np.int64)  # the nodes in the order of the moments' columns
+    order[:n] = free
+    order[n:] = sup
+    Jf = np.empty((N1, n))  # Jf[k, a] = J[order[k], free[a]]
     Rf = np.empty((nsup, n))  # Rf[q, a] = R[sup[q], free[a]]
     for a in range(n):
-        for r in range(N1):
-            Jf[r, a] = J[r, free[a]]
+        for k in range(N1):
+            Jf[k, a] = J[order[k], free[a]]
         for q in range(nsup):
             Rf[q, a] = R[sup[q], free[a]]
-    nodes = np.arange(N1)
+    nodes = order
     if not with_static:
         _instant_sums(Gall, P, Jf, Y, nodes, out.BM)
         _instant_sums(Qall, P, Rf, Y, sup, out.Rs)
