@@ -43,7 +43,11 @@ def _engine_kernels(engine: str, step_solution: str = "direct") -> tuple:
     from .continuous._kernels import moment_distribution as md
     from .continuous._kernels import step as cs
 
-    k = (cs.modal_step_matrices, cs.integrate_crossing_modal) if step_solution == "direct" else (cs.integrate_crossing,)
+    k = (
+        (cs.modal_step_matrices, cs.integrate_crossing_modal, cs.modal_to_nodal)
+        if step_solution == "direct"
+        else (cs.integrate_crossing,)
+    )
     return (md.crossing_axle_coefficients, *k, cs.crossing_statics, peaks.signed_peaks)
 
 

@@ -264,6 +264,36 @@ def test_statics_kernel_sums_in_its_stated_order(S):
     assert all((x == 7.0).all() for x in (out.Yst, out.BM_st, out.Rs_st))
 
 
+@pytest.mark.parametrize("S,n,m", [(1, 1, 1), (2, 4, 3), (7, 9, 9), (50, 6, 5), (11, 13, 8)])
+def test_modal_to_nodal_sums_in_its_stated_order(S, n, m):
+    """Each nodal value of modal_to_nodal is its sum from 0.0, the terms k = 0, 1, ... added by
+    one fused multiply-add each (rounded once: the exact value of a * b + c, rounded), bit for
+    bit (a slow loop in exact rational arithmetic), whatever the instants and nodes left over
+    from its blocks of two and four; and within a few units in the last place of NumPy's
+    product (whose order its BLAS decides)."""
+    from fractions import Fraction
+
+    from bridgevib.continuous._kernels.step import modal_to_nodal
+
+    rng = np.random.default_rng(S * 100 + n)
+    q, Phi = rng.normal(size=(S, m)), rng.normal(size=(n, m))
+
+    def fma(a, b, c):
+        return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+    ref = np.empty((S, n))
+    for s in range(S):
+        for j in range(n):
+            v = 0.0
+            for k in range(m):
+                v = fma(q[s, k], Phi[j, k], v)
+            ref[s, j] = v
+    out = np.full((S, n), 7.0)
+    modal_to_nodal(q, Phi, out)
+    assert np.array_equal(out.view(np.int64), ref.view(np.int64))
+    np.testing.assert_allclose(out, q @ Phi.T, rtol=0, atol=4 * m * np.finfo(float).eps * np.abs(ref).max())
+
+
 def test_bad_step_solution_is_named():
     from bridgevib.errors import InputError
 

@@ -836,8 +836,14 @@ def simulate_continuous(
         wall = _time.perf_counter() - t0
         Phi = cr.modes
         # the nodal deflections only when something needs them (the statics, or deflection itself)
-        Y = hist_out.q @ Phi.T if with_statics or "deflection" in wanted else None
-        A = hist_out.qdd @ Phi.T
+        t_k = _time.perf_counter()
+        Y = None
+        if with_statics or "deflection" in wanted:
+            Y = np.empty((S, n))
+            _cs.modal_to_nodal(hist_out.q, Phi, Y)
+        A = np.empty((S, n))
+        _cs.modal_to_nodal(hist_out.qdd, Phi, A)
+        kernels_wall += _time.perf_counter() - t_k
     P, Z, iters = axle_out.P, axle_out.Z, axle_out.iters
     last = S if status == 0 else status
     message = "The crossing was integrated to the end."

@@ -18,7 +18,8 @@ S = n_steps + 1 instants.
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 from ..._kernels.linalg import lu_factor, lu_solve
 
@@ -592,6 +593,85 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
             DS[t1, i] = ds[i]
             U[t1, i] = uu[i]
     return 0
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c rounded once (IEEE 754 fusedMultiplyAdd, LLVM's ``llvm.fma.f64``): exact on
+    every machine, a processor's FMA instruction where it has one, else the C library's fma."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return sig, codegen
+
+
+@njit(cache=True)
+def modal_to_nodal(q, Phi, out):
+    """out[s, j] = sum_k Phi[j, k] q[s, k]: the nodal values of modal coordinates, in place.
+
+    Each entry's sum starts from 0.0 and adds the terms k = 0, 1, ... one fused multiply-add
+    at a time (:func:`_fma`, one rounding per term): the order of OpenBLAS's double-precision
+    product kernels with FMA, so that on such a machine the numbers are NumPy's ``q @ Phi.T``
+    bit for bit (and on every machine the same).  Two instants and four nodes side by side,
+    eight independent chains.  q (S, m); Phi (n, m) the mode shapes at the nodes; out (S, n).
+    """
+    S, m = q.shape
+    n = Phi.shape[0]
+    s = 0
+    while s + 2 <= S:
+        j = 0
+        while j + 4 <= n:
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            a3 = 0.0
+            b0 = 0.0
+            b1 = 0.0
+            b2 = 0.0
+            b3 = 0.0
+            for k in range(m):
+                x = q[s, k]
+                z = q[s + 1, k]
+                c0 = Phi[j, k]
+                c1 = Phi[j + 1, k]
+                c2 = Phi[j + 2, k]
+                c3 = Phi[j + 3, k]
+                a0 = _fma(x, c0, a0)
+                a1 = _fma(x, c1, a1)
+                a2 = _fma(x, c2, a2)
+                a3 = _fma(x, c3, a3)
+                b0 = _fma(z, c0, b0)
+                b1 = _fma(z, c1, b1)
+                b2 = _fma(z, c2, b2)
+                b3 = _fma(z, c3, b3)
+            out[s, j] = a0
+            out[s, j + 1] = a1
+            out[s, j + 2] = a2
+            out[s, j + 3] = a3
+            out[s + 1, j] = b0
+            out[s + 1, j + 1] = b1
+            out[s + 1, j + 2] = b2
+            out[s + 1, j + 3] = b3
+            j += 4
+        while j < n:
+            a0 = 0.0
+            b0 = 0.0
+            for k in range(m):
+                a0 = _fma(q[s, k], Phi[j, k], a0)
+                b0 = _fma(q[s + 1, k], Phi[j, k], b0)
+            out[s, j] = a0
+            out[s + 1, j] = b0
+            j += 1
+        s += 2
+    while s < S:
+        for j in range(n):
+            v = 0.0
+            for k in range(m):
+                v = _fma(q[s, k], Phi[j, k], v)
+            out[s, j] = v
+        s += 1
 
 
 @njit(cache=True)

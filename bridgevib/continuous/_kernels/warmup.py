@@ -1,7 +1,7 @@
 """A first run's compiling of the continuous engine's kernels, on two cores.
 
 With Numba's cache empty (a first run, or a first run after the source changed), a continuous
-crossing compiles ten kernels one after another, seconds each, most of it Numba's own typing
+crossing compiles eleven kernels one after another, seconds each, most of it Numba's own typing
 and lowering.  :func:`start` and :meth:`WarmUp.finish`
 (:func:`warm_up`: both at once) compile them before the first crossing, in two processes at
 once: this one, and a child that compiles the step kernels (:data:`CHILD_KERNELS`) into the
@@ -92,6 +92,7 @@ def continuous_signatures() -> dict:
                 cs.AxleHistories(f2, f2, f2, f2, f2, i1, f2),
             ),
         ),
+        "modal_to_nodal": (cs.modal_to_nodal, (f2, f2, f2)),
         "crossing_statics": (
             cs.crossing_statics,
             (cs.StaticCoefficients(f3, f3, i1, i1, f2, f2, f2), f2, f2, f1, cs.Statics(f2, f2, f2, f2, f2), True),
