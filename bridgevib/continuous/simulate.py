@@ -869,7 +869,8 @@ def simulate_continuous(
     Pst_hist = None
     if need_pst:
         Pst_hist = np.empty((S, n_ax))
-        Pst_hist[:] = Pst
+        for i in range(n_ax):  # a column at a time (a broadcast over rows of a few is slower)
+            Pst_hist[:, i] = Pst[i]
     if with_statics:
         st = _cs.Statics(
             Yst=np.empty((S, n)),
