@@ -252,10 +252,11 @@ def test_statics_kernel_equals_numpy():
     yall[:, co.free] = Y
     yst = np.zeros((S, N + 1))
     yst[:, co.free] = Yst
+    at = co.free_then_supports  # the moments come in the order of the locations
     ref = [
         Yst,
-        yall @ co.J.T + np.einsum("srk,sk->sr", G, P),
-        yst @ co.J.T + G @ Pst,
+        (yall @ co.J.T + np.einsum("srk,sk->sr", G, P))[:, at],
+        (yst @ co.J.T + G @ Pst)[:, at],
         (yall @ co.R.T + np.einsum("srk,sk->sr", Q, P))[:, co.supports],
         (yst @ co.R.T + Q @ Pst)[:, co.supports],
     ]
@@ -267,8 +268,9 @@ def test_statics_kernel_equals_numpy():
 def test_statics_kernel_sums_in_its_stated_order(S):
     """Every moment, reaction and static deflection of crossing_statics is its sum started from
     0.0, terms added in the order its docstring states, bit for bit (a slow, obvious loop in
-    Python), whether the instants run four at a time or one at a time (S = 1, 4, 7, 50); and
-    with_static=False leaves the static outputs as they were."""
+    Python), whether the instants run four at a time or one at a time (S = 1, 4, 7, 50), the
+    moments in the order of the locations (free nodes, then supports); and with_static=False
+    leaves the static outputs as they were."""
     from bridgevib.continuous._kernels.step import StaticCoefficients, Statics, crossing_statics
 
     beam = beam_preset("three-span 64-80-64")
@@ -293,8 +295,8 @@ def test_statics_kernel_sums_in_its_stated_order(S):
     def entry(A, C, p, y, s, r):  # held-node part (axles), then the nodal deflections' part
         return total([*(A[s, r, i] * p[s, i] for i in range(na)), *(C[r, free[a]] * y[s, a] for a in range(n))])
 
-    def moments(p, y):
-        return np.array([[entry(G, J, p, y, s, r) for r in range(N1)] for s in range(S)])
+    def moments(p, y):  # in the order of the locations: the free nodes, then the supports
+        return np.array([[entry(G, J, p, y, s, r) for r in (*free, *sup)] for s in range(S)])
 
     def reactions(p, y):
         return np.array([[entry(Q, R, p, y, s, r) for r in sup] for s in range(S)])
@@ -310,6 +312,36 @@ def test_statics_kernel_sums_in_its_stated_order(S):
     crossing_statics(coeffs, Y, P, Pst, out, False)
     assert np.array_equal(out.BM, ref[1]) and np.array_equal(out.Rs, ref[3])
     assert all((x == 7.0).all() for x in (out.Yst, out.BM_st, out.Rs_st))
+
+
+@pytest.mark.parametrize("S,n,m", [(1, 1, 1), (2, 4, 3), (7, 9, 9), (50, 6, 5), (11, 13, 8)])
+def test_modal_to_nodal_sums_in_its_stated_order(S, n, m):
+    """Each nodal value of modal_to_nodal is its sum from 0.0, the terms k = 0, 1, ... added by
+    one fused multiply-add each (rounded once: the exact value of a * b + c, rounded), bit for
+    bit (a slow loop in exact rational arithmetic), whatever the instants and nodes left over
+    from its blocks of two and four; and within a few units in the last place of NumPy's
+    product (whose order its BLAS decides)."""
+    from fractions import Fraction
+
+    from bridgevib.continuous._kernels.step import modal_to_nodal
+
+    rng = np.random.default_rng(S * 100 + n)
+    q, Phi = rng.normal(size=(S, m)), rng.normal(size=(n, m))
+
+    def fma(a, b, c):
+        return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+    ref = np.empty((S, n))
+    for s in range(S):
+        for j in range(n):
+            v = 0.0
+            for k in range(m):
+                v = fma(q[s, k], Phi[j, k], v)
+            ref[s, j] = v
+    out = np.full((S, n), 7.0)
+    modal_to_nodal(q, Phi, out)
+    assert np.array_equal(out.view(np.int64), ref.view(np.int64))
+    np.testing.assert_allclose(out, q @ Phi.T, rtol=0, atol=4 * m * np.finfo(float).eps * np.abs(ref).max())
 
 
 def test_bad_step_solution_is_named():

@@ -18,7 +18,8 @@ S = n_steps + 1 instants.
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 from ..._kernels.linalg import lu_factor, lu_solve
 
@@ -139,7 +140,8 @@ class StaticCoefficients(NamedTuple):
 
 class Statics(NamedTuple):
     """Filled by :func:`crossing_statics`: Yst (S, n) static deflections under Pst; BM, BM_st
-    (S, N+1) nodal moments; Rs, Rs_st (S, n_sup) support reactions."""
+    (S, N+1) nodal moments in the order of the results' locations (the free nodes, then the
+    supports); Rs, Rs_st (S, n_sup) support reactions."""
 
     Yst: np.ndarray
     BM: np.ndarray
@@ -593,6 +595,85 @@ def integrate_crossing_modal(stepping, bridge, steps, axles, start, out, axle_ou
     return 0
 
 
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c rounded once (IEEE 754 fusedMultiplyAdd, LLVM's ``llvm.fma.f64``): exact on
+    every machine, a processor's FMA instruction where it has one, else the C library's fma."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return sig, codegen
+
+
+@njit(cache=True)
+def modal_to_nodal(q, Phi, out):
+    """out[s, j] = sum_k Phi[j, k] q[s, k]: the nodal values of modal coordinates, in place.
+
+    Each entry's sum starts from 0.0 and adds the terms k = 0, 1, ... one fused multiply-add
+    at a time (:func:`_fma`, one rounding per term): the order of OpenBLAS's double-precision
+    product kernels with FMA, so that on such a machine the numbers are NumPy's ``q @ Phi.T``
+    bit for bit (and on every machine the same).  Two instants and four nodes side by side,
+    eight independent chains.  q (S, m); Phi (n, m) the mode shapes at the nodes; out (S, n).
+    """
+    S, m = q.shape
+    n = Phi.shape[0]
+    s = 0
+    while s + 2 <= S:
+        j = 0
+        while j + 4 <= n:
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            a3 = 0.0
+            b0 = 0.0
+            b1 = 0.0
+            b2 = 0.0
+            b3 = 0.0
+            for k in range(m):
+                x = q[s, k]
+                z = q[s + 1, k]
+                c0 = Phi[j, k]
+                c1 = Phi[j + 1, k]
+                c2 = Phi[j + 2, k]
+                c3 = Phi[j + 3, k]
+                a0 = _fma(x, c0, a0)
+                a1 = _fma(x, c1, a1)
+                a2 = _fma(x, c2, a2)
+                a3 = _fma(x, c3, a3)
+                b0 = _fma(z, c0, b0)
+                b1 = _fma(z, c1, b1)
+                b2 = _fma(z, c2, b2)
+                b3 = _fma(z, c3, b3)
+            out[s, j] = a0
+            out[s, j + 1] = a1
+            out[s, j + 2] = a2
+            out[s, j + 3] = a3
+            out[s + 1, j] = b0
+            out[s + 1, j + 1] = b1
+            out[s + 1, j + 2] = b2
+            out[s + 1, j + 3] = b3
+            j += 4
+        while j < n:
+            a0 = 0.0
+            b0 = 0.0
+            for k in range(m):
+                a0 = _fma(q[s, k], Phi[j, k], a0)
+                b0 = _fma(q[s + 1, k], Phi[j, k], b0)
+            out[s, j] = a0
+            out[s + 1, j] = b0
+            j += 1
+        s += 2
+    while s < S:
+        for j in range(n):
+            v = 0.0
+            for k in range(m):
+                v = _fma(q[s, k], Phi[j, k], v)
+            out[s, j] = v
+        s += 1
+
+
 @njit(cache=True)
 def _instant_sums(A, P, C, Y, rows, out):
     """out[s, k] = sum_i A[s, rows[k], i] P[s, i] + sum_a C[k, a] Y[s, a], in place.
@@ -724,8 +805,9 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     Qall, Gall (S, N+1, na): reactions and moments per unit axle load with the nodes held;
     J, R (N+1, N+1): nodal moments and reactions per unit nodal deflection; Kinv (n, n)
     the inverse of the free nodes' stiffness; Y (S, n) deflections of the free nodes;
-    P (S, na) axle forces.  Outputs: Yst (S, n) static deflections under Pst;
-    BM, BM_st (S, N+1) nodal moments; Rs, Rs_st (S, n_sup) support reactions.
+    P (S, na) axle forces.  Outputs: Yst (S, n) static deflections under Pst; BM, BM_st
+    (S, N+1) nodal moments, in the order of the results' locations: column k the moment at
+    node order[k], order = (free, then supports); Rs, Rs_st (S, n_sup) support reactions.
     ``with_static`` False: Yst, BM_st and Rs_st are left as they are (they depend on the
     axle positions and Pst alone, so a caller that has them computes only BM and Rs; each
     output's sums are the same either way, bit for bit).
@@ -733,7 +815,7 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     ``coeffs``: :class:`StaticCoefficients`; ``out``: :class:`Statics`.  Every sum starts from
     0.0 and adds its terms in a fixed order (:func:`_instant_sums`; with ``with_static``,
     :func:`_instant_sums_pair` forms each moment and reaction with its static counterpart): a moment
-    BM[s, r] = sum_i Gall[s, r, i] P[s, i] + sum_a J[r, free[a]] Y[s, a], a reaction
+    BM[s, k] = sum_i Gall[s, r, i] P[s, i] + sum_a J[r, free[a]] Y[s, a] with r = order[k], a reaction
     Rs[s, q] = sum_i Qall[s, sup[q], i] P[s, i] + sum_a R[sup[q], free[a]] Y[s, a], and a
     static deflection Yst[s, a] = sum_b Kinv[a, b] (sum_i Qall[s, free[b], i] Pst[i]).
     """
@@ -744,14 +826,17 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     na = Qall.shape[2]
     n = free.shape[0]
     nsup = sup.shape[0]
-    Jf = np.empty((N1, n))  # Jf[r, a] = J[r, free[a]]
+    order = np.empty(N1, np.int64)  # the nodes in the order of the moments' columns
+    order[:n] = free
+    order[n:] = sup
+    Jf = np.empty((N1, n))  # Jf[k, a] = J[order[k], free[a]]
     Rf = np.empty((nsup, n))  # Rf[q, a] = R[sup[q], free[a]]
     for a in range(n):
-        for r in range(N1):
-            Jf[r, a] = J[r, free[a]]
+        for k in range(N1):
+            Jf[k, a] = J[order[k], free[a]]
         for q in range(nsup):
             Rf[q, a] = R[sup[q], free[a]]
-    nodes = np.arange(N1)
+    nodes = order
     if not with_static:
         _instant_sums(Gall, P, Jf, Y, nodes, out.BM)
         _instant_sums(Qall, P, Rf, Y, sup, out.Rs)
