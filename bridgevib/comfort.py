@@ -942,82 +942,217 @@ def _pairwise_sums_of_powers(x, s_lo, s_n, s_join, vals):  # pragma: no cover - 
     return vals[0, 0], vals[0, 1]
 
 
+#: Locations side by side in one block of :func:`_weighted_and_running_ms`.  A compile-time
+#: constant: every state of a block sits at a fixed distance from the others in one array, so
+#: the compiler can prove the locations independent and run them in vector registers.
+_LANES = 16
+
+
+@numba.njit(cache=True)
+def _wk_block(cf, four, x_b, h, h_read, z, n, nl, n_avg):  # pragma: no cover - compiled
+    """One block's pass, its ``nl`` lanes (locations) side by side, sample by sample.
+
+    ``x_b`` (n, L): the histories.  ``cf`` (4, 5): the Wk sections' b0, b1, b2, a1, a2, the
+    fourth used when ``four``.  ``z`` (13 L): the states at fixed offsets, z1 and z2 of each
+    section (0-7 L), the running sum of a_w^2 (8 L), the largest windowed difference (9 L),
+    the sum of a^2 (10 L), the largest |a| (11 L) and the signed peak (12 L).  ``h``
+    (n + 1, 2 L): row i + 1 gets the running sum c of a_w^2 through sample i (np.cumsum's
+    order; row 0 holds zeros) and a_w[i]^2.  ``h_read`` is the same array, read for c[lo],
+    lo = max(i + 1 - n_avg, 0), and the samples go in runs of at most ``n_avg``, so that the
+    rows a run reads all come before the rows it writes: the compiler, which cannot tell
+    that from the indices, checks it at run time (one run at a time) and runs the lanes in
+    vector registers."""
+    L = _LANES
+    b00, b01, b02, a01, a02 = cf[0, 0], cf[0, 1], cf[0, 2], cf[0, 3], cf[0, 4]
+    b10, b11, b12, a11, a12 = cf[1, 0], cf[1, 1], cf[1, 2], cf[1, 3], cf[1, 4]
+    b20, b21, b22, a21, a22 = cf[2, 0], cf[2, 1], cf[2, 2], cf[2, 3], cf[2, 4]
+    b30, b31, b32, a31, a32 = cf[3, 0], cf[3, 1], cf[3, 2], cf[3, 3], cf[3, 4]
+    i0 = 0
+    while i0 < n:
+        i1 = min(n, i0 + n_avg)
+        for i in range(i0, i1):
+            lo = i + 1 - n_avg
+            if lo < 0:
+                lo = 0
+            for j in range(nl):
+                x = x_b[i, j]
+                z[10 * L + j] = z[10 * L + j] + x * x
+                u = abs(x)
+                big = u > z[11 * L + j]
+                z[11 * L + j] = u if big else z[11 * L + j]
+                z[12 * L + j] = x if big else z[12 * L + j]
+                y = b00 * x + z[j]
+                z[j] = b01 * x - a01 * y + z[L + j]
+                z[L + j] = b02 * x - a02 * y
+                x = y
+                y = b10 * x + z[2 * L + j]
+                z[2 * L + j] = b11 * x - a11 * y + z[3 * L + j]
+                z[3 * L + j] = b12 * x - a12 * y
+                x = y
+                y = b20 * x + z[4 * L + j]
+                z[4 * L + j] = b21 * x - a21 * y + z[5 * L + j]
+                z[5 * L + j] = b22 * x - a22 * y
+                if four:
+                    x = y
+                    y = b30 * x + z[6 * L + j]
+                    z[6 * L + j] = b31 * x - a31 * y + z[7 * L + j]
+                    z[7 * L + j] = b32 * x - a32 * y
+                sq = y * y
+                v = z[8 * L + j] + sq
+                z[8 * L + j] = v
+                h[i + 1, j] = v
+                h[i + 1, L + j] = sq
+                d = v - h_read[lo, j]
+                z[9 * L + j] = d if d > z[9 * L + j] else z[9 * L + j]
+        i0 = i1
+
+
+@numba.njit(cache=True)
+def _pairwise_block_lanes(h, lo, k, nl, acc, vals, vp):  # pragma: no cover - compiled
+    """:func:`_pairwise_block` of the lanes side by side: into vals[vp, 0, j] and
+    vals[vp, 1, j] the sums of v = h[1 + i, L + j] (a_w^2, see :func:`_wk_block`) and of v^2,
+    i = lo .. lo + k - 1 (k <= 128), in NumPy's order; ``acc`` (16 L) the eight running sums
+    of each."""
+    L = _LANES
+    if k < 8:
+        for j in range(nl):
+            vals[vp, 0, j] = 0.0
+            vals[vp, 1, j] = 0.0
+        for i in range(lo, lo + k):
+            for j in range(nl):
+                v = h[1 + i, L + j]
+                vals[vp, 0, j] = vals[vp, 0, j] + v
+                vals[vp, 1, j] = vals[vp, 1, j] + v * v
+        return
+    for t in range(8):
+        for j in range(nl):
+            v = h[1 + lo + t, L + j]
+            acc[t * L + j] = v
+            acc[(8 + t) * L + j] = v * v
+    i = 8
+    while i < k - (k % 8):
+        b = 1 + lo + i
+        for t in range(8):
+            for j in range(nl):
+                v = h[b + t, L + j]
+                acc[t * L + j] = acc[t * L + j] + v
+                acc[(8 + t) * L + j] = acc[(8 + t) * L + j] + v * v
+        i += 8
+    for j in range(nl):
+        vals[vp, 0, j] = ((acc[j] + acc[L + j]) + (acc[2 * L + j] + acc[3 * L + j])) + (
+            (acc[4 * L + j] + acc[5 * L + j]) + (acc[6 * L + j] + acc[7 * L + j])
+        )
+        vals[vp, 1, j] = ((acc[8 * L + j] + acc[9 * L + j]) + (acc[10 * L + j] + acc[11 * L + j])) + (
+            (acc[12 * L + j] + acc[13 * L + j]) + (acc[14 * L + j] + acc[15 * L + j])
+        )
+    while i < k:
+        for j in range(nl):
+            v = h[1 + lo + i, L + j]
+            vals[vp, 0, j] = vals[vp, 0, j] + v
+            vals[vp, 1, j] = vals[vp, 1, j] + v * v
+        i += 1
+
+
+@numba.njit(cache=True)
+def _pairwise_lanes(h, n, nl, acc, s_lo, s_n, s_join, vals):  # pragma: no cover - compiled
+    """:func:`_pairwise_sums_of_powers` of the lanes side by side (their halving is the same):
+    the sums of a_w^2 and (a_w^2)^2 of each lane j into vals[0, 0, j] and vals[0, 1, j]."""
+    if n <= 128:
+        _pairwise_block_lanes(h, 0, n, nl, acc, vals, 0)
+        return
+    vp = 0
+    s_lo[0] = 0
+    s_n[0] = n
+    s_join[0] = False
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        lo = s_lo[sp]
+        k = s_n[sp]
+        if k <= 128:
+            _pairwise_block_lanes(h, lo, k, nl, acc, vals, vp)
+            vp += 1
+        elif s_join[sp]:
+            for j in range(nl):
+                vals[vp - 2, 0, j] = vals[vp - 2, 0, j] + vals[vp - 1, 0, j]
+                vals[vp - 2, 1, j] = vals[vp - 2, 1, j] + vals[vp - 1, 1, j]
+            vp -= 1
+        else:
+            n2 = k // 2
+            n2 -= n2 % 8
+            s_join[sp] = True  # this node again, after its halves: their sum
+            sp += 1
+            s_lo[sp], s_n[sp], s_join[sp] = lo + n2, k - n2, False
+            sp += 1
+            s_lo[sp], s_n[sp], s_join[sp] = lo, n2, False
+            sp += 1
+
+
 @numba.njit(cache=True)
 def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4):  # pragma: no cover - compiled
     """For each location j (column of ``a``, n samples): peak[j] = the sample of largest
     magnitude, the first on ties (as :func:`bridgevib.results.signed_peaks`); ms_max[j] = the largest running mean
     square over ``n_avg`` samples (as :func:`running_rms`, ``"linear"``) of a[:, j] through the
-    sections ``sos`` (as :func:`_sosfilt_kernel`), a_w; sum_w2[j], sum_w4[j] = the sums of
-    a_w^2 and (a_w^2)^2 in NumPy's pairwise order; sum_sq[j] = the sum of a[:, j]^2, row
-    after row (as NumPy's sum over the first axis of a C-ordered array) for several
-    locations, pairwise for one.  The locations go side by side, sample by sample, through
-    every section: independent recurrences, each location's operations in the order of the
-    functions."""
+    sections ``sos`` (3 or 4 rows, as :func:`_sosfilt_kernel`), a_w; sum_w2[j], sum_w4[j] = the
+    sums of a_w^2 and (a_w^2)^2 in NumPy's pairwise order; sum_sq[j] = the sum of a[:, j]^2,
+    row after row (as NumPy's sum over the first axis of a C-ordered array) for several
+    locations, pairwise for one.
+
+    The locations go in blocks of :data:`_LANES`, the last padded with zeros to a multiple of
+    4 (:func:`_wk_block`, :func:`_pairwise_lanes`): each location's operations are those of
+    the functions, in their order, whatever its neighbours, so each location's numbers are
+    those of a block of its own."""
     n, m = a.shape
     ns = sos.shape[0]
-    z1 = np.zeros((ns, m))
-    z2 = np.zeros((ns, m))
-    xb = np.empty(m)  # one sample of every location, through the sections in turn
-    w = np.empty((m, n))  # a_w, a row per location
-    c = np.empty((n + 1, m))  # the running sums of squares of a_w (np.cumsum's order)
-    best = np.empty(m)
-    largest = np.empty(m)
-    for j in range(m):
-        c[0, j] = 0.0
-        best[j] = -np.inf
-        v = a[0, j]
-        sum_sq[j] = v * v
-        peak[j] = v
-        largest[j] = abs(v)
-    for i in range(n):
-        if i > 0:
-            for j in range(m):
-                v = a[i, j]
-                sum_sq[j] += v * v
-                if abs(v) > largest[j]:
-                    largest[j] = abs(v)
-                    peak[j] = v
-        for j in range(m):
-            xb[j] = a[i, j]
-        for k in range(ns):
-            b0 = sos[k, 0]
-            b1 = sos[k, 1]
-            b2 = sos[k, 2]
-            a1 = sos[k, 4]
-            a2 = sos[k, 5]
-            zk1 = z1[k]
-            zk2 = z2[k]
-            for j in range(m):
-                xi = xb[j]
-                yi = b0 * xi + zk1[j]
-                zk1[j] = b1 * xi - a1 * yi + zk2[j]
-                zk2[j] = b2 * xi - a2 * yi
-                xb[j] = yi
-        lo = i + 1 - n_avg
-        if lo < 0:
-            lo = 0
-        for j in range(m):
-            v = xb[j]
-            w[j, i] = v
-            c[i + 1, j] = c[i, j] + v * v if i > 0 else v * v
-            d = c[i + 1, j] - c[lo, j]
-            if d > best[j]:
-                best[j] = d
+    L = _LANES
+    cf = np.zeros((4, 5))
+    for k in range(ns):
+        cf[k, 0] = sos[k, 0]
+        cf[k, 1] = sos[k, 1]
+        cf[k, 2] = sos[k, 2]
+        cf[k, 3] = sos[k, 4]
+        cf[k, 4] = sos[k, 5]
+    x_b = np.empty((n, L))
+    h = np.empty((n + 1, 2 * L))
+    z = np.empty(13 * L)
+    acc = np.empty(16 * L)
     depth = 4 * (int(np.log2(n)) + 2)
     s_lo = np.empty(depth, dtype=np.int64)
     s_n = np.empty(depth, dtype=np.int64)
     s_join = np.empty(depth, dtype=np.bool_)
-    vals = np.empty((depth, 2))
-    for j in range(m):
-        # the largest difference over the mean square's divisor: a division by a positive
-        # number keeps the order of its rounded quotients, so this is the largest of the
-        # running means (c[i] - c[lo]) / n_avg, as running_rms takes them
-        ms_max[j] = best[j] / n_avg
-        sum_w2[j], sum_w4[j] = _pairwise_sums_of_powers(w[j], s_lo, s_n, s_join, vals)
-    if m == 1:
+    vals = np.empty((depth, 2, L))
+    for j0 in range(0, m, L):
+        nb = min(L, m - j0)
+        nl = (nb + 3) // 4 * 4
         for i in range(n):
-            w[0, i] = a[i, 0]
-        sum_sq[0], _ = _pairwise_sums_of_powers(w[0], s_lo, s_n, s_join, vals)
+            for j in range(nb):
+                x_b[i, j] = a[i, j0 + j]
+            for j in range(nb, nl):
+                x_b[i, j] = 0.0
+        for j in range(9 * L):
+            z[j] = 0.0
+        for j in range(L):
+            z[9 * L + j] = -np.inf
+            z[10 * L + j] = 0.0
+            z[11 * L + j] = -1.0
+            z[12 * L + j] = 0.0
+            h[0, j] = 0.0
+        _wk_block(cf, ns == 4, x_b, h, h, z, n, nl, n_avg)
+        _pairwise_lanes(h, n, nl, acc, s_lo, s_n, s_join, vals)
+        for j in range(nb):
+            peak[j0 + j] = z[12 * L + j]
+            sum_sq[j0 + j] = z[10 * L + j]
+            # the largest difference over the mean square's divisor: a division by a positive
+            # number keeps the order of its rounded quotients, so this is the largest of the
+            # running means (c[i] - c[lo]) / n_avg, as running_rms takes them
+            ms_max[j0 + j] = z[9 * L + j] / n_avg
+            sum_w2[j0 + j] = vals[0, 0, j]
+            sum_w4[j0 + j] = vals[0, 1, j]
+    if m == 1:
+        col = np.empty(n)
+        for i in range(n):
+            col[i] = a[i, 0]
+        sum_sq[0], _ = _pairwise_sums_of_powers(col, s_lo, s_n, s_join, vals[:, :, 0])
 
 
 @functools.lru_cache(maxsize=16)
