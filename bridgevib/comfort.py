@@ -949,24 +949,26 @@ _LANES = 16
 
 
 @numba.njit(cache=True)
-def _wk_block(cf, four, x_b, h, h_read, z, n, nl, n_avg):  # pragma: no cover - compiled
+def _wk_block(cf, four, a, j0, nl, w, h, h_read, z, n_avg):  # pragma: no cover - compiled
     """One block's pass, its ``nl`` lanes (locations) side by side, sample by sample.
 
-    ``x_b`` (n, L): the histories.  ``cf`` (4, 5): the Wk sections' b0, b1, b2, a1, a2, the
-    fourth used when ``four``.  ``z`` (13 L): the states at fixed offsets, z1 and z2 of each
-    section (0-7 L), the running sum of a_w^2 (8 L), the largest windowed difference (9 L),
-    the sum of a^2 (10 L), the largest |a| (11 L) and the signed peak (12 L).  ``h``
-    (n + 1, 2 L): row i + 1 gets the running sum c of a_w^2 through sample i (np.cumsum's
-    order; row 0 holds zeros) and a_w[i]^2.  ``h_read`` is the same array, read for c[lo],
-    lo = max(i + 1 - n_avg, 0), and the samples go in runs of at most ``n_avg``, so that the
-    rows a run reads all come before the rows it writes: the compiler, which cannot tell
-    that from the indices, checks it at run time (one run at a time) and runs the lanes in
-    vector registers."""
+    Lane j is the column j0 + j of ``a`` (n, m); its a_w goes to w[:, j].  ``cf`` (4, 5): the
+    Wk sections' b0, b1, b2, a1, a2, the fourth used when ``four``.  ``z`` (13 L): the states
+    at fixed offsets, z1 and z2 of each section (0-7 L), the running sum of a_w^2 (8 L), the
+    largest windowed difference (9 L), the sum of a^2 (10 L), the largest |a| (11 L) and the
+    signed peak (12 L).  Row i + 1 of ``h`` (n + 1, >= nl) gets the running sum c of a_w^2
+    through sample i (np.cumsum's order; row 0 holds zeros).  ``h_read`` is the same array,
+    read for c[lo], lo = max(i + 1 - n_avg, 0), and the samples go in runs of at most
+    ``n_avg``, so that the rows a run reads all come before the rows it writes: the compiler,
+    which cannot tell that from the indices, checks it at run time, once a run, and runs the
+    lanes in vector registers.  The column index is unsigned so that it is not wrapped as a
+    negative index could be (which would keep the lanes' loads from being contiguous)."""
     L = _LANES
     b00, b01, b02, a01, a02 = cf[0, 0], cf[0, 1], cf[0, 2], cf[0, 3], cf[0, 4]
     b10, b11, b12, a11, a12 = cf[1, 0], cf[1, 1], cf[1, 2], cf[1, 3], cf[1, 4]
     b20, b21, b22, a21, a22 = cf[2, 0], cf[2, 1], cf[2, 2], cf[2, 3], cf[2, 4]
     b30, b31, b32, a31, a32 = cf[3, 0], cf[3, 1], cf[3, 2], cf[3, 3], cf[3, 4]
+    n = a.shape[0]
     i0 = 0
     while i0 < n:
         i1 = min(n, i0 + n_avg)
@@ -975,7 +977,7 @@ def _wk_block(cf, four, x_b, h, h_read, z, n, nl, n_avg):  # pragma: no cover - 
             if lo < 0:
                 lo = 0
             for j in range(nl):
-                x = x_b[i, j]
+                x = a[i, np.uint64(j0 + j)]
                 z[10 * L + j] = z[10 * L + j] + x * x
                 u = abs(x)
                 big = u > z[11 * L + j]
@@ -1000,17 +1002,18 @@ def _wk_block(cf, four, x_b, h, h_read, z, n, nl, n_avg):  # pragma: no cover - 
                 sq = y * y
                 v = z[8 * L + j] + sq
                 z[8 * L + j] = v
+                w[i, j] = y
                 h[i + 1, j] = v
-                h[i + 1, L + j] = sq
                 d = v - h_read[lo, j]
                 z[9 * L + j] = d if d > z[9 * L + j] else z[9 * L + j]
         i0 = i1
 
 
 @numba.njit(cache=True)
-def _pairwise_block_lanes(h, lo, k, nl, acc, vals, vp):  # pragma: no cover - compiled
+def _pairwise_block_lanes(w, lo, k, nl, acc, vals, vp):  # pragma: no cover - compiled
     """:func:`_pairwise_block` of the lanes side by side: into vals[vp, 0, j] and
-    vals[vp, 1, j] the sums of v = h[1 + i, L + j] (a_w^2, see :func:`_wk_block`) and of v^2,
+    vals[vp, 1, j] the sums of x = w[i, j]
+                v = x * x (a_w^2, see :func:`_wk_block`) and of v^2,
     i = lo .. lo + k - 1 (k <= 128), in NumPy's order; ``acc`` (16 L) the eight running sums
     of each."""
     L = _LANES
@@ -1020,21 +1023,24 @@ def _pairwise_block_lanes(h, lo, k, nl, acc, vals, vp):  # pragma: no cover - co
             vals[vp, 1, j] = 0.0
         for i in range(lo, lo + k):
             for j in range(nl):
-                v = h[1 + i, L + j]
+                x = w[i, j]
+                v = x * x
                 vals[vp, 0, j] = vals[vp, 0, j] + v
                 vals[vp, 1, j] = vals[vp, 1, j] + v * v
         return
     for t in range(8):
         for j in range(nl):
-            v = h[1 + lo + t, L + j]
+            x = w[lo + t, j]
+            v = x * x
             acc[t * L + j] = v
             acc[(8 + t) * L + j] = v * v
     i = 8
     while i < k - (k % 8):
-        b = 1 + lo + i
+        b = lo + i
         for t in range(8):
             for j in range(nl):
-                v = h[b + t, L + j]
+                x = w[b + t, j]
+                v = x * x
                 acc[t * L + j] = acc[t * L + j] + v
                 acc[(8 + t) * L + j] = acc[(8 + t) * L + j] + v * v
         i += 8
@@ -1047,18 +1053,19 @@ def _pairwise_block_lanes(h, lo, k, nl, acc, vals, vp):  # pragma: no cover - co
         )
     while i < k:
         for j in range(nl):
-            v = h[1 + lo + i, L + j]
+            x = w[lo + i, j]
+            v = x * x
             vals[vp, 0, j] = vals[vp, 0, j] + v
             vals[vp, 1, j] = vals[vp, 1, j] + v * v
         i += 1
 
 
 @numba.njit(cache=True)
-def _pairwise_lanes(h, n, nl, acc, s_lo, s_n, s_join, vals):  # pragma: no cover - compiled
+def _pairwise_lanes(w, n, nl, acc, s_lo, s_n, s_join, vals):  # pragma: no cover - compiled
     """:func:`_pairwise_sums_of_powers` of the lanes side by side (their halving is the same):
     the sums of a_w^2 and (a_w^2)^2 of each lane j into vals[0, 0, j] and vals[0, 1, j]."""
     if n <= 128:
-        _pairwise_block_lanes(h, 0, n, nl, acc, vals, 0)
+        _pairwise_block_lanes(w, 0, n, nl, acc, vals, 0)
         return
     vp = 0
     s_lo[0] = 0
@@ -1070,7 +1077,7 @@ def _pairwise_lanes(h, n, nl, acc, s_lo, s_n, s_join, vals):  # pragma: no cover
         lo = s_lo[sp]
         k = s_n[sp]
         if k <= 128:
-            _pairwise_block_lanes(h, lo, k, nl, acc, vals, vp)
+            _pairwise_block_lanes(w, lo, k, nl, acc, vals, vp)
             vp += 1
         elif s_join[sp]:
             for j in range(nl):
@@ -1098,10 +1105,12 @@ def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4
     row after row (as NumPy's sum over the first axis of a C-ordered array) for several
     locations, pairwise for one.
 
-    The locations go in blocks of :data:`_LANES`, the last padded with zeros to a multiple of
-    4 (:func:`_wk_block`, :func:`_pairwise_lanes`): each location's operations are those of
-    the functions, in their order, whatever its neighbours, so each location's numbers are
-    those of a block of its own."""
+    The locations go in blocks of up to :data:`_LANES` (:func:`_wk_block`,
+    :func:`_pairwise_lanes`): each location's operations are those of the functions, in
+    their order, whatever its neighbours, so each location's numbers are those of a call of
+    its own.  The work arrays have a column per location of a block (no more: a larger
+    allocation is mapped afresh by the C library on every call, 0.15 ms of page faults at
+    3001 samples)."""
     n, m = a.shape
     ns = sos.shape[0]
     L = _LANES
@@ -1112,8 +1121,8 @@ def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4
         cf[k, 2] = sos[k, 2]
         cf[k, 3] = sos[k, 4]
         cf[k, 4] = sos[k, 5]
-    x_b = np.empty((n, L))
-    h = np.empty((n + 1, 2 * L))
+    w = np.empty((n, min(m, L)))
+    h = np.empty((n + 1, min(m, L)))
     z = np.empty(13 * L)
     acc = np.empty(16 * L)
     depth = 4 * (int(np.log2(n)) + 2)
@@ -1123,12 +1132,6 @@ def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4
     vals = np.empty((depth, 2, L))
     for j0 in range(0, m, L):
         nb = min(L, m - j0)
-        nl = (nb + 3) // 4 * 4
-        for i in range(n):
-            for j in range(nb):
-                x_b[i, j] = a[i, j0 + j]
-            for j in range(nb, nl):
-                x_b[i, j] = 0.0
         for j in range(9 * L):
             z[j] = 0.0
         for j in range(L):
@@ -1136,9 +1139,10 @@ def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4
             z[10 * L + j] = 0.0
             z[11 * L + j] = -1.0
             z[12 * L + j] = 0.0
+        for j in range(nb):
             h[0, j] = 0.0
-        _wk_block(cf, ns == 4, x_b, h, h, z, n, nl, n_avg)
-        _pairwise_lanes(h, n, nl, acc, s_lo, s_n, s_join, vals)
+        _wk_block(cf, ns == 4, a, j0, nb, w, h, h, z, n_avg)
+        _pairwise_lanes(w, n, nb, acc, s_lo, s_n, s_join, vals)
         for j in range(nb):
             peak[j0 + j] = z[12 * L + j]
             sum_sq[j0 + j] = z[10 * L + j]
