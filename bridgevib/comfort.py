@@ -550,12 +550,13 @@ WK_TABLE = (
 )
 
 
-def _wk_sections() -> list[tuple[tuple[float, float, float], tuple[float, float, float], float, str]]:
+@functools.cache
+def _wk_sections() -> tuple[tuple[tuple[float, float, float], tuple[float, float, float], float, str], ...]:
     """Analogue second-order factors of Wk: (num b0,b1,b2), (den a0,a1,a2) in powers of s,
-    the pre-warping frequency (Hz) and a name."""
+    the pre-warping frequency (Hz) and a name (computed once)."""
     p = WK_PARAMETERS
     w1, w2, w3, w4, w5, w6 = (2 * math.pi * p[k] for k in ("f1", "f2", "f3", "f4", "f5", "f6"))
-    return [
+    return (
         # high-pass  s^2 / (s^2 + w1/Q1 s + w1^2)
         ((0.0, 0.0, 1.0), (w1 * w1, w1 / p["Q1"], 1.0), p["f1"], "high-pass"),
         # low-pass   w2^2 / (s^2 + w2/Q2 s + w2^2)
@@ -569,7 +570,7 @@ def _wk_sections() -> list[tuple[tuple[float, float, float], tuple[float, float,
             p["f6"],
             "upward step",
         ),
-    ]
+    )
 
 
 def _poly_s(c: tuple[float, float, float], s: np.ndarray) -> np.ndarray:
@@ -600,8 +601,10 @@ def wk_magnitude(f_hz: Any):
     return float(out) if out.ndim == 0 else out
 
 
-def _bilinear_biquad(num, den, fs: float, f_warp: float) -> np.ndarray:
-    """Bilinear transform of one analogue biquad, pre-warped at ``f_warp`` Hz.
+def _bilinear_biquad(num, den, fs: float, f_warp: float) -> tuple[float, ...]:
+    """Bilinear transform of one analogue biquad, pre-warped at ``f_warp`` Hz: the row
+    ``(b0, b1, b2, 1, a1, a2)`` (floats: the row of six is built by :func:`wk_sos`; a Monte
+    Carlo draw's new sampling frequency designs it anew).
 
     s -> K (1 - z^-1)/(1 + z^-1), K = w / tan(w / (2 fs)), so that the digital
     response equals the analogue one exactly at ``f_warp``.
@@ -610,9 +613,9 @@ def _bilinear_biquad(num, den, fs: float, f_warp: float) -> np.ndarray:
     K = w / math.tan(w / (2.0 * fs))
     b0, b1, b2 = num
     a0, a1, a2 = den
-    B = np.array([b0 + b1 * K + b2 * K * K, 2 * b0 - 2 * b2 * K * K, b0 - b1 * K + b2 * K * K])
-    A = np.array([a0 + a1 * K + a2 * K * K, 2 * a0 - 2 * a2 * K * K, a0 - a1 * K + a2 * K * K])
-    return np.concatenate([B / A[0], A / A[0]])
+    B = (b0 + b1 * K + b2 * K * K, 2 * b0 - 2 * b2 * K * K, b0 - b1 * K + b2 * K * K)
+    A = (a0 + a1 * K + a2 * K * K, 2 * a0 - 2 * a2 * K * K, a0 - a1 * K + a2 * K * K)
+    return tuple(c / A[0] for c in B + A)
 
 
 def wk_sos(fs_hz: float, band_limit: bool | None = None) -> np.ndarray:
@@ -650,7 +653,7 @@ def wk_sos(fs_hz: float, band_limit: bool | None = None) -> np.ndarray:
         if name == "low-pass" and not band_limit:
             continue
         rows.append(_bilinear_biquad(num, den, fs, fw))
-    return np.vstack(rows)
+    return np.array(rows)
 
 
 # Compiled here rather than taken from scipy.signal (sosfilt, lfilter), which give the same
@@ -1159,6 +1162,28 @@ def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4
         sum_sq[0], _ = _pairwise_sums_of_powers(col, s_lo, s_n, s_join, vals[:, :, 0])
 
 
+@numba.njit(cache=True)
+def _comfort_metrics_kernel(sos, a, n_avg, fs, out):  # pragma: no cover - compiled
+    """The rows of ``out`` (5, m), in the order of :data:`COMFORT_METRICS`, from the sums of
+    :func:`_weighted_and_running_ms`, with NumPy's operations on them: sqrt(sum / n) (a
+    division and a square root, both correctly rounded wherever done), np.maximum(ms, 0)
+    (NaN kept, -0 kept) and (sum / fs) ** 0.25 (the C library's pow, as a NumPy scalar's)."""
+    n = a.shape[0]
+    m = a.shape[1]
+    peak = out[0]
+    rms = out[1]
+    wk_rms = out[2]
+    mtvv = out[3]
+    vdv = out[4]
+    _weighted_and_running_ms(sos, a, n_avg, peak, mtvv, rms, wk_rms, vdv)
+    for j in range(m):
+        rms[j] = np.sqrt(rms[j] / n)
+        wk_rms[j] = np.sqrt(wk_rms[j] / n)
+        ms = mtvv[j]
+        mtvv[j] = np.sqrt(ms if (ms >= 0.0 or ms != ms) else 0.0)
+        vdv[j] = (vdv[j] / fs) ** 0.25
+
+
 @functools.lru_cache(maxsize=16)
 def _wk_sos_kept(fs_hz: float, band_limit: bool | None) -> np.ndarray:
     """:func:`wk_sos`, kept per sampling frequency (read-only)."""
@@ -1229,25 +1254,15 @@ def comfort_metrics(
     # every location's Wk filter, running mean square and sums of squares in one compiled pass
     # (the same operations, location by location, as sos_filter, running_rms, np.mean and
     # np.sum of one history)
-    m = cols.shape[1]
-    peak = np.empty(m)
-    ms_max = np.empty(m)
-    sum_sq = np.empty(m)
-    sum_w2 = np.empty(m)
-    sum_w4 = np.empty(m)
-    _weighted_and_running_ms(sos, cols, max(1, int(round(tau * fs))), peak, ms_max, sum_sq, sum_w2, sum_w4)
-    n = cols.shape[0]
-    out = {"acceleration_m_s2": peak, "acceleration_rms_m_s2": np.sqrt(sum_sq / n)}
-    out["acceleration_mtvv_m_s2"] = np.sqrt(np.maximum(ms_max, 0.0))
     # VDV: a_w^4 as (a_w^2)^2, where :func:`vdv` takes NumPy's a**4 (a call of pow per sample,
     # most of the time of the metrics): equal to it to a few units in the last place (the one
     # place where these metrics' order of operations differs from the functions'); each
     # location's (sum / fs) ** 0.25 as a scalar, as :func:`vdv` takes it
-    out["acceleration_wk_rms_m_s2"] = np.sqrt(sum_w2 / n)
-    out["acceleration_vdv_m_s1_75"] = np.array([(s / fs) ** 0.25 for s in sum_w4])
+    res = np.empty((len(COMFORT_METRICS), cols.shape[1]))
+    _comfort_metrics_kernel(sos, cols, max(1, int(round(tau * fs))), fs, res)
     if a.ndim == 1:
-        return {k: float(v[0]) for k, v in out.items()}
-    return out
+        return {k: float(v) for k, v in zip(COMFORT_METRICS, res[:, 0], strict=True)}
+    return dict(zip(COMFORT_METRICS, res, strict=True))
 
 
 # --------------------------------------------------------------------------- registry
