@@ -613,9 +613,15 @@ def _bilinear_biquad(num, den, fs: float, f_warp: float) -> tuple[float, ...]:
     K = w / math.tan(w / (2.0 * fs))
     b0, b1, b2 = num
     a0, a1, a2 = den
-    B = (b0 + b1 * K + b2 * K * K, 2 * b0 - 2 * b2 * K * K, b0 - b1 * K + b2 * K * K)
-    A = (a0 + a1 * K + a2 * K * K, 2 * a0 - 2 * a2 * K * K, a0 - a1 * K + a2 * K * K)
-    return tuple(c / A[0] for c in B + A)
+    A0 = a0 + a1 * K + a2 * K * K
+    return (
+        (b0 + b1 * K + b2 * K * K) / A0,
+        (2 * b0 - 2 * b2 * K * K) / A0,
+        (b0 - b1 * K + b2 * K * K) / A0,
+        A0 / A0,
+        (2 * a0 - 2 * a2 * K * K) / A0,
+        (a0 - a1 * K + a2 * K * K) / A0,
+    )
 
 
 def wk_sos(fs_hz: float, band_limit: bool | None = None) -> np.ndarray:
@@ -1111,9 +1117,9 @@ def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4
     The locations go in blocks of up to :data:`_LANES` (:func:`_wk_block`,
     :func:`_pairwise_lanes`): each location's operations are those of the functions, in
     their order, whatever its neighbours, so each location's numbers are those of a call of
-    its own.  The work arrays have a column per location of a block (no more: a larger
-    allocation is mapped afresh by the C library on every call, 0.15 ms of page faults at
-    3001 samples)."""
+    its own.  The work arrays have a column per location of a block, no more: a larger
+    allocation is mapped afresh by the C library on every call, and its page faults cost
+    more than the pass."""
     n, m = a.shape
     ns = sos.shape[0]
     L = _LANES
