@@ -667,7 +667,7 @@ def wk_sos(fs_hz: float, band_limit: bool | None = None) -> np.ndarray:
 # takes about 3 s in a fresh worker process (against a Monte Carlo sweep's few ms per case),
 # and scipy's calls are no faster (one location of 2001 samples, 4 sections: sosfilt 50 us
 # against this kernel's 42 us, lfilter 18 us against 6 us; nine locations side by side in
-# :func:`_weighted_and_running_ms`); ``python benchmarks/comfort_filters.py`` measures it.
+# :func:`_comfort_metrics_kernel`); ``python benchmarks/comfort_filters.py`` measures it.
 @numba.njit(cache=True)
 def _sosfilt_kernel(sos, x, y):  # pragma: no cover - compiled
     n = x.shape[0]
@@ -951,7 +951,7 @@ def _pairwise_sums_of_powers(x, s_lo, s_n, s_join, vals):  # pragma: no cover - 
     return vals[0, 0], vals[0, 1]
 
 
-#: Locations side by side in one block of :func:`_weighted_and_running_ms`.  A compile-time
+#: Locations side by side in one block of :func:`_comfort_metrics_kernel`.  A compile-time
 #: constant: every state of a block sits at a fixed distance from the others in one array, so
 #: the compiler can prove the locations independent and run them in vector registers.
 _LANES = 16
@@ -1021,52 +1021,38 @@ def _wk_block(cf, four, a, j0, nl, w, h, h_read, z, n_avg):  # pragma: no cover 
 @numba.njit(cache=True)
 def _pairwise_block_lanes(w, lo, k, nl, acc, vals, vp):  # pragma: no cover - compiled
     """:func:`_pairwise_block` of the lanes side by side: into vals[vp, 0, j] and
-    vals[vp, 1, j] the sums of x = w[i, j]
-                v = x * x (a_w^2, see :func:`_wk_block`) and of v^2,
-    i = lo .. lo + k - 1 (k <= 128), in NumPy's order; ``acc`` (16 L) the eight running sums
-    of each."""
+    vals[vp, 1, j] the sums of v = w[i, j]^2 (a_w^2) and of v^2, i = lo .. lo + k - 1
+    (k <= 128), in NumPy's order; ``acc`` (16 L) the eight running sums of each, which start
+    at 0 (0 + v is v: v >= 0) so that one loop fills them; below 8 values one running sum
+    from 0."""
     L = _LANES
-    if k < 8:
+    for j in range(16 * L):
+        acc[j] = 0.0
+    top = k - (k % 8) if k >= 8 else 0  # below 8 values: one running sum of them all
+    for i in range(top):
+        t = (i % 8) * L
         for j in range(nl):
+            x = w[lo + i, j]
+            v = x * x
+            acc[t + j] = acc[t + j] + v
+            acc[8 * L + t + j] = acc[8 * L + t + j] + v * v
+    for j in range(nl):
+        if top == 0:
             vals[vp, 0, j] = 0.0
             vals[vp, 1, j] = 0.0
-        for i in range(lo, lo + k):
-            for j in range(nl):
-                x = w[i, j]
-                v = x * x
-                vals[vp, 0, j] = vals[vp, 0, j] + v
-                vals[vp, 1, j] = vals[vp, 1, j] + v * v
-        return
-    for t in range(8):
-        for j in range(nl):
-            x = w[lo + t, j]
-            v = x * x
-            acc[t * L + j] = v
-            acc[(8 + t) * L + j] = v * v
-    i = 8
-    while i < k - (k % 8):
-        b = lo + i
-        for t in range(8):
-            for j in range(nl):
-                x = w[b + t, j]
-                v = x * x
-                acc[t * L + j] = acc[t * L + j] + v
-                acc[(8 + t) * L + j] = acc[(8 + t) * L + j] + v * v
-        i += 8
-    for j in range(nl):
-        vals[vp, 0, j] = ((acc[j] + acc[L + j]) + (acc[2 * L + j] + acc[3 * L + j])) + (
-            (acc[4 * L + j] + acc[5 * L + j]) + (acc[6 * L + j] + acc[7 * L + j])
-        )
-        vals[vp, 1, j] = ((acc[8 * L + j] + acc[9 * L + j]) + (acc[10 * L + j] + acc[11 * L + j])) + (
-            (acc[12 * L + j] + acc[13 * L + j]) + (acc[14 * L + j] + acc[15 * L + j])
-        )
-    while i < k:
+        else:
+            vals[vp, 0, j] = ((acc[j] + acc[L + j]) + (acc[2 * L + j] + acc[3 * L + j])) + (
+                (acc[4 * L + j] + acc[5 * L + j]) + (acc[6 * L + j] + acc[7 * L + j])
+            )
+            vals[vp, 1, j] = ((acc[8 * L + j] + acc[9 * L + j]) + (acc[10 * L + j] + acc[11 * L + j])) + (
+                (acc[12 * L + j] + acc[13 * L + j]) + (acc[14 * L + j] + acc[15 * L + j])
+            )
+    for i in range(top, k):
         for j in range(nl):
             x = w[lo + i, j]
             v = x * x
             vals[vp, 0, j] = vals[vp, 0, j] + v
             vals[vp, 1, j] = vals[vp, 1, j] + v * v
-        i += 1
 
 
 @numba.njit(cache=True)
@@ -1105,14 +1091,18 @@ def _pairwise_lanes(w, n, nl, acc, s_lo, s_n, s_join, vals):  # pragma: no cover
 
 
 @numba.njit(cache=True)
-def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4):  # pragma: no cover - compiled
-    """For each location j (column of ``a``, n samples): peak[j] = the sample of largest
-    magnitude, the first on ties (as :func:`bridgevib.results.signed_peaks`); ms_max[j] = the largest running mean
-    square over ``n_avg`` samples (as :func:`running_rms`, ``"linear"``) of a[:, j] through the
-    sections ``sos`` (3 or 4 rows, as :func:`_sosfilt_kernel`), a_w; sum_w2[j], sum_w4[j] = the
-    sums of a_w^2 and (a_w^2)^2 in NumPy's pairwise order; sum_sq[j] = the sum of a[:, j]^2,
-    row after row (as NumPy's sum over the first axis of a C-ordered array) for several
-    locations, pairwise for one.
+def _comfort_metrics_kernel(sos, a, n_avg, fs, out):  # pragma: no cover - compiled
+    """The rows of ``out`` (5, m), in the order of :data:`COMFORT_METRICS`, for each location
+    j (column of ``a``, n samples sampled at ``fs``): the sample of largest magnitude, the
+    first on ties (as :func:`bridgevib.results.signed_peaks`); sqrt(s / n) of the sum s of
+    a[:, j]^2, row after row (as NumPy's sum over the first axis of a C-ordered array) for
+    several locations, pairwise for one; sqrt(s / n) of the sum s of a_w^2 in NumPy's
+    pairwise order, a_w being a[:, j] through the sections ``sos`` (3 or 4 rows, as
+    :func:`_sosfilt_kernel`); the square root of the largest running mean square over
+    ``n_avg`` samples (as :func:`running_rms`, ``"linear"``; np.maximum(ms, 0) first, NaN and
+    -0 kept); (s / fs) ** 0.25 of the sum s of (a_w^2)^2 in NumPy's pairwise order (the C
+    library's pow, as a NumPy scalar's).  The divisions and square roots are correctly
+    rounded wherever done.
 
     The locations go in blocks of up to :data:`_LANES` (:func:`_wk_block`,
     :func:`_pairwise_lanes`): each location's operations are those of the functions, in
@@ -1153,41 +1143,21 @@ def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4
         _wk_block(cf, ns == 4, a, j0, nb, w, h, h, z, n_avg)
         _pairwise_lanes(w, n, nb, acc, s_lo, s_n, s_join, vals)
         for j in range(nb):
-            peak[j0 + j] = z[12 * L + j]
-            sum_sq[j0 + j] = z[10 * L + j]
+            out[0, j0 + j] = z[12 * L + j]
+            out[1, j0 + j] = np.sqrt(z[10 * L + j] / n)
+            out[2, j0 + j] = np.sqrt(vals[0, 0, j] / n)
             # the largest difference over the mean square's divisor: a division by a positive
             # number keeps the order of its rounded quotients, so this is the largest of the
             # running means (c[i] - c[lo]) / n_avg, as running_rms takes them
-            ms_max[j0 + j] = z[9 * L + j] / n_avg
-            sum_w2[j0 + j] = vals[0, 0, j]
-            sum_w4[j0 + j] = vals[0, 1, j]
+            ms = z[9 * L + j] / n_avg
+            out[3, j0 + j] = np.sqrt(ms if (ms >= 0.0 or ms != ms) else 0.0)
+            out[4, j0 + j] = (vals[0, 1, j] / fs) ** 0.25
     if m == 1:
         col = np.empty(n)
         for i in range(n):
             col[i] = a[i, 0]
-        sum_sq[0], _ = _pairwise_sums_of_powers(col, s_lo, s_n, s_join, vals[:, :, 0])
-
-
-@numba.njit(cache=True)
-def _comfort_metrics_kernel(sos, a, n_avg, fs, out):  # pragma: no cover - compiled
-    """The rows of ``out`` (5, m), in the order of :data:`COMFORT_METRICS`, from the sums of
-    :func:`_weighted_and_running_ms`, with NumPy's operations on them: sqrt(sum / n) (a
-    division and a square root, both correctly rounded wherever done), np.maximum(ms, 0)
-    (NaN kept, -0 kept) and (sum / fs) ** 0.25 (the C library's pow, as a NumPy scalar's)."""
-    n = a.shape[0]
-    m = a.shape[1]
-    peak = out[0]
-    rms = out[1]
-    wk_rms = out[2]
-    mtvv = out[3]
-    vdv = out[4]
-    _weighted_and_running_ms(sos, a, n_avg, peak, mtvv, rms, wk_rms, vdv)
-    for j in range(m):
-        rms[j] = np.sqrt(rms[j] / n)
-        wk_rms[j] = np.sqrt(wk_rms[j] / n)
-        ms = mtvv[j]
-        mtvv[j] = np.sqrt(ms if (ms >= 0.0 or ms != ms) else 0.0)
-        vdv[j] = (vdv[j] / fs) ** 0.25
+        s2, _ = _pairwise_sums_of_powers(col, s_lo, s_n, s_join, np.empty((depth, 2)))
+        out[1, 0] = np.sqrt(s2 / n)
 
 
 @functools.lru_cache(maxsize=16)

@@ -429,12 +429,12 @@ def test_the_compiled_pairwise_sums_are_numpys_bit_for_bit(n):
     assert s2 == np.sum(sq) and s4 == np.sum(sq * sq)
 
 
-def _kernel_sums(sos, a, n_avg):
-    from bridgevib.comfort import _weighted_and_running_ms
+def _kernel_metrics(sos, a, n_avg, fs):
+    from bridgevib.comfort import COMFORT_METRICS, _comfort_metrics_kernel
 
-    out = [np.empty(a.shape[1]) for _ in range(5)]
-    _weighted_and_running_ms(sos, np.ascontiguousarray(a), n_avg, *out)
-    return dict(zip(("peak", "ms_max", "sum_sq", "sum_w2", "sum_w4"), out, strict=True))
+    out = np.empty((len(COMFORT_METRICS), a.shape[1]))
+    _comfort_metrics_kernel(sos, np.ascontiguousarray(a), n_avg, fs, out)
+    return dict(zip(COMFORT_METRICS, out, strict=True))
 
 
 @pytest.mark.parametrize("m", [2, 3, 4, 5, 15, 16, 17, 31, 32, 33])
@@ -446,8 +446,9 @@ def test_the_block_kernel_gives_each_location_what_a_call_of_its_own_gives(m, n,
     block of a few): every location's numbers are those of a call with that location alone,
     bit for bit, at location counts around the block's and the vectors' widths, with three
     sections (128 Hz) and four, records shorter and longer than the window.  And they are
-    the slow functions' (the filter, the pairwise sums, the largest running mean square, the
-    signed peak, the sum of squares row after row as NumPy sums the first axis)."""
+    the slow functions' (the filter, np.mean of the squares, the running mean square, the
+    signed peak; the r.m.s. of several locations from NumPy's mean over the first axis); VDV
+    to rounding (a^4 as (a^2)^2)."""
     from bridgevib.results import signed_peaks
 
     sos = cf.wk_sos(fs)
@@ -455,17 +456,20 @@ def test_the_block_kernel_gives_each_location_what_a_call_of_its_own_gives(m, n,
     rng = np.random.default_rng(m * 1000 + n)
     a = rng.standard_normal((n, m)) * 10.0 ** rng.uniform(-2, 1, m)
     a[:, m // 2] = np.round(a[:, m // 2], 1)  # ties of the peak
-    got = _kernel_sums(sos, a, n_avg)
+    got = _kernel_metrics(sos, a, n_avg, fs)
     for j in range(m):
-        alone = _kernel_sums(sos, a[:, j : j + 1], n_avg)
-        for k in ("peak", "ms_max", "sum_w2", "sum_w4"):
+        alone = _kernel_metrics(sos, a[:, j : j + 1], n_avg, fs)
+        for k in (
+            "acceleration_m_s2",
+            "acceleration_wk_rms_m_s2",
+            "acceleration_mtvv_m_s2",
+            "acceleration_vdv_m_s1_75",
+        ):
             assert got[k][j] == alone[k][0], (k, j)
         aw = cf.sos_filter(sos, a[:, j])
-        sq = aw * aw
-        assert got["sum_w2"][j] == np.sum(sq) and got["sum_w4"][j] == np.sum(sq * sq)
-        c = np.concatenate([[0.0], np.cumsum(sq)])
-        i = np.arange(1, n + 1)
-        assert got["ms_max"][j] == np.max((c[i] - c[np.maximum(i - n_avg, 0)]) / n_avg)
-        assert alone["sum_sq"][0] == np.sum(a[:, j] * a[:, j])  # one location: pairwise
-    np.testing.assert_array_equal(got["peak"], signed_peaks(a)[0])
-    np.testing.assert_array_equal(got["sum_sq"], np.sum(a * a, axis=0))
+        assert got["acceleration_wk_rms_m_s2"][j] == np.sqrt(np.mean(aw * aw))
+        assert got["acceleration_mtvv_m_s2"][j] == cf.mtvv(aw, fs, n_avg / fs)
+        assert got["acceleration_vdv_m_s1_75"][j] == pytest.approx(cf.vdv(aw, fs), rel=1e-14, abs=0)
+        assert alone["acceleration_rms_m_s2"][0] == np.sqrt(np.mean(a[:, j] * a[:, j]))  # one location: pairwise
+    np.testing.assert_array_equal(got["acceleration_m_s2"], signed_peaks(a)[0])
+    np.testing.assert_array_equal(got["acceleration_rms_m_s2"], np.sqrt(np.mean(a * a, axis=0)))
