@@ -550,12 +550,13 @@ WK_TABLE = (
 )
 
 
-def _wk_sections() -> list[tuple[tuple[float, float, float], tuple[float, float, float], float, str]]:
+@functools.cache
+def _wk_sections() -> tuple[tuple[tuple[float, float, float], tuple[float, float, float], float, str], ...]:
     """Analogue second-order factors of Wk: (num b0,b1,b2), (den a0,a1,a2) in powers of s,
-    the pre-warping frequency (Hz) and a name."""
+    the pre-warping frequency (Hz) and a name (computed once)."""
     p = WK_PARAMETERS
     w1, w2, w3, w4, w5, w6 = (2 * math.pi * p[k] for k in ("f1", "f2", "f3", "f4", "f5", "f6"))
-    return [
+    return (
         # high-pass  s^2 / (s^2 + w1/Q1 s + w1^2)
         ((0.0, 0.0, 1.0), (w1 * w1, w1 / p["Q1"], 1.0), p["f1"], "high-pass"),
         # low-pass   w2^2 / (s^2 + w2/Q2 s + w2^2)
@@ -569,7 +570,7 @@ def _wk_sections() -> list[tuple[tuple[float, float, float], tuple[float, float,
             p["f6"],
             "upward step",
         ),
-    ]
+    )
 
 
 def _poly_s(c: tuple[float, float, float], s: np.ndarray) -> np.ndarray:
@@ -600,8 +601,10 @@ def wk_magnitude(f_hz: Any):
     return float(out) if out.ndim == 0 else out
 
 
-def _bilinear_biquad(num, den, fs: float, f_warp: float) -> np.ndarray:
-    """Bilinear transform of one analogue biquad, pre-warped at ``f_warp`` Hz.
+def _bilinear_biquad(num, den, fs: float, f_warp: float) -> tuple[float, ...]:
+    """Bilinear transform of one analogue biquad, pre-warped at ``f_warp`` Hz: the row
+    ``(b0, b1, b2, 1, a1, a2)`` (floats: the row of six is built by :func:`wk_sos`; a Monte
+    Carlo draw's new sampling frequency designs it anew).
 
     s -> K (1 - z^-1)/(1 + z^-1), K = w / tan(w / (2 fs)), so that the digital
     response equals the analogue one exactly at ``f_warp``.
@@ -610,9 +613,15 @@ def _bilinear_biquad(num, den, fs: float, f_warp: float) -> np.ndarray:
     K = w / math.tan(w / (2.0 * fs))
     b0, b1, b2 = num
     a0, a1, a2 = den
-    B = np.array([b0 + b1 * K + b2 * K * K, 2 * b0 - 2 * b2 * K * K, b0 - b1 * K + b2 * K * K])
-    A = np.array([a0 + a1 * K + a2 * K * K, 2 * a0 - 2 * a2 * K * K, a0 - a1 * K + a2 * K * K])
-    return np.concatenate([B / A[0], A / A[0]])
+    A0 = a0 + a1 * K + a2 * K * K
+    return (
+        (b0 + b1 * K + b2 * K * K) / A0,
+        (2 * b0 - 2 * b2 * K * K) / A0,
+        (b0 - b1 * K + b2 * K * K) / A0,
+        A0 / A0,
+        (2 * a0 - 2 * a2 * K * K) / A0,
+        (a0 - a1 * K + a2 * K * K) / A0,
+    )
 
 
 def wk_sos(fs_hz: float, band_limit: bool | None = None) -> np.ndarray:
@@ -650,7 +659,7 @@ def wk_sos(fs_hz: float, band_limit: bool | None = None) -> np.ndarray:
         if name == "low-pass" and not band_limit:
             continue
         rows.append(_bilinear_biquad(num, den, fs, fw))
-    return np.vstack(rows)
+    return np.array(rows)
 
 
 # Compiled here rather than taken from scipy.signal (sosfilt, lfilter), which give the same
@@ -658,7 +667,7 @@ def wk_sos(fs_hz: float, band_limit: bool | None = None) -> np.ndarray:
 # takes about 3 s in a fresh worker process (against a Monte Carlo sweep's few ms per case),
 # and scipy's calls are no faster (one location of 2001 samples, 4 sections: sosfilt 50 us
 # against this kernel's 42 us, lfilter 18 us against 6 us; nine locations side by side in
-# :func:`_weighted_and_running_ms`); ``python benchmarks/comfort_filters.py`` measures it.
+# :func:`_comfort_metrics_kernel`); ``python benchmarks/comfort_filters.py`` measures it.
 @numba.njit(cache=True)
 def _sosfilt_kernel(sos, x, y):  # pragma: no cover - compiled
     n = x.shape[0]
@@ -942,82 +951,213 @@ def _pairwise_sums_of_powers(x, s_lo, s_n, s_join, vals):  # pragma: no cover - 
     return vals[0, 0], vals[0, 1]
 
 
+#: Locations side by side in one block of :func:`_comfort_metrics_kernel`.  A compile-time
+#: constant: every state of a block sits at a fixed distance from the others in one array, so
+#: the compiler can prove the locations independent and run them in vector registers.
+_LANES = 16
+
+
 @numba.njit(cache=True)
-def _weighted_and_running_ms(sos, a, n_avg, peak, ms_max, sum_sq, sum_w2, sum_w4):  # pragma: no cover - compiled
-    """For each location j (column of ``a``, n samples): peak[j] = the sample of largest
-    magnitude, the first on ties (as :func:`bridgevib.results.signed_peaks`); ms_max[j] = the largest running mean
-    square over ``n_avg`` samples (as :func:`running_rms`, ``"linear"``) of a[:, j] through the
-    sections ``sos`` (as :func:`_sosfilt_kernel`), a_w; sum_w2[j], sum_w4[j] = the sums of
-    a_w^2 and (a_w^2)^2 in NumPy's pairwise order; sum_sq[j] = the sum of a[:, j]^2, row
-    after row (as NumPy's sum over the first axis of a C-ordered array) for several
-    locations, pairwise for one.  The locations go side by side, sample by sample, through
-    every section: independent recurrences, each location's operations in the order of the
-    functions."""
+def _wk_block(cf, four, a, j0, nl, w, h, h_read, z, n_avg):  # pragma: no cover - compiled
+    """One block's pass, its ``nl`` lanes (locations) side by side, sample by sample.
+
+    Lane j is the column j0 + j of ``a`` (n, m); its a_w goes to w[:, j].  ``cf`` (4, 5): the
+    Wk sections' b0, b1, b2, a1, a2, the fourth used when ``four``.  ``z`` (13 L): the states
+    at fixed offsets, z1 and z2 of each section (0-7 L), the running sum of a_w^2 (8 L), the
+    largest windowed difference (9 L), the sum of a^2 (10 L), the largest |a| (11 L) and the
+    signed peak (12 L).  Row i + 1 of ``h`` (n + 1, >= nl) gets the running sum c of a_w^2
+    through sample i (np.cumsum's order; row 0 holds zeros).  ``h_read`` is the same array,
+    read for c[lo], lo = max(i + 1 - n_avg, 0), and the samples go in runs of at most
+    ``n_avg``, so that the rows a run reads all come before the rows it writes: the compiler,
+    which cannot tell that from the indices, checks it at run time, once a run, and runs the
+    lanes in vector registers.  The column index is unsigned so that it is not wrapped as a
+    negative index could be (which would keep the lanes' loads from being contiguous)."""
+    L = _LANES
+    b00, b01, b02, a01, a02 = cf[0, 0], cf[0, 1], cf[0, 2], cf[0, 3], cf[0, 4]
+    b10, b11, b12, a11, a12 = cf[1, 0], cf[1, 1], cf[1, 2], cf[1, 3], cf[1, 4]
+    b20, b21, b22, a21, a22 = cf[2, 0], cf[2, 1], cf[2, 2], cf[2, 3], cf[2, 4]
+    b30, b31, b32, a31, a32 = cf[3, 0], cf[3, 1], cf[3, 2], cf[3, 3], cf[3, 4]
+    n = a.shape[0]
+    i0 = 0
+    while i0 < n:
+        i1 = min(n, i0 + n_avg)
+        for i in range(i0, i1):
+            lo = i + 1 - n_avg
+            if lo < 0:
+                lo = 0
+            for j in range(nl):
+                x = a[i, np.uint64(j0 + j)]
+                z[10 * L + j] = z[10 * L + j] + x * x
+                u = abs(x)
+                big = u > z[11 * L + j]
+                z[11 * L + j] = u if big else z[11 * L + j]
+                z[12 * L + j] = x if big else z[12 * L + j]
+                y = b00 * x + z[j]
+                z[j] = b01 * x - a01 * y + z[L + j]
+                z[L + j] = b02 * x - a02 * y
+                x = y
+                y = b10 * x + z[2 * L + j]
+                z[2 * L + j] = b11 * x - a11 * y + z[3 * L + j]
+                z[3 * L + j] = b12 * x - a12 * y
+                x = y
+                y = b20 * x + z[4 * L + j]
+                z[4 * L + j] = b21 * x - a21 * y + z[5 * L + j]
+                z[5 * L + j] = b22 * x - a22 * y
+                if four:
+                    x = y
+                    y = b30 * x + z[6 * L + j]
+                    z[6 * L + j] = b31 * x - a31 * y + z[7 * L + j]
+                    z[7 * L + j] = b32 * x - a32 * y
+                sq = y * y
+                v = z[8 * L + j] + sq
+                z[8 * L + j] = v
+                w[i, j] = y
+                h[i + 1, j] = v
+                d = v - h_read[lo, j]
+                z[9 * L + j] = d if d > z[9 * L + j] else z[9 * L + j]
+        i0 = i1
+
+
+@numba.njit(cache=True)
+def _pairwise_block_lanes(w, lo, k, nl, acc, vals, vp):  # pragma: no cover - compiled
+    """:func:`_pairwise_block` of the lanes side by side: into vals[vp, 0, j] and
+    vals[vp, 1, j] the sums of v = w[i, j]^2 (a_w^2) and of v^2, i = lo .. lo + k - 1
+    (k <= 128), in NumPy's order; ``acc`` (16 L) the eight running sums of each, which start
+    at 0 (0 + v is v: v >= 0) so that one loop fills them; below 8 values one running sum
+    from 0."""
+    L = _LANES
+    for j in range(16 * L):
+        acc[j] = 0.0
+    top = k - (k % 8) if k >= 8 else 0  # below 8 values: one running sum of them all
+    for i in range(top):
+        t = (i % 8) * L
+        for j in range(nl):
+            x = w[lo + i, j]
+            v = x * x
+            acc[t + j] = acc[t + j] + v
+            acc[8 * L + t + j] = acc[8 * L + t + j] + v * v
+    for j in range(nl):
+        if top == 0:
+            vals[vp, 0, j] = 0.0
+            vals[vp, 1, j] = 0.0
+        else:
+            vals[vp, 0, j] = ((acc[j] + acc[L + j]) + (acc[2 * L + j] + acc[3 * L + j])) + (
+                (acc[4 * L + j] + acc[5 * L + j]) + (acc[6 * L + j] + acc[7 * L + j])
+            )
+            vals[vp, 1, j] = ((acc[8 * L + j] + acc[9 * L + j]) + (acc[10 * L + j] + acc[11 * L + j])) + (
+                (acc[12 * L + j] + acc[13 * L + j]) + (acc[14 * L + j] + acc[15 * L + j])
+            )
+    for i in range(top, k):
+        for j in range(nl):
+            x = w[lo + i, j]
+            v = x * x
+            vals[vp, 0, j] = vals[vp, 0, j] + v
+            vals[vp, 1, j] = vals[vp, 1, j] + v * v
+
+
+@numba.njit(cache=True)
+def _pairwise_lanes(w, n, nl, acc, s_lo, s_n, s_join, vals):  # pragma: no cover - compiled
+    """:func:`_pairwise_sums_of_powers` of the lanes side by side (their halving is the same):
+    the sums of a_w^2 and (a_w^2)^2 of each lane j into vals[0, 0, j] and vals[0, 1, j]."""
+    if n <= 128:
+        _pairwise_block_lanes(w, 0, n, nl, acc, vals, 0)
+        return
+    vp = 0
+    s_lo[0] = 0
+    s_n[0] = n
+    s_join[0] = False
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        lo = s_lo[sp]
+        k = s_n[sp]
+        if k <= 128:
+            _pairwise_block_lanes(w, lo, k, nl, acc, vals, vp)
+            vp += 1
+        elif s_join[sp]:
+            for j in range(nl):
+                vals[vp - 2, 0, j] = vals[vp - 2, 0, j] + vals[vp - 1, 0, j]
+                vals[vp - 2, 1, j] = vals[vp - 2, 1, j] + vals[vp - 1, 1, j]
+            vp -= 1
+        else:
+            n2 = k // 2
+            n2 -= n2 % 8
+            s_join[sp] = True  # this node again, after its halves: their sum
+            sp += 1
+            s_lo[sp], s_n[sp], s_join[sp] = lo + n2, k - n2, False
+            sp += 1
+            s_lo[sp], s_n[sp], s_join[sp] = lo, n2, False
+            sp += 1
+
+
+@numba.njit(cache=True)
+def _comfort_metrics_kernel(sos, a, n_avg, fs, out):  # pragma: no cover - compiled
+    """The rows of ``out`` (5, m), in the order of :data:`COMFORT_METRICS`, for each location
+    j (column of ``a``, n samples sampled at ``fs``): the sample of largest magnitude, the
+    first on ties (as :func:`bridgevib.results.signed_peaks`); sqrt(s / n) of the sum s of
+    a[:, j]^2, row after row (as NumPy's sum over the first axis of a C-ordered array) for
+    several locations, pairwise for one; sqrt(s / n) of the sum s of a_w^2 in NumPy's
+    pairwise order, a_w being a[:, j] through the sections ``sos`` (3 or 4 rows, as
+    :func:`_sosfilt_kernel`); the square root of the largest running mean square over
+    ``n_avg`` samples (as :func:`running_rms`, ``"linear"``; np.maximum(ms, 0) first, NaN and
+    -0 kept); (s / fs) ** 0.25 of the sum s of (a_w^2)^2 in NumPy's pairwise order (the C
+    library's pow, as a NumPy scalar's).  The divisions and square roots are correctly
+    rounded wherever done.
+
+    The locations go in blocks of up to :data:`_LANES` (:func:`_wk_block`,
+    :func:`_pairwise_lanes`): each location's operations are those of the functions, in
+    their order, whatever its neighbours, so each location's numbers are those of a call of
+    its own.  The work arrays have a column per location of a block, no more: a larger
+    allocation is mapped afresh by the C library on every call, and its page faults cost
+    more than the pass."""
     n, m = a.shape
     ns = sos.shape[0]
-    z1 = np.zeros((ns, m))
-    z2 = np.zeros((ns, m))
-    xb = np.empty(m)  # one sample of every location, through the sections in turn
-    w = np.empty((m, n))  # a_w, a row per location
-    c = np.empty((n + 1, m))  # the running sums of squares of a_w (np.cumsum's order)
-    best = np.empty(m)
-    largest = np.empty(m)
-    for j in range(m):
-        c[0, j] = 0.0
-        best[j] = -np.inf
-        v = a[0, j]
-        sum_sq[j] = v * v
-        peak[j] = v
-        largest[j] = abs(v)
-    for i in range(n):
-        if i > 0:
-            for j in range(m):
-                v = a[i, j]
-                sum_sq[j] += v * v
-                if abs(v) > largest[j]:
-                    largest[j] = abs(v)
-                    peak[j] = v
-        for j in range(m):
-            xb[j] = a[i, j]
-        for k in range(ns):
-            b0 = sos[k, 0]
-            b1 = sos[k, 1]
-            b2 = sos[k, 2]
-            a1 = sos[k, 4]
-            a2 = sos[k, 5]
-            zk1 = z1[k]
-            zk2 = z2[k]
-            for j in range(m):
-                xi = xb[j]
-                yi = b0 * xi + zk1[j]
-                zk1[j] = b1 * xi - a1 * yi + zk2[j]
-                zk2[j] = b2 * xi - a2 * yi
-                xb[j] = yi
-        lo = i + 1 - n_avg
-        if lo < 0:
-            lo = 0
-        for j in range(m):
-            v = xb[j]
-            w[j, i] = v
-            c[i + 1, j] = c[i, j] + v * v if i > 0 else v * v
-            d = c[i + 1, j] - c[lo, j]
-            if d > best[j]:
-                best[j] = d
+    L = _LANES
+    cf = np.zeros((4, 5))
+    for k in range(ns):
+        cf[k, 0] = sos[k, 0]
+        cf[k, 1] = sos[k, 1]
+        cf[k, 2] = sos[k, 2]
+        cf[k, 3] = sos[k, 4]
+        cf[k, 4] = sos[k, 5]
+    w = np.empty((n, min(m, L)))
+    h = np.empty((n + 1, min(m, L)))
+    z = np.empty(13 * L)
+    acc = np.empty(16 * L)
     depth = 4 * (int(np.log2(n)) + 2)
     s_lo = np.empty(depth, dtype=np.int64)
     s_n = np.empty(depth, dtype=np.int64)
     s_join = np.empty(depth, dtype=np.bool_)
-    vals = np.empty((depth, 2))
-    for j in range(m):
-        # the largest difference over the mean square's divisor: a division by a positive
-        # number keeps the order of its rounded quotients, so this is the largest of the
-        # running means (c[i] - c[lo]) / n_avg, as running_rms takes them
-        ms_max[j] = best[j] / n_avg
-        sum_w2[j], sum_w4[j] = _pairwise_sums_of_powers(w[j], s_lo, s_n, s_join, vals)
+    vals = np.empty((depth, 2, L))
+    for j0 in range(0, m, L):
+        nb = min(L, m - j0)
+        for j in range(9 * L):
+            z[j] = 0.0
+        for j in range(L):
+            z[9 * L + j] = -np.inf
+            z[10 * L + j] = 0.0
+            z[11 * L + j] = -1.0
+            z[12 * L + j] = 0.0
+        for j in range(nb):
+            h[0, j] = 0.0
+        _wk_block(cf, ns == 4, a, j0, nb, w, h, h, z, n_avg)
+        _pairwise_lanes(w, n, nb, acc, s_lo, s_n, s_join, vals)
+        for j in range(nb):
+            out[0, j0 + j] = z[12 * L + j]
+            out[1, j0 + j] = np.sqrt(z[10 * L + j] / n)
+            out[2, j0 + j] = np.sqrt(vals[0, 0, j] / n)
+            # the largest difference over the mean square's divisor: a division by a positive
+            # number keeps the order of its rounded quotients, so this is the largest of the
+            # running means (c[i] - c[lo]) / n_avg, as running_rms takes them
+            ms = z[9 * L + j] / n_avg
+            out[3, j0 + j] = np.sqrt(ms if (ms >= 0.0 or ms != ms) else 0.0)
+            out[4, j0 + j] = (vals[0, 1, j] / fs) ** 0.25
     if m == 1:
+        col = np.empty(n)
         for i in range(n):
-            w[0, i] = a[i, 0]
-        sum_sq[0], _ = _pairwise_sums_of_powers(w[0], s_lo, s_n, s_join, vals)
+            col[i] = a[i, 0]
+        s2, _ = _pairwise_sums_of_powers(col, s_lo, s_n, s_join, np.empty((depth, 2)))
+        out[1, 0] = np.sqrt(s2 / n)
 
 
 @functools.lru_cache(maxsize=16)
@@ -1090,25 +1230,15 @@ def comfort_metrics(
     # every location's Wk filter, running mean square and sums of squares in one compiled pass
     # (the same operations, location by location, as sos_filter, running_rms, np.mean and
     # np.sum of one history)
-    m = cols.shape[1]
-    peak = np.empty(m)
-    ms_max = np.empty(m)
-    sum_sq = np.empty(m)
-    sum_w2 = np.empty(m)
-    sum_w4 = np.empty(m)
-    _weighted_and_running_ms(sos, cols, max(1, int(round(tau * fs))), peak, ms_max, sum_sq, sum_w2, sum_w4)
-    n = cols.shape[0]
-    out = {"acceleration_m_s2": peak, "acceleration_rms_m_s2": np.sqrt(sum_sq / n)}
-    out["acceleration_mtvv_m_s2"] = np.sqrt(np.maximum(ms_max, 0.0))
     # VDV: a_w^4 as (a_w^2)^2, where :func:`vdv` takes NumPy's a**4 (a call of pow per sample,
     # most of the time of the metrics): equal to it to a few units in the last place (the one
     # place where these metrics' order of operations differs from the functions'); each
     # location's (sum / fs) ** 0.25 as a scalar, as :func:`vdv` takes it
-    out["acceleration_wk_rms_m_s2"] = np.sqrt(sum_w2 / n)
-    out["acceleration_vdv_m_s1_75"] = np.array([(s / fs) ** 0.25 for s in sum_w4])
+    res = np.empty((len(COMFORT_METRICS), cols.shape[1]))
+    _comfort_metrics_kernel(sos, cols, max(1, int(round(tau * fs))), fs, res)
     if a.ndim == 1:
-        return {k: float(v[0]) for k, v in out.items()}
-    return out
+        return {k: float(v) for k, v in zip(COMFORT_METRICS, res[:, 0], strict=True)}
+    return dict(zip(COMFORT_METRICS, res, strict=True))
 
 
 # --------------------------------------------------------------------------- registry
