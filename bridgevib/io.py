@@ -18,6 +18,15 @@ the same way.  ``pd.read_parquet`` and ``pyarrow.parquet.read_table`` verify non
 (pyarrow checks the page checksums only with ``page_checksum_verification=True``); read
 these files with :func:`read_table`, :func:`read_parquet` or ``sweeps.load``.
 
+A file named ``*.arrow`` (:func:`write_arrow`: a sweep's part files, which only this package
+reads) is instead an Arrow IPC stream followed by a trailer of 40 bytes: the SHA-256 of every
+byte before it (32 bytes) and the magic ``BVSHA256``.  Every byte of such a file is covered by
+that one digest (the schema, its metadata, the buffers and their lengths), so a flipped bit
+anywhere in it is an error; it costs a fraction of the Parquet encoding and its per-column
+digests.  :func:`read_table`, :func:`read_schema`, :func:`read_metadata` and
+:func:`iter_tables` read either kind, by the file's suffix.  ``pyarrow.ipc.open_stream`` reads
+such a file too (it stops at the stream's end), without verifying it.
+
 A file is written to a hidden temporary file in its folder (``.tmp-*``), flushed to disk
 (fsync), and moved into place with ``os.replace``, so that a reader never sees a partial
 file.  An ``OSError`` (disk full, read-only folder, ...) names the path and removes the
@@ -50,6 +59,7 @@ __all__ = [
     "DIGEST_KEY",
     "DamagedFileError",
     "write_parquet",
+    "write_arrow",
     "ParquetStream",
     "read_table",
     "read_parquet",
@@ -65,6 +75,13 @@ DIGEST_KEY = b"bridgevib.sha256"
 #: what the provenance of a checksummed file says
 CHECKSUMS = "parquet page CRC32 + per-column SHA-256 (footer key bridgevib.sha256)"
 _DIGEST_HEX = 32  # 128 bits of each SHA-256
+#: the last bytes of a checksummed Arrow file (:func:`write_arrow`), after the SHA-256 of the rest
+ARROW_MAGIC = b"BVSHA256"
+_ARROW_TRAILER = 32 + len(ARROW_MAGIC)
+#: what the provenance of a checksummed Arrow file says
+ARROW_CHECKSUMS = "arrow IPC stream + SHA-256 of every byte before it (trailer BVSHA256)"
+#: the buffers LZ4-compressed: about the size of the Parquet file, written in less time
+_ARROW_OPTIONS = pa.ipc.IpcWriteOptions(compression="lz4")
 
 
 class DamagedFileError(BridgevibError, ValueError):
@@ -261,10 +278,12 @@ def _make_folder(folder: Path) -> None:
         raise OSError(err.errno, what, str(folder)) from e
 
 
-def _with_checksum_marker(schema: pa.Schema, metadata: Mapping[str, Any] | None) -> pa.Schema:
+def _with_checksum_marker(
+    schema: pa.Schema, metadata: Mapping[str, Any] | None, checksums: str = CHECKSUMS
+) -> pa.Schema:
     meta = dict(schema.metadata or {})
     prov = dict(metadata or {})
-    prov["checksums"] = CHECKSUMS
+    prov["checksums"] = checksums
     meta[META_KEY] = json.dumps(prov, default=_json_default).encode()
     meta.pop(DIGEST_KEY, None)
     return schema.with_metadata(meta)
@@ -303,6 +322,47 @@ def write_parquet(
     table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
     with ParquetStream(path, table.schema, metadata, check) as w:
         w.write_table(table)
+    return path
+
+
+def _is_arrow(path: Path) -> bool:
+    return path.suffix == ".arrow"
+
+
+def write_arrow(
+    df: pd.DataFrame | pa.Table,
+    path: str | Path,
+    metadata: Mapping[str, Any] | None = None,
+    check: Callable[[], None] | None = None,
+) -> Path:
+    """Write ``df`` (a DataFrame or an Arrow table) to ``path`` (``*.arrow``) as an Arrow IPC
+    stream (its buffers LZ4-compressed) followed by the SHA-256 of its bytes and the magic
+    ``BVSHA256``, via a temporary
+    file and ``os.replace`` (never a partial file).  ``metadata`` and ``check`` as in
+    :func:`write_parquet`; an ``OSError`` names ``path``."""
+    path = Path(path)
+    if not _is_arrow(path):
+        raise ValueError(f"an Arrow file is named *.arrow, not {path.name!r}")
+    _make_folder(path.parent)
+    table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
+    schema = _with_checksum_marker(table.schema, metadata, ARROW_CHECKSUMS)
+    sink = pa.BufferOutputStream()
+    with pa.ipc.new_stream(sink, schema, options=_ARROW_OPTIONS) as w:
+        w.write_table(table.replace_schema_metadata(schema.metadata))
+    body = sink.getvalue()
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".arrow", dir=path.parent)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(body)
+            fh.write(hashlib.sha256(body).digest() + ARROW_MAGIC)
+        _commit(tmp, path, check)
+    except OSError as e:
+        raise _io_error(e, path) from e
+    finally:
+        if tmp is not None and os.path.exists(tmp):
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
     return path
 
 
@@ -441,6 +501,22 @@ def _check_schema(path: Path, schema: pa.Schema, rec: dict, subset: bool = False
         raise DamagedFileError(path, "its metadata do not match their checksum")
 
 
+def _read_arrow(path: Path) -> pa.Table:
+    """A checksummed Arrow file (:func:`write_arrow`), every byte verified against its SHA-256."""
+    with open(path, "rb") as fh:  # a missing or unreadable file is an OSError, not damage
+        data = fh.read()
+    if len(data) < _ARROW_TRAILER or data[-len(ARROW_MAGIC) :] != ARROW_MAGIC:
+        raise DamagedFileError(
+            path, f"it does not end in its checksum ({ARROW_MAGIC.decode()!r}): damaged, truncated, or not written here"
+        )
+    n = len(data) - _ARROW_TRAILER
+    body = memoryview(data)[:n]
+    if hashlib.sha256(body).digest() != data[n : n + 32]:
+        raise DamagedFileError(path, "its bytes do not match their checksum")
+    with _damage_is_an_error(path):
+        return pa.ipc.open_stream(pa.py_buffer(body)).read_all()
+
+
 def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:
     """Read a Parquet file (or some of its columns) as an Arrow table, verified: every page
     read against its checksum, every column read and the schema against their digests.
@@ -453,6 +529,12 @@ def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:
         The file is missing or cannot be opened (FileNotFoundError, PermissionError, ...).
     """
     path = Path(path)
+    if _is_arrow(path):
+        t = _read_arrow(path)
+        if columns is None:
+            return t
+        with _damage_is_an_error(path):
+            return t.select(columns)
     pf = _open(path)
     rec = _digest_record(path, pf)
     with _damage_is_an_error(path):
@@ -500,6 +582,9 @@ def iter_tables(path: str | Path, columns: list[str] | None = None):
     reads the file to its end learns of any damage (the pages are verified as they are
     read)."""
     path = Path(path)
+    if _is_arrow(path):  # one record batch or a few: read whole
+        yield read_table(path, columns)
+        return
     pf = _open(path)
     rec = _digest_record(path, pf)
     d = None
@@ -523,8 +608,10 @@ def iter_tables(path: str | Path, columns: list[str] | None = None):
 
 
 def read_schema(path: str | Path) -> pa.Schema:
-    """The file's Arrow schema, verified against its digest."""
+    """The file's Arrow schema, verified against its digest (an Arrow file: read whole)."""
     path = Path(path)
+    if _is_arrow(path):
+        return _read_arrow(path).schema
     pf = _open(path)
     _digest_record(path, pf)
     with _damage_is_an_error(path):
@@ -545,10 +632,13 @@ def read_metadata(path: str | Path) -> dict:
     """The JSON provenance stored by :func:`write_parquet` (the schema and the metadata
     verified against their digest)."""
     path = Path(path)
-    pf = _open(path)
-    _digest_record(path, pf)
-    with _damage_is_an_error(path):
-        raw = (pf.schema_arrow.metadata or {}).get(META_KEY)
+    if _is_arrow(path):
+        raw = (_read_arrow(path).schema.metadata or {}).get(META_KEY)
+    else:
+        pf = _open(path)
+        _digest_record(path, pf)
+        with _damage_is_an_error(path):
+            raw = (pf.schema_arrow.metadata or {}).get(META_KEY)
     try:
         return json.loads(raw) if raw else {}
     except ValueError:

@@ -36,7 +36,7 @@ import pyarrow as pa
 
 from bridgevib._process import die_with_parent, watch_parent
 from bridgevib.errors import InputError
-from bridgevib.io import DamagedFileError, read_metadata, read_table, write_parquet
+from bridgevib.io import DamagedFileError, read_metadata, read_table, write_arrow
 
 from .errors import EnvironmentFault, SweepError, SweepInterrupted
 from .planning import CaseSpec, Plan, make_plan
@@ -44,6 +44,7 @@ from .progress import Progress
 from .rows import failed_frame, run_batch
 from .rows import spec_dict as _spec_dict
 from .storage import (
+    PART_SUFFIX,
     CaseIndex,
     OutLock,
     SweepSummary,
@@ -576,7 +577,7 @@ def _drop_failed(scan, retry: set[str], parts_dir: Path) -> None:
             h = hashlib.sha256(",".join(rest).encode()).hexdigest()[:10]
             meta = read_metadata(f)
             meta.pop("checksums", None)
-            write_parquet(t, parts_dir / f"part-{first:06d}-{h}.parquet", meta)
+            write_arrow(t, parts_dir / f"part-{first:06d}-{h}{PART_SUFFIX}", meta)
         f.unlink()
 
 

@@ -12,21 +12,27 @@ current directory)::
 
     sweep.json                   the run record: grid, hashes, options, state, its checksum (atomic)
     .sweep.lock                  while running: flocked by the sweep writing here (its pid and host)
-    parts/part-000000-<h>.parquet   one file per finished batch (atomic)
+    parts/part-000000-<h>.arrow  one file per finished batch (atomic)
     results.parquet              every case exactly once, in plan order (atomic)
-    histories/part-....parquet   with --histories: one file per batch
+    histories/part-....arrow     with --histories: one file per batch
     histories.parquet            with --histories: consolidated, keyed by case_id
 
-    damaged/parts/part-....parquet  a part found damaged by --resume, kept for inspection
+    damaged/parts/part-....arrow a part found damaged by --resume, kept for inspection
+
+The part files are this package's own: Arrow IPC streams, each followed by the SHA-256 of
+all its bytes (:func:`bridgevib.io.write_arrow`), which costs the workers and the
+consolidation a fraction of Parquet's encoding and column digests; the user's files,
+``results.parquet`` and ``histories.parquet``, are Parquet with page checksums and column
+digests (:func:`bridgevib.io.write_parquet`).  Parts written as ``part-*.parquet`` (by an
+older version) are read as well, so that ``--resume`` finishes such a folder.
 
 Every file is written to a hidden temporary file in its folder and moved into
 place with ``os.replace``, so a sweep killed at any moment (SIGKILL included)
-leaves only whole ``part-*.parquet`` files; hidden ``.tmp-*`` leftovers are
-ignored by every reader (pandas / pyarrow skip names starting with ``.``) and
-removed by the next run.  Every Parquet file carries page checksums and column
-digests (:mod:`bridgevib.io`) and every read here verifies them.  ``--resume``
-reads every part file whole, every column: a damaged one is moved to
-``damaged/`` and its cases run again; the others' cases are not run again.
+leaves only whole part files; hidden ``.tmp-*`` leftovers are ignored by every
+reader and removed by the next run.  Every read here verifies the file's checksums
+(:mod:`bridgevib.io`).  ``--resume`` reads every part file whole, every column: a
+damaged one is moved to ``damaged/`` and its cases run again; the others' cases are
+not run again.
 """
 
 from __future__ import annotations
@@ -54,6 +60,7 @@ from bridgevib.io import (
     read_metadata,
     read_schema,
     read_table,
+    write_arrow,
     write_parquet,
 )
 
@@ -87,8 +94,8 @@ def write_batch(
     each file is moved into place (a worker whose sweep has gone writes nothing)."""
     if hist_dir is not None:
         hist = hist if hist is not None else pd.DataFrame({"case_id": pd.Series([], dtype=object)})
-        write_parquet(hist, hist_dir / name, dict(part_meta, dataset="histories"), check=check)
-    write_parquet(peaks, parts_dir / name, part_meta, check=check)
+        write_arrow(hist, hist_dir / name, dict(part_meta, dataset="histories"), check=check)
+    write_arrow(peaks, parts_dir / name, part_meta, check=check)
     if isinstance(peaks, pa.Table):
         ids, status = peaks.column("case_id").to_pylist(), peaks.column("status").to_pylist()
         return len({c for c, st in zip(ids, status, strict=True) if st != "ok"})
@@ -207,7 +214,7 @@ def _id_int(c) -> int:
 # ---------------------------------------------------------------------- files
 def part_name(specs: list[CaseSpec]) -> str:
     h = hashlib.sha256(",".join(s.case_id for s in specs).encode()).hexdigest()[:10]
-    return f"part-{specs[0].index:06d}-{h}.parquet"
+    return f"part-{specs[0].index:06d}-{h}{PART_SUFFIX}"
 
 
 def clean_tmp(*dirs: Path) -> None:
@@ -218,8 +225,15 @@ def clean_tmp(*dirs: Path) -> None:
                     f.unlink()
 
 
+#: the part files' suffix (:func:`bridgevib.io.write_arrow`); older versions wrote ``.parquet``
+PART_SUFFIX = ".arrow"
+
+
 def part_files(d: Path) -> list[Path]:
-    return sorted(d.glob("part-*.parquet")) if d.is_dir() else []
+    """The folder's part files, those of older versions (``part-*.parquet``) too."""
+    if not d.is_dir():
+        return []
+    return sorted([*d.glob(f"part-*{PART_SUFFIX}"), *d.glob("part-*.parquet")])
 
 
 def _in_case_order(files: list[Path]) -> list[Path]:

@@ -108,7 +108,7 @@ def assert_complete_and_identical(out: Path, ref: pd.DataFrame) -> None:
     assert all(per_case[c] == (2 if c in ok else 1) for c in per_case.index)
     pd.testing.assert_frame_equal(numbers(got), numbers(ref))
     # the parts, too, hold each case once
-    ids = [c for f in sorted((out / "parts").glob("part-*.parquet")) for c in pq.read_table(f)["case_id"].to_pylist()]
+    ids = [c for f in sorted((out / "parts").glob("part-*.arrow")) for c in read_table(f)["case_id"].to_pylist()]
     assert sorted(set(ids)) == sorted(per_case.index) and len(ids) == len(got)
     assert not list(out.rglob(".tmp-*"))
     assert not (out / ".sweep.lock").exists()
@@ -190,7 +190,7 @@ def running(pids: set[int]) -> set[int]:
 
 
 def parts_of(out: Path) -> set[str]:
-    return {f.name for f in (out / "parts").glob("part-*.parquet")} if (out / "parts").is_dir() else set()
+    return {f.name for f in (out / "parts").glob("part-*.arrow")} if (out / "parts").is_dir() else set()
 
 
 def _sigint_as_at_a_terminal() -> None:
@@ -274,7 +274,7 @@ def test_a_signalled_sweep_stops_its_workers_releases_its_lock_and_resumes(tmp_p
     assert not (out / "results.parquet").exists()
     assert len(seen) >= n_children
     assert_no_survivor(seen, out, at_end)
-    n_done = len({c for f in at_end for c in pq.read_table(out / "parts" / f)["case_id"].to_pylist()})
+    n_done = len({c for f in at_end for c in read_table(out / "parts" / f)["case_id"].to_pylist()})
     assert 0 < n_done < N_CASES
 
     r = cli(sweep_cmd(g, out, "--jobs", "1", "--resume"))  # (the numbers do not depend on the jobs)
@@ -321,9 +321,9 @@ def finished_sweep(tmp_path: Path) -> tuple[Path, Path]:
 @pytest.mark.parametrize("where", [0.02, 0.4, 0.95])
 def test_a_damaged_part_is_moved_aside_and_its_cases_run_again(tmp_path, reference, where):
     g, out = finished_sweep(tmp_path)
-    parts = sorted((out / "parts").glob("part-*.parquet"))
+    parts = sorted((out / "parts").glob("part-*.arrow"))
     victim = parts[3]
-    its_cases = pq.read_table(victim)["case_id"].to_pylist() if where > 0.05 else None
+    its_cases = read_table(victim)["case_id"].to_pylist() if where > 0.05 else None
     flip(victim, int(where * victim.stat().st_size))
     with pytest.raises(DamagedFileError, match=victim.name):
         read_table(victim)
@@ -342,7 +342,7 @@ def test_a_damaged_part_is_moved_aside_and_its_cases_run_again(tmp_path, referen
 
 def test_resume_of_a_finished_sweep_with_a_damaged_part_rebuilds_it(tmp_path, reference):
     g, out = finished_sweep(tmp_path)
-    victim = sorted((out / "parts").glob("part-*.parquet"))[1]
+    victim = sorted((out / "parts").glob("part-*.arrow"))[1]
     flip(victim, victim.stat().st_size // 2)
     s = sweeps.run(g, out=out, jobs=1, resume=True, builder=TOY)
     assert [d[0].name for d in s.damaged] == [victim.name]
@@ -398,15 +398,15 @@ def test_a_full_disk_stops_the_sweep_with_one_line_and_resume_finishes_it(tmp_pa
     with tmpfs(tmp_path / "disk", "1m") as disk:
         out = disk / "out"
         filler = disk / "filler"
-        # leave room for the folder, the manifest, the lock and a few part files (about 25 kB each)
+        # leave room for the folder, the manifest, the lock and a few part files (about 8 kB each)
         st = os.statvfs(disk)
-        filler.write_bytes(b"\0" * (st.f_bavail * st.f_frsize - 110 * 1024))
+        filler.write_bytes(b"\0" * (st.f_bavail * st.f_frsize - 60 * 1024))
         r = cli(sweep_cmd(g, out, "--jobs", "1", "--batch-size", "4"))
         assert r.returncode == 3, r.stdout + r.stderr
         line = one_line_error(r)
         assert "No space left on device" in line and str(out) in line and "--resume" in line
         # consistent: every part left is whole and verified, no temporary file, no lock
-        left = sorted((out / "parts").glob("part-*.parquet"))
+        left = sorted((out / "parts").glob("part-*.arrow"))
         assert 0 < len(left) < 12, left
         for f in left:
             read_table(f)
@@ -508,11 +508,11 @@ def test_a_crashing_case_is_recorded_and_resume_does_not_crash_on_it_again(tmp_p
         ),
         check_dtype=False,
     )
-    before = {f.name: f.read_bytes() for f in (out / "parts").glob("part-*.parquet")}
+    before = {f.name: f.read_bytes() for f in (out / "parts").glob("part-*.arrow")}
     # --resume keeps the recorded crashes: nothing runs again
     r = cli(sweep_cmd(g, out, "--resume", *mode))
     assert r.returncode == 1 and "(0 run now, 9 from earlier parts)" in r.stdout, r.stdout + r.stderr
-    assert {f.name: f.read_bytes() for f in (out / "parts").glob("part-*.parquet")} == before
+    assert {f.name: f.read_bytes() for f in (out / "parts").glob("part-*.arrow")} == before
     # --retry-failed runs it again (in this process: one case) and it crashes again, recorded once
     r = cli(sweep_cmd(g, out, "--resume", "--retry-failed"))
     assert r.returncode == 1 and "(1 run now, 8 from earlier parts)" in r.stdout, r.stdout + r.stderr
@@ -822,13 +822,13 @@ engine = "toy"
 
 
 def test_one_flipped_bit_anywhere_is_an_error_or_changes_nothing(tmp_path):
-    """bridgevib.io's claim, on a sample of positions of a real sweep file: a flipped bit gives
-    DamagedFileError, or (in bytes that carry no value: padding, statistics) the very same table
-    and metadata; never other numbers."""
+    """bridgevib.io's claim, on a sample of positions of a real sweep file (Parquet): a flipped
+    bit gives DamagedFileError, or (in bytes that carry no value: padding, statistics) the very
+    same table and metadata; never other numbers."""
     from bridgevib.io import read_metadata
 
     _, out = finished_sweep(tmp_path)
-    src = sorted((out / "parts").glob("part-*.parquet"))[0]
+    src = out / "results.parquet"
     good, meta = read_table(src), read_metadata(src)
     good_df = good.to_pandas()
     raw = src.read_bytes()
@@ -847,6 +847,34 @@ def test_one_flipped_bit_anywhere_is_an_error_or_changes_nothing(tmp_path):
         assert t.schema.equals(good.schema, check_metadata=True) and read_metadata(f) == meta, pos
         assert t.to_pandas().equals(good_df), pos  # NaN where NaN was, every other value the same
     assert n_err > 0.5 * len(positions)  # most bytes carry a value, a length or a checksum (measured: 256 of 404)
+
+
+def test_every_flipped_bit_of_a_part_file_is_an_error(tmp_path):
+    """A part file (an Arrow stream and the SHA-256 of all its bytes) is covered byte for byte:
+    a flipped bit anywhere in it, its trailer included, is DamagedFileError, as is the file cut
+    short; the file as written reads back as the batch's table, with its provenance."""
+    from bridgevib.io import read_metadata, read_schema
+
+    _, out = finished_sweep(tmp_path)
+    src = sorted((out / "parts").glob("part-*.arrow"))[0]
+    good = read_table(src)
+    assert read_metadata(src)["plan_sha256"] == read_metadata(out / "results.parquet")["plan_sha256"]
+    assert read_schema(src).equals(good.schema, check_metadata=True) and good.num_rows > 0
+    raw = src.read_bytes()
+    f = tmp_path / "flipped.arrow"
+    positions = sorted({*range(0, len(raw), max(1, len(raw) // 300)), *range(len(raw) - 40, len(raw))})
+    for pos in positions:
+        b = bytearray(raw)
+        b[pos] ^= 1 << (pos % 8)
+        f.write_bytes(bytes(b))
+        with pytest.raises(DamagedFileError, match="flipped.arrow"):
+            read_table(f)
+    for n in (0, 10, len(raw) // 2, len(raw) - 1):
+        f.write_bytes(raw[:n])
+        with pytest.raises(DamagedFileError):
+            read_table(f)
+    f.write_bytes(raw)
+    assert read_table(f).to_pandas().equals(good.to_pandas())
 
 
 @pytest.mark.parametrize(
@@ -899,15 +927,14 @@ def test_resume_with_another_grid_is_refused_naming_both_unless_asked(tmp_path):
 
 
 def test_every_flipped_bit_before_the_footer_is_an_error(tmp_path):
-    """The bytes before the footer (the leading magic, the page headers with their statistics,
-    the pages) carry a digest of their own: a flip there is always DamagedFileError, also where
-    it changes no value read (the leading magic, a page header's min or max), and --resume
-    moves the part aside naming it."""
+    """The bytes before a Parquet file's footer (the leading magic, the page headers with their
+    statistics, the pages) carry a digest of their own: a flip there is always DamagedFileError,
+    also where it changes no value read (the leading magic, a page header's min or max); and
+    --resume moves a damaged part aside naming it."""
     import pyarrow.parquet as pq_
 
     g, out = finished_sweep(tmp_path)
-    src = sorted((out / "parts").glob("part-*.parquet"))[0]
-    raw = src.read_bytes()
+    raw = (out / "results.parquet").read_bytes()
     footer_start = len(raw) - 8 - int.from_bytes(raw[-8:-4], "little")
     f = tmp_path / "flipped.parquet"
     unseen_by_pyarrow = 0
@@ -915,17 +942,20 @@ def test_every_flipped_bit_before_the_footer_is_an_error(tmp_path):
         b = bytearray(raw)
         b[pos] ^= 1 << (pos % 8)
         f.write_bytes(bytes(b))
-        with pytest.raises(DamagedFileError):
+        with pytest.raises(DamagedFileError, match="leading magic bytes" if pos < 4 else ""):
             read_table(f)
         with contextlib.suppress(Exception):
             pq_.read_table(f, page_checksum_verification=True)
             unseen_by_pyarrow += 1
     assert unseen_by_pyarrow >= 4  # the leading magic at least: pyarrow's own checks miss it
+    # a part's first byte flipped: --resume names it and moves it aside
+    src = sorted((out / "parts").glob("part-*.arrow"))[0]
+    raw = src.read_bytes()
     b = bytearray(raw)
     b[0] ^= 1
     src.write_bytes(bytes(b))
     r = cli(sweep_cmd(g, out, "--resume", "--jobs", "1"))
-    assert src.name in r.stdout + r.stderr and "leading magic bytes" in r.stdout + r.stderr, r.stdout + r.stderr
+    assert src.name in r.stdout + r.stderr and "do not match their checksum" in r.stdout + r.stderr, r.stdout + r.stderr
     assert not src.exists() and (out / "damaged" / "parts" / src.name).exists()
 
 
@@ -963,7 +993,7 @@ def test_parts_verified_as_their_batches_finish_are_not_read_again_and_give_the_
     monkeypatch.setattr(storage, "read_schema", lambda f: counted(f).schema)
     s = sweeps.run(g, out=out, jobs=1, batch_size=5, builder=TOY)
     assert s.n_cases == N_CASES
-    names = sorted(p.name for p in (out / "parts").glob("part-*.parquet"))
+    names = sorted(p.name for p in (out / "parts").glob("part-*.arrow"))
     assert kept == [len(names) if spare_core else 0] and len(names) == 10
     # every part read once: while the sweep ran (and not again), or by the consolidation
     assert sorted(during) == ([] if spare_core else names)
@@ -975,7 +1005,7 @@ def test_a_kept_part_changed_since_is_read_again_and_a_damaged_one_is_never_kept
     from sweeps.storage import VerifiedParts
 
     _, out = finished_sweep(tmp_path)
-    first, second, third = sorted((out / "parts").glob("part-*.parquet"))[:3]
+    first, second, third = sorted((out / "parts").glob("part-*.arrow"))[:3]
     v = VerifiedParts()
     v.add(first)
     v.add(second)

@@ -110,7 +110,7 @@ def test_killed_and_resumed_equals_uninterrupted(toy_run, tmp_path):
     # a run killed mid-way leaves whole part files only (each written atomically): keep the first half
     cut = tmp_path / "cut"
     shutil.copytree(tmp / "j1", cut)
-    parts = sorted((cut / "parts").glob("part-*.parquet"))
+    parts = sorted((cut / "parts").glob("part-*.arrow"))
     assert len(parts) >= 4
     for f in parts[len(parts) // 2 :]:
         f.unlink()
@@ -143,7 +143,7 @@ def test_adaptive_run_extends_and_never_redraws(tmp_path):
 
     cut = tmp_path / "cut"
     shutil.copytree(tmp_path / "ad", cut)
-    parts = sorted((cut / "parts").glob("part-*.parquet"), key=lambda f: int(f.name.split("-")[1]))
+    parts = sorted((cut / "parts").glob("part-*.arrow"), key=lambda f: int(f.name.split("-")[1]))
     for f in parts[-2:]:
         f.unlink()
     (cut / "results.parquet").unlink()

@@ -9,10 +9,10 @@ import sys
 import time
 
 import pandas as pd
-import pyarrow.parquet as pq
 import pytest
 
 import sweeps
+from bridgevib.io import read_table
 
 TOY = "sweeps.testing:build_case"
 
@@ -67,7 +67,7 @@ def test_sigkill_mid_run_then_resume_loses_nothing_and_repeats_nothing(tmp_path)
     deadline = time.monotonic() + 90
     try:
         while time.monotonic() < deadline:
-            if len(list(parts.glob("part-*.parquet"))) >= 4 or proc.poll() is not None:
+            if len(list(parts.glob("part-*.arrow"))) >= 4 or proc.poll() is not None:
                 break
             time.sleep(0.02)
         assert proc.poll() is None, "the sweep ended before it could be killed: " + proc.stderr.read().decode()
@@ -79,11 +79,11 @@ def test_sigkill_mid_run_then_resume_loses_nothing_and_repeats_nothing(tmp_path)
     assert proc.returncode == -signal.SIGKILL
     assert not (out / "results.parquet").exists()
     assert (out / ".sweep.lock").exists()  # left by the killed sweep; --resume takes it over
-    done_files = sorted(parts.glob("part-*.parquet"))
+    done_files = sorted(parts.glob("part-*.arrow"))
     assert len(done_files) >= 4
     seen = []
-    for f in done_files:  # every file left is whole and readable
-        t = pq.read_table(f)
+    for f in done_files:  # every file left is whole and verified
+        t = read_table(f)
         seen += t.column("case_id").to_pylist()
     n_done = len(set(seen))
     assert 0 < n_done < n_cases

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 import sweeps
-from bridgevib.io import read_metadata
+from bridgevib.io import read_metadata, read_table
 from bridgevib.units import IN
 from sweeps import SweepError
 from sweeps.testing import build_case
@@ -45,6 +45,11 @@ VALUE_COLS = [
     "deflection_dynamic_increment",
     "acceleration_in_s2",
 ]
+
+
+def _parts_frame(out: Path) -> pd.DataFrame:
+    """Every part file of ``out``, each read verified, one after another."""
+    return pd.concat([read_table(f).to_pandas() for f in sweeps.storage.part_files(out / "parts")], ignore_index=True)
 
 
 def numbers(df: pd.DataFrame) -> pd.DataFrame:
@@ -111,8 +116,8 @@ def test_schema_values_and_metadata_round_trip(tmp_path):
     manifest = json.loads((tmp_path / "out" / "sweep.json").read_text())
     # the manifest names the plan by its structure, not by listing its cases (a plan of 10^6 cases)
     assert manifest["plan_sha256"] == p.plan_sha256 and manifest["n_cases"] == 12 and manifest["state"] == "complete"
-    # the parts are a readable dataset too, and hold every case once
-    parts = pd.read_parquet(tmp_path / "out" / "parts")
+    # the parts, each read verified, hold every case once
+    parts = _parts_frame(tmp_path / "out")
     assert sorted(parts["case_id"].unique()) == sorted(p.case_ids)
 
 
@@ -155,7 +160,7 @@ def test_same_numbers_whatever_jobs_batching(tmp_path):
         assert s.batch_size == bs and s.jobs == jobs
         got = numbers(sweeps.load(out))
         pd.testing.assert_frame_equal(got, ref)
-        assert len(list((out / "parts").glob("part-*.parquet"))) == 1 + math.ceil(11 / bs)  # warm-up part
+        assert len(list((out / "parts").glob("part-*.arrow"))) == 1 + math.ceil(11 / bs)  # warm-up part
 
 
 def test_refuses_to_mix_runs_and_resumes_only_missing(tmp_path):
@@ -165,11 +170,11 @@ def test_refuses_to_mix_runs_and_resumes_only_missing(tmp_path):
     with pytest.raises(SweepError, match="--resume"):
         sweeps.run(g, out=out, jobs=1, builder=TOY)
     # simulate a run stopped after two batches: delete the other parts and the final file
-    parts = sorted((out / "parts").glob("part-*.parquet"))
+    parts = sorted((out / "parts").glob("part-*.arrow"))
     for f in parts[2:]:
         f.unlink()
     (out / "results.parquet").unlink()
-    (out / "parts" / ".tmp-abc.parquet").write_bytes(b"PAR1 half a file")  # a killed write
+    (out / "parts" / ".tmp-abc.arrow").write_bytes(b"\xff\xff\xff\xff half a file")  # a killed write
     partial = sweeps.load(out)  # partial results load
     assert partial["case_id"].nunique() == 6
     s = sweeps.run(g, out=out, jobs=2, batch_size=2, resume=True, builder=TOY)
@@ -227,7 +232,7 @@ def test_resume_with_histories_reruns_cases_whose_histories_are_missing(tmp_path
     assert h["case_id"].nunique() == 12
     df = sweeps.load(out)
     assert df.groupby("case_id").size().eq(3).all()  # still each case once
-    parts = pd.read_parquet(out / "parts")
+    parts = _parts_frame(out)
     assert len(parts) == 36 and parts.groupby("case_id").size().eq(3).all()
 
 
