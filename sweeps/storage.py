@@ -196,6 +196,17 @@ class CaseIndex:
         hit = (self._sorted[pos] == q) & valid
         return np.where(hit, self._order[pos], -1).astype(np.int64)[code]
 
+    def lookup_column(self, col: pa.Array | pa.ChunkedArray) -> np.ndarray:
+        """:meth:`lookup` of an Arrow column of ids, each distinct id converted and looked up once
+        (the column is dictionary-encoded in Arrow: a part repeats a case's id on all its rows)."""
+        arr = col.combine_chunks() if isinstance(col, pa.ChunkedArray) else col
+        if not (pa.types.is_string(arr.type) or pa.types.is_large_string(arr.type)):
+            return self.lookup(arr.to_pylist())
+        enc = arr.dictionary_encode()
+        found = np.append(self.lookup(enc.dictionary.to_pylist()), -1)  # a null id: -1
+        codes = enc.indices.fill_null(len(found) - 1).to_numpy(zero_copy_only=False)
+        return found[codes]
+
     def id_of(self, i: int) -> str:
         return f"{int(self.ids[i]):016x}"
 
@@ -547,7 +558,7 @@ def _stream_parts(
                 t = verified.get(f, pop=True) if verified is not None else None
                 if t is None:
                     t = read_table(f)
-                idx = index.lookup(t.column("case_id").to_pylist())
+                idx = index.lookup_column(t.column("case_id"))
                 keep = idx >= 0
                 keep[keep] = ~taken[idx[keep]]  # a case is taken from the first part that holds it
                 if not keep.all():
@@ -565,7 +576,8 @@ def _stream_parts(
                     if fld.name == "case_index":
                         cols.append(pa.array(idx, type=fld.type))
                     elif fld.name in names:
-                        cols.append(t.column(fld.name).cast(fld.type))
+                        col = t.column(fld.name)
+                        cols.append(col if col.type == fld.type else col.cast(fld.type))
                     else:
                         cols.append(pa.nulls(t.num_rows, type=fld.type))
                 pending.append(pa.Table.from_arrays(cols, schema=schema))
@@ -588,7 +600,7 @@ def _stream_parts(
             os.replace(staged, dest)
         else:  # parts from runs with other batch sizes overlap: sort (rare)
             t = read_table(staged)
-            keys = index.lookup(t.column("case_id").to_pylist())
+            keys = index.lookup_column(t.column("case_id"))
             write_parquet(t.take(pa.array(np.argsort(keys, kind="stable"))), dest, meta, check=check)
     except OSError as e:  # named after the dataset, not its temporary file
         raise fault(OSError(e.errno, e.strerror or str(e), str(dest)), dest, "cannot write the dataset") from None

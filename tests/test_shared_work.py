@@ -163,6 +163,13 @@ def test_case_index_reads_repeated_ids_once_each_and_keeps_their_rows():
     rows = [ids[1]] * 3 + [ids[0]] * 2 + [None, "nope", ids[1]]
     assert idx.lookup(rows).tolist() == [1, 1, 1, 0, 0, -1, -1, 1]
     assert idx.lookup([]).tolist() == []
+    # an Arrow column of them, in chunks, with a null: the same
+    import pyarrow as pa
+
+    col = pa.chunked_array([rows[:4], rows[4:]], type=pa.string())
+    assert idx.lookup_column(col).tolist() == [1, 1, 1, 0, 0, -1, -1, 1]
+    assert idx.lookup_column(pa.array([], type=pa.string())).tolist() == []
+    assert idx.lookup_column(pa.array([1, 2])).tolist() == [-1, -1]  # not ids
 
 
 def test_a_plans_ids_are_hashed_once_and_a_read_case_keeps_its_own(tmp_path, monkeypatch):

@@ -192,6 +192,26 @@ def test_refuses_to_mix_runs_and_resumes_only_missing(tmp_path):
     assert s3.n_run == 12
 
 
+def test_resume_reads_the_parquet_parts_of_an_older_version(tmp_path):
+    """A folder whose parts an older version wrote as part-*.parquet (Parquet, with page checksums
+    and column digests) is finished by --resume without running a case again: the same dataset."""
+    from bridgevib.io import write_parquet
+
+    g = grid(tmp_path)
+    out = tmp_path / "out"
+    full = numbers(sweeps.load(sweeps.run(g, out=out, jobs=1, batch_size=4, builder=TOY).out_dir))
+    for f in sweeps.storage.part_files(out / "parts"):
+        meta = read_metadata(f)
+        meta.pop("checksums")
+        write_parquet(read_table(f), f.with_suffix(".parquet"), meta)
+        f.unlink()
+    (out / "results.parquet").unlink()
+    assert sweeps.load(out)["case_id"].nunique() == 12  # the partial dataset, from the old parts
+    s = sweeps.run(g, out=out, jobs=1, resume=True, builder=TOY)
+    assert s.n_run == 0 and s.n_resumed == 12
+    pd.testing.assert_frame_equal(numbers(sweeps.load(out)), full)
+
+
 def test_resume_after_the_grid_grew_runs_only_new_cases(tmp_path):
     g = grid(tmp_path)
     out = tmp_path / "out"
