@@ -80,8 +80,11 @@ ARROW_MAGIC = b"BVSHA256"
 _ARROW_TRAILER = 32 + len(ARROW_MAGIC)
 #: what the provenance of a checksummed Arrow file says
 ARROW_CHECKSUMS = "arrow IPC stream + SHA-256 of every byte before it (trailer BVSHA256)"
-#: the buffers LZ4-compressed: about the size of the Parquet file, written in less time
-_ARROW_OPTIONS = pa.ipc.IpcWriteOptions(compression="lz4")
+#: the buffers LZ4-compressed (about the size of the Parquet file, written in a fraction of its
+#: time), in the calling thread: a sweep's workers keep the cores busy, and a pool's threads
+#: took longer there
+_ARROW_OPTIONS = pa.ipc.IpcWriteOptions(compression="lz4", use_threads=False)
+_ARROW_READ = pa.ipc.IpcReadOptions(use_threads=False)
 
 
 class DamagedFileError(BridgevibError, ValueError):
@@ -514,7 +517,7 @@ def _read_arrow(path: Path) -> pa.Table:
     if hashlib.sha256(body).digest() != data[n : n + 32]:
         raise DamagedFileError(path, "its bytes do not match their checksum")
     with _damage_is_an_error(path):
-        return pa.ipc.open_stream(pa.py_buffer(body)).read_all()
+        return pa.ipc.open_stream(pa.py_buffer(body), options=_ARROW_READ).read_all()
 
 
 def read_table(path: str | Path, columns: list[str] | None = None) -> pa.Table:
