@@ -18,6 +18,14 @@ of the wall time, spent outside the cases (s).  After the last round the two tre
 ``results.parquet`` of each sweep are compared: the same columns in the same order, dtypes,
 values (but the timing columns ``wall_time_s`` and ``kernel_time_s``) and provenance keys.
 Speed is compared, never asserted: these machines are shared.
+
+    python benchmarks/sweep_overhead.py --parts
+
+times instead, in this process, one batch's part file written (``sweeps.storage.write_batch``
+to a temporary name, fsync, rename) and read back verified (``bridgevib.io.read_table``) as
+this tree writes it (Arrow, ``.arrow``) and as a Parquet file with its column digests
+(``.parquet``, :func:`bridgevib.io.write_parquet`): a batch of 120 cases of each sweep, the
+fastest of 20 of each, ms.
 """
 
 from __future__ import annotations
@@ -50,8 +58,9 @@ def timed(*a, **kw):
     finally:
         spent.append(time.perf_counter() - t)
 execution.consolidate = timed
-d = keep / "work"
-(d / "warm").mkdir(parents=True, exist_ok=True)
+import tempfile
+d = Path(tempfile.mkdtemp(dir=keep))
+(d / "warm").mkdir()
 if what == "rough":
     grid, warm = cases.sweep_grid(10, 12, 20, d), cases.sweep_grid(2, 2, 1, d / "warm")
 else:
@@ -78,13 +87,10 @@ def measure(tree: Path, what: str, jobs: int, keep: Path) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
     keep.mkdir(parents=True, exist_ok=True)
     r = subprocess.run(
-        [sys.executable, "-c", RUN, str(HERE), what, str(jobs), str(keep)],
-        env=env,
-        capture_output=True,
-        text=True,
-        check=True,
-        cwd=tree,
+        [sys.executable, "-c", RUN, str(HERE), what, str(jobs), str(keep)], env=env, capture_output=True, text=True
     )
+    if r.returncode != 0:
+        raise SystemExit(f"{tree}: the {what} sweep failed:\n{r.stderr}")
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
@@ -110,13 +116,63 @@ def same_dataset(a: Path, b: Path) -> str:
     return "" if da[cols].equals(db[cols]) else "values"
 
 
+def _fastest_ms(f, n: int = 20) -> float:
+    import time
+
+    ts = []
+    for _ in range(n):
+        t = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t)
+    return min(ts) * 1e3
+
+
+def parts() -> None:
+    sys.path.insert(0, str(HERE))
+    import cases
+
+    import sweeps
+    from bridgevib.io import read_table, write_parquet
+    from sweeps import rows, storage
+
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        for what, grid in (
+            ("rough", cases.sweep_grid(10, 12, 20, d)),
+            ("montecarlo", cases.montecarlo_grid(1200, d)),
+        ):
+            plan = sweeps.plan(grid)
+            peaks, _ = rows.run_batch([rows.spec_dict(plan.cases[i]) for i in range(120)], plan.builder)
+            meta = storage.provenance(plan)
+            arrow, parquet = d / f"part-000000-0{storage.PART_SUFFIX}", d / "part-000000-0.parquet"
+            line = []
+            for path, write in (
+                (arrow, lambda: storage.write_batch(peaks, None, arrow.name, d, None, meta)),  # noqa: B023
+                (parquet, lambda: write_parquet(peaks, parquet, meta)),  # noqa: B023
+            ):
+                w = _fastest_ms(write)
+                r = _fastest_ms(lambda: read_table(path))  # noqa: B023
+                line.append(f"{path.suffix}: write {w:.2f} ms, read {r:.2f} ms, {path.stat().st_size / 1e3:.0f} kB")
+            print(
+                f"{what}, a batch of 120 cases ({peaks.num_rows} rows, {peaks.num_columns} columns): "
+                + "; ".join(line),
+                flush=True,
+            )
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("trees", nargs=2, type=Path)
+    p.add_argument("trees", nargs="*", type=Path)
+    p.add_argument("--parts", action="store_true", help="time one batch's part file, Arrow against Parquet")
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--what", default="rough,montecarlo")
     p.add_argument("--jobs", type=int, default=2)
     a = p.parse_args(argv)
+    if a.parts:
+        parts()
+        return
+    if len(a.trees) != 2:
+        p.error("two source trees to compare (or --parts)")
     trees = [t.resolve() for t in a.trees]
     with tempfile.TemporaryDirectory() as d:
         for what in a.what.split(","):
