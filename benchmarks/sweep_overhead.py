@@ -12,7 +12,8 @@ reports the faster run:
   (``cases.sweep_grid(10, 12, 20)``);
 * ``montecarlo``: the 1200-case Monte Carlo sweep (``cases.montecarlo_grid(1200)``, compact rows).
 
-Printed per run: the wall time per case (ms), the consolidation (``consolidate``, s), the
+Printed per run: the wall time per case (ms), the consolidation (``consolidate``, s; and the
+fastest of 5 more consolidations of the same parts, alone, "again"), the
 cases' own time (the sum of their ``wall_time_s`` over the number of workers, s) and the rest
 of the wall time, spent outside the cases (s).  After the last round the two trees' last
 ``results.parquet`` of each sweep are compared: the same columns in the same order, dtypes,
@@ -77,6 +78,14 @@ for _ in range(2):
     if best is None or wall < best["wall_s"]:
         best = r
 (d / "out" / "results.parquet").replace(keep / "results.parquet")
+from sweeps import storage
+meta = storage.provenance(plan, {"state": "complete"})
+again = []
+for _ in range(5):  # the same parts consolidated again: the fastest
+    t = time.perf_counter()
+    storage.consolidate(plan, d / "out", meta, False)
+    again.append(time.perf_counter() - t)
+best["consolidate_again_s"] = min(again)
 print(json.dumps(best))
 """
 
@@ -182,7 +191,8 @@ def main(argv=None) -> None:
                     outside = r["wall_s"] - r["cases_s"]
                     print(
                         f"{what} round {k} tree {i} ({tree}): {r['wall_s'] / r['n'] * 1e3:.3f} ms a case; "
-                        f"wall {r['wall_s']:.2f} s, consolidation {r['consolidate_s']:.2f} s, "
+                        f"wall {r['wall_s']:.2f} s, consolidation {r['consolidate_s']:.2f} s "
+                        f"(again: {r['consolidate_again_s']:.2f} s), "
                         f"cases {r['cases_s']:.2f} s a worker, outside the cases {outside:.2f} s",
                         flush=True,
                     )

@@ -79,7 +79,7 @@ _SCHEDULER = re.compile(r"^((tcp|tls|ucx|inproc|ws|wss)://\S+|[A-Za-z0-9_.\-\[\]
 
 def _auto_batch(n: int, jobs: int) -> int:
     """About n / (8 jobs) cases per task, between 1 and 128: enough tasks to balance the
-    workers, few enough part files (each costs a write, an fsync and two reads).  Within
+    workers, few enough part files (each costs a write, two fsyncs and a read).  Within
     [half of that, that], the size whose tasks, dealt to the workers in turn, load them most
     evenly (:func:`_dealt_gap`; the largest such size): 2400 cases on 2 jobs are 20 tasks of
     120, not 18 of 128 and one of 96, one worker running the last task alone."""

@@ -140,9 +140,10 @@ class VerifiedParts:
                 return
         except Exception:  # noqa: BLE001 - damaged or unreadable: the consolidation says so
             return
-        if self.nbytes + t.nbytes <= self.max_bytes:
-            self._kept[str(path)] = (before, t)
-            self.nbytes += t.nbytes
+        size = t.get_total_buffer_size()  # the memory it holds (quicker than t.nbytes)
+        if self.nbytes + size <= self.max_bytes:
+            self._kept[str(path)] = (before, t, size)
+            self.nbytes += size
 
     def get(self, path: Path, pop: bool = False) -> pa.Table | None:
         """The part's table as :func:`bridgevib.io.read_table` read it, if kept and the file is
@@ -151,7 +152,7 @@ class VerifiedParts:
         if kept is None:
             return None
         if pop:
-            self.nbytes -= kept[1].nbytes
+            self.nbytes -= kept[2]
         try:
             same = _file_identity(path) == kept[0]
         except OSError:
@@ -545,7 +546,7 @@ def _stream_parts(
             c, "string" if c in _TEXT_COLUMNS else "boolean" if c == "exceeds_comfort_limit" else "float64"
         )
     # the target schema, with pandas' metadata for these dtypes ("string", "boolean")
-    empty = pd.DataFrame({c: pd.Series([], dtype=dtypes[c]) for c in order})
+    empty = pd.DataFrame({c: pd.array([], dtype=dtypes[c]) for c in order})
     schema = pa.Table.from_pandas(empty, preserve_index=False).schema
     taken = np.zeros(len(index), dtype=bool)
     in_order, last = True, -1
