@@ -86,6 +86,7 @@ for _ in range(5):  # the same parts consolidated again: the fastest
     storage.consolidate(plan, d / "out", meta, False)
     again.append(time.perf_counter() - t)
 best["consolidate_again_s"] = min(again)
+best["sweeps"] = sweeps.__file__
 print(json.dumps(best))
 """
 
@@ -96,11 +97,18 @@ def measure(tree: Path, what: str, jobs: int, keep: Path) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
     keep.mkdir(parents=True, exist_ok=True)
     r = subprocess.run(
-        [sys.executable, "-c", RUN, str(HERE), what, str(jobs), str(keep)], env=env, capture_output=True, text=True
+        [sys.executable, "-c", RUN, str(HERE), what, str(jobs), str(keep)],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=tree,  # "" on the path is the tree too
     )
     if r.returncode != 0:
         raise SystemExit(f"{tree}: the {what} sweep failed:\n{r.stderr}")
-    return json.loads(r.stdout.strip().splitlines()[-1])
+    got = json.loads(r.stdout.strip().splitlines()[-1])
+    if not Path(got["sweeps"]).is_relative_to(tree):
+        raise SystemExit(f"{tree}: the sweep ran the sweeps package of {got['sweeps']}, not this tree's")
+    return got
 
 
 def same_dataset(a: Path, b: Path) -> str:
