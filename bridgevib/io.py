@@ -340,9 +340,8 @@ def write_arrow(
 ) -> Path:
     """Write ``df`` (a DataFrame or an Arrow table) to ``path`` (``*.arrow``) as an Arrow IPC
     stream (its buffers LZ4-compressed) followed by the SHA-256 of its bytes and the magic
-    ``BVSHA256``, via a temporary
-    file and ``os.replace`` (never a partial file).  ``metadata`` and ``check`` as in
-    :func:`write_parquet`; an ``OSError`` names ``path``."""
+    ``BVSHA256``, via a temporary file and ``os.replace`` (never a partial file).
+    ``metadata`` and ``check`` as in :func:`write_parquet`; an ``OSError`` names ``path``."""
     path = Path(path)
     if not _is_arrow(path):
         raise ValueError(f"an Arrow file is named *.arrow, not {path.name!r}")
