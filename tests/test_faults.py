@@ -942,7 +942,7 @@ def test_every_flipped_bit_before_the_footer_is_an_error(tmp_path):
         b = bytearray(raw)
         b[pos] ^= 1 << (pos % 8)
         f.write_bytes(bytes(b))
-        with pytest.raises(DamagedFileError, match="leading magic bytes" if pos < 4 else ""):
+        with pytest.raises(DamagedFileError, match="leading magic bytes" if pos < 4 else None):
             read_table(f)
         with contextlib.suppress(Exception):
             pq_.read_table(f, page_checksum_verification=True)
