@@ -12,21 +12,27 @@ current directory)::
 
     sweep.json                   the run record: grid, hashes, options, state, its checksum (atomic)
     .sweep.lock                  while running: flocked by the sweep writing here (its pid and host)
-    parts/part-000000-<h>.parquet   one file per finished batch (atomic)
+    parts/part-000000-<h>.arrow  one file per finished batch (atomic)
     results.parquet              every case exactly once, in plan order (atomic)
-    histories/part-....parquet   with --histories: one file per batch
+    histories/part-....arrow     with --histories: one file per batch
     histories.parquet            with --histories: consolidated, keyed by case_id
 
-    damaged/parts/part-....parquet  a part found damaged by --resume, kept for inspection
+    damaged/parts/part-....arrow a part found damaged by --resume, kept for inspection
+
+The part files are this package's own: Arrow IPC streams, each followed by the SHA-256 of
+all its bytes (:func:`bridgevib.io.write_arrow`), which costs the workers and the
+consolidation a fraction of Parquet's encoding and column digests; the user's files,
+``results.parquet`` and ``histories.parquet``, are Parquet with page checksums and column
+digests (:func:`bridgevib.io.write_parquet`).  Parts written as ``part-*.parquet`` (by an
+older version) are read as well, so that ``--resume`` finishes such a folder.
 
 Every file is written to a hidden temporary file in its folder and moved into
 place with ``os.replace``, so a sweep killed at any moment (SIGKILL included)
-leaves only whole ``part-*.parquet`` files; hidden ``.tmp-*`` leftovers are
-ignored by every reader (pandas / pyarrow skip names starting with ``.``) and
-removed by the next run.  Every Parquet file carries page checksums and column
-digests (:mod:`bridgevib.io`) and every read here verifies them.  ``--resume``
-reads every part file whole, every column: a damaged one is moved to
-``damaged/`` and its cases run again; the others' cases are not run again.
+leaves only whole part files; hidden ``.tmp-*`` leftovers are ignored by every
+reader and removed by the next run.  Every read here verifies the file's checksums
+(:mod:`bridgevib.io`).  ``--resume`` reads every part file whole, every column: a
+damaged one is moved to ``damaged/`` and its cases run again; the others' cases are
+not run again.
 """
 
 from __future__ import annotations
@@ -54,6 +60,7 @@ from bridgevib.io import (
     read_metadata,
     read_schema,
     read_table,
+    write_arrow,
     write_parquet,
 )
 
@@ -87,8 +94,8 @@ def write_batch(
     each file is moved into place (a worker whose sweep has gone writes nothing)."""
     if hist_dir is not None:
         hist = hist if hist is not None else pd.DataFrame({"case_id": pd.Series([], dtype=object)})
-        write_parquet(hist, hist_dir / name, dict(part_meta, dataset="histories"), check=check)
-    write_parquet(peaks, parts_dir / name, part_meta, check=check)
+        write_arrow(hist, hist_dir / name, dict(part_meta, dataset="histories"), check=check)
+    write_arrow(peaks, parts_dir / name, part_meta, check=check)
     if isinstance(peaks, pa.Table):
         ids, status = peaks.column("case_id").to_pylist(), peaks.column("status").to_pylist()
         return len({c for c, st in zip(ids, status, strict=True) if st != "ok"})
@@ -133,9 +140,10 @@ class VerifiedParts:
                 return
         except Exception:  # noqa: BLE001 - damaged or unreadable: the consolidation says so
             return
-        if self.nbytes + t.nbytes <= self.max_bytes:
-            self._kept[str(path)] = (before, t)
-            self.nbytes += t.nbytes
+        size = t.get_total_buffer_size()  # the memory it holds (quicker than t.nbytes)
+        if self.nbytes + size <= self.max_bytes:
+            self._kept[str(path)] = (before, t, size)
+            self.nbytes += size
 
     def get(self, path: Path, pop: bool = False) -> pa.Table | None:
         """The part's table as :func:`bridgevib.io.read_table` read it, if kept and the file is
@@ -144,7 +152,7 @@ class VerifiedParts:
         if kept is None:
             return None
         if pop:
-            self.nbytes -= kept[1].nbytes
+            self.nbytes -= kept[2]
         try:
             same = _file_identity(path) == kept[0]
         except OSError:
@@ -189,6 +197,17 @@ class CaseIndex:
         hit = (self._sorted[pos] == q) & valid
         return np.where(hit, self._order[pos], -1).astype(np.int64)[code]
 
+    def lookup_column(self, col: pa.Array | pa.ChunkedArray) -> np.ndarray:
+        """:meth:`lookup` of an Arrow column of ids, each distinct id converted and looked up once
+        (the column is dictionary-encoded in Arrow: a part repeats a case's id on all its rows)."""
+        arr = col.combine_chunks() if isinstance(col, pa.ChunkedArray) else col
+        if not (pa.types.is_string(arr.type) or pa.types.is_large_string(arr.type)):
+            return self.lookup(arr.to_pylist())
+        enc = arr.dictionary_encode()
+        found = np.append(self.lookup(enc.dictionary.to_pylist()), -1)  # a null id: -1
+        codes = enc.indices.fill_null(len(found) - 1).to_numpy(zero_copy_only=False)
+        return found[codes]
+
     def id_of(self, i: int) -> str:
         return f"{int(self.ids[i]):016x}"
 
@@ -207,7 +226,7 @@ def _id_int(c) -> int:
 # ---------------------------------------------------------------------- files
 def part_name(specs: list[CaseSpec]) -> str:
     h = hashlib.sha256(",".join(s.case_id for s in specs).encode()).hexdigest()[:10]
-    return f"part-{specs[0].index:06d}-{h}.parquet"
+    return f"part-{specs[0].index:06d}-{h}{PART_SUFFIX}"
 
 
 def clean_tmp(*dirs: Path) -> None:
@@ -218,8 +237,15 @@ def clean_tmp(*dirs: Path) -> None:
                     f.unlink()
 
 
+#: the part files' suffix (:func:`bridgevib.io.write_arrow`); older versions wrote ``.parquet``
+PART_SUFFIX = ".arrow"
+
+
 def part_files(d: Path) -> list[Path]:
-    return sorted(d.glob("part-*.parquet")) if d.is_dir() else []
+    """The folder's part files, those of older versions (``part-*.parquet``) too."""
+    if not d.is_dir():
+        return []
+    return sorted([*d.glob(f"part-*{PART_SUFFIX}"), *d.glob("part-*.parquet")])
 
 
 def _in_case_order(files: list[Path]) -> list[Path]:
@@ -520,7 +546,7 @@ def _stream_parts(
             c, "string" if c in _TEXT_COLUMNS else "boolean" if c == "exceeds_comfort_limit" else "float64"
         )
     # the target schema, with pandas' metadata for these dtypes ("string", "boolean")
-    empty = pd.DataFrame({c: pd.Series([], dtype=dtypes[c]) for c in order})
+    empty = pd.DataFrame({c: pd.array([], dtype=dtypes[c]) for c in order})
     schema = pa.Table.from_pandas(empty, preserve_index=False).schema
     taken = np.zeros(len(index), dtype=bool)
     in_order, last = True, -1
@@ -533,7 +559,7 @@ def _stream_parts(
                 t = verified.get(f, pop=True) if verified is not None else None
                 if t is None:
                     t = read_table(f)
-                idx = index.lookup(t.column("case_id").to_pylist())
+                idx = index.lookup_column(t.column("case_id"))
                 keep = idx >= 0
                 keep[keep] = ~taken[idx[keep]]  # a case is taken from the first part that holds it
                 if not keep.all():
@@ -551,7 +577,8 @@ def _stream_parts(
                     if fld.name == "case_index":
                         cols.append(pa.array(idx, type=fld.type))
                     elif fld.name in names:
-                        cols.append(t.column(fld.name).cast(fld.type))
+                        col = t.column(fld.name)
+                        cols.append(col if col.type == fld.type else col.cast(fld.type))
                     else:
                         cols.append(pa.nulls(t.num_rows, type=fld.type))
                 pending.append(pa.Table.from_arrays(cols, schema=schema))
@@ -574,7 +601,7 @@ def _stream_parts(
             os.replace(staged, dest)
         else:  # parts from runs with other batch sizes overlap: sort (rare)
             t = read_table(staged)
-            keys = index.lookup(t.column("case_id").to_pylist())
+            keys = index.lookup_column(t.column("case_id"))
             write_parquet(t.take(pa.array(np.argsort(keys, kind="stable"))), dest, meta, check=check)
     except OSError as e:  # named after the dataset, not its temporary file
         raise fault(OSError(e.errno, e.strerror or str(e), str(dest)), dest, "cannot write the dataset") from None
