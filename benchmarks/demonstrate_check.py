@@ -35,21 +35,34 @@ def command(all_ratios: bool = False, ratios=RATIOS) -> list[str]:
     return cmd
 
 
-def calibrated_baseline(ratios=RATIOS, out=print) -> str:
+def calibrated_baseline(ratios=RATIOS, out=print, rounds: int = 3) -> str:
     """A baseline of ``ratios`` measured now, on this machine as loaded now, by the plain build
-    (``bridgevib bench --quick --json --only ...``), written to a temporary file; its path."""
+    (``bridgevib bench --quick --json --only ...``), written to a temporary file; its path.
+
+    Each ratio is the best of ``rounds`` measurements (the lowest of a timing over a bound, the
+    highest of one the other way): load only ever lengthens a timing, so one measurement taken
+    in a slow spell would make a baseline under which a build twice as slow passes."""
+    from bridgevib.bench import CHECKED
+
     env = dict(os.environ, BRIDGEVIB_BENCH_REPEAT_STEP_KERNEL="1")
     env.pop("BRIDGEVIB_BENCH_BASELINE", None)
     cmd = [sys.executable, "-m", "bridgevib.cli", "bench", "--quick", "--json"]
     for r in ratios:
         cmd += ["--only", r]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
-    fig = json.loads(p.stdout)
-    base = {r: fig[r] for r in ratios}
+    seen: dict[str, list[float]] = {r: [] for r in ratios}
+    for _ in range(rounds):
+        p = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
+        fig = json.loads(p.stdout)
+        for r in ratios:
+            seen[r].append(fig[r])
+    base = {r: (max(v) if CHECKED[r][0] == "higher" else min(v)) for r, v in seen.items()}
     fd, path = tempfile.mkstemp(suffix=".json", prefix="baseline-")
     with os.fdopen(fd, "w") as f:
         json.dump(base, f)
-    out("calibrated baseline: " + ", ".join(f"{k} {v:.3g}" for k, v in base.items()))
+    out(
+        "calibrated baseline: "
+        + ", ".join(f"{k} {v:.3g} (of {', '.join(f'{x:.3g}' for x in seen[k])})" for k, v in base.items())
+    )
     return path
 
 
