@@ -827,8 +827,12 @@ def crossing_statics(coeffs, Y, P, Pst, out, with_static=True):
     n = free.shape[0]
     nsup = sup.shape[0]
     order = np.empty(N1, np.int64)  # the nodes in the order of the moments' columns
-    order[:n] = free
-    order[n:] = sup
+    # (element by element: a slice assignment's shape check compiles Numba's string formatting,
+    # some 4 s of a cold start)
+    for a in range(n):
+        order[a] = free[a]
+    for q in range(nsup):
+        order[n + q] = sup[q]
     Jf = np.empty((N1, n))  # Jf[k, a] = J[order[k], free[a]]
     Rf = np.empty((nsup, n))  # Rf[q, a] = R[sup[q], free[a]]
     for a in range(n):
