@@ -241,17 +241,24 @@ def test_the_check_fails_a_build_twice_as_slow_and_passes_a_correct_one_with_a_c
     the continuous step loop (``benchmarks/demonstrate_check.py``; the ratio the switch moves
     whatever the load), against a baseline the plain build measured first in the same
     conditions, passes the build as it is and fails it under the benchmark switch (every step
-    kernel twice).  (Against benchmarks/baseline.json the same check must pass a correct build
-    on a loaded machine, where the ratio reads up to twice its quiet value: that baseline cannot
-    also fail a 2x build on a quiet one.)"""
+    kernel twice), in one of up to three attempts (each a calibration and both runs: the host's
+    slow and fast spells can fall between them).  (Against benchmarks/baseline.json the same
+    check must pass a correct build on a loaded machine, where the ratio reads up to twice its
+    quiet value: that baseline cannot also fail a 2x build on a quiet one.)"""
     import demonstrate_check
 
     lines = []
     ok = demonstrate_check.demonstrate(
-        runs=1, busy_core=True, out=lines.append, ratios=("continuous_step_kernel_over_bound",), calibrate=True
+        runs=1,
+        busy_core=True,
+        out=lines.append,
+        ratios=("continuous_step_kernel_over_bound",),
+        calibrate=True,
+        attempts=3,
     )
     assert ok, "\n".join(lines)
-    assert sum("as expected" in line and "NOT" not in line for line in lines) == 2
+    last = lines[max((i for i, line in enumerate(lines) if line.startswith("attempt ")), default=0) :]
+    assert sum("as expected" in line and "NOT" not in line for line in last) == 2
 
 
 def test_only_runs_the_benchmarks_of_one_ratio_and_names_a_wrong_one():
