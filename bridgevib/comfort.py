@@ -876,81 +876,6 @@ COMFORT_METRICS = (
 )
 
 
-@numba.njit(cache=True)
-def _pairwise_block(x, lo, n):  # pragma: no cover - compiled
-    """NumPy's sums of at most 128 values x_i^2 and of (x_i^2)^2, i = lo .. lo + n - 1: in
-    eight running sums each (one below 8 values), then the rest."""
-    if n < 8:
-        s2 = 0.0
-        s4 = 0.0
-        for i in range(lo, lo + n):
-            v = x[i] * x[i]
-            s2 += v
-            s4 += v * v
-        return s2, s4
-    r = np.empty(8)
-    q = np.empty(8)
-    for k in range(8):
-        v = x[lo + k] * x[lo + k]
-        r[k] = v
-        q[k] = v * v
-    i = 8
-    while i < n - (n % 8):
-        b = lo + i
-        for k in range(8):
-            v = x[b + k] * x[b + k]
-            r[k] += v
-            q[k] += v * v
-        i += 8
-    s2 = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-    s4 = ((q[0] + q[1]) + (q[2] + q[3])) + ((q[4] + q[5]) + (q[6] + q[7]))
-    while i < n:
-        v = x[lo + i] * x[lo + i]
-        s2 += v
-        s4 += v * v
-        i += 1
-    return s2, s4
-
-
-@numba.njit(cache=True)
-def _pairwise_sums_of_powers(x, s_lo, s_n, s_join, vals):  # pragma: no cover - compiled
-    """The sums of x_i^2 and of (x_i^2)^2 over the 1-D array ``x``, each in NumPy's pairwise
-    order (its sum of a contiguous array of the values): blocks of at most 128
-    (:func:`_pairwise_block`), halves (the first a multiple of 8) summed above that; the
-    halving walked with the stack ``s_lo``, ``s_n``, ``s_join``, ``vals`` (2 columns) of at
-    least 4 (log2 n + 2) rows (a recursive kernel is not safe to cache)."""
-    n = x.shape[0]
-    if n <= 128:
-        return _pairwise_block(x, 0, n)
-    sp = 0
-    vp = 0
-    s_lo[0] = 0
-    s_n[0] = n
-    s_join[0] = False
-    sp = 1
-    while sp > 0:
-        sp -= 1
-        lo = s_lo[sp]
-        k = s_n[sp]
-        if k <= 128:
-            vals[vp, 0], vals[vp, 1] = _pairwise_block(x, lo, k)
-            vp += 1
-        elif s_join[sp]:
-            vals[vp - 2, 0] = vals[vp - 2, 0] + vals[vp - 1, 0]
-            vals[vp - 2, 1] = vals[vp - 2, 1] + vals[vp - 1, 1]
-            vp -= 1
-        else:
-            n2 = k // 2
-            n2 -= n2 % 8
-            s_join[sp] = True  # this node again, after its halves: their sum
-            sp += 1
-            s_lo[sp], s_n[sp], s_join[sp] = lo + n2, k - n2, False
-            sp += 1
-            s_lo[sp], s_n[sp], s_join[sp] = lo, n2, False
-            sp += 1
-    return vals[0, 0], vals[0, 1]
-
-
 #: Locations side by side in one block of :func:`_comfort_metrics_kernel`.  A compile-time
 #: constant: every state of a block sits at a fixed distance from the others in one array, so
 #: the compiler can prove the locations independent and run them in vector registers.
@@ -1020,11 +945,11 @@ def _wk_block(cf, four, a, j0, nl, w, h, h_read, z, n_avg):  # pragma: no cover 
 
 @numba.njit(cache=True)
 def _pairwise_block_lanes(w, lo, k, nl, acc, vals, vp):  # pragma: no cover - compiled
-    """:func:`_pairwise_block` of the lanes side by side: into vals[vp, 0, j] and
+    """NumPy's sums of at most 128 values, for the lanes side by side: into vals[vp, 0, j] and
     vals[vp, 1, j] the sums of v = w[i, j]^2 (a_w^2) and of v^2, i = lo .. lo + k - 1
-    (k <= 128), in NumPy's order; ``acc`` (16 L) the eight running sums of each, which start
-    at 0 (0 + v is v: v >= 0) so that one loop fills them; below 8 values one running sum
-    from 0."""
+    (k <= 128), each in eight running sums, then the rest; ``acc`` (16 L) the eight running
+    sums of each, which start at 0 (0 + v is v: v >= 0) so that one loop fills them; below 8
+    values one running sum from 0."""
     L = _LANES
     for j in range(16 * L):
         acc[j] = 0.0
@@ -1057,8 +982,12 @@ def _pairwise_block_lanes(w, lo, k, nl, acc, vals, vp):  # pragma: no cover - co
 
 @numba.njit(cache=True)
 def _pairwise_lanes(w, n, nl, acc, s_lo, s_n, s_join, vals):  # pragma: no cover - compiled
-    """:func:`_pairwise_sums_of_powers` of the lanes side by side (their halving is the same):
-    the sums of a_w^2 and (a_w^2)^2 of each lane j into vals[0, 0, j] and vals[0, 1, j]."""
+    """The sums of v = w[i, j]^2 and of v^2 over the first n rows of each lane j < nl, in
+    NumPy's pairwise order (its sum of a contiguous array of the values), into vals[0, 0, j]
+    and vals[0, 1, j]: blocks of at most 128 (:func:`_pairwise_block_lanes`), halves (the
+    first a multiple of 8) summed above that, the lanes side by side (their halving is the
+    same); the halving walked with the stack ``s_lo``, ``s_n``, ``s_join``, ``vals`` of at
+    least 4 (log2 n + 2) rows (a recursive kernel is not safe to cache)."""
     if n <= 128:
         _pairwise_block_lanes(w, 0, n, nl, acc, vals, 0)
         return
@@ -1152,12 +1081,9 @@ def _comfort_metrics_kernel(sos, a, n_avg, fs, out):  # pragma: no cover - compi
             ms = z[9 * L + j] / n_avg
             out[3, j0 + j] = np.sqrt(ms if (ms >= 0.0 or ms != ms) else 0.0)
             out[4, j0 + j] = (vals[0, 1, j] / fs) ** 0.25
-    if m == 1:
-        col = np.empty(n)
-        for i in range(n):
-            col[i] = a[i, 0]
-        s2, _ = _pairwise_sums_of_powers(col, s_lo, s_n, s_join, np.empty((depth, 2)))
-        out[1, 0] = np.sqrt(s2 / n)
+    if m == 1:  # one location: its sum of squares pairwise, as NumPy's of a 1-D array
+        _pairwise_lanes(a, n, 1, acc, s_lo, s_n, s_join, vals)
+        out[1, 0] = np.sqrt(vals[0, 0, 0] / n)
 
 
 @functools.lru_cache(maxsize=16)

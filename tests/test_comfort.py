@@ -419,14 +419,18 @@ def test_the_compiled_pairwise_sums_are_numpys_bit_for_bit(n):
     """The sums of x^2 and x^4 inside the one-pass comfort kernel follow NumPy's pairwise
     order (blocks of 128 in eight running sums, halves above), so that the Wk r.m.s. and
     VDV of comfort_metrics are np.mean's and np.sum's to the last bit."""
-    from bridgevib.comfort import _pairwise_sums_of_powers
+    from bridgevib.comfort import _LANES, _pairwise_lanes
 
     depth = 4 * (int(np.log2(n)) + 2)
     stack = (np.empty(depth, dtype=np.int64), np.empty(depth, dtype=np.int64), np.empty(depth, dtype=bool))
-    x = np.random.default_rng(n).standard_normal(n) * 10.0 ** np.random.default_rng(n + 1).uniform(-3, 3, n)
-    s2, s4 = _pairwise_sums_of_powers(x, *stack, np.empty((depth, 2)))
-    sq = x * x
-    assert s2 == np.sum(sq) and s4 == np.sum(sq * sq)
+    for nl in (1, 3):  # one lane (a single location's record), and lanes side by side
+        rng = np.random.default_rng(n + nl)
+        x = rng.standard_normal((n, nl)) * 10.0 ** rng.uniform(-3, 3, (n, nl))
+        vals = np.empty((depth, 2, _LANES))
+        _pairwise_lanes(x, n, nl, np.empty(16 * _LANES), *stack, vals)
+        for j in range(nl):
+            sq = x[:, j] * x[:, j]
+            assert vals[0, 0, j] == np.sum(sq) and vals[0, 1, j] == np.sum(sq * sq)
 
 
 def _kernel_metrics(sos, a, n_avg, fs):
