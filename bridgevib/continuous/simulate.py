@@ -141,8 +141,10 @@ def _axle_coefficients(
     """(AxleCoefficients with Hpp divided by EI, the kernel's wall time, 0 when shared): once per
     beam (its instance: equal beams are shared, :func:`~bridgevib.continuous.beam.shared_beam`),
     basis, model and axle positions (``positions``: their bytes, when the caller has them).
-    ``statics`` False (a prismatic beam on rigid supports): Q and G, which only the statics of
-    every instant read, are not kept (shape (S, 0, na)); an entry that has them serves too.
+    ``statics`` False: Q and G, which only the statics of every instant read, are not kept
+    (shape (S, 0, na)) on a prismatic beam on rigid supports (the members' path keeps them
+    always; :func:`prepare_crossing` asks with True for such a beam); an entry that has them
+    serves too.
     The arrays are shared: nothing downstream writes them."""
 
     computed = []
@@ -179,7 +181,6 @@ def _axle_coefficients(
         Hpp /= beam.EI_N_m2  # in place, as before
         return beam, out, wall  # the beam is kept with its entry, so that its id stays its own
 
-    statics = statics or not beam.is_prismatic  # the members' path keeps them always
     key = (id(beam), modal, bool(nodal_feel), axle_x.shape, axle_x.tobytes() if positions is None else positions)
     entry = None if statics else _AXLE_COEFFICIENTS.peek((*key, True))
     _, out, wall = entry if entry is not None else _AXLE_COEFFICIENTS.get((*key, statics), compute)
@@ -574,7 +575,7 @@ def prepare_crossing(
     rigid = traffic.rigid
     N, dt = steps.n_steps, steps.dt_s
     modal = basis == "modal"
-    statics = statics or not beam.is_prismatic
+    statics = statics or not beam.is_prismatic  # the members' path keeps Q and G always
     key = (id(beam), traffic, int(N), float(dt), modal, bool(model.axles_feel_nodal_deflections))
     computed = []
 
