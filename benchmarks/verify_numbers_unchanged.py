@@ -12,7 +12,7 @@ then, in this tree's venv:  BRIDGEVIB_REF=REF python benchmarks/verify_numbers_u
 It compares ``bridgevib reproduce all --format csv`` and the report's summary.csv byte for byte, and
 the roughness sweep's case ids, locations and every common column bit for bit (the peak-position
 columns under their current names, ``<q>_front_axle_x_over_Lb_at_peak``), and prints
-ALL IDENTICAL or the columns that differ.
+ALL IDENTICAL or the columns that differ, with how many rows and by how much.
 """
 
 from __future__ import annotations
@@ -35,6 +35,21 @@ def _run(cmd: list[str], cwd: str) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
 
 
+def _how_far(new: pd.Series, ref: pd.Series) -> str:
+    """How a differing column differs, row by row: the rows that differ, and for numbers the
+    largest difference relative to the column's largest magnitude (an order-of-operations
+    change must keep it near 1e-12 or below)."""
+    a = pd.to_numeric(new, errors="coerce").to_numpy(dtype=float)
+    b = pd.to_numeric(ref, errors="coerce").to_numpy(dtype=float)
+    rows = int((new.astype(str).to_numpy() != ref.astype(str).to_numpy()).sum())
+    both = np.isfinite(a) & np.isfinite(b)
+    scale = np.abs(b[both]).max() if both.any() else 0.0
+    if not both.any() or scale == 0.0 or np.any(np.isfinite(a) != np.isfinite(b)):
+        return f"({rows} of {len(ref)} rows; not all numbers on both sides)"
+    far = np.abs(a[both] - b[both]).max() / scale
+    return f"({rows} of {len(ref)} rows; largest difference {far:.2e} of the largest value)"
+
+
 def reproduction_identical() -> bool:
     out = _run(["bridgevib", "reproduce", "all", "--format", "csv", "--quiet"], ROOT)
     if out.returncode != 0:
@@ -51,7 +66,7 @@ def reproduction_identical() -> bool:
     print("reproduce all CSV identical:", same, new.shape, ref.shape)
     for c in ref.columns if not same else ():
         if c in new and not new[c].astype(str).equals(ref[c].astype(str)):
-            print("  differs:", c)
+            print("  differs:", c, _how_far(new[c], ref[c]) if new.shape == ref.shape else "")
     d = tempfile.mkdtemp()
     _run(["bridgevib", "reproduce", "all", "--report", d, "--quiet"], ROOT)
     with open(os.path.join(d, "summary.csv")) as a, open(os.path.join(REF, "report", "summary.csv")) as b:
@@ -97,6 +112,7 @@ def sweep_identical() -> bool:
             eq = x.astype(str).equals(y.astype(str))
         if not eq:
             bad.append(c)
+            print(f"  differs: {c} {_how_far(x, y)}")
     print(f"sweep common columns: {len(common)}, differing: {bad}")
     print("reference columns no longer written:", [c for c in o.columns if c not in n.columns])
     return ids and not bad

@@ -44,12 +44,14 @@ def _arrays(r):
 
 
 def test_shared_coefficients_and_statics_give_the_same_numbers_bit_for_bit():
-    # the second and third cases share the first's axle positions (same speed and N): with the
-    # memos they reuse its coefficients and static response; computed afresh they must agree
+    # every case shares the first's axle positions (one vehicle, N steps over its crossing:
+    # the positions at each step do not depend on the speed); the second and third share its
+    # crossing arrays too (same speed and N): with the memos they reuse its coefficients and
+    # static response; computed afresh they must agree
     cases = [(60, 4, 0.5), (60, 7, 0.25), (60, 4, 0.5), (45, 4, 0.5)]
     _clear()
     shared = [_arrays(_run(*c)) for c in cases]
-    assert len(simulate._AXLE_COEFFICIENTS._values) == 2  # two speeds: two sets of positions
+    assert len(simulate._AXLE_COEFFICIENTS._values) == 1  # two speeds: one set of positions
     assert len(simulate._CROSSING_ARRAYS._values) == 2  # and two sets of crossing arrays
     assert len(simulate._MODAL_STEP_MATRICES._values) == 2  # and two time steps
     for c, got in zip(cases, shared, strict=True):
@@ -280,15 +282,16 @@ def _run_sections(speed_mph, waves, amp_in, weight_factor=1.0):
 
 
 def test_shared_section_geometry_and_static_sections_give_the_same_numbers_bit_for_bit():
-    # the section geometry is shared by cases of one set of axle positions, the static
-    # deflections and moments there by cases of one static response too
-    # (a heavier truck of the same geometry: the same positions, other static loads)
+    # the section geometry is shared by cases of one set of axle positions (one vehicle at
+    # any speed, N steps over its crossing), the static deflections and moments there by
+    # cases of one static response too (a heavier truck of the same geometry: the same
+    # positions, other static loads)
     cases = [(60, 4, 0.5, 1.0), (60, 7, 0.25, 1.0), (60, 4, 0.5, 1.25), (45, 4, 0.5, 1.0)]
     sec = [f"section x/L_b={x:g}" for x in (0.1, 0.3077, 0.5)]
     _clear()
     shared = [_run_sections(*c) for c in cases]
-    assert len(simulate._SECTION_GEOMETRY._values) == 2  # two speeds: two sets of positions
-    assert len(simulate._STATIC_SECTIONS._values) == 3  # and two weights at one speed
+    assert len(simulate._SECTION_GEOMETRY._values) == 1  # two speeds: one set of positions
+    assert len(simulate._STATIC_SECTIONS._values) == 2  # and two weights
     for c, got in zip(cases, shared, strict=True):
         _clear()
         fresh = _run_sections(*c)

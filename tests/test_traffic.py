@@ -494,3 +494,37 @@ def test_the_traffic_of_one_vehicle_is_made_once_per_vehicle_and_initial_conditi
     assert c is not a and c.entries[0].vehicle.speed_m_s == truck.speed_m_s / 2
     forces = MovingForces((1e5, 1e5), (0.0, 4.0), 20.0)
     assert as_traffic(forces) is as_traffic(forces) and as_traffic(forces).entries[0].vehicle is forces
+
+
+# ------------------------------------------------------ positions at the steps
+def test_one_vehicle_at_constant_speed_stands_at_the_same_positions_at_every_speed():
+    """N steps over one vehicle's crossing: k (L_b + length) / N, the same bytes at every speed
+    (so crossings at different speeds share their load coefficients), equal to v k dt to
+    rounding; a vehicle moving left, and a time axis the crossing does not set, keep v k dt."""
+    beam = beam_preset("three-span 64-80-64")
+    L = beam.length_m
+    xs = []
+    for mph in (31.0, 47.3, 60.0, 88.9):
+        v = replace(vehicle_preset("HS20-44"), speed_m_s=mph * 0.44704)
+        traffic = as_traffic(v)
+        steps = check_crossing(beam, traffic, SolverSettings(n_steps=500))
+        x = traffic.step_front_positions_m(500, steps.dt_s, L)
+        vkdt = traffic.front_positions_m(np.arange(501) * steps.dt_s, L)
+        assert x.shape == (501, 1)
+        np.testing.assert_allclose(x, vkdt, rtol=0, atol=4e-15 * (L + v.length_m))
+        assert x[0, 0] == 0.0 and abs(x[-1, 0] - (L + v.length_m)) < 1e-13 * L
+        xs.append(x)
+        back = Traffic((VehicleEntry(v, direction="backward"),))
+        np.testing.assert_array_equal(back.step_front_positions_m(500, steps.dt_s, L), L - x)
+        # a time step the crossing does not set (a longer duration): v k dt as it is
+        dt = 1.25 * steps.dt_s
+        np.testing.assert_array_equal(
+            traffic.step_front_positions_m(500, dt, L), traffic.front_positions_m(np.arange(501) * dt, L)
+        )
+    assert all(x.tobytes() == xs[0].tobytes() for x in xs)
+    # and the crossings at two speeds share one entry of load coefficients
+    a, b = (
+        prepare_crossing(beam, replace(vehicle_preset("HS20-44"), speed_m_s=s), steps=None, statics=False)
+        for s in (20.0, 27.5)
+    )
+    assert a.coupling.Q is b.coupling.Q and a.coupling.Hpp is b.coupling.Hpp

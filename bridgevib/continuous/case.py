@@ -47,7 +47,7 @@ from .initial import SMOOTH, InitialConditions
 from .model import ModelOptions
 from .simulate import QUANTITIES, OutputRequest, check_approach, check_crossing, simulate_continuous
 from .solver import SolverSettings
-from .traffic import DIRECTIONS, Traffic, check_vehicle_tables, traffic_from_entries
+from .traffic import DIRECTIONS, Traffic, as_traffic, check_vehicle_tables, traffic_from_entries
 from .vehicle import SPRUNG_MASS, VEHICLE_PRESETS, Vehicle, sprung_mass_vehicle, vehicle_preset
 
 __all__ = ["ContinuousCase", "build", "TABLES"]
@@ -1018,8 +1018,11 @@ def build(d: dict, where: Where | None = None) -> ContinuousCase:
     ov = vals["output"]
     output = translated(ov, OutputRequest, tuple(ov.si("sections_x_over_Lb", ())), tuple(ov.typed("quantities", ())))
     units = ov.typed("units", "us")
+    # one vehicle: the Traffic its crossing will use (with its initial conditions, checked
+    # above), so that the run finds it built
+    load = traffic if several else as_traffic(vehicle, initial)
     try:
-        steps = check_crossing(beam, traffic if several else vehicle, solver, model)
+        steps = check_crossing(beam, load, solver, model)
     except InputError as e:
         if several and e.where is not None and _entry_index(e.where) is not None:
             raise given_vehicles[_entry_index(e.where)].translate(e) from None

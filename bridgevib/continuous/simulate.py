@@ -654,7 +654,7 @@ def _crossing_arrays(
     n_ax = traffic.n_axles
     elapsed = np.arange(N + 1) * dt
     t = traffic.first_entry_s + elapsed
-    fronts = traffic.front_positions_m(elapsed, beam.length_m)
+    fronts = traffic.step_front_positions_m(N, dt, beam.length_m)
     axle_x = traffic.axle_positions_m(fronts)
 
     # ---------------------------------------------------- vehicle state at t=0

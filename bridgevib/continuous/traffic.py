@@ -347,6 +347,25 @@ class Traffic:
             out[:, k] = travelled if e.direction == "forward" else bridge_length_m - travelled
         return out
 
+    def step_front_positions_m(self, n_steps: int, dt_s: float, bridge_length_m: float) -> np.ndarray:
+        """Every vehicle's front-axle x at the N + 1 instants k dt (k = 0 .. N) after the first
+        entry, (N + 1, n_vehicles), m: :meth:`front_positions_m` at those times.
+
+        One vehicle at constant speed whose crossing the N steps divide (dt = (L_b + length) /
+        (v N), the default time axis) travels (L_b + length) / N a step: its positions are
+        k (L_b + length) / N, from the lengths alone, the same at every speed (they equal
+        v k dt to rounding), so that crossings at different speeds share what the axle
+        positions alone decide (the load coefficients).  Otherwise v k dt (and the rest of
+        :meth:`front_positions_m`)."""
+        N = int(n_steps)
+        if self.n_vehicles == 1:
+            e = self.entries[0]
+            L = float(bridge_length_m)
+            if e.acceleration_m_s2 == 0.0 and dt_s == e.travel_time_s(L) / N:
+                travelled = np.arange(N + 1) * ((L + e.length_m) / N)
+                return (travelled if e.direction == "forward" else L - travelled)[:, None]
+        return self.front_positions_m(np.arange(N + 1) * dt_s, bridge_length_m)
+
     def axle_positions_m(self, fronts_m: np.ndarray) -> np.ndarray:
         """Every axle's x (S, n_axles) from the front axles' (S, n_vehicles): behind the front
         axle, to the left for a forward vehicle and to the right for a backward one."""
