@@ -143,7 +143,9 @@ def test_a_batch_leaves_a_callers_frozen_objects_and_a_disabled_collector_alone(
         n = gc.get_freeze_count()
         seen: list = []
         rows.run_batch(_failing_specs(2), _recording_builder(seen))
-        assert seen == [n, n] and gc.get_freeze_count() == n
+        # not frozen again within the batch, and not given back after it (a frozen object
+        # freed meanwhile, such as a cache's evicted entry, leaves the count, not the rest)
+        assert seen == [n, n] and n - 16 < gc.get_freeze_count() <= n
     finally:
         gc.unfreeze()
     gc.disable()
