@@ -188,6 +188,8 @@ class _PeakLayout(NamedTuple):
     increment_names: tuple  # the increments' columns, "<quantity>_dynamic_increment"
     increment_rows: np.ndarray  # the rows of their peaks (int64)
     increment_static_rows: np.ndarray  # the rows of their static companions' peaks
+    peak_names: tuple  # per quantity, the column of its peak (its name with its SI unit)
+    positions: tuple  # per quantity, its labels' locations (int64), None where they are all in order
 
 
 @functools.lru_cache(maxsize=64)
@@ -201,12 +203,15 @@ def _peak_layout(labels_of: tuple, n_vehicles: int) -> _PeakLayout:
     nl = len(locs)
     n_rows = 2 + n_vehicles
     names: list[str] = []
-    cells, spans = [], []
+    cells, spans, positions = [], [], []
     first = 0
     for iq, (q, labels) in enumerate(labels_of):
         names += [column_name(q), f"{q}_time_s_at_peak", f"{q}_front_axle_x_over_Lb_at_peak"]
         names += [f"{q}_vehicle_{k + 1}_front_axle_x_over_Lb_at_peak" for k in range(1, n_vehicles)]
-        cells.append(iq * n_rows * nl + np.array([locs[lab] for lab in labels], dtype=np.int64))
+        where = np.array([locs[lab] for lab in labels], dtype=np.int64)
+        where.setflags(write=False)
+        cells.append(iq * n_rows * nl + where)
+        positions.append(None if tuple(labels) == tuple(locs) else where)
         spans.append((first, first + len(labels)))
         first += len(labels)
     row = {q: iq * n_rows for iq, (q, _) in enumerate(labels_of)}
@@ -217,8 +222,19 @@ def _peak_layout(labels_of: tuple, n_vehicles: int) -> _PeakLayout:
     for a in (peak_cells, rows_q, rows_s):
         a.setflags(write=False)
     inc_names = tuple(f"{q}_dynamic_increment" for q, _, _ in increments)
+    peak_names = tuple(column_name(q) for q, _ in labels_of)
     return _PeakLayout(
-        tuple(locs), tuple(names), tuple(spans), peak_cells, first, increments, inc_names, rows_q, rows_s
+        tuple(locs),
+        tuple(names),
+        tuple(spans),
+        peak_cells,
+        first,
+        increments,
+        inc_names,
+        rows_q,
+        rows_s,
+        peak_names,
+        tuple(positions),
     )
 
 
@@ -467,6 +483,42 @@ class Result:
         cols.update(zip(lay.increment_names, incr, strict=True))
         cols = _with_us(cols, units)
         return list(lay.locations), {k: v.tolist() for k, v in cols.items()}
+
+    def peak_rows(self, quantities: tuple[str, ...], timings: dict | None = None) -> tuple[list[str], dict]:
+        """The signed peaks of ``quantities`` alone, at the locations of :meth:`peak_columns`
+        (the locations of every quantity, in its order): (locations, {column: float64 array,
+        one value per location}), the values of :meth:`peak_columns`'s peak columns
+        (``acceleration_m_s2``, ``deflection_m``, SI) without its times, front axle
+        positions, increments and location columns; a quantity the result lacks has no
+        column.  NaN where a location lacks the quantity, and for a failed crossing.  Only
+        the histories of ``quantities`` are read (what a sweep's compact row takes).  With a
+        ``timings`` dict, the time spent in the compiled peak kernel is added to its
+        ``"kernel_s"``."""
+        fronts = self.front_axle_x_over_Lb
+        n_veh = 1 if fronts is None else fronts.shape[1]
+        lay = _peak_layout(tuple((q, tuple(labels)) for q, (labels, _) in self.histories.items()), n_veh)
+        nl = len(lay.locations)
+        out: dict[str, np.ndarray] = {}
+        tk = 0.0
+        for iq, (q, (_, values)) in enumerate(self.histories.items()):
+            if q not in quantities:
+                continue
+            a, b = lay.spans[iq]
+            peak = np.empty(b - a)
+            index = np.empty(b - a, dtype=np.int64)
+            t0 = time.perf_counter()
+            _peaks.signed_peaks(np.ascontiguousarray(values, dtype=float), peak, index)
+            tk += time.perf_counter() - t0
+            if not self.success:  # a failed crossing has no peak
+                peak[:] = np.nan
+            pos = lay.positions[iq]
+            if pos is not None:  # NaN where a location lacks the quantity
+                row, peak = peak, np.full(nl, np.nan)
+                peak[pos] = row
+            out[lay.peak_names[iq]] = peak
+        if timings is not None:
+            timings["kernel_s"] = timings.get("kernel_s", 0.0) + tk
+        return list(lay.locations), out
 
     def _history_parts(self, units: str, partial: bool, first_row: bool = False):
         """The tidy histories' columns, one location at a time (:meth:`history_frame`); with

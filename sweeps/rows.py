@@ -240,11 +240,13 @@ def _case_rows(
         if not getattr(res, "success", True):
             raise _NotConverged(getattr(res, "message", "the crossing did not converge"))
         timings: dict = {}
-        if hasattr(res, "peak_columns"):
+        compact = spec.get("rows") == "compact"
+        if compact:
+            locations, cols = _compact_peaks(res, timings)
+        elif hasattr(res, "peak_columns"):
             locations, cols = res.peak_columns("si", timings, arrays=True)
         else:
-            pk = res.peaks("si")
-            locations, cols = pk["location"].tolist(), {c: pk[c].tolist() for c in pk if c != "location"}
+            locations, cols = _peak_lists(res)
         n = len(locations)
         if n == 0:
             raise RuntimeError("the result has no output location")
@@ -257,11 +259,8 @@ def _case_rows(
         )
         if spec.get("metrics"):
             cols.update(_comfort_columns(res, locations))
-        if spec.get("rows") == "compact":
-            block = _compact_block(head, locations, cols)
-            block.update({"status": ["ok"], "error_type": [None], "error": [None]})
-            block.update({"wall_time_s": [time.perf_counter() - t0], "kernel_time_s": [_kernel_s(res, timings)]})
-            return block, hist
+        if compact:
+            return _compact_row(head, locations, cols, time.perf_counter() - t0, _kernel_s(res, timings)), hist
         acc = np.array(cols.get("acceleration_m_s2", [math.nan] * n), dtype=float)
         bands, exceeds = _comfort(acc)
         block = {k: _Repeat(v, n) for k, v in head.items()}
@@ -296,31 +295,84 @@ def _kernel_s(res, timings: dict) -> float:
     )
 
 
-def _comfort_columns(res, locations: list[str]) -> dict[str, list]:
+def _peak_lists(res) -> tuple[list[str], dict[str, list]]:
+    """The locations and peak columns of a result that has its peak table alone (``peaks``)."""
+    pk = res.peaks("si")
+    return pk["location"].tolist(), {c: pk[c].tolist() for c in pk if c != "location"}
+
+
+def _compact_peaks(res, timings: dict) -> tuple[list[str], dict]:
+    """The locations and the peak columns a compact row takes: the signed peaks of
+    :data:`COMPACT_QUANTITIES` (``acceleration_m_s2``, ``deflection_m``), the values of the
+    peak table's columns, made without its other columns
+    (:meth:`bridgevib.results.Result.peak_rows`) where the result can."""
+    if hasattr(res, "peak_rows"):
+        return res.peak_rows(COMPACT_QUANTITIES, timings)
+    if hasattr(res, "peak_columns"):
+        return res.peak_columns("si", timings, arrays=True)
+    return _peak_lists(res)
+
+
+#: The metrics of :func:`_comfort_columns` (the signed peak is the peak table's).
+_COMFORT_COLUMNS = tuple(m for m in COMFORT_METRICS if m != "acceleration_m_s2")
+
+
+def _median_step(t: np.ndarray) -> float:
+    """``float(np.median(np.diff(t)))`` of a 1-D float array of at least two values, bit for
+    bit (the middle value, or the mean of the two middle values as ``np.mean`` takes it: their
+    sum halved; NaN where a step is NaN), without ``np.median``'s own work around it."""
+    d = t[1:] - t[:-1]
+    n = d.size
+    h = n // 2
+    if n % 2:
+        d.partition((h, n - 1))
+        m = d[h]
+    else:
+        d.partition((h - 1, h, n - 1))
+        m = (d[h - 1] + d[h]) / 2.0
+    return math.nan if d[n - 1] != d[n - 1] else float(m)
+
+
+@functools.lru_cache(maxsize=256)
+def _label_positions(labels: tuple, locations: tuple) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where each of ``labels`` (a history's columns) is among ``locations``: (the columns
+    that have a location, their locations), None where the labels are the locations in order."""
+    if labels == locations:
+        return None
+    where = {loc: i for i, loc in enumerate(locations)}
+    pairs = [(j, where[lab]) for j, lab in enumerate(labels) if lab in where]
+    cols = np.array([j for j, _ in pairs], dtype=np.int64)
+    locs = np.array([i for _, i in pairs], dtype=np.int64)
+    return cols, locs
+
+
+def _comfort_columns(res, locations: list[str]) -> dict[str, np.ndarray]:
     """The comfort metrics of every location's acceleration history (peak, r.m.s., ISO 2631-1
     Wk-weighted r.m.s., MTVV, VDV; :func:`bridgevib.comfort.comfort_metrics`), computed here in
-    the worker from the histories, so that an assessment needs no ``--histories``.  NaN where a
-    location has no acceleration, or the record is sampled too slowly for the Wk weighting."""
-    from bridgevib.comfort import COMFORT_METRICS, comfort_metrics
+    the worker from the histories, so that an assessment needs no ``--histories``: a float64
+    array per metric, one value per location.  NaN where a location has no acceleration, or
+    the record is sampled too slowly for the Wk weighting."""
+    from bridgevib.comfort import comfort_metrics
 
-    names = [m for m in COMFORT_METRICS if m != "acceleration_m_s2"]
-    out = {m: [math.nan] * len(locations) for m in names}
+    nl = len(locations)
     hist = getattr(res, "histories", {}).get("acceleration")
     t = np.asarray(getattr(res, "time_s", ()), dtype=float)
     if hist is None or t.size < 2:
-        return out
+        return {m: np.full(nl, math.nan) for m in _COMFORT_COLUMNS}
     labels, values = hist
-    dt = float(np.median(np.diff(t)))
+    dt = _median_step(t)
     if not dt > 0 or 1.0 / dt <= 25.0:
-        return out
+        return {m: np.full(nl, math.nan) for m in _COMFORT_COLUMNS}
     m = comfort_metrics(np.asarray(values, dtype=float), dt)
-    per_location = {name: np.atleast_1d(m[name]).tolist() for name in names}
-    where = {loc: j for j, loc in enumerate(locations)}
-    for j, lab in enumerate(labels):
-        i = where.get(lab)
-        if i is not None:
-            for name in names:
-                out[name][i] = per_location[name][j]
+    pos = _label_positions(tuple(labels), tuple(locations))
+    out = {}
+    for name in _COMFORT_COLUMNS:
+        v = np.atleast_1d(m[name])
+        if pos is None:
+            out[name] = v
+        else:
+            out[name] = np.full(nl, math.nan)
+            out[name][pos[1]] = v[pos[0]]
     return out
 
 
@@ -357,6 +409,152 @@ def _compact_block(head: dict, locations: list[str], cols: dict[str, list]) -> d
 def _compact_names(metric: str, locations: tuple[str, ...]) -> tuple[str, ...]:
     """The compact row's columns of ``metric`` at ``locations``, ``<metric>@<location>``."""
     return tuple(f"{metric}@{loc}" for loc in locations)
+
+
+class _CompactRow:
+    """A case's compact row (:func:`_compact_block`), kept as its parts until its batch's
+    table is made: its identity and inputs (``head``), the metrics it has (``metrics``, in
+    the order of :data:`COMPACT_METRICS`) at its ``locations`` (``values``, float64, one row
+    per metric) and its times; :func:`_compact_table` makes the worst location's peak, band
+    and rating and the ``<metric>@<location>`` columns of all the batch's rows at once."""
+
+    __slots__ = ("head", "locations", "metrics", "values", "wall_time_s", "kernel_time_s")
+
+    def __init__(self, head, locations, metrics, values, wall_time_s, kernel_time_s):
+        self.head, self.locations, self.metrics, self.values = head, locations, metrics, values
+        self.wall_time_s, self.kernel_time_s = wall_time_s, kernel_time_s
+
+    def block(self) -> dict[str, list]:
+        """The row as a block of one-element lists, as :func:`_compact_block` makes it, with
+        its status columns."""
+        block = _compact_block(self.head, list(self.locations), dict(zip(self.metrics, self.values, strict=True)))
+        block.update({"status": ["ok"], "error_type": [None], "error": [None]})
+        block.update({"wall_time_s": [self.wall_time_s], "kernel_time_s": [self.kernel_time_s]})
+        return block
+
+
+def _compact_row(
+    head: dict, locations: list[str], cols: dict, wall_time_s: float = math.nan, kernel_time_s: float = math.nan
+) -> _CompactRow:
+    """The compact row of a case (:class:`_CompactRow`) from its columns (peaks and comfort
+    metrics, each a float64 array or a list, one value per location; None is NaN)."""
+    metrics = tuple(m for m in COMPACT_METRICS if cols.get(m) is not None)
+    values = np.empty((len(metrics), len(locations)))
+    for i, m in enumerate(metrics):
+        v = cols[m]
+        values[i] = v if isinstance(v, np.ndarray) else [math.nan if x is None else float(x) for x in v]
+    return _CompactRow(head, tuple(locations), metrics, values, wall_time_s, kernel_time_s)
+
+
+@functools.lru_cache(maxsize=256)
+def _compact_columns(metrics: tuple[str, ...], locations: tuple[str, ...]) -> tuple[str, ...]:
+    """The ``<metric>@<location>`` columns of a compact row with ``metrics`` at ``locations``,
+    in the order of its ``values`` (a metric's locations after another's)."""
+    return tuple(name for m in metrics for name in _compact_names(m, locations))
+
+
+#: The columns of a compact row after its inputs: before its metrics, and after them.
+_COMPACT_FIXED = tuple(COMPACT_CASE_COLUMNS) + tuple(STATUS_COLUMNS)
+
+
+def _worst_locations(rows: list[_CompactRow]) -> tuple[np.ndarray, list]:
+    """Each row's signed peak acceleration of largest magnitude over its locations (m/s^2; NaN
+    where it has no finite one) and that location (None there); ties keep the first location,
+    as :func:`_compact_block` takes it.  ``rows`` share their metrics and locations."""
+    r0 = rows[0]
+    if "acceleration_m_s2" not in r0.metrics or not r0.locations:
+        return np.full(len(rows), math.nan), [None] * len(rows)
+    i = r0.metrics.index("acceleration_m_s2")
+    acc = np.stack([r.values[i] for r in rows])
+    ok = np.isfinite(acc)
+    size = np.where(ok, np.abs(acc), -1.0)  # below every finite magnitude
+    j = size.argmax(axis=1)
+    at = np.arange(len(rows))
+    found = ok[at, j]
+    worst = np.where(found, acc[at, j], math.nan)
+    where = [r0.locations[k] if f else None for k, f in zip(j.tolist(), found.tolist(), strict=True)]
+    return worst, where
+
+
+def _compact_table(blocks: list) -> pa.Table | None:
+    """The batch's table of compact rows (:class:`_CompactRow`) and rows of one-element lists
+    (a failed case's), the table :func:`_batch_table` makes of their blocks
+    (:meth:`_CompactRow.block`), made column by column for all the rows at once: each input
+    column a list, the metrics' columns from one array, the worst locations, bands and
+    ratings in one call each.  None where a block holds more than one row, or a row's inputs
+    share a name with the columns after them (then the blocks' way)."""
+    n = len(blocks)
+    kinds: dict = {}  # the rows' distinct columns in order (as the blocks' union), the compact rows' by kind
+    compact: list[int] = []
+    for i, b in enumerate(blocks):
+        if type(b) is _CompactRow:
+            compact.append(i)
+            kinds.setdefault((tuple(b.head), b.metrics, b.locations), []).append(i)
+        elif all(type(v) is list and len(v) == 1 for v in b.values()):
+            kinds.setdefault((tuple(b), None, None), [])
+        else:
+            return None
+    order: dict[str, None] = {}
+    metric_names: dict[str, None] = {}
+    listed: set = set()
+    for heads, metrics, locations in kinds:
+        if metrics is None:
+            listed.update(heads)
+            order.update(dict.fromkeys(heads))
+            continue
+        names = _compact_columns(metrics, locations)
+        if not set(heads).isdisjoint(_COMPACT_FIXED + names):
+            return None
+        metric_names.update(dict.fromkeys(names))
+        order.update(dict.fromkeys(heads))
+        order.update(dict.fromkeys(COMPACT_CASE_COLUMNS))
+        order.update(dict.fromkeys(names))
+        order.update(dict.fromkeys(STATUS_COLUMNS))
+    if not listed.isdisjoint(metric_names):
+        return None
+    # every row's values of the columns that are not metrics: the compact rows' inputs, the other rows' lists
+    scalars = [b.head if type(b) is _CompactRow else {k: v[0] for k, v in b.items()} for b in blocks]
+    # the metrics: one row of values per column, zero under the rows that lack it (null there)
+    where = {name: j for j, name in enumerate(metric_names)}
+    values = np.zeros((len(where), n))
+    present = np.zeros((len(where), n), dtype=bool)
+    fixed = {k: [s.get(k) for s in scalars] for k in _COMPACT_FIXED}
+    worst = np.full(len(compact), math.nan)
+    located: list = [None] * len(compact)
+    at = {i: c for c, i in enumerate(compact)}
+    for (_, metrics, locations), members in kinds.items():
+        if metrics is None:
+            continue
+        rows = [blocks[i] for i in members]
+        cols = np.array([where[name] for name in _compact_columns(metrics, locations)], dtype=np.int64)
+        idx = np.array(members, dtype=np.int64)
+        block = np.stack([r.values.reshape(-1) for r in rows], axis=1)
+        values[np.ix_(cols, idx)] = block
+        present[np.ix_(cols, idx)] = True
+        w, loc = _worst_locations(rows)
+        for i, wi, li in zip(members, w.tolist(), loc, strict=True):
+            worst[at[i]], located[at[i]] = wi, li
+    bands, exceeds = _comfort(worst)
+    for c, i in enumerate(compact):
+        r = blocks[i]
+        fixed["acceleration_location"][i] = located[c]
+        fixed["comfort_band"][i] = bands[c]
+        fixed["exceeds_comfort_limit"][i] = exceeds[c]
+        fixed["status"][i] = "ok"
+        fixed["wall_time_s"][i] = r.wall_time_s
+        fixed["kernel_time_s"][i] = r.kernel_time_s
+    for c, v in zip(compact, (worst / IN).tolist(), strict=True):
+        fixed["acceleration_in_s2"][c] = v
+    columns: dict = {}
+    for k in order:
+        if k in where:
+            j = where[k]
+            columns[k] = pa.array(values[j]) if present[j].all() else pa.array(values[j], mask=~present[j])
+        elif k in fixed:
+            columns[k] = fixed[k]
+        else:
+            columns[k] = [s.get(k) for s in scalars]
+    return pa.Table.from_pydict(columns)
 
 
 def _failed_row(head: dict, error_type: str, message: str, wall: float, rows: str | None = None) -> dict:
@@ -463,10 +661,16 @@ def _batch_table(blocks: list[dict]) -> pa.Table:
     DataFrame route costs several times more): the same table as from the concatenated lists;
     a column whose values Arrow cannot type (mixed numbers and text) goes through pandas."""
     try:
+        if any(type(b) is _CompactRow for b in blocks):
+            table = _compact_table(blocks)
+            if table is not None:
+                return table
+            blocks = [b.block() if type(b) is _CompactRow else b for b in blocks]
         order, sizes = _column_order(blocks)
         repeat = pa.array(np.repeat(np.arange(len(blocks)), sizes))
         return pa.Table.from_pydict({k: _arrow_column([b.get(k) for b in blocks], sizes, repeat) for k in order})
     except (pa.ArrowInvalid, pa.ArrowTypeError):
+        blocks = [b.block() if type(b) is _CompactRow else b for b in blocks]
         return pa.Table.from_pandas(_batch_frame(blocks), preserve_index=False)
 
 
