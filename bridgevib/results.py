@@ -136,12 +136,16 @@ def us_columns(columns: Mapping[str, Any]) -> dict[str, np.ndarray]:
     ``{"acceleration_in_s2": a / 0.0254}``; every quantity of :data:`QUANTITIES` with a
     dimension (deflection in in, moment in kip ft, force in kip) and every ``location_*_m``
     coordinate (in ft).  Columns without a US unit (times, x/L_b, increments) give nothing."""
-    out = {}
-    for c, v in columns.items():
-        us = _us_of(c)
-        if us is not None and us[0] not in columns:
-            out[us[0]] = np.asarray(v, dtype=float) / us[1]
-    return out
+    return {us: np.asarray(columns[c], dtype=float) / size for c, us, size in _us_plan(tuple(columns))}
+
+
+@functools.lru_cache(maxsize=256)
+def _us_plan(names: tuple) -> tuple[tuple[str, str, float], ...]:
+    """The (SI column, US-unit column, size of its unit in SI) of :func:`us_columns` over
+    columns named ``names``, in their order: once per set of names in a process (a sweep's
+    cases share it)."""
+    have = set(names)
+    return tuple((c, us[0], us[1]) for c in names if (us := _us_of(c)) is not None and us[0] not in have)
 
 
 def _with_us(cols: dict, units: str) -> dict:

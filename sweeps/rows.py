@@ -189,6 +189,32 @@ def _us_columns(cols: dict, units: str) -> dict[str, np.ndarray]:
     return {k: v for k, v in us_columns(cols).items() if k not in DERIVED_COLUMNS}
 
 
+class _Bands:
+    """The comfort bands and ratings of a case's rows (:func:`_comfort` of its peak
+    accelerations, m/s^2), made for all the cases of its batch at once when the batch's
+    table is made (:func:`_settle`)."""
+
+    __slots__ = ("acc",)
+
+    def __init__(self, acc: np.ndarray):
+        self.acc = acc
+
+
+def _settle(blocks: list) -> None:
+    """Make the comfort bands and ratings (:class:`_Bands`) of the blocks that wait for them:
+    one :func:`_comfort` of all their accelerations (each value's band and rating depend on
+    that value alone), each block's share put in its columns as lists."""
+    todo = [b for b in blocks if type(b) is dict and type(b.get("comfort_band")) is _Bands]
+    if not todo:
+        return
+    bands, exceeds = _comfort(np.concatenate([b["comfort_band"].acc for b in todo]))
+    first = 0
+    for b in todo:
+        end = first + b["comfort_band"].acc.size
+        b["comfort_band"], b["exceeds_comfort_limit"] = bands[first:end], exceeds[first:end]
+        first = end
+
+
 class _Repeat:
     """A column of a case's rows that holds one value at every location (its identity, inputs
     and status): kept once, repeated when the batch's table is made."""
@@ -262,13 +288,11 @@ def _case_rows(
         if compact:
             return _compact_row(head, locations, cols, time.perf_counter() - t0, _kernel_s(res, timings)), hist
         acc = np.array(cols.get("acceleration_m_s2", [math.nan] * n), dtype=float)
-        bands, exceeds = _comfort(acc)
         block = {k: _Repeat(v, n) for k, v in head.items()}
         block["location"] = locations
         block.update(cols)
         block["acceleration_in_s2"] = acc / IN
-        block["comfort_band"] = bands
-        block["exceeds_comfort_limit"] = exceeds
+        block["comfort_band"] = block["exceeds_comfort_limit"] = _Bands(acc)
         block.update(_us_columns(cols, getattr(case, "units", "us")))
         for k, v in (
             ("status", "ok"),
@@ -632,6 +656,7 @@ def _joined(parts: list, sizes: list[int]) -> list:
 
 def _batch_columns(blocks: list[dict]) -> dict[str, list]:
     """The batch's columns as lists, a case's rows after another's."""
+    _settle(blocks)
     order, sizes = _column_order(blocks)
     return {k: _joined([b.get(k) for b in blocks], sizes) for k in order}
 
@@ -660,6 +685,7 @@ def _batch_table(blocks: list[dict]) -> pa.Table:
     """One Arrow table from the cases' column blocks, built straight from their values (the
     DataFrame route costs several times more): the same table as from the concatenated lists;
     a column whose values Arrow cannot type (mixed numbers and text) goes through pandas."""
+    _settle(blocks)
     try:
         if any(type(b) is _CompactRow for b in blocks):
             table = _compact_table(blocks)
