@@ -632,10 +632,11 @@ def failed_frame(spec: dict, error_type: str, message: str) -> pa.Table:
 
 
 def _column_order(blocks: list[dict]) -> tuple[list[str], list[int]]:
+    """The batch's columns, each where it first appears in its blocks (a batch's blocks mostly
+    share their columns: each distinct sequence of them is read once), and the blocks' sizes."""
     order: dict[str, None] = {}
-    for b in blocks:
-        for k in b:
-            order.setdefault(k, None)
+    for keys in dict.fromkeys(tuple(b) for b in blocks):
+        order.update(dict.fromkeys(keys))
     return list(order), [len(b["case_id"]) for b in blocks]
 
 
@@ -661,6 +662,9 @@ def _batch_columns(blocks: list[dict]) -> dict[str, list]:
     return {k: _joined([b.get(k) for b in blocks], sizes) for k in order}
 
 
+_FLOAT64 = {np.dtype(np.float64)}
+
+
 def _arrow_column(parts: list, sizes: list[int], repeat: pa.Array):
     """One column of the batch's table from its cases' parts (each a list, a float64 array, a
     :class:`_Repeat`, or None where the case lacks the column): the values Arrow gets from the
@@ -671,7 +675,7 @@ def _arrow_column(parts: list, sizes: list[int], repeat: pa.Array):
     if kinds <= {_Repeat, type(None)}:
         values = pa.array([None if p is None else p.value for p in parts])
         return values if len(repeat) == len(parts) else values.take(repeat)
-    if kinds <= {np.ndarray, type(None)} and all(p is None or p.dtype == np.float64 for p in parts):
+    if kinds <= {np.ndarray, type(None)} and {p.dtype for p in parts if p is not None} == _FLOAT64:
         if type(None) not in kinds:
             return pa.array(np.concatenate(parts))
         # zeros under the nulls, as Arrow puts there from a list's None
