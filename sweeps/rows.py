@@ -251,8 +251,9 @@ def _case_rows(
 ) -> tuple[dict, pa.Table | None]:
     """Run one case; a failure of any kind is recorded, never raised.  Returns its rows as
     columns, one entry per output location (each column a list, a float64 array, or a
-    :class:`_Repeat` of one value), and its histories.  ``previous``: the batch's last case
-    built and its dict (:func:`_build`)."""
+    :class:`_Repeat` of one value; the comfort bands and ratings a :class:`_Bands` until the
+    batch's table is made), or its compact row (a :class:`_CompactRow`), and its histories.
+    ``previous``: the batch's last case built and its dict (:func:`_build`)."""
     t0 = time.perf_counter()
     head = None  # made once the case is built (its parameters); the plan's values on a failure before
     hist = None
@@ -367,6 +368,8 @@ def _label_positions(labels: tuple, locations: tuple) -> tuple[np.ndarray, np.nd
     pairs = [(j, where[lab]) for j, lab in enumerate(labels) if lab in where]
     cols = np.array([j for j, _ in pairs], dtype=np.int64)
     locs = np.array([i for _, i in pairs], dtype=np.int64)
+    cols.setflags(write=False)
+    locs.setflags(write=False)
     return cols, locs
 
 
@@ -405,7 +408,8 @@ def _compact_block(head: dict, locations: list[str], cols: dict[str, list]) -> d
     acceleration (in/s^2), where it is, its comfort band and rating; and for every location
     and per-location metric of :data:`sweeps.assess.COMPACT_METRICS` (peak, r.m.s., Wk r.m.s.,
     MTVV, VDV, peak deflection) a column ``<metric>@<location>``, the form ``sweep assess``
-    reads."""
+    reads.  A case's row made on its own (:meth:`_CompactRow.block`); a batch's rows are made
+    all at once (:func:`_compact_table`), to the same table."""
     block = {k: [v] for k, v in head.items()}
     acc = np.array(cols.get("acceleration_m_s2", [math.nan] * len(locations)), dtype=float)
     ok = np.isfinite(acc)
