@@ -525,27 +525,170 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     x = np.asarray(x, dtype=float)
     shape = x.shape
     x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
-    m = x2.shape[1]
-    runs = np.empty((4, m), dtype=np.int64)  # start, length, group, offset
-    grids = np.zeros((2, m))  # x_ref, h
-    lo, hi = float(lo), float(hi)
-    n_grids, M = _k.cosine_sum_layout(x2, lo, hi, _NUFFT_MIN_RUN, runs, grids)
-    spectrum, tau = _NO_SPECTRUM, 1.0
-    if M:
+    lay = _layout(x2, float(lo), float(hi))
+    spectrum = _NO_SPECTRUM
+    if lay.M:
         # the sources spread onto the hermitian half of each grid, then its inverse real FFT
-        N = _fft_size(_NUFFT_OVERSAMPLING * M)
-        R = N / M
-        tau = np.pi * _NUFFT_HALF_WIDTH / (M * M * R * (R - 0.5))
-        half = np.empty((n_grids, N // 2 + 1), dtype=complex)
-        _k.cosine_sum_spread(
-            grids[0], grids[1], omega, amp, phase, deriv, _NUFFT_HALF_WIDTH, tau, M, N, half.view(np.float64)
-        )
-        spectrum = np.fft.irfft(half, n=N, axis=1)
+        half = np.zeros((lay.n_grids, lay.N // 2 + 1), dtype=complex)
+        grid = half.view(np.float64)
+        win = _windows(lay, omega)
+        if win is not None:
+            _k.cosine_sum_spread(*win, omega, amp, phase, deriv, lay.N, grid)
+        else:  # too many sources to keep their windows: a block of them at a time
+            for a in range(0, omega.shape[0], _WINDOWS_BLOCK):
+                sl = slice(a, a + _WINDOWS_BLOCK)
+                win = _make_windows(lay, omega[sl])
+                _k.cosine_sum_spread(*win, omega[sl], amp[sl], phase[sl], deriv, lay.N, grid)
+        spectrum = np.fft.irfft(half, n=lay.N, axis=1)
     out = np.empty(x2.shape)
     _k.cosine_sum_gather(
-        x2, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, tau, omega, n, amp, phase, deriv, out
+        x2,
+        lay.lo,
+        lay.hi,
+        ends,
+        line,
+        lay.runs,
+        lay.off,
+        lay.n_grids,
+        lay.M,
+        spectrum,
+        lay.ea,
+        omega,
+        n,
+        amp,
+        phase,
+        deriv,
+        out,
     )
     return out.reshape(shape)
+
+
+class _Layout:
+    """What the NUFFT of a sum of cosines needs of its positions alone: the uniform runs of
+    their columns and the grids that hold them (:func:`bridgevib._kernels.surface.cosine_sum_layout`),
+    the positions the grids do not give (``off``), the oversampled grid's size ``N``, the
+    Gaussian's ``tau`` and Fourier factors ``ea``; and the sources' windows per spectrum of
+    frequencies (``windows``, see :func:`_windows`).  ``words``: the positions, bit for bit."""
+
+    __slots__ = (
+        "params",
+        "words",
+        "lo",
+        "hi",
+        "runs",
+        "grids",
+        "n_grids",
+        "M",
+        "N",
+        "tau",
+        "ea",
+        "off",
+        "windows",
+        "nbytes",
+    )
+
+
+#: layouts kept, most recently used last: a Monte Carlo study or a sweep evaluates every draw
+#: at the same axle positions (of its crossing), so that only the phases' part is per call
+_LAYOUTS: dict = {}
+#: the layout last found for an array (by its id; its bits are still compared)
+_LAYOUT_OF_ARRAY: dict = {}
+#: the most bytes the kept layouts (with their windows) may hold
+_LAYOUTS_BYTES = 32 * 2**20
+#: windows of at most this many sources x grids are kept (per spectrum and layout); more are
+#: made and spread a block of _WINDOWS_BLOCK sources at a time
+_WINDOWS_KEPT = 8192
+_WINDOWS_BLOCK = 1024
+_WINDOWS_PER_LAYOUT = 4
+
+
+def _layout(x2, lo, hi):
+    """The :class:`_Layout` of the positions ``x2`` (S, m), C-contiguous, summed on [lo, hi]:
+    kept per positions (found by the array's identity or a hash of its bits, then compared
+    with the positions kept bit for bit, so that it is the one computed afresh whatever array
+    holds them and whatever was written into it), bounds and NUFFT parameters."""
+    from ._kernels import surface as _k
+
+    params = (x2.shape, lo, hi, _NUFFT_HALF_WIDTH, _NUFFT_OVERSAMPLING, _NUFFT_MIN_RUN)
+    lay = _LAYOUT_OF_ARRAY.get(id(x2))
+    if lay is not None and lay.params == params and _k.same_bits(x2, lay.words):
+        return lay
+    key = (params, int(_k.positions_fingerprint(x2)))
+    lay = _LAYOUTS.pop(key, None)
+    if lay is None or not _k.same_bits(x2, lay.words):
+        lay = _new_layout(x2, lo, hi)
+        lay.params = params
+    _LAYOUTS[key] = lay  # the most recently used last
+    total = sum(v.nbytes for v in _LAYOUTS.values())
+    while total > _LAYOUTS_BYTES and len(_LAYOUTS) > 1:
+        total -= _LAYOUTS.pop(next(iter(_LAYOUTS))).nbytes
+    if len(_LAYOUT_OF_ARRAY) >= 64:
+        _LAYOUT_OF_ARRAY.clear()
+    _LAYOUT_OF_ARRAY[id(x2)] = lay
+    return lay
+
+
+def _new_layout(x2, lo, hi):
+    """A :class:`_Layout` computed afresh."""
+    from ._kernels import surface as _k
+
+    lay = _Layout()
+    m = x2.shape[1]
+    lay.words = x2.reshape(-1).view(np.uint64).copy()
+    lay.lo, lay.hi = lo, hi
+    lay.runs = np.empty((4, m), dtype=np.int64)  # start, length, group, offset
+    lay.grids = np.zeros((2, m))  # x_ref, h
+    lay.n_grids, lay.M = _k.cosine_sum_layout(x2, lo, hi, _NUFFT_MIN_RUN, lay.runs, lay.grids)
+    off = np.empty(x2.size, dtype=np.int64)
+    lay.off = off[: _k.cosine_sum_off(x2, lo, hi, lay.runs, lay.grids, lay.M, off)].copy()
+    M = lay.M
+    lay.N, lay.tau, lay.ea = 1, 1.0, np.zeros(1)
+    if M:
+        lay.N = N = _fft_size(_NUFFT_OVERSAMPLING * M)
+        R = N / M
+        lay.tau = np.pi * _NUFFT_HALF_WIDTH / (M * M * R * (R - 0.5))
+        lay.ea = np.empty(M // 2 + 1)
+        _k.cosine_sum_factors(M, lay.tau, lay.ea)
+    lay.windows = {}
+    lay.nbytes = lay.words.nbytes + lay.off.nbytes + lay.ea.nbytes + 48 * m
+    return lay
+
+
+def _windows(lay, omega):
+    """The sources' windows of the frequencies ``omega`` on the grids of ``lay``
+    (:func:`bridgevib._kernels.surface.cosine_sum_windows`), kept with the layout per
+    frequencies array (compared bit for bit with the frequencies they were made of): the same
+    for every seed of a spectrum.  None when there are too many sources to keep them."""
+    if omega.shape[0] * lay.n_grids > _WINDOWS_KEPT:
+        return None
+    from ._kernels import surface as _k
+
+    kept = lay.windows.get(id(omega))
+    if kept is not None and _k.same_bits(omega, kept[0]):
+        return kept[1]
+    win = _make_windows(lay, omega)
+    if len(lay.windows) >= _WINDOWS_PER_LAYOUT:
+        lay.windows.pop(next(iter(lay.windows)))
+    lay.windows[id(omega)] = (omega.view(np.uint64).copy(), win)
+    lay.nbytes = lay.words.nbytes + lay.off.nbytes + lay.ea.nbytes + 48 * lay.runs.shape[1]
+    lay.nbytes += sum(w[0].nbytes + sum(a.nbytes for a in w[1]) for w in lay.windows.values())
+    return win
+
+
+def _make_windows(lay, omega):
+    """The windows (k0, conj, psi0, psi1, wt) of the frequencies ``omega`` on the grids of ``lay``."""
+    from ._kernels import surface as _k
+
+    K, G = omega.shape[0], lay.n_grids
+    win = (
+        np.empty((K, G), dtype=np.int64),
+        np.empty((K, G), dtype=np.int8),
+        np.empty((K, G)),
+        np.empty((K, G)),
+        np.empty((K, G, 2 * _NUFFT_HALF_WIDTH)),
+    )
+    _k.cosine_sum_windows(omega, lay.grids[0], lay.grids[1], _NUFFT_HALF_WIDTH, lay.tau, lay.M, lay.N, *win)
+    return win
 
 
 def _fft_size(n: int) -> int:

@@ -237,3 +237,87 @@ def test_surface_from_dict_units_and_errors():
         surface_from_dict({"type": "iso8608", "road_class": "Z"})
     with pytest.raises(InputError, match=r"\[surface\] waves is not a key of a 'half_sine' \[surface\]; did you mean"):
         surface_from_dict({"type": "half_sine", "waves": 4, "amplitude_in": 0.5})
+
+
+def test_iso8608_layout_kept_is_the_one_computed_afresh():
+    """The layout of positions (their runs and grids) and the sources' windows are kept for
+    the next call at the same positions; a kept one is used only for the same positions bit
+    for bit, whatever array holds them: positions written in place, a copy, another profile
+    of other frequencies, give what a fresh evaluation gives."""
+    import bridgevib.surface as surface
+
+    spans = [19.5072, 24.384, 19.5072]
+    p = ISO8608Profile("B", seed=4, n_harmonics=400).bind(spans)
+    q = ISO8608Profile("C", seed=9, n_harmonics=100, n_max_cycles_m=2.0).bind(spans)
+    L = p.length_m
+
+    def fresh(profile, x):
+        kept = dict(surface._LAYOUTS), dict(surface._LAYOUT_OF_ARRAY)
+        surface._LAYOUTS.clear()
+        surface._LAYOUT_OF_ARRAY.clear()
+        try:
+            return profile.elevation(x), profile.curvature(x)
+        finally:
+            surface._LAYOUTS.clear()
+            surface._LAYOUT_OF_ARRAY.clear()
+            surface._LAYOUTS.update(kept[0])
+            surface._LAYOUT_OF_ARRAY.update(kept[1])
+
+    x = _crossing_positions(L, 2000, [0.0, 3.6576, 12.8016], (L + 12.8016) / 2000)
+    first = p.elevation(x), p.curvature(x)
+    n_kept = len(surface._LAYOUTS)
+    for want, got in zip(fresh(p, x), (p.elevation(x), p.curvature(x)), strict=True):
+        np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(p.elevation(x.copy()), first[0])  # another array, the same bits
+    assert len(surface._LAYOUTS) == n_kept  # the same layout found for both
+    for want, got in zip(fresh(q, x), (q.elevation(x), q.curvature(x)), strict=True):  # other frequencies
+        np.testing.assert_array_equal(got, want)
+    # written in place: a slower vehicle (another step) and one position moved off its grid
+    x[:] = _crossing_positions(L, 2000, [0.0, 3.6576, 12.8016], 0.9 * (L + 12.8016) / 2000)
+    x[700, 1] += 1e-7
+    got = p.elevation(x), p.curvature(x)
+    assert np.max(np.abs(got[0] - first[0])) > 1e-4
+    for want, g in zip(fresh(p, x), got, strict=True):
+        np.testing.assert_array_equal(g, want)
+    r0, r1 = _sum_of_cosines_numpy(p, np.array([0.0, L]))
+    ref = np.where((x >= 0) & (x <= L), _sum_of_cosines_numpy(p, x) - (r0 + (r1 - r0) * x / L), 0.0)
+    assert np.max(np.abs(got[0] - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+def test_iso8608_many_harmonics_spread_in_blocks():
+    """More sources than the windows kept: spread a block at a time, in the same order (the
+    same numbers as with the windows of all of them at once)."""
+    import bridgevib.surface as surface
+
+    p = ISO8608Profile("B", seed=2, n_harmonics=3000).bind([30.0])
+    x = np.linspace(0.0, 30.0, 1201)
+    kept, block = surface._WINDOWS_KEPT, surface._WINDOWS_BLOCK
+    try:
+        surface._WINDOWS_KEPT = 10**6
+        whole = p.elevation(x)
+        surface._WINDOWS_KEPT, surface._WINDOWS_BLOCK = 100, 7
+        blocks = p.elevation(x)
+    finally:
+        surface._WINDOWS_KEPT, surface._WINDOWS_BLOCK = kept, block
+    np.testing.assert_array_equal(blocks, whole)
+    ref = _sum_of_cosines_numpy(p, x)
+    r0, r1 = ref[0], ref[-1]
+    ref = ref - (r0 + (r1 - r0) * x / 30.0)
+    assert np.max(np.abs(whole - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+def test_positions_fingerprint_and_same_bits():
+    from bridgevib._kernels.surface import positions_fingerprint, same_bits
+
+    rng = np.random.default_rng(1)
+    x = rng.uniform(-5.0, 70.0, (2001, 3))
+    words = x.reshape(-1).view(np.uint64).copy()
+    assert same_bits(x, words)
+    assert positions_fingerprint(x) == positions_fingerprint(x.copy())
+    for i in (0, 3000, x.size - 1):
+        y = x.copy()
+        y.flat[i] = np.nextafter(y.flat[i], np.inf)  # one bit of one position
+        assert not same_bits(y, words)
+        assert positions_fingerprint(y) != positions_fingerprint(x)
+    assert not same_bits(np.zeros(3), np.zeros(4, dtype=np.uint64))  # another size
+    assert not same_bits(np.array([0.0]), np.array([-0.0]).view(np.uint64))  # 0 and -0 differ in bits

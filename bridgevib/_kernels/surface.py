@@ -35,9 +35,13 @@ def half_sine_elevation(x, edges, amplitude, waves, out):
 # theta_k = w_k h: a non-uniform discrete Fourier sum, evaluated by the Gaussian-gridding
 # NUFFT (Dutt and Rokhlin; Greengard and Lee, SIAM Review 46 (2004) 443): each source spread
 # onto an oversampled grid of N points (a power of 2) by a Gaussian of width tau
-# (:func:`cosine_sum_spread`, after the search for the runs, :func:`cosine_sum_layout`), one
-# inverse real FFT by the caller (NumPy's), then the Gaussian's Fourier factor divided out and
-# the values copied to the runs' positions (:func:`cosine_sum_gather`).
+# (:func:`cosine_sum_spread`, from the sources' windows, :func:`cosine_sum_windows`, on the
+# grids of the runs, :func:`cosine_sum_layout`), one inverse real FFT by the caller (NumPy's),
+# then the Gaussian's Fourier factor (:func:`cosine_sum_factors`) divided out and the values
+# copied to the runs' positions (:func:`cosine_sum_gather`; the positions the grids do not
+# give, :func:`cosine_sum_off`, summed term by term).  The layout, the factors and the
+# windows depend on the positions and the frequencies alone: the caller keeps them for the
+# next draw of phases at the same positions.
 # Each source is placed on the grid from theta itself (not from 2 pi - theta, whose rounding
 # the phase j theta multiplies by up to M/2).  Its error is a fixed fraction of sum |c_k| set
 # by the spreading half-width and the oversampling (tests/test_surface.py measures it against
@@ -90,22 +94,22 @@ def cosine_sum_runs(x, lo, hi, min_run, start, length):
 
 
 @njit(cache=True)
-def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr, grid):
-    """Spread the sources of each uniform grid x_ref[g] + j h[g] (j = 0 .. M-1) onto row g of
-    ``grid`` (G, 2 (Mr // 2 + 1)), zeroed here: the hermitian half X[0 .. Mr/2] (real and
-    imaginary parts interleaved) of the spectrum whose inverse real FFT of Mr points, times
-    Mr, is the Gaussian-smoothed sum's real part, twice, on the grid of Mr points.
+def cosine_sum_windows(omega, x_ref, h, half_width, tau, M, Mr, k0, conj, psi0, psi1, wt):
+    """The sources' windows on the uniform grids x_ref[g] + j h[g] (j = 0 .. M-1), oversampled
+    to Mr points: for source k on grid g its window's first point ``k0[k, g] - half_width``,
+    ``conj[k, g]`` (1 where theta = w h mod 2 pi, taken into (-pi, pi], is negative: the
+    source spread as its conjugate), the phase's parts ``psi0[k, g]`` = w x_ref and
+    ``psi1[k, g]`` = 0.5 M theta, and the Gaussian's weights ``wt[k, g, :]`` (2 half_width
+    points): all that the spreading needs but the amplitudes and phases (the same for every
+    seed of a spectrum).
 
-    A source c exp(i j theta) (theta = w h mod 2 pi taken into (-pi, pi]: the same for every
-    whole j, and 0.5 M theta the same mod 2 pi for M even) adds c G(e delta - theta) at the
-    points e of its window, G the Gaussian exp(-u^2 / 4 tau), delta = 2 pi / Mr; with
-    theta < 0 it is its conjugate, conj(c) G(e delta + theta), at the points near -theta.  A
-    point e < 0 (or past Mr/2) of the window is the conjugate's image: conj(c) G at -e (at
-    Mr - e).  Theta itself locates the source: 2 pi - theta would round a small theta to
-    2 pi's unit, which the phase j theta multiplies by up to M/2."""
-    m = grid.shape[0]
-    nh = grid.shape[1] // 2
-    last = nh - 1
+    A source c exp(i j theta) (the same for every whole j, and 0.5 M theta the same mod 2 pi
+    for M even) adds c G(e delta - theta) at the points e of its window, G the Gaussian
+    exp(-u^2 / 4 tau), delta = 2 pi / Mr; with theta < 0 it is its conjugate,
+    conj(c) G(e delta + theta), at the points near -theta.  Theta itself locates the source:
+    2 pi - theta would round a small theta to 2 pi's unit, which the phase j theta multiplies
+    by up to M/2."""
+    n_grids = k0.shape[1]
     two_pi = 2.0 * np.pi
     delta = two_pi / Mr
     K = omega.shape[0]
@@ -119,97 +123,112 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
     for i in range(W):
         l = i - half_width
         e3[i] = np.exp(-((l * delta) ** 2) * c4)
-    for c in range(m):
-        for q in range(2 * nh):
-            grid[c, q] = 0.0
-    wt = np.empty(W)
+    for k in range(K):
+        w = omega[k]
+        for c in range(n_grids):
+            wk = wt[k, c]
+            theta = w * h[c]
+            if not (theta > -np.pi and theta <= np.pi):
+                theta = theta - two_pi * np.round(theta / two_pi)
+            neg = theta < 0.0
+            t = -theta if neg else theta
+            kk = int(np.ceil(t * inv_delta))
+            xi = kk * delta - t
+            if xi < 0.0 or xi >= delta:  # rounding at a grid point
+                d0 = int(np.floor(xi * inv_delta))
+                kk -= d0
+                xi -= d0 * delta
+            k0[k, c] = kk
+            conj[k, c] = 1 if neg else 0
+            psi0[k, c] = w * x_ref[c]
+            psi1[k, c] = 0.5 * M * theta
+            # four chains each way, so that no product waits for the one before
+            e1 = np.exp(-xi * xi * c4)
+            e2 = np.exp(xi * c2)
+            inv = np.exp(-xi * c2)
+            e2_2 = e2 * e2
+            e2_4 = e2_2 * e2_2
+            iv2 = inv * inv
+            iv4 = iv2 * iv2
+            u0 = e1
+            u1 = e1 * inv
+            u2 = e1 * iv2
+            u3 = u1 * iv2
+            v0 = e1 * e2
+            v1 = e1 * e2_2
+            v2 = v0 * e2_2
+            v3 = v1 * e2_2
+            for b in range(0, half_width, 4):
+                i = half_width + b  # l = b .. b + 3
+                j = half_width - 1 - b  # l = -1 - b .. -4 - b
+                wk[i] = u0 * e3[i]
+                wk[j] = v0 * e3[j]
+                if b + 1 < half_width:
+                    wk[i + 1] = u1 * e3[i + 1]
+                    wk[j - 1] = v1 * e3[j - 1]
+                if b + 2 < half_width:
+                    wk[i + 2] = u2 * e3[i + 2]
+                    wk[j - 2] = v2 * e3[j - 2]
+                if b + 3 < half_width:
+                    wk[i + 3] = u3 * e3[i + 3]
+                    wk[j - 3] = v3 * e3[j - 3]
+                u0 *= iv4
+                u1 *= iv4
+                u2 *= iv4
+                u3 *= iv4
+                v0 *= e2_4
+                v1 *= e2_4
+                v2 *= e2_4
+                v3 *= e2_4
+
+
+@njit(cache=True)
+def cosine_sum_spread(k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr, grid):
+    """Add the sources (amplitudes ``amp``, phases ``phase``; their windows from
+    :func:`cosine_sum_windows`) of each grid g onto row g of ``grid`` (n_grids,
+    2 (Mr // 2 + 1)): the hermitian half X[0 .. Mr/2] (real and imaginary parts interleaved)
+    of the spectrum whose inverse real FFT of Mr points, times Mr, is the Gaussian-smoothed
+    sum's real part, twice, on the grid of Mr points.  A point e < 0 (or past Mr/2) of a
+    window is the conjugate's image: conj(c) G at -e (at Mr - e)."""
+    m = grid.shape[0]
+    nh = grid.shape[1] // 2
+    last = nh - 1
+    K = omega.shape[0]
+    W = wt.shape[2]
+    half_width = W // 2
     for k in range(K):
         w = omega[k]
         scale = amp[k]
         for _ in range(deriv):
             scale *= w
-        h_done = np.nan
-        theta = 0.0
-        k0 = 0
-        conj = False
         for c in range(m):
-            if h[c] != h_done:
-                h_done = h[c]
-                theta = w * h[c]
-                if not (theta > -np.pi and theta <= np.pi):
-                    theta = theta - two_pi * np.round(theta / two_pi)
-                conj = theta < 0.0
-                t = -theta if conj else theta
-                k0 = int(np.ceil(t * inv_delta))
-                xi = k0 * delta - t
-                if xi < 0.0 or xi >= delta:  # rounding at a grid point
-                    d0 = int(np.floor(xi * inv_delta))
-                    k0 -= d0
-                    xi -= d0 * delta
-                # four chains each way, so that no product waits for the one before
-                e1 = np.exp(-xi * xi * c4)
-                e2 = np.exp(xi * c2)
-                inv = np.exp(-xi * c2)
-                e2_2 = e2 * e2
-                e2_4 = e2_2 * e2_2
-                iv2 = inv * inv
-                iv4 = iv2 * iv2
-                u0 = e1
-                u1 = e1 * inv
-                u2 = e1 * iv2
-                u3 = u1 * iv2
-                v0 = e1 * e2
-                v1 = e1 * e2_2
-                v2 = v0 * e2_2
-                v3 = v1 * e2_2
-                for b in range(0, half_width, 4):
-                    i = half_width + b  # l = b .. b + 3
-                    j = half_width - 1 - b  # l = -1 - b .. -4 - b
-                    wt[i] = u0 * e3[i]
-                    wt[j] = v0 * e3[j]
-                    if b + 1 < half_width:
-                        wt[i + 1] = u1 * e3[i + 1]
-                        wt[j - 1] = v1 * e3[j - 1]
-                    if b + 2 < half_width:
-                        wt[i + 2] = u2 * e3[i + 2]
-                        wt[j - 2] = v2 * e3[j - 2]
-                    if b + 3 < half_width:
-                        wt[i + 3] = u3 * e3[i + 3]
-                        wt[j - 3] = v3 * e3[j - 3]
-                    u0 *= iv4
-                    u1 *= iv4
-                    u2 *= iv4
-                    u3 *= iv4
-                    v0 *= e2_4
-                    v1 *= e2_4
-                    v2 *= e2_4
-                    v3 *= e2_4
-            psi = phase[k] + w * x_ref[c] + 0.5 * M * theta + 0.5 * np.pi * deriv
+            wtk = wt[k, c]
+            psi = phase[k] + psi0[k, c] + psi1[k, c] + 0.5 * np.pi * deriv
             cr = scale * np.cos(psi)
             ci = scale * np.sin(psi)
-            if conj:
+            if conj[k, c]:
                 ci = -ci
             g = grid[c]
-            e0 = k0 - half_width
+            e0 = k0[k, c] - half_width
             if e0 + W - 1 < last:
                 i1 = 0
                 if e0 < 1:
                     # the points e < 0 are the conjugate's at -e; e = 0 takes both (its real part twice)
                     for i in range(min(-e0, W)):
                         qd = -(e0 + i)
-                        g[2 * qd] += cr * wt[i]
-                        g[2 * qd + 1] -= ci * wt[i]
+                        g[2 * qd] += cr * wtk[i]
+                        g[2 * qd + 1] -= ci * wtk[i]
                     i1 = -e0
                     if i1 < W:
-                        g[0] += cr * wt[i1]
-                        g[1] += ci * wt[i1]
-                        g[0] += cr * wt[i1]
-                        g[1] -= ci * wt[i1]
+                        g[0] += cr * wtk[i1]
+                        g[1] += ci * wtk[i1]
+                        g[0] += cr * wtk[i1]
+                        g[1] -= ci * wtk[i1]
                     i1 += 1
                 # (a view from the window's first point on: indices that cannot be negative)
                 n1 = W - i1
                 gg = g[2 * (e0 + i1) : 2 * (e0 + W)]
-                ww = wt[i1:W]
+                ww = wtk[i1:W]
                 for i in range(n1):
                     t = ww[i]
                     gg[2 * i] += cr * t
@@ -219,12 +238,12 @@ def cosine_sum_spread(x_ref, h, omega, amp, phase, deriv, half_width, tau, M, Mr
                     e = e0 + i
                     pe = e % Mr
                     if pe <= last:
-                        g[2 * pe] += cr * wt[i]
-                        g[2 * pe + 1] += ci * wt[i]
+                        g[2 * pe] += cr * wtk[i]
+                        g[2 * pe + 1] += ci * wtk[i]
                     qd = (Mr - pe) % Mr
                     if qd <= last:
-                        g[2 * qd] += cr * wt[i]
-                        g[2 * qd + 1] -= ci * wt[i]
+                        g[2 * qd] += cr * wtk[i]
+                        g[2 * qd + 1] -= ci * wtk[i]
 
 
 @njit(cache=True)
@@ -336,26 +355,14 @@ def cosine_sum_layout(x, lo, hi, min_run, runs, grids):
 
 
 @njit(cache=True)
-def cosine_sum_gather(x, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, tau, omega, n, amp, phase, deriv, out):
-    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), less the line
-    ``line[0] + (line[1] - line[0]) x / line[2]`` where ``line[2]`` is not NaN.  ``runs`` and
-    ``grids`` from :func:`cosine_sum_layout` (``n_grids`` grids of M points; none when M = 0),
-    ``spectrum`` (n_grids, N) the inverse real FFTs of N points of the grids spread by
-    :func:`cosine_sum_spread` with the Gaussian's ``tau``.  On column c's run (rows start[c] ..
-    start[c] + length[c] - 1) from its group's grid x_ref + j h (the run's first row at
-    j = offset[c]) where the position is that grid's to rounding; term by term elsewhere and at
-    lo and hi, or there ``ends[0]``, ``ends[1]`` where they are not NaN (the sums at lo and hi
-    taken term by term before)."""
-    S, m = x.shape
-    start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
-    x_ref, h = grids[0], grids[1]
-    N = spectrum.shape[1] if M > 0 else 1
-    # the Gaussian's Fourier factor, divided out: sqrt(pi / tau) exp(j'^2 tau), j' = j - M/2
-    # (the inverse FFT's 1 / N and the hermitian sum's 2 taken), exp(a^2 tau) for a = |j'| by
-    # exp((a + 1)^2 tau) = exp(a^2 tau) exp((2 a + 1) tau), taken afresh every 32 values
+def cosine_sum_factors(M, tau, ea):
+    """ea[a] (a = 0 .. M/2): the Gaussian's Fourier factor that :func:`cosine_sum_gather`
+    divides out, sqrt(pi / tau) exp(a^2 tau) with the inverse FFT's 1 / N and the hermitian
+    sum's 2 taken (a = |j - M/2| on a grid of M points)."""
+    # exp(a^2 tau) for a = |j'| by exp((a + 1)^2 tau) = exp(a^2 tau) exp((2 a + 1) tau), taken
+    # afresh every 32 values
     norm = 0.5 * np.sqrt(np.pi / tau)
     half = M // 2
-    ea = np.empty(half + 1)
     e = 1.0
     r = 1.0
     r2 = np.exp(2.0 * tau)
@@ -366,6 +373,62 @@ def cosine_sum_gather(x, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, 
         ea[a] = norm * e
         e *= r
         r *= r2
+
+
+@njit(cache=True)
+def cosine_sum_off(x, lo, hi, runs, grids, M, off):
+    """The positions inside [lo, hi] that the grids do not give, as flat indices s m + c of
+    ``x`` (S, m) written into ``off`` (S m); returns how many.  ``runs`` and ``grids`` from
+    :func:`cosine_sum_layout`.  Off column c's run (rows start[c] .. start[c] + length[c] - 1),
+    and on it where the position is not its group's grid x_ref + j h (the run's first row at
+    j = offset[c]) to rounding of positions of the grid's size (an axle's x = front - offset
+    carries the rounding of the front's), and at lo and hi (a bridge's abutments: summed term
+    by term, as the line through them is, or given)."""
+    S, m = x.shape
+    start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
+    x_ref, h = grids[0], grids[1]
+    tol8 = 8.0 * 2.220446049250313e-16
+    n_off = 0
+    for c in range(m):
+        nrun = length[c]
+        s0 = start[c] if nrun > 0 else S
+        for r in range(S - nrun):
+            s = r if r < s0 else r + nrun  # the rows before the run, then after it
+            xs = x[s, c]
+            if xs >= lo and xs <= hi:
+                off[n_off] = s * m + c
+                n_off += 1
+        if nrun == 0:
+            continue
+        g = group[c]
+        xr = x_ref[g]
+        hg = h[g]
+        axr = abs(xr)
+        ahm = abs(hg) * M
+        J0 = offset[c]
+        for j in range(nrun):
+            xs = x[s0 + j, c]
+            if not (lo < xs < hi and abs(xs - (xr + (J0 + j) * hg)) <= tol8 * (abs(xs) + axr + ahm)):
+                off[n_off] = (s0 + j) * m + c
+                n_off += 1
+    return n_off
+
+
+@njit(cache=True)
+def cosine_sum_gather(x, lo, hi, ends, line, runs, off, n_grids, M, spectrum, ea, omega, n, amp, phase, deriv, out):
+    """out[s, c]: the sum at x[s, c] inside [lo, hi] (0 outside), less the line
+    ``line[0] + (line[1] - line[0]) x / line[2]`` where ``line[2]`` is not NaN.  ``runs`` from
+    :func:`cosine_sum_layout` (``n_grids`` grids of M points; none when M = 0), ``spectrum``
+    (n_grids, N) the inverse real FFTs of N points of the grids spread by
+    :func:`cosine_sum_spread`, ``ea`` the Gaussian's factors (:func:`cosine_sum_factors`).  On
+    column c's run (rows start[c] .. start[c] + length[c] - 1) from its group's grid (the run's
+    first row at j = offset[c]); at the positions ``off`` (:func:`cosine_sum_off`) term by
+    term, or at lo and hi ``ends[0]``, ``ends[1]`` where they are not NaN (the sums at lo and
+    hi taken term by term before)."""
+    S, m = x.shape
+    start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
+    N = spectrum.shape[1] if M > 0 else 1
+    half = M // 2
     # the grids' values at j = 0 .. M - 1: x[j' mod N] times the factor, j' = j - M/2
     vals = np.empty((max(n_grids, 1), max(M, 1)))
     for g in range(n_grids):
@@ -373,53 +436,25 @@ def cosine_sum_gather(x, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, 
         for j in range(M):
             q = j - half
             vals[g, j] = sg[q + N if q < 0 else q] * ea[abs(q)]
-    has_line = not np.isnan(line[2])
-    tol8 = 8.0 * 2.220446049250313e-16
-    off = np.empty(S, dtype=np.int64)  # the rows off the run
     for c in range(m):
         nrun = length[c]
-        s0 = start[c]
-        # the rows off the run (a call per row costs more than the row: collected first)
-        if nrun == 0:
-            s0 = S
-        n_off = 0
-        for r in range(S - nrun):
-            s = r if r < s0 else r + nrun  # the rows before the run, then after it
-            xs = x[s, c]
+        s0 = start[c] if nrun > 0 else S
+        for s in range(s0):
             out[s, c] = 0.0
-            if xs >= lo and xs <= hi:
-                off[n_off] = s
-                n_off += 1
-        for i in range(n_off):
-            s = off[i]
-            out[s, c] = _off_grid(x[s, c], lo, hi, ends, omega, n, amp, phase, deriv)
+        for s in range(s0 + nrun, S):
+            out[s, c] = 0.0
         if nrun == 0:
             continue
-        # the run: its grid's value where the position is the grid's to rounding of positions
-        # of the grid's size (an axle's x = front - offset carries the rounding of the
-        # front's); the ends lo, hi (a bridge's abutments) as off the grid (term by term, as
-        # the line through them is, or ``ends``)
-        g = group[c]
-        vg = vals[g]
-        xr = x_ref[g]
-        hg = h[g]
-        axr = abs(xr)
-        ahm = abs(hg) * M
+        vv = vals[group[c]]
         J0 = offset[c]
-        n_off = 0
-        xv = x[s0 : s0 + nrun, c]  # views from the run's first row (no wrap-around per row)
-        ov = out[s0 : s0 + nrun, c]
-        vv = vg[J0 : J0 + nrun]
         for j in range(nrun):
-            xs = xv[j]
-            ov[j] = vv[j]
-            if not (lo < xs < hi and abs(xs - (xr + (J0 + j) * hg)) <= tol8 * (abs(xs) + axr + ahm)):
-                off[n_off] = s0 + j
-                n_off += 1
-        for i in range(n_off):
-            s = off[i]
-            out[s, c] = _off_grid(x[s, c], lo, hi, ends, omega, n, amp, phase, deriv)
-    if has_line:
+            out[s0 + j, c] = vv[J0 + j]
+    for i in range(off.shape[0]):
+        f = off[i]
+        s = f // m
+        c = f - s * m
+        out[s, c] = _off_grid(x[s, c], lo, hi, ends, omega, n, amp, phase, deriv)
+    if not np.isnan(line[2]):
         # the line, in a pass of its own over the positions in [lo, hi] (its division vectorises)
         xf = x.reshape(-1)
         of = out.reshape(-1)
@@ -430,3 +465,34 @@ def cosine_sum_gather(x, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, 
             xs = xf[i]
             o = of[i]
             of[i] = o - (r0 + (r1 - r0) * xs / Lx) if (xs >= lo and xs <= hi) else o
+
+
+@njit(cache=True)
+def positions_fingerprint(x):
+    """A 64-bit hash of the bits of ``x`` (float64, C-contiguous), to find a layout kept for
+    equal positions (equality is then checked bit for bit, :func:`same_bits`): the sums of
+    the words and of the words times their index + 1 (mod 2^64, in a loop that vectorises),
+    mixed."""
+    a = x.reshape(-1).view(np.uint64)
+    s0 = np.uint64(0)
+    s1 = np.uint64(0)
+    for i in range(a.shape[0]):
+        v = a[i]
+        s0 += v
+        s1 += v * np.uint64(i + 1)
+    m = np.uint64(0x9E3779B97F4A7C15)
+    h = (s0 * m) ^ s1
+    h ^= h >> np.uint64(31)
+    return (h * m) ^ np.uint64(a.shape[0])
+
+
+@njit(cache=True)
+def same_bits(x, words):
+    """True when ``x`` (float64, C-contiguous) holds the bits ``words`` (uint64, 1-D)."""
+    a = x.reshape(-1).view(np.uint64)
+    if a.shape[0] != words.shape[0]:
+        return False
+    acc = np.uint64(0)
+    for i in range(a.shape[0]):  # no exit inside: the loop vectorises
+        acc |= a[i] ^ words[i]
+    return acc == np.uint64(0)
