@@ -340,8 +340,24 @@ class ISO8608Profile(SurfaceProfile):
         check_nonnegative("length_m", L)
         bound = object.__new__(ISO8608Profile)
         bound.__dict__.update(self.__dict__)
+        bound.__dict__.pop("_kept", None)  # of the old length
         object.__setattr__(bound, "length_m", L)
         return bound
+
+    def __getstate__(self):
+        # the arrays kept by _arrays() are not part of the profile (found again where it is used)
+        return {k: v for k, v in self.__dict__.items() if k != "_kept"}
+
+    def _arrays(self):
+        """n_k, 2 pi n_k, a_k, phi_k (:meth:`_components`), the sums at the abutments and the
+        line through them (:func:`_iso_ends_and_line`): kept on the bound profile."""
+        kept = self.__dict__.get("_kept")
+        if kept is None:
+            key = self._spectrum_key()
+            n, amp, phase = _iso_components(*key)
+            kept = (n, _iso_spectrum(*key[:5])[2], amp, phase, *_iso_ends_and_line(*key, float(self.length_m)))
+            self.__dict__["_kept"] = kept
+        return kept
 
     def _components(self):
         """Spatial frequencies n_k (cycles/m), amplitudes a_k (m) and phases phi_k (rad) of
@@ -374,10 +390,7 @@ class ISO8608Profile(SurfaceProfile):
     def elevation(self, x):
         if self.length_m <= 0:
             raise InputError("length_m", self.length_m, "> 0 (call bind() with the bridge's spans)")
-        key = self._spectrum_key()
-        n, amp, phase = _iso_components(*key)
-        omega = _iso_spectrum(*key[:5])[2]
-        ends, line = _iso_ends_and_line(*key, float(self.length_m))
+        n, omega, amp, phase, ends, line = self._arrays()
         return _cosine_sum(x, n, omega, amp, phase, 0, 0.0, self.length_m, ends, line)
 
     def curvature(self, x):
@@ -525,13 +538,21 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     x = np.asarray(x, dtype=float)
     shape = x.shape
     x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
-    lay = _layout(x2, float(lo), float(hi))
+    lo, hi = float(lo), float(hi)
+    # the layout and windows last used for these arrays, when they still hold the same bits
+    # (one check of both); else found by the positions' bits, or made
+    lay = _LAYOUT_OF_ARRAY.get(id(x2))
+    kept = None if lay is None else lay.windows.get(id(omega))
+    if kept is not None and lay.params == _params(x2, lo, hi) and _k.same_bits_both(x2, lay.words, omega, kept[0]):
+        win = kept[1]
+    else:
+        lay = _layout(x2, lo, hi)
+        win = _windows(lay, omega) if lay.M else None
     spectrum = _NO_SPECTRUM
     if lay.M:
         # the sources spread onto the hermitian half of each grid, then its inverse real FFT
         half = np.zeros((lay.n_grids, lay.N // 2 + 1), dtype=complex)
         grid = half.view(np.float64)
-        win = _windows(lay, omega)
         if win is not None:
             _k.cosine_sum_spread(*win, omega, amp, phase, deriv, lay.N, grid)
         else:  # too many sources to keep their windows: a block of them at a time
@@ -609,7 +630,7 @@ def _layout(x2, lo, hi):
     holds them and whatever was written into it), bounds and NUFFT parameters."""
     from ._kernels import surface as _k
 
-    params = (x2.shape, lo, hi, _NUFFT_HALF_WIDTH, _NUFFT_OVERSAMPLING, _NUFFT_MIN_RUN)
+    params = _params(x2, lo, hi)
     lay = _LAYOUT_OF_ARRAY.get(id(x2))
     if lay is not None and lay.params == params and _k.same_bits(x2, lay.words):
         return lay
@@ -626,6 +647,11 @@ def _layout(x2, lo, hi):
         _LAYOUT_OF_ARRAY.clear()
     _LAYOUT_OF_ARRAY[id(x2)] = lay
     return lay
+
+
+def _params(x2, lo, hi):
+    """What a layout depends on besides the positions' values."""
+    return (x2.shape, lo, hi, _NUFFT_HALF_WIDTH, _NUFFT_OVERSAMPLING, _NUFFT_MIN_RUN)
 
 
 def _new_layout(x2, lo, hi):

@@ -321,3 +321,20 @@ def test_positions_fingerprint_and_same_bits():
         assert positions_fingerprint(y) != positions_fingerprint(x)
     assert not same_bits(np.zeros(3), np.zeros(4, dtype=np.uint64))  # another size
     assert not same_bits(np.array([0.0]), np.array([-0.0]).view(np.uint64))  # 0 and -0 differ in bits
+
+
+def test_iso8608_arrays_kept_on_the_bound_profile_not_pickled_nor_bound_again():
+    import pickle
+
+    p = ISO8608Profile("B", seed=3, n_harmonics=200).bind([10.0, 20.0])
+    x = np.linspace(0.0, 30.0, 500)
+    z = p.elevation(x)
+    assert "_kept" in p.__dict__
+    q = pickle.loads(pickle.dumps(p))
+    assert "_kept" not in q.__dict__ and q == p and hash(q) == hash(p)
+    np.testing.assert_array_equal(q.elevation(x), z)
+    # bound to other spans: the line through its own abutments, not the kept one's
+    r = p.bind([10.0, 25.0])
+    zr = r.elevation(x)
+    assert zr[0] == 0.0 and abs(r.elevation(np.array([35.0]))[0]) < 1e-15
+    np.testing.assert_array_equal(zr, ISO8608Profile("B", seed=3, n_harmonics=200).bind([10.0, 25.0]).elevation(x))

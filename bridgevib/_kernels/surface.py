@@ -496,3 +496,9 @@ def same_bits(x, words):
     for i in range(a.shape[0]):  # no exit inside: the loop vectorises
         acc |= a[i] ^ words[i]
     return acc == np.uint64(0)
+
+
+@njit(cache=True)
+def same_bits_both(x, x_words, omega, omega_words):
+    """:func:`same_bits` of ``x`` and of ``omega``, in one call."""
+    return same_bits(x, x_words) and same_bits(omega, omega_words)
