@@ -39,6 +39,7 @@ wheel positions of every step before calling their kernels.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -283,6 +284,15 @@ class MeasuredProfile(SurfaceProfile):
         return {"type": "measured", "stations_m": list(self.stations_m), "elevations_m": list(self.elevations_m)}
 
 
+def _span_sum(span_lengths_m) -> float:
+    """float(np.sum(span_lengths_m)), bit for bit, without NumPy's call for a few floats: its
+    sum of n < 8 numbers is taken in order, as Python's sum takes it."""
+    s = span_lengths_m
+    if type(s) in (tuple, list) and len(s) < 8 and all(type(v) is float for v in s):
+        return sum(s, 0.0)
+    return float(np.sum(s))
+
+
 @dataclass(frozen=True)
 class ISO8608Profile(SurfaceProfile):
     """A seeded random profile of an ISO 8608 class (see the module docstring).
@@ -315,13 +325,18 @@ class ISO8608Profile(SurfaceProfile):
     def __post_init__(self):
         if self.road_class not in ISO8608_GD_N0:
             raise InputError("road_class", self.road_class, "one of " + ", ".join(ISO8608_GD_N0))
-        check_int("seed", self.seed, lo=0)
+        # (the checks called where a value is not plainly allowed: a Monte Carlo study makes a
+        # profile per case)
+        if type(self.seed) is not int or self.seed < 0:
+            check_int("seed", self.seed, lo=0)
         if self.gd_n0_m3 is not None:
             check_positive("gd_n0_m3", self.gd_n0_m3)
-        check_positive("n_min_cycles_m", self.n_min_cycles_m)
+        if type(self.n_min_cycles_m) is not float or not 0.0 < self.n_min_cycles_m < math.inf:
+            check_positive("n_min_cycles_m", self.n_min_cycles_m)
         if not self.n_max_cycles_m > self.n_min_cycles_m:
             raise InputError("n_max_cycles_m", self.n_max_cycles_m, f"> n_min_cycles_m = {self.n_min_cycles_m}")
-        check_int("n_harmonics", self.n_harmonics, lo=1, hi=100000)
+        if type(self.n_harmonics) is not int or not 1 <= self.n_harmonics <= 100000:
+            check_int("n_harmonics", self.n_harmonics, lo=1, hi=100000)
         check_positive("waviness", self.waviness)
         check_nonnegative("length_m", self.length_m)
 
@@ -336,7 +351,7 @@ class ISO8608Profile(SurfaceProfile):
 
     def bind(self, span_lengths_m):
         # dataclasses.replace with the other fields as checked already (it checks them all again)
-        L = float(np.sum(span_lengths_m))
+        L = _span_sum(span_lengths_m)
         check_nonnegative("length_m", L)
         bound = object.__new__(ISO8608Profile)
         bound.__dict__.update(self.__dict__)
@@ -430,6 +445,19 @@ class ISO8608Profile(SurfaceProfile):
         return d
 
 
+def _kernels():
+    """The compiled kernels' module (imported on first use: numba is not loaded with this one)."""
+    global _KERNELS
+    if _KERNELS is None:
+        from ._kernels import surface
+
+        _KERNELS = surface
+    return _KERNELS
+
+
+_KERNELS = None
+
+
 @functools.lru_cache(maxsize=64)
 def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
     """The spatial frequencies n_k, amplitudes a_k and 2 pi n_k of the cosines (kept per class:
@@ -447,18 +475,25 @@ def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
 @functools.lru_cache(maxsize=64)
 def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
     n, amp, _ = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
-    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
+    # np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size), bit for bit, compiled
+    words = []
+    s = int(seed)
+    while True:  # the seed's 32-bit words, least significant first (SeedSequence's entropy)
+        words.append(s & 0xFFFFFFFF)
+        s >>= 32
+        if not s:
+            break
+    phase = np.empty(n.size)
+    _kernels().default_rng_uniform(np.array(words, dtype=np.uint64), 0.0, 2.0 * np.pi, phase)
     phase.flags.writeable = False
     return n, amp, phase
 
 
 @functools.lru_cache(maxsize=64)
 def _iso_abutments(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_m):
-    from ._kernels.surface import cosine_sum_terms
-
     n, amp, phase = _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed)
     r = np.empty(2)
-    cosine_sum_terms(
+    _kernels().cosine_sum_terms(
         np.array([0.0, length_m]), _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)[2], n, amp, phase, 0, r
     )
     return float(r[0]), float(r[1])
@@ -533,8 +568,7 @@ _NO_SPECTRUM = np.zeros((1, 1))
 def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     """:func:`cosine_sum` on prepared arrays: ``omega`` = 2 pi ``n``, ``ends`` (2,) and ``line``
     (3,) NaN where not given."""
-    from ._kernels import surface as _k
-
+    _k = _kernels()
     x = np.asarray(x, dtype=float)
     shape = x.shape
     x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
@@ -628,8 +662,7 @@ def _layout(x2, lo, hi):
     kept per positions (found by the array's identity or a hash of its bits, then compared
     with the positions kept bit for bit, so that it is the one computed afresh whatever array
     holds them and whatever was written into it), bounds and NUFFT parameters."""
-    from ._kernels import surface as _k
-
+    _k = _kernels()
     params = _params(x2, lo, hi)
     lay = _LAYOUT_OF_ARRAY.get(id(x2))
     if lay is not None and lay.params == params and _k.same_bits(x2, lay.words):
@@ -656,8 +689,7 @@ def _params(x2, lo, hi):
 
 def _new_layout(x2, lo, hi):
     """A :class:`_Layout` computed afresh."""
-    from ._kernels import surface as _k
-
+    _k = _kernels()
     lay = _Layout()
     m = x2.shape[1]
     lay.words = x2.reshape(-1).view(np.uint64).copy()
@@ -687,8 +719,7 @@ def _windows(lay, omega):
     for every seed of a spectrum.  None when there are too many sources to keep them."""
     if omega.shape[0] * lay.n_grids > _WINDOWS_KEPT:
         return None
-    from ._kernels import surface as _k
-
+    _k = _kernels()
     kept = lay.windows.get(id(omega))
     if kept is not None and _k.same_bits(omega, kept[0]):
         return kept[1]
@@ -703,8 +734,7 @@ def _windows(lay, omega):
 
 def _make_windows(lay, omega):
     """The windows (k0, conj, psi0, psi1, wt) of the frequencies ``omega`` on the grids of ``lay``."""
-    from ._kernels import surface as _k
-
+    _k = _kernels()
     K, G = omega.shape[0], lay.n_grids
     win = (
         np.empty((K, G), dtype=np.int64),

@@ -338,3 +338,32 @@ def test_iso8608_arrays_kept_on_the_bound_profile_not_pickled_nor_bound_again():
     zr = r.elevation(x)
     assert zr[0] == 0.0 and abs(r.elevation(np.array([35.0]))[0]) < 1e-15
     np.testing.assert_array_equal(zr, ISO8608Profile("B", seed=3, n_harmonics=200).bind([10.0, 25.0]).elevation(x))
+
+
+def test_bound_length_is_numpys_sum_of_the_spans():
+    """bind() sums a few spans in Python: the same float as np.sum, bit for bit."""
+    from bridgevib.surface import _span_sum
+
+    rng = np.random.default_rng(5)
+    for n in range(0, 12):
+        for _ in range(2000):
+            v = [float(a) for a in rng.uniform(0.1, 100.0, n) * rng.choice([1.0, 0.3048, 1.0 / 3.0])]
+            want = float(np.sum(v))
+            assert _span_sum(v) == want and _span_sum(tuple(v)) == want and _span_sum(np.array(v)) == want
+    assert _span_sum([19, 24.384]) == float(np.sum([19, 24.384]))  # not all floats: NumPy's
+
+
+def test_iso8608_checks_still_name_the_bad_value():
+    for kw, name in (
+        ({"seed": -1}, "seed"),
+        ({"seed": 1.5}, "seed"),
+        ({"seed": True}, "seed"),
+        ({"n_harmonics": 0}, "n_harmonics"),
+        ({"n_harmonics": 100001}, "n_harmonics"),
+        ({"n_min_cycles_m": 0.0}, "n_min_cycles_m"),
+        ({"n_min_cycles_m": float("nan")}, "n_min_cycles_m"),
+        ({"n_min_cycles_m": float("inf")}, "n_min_cycles_m"),
+    ):
+        with pytest.raises(InputError, match=f"'{name}' parameter must be"):
+            ISO8608Profile("B", **kw)
+    assert ISO8608Profile("B", seed=np.int64(3), n_harmonics=np.int32(50), n_min_cycles_m=1).n_harmonics == 50

@@ -502,3 +502,116 @@ def same_bits(x, words):
 def same_bits_both(x, x_words, omega, omega_words):
     """:func:`same_bits` of ``x`` and of ``omega``, in one call."""
     return same_bits(x, x_words) and same_bits(omega, omega_words)
+
+
+# --------------------------------------------------------------------------------------------
+# The ISO 8608 profile's phases: NumPy's default_rng(seed).uniform(0, 2 pi, n) (a SeedSequence
+# of the seed's 32-bit words seeding a PCG64, NumPy >= 1.17), bit for bit, without the cost of
+# building the generator objects (tests/test_surface.py compares them with NumPy's for many seeds).
+
+_M32 = np.uint64(0xFFFFFFFF)
+
+
+@njit(cache=True)
+def _hashmix(value, hc):
+    """SeedSequence's hashmix on 32-bit words held in uint64: (new value, new hash constant)."""
+    value = (value ^ hc) & _M32
+    hc = (hc * np.uint64(0x931E8875)) & _M32
+    value = (value * hc) & _M32
+    value ^= value >> np.uint64(16)
+    return value, hc
+
+
+@njit(cache=True)
+def _mix(x, y):
+    r = ((np.uint64(0xCA01F9DD) * x) - (np.uint64(0x4973F715) * y)) & _M32
+    return r ^ (r >> np.uint64(16))
+
+
+@njit(cache=True)
+def _mulhi64(a, b):
+    """The high 64 bits of the 128-bit product of a and b (uint64)."""
+    a0 = a & _M32
+    a1 = a >> np.uint64(32)
+    b0 = b & _M32
+    b1 = b >> np.uint64(32)
+    p00 = a0 * b0
+    p01 = a0 * b1
+    p10 = a1 * b0
+    p11 = a1 * b1
+    mid = (p00 >> np.uint64(32)) + (p01 & _M32) + (p10 & _M32)
+    return p11 + (p01 >> np.uint64(32)) + (p10 >> np.uint64(32)) + (mid >> np.uint64(32))
+
+
+@njit(cache=True)
+def default_rng_uniform(entropy, low, high, out):
+    """out[i] = NumPy's ``default_rng(seed).uniform(low, high, out.size)[i]`` for the seed whose
+    32-bit words, least significant first, are ``entropy`` (uint64 array of values < 2^32; [0]
+    for seed 0): its SeedSequence's pool (4 words), the state of 4 64-bit words generated from
+    it seeding PCG64 (128-bit LCG, XSL-RR output), doubles of 53 bits."""
+    # SeedSequence(seed).pool
+    pool = np.zeros(4, dtype=np.uint64)
+    hc = np.uint64(0x43B0D7E5)
+    ne = entropy.shape[0]
+    for i in range(4):
+        v = entropy[i] if i < ne else np.uint64(0)
+        pool[i], hc = _hashmix(v, hc)
+    for i_src in range(4):
+        for i_dst in range(4):
+            if i_src != i_dst:
+                hv, hc = _hashmix(pool[i_src], hc)
+                pool[i_dst] = _mix(pool[i_dst], hv)
+    for i_src in range(4, ne):
+        for i_dst in range(4):
+            hv, hc = _hashmix(entropy[i_src], hc)
+            pool[i_dst] = _mix(pool[i_dst], hv)
+    # generate_state(4, uint64): 8 32-bit words, little-endian pairs
+    words = np.zeros(8, dtype=np.uint64)
+    hb = np.uint64(0x8B51F9DD)
+    for i in range(8):
+        v = pool[i % 4] ^ hb
+        hb = (hb * np.uint64(0x58F38DED)) & _M32
+        v = (v * hb) & _M32
+        v ^= v >> np.uint64(16)
+        words[i] = v
+    s32 = np.uint64(32)
+    seed_hi = words[0] | (words[1] << s32)
+    seed_lo = words[2] | (words[3] << s32)
+    inc_hi = words[4] | (words[5] << s32)
+    inc_lo = words[6] | (words[7] << s32)
+    # pcg_setseq_128_srandom_r
+    one = np.uint64(1)
+    s63 = np.uint64(63)
+    i_hi = (inc_hi << one) | (inc_lo >> s63)
+    i_lo = (inc_lo << one) | one
+    m_hi = np.uint64(0x2360ED051FC65DA4)
+    m_lo = np.uint64(0x4385DF649FCCF645)
+    st_hi = np.uint64(0)
+    st_lo = np.uint64(0)
+    # step: state = state * mult + inc (mod 2^128)
+    h = _mulhi64(st_lo, m_lo) + st_hi * m_lo + st_lo * m_hi
+    lo = st_lo * m_lo
+    st_lo = lo + i_lo
+    st_hi = h + i_hi + (one if st_lo < lo else np.uint64(0))
+    # state += initstate
+    lo = st_lo + seed_lo
+    st_hi = st_hi + seed_hi + (one if lo < st_lo else np.uint64(0))
+    st_lo = lo
+    h = _mulhi64(st_lo, m_lo) + st_hi * m_lo + st_lo * m_hi
+    lo = st_lo * m_lo
+    st_lo = lo + i_lo
+    st_hi = h + i_hi + (one if st_lo < lo else np.uint64(0))
+    rng = high - low
+    s11 = np.uint64(11)
+    s58 = np.uint64(58)
+    s64 = np.uint64(64)
+    for k in range(out.shape[0]):
+        h = _mulhi64(st_lo, m_lo) + st_hi * m_lo + st_lo * m_hi
+        lo = st_lo * m_lo
+        st_lo = lo + i_lo
+        st_hi = h + i_hi + (one if st_lo < lo else np.uint64(0))
+        # XSL-RR: rotate (hi ^ lo) right by the top 6 bits
+        v = st_hi ^ st_lo
+        r = st_hi >> s58
+        v = (v >> r) | (v << ((s64 - r) & s63))
+        out[k] = low + rng * (float(v >> s11) * (1.0 / 9007199254740992.0))
