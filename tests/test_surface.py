@@ -363,7 +363,8 @@ def test_iso8608_checks_still_name_the_bad_value():
         ({"n_min_cycles_m": 0.0}, "n_min_cycles_m"),
         ({"n_min_cycles_m": float("nan")}, "n_min_cycles_m"),
         ({"n_min_cycles_m": float("inf")}, "n_min_cycles_m"),
+        ({"seed": np.int64(3)}, "seed"),  # (as before the checks were skipped for plain values)
     ):
         with pytest.raises(InputError, match=f"'{name}' parameter must be"):
             ISO8608Profile("B", **kw)
-    assert ISO8608Profile("B", seed=np.int64(3), n_harmonics=np.int32(50), n_min_cycles_m=1).n_harmonics == 50
+    assert ISO8608Profile("B", n_harmonics=4.0, n_min_cycles_m=1, n_max_cycles_m=np.float64(3.0)).n_harmonics == 4.0
