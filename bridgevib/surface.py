@@ -585,18 +585,16 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     spectrum = _NO_SPECTRUM
     if lay.M:
         # the sources spread onto the hermitian half of each grid, then its inverse real FFT
-        half = np.zeros((lay.n_grids, lay.N // 2 + 1), dtype=complex)
-        grid = half.view(np.float64)
         if win is not None:
-            _k.cosine_sum_spread(*win, omega, amp, phase, deriv, lay.N, grid)
+            grid = _k.cosine_sum_spread_new(*win, omega, amp, phase, deriv, lay.N)
         else:  # too many sources to keep their windows: a block of them at a time
+            grid = np.zeros((lay.n_grids, 2 * (lay.N // 2 + 1)))
             for a in range(0, omega.shape[0], _WINDOWS_BLOCK):
                 sl = slice(a, a + _WINDOWS_BLOCK)
                 win = _make_windows(lay, omega[sl])
                 _k.cosine_sum_spread(*win, omega[sl], amp[sl], phase[sl], deriv, lay.N, grid)
-        spectrum = np.fft.irfft(half, n=lay.N, axis=1)
-    out = np.empty(x2.shape)
-    _k.cosine_sum_gather(
+        spectrum = np.fft.irfft(grid.view(complex), n=lay.N, axis=1)
+    out = _k.cosine_sum_gather_new(
         x2,
         lay.lo,
         lay.hi,
@@ -613,7 +611,6 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
         amp,
         phase,
         deriv,
-        out,
     )
     return out.reshape(shape)
 

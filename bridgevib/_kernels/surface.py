@@ -247,6 +247,22 @@ def cosine_sum_spread(k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr, gr
 
 
 @njit(cache=True)
+def cosine_sum_spread_new(k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr):
+    """:func:`cosine_sum_spread` onto a grid of zeros made here (n_grids, 2 (Mr // 2 + 1)), returned."""
+    grid = np.zeros((k0.shape[1], 2 * (Mr // 2 + 1)))
+    cosine_sum_spread(k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr, grid)
+    return grid
+
+
+@njit(cache=True)
+def cosine_sum_gather_new(x, lo, hi, ends, line, runs, off, n_grids, M, spectrum, ea, omega, n, amp, phase, deriv):
+    """:func:`cosine_sum_gather` into an array made here (the shape of ``x``), returned."""
+    out = np.empty(x.shape)
+    cosine_sum_gather(x, lo, hi, ends, line, runs, off, n_grids, M, spectrum, ea, omega, n, amp, phase, deriv, out)
+    return out
+
+
+@njit(cache=True)
 def _direct(xs, omega, n, amp, phase, deriv):
     acc = 0.0
     two_pi = 2.0 * np.pi
