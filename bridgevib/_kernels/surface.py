@@ -445,13 +445,6 @@ def cosine_sum_gather(x, lo, hi, ends, line, runs, off, n_grids, M, spectrum, ea
     start, length, group, offset = runs[0], runs[1], runs[2], runs[3]
     N = spectrum.shape[1] if M > 0 else 1
     half = M // 2
-    # the grids' values at j = 0 .. M - 1: x[j' mod N] times the factor, j' = j - M/2
-    vals = np.empty((max(n_grids, 1), max(M, 1)))
-    for g in range(n_grids):
-        sg = spectrum[g]
-        for j in range(M):
-            q = j - half
-            vals[g, j] = sg[q + N if q < 0 else q] * ea[abs(q)]
     for c in range(m):
         nrun = length[c]
         s0 = start[c] if nrun > 0 else S
@@ -461,10 +454,16 @@ def cosine_sum_gather(x, lo, hi, ends, line, runs, off, n_grids, M, spectrum, ea
             out[s, c] = 0.0
         if nrun == 0:
             continue
-        vv = vals[group[c]]
+        # the grid's values at j = J0 .. J0 + nrun - 1: x[j' mod N] times the factor, j' = j - M/2
+        # (j' < 0, then j' >= 0: two loops without a branch)
+        sg = spectrum[group[c]]
         J0 = offset[c]
-        for j in range(nrun):
-            out[s0 + j, c] = vv[J0 + j]
+        split = min(nrun, max(0, half - J0))
+        ov = out[s0 : s0 + nrun, c]
+        for j in range(split):
+            ov[j] = sg[J0 + j - half + N] * ea[half - J0 - j]
+        for j in range(split, nrun):
+            ov[j] = sg[J0 + j - half] * ea[J0 + j - half]
     for i in range(off.shape[0]):
         f = off[i]
         s = f // m
