@@ -593,7 +593,7 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
                 sl = slice(a, a + _WINDOWS_BLOCK)
                 win = _make_windows(lay, omega[sl])
                 _k.cosine_sum_spread(*win, omega[sl], amp[sl], phase[sl], deriv, lay.N, grid)
-        spectrum = np.fft.irfft(grid.view(complex), n=lay.N, axis=1)
+        spectrum = _irfft_rows(grid.view(complex), lay.N)
     out = _k.cosine_sum_gather_new(
         x2,
         lay.lo,
@@ -742,6 +742,40 @@ def _make_windows(lay, omega):
     )
     _k.cosine_sum_windows(omega, lay.grids[0], lay.grids[1], _NUFFT_HALF_WIDTH, lay.tau, lay.M, lay.N, *win)
     return win
+
+
+def _irfft_rows(half, N):
+    """``np.fft.irfft(half, n=N, axis=1)`` of ``half`` (G, N // 2 + 1), bit for bit: NumPy's
+    pocketfft ufunc called as that function calls it, with its factor 1 / N, where NumPy has it
+    (NumPy 2; its Python wrapper costs about 10 us after an engine call, a third of the FFT),
+    and gives the same bits on a test array the first time; else ``np.fft.irfft``."""
+    global _IRFFT_UFUNC
+    if _IRFFT_UFUNC is None:
+        _IRFFT_UFUNC = _irfft_ufunc()
+    if _IRFFT_UFUNC is False:
+        return np.fft.irfft(half, n=N, axis=1)
+    return _IRFFT_UFUNC(half, 1.0 / N, axes=[(1,), (), (1,)], out=np.empty((half.shape[0], N)))
+
+
+def _irfft_ufunc():
+    """NumPy's irfft ufunc (numpy.fft._pocketfft_umath.irfft) when it is there and gives
+    np.fft.irfft's bits; False otherwise."""
+    try:
+        from numpy.fft import _pocketfft_umath
+
+        f = _pocketfft_umath.irfft
+        rng = np.random.default_rng(0)
+        for N in (64, 4096):
+            a = rng.standard_normal((2, N // 2 + 1)) + 1j * rng.standard_normal((2, N // 2 + 1))
+            got = f(a, 1.0 / N, axes=[(1,), (), (1,)], out=np.empty((2, N)))
+            if not np.array_equal(got, np.fft.irfft(a, n=N, axis=1)):
+                return False
+        return f
+    except Exception:  # noqa: BLE001 - any failure of the private interface: the public one
+        return False
+
+
+_IRFFT_UFUNC = None
 
 
 def _fft_size(n: int) -> int:

@@ -368,3 +368,23 @@ def test_iso8608_checks_still_name_the_bad_value():
         with pytest.raises(InputError, match=f"'{name}' parameter must be"):
             ISO8608Profile("B", **kw)
     assert ISO8608Profile("B", n_harmonics=4.0, n_min_cycles_m=1, n_max_cycles_m=np.float64(3.0)).n_harmonics == 4.0
+
+
+def test_irfft_rows_is_numpys_irfft_bit_for_bit():
+    """The inverse real FFT of the spread grids: NumPy's ufunc called directly where NumPy has
+    it, np.fft.irfft otherwise; the same bits either way (and the same profile)."""
+    import bridgevib.surface as surface
+
+    rng = np.random.default_rng(3)
+    for G, N in ((1, 4096), (3, 2048), (2, 8192), (1, 128)):
+        a = rng.standard_normal((G, N // 2 + 1)) + 1j * rng.standard_normal((G, N // 2 + 1))
+        np.testing.assert_array_equal(surface._irfft_rows(a, N), np.fft.irfft(a, n=N, axis=1))
+    p = ISO8608Profile("B", seed=8, n_harmonics=400).bind([19.5072, 24.384, 19.5072])
+    x = _crossing_positions(p.length_m, 2000, [0.0, 3.6576, 12.8016], (p.length_m + 12.8016) / 2000)
+    fast = p.elevation(x)
+    kept = surface._IRFFT_UFUNC
+    try:
+        surface._IRFFT_UFUNC = False  # NumPy without the ufunc, or giving other bits
+        np.testing.assert_array_equal(p.elevation(x), fast)
+    finally:
+        surface._IRFFT_UFUNC = kept
