@@ -670,13 +670,24 @@ def _layout(x2, lo, hi):
         lay = _new_layout(x2, lo, hi)
         lay.params = params
     _LAYOUTS[key] = lay  # the most recently used last
-    total = sum(v.nbytes for v in _LAYOUTS.values())
-    while total > _LAYOUTS_BYTES and len(_LAYOUTS) > 1:
-        total -= _LAYOUTS.pop(next(iter(_LAYOUTS))).nbytes
     if len(_LAYOUT_OF_ARRAY) >= 64:
         _LAYOUT_OF_ARRAY.clear()
     _LAYOUT_OF_ARRAY[id(x2)] = lay
+    _trim()
     return lay
+
+
+def _trim():
+    """Forget the least recently used layouts while the kept ones (with their windows) hold
+    more than _LAYOUTS_BYTES (the last one is kept)."""
+    total = sum(v.nbytes for v in _LAYOUTS.values())
+    if total <= _LAYOUTS_BYTES:
+        return
+    while total > _LAYOUTS_BYTES and len(_LAYOUTS) > 1:
+        total -= _LAYOUTS.pop(next(iter(_LAYOUTS))).nbytes
+    kept = {id(v) for v in _LAYOUTS.values()}
+    for k in [k for k, v in _LAYOUT_OF_ARRAY.items() if id(v) not in kept]:
+        del _LAYOUT_OF_ARRAY[k]
 
 
 def _params(x2, lo, hi):
@@ -726,6 +737,7 @@ def _windows(lay, omega):
     lay.windows[id(omega)] = (omega.view(np.uint64).copy(), win)
     lay.nbytes = lay.words.nbytes + lay.off.nbytes + lay.ea.nbytes + 48 * lay.runs.shape[1]
     lay.nbytes += sum(w[0].nbytes + sum(a.nbytes for a in w[1]) for w in lay.windows.values())
+    _trim()
     return win
 
 

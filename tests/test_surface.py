@@ -388,3 +388,24 @@ def test_irfft_rows_is_numpys_irfft_bit_for_bit():
         np.testing.assert_array_equal(p.elevation(x), fast)
     finally:
         surface._IRFFT_UFUNC = kept
+
+
+def test_iso8608_layouts_kept_within_their_budget():
+    """The kept layouts and windows stay within their bytes (the least recently used
+    forgotten), and a forgotten one is made again with the same numbers."""
+    import bridgevib.surface as surface
+
+    p = ISO8608Profile("B", seed=6, n_harmonics=400).bind([30.0])
+    xs = [np.linspace(0.0, 30.0, 1001 + 10 * i) for i in range(12)]
+    first = [p.elevation(x) for x in xs]
+    budget = surface._LAYOUTS_BYTES
+    try:
+        surface._LAYOUTS_BYTES = 3 * surface._LAYOUTS[next(reversed(surface._LAYOUTS))].nbytes
+        for x in xs:
+            p.elevation(x)
+            assert sum(v.nbytes for v in surface._LAYOUTS.values()) <= surface._LAYOUTS_BYTES
+            assert set(map(id, surface._LAYOUT_OF_ARRAY.values())) <= set(map(id, surface._LAYOUTS.values()))
+        for x, want in zip(xs, first, strict=True):
+            np.testing.assert_array_equal(p.elevation(x.copy()), want)
+    finally:
+        surface._LAYOUTS_BYTES = budget
