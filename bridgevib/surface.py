@@ -474,6 +474,7 @@ def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
 
 @functools.lru_cache(maxsize=64)
 def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
+    """n_k, a_k and the phases phi_k of a seed (kept per profile parameters)."""
     n, amp, _ = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
     # np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size), bit for bit, compiled
     words = []
@@ -524,7 +525,10 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line
     A column of positions (the last axis of a 2-D ``x``; a 1-D ``x`` is one column) that steps
     uniformly, as an axle at constant speed does, is evaluated on its longest uniform run by a
     non-uniform FFT (``bridgevib._kernels.surface``), the rest term by term.  Equal to the sum
-    taken term by term to 1e-13 of the largest value (tests/test_surface.py).
+    taken term by term to 1e-13 of the largest value (tests/test_surface.py).  What depends on
+    the positions and frequencies alone (the runs, their grids, the sources' windows) is kept
+    for the next call at the same positions, found again only for positions and frequencies
+    equal bit for bit: a new draw of phases at the same axle positions computes the rest.
 
     Parameters
     ----------
