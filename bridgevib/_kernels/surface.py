@@ -196,54 +196,62 @@ def cosine_sum_spread(k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr, gr
     K = omega.shape[0]
     W = wt.shape[2]
     half_width = W // 2
+    dphi = 0.5 * np.pi * deriv
     for k in range(K):
         w = omega[k]
         scale = amp[k]
         for _ in range(deriv):
             scale *= w
         for c in range(m):
-            wtk = wt[k, c]
-            psi = phase[k] + psi0[k, c] + psi1[k, c] + 0.5 * np.pi * deriv
+            psi = phase[k] + psi0[k, c] + psi1[k, c] + dphi
             cr = scale * np.cos(psi)
             ci = scale * np.sin(psi)
             if conj[k, c]:
                 ci = -ci
-            g = grid[c]
             e0 = k0[k, c] - half_width
-            if e0 + W - 1 < last:
+            if W == 32 and e0 >= 1 and e0 + W - 1 < last:
+                # the whole window inside the grid, of the default half-width: a loop of a known
+                # length (it unrolls and pairs the real and imaginary parts; the same sums)
+                gg = grid[c, 2 * e0 : 2 * e0 + 64]
+                wk = wt[k, c, :32]
+                for i in range(32):
+                    t = wk[i]
+                    gg[2 * i] += cr * t
+                    gg[2 * i + 1] += ci * t
+            elif e0 + W - 1 < last:
                 i1 = 0
                 if e0 < 1:
                     # the points e < 0 are the conjugate's at -e; e = 0 takes both (its real part twice)
                     for i in range(min(-e0, W)):
                         qd = -(e0 + i)
-                        g[2 * qd] += cr * wtk[i]
-                        g[2 * qd + 1] -= ci * wtk[i]
+                        t = wt[k, c, i]
+                        grid[c, 2 * qd] += cr * t
+                        grid[c, 2 * qd + 1] -= ci * t
                     i1 = -e0
                     if i1 < W:
-                        g[0] += cr * wtk[i1]
-                        g[1] += ci * wtk[i1]
-                        g[0] += cr * wtk[i1]
-                        g[1] -= ci * wtk[i1]
+                        t = wt[k, c, i1]
+                        grid[c, 0] += cr * t
+                        grid[c, 1] += ci * t
+                        grid[c, 0] += cr * t
+                        grid[c, 1] -= ci * t
                     i1 += 1
-                # (a view from the window's first point on: indices that cannot be negative)
-                n1 = W - i1
-                gg = g[2 * (e0 + i1) : 2 * (e0 + W)]
-                ww = wtk[i1:W]
-                for i in range(n1):
-                    t = ww[i]
-                    gg[2 * i] += cr * t
-                    gg[2 * i + 1] += ci * t
+                b = 2 * e0
+                for i in range(i1, W):
+                    t = wt[k, c, i]
+                    grid[c, b + 2 * i] += cr * t
+                    grid[c, b + 2 * i + 1] += ci * t
             else:
                 for i in range(W):
                     e = e0 + i
                     pe = e % Mr
+                    t = wt[k, c, i]
                     if pe <= last:
-                        g[2 * pe] += cr * wtk[i]
-                        g[2 * pe + 1] += ci * wtk[i]
+                        grid[c, 2 * pe] += cr * t
+                        grid[c, 2 * pe + 1] += ci * t
                     qd = (Mr - pe) % Mr
                     if qd <= last:
-                        g[2 * qd] += cr * wtk[i]
-                        g[2 * qd + 1] -= ci * wtk[i]
+                        grid[c, 2 * qd] += cr * t
+                        grid[c, 2 * qd + 1] -= ci * t
 
 
 @njit(cache=True)
