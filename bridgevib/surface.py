@@ -567,6 +567,7 @@ def _line(line):
 _NO_ENDS = np.full(2, np.nan)
 _NO_LINE = np.full(3, np.nan)
 _NO_SPECTRUM = np.zeros((1, 1))
+_NO_WORDS = np.zeros(0, dtype=np.uint64)
 
 
 def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
@@ -577,26 +578,28 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     shape = x.shape
     x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
     lo, hi = float(lo), float(hi)
-    # the layout and windows last used for these arrays, when they still hold the same bits
-    # (one check of both); else found by the positions' bits, or made
+    # the layout and windows last used for these arrays, checked (bit for bit) by the spreading
     lay = _LAYOUT_OF_ARRAY.get(id(x2))
     kept = None if lay is None else lay.windows.get(id(omega))
-    if kept is not None and lay.params == _params(x2, lo, hi) and _k.same_bits_both(x2, lay.words, omega, kept[0]):
-        win = kept[1]
-    else:
+    grid = None
+    if kept is not None and lay.params == _params(x2, lo, hi):
+        grid = _k.cosine_sum_spread_new(x2, lay.words, kept[0], *kept[1], omega, amp, phase, deriv, lay.N)
+        if not grid.shape[0]:  # other bits: found by the positions' bits, or made
+            grid = None
+    if grid is None:
         lay = _layout(x2, lo, hi)
         win = _windows(lay, omega) if lay.M else None
-    spectrum = _NO_SPECTRUM
-    if lay.M:
-        # the sources spread onto the hermitian half of each grid, then its inverse real FFT
         if win is not None:
-            grid = _k.cosine_sum_spread_new(*win, omega, amp, phase, deriv, lay.N)
-        else:  # too many sources to keep their windows: a block of them at a time
+            grid = _k.cosine_sum_spread_new(x2, _NO_WORDS, _NO_WORDS, *win, omega, amp, phase, deriv, lay.N)
+        elif lay.M:  # too many sources to keep their windows: a block of them at a time
             grid = np.zeros((lay.n_grids, 2 * (lay.N // 2 + 1)))
             for a in range(0, omega.shape[0], _WINDOWS_BLOCK):
                 sl = slice(a, a + _WINDOWS_BLOCK)
                 win = _make_windows(lay, omega[sl])
                 _k.cosine_sum_spread(*win, omega[sl], amp[sl], phase[sl], deriv, lay.N, grid)
+    spectrum = _NO_SPECTRUM
+    if lay.M:
+        # the sources spread onto the hermitian half of each grid (above), its inverse real FFT
         spectrum = _irfft_rows(grid.view(complex), lay.N)
     out = _k.cosine_sum_gather_new(
         x2,

@@ -255,8 +255,15 @@ def cosine_sum_spread(k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr, gr
 
 
 @njit(cache=True)
-def cosine_sum_spread_new(k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr):
-    """:func:`cosine_sum_spread` onto a grid of zeros made here (n_grids, 2 (Mr // 2 + 1)), returned."""
+def cosine_sum_spread_new(x, x_words, omega_words, k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr):
+    """:func:`cosine_sum_spread` onto a grid of zeros made here (n_grids, 2 (Mr // 2 + 1)),
+    returned; when the positions ``x`` do not hold the bits ``x_words`` or ``omega`` the bits
+    ``omega_words`` (those its layout and windows were made of; not checked where empty), an
+    empty grid (0, 0) instead."""
+    if (x_words.shape[0] > 0 and not same_bits(x, x_words)) or (
+        omega_words.shape[0] > 0 and not same_bits(omega, omega_words)
+    ):
+        return np.zeros((0, 0))
     grid = np.zeros((k0.shape[1], 2 * (Mr // 2 + 1)))
     cosine_sum_spread(k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr, grid)
     return grid
@@ -519,12 +526,6 @@ def same_bits(x, words):
     for i in range(a.shape[0]):  # no exit inside: the loop vectorises
         acc |= a[i] ^ words[i]
     return acc == np.uint64(0)
-
-
-@njit(cache=True)
-def same_bits_both(x, x_words, omega, omega_words):
-    """:func:`same_bits` of ``x`` and of ``omega``, in one call."""
-    return same_bits(x, x_words) and same_bits(omega, omega_words)
 
 
 # --------------------------------------------------------------------------------------------
