@@ -39,6 +39,7 @@ wheel positions of every step before calling their kernels.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -283,6 +284,15 @@ class MeasuredProfile(SurfaceProfile):
         return {"type": "measured", "stations_m": list(self.stations_m), "elevations_m": list(self.elevations_m)}
 
 
+def _span_sum(span_lengths_m) -> float:
+    """float(np.sum(span_lengths_m)), bit for bit, without NumPy's call for a few floats: its
+    sum of n < 8 numbers is taken in order, as Python's sum takes it."""
+    s = span_lengths_m
+    if type(s) in (tuple, list) and len(s) < 8 and all(type(v) is float for v in s):
+        return sum(s, 0.0)
+    return float(np.sum(s))
+
+
 @dataclass(frozen=True)
 class ISO8608Profile(SurfaceProfile):
     """A seeded random profile of an ISO 8608 class (see the module docstring).
@@ -315,13 +325,18 @@ class ISO8608Profile(SurfaceProfile):
     def __post_init__(self):
         if self.road_class not in ISO8608_GD_N0:
             raise InputError("road_class", self.road_class, "one of " + ", ".join(ISO8608_GD_N0))
-        check_int("seed", self.seed, lo=0)
+        # (the checks called where a value is not plainly allowed: a Monte Carlo study makes a
+        # profile per case)
+        if type(self.seed) is not int or self.seed < 0:
+            check_int("seed", self.seed, lo=0)
         if self.gd_n0_m3 is not None:
             check_positive("gd_n0_m3", self.gd_n0_m3)
-        check_positive("n_min_cycles_m", self.n_min_cycles_m)
+        if type(self.n_min_cycles_m) is not float or not 0.0 < self.n_min_cycles_m < math.inf:
+            check_positive("n_min_cycles_m", self.n_min_cycles_m)
         if not self.n_max_cycles_m > self.n_min_cycles_m:
             raise InputError("n_max_cycles_m", self.n_max_cycles_m, f"> n_min_cycles_m = {self.n_min_cycles_m}")
-        check_int("n_harmonics", self.n_harmonics, lo=1, hi=100000)
+        if type(self.n_harmonics) is not int or not 1 <= self.n_harmonics <= 100000:
+            check_int("n_harmonics", self.n_harmonics, lo=1, hi=100000)
         check_positive("waviness", self.waviness)
         check_nonnegative("length_m", self.length_m)
 
@@ -336,12 +351,28 @@ class ISO8608Profile(SurfaceProfile):
 
     def bind(self, span_lengths_m):
         # dataclasses.replace with the other fields as checked already (it checks them all again)
-        L = float(np.sum(span_lengths_m))
+        L = _span_sum(span_lengths_m)
         check_nonnegative("length_m", L)
         bound = object.__new__(ISO8608Profile)
         bound.__dict__.update(self.__dict__)
+        bound.__dict__.pop("_kept", None)  # of the old length
         object.__setattr__(bound, "length_m", L)
         return bound
+
+    def __getstate__(self):
+        # the arrays kept by _arrays() are not part of the profile (found again where it is used)
+        return {k: v for k, v in self.__dict__.items() if k != "_kept"}
+
+    def _arrays(self):
+        """n_k, 2 pi n_k, a_k, phi_k (:meth:`_components`), the sums at the abutments and the
+        line through them (:func:`_iso_ends_and_line`): kept on the bound profile."""
+        kept = self.__dict__.get("_kept")
+        if kept is None:
+            key = self._spectrum_key()
+            n, amp, phase = _iso_components(*key)
+            kept = (n, _iso_spectrum(*key[:5])[2], amp, phase, *_iso_ends_and_line(*key, float(self.length_m)))
+            self.__dict__["_kept"] = kept
+        return kept
 
     def _components(self):
         """Spatial frequencies n_k (cycles/m), amplitudes a_k (m) and phases phi_k (rad) of
@@ -374,10 +405,7 @@ class ISO8608Profile(SurfaceProfile):
     def elevation(self, x):
         if self.length_m <= 0:
             raise InputError("length_m", self.length_m, "> 0 (call bind() with the bridge's spans)")
-        key = self._spectrum_key()
-        n, amp, phase = _iso_components(*key)
-        omega = _iso_spectrum(*key[:5])[2]
-        ends, line = _iso_ends_and_line(*key, float(self.length_m))
+        n, omega, amp, phase, ends, line = self._arrays()
         return _cosine_sum(x, n, omega, amp, phase, 0, 0.0, self.length_m, ends, line)
 
     def curvature(self, x):
@@ -417,6 +445,19 @@ class ISO8608Profile(SurfaceProfile):
         return d
 
 
+def _kernels():
+    """The compiled kernels' module (imported on first use: numba is not loaded with this one)."""
+    global _KERNELS
+    if _KERNELS is None:
+        from ._kernels import surface
+
+        _KERNELS = surface
+    return _KERNELS
+
+
+_KERNELS = None
+
+
 @functools.lru_cache(maxsize=64)
 def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
     """The spatial frequencies n_k, amplitudes a_k and 2 pi n_k of the cosines (kept per class:
@@ -433,19 +474,27 @@ def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
 
 @functools.lru_cache(maxsize=64)
 def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
+    """n_k, a_k and the phases phi_k of a seed (kept per profile parameters)."""
     n, amp, _ = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
-    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
+    # np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size), bit for bit, compiled
+    words = []
+    s = int(seed)
+    while True:  # the seed's 32-bit words, least significant first (SeedSequence's entropy)
+        words.append(s & 0xFFFFFFFF)
+        s >>= 32
+        if not s:
+            break
+    phase = np.empty(n.size)
+    _kernels().default_rng_uniform(np.array(words, dtype=np.uint64), 0.0, 2.0 * np.pi, phase)
     phase.flags.writeable = False
     return n, amp, phase
 
 
 @functools.lru_cache(maxsize=64)
 def _iso_abutments(n_min, n_max, n_harmonics, gd_n0, waviness, seed, length_m):
-    from ._kernels.surface import cosine_sum_terms
-
     n, amp, phase = _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed)
     r = np.empty(2)
-    cosine_sum_terms(
+    _kernels().cosine_sum_terms(
         np.array([0.0, length_m]), _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)[2], n, amp, phase, 0, r
     )
     return float(r[0]), float(r[1])
@@ -476,7 +525,10 @@ def cosine_sum(x, n, amp, phase, deriv=0, lo=-np.inf, hi=np.inf, ends=None, line
     A column of positions (the last axis of a 2-D ``x``; a 1-D ``x`` is one column) that steps
     uniformly, as an axle at constant speed does, is evaluated on its longest uniform run by a
     non-uniform FFT (``bridgevib._kernels.surface``), the rest term by term.  Equal to the sum
-    taken term by term to 1e-13 of the largest value (tests/test_surface.py).
+    taken term by term to 1e-13 of the largest value (tests/test_surface.py).  What depends on
+    the positions and frequencies alone (the runs, their grids, the sources' windows) is kept
+    for the next call at the same positions, found again only for positions and frequencies
+    equal bit for bit: a new draw of phases at the same axle positions computes the rest.
 
     Parameters
     ----------
@@ -515,37 +567,234 @@ def _line(line):
 _NO_ENDS = np.full(2, np.nan)
 _NO_LINE = np.full(3, np.nan)
 _NO_SPECTRUM = np.zeros((1, 1))
+_NO_WORDS = np.zeros(0, dtype=np.uint64)
 
 
 def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     """:func:`cosine_sum` on prepared arrays: ``omega`` = 2 pi ``n``, ``ends`` (2,) and ``line``
     (3,) NaN where not given."""
-    from ._kernels import surface as _k
-
+    _k = _kernels()
     x = np.asarray(x, dtype=float)
     shape = x.shape
     x2 = np.ascontiguousarray(x.reshape(-1, 1) if x.ndim != 2 else x)
-    m = x2.shape[1]
-    runs = np.empty((4, m), dtype=np.int64)  # start, length, group, offset
-    grids = np.zeros((2, m))  # x_ref, h
     lo, hi = float(lo), float(hi)
-    n_grids, M = _k.cosine_sum_layout(x2, lo, hi, _NUFFT_MIN_RUN, runs, grids)
-    spectrum, tau = _NO_SPECTRUM, 1.0
-    if M:
-        # the sources spread onto the hermitian half of each grid, then its inverse real FFT
-        N = _fft_size(_NUFFT_OVERSAMPLING * M)
-        R = N / M
-        tau = np.pi * _NUFFT_HALF_WIDTH / (M * M * R * (R - 0.5))
-        half = np.empty((n_grids, N // 2 + 1), dtype=complex)
-        _k.cosine_sum_spread(
-            grids[0], grids[1], omega, amp, phase, deriv, _NUFFT_HALF_WIDTH, tau, M, N, half.view(np.float64)
-        )
-        spectrum = np.fft.irfft(half, n=N, axis=1)
-    out = np.empty(x2.shape)
-    _k.cosine_sum_gather(
-        x2, lo, hi, ends, line, runs, grids, n_grids, M, spectrum, tau, omega, n, amp, phase, deriv, out
+    # the layout and windows last used for these arrays, checked (bit for bit) by the spreading
+    lay = _LAYOUT_OF_ARRAY.get(id(x2))
+    kept = None if lay is None else lay.windows.get(id(omega))
+    grid = None
+    if kept is not None and lay.params == _params(x2, lo, hi):
+        grid = _k.cosine_sum_spread_new(x2, lay.words, kept[0], *kept[1], omega, amp, phase, deriv, lay.N)
+        if not grid.shape[0]:  # other bits: found by the positions' bits, or made
+            grid = None
+    if grid is None:
+        lay = _layout(x2, lo, hi)
+        win = _windows(lay, omega) if lay.M else None
+        if win is not None:
+            grid = _k.cosine_sum_spread_new(x2, _NO_WORDS, _NO_WORDS, *win, omega, amp, phase, deriv, lay.N)
+        elif lay.M:  # too many sources to keep their windows: a block of them at a time
+            grid = np.zeros((lay.n_grids, 2 * (lay.N // 2 + 1)))
+            for a in range(0, omega.shape[0], _WINDOWS_BLOCK):
+                sl = slice(a, a + _WINDOWS_BLOCK)
+                win = _make_windows(lay, omega[sl])
+                _k.cosine_sum_spread(*win, omega[sl], amp[sl], phase[sl], deriv, lay.N, grid)
+    spectrum = _NO_SPECTRUM
+    if lay.M:
+        # the sources spread onto the hermitian half of each grid (above), its inverse real FFT
+        spectrum = _irfft_rows(grid.view(complex), lay.N)
+    out = _k.cosine_sum_gather_new(
+        x2,
+        lay.lo,
+        lay.hi,
+        ends,
+        line,
+        lay.runs,
+        lay.off,
+        lay.n_grids,
+        lay.M,
+        spectrum,
+        lay.ea,
+        omega,
+        n,
+        amp,
+        phase,
+        deriv,
     )
     return out.reshape(shape)
+
+
+class _Layout:
+    """What the NUFFT of a sum of cosines needs of its positions alone: the uniform runs of
+    their columns and the grids that hold them (:func:`bridgevib._kernels.surface.cosine_sum_layout`),
+    the positions the grids do not give (``off``), the oversampled grid's size ``N``, the
+    Gaussian's ``tau`` and Fourier factors ``ea``; and the sources' windows per spectrum of
+    frequencies (``windows``, see :func:`_windows`).  ``words``: the positions, bit for bit."""
+
+    __slots__ = (
+        "params",
+        "words",
+        "lo",
+        "hi",
+        "runs",
+        "grids",
+        "n_grids",
+        "M",
+        "N",
+        "tau",
+        "ea",
+        "off",
+        "windows",
+        "nbytes",
+    )
+
+
+#: layouts kept, most recently used last: a Monte Carlo study or a sweep evaluates every draw
+#: at the same axle positions (of its crossing), so that only the phases' part is per call
+_LAYOUTS: dict = {}
+#: the layout last found for an array (by its id; its bits are still compared)
+_LAYOUT_OF_ARRAY: dict = {}
+#: the most bytes the kept layouts (with their windows) may hold
+_LAYOUTS_BYTES = 32 * 2**20
+#: windows of at most this many sources x grids are kept (per spectrum and layout); more are
+#: made and spread a block of _WINDOWS_BLOCK sources at a time
+_WINDOWS_KEPT = 8192
+_WINDOWS_BLOCK = 1024
+_WINDOWS_PER_LAYOUT = 4
+
+
+def _layout(x2, lo, hi):
+    """The :class:`_Layout` of the positions ``x2`` (S, m), C-contiguous, summed on [lo, hi]:
+    kept per positions (found by the array's identity or a hash of its bits, then compared
+    with the positions kept bit for bit, so that it is the one computed afresh whatever array
+    holds them and whatever was written into it), bounds and NUFFT parameters."""
+    _k = _kernels()
+    params = _params(x2, lo, hi)
+    lay = _LAYOUT_OF_ARRAY.get(id(x2))
+    if lay is not None and lay.params == params and _k.same_bits(x2, lay.words):
+        return lay
+    key = (params, int(_k.positions_fingerprint(x2)))
+    lay = _LAYOUTS.pop(key, None)
+    if lay is None or not _k.same_bits(x2, lay.words):
+        lay = _new_layout(x2, lo, hi)
+        lay.params = params
+    _LAYOUTS[key] = lay  # the most recently used last
+    if len(_LAYOUT_OF_ARRAY) >= 64:
+        _LAYOUT_OF_ARRAY.clear()
+    _LAYOUT_OF_ARRAY[id(x2)] = lay
+    _trim()
+    return lay
+
+
+def _trim():
+    """Forget the least recently used layouts while the kept ones (with their windows) hold
+    more than _LAYOUTS_BYTES (the last one is kept)."""
+    total = sum(v.nbytes for v in _LAYOUTS.values())
+    if total <= _LAYOUTS_BYTES:
+        return
+    while total > _LAYOUTS_BYTES and len(_LAYOUTS) > 1:
+        total -= _LAYOUTS.pop(next(iter(_LAYOUTS))).nbytes
+    kept = {id(v) for v in _LAYOUTS.values()}
+    for k in [k for k, v in _LAYOUT_OF_ARRAY.items() if id(v) not in kept]:
+        del _LAYOUT_OF_ARRAY[k]
+
+
+def _params(x2, lo, hi):
+    """What a layout depends on besides the positions' values."""
+    return (x2.shape, lo, hi, _NUFFT_HALF_WIDTH, _NUFFT_OVERSAMPLING, _NUFFT_MIN_RUN)
+
+
+def _new_layout(x2, lo, hi):
+    """A :class:`_Layout` computed afresh."""
+    _k = _kernels()
+    lay = _Layout()
+    m = x2.shape[1]
+    lay.words = x2.reshape(-1).view(np.uint64).copy()
+    lay.lo, lay.hi = lo, hi
+    lay.runs = np.empty((4, m), dtype=np.int64)  # start, length, group, offset
+    lay.grids = np.zeros((2, m))  # x_ref, h
+    lay.n_grids, lay.M = _k.cosine_sum_layout(x2, lo, hi, _NUFFT_MIN_RUN, lay.runs, lay.grids)
+    off = np.empty(x2.size, dtype=np.int64)
+    lay.off = off[: _k.cosine_sum_off(x2, lo, hi, lay.runs, lay.grids, lay.M, off)].copy()
+    M = lay.M
+    lay.N, lay.tau, lay.ea = 1, 1.0, np.zeros(1)
+    if M:
+        lay.N = N = _fft_size(_NUFFT_OVERSAMPLING * M)
+        R = N / M
+        lay.tau = np.pi * _NUFFT_HALF_WIDTH / (M * M * R * (R - 0.5))
+        lay.ea = np.empty(M // 2 + 1)
+        _k.cosine_sum_factors(M, lay.tau, lay.ea)
+    lay.windows = {}
+    lay.nbytes = lay.words.nbytes + lay.off.nbytes + lay.ea.nbytes + 48 * m
+    return lay
+
+
+def _windows(lay, omega):
+    """The sources' windows of the frequencies ``omega`` on the grids of ``lay``
+    (:func:`bridgevib._kernels.surface.cosine_sum_windows`), kept with the layout per
+    frequencies array (compared bit for bit with the frequencies they were made of): the same
+    for every seed of a spectrum.  None when there are too many sources to keep them."""
+    if omega.shape[0] * lay.n_grids > _WINDOWS_KEPT:
+        return None
+    _k = _kernels()
+    kept = lay.windows.get(id(omega))
+    if kept is not None and _k.same_bits(omega, kept[0]):
+        return kept[1]
+    win = _make_windows(lay, omega)
+    if len(lay.windows) >= _WINDOWS_PER_LAYOUT:
+        lay.windows.pop(next(iter(lay.windows)))
+    lay.windows[id(omega)] = (omega.view(np.uint64).copy(), win)
+    lay.nbytes = lay.words.nbytes + lay.off.nbytes + lay.ea.nbytes + 48 * lay.runs.shape[1]
+    lay.nbytes += sum(w[0].nbytes + sum(a.nbytes for a in w[1]) for w in lay.windows.values())
+    _trim()
+    return win
+
+
+def _make_windows(lay, omega):
+    """The windows (k0, conj, psi0, psi1, wt) of the frequencies ``omega`` on the grids of ``lay``."""
+    _k = _kernels()
+    K, G = omega.shape[0], lay.n_grids
+    win = (
+        np.empty((K, G), dtype=np.int64),
+        np.empty((K, G), dtype=np.int8),
+        np.empty((K, G)),
+        np.empty((K, G)),
+        np.empty((K, G, 2 * _NUFFT_HALF_WIDTH)),
+    )
+    _k.cosine_sum_windows(omega, lay.grids[0], lay.grids[1], _NUFFT_HALF_WIDTH, lay.tau, lay.M, lay.N, *win)
+    return win
+
+
+def _irfft_rows(half, N):
+    """``np.fft.irfft(half, n=N, axis=1)`` of ``half`` (G, N // 2 + 1), bit for bit: NumPy's
+    pocketfft ufunc called as that function calls it, with its factor 1 / N, where NumPy has it
+    (NumPy 2; its Python wrapper costs about 10 us after an engine call, a third of the FFT),
+    and gives the same bits on a test array the first time; else ``np.fft.irfft``."""
+    global _IRFFT_UFUNC
+    if _IRFFT_UFUNC is None:
+        _IRFFT_UFUNC = _irfft_ufunc()
+    if _IRFFT_UFUNC is False:
+        return np.fft.irfft(half, n=N, axis=1)
+    return _IRFFT_UFUNC(half, 1.0 / N, axes=[(1,), (), (1,)], out=np.empty((half.shape[0], N)))
+
+
+def _irfft_ufunc():
+    """NumPy's irfft ufunc (numpy.fft._pocketfft_umath.irfft) when it is there and gives
+    np.fft.irfft's bits; False otherwise."""
+    try:
+        from numpy.fft import _pocketfft_umath
+
+        f = _pocketfft_umath.irfft
+        rng = np.random.default_rng(0)
+        for N in (64, 4096):
+            a = rng.standard_normal((2, N // 2 + 1)) + 1j * rng.standard_normal((2, N // 2 + 1))
+            got = f(a, 1.0 / N, axes=[(1,), (), (1,)], out=np.empty((2, N)))
+            if not np.array_equal(got, np.fft.irfft(a, n=N, axis=1)):
+                return False
+        return f
+    except Exception:  # noqa: BLE001 - any failure of the private interface: the public one
+        return False
+
+
+_IRFFT_UFUNC = None
 
 
 def _fft_size(n: int) -> int:

@@ -187,10 +187,11 @@ def test_iso8608_a_narrower_gaussian_would_show():
 
 def test_iso8608_phases_are_numpys_default_rng():
     """The profile's phases are NumPy's default_rng(seed).uniform(0, 2 pi, n), bit for bit."""
-    seeds = [0, 1, 7, 2**32, 2**64 + 3]
-    seeds += [int(s) for s in np.random.default_rng(11).integers(0, 2**63, 20)]
+    # (seeds of more than four 32-bit words mix their remaining words into the pool)
+    seeds = [0, 1, 7, 2**32 - 1, 2**32, 2**64 + 3, 2**128 + 5, 2**200 + 11]
+    seeds += [int(s) for s in np.random.default_rng(11).integers(0, 2**63, 40)]
     for seed in seeds:
-        for n_harmonics in (1, 400):
+        for n_harmonics in (1, 400, 1001):
             p = ISO8608Profile("B", seed=seed, n_harmonics=n_harmonics)
             np.testing.assert_array_equal(
                 p._components()[2], np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n_harmonics)
@@ -237,3 +238,199 @@ def test_surface_from_dict_units_and_errors():
         surface_from_dict({"type": "iso8608", "road_class": "Z"})
     with pytest.raises(InputError, match=r"\[surface\] waves is not a key of a 'half_sine' \[surface\]; did you mean"):
         surface_from_dict({"type": "half_sine", "waves": 4, "amplitude_in": 0.5})
+
+
+def test_iso8608_layout_kept_is_the_one_computed_afresh():
+    """The layout of positions (their runs and grids) and the sources' windows are kept for
+    the next call at the same positions; a kept one is used only for the same positions bit
+    for bit, whatever array holds them: positions written in place, a copy, another profile
+    of other frequencies, give what a fresh evaluation gives."""
+    import bridgevib.surface as surface
+
+    spans = [19.5072, 24.384, 19.5072]
+    p = ISO8608Profile("B", seed=4, n_harmonics=400).bind(spans)
+    q = ISO8608Profile("C", seed=9, n_harmonics=100, n_max_cycles_m=2.0).bind(spans)
+    L = p.length_m
+
+    def fresh(profile, x):
+        kept = dict(surface._LAYOUTS), dict(surface._LAYOUT_OF_ARRAY)
+        surface._LAYOUTS.clear()
+        surface._LAYOUT_OF_ARRAY.clear()
+        try:
+            return profile.elevation(x), profile.curvature(x)
+        finally:
+            surface._LAYOUTS.clear()
+            surface._LAYOUT_OF_ARRAY.clear()
+            surface._LAYOUTS.update(kept[0])
+            surface._LAYOUT_OF_ARRAY.update(kept[1])
+
+    x = _crossing_positions(L, 2000, [0.0, 3.6576, 12.8016], (L + 12.8016) / 2000)
+    first = p.elevation(x), p.curvature(x)
+    n_kept = len(surface._LAYOUTS)
+    for want, got in zip(fresh(p, x), (p.elevation(x), p.curvature(x)), strict=True):
+        np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(p.elevation(x.copy()), first[0])  # another array, the same bits
+    assert len(surface._LAYOUTS) == n_kept  # the same layout found for both
+    for want, got in zip(fresh(q, x), (q.elevation(x), q.curvature(x)), strict=True):  # other frequencies
+        np.testing.assert_array_equal(got, want)
+    # written in place: a slower vehicle (another step) and one position moved off its grid
+    x[:] = _crossing_positions(L, 2000, [0.0, 3.6576, 12.8016], 0.9 * (L + 12.8016) / 2000)
+    x[700, 1] += 1e-7
+    got = p.elevation(x), p.curvature(x)
+    assert np.max(np.abs(got[0] - first[0])) > 1e-4
+    for want, g in zip(fresh(p, x), got, strict=True):
+        np.testing.assert_array_equal(g, want)
+    r0, r1 = _sum_of_cosines_numpy(p, np.array([0.0, L]))
+    ref = np.where((x >= 0) & (x <= L), _sum_of_cosines_numpy(p, x) - (r0 + (r1 - r0) * x / L), 0.0)
+    assert np.max(np.abs(got[0] - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+def test_iso8608_many_harmonics_spread_in_blocks():
+    """More sources than the windows kept: spread a block at a time, in the same order (the
+    same numbers as with the windows of all of them at once)."""
+    import bridgevib.surface as surface
+
+    p = ISO8608Profile("B", seed=2, n_harmonics=3000).bind([30.0])
+    x = np.linspace(0.0, 30.0, 1201)
+    kept, block = surface._WINDOWS_KEPT, surface._WINDOWS_BLOCK
+    try:
+        surface._WINDOWS_KEPT = 10**6
+        whole = p.elevation(x)
+        surface._WINDOWS_KEPT, surface._WINDOWS_BLOCK = 100, 7
+        blocks = p.elevation(x)
+    finally:
+        surface._WINDOWS_KEPT, surface._WINDOWS_BLOCK = kept, block
+    np.testing.assert_array_equal(blocks, whole)
+    ref = _sum_of_cosines_numpy(p, x)
+    r0, r1 = ref[0], ref[-1]
+    ref = ref - (r0 + (r1 - r0) * x / 30.0)
+    assert np.max(np.abs(whole - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+def test_positions_fingerprint_and_same_bits():
+    from bridgevib._kernels.surface import positions_fingerprint, same_bits
+
+    rng = np.random.default_rng(1)
+    x = rng.uniform(-5.0, 70.0, (2001, 3))
+    words = x.reshape(-1).view(np.uint64).copy()
+    assert same_bits(x, words)
+    assert positions_fingerprint(x) == positions_fingerprint(x.copy())
+    for i in (0, 3000, x.size - 1):
+        y = x.copy()
+        y.flat[i] = np.nextafter(y.flat[i], np.inf)  # one bit of one position
+        assert not same_bits(y, words)
+        assert positions_fingerprint(y) != positions_fingerprint(x)
+    assert not same_bits(np.zeros(3), np.zeros(4, dtype=np.uint64))  # another size
+    assert not same_bits(np.array([0.0]), np.array([-0.0]).view(np.uint64))  # 0 and -0 differ in bits
+
+
+def test_iso8608_arrays_kept_on_the_bound_profile_not_pickled_nor_bound_again():
+    import pickle
+
+    p = ISO8608Profile("B", seed=3, n_harmonics=200).bind([10.0, 20.0])
+    x = np.linspace(0.0, 30.0, 500)
+    z = p.elevation(x)
+    assert "_kept" in p.__dict__
+    q = pickle.loads(pickle.dumps(p))
+    assert "_kept" not in q.__dict__ and q == p and hash(q) == hash(p)
+    np.testing.assert_array_equal(q.elevation(x), z)
+    # bound to other spans: the line through its own abutments, not the kept one's
+    r = p.bind([10.0, 25.0])
+    zr = r.elevation(x)
+    assert zr[0] == 0.0 and abs(r.elevation(np.array([35.0]))[0]) < 1e-15
+    np.testing.assert_array_equal(zr, ISO8608Profile("B", seed=3, n_harmonics=200).bind([10.0, 25.0]).elevation(x))
+
+
+def test_bound_length_is_numpys_sum_of_the_spans():
+    """bind() sums a few spans in Python: the same float as np.sum, bit for bit."""
+    from bridgevib.surface import _span_sum
+
+    rng = np.random.default_rng(5)
+    for n in range(0, 12):
+        for _ in range(2000):
+            v = [float(a) for a in rng.uniform(0.1, 100.0, n) * rng.choice([1.0, 0.3048, 1.0 / 3.0])]
+            want = float(np.sum(v))
+            assert _span_sum(v) == want and _span_sum(tuple(v)) == want and _span_sum(np.array(v)) == want
+    assert _span_sum([19, 24.384]) == float(np.sum([19, 24.384]))  # not all floats: NumPy's
+
+
+def test_iso8608_checks_still_name_the_bad_value():
+    for kw, name in (
+        ({"seed": -1}, "seed"),
+        ({"seed": 1.5}, "seed"),
+        ({"seed": True}, "seed"),
+        ({"n_harmonics": 0}, "n_harmonics"),
+        ({"n_harmonics": 100001}, "n_harmonics"),
+        ({"n_min_cycles_m": 0.0}, "n_min_cycles_m"),
+        ({"n_min_cycles_m": float("nan")}, "n_min_cycles_m"),
+        ({"n_min_cycles_m": float("inf")}, "n_min_cycles_m"),
+        ({"seed": np.int64(3)}, "seed"),  # (as before the checks were skipped for plain values)
+    ):
+        with pytest.raises(InputError, match=f"'{name}' parameter must be"):
+            ISO8608Profile("B", **kw)
+    assert ISO8608Profile("B", n_harmonics=4.0, n_min_cycles_m=1, n_max_cycles_m=np.float64(3.0)).n_harmonics == 4.0
+
+
+def test_irfft_rows_is_numpys_irfft_bit_for_bit():
+    """The inverse real FFT of the spread grids: NumPy's ufunc called directly where NumPy has
+    it, np.fft.irfft otherwise; the same bits either way (and the same profile)."""
+    import bridgevib.surface as surface
+
+    rng = np.random.default_rng(3)
+    for G, N in ((1, 4096), (3, 2048), (2, 8192), (1, 128)):
+        a = rng.standard_normal((G, N // 2 + 1)) + 1j * rng.standard_normal((G, N // 2 + 1))
+        np.testing.assert_array_equal(surface._irfft_rows(a, N), np.fft.irfft(a, n=N, axis=1))
+    p = ISO8608Profile("B", seed=8, n_harmonics=400).bind([19.5072, 24.384, 19.5072])
+    x = _crossing_positions(p.length_m, 2000, [0.0, 3.6576, 12.8016], (p.length_m + 12.8016) / 2000)
+    fast = p.elevation(x)
+    kept = surface._IRFFT_UFUNC
+    try:
+        surface._IRFFT_UFUNC = False  # NumPy without the ufunc, or giving other bits
+        np.testing.assert_array_equal(p.elevation(x), fast)
+    finally:
+        surface._IRFFT_UFUNC = kept
+
+
+def test_iso8608_layouts_kept_within_their_budget():
+    """The kept layouts and windows stay within their bytes (the least recently used
+    forgotten), and a forgotten one is made again with the same numbers."""
+    import bridgevib.surface as surface
+
+    p = ISO8608Profile("B", seed=6, n_harmonics=400).bind([30.0])
+    xs = [np.linspace(0.0, 30.0, 1001 + 10 * i) for i in range(12)]
+    first = [p.elevation(x) for x in xs]
+    budget = surface._LAYOUTS_BYTES
+    try:
+        surface._LAYOUTS_BYTES = 3 * surface._LAYOUTS[next(reversed(surface._LAYOUTS))].nbytes
+        for x in xs:
+            p.elevation(x)
+            assert sum(v.nbytes for v in surface._LAYOUTS.values()) <= surface._LAYOUTS_BYTES
+            assert set(map(id, surface._LAYOUT_OF_ARRAY.values())) <= set(map(id, surface._LAYOUTS.values()))
+        for x, want in zip(xs, first, strict=True):
+            np.testing.assert_array_equal(p.elevation(x.copy()), want)
+    finally:
+        surface._LAYOUTS_BYTES = budget
+
+
+def test_spread_checks_the_bits_its_windows_were_made_of():
+    import bridgevib.surface as surface
+    from bridgevib._kernels.surface import cosine_sum_spread_new
+
+    p = ISO8608Profile("B", seed=1, n_harmonics=50).bind([30.0])
+    x = np.linspace(0.0, 30.0, 801).reshape(-1, 1)
+    n, omega, amp, phase, _, _ = p._arrays()
+    lay = surface._layout(x, 0.0, 30.0)
+    win = surface._windows(lay, omega)
+    ow = omega.view(np.uint64).copy()
+    args = (*win, omega, amp, phase, 0, lay.N)
+    assert cosine_sum_spread_new(x, lay.words, ow, *args).shape == (lay.n_grids, 2 * (lay.N // 2 + 1))
+    y = x.copy()
+    y[400, 0] = np.nextafter(y[400, 0], 1.0)
+    assert cosine_sum_spread_new(y, lay.words, ow, *args).shape == (0, 0)
+    ow2 = ow.copy()
+    ow2[7] ^= np.uint64(1)
+    assert cosine_sum_spread_new(x, lay.words, ow2, *args).shape == (0, 0)
+    no = np.zeros(0, dtype=np.uint64)
+    np.testing.assert_array_equal(
+        cosine_sum_spread_new(y, no, no, *args), cosine_sum_spread_new(x, lay.words, ow, *args)
+    )
