@@ -476,16 +476,7 @@ def _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness):
 def _iso_components(n_min, n_max, n_harmonics, gd_n0, waviness, seed):
     """n_k, a_k and the phases phi_k of a seed (kept per profile parameters)."""
     n, amp, _ = _iso_spectrum(n_min, n_max, n_harmonics, gd_n0, waviness)
-    # np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size), bit for bit, compiled
-    words = []
-    s = int(seed)
-    while True:  # the seed's 32-bit words, least significant first (SeedSequence's entropy)
-        words.append(s & 0xFFFFFFFF)
-        s >>= 32
-        if not s:
-            break
-    phase = np.empty(n.size)
-    _kernels().default_rng_uniform(np.array(words, dtype=np.uint64), 0.0, 2.0 * np.pi, phase)
+    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, n.size)
     phase.flags.writeable = False
     return n, amp, phase
 
