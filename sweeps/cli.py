@@ -110,7 +110,11 @@ def _parser() -> argparse.ArgumentParser:
         "when the cases would take under 3 s)",
     )
     pr.add_argument(
-        "--batch-size", type=int, default=None, metavar="K", help="cases per task (default: about n/(8 jobs), 1 to 128)"
+        "--batch-size",
+        type=int,
+        default=None,
+        metavar="K",
+        help="cases per task (default: about n/(8 jobs), 1 to 128, the last tasks smaller on several jobs)",
     )
     g = pr.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="run only the cases missing from DIR/parts")

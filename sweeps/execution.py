@@ -82,7 +82,8 @@ def _auto_batch(n: int, jobs: int) -> int:
     workers, few enough part files (each costs a write, two fsyncs and a read).  Within
     [half of that, that], the size whose tasks, dealt to the workers in turn, load them most
     evenly (:func:`_dealt_gap`; the largest such size): 2400 cases on 2 jobs are 20 tasks of
-    120, not 18 of 128 and one of 96, one worker running the last task alone."""
+    120, not 18 of 128 and one of 96, one worker running the last task alone.  On several
+    jobs the last tasks of this size are cut smaller (:func:`_batch_size`)."""
     jobs = max(1, jobs)
     first = max(1, min(128, math.ceil(n / (jobs * 8))))
     if n <= 0:
@@ -775,7 +776,8 @@ def _run_plan(
             rounds.append([[sp] for sp in first_l])
             specs = np.setdiff1d(specs, [sp.index for sp in first_l])
         if len(specs):
-            rounds.append(_batches(plan, specs, bs))
+            # an automatic size's last tasks shrink; a size given is kept
+            rounds.append(_batches(plan, specs, bs, 1 if batch_size else jobs))
         if rounds:
             verified.max_bytes = VerifiedParts.MAX_BYTES if _spare_core(jobs, backend, scheduler) else 0
             _dispatch(rounds, build_ref, histories, jobs, backend, scheduler, write, files, local)
@@ -836,16 +838,30 @@ def _spare_core(jobs: int, backend: str, scheduler: str | None) -> bool:
     return jobs < (os.cpu_count() or 1)
 
 
-def _batches(plan: Plan, indices, bs: int):
-    """Batches of at most ``bs`` cases, each a run of consecutive case indices, so that
-    every part file holds one contiguous range of the plan; made as they are taken (a
-    generator: the parent never holds every case of a large plan)."""
+def _batch_size(left: int, bs: int, jobs: int) -> int:
+    """The size of the next task with ``left`` cases still to hand out: ``bs``, but for the
+    last tasks on several workers, which shrink (guided self-scheduling): at most the cases
+    left over twice the workers, at least a quarter of ``bs``, so that the worker that takes
+    the last task does not run it alone for long while the others wait."""
+    if jobs <= 1:
+        return bs
+    return min(bs, max(math.ceil(bs / 4), math.ceil(left / (2 * jobs))))
+
+
+def _batches(plan: Plan, indices, bs: int, jobs: int = 1):
+    """Batches of at most ``bs`` cases (shrinking towards the end on several ``jobs``:
+    :func:`_batch_size`), each a run of consecutive case indices, so that every part file
+    holds one contiguous range of the plan; made as they are taken (a generator: the parent
+    never holds every case of a large plan)."""
+    n = len(indices)
+    size = _batch_size(n, bs, jobs)
     cur: list[CaseSpec] = []
-    for i in indices:
+    for k, i in enumerate(indices):
         i = int(i)
-        if cur and (len(cur) >= bs or i != cur[-1].index + 1):
+        if cur and (len(cur) >= size or i != cur[-1].index + 1):
             yield cur
             cur = []
+            size = _batch_size(n - k, bs, jobs)
         cur.append(plan.cases[i])
     if cur:
         yield cur

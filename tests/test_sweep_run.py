@@ -163,6 +163,30 @@ def test_same_numbers_whatever_jobs_batching(tmp_path):
         assert len(list((out / "parts").glob("part-*.arrow"))) == 1 + math.ceil(11 / bs)  # warm-up part
 
 
+def test_an_automatic_batch_sizes_last_tasks_shrink_on_several_jobs(tmp_path):
+    from sweeps.execution import _batch_size, _batches
+
+    # 1200 cases in tasks of 75 on 2 workers: 75 until fewer than 300 are left, then
+    # the cases left over 4 (at least 19, a quarter of 75): the last task 13 cases, not 75
+    sizes, left = [], 1200
+    while left:
+        sizes.append(min(_batch_size(left, 75, 2), left))
+        left -= sizes[-1]
+    assert sizes == [75] * 13 + [57, 42, 32, 24, 19, 19, 19, 13]
+    assert all(_batch_size(n, 75, 1) == 75 for n in (1, 74, 1200))  # one job: the size alone
+    # the batches of a plan: consecutive runs of those sizes, every case once, in order
+    plan = sweeps.plan(grid(tmp_path), builder=TOY)
+    idx = np.arange(len(plan))
+    got = [[c.index for c in b] for b in _batches(plan, idx, 4, 2)]
+    assert len(plan) == 12 and [len(b) for b in got] == [3, 3, 2, 1, 1, 1, 1] and sum(got, []) == idx.tolist()
+    gap = np.delete(idx, 3)  # a gap ends a batch
+    assert [[c.index for c in b] for b in _batches(plan, gap, 4, 1)] == [[0, 1, 2], [4, 5, 6, 7], [8, 9, 10, 11]]
+    # a sweep of automatic size gives the same numbers as one job
+    ref = numbers(sweeps.load(sweeps.run(grid(tmp_path), out=tmp_path / "a", jobs=1, builder=TOY).out_dir))
+    got = numbers(sweeps.load(sweeps.run(grid(tmp_path), out=tmp_path / "b", jobs=2, builder=TOY).out_dir))
+    pd.testing.assert_frame_equal(got, ref)
+
+
 def test_refuses_to_mix_runs_and_resumes_only_missing(tmp_path):
     g = grid(tmp_path)
     out = tmp_path / "out"
