@@ -29,6 +29,7 @@ def _clear():
         simulate._LOCATION_INFO,
         simulate._SECTION_GEOMETRY,
         simulate._STATIC_SECTIONS,
+        simulate._STEP_POSITIONS,
     ):
         m.clear()
 

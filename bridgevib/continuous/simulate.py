@@ -64,6 +64,8 @@ MEMO_MAX_BYTES = 256 * 2**20
 # (value: beam, AxleCoefficients, wall): the beam's own arrays are not the memo's
 _AXLE_COEFFICIENTS = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(tuple(v[1])))
 _LOCATION_INFO = Memo(max_kept=64)
+#: the axle positions at the steps, once per what decides them (:func:`_step_positions`)
+_STEP_POSITIONS = Memo(max_kept=8, max_bytes=MEMO_MAX_BYTES, size_of=lambda v: arrays_nbytes(v[0], v[1]) + len(v[2]))
 # a crossing's time axis, axle positions, vehicle and bridge arrays and load coefficients
 # (:func:`_crossing_arrays`): once per beam, vehicles, N, dt, basis and model (value: beam,
 # kept for its id, then the arrays; their bytes are mostly the axle coefficients')
@@ -639,6 +641,21 @@ class _CrossingArrays(NamedTuple):
     statics: _cs.StaticCoefficients
 
 
+def _step_positions(traffic: Traffic, N: int, dt: float, bridge_length_m: float):
+    """(the front axles' positions (N + 1, n_vehicles), every axle's (N + 1, n_axles), the
+    latter's bytes: the key of what the positions alone decide) at the steps, once per what
+    decides them (:meth:`~bridgevib.continuous.traffic.Traffic.step_positions_key`: one
+    vehicle's at any speed when the steps divide its crossing).  The arrays are shared: nothing
+    downstream writes them."""
+
+    def compute():
+        fronts = traffic.step_front_positions_m(N, dt, bridge_length_m)
+        axle_x = traffic.axle_positions_m(fronts)
+        return fronts, axle_x, axle_x.tobytes()
+
+    return _STEP_POSITIONS.get(traffic.step_positions_key(N, dt, bridge_length_m), compute)
+
+
 def _crossing_arrays(
     beam, traffic: Traffic, N: int, dt: float, modal: bool, nodal_feel: bool, statics: bool = True
 ) -> _CrossingArrays:
@@ -654,8 +671,7 @@ def _crossing_arrays(
     n_ax = traffic.n_axles
     elapsed = np.arange(N + 1) * dt
     t = traffic.first_entry_s + elapsed
-    fronts = traffic.step_front_positions_m(N, dt, beam.length_m)
-    axle_x = traffic.axle_positions_m(fronts)
+    fronts, axle_x, positions = _step_positions(traffic, N, dt, beam.length_m)
 
     # ---------------------------------------------------- vehicle state at t=0
     if rigid:
@@ -685,7 +701,6 @@ def _crossing_arrays(
     # ---------------------------------------------------- load coefficients
     co = beam.coefficients
     n = co.free.size
-    positions = axle_x.tobytes()  # the key of what the positions alone decide (hashed once)
     out, kernels_wall = _axle_coefficients(beam, axle_x, modal, nodal_feel, positions, statics)
     if modal:
         # mass-normalised modes: Phi^T M Phi = I, Phi^T K Phi = diag(lam); the dashpots are

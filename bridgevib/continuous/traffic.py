@@ -358,13 +358,31 @@ class Traffic:
         positions alone decide (the load coefficients).  Otherwise v k dt (and the rest of
         :meth:`front_positions_m`)."""
         N = int(n_steps)
-        if self.n_vehicles == 1:
+        if self._steps_divide_the_crossing(N, dt_s, bridge_length_m):
             e = self.entries[0]
             L = float(bridge_length_m)
-            if e.acceleration_m_s2 == 0.0 and dt_s == e.travel_time_s(L) / N:
-                travelled = np.arange(N + 1) * ((L + e.length_m) / N)
-                return (travelled if e.direction == "forward" else L - travelled)[:, None]
+            travelled = np.arange(N + 1) * ((L + e.length_m) / N)
+            return (travelled if e.direction == "forward" else L - travelled)[:, None]
         return self.front_positions_m(np.arange(N + 1) * dt_s, bridge_length_m)
+
+    def _steps_divide_the_crossing(self, n_steps: int, dt_s: float, bridge_length_m: float) -> bool:
+        """One vehicle at constant speed whose crossing N steps of dt divide."""
+        if self.n_vehicles != 1:
+            return False
+        e = self.entries[0]
+        return e.acceleration_m_s2 == 0.0 and dt_s == e.travel_time_s(float(bridge_length_m)) / int(n_steps)
+
+    def step_positions_key(self, n_steps: int, dt_s: float, bridge_length_m: float) -> tuple:
+        """What the axle positions at the steps (:meth:`step_front_positions_m`, then
+        :meth:`axle_positions_m`) depend on: the lengths, N and each axle's offset and direction
+        where the steps divide one vehicle's crossing (not its speed); else also dt and each
+        vehicle's entry, speed and acceleration."""
+        L = float(bridge_length_m)
+        axles = tuple((e.direction, tuple(float(o) for o in e.vehicle.axle_offsets_m)) for e in self.entries)
+        if self._steps_divide_the_crossing(n_steps, dt_s, L):
+            return ("lengths", int(n_steps), L, self.entries[0].length_m, axles)
+        motion = tuple((e.entry_time_s, e.speed_m_s, e.acceleration_m_s2) for e in self.entries)
+        return ("times", int(n_steps), float(dt_s), L, self.first_entry_s, axles, motion)
 
     def axle_positions_m(self, fronts_m: np.ndarray) -> np.ndarray:
         """Every axle's x (S, n_axles) from the front axles' (S, n_vehicles): behind the front
