@@ -528,3 +528,46 @@ def test_one_vehicle_at_constant_speed_stands_at_the_same_positions_at_every_spe
         for s in (20.0, 27.5)
     )
     assert a.coupling.Q is b.coupling.Q and a.coupling.Hpp is b.coupling.Hpp
+
+
+# ------------------------------------------------------------ the stability bound
+def test_the_highest_frequency_skips_only_vehicles_that_cannot_set_it():
+    """T_min's highest frequency: max(bridge, vehicles on their tire springs, a tire spring on
+    the lightest node).  A vehicle's eigenvalues are skipped when a bound of its frequencies
+    (the square root of the trace of M^-1 K_t) is below the others: the bound holds for random
+    Table 4.1 vehicles, and the frequency equals the full maximum, bit for bit, whether the
+    bridge's or a vehicle's is the highest."""
+    import bridgevib.continuous.vehicle as vm
+
+    def full(beam, vehicles):
+        fv = max(v.frequencies_hz("tire")[-1] for v in vehicles)
+        kt = sum(v.tire_stiffness_N_m.max() for v in vehicles)
+        c = beam.coefficients
+        fn = np.sqrt((np.diag(c.K) + kt) / c.masses_kg).max() / (2 * np.pi)
+        return float(max(beam.frequencies_hz[-1], fv, fn))
+
+    rng = np.random.default_rng(4)
+    vehicles = [vm.vehicle_preset(name) for name in vm.VEHICLE_PRESETS]
+    for _ in range(200):
+        v = vehicles[rng.integers(len(vehicles))]
+        ft = rng.uniform(3.13, 3.72, v.n_axles)
+        vehicles.append(
+            replace(
+                v,
+                weight_N=v.weight_N * rng.uniform(0.5, 1.5),
+                tire_frequencies_hz=tuple(ft),
+                series_frequencies_hz=tuple(ft * rng.uniform(0.3, 0.95, v.n_axles)),
+            )
+        )
+    for v in vehicles:
+        assert sim._tire_frequency_bound_hz(v) >= v.frequencies_hz("tire")[-1]
+    beams = [beam_preset("three-span 64-80-64"), ContinuousBeam((30.0,), (4,), 3e10, 200.0, 0.02)]
+    for beam in beams:
+        for v in vehicles[:20]:
+            assert sim._highest_frequency(beam, (v,)) == full(beam, (v,))
+        assert sim._highest_frequency(beam, tuple(vehicles[:3])) == full(beam, tuple(vehicles[:3]))
+    # a vehicle stiffer than the bridge: its eigenvalues set the highest frequency
+    stiff = replace(vehicles[0], tire_frequencies_hz=(400.0, 410.0, 420.0), series_frequencies_hz=(300.0, 310.0, 320.0))
+    soft = ContinuousBeam((30.0,), (2,), 1e8, 5e5, 0.02)
+    f = sim._highest_frequency(soft, (stiff,))
+    assert f == full(soft, (stiff,)) and f == stiff.frequencies_hz("tire")[-1] > soft.frequencies_hz[-1]

@@ -240,11 +240,23 @@ def _highest_frequency(beam: ContinuousBeam, vehicles: tuple) -> float:
         return float(fb)
     # the vehicles on their stiffest springs; and tire springs acting on the lightest node:
     # one axle of each vehicle at most can stand on one node at a time
-    fv = max(v.frequencies_hz("tire")[-1] for v in vehicles)
     kt = sum(v.tire_stiffness_N_m.max() for v in vehicles)
     c = beam.coefficients
     fn = np.sqrt((np.diag(c.K) + kt) / c.masses_kg).max() / (2 * np.pi)
+    # a vehicle whose frequencies are all below the bridge's cannot set the highest: its
+    # eigenvalues are not needed (the same maximum)
+    other = max(fb, fn)
+    fv = max((v.frequencies_hz("tire")[-1] for v in vehicles if _tire_frequency_bound_hz(v) >= other), default=0.0)
     return float(max(fb, fv, fn))
+
+
+def _tire_frequency_bound_hz(vehicle: Vehicle) -> float:
+    """An upper bound of the vehicle's highest natural frequency on its tire springs, Hz:
+    the eigenvalues w^2 of M^-1 K_t (M symmetric positive definite, K_t = diag(k_t)) are all
+    positive, so the largest is at most their sum, the trace sum_i (M^-1)_ii k_t,i; with a
+    margin of 1e-9 for the eigenvalues' rounding."""
+    trace = np.dot(np.diag(np.linalg.inv(vehicle.mass_coefficients)), vehicle.tire_stiffness_N_m) * G / vehicle.weight_N
+    return (1.0 + 1e-9) * np.sqrt(trace) / (2 * np.pi)
 
 
 def _vehicle_arrays(vehicle: Vehicle, initial: InitialConditions):
