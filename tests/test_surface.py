@@ -390,6 +390,22 @@ def test_irfft_rows_is_numpys_irfft_bit_for_bit():
         surface._IRFFT_UFUNC = kept
 
 
+def test_a_numpy_without_the_private_irfft_ufunc_degrades_to_np_fft_irfft(monkeypatch):
+    """The private name (numpy.fft._pocketfft_umath.irfft) is looked up once: a NumPy that
+    lacks it, or whose call fails or gives other bits, leaves np.fft.irfft in its place."""
+    import sys
+
+    import bridgevib.surface as surface
+
+    monkeypatch.setitem(sys.modules, "numpy.fft._pocketfft_umath", None)  # the import fails
+    monkeypatch.delattr(np.fft, "_pocketfft_umath", raising=False)
+    assert surface._irfft_ufunc() is False
+    monkeypatch.setattr(surface, "_IRFFT_UFUNC", None)
+    a = np.random.default_rng(1).standard_normal((2, 2049)) + 0j
+    np.testing.assert_array_equal(surface._irfft_rows(a, 4096), np.fft.irfft(a, n=4096, axis=1))
+    assert surface._IRFFT_UFUNC is False
+
+
 def test_iso8608_layouts_kept_within_their_budget():
     """The kept layouts and windows stay within their bytes (the least recently used
     forgotten), and a forgotten one is made again with the same numbers."""
