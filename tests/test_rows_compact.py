@@ -8,60 +8,23 @@ the metrics of each location's history."""
 
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.ipc as ipc
 import pytest
+from test_rows_table import GRID, _ipc
 
 from bridgevib.comfort import comfort_metrics
 from bridgevib.results import Result
 from sweeps import rows
 from sweeps.planning import make_plan
 
-GRID = """
-name = "compact"
-[base]
-engine = "continuous"
-bridge = {preset = "two-span 60-60"}
-vehicle = {preset = "HS20-44", speed_mph = 60}
-surface = {type = "half_sine", waves_per_span = 4, amplitude_in = 0.5}
-solver = {n_steps = 400}
-[[study]]
-name = "rough"
-[study.product]
-"vehicle.speed_mph" = [40, 60]
-"solver.max_iterations" = [1, 30]
-"solver.step_solution" = ["iteration"]
-[[study]]
-name = "sections"
-base = {output = {sections_x_over_Lb = [0.25, 0.5], units = "si"}}
-[study.product]
-"vehicle.speed_mph" = [50]
-[[study]]
-name = "plate"
-[study.base]
-engine = "plate"
-bridge = {preset = "five-girder-60ft", girder = "36WF230"}
-vehicle = {preset = "HS20-44", wheel_positions_ft = [0.0, 6.0], speed_mph = 60}
-solver = {n_steps = 200, m0 = 9, n0 = 6, n1 = 4, n2 = 4}
-[study.product]
-"vehicle.speed_mph" = [45]
-"""
-
-
-def _ipc(t: pa.Table) -> bytes:
-    s = io.BytesIO()
-    with ipc.new_file(s, t.schema) as w:
-        w.write_table(t)
-    return s.getvalue()
-
 
 @pytest.fixture(scope="module")
 def specs(tmp_path_factory):
-    """The grid's cases as compact rows, every other one with the comfort metrics."""
+    """The rows tests' grid (several studies, engines and location sets, one asking for the
+    accelerations alone) as compact rows, every other case with the comfort metrics."""
     g = tmp_path_factory.mktemp("compact") / "g.toml"
     g.write_text(GRID)
     out = []
@@ -107,7 +70,7 @@ def test_a_compact_row_holds_the_values_of_the_row_made_one_by_one(specs, blocks
             assert len(w) == 1 and type(w[0]) is type(v[0]), k
             assert w[0] == v[0] or (isinstance(v[0], float) and math.isnan(v[0]) and math.isnan(w[0])), k
         made += 1
-    assert made == 4  # two cases cannot converge in one iteration a step
+    assert made == 5  # of 7: two cases cannot converge in one iteration a step
 
 
 def test_the_batch_table_of_compact_rows_is_the_table_of_their_blocks(blocks):
@@ -116,7 +79,7 @@ def test_the_batch_table_of_compact_rows_is_the_table_of_their_blocks(blocks):
     failed = [b for b in blocks if type(b) is dict]
     assert len(failed) == 2 and all(b["status"] == ["failed"] for b in failed)
     metrics = {b.metrics for b in blocks if type(b) is rows._CompactRow}
-    assert len(metrics) == 2  # with the comfort metrics and without
+    assert len(metrics) == 3  # with the comfort metrics, without, and the accelerations alone
     locations = {b.locations for b in blocks if type(b) is rows._CompactRow}
     assert len(locations) == 3  # the nodes, the nodes and sections, the plate's girders
     for batch in (blocks, blocks[::-1], blocks[1:], blocks[:1], failed + blocks[-1:], blocks[-1:] + failed):
@@ -126,14 +89,17 @@ def test_the_batch_table_of_compact_rows_is_the_table_of_their_blocks(blocks):
         assert got.schema.equals(ref.schema, check_metadata=True)
         assert _ipc(got) == _ipc(ref)
         assert _ipc(rows._batch_table(listed)) == _ipc(ref)  # the blocks' way, as before
-    # a column that a case lacks is null there: the plate's rows have no node
+    # a column that a case lacks is null there: the plate's rows have no node, the
+    # accelerations' case no deflection
     t = rows._batch_table(blocks)
-    plate = np.array(t.column("study").to_pylist()) == "plate"
+    study = np.array(t.column("study").to_pylist())
+    lacks = (study == "plate") | (study == "accelerations")
     node = t.column("deflection_m@node 1").to_pandas()
     assert (
-        plate.any()
-        and node[plate].isna().all()
-        and node[~plate & (t.column("status").to_numpy(False) == "ok")].notna().all()
+        (study == "plate").any()
+        and (study == "accelerations").any()
+        and node[lacks].isna().all()
+        and node[~lacks & (t.column("status").to_numpy(False) == "ok")].notna().all()
     )
 
 
