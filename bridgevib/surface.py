@@ -574,14 +574,14 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     kept = None if lay is None else lay.windows.get(id(omega))
     grid = None
     if kept is not None and lay.params == _params(x2, lo, hi):
-        grid = _k.cosine_sum_spread_new(x2, lay.words, kept[0], *kept[1], omega, amp, phase, deriv, lay.N)
+        grid = _k.cosine_sum_spread_grid(x2, lay.words, kept[0], *kept[1], omega, amp, phase, deriv, lay.N)
         if not grid.shape[0]:  # other bits: found by the positions' bits, or made
             grid = None
     if grid is None:
         lay = _layout(x2, lo, hi)
         win = _windows(lay, omega) if lay.M else None
         if win is not None:
-            grid = _k.cosine_sum_spread_new(x2, _NO_WORDS, _NO_WORDS, *win, omega, amp, phase, deriv, lay.N)
+            grid = _k.cosine_sum_spread_grid(x2, _NO_WORDS, _NO_WORDS, *win, omega, amp, phase, deriv, lay.N)
         elif lay.M:  # too many sources to keep their windows: a block of them at a time
             grid = np.zeros((lay.n_grids, 2 * (lay.N // 2 + 1)))
             for a in range(0, omega.shape[0], _WINDOWS_BLOCK):
@@ -592,7 +592,7 @@ def _cosine_sum(x, n, omega, amp, phase, deriv, lo, hi, ends, line):
     if lay.M:
         # the sources spread onto the hermitian half of each grid (above), its inverse real FFT
         spectrum = _irfft_rows(grid.view(complex), lay.N)
-    out = _k.cosine_sum_gather_new(
+    out = _k.cosine_sum_gathered(
         x2,
         lay.lo,
         lay.hi,
@@ -714,8 +714,15 @@ def _new_layout(x2, lo, hi):
         lay.ea = np.empty(M // 2 + 1)
         _k.cosine_sum_factors(M, lay.tau, lay.ea)
     lay.windows = {}
-    lay.nbytes = lay.words.nbytes + lay.off.nbytes + lay.ea.nbytes + 48 * m
+    lay.nbytes = _layout_nbytes(lay)
     return lay
+
+
+def _layout_nbytes(lay) -> int:
+    """The bytes a :class:`_Layout` holds: its positions, offsets, factors, runs and grids
+    (48 bytes a column), and its kept windows with their frequencies."""
+    own = lay.words.nbytes + lay.off.nbytes + lay.ea.nbytes + 48 * lay.runs.shape[1]
+    return own + sum(w[0].nbytes + sum(a.nbytes for a in w[1]) for w in lay.windows.values())
 
 
 def _windows(lay, omega):
@@ -733,8 +740,7 @@ def _windows(lay, omega):
     if len(lay.windows) >= _WINDOWS_PER_LAYOUT:
         lay.windows.pop(next(iter(lay.windows)))
     lay.windows[id(omega)] = (omega.view(np.uint64).copy(), win)
-    lay.nbytes = lay.words.nbytes + lay.off.nbytes + lay.ea.nbytes + 48 * lay.runs.shape[1]
-    lay.nbytes += sum(w[0].nbytes + sum(a.nbytes for a in w[1]) for w in lay.windows.values())
+    lay.nbytes = _layout_nbytes(lay)
     _trim()
     return win
 

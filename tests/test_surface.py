@@ -429,7 +429,7 @@ def test_iso8608_layouts_kept_within_their_budget():
 
 def test_spread_checks_the_bits_its_windows_were_made_of():
     import bridgevib.surface as surface
-    from bridgevib._kernels.surface import cosine_sum_spread_new
+    from bridgevib._kernels.surface import cosine_sum_spread_grid
 
     p = ISO8608Profile("B", seed=1, n_harmonics=50).bind([30.0])
     x = np.linspace(0.0, 30.0, 801).reshape(-1, 1)
@@ -438,14 +438,14 @@ def test_spread_checks_the_bits_its_windows_were_made_of():
     win = surface._windows(lay, omega)
     ow = omega.view(np.uint64).copy()
     args = (*win, omega, amp, phase, 0, lay.N)
-    assert cosine_sum_spread_new(x, lay.words, ow, *args).shape == (lay.n_grids, 2 * (lay.N // 2 + 1))
+    assert cosine_sum_spread_grid(x, lay.words, ow, *args).shape == (lay.n_grids, 2 * (lay.N // 2 + 1))
     y = x.copy()
     y[400, 0] = np.nextafter(y[400, 0], 1.0)
-    assert cosine_sum_spread_new(y, lay.words, ow, *args).shape == (0, 0)
+    assert cosine_sum_spread_grid(y, lay.words, ow, *args).shape == (0, 0)
     ow2 = ow.copy()
     ow2[7] ^= np.uint64(1)
-    assert cosine_sum_spread_new(x, lay.words, ow2, *args).shape == (0, 0)
+    assert cosine_sum_spread_grid(x, lay.words, ow2, *args).shape == (0, 0)
     no = np.zeros(0, dtype=np.uint64)
     np.testing.assert_array_equal(
-        cosine_sum_spread_new(y, no, no, *args), cosine_sum_spread_new(x, lay.words, ow, *args)
+        cosine_sum_spread_grid(y, no, no, *args), cosine_sum_spread_grid(x, lay.words, ow, *args)
     )

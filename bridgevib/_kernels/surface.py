@@ -255,7 +255,7 @@ def cosine_sum_spread(k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr, gr
 
 
 @njit(cache=True)
-def cosine_sum_spread_new(x, x_words, omega_words, k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr):
+def cosine_sum_spread_grid(x, x_words, omega_words, k0, conj, psi0, psi1, wt, omega, amp, phase, deriv, Mr):
     """:func:`cosine_sum_spread` onto a grid of zeros made here (n_grids, 2 (Mr // 2 + 1)),
     returned; when the positions ``x`` do not hold the bits ``x_words`` or ``omega`` the bits
     ``omega_words`` (those its layout and windows were made of; not checked where empty), an
@@ -270,7 +270,7 @@ def cosine_sum_spread_new(x, x_words, omega_words, k0, conj, psi0, psi1, wt, ome
 
 
 @njit(cache=True)
-def cosine_sum_gather_new(x, lo, hi, ends, line, runs, off, n_grids, M, spectrum, ea, omega, n, amp, phase, deriv):
+def cosine_sum_gathered(x, lo, hi, ends, line, runs, off, n_grids, M, spectrum, ea, omega, n, amp, phase, deriv):
     """:func:`cosine_sum_gather` into an array made here (the shape of ``x``), returned."""
     out = np.empty(x.shape)
     cosine_sum_gather(x, lo, hi, ends, line, runs, off, n_grids, M, spectrum, ea, omega, n, amp, phase, deriv, out)
